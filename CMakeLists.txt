@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.25)
+# C is needed by Debian's VTK/MPI config packages (see ARCHITECTURE.md) and by libFuzzer builds.
+project(facecap VERSION 0.1.0 DESCRIPTION "Facial motion-capture corpora and expressive visual speech" LANGUAGES C CXX)
+
+option(FACECAP_BUILD_VIEWER "Build the Qt6 studio (facecap-studio)" ON)
+option(FACECAP_BUILD_TESTS "Build the gtest suites" ON)
+option(FACECAP_BUILD_BENCH "Build the google-benchmark programs" ON)
+option(FACECAP_FUZZ "Build the libFuzzer targets under tests/fuzz (needs clang)" OFF)
+set(FACECAP_SANITIZE "" CACHE STRING "Comma-separated sanitizers for every target, e.g. address,undefined")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "" FORCE)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(FacecapHelpers)
+
+if(FACECAP_SANITIZE)
+  add_compile_options(-fsanitize=${FACECAP_SANITIZE} -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=${FACECAP_SANITIZE})
+endif()
+
+if(FACECAP_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "FACECAP_FUZZ=ON needs clang: -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_C_COMPILER=clang")
+  endif()
+  # Coverage instrumentation for the libraries; the fuzz executables add the libFuzzer main.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+find_package(PkgConfig REQUIRED)
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3.10 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(spdlog REQUIRED)
+pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+
+add_subdirectory(core)
+add_subdirectory(apps/facecap)
+
+if(FACECAP_BUILD_TESTS OR FACECAP_FUZZ)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(FACECAP_BUILD_BENCH AND NOT FACECAP_FUZZ)
+  add_subdirectory(bench)
+endif()

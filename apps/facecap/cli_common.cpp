@@ -1,0 +1,31 @@
+#include "apps/facecap/cli_common.h"
+
+#include <cstdio>
+#include <sstream>
+
+namespace facecap::cli {
+
+void PrintJson(const nlohmann::json& json) { std::printf("%s\n", json.dump(2).c_str()); }
+
+std::string FormatDescription(const nlohmann::json& description) {
+  std::ostringstream out;
+  for (const auto& [key, value] : description.items()) {
+    out << key << ":";
+    out << std::string(key.size() < 16 ? 16 - key.size() : 1, ' ');
+    if (value.is_string()) {
+      out << value.get<std::string>() << "\n";
+    } else if (value.is_array() && !value.empty() && value.front().is_object()) {
+      out << value.size() << "\n";
+      for (const auto& item : value) out << "  - " << item.dump() << "\n";
+    } else if (value.is_array() && value.size() > 12) {
+      out << value.size() << " [";
+      for (std::size_t i = 0; i < 12; ++i) out << (i ? ", " : "") << value[i].get<std::string>();
+      out << ", …]\n";
+    } else {
+      out << value.dump() << "\n";
+    }
+  }
+  return out.str();
+}
+
+}  // namespace facecap::cli

@@ -1,0 +1,26 @@
+#pragma once
+// Shared bits of the `facecap` subcommands: registration signatures and output helpers.
+#include <filesystem>
+#include <string>
+
+#include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
+
+namespace facecap::cli {
+
+// Each subcommand lives in its own cmd_<name>.cpp and registers itself on the app.
+void AddInfoCommand(CLI::App& app);
+void AddDumpCommand(CLI::App& app);
+void AddConvertCommand(CLI::App& app);
+void AddFormatsCommand(CLI::App& app);
+void AddDemoCommand(CLI::App& app);
+
+// `facecap info` as JSON for any supported file (also used by the demo).
+nlohmann::json DescribeFile(const std::filesystem::path& path);
+// The same facts as aligned "key: value" lines for people.
+std::string FormatDescription(const nlohmann::json& description);
+
+// Prints JSON with two-space indentation and a newline.
+void PrintJson(const nlohmann::json& json);
+
+}  // namespace facecap::cli

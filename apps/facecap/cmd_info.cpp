@@ -1,0 +1,86 @@
+// facecap info FILE [--json]: what a file holds, for any supported format.
+#include <cstdio>
+
+#include "apps/facecap/cli_common.h"
+#include "core/io/audio_file.h"
+#include "core/io/fap_file.h"
+#include "core/io/registry.h"
+
+namespace facecap::cli {
+namespace {
+
+nlohmann::json DescribeTake(const core::Take& take) {
+  nlohmann::json json;
+  json["frames"] = take.frame_count();
+  json["markers"] = take.marker_count();
+  json["rate_hz"] = take.rate_hz;
+  json["first_frame"] = take.first_frame;
+  json["duration_s"] = take.duration_s();
+  json["labels"] = take.marker_names;
+  json["present_fraction"] = take.PresentFraction();
+  json["analog_channels"] = take.analog.size();
+  json["analog_rate_hz"] = take.analog.empty() ? 0.0 : take.analog.front().rate_hz;
+  json["analog_labels"] = nlohmann::json::array();
+  for (const auto& channel : take.analog) json["analog_labels"].push_back(channel.name);
+  json["events"] = nlohmann::json::array();
+  for (const auto& event : take.events)
+    json["events"].push_back({{"name", event.name}, {"time_s", event.time_s}, {"context", event.context}});
+  return json;
+}
+
+nlohmann::json DescribeAnnotation(const core::Annotation& annotation) {
+  nlohmann::json json;
+  json["start_s"] = annotation.start_s;
+  json["end_s"] = annotation.end_s;
+  json["tiers"] = nlohmann::json::array();
+  for (const auto& tier : annotation.tiers)
+    json["tiers"].push_back({{"name", tier.name}, {"kind", core::ToString(tier.kind)}, {"count", tier.size()},
+                             {"start_s", tier.start_s}, {"end_s", tier.end_s}});
+  return json;
+}
+
+nlohmann::json DescribeAudio(const core::AudioTrack& audio) {
+  return {{"channels", audio.channel_count()}, {"rate_hz", audio.rate_hz}, {"frames", audio.frame_count()},
+          {"seconds", audio.duration_s()}};
+}
+
+nlohmann::json DescribeFaps(const core::FapSequence& faps) {
+  nlohmann::json sent = nlohmann::json::array();
+  for (int fap = 1; fap <= core::kFapCount; ++fap)
+    if (faps.mask.col(fap - 1).any()) sent.push_back(fap);
+  return {{"name", faps.name}, {"frames", faps.frame_count()}, {"rate_hz", faps.fps}, {"faps_sent", sent}};
+}
+
+}  // namespace
+
+nlohmann::json DescribeFile(const std::filesystem::path& path) {
+  const io::FormatInfo& format = io::DetectFormat(path);
+  nlohmann::json json;
+  switch (format.kind) {
+    case io::DataKind::kMarkers: json = DescribeTake(io::ReadTake(path)); break;
+    case io::DataKind::kLabels: json = DescribeAnnotation(io::ReadAnnotation(path)); break;
+    case io::DataKind::kAudio: json = DescribeAudio(io::ReadAudio(path)); break;
+    case io::DataKind::kFap: json = DescribeFaps(io::ReadFap(path)); break;
+  }
+  json["file"] = path.string();
+  json["format"] = std::string(format.id);
+  json["kind"] = io::ToString(format.kind);
+  return json;
+}
+
+void AddInfoCommand(CLI::App& app) {
+  auto* command = app.add_subcommand("info", "Describe a marker, label, audio or FAP file (format detected from content)");
+  auto file = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  command->add_option("FILE", *file, "The file to describe")->required()->check(CLI::ExistingFile);
+  command->add_flag("--json", *json, "Print JSON (keys: format, frames, markers, rate_hz, first_frame, labels, "
+                                     "analog_channels, analog_rate_hz, events; tiers for labels; channels, rate_hz, "
+                                     "seconds for audio)");
+  command->callback([file, json] {
+    const nlohmann::json description = DescribeFile(*file);
+    if (*json) PrintJson(description);
+    else std::printf("%s", FormatDescription(description).c_str());
+  });
+}
+
+}  // namespace facecap::cli

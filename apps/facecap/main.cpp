@@ -1,0 +1,40 @@
+// facecap: one binary whose subcommands are thin layers over the libraries.
+#include <cstdio>
+
+#include <CLI/CLI.hpp>
+
+#include "apps/facecap/cli_common.h"
+#include "core/error.h"
+#include "core/log.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"facecap: record, clean, label and prepare facial motion-capture corpora, and train and run "
+               "expressive visual-speech models on them."};
+  app.set_version_flag("--version", std::string("facecap ") + FACECAP_VERSION);
+  app.require_subcommand(1);
+  std::string log_level = "warn";
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error or off")->capture_default_str();
+  app.parse_complete_callback([&] {
+    if (!facecap::SetLogLevel(log_level))
+      throw CLI::ValidationError("--log-level", "unknown level \"" + log_level + "\"");
+  });
+
+  facecap::cli::AddInfoCommand(app);
+  facecap::cli::AddDumpCommand(app);
+  facecap::cli::AddConvertCommand(app);
+  facecap::cli::AddFormatsCommand(app);
+  facecap::cli::AddDemoCommand(app);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    return app.exit(error);
+  } catch (const facecap::Error& error) {
+    std::fprintf(stderr, "facecap: error: %s\n", error.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr, "facecap: error: out of memory\n");
+    return 1;
+  }
+  return 0;
+}

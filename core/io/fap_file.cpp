@@ -1,0 +1,162 @@
+#include "core/io/fap_file.h"
+
+#include <cmath>
+#include <sstream>
+#include <vector>
+
+#include "core/error.h"
+#include "core/io/file_util.h"
+
+namespace facecap::io {
+namespace {
+
+// Tokens each FAP takes on a data line: FAP 1 (viseme) 4, FAP 2 (expression) 6, others 1.
+int TokenCount(int fap) { return fap == 1 ? 4 : fap == 2 ? 6 : 1; }
+
+bool NextContentLine(LineReader& reader, std::string_view& line) {
+  while (reader.Next(line)) {
+    line = Trim(line);
+    if (!line.empty() && line.front() != '#') return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+bool SniffFap(std::span<const std::uint8_t> head) {
+  LineReader reader(std::string_view(reinterpret_cast<const char*>(head.data()), head.size()));
+  std::string_view line;
+  if (!NextContentLine(reader, line)) return false;
+  std::vector<std::string_view> fields;
+  SplitWhitespaceInto(line, fields);
+  double fps = 0;
+  std::int64_t frames = 0;
+  return fields.size() == 4 && fields[0] == "2.1" && ParseDouble(fields[2], fps) && ParseInt64(fields[3], frames);
+}
+
+core::FapSequence ParseFap(std::string_view text, const std::string& source_name) {
+  text = StripUtf8Bom(text);
+  LineReader reader(text);
+  std::string_view line;
+  std::vector<std::string> comments;
+  // Header, collecting the leading comments.
+  bool found_header = false;
+  while (reader.Next(line)) {
+    const std::string_view trimmed = Trim(line);
+    if (trimmed.empty()) continue;
+    if (trimmed.front() == '#') {
+      comments.emplace_back(Trim(trimmed.substr(1)));
+      continue;
+    }
+    found_header = true;
+    line = trimmed;
+    break;
+  }
+  if (!found_header) throw FormatError::AtLine(source_name, reader.line_number() + 1, "the header \"2.1 <name> <fps> <frames>\"");
+  std::vector<std::string_view> fields;
+  SplitWhitespaceInto(line, fields);
+  double fps = 0;
+  std::int64_t declared_frames = 0;
+  if (fields.size() != 4 || fields[0] != "2.1" || !ParseDouble(fields[2], fps) ||
+      !ParseInt64(fields[3], declared_frames))
+    throw FormatError::AtLine(source_name, reader.line_number(), "the header \"2.1 <name> <fps> <frames>\", found \"" +
+                                                                     std::string(line.substr(0, 80)) + "\"");
+  if (!(fps > 0 && fps <= 10000) || declared_frames < 0)
+    throw FormatError::AtLine(source_name, reader.line_number(), "a frame rate in (0, 10000] and a frame count >= 0");
+  // Every frame takes at least two short lines, so the text bounds how many can really follow;
+  // never size storage from the header alone.
+  const std::int64_t max_frames = static_cast<std::int64_t>(text.size() / 4) + 1;
+  if (declared_frames > max_frames)
+    throw FormatError::AtLine(source_name, reader.line_number(),
+                              "a frame count the file can hold; header says " + std::to_string(declared_frames) +
+                                  " frames in " + std::to_string(text.size()) + " bytes");
+
+  core::FapSequence faps(declared_frames, fps);
+  faps.name = std::string(fields[1]);
+  faps.comments = std::move(comments);
+  for (std::int64_t frame = 0; frame < declared_frames; ++frame) {
+    if (!NextContentLine(reader, line))
+      throw FormatError::AtLine(source_name, reader.line_number() + 1,
+                                "the mask line of frame " + std::to_string(frame) + " (header declares " +
+                                    std::to_string(declared_frames) + " frames)");
+    SplitWhitespaceInto(line, fields);
+    // A mask written without spaces ("0011…") is accepted too.
+    std::string compact;
+    if (fields.size() == 1 && fields[0].size() == core::kFapCount) compact = std::string(fields[0]);
+    else if (fields.size() == core::kFapCount)
+      for (auto field : fields) compact += field.size() == 1 ? field[0] : '?';
+    if (compact.size() != core::kFapCount)
+      throw FormatError::AtLine(source_name, reader.line_number(),
+                                "a mask of 68 flags (0/1) for frame " + std::to_string(frame) + ", found " +
+                                    std::to_string(fields.size()) + " fields");
+    int tokens_needed = 1;
+    for (int fap = 1; fap <= core::kFapCount; ++fap) {
+      const char flag = compact[static_cast<size_t>(fap - 1)];
+      if (flag != '0' && flag != '1')
+        throw FormatError::AtLine(source_name, reader.line_number(),
+                                  "mask flag " + std::to_string(fap) + " of frame " + std::to_string(frame) + " to be 0 or 1");
+      faps.mask(frame, fap - 1) = flag == '1';
+      if (flag == '1') tokens_needed += TokenCount(fap);
+    }
+    if (!NextContentLine(reader, line))
+      throw FormatError::AtLine(source_name, reader.line_number() + 1, "the data line of frame " + std::to_string(frame));
+    SplitWhitespaceInto(line, fields);
+    if (static_cast<int>(fields.size()) != tokens_needed)
+      throw FormatError::AtLine(source_name, reader.line_number(),
+                                std::to_string(tokens_needed) + " tokens (frame number + the masked FAPs) for frame " +
+                                    std::to_string(frame) + ", found " + std::to_string(fields.size()));
+    std::int64_t frame_number = 0;
+    if (!ParseInt64(fields[0], frame_number))
+      throw FormatError::AtLine(source_name, reader.line_number(), "a frame number, found \"" + std::string(fields[0]) + "\"");
+    std::size_t token = 1;
+    for (int fap = 1; fap <= core::kFapCount; ++fap) {
+      if (!faps.mask(frame, fap - 1)) continue;
+      const int count = TokenCount(fap);
+      std::vector<double> numbers(static_cast<size_t>(count));
+      for (int k = 0; k < count; ++k) {
+        if (!ParseDouble(fields[token], numbers[static_cast<size_t>(k)]) || !std::isfinite(numbers[static_cast<size_t>(k)]))
+          throw FormatError::AtLine(source_name, reader.line_number(),
+                                    "a finite number for FAP " + std::to_string(fap) + ", found \"" +
+                                        std::string(fields[token]) + "\"");
+        ++token;
+      }
+      if (fap == 1) for (int k = 0; k < 4; ++k) faps.viseme[static_cast<size_t>(frame)][static_cast<size_t>(k)] = static_cast<int>(numbers[static_cast<size_t>(k)]);
+      else if (fap == 2) for (int k = 0; k < 6; ++k) faps.expression[static_cast<size_t>(frame)][static_cast<size_t>(k)] = static_cast<int>(numbers[static_cast<size_t>(k)]);
+      else faps.values(frame, fap - 1) = numbers[0];
+    }
+  }
+  if (NextContentLine(reader, line))
+    throw FormatError::AtLine(source_name, reader.line_number(),
+                              "the end of the file after the " + std::to_string(declared_frames) +
+                                  " frames the header declares");
+  return faps;
+}
+
+core::FapSequence ReadFap(const std::filesystem::path& path) { return ParseFap(ReadFileBytes(path), path.string()); }
+
+std::string SerializeFap(const core::FapSequence& faps) {
+  std::ostringstream out;
+  for (const auto& comment : faps.comments) out << "# " << comment << "\n";
+  std::string name = faps.name.empty() ? "facecap" : faps.name;
+  for (char& c : name)
+    if (c == ' ' || c == '\t') c = '_';
+  out << "2.1 " << name << " " << FormatDouble(faps.fps) << " " << faps.frame_count() << "\n";
+  for (std::int64_t frame = 0; frame < faps.frame_count(); ++frame) {
+    for (int fap = 1; fap <= core::kFapCount; ++fap) out << (fap > 1 ? " " : "") << (faps.mask(frame, fap - 1) ? 1 : 0);
+    out << "\n" << frame;
+    for (int fap = 1; fap <= core::kFapCount; ++fap) {
+      if (!faps.mask(frame, fap - 1)) continue;
+      if (fap == 1) for (int v : faps.viseme[static_cast<size_t>(frame)]) out << " " << v;
+      else if (fap == 2) for (int v : faps.expression[static_cast<size_t>(frame)]) out << " " << v;
+      else out << " " << std::llround(faps.values(frame, fap - 1));
+    }
+    out << "\n";
+  }
+  return out.str();
+}
+
+void WriteFap(const core::FapSequence& faps, const std::filesystem::path& path) {
+  WriteFileAtomically(path, SerializeFap(faps));
+}
+
+}  // namespace facecap::io

@@ -1,0 +1,23 @@
+#pragma once
+// MPEG-4 ASCII facial animation parameter files (.fap): optional '#' comment lines, a header
+// "2.1 <name> <fps> <frames>", then per frame a mask line of 68 0/1 flags and a data line
+// "<frame> <value of every sent FAP in FAP order>" where FAP 1 takes 4 tokens and FAP 2 takes 6.
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+
+#include "core/fap_sequence.h"
+
+namespace facecap::io {
+
+bool SniffFap(std::span<const std::uint8_t> head);
+
+core::FapSequence ReadFap(const std::filesystem::path& path);
+core::FapSequence ParseFap(std::string_view text, const std::string& source_name);
+
+// Values are rounded to integers, as the format's users expect.
+void WriteFap(const core::FapSequence& faps, const std::filesystem::path& path);
+std::string SerializeFap(const core::FapSequence& faps);
+
+}  // namespace facecap::io

@@ -1,0 +1,102 @@
+#!/usr/bin/env bash
+# facecap: one entry point for setup, build, demo, tests and fuzzing on Debian 12.
+#   ./run.sh demo          install what is missing, build, run `facecap demo`
+#   ./run.sh test          install what is missing, build, run the whole test suite
+#   ./run.sh setup         only install the Debian packages that are missing
+#   ./run.sh build         only configure and build (Release, build/, binaries in build/bin/)
+#   ./run.sh fuzz [SECS]   clang + libFuzzer build into build-fuzz/, run every target SECS seconds (default 60)
+# Environment: FACECAP_BUILD_VIEWER=OFF skips the Qt app; FACECAP_JOBS overrides the build parallelism.
+set -euo pipefail
+cd "$(dirname "$0")"
+ROOT=$(pwd)
+
+# Every Debian package the build, the tests and the demo need (ARCHITECTURE.md "Dependencies").
+PACKAGES=(
+  build-essential cmake pkg-config ccache git
+  libeigen3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
+  libsndfile1-dev libespeak-ng-dev espeak-ng-data espeak-ng
+  libsqlite3-dev libhdf5-dev libtinyxml2-dev libusb-1.0-0-dev libltc-dev
+  libceres-dev libopencv-dev
+  qt6-base-dev libqt6opengl6-dev libvtk9-dev
+  libgtest-dev libgmock-dev libbenchmark-dev
+  xvfb xauth praat
+  clang libclang-rt-14-dev
+)
+
+log() { printf '\033[1m[run.sh]\033[0m %s\n' "$*"; }
+
+setup() {
+  local missing=()
+  for p in "${PACKAGES[@]}"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed' || missing+=("$p")
+  done
+  if [ ${#missing[@]} -eq 0 ]; then
+    log "all ${#PACKAGES[@]} packages are installed"
+    return
+  fi
+  log "installing ${#missing[@]} missing packages: ${missing[*]}"
+  local sudo=()
+  [ "$(id -u)" -ne 0 ] && sudo=(sudo)
+  export DEBIAN_FRONTEND=noninteractive
+  "${sudo[@]}" apt-get update -q
+  "${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
+}
+
+jobs() { echo "${FACECAP_JOBS:-$(nproc)}"; }
+
+build() {
+  local launcher=()
+  command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+  cmake -S . -B build -DCMAKE_BUILD_TYPE=Release \
+    -DFACECAP_BUILD_VIEWER="${FACECAP_BUILD_VIEWER:-ON}" "${launcher[@]}" >/dev/null
+  cmake --build build -j "$(jobs)"
+}
+
+run_tests() {
+  # GL-using tests need a display; xvfb-run provides one on a headless machine.
+  local wrap=()
+  if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then
+    wrap=(xvfb-run -a -s "-screen 0 1280x800x24")
+  fi
+  (cd build && "${wrap[@]}" ctest --output-on-failure -j "$(jobs)" --timeout 900)
+}
+
+fuzz() {
+  local secs=${1:-60}
+  command -v clang++ >/dev/null || { echo "clang++ is missing: run ./run.sh setup" >&2; exit 1; }
+  cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACECAP_FUZZ=ON -DFACECAP_BUILD_VIEWER=OFF \
+    -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ >/dev/null
+  cmake --build build-fuzz -j "$(jobs)" --target facecap_fuzz_all
+  local total=0 failed=0
+  mkdir -p build-fuzz/findings
+  for bin in build-fuzz/bin/fuzz_*; do
+    local name corpus work
+    name=$(basename "$bin")
+    corpus="$ROOT/tests/fuzz/corpus/${name#fuzz_}"
+    work="build-fuzz/corpus/${name#fuzz_}"
+    mkdir -p "$work"
+    log "fuzzing $name for ${secs}s"
+    if ! "$bin" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
+        -artifact_prefix="build-fuzz/findings/${name}-" "$work" "$corpus" 2>"build-fuzz/$name.log"; then
+      failed=$((failed + 1))
+      log "$name FOUND A CRASH: see build-fuzz/$name.log and build-fuzz/findings/"
+    fi
+    local execs
+    execs=$(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "build-fuzz/$name.log" | grep -Eo '[0-9]+$' || echo 0)
+    log "$name: $execs executions"
+    total=$((total + execs))
+  done
+  log "fuzzing done: $total executions in all, $failed targets with crashes"
+  [ "$failed" -eq 0 ]
+}
+
+cmd=${1:-help}
+shift || true
+case "$cmd" in
+  setup) setup ;;
+  build) setup; build ;;
+  demo) setup; build; ./build/bin/facecap demo "$@" ;;
+  test) setup; build; run_tests ;;
+  fuzz) setup; fuzz "$@" ;;
+  *) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 1 ;;
+esac

@@ -1,0 +1,5 @@
+add_subdirectory(core)
+add_subdirectory(fuzz)
+if(NOT FACECAP_FUZZ)
+  add_subdirectory(e2e)
+endif()

@@ -1,0 +1,15 @@
+set(core_deps facecap_core)
+facecap_add_test(core_model_test SOURCES core_model_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(file_util_test SOURCES file_util_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(registry_test SOURCES registry_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(audio_file_test SOURCES audio_file_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(fap_file_test SOURCES fap_file_test.cpp DEPS ${core_deps} LABEL core)
+# C3D
+facecap_add_test(c3d_test SOURCES c3d_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(c3d_real_test SOURCES c3d_real_test.cpp DEPS ${core_deps} LABEL core)
+# QTM TSV and TRC
+facecap_add_test(qtm_tsv_test SOURCES qtm_tsv_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(trc_test SOURCES trc_test.cpp DEPS ${core_deps} LABEL core)
+# Label files
+facecap_add_test(textgrid_test SOURCES textgrid_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(label_formats_test SOURCES label_formats_test.cpp DEPS ${core_deps} LABEL core)

@@ -1,0 +1,2 @@
+#include <gtest/gtest.h>
+TEST(Placeholder, core_model_test) { GTEST_SKIP(); }
