@@ -42,14 +42,14 @@ setup() {
   "${sudo[@]}" apt-get install -y -q --no-install-recommends "${missing[@]}"
 }
 
-jobs() { echo "${FACECAP_JOBS:-$(nproc)}"; }
+build_jobs() { echo "${FACECAP_JOBS:-$(nproc)}"; }
 
 build() {
   local launcher=()
   command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release \
     -DFACECAP_BUILD_VIEWER="${FACECAP_BUILD_VIEWER:-ON}" "${launcher[@]}" >/dev/null
-  cmake --build build -j "$(jobs)"
+  cmake --build build -j "$(build_jobs)"
 }
 
 run_tests() {
@@ -58,7 +58,7 @@ run_tests() {
   if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then
     wrap=(xvfb-run -a -s "-screen 0 1280x800x24")
   fi
-  (cd build && "${wrap[@]}" ctest --output-on-failure -j "$(jobs)" --timeout 900)
+  (cd build && "${wrap[@]}" ctest --output-on-failure -j "$(build_jobs)" --timeout 900)
 }
 
 fuzz() {
@@ -66,7 +66,7 @@ fuzz() {
   command -v clang++ >/dev/null || { echo "clang++ is missing: run ./run.sh setup" >&2; exit 1; }
   cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACECAP_FUZZ=ON -DFACECAP_BUILD_VIEWER=OFF \
     -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ >/dev/null
-  cmake --build build-fuzz -j "$(jobs)" --target facecap_fuzz_all
+  cmake --build build-fuzz -j "$(build_jobs)" --target facecap_fuzz_all
   local total=0 failed=0
   mkdir -p build-fuzz/findings
   for bin in build-fuzz/bin/fuzz_*; do

@@ -1,1 +1,17 @@
 find_package(benchmark REQUIRED)
+
+add_library(facecap_bench_support STATIC generated_take.cpp)
+target_include_directories(facecap_bench_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(facecap_bench_support PUBLIC facecap_core)
+
+# facecap_add_bench(NAME SOURCES ...): a google-benchmark program in build/bin.
+function(facecap_add_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  facecap_add_executable(${name} SOURCES ${ARG_SOURCES}
+                         DEPS facecap_bench_support ${ARG_DEPS} benchmark::benchmark)
+endfunction()
+
+# C3D read/write throughput on the one-hour take.
+facecap_add_bench(bench_c3d SOURCES bench_c3d.cpp)
+# QTM TSV and TRC read throughput on the one-hour take.
+facecap_add_bench(bench_text_formats SOURCES bench_text_formats.cpp)

@@ -50,6 +50,12 @@ std::vector<std::string> MarkerLayout::Names() const {
   return names;
 }
 
+namespace {
+
+MarkerLayout LayoutFromJson(const nlohmann::json& json, const std::string& source_name);
+
+}  // namespace
+
 MarkerLayout MarkerLayout::FromJsonText(const std::string& text, const std::string& source_name) {
   nlohmann::json json;
   try {
@@ -57,6 +63,17 @@ MarkerLayout MarkerLayout::FromJsonText(const std::string& text, const std::stri
   } catch (const nlohmann::json::parse_error& error) {
     throw FormatError::AtByte(source_name, error.byte, std::string("valid JSON: ") + error.what());
   }
+  try {
+    return LayoutFromJson(json, source_name);
+  } catch (const nlohmann::json::exception& error) {
+    // A field of the wrong JSON type (e.g. a number where a string belongs).
+    throw FormatError(source_name, {}, std::string("a marker layout: ") + error.what());
+  }
+}
+
+namespace {
+
+MarkerLayout LayoutFromJson(const nlohmann::json& json, const std::string& source_name) {
   auto fail = [&](const std::string& expected) -> FormatError {
     return FormatError(source_name, {}, expected);
   };
@@ -90,6 +107,8 @@ MarkerLayout MarkerLayout::FromJsonText(const std::string& text, const std::stri
   }
   return layout;
 }
+
+}  // namespace
 
 MarkerLayout MarkerLayout::Load(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);

@@ -19,7 +19,8 @@ std::string FormatDescription(const nlohmann::json& description) {
       for (const auto& item : value) out << "  - " << item.dump() << "\n";
     } else if (value.is_array() && value.size() > 12) {
       out << value.size() << " [";
-      for (std::size_t i = 0; i < 12; ++i) out << (i ? ", " : "") << value[i].get<std::string>();
+      for (std::size_t i = 0; i < 12; ++i)
+        out << (i ? ", " : "") << (value[i].is_string() ? value[i].get<std::string>() : value[i].dump());
       out << ", …]\n";
     } else {
       out << value.dump() << "\n";

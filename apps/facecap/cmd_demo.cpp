@@ -1,5 +1,146 @@
-// facecap demo: placeholder until the demo take generator lands.
+// facecap demo [--out DIR]: the main job on built-in generated data. At this stage of the project
+// it writes a generated take, its labels, audio and FAPs in every supported format into DIR, reads
+// each file back through the registry, checks it against what was written and prints its `info`.
+#include <cmath>
+#include <cstdio>
+#include <functional>
+
 #include "apps/facecap/cli_common.h"
+#include "apps/facecap/demo_data.h"
+#include "core/error.h"
+#include "core/io/audio_file.h"
+#include "core/io/c3d.h"
+#include "core/io/fap_file.h"
+#include "core/io/registry.h"
+#include "core/io/textgrid.h"
+
 namespace facecap::cli {
-void AddDemoCommand(CLI::App& app) { app.add_subcommand("demo", "Run the demo"); }
+namespace {
+
+// Largest coordinate difference over samples present in both; -1 when the missing patterns differ
+// (a format that loses or invents samples fails the demo).
+double MaxPositionError(const core::Take& a, const core::Take& b) {
+  if (a.frame_count() != b.frame_count() || a.marker_names != b.marker_names) return -1;
+  double worst = 0;
+  for (std::int64_t f = 0; f < a.frame_count(); ++f)
+    for (int m = 0; m < a.marker_count(); ++m) {
+      if (a.IsPresent(f, m) != b.IsPresent(f, m)) return -1;
+      if (a.IsPresent(f, m)) worst = std::max<double>(worst, (a.Position(f, m) - b.Position(f, m)).cwiseAbs().maxCoeff());
+    }
+  return worst;
+}
+
+// Largest time difference over the interval boundaries of tiers both annotations have.
+double MaxBoundaryError(const core::Annotation& written, const core::Annotation& read) {
+  double worst = 0;
+  for (const auto& tier : written.tiers) {
+    const core::LabelTier* other = read.FindTier(tier.name);
+    if (!other) continue;
+    std::vector<core::Interval> labelled, other_labelled;
+    for (const auto& i : tier.intervals) if (!i.label.empty()) labelled.push_back(i);
+    for (const auto& i : other->intervals) if (!i.label.empty()) other_labelled.push_back(i);
+    if (labelled.size() != other_labelled.size()) return -1;
+    for (std::size_t k = 0; k < labelled.size(); ++k) {
+      if (labelled[k].label != other_labelled[k].label) return -1;
+      worst = std::max({worst, std::abs(labelled[k].start_s - other_labelled[k].start_s),
+                        std::abs(labelled[k].end_s - other_labelled[k].end_s)});
+    }
+  }
+  return worst;
+}
+
+std::string OneLineSummary(const nlohmann::json& info) {
+  char line[160];
+  const std::string kind = info["kind"];
+  if (kind == "markers")
+    std::snprintf(line, sizeof line, "%d frames x %d markers @ %g Hz, %d analog", info["frames"].get<int>(),
+                  info["markers"].get<int>(), info["rate_hz"].get<double>(), info["analog_channels"].get<int>());
+  else if (kind == "labels")
+    std::snprintf(line, sizeof line, "%zu tiers, %.2f s", info["tiers"].size(), info["end_s"].get<double>());
+  else if (kind == "audio")
+    std::snprintf(line, sizeof line, "%d channels @ %g Hz, %.2f s", info["channels"].get<int>(),
+                  info["rate_hz"].get<double>(), info["seconds"].get<double>());
+  else
+    std::snprintf(line, sizeof line, "%d frames @ %g fps, %zu FAPs", info["frames"].get<int>(),
+                  info["rate_hz"].get<double>(), info["faps_sent"].size());
+  return line;
+}
+
+struct Output {
+  std::string file;
+  std::function<void(const std::filesystem::path&)> write;
+  std::function<double(const std::filesystem::path&)> check;  // max error; < 0 = mismatch
+  double tolerance;
+  const char* unit;
+};
+
+int RunDemo(const std::filesystem::path& out_dir) {
+  std::filesystem::create_directories(out_dir);
+  const DemoRecording demo = GenerateDemoRecording();
+  std::printf("facecap demo: a generated %.1f s take (%d markers at %.0f Hz, %zu analog channels), labels, "
+              "audio and FAPs → %s/\n\n",
+              demo.take.duration_s(), demo.take.marker_count(), demo.take.rate_hz, demo.take.analog.size(),
+              out_dir.c_str());
+  auto take_check = [&](const std::filesystem::path& p) { return MaxPositionError(demo.take, io::ReadTake(p)); };
+  auto labels_check = [&](const std::filesystem::path& p) {
+    return MaxBoundaryError(demo.labels, io::ReadAnnotation(p));
+  };
+  auto textgrid = [&](io::TextGridStyle style) {
+    return [&, style](const std::filesystem::path& p) { io::WriteTextGrid(demo.labels, p, style); };
+  };
+  io::C3dWriteOptions int16;
+  int16.storage = io::C3dWriteOptions::Storage::kInt16;
+  const std::vector<Output> outputs = {
+      {"take.c3d", [&](const auto& p) { io::WriteC3d(demo.take, p); }, take_check, 0.0, "mm"},
+      {"take_int16.c3d", [&](const auto& p) { io::WriteC3d(demo.take, p, int16); }, take_check, 0.1, "mm"},
+      {"take.trc", [&](const auto& p) { io::WriteTake(demo.take, p); }, take_check, 1e-3, "mm"},
+      {"take.tsv", [&](const auto& p) { io::WriteTake(demo.take, p); }, take_check, 1e-3, "mm"},
+      {"labels.TextGrid", textgrid(io::TextGridStyle::kLong), labels_check, 1e-9, "s"},
+      {"labels_short.TextGrid", textgrid(io::TextGridStyle::kShort), labels_check, 1e-9, "s"},
+      {"labels_chrono.TextGrid", textgrid(io::TextGridStyle::kChronological), labels_check, 1e-9, "s"},
+      {"labels.json", [&](const auto& p) { io::WriteAnnotation(demo.labels, p); }, labels_check, 1e-9, "s"},
+      {"phones.lab", [&](const auto& p) { io::WriteAnnotation(demo.labels, p); }, labels_check, 1e-7, "s"},
+      {"labels.par", [&](const auto& p) { io::WriteAnnotation(demo.labels, p); }, labels_check, 1.0 / 16000, "s"},
+      {"audio.wav", [&](const auto& p) { io::WriteAudio(demo.audio, p); },
+       [&](const auto& p) { return (io::ReadAudio(p).samples - demo.audio.samples).cwiseAbs().maxCoeff() * 1.0; },
+       1.0 / 32768, "full scale"},
+      {"audio.flac", [&](const auto& p) { io::WriteAudio(demo.audio, p); },
+       [&](const auto& p) { return (io::ReadAudio(p).samples - demo.audio.samples).cwiseAbs().maxCoeff() * 1.0; },
+       1.0 / 32768, "full scale"},
+      {"faps.fap", [&](const auto& p) { io::WriteFap(demo.faps, p); },
+       [&](const auto& p) { return (io::ReadFap(p).values - demo.faps.values).cwiseAbs().maxCoeff(); }, 0.0, "FAPU"},
+  };
+  int failures = 0;
+  for (const auto& output : outputs) {
+    const std::filesystem::path path = out_dir / output.file;
+    output.write(path);
+    const double error = output.check(path);
+    const bool ok = error >= 0 && error <= output.tolerance;
+    failures += ok ? 0 : 1;
+    const nlohmann::json info = DescribeFile(path);
+    const std::string summary = OneLineSummary(info);
+    std::printf("%-24s %-12s %-40s  read back: %s (max error %g %s)\n", output.file.c_str(),
+                info["format"].get<std::string>().c_str(), summary.c_str(), ok ? "ok" : "MISMATCH", error, output.unit);
+  }
+  std::printf("\n`facecap info %s/take.c3d`:\n%s", out_dir.c_str(),
+              FormatDescription(DescribeFile(out_dir / "take.c3d")).c_str());
+  if (failures) {
+    std::fprintf(stderr, "facecap demo: %d file(s) did not read back as written\n", failures);
+    return 1;
+  }
+  std::printf("\nall %zu files written and read back within their format's precision\n", outputs.size());
+  return 0;
+}
+
+}  // namespace
+
+void AddDemoCommand(CLI::App& app) {
+  auto* command = app.add_subcommand("demo", "Run the demo on built-in generated data (writes every format into --out)");
+  auto out = std::make_shared<std::string>("demo");
+  command->add_option("--out", *out, "Output folder")->capture_default_str();
+  command->callback([out] {
+    if (const int status = RunDemo(*out); status != 0) throw Error("the demo failed");
+  });
+}
+
 }  // namespace facecap::cli

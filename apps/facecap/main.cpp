@@ -35,6 +35,10 @@ int main(int argc, char** argv) {
   } catch (const std::bad_alloc&) {
     std::fprintf(stderr, "facecap: error: out of memory\n");
     return 1;
+  } catch (const std::exception& error) {
+    // Not a facecap::Error: a bug. Say so rather than pretend it was the user's input.
+    std::fprintf(stderr, "facecap: internal error: %s (please report it)\n", error.what());
+    return 2;
   }
   return 0;
 }

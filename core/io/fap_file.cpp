@@ -13,6 +13,8 @@ namespace {
 // Tokens each FAP takes on a data line: FAP 1 (viseme) 4, FAP 2 (expression) 6, others 1.
 int TokenCount(int fap) { return fap == 1 ? 4 : fap == 2 ? 6 : 1; }
 
+constexpr double kMaxFapMagnitude = 2147483647.0;
+
 bool NextContentLine(LineReader& reader, std::string_view& line) {
   while (reader.Next(line)) {
     line = Trim(line);
@@ -114,9 +116,12 @@ core::FapSequence ParseFap(std::string_view text, const std::string& source_name
       const int count = TokenCount(fap);
       std::vector<double> numbers(static_cast<size_t>(count));
       for (int k = 0; k < count; ++k) {
-        if (!ParseDouble(fields[token], numbers[static_cast<size_t>(k)]) || !std::isfinite(numbers[static_cast<size_t>(k)]))
+        // FAP values are integers in the standard; the bound keeps the int conversions of FAPs 1
+        // and 2 (and the rounding when writing) defined for any input.
+        double& number = numbers[static_cast<size_t>(k)];
+        if (!ParseDouble(fields[token], number) || !std::isfinite(number) || std::abs(number) > kMaxFapMagnitude)
           throw FormatError::AtLine(source_name, reader.line_number(),
-                                    "a finite number for FAP " + std::to_string(fap) + ", found \"" +
+                                    "a number within +-2^31 for FAP " + std::to_string(fap) + ", found \"" +
                                         std::string(fields[token]) + "\"");
         ++token;
       }
@@ -148,7 +153,13 @@ std::string SerializeFap(const core::FapSequence& faps) {
       if (!faps.mask(frame, fap - 1)) continue;
       if (fap == 1) for (int v : faps.viseme[static_cast<size_t>(frame)]) out << " " << v;
       else if (fap == 2) for (int v : faps.expression[static_cast<size_t>(frame)]) out << " " << v;
-      else out << " " << std::llround(faps.values(frame, fap - 1));
+      else {
+        const double value = faps.values(frame, fap - 1);
+        if (!std::isfinite(value) || std::abs(value) > kMaxFapMagnitude)
+          throw Error("cannot write FAP " + std::to_string(fap) + " of frame " + std::to_string(frame) + " = " +
+                      FormatDouble(value) + " to a .fap file: values must be finite and within +-2^31");
+        out << " " << std::llround(value);
+      }
     }
     out << "\n";
   }

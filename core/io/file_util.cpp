@@ -13,7 +13,20 @@
 
 namespace facecap::io {
 
+namespace {
+
+// ifstream opens a folder without complaint on Linux and then reports an absurd size; refuse
+// folders up front so the message is about the path rather than an allocation failure.
+void RefuseFolder(const std::filesystem::path& path) {
+  std::error_code error;
+  if (std::filesystem::is_directory(path, error))
+    throw IoError("cannot read " + path.string() + ": it is a folder, not a file");
+}
+
+}  // namespace
+
 std::string ReadFileBytes(const std::filesystem::path& path) {
+  RefuseFolder(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError("cannot open " + path.string() + ": " + std::strerror(errno));
   in.seekg(0, std::ios::end);
@@ -27,6 +40,7 @@ std::string ReadFileBytes(const std::filesystem::path& path) {
 }
 
 std::string ReadFileHead(const std::filesystem::path& path, std::size_t max_bytes) {
+  RefuseFolder(path);
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError("cannot open " + path.string() + ": " + std::strerror(errno));
   std::string bytes(max_bytes, '\0');

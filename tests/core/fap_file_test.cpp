@@ -1,2 +1,112 @@
+// MPEG-4 ASCII .fap files: header and comments, mask lines, FAPs 1 and 2 with their extra tokens,
+// round trips and clear errors.
+#include <random>
+
 #include <gtest/gtest.h>
-TEST(Placeholder, fap_file_test) { GTEST_SKIP(); }
+
+#include "core/error.h"
+#include "core/io/fap_file.h"
+#include "tests/test_support.h"
+
+namespace facecap::io {
+namespace {
+
+core::FapSequence RandomFaps(std::uint64_t salt, std::int64_t frames) {
+  auto rng = test::Rng(salt);
+  std::uniform_int_distribution<int> value(-800, 800);
+  std::bernoulli_distribution sent(0.4);
+  core::FapSequence faps(frames, 30.0);
+  faps.name = "random";
+  faps.comments = {"written by fap_file_test"};
+  for (std::int64_t f = 0; f < frames; ++f) {
+    for (int fap = 3; fap <= core::kFapCount; ++fap)
+      if (sent(rng)) faps.Set(f, fap, value(rng));
+    if (sent(rng)) {
+      faps.mask(f, 0) = 1;
+      faps.viseme[static_cast<size_t>(f)] = {3, 7, 40, 0};
+    }
+    if (sent(rng)) {
+      faps.mask(f, 1) = 1;
+      faps.expression[static_cast<size_t>(f)] = {2, 63, 5, 10, 0, 1};
+    }
+  }
+  return faps;
+}
+
+TEST(FapFile, ParsesHeaderMaskAndCompoundFaps) {
+  std::string mask(68 * 2 - 1, ' ');
+  for (int i = 0; i < 68; ++i) mask[static_cast<size_t>(2 * i)] = (i == 0 || i == 2 || i == 67) ? '1' : '0';
+  const std::string text = "# facecap test\n2.1 hello 25 2\n" + mask + "\n0 1 2 50 0 -120 33\n" + mask +
+                           "\r\n1 4 5 0 1 17 -2\n";
+  const core::FapSequence faps = ParseFap(text, "t.fap");
+  EXPECT_EQ(faps.name, "hello");
+  EXPECT_EQ(faps.fps, 25.0);
+  ASSERT_EQ(faps.frame_count(), 2);
+  EXPECT_EQ(faps.comments, std::vector<std::string>{"facecap test"});
+  EXPECT_TRUE(faps.IsSent(0, 1));
+  EXPECT_FALSE(faps.IsSent(0, 2));
+  EXPECT_EQ(faps.viseme[0], (core::VisemeFap{1, 2, 50, 0}));
+  EXPECT_EQ(faps.Value(0, 3), -120);
+  EXPECT_EQ(faps.Value(0, 68), 33);
+  EXPECT_EQ(faps.viseme[1], (core::VisemeFap{4, 5, 0, 1}));
+  EXPECT_EQ(faps.Value(1, 3), 17);
+  EXPECT_EQ(faps.Value(1, 68), -2);
+}
+
+TEST(FapFile, RoundTripIsExactForIntegerValues) {
+  const core::FapSequence faps = RandomFaps(1, 200);
+  test::TempDir dir;
+  WriteFap(faps, dir / "r.fap");
+  const core::FapSequence back = ReadFap(dir / "r.fap");
+  EXPECT_EQ(back.name, faps.name);
+  EXPECT_EQ(back.comments, faps.comments);
+  ASSERT_EQ(back.frame_count(), faps.frame_count());
+  EXPECT_TRUE((back.mask.array() == faps.mask.array()).all());
+  EXPECT_TRUE((back.values.array() == faps.values.array()).all());
+  for (std::int64_t f = 0; f < faps.frame_count(); ++f) {
+    if (faps.IsSent(f, 1)) {
+      EXPECT_EQ(back.viseme[static_cast<size_t>(f)], faps.viseme[static_cast<size_t>(f)]);
+    }
+    if (faps.IsSent(f, 2)) {
+      EXPECT_EQ(back.expression[static_cast<size_t>(f)], faps.expression[static_cast<size_t>(f)]);
+    }
+  }
+  EXPECT_TRUE(SniffFap(std::span(reinterpret_cast<const std::uint8_t*>("2.1 x 25 3\n"), 11)));
+  EXPECT_FALSE(SniffFap(std::span(reinterpret_cast<const std::uint8_t*>("2.2 x 25 3\n"), 11)));
+}
+
+void ExpectError(const std::string& text, int line, const std::string& needle) {
+  try {
+    ParseFap(text, "bad.fap");
+    FAIL() << "accepted";
+  } catch (const FormatError& error) {
+    EXPECT_EQ(error.path(), "bad.fap");
+    ASSERT_TRUE(error.position().line.has_value()) << error.what();
+    EXPECT_EQ(*error.position().line, static_cast<std::uint64_t>(line)) << error.what();
+    EXPECT_NE(std::string(error.what()).find(needle), std::string::npos) << error.what();
+  }
+}
+
+TEST(FapFile, BadInputNamesLineAndExpectation) {
+  const std::string zeros = std::string(67, '0');
+  const std::string mask3 = "001" + std::string(65, '0');
+  ExpectError("", 1, "header");
+  ExpectError("2.1 x 25\n", 1, "header");
+  ExpectError("2.1 x -5 1\n", 1, "frame rate");
+  ExpectError("2.1 x 25 1000000000\n", 1, "frame count the file can hold");
+  ExpectError("2.1 x 25 2\n" + mask3 + "\n0 5\n", 4, "mask line of frame 1");
+  ExpectError("2.1 x 25 1\n" + zeros + "\n", 2, "mask of 68 flags");
+  ExpectError("2.1 x 25 1\n" + mask3 + "\n0 5 6\n", 3, "2 tokens");
+  ExpectError("2.1 x 25 1\n" + mask3 + "\n0 nan\n", 3, "FAP 3");
+  ExpectError("2.1 x 25 1\n" + mask3 + "\n0 1e300\n", 3, "FAP 3");
+  ExpectError("2.1 x 25 1\n" + mask3 + "\n0 5\n" + mask3 + "\n", 4, "end of the file");
+}
+
+TEST(FapFile, WriterRejectsValuesTheFormatCannotHold) {
+  core::FapSequence faps(1, 25.0);
+  faps.Set(0, 3, std::numeric_limits<double>::quiet_NaN());
+  EXPECT_THROW(SerializeFap(faps), Error);
+}
+
+}  // namespace
+}  // namespace facecap::io

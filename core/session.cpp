@@ -1,0 +1,106 @@
+#include "core/session.h"
+
+#include <cmath>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/io/file_util.h"
+#include "core/options.h"
+
+namespace facecap::core {
+
+void SessionInfo::Check() const {
+  CheckOption(std::isfinite(marker_rate_hz) && marker_rate_hz > 0, "session", "marker_rate_hz",
+              marker_rate_hz, "must be > 0");
+  CheckOption(std::isfinite(audio_rate_hz) && audio_rate_hz > 0, "session", "audio_rate_hz",
+              audio_rate_hz, "must be > 0");
+  CheckOption(speech_channel >= 0, "session", "speech_channel", speech_channel, "must be >= 0");
+  CheckOption(sync_channel >= -1, "session", "sync_channel", sync_channel,
+              "must be >= 0, or -1 for no sync channel");
+  CheckOption(sync_channel != speech_channel, "session", "sync_channel", sync_channel,
+              "must differ from speech_channel");
+}
+
+namespace {
+
+// Keys this struct owns; everything else in the file lands in `extra`.
+constexpr const char* kKnownKeys[] = {"name", "date", "actor", "language", "tracker", "marker_rate_hz",
+                                      "marker_layout", "audio_rate_hz", "speech_channel", "sync_channel",
+                                      "emotions", "prompts", "notes", "format", "version"};
+
+bool IsKnownKey(const std::string& key) {
+  for (const char* known : kKnownKeys)
+    if (key == known) return true;
+  return false;
+}
+
+}  // namespace
+
+SessionInfo SessionInfo::FromJsonText(const std::string& text, const std::string& source_name) {
+  nlohmann::json json;
+  try {
+    json = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& error) {
+    throw FormatError::AtByte(source_name, error.byte, std::string("valid JSON: ") + error.what());
+  }
+  if (!json.is_object()) throw FormatError(source_name, {}, "a JSON object describing a session");
+  SessionInfo info;
+  try {
+    info.name = json.value("name", "");
+    info.date = json.value("date", "");
+    info.actor = json.value("actor", "");
+    info.language = json.value("language", info.language);
+    info.tracker = json.value("tracker", "");
+    info.marker_rate_hz = json.value("marker_rate_hz", info.marker_rate_hz);
+    info.marker_layout = json.value("marker_layout", "");
+    info.audio_rate_hz = json.value("audio_rate_hz", info.audio_rate_hz);
+    info.speech_channel = json.value("speech_channel", info.speech_channel);
+    info.sync_channel = json.value("sync_channel", info.sync_channel);
+    info.emotions = json.value("emotions", std::vector<std::string>{});
+    info.prompts = json.value("prompts", "");
+    info.notes = json.value("notes", "");
+    for (const auto& [key, value] : json.items())
+      if (!IsKnownKey(key)) info.extra[key] = value.is_string() ? value.get<std::string>() : value.dump();
+  } catch (const nlohmann::json::exception& error) {
+    throw FormatError(source_name, {}, std::string("session fields of the right type: ") + error.what());
+  }
+  try {
+    info.Check();
+  } catch (const OptionsError& error) {
+    throw FormatError(source_name, {}, std::string("a valid session: ") + error.what());
+  }
+  return info;
+}
+
+SessionInfo SessionInfo::Load(const std::filesystem::path& path) {
+  return FromJsonText(io::ReadFileBytes(path), path.string());
+}
+
+std::string SessionInfo::ToJsonText() const {
+  nlohmann::ordered_json json;
+  json["format"] = "facecap-session";
+  json["version"] = 1;
+  json["name"] = name;
+  json["date"] = date;
+  json["actor"] = actor;
+  json["language"] = language;
+  json["tracker"] = tracker;
+  json["marker_rate_hz"] = marker_rate_hz;
+  json["marker_layout"] = marker_layout;
+  json["audio_rate_hz"] = audio_rate_hz;
+  json["speech_channel"] = speech_channel;
+  json["sync_channel"] = sync_channel;
+  json["emotions"] = emotions;
+  json["prompts"] = prompts;
+  json["notes"] = notes;
+  for (const auto& [key, value] : extra) json[key] = value;
+  return json.dump(2) + "\n";
+}
+
+void SessionInfo::Save(const std::filesystem::path& path) const {
+  Check();
+  io::WriteFileAtomically(path, ToJsonText());
+}
+
+}  // namespace facecap::core
