@@ -43,8 +43,11 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
+pkg_check_modules(ESPEAK REQUIRED IMPORTED_TARGET espeak-ng)
+pkg_check_modules(LTC REQUIRED IMPORTED_TARGET ltc)
 
 add_subdirectory(core)
+add_subdirectory(sim)
 add_subdirectory(apps/facecap)
 
 if(FACECAP_BUILD_TESTS OR FACECAP_FUZZ)

@@ -2,6 +2,11 @@
 include_guard(GLOBAL)
 
 set(FACECAP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
+# GCC 12 reports -Wrestrict inside libstdc++ for ordinary `std::string + "literal"` at -O2
+# (GCC bug 105329, fixed in GCC 13); it is not about project code, so it is turned off there.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  list(APPEND FACECAP_WARNINGS -Wno-restrict)
+endif()
 
 # facecap_add_library(NAME SOURCES ... DEPS ... [PRIVATE_DEPS ...])
 # Includes are rooted at the repository ("core/take.h").

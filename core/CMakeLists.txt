@@ -1,10 +1,21 @@
 facecap_add_library(facecap_core
   SOURCES
     error.cpp log.cpp take.cpp marker_layout.cpp audio_track.cpp annotation.cpp fap_sequence.cpp
+    session.cpp emotion.cpp data_dir.cpp
+    # MPEG-4 facial animation and articulation models
+    mpeg4/fap_table.cpp mpeg4/fapu.cpp mpeg4/fap_map.cpp articulation/cohen_massaro.cpp articulation/second_order.cpp
+    # Speech: espeak-ng front end, phone sets and viseme maps
+    speech/espeak_frontend.cpp speech/viseme_map.cpp speech/prompts.cpp
     io/file_util.cpp io/registry.cpp
-    io/c3d.cpp
-    io/qtm_tsv.cpp io/trc.cpp
-    io/textgrid.cpp io/htk_label.cpp io/label_json.cpp io/bas_partitur.cpp
+    # C3D
+    io/c3d.cpp io/c3d_read.cpp io/c3d_write.cpp
+    # QTM TSV and TRC
+    io/qtm_tsv.cpp io/trc.cpp io/text_table.cpp io/text_table_qtm_analog.cpp
+    # Label files
+    io/textgrid.cpp io/textgrid_tokenizer.cpp io/textgrid_writer.cpp io/textgrid_tiers.cpp io/text_encoding.cpp io/htk_label.cpp io/label_json.cpp io/bas_partitur.cpp
+    # Audio and MPEG-4 FAP files
     io/audio_file.cpp io/fap_file.cpp
   DEPS Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
-  PRIVATE_DEPS PkgConfig::SNDFILE)
+  PRIVATE_DEPS PkgConfig::SNDFILE PkgConfig::ESPEAK)
+# Shipped data (data/) is found through the source tree in development builds.
+target_compile_definitions(facecap_core PRIVATE FACECAP_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

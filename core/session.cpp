@@ -27,7 +27,7 @@ namespace {
 // Keys this struct owns; everything else in the file lands in `extra`.
 constexpr const char* kKnownKeys[] = {"name", "date", "actor", "language", "tracker", "marker_rate_hz",
                                       "marker_layout", "audio_rate_hz", "speech_channel", "sync_channel",
-                                      "emotions", "prompts", "notes", "format", "version"};
+                                      "emotions", "prompts", "notes", "format", "version", "fapu"};
 
 bool IsKnownKey(const std::string& key) {
   for (const char* known : kKnownKeys)
@@ -60,6 +60,11 @@ SessionInfo SessionInfo::FromJsonText(const std::string& text, const std::string
     info.emotions = json.value("emotions", std::vector<std::string>{});
     info.prompts = json.value("prompts", "");
     info.notes = json.value("notes", "");
+    if (json.contains("fapu")) {
+      const auto& f = json.at("fapu");
+      info.fapu = Fapu{f.at("irisd0_mm").get<double>(), f.at("es0_mm").get<double>(), f.at("ens0_mm").get<double>(),
+                       f.at("mns0_mm").get<double>(), f.at("mw0_mm").get<double>()};
+    }
     for (const auto& [key, value] : json.items())
       if (!IsKnownKey(key)) info.extra[key] = value.is_string() ? value.get<std::string>() : value.dump();
   } catch (const nlohmann::json::exception& error) {
@@ -67,6 +72,7 @@ SessionInfo SessionInfo::FromJsonText(const std::string& text, const std::string
   }
   try {
     info.Check();
+    if (info.fapu) info.fapu->Check();
   } catch (const OptionsError& error) {
     throw FormatError(source_name, {}, std::string("a valid session: ") + error.what());
   }
@@ -91,6 +97,9 @@ std::string SessionInfo::ToJsonText() const {
   json["audio_rate_hz"] = audio_rate_hz;
   json["speech_channel"] = speech_channel;
   json["sync_channel"] = sync_channel;
+  if (fapu)
+    json["fapu"] = {{"irisd0_mm", fapu->irisd0}, {"es0_mm", fapu->es0}, {"ens0_mm", fapu->ens0},
+                    {"mns0_mm", fapu->mns0}, {"mw0_mm", fapu->mw0}};
   json["emotions"] = emotions;
   json["prompts"] = prompts;
   json["notes"] = notes;

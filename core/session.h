@@ -4,8 +4,11 @@
 // catalog indexes sessions and takes, this is the part a user edits or a simulator writes.
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
+
+#include "core/mpeg4/fapu.h"
 
 namespace facecap::core {
 
@@ -17,6 +20,7 @@ struct SessionInfo {
   std::string tracker;       // e.g. "Qualisys QTM 2023.1", "facecap simulator"
   double marker_rate_hz = 60.0;
   std::string marker_layout;  // path (relative to the session folder) or built-in layout name
+  std::optional<Fapu> fapu;   // measured on the actor's neutral face, when known
   double audio_rate_hz = 48000.0;
   int speech_channel = 0;     // audio channel with the actor's speech
   int sync_channel = 1;       // audio channel with the tracker's sync signal; -1 when none

@@ -5,6 +5,17 @@
 
 namespace facecap::cli {
 
+std::function<void(const ProgressEvent&)> ProgressPrinter(std::string job_name) {
+  return [job_name = std::move(job_name)](const ProgressEvent& event) {
+    if (event.fraction >= 0)
+      std::fprintf(stderr, "\r%s %3.0f%% %-30.*s", job_name.c_str(), 100 * event.fraction,
+                   static_cast<int>(event.stage.size()), event.stage.data());
+    else
+      std::fprintf(stderr, "\r%s %-30.*s", job_name.c_str(), static_cast<int>(event.stage.size()), event.stage.data());
+    std::fflush(stderr);
+  };
+}
+
 void PrintJson(const nlohmann::json& json) { std::printf("%s\n", json.dump(2).c_str()); }
 
 std::string FormatDescription(const nlohmann::json& description) {

@@ -1,10 +1,13 @@
 #pragma once
 // Shared bits of the `facecap` subcommands: registration signatures and output helpers.
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
+
+#include "core/progress.h"
 
 namespace facecap::cli {
 
@@ -14,11 +17,15 @@ void AddDumpCommand(CLI::App& app);
 void AddConvertCommand(CLI::App& app);
 void AddFormatsCommand(CLI::App& app);
 void AddDemoCommand(CLI::App& app);
+void AddSimulateCommand(CLI::App& app);
 
 // `facecap info` as JSON for any supported file (also used by the demo).
 nlohmann::json DescribeFile(const std::filesystem::path& path);
 // The same facts as aligned "key: value" lines for people.
 std::string FormatDescription(const nlohmann::json& description);
+
+// A progress callback that redraws one status line on stderr ("simulate  42% write takes").
+std::function<void(const ProgressEvent&)> ProgressPrinter(std::string job_name);
 
 // Prints JSON with two-space indentation and a newline.
 void PrintJson(const nlohmann::json& json);

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddConvertCommand(app);
   facecap::cli::AddFormatsCommand(app);
   facecap::cli::AddDemoCommand(app);
+  facecap::cli::AddSimulateCommand(app);
 
   try {
     app.parse(argc, argv);

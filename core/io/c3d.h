@@ -7,6 +7,34 @@
 // SCALE; reads POINT:LABELS2…, TRIAL:ACTUAL_START/END_FIELD and POINT:LONG_FRAMES for more than
 // 65 535 frames, header and EVENT-group events; keeps groups it does not interpret in
 // Take::extra_groups. Writing produces Intel files that follow the standard to the letter.
+//
+// Contracts (reader and writer agree on each):
+// - Samples: only W < 0 (the 4th word) marks a missing sample (NaN position, residual −1, flags 0);
+//   (0, 0, 0) with W >= 0 is a real position. Otherwise flags = kMeasured, camera mask = W bits
+//   8–14, residual = (W & 0xff) × |POINT:SCALE| mm. In float files W is a float whose integer value
+//   carries that packing. C3D cannot say "filled" or "edited": such samples read back as kMeasured.
+// - Frames: take.first_frame is the file's 1-based number of row 0 (header word 4, or
+//   TRIAL:ACTUAL_START_FIELD when the header saturates at 65535).
+// - Events: C3D EVENT:TIMES (and header event times) count from the capture's frame 1;
+//   Event::time_s counts from the take's first frame, so the reader subtracts and the writer adds
+//   (first_frame − 1) / rate_hz. The EVENT group is preferred; the header's 18 slots are the
+//   fallback (4-character labels). The writer fills both (the header with the first 18).
+// - Analog: AnalogChannel::scale = GEN_SCALE × SCALE[i], offset = OFFSET[i] (unsigned for
+//   ANALOG:FORMAT UNSIGNED). The writer keeps a channel's scale/offset when they reproduce every
+//   sample (bit-exactly in float storage, as whole counts in int16 storage), so C3D → C3D round trips
+//   are exact; otherwise float storage stores physical values (scale 1, offset 0) and int16 storage
+//   spans the channel's range with 32000 counts.
+// - Metadata: c3d.processor, c3d.storage, c3d.point_scale, c3d.analog_format (read-only facts),
+//   and manufacturer.<name> for MANUFACTURER's text parameters (written back). A take that carries
+//   c3d.point_scale has it reused as the residual scale (float) or coordinate scale (int16) when it
+//   fits, so C3D → C3D keeps residual bytes and int16 counts exactly.
+// - Uninterpreted parameters of interpreted groups (POINT:X_SCREEN, ANALOG:GAIN, MANUFACTURER:VERSION…)
+//   travel in extra_groups under their group's name and are written back into that group.
+// - Damaged files: the parameter record chain is followed past the declared block count but ends
+//   where it would run into the data (header word 9); an unusable POINT:DATA_START (e.g. 0) falls back
+//   to header word 9. Anything else that does not add up (a frame count the file cannot hold,
+//   a record running off the end, a negative record offset, unknown parameter type or processor)
+//   is a FormatError naming the file and byte; nothing is allocated before the size is checked.
 #include <cstdint>
 #include <filesystem>
 #include <span>
@@ -19,7 +47,9 @@ namespace facecap::io {
 struct C3dWriteOptions {
   enum class Storage { kFloat, kInt16 };
   Storage storage = Storage::kFloat;
-  // int16 storage only: POINT:SCALE in mm per count; 0 = choose from the data's largest coordinate.
+  // int16 storage only: POINT:SCALE in mm per count; 0 = the take's own C3D scale when the data fit
+  // it, else chosen so the largest coordinate maps to 32000 counts. (Float storage sets |POINT:SCALE|
+  // to span the largest residual in 255 steps, as it only scales W's residual byte there.)
   double point_scale = 0.0;
   // Checks the rules above; throws OptionsError naming the field.
   void Check() const;
@@ -32,7 +62,10 @@ bool SniffC3d(std::span<const std::uint8_t> head);
 core::Take ReadC3d(const std::filesystem::path& path);
 core::Take ParseC3d(std::span<const std::uint8_t> bytes, const std::string& source_name);
 
-// Throws IoError; the file is written atomically.
+// Throws OptionsError (bad options), Error when the take cannot be stored as C3D (analog rate not
+// a whole multiple of the frame rate, channels of different rates or lengths, more than 65535
+// markers, first_frame < 1, rate_hz <= 0, coordinates that do not fit int16 at a fixed
+// point_scale, more than 255 events) or IoError; the file is written atomically.
 void WriteC3d(const core::Take& take, const std::filesystem::path& path, const C3dWriteOptions& options = {});
 std::string SerializeC3d(const core::Take& take, const C3dWriteOptions& options = {});
 

@@ -15,3 +15,9 @@ facecap_add_test(textgrid_test SOURCES textgrid_test.cpp DEPS ${core_deps} LABEL
 facecap_add_test(label_formats_test SOURCES label_formats_test.cpp DEPS ${core_deps} LABEL core)
 # Across formats, through the registry
 facecap_add_test(roundtrip_test SOURCES roundtrip_test.cpp DEPS ${core_deps} LABEL core)
+# MPEG-4 facial animation and articulation models
+facecap_add_test(mpeg4_test SOURCES mpeg4_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(articulation_test SOURCES articulation_test.cpp DEPS ${core_deps} LABEL core)
+# Speech: espeak-ng front end, phone sets and viseme maps
+facecap_add_test(espeak_frontend_test SOURCES espeak_frontend_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(viseme_map_test SOURCES viseme_map_test.cpp DEPS ${core_deps} LABEL core)

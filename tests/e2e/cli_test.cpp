@@ -14,17 +14,17 @@
 namespace facecap::test {
 namespace {
 
-struct Run {
+struct CliRun {
   int status = -1;
   std::string out;
   std::string err;
 };
 
 // Runs `facecap ARGS` through the shell with stderr captured to a file.
-Run Facecap(const std::string& args, const TempDir& dir) {
+CliRun Facecap(const std::string& args, const TempDir& dir) {
   const std::string err_path = (dir / "stderr.txt").string();
   const std::string command = std::string("'") + FACECAP_CLI + "' " + args + " 2>'" + err_path + "'";
-  Run run;
+  CliRun run;
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return run;
   std::array<char, 4096> buffer{};
@@ -42,7 +42,7 @@ class Cli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     demo_dir_ = new TempDir();
-    demo_ = new Run(Facecap("demo --out " + Quote(demo_dir_->path() / "demo"), *demo_dir_));
+    demo_ = new CliRun(Facecap("demo --out " + Quote(demo_dir_->path() / "demo"), *demo_dir_));
   }
   static void TearDownTestSuite() {
     delete demo_;
@@ -50,11 +50,11 @@ class Cli : public ::testing::Test {
   }
   static std::filesystem::path Demo(const std::string& name) { return demo_dir_->path() / "demo" / name; }
   static TempDir* demo_dir_;
-  static Run* demo_;
+  static CliRun* demo_;
   TempDir dir_;
 };
 TempDir* Cli::demo_dir_ = nullptr;
-Run* Cli::demo_ = nullptr;
+CliRun* Cli::demo_ = nullptr;
 
 TEST_F(Cli, DemoWritesEveryFormatAndReadsItBack) {
   ASSERT_EQ(demo_->status, 0) << demo_->out << demo_->err;
@@ -67,7 +67,7 @@ TEST_F(Cli, DemoWritesEveryFormatAndReadsItBack) {
 }
 
 TEST_F(Cli, InfoJsonHasTheDocumentedKeys) {
-  const Run run = Facecap("info --json " + Quote(Demo("take.c3d")), dir_);
+  const CliRun run = Facecap("info --json " + Quote(Demo("take.c3d")), dir_);
   ASSERT_EQ(run.status, 0) << run.err;
   const auto json = nlohmann::json::parse(run.out);
   EXPECT_EQ(json["format"], "c3d");
@@ -82,7 +82,7 @@ TEST_F(Cli, InfoJsonHasTheDocumentedKeys) {
   EXPECT_EQ(json["events"][0]["name"], "SentenceStart");
   EXPECT_NEAR(json["events"][0]["time_s"].get<double>(), 0.4, 1e-6);
 
-  const Run labels = Facecap("info --json " + Quote(Demo("labels_short.TextGrid")), dir_);
+  const CliRun labels = Facecap("info --json " + Quote(Demo("labels_short.TextGrid")), dir_);
   ASSERT_EQ(labels.status, 0) << labels.err;
   const auto tiers = nlohmann::json::parse(labels.out)["tiers"];
   ASSERT_EQ(tiers.size(), 3u);
@@ -92,7 +92,7 @@ TEST_F(Cli, InfoJsonHasTheDocumentedKeys) {
   EXPECT_EQ(tiers[2]["kind"], "point");
   EXPECT_EQ(tiers[2]["count"], 2);
 
-  const Run audio = Facecap("info --json " + Quote(Demo("audio.flac")), dir_);
+  const CliRun audio = Facecap("info --json " + Quote(Demo("audio.flac")), dir_);
   ASSERT_EQ(audio.status, 0) << audio.err;
   const auto audio_json = nlohmann::json::parse(audio.out);
   EXPECT_EQ(audio_json["channels"], 2);
@@ -101,7 +101,7 @@ TEST_F(Cli, InfoJsonHasTheDocumentedKeys) {
 }
 
 TEST_F(Cli, DumpPrintsOneFrameWithNullsForMissingMarkers) {
-  const Run run = Facecap("dump --json --frame 75 " + Quote(Demo("take.c3d")), dir_);
+  const CliRun run = Facecap("dump --json --frame 75 " + Quote(Demo("take.c3d")), dir_);
   ASSERT_EQ(run.status, 0) << run.err;
   const auto json = nlohmann::json::parse(run.out);
   EXPECT_EQ(json["frame_index"], 75);
@@ -117,7 +117,7 @@ TEST_F(Cli, DumpPrintsOneFrameWithNullsForMissingMarkers) {
   EXPECT_FLOAT_EQ(sync[0].get<float>(), 5.0f);
   EXPECT_FLOAT_EQ(sync[5].get<float>(), 0.0f);
 
-  const Run outside = Facecap("dump --frame 180 " + Quote(Demo("take.c3d")), dir_);
+  const CliRun outside = Facecap("dump --frame 180 " + Quote(Demo("take.c3d")), dir_);
   EXPECT_EQ(outside.status, 1);
   EXPECT_NE(outside.err.find("0..179"), std::string::npos) << outside.err;
 }
@@ -135,13 +135,17 @@ TEST_F(Cli, ConvertChainsKeepTheData) {
 
   const auto grid = dir_ / "l.TextGrid", lab = dir_ / "l.lab";
   ASSERT_EQ(Facecap("convert --textgrid-style chronological " + Quote(Demo("labels.json")) + " " + Quote(grid), dir_).status, 0);
-  EXPECT_NE(ReadText(grid).find("chronological"), std::string::npos);
+  // "då" is not ASCII, so the grid is UTF-16 BE with a BOM, as Praat writes such files.
+  std::string grid_bytes = ReadText(grid);
+  EXPECT_EQ(grid_bytes.substr(0, 2), "\xFE\xFF");
+  std::erase(grid_bytes, '\0');
+  EXPECT_NE(grid_bytes.find("Praat chronological TextGrid text file"), std::string::npos);
   ASSERT_EQ(Facecap("convert " + Quote(grid) + " " + Quote(lab), dir_).status, 0);
   const auto lab_info = nlohmann::json::parse(Facecap("info --json " + Quote(lab), dir_).out);
   EXPECT_EQ(lab_info["format"], "htk");
   EXPECT_EQ(lab_info["tiers"][0]["count"], 7);
 
-  const Run wrong = Facecap("convert " + Quote(Demo("take.c3d")) + " " + Quote(dir_ / "x.TextGrid"), dir_);
+  const CliRun wrong = Facecap("convert " + Quote(Demo("take.c3d")) + " " + Quote(dir_ / "x.TextGrid"), dir_);
   EXPECT_EQ(wrong.status, 1);
   EXPECT_NE(wrong.err.find(".trc"), std::string::npos) << wrong.err;
 }
@@ -149,37 +153,37 @@ TEST_F(Cli, ConvertChainsKeepTheData) {
 TEST_F(Cli, BadInputGivesOneClearErrorLine) {
   std::string bytes = ReadText(Demo("take.c3d"));
   WriteText(dir_ / "cut.c3d", bytes.substr(0, 1000));
-  const Run cut = Facecap("info " + Quote(dir_ / "cut.c3d"), dir_);
+  const CliRun cut = Facecap("info " + Quote(dir_ / "cut.c3d"), dir_);
   EXPECT_EQ(cut.status, 1);
   EXPECT_EQ(cut.err.rfind("facecap: error: ", 0), 0u) << cut.err;
   EXPECT_NE(cut.err.find("cut.c3d"), std::string::npos) << cut.err;
   EXPECT_NE(cut.err.find("byte"), std::string::npos) << cut.err;
   WriteText(dir_ / "empty.trc", "");
-  const Run empty = Facecap("info " + Quote(dir_ / "empty.trc"), dir_);
+  const CliRun empty = Facecap("info " + Quote(dir_ / "empty.trc"), dir_);
   EXPECT_EQ(empty.status, 1);
   EXPECT_NE(empty.err.find("empty.trc"), std::string::npos) << empty.err;
-  const Run absent = Facecap("info " + Quote(dir_ / "absent.c3d"), dir_);
+  const CliRun absent = Facecap("info " + Quote(dir_ / "absent.c3d"), dir_);
   EXPECT_NE(absent.status, 0);
   EXPECT_NE(absent.err.find("absent.c3d"), std::string::npos) << absent.err;
 }
 
 TEST_F(Cli, HelpOnEverySubcommandAndVersion) {
   for (const char* command : {"info", "dump", "convert", "formats", "demo"}) {
-    const Run help = Facecap(std::string(command) + " --help", dir_);
+    const CliRun help = Facecap(std::string(command) + " --help", dir_);
     EXPECT_EQ(help.status, 0) << command;
     EXPECT_NE(help.out.find("Usage"), std::string::npos) << command << help.out;
   }
-  const Run version = Facecap("--version", dir_);
+  const CliRun version = Facecap("--version", dir_);
   EXPECT_EQ(version.status, 0);
   EXPECT_EQ(version.out.rfind("facecap 0.", 0), 0u) << version.out;
-  const Run formats = Facecap("formats", dir_);
+  const CliRun formats = Facecap("formats", dir_);
   for (const char* id : {"c3d", "qtm-tsv", "trc", "textgrid", "htk", "label-json", "bas-partitur", "audio", "fap"})
     EXPECT_NE(formats.out.find(id), std::string::npos) << id;
 }
 
 TEST_F(Cli, InfoOnQualisysC3dMatchesTheVendorFacts) {
   FACECAP_REAL_FILE(qualisys, "c3d/qtm/Qualisys.c3d");
-  const Run run = Facecap("info --json " + Quote(qualisys), dir_);
+  const CliRun run = Facecap("info --json " + Quote(qualisys), dir_);
   ASSERT_EQ(run.status, 0) << run.err;
   const auto json = nlohmann::json::parse(run.out);
   EXPECT_EQ(json["markers"], 55);

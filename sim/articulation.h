@@ -1,0 +1,56 @@
+#pragma once
+// From a time-aligned phone sequence to the actor's true face: articulator trajectories from one
+// of two generators, emotion applied to the articulation, and the noise-free marker positions in
+// the head frame.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/annotation.h"
+#include "core/articulation/cohen_massaro.h"
+#include "core/emotion.h"
+#include "core/speech/espeak_frontend.h"
+#include "core/speech/viseme_map.h"
+#include "sim/actor.h"
+#include "sim/articulators.h"
+
+namespace facecap::sim {
+
+enum class ArticulationModel { kSecondOrder, kCohenMassaro };
+const char* ToString(ArticulationModel model);
+bool ParseArticulationModel(const std::string& text, ArticulationModel& model);
+
+// The known Cohen-Massaro parameters of the cohen-massaro generator, one set per articulator
+// (targets already include the emotion's gains), so exact-recovery tests have ground truth.
+struct CohenMassaroTruth {
+  std::vector<core::CohenMassaroParameters> per_articulator;  // kArticulatorCount entries
+};
+
+struct ArticulatedTake {
+  double rate_hz = 0.0;
+  std::int64_t frames = 0;
+  std::vector<core::Segment> segments;  // viseme segments in take time (s from frame 0)
+  core::LabelTier phones, words;        // in take time
+  std::vector<double> stress_times_s;
+  Eigen::MatrixXd articulators;         // frames × kArticulatorCount
+  Eigen::MatrixXd markers_head;         // frames × 3·markers (all markers, noise-free, head frame mm)
+  std::vector<double> mouth_opening_mm; // lip aperture change per frame (for the occlusion model)
+  CohenMassaroTruth cohen_massaro;      // filled for the cohen-massaro generator
+};
+
+struct ArticulationInput {
+  const core::SpokenUtterance* utterance = nullptr;
+  core::Emotion emotion = core::Emotion::kNeutral;
+  double rate_hz = 60.0;
+  double pre_roll_s = 0.5;   // capture starts this long before the speech
+  double post_roll_s = 0.5;  // and ends this long after it
+  ArticulationModel model = ArticulationModel::kSecondOrder;
+};
+
+// Throws Error naming the phones the viseme map does not know.
+ArticulatedTake Articulate(const ArticulationInput& input, const Actor& actor, const core::VisemeMap& visemes,
+                           const FaceShapeBasis& basis);
+
+}  // namespace facecap::sim

@@ -1,0 +1,200 @@
+#include "sim/session_writer.h"
+
+#include <filesystem>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/io/audio_file.h"
+#include "core/io/c3d.h"
+#include "core/io/file_util.h"
+#include "core/io/textgrid.h"
+#include "core/mpeg4/fap_table.h"
+#include "sim/session_audio.h"
+
+namespace facecap::sim {
+namespace {
+
+namespace fs = std::filesystem;
+using io::FormatDouble;
+
+void WriteJson(const fs::path& path, const nlohmann::ordered_json& json) {
+  io::WriteFileAtomically(path, json.dump(2) + "\n");
+}
+
+std::string MarkersHeadCsv(const core::MarkerLayout& layout, const Eigen::MatrixXd& markers, std::int64_t first_frame) {
+  std::string out = "frame";
+  for (const auto& marker : layout.markers)
+    for (const char* axis : {"_x", "_y", "_z"}) out += "," + marker.name + axis;
+  out += "\n";
+  for (Eigen::Index f = 0; f < markers.rows(); ++f) {
+    out += std::to_string(first_frame + f);
+    for (Eigen::Index c = 0; c < markers.cols(); ++c) out += "," + FormatDouble(markers(f, c));
+    out += "\n";
+  }
+  return out;
+}
+
+std::string HeadPoseCsv(const std::vector<HeadPose>& poses, std::int64_t first_frame) {
+  std::string out = "frame,r00,r01,r02,r10,r11,r12,r20,r21,r22,tx,ty,tz\n";
+  for (std::size_t f = 0; f < poses.size(); ++f) {
+    out += std::to_string(first_frame + static_cast<std::int64_t>(f));
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) out += "," + FormatDouble(poses[f].rotation(r, c));
+    for (int k = 0; k < 3; ++k) out += "," + FormatDouble(poses[f].translation[k]);
+    out += "\n";
+  }
+  return out;
+}
+
+std::string FapsCsv(const Eigen::MatrixXd& faps, std::int64_t first_frame) {
+  std::string out = "frame";
+  for (int id : core::MarkerFapIds()) out += ",fap" + std::to_string(id);
+  out += "\n";
+  for (Eigen::Index f = 0; f < faps.rows(); ++f) {
+    out += std::to_string(first_frame + f);
+    for (Eigen::Index c = 0; c < faps.cols(); ++c) out += "," + FormatDouble(faps(f, c));
+    out += "\n";
+  }
+  return out;
+}
+
+std::string ArticulatorsCsv(const Eigen::MatrixXd& values, std::int64_t first_frame) {
+  std::string out = "frame";
+  for (int a = 0; a < kArticulatorCount; ++a) out += std::string(",") + ArticulatorName(a);
+  out += "\n";
+  for (Eigen::Index f = 0; f < values.rows(); ++f) {
+    out += std::to_string(first_frame + f);
+    for (Eigen::Index c = 0; c < values.cols(); ++c) out += "," + FormatDouble(values(f, c));
+    out += "\n";
+  }
+  return out;
+}
+
+nlohmann::ordered_json TakeJson(const SimulationOptions& options, const SimulatedTake& take, const core::MarkerLayout& layout) {
+  nlohmann::ordered_json json;
+  json["format"] = "facecap-take";
+  json["version"] = 1;
+  json["take_id"] = take.id;
+  json["sentence_id"] = take.sentence_id;
+  json["text"] = take.text;
+  json["emotion"] = core::ToString(take.emotion);
+  json["take_number"] = take.take_number;
+  json["rate_hz"] = options.rate_hz;
+  json["frames"] = take.markers.frame_count();
+  json["first_frame"] = take.markers.first_frame;
+  json["capture_start_s"] = take.capture_start_s;
+  json["timecode"] = take.timecode.ToString();
+  json["timecode_fps"] = options.sync_signal.ltc_fps;
+  json["markers"] = "markers.c3d";
+  if (options.unlabelled) json["markers_unlabelled"] = "markers_unlabelled.c3d";
+  json["audio_file"] = take.audio_file;
+  json["dropped_frames"] = take.tracker_log.dropped_frames;
+  json["gaps"] = nlohmann::ordered_json::array();
+  for (const auto& gap : take.tracker_log.gaps)
+    json["gaps"].push_back({{"marker", layout.markers[static_cast<std::size_t>(gap.marker)].name},
+                            {"first_frame", gap.first_frame}, {"frames", gap.frames}, {"cause", gap.cause}});
+  json["status"] = "recorded";
+  json["history"] = nlohmann::ordered_json::array({{{"stage", "simulate"},
+                                                    {"articulation", ToString(options.articulation)},
+                                                    {"seed", options.seed}}});
+  return json;
+}
+
+nlohmann::ordered_json CohenMassaroJson(const SimulatedTake& take) {
+  nlohmann::ordered_json json;
+  json["type"] = "cohen-massaro";
+  json["formulation"] = "docs/model.md";
+  json["articulators"] = nlohmann::ordered_json::array();
+  for (int a = 0; a < kOralArticulators; ++a) {
+    const auto& p = take.truth.cohen_massaro.per_articulator[static_cast<std::size_t>(a)];
+    nlohmann::ordered_json entry{{"name", ArticulatorName(a)}, {"target", p.target}};
+    for (const char* key : {"magnitude", "theta", "phi", "alpha"}) entry[key] = nlohmann::ordered_json::array();
+    for (const auto& d : p.dominance) {
+      entry["magnitude"].push_back(d.magnitude);
+      entry["theta"].push_back(d.theta);
+      entry["phi"].push_back(d.phi);
+      entry["alpha"].push_back(d.alpha);
+    }
+    json["articulators"].push_back(entry);
+  }
+  return json;
+}
+
+void WriteTake(const SimulationOptions& options, const Actor& actor, const SimulatedTake& take,
+               const SessionClock& clock) {
+  const fs::path take_dir = options.out_dir / "takes" / take.id;
+  const fs::path truth_dir = options.out_dir / "truth" / take.id;
+  fs::create_directories(take_dir);
+  fs::create_directories(truth_dir);
+  io::WriteC3d(take.markers, take_dir / "markers.c3d");
+  if (options.unlabelled) io::WriteC3d(take.unlabelled, take_dir / "markers_unlabelled.c3d");
+  WriteJson(take_dir / "take.json", TakeJson(options, take, actor.layout));
+
+  const std::int64_t first = take.markers.first_frame;
+  io::WriteFileAtomically(truth_dir / "markers_head.csv", MarkersHeadCsv(actor.layout, take.truth.markers_head, first));
+  io::WriteFileAtomically(truth_dir / "head_pose.csv", HeadPoseCsv(take.head_poses, first));
+  io::WriteFileAtomically(truth_dir / "faps.csv", FapsCsv(take.faps, first));
+  io::WriteFileAtomically(truth_dir / "articulators.csv", ArticulatorsCsv(take.truth.articulators, first));
+  core::Annotation phones;
+  phones.end_s = take.markers.duration_s();
+  phones.tiers = {take.truth.words, take.truth.phones};
+  io::WriteTextGrid(phones, truth_dir / "phones.TextGrid");
+  nlohmann::ordered_json sync{{"audio_file", take.audio_file}, {"offset_s", take.audio_offset_s},
+                              {"drift_ppm", clock.drift_ppm}, {"timecode", take.timecode.ToString()}};
+  WriteJson(truth_dir / "sync.json", sync);
+  nlohmann::ordered_json tracker{{"noise_mm", options.tracker.noise_mm}, {"gaps", ToString(options.tracker.gaps)}};
+  tracker["stress_times_s"] = take.truth.stress_times_s;
+  if (options.unlabelled) {
+    tracker["unlabelled"] = nlohmann::ordered_json::array();
+    for (const auto& track : take.unlabelled_truth)
+      tracker["unlabelled"].push_back({{"track", track.name},
+                                       {"marker", track.marker >= 0 ? nlohmann::ordered_json(actor.layout.markers[static_cast<std::size_t>(track.marker)].name) : nlohmann::ordered_json(nullptr)},
+                                       {"first_frame", track.first_frame}, {"frames", track.frames},
+                                       {"swapped_to", track.tail_marker >= 0 ? nlohmann::ordered_json(actor.layout.markers[static_cast<std::size_t>(track.tail_marker)].name) : nlohmann::ordered_json(nullptr)},
+                                       {"swap_frame", track.switch_frame}});
+  }
+  WriteJson(truth_dir / "tracker.json", tracker);
+  if (options.articulation == ArticulationModel::kCohenMassaro)
+    WriteJson(truth_dir / "cohen_massaro.json", CohenMassaroJson(take));
+}
+
+}  // namespace
+
+void WriteSimulatedSession(const SimulationOptions& options, const core::SessionInfo& info, const Actor& actor,
+                           const std::vector<SimulatedTake>& takes, const SessionClock& clock,
+                           const std::vector<SessionAudio>& audio, const JobControl& job) {
+  fs::create_directories(options.out_dir / "audio");
+  fs::create_directories(options.out_dir / "labels");
+  fs::create_directories(options.out_dir / "truth");
+  info.Save(options.out_dir / "session.json");
+  nlohmann::ordered_json layout = nlohmann::ordered_json::parse(actor.layout.ToJsonText());
+  layout["fapu"] = nlohmann::ordered_json::parse(core::FapuToJson(actor.fapu));
+  WriteJson(options.out_dir / "layout.json", layout);
+  std::string prompts = "# the prompts of this session: id<TAB>text\n";
+  for (const auto& take : takes)
+    if (prompts.find("\n" + take.sentence_id + "\t") == std::string::npos)
+      prompts += take.sentence_id + "\t" + take.text + "\n";
+  io::WriteFileAtomically(options.out_dir / "prompts.tsv", prompts);
+  nlohmann::ordered_json session_truth{{"drift_ppm", clock.drift_ppm},
+                                       {"audio_offset_s", clock.offset_s},
+                                       {"timecode_zero", clock.timecode_zero.ToString()},
+                                       {"actor_scale", actor.scale},
+                                       {"actor_proportions", {actor.proportions.x(), actor.proportions.y(), actor.proportions.z()}}};
+  WriteJson(options.out_dir / "truth" / "session.json", session_truth);
+
+  for (std::size_t i = 0; i < takes.size(); ++i) {
+    job.ThrowIfCancelled();
+    WriteTake(options, actor, takes[i], clock);
+    job.Report("write takes", 0.9 + 0.05 * static_cast<double>(i + 1) / static_cast<double>(takes.size()));
+  }
+  for (const auto& file : audio) {
+    job.ThrowIfCancelled();
+    io::WriteAudio(file.audio, options.out_dir / file.file, io::AudioEncoding::kPcm16);
+    const std::string stem = fs::path(file.file).stem().string();
+    io::WriteTextGrid(file.aligner_labels, options.out_dir / "labels" / (stem + ".TextGrid"));
+  }
+}
+
+}  // namespace facecap::sim

@@ -1,0 +1,68 @@
+#pragma once
+// The simulated recording session: a synthetic actor reads prompt sentences in several emotions
+// while a simulated tracker captures 3D markers and a simulated audio recorder takes speech plus
+// the tracker's sync output. Writes a session folder (docs/session-layout.md) with the recordings,
+// the ground truth beside them, and what a forced aligner would give.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "core/emotion.h"
+#include "core/progress.h"
+#include "sim/actor.h"
+#include "sim/articulation.h"
+#include "sim/head_motion.h"
+#include "sim/sync_signal.h"
+#include "sim/tracker_model.h"
+
+namespace facecap::sim {
+
+enum class AudioMode { kSession, kPerTake };  // one DAT-style file for the session, or one per take
+enum class SyncMode { kPulses, kLtc };
+
+struct SimulationOptions {
+  std::filesystem::path out_dir;
+  int sentences = 75;  // the first N prompts
+  std::vector<core::Emotion> emotions{core::kAllEmotions.begin(), core::kAllEmotions.end()};
+  std::uint64_t seed = 1;
+  ArticulationModel articulation = ArticulationModel::kSecondOrder;
+  double rate_hz = 60.0;
+  bool unlabelled = false;  // also write markers_unlabelled.c3d per take
+  AudioMode audio = AudioMode::kSession;
+  SyncMode sync = SyncMode::kPulses;
+  double audio_rate_hz = 48000.0;
+  std::string voice = "sv";
+  double pre_roll_s = 0.5, post_roll_s = 0.5;
+  double min_pause_s = 1.5, max_pause_s = 4.0;  // silence between captures in a session recording
+  double max_drift_ppm = 5.0;                    // audio clock drift drawn from ±this
+  double aligner_jitter_s = 0.008;               // forced-aligner boundary error (uniform ±)
+  int threads = 0;                               // 0 = hardware concurrency
+  std::filesystem::path layout_file;             // empty = data/layouts/paper29.json
+  std::filesystem::path fap_map_file;            // empty = data/fap_maps/paper29.json
+  std::filesystem::path prompts_file;            // empty = data/prompts/sv_sentences.tsv
+  ActorOptions actor;
+  HeadMotionOptions head;
+  TrackerOptions tracker;
+  SyncSignalOptions sync_signal;
+
+  // Throws OptionsError naming the field (before any work starts).
+  void Check() const;
+};
+
+struct SimulationSummary {
+  std::filesystem::path session_dir;
+  int takes = 0;
+  std::int64_t frames = 0;
+  double capture_seconds = 0.0;
+  double audio_seconds = 0.0;
+  int gaps = 0;
+  int dropped_frames = 0;
+  std::vector<std::string> audio_files;  // relative to session_dir
+};
+
+// Throws OptionsError for bad options, Error when espeak-ng lacks the voice or data files are
+// missing — all before anything is written; IoError when the output cannot be written.
+SimulationSummary Simulate(const SimulationOptions& options, const JobControl& job = {});
+
+}  // namespace facecap::sim
