@@ -15,3 +15,5 @@ endfunction()
 facecap_add_bench(bench_c3d SOURCES bench_c3d.cpp)
 # QTM TSV and TRC read throughput on the one-hour take.
 facecap_add_bench(bench_text_formats SOURCES bench_text_formats.cpp)
+# A paper-scale simulated session (7 emotions × 75 sentences, session audio).
+facecap_add_bench(bench_simulate SOURCES bench_simulate.cpp DEPS facecap_sim)

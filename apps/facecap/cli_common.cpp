@@ -1,19 +1,38 @@
 #include "apps/facecap/cli_common.h"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <cstdio>
+#include <memory>
 #include <sstream>
 
 namespace facecap::cli {
 
 std::function<void(const ProgressEvent&)> ProgressPrinter(std::string job_name) {
-  return [job_name = std::move(job_name)](const ProgressEvent& event) {
-    if (event.fraction >= 0)
-      std::fprintf(stderr, "\r%s %3.0f%% %-30.*s", job_name.c_str(), 100 * event.fraction,
-                   static_cast<int>(event.stage.size()), event.stage.data());
+  // Redraws one line on a terminal; in a log (not a TTY) prints one line per stage instead.
+  struct State {
+    std::string stage;
+    int percent = -1;
+  };
+  auto state = std::make_shared<State>();
+  const bool terminal = isatty(fileno(stderr)) != 0;
+  return [job_name = std::move(job_name), state, terminal](const ProgressEvent& event) {
+    const int percent = event.fraction >= 0 ? static_cast<int>(100 * event.fraction) : -1;
+    const bool new_stage = event.stage != state->stage;
+    if (!new_stage && (percent == state->percent || !terminal)) return;
+    state->stage = std::string(event.stage);
+    state->percent = percent;
+    if (terminal)
+      std::fprintf(stderr, "\r%s %3d%% %-30s", job_name.c_str(), std::max(percent, 0), state->stage.c_str());
     else
-      std::fprintf(stderr, "\r%s %-30.*s", job_name.c_str(), static_cast<int>(event.stage.size()), event.stage.data());
+      std::fprintf(stderr, "%s: %s\n", job_name.c_str(), state->stage.c_str());
     std::fflush(stderr);
   };
+}
+
+void EndProgressLine() {
+  if (isatty(fileno(stderr))) std::fprintf(stderr, "\n");
 }
 
 void PrintJson(const nlohmann::json& json) { std::printf("%s\n", json.dump(2).c_str()); }

@@ -26,6 +26,8 @@ std::string FormatDescription(const nlohmann::json& description);
 
 // A progress callback that redraws one status line on stderr ("simulate  42% write takes").
 std::function<void(const ProgressEvent&)> ProgressPrinter(std::string job_name);
+// Ends the redrawn progress line (terminal only).
+void EndProgressLine();
 
 // Prints JSON with two-space indentation and a newline.
 void PrintJson(const nlohmann::json& json);

@@ -1,6 +1,8 @@
-// facecap demo [--out DIR]: the main job on built-in generated data. At this stage of the project
-// it writes a generated take, its labels, audio and FAPs in every supported format into DIR, reads
-// each file back through the registry, checks it against what was written and prints its `info`.
+// facecap demo [--out DIR]: the main job on the built-in simulated session. It grows with the
+// project into the whole chain; today it (1) simulates a small recording session into
+// DIR/session, and (2) writes one of its takes — markers, labels, audio and FAPs — in every
+// supported format into DIR/formats, reads each file back through the registry, checks it against
+// what was written and prints its `info`.
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -13,6 +15,7 @@
 #include "core/io/fap_file.h"
 #include "core/io/registry.h"
 #include "core/io/textgrid.h"
+#include "sim/simulator.h"
 
 namespace facecap::cli {
 namespace {
@@ -74,12 +77,30 @@ struct Output {
   const char* unit;
 };
 
-int RunDemo(const std::filesystem::path& out_dir) {
+int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
+  // 1. Simulate.
+  sim::SimulationOptions options;
+  options.out_dir = demo_dir / "session";
+  options.sentences = sentences;
+  options.unlabelled = true;
+  std::filesystem::remove_all(options.out_dir);
+  std::printf("1. simulate: %d sentences × 7 emotions, 60 Hz markers, 48 kHz session audio → %s\n", sentences,
+              options.out_dir.c_str());
+  JobControl job;
+  job.progress = ProgressPrinter("   simulate");
+  const sim::SimulationSummary summary = sim::Simulate(options, job);
+  EndProgressLine();
+  std::printf("   %d takes, %lld frames (%.1f s of capture), %d occlusion gaps, %d dropped frames, %.1f s of audio\n\n",
+              summary.takes, static_cast<long long>(summary.frames), summary.capture_seconds, summary.gaps,
+              summary.dropped_frames, summary.audio_seconds);
+
+  // 2. Every format.
+  const std::filesystem::path out_dir = demo_dir / "formats";
   std::filesystem::create_directories(out_dir);
-  const DemoRecording demo = GenerateDemoRecording();
-  std::printf("facecap demo: a generated %.1f s take (%d markers at %.0f Hz, %zu analog channels), labels, "
-              "audio and FAPs → %s/\n\n",
-              demo.take.duration_s(), demo.take.marker_count(), demo.take.rate_hz, demo.take.analog.size(),
+  const DemoRecording demo = LoadDemoRecording(options.out_dir, "s001-happy-1");
+  std::printf("2. formats: take %s (%.1f s, %d markers, sync as a %g Hz analog channel), its phones, audio and FAPs "
+              "→ %s/\n",
+              demo.take_id.c_str(), demo.take.duration_s(), demo.take.marker_count(), demo.take.analog[0].rate_hz,
               out_dir.c_str());
   auto take_check = [&](const std::filesystem::path& p) { return MaxPositionError(demo.take, io::ReadTake(p)); };
   auto labels_check = [&](const std::filesystem::path& p) {
@@ -118,9 +139,9 @@ int RunDemo(const std::filesystem::path& out_dir) {
     const bool ok = error >= 0 && error <= output.tolerance;
     failures += ok ? 0 : 1;
     const nlohmann::json info = DescribeFile(path);
-    const std::string summary = OneLineSummary(info);
+    const std::string line = OneLineSummary(info);
     std::printf("%-24s %-12s %-40s  read back: %s (max error %g %s)\n", output.file.c_str(),
-                info["format"].get<std::string>().c_str(), summary.c_str(), ok ? "ok" : "MISMATCH", error, output.unit);
+                info["format"].get<std::string>().c_str(), line.c_str(), ok ? "ok" : "MISMATCH", error, output.unit);
   }
   std::printf("\n`facecap info %s/take.c3d`:\n%s", out_dir.c_str(),
               FormatDescription(DescribeFile(out_dir / "take.c3d")).c_str());
@@ -135,11 +156,13 @@ int RunDemo(const std::filesystem::path& out_dir) {
 }  // namespace
 
 void AddDemoCommand(CLI::App& app) {
-  auto* command = app.add_subcommand("demo", "Run the demo on built-in generated data (writes every format into --out)");
+  auto* command = app.add_subcommand("demo", "Run the demo: simulate a session, then write one take in every format and read it back");
   auto out = std::make_shared<std::string>("demo");
+  auto sentences = std::make_shared<int>(3);
   command->add_option("--out", *out, "Output folder")->capture_default_str();
-  command->callback([out] {
-    if (const int status = RunDemo(*out); status != 0) throw Error("the demo failed");
+  command->add_option("--sentences", *sentences, "Prompt sentences to simulate per emotion")->capture_default_str();
+  command->callback([out, sentences] {
+    if (const int status = RunDemo(*out, *sentences); status != 0) throw Error("the demo failed");
   });
 }
 

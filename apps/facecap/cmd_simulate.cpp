@@ -74,7 +74,7 @@ void AddSimulateCommand(CLI::App& app) {
     JobControl job;
     if (!args->quiet) job.progress = ProgressPrinter("simulate");
     const sim::SimulationSummary summary = sim::Simulate(options, job);
-    if (!args->quiet) std::fprintf(stderr, "\n");
+    if (!args->quiet) EndProgressLine();
     std::printf("simulated %d takes (%lld frames, %.1f s of capture, %d gaps, %d dropped frames) and %.1f s of audio "
                 "in %zu file(s) → %s\n",
                 summary.takes, static_cast<long long>(summary.frames), summary.capture_seconds, summary.gaps,

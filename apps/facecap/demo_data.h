@@ -1,7 +1,10 @@
 #pragma once
-// The demo's generated recording: a short take of a face-like marker set with head motion, gaps,
-// residuals, a sync pulse channel and events, plus matching labels, audio and FAPs. It stands in
-// for the synthetic actor until `sim/` exists and is deterministic (fixed seed).
+// The demo's recording: one take of a simulated session with its truth labels and FAPs, the
+// stretch of session audio it was recorded in, and the tracker's sync signal as an analog channel
+// (as a QTM analog board would sample it at 10× the frame rate).
+#include <filesystem>
+#include <string>
+
 #include "core/annotation.h"
 #include "core/audio_track.h"
 #include "core/fap_sequence.h"
@@ -10,12 +13,14 @@
 namespace facecap::cli {
 
 struct DemoRecording {
+  std::string take_id;
   core::Take take;
   core::Annotation labels;
   core::AudioTrack audio;
   core::FapSequence faps;
 };
 
-DemoRecording GenerateDemoRecording();
+// Reads take `take_id` of the simulated session in `session_dir` (docs/session-layout.md).
+DemoRecording LoadDemoRecording(const std::filesystem::path& session_dir, const std::string& take_id);
 
 }  // namespace facecap::cli

@@ -48,7 +48,13 @@ class Cli : public ::testing::Test {
     delete demo_;
     delete demo_dir_;
   }
-  static std::filesystem::path Demo(const std::string& name) { return demo_dir_->path() / "demo" / name; }
+  static std::filesystem::path Demo(const std::string& name) { return demo_dir_->path() / "demo" / "formats" / name; }
+  static std::filesystem::path Take(const std::string& name) {
+    return demo_dir_->path() / "demo" / "session" / "takes" / "s001-happy-1" / name;
+  }
+  static std::filesystem::path Truth(const std::string& name) {
+    return demo_dir_->path() / "demo" / "session" / "truth" / "s001-happy-1" / name;
+  }
   static TempDir* demo_dir_;
   static CliRun* demo_;
   TempDir dir_;
@@ -56,70 +62,97 @@ class Cli : public ::testing::Test {
 TempDir* Cli::demo_dir_ = nullptr;
 CliRun* Cli::demo_ = nullptr;
 
-TEST_F(Cli, DemoWritesEveryFormatAndReadsItBack) {
+TEST_F(Cli, DemoSimulatesASessionAndWritesEveryFormat) {
   ASSERT_EQ(demo_->status, 0) << demo_->out << demo_->err;
   for (const char* name : {"take.c3d", "take_int16.c3d", "take.trc", "take.tsv", "take_a.tsv", "labels.TextGrid",
                            "labels_short.TextGrid", "labels_chrono.TextGrid", "labels.json", "phones.lab",
                            "labels.par", "audio.wav", "audio.flac", "faps.fap"})
     EXPECT_TRUE(std::filesystem::exists(Demo(name))) << name;
+  for (const char* name : {"session.json", "layout.json", "audio/session.wav", "labels/session.TextGrid",
+                           "takes/s003-angry-1/markers_unlabelled.c3d"})
+    EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "session" / name)) << name;
+  EXPECT_NE(demo_->out.find("21 takes"), std::string::npos) << demo_->out;
   EXPECT_NE(demo_->out.find("all 13 files written and read back"), std::string::npos) << demo_->out;
   EXPECT_EQ(demo_->out.find("MISMATCH"), std::string::npos) << demo_->out;
 }
 
 TEST_F(Cli, InfoJsonHasTheDocumentedKeys) {
+  const auto take = nlohmann::json::parse(ReadText(Take("take.json")));
   const CliRun run = Facecap("info --json " + Quote(Demo("take.c3d")), dir_);
   ASSERT_EQ(run.status, 0) << run.err;
   const auto json = nlohmann::json::parse(run.out);
   EXPECT_EQ(json["format"], "c3d");
-  EXPECT_EQ(json["frames"], 180);
-  EXPECT_EQ(json["markers"], 12);
+  EXPECT_EQ(json["frames"], take["frames"]);
+  EXPECT_EQ(json["markers"], 29);
   EXPECT_EQ(json["rate_hz"], 60.0);
   EXPECT_EQ(json["first_frame"], 1);
   EXPECT_EQ(json["labels"][0], "LeftEar");
-  EXPECT_EQ(json["analog_channels"], 2);
+  EXPECT_EQ(json["analog_channels"], 1);
   EXPECT_EQ(json["analog_rate_hz"], 600.0);
   ASSERT_EQ(json["events"].size(), 2u);
-  EXPECT_EQ(json["events"][0]["name"], "SentenceStart");
-  EXPECT_NEAR(json["events"][0]["time_s"].get<double>(), 0.4, 1e-6);
+  EXPECT_EQ(json["events"][0]["name"], "SpeechStart");
+  EXPECT_NEAR(json["events"][0]["time_s"].get<double>(), 0.5, 0.02);
 
   const CliRun labels = Facecap("info --json " + Quote(Demo("labels_short.TextGrid")), dir_);
   ASSERT_EQ(labels.status, 0) << labels.err;
+  const auto truth = nlohmann::json::parse(Facecap("info --json " + Quote(Truth("phones.TextGrid")), dir_).out);
   const auto tiers = nlohmann::json::parse(labels.out)["tiers"];
-  ASSERT_EQ(tiers.size(), 3u);
+  ASSERT_EQ(tiers.size(), 2u);
+  EXPECT_EQ(tiers[0]["name"], "words");
   EXPECT_EQ(tiers[1]["name"], "phones");
   EXPECT_EQ(tiers[1]["kind"], "interval");
-  EXPECT_EQ(tiers[1]["count"], 7);
-  EXPECT_EQ(tiers[2]["kind"], "point");
-  EXPECT_EQ(tiers[2]["count"], 2);
+  EXPECT_EQ(tiers[1]["count"], truth["tiers"][1]["count"]);
+  EXPECT_GT(tiers[1]["count"].get<int>(), 20);
 
   const CliRun audio = Facecap("info --json " + Quote(Demo("audio.flac")), dir_);
   ASSERT_EQ(audio.status, 0) << audio.err;
   const auto audio_json = nlohmann::json::parse(audio.out);
   EXPECT_EQ(audio_json["channels"], 2);
-  EXPECT_EQ(audio_json["rate_hz"], 16000.0);
-  EXPECT_DOUBLE_EQ(audio_json["seconds"].get<double>(), 3.0);
+  EXPECT_EQ(audio_json["rate_hz"], 48000.0);
+  EXPECT_NEAR(audio_json["seconds"].get<double>(), take["frames"].get<double>() / 60.0, 1e-3);
 }
 
 TEST_F(Cli, DumpPrintsOneFrameWithNullsForMissingMarkers) {
-  const CliRun run = Facecap("dump --json --frame 75 " + Quote(Demo("take.c3d")), dir_);
+  // A simulated take with an occlusion gap, and the frame where it starts.
+  std::filesystem::path take_dir;
+  nlohmann::json gap;
+  for (const auto& entry : std::filesystem::directory_iterator(demo_dir_->path() / "demo" / "session" / "takes")) {
+    const auto take = nlohmann::json::parse(ReadText(entry.path() / "take.json"));
+    if (!take["gaps"].empty()) {
+      take_dir = entry.path();
+      gap = take["gaps"][0];
+      break;
+    }
+  }
+  ASSERT_FALSE(take_dir.empty()) << "the demo session should have occlusion gaps";
+  const int frame = gap["first_frame"].get<int>();
+  const CliRun run = Facecap("dump --json --frame " + std::to_string(frame) + " " + Quote(take_dir / "markers.c3d"), dir_);
   ASSERT_EQ(run.status, 0) << run.err;
   const auto json = nlohmann::json::parse(run.out);
-  EXPECT_EQ(json["frame_index"], 75);
-  EXPECT_EQ(json["frame_number"], 76);
-  const auto& lower_lip = json["markers"][5];
-  EXPECT_EQ(lower_lip["name"], "LowerLip");
-  EXPECT_TRUE(lower_lip["x"].is_null());  // the demo's occlusion gap covers frames 70..81
-  EXPECT_FALSE(json["markers"][0]["x"].is_null());
-  EXPECT_GT(json["markers"][0]["residual"].get<double>(), 0.0);
-  ASSERT_EQ(json["analog"].size(), 2u);
-  const auto& sync = json["analog"][0]["samples"];
-  ASSERT_EQ(sync.size(), 10u);  // 600 Hz analog at 60 Hz: 10 samples per frame
-  EXPECT_FLOAT_EQ(sync[0].get<float>(), 5.0f);
-  EXPECT_FLOAT_EQ(sync[5].get<float>(), 0.0f);
+  EXPECT_EQ(json["frame_index"], frame);
+  EXPECT_EQ(json["frame_number"], frame + 1);
+  bool saw_gap = false;
+  for (const auto& marker : json["markers"])
+    if (marker["name"] == gap["marker"]) {
+      EXPECT_TRUE(marker["x"].is_null());
+      EXPECT_TRUE(marker["residual"].is_null());
+      saw_gap = true;
+    }
+  EXPECT_TRUE(saw_gap);
 
-  const CliRun outside = Facecap("dump --frame 180 " + Quote(Demo("take.c3d")), dir_);
+  const auto take = nlohmann::json::parse(ReadText(Take("take.json")));
+  const CliRun demo_frame = Facecap("dump --json --frame 3 " + Quote(Demo("take.c3d")), dir_);
+  ASSERT_EQ(demo_frame.status, 0) << demo_frame.err;
+  const auto demo_json = nlohmann::json::parse(demo_frame.out);
+  EXPECT_FALSE(demo_json["markers"][0]["x"].is_null());  // the left ear is never occluded
+  EXPECT_GT(demo_json["markers"][0]["residual"].get<double>(), 0.0);
+  ASSERT_EQ(demo_json["analog"].size(), 1u);
+  EXPECT_EQ(demo_json["analog"][0]["samples"].size(), 10u);  // 600 Hz analog at 60 Hz: 10 samples per frame
+
+  const int frames = take["frames"].get<int>();
+  const CliRun outside = Facecap("dump --frame " + std::to_string(frames) + " " + Quote(Demo("take.c3d")), dir_);
   EXPECT_EQ(outside.status, 1);
-  EXPECT_NE(outside.err.find("0..179"), std::string::npos) << outside.err;
+  EXPECT_NE(outside.err.find("0.." + std::to_string(frames - 1)), std::string::npos) << outside.err;
 }
 
 TEST_F(Cli, ConvertChainsKeepTheData) {
@@ -129,25 +162,43 @@ TEST_F(Cli, ConvertChainsKeepTheData) {
   ASSERT_EQ(Facecap("convert " + Quote(c3d) + " " + Quote(tsv), dir_).status, 0);
   const auto a = nlohmann::json::parse(Facecap("dump --json --frame 3 " + Quote(Demo("take.c3d")), dir_).out);
   const auto b = nlohmann::json::parse(Facecap("dump --json --frame 3 " + Quote(tsv), dir_).out);
-  for (int m = 0; m < 12; ++m)
-    for (const char* axis : {"x", "y", "z"})
-      EXPECT_NEAR(a["markers"][m][axis].get<double>(), b["markers"][m][axis].get<double>(), 1e-3) << m << axis;
+  ASSERT_EQ(a["markers"].size(), 29u);
+  for (int m = 0; m < 29; ++m)
+    for (const char* axis : {"x", "y", "z"}) {
+      ASSERT_EQ(a["markers"][m][axis].is_null(), b["markers"][m][axis].is_null()) << m;
+      if (!a["markers"][m][axis].is_null()) {
+        EXPECT_EQ(a["markers"][m][axis].get<double>(), b["markers"][m][axis].get<double>()) << m << axis;
+      }
+    }
 
   const auto grid = dir_ / "l.TextGrid", lab = dir_ / "l.lab";
   ASSERT_EQ(Facecap("convert --textgrid-style chronological " + Quote(Demo("labels.json")) + " " + Quote(grid), dir_).status, 0);
-  // "då" is not ASCII, so the grid is UTF-16 BE with a BOM, as Praat writes such files.
   std::string grid_bytes = ReadText(grid);
-  EXPECT_EQ(grid_bytes.substr(0, 2), "\xFE\xFF");
-  std::erase(grid_bytes, '\0');
+  std::erase(grid_bytes, '\0');  // ASCII labels give UTF-8; others UTF-16 BE, as Praat writes them
   EXPECT_NE(grid_bytes.find("Praat chronological TextGrid text file"), std::string::npos);
   ASSERT_EQ(Facecap("convert " + Quote(grid) + " " + Quote(lab), dir_).status, 0);
   const auto lab_info = nlohmann::json::parse(Facecap("info --json " + Quote(lab), dir_).out);
+  const auto json_info = nlohmann::json::parse(Facecap("info --json " + Quote(Demo("labels.json")), dir_).out);
   EXPECT_EQ(lab_info["format"], "htk");
-  EXPECT_EQ(lab_info["tiers"][0]["count"], 7);
+  EXPECT_EQ(lab_info["tiers"][0]["count"], json_info["tiers"][1]["count"]);  // the phones tier
 
   const CliRun wrong = Facecap("convert " + Quote(Demo("take.c3d")) + " " + Quote(dir_ / "x.TextGrid"), dir_);
   EXPECT_EQ(wrong.status, 1);
   EXPECT_NE(wrong.err.find(".trc"), std::string::npos) << wrong.err;
+}
+
+TEST_F(Cli, SimulateChecksOptionsBeforeWork) {
+  const CliRun ok = Facecap("simulate --quiet --sentences 1 --emotions surprised --seed 4 --out " + Quote(dir_ / "s"), dir_);
+  ASSERT_EQ(ok.status, 0) << ok.err;
+  EXPECT_NE(ok.out.find("simulated 1 takes"), std::string::npos) << ok.out;
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "s" / "takes" / "s001-surprised-1" / "markers.c3d"));
+  const CliRun emotion = Facecap("simulate --emotions happy,joyful --out " + Quote(dir_ / "t"), dir_);
+  EXPECT_EQ(emotion.status, 1);
+  EXPECT_NE(emotion.err.find("\"joyful\""), std::string::npos) << emotion.err;
+  const CliRun noise = Facecap("simulate --noise-mm -1 --out " + Quote(dir_ / "t"), dir_);
+  EXPECT_EQ(noise.status, 1);
+  EXPECT_NE(noise.err.find("noise_mm = -1 must be >= 0"), std::string::npos) << noise.err;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "t"));
 }
 
 TEST_F(Cli, BadInputGivesOneClearErrorLine) {
@@ -168,7 +219,7 @@ TEST_F(Cli, BadInputGivesOneClearErrorLine) {
 }
 
 TEST_F(Cli, HelpOnEverySubcommandAndVersion) {
-  for (const char* command : {"info", "dump", "convert", "formats", "demo"}) {
+  for (const char* command : {"info", "dump", "convert", "formats", "demo", "simulate"}) {
     const CliRun help = Facecap(std::string(command) + " --help", dir_);
     EXPECT_EQ(help.status, 0) << command;
     EXPECT_NE(help.out.find("Usage"), std::string::npos) << command << help.out;
@@ -193,6 +244,14 @@ TEST_F(Cli, InfoOnQualisysC3dMatchesTheVendorFacts) {
   EXPECT_EQ(json["analog_channels"], 69);
   EXPECT_EQ(json["analog_rate_hz"], 2000.0);
   EXPECT_FALSE(json["events"].empty());
+  // dump: 2000 Hz analog at 200 Hz gives 10 samples of each of the 69 channels per frame.
+  const CliRun dump = Facecap("dump --json --frame 0 " + Quote(qualisys), dir_);
+  ASSERT_EQ(dump.status, 0) << dump.err;
+  const auto frame = nlohmann::json::parse(dump.out);
+  EXPECT_EQ(frame["frame_number"], 705);
+  ASSERT_EQ(frame["analog"].size(), 69u);
+  EXPECT_EQ(frame["analog"][0]["samples"].size(), 10u);
+  EXPECT_EQ(frame["markers"].size(), 55u);
 }
 
 }  // namespace
