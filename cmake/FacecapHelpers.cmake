@@ -1,7 +1,13 @@
 # One way to declare every facecap target, so they all look the same.
 include_guard(GLOBAL)
 
-set(FACECAP_WARNINGS -Wall -Wextra -Wpedantic -Wshadow=local -Wnon-virtual-dtor)
+set(FACECAP_WARNINGS -Wall -Wextra -Wpedantic -Wnon-virtual-dtor)
+# Shadowed locals: GCC spells it -Wshadow=local; clang's nearest is -Wshadow-uncaptured-local.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND FACECAP_WARNINGS -Wshadow=local)
+elseif(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  list(APPEND FACECAP_WARNINGS -Wshadow-uncaptured-local)
+endif()
 # GCC 12 reports -Wrestrict inside libstdc++ for ordinary `std::string + "literal"` at -O2
 # (GCC bug 105329, fixed in GCC 13); it is not about project code, so it is turned off there.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)

@@ -1,6 +1,5 @@
-// C3D reader/writer: round trips in both storages, large counts (> 65535 frames, > 255 markers),
-// a second, independent decoder written from the standard, DEC/MIPS encodings made from our own
-// output byte by byte, and corrupt input of every kind.
+// C3D reader/writer: round trips in both storages, large counts (> 65535 frames, > 255 markers), a second
+// decoder written from the standard, DEC/MIPS encodings made from our output, corrupt input of every kind.
 #include <cmath>
 #include <cstring>
 #include <map>
