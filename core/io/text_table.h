@@ -100,16 +100,30 @@ class Builder {
   void Reserve(std::size_t bytes) {
     if (static_cast<std::size_t>(limit_ - cursor_) < bytes) [[unlikely]] Grow(bytes);
   }
-  void Put(char c) { *cursor_++ = c; }
+  // Every Put checks its room: a missed Reserve() elsewhere must cost a branch, not memory safety
+  // (the fuzzer found exactly that), and the check is a predictable compare.
+  void Put(char c) {
+    Reserve(1);
+    *cursor_++ = c;
+  }
   void Put(std::string_view text) {
     Reserve(text.size());
     std::memcpy(cursor_, text.data(), text.size());
     cursor_ += text.size();
   }
-  // Shortest text that reads back to exactly `value`. Needs 24 reserved bytes.
-  void PutFloat(float value) { cursor_ = std::to_chars(cursor_, limit_, value).ptr; }
-  void PutDouble(double value) { cursor_ = std::to_chars(cursor_, limit_, value).ptr; }
-  void PutInt(std::int64_t value) { cursor_ = std::to_chars(cursor_, limit_, value).ptr; }
+  // Shortest text that reads back to exactly `value`.
+  void PutFloat(float value) {
+    Reserve(kNumberBytes);
+    cursor_ = std::to_chars(cursor_, limit_, value).ptr;
+  }
+  void PutDouble(double value) {
+    Reserve(kNumberBytes);
+    cursor_ = std::to_chars(cursor_, limit_, value).ptr;
+  }
+  void PutInt(std::int64_t value) {
+    Reserve(kNumberBytes);
+    cursor_ = std::to_chars(cursor_, limit_, value).ptr;
+  }
   // Appends a text field with tabs and line breaks replaced by spaces, so it stays one field.
   void PutFieldText(std::string_view text);
   std::string Finish();

@@ -1,0 +1,474 @@
+#include "acquisition/qtm/qtm_client.h"
+
+#include <netdb.h>
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <utility>
+
+#include "acquisition/qtm/parameters_xml.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "core/options.h"
+
+namespace facecap::acq::qtm {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// A connection failure that is not the peer's fault in the protocol sense (refused, closed,
+// timed out). Caught in the I/O thread only.
+class ConnectionLost : public Error {
+ public:
+  using Error::Error;
+};
+class Stopping : public Error {
+ public:
+  Stopping() : Error("stopping") {}
+};
+
+std::int64_t MonotonicNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch()).count();
+}
+
+UniqueFd ConnectTo(const std::string& host, std::uint16_t port, std::chrono::milliseconds timeout) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  const int rc = ::getaddrinfo(host.c_str(), std::to_string(port).c_str(), &hints, &found);
+  if (rc != 0) throw ConnectionLost("cannot resolve " + host + ": " + ::gai_strerror(rc));
+  std::unique_ptr<addrinfo, decltype(&::freeaddrinfo)> list(found, &::freeaddrinfo);
+  std::string why = "no address";
+  for (const addrinfo* a = found; a != nullptr; a = a->ai_next) {
+    UniqueFd fd(::socket(a->ai_family, a->ai_socktype | SOCK_NONBLOCK | SOCK_CLOEXEC, a->ai_protocol));
+    if (!fd.valid()) continue;
+    if (::connect(fd.get(), a->ai_addr, a->ai_addrlen) != 0 && errno != EINPROGRESS) {
+      why = std::strerror(errno);
+      continue;
+    }
+    pollfd p{fd.get(), POLLOUT, 0};
+    if (::poll(&p, 1, static_cast<int>(timeout.count())) != 1) {
+      why = "timed out after " + std::to_string(timeout.count()) + " ms";
+      continue;
+    }
+    int error = 0;
+    socklen_t len = sizeof(error);
+    ::getsockopt(fd.get(), SOL_SOCKET, SO_ERROR, &error, &len);
+    if (error != 0) {
+      why = std::strerror(error);
+      continue;
+    }
+    ConfigureStreamSocket(fd.get());
+    return fd;
+  }
+  throw ConnectionLost("cannot connect to " + host + ":" + std::to_string(port) + ": " + why);
+}
+
+}  // namespace
+
+void QtmClientOptions::Check() const {
+  const char* owner = "QtmClientOptions";
+  CheckOption(!host.empty(), owner, "host", host, "must not be empty");
+  CheckOption(port != 0, owner, "port", port, "must be > 0");
+  CheckOption(connect_timeout.count() > 0, owner, "connect_timeout", connect_timeout.count(), "must be > 0 ms");
+  CheckOption(command_timeout.count() > 0, owner, "command_timeout", command_timeout.count(), "must be > 0 ms");
+  CheckOption(stall_timeout.count() > 0, owner, "stall_timeout", stall_timeout.count(), "must be > 0 ms");
+  CheckOption(queue_capacity >= 1, owner, "queue_capacity", queue_capacity, "must be >= 1");
+  CheckOption(initial_backoff.count() > 0, owner, "initial_backoff", initial_backoff.count(), "must be > 0 ms");
+  CheckOption(max_backoff >= initial_backoff, owner, "max_backoff", max_backoff.count(), "must be >= initial_backoff");
+  CheckOption(max_version_minor <= kMaxVersionMinor && max_version_minor >= min_version_minor, owner,
+              "max_version_minor", max_version_minor, "must be in [min_version_minor, 28]");
+  CheckOption(min_version_minor >= 1, owner, "min_version_minor", min_version_minor, "must be >= 1");
+}
+
+QtmClientOptions QtmClientOptions::FromUrl(const std::string& url) {
+  const std::string scheme = "qtm://";
+  if (url.rfind(scheme, 0) != 0) throw OptionsError("'" + url + "' is not a qtm:// URL (qtm://host[:port])");
+  std::string rest = url.substr(scheme.size());
+  std::string query;
+  if (const std::size_t q = rest.find('?'); q != std::string::npos) {
+    query = rest.substr(q + 1);
+    rest.resize(q);
+  }
+  QtmClientOptions options;
+  if (const std::size_t colon = rest.rfind(':'); colon != std::string::npos) {
+    const std::string port = rest.substr(colon + 1);
+    char* end = nullptr;
+    const long value = std::strtol(port.c_str(), &end, 10);
+    if (port.empty() || *end != '\0' || value < 1 || value > 65535)
+      throw OptionsError("'" + url + "': port '" + port + "' must be 1..65535");
+    options.port = static_cast<std::uint16_t>(value);
+    rest.resize(colon);
+  }
+  if (rest.empty()) throw OptionsError("'" + url + "' names no host (qtm://host[:port])");
+  options.host = rest;
+  std::size_t pos = 0;
+  while (pos < query.size()) {
+    std::size_t amp = query.find('&', pos);
+    if (amp == std::string::npos) amp = query.size();
+    const std::string item = query.substr(pos, amp - pos);
+    pos = amp + 1;
+    const std::size_t eq = item.find('=');
+    const std::string key = item.substr(0, eq);
+    const bool on = eq == std::string::npos || (item.substr(eq + 1) != "0" && item.substr(eq + 1) != "false");
+    if (key == "unlabelled") options.unlabelled = on;
+    else if (key == "analog") options.analog = on;
+    else if (key == "timecode") options.timecode = on;
+    else throw OptionsError("'" + url + "': unknown option '" + key + "' (known: unlabelled, analog, timecode)");
+  }
+  options.Check();
+  return options;
+}
+
+QtmClient::QtmClient(QtmClientOptions options) : options_(std::move(options)) { options_.Check(); }
+
+QtmClient::~QtmClient() { Stop(); }
+
+void QtmClient::Start() {
+  if (thread_.joinable()) return;
+  wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (wake_fd_ < 0) throw IoError(std::string("eventfd: ") + std::strerror(errno));
+  stop_ = false;
+  SetState(SourceState::kConnecting, "connecting to " + options_.host + ":" + std::to_string(options_.port));
+  thread_ = std::thread([this] { Run(); });
+}
+
+void QtmClient::Stop() {
+  if (!thread_.joinable()) return;
+  stop_ = true;
+  const std::uint64_t one = 1;
+  [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof(one));
+  stop_cv_.notify_all();
+  thread_.join();
+  UniqueFd(wake_fd_).Reset();
+  wake_fd_ = -1;
+  SetState(SourceState::kFinished, "stopped");
+  frame_cv_.notify_all();
+}
+
+std::optional<Frame> QtmClient::NextFrame(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  if (!frame_cv_.wait_for(lock, timeout, [&] { return !queue_.empty(); })) return std::nullopt;
+  Frame frame = std::move(queue_.front());
+  queue_.pop_front();
+  return frame;
+}
+
+std::vector<SourceEvent> QtmClient::TakeEvents() {
+  std::lock_guard lock(mutex_);
+  return std::exchange(events_, {});
+}
+
+SourceStatus QtmClient::status() const {
+  std::lock_guard lock(mutex_);
+  return status_;
+}
+
+StreamDescription QtmClient::description() const {
+  std::lock_guard lock(mutex_);
+  return description_;
+}
+
+QtmClient::Stats QtmClient::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+bool QtmClient::StartCapture() {
+  return RunCommands({"TakeControl", "New", "Start"},
+                     {"You are now master", "Creating new connection", "Starting measurement"});
+}
+
+bool QtmClient::StopCapture() {
+  return RunCommands({"TakeControl", "Stop"}, {"You are now master", "Stopping measurement"});
+}
+
+bool QtmClient::RunCommands(std::vector<std::string> texts, std::vector<std::string> expected) {
+  auto command = std::make_shared<Command>();
+  command->texts = std::move(texts);
+  command->expected = std::move(expected);
+  std::future<bool> done = command->done.get_future();
+  {
+    std::lock_guard lock(mutex_);
+    if (!connected_ || std::this_thread::get_id() == thread_.get_id()) return false;
+    commands_.push_back(command);
+  }
+  const std::uint64_t one = 1;
+  [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof(one));
+  const auto wait = options_.command_timeout * static_cast<int>(command->texts.size()) + std::chrono::milliseconds(500);
+  return done.wait_for(wait) == std::future_status::ready && done.get();
+}
+
+void QtmClient::SetState(SourceState state, const std::string& message) {
+  std::lock_guard lock(mutex_);
+  if (status_.state == state && status_.message == message) return;
+  status_.state = state;
+  status_.message = message;
+  ++status_.status_sequence;
+}
+
+void QtmClient::PushEvent(SourceEvent::Kind kind, const std::string& text) {
+  std::lock_guard lock(mutex_);
+  events_.push_back({kind, text, MonotonicNs()});
+}
+
+void QtmClient::HandleFrame(Frame frame) {
+  frame.received_ns = MonotonicNs();
+  std::lock_guard lock(mutex_);
+  if (last_frame_number_ && frame.frame_number > *last_frame_number_ + 1) {
+    const std::uint64_t gap = frame.frame_number - *last_frame_number_ - 1;
+    stats_.frame_gaps += gap;
+    status_.frames_dropped += gap;
+  }
+  last_frame_number_ = frame.frame_number;
+  const std::int64_t offset = frame.received_ns - frame.timestamp_us * 1000;
+  if (!have_offset_ || offset < min_offset_ns_) {
+    min_offset_ns_ = offset;
+    have_offset_ = true;
+  }
+  status_.latency_ms = static_cast<double>(offset - min_offset_ns_) / 1e6;
+  recent_ns_.push_back(frame.received_ns);
+  while (!recent_ns_.empty() && recent_ns_.front() < frame.received_ns - 1'000'000'000) recent_ns_.pop_front();
+  status_.rate_hz = static_cast<double>(recent_ns_.size());
+  ++status_.frames_received;
+  if (status_.state == SourceState::kStalled) {
+    status_.state = SourceState::kStreaming;
+    status_.message = "frames again";
+    ++status_.status_sequence;
+  }
+  if (queue_.size() >= options_.queue_capacity) {
+    // Never block the socket reader on a slow consumer: the oldest frame goes, counted.
+    queue_.pop_front();
+    ++stats_.queue_drops;
+    ++status_.frames_dropped;
+  }
+  queue_.push_back(std::move(frame));
+  frame_cv_.notify_one();
+}
+
+void QtmClient::Run() {
+  auto backoff = options_.initial_backoff;
+  while (!stop_) {
+    bool streamed = false;
+    std::string why;
+    try {
+      streamed = Session();
+    } catch (const Stopping&) {
+    } catch (const ProtocolError& e) {
+      why = e.what();
+      Log().error("QTM client {}:{}: malformed data, closing the connection: {}", options_.host, options_.port, why);
+      std::lock_guard lock(mutex_);
+      ++stats_.protocol_errors;
+    } catch (const std::exception& e) {
+      why = e.what();
+      Log().warn("QTM client {}:{}: {}", options_.host, options_.port, why);
+    }
+    std::deque<std::shared_ptr<Command>> orphaned;
+    {
+      std::lock_guard lock(mutex_);
+      streamed = streamed || connected_;
+      connected_ = false;
+      orphaned.swap(commands_);
+    }
+    for (const auto& command : orphaned) command->done.set_value(false);
+    if (stop_) break;
+    if (streamed) {
+      PushEvent(SourceEvent::Kind::kConnectionLost, why);
+      backoff = options_.initial_backoff;
+    }
+    SetState(SourceState::kDisconnected, why.empty() ? "connection closed" : why);
+    if (!options_.reconnect) break;
+    {
+      std::unique_lock lock(mutex_);
+      stop_cv_.wait_for(lock, backoff, [&] { return stop_.load(); });
+    }
+    backoff = std::min(backoff * 2, options_.max_backoff);
+    if (!stop_) SetState(SourceState::kConnecting, "reconnecting to " + options_.host + ":" + std::to_string(options_.port));
+  }
+}
+
+bool QtmClient::Session() {
+  UniqueFd fd = ConnectTo(options_.host, options_.port, options_.connect_timeout);
+  PacketReader reader;
+  char buffer[65536];
+  auto last_data = Clock::now();
+  bool handshake = true;
+
+  auto dispatch = [&](const Packet& packet) {
+    if (packet.type == PacketType::kEvent) {
+      const auto id = static_cast<EventId>(DecodeEvent(packet));
+      if (handshake) {
+        // The GetState answer is a state, not news: a capture that was already running when we
+        // (re)connected keeps its numbering, so frames missed while away count as gaps.
+        std::lock_guard lock(mutex_);
+        capturing_ = id == EventId::kCaptureStarted || id == EventId::kRtFromFileStarted;
+        return;
+      }
+      if (id == EventId::kCaptureStarted || id == EventId::kRtFromFileStarted) {
+        std::lock_guard lock(mutex_);
+        capturing_ = true;
+        last_frame_number_.reset();  // numbering restarts with every capture
+        have_offset_ = false;
+        last_data = Clock::now();
+      } else if (id == EventId::kCaptureStopped || id == EventId::kRtFromFileStopped) {
+        std::lock_guard lock(mutex_);
+        capturing_ = false;
+      }
+      SourceEvent::Kind kind = SourceEvent::Kind::kOther;
+      if (id == EventId::kCaptureStarted || id == EventId::kRtFromFileStarted) kind = SourceEvent::Kind::kCaptureStarted;
+      if (id == EventId::kCaptureStopped || id == EventId::kRtFromFileStopped) kind = SourceEvent::Kind::kCaptureStopped;
+      PushEvent(kind, ToString(id));
+    } else if (packet.type == PacketType::kData && !handshake) {
+      last_data = Clock::now();
+      HandleFrame(DecodeDataPacket(packet));
+    }
+  };
+  // Next packet of any type, waiting until `deadline`; nullopt on timeout.
+  auto read_packet = [&](Clock::time_point deadline) -> std::optional<Packet> {
+    while (true) {
+      if (auto packet = reader.Next()) return packet;
+      if (stop_) throw Stopping();
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+      if (left <= 0) return std::nullopt;
+      pollfd p[2] = {{fd.get(), POLLIN, 0}, {wake_fd_, POLLIN, 0}};
+      if (::poll(p, 2, static_cast<int>(std::min<long long>(left, 50))) <= 0) continue;
+      if (p[1].revents & POLLIN) {
+        std::uint64_t count = 0;
+        [[maybe_unused]] const ssize_t r = ::read(wake_fd_, &count, sizeof(count));
+        if (stop_) throw Stopping();
+        if (!handshake) return std::nullopt;  // let the caller look at posted commands
+      }
+      if (p[0].revents & (POLLIN | POLLHUP | POLLERR)) {
+        const ssize_t n = ::recv(fd.get(), buffer, sizeof(buffer), MSG_DONTWAIT);
+        if (n == 0) throw ConnectionLost("the tracker closed the connection");
+        if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
+          throw ConnectionLost(std::string("receive failed: ") + std::strerror(errno));
+        if (n > 0) reader.Feed(buffer, static_cast<std::size_t>(n));
+      }
+    }
+  };
+  // The reply to a command: the next Command/Error/XML/C3D packet, handling events and frames
+  // that arrive first. A missing reply desynchronises request/reply pairing: the caller drops
+  // the connection.
+  auto await_reply = [&](const std::string& what) -> Packet {
+    const auto deadline = Clock::now() + options_.command_timeout;
+    while (true) {
+      std::optional<Packet> packet = read_packet(deadline);
+      if (!packet) {
+        if (Clock::now() < deadline) continue;
+        throw ConnectionLost("no reply to '" + what + "' within " + std::to_string(options_.command_timeout.count()) + " ms");
+      }
+      if (packet->type == PacketType::kEvent || packet->type == PacketType::kData ||
+          packet->type == PacketType::kNoMoreData) {
+        dispatch(*packet);
+        if (handshake && packet->type == PacketType::kEvent && what == "GetState") return *packet;
+        continue;
+      }
+      return *packet;
+    }
+  };
+  auto send = [&](const std::string& text) {
+    if (!SendAll(fd.get(), EncodeCommand(text), static_cast<int>(options_.command_timeout.count())))
+      throw ConnectionLost("cannot send '" + text + "' to the tracker");
+  };
+
+  // Handshake ---------------------------------------------------------------------------------
+  const Packet greeting = await_reply("greeting");
+  const std::string_view welcome = "QTM RT Interface connected";
+  if (greeting.type == PacketType::kError) throw ConnectionLost("the tracker refused the connection: " + std::string(greeting.Text()));
+  if (greeting.type != PacketType::kCommand || greeting.Text().substr(0, welcome.size()) != welcome)
+    throw ProtocolError("expected the greeting '" + std::string(welcome) + ".', got '" + std::string(greeting.Text()) + "'",
+                        greeting.offset);
+  int version = 0;
+  for (int minor = options_.max_version_minor; minor >= options_.min_version_minor && version == 0; --minor) {
+    const std::string request = "Version 1." + std::to_string(minor);
+    send(request);
+    const Packet reply = await_reply(request);
+    if (reply.type == PacketType::kCommand && reply.Text() == "Version set to 1." + std::to_string(minor)) version = minor;
+    else if (reply.type != PacketType::kError)
+      throw ProtocolError("unexpected reply to '" + request + "': '" + std::string(reply.Text()) + "'", reply.offset);
+  }
+  if (version == 0)
+    throw ConnectionLost("the tracker supports none of protocol versions 1." + std::to_string(options_.min_version_minor) +
+                         " to 1." + std::to_string(options_.max_version_minor));
+  send("GetState");
+  if (await_reply("GetState").type != PacketType::kEvent) throw ProtocolError("GetState must be answered by an Event packet", 0);
+  send("GetParameters General 3D Analog");
+  const Packet xml = await_reply("GetParameters");
+  if (xml.type != PacketType::kXml)
+    throw ProtocolError("GetParameters answered with a " + std::string(ToString(xml.type)) + " packet: '" +
+                            std::string(xml.Text()) + "'",
+                        xml.offset);
+  StreamDescription description = ParseParametersXml(xml.Text());
+  if (!(description.rate_hz > 0)) throw ProtocolError("the parameters carry no General/Frequency", xml.offset);
+  description.unlabelled = options_.unlabelled;
+  if (options_.unlabelled) description.marker_names.clear();
+  if (!options_.analog) description.analog.clear();
+  std::string components = options_.unlabelled ? "3DNoLabelsRes" : "3DRes";
+  if (options_.analog) components += " Analog";
+  if (options_.timecode) components += " Timecode";
+  send("StreamFrames AllFrames " + components);
+  bool reconnected = false;
+  {
+    std::lock_guard lock(mutex_);
+    description_ = std::move(description);
+    stats_.version_minor = version;
+    reconnected = stats_.connections > 0;
+    ++stats_.connections;
+    connected_ = true;
+  }
+  handshake = false;
+  SetState(SourceState::kStreaming, "streaming from " + options_.host + ":" + std::to_string(options_.port) +
+                                        " (protocol 1." + std::to_string(version) + ")");
+  if (reconnected) PushEvent(SourceEvent::Kind::kReconnected, "reconnected to " + options_.host);
+  last_data = Clock::now();
+
+  // Streaming ---------------------------------------------------------------------------------
+  while (true) {
+    std::shared_ptr<Command> command;
+    {
+      std::lock_guard lock(mutex_);
+      if (!commands_.empty()) {
+        command = commands_.front();
+        commands_.pop_front();
+      }
+    }
+    if (command) {
+      bool ok = true;
+      try {
+        for (std::size_t i = 0; i < command->texts.size() && ok; ++i) {
+          send(command->texts[i]);
+          const Packet reply = await_reply(command->texts[i]);
+          ok = reply.type == PacketType::kCommand && reply.Text() == command->expected[i];
+          if (!ok) Log().warn("QTM client: '{}' answered '{}'", command->texts[i], reply.Text());
+        }
+      } catch (...) {
+        command->done.set_value(false);
+        throw;
+      }
+      command->done.set_value(ok);
+      continue;
+    }
+    std::optional<Packet> packet = read_packet(Clock::now() + std::chrono::milliseconds(50));
+    if (packet) {
+      if (packet->type == PacketType::kError)
+        Log().warn("QTM client: the tracker reports an error: {}", packet->Text());
+      dispatch(*packet);
+    }
+    bool capturing = false;
+    {
+      std::lock_guard lock(mutex_);
+      capturing = capturing_;
+    }
+    if (capturing && Clock::now() - last_data > options_.stall_timeout && status().state == SourceState::kStreaming)
+      SetState(SourceState::kStalled, "no frames for " + std::to_string(options_.stall_timeout.count()) + " ms");
+  }
+}
+
+}  // namespace facecap::acq::qtm

@@ -1,0 +1,123 @@
+#pragma once
+// A QTM RT client as a MarkerSource: connects to QTM (or the emulated tracker) on its
+// little-endian port, negotiates the protocol version (1.28 down to 1.23), reads the parameters
+// (General 3D Analog), requests `StreamFrames AllFrames 3DRes Analog Timecode` (3DNoLabelsRes for
+// unlabelled streams) and delivers frames through a bounded queue.
+//
+// Threading: one I/O thread owns the socket. It never blocks on the consumer: when the queue is
+// full the oldest frame is dropped and counted. Network failures, malformed packets (logged) and
+// timeouts close the connection: state kDisconnected + SourceEvent kConnectionLost, then
+// reconnection with exponential backoff (initial_backoff → max_backoff) and, once streaming again,
+// SourceEvent kReconnected. Nothing thrown inside the thread escapes it.
+//
+// Counters: status().frames_dropped = gaps in the tracker's frame numbers (within a capture,
+// including frames missed while reconnecting) + frames dropped from a full queue; stats() has
+// them apart. Frame numbering restarts with every capture (CaptureStarted), which is no gap.
+// status().latency_ms = how much later than the fastest frame so far this frame arrived, relative
+// to the tracker clock (network + queueing jitter; the clocks' offset cancels out).
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <future>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "acquisition/marker_source.h"
+#include "acquisition/qtm/protocol.h"
+
+namespace facecap::acq::qtm {
+
+struct QtmClientOptions {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = kLittleEndianPort;  // QTM's little-endian port (base port + 1)
+  bool unlabelled = false;                 // stream 3DNoLabelsRes instead of 3DRes
+  bool analog = true;                      // include the Analog component
+  bool timecode = true;                    // include the Timecode component
+  std::chrono::milliseconds connect_timeout{2000};  // TCP connect + greeting
+  std::chrono::milliseconds command_timeout{2000};  // per command reply
+  // While a capture runs, no Data packet for this long → state kStalled (back to kStreaming on
+  // the next frame). The connection stays open.
+  std::chrono::milliseconds stall_timeout{1000};
+  std::size_t queue_capacity = 4096;  // frames; full → the oldest is dropped and counted
+  bool reconnect = true;
+  std::chrono::milliseconds initial_backoff{100};
+  std::chrono::milliseconds max_backoff{5000};
+  int max_version_minor = kMaxVersionMinor;  // first `Version 1.<max>` is tried, then one lower…
+  int min_version_minor = kMinVersionMinor;  // …down to this
+
+  // Throws OptionsError naming the field.
+  void Check() const;
+  // "qtm://host[:port][?unlabelled=1&analog=0&timecode=0]". Throws OptionsError naming the URL
+  // and what is wrong with it.
+  static QtmClientOptions FromUrl(const std::string& url);
+};
+
+class QtmClient : public MarkerSource {
+ public:
+  explicit QtmClient(QtmClientOptions options);  // Check()s the options
+  ~QtmClient() override;                         // Stop()
+  QtmClient(const QtmClient&) = delete;
+  QtmClient& operator=(const QtmClient&) = delete;
+
+  void Start() override;
+  void Stop() override;  // state kFinished ("stopped")
+  std::optional<Frame> NextFrame(std::chrono::milliseconds timeout) override;
+  std::vector<SourceEvent> TakeEvents() override;
+  SourceStatus status() const override;
+  StreamDescription description() const override;
+  // TakeControl, New, Start (each reply checked); false when not connected, a reply is an error
+  // or does not arrive within command_timeout. Called from any thread but the I/O thread.
+  bool StartCapture() override;
+  // TakeControl, Stop.
+  bool StopCapture() override;
+
+  struct Stats {
+    std::uint64_t frame_gaps = 0;     // frames missing from the tracker's numbering
+    std::uint64_t queue_drops = 0;    // frames dropped because the consumer did not keep up
+    std::uint64_t connections = 0;    // successful handshakes
+    std::uint64_t protocol_errors = 0;  // connections closed for malformed data
+    int version_minor = 0;            // negotiated 1.<minor> of the current/last connection
+  };
+  Stats stats() const;
+
+ private:
+  struct Command {
+    std::vector<std::string> texts;   // sent in order, each reply checked against `expected`
+    std::vector<std::string> expected;
+    std::promise<bool> done;
+  };
+  void Run();
+  bool Session();  // one connection; returns true if it reached streaming
+  void SetState(SourceState state, const std::string& message);
+  void PushEvent(SourceEvent::Kind kind, const std::string& text);
+  bool RunCommands(std::vector<std::string> texts, std::vector<std::string> expected);
+  void HandleFrame(Frame frame);
+
+  QtmClientOptions options_;
+  std::thread thread_;
+  std::atomic<bool> stop_{false};
+  int wake_fd_ = -1;  // eventfd: wakes the I/O thread for Stop() and posted commands
+
+  mutable std::mutex mutex_;  // guards everything below
+  std::condition_variable frame_cv_, stop_cv_;
+  std::deque<Frame> queue_;
+  std::vector<SourceEvent> events_;
+  SourceStatus status_;
+  StreamDescription description_;
+  Stats stats_;
+  std::deque<std::shared_ptr<Command>> commands_;  // posted, not yet sent
+  bool connected_ = false;
+  bool capturing_ = true;  // assume a running capture until an event says otherwise
+  std::optional<std::uint32_t> last_frame_number_;
+  std::int64_t min_offset_ns_ = 0;
+  bool have_offset_ = false;
+  std::deque<std::int64_t> recent_ns_;  // receive times over the last second, for rate_hz
+};
+
+}  // namespace facecap::acq::qtm

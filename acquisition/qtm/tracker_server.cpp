@@ -1,0 +1,539 @@
+#include "acquisition/qtm/tracker_server.h"
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <random>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "acquisition/qtm/parameters_xml.h"
+#include "acquisition/qtm/tracker_internal.h"
+#include "core/error.h"
+#include "core/io/c3d.h"
+#include "core/io/registry.h"
+#include "core/log.h"
+#include "core/options.h"
+
+namespace facecap::acq::qtm {
+
+namespace {
+
+std::string Lower(std::string_view text) {
+  std::string out(text);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
+
+// "HH:MM:SS:FF" → frame count at `fps`; nullopt when malformed.
+std::optional<std::int64_t> ParseSmpte(const std::string& text, int fps) {
+  int h = 0, m = 0, s = 0, f = 0;
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%d:%d:%d%*[:;]%d%c", &h, &m, &s, &f, &tail) != 4) return std::nullopt;
+  if (h < 0 || h > 23 || m < 0 || m > 59 || s < 0 || s > 59 || f < 0 || f >= fps) return std::nullopt;
+  return ((static_cast<std::int64_t>(h) * 60 + m) * 60 + s) * fps + f;
+}
+
+Timecode SmpteFromFrames(std::int64_t frames, int fps) {
+  frames %= static_cast<std::int64_t>(24) * 3600 * fps;
+  const auto f = static_cast<int>(frames % fps);
+  const std::int64_t total_s = frames / fps;
+  return Timecode::Smpte(static_cast<int>(total_s / 3600), static_cast<int>(total_s / 60 % 60),
+                         static_cast<int>(total_s % 60), f);
+}
+
+// Analog devices of a take: channels grouped by rate, ids from 1.
+std::vector<std::vector<int>> AnalogDevices(const core::Take& take) {
+  std::map<double, std::vector<int>> by_rate;
+  for (std::size_t c = 0; c < take.analog.size(); ++c) by_rate[take.analog[c].rate_hz].push_back(static_cast<int>(c));
+  std::vector<std::vector<int>> devices;
+  for (auto& [rate, channels] : by_rate)
+    if (rate > 0) devices.push_back(std::move(channels));
+  return devices;
+}
+
+sockaddr_in MakeAddress(const std::string& host, std::uint16_t port) {
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_port = htons(port);
+  if (::inet_pton(AF_INET, host.c_str(), &addr.sin_addr) != 1)
+    throw OptionsError("bind_address = " + host + " must be an IPv4 address (e.g. 127.0.0.1 or 0.0.0.0)");
+  return addr;
+}
+
+std::uint16_t BoundPort(int fd) {
+  sockaddr_in addr{};
+  socklen_t len = sizeof(addr);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&addr), &len);
+  return ntohs(addr.sin_port);
+}
+
+}  // namespace
+
+TrackerFaults TrackerFaults::Parse(const std::string& spec) {
+  TrackerFaults faults;
+  std::stringstream in(spec);
+  for (std::string item; std::getline(in, item, ',');) {
+    if (item.empty()) continue;
+    const std::size_t colon = item.find(':');
+    if (colon == std::string::npos) throw OptionsError("fault '" + item + "' must be name:value");
+    const std::string name = Lower(item.substr(0, colon));
+    const std::string value = item.substr(colon + 1);
+    char* end = nullptr;
+    const double number = std::strtod(value.c_str(), &end);
+    if (end == value.c_str() || *end != '\0') throw OptionsError("fault '" + item + "' needs a number after ':'");
+    if (name == "drop") faults.drop = number;
+    else if (name == "disconnect-after") faults.disconnect_after_s = number;
+    else if (name == "jitter-ms") faults.jitter_ms = number;
+    else if (name == "corrupt") faults.corrupt = number;
+    else if (name == "seed") faults.seed = static_cast<std::uint64_t>(number);
+    else throw OptionsError("unknown fault '" + name + "' (known: drop, disconnect-after, jitter-ms, corrupt, seed)");
+  }
+  faults.Check();
+  return faults;
+}
+
+void TrackerFaults::Check() const {
+  CheckOption(drop >= 0 && drop <= 1, "faults", "drop", drop, "must be in [0, 1]");
+  CheckOption(corrupt >= 0 && corrupt <= 1, "faults", "corrupt", corrupt, "must be in [0, 1]");
+  CheckOption(disconnect_after_s >= 0, "faults", "disconnect_after_s", disconnect_after_s, "must be >= 0");
+  CheckOption(jitter_ms >= 0 && jitter_ms <= 1000, "faults", "jitter_ms", jitter_ms, "must be in [0, 1000]");
+}
+
+void EmulatedTrackerOptions::Check() const {
+  CheckOption(max_clients >= 1 && max_clients <= 64, "EmulatedTrackerOptions", "max_clients", max_clients,
+              "must be in [1, 64]");
+  CheckOption(pause_between_takes_s >= 0, "EmulatedTrackerOptions", "pause_between_takes_s", pause_between_takes_s,
+              "must be >= 0");
+  CheckOption(cameras >= 0 && cameras <= 100, "EmulatedTrackerOptions", "cameras", cameras, "must be in [0, 100]");
+  CheckOption(send_timeout_ms > 0, "EmulatedTrackerOptions", "send_timeout_ms", send_timeout_ms, "must be > 0");
+  CheckOption(port != 1, "EmulatedTrackerOptions", "port", port, "must be 0 (ephemeral) or > 1");
+  MakeAddress(bind_address, 0);
+  faults.Check();
+}
+
+EmulatedTracker::EmulatedTracker(std::vector<core::Take> takes, EmulatedTrackerOptions options)
+    : takes_(std::move(takes)), options_(std::move(options)) {
+  options_.Check();
+  if (takes_.empty()) throw Error("the emulated tracker needs at least one take to serve");
+  const core::Take& first = takes_.front();
+  for (const core::Take& take : takes_) {
+    if (!(take.rate_hz > 0)) throw Error("a take to serve has frame rate " + std::to_string(take.rate_hz) + "; it must be > 0");
+    if (take.marker_names != first.marker_names || take.rate_hz != first.rate_hz)
+      throw Error("all takes served in one session must share marker names and rate (QTM sends one label list)");
+  }
+  description_.rate_hz = first.rate_hz;
+  description_.marker_names = first.marker_names;
+  const auto it = first.metadata.find("labelling");
+  description_.unlabelled = it != first.metadata.end() && it->second == "unlabelled";
+  const auto devices = AnalogDevices(first);
+  for (std::size_t d = 0; d < devices.size(); ++d)
+    for (const int c : devices[d])
+      description_.analog.push_back({first.analog[static_cast<std::size_t>(c)].name,
+                                     first.analog[static_cast<std::size_t>(c)].unit,
+                                     first.analog[static_cast<std::size_t>(c)].rate_hz,
+                                     static_cast<std::uint32_t>(d + 1)});
+}
+
+EmulatedTracker::~EmulatedTracker() { Stop(); }
+
+void EmulatedTracker::Start() {
+  if (running_) return;
+  UniqueFd listen_fd(::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0));
+  if (!listen_fd.valid()) throw IoError(std::string("cannot create a TCP socket: ") + std::strerror(errno));
+  const int one = 1;
+  ::setsockopt(listen_fd.get(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+  const sockaddr_in addr = MakeAddress(options_.bind_address, options_.port);
+  if (::bind(listen_fd.get(), reinterpret_cast<const sockaddr*>(&addr), sizeof(addr)) != 0 ||
+      ::listen(listen_fd.get(), 16) != 0)
+    throw IoError("cannot listen on " + options_.bind_address + ":" + std::to_string(options_.port) + ": " +
+                  std::strerror(errno) + " (is another tracker running? use port 0 for any free port)");
+  port_ = BoundPort(listen_fd.get());
+  UniqueFd udp_fd(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+  if (options_.discovery) {
+    const sockaddr_in uaddr = MakeAddress(options_.bind_address, options_.discovery_port);
+    ::setsockopt(udp_fd.get(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+    if (::bind(udp_fd.get(), reinterpret_cast<const sockaddr*>(&uaddr), sizeof(uaddr)) != 0)
+      throw IoError("cannot bind discovery to " + options_.bind_address + ":" + std::to_string(options_.discovery_port) +
+                    ": " + std::strerror(errno));
+    discovery_port_ = BoundPort(udp_fd.get());
+  }
+  listen_fd_ = listen_fd.Release();
+  udp_fd_ = udp_fd.Release();
+  {
+    std::lock_guard lock(mutex_);
+    running_ = true;
+    if (options_.autostart) {
+      auto_pending_ = true;
+      auto_start_at_ = Clock::now();
+    }
+  }
+  accept_thread_ = std::thread([this] { AcceptLoop(); });
+  clock_thread_ = std::thread([this] { ClockLoop(); });
+  if (options_.discovery) discovery_thread_ = std::thread([this] { DiscoveryLoop(); });
+  Log().info("emulated QTM tracker on {}:{} ({} takes, {} markers at {} Hz)", options_.bind_address, port_,
+             takes_.size(), description_.marker_names.size(), description_.rate_hz);
+}
+
+void EmulatedTracker::Stop() {
+  {
+    std::lock_guard lock(mutex_);
+    if (!running_) return;
+    running_ = false;
+    for (const auto& client : clients_) client->Close();
+  }
+  cv_.notify_all();
+  for (std::thread* t : {&accept_thread_, &clock_thread_, &discovery_thread_})
+    if (t->joinable()) t->join();
+  // The acceptor has exited, so client_threads_ no longer changes.
+  for (auto& [thread, client] : client_threads_) {
+    client->Close();
+    if (thread.joinable()) thread.join();
+  }
+  client_threads_.clear();
+  UniqueFd(listen_fd_).Reset();
+  UniqueFd(udp_fd_).Reset();
+  listen_fd_ = udp_fd_ = -1;
+}
+
+bool EmulatedTracker::capturing() const {
+  std::lock_guard lock(mutex_);
+  return capturing_;
+}
+
+int EmulatedTracker::client_count() const {
+  std::lock_guard lock(mutex_);
+  return static_cast<int>(clients_.size());
+}
+
+bool EmulatedTracker::WaitUntilFinished(std::chrono::milliseconds timeout) const {
+  std::unique_lock lock(mutex_);
+  return cv_.wait_for(lock, timeout, [&] { return finished_ && !capturing_; });
+}
+
+bool EmulatedTracker::StartCapture() {
+  std::lock_guard lock(mutex_);
+  if (capturing_ || !running_) return false;
+  start_requested_ = true;
+  cv_.notify_all();
+  return true;
+}
+
+bool EmulatedTracker::StopCapture() {
+  std::lock_guard lock(mutex_);
+  if (!capturing_) return false;
+  stop_requested_ = true;
+  cv_.notify_all();
+  return true;
+}
+
+void EmulatedTracker::Broadcast(const std::string& bytes) {
+  std::vector<std::shared_ptr<Client>> targets;
+  {
+    std::lock_guard lock(mutex_);
+    targets = clients_;
+  }
+  for (const auto& client : targets) client->Send(bytes, options_.send_timeout_ms);
+}
+
+void EmulatedTracker::AcceptLoop() {
+  while (true) {
+    {
+      std::lock_guard lock(mutex_);
+      if (!running_) return;
+    }
+    // Join the threads of connections that have ended, so reconnecting clients do not pile up.
+    for (auto it = client_threads_.begin(); it != client_threads_.end();) {
+      if (it->second->done) {
+        it->first.join();
+        it = client_threads_.erase(it);
+      } else {
+        ++it;
+      }
+    }
+    pollfd p{listen_fd_, POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) continue;
+    sockaddr_in peer{};
+    socklen_t len = sizeof(peer);
+    UniqueFd fd(::accept4(listen_fd_, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC));
+    if (!fd.valid()) continue;
+    ConfigureStreamSocket(fd.get());
+    auto client = std::make_shared<Client>();
+    char text[INET_ADDRSTRLEN] = {};
+    ::inet_ntop(AF_INET, &peer.sin_addr, text, sizeof(text));
+    client->peer = std::string(text) + ":" + std::to_string(ntohs(peer.sin_port));
+    client->peer_addr = peer;
+    bool refused = false;
+    {
+      std::lock_guard lock(mutex_);
+      if (static_cast<int>(clients_.size()) >= options_.max_clients) {
+        refused = true;
+      } else {
+        client->fd = std::move(fd);
+        clients_.push_back(client);
+      }
+    }
+    if (refused) {
+      Log().warn("emulated tracker: refusing {} (already {} clients)", client->peer, options_.max_clients);
+      SendAll(fd.get(), EncodeError("Too many clients (at most " + std::to_string(options_.max_clients) + ")"), 500);
+      continue;  // fd closes here
+    }
+    client_threads_.emplace_back(std::thread([this, client] { ClientLoop(client); }), client);
+  }
+}
+
+void EmulatedTracker::ClientLoop(std::shared_ptr<Client> client) {
+  Log().debug("emulated tracker: client {} connected", client->peer);
+  client->Send(EncodeCommand("QTM RT Interface connected."), options_.send_timeout_ms);
+  PacketReader reader(1u << 20);  // commands are short; a client sending megabytes is broken
+  char buffer[65536];
+  const double disconnect_after = options_.faults.disconnect_after_s;
+  while (client->open) {
+    {
+      std::lock_guard lock(mutex_);
+      if (!running_) break;
+    }
+    if (disconnect_after > 0 &&
+        std::chrono::duration<double>(Clock::now() - client->connected_at).count() >= disconnect_after) {
+      Log().info("emulated tracker: fault disconnect-after closes {}", client->peer);
+      break;
+    }
+    pollfd p{client->fd.get(), POLLIN, 0};
+    if (::poll(&p, 1, 50) <= 0) continue;
+    const ssize_t n = ::recv(client->fd.get(), buffer, sizeof(buffer), 0);
+    if (n <= 0) break;
+    reader.Feed(buffer, static_cast<std::size_t>(n));
+    bool keep = true;
+    try {
+      while (keep) {
+        const std::optional<Packet> packet = reader.Next();
+        if (!packet) break;
+        if (packet->type != PacketType::kCommand) {
+          client->Send(EncodeError("Parse Error"), options_.send_timeout_ms);
+          continue;
+        }
+        keep = HandleCommand(*client, packet->Text());
+      }
+    } catch (const Error& e) {  // framing lost: nothing after this can be trusted
+      Log().warn("emulated tracker: closing {}: {}", client->peer, e.what());
+      client->Send(EncodeError("Parse Error"), options_.send_timeout_ms);
+      keep = false;
+    }
+    if (!keep) break;
+  }
+  {
+    std::lock_guard lock(mutex_);
+    clients_.erase(std::remove(clients_.begin(), clients_.end(), client), clients_.end());
+    if (master_ == client) master_.reset();
+  }
+  {
+    std::lock_guard lock(client->send_mutex);
+    client->open = false;
+    client->fd.Reset();
+  }
+  Log().debug("emulated tracker: client {} disconnected", client->peer);
+  client->done = true;
+}
+
+Frame EmulatedTracker::MakeFrame(const core::Take& take, std::int64_t row) const {
+  Frame frame;
+  frame.frame_number = static_cast<std::uint32_t>(take.first_frame + row);
+  frame.timestamp_us = std::llround(static_cast<double>(row) * 1e6 / take.rate_hz);
+  const int markers = take.marker_count();
+  const float* p = take.positions.row(row).data();
+  frame.positions.assign(p, p + 3 * markers);
+  frame.residuals.assign(static_cast<std::size_t>(markers), -1.0f);
+  if (take.residuals.rows() == take.frame_count() && take.residuals.cols() == markers)
+    for (int m = 0; m < markers; ++m) frame.residuals[static_cast<std::size_t>(m)] = take.residuals(row, m);
+  for (int m = 0; m < markers; ++m) {
+    if (std::isnan(p[3 * m]) || std::isnan(p[3 * m + 1]) || std::isnan(p[3 * m + 2])) continue;
+    frame.unlabelled.push_back({p[3 * m], p[3 * m + 1], p[3 * m + 2], frame.residuals[static_cast<std::size_t>(m)],
+                                static_cast<std::uint32_t>(m + 1)});
+  }
+  const auto devices = AnalogDevices(take);
+  for (std::size_t d = 0; d < devices.size(); ++d) {
+    const core::AnalogChannel& lead = take.analog[static_cast<std::size_t>(devices[d].front())];
+    const double per_frame = lead.rate_hz / take.rate_hz;
+    // Integer sample boundaries from the row, not accumulated, so no sample is lost or doubled.
+    const auto begin = static_cast<std::int64_t>(std::floor(static_cast<double>(row) * per_frame + 1e-9));
+    auto end = static_cast<std::int64_t>(std::floor(static_cast<double>(row + 1) * per_frame + 1e-9));
+    end = std::min<std::int64_t>(end, static_cast<std::int64_t>(lead.samples.size()));
+    if (end <= begin) continue;  // no samples this frame: the device is left out
+    AnalogBlock block;
+    block.device_id = static_cast<std::uint32_t>(d + 1);
+    block.first_sample = static_cast<std::uint32_t>(begin);
+    block.channel_count = static_cast<std::uint32_t>(devices[d].size());
+    block.samples_per_channel = static_cast<std::uint32_t>(end - begin);
+    for (const int c : devices[d]) {
+      const auto& samples = take.analog[static_cast<std::size_t>(c)].samples;
+      for (std::int64_t s = begin; s < end; ++s)
+        block.samples.push_back(s < static_cast<std::int64_t>(samples.size()) ? samples[static_cast<std::size_t>(s)]
+                                                                             : std::nanf(""));
+    }
+    frame.analog.push_back(std::move(block));
+  }
+  int fps = 30;
+  std::optional<std::int64_t> start;
+  if (const auto it = take.metadata.find("timecode_fps"); it != take.metadata.end()) fps = std::max(1, std::atoi(it->second.c_str()));
+  if (const auto it = take.metadata.find("timecode"); it != take.metadata.end()) start = ParseSmpte(it->second, fps);
+  const auto elapsed = static_cast<std::int64_t>(std::floor(static_cast<double>(row) / take.rate_hz * fps + 1e-9));
+  frame.timecodes.push_back(SmpteFromFrames(start.value_or(0) + elapsed, fps));
+  return frame;
+}
+
+void EmulatedTracker::ClockLoop() {
+  std::mt19937_64 rng(options_.faults.seed);
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const TrackerFaults& faults = options_.faults;
+  std::unique_lock lock(mutex_);
+  while (running_) {
+    const bool due = start_requested_ || (auto_pending_ && Clock::now() >= auto_start_at_);
+    if (!due) {
+      cv_.wait_for(lock, std::chrono::milliseconds(20));
+      continue;
+    }
+    if (next_take_ >= takes_.size()) next_take_ = 0;  // an explicit Start after the last take
+    current_take_ = next_take_;
+    const core::Take& take = takes_[current_take_];
+    capturing_ = true;
+    any_capture_ = true;
+    finished_ = false;
+    start_requested_ = stop_requested_ = auto_pending_ = false;
+    lock.unlock();
+    Broadcast(EncodeEvent(EventId::kCaptureStarted));
+    Log().info("emulated tracker: capture {} started ({} frames)", current_take_ + 1, take.frame_count());
+    const auto start = Clock::now();
+    std::map<std::string, std::string> cache;  // component list → packet, per frame
+    bool interrupted = false;
+    for (std::int64_t row = 0; row < take.frame_count() && !interrupted; ++row) {
+      // Deadlines count from the capture start, so late frames (jitter, slow sends) never drift.
+      auto deadline = start + std::chrono::duration_cast<Clock::duration>(
+                                  std::chrono::duration<double>(static_cast<double>(row) / take.rate_hz));
+      if (faults.jitter_ms > 0)
+        deadline += std::chrono::duration_cast<Clock::duration>(
+            std::chrono::duration<double, std::milli>(unit(rng) * faults.jitter_ms));
+      lock.lock();
+      interrupted = cv_.wait_until(lock, deadline, [&] { return !running_ || stop_requested_; });
+      if (interrupted) {
+        lock.unlock();
+        break;
+      }
+      last_frame_ = MakeFrame(take, row);
+      const Frame& frame = *last_frame_;
+      ++frames_served_;
+      const bool drop = faults.drop > 0 && unit(rng) < faults.drop;
+      std::vector<std::shared_ptr<Client>> targets;
+      if (!drop)
+        for (const auto& client : clients_)
+          if (client->streaming && row % client->divisor == 0) targets.push_back(client);
+      cache.clear();
+      for (const auto& client : targets) {
+        auto [it, inserted] = cache.try_emplace(client->components_key);
+        if (inserted) it->second = EncodeDataPacket(frame, client->components);
+      }
+      // Snapshot what each target needs while the lock is held; send without it.
+      std::vector<std::tuple<std::shared_ptr<Client>, std::string, bool, sockaddr_in>> sends;
+      for (const auto& client : targets)
+        sends.emplace_back(client, cache[client->components_key], client->udp, client->udp_target);
+      lock.unlock();
+      if (drop) ++frames_dropped_;
+      for (auto& [client, packet, udp, target] : sends) {
+        if (faults.corrupt > 0 && unit(rng) < faults.corrupt) {
+          const int bytes = 1 + static_cast<int>(unit(rng) * 4);
+          for (int b = 0; b < bytes; ++b)
+            packet[static_cast<std::size_t>(unit(rng) * static_cast<double>(packet.size())) % packet.size()] =
+                static_cast<char>(rng());
+        }
+        if (udp)
+          ::sendto(udp_fd_, packet.data(), packet.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&target),
+                   sizeof(target));
+        else
+          client->Send(packet, options_.send_timeout_ms);
+      }
+    }
+    lock.lock();
+    capturing_ = false;
+    const bool stopped_by_command = stop_requested_;
+    stop_requested_ = false;
+    next_take_ = current_take_ + 1;
+    finished_ = next_take_ >= takes_.size() && !options_.loop;
+    if (options_.autostart && !stopped_by_command && !finished_) {
+      auto_pending_ = true;
+      auto_start_at_ = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(options_.pause_between_takes_s));
+    }
+    lock.unlock();
+    Broadcast(EncodeEvent(EventId::kCaptureStopped));
+    cv_.notify_all();
+    lock.lock();
+  }
+}
+
+void EmulatedTracker::DiscoveryLoop() {
+  std::uint8_t buffer[512];
+  while (true) {
+    {
+      std::lock_guard lock(mutex_);
+      if (!running_) return;
+    }
+    pollfd p{udp_fd_, POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) continue;
+    sockaddr_in from{};
+    socklen_t len = sizeof(from);
+    const ssize_t n = ::recvfrom(udp_fd_, buffer, sizeof(buffer), 0, reinterpret_cast<sockaddr*>(&from), &len);
+    if (n <= 0) continue;
+    try {
+      const std::uint16_t reply_port = DecodeDiscoverRequest(std::span(buffer, static_cast<std::size_t>(n)));
+      DiscoverReply reply;
+      reply.info = options_.host_name + ", QTM 2.x (facecap emulator), " + std::to_string(options_.cameras) + " cameras";
+      reply.base_port = static_cast<std::uint16_t>(port_ - 1);
+      const std::string bytes = EncodeDiscoverReply(reply);
+      from.sin_port = htons(reply_port);
+      ::sendto(udp_fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&from), sizeof(from));
+    } catch (const Error& e) {
+      Log().debug("emulated tracker: ignoring a datagram that is not a discover request: {}", e.what());
+    }
+  }
+}
+
+std::vector<core::Take> EmulatedTracker::LoadSessionTakes(const std::filesystem::path& session_dir, bool unlabelled) {
+  const std::filesystem::path takes_dir = session_dir / "takes";
+  std::vector<std::filesystem::path> dirs;
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(takes_dir, ec))
+    if (entry.is_directory()) dirs.push_back(entry.path());
+  std::sort(dirs.begin(), dirs.end());
+  std::vector<core::Take> takes;
+  const char* file = unlabelled ? "markers_unlabelled.c3d" : "markers.c3d";
+  for (const auto& dir : dirs) {
+    if (!std::filesystem::exists(dir / file)) continue;
+    core::Take take = io::ReadTake(dir / file);
+    take.metadata["take_id"] = dir.filename().string();
+    std::ifstream json_in(dir / "take.json");
+    if (json_in) {
+      const nlohmann::json json = nlohmann::json::parse(json_in, nullptr, /*allow_exceptions=*/false);
+      if (json.is_object()) {
+        if (json.contains("timecode") && json["timecode"].is_string()) take.metadata["timecode"] = json["timecode"];
+        if (json.contains("timecode_fps") && json["timecode_fps"].is_number())
+          take.metadata["timecode_fps"] = std::to_string(json["timecode_fps"].get<int>());
+      }
+    }
+    takes.push_back(std::move(take));
+  }
+  if (takes.empty())
+    throw Error("no takes with " + std::string(file) + " under " + takes_dir.string() +
+                " (is this a session folder? see docs/session-layout.md)");
+  return takes;
+}
+
+}  // namespace facecap::acq::qtm

@@ -1,0 +1,151 @@
+#pragma once
+// An emulated Qualisys tracker: serves takes over the QTM RT protocol (little-endian port) so the
+// acquisition path, the official SDKs and tests can run without hardware.
+//
+// Behaviour (QTM's, as far as FACTS.md §1 documents it):
+// - Greeting `QTM RT Interface connected.`; `Version 1.23`…`1.28` → `Version set to 1.xx`, any
+//   other version → Error `Version NOT supported`; `Version` alone → `Version is 1.xx`.
+// - Commands (case-insensitive): QTMVersion, ByteOrder, GetState (Event packet), GetParameters,
+//   GetCurrentFrame, StreamFrames AllFrames|Frequency:n|FrequencyDivisor:n [UDP[:addr]:port]
+//   <components>, StreamFrames Stop, TakeControl, ReleaseControl, New, Start [rtfromfile], Stop,
+//   Close, Save, Trig, SetQTMEvent, GetCaptureC3D. Unknown → Error `Parse Error`.
+//   New/Start/Stop/Close/Save/Trig need master mode (TakeControl) → else Error
+//   `Command requires master mode (send TakeControl)`.
+// - Components served: 3D, 3DRes, 3DNoLabels, 3DNoLabelsRes, Analog, Timecode. Other known
+//   components (2D, 6D, Force, Skeleton, …) are accepted and left out of the Data packets;
+//   unknown names → Error `Parse Error`.
+// - Captures: the takes play in order, each a capture: CaptureStarted event, frames at the take's
+//   rate (steady clock, deadlines from the capture start so jitter never accumulates), then
+//   CaptureStopped, `pause_between_takes_s`, the next take. Frame numbers are the take's C3D
+//   frame numbers (first_frame + row); timestamps are µs from the capture start. Events go to
+//   every connected client; Data packets only to clients that asked for a stream.
+// - Timecode: SMPTE from take.metadata["timecode"] ("HH:MM:SS:FF", e.g. copied from take.json)
+//   at take.metadata["timecode_fps"] (default 30), else derived from the frame time at 30 fps.
+// - Analog: each frame carries its share of every channel's samples ([⌊k·R/r⌋, ⌊(k+1)·R/r⌋));
+//   channels are grouped into one device per rate (ids 1, 2, …); a device with no samples that
+//   frame is left out, and the whole component when none has samples.
+// - At most `max_clients`; the next one gets Error `Too many clients (at most 10)` and is closed.
+// - Discovery (UDP, optional): a 10-byte request → reply `<host>, QTM 2.x (facecap emulator),
+//   N cameras` + the base port (port − 1) big-endian.
+// Threads: one acceptor, one clock, one per client, one for discovery; every wait is bounded so
+// Stop() returns within ~0.2 s. Nothing throws out of those threads (errors are logged).
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <filesystem>
+#include <list>
+#include <optional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "acquisition/marker_source.h"
+#include "acquisition/qtm/protocol.h"
+#include "core/take.h"
+
+namespace facecap::acq::qtm {
+
+// Faults injected into the served stream, all drawn from one seeded generator.
+struct TrackerFaults {
+  double drop = 0.0;                // probability a frame is not sent (frame numbers still advance)
+  double disconnect_after_s = 0.0;  // > 0: close each client connection after this long
+  double jitter_ms = 0.0;           // each frame is sent up to this much late (uniform)
+  double corrupt = 0.0;             // probability a Data packet has 1–4 random bytes overwritten
+  std::uint64_t seed = 1;
+  // "drop:0.05,disconnect-after:2,jitter-ms:3,corrupt:0.01,seed:7" (any subset, any order; "" = none).
+  // Throws OptionsError naming the bad item.
+  static TrackerFaults Parse(const std::string& spec);
+  void Check() const;
+};
+
+struct EmulatedTrackerOptions {
+  std::string bind_address = "127.0.0.1";  // "0.0.0.0" to serve other hosts (only when asked)
+  std::uint16_t port = kLittleEndianPort;  // little-endian command port; 0 = ephemeral
+  bool discovery = false;                  // answer UDP discovery
+  std::uint16_t discovery_port = 22226;    // 0 = ephemeral
+  int max_clients = 10;
+  bool autostart = true;            // start the first capture on Start(); false = wait for `Start`
+  bool loop = false;                // after the last take, start over with the first
+  double pause_between_takes_s = 0.5;
+  int cameras = 5;
+  std::string host_name = "facecap";  // in discovery replies
+  int send_timeout_ms = 2000;         // a client that cannot take a packet this long is dropped
+  TrackerFaults faults;
+  // Throws OptionsError naming the field.
+  void Check() const;
+};
+
+class EmulatedTracker {
+ public:
+  // All takes must share marker names and rate (one stream description); throws Error otherwise,
+  // OptionsError for bad options, Error for no takes or a take with rate <= 0.
+  EmulatedTracker(std::vector<core::Take> takes, EmulatedTrackerOptions options = {});
+  ~EmulatedTracker();  // Stop()
+  EmulatedTracker(const EmulatedTracker&) = delete;
+  EmulatedTracker& operator=(const EmulatedTracker&) = delete;
+
+  // Binds and starts serving. Throws IoError when the port cannot be bound (names address:port).
+  void Start();
+  // Closes every connection and joins every thread; idempotent.
+  void Stop();
+
+  std::uint16_t port() const { return port_; }                      // bound TCP port (after Start)
+  std::uint16_t discovery_port() const { return discovery_port_; }  // bound UDP port, 0 if off
+  const StreamDescription& description() const { return description_; }
+  bool capturing() const;
+  int client_count() const;
+  std::uint64_t frames_served() const { return frames_served_.load(); }  // clock ticks sent or dropped
+  std::uint64_t frames_dropped() const { return frames_dropped_.load(); }  // by the drop fault
+  // Blocks until the last take's capture has stopped (not with loop), at most `timeout`.
+  bool WaitUntilFinished(std::chrono::milliseconds timeout) const;
+  // What `Start`/`Stop` from a master client do (for the CLI and tests): start the next take's
+  // capture now (false if one is running), stop the running one (false if none).
+  bool StartCapture();
+  bool StopCapture();
+
+  // The takes of a session folder (takes/<id>/markers.c3d, or markers_unlabelled.c3d), in take-id
+  // order, each with metadata "take_id" and, from take.json, "timecode"/"timecode_fps".
+  // Throws Error when the folder has no takes.
+  static std::vector<core::Take> LoadSessionTakes(const std::filesystem::path& session_dir, bool unlabelled = false);
+
+  struct Client;  // one connection (defined in the .cpp)
+
+ private:
+  void AcceptLoop();
+  void ClockLoop();
+  void DiscoveryLoop();
+  void ClientLoop(std::shared_ptr<Client> client);
+  // Handles one command packet's text; returns false when the connection is to be closed.
+  bool HandleCommand(Client& client, std::string_view text);
+  void Broadcast(const std::string& bytes);
+  Frame MakeFrame(const core::Take& take, std::int64_t row) const;
+
+  std::vector<core::Take> takes_;
+  EmulatedTrackerOptions options_;
+  StreamDescription description_;
+  std::uint16_t port_ = 0, discovery_port_ = 0;
+  int listen_fd_ = -1, udp_fd_ = -1;
+
+  mutable std::mutex mutex_;  // guards everything below
+  mutable std::condition_variable cv_;
+  std::vector<std::shared_ptr<Client>> clients_;  // open connections
+  std::list<std::pair<std::thread, std::shared_ptr<Client>>> client_threads_;  // reaped when done
+  std::shared_ptr<Client> master_;
+  bool running_ = false;
+  bool capturing_ = false;
+  bool start_requested_ = false, stop_requested_ = false;
+  bool any_capture_ = false, finished_ = false;
+  bool auto_pending_ = false;  // autostart: the next take starts at auto_start_at_
+  std::chrono::steady_clock::time_point auto_start_at_;
+  std::size_t current_take_ = 0;   // the take being (or last) captured
+  std::size_t next_take_ = 0;
+  std::optional<Frame> last_frame_;
+
+  std::atomic<std::uint64_t> frames_served_{0}, frames_dropped_{0};
+  std::thread accept_thread_, clock_thread_, discovery_thread_;
+};
+
+}  // namespace facecap::acq::qtm

@@ -1,0 +1,210 @@
+#include "acquisition/recorder/recorder.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <ctime>
+#include <system_error>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/io/file_util.h"
+#include "core/options.h"
+
+namespace facecap::acq {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::int64_t MonotonicNowNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+// The new take folder's entry in takes/ is durable only once takes/ itself is synced.
+void SyncDirectory(const fs::path& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+double Percentile(std::vector<float>& values, double q) {
+  const auto k = static_cast<std::size_t>(std::llround(q * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
+// Finalised: markers.c3d and take.json exist and take.json was built from the journal as it is
+// now (closed by Finish, or an interrupted journal already recovered). Anything else is rebuilt.
+bool IsFinal(const fs::path& take_dir) {
+  std::error_code ec;
+  const fs::path journal = take_dir / kJournalFileName;
+  if (!fs::exists(take_dir / "markers.c3d", ec) || !fs::exists(take_dir / "take.json", ec)) return false;
+  try {
+    const auto json = nlohmann::json::parse(io::ReadFileBytes(take_dir / "take.json"));
+    const auto size = fs::file_size(journal, ec);
+    return !ec && json.value("journal_bytes", std::uint64_t{0}) == size &&
+           (json.value("recovered", false) || JournalIsClosed(journal));
+  } catch (const std::exception&) {
+    return false;
+  }
+}
+
+}  // namespace
+
+nlohmann::ordered_json TakeInfoToJson(const TakeInfo& info) {
+  return {{"take_id", info.take_id},         {"sentence_id", info.sentence_id}, {"text", info.text},
+          {"emotion", info.emotion},         {"take_number", info.take_number}, {"audio_file", info.audio_file},
+          {"timecode_fps", info.timecode_fps}, {"notes", info.notes}};
+}
+
+TakeInfo TakeInfoFromJson(const nlohmann::json& json) {
+  TakeInfo info;
+  info.take_id = json.value("take_id", "");
+  info.sentence_id = json.value("sentence_id", "");
+  info.text = json.value("text", "");
+  info.emotion = json.value("emotion", "");
+  info.take_number = json.value("take_number", 0);
+  info.audio_file = json.value("audio_file", "");
+  info.timecode_fps = json.value("timecode_fps", 0);
+  info.notes = json.value("notes", "");
+  return info;
+}
+
+void CheckTakeId(const std::string& id) {
+  const auto reject = [&](const char* rule) {
+    throw OptionsError(fmt::format("take id \"{}\" {}: a take id names one folder under takes/", id, rule));
+  };
+  if (id.empty()) reject("is empty");
+  if (id.size() > 128) reject("is longer than 128 bytes");
+  if (id.front() == '.') reject("starts with '.' (hidden, \".\" or \"..\")");
+  for (const char c : id) {
+    if (c == '/' || c == '\\') reject("contains a path separator");
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) reject("contains a NUL or control character");
+  }
+  if (id.find("..") != std::string::npos) reject("contains \"..\"");
+}
+
+void RecorderOptions::Check() const {
+  journal.Check();
+  CheckOption(max_rows > 0, "RecorderOptions", "max_rows", max_rows, "must be > 0");
+}
+
+TakeRecorder::TakeRecorder(RecorderOptions options) : options_(std::move(options)) { options_.Check(); }
+
+TakeRecorder::~TakeRecorder() = default;  // JournalWriter's destructor syncs an unfinished take
+
+void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& info, const StreamDescription& description) {
+  if (journal_) throw OptionsError(fmt::format("take \"{}\" is still being recorded; Finish() it first", take_id_));
+  CheckTakeId(info.take_id);
+  CheckOption(std::isfinite(description.rate_hz) && description.rate_hz > 0, "StreamDescription", "rate_hz",
+              description.rate_hz, "must be > 0 (the tracker's frame rate)");
+  const fs::path takes_dir = session_dir / "takes";
+  const fs::path take_dir = takes_dir / info.take_id;
+  std::error_code ec;
+  fs::create_directories(takes_dir, ec);
+  if (ec) throw IoError(fmt::format("cannot create {}: {}", takes_dir.string(), ec.message()));
+  for (const char* name : {kJournalFileName, "markers.c3d", "take.json"})
+    if (fs::exists(take_dir / name, ec))
+      throw IoError(fmt::format("take \"{}\" already exists in {} ({} is there): a take is never overwritten; record "
+                                "it under the next take number",
+                                info.take_id, session_dir.string(), name));
+  fs::create_directory(take_dir, ec);
+  if (ec) throw IoError(fmt::format("cannot create the take folder {}: {}", take_dir.string(), ec.message()));
+  SyncDirectory(takes_dir);
+  journal_ = std::make_unique<JournalWriter>(take_dir / kJournalFileName, description, TakeInfoToJson(info),
+                                             options_.journal);
+  session_dir_ = session_dir;
+  take_dir_ = take_dir;
+  take_id_ = info.take_id;
+  latencies_ms_.clear();
+  // Ten minutes of frames up front, so growing the vector does not show up as latency.
+  latencies_ms_.reserve(static_cast<std::size_t>(std::min(description.rate_hz * 600.0, 4.0e6)));
+}
+
+void TakeRecorder::Add(const Frame& frame) {
+  FACECAP_CHECK(journal_ != nullptr);  // Add() before Begin() is a programming error
+  journal_->Append(frame);
+  // received_ns comes from the same clock (CLOCK_MONOTONIC); 0 means the source did not stamp it.
+  if (frame.received_ns > 0)
+    latencies_ms_.push_back(static_cast<float>(static_cast<double>(MonotonicNowNs() - frame.received_ns) * 1e-6));
+}
+
+void TakeRecorder::AddEvent(const SourceEvent& event) {
+  FACECAP_CHECK(journal_ != nullptr);
+  if (event.received_ns != 0) return journal_->AppendEvent(event);
+  // Unstamped: the recorder's arrival time is the best clock the event can get.
+  SourceEvent stamped = event;
+  stamped.received_ns = MonotonicNowNs();
+  journal_->AppendEvent(stamped);
+}
+
+TakeSummary TakeRecorder::Finish() {
+  FACECAP_CHECK(journal_ != nullptr);
+  // Whatever happens next, this recorder is done with the take: a failed Close leaves the journal
+  // with every complete record for RecoverSession.
+  std::unique_ptr<JournalWriter> journal = std::move(journal_);
+  journal->Close();
+  journal.reset();
+  return FinaliseTake(session_dir_, take_dir_, /*recovered=*/false, options_);
+}
+
+std::uint64_t TakeRecorder::frames() const { return journal_ ? journal_->frames_appended() : 0; }
+
+std::uint64_t TakeRecorder::durable_frames() const { return journal_ ? journal_->durable_frames() : 0; }
+
+RecorderStats TakeRecorder::stats() const {
+  RecorderStats stats;
+  stats.frames = latencies_ms_.size();
+  if (latencies_ms_.empty()) return stats;
+  std::vector<float> values = latencies_ms_;
+  stats.max_ms = *std::max_element(values.begin(), values.end());
+  stats.p50_ms = Percentile(values, 0.50);
+  stats.p99_ms = Percentile(values, 0.99);
+  return stats;
+}
+
+RecoverySummary RecoverSession(const fs::path& session_dir, const RecorderOptions& options, const JobControl& job) {
+  options.Check();
+  RecoverySummary summary;
+  const fs::path takes_dir = session_dir / "takes";
+  std::error_code ec;
+  if (!fs::is_directory(session_dir, ec))
+    throw IoError(fmt::format("cannot recover: session folder {} does not exist", session_dir.string()));
+  std::vector<fs::path> take_dirs;
+  if (fs::is_directory(takes_dir, ec)) {
+    for (const auto& entry : fs::directory_iterator(takes_dir, ec))
+      if (entry.is_directory(ec) && fs::exists(entry.path() / kJournalFileName, ec)) take_dirs.push_back(entry.path());
+    if (ec) throw IoError(fmt::format("cannot list {}: {}", takes_dir.string(), ec.message()));
+  }
+  std::sort(take_dirs.begin(), take_dirs.end());
+  for (std::size_t i = 0; i < take_dirs.size(); ++i) {
+    job.ThrowIfCancelled();
+    const fs::path& dir = take_dirs[i];
+    const std::string id = dir.filename().string();
+    job.Report(fmt::format("take {}/{}", i + 1, take_dirs.size()), static_cast<double>(i) / take_dirs.size());
+    const fs::path journal = dir / kJournalFileName;
+    if (JournalIsInUse(journal)) {
+      summary.failures.push_back(id + ": still being recorded by a running recorder; left alone");
+      continue;
+    }
+    if (IsFinal(dir)) {
+      ++summary.already_final;
+      continue;
+    }
+    try {
+      summary.takes.push_back(FinaliseTake(session_dir, dir, /*recovered=*/true, options));
+    } catch (const Error& e) {
+      summary.failures.push_back(id + ": " + e.what());
+    }
+  }
+  job.Report("done", 1.0);
+  return summary;
+}
+
+}  // namespace facecap::acq

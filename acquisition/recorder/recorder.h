@@ -1,0 +1,145 @@
+#pragma once
+// Records one take into a session folder without ever losing a frame it received: frames go to
+// the take's journal first (acquisition/recorder/journal.h, synced every flush interval), and only
+// Finish() turns the journal into the session layout's markers.c3d + take.json
+// (docs/session-layout.md) and registers the take in the catalog. When a recording dies (crash,
+// kill, power loss, full disk) RecoverSession() finalises every take from its journal instead.
+//
+// Take folder after Finish/RecoverSession:
+//   journal.fcj               the raw record of every frame received (kept; it is the source)
+//   markers.c3d               labelled markers (float storage, frame numbers from 1) + analog
+//   markers_unlabelled.c3d    unlabelled points as tracks U<id>, when the stream had any
+//   take.json                 docs/session-layout.md keys plus dropped_frame_count,
+//                             tracker_first_frame, events, recovered, journal_stop_reason, warnings
+//
+// Rows: row r of markers.c3d is tracker frame (first received frame number + r). Frame numbers
+// the tracker skipped become all-missing rows (listed in take.json dropped_frames, 0-based), so
+// time stays right; repeated or out-of-order frame numbers are kept in frame-number order, a
+// repeat of an already filled row is counted as a duplicate (still in the journal).
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "acquisition/frame.h"
+#include "acquisition/marker_source.h"
+#include "acquisition/recorder/journal.h"
+#include "core/progress.h"
+
+namespace facecap::acq {
+
+// What is being recorded; stored in the journal header so recovery can rebuild take.json.
+struct TakeInfo {
+  std::string take_id;      // folder name under takes/, "<sentence-id>-<emotion>-<n>" by convention
+  std::string sentence_id;
+  std::string text;         // the prompt sentence
+  std::string emotion;
+  int take_number = 0;
+  std::string audio_file;   // relative to the session folder; empty when unknown
+  int timecode_fps = 0;     // SMPTE frame rate of the timecode; 0 when unknown
+  std::string notes;
+};
+
+nlohmann::ordered_json TakeInfoToJson(const TakeInfo& info);
+// Missing keys keep their defaults; throws nlohmann::json::exception for wrongly typed values.
+TakeInfo TakeInfoFromJson(const nlohmann::json& json);
+
+// Throws OptionsError unless `id` is a safe single folder name: non-empty, at most 128 bytes, no
+// '/', '\\', NUL or other control characters, not starting with '.' (so not "." or ".." either).
+void CheckTakeId(const std::string& id);
+
+struct RecorderOptions {
+  JournalOptions journal;
+  bool update_catalog = true;  // register finalised takes in <session>/catalog.sqlite
+  // Upper bound on rows in markers.c3d (a wild frame-number jump must not allocate unbounded
+  // memory); a take needing more is left as its journal and reported. > 0.
+  std::int64_t max_rows = 1 << 24;
+  void Check() const;  // throws OptionsError naming the field
+};
+
+// What finalising a take produced.
+struct TakeSummary {
+  std::string take_id;
+  std::filesystem::path take_dir;
+  std::int64_t frames_received = 0;   // complete frame records in the journal
+  std::int64_t rows = 0;              // rows in markers.c3d
+  std::int64_t dropped_frames = 0;    // rows without a received frame
+  std::int64_t duplicate_frames = 0;  // records whose row was already filled
+  double duration_s = 0.0;
+  bool recovered = false;             // finalised by RecoverSession
+  bool journal_closed = false;        // the journal had its CLOS record
+  std::string journal_stop_reason;    // why reading stopped early (torn tail…), empty when clean
+  std::vector<std::string> warnings;  // e.g. analog not storable, catalog not updated
+};
+
+// Receive→journal latency over the frames of the current take (ms, host monotonic clock).
+struct RecorderStats {
+  std::uint64_t frames = 0;
+  double p50_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
+};
+
+// Not thread-safe: Begin/Add/AddEvent/Finish are called from one thread (the one pulling frames
+// from the MarkerSource). stats() and durable_frames() may be read from that thread only too,
+// except durable_frames(), which is safe from any thread.
+class TakeRecorder {
+ public:
+  explicit TakeRecorder(RecorderOptions options = {});  // throws OptionsError
+  // A take that was begun but not finished keeps its journal synced (no CLOS record) so
+  // RecoverSession finalises it; nothing is thrown.
+  ~TakeRecorder();
+  TakeRecorder(const TakeRecorder&) = delete;
+  TakeRecorder& operator=(const TakeRecorder&) = delete;
+
+  // Creates <session_dir>/takes/<take_id>/ and its journal. Throws OptionsError (bad take id,
+  // description rate_hz not > 0 and finite, a take already in progress) or IoError (the take
+  // already exists — never overwritten — or the folder/journal cannot be created).
+  void Begin(const std::filesystem::path& session_dir, const TakeInfo& info, const StreamDescription& description);
+  // Journals one frame (buffered; the disk sees it within flush_interval_ms). Throws IoError once
+  // the journal cannot be written: the take has stopped, the journal holds every complete record.
+  void Add(const Frame& frame);
+  // Journals a tracker event; an event with received_ns == 0 is stamped with the arrival time.
+  // Its take time is received_ns relative to the first frame's received_ns. Throws IoError as Add.
+  void AddEvent(const SourceEvent& event);
+  // Closes the journal and finalises the take (markers.c3d, take.json, catalog row). Throws
+  // IoError/Error when the take files cannot be written; the journal stays, so RecoverSession can
+  // finish later. A catalog failure is a warning in the summary, not an error (the catalog can be
+  // rebuilt from take.json).
+  TakeSummary Finish();
+
+  bool recording() const { return journal_ != nullptr; }
+  std::uint64_t frames() const;          // frames added to the current take
+  std::uint64_t durable_frames() const;  // of those, on disk (see JournalWriter)
+  RecorderStats stats() const;
+
+ private:
+  RecorderOptions options_;
+  std::filesystem::path session_dir_;
+  std::filesystem::path take_dir_;
+  std::string take_id_;
+  std::unique_ptr<JournalWriter> journal_;
+  std::vector<float> latencies_ms_;
+};
+
+// Turns the journal of `take_dir` into markers.c3d + take.json (and a catalog row when
+// `update_catalog`), from every complete record. Throws FormatError when the journal header is
+// unusable, IoError/Error when files cannot be written.
+TakeSummary FinaliseTake(const std::filesystem::path& session_dir, const std::filesystem::path& take_dir,
+                         bool recovered, const RecorderOptions& options = {});
+
+struct RecoverySummary {
+  std::vector<TakeSummary> takes;     // takes recovered, by id
+  std::vector<std::string> failures;  // takes that could not be recovered, with the reason
+  int already_final = 0;              // takes with a closed journal, markers.c3d and take.json
+};
+
+// Finalises every take folder of the session whose journal was not closed or lacks markers.c3d or
+// take.json; marks them `recovered: true` (take.json, history, catalog). Takes already finalised
+// are left untouched. Throws IoError only when the session folder cannot be listed.
+RecoverySummary RecoverSession(const std::filesystem::path& session_dir, const RecorderOptions& options = {},
+                               const JobControl& job = {});
+
+}  // namespace facecap::acq

@@ -1,0 +1,13 @@
+set(acq_deps facecap_acquisition facecap_sim facecap_core)
+# QTM RT protocol, client and emulated tracker
+facecap_add_test(qtm_protocol_test SOURCES qtm_protocol_test.cpp DEPS ${acq_deps} LABEL acquisition)
+facecap_add_test(qtm_conformance_test SOURCES qtm_conformance_test.cpp DEPS ${acq_deps} PkgConfig::TINYXML2 LABEL acquisition)
+facecap_add_test(qtm_client_test SOURCES qtm_client_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
+# Recorder (journal) and session catalog
+facecap_add_test(recorder_test SOURCES recorder_test.cpp DEPS ${acq_deps} LABEL acquisition)
+facecap_add_test(recorder_crash_test SOURCES recorder_crash_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
+facecap_add_test(catalog_test SOURCES catalog_test.cpp DEPS ${acq_deps} PkgConfig::SQLITE3 Threads::Threads LABEL acquisition)
+# USB adapter and simulated device
+facecap_add_test(usb_test SOURCES usb_test.cpp DEPS ${acq_deps} LABEL acquisition)
+# Replay source
+facecap_add_test(replay_test SOURCES replay_test.cpp DEPS ${acq_deps} LABEL acquisition)

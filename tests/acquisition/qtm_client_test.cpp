@@ -1,0 +1,406 @@
+// QtmClient against the emulated tracker over loopback, and against a fake server sending garbage.
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstring>
+#include <functional>
+#include <memory>
+#include <sstream>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <spdlog/sinks/ostream_sink.h>
+
+#include "acquisition/qtm/protocol.h"
+#include "acquisition/qtm/qtm_client.h"
+#include "acquisition/qtm/tracker_server.h"
+#include "core/error.h"
+#include "core/log.h"
+#include "tests/test_support.h"
+
+namespace facecap::acq::qtm {
+namespace {
+
+using namespace std::chrono_literals;
+
+core::Take MakeTake(std::int64_t frames, double rate_hz, std::uint64_t salt) {
+  core::Take take({"LEar", "REar", "8.1", "8.2"}, frames, rate_hz);
+  auto rng = test::Rng(salt);
+  std::uniform_real_distribution<float> coord(-300, 300);
+  for (std::int64_t f = 0; f < frames; ++f)
+    for (int m = 0; m < 4; ++m) {
+      if (m == 3 && f % 7 == 2) continue;
+      take.Position(f, m) = Eigen::Vector3f(coord(rng), coord(rng), coord(rng));
+      take.residuals(f, m) = 0.3f;
+      take.flags(f, m) = core::kMeasured;
+    }
+  core::AnalogChannel sync{"sync", "V", "", 2 * rate_hz, {}, 1.0, 0.0};
+  for (std::int64_t s = 0; s < 2 * frames; ++s) sync.samples.push_back(static_cast<float>(s % 5));
+  take.analog.push_back(sync);
+  return take;
+}
+
+QtmClientOptions ClientOptions(std::uint16_t port) {
+  QtmClientOptions options;
+  options.port = port;
+  options.initial_backoff = 50ms;
+  options.max_backoff = 200ms;
+  options.command_timeout = 1000ms;
+  return options;
+}
+
+EmulatedTrackerOptions TrackerOptions(TrackerFaults faults = {}) {
+  EmulatedTrackerOptions options;
+  options.port = 0;
+  options.autostart = false;
+  options.faults = faults;
+  return options;
+}
+
+template <typename Pred>
+bool WaitFor(Pred pred, std::chrono::milliseconds timeout = 5000ms) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(5ms);
+  }
+  return true;
+}
+
+bool HasEvent(const std::vector<SourceEvent>& events, SourceEvent::Kind kind) {
+  for (const auto& e : events)
+    if (e.kind == kind) return true;
+  return false;
+}
+
+// Collects frames until CaptureStopped arrives (or the timeout), keeping the events.
+std::vector<Frame> CollectCapture(QtmClient& client, std::vector<SourceEvent>& events, std::chrono::milliseconds timeout) {
+  std::vector<Frame> frames;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (std::chrono::steady_clock::now() < deadline) {
+    if (auto frame = client.NextFrame(20ms)) frames.push_back(std::move(*frame));
+    for (auto& e : client.TakeEvents()) events.push_back(e);
+    if (HasEvent(events, SourceEvent::Kind::kCaptureStopped)) {
+      while (auto frame = client.NextFrame(50ms)) frames.push_back(std::move(*frame));
+      break;
+    }
+  }
+  return frames;
+}
+
+TEST(QtmClient, ReceivesEveryFrameOfATakeInOrder) {
+  const core::Take take = MakeTake(120, 120.0, 1);
+  EmulatedTracker tracker({take}, TrackerOptions());
+  tracker.Start();
+  QtmClient client(ClientOptions(tracker.port()));
+  client.Start();
+  ASSERT_TRUE(WaitFor([&] { return client.status().state == SourceState::kStreaming; }));
+  const StreamDescription d = client.description();
+  EXPECT_EQ(d.rate_hz, 120.0);
+  EXPECT_EQ(d.marker_names, take.marker_names);
+  ASSERT_EQ(d.analog.size(), 1u);
+  EXPECT_EQ(d.analog[0].name, "sync");
+  EXPECT_EQ(d.analog[0].rate_hz, 240.0);
+  EXPECT_EQ(client.stats().version_minor, 28);
+
+  ASSERT_TRUE(client.StartCapture());
+  std::vector<SourceEvent> events;
+  const std::vector<Frame> frames = CollectCapture(client, events, 5000ms);
+  EXPECT_TRUE(HasEvent(events, SourceEvent::Kind::kCaptureStarted));
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(take.frame_count()));
+  for (std::size_t row = 0; row < frames.size(); ++row) {
+    const Frame& f = frames[row];
+    ASSERT_EQ(f.frame_number, take.first_frame + static_cast<std::int64_t>(row));
+    ASSERT_EQ(f.positions.size(), 12u);
+    for (int k = 0; k < 12; ++k) {
+      const float expected = take.positions(static_cast<std::int64_t>(row), k);
+      if (std::isnan(expected)) EXPECT_TRUE(std::isnan(f.positions[k]));
+      else EXPECT_EQ(f.positions[k], expected) << row << " " << k;
+    }
+    ASSERT_EQ(f.analog.size(), 1u);
+    EXPECT_EQ(f.analog[0].first_sample, 2 * row);
+    EXPECT_EQ(f.analog[0].samples[1], take.analog[0].samples[2 * row + 1]);
+    ASSERT_EQ(f.timecodes.size(), 1u);
+    EXPECT_GT(f.received_ns, 0);
+  }
+  const SourceStatus status = client.status();
+  EXPECT_EQ(status.frames_received, frames.size());
+  EXPECT_EQ(status.frames_dropped, 0u);
+  EXPECT_GE(status.latency_ms, 0.0);
+  EXPECT_FALSE(client.StopCapture() && tracker.capturing());
+  client.Stop();
+  EXPECT_EQ(client.status().state, SourceState::kFinished);
+}
+
+TEST(QtmClient, DropFaultShowsAsFrameGaps) {
+  TrackerFaults faults;
+  faults.drop = 0.2;
+  faults.seed = test::Seed();
+  const core::Take take = MakeTake(300, 300.0, 2);
+  EmulatedTracker tracker({take}, TrackerOptions(faults));
+  tracker.Start();
+  QtmClient client(ClientOptions(tracker.port()));
+  client.Start();
+  ASSERT_TRUE(WaitFor([&] { return client.status().state == SourceState::kStreaming; }));
+  ASSERT_TRUE(client.StartCapture());
+  std::vector<SourceEvent> events;
+  const std::vector<Frame> frames = CollectCapture(client, events, 5000ms);
+  const std::uint64_t dropped = tracker.frames_dropped();
+  EXPECT_NEAR(static_cast<double>(dropped), 0.2 * 300, 30);  // binomial, σ ≈ 7
+  EXPECT_EQ(frames.size() + dropped, 300u);
+  // Gaps are only seen between received frames: drops at either end are invisible.
+  const std::uint64_t gaps = client.stats().frame_gaps;
+  EXPECT_LE(gaps, dropped);
+  EXPECT_GE(gaps + 10, dropped);
+  EXPECT_EQ(client.status().frames_dropped, gaps);
+  for (std::size_t i = 1; i < frames.size(); ++i) EXPECT_GT(frames[i].frame_number, frames[i - 1].frame_number);
+}
+
+TEST(QtmClient, ReconnectsAfterTheTrackerDropsTheConnection) {
+  TrackerFaults faults;
+  faults.disconnect_after_s = 0.4;
+  const core::Take take = MakeTake(150, 100.0, 3);
+  EmulatedTracker tracker({take}, TrackerOptions(faults));
+  tracker.Start();
+  QtmClient client(ClientOptions(tracker.port()));
+  client.Start();
+  ASSERT_TRUE(WaitFor([&] { return client.status().state == SourceState::kStreaming; }));
+  ASSERT_TRUE(tracker.StartCapture());
+  std::vector<SourceEvent> events;
+  std::vector<Frame> frames;
+  bool saw_disconnected = false;
+  const auto deadline = std::chrono::steady_clock::now() + 4000ms;
+  while (std::chrono::steady_clock::now() < deadline && !tracker.WaitUntilFinished(0ms)) {
+    if (auto frame = client.NextFrame(5ms)) frames.push_back(std::move(*frame));
+    saw_disconnected = saw_disconnected || client.status().state == SourceState::kDisconnected;
+    for (auto& e : client.TakeEvents()) events.push_back(e);
+  }
+  while (auto frame = client.NextFrame(50ms)) frames.push_back(std::move(*frame));
+  for (auto& e : client.TakeEvents()) events.push_back(e);
+  EXPECT_TRUE(saw_disconnected);
+  EXPECT_TRUE(HasEvent(events, SourceEvent::Kind::kConnectionLost));
+  EXPECT_TRUE(HasEvent(events, SourceEvent::Kind::kReconnected));
+  EXPECT_GE(client.stats().connections, 2u);
+  EXPECT_GT(client.stats().frame_gaps, 0u);  // frames passed while reconnecting
+  ASSERT_GT(frames.size(), 20u);
+  for (std::size_t i = 1; i < frames.size(); ++i) EXPECT_GT(frames[i].frame_number, frames[i - 1].frame_number);
+  EXPECT_LT(frames.size() + client.stats().frame_gaps, 151u);
+}
+
+TEST(QtmClient, UnlabelledStreamAndQueueOverflow) {
+  const core::Take take = MakeTake(60, 200.0, 4);
+  EmulatedTracker tracker({take}, TrackerOptions());
+  tracker.Start();
+  QtmClientOptions options = ClientOptions(tracker.port());
+  options.unlabelled = true;
+  options.queue_capacity = 10;
+  QtmClient client(options);
+  client.Start();
+  ASSERT_TRUE(WaitFor([&] { return client.status().state == SourceState::kStreaming; }));
+  EXPECT_TRUE(client.description().unlabelled);
+  EXPECT_TRUE(client.description().marker_names.empty());
+  ASSERT_TRUE(client.StartCapture());
+  ASSERT_TRUE(tracker.WaitUntilFinished(5000ms));
+  ASSERT_TRUE(WaitFor([&] { return client.status().frames_received == 60; }, 2000ms));
+  EXPECT_EQ(client.stats().queue_drops, 50u);  // the consumer never read: only the newest 10 stay
+  std::vector<Frame> frames;
+  while (auto f = client.NextFrame(10ms)) frames.push_back(std::move(*f));
+  ASSERT_EQ(frames.size(), 10u);
+  EXPECT_EQ(frames.back().frame_number, 60u);
+  const std::int64_t row = 59;
+  const std::size_t present = row % 7 == 2 ? 3 : 4;
+  ASSERT_EQ(frames.back().unlabelled.size(), present);
+  EXPECT_EQ(frames.back().unlabelled[0].id, 1u);
+  EXPECT_EQ(frames.back().unlabelled[0].x, take.positions(row, 0));
+  EXPECT_TRUE(frames.back().positions.empty());
+}
+
+// A fake "tracker" that follows `script` on each connection, for malformed-input tests.
+class FakeServer {
+ public:
+  using Script = std::function<void(int fd)>;
+  explicit FakeServer(Script script) : script_(std::move(script)) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr));
+    ::listen(fd_, 4);
+    socklen_t len = sizeof(addr);
+    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
+    port_ = ntohs(addr.sin_port);
+    thread_ = std::thread([this] {
+      while (!stop_) {
+        pollfd p{fd_, POLLIN, 0};
+        if (::poll(&p, 1, 50) <= 0) continue;
+        const int client = ::accept(fd_, nullptr, nullptr);
+        if (client < 0) continue;
+        ++connections_;
+        script_(client);
+        ::close(client);
+      }
+    });
+  }
+  ~FakeServer() {
+    stop_ = true;
+    thread_.join();
+    ::close(fd_);
+  }
+  std::uint16_t port() const { return port_; }
+  int connections() const { return connections_; }
+
+  // Replies to the handshake like QTM, then hands over to `after` with the parameters XML.
+  static void Handshake(int fd, const std::string& xml) {
+    auto send = [&](const std::string& b) { SendAll(fd, b, 1000); };
+    send(EncodeCommand("QTM RT Interface connected."));
+    PacketReader reader;
+    char buffer[4096];
+    for (int replies = 0; replies < 3;) {
+      pollfd p{fd, POLLIN, 0};
+      if (::poll(&p, 1, 2000) <= 0) return;
+      const ssize_t n = ::recv(fd, buffer, sizeof(buffer), 0);
+      if (n <= 0) return;
+      reader.Feed(buffer, static_cast<std::size_t>(n));
+      while (auto packet = reader.Next()) {
+        const std::string text(packet->Text());
+        if (text.rfind("Version", 0) == 0) send(EncodeCommand("Version set to 1.28"));
+        else if (text == "GetState") send(EncodeEvent(EventId::kConnected));
+        else if (text.rfind("GetParameters", 0) == 0) send(EncodeString(PacketType::kXml, xml));
+        ++replies;
+      }
+    }
+  }
+
+ private:
+  Script script_;
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::atomic<int> connections_{0};
+  std::thread thread_;
+};
+
+class CapturedLog {
+ public:
+  CapturedLog() : sink_(std::make_shared<spdlog::sinks::ostream_sink_mt>(stream_)) { Log().sinks().push_back(sink_); }
+  ~CapturedLog() {
+    auto& sinks = Log().sinks();
+    sinks.erase(std::remove(sinks.begin(), sinks.end(), sink_), sinks.end());
+  }
+  std::string text() {
+    Log().flush();
+    return stream_.str();
+  }
+
+ private:
+  std::ostringstream stream_;
+  std::shared_ptr<spdlog::sinks::ostream_sink_mt> sink_;
+};
+
+void ExpectProtocolErrorsSurvived(FakeServer& server, CapturedLog& log) {
+  QtmClient client(ClientOptions(server.port()));
+  client.Start();
+  EXPECT_TRUE(WaitFor([&] { return client.stats().protocol_errors >= 2; }, 5000ms));
+  EXPECT_NE(client.status().state, SourceState::kStreaming);
+  EXPECT_FALSE(client.NextFrame(1ms).has_value());
+  client.Stop();
+  EXPECT_GE(server.connections(), 2);
+  EXPECT_NE(log.text().find("malformed"), std::string::npos);
+}
+
+TEST(QtmClient, LyingPacketSizeIsALoggedDisconnect) {
+  CapturedLog log;
+  FakeServer server([](int fd) {
+    SendAll(fd, EncodeCommand("QTM RT Interface connected."), 1000);
+    SendAll(fd, std::string("\xff\xff\xff\x7f\x01\0\0\0", 8), 1000);  // 2 GiB "packet"
+    std::this_thread::sleep_for(200ms);
+  });
+  ExpectProtocolErrorsSurvived(server, log);
+}
+
+TEST(QtmClient, GarbageXmlIsALoggedDisconnect) {
+  CapturedLog log;
+  FakeServer server([](int fd) {
+    FakeServer::Handshake(fd, "<QTM_Parameters_Ver_1.28><The_3D><Labels>99999999</Labels></The_3D>");
+    std::this_thread::sleep_for(200ms);
+  });
+  ExpectProtocolErrorsSurvived(server, log);
+}
+
+TEST(QtmClient, TruncatedComponentIsALoggedDisconnect) {
+  CapturedLog log;
+  FakeServer server([](int fd) {
+    StreamDescription d;
+    d.rate_hz = 60;
+    d.marker_names = {"a"};
+    FakeServer::Handshake(fd, "<QTM_Parameters_Ver_1.28><General><Frequency>60</Frequency></General></QTM_Parameters_Ver_1.28>");
+    Frame frame;
+    frame.positions = {1, 2, 3};
+    const ComponentType c[] = {ComponentType::k3d};
+    std::string packet = EncodeDataPacket(frame, c);
+    packet[24] = '\x7f';  // component size far beyond the packet
+    SendAll(fd, packet, 1000);
+    std::this_thread::sleep_for(200ms);
+  });
+  ExpectProtocolErrorsSurvived(server, log);
+}
+
+TEST(QtmClient, CorruptFaultNeverCrashes) {
+  TrackerFaults faults;
+  faults.corrupt = 0.05;
+  faults.seed = test::Seed() + 1;
+  EmulatedTrackerOptions options = TrackerOptions(faults);
+  options.autostart = true;
+  options.loop = true;
+  options.pause_between_takes_s = 0.05;
+  EmulatedTracker tracker({MakeTake(100, 200.0, 5)}, options);
+  tracker.Start();
+  QtmClient client(ClientOptions(tracker.port()));
+  client.Start();
+  std::uint64_t frames = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 1500ms;
+  while (std::chrono::steady_clock::now() < deadline)
+    if (client.NextFrame(10ms)) ++frames;
+  EXPECT_GT(frames, 50u);
+  client.Stop();
+}
+
+TEST(QtmClient, OptionsAndUrls) {
+  const QtmClientOptions o = QtmClientOptions::FromUrl("qtm://lab-pc:1234?unlabelled=1&analog=0");
+  EXPECT_EQ(o.host, "lab-pc");
+  EXPECT_EQ(o.port, 1234);
+  EXPECT_TRUE(o.unlabelled);
+  EXPECT_FALSE(o.analog);
+  EXPECT_EQ(QtmClientOptions::FromUrl("qtm://10.0.0.2").port, 22223);
+  for (const char* bad : {"qtm://", "http://x", "qtm://x:0", "qtm://x:70000", "qtm://x:12a", "qtm://x?colour=1"})
+    EXPECT_THROW(QtmClientOptions::FromUrl(bad), OptionsError) << bad;
+  QtmClientOptions options;
+  options.queue_capacity = 0;
+  EXPECT_THROW(options.Check(), OptionsError);
+  EXPECT_THROW(TrackerFaults::Parse("drop:1.5"), OptionsError);
+  EXPECT_THROW(TrackerFaults::Parse("banana:1"), OptionsError);
+  const TrackerFaults f = TrackerFaults::Parse("drop:0.1,disconnect-after:2,jitter-ms:3,corrupt:0.01,seed:7");
+  EXPECT_EQ(f.drop, 0.1);
+  EXPECT_EQ(f.disconnect_after_s, 2);
+  EXPECT_EQ(f.jitter_ms, 3);
+  EXPECT_EQ(f.seed, 7u);
+  EXPECT_THROW(EmulatedTracker({}, {}), Error);
+}
+
+TEST(QtmClient, UnreachableTrackerKeepsRetryingWithoutBlocking) {
+  QtmClient client(ClientOptions(1));  // nothing listens on port 1
+  client.Start();
+  EXPECT_TRUE(WaitFor([&] { return client.status().state == SourceState::kDisconnected; }, 3000ms));
+  EXPECT_FALSE(client.StartCapture());
+  const auto before = std::chrono::steady_clock::now();
+  client.Stop();
+  EXPECT_LT(std::chrono::steady_clock::now() - before, 1000ms);
+}
+
+}  // namespace
+}  // namespace facecap::acq::qtm
