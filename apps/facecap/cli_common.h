@@ -18,6 +18,8 @@ void AddConvertCommand(CLI::App& app);
 void AddFormatsCommand(CLI::App& app);
 void AddDemoCommand(CLI::App& app);
 void AddSimulateCommand(CLI::App& app);
+void AddAcquisitionCommands(CLI::App& app);  // tracker-sim, devices
+void AddRecordCommands(CLI::App& app);       // record, takes, recover
 
 // `facecap info` as JSON for any supported file (also used by the demo).
 nlohmann::json DescribeFile(const std::filesystem::path& path);

@@ -1,14 +1,16 @@
 // facecap demo [--out DIR]: the main job on the built-in simulated session. It grows with the
 // project into the whole chain; today it (1) simulates a small recording session into
-// DIR/session, and (2) writes one of its takes — markers, labels, audio and FAPs — in every
-// supported format into DIR/formats, reads each file back through the registry, checks it against
-// what was written and prints its `info`.
+// DIR/session, (2) streams its happy takes through the emulated QTM tracker into a recorded session
+// DIR/recorded, checking the recording against what was served, and (3) writes one take —
+// markers, labels, audio and FAPs — in every supported format into DIR/formats, reads each file
+// back through the registry, checks it against what was written and prints its `info`.
 #include <cmath>
 #include <cstdio>
 #include <functional>
 
 #include "apps/facecap/cli_common.h"
 #include "apps/facecap/demo_data.h"
+#include "apps/facecap/demo_stream.h"
 #include "core/error.h"
 #include "core/io/audio_file.h"
 #include "core/io/c3d.h"
@@ -94,11 +96,19 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
               summary.takes, static_cast<long long>(summary.frames), summary.capture_seconds, summary.gaps,
               summary.dropped_frames, summary.audio_seconds);
 
-  // 2. Every format.
+  // 2. Stream through the emulated tracker and record, as a lab would.
+  std::printf("2. stream and record: the happy takes through an emulated QTM tracker (QTM RT over TCP) into %s\n",
+              (demo_dir / "recorded").c_str());
+  const StreamResult streamed = StreamAndRecord(options.out_dir, demo_dir / "recorded", "happy");
+  std::printf("   %d takes, %lld frames, %lld dropped; receive → journal p99 latency %.3f ms; catalog %s\n\n",
+              streamed.takes, streamed.frames, streamed.dropped, streamed.p99_latency_ms,
+              (demo_dir / "recorded" / "catalog.sqlite").c_str());
+
+  // 3. Every format.
   const std::filesystem::path out_dir = demo_dir / "formats";
   std::filesystem::create_directories(out_dir);
   const DemoRecording demo = LoadDemoRecording(options.out_dir, "s001-happy-1");
-  std::printf("2. formats: take %s (%.1f s, %d markers, sync as a %g Hz analog channel), its phones, audio and FAPs "
+  std::printf("3. formats: take %s (%.1f s, %d markers, sync as a %g Hz analog channel), its phones, audio and FAPs "
               "→ %s/\n",
               demo.take_id.c_str(), demo.take.duration_s(), demo.take.marker_count(), demo.take.analog[0].rate_hz,
               out_dir.c_str());
@@ -145,6 +155,10 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
   }
   std::printf("\n`facecap info %s/take.c3d`:\n%s", out_dir.c_str(),
               FormatDescription(DescribeFile(out_dir / "take.c3d")).c_str());
+  if (streamed.mismatched_takes) {
+    std::fprintf(stderr, "facecap demo: %d recorded take(s) differ from what the tracker served\n", streamed.mismatched_takes);
+    return 1;
+  }
   if (failures) {
     std::fprintf(stderr, "facecap demo: %d file(s) did not read back as written\n", failures);
     return 1;

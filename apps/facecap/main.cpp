@@ -25,6 +25,8 @@ int main(int argc, char** argv) {
   facecap::cli::AddFormatsCommand(app);
   facecap::cli::AddDemoCommand(app);
   facecap::cli::AddSimulateCommand(app);
+  facecap::cli::AddAcquisitionCommands(app);
+  facecap::cli::AddRecordCommands(app);
 
   try {
     app.parse(argc, argv);

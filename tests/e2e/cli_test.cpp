@@ -72,6 +72,15 @@ TEST_F(Cli, DemoSimulatesASessionAndWritesEveryFormat) {
                            "takes/s003-angry-1/markers_unlabelled.c3d"})
     EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "session" / name)) << name;
   EXPECT_NE(demo_->out.find("21 takes"), std::string::npos) << demo_->out;
+  // Streamed through the emulated QTM tracker and recorded: every happy take identical to the served one.
+  std::size_t identical = 0;
+  for (auto at = demo_->out.find("bit-identical"); at != std::string::npos; at = demo_->out.find("bit-identical", at + 1))
+    ++identical;
+  EXPECT_EQ(identical, 3u) << demo_->out;
+  EXPECT_EQ(demo_->out.find("DIFFERENT"), std::string::npos) << demo_->out;
+  for (const char* take : {"s001-happy-1", "s002-happy-1", "s003-happy-1"})
+    EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "recorded" / "takes" / take / "markers.c3d")) << take;
+  EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "recorded" / "catalog.sqlite"));
   EXPECT_NE(demo_->out.find("all 13 files written and read back"), std::string::npos) << demo_->out;
   EXPECT_EQ(demo_->out.find("MISMATCH"), std::string::npos) << demo_->out;
 }

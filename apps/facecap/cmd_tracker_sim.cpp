@@ -1,0 +1,182 @@
+// facecap tracker-sim: an emulated Qualisys QTM tracker (QTM RT protocol on real sockets) serving
+// a recorded take, a simulated session's takes or any marker files, at their real frame rate.
+// `facecap devices`: USB devices (libusb) and QTM trackers that answer discovery.
+#include <arpa/inet.h>
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <csignal>
+#include <cstdio>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "acquisition/qtm/protocol.h"
+#include "acquisition/qtm/tracker_server.h"
+#include "acquisition/usb/libusb_transport.h"
+#include "apps/facecap/cli_common.h"
+#include "core/error.h"
+#include "core/io/file_util.h"
+#include "core/io/registry.h"
+
+namespace facecap::cli {
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void OnSignal(int) { g_stop = 1; }
+
+// The takes of a session in take-id order (optionally one emotion's), with their timecodes.
+std::vector<core::Take> LoadSessionTakes(const std::filesystem::path& session, const std::string& emotion,
+                                         bool unlabelled, std::vector<std::string>& ids) {
+  if (!std::filesystem::is_directory(session / "takes"))
+    throw IoError(session.string() + " is not a session folder (no takes/ inside)");
+  for (const auto& entry : std::filesystem::directory_iterator(session / "takes"))
+    if (emotion.empty() || entry.path().filename().string().find("-" + emotion + "-") != std::string::npos)
+      ids.push_back(entry.path().filename().string());
+  std::sort(ids.begin(), ids.end());
+  std::vector<core::Take> takes;
+  for (const auto& id : ids) {
+    const auto dir = session / "takes" / id;
+    core::Take take = io::ReadTake(dir / (unlabelled ? "markers_unlabelled.c3d" : "markers.c3d"));
+    const auto json = nlohmann::json::parse(io::ReadFileBytes(dir / "take.json"));
+    if (json.contains("timecode")) take.metadata["timecode"] = json["timecode"].get<std::string>();
+    if (json.contains("timecode_fps")) take.metadata["timecode_fps"] = std::to_string(json["timecode_fps"].get<int>());
+    takes.push_back(std::move(take));
+  }
+  if (takes.empty()) throw Error("no takes to serve in " + session.string() + (emotion.empty() ? "" : " for " + emotion));
+  return takes;
+}
+
+void AddTrackerSim(CLI::App& app) {
+  auto* command = app.add_subcommand("tracker-sim", "Emulate a Qualisys QTM tracker (QTM RT protocol) serving recorded takes");
+  struct Args {
+    std::string session, emotion, bind = "127.0.0.1", faults;
+    std::vector<std::string> files;
+    int port = acq::qtm::kLittleEndianPort;
+    bool discovery = false, loop = false, wait_for_start = false, unlabelled = false;
+    double pause = 0.5;
+  };
+  auto args = std::make_shared<Args>();
+  command->add_option("--session", args->session, "Serve the takes of this session folder, in take-id order");
+  command->add_option("--emotion", args->emotion, "Only the session's takes of this emotion");
+  command->add_option("--file", args->files, "Serve these marker files (any supported format) instead");
+  command->add_option("--bind", args->bind, "Address to listen on (non-loopback only when you ask)")->capture_default_str();
+  command->add_option("--port", args->port, "TCP command/data port (QTM: 22223; 0 = any free port)")->capture_default_str();
+  command->add_flag("--discovery", args->discovery, "Answer QTM discovery on UDP 22226");
+  command->add_flag("--loop", args->loop, "Start over after the last take");
+  command->add_flag("--wait-for-start", args->wait_for_start, "Capture only when a master client sends Start");
+  command->add_flag("--unlabelled", args->unlabelled, "Serve markers_unlabelled.c3d (3DNoLabels streams)");
+  command->add_option("--pause", args->pause, "Seconds between captures")->capture_default_str();
+  command->add_option("--fault", args->faults, "Faults: drop:P,disconnect-after:S,jitter-ms:J,corrupt:P[,seed:N]");
+  command->callback([args] {
+    if (args->session.empty() == args->files.empty()) throw OptionsError("tracker-sim: give either --session or --file");
+    std::vector<core::Take> takes;
+    std::vector<std::string> names;
+    if (!args->session.empty()) {
+      takes = LoadSessionTakes(args->session, args->emotion, args->unlabelled, names);
+    } else {
+      for (const auto& file : args->files) takes.push_back(io::ReadTake(file));
+      names = args->files;
+    }
+    acq::qtm::EmulatedTrackerOptions options;
+    options.bind_address = args->bind;
+    if (args->port < 0 || args->port > 65535) throw OptionsError("--port " + std::to_string(args->port) + " must be 0..65535");
+    options.port = static_cast<std::uint16_t>(args->port);
+    options.discovery = args->discovery;
+    options.loop = args->loop;
+    options.autostart = !args->wait_for_start;
+    options.pause_between_takes_s = args->pause;
+    options.faults = acq::qtm::TrackerFaults::Parse(args->faults);
+    acq::qtm::EmulatedTracker tracker(std::move(takes), options);
+    tracker.Start();
+    std::printf("emulated QTM tracker on %s:%u serving %zu take(s) at %g Hz (%zu markers)\n", args->bind.c_str(),
+                tracker.port(), names.size(), tracker.description().rate_hz, tracker.description().marker_names.size());
+    std::fflush(stdout);
+    std::signal(SIGINT, OnSignal);
+    std::signal(SIGTERM, OnSignal);
+    // Serve until every take has been captured (never, with --loop or --wait-for-start) or a signal.
+    while (!g_stop) {
+      if (!args->loop && !args->wait_for_start && tracker.WaitUntilFinished(std::chrono::milliseconds(100))) break;
+      if (args->loop || args->wait_for_start) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+    // Give clients a moment to drain the last frames before the sockets close.
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    tracker.Stop();
+    std::printf("served %llu frames (%llu dropped by fault injection)\n",
+                static_cast<unsigned long long>(tracker.frames_served()),
+                static_cast<unsigned long long>(tracker.frames_dropped()));
+  });
+}
+
+// Broadcasts a QTM discovery request and collects replies for `wait`.
+std::vector<std::string> DiscoverTrackers(std::chrono::milliseconds wait) {
+  std::vector<std::string> found;
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  if (fd < 0) return found;
+  const int yes = 1;
+  ::setsockopt(fd, SOL_SOCKET, SO_BROADCAST, &yes, sizeof(yes));
+  sockaddr_in local{};
+  local.sin_family = AF_INET;
+  ::bind(fd, reinterpret_cast<sockaddr*>(&local), sizeof(local));
+  socklen_t len = sizeof(local);
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &len);
+  const std::string request = acq::qtm::EncodeDiscoverRequest(ntohs(local.sin_port));
+  for (const char* address : {"255.255.255.255", "127.0.0.1"}) {
+    sockaddr_in to{};
+    to.sin_family = AF_INET;
+    to.sin_port = htons(acq::qtm::kDiscoveryPort);
+    ::inet_pton(AF_INET, address, &to.sin_addr);
+    ::sendto(fd, request.data(), request.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
+  }
+  const auto deadline = std::chrono::steady_clock::now() + wait;
+  std::uint8_t buffer[1024];
+  while (std::chrono::steady_clock::now() < deadline) {
+    pollfd p{fd, POLLIN, 0};
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
+    if (::poll(&p, 1, static_cast<int>(std::max<std::int64_t>(left.count(), 1))) <= 0) continue;
+    sockaddr_in from{};
+    socklen_t from_len = sizeof(from);
+    const ssize_t n = ::recvfrom(fd, buffer, sizeof(buffer), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+    if (n <= 0) continue;
+    try {
+      const auto reply = acq::qtm::DecodeDiscoverReply(std::span(buffer, static_cast<std::size_t>(n)));
+      char host[INET_ADDRSTRLEN] = {};
+      ::inet_ntop(AF_INET, &from.sin_addr, host, sizeof(host));
+      const std::string line = std::string("qtm://") + host + ":" + std::to_string(reply.base_port + 1) + "  " + reply.info;
+      if (std::find(found.begin(), found.end(), line) == found.end()) found.push_back(line);
+    } catch (const Error&) {
+      // Not a discovery reply: ignore, as QTM clients do.
+    }
+  }
+  ::close(fd);
+  return found;
+}
+
+void AddDevices(CLI::App& app) {
+  auto* command = app.add_subcommand("devices", "List USB trackers/sync boxes (libusb) and QTM trackers that answer discovery");
+  auto wait_ms = std::make_shared<int>(1000);
+  command->add_option("--wait-ms", *wait_ms, "How long to wait for discovery replies")->capture_default_str();
+  command->callback([wait_ms] {
+    std::string error;
+    const auto usb = acq::ListUsbDevices(&error);
+    std::printf("USB devices (%zu)%s\n", usb.size(), error.empty() ? "" : (" — " + error).c_str());
+    for (const auto& device : usb)
+      std::printf("  usb://%04x:%04x  bus %d address %d  %s %s%s\n", device.vendor_id, device.product_id, device.bus,
+                  device.address, device.manufacturer.c_str(), device.product.c_str(),
+                  device.known_name.empty() ? "" : ("  [" + device.known_name + "]").c_str());
+    const auto trackers = DiscoverTrackers(std::chrono::milliseconds(std::max(*wait_ms, 1)));
+    std::printf("QTM trackers answering discovery on UDP %u (%zu)\n", acq::qtm::kDiscoveryPort, trackers.size());
+    for (const auto& tracker : trackers) std::printf("  %s\n", tracker.c_str());
+  });
+}
+
+}  // namespace
+
+void AddAcquisitionCommands(CLI::App& app) {
+  AddTrackerSim(app);
+  AddDevices(app);
+}
+
+}  // namespace facecap::cli

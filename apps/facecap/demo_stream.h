@@ -1,0 +1,20 @@
+#pragma once
+// The demo's acquisition step: the simulated session's takes of one emotion served by the emulated
+// QTM tracker on a loopback port, recorded by a QTM RT client through the crash-safe recorder
+// into a new session, as a lab would, and compared with what was served.
+#include <filesystem>
+#include <string>
+
+namespace facecap::cli {
+
+struct StreamResult {
+  int takes = 0;
+  long long frames = 0, dropped = 0;
+  int mismatched_takes = 0;  // recorded markers that differ from the served ones (must be 0)
+  double p99_latency_ms = 0.0;
+};
+
+StreamResult StreamAndRecord(const std::filesystem::path& simulated_session, const std::filesystem::path& recorded_session,
+                             const std::string& emotion);
+
+}  // namespace facecap::cli

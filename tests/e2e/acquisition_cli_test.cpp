@@ -1,0 +1,145 @@
+// Acquisition end to end over real loopback sockets, with real processes: `facecap tracker-sim`
+// serving a simulated session, `facecap record --source qtm://…` recording it into a session, the
+// catalog listing the takes, the recorded markers equal to the served ones bit for bit; and a
+// tracker that drops its connection mid-take.
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <regex>
+#include <string>
+#include <thread>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "core/io/c3d.h"
+#include "sim/simulator.h"
+#include "tests/test_support.h"
+
+namespace facecap::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string Quote(const fs::path& path) { return "'" + path.string() + "'"; }
+
+// Runs a command to completion; returns exit status and stdout.
+std::pair<int, std::string> RunCommand(const std::string& command) {
+  std::string out;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return {-1, out};
+  std::array<char, 4096> buffer{};
+  std::size_t got = 0;
+  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) out.append(buffer.data(), got);
+  const int raw = pclose(pipe);
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+}
+
+// `facecap tracker-sim` in the background on an ephemeral port; the port is read from its log.
+class TrackerProcess {
+ public:
+  TrackerProcess(const std::string& args, const fs::path& log) : log_(log) {
+    pid_ = fork();
+    if (pid_ == 0) {
+      const std::string command = std::string("exec '") + FACECAP_CLI + "' tracker-sim --port 0 " + args + " > " + Quote(log) + " 2>&1";
+      execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+      _exit(127);
+    }
+    const std::regex listening("on 127\\.0\\.0\\.1:([0-9]+)");
+    for (int i = 0; i < 200 && port_ == 0; ++i) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(25));
+      std::smatch match;
+      const std::string text = fs::exists(log) ? ReadText(log) : "";
+      if (std::regex_search(text, match, listening)) port_ = std::stoi(match[1]);
+    }
+  }
+  ~TrackerProcess() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      int status = 0;
+      waitpid(pid_, &status, 0);
+    }
+  }
+  int port() const { return port_; }
+
+ private:
+  fs::path log_;
+  pid_t pid_ = -1;
+  int port_ = 0;
+};
+
+sim::SimulationOptions Session(const fs::path& out, int sentences) {
+  sim::SimulationOptions options;
+  options.out_dir = out;
+  options.sentences = sentences;
+  options.emotions = {core::Emotion::kAngry};
+  options.seed = Seed();
+  return options;
+}
+
+bool SamePositions(const core::Take& a, const core::Take& b) {
+  if (a.frame_count() != b.frame_count() || a.marker_names != b.marker_names) return false;
+  for (Eigen::Index i = 0; i < a.positions.size(); ++i) {
+    const float x = a.positions.data()[i], y = b.positions.data()[i];
+    if (!(x == y || (std::isnan(x) && std::isnan(y)))) return false;
+  }
+  return true;
+}
+
+TEST(AcquisitionCli, TrackerSimToRecordIsBitExact) {
+  TempDir dir;
+  sim::Simulate(Session(dir / "sim", 2));
+  TrackerProcess tracker("--wait-for-start --session " + Quote(dir / "sim"), dir / "tracker.log");
+  ASSERT_GT(tracker.port(), 0) << ReadText(dir / "tracker.log");
+  const auto [status, out] = RunCommand(std::string("'") + FACECAP_CLI + "' record --quiet --drive --takes 2 --emotion angry --prompts " +
+                                 Quote(dir / "sim" / "prompts.tsv") + " --session " + Quote(dir / "rec") +
+                                 " --source qtm://127.0.0.1:" + std::to_string(tracker.port()));
+  ASSERT_EQ(status, 0) << out;
+  for (const char* id : {"s001-angry-1", "s002-angry-1"}) {
+    const core::Take served = io::ReadC3d(dir / "sim" / "takes" / id / "markers.c3d");
+    const core::Take recorded = io::ReadC3d(dir / "rec" / "takes" / id / "markers.c3d");
+    EXPECT_TRUE(SamePositions(served, recorded)) << id;
+    EXPECT_EQ(recorded.first_frame, served.first_frame) << id;
+    const auto take = nlohmann::json::parse(ReadText(dir / "rec" / "takes" / id / "take.json"));
+    EXPECT_EQ(take["emotion"], "angry");
+    EXPECT_EQ(take["frames"].get<std::int64_t>(), served.frame_count());
+  }
+  const auto [list_status, list] = RunCommand(std::string("'") + FACECAP_CLI + "' takes --json " + Quote(dir / "rec"));
+  ASSERT_EQ(list_status, 0) << list;
+  const auto rows = nlohmann::json::parse(list);
+  ASSERT_EQ(rows.size(), 2u);
+  EXPECT_EQ(rows[0]["id"], "s001-angry-1");
+  EXPECT_EQ(rows[0]["status"], "recorded");
+  EXPECT_EQ(rows[0]["dropped_frames"], 0);
+}
+
+TEST(AcquisitionCli, DisconnectMidTakeLeavesAGapAndRecordingResumes) {
+  TempDir dir;
+  sim::Simulate(Session(dir / "sim", 1));
+  TrackerProcess tracker("--loop --fault disconnect-after:1 --session " + Quote(dir / "sim"), dir / "tracker.log");
+  ASSERT_GT(tracker.port(), 0) << ReadText(dir / "tracker.log");
+  const auto [status, out] = RunCommand(std::string("'") + FACECAP_CLI + "' record --quiet --takes 1 --duration 2.5 --emotion angry " +
+                                 "--session " + Quote(dir / "rec") + " --source qtm://127.0.0.1:" + std::to_string(tracker.port()));
+  ASSERT_EQ(status, 0) << out;
+  const auto take = nlohmann::json::parse(ReadText(dir / "rec" / "takes" / "take-angry-1" / "take.json"));
+  // The connection dropped after 1 s; the client reconnected and the take went on, with the lost
+  // frames as missing rows.
+  EXPECT_FALSE(take["dropped_frames"].empty()) << take.dump(2);
+  const core::Take recorded = io::ReadC3d(dir / "rec" / "takes" / "take-angry-1" / "markers.c3d");
+  EXPECT_GT(recorded.frame_count(), 90);
+  std::int64_t missing_rows = 0;
+  for (std::int64_t f = 0; f < recorded.frame_count(); ++f) missing_rows += recorded.IsPresent(f, 0) ? 0 : 1;
+  EXPECT_GT(missing_rows, 0);
+  bool lost = false, reconnected = false;
+  for (const auto& event : take["events"]) {
+    lost |= event["kind"] == "connection-lost";
+    reconnected |= event["kind"] == "reconnected";
+  }
+  EXPECT_TRUE(lost && reconnected) << take["events"].dump(2);
+}
+
+}  // namespace
+}  // namespace facecap::test
