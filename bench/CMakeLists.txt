@@ -17,3 +17,5 @@ facecap_add_bench(bench_c3d SOURCES bench_c3d.cpp)
 facecap_add_bench(bench_text_formats SOURCES bench_text_formats.cpp)
 # A paper-scale simulated session (7 emotions × 75 sentences, session audio).
 facecap_add_bench(bench_simulate SOURCES bench_simulate.cpp DEPS facecap_sim)
+# Streaming through the emulated QTM tracker into the recorder (latency, drops, CPU).
+facecap_add_bench(bench_acquisition SOURCES bench_acquisition.cpp DEPS facecap_acquisition)

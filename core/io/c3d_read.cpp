@@ -142,6 +142,7 @@ class Reader {
 
 void Reader::NormaliseData(core::Parameter& parameter, const std::uint8_t* data) const {
   const std::size_t size = parameter.data.size();
+  if (size == 0) return;  // memcpy from/to a null pointer is undefined even for 0 bytes
   std::memcpy(parameter.data.data(), data, size);
   if (processor_ == Processor::kIntel) return;
   if (parameter.type == 2) {
