@@ -5,6 +5,7 @@
 // Goal (issue 4): 1000 Hz × 200 markers + 8 analog channels at 10 kHz with 0 drops and p99 < 2 ms.
 #include <sys/resource.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <thread>
@@ -31,7 +32,8 @@ void StreamIntoRecorder(benchmark::State& state, int markers, double rate_hz, in
   facecap::bench::GeneratedTakeSpec spec;
   spec.markers = markers;
   spec.rate_hz = rate_hz;
-  spec.seconds = 60.0;
+  // FACECAP_BENCH_SECONDS shortens the run for quick comparisons (default: the issue's 60 s).
+  spec.seconds = std::getenv("FACECAP_BENCH_SECONDS") ? std::atof(std::getenv("FACECAP_BENCH_SECONDS")) : 60.0;
   spec.analog_channels = analog;
   spec.analog_rate_hz = analog_rate_hz;
   spec.missing_fraction = 0.0;
@@ -51,7 +53,9 @@ void StreamIntoRecorder(benchmark::State& state, int markers, double rate_hz, in
     facecap::acq::qtm::QtmClient client(client_options);
     client.Start();
     while (client.status().state != facecap::acq::SourceState::kStreaming) std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    facecap::acq::TakeRecorder recorder;
+    facecap::acq::RecorderOptions recorder_options;
+    if (const char* flush = std::getenv("FACECAP_BENCH_FLUSH_MS")) recorder_options.journal.flush_interval_ms = std::atoi(flush);
+    facecap::acq::TakeRecorder recorder(recorder_options);
     facecap::acq::TakeInfo info;
     info.take_id = "bench-neutral-1";
     recorder.Begin(session, info, client.description());

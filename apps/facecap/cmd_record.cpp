@@ -146,6 +146,10 @@ void RunRecord(const RecordArgs& args) {
   if (args.duration < 0) throw OptionsError("--duration must be >= 0");
   PromptCursor prompts(args);
   std::filesystem::create_directories(args.session);
+  // Opening a session finishes whatever an earlier, interrupted recording left as journals.
+  for (const auto& take : acq::RecoverSession(args.session).takes)
+    std::printf("recovered %s from its journal (%lld frames) before recording\n", take.take_id.c_str(),
+                static_cast<long long>(take.frames_received));
   std::unique_ptr<acq::MarkerSource> source = acq::OpenSource(args.source);
   source->Start();
   // The stream description is known once the source streams (parameters read).
