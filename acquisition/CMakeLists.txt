@@ -2,7 +2,7 @@ facecap_add_library(facecap_acquisition
   SOURCES
     frame.cpp marker_source.cpp
     # QTM RT protocol, client and emulated tracker
-    qtm/protocol.cpp qtm/parameters_xml.cpp qtm/tracker_server.cpp qtm/tracker_commands.cpp qtm/qtm_client.cpp
+    qtm/protocol.cpp qtm/parameters_xml.cpp qtm/tracker_server.cpp qtm/tracker_commands.cpp qtm/qtm_client.cpp qtm/qtm_client_udp.cpp
     # Recorder (journal) and session catalog
     recorder/journal.cpp recorder/recorder.cpp recorder/take_finaliser.cpp catalog/catalog.cpp
     # USB adapter and simulated device

@@ -84,6 +84,8 @@ void QtmClientOptions::Check() const {
   CheckOption(max_backoff >= initial_backoff, owner, "max_backoff", max_backoff.count(), "must be >= initial_backoff");
   CheckOption(max_version_minor <= kMaxVersionMinor && max_version_minor >= min_version_minor, owner,
               "max_version_minor", max_version_minor, "must be in [min_version_minor, 28]");
+  CheckOption(udp_max_datagram_bytes >= kHeaderBytes + 16 && udp_max_datagram_bytes <= 65535, owner,
+              "udp_max_datagram_bytes", udp_max_datagram_bytes, "must be in [24, 65535]");
   CheckOption(min_version_minor >= 1, owner, "min_version_minor", min_version_minor, "must be >= 1");
 }
 
@@ -120,7 +122,8 @@ QtmClientOptions QtmClientOptions::FromUrl(const std::string& url) {
     if (key == "unlabelled") options.unlabelled = on;
     else if (key == "analog") options.analog = on;
     else if (key == "timecode") options.timecode = on;
-    else throw OptionsError("'" + url + "': unknown option '" + key + "' (known: unlabelled, analog, timecode)");
+    else if (key == "udp") options.udp = on;  // Data packets over UDP, commands over TCP
+    else throw OptionsError("'" + url + "': unknown option '" + key + "' (known: unlabelled, analog, timecode, udp)");
   }
   options.Check();
   return options;
@@ -218,9 +221,14 @@ void QtmClient::PushEvent(SourceEvent::Kind kind, const std::string& text) {
   events_.push_back({kind, text, MonotonicNs()});
 }
 
-void QtmClient::HandleFrame(Frame frame) {
+bool QtmClient::HandleFrame(Frame frame, bool datagram) {
   frame.received_ns = MonotonicNs();
   std::lock_guard lock(mutex_);
+  if (datagram && last_frame_number_ && frame.frame_number <= *last_frame_number_ &&
+      *last_frame_number_ - frame.frame_number < kUdpReorderWindow) {
+    ++stats_.udp_late;  // reordered or duplicated on the way: keep the frames in order
+    return false;
+  }
   if (last_frame_number_ && frame.frame_number > *last_frame_number_ + 1) {
     const std::uint64_t gap = frame.frame_number - *last_frame_number_ - 1;
     stats_.frame_gaps += gap;
@@ -250,6 +258,7 @@ void QtmClient::HandleFrame(Frame frame) {
   }
   queue_.push_back(std::move(frame));
   frame_cv_.notify_one();
+  return true;
 }
 
 void QtmClient::Run() {
@@ -275,6 +284,7 @@ void QtmClient::Run() {
       streamed = streamed || connected_;
       connected_ = false;
       orphaned.swap(commands_);
+      stats_.udp_port = 0;
     }
     for (const auto& command : orphaned) command->done.set_value(false);
     if (stop_) break;
@@ -295,6 +305,12 @@ void QtmClient::Run() {
 
 bool QtmClient::Session() {
   UniqueFd fd = ConnectTo(options_.host, options_.port, options_.connect_timeout);
+  UniqueFd udp;  // options_.udp: the Data packets' socket
+  std::vector<char> datagram;
+  if (options_.udp) {
+    udp = OpenUdpReceiver(fd.get());
+    datagram.resize(options_.udp_max_datagram_bytes);
+  }
   PacketReader reader;
   char buffer[65536];
   auto last_data = Clock::now();
@@ -336,8 +352,9 @@ bool QtmClient::Session() {
       if (stop_) throw Stopping();
       const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
       if (left <= 0) return std::nullopt;
-      pollfd p[2] = {{fd.get(), POLLIN, 0}, {wake_fd_, POLLIN, 0}};
-      if (::poll(p, 2, static_cast<int>(std::min<long long>(left, 50))) <= 0) continue;
+      // The UDP socket only once the stream is requested (a negative fd is ignored by poll).
+      pollfd p[3] = {{fd.get(), POLLIN, 0}, {wake_fd_, POLLIN, 0}, {handshake ? -1 : udp.get(), POLLIN, 0}};
+      if (::poll(p, 3, static_cast<int>(std::min<long long>(left, 50))) <= 0) continue;
       if (p[1].revents & POLLIN) {
         std::uint64_t count = 0;
         [[maybe_unused]] const ssize_t r = ::read(wake_fd_, &count, sizeof(count));
@@ -349,7 +366,14 @@ bool QtmClient::Session() {
         if (n == 0) throw ConnectionLost("the tracker closed the connection");
         if (n < 0 && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR)
           throw ConnectionLost(std::string("receive failed: ") + std::strerror(errno));
-        if (n > 0) reader.Feed(buffer, static_cast<std::size_t>(n));
+        if (n > 0) {
+          reader.Feed(buffer, static_cast<std::size_t>(n));
+          continue;  // TCP first: an event is handled before the frames that arrived with it
+        }
+      }
+      if (p[2].revents & POLLIN) {
+        // Bounded batch, then back to poll (level-triggered), so TCP and commands are not starved.
+        if (ReceiveDatagrams(udp.get(), datagram, 64) > 0) last_data = Clock::now();
       }
     }
   };
@@ -413,7 +437,12 @@ bool QtmClient::Session() {
   std::string components = options_.unlabelled ? "3DNoLabelsRes" : "3DRes";
   if (options_.analog) components += " Analog";
   if (options_.timecode) components += " Timecode";
-  send("StreamFrames AllFrames " + components);
+  std::string udp_target;
+  if (udp.valid()) {
+    std::lock_guard lock(mutex_);
+    udp_target = "UDP:" + std::to_string(stats_.udp_port) + " ";
+  }
+  send("StreamFrames AllFrames " + udp_target + components);
   bool reconnected = false;
   {
     std::lock_guard lock(mutex_);
@@ -425,7 +454,8 @@ bool QtmClient::Session() {
   }
   handshake = false;
   SetState(SourceState::kStreaming, "streaming from " + options_.host + ":" + std::to_string(options_.port) +
-                                        " (protocol 1." + std::to_string(version) + ")");
+                                        " (protocol 1." + std::to_string(version) + ")" +
+                                        (udp_target.empty() ? "" : ", data over " + udp_target.substr(0, udp_target.size() - 1)));
   if (reconnected) PushEvent(SourceEvent::Kind::kReconnected, "reconnected to " + options_.host);
   last_data = Clock::now();
 

@@ -15,6 +15,19 @@
 // them apart. Frame numbering restarts with every capture (CaptureStarted), which is no gap.
 // status().latency_ms = how much later than the fastest frame so far this frame arrived, relative
 // to the tracker clock (network + queueing jitter; the clocks' offset cancels out).
+//
+// UDP (options.udp, URL `?udp=1`): the command channel stays on TCP (events, replies, parameters),
+// but the Data packets come as datagrams (same layout, one packet per datagram). Per connection
+// the client binds an ephemeral UDP port on the local address of its TCP connection (loopback for
+// a local tracker, the interface facing QTM otherwise) and requests
+// `StreamFrames AllFrames UDP:<port> <components>`; QTM then sends to that port of the address it
+// sees the client at. The I/O thread polls both sockets (TCP first, so an event is handled before
+// frames that arrived with it). A datagram that is not a well-formed Data packet, or is larger
+// than udp_max_datagram_bytes, is counted (stats().udp_malformed / udp_oversized) and dropped;
+// the connection stays up. A datagram whose frame number is not above the last one (reordered or
+// duplicated) is dropped and counted (udp_late) so frames stay in order; a numbering restart
+// without its CaptureStarted event (a jump back of more than kUdpReorderWindow frames) is
+// accepted as a new numbering. Lost datagrams show as frame-number gaps, as with TCP.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -39,6 +52,9 @@ struct QtmClientOptions {
   bool unlabelled = false;                 // stream 3DNoLabelsRes instead of 3DRes
   bool analog = true;                      // include the Analog component
   bool timecode = true;                    // include the Timecode component
+  bool udp = false;                        // receive the Data packets over UDP (see above)
+  // UDP: larger datagrams are dropped and counted (udp_oversized). In [24, 65535].
+  std::size_t udp_max_datagram_bytes = 65535;
   std::chrono::milliseconds connect_timeout{2000};  // TCP connect + greeting
   std::chrono::milliseconds command_timeout{2000};  // per command reply
   // While a capture runs, no Data packet for this long → state kStalled (back to kStreaming on
@@ -53,8 +69,8 @@ struct QtmClientOptions {
 
   // Throws OptionsError naming the field.
   void Check() const;
-  // "qtm://host[:port][?unlabelled=1&analog=0&timecode=0]". Throws OptionsError naming the URL
-  // and what is wrong with it.
+  // "qtm://host[:port][?unlabelled=1&analog=0&timecode=0&udp=1]" (a bare key means 1; 0/false
+  // switch off). Throws OptionsError naming the URL and what is wrong with it.
   static QtmClientOptions FromUrl(const std::string& url);
 };
 
@@ -83,7 +99,15 @@ class QtmClient : public MarkerSource {
     std::uint64_t connections = 0;    // successful handshakes
     std::uint64_t protocol_errors = 0;  // connections closed for malformed data
     int version_minor = 0;            // negotiated 1.<minor> of the current/last connection
+    // UDP streaming (options.udp):
+    std::uint16_t udp_port = 0;       // local UDP port of the current connection, 0 when none
+    std::uint64_t udp_datagrams = 0;  // datagrams received (all, good or not)
+    std::uint64_t udp_malformed = 0;  // not a well-formed Data packet: dropped
+    std::uint64_t udp_oversized = 0;  // larger than udp_max_datagram_bytes: dropped
+    std::uint64_t udp_late = 0;       // frame number not above the last (reordered/duplicate): dropped
   };
+  // A frame number this far (or less) below the last one is a late datagram, not a new numbering.
+  static constexpr std::uint32_t kUdpReorderWindow = 256;
   Stats stats() const;
 
  private:
@@ -97,7 +121,14 @@ class QtmClient : public MarkerSource {
   void SetState(SourceState state, const std::string& message);
   void PushEvent(SourceEvent::Kind kind, const std::string& text);
   bool RunCommands(std::vector<std::string> texts, std::vector<std::string> expected);
-  void HandleFrame(Frame frame);
+  // Stamps, counts and queues a frame. `datagram`: from UDP, so a late one is dropped (false).
+  bool HandleFrame(Frame frame, bool datagram = false);
+  // UDP (qtm_client_udp.cpp): a socket bound to an ephemeral port on the TCP connection's local
+  // address (throws IoError; the session then ends and reconnects), and draining it without
+  // blocking.
+  UniqueFd OpenUdpReceiver(int tcp_fd);
+  // Reads up to `max` queued datagrams; returns how many Data packets became frames.
+  std::size_t ReceiveDatagrams(int udp_fd, std::vector<char>& buffer, std::size_t max);
 
   QtmClientOptions options_;
   std::thread thread_;

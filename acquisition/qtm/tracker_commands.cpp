@@ -62,10 +62,10 @@ bool ParseStreamFrames(const std::vector<std::string>& words, double rate_hz, St
   }
   ++i;
   if (i < words.size() && Lower(words[i]).rfind("udp", 0) == 0) {
-    // UDP:port or UDP:addr:port
+    // UDP:port or UDP:addr:port (the address defaults to the client's, as QTM does)
     const std::string& spec = words[i];
     const std::size_t last = spec.rfind(':');
-    if (last == std::string::npos || last < 3 || !ParsePositive(spec.substr(last + 1), n) || n > 65535) return false;
+    if (spec.size() < 4 || spec[3] != ':' || !ParsePositive(spec.substr(last + 1), n) || n > 65535) return false;
     request.udp = true;
     request.udp_port = static_cast<std::uint16_t>(n);
     if (last > 3) request.udp_host = spec.substr(4, last - 4);

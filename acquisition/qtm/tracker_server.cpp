@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -395,6 +396,7 @@ void EmulatedTracker::ClockLoop() {
   std::mt19937_64 rng(options_.faults.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   const TrackerFaults& faults = options_.faults;
+  bool warned_udp_size = false;
   std::unique_lock lock(mutex_);
   while (running_) {
     const bool due = start_requested_ || (auto_pending_ && Clock::now() >= auto_start_at_);
@@ -454,10 +456,16 @@ void EmulatedTracker::ClockLoop() {
             packet[static_cast<std::size_t>(unit(rng) * static_cast<double>(packet.size())) % packet.size()] =
                 static_cast<char>(rng());
         }
-        if (udp)
-          ::sendto(udp_fd_, packet.data(), packet.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&target),
-                   sizeof(target));
-        else
+        if (udp) {
+          // Best effort, as UDP is: a full socket buffer loses the frame (the client sees a gap).
+          if (::sendto(udp_fd_, packet.data(), packet.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&target),
+                       sizeof(target)) < 0 &&
+              errno == EMSGSIZE && !warned_udp_size) {
+            Log().warn("emulated tracker: a {}-byte Data packet does not fit one UDP datagram; stream over TCP instead",
+                       packet.size());
+            warned_udp_size = true;
+          }
+        } else
           client->Send(packet, options_.send_timeout_ms);
       }
     }

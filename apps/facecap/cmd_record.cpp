@@ -27,6 +27,7 @@ struct RecordArgs {
   std::string source, session, emotion, prompts, sentence;
   int takes = 1;
   double duration = 0;  // 0 = until the tracker stops the capture
+  double speed = 0;     // replay:// sources: playback speed (0 = the URL's or real time)
   bool interactive = false, drive = false, quiet = false;
 };
 
@@ -150,7 +151,12 @@ void RunRecord(const RecordArgs& args) {
   for (const auto& take : acq::RecoverSession(args.session).takes)
     std::printf("recovered %s from its journal (%lld frames) before recording\n", take.take_id.c_str(),
                 static_cast<long long>(take.frames_received));
-  std::unique_ptr<acq::MarkerSource> source = acq::OpenSource(args.source);
+  std::string url = args.source;
+  if (args.speed > 0) {
+    if (url.rfind("replay://", 0) != 0) throw OptionsError("--speed applies to replay:// sources only");
+    url += (url.find('?') == std::string::npos ? "?speed=" : "&speed=") + std::to_string(args.speed);
+  }
+  std::unique_ptr<acq::MarkerSource> source = acq::OpenSource(url);
   source->Start();
   // The stream description is known once the source streams (parameters read).
   const auto deadline = Clock::now() + std::chrono::seconds(15);
@@ -223,6 +229,7 @@ void AddRecordCommands(CLI::App& app) {
   record->add_option("--takes", args->takes, "Number of takes")->capture_default_str();
   record->add_option("--duration", args->duration, "Seconds per take (0 = until the tracker stops the capture)");
   record->add_flag("--interactive", args->interactive, "Show each prompt; Enter starts and stops, r retakes, q quits");
+  record->add_option("--speed", args->speed, "replay:// only: play the file X times real time");
   record->add_flag("--drive", args->drive, "Drive the tracker's captures (QTM TakeControl/Start/Stop)");
   record->add_flag("--quiet", args->quiet, "No live status line");
   record->callback([args] { RunRecord(*args); });

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <csignal>
 #include <cstdio>
+#include <optional>
 #include <thread>
 
 #include <nlohmann/json.hpp>
@@ -19,12 +20,25 @@
 #include "apps/facecap/cli_common.h"
 #include "core/error.h"
 #include "core/io/file_util.h"
+#include "core/emotion.h"
 #include "core/io/registry.h"
+#include "sim/simulator.h"
 
 namespace facecap::cli {
 namespace {
 
 volatile std::sig_atomic_t g_stop = 0;
+
+// A session folder under the temp dir that lives as long as the tracker serves it.
+struct TempSession {
+  std::filesystem::path path = std::filesystem::temp_directory_path() /
+                               ("facecap-tracker-sim-" + std::to_string(::getpid()));
+  TempSession() { std::filesystem::remove_all(path); }
+  ~TempSession() {
+    std::error_code ignored;
+    std::filesystem::remove_all(path, ignored);
+  }
+};
 void OnSignal(int) { g_stop = 1; }
 
 // The takes of a session in take-id order (optionally one emotion's), with their timecodes.
@@ -53,6 +67,8 @@ void AddTrackerSim(CLI::App& app) {
   auto* command = app.add_subcommand("tracker-sim", "Emulate a Qualisys QTM tracker (QTM RT protocol) serving recorded takes");
   struct Args {
     std::string session, emotion, bind = "127.0.0.1", faults;
+    int simulate = 0;
+    std::uint64_t seed = 1;
     std::vector<std::string> files;
     int port = acq::qtm::kLittleEndianPort;
     bool discovery = false, loop = false, wait_for_start = false, unlabelled = false;
@@ -62,6 +78,9 @@ void AddTrackerSim(CLI::App& app) {
   command->add_option("--session", args->session, "Serve the takes of this session folder, in take-id order");
   command->add_option("--emotion", args->emotion, "Only the session's takes of this emotion");
   command->add_option("--file", args->files, "Serve these marker files (any supported format) instead");
+  command->add_option("--simulate", args->simulate,
+                      "Serve the synthetic actor live: simulate N sentences (of --emotion, or all emotions) first");
+  command->add_option("--seed", args->seed, "Seed of the simulated actor")->capture_default_str();
   command->add_option("--bind", args->bind, "Address to listen on (non-loopback only when you ask)")->capture_default_str();
   command->add_option("--port", args->port, "TCP command/data port (QTM: 22223; 0 = any free port)")->capture_default_str();
   command->add_flag("--discovery", args->discovery, "Answer QTM discovery on UDP 22226");
@@ -71,10 +90,26 @@ void AddTrackerSim(CLI::App& app) {
   command->add_option("--pause", args->pause, "Seconds between captures")->capture_default_str();
   command->add_option("--fault", args->faults, "Faults: drop:P,disconnect-after:S,jitter-ms:J,corrupt:P[,seed:N]");
   command->callback([args] {
-    if (args->session.empty() == args->files.empty()) throw OptionsError("tracker-sim: give either --session or --file");
+    const int sources = !args->session.empty() + !args->files.empty() + (args->simulate > 0);
+    if (sources != 1) throw OptionsError("tracker-sim: give exactly one of --session, --file or --simulate N");
     std::vector<core::Take> takes;
     std::vector<std::string> names;
-    if (!args->session.empty()) {
+    std::optional<TempSession> simulated;
+    if (args->simulate > 0) {
+      // The synthetic actor performs first (in a temporary session), then the tracker serves it.
+      simulated.emplace();
+      sim::SimulationOptions options;
+      options.out_dir = simulated->path;
+      options.sentences = args->simulate;
+      options.seed = args->seed;
+      if (!args->emotion.empty()) {
+        const auto emotion = core::ParseEmotion(args->emotion);
+        if (!emotion) throw OptionsError("--emotion \"" + args->emotion + "\" is not a known emotion");
+        options.emotions = {*emotion};
+      }
+      sim::Simulate(options);
+      takes = LoadSessionTakes(simulated->path, args->emotion, args->unlabelled, names);
+    } else if (!args->session.empty()) {
       takes = LoadSessionTakes(args->session, args->emotion, args->unlabelled, names);
     } else {
       for (const auto& file : args->files) takes.push_back(io::ReadTake(file));

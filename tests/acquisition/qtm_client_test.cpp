@@ -302,6 +302,154 @@ class CapturedLog {
   std::shared_ptr<spdlog::sinks::ostream_sink_mt> sink_;
 };
 
+// Over UDP the values, numbering and counters are those of the TCP stream.
+TEST(QtmClient, UdpStreamDeliversEveryFrameOfTheTake) {
+  const core::Take take = MakeTake(300, 200.0, 11);
+  EmulatedTracker tracker({take}, TrackerOptions());
+  tracker.Start();
+  QtmClientOptions options = ClientOptions(tracker.port());
+  options.udp = true;
+  QtmClient client(options);
+  client.Start();
+  ASSERT_TRUE(WaitFor([&] { return client.status().state == SourceState::kStreaming; }));
+  EXPECT_NE(client.stats().udp_port, 0u);
+  EXPECT_NE(client.status().message.find("UDP:"), std::string::npos) << client.status().message;
+  ASSERT_TRUE(client.StartCapture());
+  std::vector<SourceEvent> events;
+  std::vector<Frame> frames;
+  double rate_hz = 0.0;
+  const auto started = std::chrono::steady_clock::now();
+  const auto deadline = started + 6000ms;
+  while (std::chrono::steady_clock::now() < deadline && !HasEvent(events, SourceEvent::Kind::kCaptureStopped)) {
+    if (auto frame = client.NextFrame(20ms)) frames.push_back(std::move(*frame));
+    for (auto& e : client.TakeEvents()) events.push_back(e);
+    // Well into the 1.5 s capture, the last second holds `rate` frames.
+    if (rate_hz == 0.0 && frames.size() >= 260) rate_hz = client.status().rate_hz;
+  }
+  while (auto frame = client.NextFrame(50ms)) frames.push_back(std::move(*frame));
+  EXPECT_NEAR(rate_hz, 200.0, 20.0);
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(take.frame_count()));
+  for (std::size_t row = 0; row < frames.size(); ++row) {
+    const Frame& f = frames[row];
+    ASSERT_EQ(f.frame_number, take.first_frame + static_cast<std::int64_t>(row));
+    ASSERT_EQ(f.positions.size(), 12u);
+    for (int k = 0; k < 12; ++k) {
+      const float expected = take.positions(static_cast<std::int64_t>(row), k);
+      if (std::isnan(expected)) EXPECT_TRUE(std::isnan(f.positions[k]));
+      else EXPECT_EQ(f.positions[k], expected) << row << " " << k;
+    }
+    ASSERT_EQ(f.residuals.size(), 4u);
+    ASSERT_EQ(f.analog.size(), 1u);
+    EXPECT_EQ(f.analog[0].first_sample, 2 * row);
+    EXPECT_EQ(f.analog[0].samples[1], take.analog[0].samples[2 * row + 1]);
+    ASSERT_EQ(f.timecodes.size(), 1u);
+  }
+  const QtmClient::Stats stats = client.stats();
+  EXPECT_EQ(stats.udp_datagrams, frames.size());
+  EXPECT_EQ(stats.udp_malformed + stats.udp_oversized + stats.udp_late, 0u);
+  EXPECT_EQ(client.status().frames_received, frames.size());
+  EXPECT_EQ(client.status().frames_dropped, 0u);
+  client.Stop();
+  EXPECT_EQ(client.stats().udp_port, 0u);
+}
+
+TEST(QtmClient, UdpLossShowsAsFrameGaps) {
+  TrackerFaults faults;
+  faults.drop = 0.2;
+  faults.seed = test::Seed() + 2;
+  const core::Take take = MakeTake(300, 300.0, 12);
+  EmulatedTracker tracker({take}, TrackerOptions(faults));
+  tracker.Start();
+  QtmClientOptions options = ClientOptions(tracker.port());
+  options.udp = true;
+  QtmClient client(options);
+  client.Start();
+  ASSERT_TRUE(WaitFor([&] { return client.status().state == SourceState::kStreaming; }));
+  ASSERT_TRUE(client.StartCapture());
+  std::vector<SourceEvent> events;
+  const std::vector<Frame> frames = CollectCapture(client, events, 5000ms);
+  const std::uint64_t dropped = tracker.frames_dropped();
+  EXPECT_EQ(frames.size() + dropped, 300u);
+  const std::uint64_t gaps = client.stats().frame_gaps;
+  EXPECT_LE(gaps, dropped);
+  EXPECT_GE(gaps + 10, dropped);
+  EXPECT_EQ(client.status().frames_dropped, gaps);
+  for (std::size_t i = 1; i < frames.size(); ++i) EXPECT_GT(frames[i].frame_number, frames[i - 1].frame_number);
+}
+
+// Datagrams from anyone to the client's UDP port: the bad ones are counted and dropped, the
+// connection and the stream go on.
+TEST(QtmClient, GarbageDatagramsAreCountedAndIgnored) {
+  CapturedLog log;
+  const core::Take take = MakeTake(60, 200.0, 13);
+  EmulatedTracker tracker({take}, TrackerOptions());
+  tracker.Start();
+  QtmClientOptions options = ClientOptions(tracker.port());
+  options.udp = true;
+  options.udp_max_datagram_bytes = 1024;
+  QtmClient client(options);
+  client.Start();
+  ASSERT_TRUE(WaitFor([&] { return client.status().state == SourceState::kStreaming; }));
+  const std::uint16_t port = client.stats().udp_port;
+  ASSERT_NE(port, 0u);
+
+  const int sender = ::socket(AF_INET, SOCK_DGRAM, 0);
+  ASSERT_GE(sender, 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  to.sin_port = htons(port);
+  auto send = [&](const std::string& bytes) {
+    ASSERT_EQ(::sendto(sender, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof(to)),
+              static_cast<ssize_t>(bytes.size()));
+  };
+  Frame frame;
+  frame.frame_number = 7;
+  frame.positions.assign(12, 1.0f);
+  frame.residuals.assign(4, 0.5f);
+  const ComponentType res[] = {ComponentType::k3dRes};
+  const std::string good = EncodeDataPacket(frame, res);
+  auto rng = test::Rng(test::Seed());
+  std::string noise(300, '\0');
+  for (char& c : noise) c = static_cast<char>(rng());
+  std::string lying = good;
+  lying[0] = '\x7f';  // size field says more than the datagram holds
+  std::string truncated = good.substr(0, good.size() - 5);
+  truncated[0] = static_cast<char>(truncated.size());  // consistent header, component cut short
+  send(noise);
+  send(std::string(3, 'x'));                    // shorter than a header
+  send(lying);
+  send(truncated);
+  send(EncodeCommand("Version set to 1.28"));  // a well-formed packet, but not Data
+  send(std::string(2000, '\0'));               // over the 1024-byte cap
+  send(std::string());                          // empty datagram
+  ASSERT_TRUE(WaitFor([&] { return client.stats().udp_datagrams == 7; }, 2000ms));
+  QtmClient::Stats stats = client.stats();
+  EXPECT_EQ(stats.udp_malformed, 6u);
+  EXPECT_EQ(stats.udp_oversized, 1u);
+  EXPECT_FALSE(client.NextFrame(1ms).has_value());
+  EXPECT_NE(log.text().find("dropping a UDP"), std::string::npos);
+
+  // The stream is untouched: every frame of a capture arrives.
+  ASSERT_TRUE(client.StartCapture());
+  std::vector<SourceEvent> events;
+  const std::vector<Frame> frames = CollectCapture(client, events, 5000ms);
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(take.frame_count()));
+  EXPECT_EQ(frames.back().frame_number, take.first_frame + 59);
+  // A stale or duplicated datagram (number not above the last) is dropped to keep the order.
+  frame.frame_number = static_cast<std::uint32_t>(frames.back().frame_number - 3);
+  send(EncodeDataPacket(frame, res));
+  ASSERT_TRUE(WaitFor([&] { return client.stats().udp_late == 1; }, 2000ms));
+  EXPECT_FALSE(client.NextFrame(20ms).has_value());
+  stats = client.stats();
+  EXPECT_EQ(stats.connections, 1u);
+  EXPECT_EQ(stats.protocol_errors, 0u);
+  EXPECT_EQ(client.status().state, SourceState::kStreaming);
+  EXPECT_EQ(client.status().frames_dropped, 0u);
+  ::close(sender);
+  client.Stop();
+}
+
 void ExpectProtocolErrorsSurvived(FakeServer& server, CapturedLog& log) {
   QtmClient client(ClientOptions(server.port()));
   client.Start();
@@ -370,6 +518,31 @@ TEST(QtmClient, CorruptFaultNeverCrashes) {
   client.Stop();
 }
 
+// Over UDP a corrupt datagram costs one frame, never the connection.
+TEST(QtmClient, CorruptFaultOverUdpKeepsTheConnection) {
+  TrackerFaults faults;
+  faults.corrupt = 0.05;
+  faults.seed = test::Seed() + 3;
+  EmulatedTrackerOptions options = TrackerOptions(faults);
+  options.autostart = true;
+  options.loop = true;
+  options.pause_between_takes_s = 0.05;
+  EmulatedTracker tracker({MakeTake(100, 200.0, 14)}, options);
+  tracker.Start();
+  QtmClientOptions client_options = ClientOptions(tracker.port());
+  client_options.udp = true;
+  QtmClient client(client_options);
+  client.Start();
+  std::uint64_t frames = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 1500ms;
+  while (std::chrono::steady_clock::now() < deadline)
+    if (client.NextFrame(10ms)) ++frames;
+  EXPECT_GT(frames, 200u);
+  EXPECT_EQ(client.stats().connections, 1u);
+  EXPECT_EQ(client.stats().protocol_errors, 0u);
+  client.Stop();
+}
+
 TEST(QtmClient, OptionsAndUrls) {
   const QtmClientOptions o = QtmClientOptions::FromUrl("qtm://lab-pc:1234?unlabelled=1&analog=0");
   EXPECT_EQ(o.host, "lab-pc");
@@ -377,11 +550,19 @@ TEST(QtmClient, OptionsAndUrls) {
   EXPECT_TRUE(o.unlabelled);
   EXPECT_FALSE(o.analog);
   EXPECT_EQ(QtmClientOptions::FromUrl("qtm://10.0.0.2").port, 22223);
+  EXPECT_FALSE(QtmClientOptions::FromUrl("qtm://10.0.0.2").udp);
+  EXPECT_TRUE(QtmClientOptions::FromUrl("qtm://10.0.0.2:22223?udp=1").udp);
+  EXPECT_TRUE(QtmClientOptions::FromUrl("qtm://10.0.0.2?analog=0&udp").udp);
+  EXPECT_FALSE(QtmClientOptions::FromUrl("qtm://10.0.0.2?udp=0").udp);
   for (const char* bad : {"qtm://", "http://x", "qtm://x:0", "qtm://x:70000", "qtm://x:12a", "qtm://x?colour=1"})
     EXPECT_THROW(QtmClientOptions::FromUrl(bad), OptionsError) << bad;
   QtmClientOptions options;
   options.queue_capacity = 0;
   EXPECT_THROW(options.Check(), OptionsError);
+  options.queue_capacity = 1;
+  options.udp_max_datagram_bytes = 10;
+  EXPECT_THROW(options.Check(), OptionsError);
+  options.udp_max_datagram_bytes = 65535;
   EXPECT_THROW(TrackerFaults::Parse("drop:1.5"), OptionsError);
   EXPECT_THROW(TrackerFaults::Parse("banana:1"), OptionsError);
   const TrackerFaults f = TrackerFaults::Parse("drop:0.1,disconnect-after:2,jitter-ms:3,corrupt:0.01,seed:7");
