@@ -48,11 +48,13 @@ pkg_check_modules(LTC REQUIRED IMPORTED_TARGET ltc)
 pkg_check_modules(TINYXML2 REQUIRED IMPORTED_TARGET tinyxml2)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-serial)
 find_package(Threads REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(acquisition)
+add_subdirectory(prep)
 add_subdirectory(apps/facecap)
 
 if(FACECAP_BUILD_TESTS OR FACECAP_FUZZ)

@@ -19,7 +19,7 @@ PACKAGES=(
   libceres-dev libopencv-dev
   qt6-base-dev libqt6opengl6-dev libvtk9-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  xvfb xauth praat
+  xvfb xauth praat python3-h5py
   clang libclang-rt-14-dev
 )
 

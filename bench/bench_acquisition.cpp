@@ -5,10 +5,14 @@
 // Goal (issue 4): 1000 Hz × 200 markers + 8 analog channels at 10 kHz with 0 drops and p99 < 2 ms.
 #include <sys/resource.h>
 
+#include <time.h>
+
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
 #include <thread>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
@@ -26,6 +30,19 @@ double CpuSeconds() {
   getrusage(RUSAGE_SELF, &usage);
   return static_cast<double>(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
          1e-6 * static_cast<double>(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
+}
+
+std::int64_t NowNs() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+
+double Percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0.0;
+  const auto k = static_cast<std::size_t>(q * static_cast<double>(values.size() - 1));
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
 }
 
 void StreamIntoRecorder(benchmark::State& state, int markers, double rate_hz, int analog, double analog_rate_hz) {
@@ -50,6 +67,8 @@ void StreamIntoRecorder(benchmark::State& state, int markers, double rate_hz, in
     facecap::acq::qtm::QtmClientOptions client_options;
     client_options.port = tracker.port();
     client_options.queue_capacity = 1 << 16;
+    // FACECAP_BENCH_UDP=1: Data packets over UDP (qtm://…?udp=1) instead of the TCP stream.
+    client_options.udp = std::getenv("FACECAP_BENCH_UDP") && std::atoi(std::getenv("FACECAP_BENCH_UDP")) != 0;
     facecap::acq::qtm::QtmClient client(client_options);
     client.Start();
     while (client.status().state != facecap::acq::SourceState::kStreaming) std::this_thread::sleep_for(std::chrono::milliseconds(10));
@@ -65,9 +84,17 @@ void StreamIntoRecorder(benchmark::State& state, int markers, double rate_hz, in
     bool stopped = false;
     auto last = Clock::now();
     std::uint64_t received = 0;
+    // Where the receive → journal time goes: queue (HandleFrame stamp → NextFrame returned) and
+    // Add (NextFrame returned → Add returned), both on the recorder's clock (CLOCK_MONOTONIC).
+    std::vector<double> queue_ms, add_ms;
+    queue_ms.reserve(1 << 20);
+    add_ms.reserve(1 << 20);
     while (!(stopped && Clock::now() - last > std::chrono::milliseconds(200)) && Clock::now() - last < std::chrono::seconds(5)) {
       if (auto frame = client.NextFrame(std::chrono::milliseconds(10))) {
+        const std::int64_t popped = NowNs();
         recorder.Add(*frame);
+        queue_ms.push_back(static_cast<double>(popped - frame->received_ns) * 1e-6);
+        add_ms.push_back(static_cast<double>(NowNs() - popped) * 1e-6);
         ++received;
         last = Clock::now();
       }
@@ -86,6 +113,10 @@ void StreamIntoRecorder(benchmark::State& state, int markers, double rate_hz, in
     state.counters["p50_ms"] = stats.p50_ms;
     state.counters["p99_ms"] = stats.p99_ms;
     state.counters["max_ms"] = stats.max_ms;
+    state.counters["queue_p99_ms"] = Percentile(queue_ms, 0.99);
+    state.counters["queue_max_ms"] = Percentile(queue_ms, 1.0);
+    state.counters["add_p99_ms"] = Percentile(add_ms, 0.99);
+    state.counters["add_max_ms"] = Percentile(add_ms, 1.0);
     state.counters["cpu_share_of_one_core"] = cpu / wall;
     state.SetIterationTime(wall);
   }

@@ -223,7 +223,7 @@ void QtmClient::PushEvent(SourceEvent::Kind kind, const std::string& text) {
 
 bool QtmClient::HandleFrame(Frame frame, bool datagram) {
   frame.received_ns = MonotonicNs();
-  std::lock_guard lock(mutex_);
+  std::unique_lock lock(mutex_);
   if (datagram && last_frame_number_ && frame.frame_number <= *last_frame_number_ &&
       *last_frame_number_ - frame.frame_number < kUdpReorderWindow) {
     ++stats_.udp_late;  // reordered or duplicated on the way: keep the frames in order
@@ -257,6 +257,8 @@ bool QtmClient::HandleFrame(Frame frame, bool datagram) {
     ++status_.frames_dropped;
   }
   queue_.push_back(std::move(frame));
+  // Notify after unlocking: a consumer woken while the lock is still held would only block on it.
+  lock.unlock();
   frame_cv_.notify_one();
   return true;
 }
@@ -491,12 +493,12 @@ bool QtmClient::Session() {
         Log().warn("QTM client: the tracker reports an error: {}", packet->Text());
       dispatch(*packet);
     }
-    bool capturing = false;
+    bool may_stall = false;  // one lock per iteration: the consumer contends for this mutex
     {
       std::lock_guard lock(mutex_);
-      capturing = capturing_;
+      may_stall = capturing_ && status_.state == SourceState::kStreaming;
     }
-    if (capturing && Clock::now() - last_data > options_.stall_timeout && status().state == SourceState::kStreaming)
+    if (may_stall && Clock::now() - last_data > options_.stall_timeout)
       SetState(SourceState::kStalled, "no frames for " + std::to_string(options_.stall_timeout.count()) + " ms");
   }
 }

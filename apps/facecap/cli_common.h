@@ -20,6 +20,7 @@ void AddDemoCommand(CLI::App& app);
 void AddSimulateCommand(CLI::App& app);
 void AddAcquisitionCommands(CLI::App& app);  // tracker-sim, devices
 void AddRecordCommands(CLI::App& app);       // record, takes, recover
+void AddPrepCommands(CLI::App& app);         // prep, export
 
 // `facecap info` as JSON for any supported file (also used by the demo).
 nlohmann::json DescribeFile(const std::filesystem::path& path);

@@ -3,7 +3,8 @@
 // DIR/session, (2) streams its happy takes through the emulated QTM tracker into a recorded session
 // DIR/recorded, checking the recording against what was served, and (3) writes one take —
 // markers, labels, audio and FAPs — in every supported format into DIR/formats, reads each file
-// back through the registry, checks it against what was written and prints its `info`.
+// back through the registry, checks it against what was written and prints its `info`; between
+// (2) and (3) prep turns the simulated session into a training corpus.
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -17,6 +18,7 @@
 #include "core/io/fap_file.h"
 #include "core/io/registry.h"
 #include "core/io/textgrid.h"
+#include "prep/pipeline.h"
 #include "sim/simulator.h"
 
 namespace facecap::cli {
@@ -104,11 +106,32 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
               streamed.takes, streamed.frames, streamed.dropped, streamed.p99_latency_ms,
               (demo_dir / "recorded" / "catalog.sqlite").c_str());
 
-  // 3. Every format.
+  // 3. Prep: the simulated recording session (markers, session audio with the sync channel, the
+  // aligner's labels) through every stage to a training corpus.
+  std::printf("3. prep: head frame, gaps, filter, audio sync, labels, visemes, FAPs → %s\n",
+              (options.out_dir / "corpus.h5").c_str());
+  JobControl prep_job;
+  prep_job.progress = ProgressPrinter("   prep");
+  const prep::PrepReport prepared = prep::RunPrep(options.out_dir, prep::PrepOptions{}, prep_job);
+  EndProgressLine();
+  int prepared_ok = 0;
+  double worst_head = 0, filled = 0;
+  for (const auto& take : prepared.takes) {
+    prepared_ok += take.ok ? 1 : 0;
+    worst_head = std::max(worst_head, take.head_residual_mm);
+    filled += take.filled_fraction / static_cast<double>(prepared.takes.size());
+    if (!take.ok) std::printf("   %s: %s: %s\n", take.id.c_str(), take.failed_stage.c_str(), take.error.c_str());
+  }
+  std::printf("   %d of %zu takes prepared in %.2f s (median head-fit residual ≤ %.3f mm, %.2f %% of samples "
+              "gap-filled, sync jitter %.3f ms)\n\n",
+              prepared_ok, prepared.takes.size(), prepared.seconds, worst_head, 100 * filled,
+              prepared.takes.empty() ? 0.0 : prepared.takes.front().sync_jitter_ms);
+
+  // 4. Every format.
   const std::filesystem::path out_dir = demo_dir / "formats";
   std::filesystem::create_directories(out_dir);
   const DemoRecording demo = LoadDemoRecording(options.out_dir, "s001-happy-1");
-  std::printf("3. formats: take %s (%.1f s, %d markers, sync as a %g Hz analog channel), its phones, audio and FAPs "
+  std::printf("4. formats: take %s (%.1f s, %d markers, sync as a %g Hz analog channel), its phones, audio and FAPs "
               "→ %s/\n",
               demo.take_id.c_str(), demo.take.duration_s(), demo.take.marker_count(), demo.take.analog[0].rate_hz,
               out_dir.c_str());
@@ -155,6 +178,10 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
   }
   std::printf("\n`facecap info %s/take.c3d`:\n%s", out_dir.c_str(),
               FormatDescription(DescribeFile(out_dir / "take.c3d")).c_str());
+  if (prepared_ok != static_cast<int>(prepared.takes.size())) {
+    std::fprintf(stderr, "facecap demo: %zu take(s) failed prep\n", prepared.takes.size() - prepared_ok);
+    return 1;
+  }
   if (streamed.mismatched_takes) {
     std::fprintf(stderr, "facecap demo: %d recorded take(s) differ from what the tracker served\n", streamed.mismatched_takes);
     return 1;

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddSimulateCommand(app);
   facecap::cli::AddAcquisitionCommands(app);
   facecap::cli::AddRecordCommands(app);
+  facecap::cli::AddPrepCommands(app);
 
   try {
     app.parse(argc, argv);

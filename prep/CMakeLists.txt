@@ -1,0 +1,17 @@
+facecap_add_library(facecap_prep
+  SOURCES
+    prep_take.cpp
+    # Identify
+    hungarian.cpp identify.cpp
+    # Head frame and FAPs
+    head_frame.cpp fap_stage.cpp
+    # Gaps and filter
+    gap_fill.cpp filter.cpp
+    # Sync
+    sync_detect.cpp sync_stage.cpp
+    # Labels and export
+    labels_stage.cpp corpus_export.cpp
+    # Pipeline
+    pipeline.cpp pipeline_load.cpp
+  DEPS facecap_core
+  PRIVATE_DEPS PkgConfig::LTC PkgConfig::HDF5 Threads::Threads)

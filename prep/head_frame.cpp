@@ -1,0 +1,311 @@
+#include "prep/head_frame.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+
+#include "core/error.h"
+#include "core/options.h"
+
+namespace facecap::prep {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+// Up to this many references the per-subset collinearity verdict is cached (2^n entries).
+constexpr int kMaxCachedReferences = 16;
+
+[[noreturn]] void Fail(const PrepTake& take, const std::string& what) {
+  throw Error("take " + take.id + ", head frame: " + what);
+}
+
+// The reference markers as the fit sees them: neutral positions and where each sits in the take.
+struct ReferenceSet {
+  std::vector<std::string> names;
+  std::vector<int> take_index;          // column in take.lab, -1 when the take lacks the marker
+  std::vector<Eigen::Vector3d> neutral; // head frame, mm
+  Eigen::MatrixXd neutral_distance;     // n × n
+};
+
+// Non-collinear enough for a well-posed rotation: the second principal spread of the neutral
+// points must exceed 1 mm² per point (three references on one line leave a rotation free).
+bool NonCollinear(const ReferenceSet& refs, const std::vector<int>& subset) {
+  if (subset.size() < 3) return false;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (int i : subset) mean += refs.neutral[static_cast<std::size_t>(i)];
+  mean /= static_cast<double>(subset.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (int i : subset) {
+    const Eigen::Vector3d d = refs.neutral[static_cast<std::size_t>(i)] - mean;
+    scatter += d * d.transpose();
+  }
+  const Eigen::Vector3d eigen = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
+  return eigen[1] > 1.0 * static_cast<double>(subset.size());  // ascending: [1] is the middle one
+}
+
+ReferenceSet CollectReferences(const PrepTake& take, const core::MarkerLayout& layout) {
+  ReferenceSet refs;
+  for (int m : layout.IndicesWithRole(core::MarkerRole::kReference)) {
+    const auto& marker = layout.markers[static_cast<std::size_t>(m)];
+    if (!marker.neutral_mm) continue;  // a reference without a neutral position cannot be fitted
+    refs.names.push_back(marker.name);
+    refs.take_index.push_back(take.lab.FindMarker(marker.name));
+    refs.neutral.push_back(*marker.neutral_mm);
+  }
+  const int n = static_cast<int>(refs.names.size());
+  if (n < 3)
+    Fail(take, "the layout '" + layout.name + "' has only " + std::to_string(n) +
+                   " reference markers (role \"reference\" with neutral_mm), at least 3 are needed");
+  std::vector<int> all(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) all[static_cast<std::size_t>(i)] = i;
+  if (!NonCollinear(refs, all))
+    Fail(take, "the layout's reference markers are collinear; a head frame needs 3 not on one line");
+  refs.neutral_distance.resize(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j)
+      refs.neutral_distance(i, j) = (refs.neutral[static_cast<std::size_t>(i)] - refs.neutral[static_cast<std::size_t>(j)]).norm();
+  return refs;
+}
+
+// Bone tolerance: drops, one at a time, the reference in the most pairs whose distance left the
+// tolerance, until all remaining pairs agree. `active` holds reference indices (in/out).
+// Returns how many were dropped.
+int RejectByBoneTolerance(const ReferenceSet& refs, const std::vector<Eigen::Vector3d>& lab, std::vector<int>& active,
+                          double tolerance_mm) {
+  int dropped = 0;
+  while (active.size() >= 2) {
+    int worst = -1, worst_count = 0;
+    double worst_excess = 0.0;
+    for (std::size_t a = 0; a < active.size(); ++a) {
+      const int i = active[a];
+      int count = 0;
+      double excess = 0.0;
+      for (std::size_t b = 0; b < active.size(); ++b) {
+        if (a == b) continue;
+        const int j = active[b];
+        const double deviation = std::abs((lab[static_cast<std::size_t>(i)] - lab[static_cast<std::size_t>(j)]).norm() -
+                                          refs.neutral_distance(i, j));
+        if (deviation > tolerance_mm) {
+          ++count;
+          excess += deviation;
+        }
+      }
+      if (count > worst_count || (count == worst_count && count > 0 && excess > worst_excess)) {
+        worst = static_cast<int>(a);
+        worst_count = count;
+        worst_excess = excess;
+      }
+    }
+    if (worst < 0) break;
+    active.erase(active.begin() + worst);
+    ++dropped;
+  }
+  return dropped;
+}
+
+struct RigidFit {
+  Eigen::Matrix3d rotation;     // lab_from_head
+  Eigen::Vector3d translation;  // mm
+  double rms_mm;
+};
+
+// Kabsch without scale: minimises Σ‖R·head_i + t − lab_i‖² over rotations (det +1), closed form.
+RigidFit FitRigid(const ReferenceSet& refs, const std::vector<Eigen::Vector3d>& lab, const std::vector<int>& active) {
+  const double count = static_cast<double>(active.size());
+  Eigen::Vector3d head_mean = Eigen::Vector3d::Zero(), lab_mean = Eigen::Vector3d::Zero();
+  for (int i : active) {
+    head_mean += refs.neutral[static_cast<std::size_t>(i)];
+    lab_mean += lab[static_cast<std::size_t>(i)];
+  }
+  head_mean /= count;
+  lab_mean /= count;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // Σ (lab − l̄)(head − h̄)ᵀ
+  for (int i : active)
+    covariance += (lab[static_cast<std::size_t>(i)] - lab_mean) * (refs.neutral[static_cast<std::size_t>(i)] - head_mean).transpose();
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
+  // A reflection would fit mirrored data better; rigid heads do not mirror, so flip the weakest axis.
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) correction(2, 2) = -1.0;
+  RigidFit fit;
+  fit.rotation = svd.matrixU() * correction * svd.matrixV().transpose();
+  fit.translation = lab_mean - fit.rotation * head_mean;
+  double sum = 0.0;
+  for (int i : active)
+    sum += (fit.rotation * refs.neutral[static_cast<std::size_t>(i)] + fit.translation - lab[static_cast<std::size_t>(i)]).squaredNorm();
+  fit.rms_mm = std::sqrt(sum / count);
+  return fit;
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return kNaN;
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  double upper = *middle;
+  if (values.size() % 2 == 1) return upper;
+  return 0.5 * (upper + *std::max_element(values.begin(), middle));
+}
+
+double Quantile(std::vector<double> values, double q) {
+  if (values.empty()) return kNaN;
+  std::sort(values.begin(), values.end());
+  const double position = q * static_cast<double>(values.size() - 1);
+  const std::size_t low = static_cast<std::size_t>(std::floor(position));
+  const std::size_t high = std::min(values.size() - 1, low + 1);
+  return values[low] + (position - static_cast<double>(low)) * (values[high] - values[low]);
+}
+
+}  // namespace
+
+void HeadFrameOptions::Check() const {
+  CheckOption(std::isfinite(bone_tolerance_mm) && bone_tolerance_mm > 0, "head_frame", "bone_tolerance_mm",
+              bone_tolerance_mm, "must be finite and > 0");
+  CheckOption(min_references >= 3, "head_frame", "min_references", min_references,
+              "must be >= 3 (a rigid fit needs three non-collinear points)");
+}
+
+Eigen::Vector3d HeadAnglesFromRotation(const Eigen::Matrix3d& r) {
+  // R = Ry(a)·Rx(q)·Rz(c) with q = −pitch has R(1,2) = −sin q, R(0,2)/R(2,2) = tan a, R(1,0)/R(1,1) = tan c.
+  const double q = std::asin(std::clamp(-r(1, 2), -1.0, 1.0));
+  const double yaw = std::atan2(r(0, 2), r(2, 2));
+  const double roll = std::atan2(r(1, 0), r(1, 1));
+  return Eigen::Vector3d(yaw, -q, roll);
+}
+
+Eigen::Matrix3d RotationFromHeadAngles(double yaw, double pitch, double roll) {
+  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(pitch, -Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix();
+}
+
+HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, const HeadFrameOptions& options) {
+  options.Check();
+  if (!take.lab.point_unit.empty() && take.lab.point_unit != "mm")
+    Fail(take, "marker positions are in '" + take.lab.point_unit + "', expected mm; convert the take first");
+  const ReferenceSet refs = CollectReferences(take, context.layout);
+  const int n = static_cast<int>(refs.names.size());
+  const core::Take& lab = take.lab;
+  const std::int64_t frames = lab.frame_count();
+  const int markers = lab.marker_count();
+
+  HeadFrameSummary summary;
+  summary.frames = frames;
+  summary.reference_markers = n;
+
+  core::Take head = lab;  // names, rates, flags, residuals, analog and metadata carry over unchanged
+  take.head_pose.setConstant(frames, 12, kNaN);
+  take.head_angles.setConstant(frames, 3, kNaN);
+  take.head_residual_mm.assign(static_cast<std::size_t>(frames), kNaN);
+
+  std::vector<signed char> collinear_cache(n <= kMaxCachedReferences ? (std::size_t{1} << n) : 0, -1);
+  std::vector<Eigen::Vector3d> lab_ref(static_cast<std::size_t>(n));
+  std::vector<int> active, candidates;
+  active.reserve(static_cast<std::size_t>(n));
+  candidates.reserve(static_cast<std::size_t>(n));
+  std::vector<double> residuals;
+  residuals.reserve(static_cast<std::size_t>(frames));
+  std::vector<std::int64_t> valid_frames;
+  valid_frames.reserve(static_cast<std::size_t>(frames));
+
+  for (std::int64_t f = 0; f < frames; ++f) {
+    active.clear();
+    for (int i = 0; i < n; ++i) {
+      const int column = refs.take_index[static_cast<std::size_t>(i)];
+      if (column < 0 || !lab.IsPresent(f, column) || (lab.flags(f, column) & core::kInvalid)) continue;
+      const Eigen::Vector3d p = lab.Position(f, column).cast<double>();
+      if (!p.allFinite()) continue;
+      lab_ref[static_cast<std::size_t>(i)] = p;
+      active.push_back(i);
+    }
+    candidates = active;
+    const int dropped = RejectByBoneTolerance(refs, lab_ref, active, options.bone_tolerance_mm);
+    summary.rejected_reference_samples += dropped;
+    if (dropped > 0)  // flag exactly the dropped ones: candidates no longer in `active`
+      for (int i : candidates)
+        if (std::find(active.begin(), active.end(), i) == active.end())
+          head.flags(f, refs.take_index[static_cast<std::size_t>(i)]) |= core::kInvalid;
+
+    bool valid = static_cast<int>(active.size()) >= options.min_references;
+    if (valid) {
+      if (n <= kMaxCachedReferences) {
+        unsigned mask = 0;
+        for (int i : active) mask |= 1u << i;
+        signed char& verdict = collinear_cache[mask];
+        if (verdict < 0) verdict = NonCollinear(refs, active) ? 1 : 0;
+        valid = verdict == 1;
+      } else {
+        valid = NonCollinear(refs, active);
+      }
+    }
+    if (!valid) {
+      ++summary.invalid_frames;
+      head.positions.row(f).setConstant(std::numeric_limits<float>::quiet_NaN());
+      for (int m = 0; m < markers; ++m) head.flags(f, m) |= core::kInvalid;
+      continue;
+    }
+
+    const RigidFit fit = FitRigid(refs, lab_ref, active);
+    const Eigen::Matrix3f head_from_lab = fit.rotation.transpose().cast<float>();
+    const Eigen::Vector3f lab_origin = fit.translation.cast<float>();
+    // NaN (missing) samples stay NaN through the transform, so no per-marker branch is needed.
+    for (int m = 0; m < markers; ++m) head.Position(f, m) = head_from_lab * (lab.Position(f, m) - lab_origin);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) take.head_pose(f, 3 * r + c) = fit.rotation(r, c);
+    take.head_pose.block<1, 3>(f, 9) = fit.translation.transpose();
+    take.head_residual_mm[static_cast<std::size_t>(f)] = fit.rms_mm;
+    residuals.push_back(fit.rms_mm);
+    valid_frames.push_back(f);
+  }
+
+  if (valid_frames.empty())
+    Fail(take, "no frame has " + std::to_string(options.min_references) +
+                   " reference markers that agree with the layout within the bone tolerance (" +
+                   std::to_string(options.bone_tolerance_mm) + " mm); check the reference labels and the layout");
+
+  // Median pose: element-wise median of the valid rotations, projected back onto SO(3) — robust to
+  // the odd wild frame, and for the small spread of a seated speaker close to the Karcher mean.
+  Eigen::Matrix3d median = Eigen::Matrix3d::Zero();
+  std::vector<double> column(valid_frames.size());
+  for (int k = 0; k < 12; ++k) {
+    for (std::size_t v = 0; v < valid_frames.size(); ++v) column[v] = take.head_pose(valid_frames[v], k);
+    const double value = Median(column);
+    if (k < 9) median(k / 3, k % 3) = value;
+    else summary.median_translation[k - 9] = value;
+  }
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(median, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
+  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) correction(2, 2) = -1.0;
+  summary.median_rotation = svd.matrixU() * correction * svd.matrixV().transpose();
+
+  const Eigen::Matrix3d median_inverse = summary.median_rotation.transpose();
+  for (std::int64_t f : valid_frames) {
+    Eigen::Matrix3d rotation;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) rotation(r, c) = take.head_pose(f, 3 * r + c);
+    const Eigen::Matrix3d relative = median_inverse * rotation;
+    take.head_angles.row(f) = HeadAnglesFromRotation(relative).transpose();
+    summary.max_rotation_deg = std::max(summary.max_rotation_deg, Eigen::AngleAxisd(relative).angle() * kRadToDeg);
+  }
+
+  summary.median_residual_mm = Median(residuals);
+  summary.p95_residual_mm = Quantile(residuals, 0.95);
+  summary.max_residual_mm = *std::max_element(residuals.begin(), residuals.end());
+  take.head = std::move(head);
+
+  take.AddHistory("head frame", {{"references", refs.names},
+                                 {"bone_tolerance_mm", options.bone_tolerance_mm},
+                                 {"min_references", options.min_references},
+                                 {"frames", summary.frames},
+                                 {"invalid_frames", summary.invalid_frames},
+                                 {"rejected_reference_samples", summary.rejected_reference_samples},
+                                 {"median_residual_mm", summary.median_residual_mm},
+                                 {"p95_residual_mm", summary.p95_residual_mm},
+                                 {"max_rotation_deg", summary.max_rotation_deg},
+                                 {"angles", "yaw/pitch/roll relative to the take's median pose"}});
+  return summary;
+}
+
+}  // namespace facecap::prep

@@ -1,0 +1,236 @@
+// RunPrep: every stage over every take of a session, with a per-take report, take.json history
+// and the corpus export.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <mutex>
+#include <thread>
+
+#include "core/error.h"
+#include "core/io/file_util.h"
+#include "core/log.h"
+#include "prep/corpus_export.h"
+#include "prep/fap_stage.h"
+#include "prep/filter.h"
+#include "prep/gap_fill.h"
+#include "prep/head_frame.h"
+#include "prep/identify.h"
+#include "prep/labels_stage.h"
+#include "prep/pipeline.h"
+#include "prep/sync_stage.h"
+
+namespace facecap::prep {
+namespace {
+
+// Take ids in capture order (take.json capture_start_s, then id).
+std::vector<std::string> SessionTakeIds(const std::filesystem::path& session_dir) {
+  std::vector<std::pair<double, std::string>> takes;
+  if (!std::filesystem::is_directory(session_dir / "takes"))
+    throw IoError(session_dir.string() + " is not a session folder (no takes/ inside)");
+  for (const auto& entry : std::filesystem::directory_iterator(session_dir / "takes")) {
+    if (!std::filesystem::exists(entry.path() / "take.json")) continue;
+    const auto json = nlohmann::json::parse(io::ReadFileBytes(entry.path() / "take.json"));
+    takes.emplace_back(json.value("capture_start_s", 0.0), entry.path().filename().string());
+  }
+  std::sort(takes.begin(), takes.end());
+  std::vector<std::string> ids;
+  for (auto& [start, id] : takes) ids.push_back(std::move(id));
+  return ids;
+}
+
+void MarkFailed(TakeReport& report, Stage stage, const std::string& error) {
+  if (!report.ok) return;
+  report.ok = false;
+  report.failed_stage = ToString(stage);
+  report.error = error;
+  Log().warn("prep: take {}: {}: {}", report.id, ToString(stage), error);
+}
+
+// The per-take stages before sync (independent per take, so they run in parallel).
+void RunLocalStages(PrepTake& take, TakeReport& report, const SessionContext& context, const PrepOptions& options) {
+  auto run = [&](Stage stage, auto&& body) {
+    if (!report.ok || !options.stages.count(stage)) return;
+    try {
+      body();
+    } catch (const Error& error) {
+      MarkFailed(report, stage, error.what());
+    }
+  };
+  run(Stage::kIdentify, [&] {
+    const IdentifySummary s = RunIdentify(take, context, {});
+    report.stages["identify"] = {{"ghosts_rejected", s.ghosts_rejected}, {"labelled_samples", s.labelled_samples},
+                                 {"swaps_repaired", s.swaps_repaired}};
+  });
+  if (context.face_layout)
+    run(Stage::kHeadFrame, [&] {
+      const HeadFrameSummary s = RunHeadFrame(take, context, {});
+      report.head_residual_mm = s.median_residual_mm;
+      report.stages["head"] = {{"invalid_frames", s.invalid_frames}, {"median_residual_mm", s.median_residual_mm},
+                               {"p95_residual_mm", s.p95_residual_mm}, {"max_rotation_deg", s.max_rotation_deg}};
+    });
+  else if (options.stages.count(Stage::kHeadFrame))
+    report.stages["head"] = {{"skipped", "the marker layout '" + context.layout.name +
+                                             "' is not a face layout (no 3 reference markers with MPEG-4 facial markers)"}};
+  run(Stage::kGaps, [&] {
+    const GapFillSummary s = RunGapFill(take, context, {});
+    report.stages["gaps"] = {{"gaps", s.gaps}, {"filled_samples", s.filled_samples},
+                             {"by_pchip", s.filled_by_pchip}, {"by_correlation", s.filled_by_correlation},
+                             {"left_missing", s.left_missing}};
+  });
+  run(Stage::kFilter, [&] {
+    FilterOptions filter;
+    filter.cutoff_hz = std::min(filter.cutoff_hz, 0.4 * take.lab.rate_hz);  // stays below Nyquist at any rate
+    const FilterSummary s = RunFilter(take, context, filter);
+    report.stages["filter"] = {{"runs_filtered", s.runs_filtered}, {"rms_change_mm", s.rms_change_mm}};
+  });
+}
+
+void FillSampleFractions(const PrepTake& take, TakeReport& report) {
+  const core::Take& markers = take.head ? *take.head : take.lab;
+  report.frames = markers.frame_count();
+  const double total = static_cast<double>(markers.frame_count()) * markers.marker_count();
+  if (total <= 0) return;
+  std::int64_t filled = 0, invalid = 0, missing = 0;
+  for (std::int64_t f = 0; f < markers.frame_count(); ++f)
+    for (int m = 0; m < markers.marker_count(); ++m) {
+      filled += (markers.flags(f, m) & core::kFilled) ? 1 : 0;
+      invalid += (markers.flags(f, m) & core::kInvalid) ? 1 : 0;
+      missing += markers.IsPresent(f, m) ? 0 : 1;
+    }
+  report.filled_fraction = static_cast<double>(filled) / total;
+  report.invalid_fraction = static_cast<double>(invalid) / total;
+  report.missing_fraction = static_cast<double>(missing) / total;
+}
+
+}  // namespace
+
+nlohmann::json PrepReport::ToJson() const {
+  nlohmann::json json;
+  json["seconds"] = seconds;
+  json["corpus"] = corpus.string();
+  json["takes"] = nlohmann::json::array();
+  for (const auto& take : takes)
+    json["takes"].push_back({{"id", take.id}, {"ok", take.ok}, {"failed_stage", take.failed_stage},
+                             {"error", take.error}, {"frames", take.frames},
+                             {"filled_fraction", take.filled_fraction}, {"invalid_fraction", take.invalid_fraction},
+                             {"missing_fraction", take.missing_fraction}, {"head_residual_mm", take.head_residual_mm},
+                             {"sync_jitter_ms", take.sync_jitter_ms}, {"stages", take.stages}});
+  return json;
+}
+
+PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& options, const JobControl& job) {
+  options.Check();
+  const auto started = std::chrono::steady_clock::now();
+  const SessionContext context = LoadSessionContext(session_dir);
+  const std::vector<std::string> ids = SessionTakeIds(session_dir);
+  if (ids.empty()) throw Error("prep: " + session_dir.string() + " has no takes");
+  std::vector<PrepTake> takes(ids.size());
+  PrepReport report;
+  report.takes.resize(ids.size());
+
+  // 1. Load and run the per-take stages in parallel.
+  std::atomic<std::size_t> next{0}, done{0};
+  auto worker = [&] {
+    for (std::size_t i = next++; i < ids.size(); i = next++) {
+      if (job.cancel.cancelled()) return;
+      TakeReport& take_report = report.takes[i];
+      take_report.id = ids[i];
+      try {
+        takes[i] = LoadPrepTake(context, ids[i], options.unlabelled);
+        RunLocalStages(takes[i], take_report, context, options);
+      } catch (const Error& error) {
+        MarkFailed(take_report, Stage::kIdentify, std::string("cannot load the take: ") + error.what());
+      }
+      job.Report("take " + std::to_string(++done) + "/" + std::to_string(ids.size()),
+                 0.6 * static_cast<double>(done) / static_cast<double>(ids.size()));
+    }
+  };
+  const int threads = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& thread : pool) thread.join();
+  job.ThrowIfCancelled();
+
+  // 2. Sync is fitted over the whole session (one clock model), then applied per take.
+  if (options.stages.count(Stage::kSync)) {
+    std::vector<PrepTake*> ordered;
+    for (std::size_t i = 0; i < takes.size(); ++i)
+      if (report.takes[i].ok) ordered.push_back(&takes[i]);
+    job.Report("sync", 0.65);
+    try {
+      const SessionSyncResult fit = FitSessionSync(context, ordered, {});
+      for (std::size_t i = 0; i < takes.size(); ++i) {
+        if (!report.takes[i].ok) continue;
+        report.takes[i].sync_jitter_ms = fit.jitter_rms_ms;
+        try {
+          const SyncSummary s = RunSync(takes[i], context, {});
+          report.takes[i].stages["sync"] = {{"offset_s", s.offset_s}, {"drift_ppm", s.drift_ppm},
+                                            {"jitter_rms_ms", fit.jitter_rms_ms}, {"jitter_max_ms", fit.jitter_max_ms}};
+        } catch (const Error& error) {
+          MarkFailed(report.takes[i], Stage::kSync, error.what());
+        }
+      }
+    } catch (const Error& error) {
+      for (std::size_t i = 0; i < takes.size(); ++i) MarkFailed(report.takes[i], Stage::kSync, error.what());
+    }
+  }
+
+  // 3. Labels and FAPs per take.
+  for (std::size_t i = 0; i < takes.size(); ++i) {
+    job.ThrowIfCancelled();
+    TakeReport& take_report = report.takes[i];
+    if (take_report.ok && options.stages.count(Stage::kLabels)) {
+      try {
+        LabelsOptions labels;
+        if (!options.labels_dir.empty()) labels.labels_dir = options.labels_dir;
+        labels.use_truth_transcription = options.use_truth_transcription;
+        const LabelsSummary s = RunLabels(takes[i], context, labels);
+        take_report.stages["labels"] = {{"source", s.source.string()}, {"phones", s.phones}, {"words", s.words},
+                                        {"coverage", s.coverage}};
+      } catch (const Error& error) {
+        MarkFailed(take_report, Stage::kLabels, error.what());
+      }
+    }
+    if (take_report.ok && options.stages.count(Stage::kFaps)) {
+      try {
+        const FapSummary s = RunFaps(takes[i], context, {});
+        take_report.stages["faps"] = {{"complete_frames", s.complete_frames}, {"missing_values", s.missing_values}};
+      } catch (const Error& error) {
+        MarkFailed(take_report, Stage::kFaps, error.what());
+      }
+    }
+    FillSampleFractions(takes[i], take_report);
+    // What prep did stays with the take (atomic rewrite of take.json).
+    if (!takes[i].take_dir.empty() && !takes[i].take_json.is_null()) {
+      takes[i].AddHistory("prep", {{"ok", take_report.ok}, {"failed_stage", take_report.failed_stage},
+                                   {"error", take_report.error}, {"stages", take_report.stages}});
+      io::WriteFileAtomically(takes[i].take_dir / "take.json", takes[i].take_json.dump(2) + "\n");
+    }
+    job.Report("labels and faps", 0.65 + 0.25 * static_cast<double>(i + 1) / static_cast<double>(takes.size()));
+  }
+
+  // 4. The corpus: every take that went through every stage.
+  if (options.stages.count(Stage::kExport)) {
+    std::vector<const PrepTake*> ready;
+    for (std::size_t i = 0; i < takes.size(); ++i)
+      if (report.takes[i].ok) ready.push_back(&takes[i]);
+    if (ready.empty()) throw Error("prep: no take of " + session_dir.string() + " is ready for the corpus (see the report)");
+    ExportOptions exporting;
+    exporting.test_sentences_per_emotion = options.test_sentences_per_emotion;
+    job.Report("export", 0.92);
+    if (options.export_h5) {
+      report.corpus = options.corpus.empty() ? session_dir / "corpus.h5" : options.corpus;
+      WriteCorpusH5(report.corpus, context, ready, exporting);
+    }
+    const auto export_dir = options.export_dir.empty() ? session_dir / "export" : options.export_dir;
+    if (options.export_fap) WriteFapFiles(export_dir / "fap", context, ready, exporting);
+    if (options.export_csv) WriteCorpusCsv(export_dir / "csv", context, ready, exporting);
+  }
+  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  job.Report("done", 1.0);
+  return report;
+}
+
+}  // namespace facecap::prep

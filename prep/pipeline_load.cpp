@@ -1,0 +1,95 @@
+// Loading a session and its takes for prep, and the stage list.
+#include <sstream>
+
+#include "core/data_dir.h"
+#include "core/error.h"
+#include "core/io/c3d.h"
+#include "core/io/file_util.h"
+#include "core/io/registry.h"
+#include "core/options.h"
+#include "prep/pipeline.h"
+
+namespace facecap::prep {
+namespace {
+
+constexpr std::pair<Stage, const char*> kStageNames[] = {
+    {Stage::kIdentify, "identify"}, {Stage::kHeadFrame, "head"}, {Stage::kGaps, "gaps"},   {Stage::kFilter, "filter"},
+    {Stage::kSync, "sync"},         {Stage::kLabels, "labels"},  {Stage::kFaps, "faps"},   {Stage::kExport, "export"}};
+
+}  // namespace
+
+const char* ToString(Stage stage) {
+  for (const auto& [value, name] : kStageNames)
+    if (value == stage) return name;
+  return "?";
+}
+
+std::set<Stage> ParseStages(const std::string& list) {
+  std::set<Stage> stages;
+  if (list == "all") {
+    for (const auto& [value, name] : kStageNames) stages.insert(value);
+    return stages;
+  }
+  std::stringstream stream(list);
+  for (std::string item; std::getline(stream, item, ',');) {
+    bool known = false;
+    for (const auto& [value, name] : kStageNames)
+      if (item == name) {
+        stages.insert(value);
+        known = true;
+      }
+    if (!known)
+      throw OptionsError("unknown prep stage \"" + item + "\"; stages are identify, head, gaps, filter, sync, labels, faps, export (or all)");
+  }
+  return stages;
+}
+
+void PrepOptions::Check() const {
+  CheckOption(!stages.empty(), "prep", "stages", "[]", "must name at least one stage");
+  CheckOption(test_sentences_per_emotion >= 0, "prep", "test_sentences_per_emotion", test_sentences_per_emotion,
+              "must be >= 0");
+  CheckOption(threads >= 0, "prep", "threads", threads, "must be >= 0");
+}
+
+SessionContext LoadSessionContext(const std::filesystem::path& session_dir) {
+  SessionContext context;
+  context.session_dir = session_dir;
+  context.info = core::SessionInfo::Load(session_dir / "session.json");
+  std::filesystem::path layout_file = context.info.marker_layout.empty() ? session_dir / "layout.json"
+                                                                         : session_dir / context.info.marker_layout;
+  if (!std::filesystem::exists(layout_file) && !context.info.marker_layout.empty())
+    layout_file = core::DataFile("layouts/" + context.info.marker_layout + ".json");
+  context.layout = core::MarkerLayout::Load(layout_file);
+  context.fapu = context.info.fapu;
+  if (!context.fapu) context.fapu = core::FapuFromLayoutFile(layout_file);
+  const int references = static_cast<int>(context.layout.IndicesWithRole(core::MarkerRole::kReference).size());
+  const int facial = static_cast<int>(context.layout.IndicesWithRole(core::MarkerRole::kFacial).size());
+  context.face_layout = references >= 3 && facial > 0 && context.layout.FindFeaturePoint("8.3") >= 0;
+  if (context.face_layout) {
+    if (!context.fapu) context.fapu = core::EstimateFapu(context.layout);
+    // The FAP map of the layout: data/fap_maps/<layout name>.json, falling back to paper29's.
+    std::string name = context.layout.name.substr(0, context.layout.name.find(' '));
+    std::filesystem::path map_file;
+    try {
+      map_file = core::DataFile("fap_maps/" + name + ".json");
+    } catch (const IoError&) {
+      map_file = core::DataFile("fap_maps/paper29.json");
+    }
+    context.fap_map = core::FapMap::Load(map_file, context.layout, *context.fapu);
+  }
+  context.visemes = core::VisemeMap::Default();
+  return context;
+}
+
+PrepTake LoadPrepTake(const SessionContext& context, const std::string& take_id, bool unlabelled) {
+  PrepTake take;
+  take.id = take_id;
+  take.take_dir = context.session_dir / "takes" / take_id;
+  take.take_json = nlohmann::json::parse(io::ReadFileBytes(take.take_dir / "take.json"));
+  take.lab = io::ReadTake(take.take_dir / (unlabelled ? "markers_unlabelled.c3d" : "markers.c3d"));
+  if (take.take_json.contains("audio_file") && take.take_json["audio_file"].is_string())
+    take.audio_file = take.take_json["audio_file"].get<std::string>();
+  return take;
+}
+
+}  // namespace facecap::prep

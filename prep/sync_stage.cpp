@@ -1,0 +1,471 @@
+#include "prep/sync_stage.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <sstream>
+
+#include "core/error.h"
+#include "core/io/audio_file.h"
+#include "core/options.h"
+#include "prep/sync_detect.h"
+
+namespace facecap::prep {
+namespace {
+
+namespace fs = std::filesystem;
+
+constexpr int kMinTrainPulses = 16;     // shorter regular runs are not a capture (speech can mimic a few)
+constexpr double kIsolationS = 1.0;     // start/stop pulses stand alone for at least this long
+constexpr std::size_t kMaxListed = 8;   // captures named in an error message
+
+// What the stage needs from take.json, read once with clear errors.
+struct TakeInfo {
+  PrepTake* take = nullptr;
+  std::int64_t frames = 0;
+  double rate_hz = 0;
+  double capture_start_s = 0;
+  std::string audio_file;
+  std::string timecode;
+  int timecode_fps = 0;
+};
+
+[[noreturn]] void Fail(const std::string& take_id, const std::string& what) {
+  throw Error("take " + take_id + ", sync: " + what);
+}
+
+TakeInfo ReadTakeInfo(PrepTake& take) {
+  const nlohmann::json& json = take.take_json;
+  TakeInfo info;
+  info.take = &take;
+  auto need = [&](const char* key) -> const nlohmann::json& {
+    if (!json.contains(key) || json[key].is_null()) Fail(take.id, std::string("take.json has no \"") + key + "\"");
+    return json[key];
+  };
+  try {
+    info.frames = need("frames").get<std::int64_t>();
+    info.rate_hz = need("rate_hz").get<double>();
+    info.capture_start_s = need("capture_start_s").get<double>();
+    info.audio_file = need("audio_file").get<std::string>();
+    if (json.contains("timecode") && json["timecode"].is_string()) info.timecode = json["timecode"].get<std::string>();
+    if (json.contains("timecode_fps") && json["timecode_fps"].is_number()) info.timecode_fps = json["timecode_fps"].get<int>();
+  } catch (const nlohmann::json::exception& e) {
+    Fail(take.id, std::string("take.json has a field of the wrong type: ") + e.what());
+  }
+  if (info.frames <= 0 || !(info.rate_hz > 0)) Fail(take.id, "take.json needs frames > 0 and rate_hz > 0");
+  if (info.audio_file.empty()) Fail(take.id, "take.json has an empty \"audio_file\"");
+  return info;
+}
+
+// One (audio time, tracker time) pair of the fit.
+struct FitPoint {
+  double audio_s = 0, tracker_s = 0;
+  int file = 0;
+  int take = -1;  // index into the takes, −1 for LTC frames between captures
+};
+
+// A capture found in the sync channel: its leading edges (pulses) or start and stop (start/stop).
+struct Capture {
+  std::vector<double> edges;  // samples
+  std::int64_t frames = 0;
+};
+
+std::string Seconds(double s) {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(s < 100 ? 2 : 0);
+  out << s;
+  return out.str();
+}
+
+std::string ListCaptures(const std::vector<Capture>& captures, double audio_rate) {
+  std::string text;
+  for (std::size_t c = 0; c < captures.size() && c < kMaxListed; ++c)
+    text += (c ? ", " : "") + std::to_string(captures[c].frames) + " at " + Seconds(captures[c].edges.front() / audio_rate) + " s";
+  if (captures.size() > kMaxListed) text += ", …";
+  return text.empty() ? "none" : text;
+}
+
+// The least-squares clock model: y = audio − tracker = offset_f + drift · tracker. With one drift
+// shared by all files the normal equations decouple: each offset is its file's mean minus drift
+// times its mean tracker time, and the drift pools the within-file covariances.
+struct ClockFit {
+  std::vector<double> offsets;
+  double drift = 0;  // fraction, not ppm
+};
+
+ClockFit SolveClock(const std::vector<FitPoint>& points, const std::vector<bool>& use, int files) {
+  std::vector<double> n(files, 0), mean_t(files, 0), mean_y(files, 0);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!use[i]) continue;
+    const auto f = static_cast<std::size_t>(points[i].file);
+    n[f] += 1;
+    mean_t[f] += points[i].tracker_s;
+    mean_y[f] += points[i].audio_s - points[i].tracker_s;
+  }
+  for (int f = 0; f < files; ++f)
+    if (n[f] > 0) mean_t[f] /= n[f], mean_y[f] /= n[f];
+  double stt = 0, sty = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!use[i]) continue;
+    const auto f = static_cast<std::size_t>(points[i].file);
+    const double dt = points[i].tracker_s - mean_t[f];
+    stt += dt * dt;
+    sty += dt * (points[i].audio_s - points[i].tracker_s - mean_y[f]);
+  }
+  ClockFit fit;
+  fit.drift = stt > 0 ? sty / stt : 0.0;
+  fit.offsets.resize(static_cast<std::size_t>(files));
+  for (int f = 0; f < files; ++f) fit.offsets[f] = mean_y[f] - fit.drift * mean_t[f];
+  return fit;
+}
+
+double Residual(const FitPoint& p, const ClockFit& fit) {
+  return p.audio_s - (fit.offsets[static_cast<std::size_t>(p.file)] + p.tracker_s * (1.0 + fit.drift));
+}
+
+// Finds the captures of one file and the fit points of its takes.
+class FileScanner {
+ public:
+  FileScanner(const SessionContext& session, const SyncOptions& options, int channel, std::vector<TakeInfo>& takes)
+      : session_(session), options_(options), channel_(channel), takes_(takes) {}
+
+  // Take index → 0-based capture index in its file (pulse modes).
+  const std::map<int, int>& capture_of() const { return capture_of_; }
+
+  // `members`: indices into takes_ of this file's takes, in capture order.
+  FileSync Scan(const std::string& file, int file_index, const std::vector<int>& members, std::vector<FitPoint>& points) {
+    const TakeInfo& first = takes_[static_cast<std::size_t>(members.front())];
+    const fs::path path = session_.session_dir / file;
+    if (!fs::exists(path))
+      Fail(first.take->id, "audio file " + file + " not found (looked for " + path.string() + ")");
+    core::AudioTrack audio;
+    try {
+      audio = io::ReadAudio(path);
+    } catch (const Error& e) {
+      Fail(first.take->id, std::string("cannot read ") + file + ": " + e.what());
+    }
+    if (channel_ >= audio.channel_count())
+      Fail(first.take->id, "sync channel " + std::to_string(channel_ + 1) + " requested but " + file + " has " +
+                               std::to_string(audio.channel_count()) + " channel(s)");
+    const ChannelView view{audio.samples.data() + channel_, audio.frame_count(), audio.channel_count()};
+    rate_ = audio.rate_hz;
+    where_ = "channel " + std::to_string(channel_ + 1) + " of " + file + " (searched 0–" + Seconds(audio.duration_s()) + " s";
+    FileSync sync;
+    sync.audio_file = file;
+    const auto before = points.size();
+    if (options_.mode != SyncOptions::kLtc) {
+      ScanPulses(view, first, members, file_index, sync, points);
+    }
+    if (sync.mode == SyncOptions::kAuto && (options_.mode == SyncOptions::kAuto || options_.mode == SyncOptions::kLtc))
+      ScanLtc(view, members, file_index, sync, points);
+    if (sync.mode == SyncOptions::kAuto) {
+      std::string searched = options_.mode == SyncOptions::kAuto ? "no pulse train, start/stop pulses or LTC"
+                             : options_.mode == SyncOptions::kPulses ? "no pulse train"
+                             : options_.mode == SyncOptions::kStartStop ? "no start/stop pulse pair"
+                                                                        : "no LTC";
+      std::ostringstream detail;
+      detail << searched << " found in " << where_ << ", edge threshold " << threshold_ << " full scale, "
+             << edge_count_ << " edges)";
+      Fail(first.take->id, detail.str());
+    }
+    sync.takes = static_cast<int>(members.size());
+    sync.edges = static_cast<std::int64_t>(points.size() - before);
+    return sync;
+  }
+
+ private:
+  void ScanPulses(const ChannelView& view, const TakeInfo& first, const std::vector<int>& members, int file_index,
+                  FileSync& sync, std::vector<FitPoint>& points) {
+    const double period = rate_ / first.rate_hz;
+    const EdgeScan scan = DetectEdges(view);
+    threshold_ = scan.threshold;
+    edge_count_ = scan.edges.size();
+    const int polarity = DetectPolarity(scan.edges, period);
+    if (polarity == 0) return;
+    std::vector<Capture> captures;
+    SyncOptions::Mode mode = SyncOptions::kPulses;
+    if (options_.mode != SyncOptions::kStartStop) {
+      for (auto& train : GroupPulseTrains(LeadingEdges(scan.edges, polarity), period, kMinTrainPulses))
+        captures.push_back({std::move(train), 0});
+      for (auto& c : captures) c.frames = static_cast<std::int64_t>(c.edges.size());
+    }
+    if (captures.empty() && options_.mode != SyncOptions::kPulses) {
+      mode = SyncOptions::kStartStop;
+      const std::vector<double> lone = IsolatedPulses(scan.edges, polarity, period, kIsolationS * rate_);
+      for (std::size_t k = 0; k + 1 < lone.size(); k += 2)
+        captures.push_back({{lone[k], lone[k + 1]}, std::llround((lone[k + 1] - lone[k]) / period)});
+    }
+    if (captures.empty()) return;
+    sync.mode = mode;
+    sync.polarity = polarity;
+    sync.captures_found = static_cast<int>(captures.size());
+    // In order: each take takes the next capture with its frame count; captures skipped on the way
+    // (aborted captures that were never saved as takes) are reported, not fatal.
+    std::size_t next = 0;
+    for (int t : members) {
+      const TakeInfo& take = takes_[static_cast<std::size_t>(t)];
+      std::size_t c = next;
+      while (c < captures.size() && captures[c].frames != take.frames) ++c;
+      if (c == captures.size()) {
+        const std::vector<Capture> rest(captures.begin() + static_cast<std::ptrdiff_t>(next), captures.end());
+        Fail(take.take->id, "no capture of " + std::to_string(take.frames) + " frames in " + where_ + ", " +
+                                ToString(mode) + ", polarity " + (polarity > 0 ? "+" : "−") + "); " +
+                                std::to_string(next) + " earlier capture(s) went to earlier takes; remaining captures " +
+                                "(frames at audio time): " + ListCaptures(rest, rate_));
+      }
+      for (std::size_t s = next; s < c; ++s)
+        sync.unmatched_captures.push_back("capture " + std::to_string(s + 1) + ": " + std::to_string(captures[s].frames) +
+                                          " frames at " + Seconds(captures[s].edges.front() / rate_) + " s");
+      const Capture& capture = captures[c];
+      for (std::size_t k = 0; k < capture.edges.size(); ++k) {
+        // Start/stop: the stop pulse marks the end of the last frame period.
+        const double frame = mode == SyncOptions::kPulses ? static_cast<double>(k) : static_cast<double>(k * take.frames);
+        points.push_back({capture.edges[k] / rate_, take.capture_start_s + frame / take.rate_hz, file_index, t});
+      }
+      capture_of_[t] = static_cast<int>(c);
+      next = c + 1;
+    }
+    for (std::size_t s = next; s < captures.size(); ++s)
+      sync.unmatched_captures.push_back("capture " + std::to_string(s + 1) + ": " + std::to_string(captures[s].frames) +
+                                        " frames at " + Seconds(captures[s].edges.front() / rate_) + " s");
+  }
+
+  void ScanLtc(const ChannelView& view, const std::vector<int>& members, int file_index, FileSync& sync,
+               std::vector<FitPoint>& points) {
+    const TakeInfo& anchor = takes_[static_cast<std::size_t>(members.front())];
+    const int fps = anchor.timecode_fps > 0 ? anchor.timecode_fps : 30;
+    const std::int64_t anchor_frame = TimecodeToFrames(anchor.timecode, fps);
+    if (anchor_frame < 0) {
+      if (options_.mode == SyncOptions::kLtc)
+        Fail(anchor.take->id, "LTC needs take.json \"timecode\" (HH:MM:SS:FF), found \"" + anchor.timecode + "\"");
+      return;
+    }
+    const std::vector<LtcFrame> frames = DecodeLtc(view, rate_, fps);
+    if (frames.size() < 2) return;
+    sync.mode = SyncOptions::kLtc;
+    sync.captures_found = static_cast<int>(frames.size());
+    // Every take's capture must lie inside the decoded timecode (QTM starts captures on frames).
+    const std::int64_t lowest = std::min_element(frames.begin(), frames.end(), [](auto& a, auto& b) {
+                                  return a.frame_number < b.frame_number;
+                                })->frame_number;
+    const std::int64_t highest = std::max_element(frames.begin(), frames.end(), [](auto& a, auto& b) {
+                                   return a.frame_number < b.frame_number;
+                                 })->frame_number;
+    for (int t : members) {
+      const TakeInfo& take = takes_[static_cast<std::size_t>(t)];
+      const std::int64_t start = TimecodeToFrames(take.timecode, fps);
+      const auto end = start + static_cast<std::int64_t>(std::floor(take.frames / take.rate_hz * fps));
+      if (start < lowest || end > highest)
+        Fail(take.take->id, "timecode " + take.timecode + " for " + std::to_string(take.frames) + " frames is not in the LTC of " +
+                                where_ + ", decoded " + frames.front().timecode + "–" + frames.back().timecode + ")");
+    }
+    const auto refined = std::count_if(frames.begin(), frames.end(), [](const LtcFrame& f) { return f.refined; });
+    for (const LtcFrame& frame : frames)
+      if (frame.refined || 2 * refined < static_cast<std::ptrdiff_t>(frames.size()))
+        points.push_back({frame.position / rate_,
+                        anchor.capture_start_s + static_cast<double>(frame.frame_number - anchor_frame) / fps, file_index, -1});
+  }
+
+  const SessionContext& session_;
+  const SyncOptions& options_;
+  int channel_;
+  std::vector<TakeInfo>& takes_;
+  double rate_ = 0;
+  std::string where_;
+  double threshold_ = 0;
+  std::size_t edge_count_ = 0;
+  std::map<int, int> capture_of_;
+};
+
+// The last source file RunSync read, shared by the takes of one session recording.
+struct AudioCache {
+  std::mutex mutex;
+  fs::path path;
+  fs::file_time_type mtime;
+  std::shared_ptr<const core::AudioTrack> audio;
+};
+
+std::shared_ptr<const core::AudioTrack> CachedAudio(const fs::path& path) {
+  static AudioCache cache;
+  std::lock_guard<std::mutex> lock(cache.mutex);
+  const auto mtime = fs::last_write_time(path);
+  if (!cache.audio || cache.path != path || cache.mtime != mtime) {
+    cache.audio.reset();  // free the old file before reading the new one
+    cache.audio = std::make_shared<const core::AudioTrack>(io::ReadAudio(path));
+    cache.path = path;
+    cache.mtime = mtime;
+  }
+  return cache.audio;
+}
+
+}  // namespace
+
+const char* ToString(SyncOptions::Mode mode) {
+  switch (mode) {
+    case SyncOptions::kAuto: return "auto";
+    case SyncOptions::kPulses: return "pulse per frame";
+    case SyncOptions::kStartStop: return "start/stop pulses";
+    case SyncOptions::kLtc: return "LTC";
+  }
+  return "?";
+}
+
+void SyncOptions::Check() const {
+  CheckOption(channel >= -1, "sync", "channel", channel, "must be >= -1 (-1 = session.json sync_channel)");
+  CheckOption(max_jitter_ms > 0, "sync", "max_jitter_ms", max_jitter_ms, "must be > 0");
+}
+
+SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<PrepTake*> takes_in_capture_order,
+                                 const SyncOptions& options) {
+  options.Check();
+  SessionSyncResult result;
+  if (takes_in_capture_order.empty()) return result;
+  std::vector<TakeInfo> takes;
+  for (PrepTake* take : takes_in_capture_order) takes.push_back(ReadTakeInfo(*take));
+  const int channel = options.channel >= 0 ? options.channel : session.info.sync_channel;
+  if (channel < 0) Fail(takes.front().take->id, "session.json has no sync channel (sync_channel = -1) and none was given");
+
+  // Files in order of their first take; each file's takes keep capture order.
+  std::vector<std::string> files;
+  std::vector<std::vector<int>> members;
+  for (std::size_t t = 0; t < takes.size(); ++t) {
+    auto found = std::find(files.begin(), files.end(), takes[t].audio_file);
+    if (found == files.end()) {
+      files.push_back(takes[t].audio_file);
+      members.emplace_back();
+      found = files.end() - 1;
+    }
+    members[static_cast<std::size_t>(found - files.begin())].push_back(static_cast<int>(t));
+  }
+
+  std::vector<FitPoint> points;
+  FileScanner scanner(session, options, channel, takes);
+  for (std::size_t f = 0; f < files.size(); ++f)
+    result.files.push_back(scanner.Scan(files[f], static_cast<int>(f), members[f], points));
+
+  // Fit; LTC frames that decoded to a wrong timecode sit a frame or more off and are dropped
+  // (one pass, at a tenth of an LTC frame). Pulse edges are never dropped: a bad one must show.
+  std::vector<bool> use(points.size(), true);
+  ClockFit fit = SolveClock(points, use, static_cast<int>(files.size()));
+  bool dropped = false;
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (result.files[static_cast<std::size_t>(points[i].file)].mode == SyncOptions::kLtc &&
+        std::abs(Residual(points[i], fit)) > 1.0 / 300)
+      use[i] = false, dropped = true;
+  if (dropped) fit = SolveClock(points, use, static_cast<int>(files.size()));
+
+  std::vector<double> sum2(files.size(), 0);
+  std::vector<std::int64_t> count(files.size(), 0);
+  double total2 = 0, worst = 0;
+  std::size_t worst_point = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!use[i]) continue;
+    const double r = Residual(points[i], fit);
+    const auto f = static_cast<std::size_t>(points[i].file);
+    sum2[f] += r * r;
+    ++count[f];
+    total2 += r * r;
+    FileSync& file = result.files[f];
+    file.jitter_max_ms = std::max(file.jitter_max_ms, 1e3 * std::abs(r));
+    if (std::abs(r) > worst) worst = std::abs(r), worst_point = i;
+    ++result.edges;
+  }
+  for (std::size_t f = 0; f < files.size(); ++f) {
+    result.files[f].offset_s = fit.offsets[f];
+    result.files[f].edges = count[f];
+    result.files[f].jitter_rms_ms = count[f] ? 1e3 * std::sqrt(sum2[f] / static_cast<double>(count[f])) : 0;
+  }
+  result.drift_ppm = 1e6 * fit.drift;
+  result.jitter_rms_ms = result.edges ? 1e3 * std::sqrt(total2 / static_cast<double>(result.edges)) : 0;
+  result.jitter_max_ms = 1e3 * worst;
+  if (result.jitter_max_ms > options.max_jitter_ms) {
+    const FitPoint& p = points[worst_point];
+    const std::string id = p.take >= 0 ? takes[static_cast<std::size_t>(p.take)].take->id : takes.front().take->id;
+    std::ostringstream detail;
+    detail << "clock fit residual " << result.jitter_max_ms << " ms at audio " << p.audio_s << " s of "
+           << files[static_cast<std::size_t>(p.file)] << " exceeds max_jitter_ms = " << options.max_jitter_ms
+           << " (RMS " << result.jitter_rms_ms << " ms): a capture matched to the wrong take or a glitching sync line";
+    Fail(id, detail.str());
+  }
+
+  for (std::size_t t = 0; t < takes.size(); ++t) {
+    TakeInfo& info = takes[t];
+    const std::size_t f = static_cast<std::size_t>(std::find(files.begin(), files.end(), info.audio_file) - files.begin());
+    const FileSync& file = result.files[f];
+    PrepTake& take = *info.take;
+    take.audio_offset_s = fit.offsets[f] + info.capture_start_s * (1.0 + fit.drift);
+    take.drift_ppm = result.drift_ppm;
+    take.audio_file = info.audio_file;
+    nlohmann::json details{{"mode", ToString(file.mode)},
+                           {"audio_file", info.audio_file},
+                           {"channel", channel},
+                           {"offset_s", *take.audio_offset_s},
+                           {"drift_ppm", take.drift_ppm},
+                           {"edges_in_fit", result.edges},
+                           {"jitter_rms_ms", result.jitter_rms_ms},
+                           {"jitter_max_ms", result.jitter_max_ms}};
+    if (file.polarity != 0) details["polarity"] = file.polarity > 0 ? "positive" : "negative";
+    if (auto c = scanner.capture_of().find(static_cast<int>(t)); c != scanner.capture_of().end())
+      details["capture"] = c->second + 1;
+    take.AddHistory("sync fit", std::move(details));
+  }
+  return result;
+}
+
+SyncSummary RunSync(PrepTake& take, const SessionContext& session, const SyncOptions& options) {
+  options.Check();
+  if (!take.audio_offset_s || take.audio_file.empty())
+    Fail(take.id, "no audio offset fitted yet (run FitSessionSync over the session's takes first)");
+  const TakeInfo info = ReadTakeInfo(take);
+  const fs::path source = session.session_dir / take.audio_file;
+  if (!fs::exists(source)) Fail(take.id, "audio file " + take.audio_file + " not found (looked for " + source.string() + ")");
+  std::shared_ptr<const core::AudioTrack> audio;
+  try {
+    audio = CachedAudio(source);
+  } catch (const Error& e) {
+    Fail(take.id, std::string("cannot read ") + take.audio_file + ": " + e.what());
+  }
+  const double rate = audio->rate_hz;
+  SyncSummary summary;
+  summary.take_id = take.id;
+  summary.audio_file = take.audio_file;
+  summary.offset_s = *take.audio_offset_s;
+  summary.drift_ppm = take.drift_ppm;
+  summary.first_sample = std::llround(*take.audio_offset_s * rate);
+  summary.samples = std::llround(static_cast<double>(info.frames) / info.rate_hz * (1.0 + 1e-6 * take.drift_ppm) * rate);
+
+  core::AudioTrack cut(audio->channel_count(), summary.samples, rate);
+  cut.samples.setZero();
+  cut.channel_names = audio->channel_names;
+  const std::int64_t from = std::max<std::int64_t>(summary.first_sample, 0);
+  const std::int64_t to = std::min<std::int64_t>(summary.first_sample + summary.samples, audio->frame_count());
+  if (to > from)
+    cut.samples.middleRows(from - summary.first_sample, to - from) = audio->samples.middleRows(from, to - from);
+  summary.padded_samples = summary.samples - std::max<std::int64_t>(to - from, 0);
+
+  const fs::path dir = take.take_dir.empty() ? session.session_dir / "takes" / take.id : take.take_dir;
+  summary.output = dir / "audio.wav";
+  try {
+    fs::create_directories(dir);
+    io::WriteAudio(cut, summary.output, io::AudioEncoding::kFloat32);  // through a temp file + rename
+  } catch (const std::exception& e) {
+    Fail(take.id, "cannot write " + summary.output.string() + ": " + e.what());
+  }
+  take.audio = std::move(cut);
+  const double start_error_ms = 1e3 * std::abs(static_cast<double>(summary.first_sample) / rate - *take.audio_offset_s);
+  take.AddHistory("sync", {{"audio_file", take.audio_file},
+                           {"output", "audio.wav"},
+                           {"first_sample", summary.first_sample},
+                           {"samples", summary.samples},
+                           {"padded_samples", summary.padded_samples},
+                           {"start_rounding_ms", start_error_ms},
+                           {"resampled", false},
+                           {"drift_over_take_ms", 1e-3 * std::abs(take.drift_ppm) * static_cast<double>(info.frames) / info.rate_hz}});
+  (void)options;  // nothing per take to configure yet; checked so a bad set fails the same way
+  return summary;
+}
+
+}  // namespace facecap::prep

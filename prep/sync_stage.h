@@ -1,0 +1,85 @@
+#pragma once
+// The sync prep stage: where each take's frames are in the audio.
+//
+// FitSessionSync (once per session, before the per-take stages) scans the sync channel of every
+// audio file the takes refer to, finds the captures in it (a pulse per frame, start/stop pulses,
+// or SMPTE LTC), matches captures to takes, and fits the linear clock model of
+// docs/session-layout.md by least squares over every edge:
+//     audio time = file_offset + tracker time · (1 + drift·10⁻⁶)
+// with one offset per audio file and one drift for the session (one recorder, one crystal).
+// Tracker time of frame k of a take is its take.json capture_start_s + k / rate_hz; for LTC it is
+// the timecode's frame time, anchored by a take's (capture_start_s, timecode) pair.
+//
+// RunSync (per take) then cuts the take's audio, all channels, from its first frame for its
+// duration into PrepTake::audio and takes/<id>/audio.wav.
+#include <string>
+#include <vector>
+
+#include "prep/prep_take.h"
+
+namespace facecap::prep {
+
+struct SyncOptions {
+  int channel = -1;  // 0-based audio channel with the sync signal; −1 = session.json sync_channel
+  // kAuto tries pulses per frame, then start/stop pulses, then LTC, per audio file.
+  // kStartStop: one pulse at the first frame and one at the end of the last frame period
+  // (first frame + frames / rate), each isolated by ≥ 1 s from any other edge.
+  enum Mode { kAuto, kPulses, kStartStop, kLtc } mode = kAuto;
+  // A fit whose worst edge residual exceeds this fails (a wrong match or a glitching cable shows
+  // up as residuals of a frame period; a good fit leaves a few µs).
+  double max_jitter_ms = 1.0;
+  // Throws OptionsError naming the field: channel ≥ −1, max_jitter_ms > 0.
+  void Check() const;
+};
+
+const char* ToString(SyncOptions::Mode mode);
+
+// The fit of one audio file.
+struct FileSync {
+  std::string audio_file;           // session-relative
+  SyncOptions::Mode mode = SyncOptions::kAuto;  // what was found (never kAuto)
+  int polarity = 0;                 // +1 / −1 for pulses, 0 for LTC
+  double offset_s = 0;              // audio time of tracker time 0 in this file
+  int captures_found = 0;           // pulse trains / start-stop pairs (LTC: decoded frames)
+  int takes = 0;                    // takes matched in this file
+  std::vector<std::string> unmatched_captures;  // captures left over, e.g. "capture 3: 120 frames at 85.1 s"
+  std::int64_t edges = 0;           // edges used in the fit
+  double jitter_rms_ms = 0, jitter_max_ms = 0;
+};
+
+struct SessionSyncResult {
+  double drift_ppm = 0;
+  std::vector<FileSync> files;
+  std::int64_t edges = 0;
+  double jitter_rms_ms = 0, jitter_max_ms = 0;  // residuals over all edges
+};
+
+// Fits the clock model for `takes_in_capture_order` (the session's takes, in capture order) and
+// sets each take's audio_offset_s (audio time of its frame 0), drift_ppm and audio_file, adding a
+// "sync fit" history entry. Reads take_json keys frames, rate_hz, capture_start_s, audio_file and,
+// for LTC, timecode and timecode_fps. Throws Error naming the take, the stage and what was
+// searched when an audio file is missing, no sync is found in its channel, a take has no capture
+// with its frame count, or the residuals exceed max_jitter_ms. Audio files are read one at a time.
+SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<PrepTake*> takes_in_capture_order,
+                                 const SyncOptions& options);
+
+struct SyncSummary {
+  std::string take_id;
+  std::string audio_file;            // source, session-relative
+  double offset_s = 0, drift_ppm = 0;
+  std::int64_t first_sample = 0;     // in the source
+  std::int64_t samples = 0;          // written
+  std::int64_t padded_samples = 0;   // zeros where the take runs past the end of the source
+  std::filesystem::path output;      // takes/<id>/audio.wav
+};
+
+// Cuts the take's audio (all channels) from sample round(audio_offset_s · rate) for
+// frames / rate_hz · (1 + drift) seconds into take.audio and writes takes/<id>/audio.wav
+// (float 32, atomically). No resampling: the drift over a take (20 ppm × 10 s = 0.2 ms, ≈ 10
+// samples at 48 kHz) is below what labels or visemes resolve, and the rounding of the start is
+// ≤ half a sample; both are documented in the history entry. Needs FitSessionSync first (throws
+// Error otherwise). The most recently read source file is kept in memory so the takes of one
+// session recording do not each re-read it.
+SyncSummary RunSync(PrepTake& take, const SessionContext& session, const SyncOptions& options);
+
+}  // namespace facecap::prep

@@ -1,0 +1,16 @@
+set(prep_deps facecap_prep facecap_sim facecap_core)
+# Identify
+facecap_add_test(hungarian_test SOURCES hungarian_test.cpp DEPS ${prep_deps} LABEL prep)
+facecap_add_test(identify_test SOURCES identify_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
+# Head frame and FAPs
+facecap_add_test(head_frame_test SOURCES head_frame_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
+facecap_add_test(fap_stage_test SOURCES fap_stage_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
+# Gaps and filter
+facecap_add_test(gap_fill_test SOURCES gap_fill_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
+facecap_add_test(filter_test SOURCES filter_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
+# Sync
+facecap_add_test(sync_test SOURCES sync_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} PkgConfig::LTC LABEL prep)
+# Labels and export
+facecap_add_test(labels_test SOURCES labels_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
+facecap_add_test(corpus_export_test SOURCES corpus_export_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)
+# Pipeline

@@ -1,0 +1,374 @@
+// Gap filling checked against the simulator's noise-free truth: the simulator's own occlusions and
+// gaps cut out of complete stretches at 0.1, 0.5 and 1.0 s, PCHIP against the correlation (PCA)
+// method; then the flag contract, the limits, invalid frames and a non-face marker set.
+#include "prep/gap_fill.h"
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "core/io/c3d.h"
+#include "tests/sim/sim_test_support.h"
+#include "tests/test_support.h"
+
+namespace facecap::test {
+namespace {
+
+namespace fs = std::filesystem;
+using core::Emotion;
+using prep::GapFillOptions;
+using Method = GapFillOptions::Method;
+
+// A take as prep sees it after the head frame stage, built from the truth so this test does not
+// depend on that stage: head = truth + N(0, 0.2 mm) where the lab marker is present.
+struct TruthTake {
+  prep::PrepTake take;
+  Eigen::MatrixXd truth;  // frames × 3·markers, head frame, noise-free
+};
+
+TruthTake LoadTake(const fs::path& session, const std::string& id, std::mt19937_64& rng) {
+  TruthTake out;
+  prep::PrepTake& take = out.take;
+  take.id = id;
+  take.take_dir = session / "takes" / id;
+  take.take_json = ReadJson(take.take_dir / "take.json");
+  take.lab = io::ReadC3d(take.take_dir / "markers.c3d");
+  const Csv csv = ReadCsv(session / "truth" / id / "markers_head.csv");
+  const Eigen::Index frames = take.lab.frame_count();
+  EXPECT_EQ(csv.values.rows(), frames);
+  out.truth.resize(frames, 3 * take.lab.marker_count());
+  for (int m = 0; m < take.lab.marker_count(); ++m) {
+    const auto column = std::find(csv.header.begin(), csv.header.end(), take.lab.marker_names[m] + "_x");
+    EXPECT_NE(column, csv.header.end()) << take.lab.marker_names[m];
+    const auto c = static_cast<Eigen::Index>(column - csv.header.begin());
+    out.truth.middleCols(3 * m, 3) = csv.values.middleCols(c, 3);
+  }
+  const Csv pose = ReadCsv(session / "truth" / id / "head_pose.csv");
+  take.head_pose = pose.values.rightCols(12);
+  core::Take head = take.lab;
+  std::normal_distribution<double> noise(0.0, 0.2);
+  for (Eigen::Index f = 0; f < frames; ++f)
+    for (int m = 0; m < head.marker_count(); ++m) {
+      if (!take.lab.IsPresent(f, m)) continue;
+      for (int c = 0; c < 3; ++c) head.positions(f, 3 * m + c) = static_cast<float>(out.truth(f, 3 * m + c) + noise(rng));
+    }
+  take.head = std::move(head);
+  return out;
+}
+
+class GapFillSession : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    auto options = SmallSession(dir_->path() / "session", 4, {Emotion::kNeutral, Emotion::kHappy, Emotion::kAngry}, Seed());
+    sim::Simulate(options);
+    std::mt19937_64 rng = Rng(11);
+    for (const auto& entry : fs::directory_iterator(Session() / "takes"))
+      ids_.push_back(entry.path().filename().string());
+    std::sort(ids_.begin(), ids_.end());
+    takes_ = new std::vector<TruthTake>();
+    for (const auto& id : ids_) takes_->push_back(LoadTake(Session(), id, rng));
+  }
+  static void TearDownTestSuite() {
+    delete takes_;
+    delete dir_;
+  }
+  static fs::path Session() { return dir_->path() / "session"; }
+  static TempDir* dir_;
+  static std::vector<std::string> ids_;
+  static std::vector<TruthTake>* takes_;
+};
+TempDir* GapFillSession::dir_ = nullptr;
+std::vector<std::string> GapFillSession::ids_;
+std::vector<TruthTake>* GapFillSession::takes_ = nullptr;
+
+// Squared 3D error sums over the filled samples, per bucket. RMSE per coordinate (the budget's
+// measure) is the root of the mean squared coordinate error; the 3D figure is √3 larger.
+struct ErrorSum {
+  double sum2 = 0;
+  std::int64_t samples = 0;
+  void Add(const Eigen::Vector3d& e) {
+    sum2 += e.squaredNorm();
+    ++samples;
+  }
+  double Rmse() const { return samples > 0 ? std::sqrt(sum2 / static_cast<double>(samples)) : NAN; }
+  double RmseCoord() const { return Rmse() / std::sqrt(3.0); }
+};
+
+void AddFilledErrors(const core::Take& head, const Eigen::MatrixXd& truth, int marker, Eigen::Index first,
+                     Eigen::Index count, ErrorSum& sum) {
+  for (Eigen::Index f = first; f < first + count; ++f) {
+    ASSERT_TRUE(head.flags(f, marker) & core::kFilled) << "frame " << f << " marker " << marker;
+    sum.Add(head.Position(f, marker).cast<double>() - truth.row(f).segment<3>(3 * marker).transpose());
+  }
+}
+
+const char* Name(Method method) { return method == Method::kPchip ? "pchip" : method == Method::kCorrelation ? "correlation" : "auto"; }
+
+TEST_F(GapFillSession, CutGapsMeetTheErrorBudgetAndCorrelationBeatsPchipOnLongGaps) {
+  const std::vector<std::string> markers = {"UpperLipMid",  "LowerLipMid",   "LipCornerLeft", "LipCornerRight",
+                                            "UpperLipLeft", "LowerLipRight", "Chin",          "ChinBoss",
+                                            "BrowInnerLeft", "BrowMidRight", "BrowOuterLeft"};
+  const std::vector<double> lengths_s = {0.1, 0.5, 1.0};
+  const std::vector<Method> methods = {Method::kAuto, Method::kPchip, Method::kCorrelation};
+  std::map<std::pair<double, Method>, ErrorSum> table;
+  std::mt19937_64 rng = Rng(21);
+  int trials = 0;
+  for (const TruthTake& source : *takes_) {
+    const core::Take& head = *source.take.head;
+    const double rate = head.rate_hz;
+    for (const auto& name : markers) {
+      const int m = head.FindMarker(name);
+      ASSERT_GE(m, 0) << name;
+      for (double seconds : lengths_s) {
+        const auto count = static_cast<Eigen::Index>(std::lround(seconds * rate));
+        constexpr Eigen::Index kMargin = 4;  // anchors beyond the cut must be measured
+        // Candidate starts: the cut and its margins lie in a stretch where the marker is present.
+        std::vector<Eigen::Index> starts;
+        for (Eigen::Index s = kMargin; s + count + kMargin <= head.frame_count(); ++s) {
+          bool ok = true;
+          for (Eigen::Index f = s - kMargin; f < s + count + kMargin && ok; ++f) ok = head.IsPresent(f, m);
+          if (ok) starts.push_back(s);
+        }
+        if (starts.empty()) continue;
+        const Eigen::Index start = starts[std::uniform_int_distribution<std::size_t>(0, starts.size() - 1)(rng)];
+        ++trials;
+        for (Method method : methods) {
+          prep::PrepTake take = source.take;
+          for (Eigen::Index f = start; f < start + count; ++f) take.head->SetMissing(f, m);
+          GapFillOptions options;
+          options.method = method;
+          prep::RunGapFill(take, {}, options);
+          AddFilledErrors(*take.head, source.truth, m, start, count, table[{seconds, method}]);
+        }
+      }
+    }
+  }
+  EXPECT_GT(trials, 200);
+  std::printf("gap length | method      | RMSE per coordinate (mm) | RMSE 3D (mm) | samples\n");
+  for (const auto& [key, sum] : table)
+    std::printf("%7.1f s  | %-11s | %24.3f | %12.3f | %lld\n", key.first, Name(key.second), sum.RmseCoord(),
+                sum.Rmse(), static_cast<long long>(sum.samples));
+  EXPECT_LT((table[{0.1, Method::kAuto}].RmseCoord()), 0.3);
+  EXPECT_LT((table[{0.5, Method::kAuto}].RmseCoord()), 1.0);
+  EXPECT_LT((table[{1.0, Method::kAuto}].RmseCoord()), 2.0);
+  // Beyond the brief's budget, in 3D: the correlation fill stays near the noise floor (0.35 mm).
+  EXPECT_LT((table[{1.0, Method::kAuto}].Rmse()), 0.6);
+  EXPECT_LT((table[{0.5, Method::kCorrelation}].Rmse()), (table[{0.5, Method::kPchip}].Rmse()));
+  EXPECT_LT((table[{1.0, Method::kCorrelation}].Rmse()), (table[{1.0, Method::kPchip}].Rmse()));
+}
+
+TEST_F(GapFillSession, SimulatorGapsMeetTheErrorBudget) {
+  // Buckets by gap length: ≤ 0.1 s, ≤ 0.5 s, ≤ 1.0 s, with the budgets of the cut-gap test.
+  std::map<int, ErrorSum> buckets;
+  std::int64_t simulated_gaps = 0;
+  for (const TruthTake& source : *takes_) {
+    prep::PrepTake take = source.take;
+    const core::Take before = *take.head;
+    const prep::GapFillSummary summary = prep::RunGapFill(take, {}, {});
+    EXPECT_TRUE(summary.head_frame);
+    const double rate = before.rate_hz;
+    for (int m = 0; m < before.marker_count(); ++m)
+      for (Eigen::Index f = 0; f < before.frame_count();) {
+        if (before.IsPresent(f, m)) {
+          ++f;
+          continue;
+        }
+        const Eigen::Index first = f;
+        while (f < before.frame_count() && !before.IsPresent(f, m)) ++f;
+        const Eigen::Index count = f - first;
+        if (first == 0 || f == before.frame_count()) continue;  // edges stay missing (checked elsewhere)
+        if (count > static_cast<Eigen::Index>(std::lround(1.0 * rate))) continue;  // beyond max_gap_s
+        ++simulated_gaps;
+        const double seconds = static_cast<double>(count) / rate;
+        const int bucket = seconds <= 0.1 + 1e-9 ? 0 : seconds <= 0.5 + 1e-9 ? 1 : 2;
+        AddFilledErrors(*take.head, source.truth, m, first, count, buckets[bucket]);
+        // The lab frame got the same samples through the true head pose.
+        for (Eigen::Index g = first; g < f; ++g) EXPECT_TRUE(take.lab.flags(g, m) & core::kFilled);
+      }
+  }
+  EXPECT_GT(simulated_gaps, 10);
+  const char* labels[] = {"<= 0.1 s", "<= 0.5 s", "<= 1.0 s"};
+  const double budgets[] = {0.3, 1.0, 2.0};
+  std::printf("simulator gaps | RMSE per coordinate (mm) | RMSE 3D (mm) | samples\n");
+  for (const auto& [bucket, sum] : buckets) {
+    std::printf("%-14s | %24.3f | %12.3f | %lld\n", labels[bucket], sum.RmseCoord(), sum.Rmse(),
+                static_cast<long long>(sum.samples));
+    EXPECT_LT(sum.RmseCoord(), budgets[bucket]) << labels[bucket];
+  }
+}
+
+TEST_F(GapFillSession, LabFramePositionsFollowTheHeadPose) {
+  // The take with the most interior gaps.
+  prep::PrepTake take;
+  core::Take lab_before;
+  std::int64_t most = -1;
+  for (const TruthTake& source : *takes_) {
+    prep::PrepTake candidate = source.take;
+    const core::Take lab = candidate.lab;
+    const auto summary = prep::RunGapFill(candidate, {}, {});
+    if (summary.lab_filled_samples > most) {
+      most = summary.lab_filled_samples;
+      take = std::move(candidate);
+      lab_before = lab;
+    }
+  }
+  ASSERT_GT(most, 0);
+  for (Eigen::Index f = 0; f < take.lab.frame_count(); ++f)
+    for (int m = 0; m < take.lab.marker_count(); ++m) {
+      if (lab_before.IsPresent(f, m) || !take.lab.IsPresent(f, m)) continue;
+      const auto pose = take.head_pose.row(f);
+      Eigen::Matrix3d r;
+      r << pose(0), pose(1), pose(2), pose(3), pose(4), pose(5), pose(6), pose(7), pose(8);
+      const Eigen::Vector3d expected = r * take.head->Position(f, m).cast<double>() + pose.tail<3>().transpose();
+      EXPECT_LT((take.lab.Position(f, m).cast<double>() - expected).norm(), 1e-2);
+      EXPECT_EQ(take.lab.flags(f, m), core::kFilled);
+    }
+  ASSERT_TRUE(take.take_json["history"].is_array());
+  EXPECT_EQ(take.take_json["history"].back()["stage"], "gap_fill");
+}
+
+// ------------------------------------------------------------------------------------------------
+// A non-face marker set: smooth random trajectories, no layout, no head frame.
+
+core::Take SmoothTake(int markers, Eigen::Index frames, double rate, std::mt19937_64& rng) {
+  std::vector<std::string> names;
+  for (int m = 0; m < markers; ++m) names.push_back("M" + std::to_string(m + 1));
+  core::Take take(names, frames, rate);
+  std::uniform_real_distribution<double> amp(5, 40), freq(0.2, 1.5), phase(0, 6.28);
+  for (int m = 0; m < markers; ++m)
+    for (int c = 0; c < 3; ++c) {
+      const double a1 = amp(rng), f1 = freq(rng), p1 = phase(rng), a2 = amp(rng) / 3, f2 = freq(rng) * 2, p2 = phase(rng);
+      for (Eigen::Index f = 0; f < frames; ++f) {
+        const double t = static_cast<double>(f) / rate;
+        take.positions(f, 3 * m + c) = static_cast<float>(100 * m + a1 * std::sin(6.283 * f1 * t + p1) +
+                                                         a2 * std::sin(6.283 * f2 * t + p2));
+      }
+    }
+  take.flags.setConstant(core::kMeasured);
+  take.residuals.setConstant(0.5f);
+  return take;
+}
+
+TEST(GapFill, FlagsLimitsAndInvalidFramesOnANonFaceMarkerSet) {
+  std::mt19937_64 rng = Rng(31);
+  prep::PrepTake take;
+  take.id = "body";
+  take.lab = SmoothTake(6, 400, 100.0, rng);
+  const core::Take truth = take.lab;
+  core::Take& lab = take.lab;
+  for (Eigen::Index f = 50; f < 58; ++f) lab.SetMissing(f, 0);      // 0.08 s: PCHIP
+  for (Eigen::Index f = 100; f < 150; ++f) lab.SetMissing(f, 1);    // 0.5 s: correlation or fallback
+  for (Eigen::Index f = 200; f < 320; ++f) lab.SetMissing(f, 2);    // 1.2 s: longer than max_gap_s
+  for (Eigen::Index f = 0; f < 10; ++f) lab.SetMissing(f, 3);       // at the start: no left neighbour
+  for (Eigen::Index f = 390; f < 400; ++f) lab.SetMissing(f, 4);    // at the end
+  // An invalid frame inside a gap and an invalid present sample: neither may change.
+  for (Eigen::Index f = 60; f < 66; ++f) lab.SetMissing(f, 5);
+  lab.flags(62, 5) = core::kInvalid;
+  lab.flags(80, 5) |= core::kInvalid;
+  const Eigen::Vector3f invalid_value = lab.Position(80, 5);
+
+  const prep::GapFillSummary summary = prep::RunGapFill(take, {}, {});
+  EXPECT_FALSE(summary.head_frame);
+  EXPECT_EQ(summary.gaps, 6);
+  EXPECT_EQ(summary.filled_samples, 8 + 50 + 5);
+  EXPECT_EQ(summary.left_missing, 120 + 10 + 10);
+  EXPECT_EQ(summary.filled_by_pchip + summary.filled_by_correlation, summary.filled_samples);
+  EXPECT_NEAR(summary.filled_fraction, 63.0 / (63.0 + 140.0), 1e-12);
+
+  for (Eigen::Index f = 0; f < lab.frame_count(); ++f)
+    for (int m = 0; m < lab.marker_count(); ++m) {
+      const bool was_cut = (m == 0 && f >= 50 && f < 58) || (m == 1 && f >= 100 && f < 150) ||
+                           (m == 5 && f >= 60 && f < 66 && f != 62);
+      if (was_cut) {
+        EXPECT_EQ(lab.flags(f, m), core::kFilled) << f << "," << m;
+        EXPECT_TRUE(lab.IsPresent(f, m));
+      } else if ((m == 2 && f >= 200 && f < 320) || (m == 3 && f < 10) || (m == 4 && f >= 390)) {
+        EXPECT_FALSE(lab.IsPresent(f, m)) << f << "," << m;
+        EXPECT_EQ(lab.flags(f, m), 0);
+      }
+    }
+  EXPECT_FALSE(lab.IsPresent(62, 5));
+  EXPECT_EQ(lab.flags(62, 5), core::kInvalid);
+  EXPECT_EQ(lab.Position(80, 5), invalid_value);
+  EXPECT_TRUE(lab.flags(80, 5) & core::kInvalid);
+  // Uncorrelated markers give the correlation fill little to work with; the edge blend still keeps
+  // a short fill within a few millimetres of the truth.
+  for (Eigen::Index f = 50; f < 58; ++f)
+    EXPECT_LT((lab.Position(f, 0) - truth.Position(f, 0)).norm(), 3.0f) << f;
+}
+
+TEST(GapFill, MaxGapZeroFillsNothing) {
+  std::mt19937_64 rng = Rng(41);
+  prep::PrepTake take;
+  take.lab = SmoothTake(3, 100, 60.0, rng);
+  for (Eigen::Index f = 40; f < 42; ++f) take.lab.SetMissing(f, 1);
+  GapFillOptions options;
+  options.pchip_max_gap_s = 0;
+  options.max_gap_s = 0;
+  const auto summary = prep::RunGapFill(take, {}, options);
+  EXPECT_EQ(summary.filled_samples, 0);
+  EXPECT_EQ(summary.left_missing, 2);
+  EXPECT_FALSE(take.lab.IsPresent(40, 1));
+}
+
+TEST(GapFill, PchipIsMonotoneAndExactOnLines) {
+  const std::vector<double> t = {0, 1, 2, 5, 6, 7}, y = {0, 1, 2, 5, 6, 7};
+  const std::vector<double> q = {2.5, 3, 4, 4.9, 8};
+  const auto line = prep::Pchip(t, y, q);
+  for (std::size_t i = 0; i < q.size(); ++i) EXPECT_NEAR(line[i], q[i], 1e-12);
+  // A step: monotone data must give a monotone fill with no overshoot.
+  const std::vector<double> ys = {0, 0, 0, 1, 1, 1};
+  std::vector<double> dense;
+  for (double x = 0; x <= 7; x += 0.05) dense.push_back(x);
+  const auto step = prep::Pchip(t, ys, dense);
+  for (std::size_t i = 0; i < step.size(); ++i) {
+    EXPECT_GE(step[i], -1e-12);
+    EXPECT_LE(step[i], 1 + 1e-12);
+    if (i > 0) {
+      EXPECT_GE(step[i], step[i - 1] - 1e-12);
+    }
+  }
+  EXPECT_EQ(prep::Pchip(std::vector<double>{3}, std::vector<double>{4}, std::vector<double>{0, 9}),
+            (std::vector<double>{4, 4}));
+}
+
+TEST(GapFill, BadOptionsNameTheField) {
+  const auto message = [](GapFillOptions options) {
+    try {
+      options.Check();
+    } catch (const OptionsError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  GapFillOptions o;
+  o.max_gap_s = -1;
+  EXPECT_NE(message(o).find("max_gap_s = -1"), std::string::npos) << message(o);
+  o = {};
+  o.pchip_max_gap_s = -0.5;
+  EXPECT_NE(message(o).find("pchip_max_gap_s"), std::string::npos) << message(o);
+  o = {};
+  o.pchip_max_gap_s = 2;
+  EXPECT_NE(message(o).find("max_gap_s"), std::string::npos) << message(o);
+  o = {};
+  o.pca_variance = 0;
+  EXPECT_NE(message(o).find("pca_variance"), std::string::npos) << message(o);
+  o = {};
+  o.pca_components = -2;
+  EXPECT_NE(message(o).find("pca_components"), std::string::npos) << message(o);
+  prep::PrepTake take;
+  take.lab = core::Take({"A"}, 10, 60.0);
+  o = {};
+  o.max_gap_s = -1;
+  EXPECT_THROW(prep::RunGapFill(take, {}, o), OptionsError);
+  take.lab.rate_hz = 0;
+  EXPECT_THROW(prep::RunGapFill(take, {}, {}), Error);
+}
+
+}  // namespace
+}  // namespace facecap::test
