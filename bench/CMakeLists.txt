@@ -19,3 +19,5 @@ facecap_add_bench(bench_text_formats SOURCES bench_text_formats.cpp)
 facecap_add_bench(bench_simulate SOURCES bench_simulate.cpp DEPS facecap_sim)
 # Streaming through the emulated QTM tracker into the recorder (latency, drops, CPU).
 facecap_add_bench(bench_acquisition SOURCES bench_acquisition.cpp DEPS facecap_acquisition)
+# Prep on simulated sessions of 35, 140 and 560 takes (scaling and the paper-scale goal).
+facecap_add_bench(bench_prep SOURCES bench_prep.cpp DEPS facecap_prep facecap_sim)

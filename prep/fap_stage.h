@@ -16,8 +16,11 @@
 namespace facecap::prep {
 
 struct FapOptions {
-  // X0 from the take's first frames (true) or from the layout's neutral positions (false).
-  bool neutral_from_first_frames = true;
+  // X0 from the layout's neutral positions (false, the default: the session's layout.json holds the
+  // actor's measured neutral face, as the paper's X0) or from the take's first frames (true: for
+  // layouts without a measured neutral; an actor who starts moving inside the window biases every
+  // FAP of the take by a constant — on simulated takes up to ~6× the noise).
+  bool neutral_from_first_frames = false;
   // Length of the rest window at the start of the take (s); at least one frame is always used.
   double neutral_window_s = 0.3;
   // Throws OptionsError naming the field: neutral_window_s finite and > 0.

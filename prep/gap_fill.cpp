@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 
 #include <Eigen/Cholesky>
@@ -280,6 +281,49 @@ bool FillCorrelation(const Data& d, const PcaModel& pca, const Gap& gap, const s
   return true;
 }
 
+// Whether the correlation fill of marker `m` should beat PCHIP on a gap of `frames`: compares, on
+// the complete frames, how far the PCA residual and the raw trajectory each stray from the
+// midpoint of their values half a gap either side (the error a blend across such a gap leaves).
+// Markers the others do not predict (uncorrelated sets) keep PCHIP for short gaps this way.
+class MethodChooser {
+ public:
+  MethodChooser(const Data& d, const PcaModel& pca) : d_(d), pca_(pca), residuals_(static_cast<std::size_t>(d.markers)) {}
+
+  bool CorrelationBetter(int m, Index frames) {
+    std::vector<Eigen::Vector3d>& r = residuals_[static_cast<std::size_t>(m)];
+    if (r.empty()) {
+      r.assign(static_cast<std::size_t>(d_.frames), Eigen::Vector3d::Constant(kNaN));
+      for (Index f = 0; f < d_.frames; ++f) {
+        bool complete = true;
+        for (int j = 0; j < d_.markers && complete; ++j) complete = d_.Usable(f, j);
+        Eigen::Vector3d predicted;
+        if (complete && pca_.Predict(d_, f, m, predicted))
+          r[static_cast<std::size_t>(f)] = d_.x.row(f).segment<3>(3 * m).transpose() - predicted;
+      }
+    }
+    const Index h = std::max<Index>(1, (frames + 1) / 2);
+    double corr2 = 0, raw2 = 0;
+    int n = 0;
+    for (Index f = h; f + h < d_.frames; ++f) {
+      const auto& a = r[static_cast<std::size_t>(f - h)];
+      const auto& b = r[static_cast<std::size_t>(f)];
+      const auto& c = r[static_cast<std::size_t>(f + h)];
+      if (!a.allFinite() || !b.allFinite() || !c.allFinite()) continue;
+      corr2 += (b - 0.5 * (a + c)).squaredNorm();
+      const auto x = [&](Index g) { return d_.x.row(g).segment<3>(3 * m).transpose(); };
+      raw2 += (x(f) - 0.5 * (x(f - h) + x(f + h))).squaredNorm();
+      ++n;
+    }
+    return n >= 10 && corr2 < raw2;
+  }
+
+ private:
+  static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+  const Data& d_;
+  const PcaModel& pca_;
+  std::vector<std::vector<Eigen::Vector3d>> residuals_;  // per marker, per frame (NaN off complete)
+};
+
 Index FramesFor(double seconds, double rate_hz) {
   // A gap of n frames lasts n / rate; the epsilon keeps 0.1 s at 60 Hz at 6 frames.
   return static_cast<Index>(std::floor(seconds * rate_hz + 1e-6));
@@ -321,6 +365,7 @@ GapFillSummary RunGapFill(PrepTake& take, const SessionContext& context, const G
   std::vector<Fill> fills;
   PcaModel pca;
   bool pca_tried = false, pca_ok = false;
+  std::optional<MethodChooser> chooser;
 
   for (int m = 0; m < d.markers; ++m) {
     for (Index f = 0; f < d.frames;) {
@@ -339,18 +384,20 @@ GapFillSummary RunGapFill(PrepTake& take, const SessionContext& context, const G
         summary.left_missing += static_cast<std::int64_t>(frames.size());
         continue;
       }
-      // kAuto tries the correlation first for every gap: on the simulator's lips it is 2–3× more
-      // accurate than PCHIP even at 0.1 s (see the header). Only a long gap that cannot be
-      // predicted counts as a fallback; a short one is simply PCHIP's to fill.
+      const bool is_short = gap.count <= pchip_max;
       const bool want_correlation = options.method != GapFillOptions::Method::kPchip;
       Fill fill{gap, std::move(frames), {}, false};
       if (want_correlation) {
         if (!pca_tried) {
           pca_ok = pca.Build(d, options);
           pca_tried = true;
+          if (pca_ok) chooser.emplace(d, pca);
         }
-        fill.correlation = pca_ok && FillCorrelation(d, pca, gap, fill.frames, fill.values);
-        if (!fill.correlation && (options.method == GapFillOptions::Method::kCorrelation || gap.count > pchip_max))
+        // kAuto: a short gap takes the correlation fill only where it is expected to do better.
+        const bool try_it = pca_ok && (options.method == GapFillOptions::Method::kCorrelation || !is_short ||
+                                       chooser->CorrelationBetter(m, gap.count));
+        fill.correlation = try_it && FillCorrelation(d, pca, gap, fill.frames, fill.values);
+        if (!fill.correlation && (options.method == GapFillOptions::Method::kCorrelation || !is_short))
           ++summary.correlation_fallbacks;
       }
       if (!fill.correlation && !FillPchip(d, gap, fill.frames, fill.values)) {

@@ -20,13 +20,13 @@
 // Methods
 //   PCHIP: Fritsch–Carlson monotone cubic through up to 3 usable samples either side (the
 //   MoCap Toolbox fill). It never overshoots its anchors, but it only sees the marker itself.
-//   kAuto tries the correlation fill first for every gap and uses PCHIP when it is not possible:
-//   measured on the simulator's lips, chin and brows (0.2 mm noise, 60 Hz), PCHIP misses 0.1 s gaps
-//   by 0.31 mm RMS per coordinate (0.43 mm 3D even without noise: speech moves the lips within
-//   100 ms in ways no neighbour-only cubic sees), the correlation fill by 0.19 mm. So
-//   pchip_max_gap_s is the length up to which PCHIP is an acceptable fill on its own: in kAuto a
-//   longer gap that the correlation cannot fill still gets PCHIP but is counted in
-//   `correlation_fallbacks` (and in the history) so the user can review it.
+//   In kAuto, gaps up to pchip_max_gap_s take PCHIP unless the take's correlations predict this
+//   marker better at that gap length (checked on the complete frames: how far the PCA residual and
+//   the raw trajectory each stray from the midpoint of their values half a gap either side). On
+//   the simulator's lips, chin and brows (0.2 mm noise, 60 Hz) they do: PCHIP misses 0.1 s gaps by
+//   0.31 mm RMS per coordinate (0.25 mm even without noise — speech moves the lips within 100 ms
+//   in ways no neighbour-only cubic sees), the correlation fill by 0.19 mm. On uncorrelated
+//   marker sets the check keeps PCHIP. Longer gaps always take the correlation fill when possible.
 //   Correlation: the take's frames where every marker is usable are mean-centred and decomposed
 //   (PCA; all coordinates are in mm so they are not z-scored — that would inflate the noise of
 //   nearly static reference markers to the weight of the lips). The missing coordinates of a frame
@@ -45,10 +45,10 @@
 namespace facecap::prep {
 
 struct GapFillOptions {
-  double pchip_max_gap_s = 0.1;  // PCHIP alone is acceptable up to this length (kAuto, see above)
+  double pchip_max_gap_s = 0.1;  // kAuto: gaps up to this long are PCHIP's unless correlation wins
   double max_gap_s = 1.0;        // longer gaps stay missing (>= pchip_max_gap_s)
   enum class Method {
-    kAuto,         // correlation where the PCA can predict the gap, else PCHIP (see above)
+    kAuto,         // short gaps PCHIP unless correlation is better for the marker; long ones correlation
     kPchip,        // PCHIP for every gap up to max_gap_s
     kCorrelation,  // correlation for every gap up to max_gap_s (PCHIP when it is not possible)
   };

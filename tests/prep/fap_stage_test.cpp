@@ -116,7 +116,8 @@ TEST_F(FapSession, RestNeutralShiftsEachTakeByItsPreRollPosture) {
   const SessionContext context = LoadContext(Session());
   const Eigen::VectorXd noise = ImpliedNoise(*context.fap_map);
   const auto& names = context.fap_map->marker_names();
-  const prep::FapOptions options;
+  prep::FapOptions options;
+  options.neutral_from_first_frames = true;
   for (const auto& id : TakeIds()) {
     PrepTake take = LoadHeadFrameTake(Session(), id, context);
     const auto summary = prep::RunFaps(take, context, options);
