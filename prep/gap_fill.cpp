@@ -243,7 +243,8 @@ class PcaModel {
 
  private:
   Eigen::VectorXd mean_;
-  Eigen::MatrixXd v_;       // dims × k principal directions
+  // dims × k principal directions, row-major: Predict walks it one coordinate (row) at a time.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> v_;
   Eigen::VectorXd ridge_;   // σ² / λᵢ
   int components_ = 0;
   int complete_frames_ = 0;

@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <string_view>
 
 #include "core/error.h"
@@ -13,6 +16,28 @@
 
 namespace facecap::prep {
 namespace {
+
+// A session-long recording has one aligner file for all its captures: parse it once, not once per
+// take (that made prep quadratic in the number of takes). Keyed by path, size and modification
+// time, so an edited file is read again.
+std::shared_ptr<const core::Annotation> ReadAnnotationCached(const std::filesystem::path& path) {
+  static std::mutex mutex;
+  static std::map<std::string, std::pair<std::string, std::shared_ptr<const core::Annotation>>> cache;
+  std::error_code error;
+  const auto stamp = std::to_string(std::filesystem::file_size(path, error)) + ":" +
+                     std::to_string(std::filesystem::last_write_time(path, error).time_since_epoch().count());
+  {
+    std::lock_guard lock(mutex);
+    const auto it = cache.find(path.string());
+    if (it != cache.end() && it->second.first == stamp) return it->second.second;
+  }
+  auto annotation = std::make_shared<const core::Annotation>(io::ReadAnnotation(path));
+  std::lock_guard lock(mutex);
+  if (cache.size() > 16) cache.clear();  // bounded: a session has a handful of audio files
+  cache[path.string()] = {stamp, annotation};
+  return annotation;
+}
+
 
 namespace fs = std::filesystem;
 
@@ -176,7 +201,8 @@ LabelsSummary RunLabels(PrepTake& take, const SessionContext& context, const Lab
     scale = 1.0 + take.drift_ppm * 1e-6;
   }
 
-  const core::Annotation source = io::ReadAnnotation(summary.source);
+  const std::shared_ptr<const core::Annotation> source_ptr = ReadAnnotationCached(summary.source);
+  const core::Annotation& source = *source_ptr;
   const core::LabelTier* phone_tier = FindIntervalTier(source, options.phone_tier_names);
   if (!phone_tier) {
     std::vector<std::string> present;

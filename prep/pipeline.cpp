@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "core/error.h"
@@ -153,34 +154,33 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   for (auto& thread : pool) thread.join();
   job.ThrowIfCancelled();
 
-  // 2. Sync is fitted over the whole session (one clock model), then applied per take.
+  // 2. Sync is fitted over the whole session (one clock model), then applied per take below.
+  std::optional<SessionSyncResult> fit;
   if (options.stages.count(Stage::kSync)) {
     std::vector<PrepTake*> ordered;
     for (std::size_t i = 0; i < takes.size(); ++i)
       if (report.takes[i].ok) ordered.push_back(&takes[i]);
     job.Report("sync", 0.65);
     try {
-      const SessionSyncResult fit = FitSessionSync(context, ordered, {});
-      for (std::size_t i = 0; i < takes.size(); ++i) {
-        if (!report.takes[i].ok) continue;
-        report.takes[i].sync_jitter_ms = fit.jitter_rms_ms;
-        try {
-          const SyncSummary s = RunSync(takes[i], context, {});
-          report.takes[i].stages["sync"] = {{"offset_s", s.offset_s}, {"drift_ppm", s.drift_ppm},
-                                            {"jitter_rms_ms", fit.jitter_rms_ms}, {"jitter_max_ms", fit.jitter_max_ms}};
-        } catch (const Error& error) {
-          MarkFailed(report.takes[i], Stage::kSync, error.what());
-        }
-      }
+      fit = FitSessionSync(context, ordered, {});
     } catch (const Error& error) {
       for (std::size_t i = 0; i < takes.size(); ++i) MarkFailed(report.takes[i], Stage::kSync, error.what());
     }
   }
 
-  // 3. Labels and FAPs per take.
-  for (std::size_t i = 0; i < takes.size(); ++i) {
-    job.ThrowIfCancelled();
+  // 3. Per take again, in parallel: cut the take's audio, labels, FAPs, take.json.
+  auto finish_take = [&](std::size_t i) {
     TakeReport& take_report = report.takes[i];
+    if (take_report.ok && fit) {
+      take_report.sync_jitter_ms = fit->jitter_rms_ms;
+      try {
+        const SyncSummary s = RunSync(takes[i], context, {});
+        take_report.stages["sync"] = {{"offset_s", s.offset_s}, {"drift_ppm", s.drift_ppm},
+                                      {"jitter_rms_ms", fit->jitter_rms_ms}, {"jitter_max_ms", fit->jitter_max_ms}};
+      } catch (const Error& error) {
+        MarkFailed(take_report, Stage::kSync, error.what());
+      }
+    }
     if (take_report.ok && options.stages.count(Stage::kLabels)) {
       try {
         LabelsOptions labels;
@@ -208,8 +208,21 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
                                    {"error", take_report.error}, {"stages", take_report.stages}});
       io::WriteFileAtomically(takes[i].take_dir / "take.json", takes[i].take_json.dump(2) + "\n");
     }
-    job.Report("labels and faps", 0.65 + 0.25 * static_cast<double>(i + 1) / static_cast<double>(takes.size()));
-  }
+  };
+  next = 0;
+  done = 0;
+  auto finisher = [&] {
+    for (std::size_t i = next++; i < takes.size(); i = next++) {
+      if (job.cancel.cancelled()) return;
+      finish_take(i);
+      job.Report("labels and faps", 0.65 + 0.25 * static_cast<double>(++done) / static_cast<double>(takes.size()));
+    }
+  };
+  pool.clear();
+  for (int t = 1; t < threads; ++t) pool.emplace_back(finisher);
+  finisher();
+  for (auto& thread : pool) thread.join();
+  job.ThrowIfCancelled();
 
   // 4. The corpus: every take that went through every stage.
   if (options.stages.count(Stage::kExport)) {

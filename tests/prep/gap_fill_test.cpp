@@ -239,7 +239,7 @@ core::Take SmoothTake(int markers, Eigen::Index frames, double rate, std::mt1993
   std::vector<std::string> names;
   for (int m = 0; m < markers; ++m) names.push_back("M" + std::to_string(m + 1));
   core::Take take(names, frames, rate);
-  std::uniform_real_distribution<double> amp(5, 40), freq(0.2, 1.5), phase(0, 6.28);
+  std::uniform_real_distribution<double> amp(5, 40), freq(0.1, 0.5), phase(0, 6.28);  // body-like, slow
   for (int m = 0; m < markers; ++m)
     for (int c = 0; c < 3; ++c) {
       const double a1 = amp(rng), f1 = freq(rng), p1 = phase(rng), a2 = amp(rng) / 3, f2 = freq(rng) * 2, p2 = phase(rng);
@@ -297,9 +297,9 @@ TEST(GapFill, FlagsLimitsAndInvalidFramesOnANonFaceMarkerSet) {
   EXPECT_EQ(lab.Position(80, 5), invalid_value);
   EXPECT_TRUE(lab.flags(80, 5) & core::kInvalid);
   // Uncorrelated markers give the correlation fill little to work with; the edge blend still keeps
-  // a short fill within a few millimetres of the truth.
+  // a short fill of slow trajectories within a millimetre of the truth.
   for (Eigen::Index f = 50; f < 58; ++f)
-    EXPECT_LT((lab.Position(f, 0) - truth.Position(f, 0)).norm(), 3.0f) << f;
+    EXPECT_LT((lab.Position(f, 0) - truth.Position(f, 0)).norm(), 1.0f) << f;
 }
 
 TEST(GapFill, MaxGapZeroFillsNothing) {

@@ -1,0 +1,127 @@
+// The prep pipeline end to end: a simulated session from raw takes to corpus.h5 with every stage,
+// take.json history and per-take reports; a real body capture (QTM's Qualisys.c3d) where the face
+// stages say clearly that they do not apply while gaps and filtering still run; and bad input
+// that names the take, the stage and what was searched.
+#include <hdf5.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "core/error.h"
+#include "core/io/c3d.h"
+#include "core/io/file_util.h"
+#include "prep/pipeline.h"
+#include "sim/simulator.h"
+#include "tests/test_support.h"
+
+namespace facecap::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+sim::SimulationOptions SmallSession(const fs::path& out) {
+  sim::SimulationOptions options;
+  options.out_dir = out;
+  options.sentences = 2;
+  options.emotions = {core::Emotion::kNeutral, core::Emotion::kAngry};
+  options.seed = Seed();
+  return options;
+}
+
+TEST(PrepPipeline, SimulatedSessionBecomesACorpus) {
+  TempDir dir;
+  sim::Simulate(SmallSession(dir / "s"));
+  prep::PrepOptions options;
+  options.test_sentences_per_emotion = 1;
+  const prep::PrepReport report = prep::RunPrep(dir / "s", options);
+  ASSERT_EQ(report.takes.size(), 4u);
+  for (const auto& take : report.takes) {
+    EXPECT_TRUE(take.ok) << take.id << ": " << take.failed_stage << ": " << take.error;
+    EXPECT_GT(take.frames, 100);
+    EXPECT_LT(take.head_residual_mm, 0.4);   // four references with 0.2 mm noise
+    EXPECT_LT(take.sync_jitter_ms, 0.05);
+    for (const char* stage : {"head", "gaps", "filter", "sync", "labels", "faps"})
+      EXPECT_TRUE(take.stages.contains(stage)) << take.id << " " << stage;
+    const auto json = nlohmann::json::parse(ReadText(dir / "s" / "takes" / take.id / "take.json"));
+    EXPECT_EQ(json["history"].back()["stage"], "prep");
+    EXPECT_TRUE(fs::exists(dir / "s" / "takes" / take.id / "audio.wav")) << take.id;
+  }
+  ASSERT_EQ(report.corpus, dir / "s" / "corpus.h5");
+  const hid_t file = H5Fopen(report.corpus.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  ASSERT_GE(file, 0);
+  const hid_t group = H5Gopen2(file, "/utterances/s001-angry-1", H5P_DEFAULT);
+  ASSERT_GE(group, 0);
+  const hid_t faps = H5Dopen2(group, "faps", H5P_DEFAULT);
+  ASSERT_GE(faps, 0);
+  const hid_t space = H5Dget_space(faps);
+  hsize_t dims[2] = {0, 0};
+  ASSERT_EQ(H5Sget_simple_extent_ndims(space), 2);
+  H5Sget_simple_extent_dims(space, dims, nullptr);
+  EXPECT_EQ(dims[1], 38u);
+  for (const auto& take : report.takes)
+    if (take.id == "s001-angry-1") EXPECT_EQ(static_cast<std::int64_t>(dims[0]), take.frames);
+  H5Sclose(space);
+  H5Dclose(faps);
+  H5Gclose(group);
+  H5Fclose(file);
+}
+
+// A session folder around a real body capture, with a layout of "other" markers.
+fs::path BodySession(const TempDir& dir, const fs::path& c3d) {
+  const core::Take take = io::ReadC3d(c3d);
+  const fs::path session = dir / "body";
+  fs::create_directories(session / "takes" / "walk-neutral-1");
+  core::SessionInfo info;
+  info.name = "body";
+  info.marker_rate_hz = take.rate_hz;
+  info.marker_layout = "layout.json";
+  info.Save(session / "session.json");
+  core::MarkerLayout layout;
+  layout.name = "qualisys-body";
+  for (const auto& name : take.marker_names) layout.markers.push_back({name, "", core::MarkerRole::kOther, std::nullopt, ""});
+  io::WriteFileAtomically(session / "layout.json", layout.ToJsonText());
+  fs::copy_file(c3d, session / "takes" / "walk-neutral-1" / "markers.c3d");
+  io::WriteFileAtomically(session / "takes" / "walk-neutral-1" / "take.json",
+                          nlohmann::json{{"take_id", "walk-neutral-1"}, {"emotion", "neutral"}, {"frames", take.frame_count()}}.dump());
+  return session;
+}
+
+TEST(PrepPipeline, RealBodyCaptureGetsGapsAndFilterAndAClearFaceReport) {
+  FACECAP_REAL_FILE(qualisys, "c3d/qtm/Qualisys.c3d");
+  TempDir dir;
+  const fs::path session = BodySession(dir, qualisys);
+  prep::PrepOptions options;
+  options.stages = prep::ParseStages("head,gaps,filter,faps");
+  const prep::PrepReport report = prep::RunPrep(session, options);
+  ASSERT_EQ(report.takes.size(), 1u);
+  const auto& take = report.takes[0];
+  ASSERT_TRUE(take.stages.contains("head"));
+  EXPECT_NE(take.stages["head"]["skipped"].get<std::string>().find("not a face layout"), std::string::npos);
+  EXPECT_TRUE(take.stages.contains("gaps"));
+  EXPECT_TRUE(take.stages.contains("filter"));
+  EXPECT_GT(take.stages["filter"]["runs_filtered"].get<int>(), 0);
+  EXPECT_FALSE(take.ok);
+  EXPECT_EQ(take.failed_stage, "faps");
+  EXPECT_NE(take.error.find("not a face layout"), std::string::npos) << take.error;
+  EXPECT_EQ(take.frames, 340);
+}
+
+TEST(PrepPipeline, BadInputNamesTakeStageAndWhatWasSearched) {
+  TempDir dir;
+  sim::Simulate(SmallSession(dir / "s"));
+  fs::remove_all(dir / "s" / "labels");  // no aligner output
+  prep::PrepOptions options;
+  options.stages = prep::ParseStages("head,sync,labels");
+  const prep::PrepReport report = prep::RunPrep(dir / "s", options);
+  for (const auto& take : report.takes) {
+    EXPECT_FALSE(take.ok);
+    EXPECT_EQ(take.failed_stage, "labels");
+    EXPECT_NE(take.error.find(take.id), std::string::npos) << take.error;
+    EXPECT_NE(take.error.find("labels"), std::string::npos) << take.error;
+  }
+  EXPECT_THROW(prep::ParseStages("head,wash"), OptionsError);
+  EXPECT_THROW(prep::RunPrep(dir / "nowhere", {}), Error);
+}
+
+}  // namespace
+}  // namespace facecap::test
