@@ -15,6 +15,9 @@
 namespace facecap::prep {
 namespace {
 
+// The last audio file read (defined below), shared by the fit and the per-take cuts.
+std::shared_ptr<const core::AudioTrack> CachedAudio(const std::filesystem::path& path);
+
 namespace fs = std::filesystem;
 
 constexpr int kMinTrainPulses = 16;     // shorter regular runs are not a capture (speech can mimic a few)
@@ -141,12 +144,14 @@ class FileScanner {
     const fs::path path = session_.session_dir / file;
     if (!fs::exists(path))
       Fail(first.take->id, "audio file " + file + " not found (looked for " + path.string() + ")");
-    core::AudioTrack audio;
+    // Read once for the fit and kept for RunSync's cuts (an hour of session audio is ~1 GB).
+    std::shared_ptr<const core::AudioTrack> audio_ptr;
     try {
-      audio = io::ReadAudio(path);
+      audio_ptr = CachedAudio(path);
     } catch (const Error& e) {
       Fail(first.take->id, std::string("cannot read ") + file + ": " + e.what());
     }
+    const core::AudioTrack& audio = *audio_ptr;
     if (channel_ >= audio.channel_count())
       Fail(first.take->id, "sync channel " + std::to_string(channel_ + 1) + " requested but " + file + " has " +
                                std::to_string(audio.channel_count()) + " channel(s)");
