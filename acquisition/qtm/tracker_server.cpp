@@ -21,6 +21,7 @@
 #include "acquisition/qtm/parameters_xml.h"
 #include "acquisition/qtm/tracker_internal.h"
 #include "core/error.h"
+#include "core/io/file_util.h"
 #include "core/io/c3d.h"
 #include "core/io/registry.h"
 #include "core/log.h"
@@ -349,7 +350,15 @@ void EmulatedTracker::ClientLoop(std::shared_ptr<Client> client) {
 Frame EmulatedTracker::MakeFrame(const core::Take& take, std::int64_t row) const {
   Frame frame;
   frame.frame_number = static_cast<std::uint32_t>(take.first_frame + row);
-  frame.timestamp_us = std::llround(static_cast<double>(row) * 1e6 / take.rate_hz);
+  // Timestamps run on the tracker's clock: from the capture start, or — for a take replayed from a
+  // recorded session — from that session's clock zero (take.metadata["capture_start_s"]), so a
+  // recording of the stream keeps the capture times the session's audio sync was laid out on.
+  double clock_zero_s = 0.0;
+  if (const auto it = take.metadata.find("capture_start_s"); it != take.metadata.end()) {
+    double value = 0.0;
+    if (io::ParseDouble(it->second, value) && std::isfinite(value) && value >= 0) clock_zero_s = value;
+  }
+  frame.timestamp_us = std::llround(clock_zero_s * 1e6 + static_cast<double>(row) * 1e6 / take.rate_hz);
   const int markers = take.marker_count();
   const float* p = take.positions.row(row).data();
   frame.positions.assign(p, p + 3 * markers);
@@ -532,6 +541,8 @@ std::vector<core::Take> EmulatedTracker::LoadSessionTakes(const std::filesystem:
       const nlohmann::json json = nlohmann::json::parse(json_in, nullptr, /*allow_exceptions=*/false);
       if (json.is_object()) {
         if (json.contains("timecode") && json["timecode"].is_string()) take.metadata["timecode"] = json["timecode"];
+        if (json.contains("capture_start_s") && json["capture_start_s"].is_number())
+          take.metadata["capture_start_s"] = io::FormatDouble(json["capture_start_s"].get<double>());
         if (json.contains("timecode_fps") && json["timecode_fps"].is_number())
           take.metadata["timecode_fps"] = std::to_string(json["timecode_fps"].get<int>());
       }

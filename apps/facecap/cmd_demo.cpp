@@ -1,10 +1,10 @@
 // facecap demo [--out DIR]: the main job on the built-in simulated session. It grows with the
 // project into the whole chain; today it (1) simulates a small recording session into
 // DIR/session, (2) streams its happy takes through the emulated QTM tracker into a recorded session
-// DIR/recorded, checking the recording against what was served, and (3) writes one take —
+// DIR/recorded, checking the recording against what was served, (3) preps the recorded session into
+// a corpus, and (4) writes one take —
 // markers, labels, audio and FAPs — in every supported format into DIR/formats, reads each file
-// back through the registry, checks it against what was written and prints its `info`; between
-// (2) and (3) prep turns the simulated session into a training corpus.
+// back through the registry, checks it against what was written and prints its `info`.
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -106,13 +106,16 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
               streamed.takes, streamed.frames, streamed.dropped, streamed.p99_latency_ms,
               (demo_dir / "recorded" / "catalog.sqlite").c_str());
 
-  // 3. Prep: the simulated recording session (markers, session audio with the sync channel, the
+  // 3. Prep: the recorded session (its captures, the session-long audio with the sync channel, the
   // aligner's labels) through every stage to a training corpus.
-  std::printf("3. prep: head frame, gaps, filter, audio sync, labels, visemes, FAPs → %s\n",
-              (options.out_dir / "corpus.h5").c_str());
+  const std::filesystem::path recorded = demo_dir / "recorded";
+  std::printf("3. prep the recorded session: head frame, gaps, filter, audio sync, labels, visemes, FAPs → %s\n",
+              (recorded / "corpus.h5").c_str());
   JobControl prep_job;
   prep_job.progress = ProgressPrinter("   prep");
-  const prep::PrepReport prepared = prep::RunPrep(options.out_dir, prep::PrepOptions{}, prep_job);
+  prep::PrepOptions prep_options;
+  prep_options.test_sentences_per_emotion = 1;  // three sentences: two to train, one to test
+  const prep::PrepReport prepared = prep::RunPrep(recorded, prep_options, prep_job);
   EndProgressLine();
   int prepared_ok = 0;
   double worst_head = 0, filled = 0;

@@ -57,6 +57,8 @@ std::vector<core::Take> LoadSessionTakes(const std::filesystem::path& session, c
     const auto json = nlohmann::json::parse(io::ReadFileBytes(dir / "take.json"));
     if (json.contains("timecode")) take.metadata["timecode"] = json["timecode"].get<std::string>();
     if (json.contains("timecode_fps")) take.metadata["timecode_fps"] = std::to_string(json["timecode_fps"].get<int>());
+    // The session's tracker clock, so frame timestamps (and a recording of them) keep capture times.
+    if (json.contains("capture_start_s")) take.metadata["capture_start_s"] = io::FormatDouble(json["capture_start_s"].get<double>());
     takes.push_back(std::move(take));
   }
   if (takes.empty()) throw Error("no takes to serve in " + session.string() + (emotion.empty() ? "" : " for " + emotion));

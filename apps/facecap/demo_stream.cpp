@@ -11,6 +11,9 @@
 #include "acquisition/recorder/recorder.h"
 #include "core/error.h"
 #include "core/io/c3d.h"
+#include "core/io/file_util.h"
+
+#include <nlohmann/json.hpp>
 
 namespace facecap::cli {
 namespace {
@@ -37,7 +40,13 @@ StreamResult StreamAndRecord(const std::filesystem::path& simulated_session, con
       ids.push_back(entry.path().filename().string());
   std::sort(ids.begin(), ids.end());
   std::vector<core::Take> served;
-  for (const auto& id : ids) served.push_back(io::ReadC3d(simulated_session / "takes" / id / "markers.c3d"));
+  std::vector<nlohmann::json> served_json;
+  for (const auto& id : ids) {
+    served.push_back(io::ReadC3d(simulated_session / "takes" / id / "markers.c3d"));
+    served_json.push_back(nlohmann::json::parse(io::ReadFileBytes(simulated_session / "takes" / id / "take.json")));
+    // The tracker's clock of the session, so the recording keeps its capture times.
+    served.back().metadata["capture_start_s"] = io::FormatDouble(served_json.back().value("capture_start_s", 0.0));
+  }
   if (served.empty()) throw Error("no " + emotion + " takes in " + simulated_session.string());
 
   acq::qtm::EmulatedTrackerOptions tracker_options;
@@ -64,9 +73,12 @@ StreamResult StreamAndRecord(const std::filesystem::path& simulated_session, con
     const auto& id = ids[k];
     acq::TakeInfo info;
     info.take_id = id;
-    info.sentence_id = id.substr(0, id.find('-'));
+    info.sentence_id = served_json[k].value("sentence_id", id.substr(0, id.find('-')));
+    info.text = served_json[k].value("text", "");
     info.emotion = emotion;
     info.take_number = 1;
+    // The audio recorder ran beside the tracker all session long (the same file as simulated).
+    info.audio_file = served_json[k].value("audio_file", "");
     recorder.Begin(recorded_session, info, client.description());
     if (!client.StartCapture()) throw Error("the emulated tracker refused Start");
     // Frames until the capture stops and the stream goes quiet.
@@ -97,6 +109,14 @@ StreamResult StreamAndRecord(const std::filesystem::path& simulated_session, con
   }
   client.Stop();
   tracker.Stop();
+  // The rest of the session folder a lab would have beside the captures: the session description,
+  // the marker layout, the prompts, the audio recorder's file and the aligner's labels.
+  for (const char* name : {"session.json", "layout.json", "prompts.tsv"})
+    std::filesystem::copy_file(simulated_session / name, recorded_session / name,
+                               std::filesystem::copy_options::overwrite_existing);
+  for (const char* folder : {"audio", "labels"})
+    std::filesystem::copy(simulated_session / folder, recorded_session / folder,
+                          std::filesystem::copy_options::recursive | std::filesystem::copy_options::overwrite_existing);
   return result;
 }
 

@@ -81,6 +81,9 @@ TEST_F(Cli, DemoSimulatesASessionAndWritesEveryFormat) {
   for (const char* take : {"s001-happy-1", "s002-happy-1", "s003-happy-1"})
     EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "recorded" / "takes" / take / "markers.c3d")) << take;
   EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "recorded" / "catalog.sqlite"));
+  // …and prepared into a corpus.
+  EXPECT_NE(demo_->out.find("3 of 3 takes prepared"), std::string::npos) << demo_->out;
+  EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "recorded" / "corpus.h5"));
   EXPECT_NE(demo_->out.find("all 13 files written and read back"), std::string::npos) << demo_->out;
   EXPECT_EQ(demo_->out.find("MISMATCH"), std::string::npos) << demo_->out;
 }
