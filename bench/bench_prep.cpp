@@ -2,6 +2,8 @@
 // (35, 140 and 560 takes: 1×, 4×, 16×; the last is larger than the paper's 7 × 75). Goal (issue
 // 5): a paper-scale session in under 10 s on 2 cores, cost linear in frames. The sessions are
 // simulated once per run (not timed).
+#include <unistd.h>
+
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -24,6 +26,9 @@ const std::filesystem::path& Session(int sentences) {
     options.out_dir = path;
     options.sentences = sentences;
     facecap::sim::Simulate(options);
+    // Let the freshly written session reach the disk first: otherwise prep's fsyncs wait for the
+    // simulator's gigabyte of dirty audio pages and the figure measures the page cache.
+    ::sync();
   }
   return path;
 }

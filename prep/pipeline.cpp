@@ -206,7 +206,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     if (!takes[i].take_dir.empty() && !takes[i].take_json.is_null()) {
       takes[i].AddHistory("prep", {{"ok", take_report.ok}, {"failed_stage", take_report.failed_stage},
                                    {"error", take_report.error}, {"stages", take_report.stages}});
-      io::WriteFileAtomically(takes[i].take_dir / "take.json", takes[i].take_json.dump(2) + "\n");
+      io::WriteFileAtomically(takes[i].take_dir / "take.json", takes[i].take_json.dump(2) + "\n", /*durable=*/false);
     }
   };
   next = 0;
@@ -241,6 +241,9 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     if (options.export_fap) WriteFapFiles(export_dir / "fap", context, ready, exporting);
     if (options.export_csv) WriteCorpusCsv(export_dir / "csv", context, ready, exporting);
   }
+  // One flush for the hundreds of take.json and audio files written above (each was renamed into
+  // place whole, so readers never saw a partial file).
+  io::SyncFileSystem(session_dir);
   report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   job.Report("done", 1.0);
   return report;

@@ -455,7 +455,8 @@ SyncSummary RunSync(PrepTake& take, const SessionContext& session, const SyncOpt
   summary.output = dir / "audio.wav";
   try {
     fs::create_directories(dir);
-    io::WriteAudio(cut, summary.output, io::AudioEncoding::kFloat32);  // through a temp file + rename
+    // Through a temp file + rename; not fsync'd one by one: the pipeline syncs the file system once.
+    io::WriteAudio(cut, summary.output, io::AudioEncoding::kFloat32, /*durable=*/false);
   } catch (const std::exception& e) {
     Fail(take.id, "cannot write " + summary.output.string() + ": " + e.what());
   }

@@ -60,7 +60,8 @@ core::AudioTrack ReadAudio(const std::filesystem::path& path) {
   return audio;
 }
 
-void WriteAudio(const core::AudioTrack& audio, const std::filesystem::path& path, AudioEncoding encoding) {
+void WriteAudio(const core::AudioTrack& audio, const std::filesystem::path& path, AudioEncoding encoding,
+                bool durable) {
   std::string extension = path.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   int container = 0;
@@ -98,7 +99,7 @@ void WriteAudio(const core::AudioTrack& audio, const std::filesystem::path& path
       std::filesystem::remove(temporary);
       throw IoError("cannot write " + path.string() + ": " + reason);
     }
-    sf_write_sync(file.get());
+    if (durable) sf_write_sync(file.get());
   }
   std::error_code error;
   std::filesystem::rename(temporary, path, error);

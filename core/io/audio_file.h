@@ -15,7 +15,8 @@ core::AudioTrack ReadAudio(const std::filesystem::path& path);
 
 enum class AudioEncoding { kPcm16, kPcm24, kFloat32 };
 // Container from the extension (.wav or .flac; FLAC stores PCM 16 or 24 only). Written atomically.
+// `durable = false` skips the fsync, as WriteFileAtomically's.
 void WriteAudio(const core::AudioTrack& audio, const std::filesystem::path& path,
-                AudioEncoding encoding = AudioEncoding::kPcm16);
+                AudioEncoding encoding = AudioEncoding::kPcm16, bool durable = true);
 
 }  // namespace facecap::io

@@ -49,7 +49,7 @@ std::string ReadFileHead(const std::filesystem::path& path, std::size_t max_byte
   return bytes;
 }
 
-void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes) {
+void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes, bool durable) {
   std::random_device entropy;
   const std::filesystem::path temporary =
       path.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(entropy() & 0xffff);
@@ -70,7 +70,7 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view byt
     }
     written += static_cast<size_t>(n);
   }
-  if (::fsync(fd) != 0) {
+  if (durable && ::fsync(fd) != 0) {
     ::close(fd);
     fail("flush");
   }
@@ -182,6 +182,15 @@ std::string FormatFloat(float value) {
   std::array<char, 32> buffer{};
   auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
   return std::string(buffer.data(), result.ptr);
+}
+
+void SyncFileSystem(const std::filesystem::path& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw IoError("cannot open " + path.string() + " to flush it: " + std::strerror(errno));
+  const int result = ::syncfs(fd);
+  const int error = errno;
+  ::close(fd);
+  if (result != 0) throw IoError("cannot flush the file system of " + path.string() + ": " + std::strerror(error));
 }
 
 }  // namespace facecap::io

@@ -17,7 +17,11 @@ std::string ReadFileHead(const std::filesystem::path& path, std::size_t max_byte
 
 // Writes `bytes` to `path` through a temporary file in the same folder and a rename, after fsync.
 // Throws IoError (with the OS reason, e.g. "No space left on device") and leaves `path` untouched.
-void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes);
+// `durable = false` skips the fsync (readers still see the old or the whole new file): for derived
+// files written in bulk, whose caller syncs the file system once at the end (SyncFileSystem).
+void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes, bool durable = true);
+// Flushes the file system holding `path` (syncfs); throws IoError naming the path.
+void SyncFileSystem(const std::filesystem::path& path);
 
 // Iterates the lines of a text, accepting LF, CRLF and CR endings. Line numbers are 1-based.
 class LineReader {

@@ -59,7 +59,9 @@ TEST(PrepPipeline, SimulatedSessionBecomesACorpus) {
   H5Sget_simple_extent_dims(space, dims, nullptr);
   EXPECT_EQ(dims[1], 38u);
   for (const auto& take : report.takes)
-    if (take.id == "s001-angry-1") EXPECT_EQ(static_cast<std::int64_t>(dims[0]), take.frames);
+    if (take.id == "s001-angry-1") {
+      EXPECT_EQ(static_cast<std::int64_t>(dims[0]), take.frames);
+    }
   H5Sclose(space);
   H5Dclose(faps);
   H5Gclose(group);
