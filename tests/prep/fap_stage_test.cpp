@@ -13,6 +13,7 @@
 #include "core/mpeg4/fap_table.h"
 #include "core/mpeg4/fapu.h"
 #include "prep/head_frame.h"
+#include "prep/pipeline.h"
 #include "tests/sim/sim_test_support.h"
 #include "tests/test_support.h"
 
@@ -26,18 +27,8 @@ using prep::SessionContext;
 
 constexpr double kSigmaMm = 0.2;  // sim::TrackerOptions::noise_mm default
 
-// Stand-in for the pipeline's loader (prep/pipeline.h, written concurrently).
-SessionContext LoadContext(const fs::path& session) {
-  SessionContext context;
-  context.session_dir = session;
-  context.info = core::SessionInfo::Load(session / "session.json");
-  context.layout = core::MarkerLayout::Load(session / "layout.json");
-  context.fapu = core::FapuFromLayoutFile(session / "layout.json");
-  context.face_layout = true;
-  context.fap_map = core::FapMap::Load(core::DataFile("fap_maps/paper29.json"), context.layout,
-                                       context.fapu ? *context.fapu : core::EstimateFapu(context.layout));
-  return context;
-}
+// The pipeline's own loader, so the test reads the session exactly as prep does.
+SessionContext LoadContext(const fs::path& session) { return prep::LoadSessionContext(session); }
 
 PrepTake LoadHeadFrameTake(const fs::path& session, const std::string& id, const SessionContext& context) {
   PrepTake take;

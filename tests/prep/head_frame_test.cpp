@@ -12,6 +12,7 @@
 #include "core/error.h"
 #include "core/io/c3d.h"
 #include "core/mpeg4/fapu.h"
+#include "prep/pipeline.h"
 #include "tests/sim/sim_test_support.h"
 #include "tests/test_support.h"
 
@@ -25,17 +26,8 @@ using prep::SessionContext;
 
 constexpr double kSigmaMm = 0.2;  // sim::TrackerOptions::noise_mm default
 
-// Stand-in for the pipeline's loader (prep/pipeline.h, written concurrently): just what the head
-// frame stage reads.
-SessionContext LoadContext(const fs::path& session) {
-  SessionContext context;
-  context.session_dir = session;
-  context.info = core::SessionInfo::Load(session / "session.json");
-  context.layout = core::MarkerLayout::Load(session / "layout.json");
-  context.fapu = core::FapuFromLayoutFile(session / "layout.json");
-  context.face_layout = true;
-  return context;
-}
+// The pipeline's own loader, so the test reads the session exactly as prep does.
+SessionContext LoadContext(const fs::path& session) { return prep::LoadSessionContext(session); }
 
 PrepTake LoadTake(const fs::path& session, const std::string& id) {
   PrepTake take;
