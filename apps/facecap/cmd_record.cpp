@@ -34,7 +34,7 @@ struct RecordArgs {
 // What the actor reads next: the prompt list in order from --sentence (or the first).
 class PromptCursor {
  public:
-  PromptCursor(const RecordArgs& args) {
+  explicit PromptCursor(const RecordArgs& args) {
     if (!args.prompts.empty()) prompts_ = core::LoadPrompts(args.prompts);
     if (!args.sentence.empty()) {
       for (std::size_t i = 0; i < prompts_.size(); ++i)
@@ -80,7 +80,7 @@ void PrintStatus(const acq::MarkerSource& source, std::uint64_t frames, bool ter
 
 // Records one take: frames from now until the capture stops (tracker event, or the frame
 // numbers restart with the next capture), the duration is reached, the user presses Enter, or the
-// source ends. Returns false when the source ended before any frame came.
+// source ends. `got_frames` is false when the source ended before any frame came.
 struct TakeOutcome {
   bool got_frames = false;
   bool quit = false, retake = false;
