@@ -518,21 +518,8 @@ std::string SerializeQtmTsv(const core::Take& take) {
     out.PutInt(take.first_frame + f);
     out.Put('\t');
     out.PutDouble(static_cast<double>(take.first_frame - 1 + f) / take.rate_hz);
-    const float* row = take.positions.row(f).data();
-    for (int m = 0; m < markers; ++m) {
-      const float* xyz = row + 3 * m;
-      if (std::isnan(xyz[0]) || std::isnan(xyz[1]) || std::isnan(xyz[2])) {
-        out.Put("\t0.000\t0.000\t0.000");  // QTM's way of writing a missing marker
-        continue;
-      }
-      for (int c = 0; c < 3; ++c) {
-        if (!std::isfinite(xyz[c]))
-          throw Error(fmt::format("cannot write marker \"{}\" at frame {} to QTM TSV: its position is infinite",
-                                  take.marker_names[m], take.first_frame + f));
-        out.Put('\t');
-        out.PutFloat(xyz[c]);
-      }
-    }
+    // QTM writes a missing marker as zeros
+    out.PutMarkerRow(take.positions.row(f).data(), take.marker_names, "\t0.000\t0.000\t0.000", "QTM TSV", take.first_frame + f);
     out.Put('\n');
   }
   return out.Finish();

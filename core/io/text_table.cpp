@@ -1,5 +1,9 @@
 #include "core/io/text_table.h"
 
+#include "core/error.h"
+
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 
@@ -78,6 +82,24 @@ void Builder::Grow(std::size_t bytes) {
 void Builder::PutFieldText(std::string_view text) {
   Reserve(text.size());
   for (char c : text) Put(c == '\t' || c == '\n' || c == '\r' ? ' ' : c);
+}
+
+void Builder::PutMarkerRow(const float* row, const std::vector<std::string>& names, std::string_view missing,
+                           std::string_view format, std::int64_t frame_number) {
+  for (std::size_t m = 0; m < names.size(); ++m) {
+    const float* xyz = row + 3 * m;
+    if (std::isnan(xyz[0]) || std::isnan(xyz[1]) || std::isnan(xyz[2])) {
+      Put(missing);
+      continue;
+    }
+    for (int c = 0; c < 3; ++c) {
+      if (!std::isfinite(xyz[c]))
+        throw Error(fmt::format("cannot write marker \"{}\" at frame {} to {}: its position is infinite", names[m],
+                                frame_number, format));
+      Put('\t');
+      PutFloat(xyz[c]);
+    }
+  }
 }
 
 std::string Builder::Finish() {

@@ -126,6 +126,10 @@ class Builder {
   }
   // Appends a text field with tabs and line breaks replaced by spaces, so it stays one field.
   void PutFieldText(std::string_view text);
+  // Appends "\tx\ty\tz" for each marker of `row` (3 floats per marker), or `missing` for a marker
+  // with a NaN coordinate; throws Error naming `format`, the marker and `frame_number` for ±Inf.
+  void PutMarkerRow(const float* row, const std::vector<std::string>& names, std::string_view missing,
+                    std::string_view format, std::int64_t frame_number);
   std::string Finish();
 
   static constexpr std::size_t kNumberBytes = 32;

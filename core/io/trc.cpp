@@ -313,21 +313,8 @@ std::string SerializeTrc(const core::Take& take, const std::string& file_name) {
     out.PutInt(take.first_frame + f);
     out.Put('\t');
     out.PutDouble(static_cast<double>(take.first_frame - 1 + f) / take.rate_hz);
-    const float* row = take.positions.row(f).data();
-    for (int m = 0; m < markers; ++m) {
-      const float* xyz = row + 3 * m;
-      if (std::isnan(xyz[0]) || std::isnan(xyz[1]) || std::isnan(xyz[2])) {
-        out.Put("\t\t\t");  // missing: empty fields
-        continue;
-      }
-      for (int c = 0; c < 3; ++c) {
-        if (!std::isfinite(xyz[c]))
-          throw Error(fmt::format("cannot write marker \"{}\" at frame {} to TRC: its position is infinite",
-                                  take.marker_names[m], take.first_frame + f));
-        out.Put('\t');
-        out.PutFloat(xyz[c]);
-      }
-    }
+    // a missing marker is three empty fields
+    out.PutMarkerRow(take.positions.row(f).data(), take.marker_names, "\t\t\t", "TRC", take.first_frame + f);
     out.Put('\n');
   }
   return out.Finish();
