@@ -30,12 +30,8 @@ constexpr double kSigmaMm = 0.2;  // sim::TrackerOptions::noise_mm default
 // The pipeline's own loader, so the test reads the session exactly as prep does.
 SessionContext LoadContext(const fs::path& session) { return prep::LoadSessionContext(session); }
 
-PrepTake LoadHeadFrameTake(const fs::path& session, const std::string& id, const SessionContext& context) {
-  PrepTake take;
-  take.id = id;
-  take.take_dir = session / "takes" / id;
-  take.take_json = ReadJson(take.take_dir / "take.json");
-  take.lab = io::ReadC3d(take.take_dir / "markers.c3d");
+PrepTake LoadHeadFrameTake(const std::string& id, const SessionContext& context) {
+  PrepTake take = prep::LoadPrepTake(context, id, /*unlabelled=*/false);
   prep::RunHeadFrame(take, context, {});
   return take;
 }
@@ -71,7 +67,7 @@ TEST_F(FapSession, LayoutNeutralFapsMatchTruthWithinImpliedNoise) {
   prep::FapOptions options;
   options.neutral_from_first_frames = false;  // the truth is measured from the layout neutral
   for (const auto& id : TakeIds()) {
-    PrepTake take = LoadHeadFrameTake(Session(), id, context);
+    PrepTake take = LoadHeadFrameTake(id, context);
     const auto summary = prep::RunFaps(take, context, options);
     EXPECT_TRUE(summary.fapu_measured);
     EXPECT_EQ(summary.neutral_frames, 0);
@@ -110,7 +106,7 @@ TEST_F(FapSession, RestNeutralShiftsEachTakeByItsPreRollPosture) {
   prep::FapOptions options;
   options.neutral_from_first_frames = true;
   for (const auto& id : TakeIds()) {
-    PrepTake take = LoadHeadFrameTake(Session(), id, context);
+    PrepTake take = LoadHeadFrameTake(id, context);
     const auto summary = prep::RunFaps(take, context, options);
     EXPECT_EQ(summary.neutral_frames, static_cast<std::int64_t>(std::llround(options.neutral_window_s * take.lab.rate_hz)));
     EXPECT_EQ(summary.neutral_markers_from_layout, 0);
@@ -159,7 +155,7 @@ TEST_F(FapSession, RestNeutralShiftsEachTakeByItsPreRollPosture) {
 
 TEST_F(FapSession, MissingMarkersGiveNanOnlyInTheirRows) {
   const SessionContext context = LoadContext(Session());
-  PrepTake take = LoadHeadFrameTake(Session(), TakeIds().front(), context);
+  PrepTake take = LoadHeadFrameTake(TakeIds().front(), context);
   const int lower_lip = take.head->FindMarker(context.layout.markers[static_cast<std::size_t>(context.layout.FindFeaturePoint("8.2"))].name);
   for (std::int64_t f = 40; f < 50; ++f) take.head->SetMissing(f, lower_lip);
   take.head->flags(60, lower_lip) |= core::kInvalid;  // present but untrusted counts as missing
@@ -174,7 +170,7 @@ TEST_F(FapSession, MissingMarkersGiveNanOnlyInTheirRows) {
 
 TEST_F(FapSession, EstimatedFapuWhenNoneWasMeasured) {
   SessionContext context = LoadContext(Session());
-  PrepTake measured = LoadHeadFrameTake(Session(), TakeIds().front(), context);
+  PrepTake measured = LoadHeadFrameTake(TakeIds().front(), context);
   PrepTake estimated = measured;
   prep::FapOptions options;
   options.neutral_from_first_frames = false;
@@ -195,7 +191,7 @@ TEST_F(FapSession, EstimatedFapuWhenNoneWasMeasured) {
 
 TEST_F(FapSession, NonFaceLayoutIsAClearError) {
   SessionContext context = LoadContext(Session());
-  PrepTake take = LoadHeadFrameTake(Session(), TakeIds().front(), context);
+  PrepTake take = LoadHeadFrameTake(TakeIds().front(), context);
   context.face_layout = false;
   context.fap_map.reset();
   try {

@@ -30,12 +30,9 @@ constexpr double kSigmaMm = 0.2;  // sim::TrackerOptions::noise_mm default
 SessionContext LoadContext(const fs::path& session) { return prep::LoadSessionContext(session); }
 
 PrepTake LoadTake(const fs::path& session, const std::string& id) {
-  PrepTake take;
-  take.id = id;
-  take.take_dir = session / "takes" / id;
-  take.take_json = ReadJson(take.take_dir / "take.json");
-  take.lab = io::ReadC3d(take.take_dir / "markers.c3d");
-  return take;
+  SessionContext where;  // LoadPrepTake only needs the session folder
+  where.session_dir = session;
+  return prep::LoadPrepTake(where, id, /*unlabelled=*/false);
 }
 
 Eigen::Matrix3d PoseRotation(const Eigen::MatrixXd& pose, Eigen::Index row, Eigen::Index first_column) {
