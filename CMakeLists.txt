@@ -55,7 +55,21 @@ add_subdirectory(core)
 add_subdirectory(sim)
 add_subdirectory(acquisition)
 add_subdirectory(prep)
+find_package(Ceres 2.1 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
+add_subdirectory(training)
 add_subdirectory(apps/facecap)
+if(FACECAP_BUILD_VIEWER)
+  # Debian's VTK 9.1 config references MPI::MPI_C (ARCHITECTURE.md).
+  find_package(MPI COMPONENTS C)
+  find_package(Qt6 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Test)
+  # Named components only: the full package drags in VTK's Qt5 widgets (Qt5 is not used here).
+  find_package(VTK REQUIRED COMPONENTS
+    CommonCore CommonDataModel CommonColor CommonTransforms FiltersCore FiltersGeneral FiltersSources
+    FiltersModeling RenderingCore RenderingOpenGL2 RenderingFreeType RenderingAnnotation RenderingLabel
+    InteractionStyle InteractionWidgets IOImage)
+  add_subdirectory(viewer)
+endif()
 
 if(FACECAP_BUILD_TESTS OR FACECAP_FUZZ)
   enable_testing()

@@ -21,3 +21,6 @@ facecap_add_bench(bench_simulate SOURCES bench_simulate.cpp DEPS facecap_sim)
 facecap_add_bench(bench_acquisition SOURCES bench_acquisition.cpp DEPS facecap_acquisition)
 # Prep on simulated sessions of 35, 140 and 560 takes (scaling and the paper-scale goal).
 facecap_add_bench(bench_prep SOURCES bench_prep.cpp DEPS facecap_prep facecap_sim)
+# Training all emotions of a paper-scale corpus, scaling with corpus size, synthesis speed.
+facecap_add_bench(bench_training SOURCES bench_training.cpp DEPS facecap_training facecap_prep facecap_sim)
+facecap_add_bench(bench_viewer SOURCES bench_viewer.cpp DEPS $<TARGET_NAME_IF_EXISTS:facecap_viewer> facecap_sim facecap_prep)

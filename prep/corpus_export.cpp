@@ -16,11 +16,13 @@
 #include "core/io/file_util.h"
 #include "core/mpeg4/fap_table.h"
 #include "core/options.h"
+#include "prep/hdf5_util.h"
 
 namespace facecap::prep {
 namespace {
 
 namespace fs = std::filesystem;
+using namespace h5;  // NOLINT: the HDF5 helpers are this file's vocabulary
 
 constexpr int kFormatVersion = 1;
 
@@ -110,123 +112,6 @@ std::uint64_t SentenceHash(std::uint64_t seed, std::string_view id) {
   return Mix(h);
 }
 
-// ---------------------------------------------------------------------------------------------
-// HDF5 RAII
-
-// Owns one hid_t and closes it with the matching H5*close on destruction.
-class Hid {
- public:
-  using Closer = herr_t (*)(hid_t);
-  Hid() = default;
-  Hid(hid_t id, Closer closer, const char* what) : id_(id), closer_(closer) {
-    if (id_ < 0) throw IoError(std::string("HDF5: cannot ") + what);
-  }
-  Hid(Hid&& other) noexcept : id_(std::exchange(other.id_, -1)), closer_(other.closer_) {}
-  Hid& operator=(Hid&& other) noexcept {
-    if (this != &other) {
-      Reset();
-      id_ = std::exchange(other.id_, -1);
-      closer_ = other.closer_;
-    }
-    return *this;
-  }
-  Hid(const Hid&) = delete;
-  Hid& operator=(const Hid&) = delete;
-  ~Hid() { Reset(); }
-  hid_t get() const { return id_; }
-  // Closes now and reports failure (the file close is where HDF5 writes everything out).
-  void Close(const char* what) {
-    const herr_t status = id_ >= 0 ? closer_(id_) : 0;
-    id_ = -1;
-    if (status < 0) throw IoError(std::string("HDF5: cannot ") + what);
-  }
-
- private:
-  void Reset() {
-    if (id_ >= 0) closer_(id_);
-    id_ = -1;
-  }
-  hid_t id_ = -1;
-  Closer closer_ = nullptr;
-};
-
-void Check(herr_t status, const std::string& what) {
-  if (status < 0) throw IoError("HDF5: cannot " + what);
-}
-
-// Silences HDF5's own stderr error stack for the scope: failures become IoError instead.
-class QuietHdf5 {
- public:
-  QuietHdf5() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-  QuietHdf5(const QuietHdf5&) = delete;
-  QuietHdf5& operator=(const QuietHdf5&) = delete;
-
- private:
-  H5E_auto2_t func_ = nullptr;
-  void* data_ = nullptr;
-};
-
-Hid StringType() {
-  Hid type(H5Tcopy(H5T_C_S1), H5Tclose, "copy the string type");
-  Check(H5Tset_size(type.get(), H5T_VARIABLE), "make a variable-length string type");
-  Check(H5Tset_cset(type.get(), H5T_CSET_UTF8), "set UTF-8 on the string type");
-  return type;
-}
-
-Hid Space(std::initializer_list<hsize_t> dims) {
-  const std::vector<hsize_t> d(dims);
-  return Hid(H5Screate_simple(static_cast<int>(d.size()), d.data(), nullptr), H5Sclose, "create a dataspace");
-}
-
-void WriteAttr(hid_t owner, const char* name, hid_t type, hid_t space, const void* data) {
-  Hid attr(H5Acreate2(owner, name, type, space, H5P_DEFAULT, H5P_DEFAULT), H5Aclose,
-           (std::string("create attribute ") + name).c_str());
-  Check(H5Awrite(attr.get(), type, data), std::string("write attribute ") + name);
-}
-
-void AttrString(hid_t owner, const char* name, const std::string& value) {
-  const Hid type = StringType();
-  const Hid space(H5Screate(H5S_SCALAR), H5Sclose, "create a scalar dataspace");
-  const char* ptr = value.c_str();
-  WriteAttr(owner, name, type.get(), space.get(), &ptr);
-}
-
-void AttrStrings(hid_t owner, const char* name, const std::vector<std::string>& values) {
-  const Hid type = StringType();
-  const Hid space = Space({values.size()});
-  std::vector<const char*> ptrs;
-  for (const auto& v : values) ptrs.push_back(v.c_str());
-  WriteAttr(owner, name, type.get(), space.get(), ptrs.data());
-}
-
-void AttrDouble(hid_t owner, const char* name, double value) {
-  const Hid space(H5Screate(H5S_SCALAR), H5Sclose, "create a scalar dataspace");
-  WriteAttr(owner, name, H5T_NATIVE_DOUBLE, space.get(), &value);
-}
-
-void AttrInt(hid_t owner, const char* name, int value) {
-  const Hid space(H5Screate(H5S_SCALAR), H5Sclose, "create a scalar dataspace");
-  WriteAttr(owner, name, H5T_NATIVE_INT, space.get(), &value);
-}
-
-void AttrInts(hid_t owner, const char* name, const std::vector<int>& values) {
-  const Hid space = Space({values.size()});
-  WriteAttr(owner, name, H5T_NATIVE_INT, space.get(), values.data());
-}
-
-// A dataset stored as `file_type` (little-endian, fixed size), written from `memory_type`.
-void Dataset(hid_t group, const char* name, hid_t file_type, hid_t memory_type, std::initializer_list<hsize_t> dims,
-             const void* data) {
-  const Hid space = Space(dims);
-  Hid set(H5Dcreate2(group, name, file_type, space.get(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose,
-          (std::string("create dataset ") + name).c_str());
-  Check(H5Dwrite(set.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), std::string("write dataset ") + name);
-}
-
 // One row of the phones/visemes compound datasets.
 struct Segment {
   double start_s;
@@ -281,6 +166,21 @@ void WriteUtterance(hid_t utterances, const PrepTake& take, const std::string& s
   group.Close(("close group /utterances/" + take.id).c_str());
 }
 
+// The session's marker → FAP map (eq. 1), so a corpus alone can turn FAPs back into markers.
+void WriteFapMap(hid_t file, const core::FapMap& map) {
+  Hid group(H5Gcreate2(file, "fap_map", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose, "create group /fap_map");
+  AttrStrings(group.get(), "marker_names", map.marker_names());
+  AttrString(group.get(), "layout", map.layout_name());
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> m = map.m();
+  Dataset(group.get(), "m", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE,
+          {static_cast<hsize_t>(m.rows()), static_cast<hsize_t>(m.cols())}, m.data());
+  Dataset(group.get(), "x0", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {static_cast<hsize_t>(map.x0().size())},
+          map.x0().data());
+  Dataset(group.get(), "f0", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, {static_cast<hsize_t>(map.f0().size())},
+          map.f0().data());
+  group.Close("close group /fap_map");
+}
+
 void WriteRoot(hid_t file, const SessionContext& context, const std::vector<const PrepTake*>& takes, double fps) {
   AttrString(file, "format", "facecap-corpus");
   AttrInt(file, "version", kFormatVersion);
@@ -302,6 +202,7 @@ void WriteRoot(hid_t file, const SessionContext& context, const std::vector<cons
     AttrDouble(fapu.get(), "mw0", context.fapu->mw0);
   }
   fapu.Close("close group /fapu");
+  if (context.fap_map) WriteFapMap(file, *context.fap_map);
 }
 
 // Unique temporary name beside `out`, so the final rename stays within one file system.

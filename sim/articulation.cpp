@@ -8,9 +8,12 @@
 namespace facecap::sim {
 namespace {
 
-// Dominance decay rates of the cohen-massaro generator (s^-1 with α = 1): lip rounding
-// anticipates further ahead than the other articulators, as rounding does in Swedish.
-constexpr double kTheta = 35.0, kPhi = 45.0, kRoundTheta = 15.0, kRoundPhi = 25.0;
+// Dominance decay rates of the cohen-massaro generator (s^-1 with α = 1). They are shared by all
+// articulators, and the emotion's held posture is part of every class's target, so each FAP and
+// each PCA score of a take is itself exactly a Cohen-Massaro trajectory over the same segments:
+// this generator is the exact-recovery case for training (the second-order one is the realistic
+// model-mismatch case, with its own per-articulator dynamics, posture fade-in and stress brows).
+constexpr double kTheta = 35.0, kPhi = 45.0;
 
 bool IsVowelClass(const std::string& name) {
   static const char* vowels[] = {"II", "IE", "EE", "YY", "UH", "OE", "UU", "OU", "AO", "AA", "A", "SCHWA"};
@@ -98,14 +101,13 @@ ArticulatedTake Articulate(const ArticulationInput& input, const Actor& actor, c
   take.articulators = Eigen::MatrixXd::Zero(take.frames, kArticulatorCount);
   if (input.model == ArticulationModel::kCohenMassaro) {
     take.cohen_massaro.per_articulator.resize(kArticulatorCount);
-    for (int a = 0; a < kOralArticulators; ++a) {
+    for (int a = 0; a < kArticulatorCount; ++a) {
       core::CohenMassaroParameters& p = take.cohen_massaro.per_articulator[a];
-      const bool round = a == kLipRound;
       for (int c = 0; c < visemes.class_count(); ++c) {
-        p.target.push_back(targets.target[c][a]);
+        p.target.push_back((a < kOralArticulators ? targets.target[c][a] : 0.0) + style.offset[a]);
         // Slower movements (sad) mean wider dominance functions: rates scale with 1 / tempo.
-        p.dominance.push_back({targets.dominance[c], (round ? kRoundTheta : kTheta) / style.time_constant_scale,
-                               (round ? kRoundPhi : kPhi) / style.time_constant_scale, 1.0});
+        p.dominance.push_back({targets.dominance[c], kTheta / style.time_constant_scale,
+                               kPhi / style.time_constant_scale, 1.0});
       }
       take.articulators.col(a) = core::EvaluateCohenMassaro(p, take.segments, times);
     }
@@ -124,9 +126,10 @@ ArticulatedTake Articulate(const ArticulationInput& input, const Actor& actor, c
       take.articulators.col(a) = Eigen::Map<const Eigen::VectorXd>(response.data(), take.frames);
     }
   }
-  // Held emotional posture, faded in over the pre-roll so the take starts from a neutral face,
-  // and stress-linked brow raises.
-  for (std::int64_t f = 0; f < take.frames; ++f) {
+  // Second-order generator: held emotional posture, faded in over the pre-roll so the take starts
+  // from a neutral face, and stress-linked brow raises (the cohen-massaro generator has the posture
+  // in its targets and no brow gestures).
+  for (std::int64_t f = 0; f < take.frames && input.model == ArticulationModel::kSecondOrder; ++f) {
     const double t = times[static_cast<std::size_t>(f)];
     const double fade = std::min(1.0, t / std::max(1e-9, input.pre_roll_s));
     const double blend = fade * fade * (3 - 2 * fade);

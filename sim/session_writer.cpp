@@ -107,7 +107,7 @@ nlohmann::ordered_json CohenMassaroJson(const SimulatedTake& take) {
   json["type"] = "cohen-massaro";
   json["formulation"] = "docs/model.md";
   json["articulators"] = nlohmann::ordered_json::array();
-  for (int a = 0; a < kOralArticulators; ++a) {
+  for (int a = 0; a < kArticulatorCount; ++a) {
     const auto& p = take.truth.cohen_massaro.per_articulator[static_cast<std::size_t>(a)];
     nlohmann::ordered_json entry{{"name", ArticulatorName(a)}, {"target", p.target}};
     for (const char* key : {"magnitude", "theta", "phi", "alpha"}) entry[key] = nlohmann::ordered_json::array();

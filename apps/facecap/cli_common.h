@@ -21,6 +21,9 @@ void AddSimulateCommand(CLI::App& app);
 void AddAcquisitionCommands(CLI::App& app);  // tracker-sim, devices
 void AddRecordCommands(CLI::App& app);       // record, takes, recover
 void AddPrepCommands(CLI::App& app);         // prep, export
+void AddTrainCommand(CLI::App& app);
+void AddSynthCommand(CLI::App& app);
+void AddEvalCommand(CLI::App& app);
 
 // `facecap info` as JSON for any supported file (also used by the demo).
 nlohmann::json DescribeFile(const std::filesystem::path& path);

@@ -1,10 +1,10 @@
-// facecap demo [--out DIR]: the main job on the built-in simulated session. It grows with the
-// project into the whole chain; today it (1) simulates a small recording session into
-// DIR/session, (2) streams its happy takes through the emulated QTM tracker into a recorded session
-// DIR/recorded, checking the recording against what was served, (3) preps the recorded session into
-// a corpus, and (4) writes one take —
-// markers, labels, audio and FAPs — in every supported format into DIR/formats, reads each file
-// back through the registry, checks it against what was written and prints its `info`.
+// facecap demo [--out DIR]: the main job on the built-in simulated session, the whole chain:
+// (1) simulate a recording session into DIR/session, (2) stream three happy takes through the
+// emulated QTM tracker into a recorded session DIR/recorded, checking the recording against what
+// was served, (3) prep the recorded session into a corpus, (4) write one take — markers, labels,
+// audio and FAPs — in every supported format into DIR/formats, read each file back and print its
+// `info`, then (demo_training.cpp) (5) prep the simulated session, (6) train one model per
+// emotion, (7) synthesise a new Swedish sentence in every emotion and (8) evaluate with a report.
 #include <cmath>
 #include <cstdio>
 #include <functional>
@@ -12,6 +12,7 @@
 #include "apps/facecap/cli_common.h"
 #include "apps/facecap/demo_data.h"
 #include "apps/facecap/demo_stream.h"
+#include "apps/facecap/demo_training.h"
 #include "core/error.h"
 #include "core/io/audio_file.h"
 #include "core/io/c3d.h"
@@ -99,9 +100,9 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
               summary.dropped_frames, summary.audio_seconds);
 
   // 2. Stream through the emulated tracker and record, as a lab would.
-  std::printf("2. stream and record: the happy takes through an emulated QTM tracker (QTM RT over TCP) into %s\n",
+  std::printf("2. stream and record: 3 happy takes through an emulated QTM tracker (QTM RT over TCP, real time) into %s\n",
               (demo_dir / "recorded").c_str());
-  const StreamResult streamed = StreamAndRecord(options.out_dir, demo_dir / "recorded", "happy");
+  const StreamResult streamed = StreamAndRecord(options.out_dir, demo_dir / "recorded", "happy", 3);
   std::printf("   %d takes, %lld frames, %lld dropped; receive → journal p99 latency %.3f ms; catalog %s\n\n",
               streamed.takes, streamed.frames, streamed.dropped, streamed.p99_latency_ms,
               (demo_dir / "recorded" / "catalog.sqlite").c_str());
@@ -193,16 +194,16 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
     std::fprintf(stderr, "facecap demo: %d file(s) did not read back as written\n", failures);
     return 1;
   }
-  std::printf("\nall %zu files written and read back within their format's precision\n", outputs.size());
-  return 0;
+  std::printf("\nall %zu files written and read back within their format's precision\n\n", outputs.size());
+  return RunTrainingDemo(demo_dir, options.out_dir, 5);
 }
 
 }  // namespace
 
 void AddDemoCommand(CLI::App& app) {
-  auto* command = app.add_subcommand("demo", "Run the demo: simulate a session, then write one take in every format and read it back");
+  auto* command = app.add_subcommand("demo", "Run the demo: simulate, stream and record, prep, every format, train, synthesise, evaluate");
   auto out = std::make_shared<std::string>("demo");
-  auto sentences = std::make_shared<int>(3);
+  auto sentences = std::make_shared<int>(20);
   command->add_option("--out", *out, "Output folder")->capture_default_str();
   command->add_option("--sentences", *sentences, "Prompt sentences to simulate per emotion")->capture_default_str();
   command->callback([out, sentences] {

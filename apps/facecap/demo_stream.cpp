@@ -33,12 +33,13 @@ bool SamePositions(const core::Take& a, const core::Take& b) {
 }  // namespace
 
 StreamResult StreamAndRecord(const std::filesystem::path& simulated_session, const std::filesystem::path& recorded_session,
-                             const std::string& emotion) {
+                             const std::string& emotion, int max_takes) {
   std::vector<std::string> ids;
   for (const auto& entry : std::filesystem::directory_iterator(simulated_session / "takes"))
     if (entry.path().filename().string().find("-" + emotion + "-") != std::string::npos)
       ids.push_back(entry.path().filename().string());
   std::sort(ids.begin(), ids.end());
+  if (max_takes > 0 && static_cast<int>(ids.size()) > max_takes) ids.resize(static_cast<std::size_t>(max_takes));
   std::vector<core::Take> served;
   std::vector<nlohmann::json> served_json;
   for (const auto& id : ids) {

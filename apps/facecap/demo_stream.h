@@ -14,7 +14,9 @@ struct StreamResult {
   double p99_latency_ms = 0.0;
 };
 
+// Streams at the tracker's real frame rate, so the demo passes `max_takes` (the first takes by
+// id; 0 = all) to keep its length independent of the session size.
 StreamResult StreamAndRecord(const std::filesystem::path& simulated_session, const std::filesystem::path& recorded_session,
-                             const std::string& emotion);
+                             const std::string& emotion, int max_takes = 0);
 
 }  // namespace facecap::cli

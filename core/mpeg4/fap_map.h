@@ -64,6 +64,7 @@ class FapMap {
   const Eigen::VectorXd& x0() const { return x0_; }
   const Eigen::VectorXd& f0() const { return f0_; }
   const Fapu& fapu() const { return fapu_; }
+  const std::string& layout_name() const { return layout_name_; }
   // mm per FAPU of each row (U's diagonal).
   const Eigen::VectorXd& unit_mm() const { return unit_mm_; }
   // Rank of M (38 would mean every FAP vector is reachable by some marker configuration).

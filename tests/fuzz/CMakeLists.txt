@@ -7,3 +7,4 @@ facecap_add_fuzzer(label_formats SOURCES fuzz_label_formats.cpp DEPS facecap_cor
 facecap_add_fuzzer(fap SOURCES fuzz_fap.cpp DEPS facecap_core)
 facecap_add_fuzzer(usb_framing SOURCES fuzz_usb_framing.cpp DEPS facecap_acquisition)
 facecap_add_fuzzer(qtm_packets SOURCES fuzz_qtm_packets.cpp DEPS facecap_acquisition)
+facecap_add_fuzzer(model_json SOURCES fuzz_model_json.cpp DEPS facecap_training)

@@ -1,0 +1,108 @@
+#include "apps/facecap/demo_training.h"
+
+#include <cmath>
+#include <cstdio>
+
+#include "apps/facecap/cli_common.h"
+#include "core/io/audio_file.h"
+#include "core/io/registry.h"
+#include "core/speech/viseme_map.h"
+#include "prep/corpus_reader.h"
+#include "prep/pipeline.h"
+#include "training/evaluation.h"
+#include "training/report.h"
+#include "training/synthesis_output.h"
+#include "training/trainer.h"
+
+namespace facecap::cli {
+namespace {
+
+// Not one of data/prompts/sv_sentences.tsv: the models have never seen it.
+constexpr const char* kNewSentence = "Min moster bakade en stor tårta till hela familjen i lördags.";
+
+}  // namespace
+
+int RunTrainingDemo(const std::filesystem::path& demo_dir, const std::filesystem::path& session, int step) {
+  // Prep the whole simulated session (7 emotions) into the training corpus.
+  std::printf("%d. prep the simulated session (all emotions) → %s\n", step, (session / "corpus.h5").c_str());
+  JobControl prep_job;
+  prep_job.progress = ProgressPrinter("   prep");
+  prep::PrepOptions prep_options;
+  prep_options.test_sentences_per_emotion = 4;  // of the demo's 20: 16 to train (and stop on), 4 to test
+  const prep::PrepReport prepared = prep::RunPrep(session, prep_options, prep_job);
+  EndProgressLine();
+  int ok = 0;
+  for (const auto& take : prepared.takes) ok += take.ok ? 1 : 0;
+  std::printf("   %d of %zu takes prepared in %.2f s\n\n", ok, prepared.takes.size(), prepared.seconds);
+  if (ok != static_cast<int>(prepared.takes.size())) return 1;
+
+  // Train.
+  const std::filesystem::path models_dir = demo_dir / "models";
+  std::printf("%d. train: per emotion PCA + Cohen-Massaro per component (Ceres, early stopping) → %s\n", step + 1,
+              models_dir.c_str());
+  const prep::Corpus corpus = prep::ReadCorpus(session / "corpus.h5");
+  JobControl train_job;
+  train_job.progress = ProgressPrinter("   train");
+  const auto models = train::TrainModels(corpus, {}, {}, &train_job);
+  EndProgressLine();
+  std::filesystem::create_directories(models_dir);
+  for (const auto& model : models) {
+    train::SaveModel(model, models_dir / (model.emotion + ".json"));
+    std::printf("   %-9s K %d (%.1f %% of variance), %zu fit + %zu validation sentences, validation RMSE %.2f FAPU\n",
+                model.emotion.c_str(), model.pca.count(), 100 * model.pca.KeptVarianceRatio(),
+                model.training.train_utterances.size(), model.training.validation_utterances.size(),
+                model.training.validation_rmse_fapu);
+  }
+  std::printf("   trained in %.2f s\n\n", models.empty() ? 0.0 : models.front().training.seconds);
+
+  // Synthesise a new sentence in every emotion.
+  const std::filesystem::path synth_dir = demo_dir / "synth";
+  std::filesystem::create_directories(synth_dir);
+  std::printf("%d. synthesise \"%s\" in every emotion → %s/\n", step + 2, kNewSentence, synth_dir.c_str());
+  const core::VisemeMap map = core::VisemeMap::Default();
+  int bad = 0;
+  for (const auto& model : models) {
+    const train::SpokenSequence spoken = train::SpeakText(model, kNewSentence, core::SpeechOptions{}, map);
+    const train::SynthesisResult result = train::Synthesize(model, spoken.segments, spoken.frames);
+    const bool finite = result.faps.allFinite();
+    bad += finite ? 0 : 1;
+    const std::string stem = (synth_dir / model.emotion).string();
+    train::WriteSynthesisFap(model, result.faps, model.emotion, stem + ".fap");
+    io::WriteTake(train::SynthesisMarkers(model, result.faps), stem + ".c3d");
+    io::WriteAudio(train::SynthesisAudio(spoken), stem + ".wav");
+    io::WriteAnnotation(spoken.labels, stem + ".TextGrid");
+    const Eigen::Index jaw = 0;  // FAP 3, open_jaw
+    std::printf("   %-9s %lld frames, open_jaw range %6.1f … %6.1f FAPU, files %s.{fap,c3d,wav,TextGrid}%s\n",
+                model.emotion.c_str(), static_cast<long long>(result.faps.rows()), result.faps.col(jaw).minCoeff(),
+                result.faps.col(jaw).maxCoeff(), model.emotion.c_str(), finite ? "" : "  NOT FINITE");
+  }
+  std::printf("\n");
+
+  // Evaluate.
+  std::printf("%d. evaluate on the held-out test sentences against the baselines → %s\n", step + 3,
+              (models_dir / "report" / "report.html").c_str());
+  // A small corpus may miss a viseme in training that a test sentence has: use the documented
+  // fallback (its segments are bridged by their neighbours) and say so.
+  train::EvalOptions eval_options;
+  eval_options.allow_unseen_visemes = true;
+  const train::Evaluation evaluation = train::Evaluate(corpus, models, eval_options);
+  train::WriteReport(evaluation, models, models_dir / "report");
+  std::printf("   %-9s %12s %12s %12s %12s %10s\n", "emotion", "model FAPU", "constant", "linear", "neutral model",
+              "gain");
+  for (const auto& e : evaluation.emotions) {
+    const auto* neutral = e.Find("neutral-model");
+    const double model = e.Find("cohen-massaro")->rmse_fapu;
+    const double best_baseline = std::min(e.Find("piecewise-constant")->rmse_fapu, e.Find("linear")->rmse_fapu);
+    std::printf("   %-9s %12.2f %12.2f %12.2f %12s %9.0f %%\n", e.emotion.c_str(), model,
+                e.Find("piecewise-constant")->rmse_fapu, e.Find("linear")->rmse_fapu,
+                neutral ? std::to_string(neutral->rmse_fapu).substr(0, 6).c_str() : "-", 100 * (1 - model / best_baseline));
+  }
+  if (evaluation.recognition) {
+    const auto& r = *evaluation.recognition;
+    std::printf("   emotion recognisability of the syntheses: %.0f %% (classifier on recorded test utterances: %.0f %%)\n",
+                100 * r.synthesised_accuracy, 100 * r.recorded_accuracy);
+  }
+  return bad == 0 ? 0 : 1;
+}
+
+}  // namespace facecap::cli

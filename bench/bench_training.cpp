@@ -1,0 +1,91 @@
+// Training and synthesis (issue 6 goals): all 7 emotions of a paper-scale corpus (75 sentences ×
+// 7 emotions, ≈ 55 fit sentences per emotion) in under 60 s on 2 cores; training time against
+// corpus size (one emotion with 20, 40 and 80 sentences: 1×, 2×, 4×); synthesis at ≥ 10 000×
+// real time. Sessions are simulated and prepared once per run (not timed).
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <random>
+
+#include <benchmark/benchmark.h>
+
+#include "prep/corpus_reader.h"
+#include "prep/pipeline.h"
+#include "sim/simulator.h"
+#include "training/synthesis.h"
+#include "training/trainer.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+
+// A prepared corpus of `sentences` × (all emotions, or neutral only).
+const facecap::prep::Corpus& Corpus(int sentences, bool all_emotions) {
+  static std::map<std::pair<int, bool>, facecap::prep::Corpus> corpora;
+  auto it = corpora.find({sentences, all_emotions});
+  if (it != corpora.end()) return it->second;
+  const fs::path dir = fs::temp_directory_path() / ("facecap_bench_training_" + std::to_string(sentences) +
+                                                    (all_emotions ? "_all_" : "_neutral_") + std::to_string(std::random_device{}()));
+  facecap::sim::SimulationOptions options;
+  options.out_dir = dir;
+  options.sentences = sentences;
+  if (!all_emotions) options.emotions = {facecap::core::Emotion::kNeutral};
+  facecap::sim::Simulate(options);
+  facecap::prep::RunPrep(dir, {});
+  auto corpus = facecap::prep::ReadCorpus(dir / "corpus.h5");
+  fs::remove_all(dir);
+  return corpora.emplace(std::make_pair(sentences, all_emotions), std::move(corpus)).first->second;
+}
+
+void Train(benchmark::State& state, const facecap::prep::Corpus& corpus) {
+  double frames = 0, iterations = 0;
+  for (auto _ : state) {
+    const auto models = facecap::train::TrainModels(corpus, {});
+    frames = iterations = 0;
+    for (const auto& m : models) {
+      frames += static_cast<double>(m.training.train_frames);
+      for (const auto& c : m.components) iterations += c.iterations;
+    }
+    state.counters["models"] = static_cast<double>(models.size());
+  }
+  state.counters["fit_frames"] = frames;
+  state.counters["solver_iterations"] = iterations;
+}
+
+void BM_TrainPaperScale(benchmark::State& state) { Train(state, Corpus(75, true)); }
+
+void BM_TrainScaling(benchmark::State& state) { Train(state, Corpus(static_cast<int>(state.range(0)), false)); }
+
+void BM_Synthesise(benchmark::State& state) {
+  static const auto models = facecap::train::TrainModels(Corpus(20, false), {});
+  const auto& model = models.front();
+  // A long random utterance: phones of 50–150 ms, a pause now and then.
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> length(0.05, 0.15);
+  std::uniform_int_distribution<int> cls(1, model.corpus_class_count() - 1);
+  std::vector<facecap::core::Segment> segments{{0.0, 0.3, 0}};
+  double t = 0.3;
+  while (t < 60.0) {
+    const double end = t + length(rng);
+    segments.push_back({t, end, (segments.size() % 25 == 0) ? 0 : cls(rng)});
+    t = end;
+  }
+  segments.push_back({t, t + 0.3, 0});
+  const auto frames = static_cast<std::int64_t>((t + 0.3) * model.fps);
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    auto result = facecap::train::Synthesize(model, segments, frames);
+    benchmark::DoNotOptimize(result.faps.data());
+    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  state.counters["speech_s"] = static_cast<double>(frames) / model.fps;
+  state.counters["x_real_time"] = static_cast<double>(frames) / model.fps / seconds;
+}
+
+}  // namespace
+
+BENCHMARK(BM_TrainPaperScale)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_TrainScaling)->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK_MAIN();

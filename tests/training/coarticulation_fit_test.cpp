@@ -1,0 +1,251 @@
+// The Cohen-Massaro cost and fit: analytic derivatives against ceres::GradientChecker, values
+// against core's evaluator (the pruning stays within its documented tolerance), and fits on data
+// generated from known parameters: recovery to the noise floor, early stopping at the held-out
+// minimum, reproducibility, and clear errors.
+#include <ceres/gradient_checker.h>
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/error.h"
+#include "training/coarticulation_fit.h"
+#include "tests/test_support.h"
+
+namespace facecap::test {
+namespace {
+
+using core::Segment;
+using train::kClassBlockSize;
+
+constexpr int kClasses = 6;
+
+// A random utterance: contiguous segments of 40–160 ms, silence (class 0) at both ends.
+std::vector<Segment> RandomSegments(std::mt19937_64& rng, int count) {
+  std::uniform_real_distribution<double> length(0.04, 0.16);
+  std::uniform_int_distribution<int> cls(1, kClasses - 1);
+  std::vector<Segment> segments{{0.0, 0.3, 0}};
+  double t = 0.3;
+  for (int i = 0; i < count; ++i) {
+    const double end = t + length(rng);
+    segments.push_back({t, end, cls(rng)});
+    t = end;
+  }
+  segments.push_back({t, t + 0.3, 0});
+  return segments;
+}
+
+std::vector<std::int64_t> Rows(const std::vector<Segment>& segments, double fps) {
+  std::vector<std::int64_t> rows;
+  for (std::int64_t f = 0; f / fps < segments.back().end_s; ++f) rows.push_back(f);
+  return rows;
+}
+
+core::CohenMassaroParameters TruthParameters(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> target(-40, 40), a(0.5, 2.0), rate(20, 60), alpha(0.8, 1.6);
+  core::CohenMassaroParameters p;
+  for (int v = 0; v < kClasses; ++v) {
+    p.target.push_back(v == 0 ? 0.0 : target(rng));
+    p.dominance.push_back({a(rng), rate(rng), rate(rng), alpha(rng)});
+  }
+  return p;
+}
+
+TEST(CohenMassaroCost, AnalyticJacobianMatchesNumericalDifferentiation) {
+  auto rng = Rng(1);
+  const auto segments = RandomSegments(rng, 12);
+  const auto plan = train::UtterancePlan::Make(segments, Rows(segments, 60.0), 60.0);
+  const auto truth = TruthParameters(rng);
+  std::vector<double> values(plan.rows.size(), 0.5);
+  train::CohenMassaroUtteranceCost cost(&plan, values.data());
+  std::vector<std::array<double, kClassBlockSize>> blocks(plan.classes.size());
+  std::vector<double*> pointers;
+  for (std::size_t b = 0; b < plan.classes.size(); ++b) {
+    const int v = plan.classes[b];
+    train::ToBlock(truth.target[static_cast<std::size_t>(v)], truth.dominance[static_cast<std::size_t>(v)], blocks[b].data());
+    pointers.push_back(blocks[b].data());
+  }
+  ceres::NumericDiffOptions numeric;
+  const std::vector<const ceres::Manifold*>* no_manifolds = nullptr;
+  ceres::GradientChecker checker(&cost, no_manifolds, numeric);
+  // Pruned segments contribute exactly 0 where central differences see ~1e-27, which the
+  // checker's relative test calls 100 % wrong; so compare against each block's scale instead.
+  const auto worst_scaled_error = [&] {
+    ceres::GradientChecker::ProbeResults results;
+    checker.Probe(pointers.data(), 1e-6, &results);
+    double worst = 0;
+    for (std::size_t b = 0; b < results.jacobians.size(); ++b) {
+      const double scale = std::max(1.0, results.numeric_jacobians[b].cwiseAbs().maxCoeff());
+      worst = std::max(worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff() / scale);
+    }
+    return worst;
+  };
+  EXPECT_LT(worst_scaled_error(), 1e-6);
+  // Also away from α = 1 and with unequal rates, where the α- and rate-derivatives differ most.
+  for (auto& b : blocks) {
+    b[4] = 1.7;
+    b[2] += 0.4;
+  }
+  EXPECT_LT(worst_scaled_error(), 1e-6);
+  // A wrong derivative is caught: the same check on a cost whose α-derivative is dropped.
+  class DropAlpha final : public ceres::CostFunction {
+   public:
+    explicit DropAlpha(const ceres::CostFunction* inner) : inner_(inner) {
+      set_num_residuals(inner->num_residuals());
+      *mutable_parameter_block_sizes() = inner->parameter_block_sizes();
+    }
+    bool Evaluate(double const* const* p, double* r, double** j) const override {
+      const bool ok = inner_->Evaluate(p, r, j);
+      if (j)
+        for (std::size_t b = 0; b < parameter_block_sizes().size(); ++b)
+          if (j[b])
+            for (int k = 0; k < num_residuals(); ++k) j[b][k * kClassBlockSize + 4] = 0.0;
+      return ok;
+    }
+
+   private:
+    const ceres::CostFunction* inner_;
+  } broken(&cost);
+  ceres::GradientChecker broken_checker(&broken, no_manifolds, numeric);
+  ceres::GradientChecker::ProbeResults broken_results;
+  broken_checker.Probe(pointers.data(), 1e-6, &broken_results);
+  double broken_worst = 0;
+  for (std::size_t b = 0; b < broken_results.jacobians.size(); ++b)
+    broken_worst = std::max(broken_worst, (broken_results.jacobians[b] - broken_results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
+  EXPECT_GT(broken_worst, 1e-3);
+}
+
+TEST(CohenMassaroCost, ValuesMatchTheCoreEvaluatorWithinThePruningTolerance) {
+  auto rng = Rng(2);
+  for (int trial = 0; trial < 5; ++trial) {
+    const auto segments = RandomSegments(rng, 40);
+    const auto plan = train::UtterancePlan::Make(segments, Rows(segments, 100.0), 100.0);
+    auto truth = TruthParameters(rng);
+    if (trial == 4)  // slow decay with a small exponent: long reach, little pruning
+      for (auto& d : truth.dominance) d = {d.magnitude, 3.0, 4.0, 0.5};
+    std::vector<std::array<double, kClassBlockSize>> blocks(plan.classes.size());
+    std::vector<const double*> pointers;
+    for (std::size_t b = 0; b < plan.classes.size(); ++b) {
+      const int v = plan.classes[b];
+      train::ToBlock(truth.target[static_cast<std::size_t>(v)], truth.dominance[static_cast<std::size_t>(v)], blocks[b].data());
+      pointers.push_back(blocks[b].data());
+    }
+    std::vector<double> z(plan.rows.size());
+    train::EvaluatePlan(plan, pointers.data(), z.data(), nullptr);
+    const Eigen::VectorXd exact = core::EvaluateCohenMassaro(truth, segments, plan.times_s);
+    double worst = 0;
+    for (std::size_t k = 0; k < z.size(); ++k) worst = std::max(worst, std::abs(z[k] - exact[static_cast<Eigen::Index>(k)]));
+    EXPECT_LT(worst, 1e-8) << "trial " << trial;  // targets span ±40: 1e-9 of the spread
+  }
+}
+
+struct Synthetic {
+  std::vector<train::UtterancePlan> plans;
+  std::vector<train::FitData> train, heldout;
+  core::CohenMassaroParameters truth;
+};
+
+// Utterances generated from known parameters plus Gaussian noise of `sigma`.
+Synthetic MakeSynthetic(std::mt19937_64& rng, int train_count, int heldout_count, double sigma) {
+  Synthetic s;
+  s.truth = TruthParameters(rng);
+  std::normal_distribution<double> noise(0.0, sigma);
+  const int total = train_count + heldout_count;
+  s.plans.reserve(static_cast<std::size_t>(total));
+  for (int u = 0; u < total; ++u) {
+    const auto segments = RandomSegments(rng, 20);
+    s.plans.push_back(train::UtterancePlan::Make(segments, Rows(segments, 60.0), 60.0));
+  }
+  for (int u = 0; u < total; ++u) {
+    const auto& plan = s.plans[static_cast<std::size_t>(u)];
+    const Eigen::VectorXd z = core::EvaluateCohenMassaro(s.truth, plan.segments, plan.times_s);
+    train::FitData d{&plan, {}};
+    for (Eigen::Index k = 0; k < z.size(); ++k) d.values.push_back(z[k] + noise(rng));
+    (u < train_count ? s.train : s.heldout).push_back(std::move(d));
+  }
+  return s;
+}
+
+TEST(CohenMassaroFit, RecoversKnownParametersToTheNoiseFloor) {
+  auto rng = Rng(3);
+  const double sigma = 1.0;
+  const Synthetic s = MakeSynthetic(rng, 30, 8, sigma);
+  train::FitOptions options;
+  options.max_iterations = 100;
+  options.patience = 10;
+  const train::ComponentFit fit = train::FitComponent(s.train, s.heldout, kClasses, options);
+  const double heldout = train::Rmse(fit.parameters, s.heldout);
+  EXPECT_LT(heldout, 1.05 * sigma) << fit.stop_reason;
+  EXPECT_GT(heldout, 0.9 * sigma);  // it cannot beat the noise
+  // The noise-free trajectories come back: error against the truth well under the noise.
+  std::vector<train::FitData> clean;
+  for (const auto& d : s.heldout) {
+    const Eigen::VectorXd z = core::EvaluateCohenMassaro(s.truth, d.plan->segments, d.plan->times_s);
+    clean.push_back({d.plan, std::vector<double>(z.data(), z.data() + z.size())});
+  }
+  EXPECT_LT(train::Rmse(fit.parameters, clean), 0.3 * sigma);
+  for (int v = 1; v < kClasses; ++v)
+    EXPECT_NEAR(fit.parameters.target[static_cast<std::size_t>(v)], s.truth.target[static_cast<std::size_t>(v)], 1.5)
+        << "class " << v;
+}
+
+TEST(CohenMassaroFit, EarlyStoppingKeepsTheHeldOutMinimum) {
+  auto rng = Rng(4);
+  // Few training utterances and much noise: the training error keeps falling after the
+  // held-out error has turned.
+  const Synthetic s = MakeSynthetic(rng, 3, 6, 8.0);
+  train::FitOptions options;
+  options.max_iterations = 80;
+  options.patience = 4;
+  options.prior_weight = 0.0;
+  const train::ComponentFit fit = train::FitComponent(s.train, s.heldout, kClasses, options);
+  ASSERT_GE(fit.curve.size(), 2u);
+  auto best = fit.curve.front();
+  for (const auto& r : fit.curve)
+    if (r.heldout_rmse < best.heldout_rmse) best = r;
+  EXPECT_EQ(fit.best_iteration, best.iteration);
+  EXPECT_NEAR(train::Rmse(fit.parameters, s.heldout), best.heldout_rmse, 1e-9 * best.heldout_rmse);
+  if (fit.stop_reason.rfind("early stopping", 0) == 0) {
+    EXPECT_EQ(fit.curve.back().iteration >= fit.best_iteration, true);
+    int after = 0;
+    for (const auto& r : fit.curve) after += r.iteration > fit.best_iteration ? 1 : 0;
+    EXPECT_EQ(after, options.patience);
+  }
+  EXPECT_LE(fit.curve.back().train_rmse, fit.curve.front().train_rmse);
+}
+
+TEST(CohenMassaroFit, IsReproducibleAndRecordsUnseenClasses) {
+  auto rng = Rng(5);
+  Synthetic s = MakeSynthetic(rng, 6, 2, 1.0);
+  train::FitOptions options;
+  options.max_iterations = 15;
+  const auto a = train::FitComponent(s.train, s.heldout, kClasses + 1, options);
+  const auto b = train::FitComponent(s.train, s.heldout, kClasses + 1, options);
+  EXPECT_EQ(a.parameters.target, b.parameters.target);
+  ASSERT_EQ(a.curve.size(), b.curve.size());
+  for (std::size_t i = 0; i < a.curve.size(); ++i) EXPECT_EQ(a.curve[i].heldout_rmse, b.curve[i].heldout_rmse);
+  // Class kClasses occurs nowhere: no frames, initial dominance, finite target.
+  EXPECT_EQ(a.frames_per_class.back(), 0);
+  EXPECT_FALSE(a.Fitted(kClasses));
+  EXPECT_TRUE(std::isfinite(a.parameters.target.back()));
+  EXPECT_NO_THROW(a.parameters.Check());
+}
+
+TEST(CohenMassaroFit, BadInputIsRejected) {
+  auto rng = Rng(6);
+  Synthetic s = MakeSynthetic(rng, 2, 1, 1.0);
+  train::FitOptions options;
+  EXPECT_THROW(train::FitComponent({}, s.heldout, kClasses, options), Error);
+  EXPECT_THROW(train::FitComponent(s.train, {}, kClasses, options), Error);
+  EXPECT_THROW(train::FitComponent(s.train, s.heldout, 3, options), Error);  // classes outside the table
+  options.patience = 0;
+  try {
+    train::FitComponent(s.train, s.heldout, kClasses, options);
+    ADD_FAILURE() << "patience 0 accepted";
+  } catch (const OptionsError& e) {
+    EXPECT_NE(std::string(e.what()).find("patience"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace facecap::test

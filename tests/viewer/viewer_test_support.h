@@ -1,0 +1,43 @@
+#pragma once
+// Shared by the viewer suites: one QApplication for the binary (created before any test, with the
+// OpenGL format VTK needs), simulated sessions, waiting on the event loop, screenshots under
+// <build>/viewer-screenshots, pixel counting.
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <QImage>
+#include <QString>
+
+#include "core/emotion.h"
+
+namespace facecap::viewer {
+class MainWindow;
+}
+
+namespace facecap::test {
+
+// A small simulated session (sim::Simulate, seeded from the test seed): `sentences` prompts in
+// each emotion, session audio and aligner labels as the simulator writes them.
+std::filesystem::path SimulateSession(const std::filesystem::path& out, int sentences,
+                                      std::vector<core::Emotion> emotions, std::uint64_t salt = 0);
+
+// Runs the event loop until `done` or the timeout; returns done().
+bool WaitUntil(const std::function<bool()>& done, int timeout_ms = 20000);
+
+// Opens the session and the take in `window` and waits for the take to load. Fails the test
+// (ADD_FAILURE) and returns false otherwise.
+bool OpenSessionAndTake(viewer::MainWindow& window, const std::filesystem::path& session, const std::string& take);
+
+// <build>/viewer-screenshots/<name>.png; the folder is created.
+std::filesystem::path ScreenshotPath(const std::string& name);
+// Grabs `window` (GL content included) and saves it as ScreenshotPath(name); returns the image.
+QImage SaveWindowShot(viewer::MainWindow& window, const std::string& name);
+
+// Pixels of `image` inside the rectangle [x, y, w, h] (all when w == 0) whose colour is near
+// `rgb`: each channel within `tolerance`, after scaling the pixel so its brightest channel matches
+// the target's (lit spheres are darker at their rims).
+int CountPixelsNear(const QImage& image, int r, int g, int b, int tolerance, int x = 0, int y = 0, int w = 0, int h = 0);
+
+}  // namespace facecap::test

@@ -1,0 +1,75 @@
+#pragma once
+// The least-squares cost of one utterance under the Cohen-Massaro model (docs/model.md §3), with
+// analytic derivatives, for Ceres.
+//
+// Parameters, one block of kClassBlockSize per viseme class that occurs in the utterance:
+//   [0] T        target (score units)
+//   [1] log A    dominance magnitude, A = e^p1 > 0
+//   [2] log θ    anticipatory rate,  θ = e^p2 > 0 (s^−α)
+//   [3] log φ    carry-over rate,    φ = e^p3 > 0 (s^−α)
+//   [4] α        decay shape, bounded to [kMinDominanceAlpha, kMaxDominanceAlpha] by the solver
+// The log parametrisation keeps magnitudes and rates positive without bounds; α keeps its meaning
+// and gets box bounds. Residual k is z(t_k) − y_k for each valid frame of the utterance.
+//
+// Derivatives (w_i = e^{l_i − m}, S = Σ w_i, z = Σ w_i T_{v_i} / S, l_i = log A − rate·d_i^α):
+//   ∂z/∂T_v      = Σ_{i: v_i = v} w_i / S
+//   ∂z/∂l_i      = w_i (T_{v_i} − z) / S
+//   ∂l_i/∂log A  = 1,  ∂l_i/∂log rate = −rate·d^α,  ∂l_i/∂α = −rate·d^α·log d   (0 at d = 0)
+// and only the rate of the side t is on (θ before the centre, φ after it) gets a derivative.
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+#include <ceres/cost_function.h>
+
+#include "core/articulation/cohen_massaro.h"
+
+namespace facecap::train {
+
+inline constexpr int kClassBlockSize = 5;
+
+// The timing of one utterance, shared by every PCA component: the segments (viseme classes as
+// model class indices) and the frames used. Memory is linear in frames + segments.
+struct UtterancePlan {
+  std::vector<core::Segment> segments;
+  std::vector<std::int64_t> rows;  // frame index of each used time
+  std::vector<double> times_s;     // rows / fps
+  std::vector<int> classes;        // distinct classes of the segments, ascending: the block order
+  std::vector<int> segment_block;  // per segment: index into `classes`
+  // Pruning (see EvaluatePlan): per time the segment containing it (−1: none), valid when the
+  // segments are in time order; log of each segment's half width (−∞ for zero width).
+  bool ordered = false;
+  std::vector<int> time_segment;
+  std::vector<double> log_half_width;
+  // Builds the plan; requires CheckSegments to pass.
+  static UtterancePlan Make(std::vector<core::Segment> segments, std::vector<std::int64_t> rows, double fps);
+};
+
+// Segments whose log-dominance at t lies more than this below the largest one are skipped: their
+// relative weight is below e^−25 ≈ 1.4e−11, so z moves by less than 1e−9 of the target spread.
+// This is what makes the cost linear in the number of segments a frame can actually see.
+inline constexpr double kNegligibleLogWeight = 25.0;
+
+// z(t_k) for every time of the plan and (optionally) the derivatives: `jacobians[b]` (times ×
+// kClassBlockSize, row-major) for block b of plan.classes, zeroed here first; null entries are
+// skipped. `blocks[b]` points at class plan.classes[b]'s parameters.
+void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double* values, double* const* jacobians);
+
+// Ceres cost: residual k = z(t_k) − values[k]. `values` must hold one entry per plan time and
+// outlive the cost (it is not copied: one copy per component is enough).
+class CohenMassaroUtteranceCost final : public ceres::CostFunction {
+ public:
+  CohenMassaroUtteranceCost(const UtterancePlan* plan, const double* values);
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
+
+ private:
+  const UtterancePlan* plan_;
+  const double* values_;
+};
+
+// Converts between a class block and core::DominanceParameters + target.
+void ToBlock(double target, const core::DominanceParameters& dominance, double* block);
+core::DominanceParameters DominanceOf(const double* block);
+
+}  // namespace facecap::train

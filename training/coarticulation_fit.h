@@ -1,0 +1,75 @@
+#pragma once
+// Fitting one PCA component's Cohen-Massaro parameters (targets and dominance per viseme class) by
+// least squares with Ceres (Levenberg–Marquardt, analytic Jacobians), with early stopping on
+// held-out utterances as in Beskow & Nordenberg §5: after every iteration an IterationCallback
+// measures the held-out RMSE at the current parameters, keeps the best ones, and stops the solver
+// when the held-out error has not improved for `patience` iterations. The kept parameters are the
+// best held-out ones, so the reported held-out curve has its minimum at the returned model.
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "core/articulation/cohen_massaro.h"
+#include "training/coarticulation_cost.h"
+
+namespace facecap::train {
+
+struct FitOptions {
+  int max_iterations = 40;         // solver iterations (successful or not)
+  int patience = 5;                // successful iterations without a held-out improvement before stopping
+  double initial_rate = 30.0;      // θ = φ at the start (s^−α with α = 1): dominance ≈ e^−1 at 33 ms
+  double initial_alpha = 1.0;
+  // Weight of the weak priors towards the initial values: on each target (as prior_weight² of
+  // a frame at the least-squares start) and on log A, log θ, log φ and α (relative to the
+  // component's RMS). They fix the scale of A (z is invariant to scaling every A), keep the
+  // targets of classes that are always out-dominated from drifting along a flat direction, and
+  // keep rarely seen classes in shape; with thousands of frames they do not move well-observed
+  // classes measurably.
+  double prior_weight = 0.05;
+  double function_tolerance = 1e-7;
+  int threads = 1;                 // Ceres threads for this one problem
+  // Throws OptionsError naming the field: max_iterations >= 1, patience >= 1, initial_rate > 0,
+  // initial_alpha in [0.5, 2], prior_weight >= 0, function_tolerance > 0, threads >= 1.
+  void Check() const;
+};
+
+// The measured trajectory of one component over one utterance: `values[k]` belongs to plan time k.
+struct FitData {
+  const UtterancePlan* plan = nullptr;
+  std::vector<double> values;
+};
+
+struct IterationRecord {
+  int iteration = 0;          // 0 = the initial parameters
+  double train_rmse = 0.0;    // score units, data term only
+  double heldout_rmse = 0.0;
+};
+
+struct ComponentFit {
+  core::CohenMassaroParameters parameters;  // every class; unseen ones keep the initial values
+  std::vector<std::int64_t> frames_per_class;  // training frames inside a segment of the class
+  std::vector<IterationRecord> curve;          // successful iterations, in order
+  int best_iteration = 0;
+  int iterations = 0;                          // solver iterations run
+  std::string stop_reason;
+  double seconds = 0.0;
+  // Classes with training frames: the only ones the fit could learn.
+  bool Fitted(int v) const { return frames_per_class[static_cast<std::size_t>(v)] > 0; }
+};
+
+// Progress after each successful iteration (for the CLI line and the studio's curve).
+using FitProgress = std::function<void(const IterationRecord&)>;
+
+// Initial targets: the least-squares targets under the initial dominance (z is linear in T),
+// with a small ridge towards the mean so unseen classes stay finite.
+std::vector<double> InitialTargets(const std::vector<FitData>& train, int class_count, const FitOptions& options);
+
+// Throws Error when `train` or `heldout` is empty or a plan's classes are outside class_count.
+ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<FitData>& heldout, int class_count,
+                          const FitOptions& options, const FitProgress& progress = {});
+
+// RMSE of `parameters` over `data` (score units).
+double Rmse(const core::CohenMassaroParameters& parameters, const std::vector<FitData>& data);
+
+}  // namespace facecap::train

@@ -1,0 +1,81 @@
+#pragma once
+// Evaluation of trained models on the corpus's test split (sentences no model saw), against
+// baselines, and the emotion-recognisability check. Plots and the HTML report are in report.h.
+//
+// Methods, all predicting the 38 FAPs of each test utterance from its viseme labels:
+//   "cohen-massaro"      the emotion's trained model
+//   "piecewise-constant" baseline (a): each frame gets its segment's viseme target, no
+//                        coarticulation (targets = per-class mean FAPs of the training frames)
+//   "linear"             baseline (b): linear interpolation between segment-centre targets
+//   "neutral-model"      baseline (c): the neutral model applied to this emotion's test sentences
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "prep/corpus_reader.h"
+#include "training/model.h"
+
+namespace facecap::train {
+
+struct MethodScores {
+  std::string method;
+  double rmse_fapu = 0.0;                    // over all 38 FAPs and all test frames
+  double lip_rmse_mm = 0.0;                  // 3D distance RMS over the lip markers (NaN when unknown)
+  std::vector<double> component_correlation; // Pearson r per PCA component of the emotion's model
+  std::vector<double> fap_correlation;       // Pearson r per FAP (NaN for a constant FAP)
+};
+
+// One test utterance's measured and predicted FAPs, for the trajectory plots.
+struct TrajectoryExample {
+  std::string utterance;
+  double fps = 0.0;
+  std::vector<int> fap_ids;                   // which columns are plotted (a few informative FAPs)
+  Eigen::MatrixXd measured;                   // frames × fap_ids.size()
+  Eigen::MatrixXd predicted;                  // the model's, same shape
+  Eigen::MatrixXd baseline;                   // piecewise-constant, same shape
+};
+
+struct EmotionEvaluation {
+  std::string emotion;
+  int test_utterances = 0;
+  std::int64_t test_frames = 0;
+  std::vector<MethodScores> methods;          // cohen-massaro first, then the baselines
+  std::vector<double> explained_variance_ratio;  // the model's full PCA curve (38 values)
+  int components = 0;                          // K kept
+  std::vector<std::vector<IterationRecord>> training_curves;  // per component
+  std::vector<int> best_iterations;            // per component
+  std::vector<TrajectoryExample> examples;     // up to 2 test utterances
+  const MethodScores* Find(const std::string& method) const;
+};
+
+struct RecognitionResult {
+  std::vector<std::string> emotions;           // row/column order
+  Eigen::MatrixXi confusion;                   // rows: emotion of the synthesising model; cols: classified as
+  double recorded_accuracy = 0.0;              // leave-one-sentence-out accuracy on recorded utterances
+  double synthesised_accuracy = 0.0;
+  std::string classifier;                      // a one-line description of features and classifier
+};
+
+struct Evaluation {
+  std::string corpus;
+  std::vector<EmotionEvaluation> emotions;
+  std::optional<RecognitionResult> recognition;
+  nlohmann::ordered_json ToJson() const;
+};
+
+struct EvalOptions {
+  // Test visemes the model never saw in training: an error (false) or synthesised with the
+  // documented fallback (synthesis.h) and reported (true).
+  bool allow_unseen_visemes = false;
+  bool recognition = true;                     // run the emotion-recognisability check
+};
+
+// Evaluates every model on its emotion's test utterances. Throws Error when a model's emotion has
+// no test utterances in the corpus, when the models and corpus disagree (frame rate, viseme
+// classes), or for unseen test visemes unless allowed.
+Evaluation Evaluate(const prep::Corpus& corpus, const std::vector<Model>& models, const EvalOptions& options = {});
+
+}  // namespace facecap::train

@@ -1,0 +1,455 @@
+#include "training/report.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <map>
+#include <optional>
+#include <string_view>
+#include <system_error>
+
+#include "core/error.h"
+#include "core/io/file_util.h"
+#include "core/mpeg4/fap_table.h"
+#include "training/plot.h"
+
+namespace facecap::train {
+namespace {
+
+constexpr const char* kModelMethod = "cohen-massaro";
+
+struct Plot {
+  std::string file, caption;
+  std::vector<unsigned char> png;
+};
+
+std::string Base64(const std::vector<unsigned char>& bytes) {
+  static constexpr char kAlphabet[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  for (std::size_t i = 0; i < bytes.size(); i += 3) {
+    const std::size_t left = bytes.size() - i;
+    const unsigned v = (unsigned{bytes[i]} << 16) | (left > 1 ? unsigned{bytes[i + 1]} << 8 : 0u) |
+                       (left > 2 ? unsigned{bytes[i + 2]} : 0u);
+    out.push_back(kAlphabet[(v >> 18) & 63]);
+    out.push_back(kAlphabet[(v >> 12) & 63]);
+    out.push_back(left > 1 ? kAlphabet[(v >> 6) & 63] : '=');
+    out.push_back(left > 2 ? kAlphabet[v & 63] : '=');
+  }
+  return out;
+}
+
+// Only the five XML entities, so the page stays readable by XML parsers as well as browsers.
+std::string Escape(std::string_view text) {
+  std::string out;
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out.push_back(c);
+    }
+  }
+  return out;
+}
+
+std::string Fixed(double value, int decimals) {
+  if (!std::isfinite(value)) return "n/a";
+  if (std::abs(value) < 0.5 * std::pow(10.0, -decimals)) value = 0.0;
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
+  return buffer;
+}
+
+std::string SafeName(const std::string& name) {
+  std::string out = name.empty() ? std::string("unnamed") : name;
+  for (char& c : out) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-';
+    if (!ok) c = '_';
+  }
+  return out;
+}
+
+double MeanFinite(const std::vector<double>& values) {
+  double sum = 0.0;
+  int count = 0;
+  for (double v : values) {
+    if (std::isfinite(v)) sum += v, ++count;
+  }
+  return count == 0 ? std::numeric_limits<double>::quiet_NaN() : sum / count;
+}
+
+const MethodScores* FindMethod(const EmotionEvaluation& e, const std::string& method) {
+  for (const MethodScores& m : e.methods) {
+    if (m.method == method) return &m;
+  }
+  return nullptr;
+}
+
+const Model* FindModel(const std::vector<Model>& models, const std::string& emotion) {
+  for (const Model& m : models) {
+    if (m.emotion == emotion) return &m;
+  }
+  return nullptr;
+}
+
+// Every method in first-seen order, the model's first.
+std::vector<std::string> Methods(const Evaluation& evaluation) {
+  std::vector<std::string> methods{kModelMethod};
+  for (const EmotionEvaluation& e : evaluation.emotions) {
+    for (const MethodScores& m : e.methods) {
+      if (std::find(methods.begin(), methods.end(), m.method) == methods.end()) methods.push_back(m.method);
+    }
+  }
+  return methods;
+}
+
+// ---- plots -------------------------------------------------------------------------------------
+
+std::optional<Plot> TrainingPlot(const EmotionEvaluation& e, const Model* model) {
+  std::vector<std::vector<IterationRecord>> curves = e.training_curves;
+  std::vector<int> best = e.best_iterations;
+  if (curves.empty() && model) {
+    for (const ComponentModel& c : model->components) {
+      curves.push_back(c.curve);
+      best.push_back(c.best_iteration);
+    }
+  }
+  std::vector<LineChart> panels;
+  for (std::size_t c = 0; c < curves.size(); ++c) {
+    if (curves[c].empty()) continue;
+    LineChart chart;
+    chart.title = "PC" + std::to_string(c + 1);
+    chart.x_label = "iteration";
+    chart.y_label = "RMSE (score)";
+    chart.width = 400;
+    chart.height = 250;
+    chart.font_scale = 0.8;
+    Series heldout{"held-out", {}, {}, PaletteColor(0), LineStyle::kSolid, 2};
+    Series train{"train", {}, {}, PaletteColor(1), LineStyle::kDashed, 2};
+    for (const IterationRecord& r : curves[c]) {
+      heldout.x.push_back(r.iteration), heldout.y.push_back(r.heldout_rmse);
+      train.x.push_back(r.iteration), train.y.push_back(r.train_rmse);
+    }
+    chart.series = {std::move(heldout), std::move(train)};
+    if (c < best.size()) {
+      chart.markers.push_back(Marker{Marker::Orientation::kVertical, static_cast<double>(best[c]),
+                                     "kept " + std::to_string(best[c]), {214, 39, 40}});
+    }
+    panels.push_back(std::move(chart));
+  }
+  if (panels.empty()) return std::nullopt;
+  return Plot{SafeName(e.emotion) + "_training.png",
+              e.emotion + ": train and held-out RMSE per iteration and component; the dashed red line is the "
+                          "kept (best held-out) iteration",
+              RenderGridPng(panels, std::min<int>(3, static_cast<int>(panels.size())))};
+}
+
+std::optional<Plot> VariancePlot(const EmotionEvaluation& e) {
+  if (e.explained_variance_ratio.empty()) return std::nullopt;
+  LineChart chart;
+  chart.title = e.emotion + ": cumulative explained variance";
+  chart.x_label = "components";
+  chart.y_label = "explained variance (%)";
+  Series cumulative{"cumulative", {}, {}, PaletteColor(0), LineStyle::kSolid, 2};
+  Series points{"", {}, {}, PaletteColor(0), LineStyle::kPoints, 1};
+  double sum = 0.0;
+  for (std::size_t i = 0; i < e.explained_variance_ratio.size(); ++i) {
+    sum += e.explained_variance_ratio[i];
+    cumulative.x.push_back(static_cast<double>(i + 1));
+    cumulative.y.push_back(100.0 * sum);
+  }
+  points.x = cumulative.x;
+  points.y = cumulative.y;
+  chart.series = {std::move(cumulative), std::move(points)};
+  chart.markers.push_back(Marker{Marker::Orientation::kHorizontal, 99.0, "99 %", {44, 160, 44}});
+  if (e.components > 0) {
+    chart.markers.push_back(Marker{Marker::Orientation::kVertical, static_cast<double>(e.components),
+                                   "K = " + std::to_string(e.components), {214, 39, 40}, /*label_low=*/true});
+  }
+  chart.x_min = 0.0;
+  chart.x_max = static_cast<double>(e.explained_variance_ratio.size());
+  chart.y_max = 100.0;
+  return Plot{SafeName(e.emotion) + "_variance.png",
+              e.emotion + ": cumulative explained variance of the PCA; K = " + std::to_string(e.components) + " kept",
+              RenderPng(chart)};
+}
+
+std::optional<Plot> TrajectoryPlot(const EmotionEvaluation& e) {
+  std::vector<LineChart> panels;
+  int columns = 0;
+  for (const TrajectoryExample& ex : e.examples) {
+    if (ex.measured.rows() > 0 && !ex.fap_ids.empty()) ++columns;
+  }
+  if (columns == 0) return std::nullopt;
+  std::size_t fap_rows = 0;
+  for (const TrajectoryExample& ex : e.examples) fap_rows = std::max(fap_rows, ex.fap_ids.size());
+  // Rows are FAPs and columns examples, so the same FAP can be compared across sentences.
+  for (std::size_t f = 0; f < fap_rows; ++f) {
+    for (const TrajectoryExample& ex : e.examples) {
+      if (ex.measured.rows() == 0 || ex.fap_ids.empty()) continue;
+      LineChart chart;
+      chart.width = 520;
+      chart.height = 260;
+      chart.font_scale = 0.8;
+      chart.x_label = "time (s)";
+      chart.y_label = "FAPU";
+      if (f < ex.fap_ids.size()) {
+        const int id = ex.fap_ids[f];
+        const core::FapDefinition* def = core::FindFap(id);
+        chart.title = ex.utterance + "  FAP " + std::to_string(id) + (def ? " " + std::string(def->name) : "");
+        const auto column = static_cast<Eigen::Index>(f);
+        auto series = [&](const char* name, const Eigen::MatrixXd& m, Rgb color, LineStyle style) {
+          Series s{name, {}, {}, color, style, 2};
+          if (column < m.cols()) {
+            for (Eigen::Index t = 0; t < m.rows(); ++t) {
+              s.x.push_back(ex.fps > 0 ? static_cast<double>(t) / ex.fps : static_cast<double>(t));
+              s.y.push_back(m(t, column));
+            }
+          }
+          return s;
+        };
+        chart.series.push_back(series("measured", ex.measured, {30, 30, 30}, LineStyle::kSolid));
+        chart.series.push_back(series("cohen-massaro", ex.predicted, PaletteColor(0), LineStyle::kSolid));
+        chart.series.push_back(series("piecewise-constant", ex.baseline, PaletteColor(1), LineStyle::kDashed));
+      }
+      panels.push_back(std::move(chart));
+    }
+  }
+  return Plot{SafeName(e.emotion) + "_trajectories.png",
+              e.emotion + ": measured and predicted FAP trajectories of test utterances (rows: FAPs, columns: "
+                          "utterances)",
+              RenderGridPng(panels, columns)};
+}
+
+Plot RmsePlot(const Evaluation& evaluation, const std::vector<std::string>& methods) {
+  BarChart chart;
+  chart.title = "Held-out RMSE per emotion and method";
+  chart.y_label = "RMSE (FAPU)";
+  chart.series = methods;
+  chart.values = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(evaluation.emotions.size()),
+                                           static_cast<Eigen::Index>(methods.size()),
+                                           std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t g = 0; g < evaluation.emotions.size(); ++g) {
+    chart.groups.push_back(evaluation.emotions[g].emotion);
+    for (std::size_t s = 0; s < methods.size(); ++s) {
+      if (const MethodScores* m = FindMethod(evaluation.emotions[g], methods[s])) {
+        chart.values(static_cast<Eigen::Index>(g), static_cast<Eigen::Index>(s)) = m->rmse_fapu;
+      }
+    }
+  }
+  chart.width = std::max(900, 140 * static_cast<int>(evaluation.emotions.size()) + 260);
+  return Plot{"rmse_by_method.png", "Held-out RMSE (FAPU, all 38 FAPs) per emotion and method", RenderPng(chart)};
+}
+
+std::optional<Plot> ConfusionPlot(const RecognitionResult& r) {
+  if (r.confusion.size() == 0) return std::nullopt;
+  Heatmap chart;
+  chart.title = "Emotion recognisability of synthesised utterances";
+  chart.x_label = "classified as";
+  chart.y_label = "synthesised as";
+  chart.row_labels = r.emotions;
+  chart.col_labels = r.emotions;
+  chart.values = r.confusion.cast<double>();
+  return Plot{"recognition_confusion.png",
+              "Confusion matrix: rows are the emotion of the synthesising model, columns the classifier's label",
+              RenderPng(chart)};
+}
+
+// ---- HTML --------------------------------------------------------------------------------------
+
+constexpr const char* kCss = R"(body{font-family:sans-serif;margin:2em;color:#222;max-width:1200px}
+h1{font-size:1.6em}h2{font-size:1.3em;margin-top:1.6em;border-bottom:1px solid #ccc}h3{font-size:1.1em}
+table{border-collapse:collapse;margin:0.6em 0}th,td{border:1px solid #bbb;padding:3px 8px;text-align:right}
+th{background:#eee}td.name,th.name{text-align:left}tr.model td{background:#eef5fb;font-weight:bold}
+td.diag{background:#dcebf7;font-weight:bold}.better{color:#1a7f37}.worse{color:#b3261e}
+figure{margin:1em 0}figcaption{font-size:0.9em;color:#555}img{max-width:100%;border:1px solid #ddd}
+.note{font-size:0.9em;color:#555})";
+
+std::string Cell(const std::string& text, const char* cls = nullptr) {
+  return cls ? "<td class=\"" + std::string(cls) + "\">" + text + "</td>" : "<td>" + text + "</td>";
+}
+
+std::string Figure(const Plot& plot) {
+  return "<figure><img src=\"data:image/png;base64," + Base64(plot.png) + "\" alt=\"" + Escape(plot.file) +
+         "\"/><figcaption>" + Escape(plot.caption) + " (" + Escape(plot.file) + ")</figcaption></figure>\n";
+}
+
+std::string SummaryTable(const Evaluation& evaluation) {
+  std::string html =
+      "<table><tr><th class=\"name\">emotion</th><th class=\"name\">method</th><th>test utterances</th>"
+      "<th>test frames</th><th>RMSE (FAPU)</th><th>lip RMSE (mm)</th><th>mean component r</th></tr>\n";
+  for (const EmotionEvaluation& e : evaluation.emotions) {
+    for (const MethodScores& m : e.methods) {
+      html += m.method == kModelMethod ? "<tr class=\"model\">" : "<tr>";
+      html += Cell(Escape(e.emotion), "name") + Cell(Escape(m.method), "name") + Cell(std::to_string(e.test_utterances)) +
+              Cell(std::to_string(e.test_frames)) + Cell(Fixed(m.rmse_fapu, 3)) + Cell(Fixed(m.lip_rmse_mm, 3)) +
+              Cell(Fixed(MeanFinite(m.component_correlation), 3)) + "</tr>\n";
+    }
+  }
+  return html + "</table>\n";
+}
+
+std::string ImprovementTable(const Evaluation& evaluation, const std::vector<std::string>& methods) {
+  std::string html = "<table><tr><th class=\"name\">emotion</th>";
+  for (std::size_t i = 1; i < methods.size(); ++i) html += "<th>vs " + Escape(methods[i]) + "</th>";
+  html += "</tr>\n";
+  for (const EmotionEvaluation& e : evaluation.emotions) {
+    html += "<tr>" + Cell(Escape(e.emotion), "name");
+    const MethodScores* model = FindMethod(e, kModelMethod);
+    for (std::size_t i = 1; i < methods.size(); ++i) {
+      const MethodScores* base = FindMethod(e, methods[i]);
+      double gain = std::numeric_limits<double>::quiet_NaN();
+      if (model && base && base->rmse_fapu > 0) gain = 100.0 * (base->rmse_fapu - model->rmse_fapu) / base->rmse_fapu;
+      const char* cls = !std::isfinite(gain) ? nullptr : gain >= 0 ? "better" : "worse";
+      html += Cell(std::isfinite(gain) ? (gain > 0 ? "+" : "") + Fixed(gain, 1) + " %" : "n/a", cls);
+    }
+    html += "</tr>\n";
+  }
+  return html + "</table>\n";
+}
+
+std::string StopReasons(const Model& model) {
+  std::map<std::string, int> counts;  // sorted: the same text every run
+  for (const ComponentModel& c : model.components) ++counts[c.stop_reason.empty() ? "unknown" : c.stop_reason];
+  std::string text;
+  for (const auto& [reason, n] : counts) text += (text.empty() ? "" : "; ") + reason + " \xC3\x97" + std::to_string(n);
+  return text;
+}
+
+std::string TrainingTable(const Evaluation& evaluation, const std::vector<Model>& models) {
+  std::string html =
+      "<table><tr><th class=\"name\">model</th><th>components</th><th>kept variance (%)</th>"
+      "<th>iterations (total)</th><th>iterations per component</th><th>kept iteration per component</th>"
+      "<th class=\"name\">stop reasons</th><th>train frames</th><th>train RMSE (FAPU)</th>"
+      "<th>validation RMSE (FAPU)</th><th>time (s)</th></tr>\n";
+  for (const Model& m : models) {
+    int total = 0, lo = 0, hi = 0, best_lo = 0, best_hi = 0;
+    for (std::size_t c = 0; c < m.components.size(); ++c) {
+      const ComponentModel& cm = m.components[c];
+      total += cm.iterations;
+      lo = c == 0 ? cm.iterations : std::min(lo, cm.iterations), hi = std::max(hi, cm.iterations);
+      best_lo = c == 0 ? cm.best_iteration : std::min(best_lo, cm.best_iteration);
+      best_hi = std::max(best_hi, cm.best_iteration);
+    }
+    auto range = [](int a, int b) {
+      return a == b ? std::to_string(a) : std::to_string(a) + "\xE2\x80\x93" + std::to_string(b);  // en dash
+    };
+    const double kept = m.pca.explained_variance_ratio.size() > 0 ? 100.0 * m.pca.KeptVarianceRatio()
+                                                                  : std::numeric_limits<double>::quiet_NaN();
+    html += "<tr>" + Cell(Escape(m.emotion), "name") + Cell(std::to_string(m.pca.count())) + Cell(Fixed(kept, 2)) +
+            Cell(std::to_string(total)) + Cell(m.components.empty() ? "n/a" : range(lo, hi)) +
+            Cell(m.components.empty() ? "n/a" : range(best_lo, best_hi)) + Cell(Escape(StopReasons(m)), "name") +
+            Cell(std::to_string(m.training.train_frames)) + Cell(Fixed(m.training.train_rmse_fapu, 3)) +
+            Cell(Fixed(m.training.validation_rmse_fapu, 3)) + Cell(Fixed(m.training.seconds, 2)) + "</tr>\n";
+  }
+  html += "</table>\n";
+  std::string missing;
+  for (const EmotionEvaluation& e : evaluation.emotions) {
+    if (!FindModel(models, e.emotion)) missing += (missing.empty() ? "" : ", ") + e.emotion;
+  }
+  if (!missing.empty()) html += "<p class=\"note\">No model was given for: " + Escape(missing) + ".</p>\n";
+  return html;
+}
+
+std::string RecognitionSection(const RecognitionResult& r) {
+  std::string html = "<table><tr><th class=\"name\">synthesised as \xE2\x86\x93 / classified as \xE2\x86\x92</th>";
+  for (const std::string& e : r.emotions) html += "<th>" + Escape(e) + "</th>";
+  html += "<th>recognised (%)</th><th>human, neutral audio (%)</th></tr>\n";
+  const auto k = static_cast<Eigen::Index>(r.emotions.size());
+  for (Eigen::Index i = 0; i < k && i < r.confusion.rows(); ++i) {
+    html += "<tr>" + Cell(Escape(r.emotions[static_cast<std::size_t>(i)]), "name");
+    long row_sum = 0;
+    for (Eigen::Index j = 0; j < k && j < r.confusion.cols(); ++j) {
+      row_sum += r.confusion(i, j);
+      html += Cell(std::to_string(r.confusion(i, j)), i == j ? "diag" : nullptr);
+    }
+    const double rate = row_sum > 0 && i < r.confusion.cols() ? 100.0 * r.confusion(i, i) / static_cast<double>(row_sum)
+                                                              : std::numeric_limits<double>::quiet_NaN();
+    const double human = PaperHumanRecognitionPercent(r.emotions[static_cast<std::size_t>(i)]);
+    html += Cell(Fixed(rate, 1)) + Cell(human >= 0 ? Fixed(human, 0) : "n/a") + "</tr>\n";
+  }
+  html += "</table>\n<p>Leave-one-sentence-out accuracy on recorded utterances: <b>" +
+          Fixed(100.0 * r.recorded_accuracy, 1) + " %</b>; accuracy on synthesised utterances: <b>" +
+          Fixed(100.0 * r.synthesised_accuracy, 1) + " %</b> (chance " +
+          (k > 0 ? Fixed(100.0 / static_cast<double>(k), 1) : std::string("n/a")) + " %).</p>\n";
+  html += "<p class=\"note\">Classifier: " + Escape(r.classifier) +
+          ". Human rates: Beskow &amp; Nordenberg's listening test with neutral audio (happy 73 %, angry 60 %, "
+          "sad 40 %); the classifier is an objective stand-in, not a replication.</p>\n";
+  return html;
+}
+
+void Write(const std::filesystem::path& path, std::string_view bytes) {
+  io::WriteFileAtomically(path, bytes, /*durable=*/false);  // one SyncFileSystem at the end
+}
+
+}  // namespace
+
+double PaperHumanRecognitionPercent(const std::string& emotion) {
+  if (emotion == "happy") return 73.0;
+  if (emotion == "angry") return 60.0;
+  if (emotion == "sad") return 40.0;
+  return -1.0;
+}
+
+void WriteReport(const Evaluation& evaluation, const std::vector<Model>& models, const std::filesystem::path& dir) {
+  if (evaluation.emotions.empty()) {
+    throw Error("report: the evaluation has no emotions; evaluate at least one model before writing a report");
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw IoError("cannot create the report folder " + dir.string() + ": " + ec.message());
+
+  // Render every plot before writing anything, so a rendering error leaves no partial report.
+  const std::vector<std::string> methods = Methods(evaluation);
+  const Plot rmse = RmsePlot(evaluation, methods);
+  std::optional<Plot> confusion;
+  if (evaluation.recognition) confusion = ConfusionPlot(*evaluation.recognition);
+  std::vector<std::vector<Plot>> per_emotion;
+  for (const EmotionEvaluation& e : evaluation.emotions) {
+    std::vector<Plot> plots;
+    for (auto plot : {TrainingPlot(e, FindModel(models, e.emotion)), VariancePlot(e), TrajectoryPlot(e)}) {
+      if (plot) plots.push_back(std::move(*plot));
+    }
+    per_emotion.push_back(std::move(plots));
+  }
+
+  std::string html = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\"/>\n<title>facecap evaluation: " +
+                     Escape(evaluation.corpus) + "</title>\n<style>\n" + kCss + "\n</style>\n</head>\n<body>\n";
+  html += "<h1>facecap evaluation report</h1>\n<p>Corpus: <code>" + Escape(evaluation.corpus) + "</code>; " +
+          std::to_string(evaluation.emotions.size()) +
+          " emotions, scored on test sentences no model saw in training.</p>\n";
+  html += "<h2>Held-out error per emotion and method</h2>\n" + SummaryTable(evaluation);
+  html += "<p class=\"note\">RMSE over all 38 FAPs and test frames (FAPU); lip RMSE is the 3D distance RMS over the lip "
+          "markers (mm); r is Pearson's correlation per PCA component, averaged.</p>\n";
+  html += Figure(rmse);
+  html += "<h2>Improvement of cohen-massaro over each baseline</h2>\n" + ImprovementTable(evaluation, methods);
+  html += "<p class=\"note\">(baseline RMSE \xE2\x88\x92 cohen-massaro RMSE) / baseline RMSE, in FAPU; positive = the "
+          "model is better.</p>\n";
+  html += "<h2>Training</h2>\n" + TrainingTable(evaluation, models);
+  if (evaluation.recognition) {
+    html += "<h2>Emotion recognisability</h2>\n" + RecognitionSection(*evaluation.recognition);
+    if (confusion) html += Figure(*confusion);
+  }
+  for (std::size_t i = 0; i < evaluation.emotions.size(); ++i) {
+    html += "<h2>" + Escape(evaluation.emotions[i].emotion) + "</h2>\n";
+    for (const Plot& plot : per_emotion[i]) html += Figure(plot);
+  }
+  html += "</body>\n</html>\n";
+
+  auto write_png = [&](const Plot& plot) {
+    Write(dir / plot.file, std::string_view(reinterpret_cast<const char*>(plot.png.data()), plot.png.size()));
+  };
+  write_png(rmse);
+  if (confusion) write_png(*confusion);
+  for (const auto& plots : per_emotion) {
+    for (const Plot& plot : plots) write_png(plot);
+  }
+  Write(dir / "report.html", html);
+  io::SyncFileSystem(dir);
+}
+
+}  // namespace facecap::train

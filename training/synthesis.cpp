@@ -1,0 +1,172 @@
+#include "training/synthesis.h"
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "core/error.h"
+
+namespace facecap::train {
+namespace {
+
+using Block = std::array<double, kClassBlockSize>;
+
+std::vector<Block> BlocksOf(const ComponentModel& c) {
+  std::vector<Block> blocks(c.coarticulation.target.size());
+  for (std::size_t v = 0; v < blocks.size(); ++v)
+    ToBlock(c.coarticulation.target[v], c.coarticulation.dominance[v], blocks[v].data());
+  return blocks;
+}
+
+bool IsSilence(const std::string& label) { return label.empty() || label == "_" || label == "sil" || label == "SIL"; }
+
+// Drops segments of classes the model never saw; records them.
+std::vector<core::Segment> SeenSegments(const Model& model, const std::vector<core::Segment>& segments,
+                                        std::vector<std::string>* unseen) {
+  std::vector<core::Segment> kept;
+  for (const auto& s : segments) {
+    if (model.ClassFitted(s.viseme)) {
+      kept.push_back(s);
+    } else if (unseen) {
+      const std::string& name = model.visemes[static_cast<std::size_t>(s.viseme)];
+      if (std::find(unseen->begin(), unseen->end(), name) == unseen->end()) unseen->push_back(name);
+    }
+  }
+  return kept;
+}
+
+Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan) {
+  const auto times = static_cast<Eigen::Index>(plan.rows.size());
+  Eigen::MatrixXd scores = Eigen::MatrixXd::Zero(times, model.pca.count());
+  if (plan.segments.empty()) return scores;  // nothing seen: the PCA mean
+  std::vector<double> z(static_cast<std::size_t>(times));
+  for (int k = 0; k < model.pca.count(); ++k) {
+    const auto blocks = BlocksOf(model.components[static_cast<std::size_t>(k)]);
+    std::vector<const double*> pointers;
+    for (int v : plan.classes) pointers.push_back(blocks[static_cast<std::size_t>(v)].data());
+    EvaluatePlan(plan, pointers.data(), z.data(), nullptr);
+    scores.col(k) = Eigen::Map<const Eigen::VectorXd>(z.data(), times);
+  }
+  return scores;
+}
+
+}  // namespace
+
+Eigen::MatrixXd PredictScores(const Model& model, const UtterancePlan& plan) {
+  for (int v : plan.classes)
+    if (!model.ClassFitted(v)) {
+      const UtterancePlan seen = UtterancePlan::Make(SeenSegments(model, plan.segments, nullptr), plan.rows, model.fps);
+      return EvaluateComponents(model, seen);
+    }
+  return EvaluateComponents(model, plan);
+}
+
+SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>& segments, std::int64_t frames) {
+  if (frames < 1) throw Error("synthesis needs at least one frame");
+  core::CheckSegments(segments, model.class_count());
+  SynthesisResult result;
+  const std::vector<core::Segment> prepared = model.Prepare(segments);
+  std::vector<std::int64_t> rows(static_cast<std::size_t>(frames));
+  for (std::int64_t f = 0; f < frames; ++f) rows[static_cast<std::size_t>(f)] = f;
+  const UtterancePlan plan = UtterancePlan::Make(SeenSegments(model, prepared, &result.unseen), std::move(rows), model.fps);
+  result.scores = EvaluateComponents(model, plan);
+  result.faps = model.pca.Reconstruct(result.scores);
+  return result;
+}
+
+std::vector<core::Segment> SegmentsFromTier(const Model& model, const core::LabelTier& tier, const core::VisemeMap& map,
+                                            core::PhoneSet phone_set) {
+  if (tier.kind != core::TierKind::kInterval || tier.intervals.empty())
+    throw Error("label tier \"" + tier.name + "\" has no intervals to synthesise from");
+  const int silence = 0;  // corpora and models list silence first
+  bool all_classes = true;
+  for (const auto& interval : tier.intervals)
+    if (!IsSilence(interval.label) && model.ClassIndex(interval.label) < 0) all_classes = false;
+  std::vector<core::Segment> segments;
+  std::set<std::string> unknown;
+  for (const auto& interval : tier.intervals) {
+    int v = silence;
+    if (!IsSilence(interval.label)) {
+      if (all_classes) {
+        v = model.ClassIndex(interval.label);
+      } else if (const auto c = map.Lookup(phone_set, interval.label)) {
+        v = model.ClassIndex(map.class_name(*c));
+        if (v < 0) unknown.insert(interval.label + " (class " + map.class_name(*c) + " not in the model)");
+      } else {
+        unknown.insert(interval.label);
+      }
+    }
+    segments.push_back({interval.start_s, interval.end_s, std::max(v, 0)});
+  }
+  if (!unknown.empty()) {
+    std::string list;
+    for (const auto& u : unknown) list += (list.empty() ? "" : ", ") + u;
+    throw Error("label tier \"" + tier.name + "\": no viseme class for " + list + " (phone set " +
+                core::ToString(phone_set) + "; pick another with --phone-set, or label with viseme class names)");
+  }
+  return segments;
+}
+
+const core::LabelTier& SpeechTier(const core::Annotation& labels, const std::string& source) {
+  if (const auto* t = labels.FindTier("visemes")) return *t;
+  if (const auto* t = labels.FindTier("phones")) return *t;
+  const core::LabelTier* only = nullptr;
+  int interval_tiers = 0;
+  for (const auto& t : labels.tiers) {
+    if (t.kind != core::TierKind::kInterval) continue;
+    ++interval_tiers;
+    if (t.name.size() > 9 && t.name.ends_with(" - phones")) return t;
+    only = &t;
+  }
+  if (interval_tiers == 1) return *only;
+  std::string names;
+  for (const auto& t : labels.tiers) names += (names.empty() ? "" : ", ") + ("\"" + t.name + "\"");
+  throw Error(source + ": no tier to synthesise from (wanted \"visemes\", \"phones\" or \"<speaker> - phones\"; found " +
+              (names.empty() ? "none" : names) + ")");
+}
+
+SpokenSequence SpeakText(const Model& model, const std::string& text, const core::SpeechOptions& speech,
+                         const core::VisemeMap& map, double lead_s) {
+  if (!(lead_s >= 0)) throw Error("lead silence must be >= 0 s");
+  core::EspeakFrontEnd espeak;
+  SpokenSequence out;
+  out.speech = espeak.Speak(text, speech);
+  out.lead_s = lead_s;
+  const double end_s = 2 * lead_s + out.speech.duration_s();
+  out.frames = std::max<std::int64_t>(1, std::llround(end_s * model.fps));
+  core::LabelTier phones{"phones", core::TierKind::kInterval, 0.0, end_s, {}, {}};
+  core::LabelTier words{"words", core::TierKind::kInterval, 0.0, end_s, {}, {}};
+  if (lead_s > 0) phones.intervals.push_back({0.0, lead_s, ""});
+  for (const auto& p : out.speech.phones) phones.intervals.push_back({lead_s + p.start_s, lead_s + p.end_s, p.phone});
+  if (lead_s > 0) phones.intervals.push_back({lead_s + out.speech.duration_s(), end_s, ""});
+  double cursor = 0.0;
+  for (const auto& w : out.speech.words) {
+    if (lead_s + w.start_s > cursor) words.intervals.push_back({cursor, lead_s + w.start_s, ""});
+    words.intervals.push_back({lead_s + w.start_s, lead_s + w.end_s, w.label});
+    cursor = lead_s + w.end_s;
+  }
+  if (cursor < end_s) words.intervals.push_back({cursor, end_s, ""});
+  out.segments = SegmentsFromTier(model, phones, map, core::PhoneSet::kEspeakSwedish);
+  core::LabelTier visemes = phones;
+  visemes.name = "visemes";
+  for (std::size_t i = 0; i < visemes.intervals.size(); ++i)
+    visemes.intervals[i].label = model.visemes[static_cast<std::size_t>(out.segments[i].viseme)];
+  out.labels = {0.0, end_s, {words, phones, visemes}};
+  return out;
+}
+
+Eigen::MatrixXd BlendFaps(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double weight) {
+  if (a.rows() != b.rows() || a.cols() != b.cols())
+    throw Error("emotion blend: the two syntheses differ in size (" + std::to_string(a.rows()) + " vs " +
+                std::to_string(b.rows()) + " frames); both models need the same frame rate");
+  if (!(weight >= 0 && weight <= 1)) throw Error("emotion blend weight must be in [0, 1]");
+  return (1 - weight) * a + weight * b;
+}
+
+Eigen::MatrixXd FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps) {
+  if (!model.fap_map) throw Error("the model has no FAP map (train it from a corpus with /fap_map) — cannot make markers");
+  if (!model.fapu) throw Error("the model has no FAPU — cannot turn FAPs into millimetres");
+  return model.fap_map->ToFapMap(*model.fapu).ToMarkerFrames(faps);
+}
+
+}  // namespace facecap::train

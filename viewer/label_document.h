@@ -1,0 +1,84 @@
+#pragma once
+// The take's label tiers as the timeline shows and edits them, and where the take sits in its
+// audio recording. Labels stay in the file they came from (the aligner's labels/<audio>.TextGrid
+// that prep reads, in that file's own time), so an edit in the studio is what prep uses next;
+// the timeline works in take time (s from frame 0) and maps through the take's sync.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/annotation.h"
+#include "core/speech/viseme_map.h"
+#include "prep/prep_take.h"
+#include "viewer/take_document.h"
+
+namespace facecap::viewer {
+
+// Where take time t lies in a recording: file time = offset_s + t · scale.
+struct TakeSync {
+  std::string audio_file;   // session-relative
+  double offset_s = 0.0;
+  double scale = 1.0;       // 1 + drift_ppm · 1e-6
+  std::string origin;       // "prep sync", "simulator truth"
+};
+
+// From take.json's last "sync fit" history entry (prep ran), else truth/<take>/sync.json
+// (simulated sessions); nullopt when neither exists.
+std::optional<TakeSync> FindTakeSync(const prep::SessionContext& context, const TakeData& take);
+
+struct LabelSource {
+  std::filesystem::path path;
+  double offset_s = 0.0;  // file time of take time 0
+  double scale = 1.0;     // file seconds per take second
+  std::string origin;     // shown in the UI: "labels/session.TextGrid (prep sync)"
+};
+
+class TakeLabels {
+ public:
+  struct Interval {
+    double start_s = 0.0, end_s = 0.0;  // take time
+    std::string label;
+    int index = -1;  // index in the file's tier; -1 for derived tiers
+  };
+  struct Tier {
+    std::string name;
+    bool editable = true;  // false for the derived visemes tier
+    std::vector<Interval> intervals;  // those overlapping the take
+  };
+
+  // Looks, in order, for takes/<id>/labels.TextGrid (take time), the aligner output prep would
+  // read (through the take's sync), and truth/<id>/phones.TextGrid (take time, simulated
+  // sessions). nullopt with `note` saying what was looked for when none exists. Throws
+  // facecap::Error when a file exists but cannot be read.
+  static std::optional<TakeLabels> Load(const prep::SessionContext& context, const TakeData& take, std::string* note);
+  TakeLabels(core::Annotation annotation, LabelSource source, double duration_s,
+             std::optional<core::VisemeMap> visemes = std::nullopt);
+
+  // Interval tiers of the file ("words", "phones" first), then "visemes" derived from the phones
+  // when the file has no visemes tier and a viseme map is known.
+  std::vector<Tier> Tiers() const;
+  // Moves the boundary between intervals `index` and `index + 1` of `tier` to take time `t_s`,
+  // clamped so that neither interval becomes shorter than 1 ms. Returns the take time used.
+  // Throws Error for an unknown tier or index.
+  double MoveBoundary(const std::string& tier, int index, double t_s);
+  void SetLabel(const std::string& tier, int index, const std::string& label);
+  // Writes the whole file back atomically (io::WriteAnnotation, format from the extension).
+  void Save() const;
+
+  const LabelSource& source() const { return source_; }
+  const core::Annotation& annotation() const { return annotation_; }
+  void set_annotation(core::Annotation annotation) { annotation_ = std::move(annotation); }
+  double ToTake(double file_s) const { return (file_s - source_.offset_s) / source_.scale; }
+  double ToFile(double take_s) const { return source_.offset_s + take_s * source_.scale; }
+
+ private:
+  core::LabelTier& FileTier(const std::string& name);
+
+  core::Annotation annotation_;
+  LabelSource source_;
+  double duration_s_ = 0.0;
+  std::optional<core::VisemeMap> visemes_;
+};
+
+}  // namespace facecap::viewer

@@ -1,0 +1,153 @@
+#include "viewer/main_window.h"
+
+#include <QAction>
+#include <QApplication>
+#include <QFileDialog>
+#include <QLabel>
+#include <QMenuBar>
+#include <QProgressBar>
+#include <QSplitter>
+#include <QStatusBar>
+#include <QTabWidget>
+#include <QUndoStack>
+
+#include "core/io/registry.h"
+#include "viewer/background_job.h"
+#include "viewer/cleaning_panel.h"
+#include "viewer/error_report.h"
+#include "viewer/marker_view.h"
+#include "viewer/prep_panel.h"
+#include "viewer/recording_panel.h"
+#include "viewer/session_browser.h"
+#include "viewer/studio_context.h"
+#include "viewer/timeline_panel.h"
+
+namespace facecap::viewer {
+
+MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new StudioContext(this)) {
+  setWindowTitle("facecap-studio");
+  auto* vertical = new QSplitter(Qt::Vertical, this);
+  auto* horizontal = new QSplitter(Qt::Horizontal, vertical);
+  marker_view_ = new MarkerView(context_, horizontal);
+  panels_ = new QTabWidget(horizontal);
+  panels_->setObjectName("panels");
+  horizontal->addWidget(marker_view_);
+  horizontal->addWidget(panels_);
+  horizontal->setStretchFactor(0, 3);
+  horizontal->setStretchFactor(1, 2);
+  timeline_ = new TimelinePanel(context_, vertical);
+  vertical->addWidget(horizontal);
+  vertical->addWidget(timeline_);
+  vertical->setStretchFactor(0, 3);
+  vertical->setStretchFactor(1, 2);
+  setCentralWidget(vertical);
+
+  browser_ = new SessionBrowser(context_, panels_);
+  AddPanel("browser", "Session", browser_);
+  cleaning_ = new CleaningPanel(context_, timeline_->tracks(), panels_);
+  AddPanel("cleaning", "Cleaning", cleaning_);
+  recording_ = new RecordingPanel(context_, panels_);
+  AddPanel("recording", "Recording", recording_);
+  connect(recording_, &RecordingPanel::TakeRecorded, browser_, &SessionBrowser::Reload);
+  prep_ = new PrepPanel(context_, browser_, panels_);
+  AddPanel("prep", "Prep && export", prep_);
+  // The training panel arrives with facecap_training (issue 6): it will be one AddPanel here.
+  auto* training = new QLabel("Training and synthesis: this panel arrives with the training library.", panels_);
+  training->setAlignment(Qt::AlignCenter);
+  training->setWordWrap(true);
+  AddPanel("training", "Training", training);
+
+  progress_ = new QProgressBar(this);
+  progress_->setMaximumWidth(220);
+  progress_->setRange(0, 100);
+  progress_->hide();
+  statusBar()->addPermanentWidget(progress_);
+  connect(context_, &StudioContext::Status, this, [this](const QString& message) { statusBar()->showMessage(message, 8000); });
+  connect(context_, &StudioContext::SessionOpened, this, [this] {
+    setWindowTitle("facecap-studio — " + QString::fromStdString(context_->session()->dir().string()));
+  });
+  connect(context_, &StudioContext::TakeOpened, this, [this] {
+    progress_->hide();
+    browser_->SelectTake(context_->take()->id);
+    statusBar()->showMessage(QString("take %1: %2 frames at %3 Hz")
+                                 .arg(QString::fromStdString(context_->take()->id))
+                                 .arg(context_->take()->frames())
+                                 .arg(context_->take()->rate_hz()),
+                             8000);
+  });
+  connect(context_, &StudioContext::TakeFailed, this, [this] { progress_->hide(); });
+  BuildMenus();
+}
+
+MainWindow::~MainWindow() = default;
+
+void MainWindow::AddPanel(const QString& name, const QString& title, QWidget* panel) {
+  panel->setProperty("panel_name", name);
+  panels_->addTab(panel, title);
+}
+
+bool MainWindow::ShowPanel(const QString& name) {
+  for (int i = 0; i < panels_->count(); ++i)
+    if (panels_->widget(i)->property("panel_name").toString() == name) {
+      panels_->setCurrentIndex(i);
+      return true;
+    }
+  return false;
+}
+
+BackgroundJob* MainWindow::ExportTake(const QString& path) {
+  if (!context_->take()) return nullptr;
+  auto take = std::make_shared<core::Take>(context_->take()->lab);
+  const std::filesystem::path file = path.toStdString();
+  auto* job = BackgroundJob::Start(this, "export take", [take, file](const JobControl&) -> std::function<void()> {
+    io::WriteTake(*take, file);  // format from the extension, written atomically
+    return {};
+  });
+  connect(job, &BackgroundJob::Finished, this, [this, path](bool ok, const QString& error) {
+    if (ok) statusBar()->showMessage("exported " + path, 8000);
+    else ReportError(this, "Cannot export the take", error);
+  });
+  return job;
+}
+
+void MainWindow::ChooseSession() {
+  const QString dir = QFileDialog::getExistingDirectory(this, "Open session folder");
+  if (!dir.isEmpty()) context_->OpenSession(dir.toStdString());
+}
+
+void MainWindow::BuildMenus() {
+  QMenu* file = menuBar()->addMenu("&File");
+  file->addAction("&Open session…", QKeySequence::Open, this, &MainWindow::ChooseSession);
+  file->addAction("&Export take markers…", this, [this] {
+    if (!context_->take()) return;
+    const QString path = QFileDialog::getSaveFileName(this, "Export the take's markers (as shown, with edits)",
+                                                      QString::fromStdString(context_->take()->id) + ".c3d",
+                                                      "Marker files (*.c3d *.trc *.tsv)");
+    if (!path.isEmpty()) ExportTake(path);
+  });
+  file->addSeparator();
+  file->addAction("&Quit", QKeySequence::Quit, qApp, &QApplication::quit);
+  connect(browser_, &SessionBrowser::OpenSessionRequested, this, &MainWindow::ChooseSession);
+
+  QMenu* edit = menuBar()->addMenu("&Edit");
+  QAction* undo = context_->undo_stack()->createUndoAction(this, "&Undo");
+  undo->setShortcut(QKeySequence::Undo);
+  QAction* redo = context_->undo_stack()->createRedoAction(this, "&Redo");
+  redo->setShortcut(QKeySequence::Redo);
+  edit->addAction(undo);
+  edit->addAction(redo);
+
+  QMenu* view = menuBar()->addMenu("&View");
+  QAction* head = view->addAction("&Head frame");
+  head->setCheckable(true);
+  head->setShortcut(QKeySequence("H"));
+  connect(head, &QAction::toggled, this,
+          [this](bool on) { context_->SetCoordinates(on ? CoordinateFrame::kHead : CoordinateFrame::kLab); });
+  connect(context_, &StudioContext::CoordinatesChanged, head, [this, head] {
+    const QSignalBlocker block(head);
+    head->setChecked(context_->coordinates() == CoordinateFrame::kHead);
+  });
+  view->addAction("&Reset 3D view", QKeySequence("R"), marker_view_, &MarkerView::ResetCamera);
+}
+
+}  // namespace facecap::viewer

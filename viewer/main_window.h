@@ -1,0 +1,60 @@
+#pragma once
+// The studio window: the 3D view and the panel tabs side by side, the timeline below. Panels are
+// independent widgets over one StudioContext; a new panel (the training panel, once its library
+// lands) is one AddPanel call in main_window.cpp.
+#include <QMainWindow>
+#include <QString>
+
+class QProgressBar;
+class QTabWidget;
+
+namespace facecap::viewer {
+
+class BackgroundJob;
+class CleaningPanel;
+class MarkerView;
+class PrepPanel;
+class RecordingPanel;
+class SessionBrowser;
+class StudioContext;
+class TimelinePanel;
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  explicit MainWindow(QWidget* parent = nullptr);
+  ~MainWindow() override;
+
+  StudioContext* context() const { return context_; }
+  MarkerView* marker_view() const { return marker_view_; }
+  TimelinePanel* timeline() const { return timeline_; }
+  SessionBrowser* browser() const { return browser_; }
+  CleaningPanel* cleaning() const { return cleaning_; }
+  RecordingPanel* recording() const { return recording_; }
+  PrepPanel* prep() const { return prep_; }
+  QTabWidget* panels() const { return panels_; }
+
+  // Shows the panel named in studio_options.h kPanelNames; false for an unknown name.
+  bool ShowPanel(const QString& name);
+  void AddPanel(const QString& name, const QString& title, QWidget* panel);
+  // Writes the open take's markers (with unsaved edits) as C3D, TRC or QTM TSV by extension, on a
+  // worker thread; nullptr without a take.
+  BackgroundJob* ExportTake(const QString& path);
+
+ private:
+  void BuildMenus();
+  void ChooseSession();
+
+  StudioContext* context_;
+  MarkerView* marker_view_;
+  TimelinePanel* timeline_;
+  SessionBrowser* browser_;
+  CleaningPanel* cleaning_ = nullptr;
+  RecordingPanel* recording_ = nullptr;
+  PrepPanel* prep_ = nullptr;
+  QTabWidget* panels_;
+  QProgressBar* progress_;
+};
+
+}  // namespace facecap::viewer

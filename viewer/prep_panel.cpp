@@ -1,0 +1,182 @@
+#include "viewer/prep_panel.h"
+
+#include <QCheckBox>
+#include <QComboBox>
+#include <QGridLayout>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QProgressBar>
+#include <QPushButton>
+#include <QTableWidget>
+#include <QVBoxLayout>
+
+#include "acquisition/catalog/catalog.h"
+#include "viewer/background_job.h"
+#include "viewer/error_report.h"
+#include "viewer/session_browser.h"
+#include "viewer/studio_context.h"
+
+namespace facecap::viewer {
+
+using prep::Stage;
+
+PrepPanel::PrepPanel(StudioContext* context, SessionBrowser* browser, QWidget* parent)
+    : QWidget(parent), context_(context), browser_(browser) {
+  setObjectName("prep_panel");
+  auto* grid = new QGridLayout;
+  const prep::PrepOptions defaults;
+  int i = 0;
+  for (Stage stage : {Stage::kIdentify, Stage::kHeadFrame, Stage::kGaps, Stage::kFilter, Stage::kSync, Stage::kLabels,
+                      Stage::kFaps, Stage::kExport}) {
+    auto* box = new QCheckBox(prep::ToString(stage), this);
+    box->setChecked(defaults.stages.count(stage) > 0);
+    stages_.emplace_back(stage, box);
+    grid->addWidget(box, i / 4, i % 4);
+    ++i;
+  }
+  truth_labels_ = new QCheckBox("use the session's transcription when there is no aligner output", this);
+  run_ = new QPushButton("Run prep", this);
+  run_->setObjectName("run_prep");
+  export_format_ = new QComboBox(this);
+  export_format_->addItems({"h5", "fap", "csv"});
+  export_ = new QPushButton("Export", this);
+  cancel_ = new QPushButton("Cancel", this);
+  cancel_->setObjectName("cancel_prep");
+  cancel_->setEnabled(false);
+  progress_ = new QProgressBar(this);
+  progress_->setRange(0, 1000);
+  progress_->setFormat("%p%");
+  result_ = new QLabel(this);
+  result_->setObjectName("prep_result");
+  result_->setWordWrap(true);
+  table_ = new QTableWidget(0, 8, this);
+  table_->setObjectName("prep_summary");
+  table_->setHorizontalHeaderLabels({"take", "frames", "filled %", "invalid %", "missing %", "head mm", "sync ms", "result"});
+  table_->verticalHeader()->hide();
+  table_->horizontalHeader()->setStretchLastSection(true);
+  table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+
+  auto* buttons = new QHBoxLayout;
+  buttons->addWidget(run_);
+  buttons->addWidget(export_format_);
+  buttons->addWidget(export_);
+  buttons->addWidget(cancel_);
+  auto* layout = new QVBoxLayout(this);
+  layout->addWidget(new QLabel("Stages (all takes of the session; sync is fitted over the whole session)", this));
+  layout->addLayout(grid);
+  layout->addWidget(truth_labels_);
+  layout->addLayout(buttons);
+  layout->addWidget(progress_);
+  layout->addWidget(result_);
+  layout->addWidget(table_, 1);
+
+  connect(run_, &QPushButton::clicked, this, [this] { Run(); });
+  connect(export_, &QPushButton::clicked, this, [this] { Run(export_format_->currentText()); });
+  connect(cancel_, &QPushButton::clicked, this, &PrepPanel::Cancel);
+}
+
+void PrepPanel::SetStages(const std::set<Stage>& stages) {
+  for (auto& [stage, box] : stages_) box->setChecked(stages.count(stage) > 0);
+}
+
+void PrepPanel::Cancel() {
+  if (job_) {
+    job_->Cancel();
+    result_->setText("cancelling…");
+  }
+}
+
+BackgroundJob* PrepPanel::Run(const QString& export_format) {
+  SessionDocument* session = context_->session();
+  if (!session || job_) return nullptr;
+  prep::PrepOptions options;
+  options.stages.clear();
+  for (auto& [stage, box] : stages_)
+    if (box->isChecked()) options.stages.insert(stage);
+  if (!export_format.isEmpty()) {
+    options.stages.insert(Stage::kExport);
+    options.export_h5 = export_format == "h5";
+    options.export_fap = export_format == "fap";
+    options.export_csv = export_format == "csv";
+  }
+  options.use_truth_transcription = truth_labels_->isChecked();
+  options.test_sentences_per_emotion = 1;
+  try {
+    options.Check();
+  } catch (...) {
+    ReportError(this, "Cannot run prep", DescribeCurrentException());
+    return nullptr;
+  }
+  const std::filesystem::path dir = session->dir();
+  const bool labelled = options.stages.count(Stage::kLabels) > 0;
+  run_->setEnabled(false);
+  export_->setEnabled(false);
+  cancel_->setEnabled(true);
+  progress_->setValue(0);
+  result_->setText("prep running…");
+  job_ = BackgroundJob::Start(this, "prep", [=, this](const JobControl& control) -> std::function<void()> {
+    auto report = std::make_shared<prep::PrepReport>(prep::RunPrep(dir, options, control));
+    // As `facecap prep`: prepared takes move on in the catalog (own connection on this thread).
+    std::string catalog_warning;
+    try {
+      acq::Catalog catalog = acq::Catalog::Open(dir);
+      for (const auto& take : report->takes)
+        if (take.ok && catalog.FindTake(take.id)) catalog.SetStatus(take.id, labelled ? "labelled" : "cleaned");
+    } catch (const std::exception& error) {
+      catalog_warning = std::string("; the catalog was not updated: ") + error.what();
+    }
+    return [this, report, catalog_warning] {
+      report_ = *report;
+      ShowReport();
+      if (!catalog_warning.empty()) result_->setText(result_->text() + QString::fromStdString(catalog_warning));
+      browser_->Reload();
+    };
+  });
+  connect(job_, &BackgroundJob::Progress, this, [this](const QString& stage, double fraction) {
+    if (fraction >= 0) progress_->setValue(static_cast<int>(fraction * 1000));
+    progress_->setFormat(stage + " %p%");
+  });
+  connect(job_, &BackgroundJob::Finished, this, [this](bool ok, const QString& error) {
+    job_ = nullptr;
+    run_->setEnabled(true);
+    export_->setEnabled(true);
+    cancel_->setEnabled(false);
+    if (!ok) {
+      result_->setText(error == "cancelled" ? "prep cancelled: takes already written keep their files" : "prep failed: " + error);
+      if (error != "cancelled") ReportError(this, "Prep failed", error);
+    } else {
+      progress_->setValue(1000);
+    }
+    emit PrepFinished(ok);
+  });
+  return job_;
+}
+
+void PrepPanel::ShowReport() {
+  const auto selected = browser_->SelectedTakes();
+  table_->setRowCount(static_cast<int>(report_.takes.size()));
+  int ok = 0;
+  for (int r = 0; r < static_cast<int>(report_.takes.size()); ++r) {
+    const prep::TakeReport& t = report_.takes[r];
+    ok += t.ok;
+    const QStringList cells = {QString::fromStdString(t.id), QString::number(t.frames),
+                               QString::number(100 * t.filled_fraction, 'f', 2), QString::number(100 * t.invalid_fraction, 'f', 2),
+                               QString::number(100 * t.missing_fraction, 'f', 2), QString::number(t.head_residual_mm, 'f', 3),
+                               QString::number(t.sync_jitter_ms, 'f', 3),
+                               t.ok ? QString("ok") : QString::fromStdString(t.failed_stage + ": " + t.error)};
+    const bool highlight = std::find(selected.begin(), selected.end(), t.id) != selected.end();
+    for (int c = 0; c < cells.size(); ++c) {
+      auto* item = new QTableWidgetItem(cells[c]);
+      if (!t.ok) item->setForeground(QColor(200, 60, 60));
+      if (highlight) item->setBackground(QColor(255, 240, 170));
+      table_->setItem(r, c, item);
+    }
+  }
+  table_->resizeColumnsToContents();
+  result_->setText(QString("%1 of %2 takes prepared in %3 s%4")
+                       .arg(ok).arg(report_.takes.size()).arg(report_.seconds, 0, 'f', 2)
+                       .arg(report_.corpus.empty() ? QString() : "; corpus " + QString::fromStdString(report_.corpus.string())));
+}
+
+}  // namespace facecap::viewer

@@ -1,0 +1,72 @@
+#pragma once
+// The recording panel: connect to a source (QTM RT / the emulated tracker, a replay file, USB),
+// watch the live markers with rate, drops and latency, read the prompt and emotion in letters an
+// actor can read from across the room, and start/stop/retake takes through RecordingWorker (the
+// crash-safe recorder) into the open session and its catalog, advancing through the prompts.
+#include <string>
+#include <vector>
+
+#include <QWidget>
+
+#include "core/speech/prompts.h"
+#include "viewer/recording_worker.h"
+
+class QCheckBox;
+class QComboBox;
+class QLabel;
+class QListWidget;
+class QPushButton;
+
+namespace facecap::viewer {
+
+class LiveView;
+class StudioContext;
+
+class RecordingPanel : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit RecordingPanel(StudioContext* context, QWidget* parent = nullptr);
+  ~RecordingPanel() override;
+
+  RecordingWorker* worker() const { return worker_; }
+  QComboBox* url_box() const { return url_; }
+  const QString& prompt_text() const { return prompt_text_; }
+  // Connects to the URL in the box; false after reporting an error (no session, bad URL).
+  bool ConnectSource();
+  void DisconnectSource();
+  // Start a take of the current prompt and emotion; Stop; Retake (same prompt, next take number).
+  bool StartTake();
+  void StopTake();
+  bool Retake();
+  void SetEmotion(const QString& emotion);
+  void SetPrompt(int index);
+  int live_frames() const { return live_frames_; }
+
+ signals:
+  void TakeRecorded(const QString& take_id);
+
+ private:
+  void LoadPrompts();
+  void UpdatePrompt();
+  void OnStatus(const LiveStatus& status);
+  bool BeginTake(bool advance_after);
+
+  StudioContext* context_;
+  RecordingWorker* worker_;
+  LiveView* live_;
+  QComboBox *url_, *prompt_, *emotion_;
+  QPushButton *connect_, *start_, *stop_, *retake_;
+  QCheckBox* advance_;
+  QLabel *status_, *prompt_label_, *emotion_label_;
+  QListWidget* log_;
+  std::vector<core::Prompt> prompts_;
+  QString prompt_text_;
+  bool advance_after_take_ = true;
+  int live_frames_ = 0;
+};
+
+// The next free take number for sentence × emotion in <session>/takes (1 when none exists).
+int NextTakeNumber(const std::filesystem::path& session_dir, const std::string& sentence_id, const std::string& emotion);
+
+}  // namespace facecap::viewer

@@ -1,0 +1,176 @@
+#include "viewer/session_browser.h"
+
+#include <filesystem>
+
+#include <QComboBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPushButton>
+#include <QTableView>
+#include <QVBoxLayout>
+#include <nlohmann/json.hpp>
+
+#include "core/io/file_util.h"
+#include "viewer/error_report.h"
+#include "viewer/studio_context.h"
+#include "viewer/takes_table_model.h"
+
+namespace facecap::viewer {
+
+std::string AcceptedStatus(const std::filesystem::path& take_json) {
+  std::string status = "recorded";
+  try {
+    const auto json = nlohmann::json::parse(io::ReadFileBytes(take_json));
+    for (const auto& entry : json.value("history", nlohmann::json::array())) {
+      const std::string stage = entry.value("stage", "");
+      if (stage == "labels") return "labelled";
+      if (stage == "head frame" || stage == "gap_fill" || stage == "filter" || stage == "studio edit") status = "cleaned";
+    }
+  } catch (const std::exception&) {
+    // An unreadable take.json does not stop accepting the take; it keeps the plainest status.
+  }
+  return status;
+}
+
+SessionBrowser::SessionBrowser(StudioContext* context, QWidget* parent)
+    : QWidget(parent), context_(context), model_(new TakesTableModel(this)), proxy_(new TakesFilterProxy(this)) {
+  setObjectName("session_browser");
+  proxy_->setSourceModel(model_);
+  auto* open = new QPushButton("Open session…", this);
+  filter_ = new QLineEdit(this);
+  filter_->setObjectName("take_filter");
+  filter_->setPlaceholderText("Filter: id, sentence, prompt, notes");
+  filter_->setClearButtonEnabled(true);
+  status_ = new QComboBox(this);
+  status_->setObjectName("status_filter");
+  status_->addItem("any status", QString());
+  for (const char* s : acq::kTakeStatuses) status_->addItem(s, QString(s));
+  emotion_ = new QComboBox(this);
+  emotion_->setObjectName("emotion_filter");
+  table_ = new QTableView(this);
+  table_->setObjectName("takes_table");
+  table_->setModel(proxy_);
+  table_->setSortingEnabled(true);
+  table_->sortByColumn(TakesTableModel::kId, Qt::AscendingOrder);
+  table_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  table_->setSelectionMode(QAbstractItemView::ExtendedSelection);
+  table_->setEditTriggers(QAbstractItemView::EditKeyPressed | QAbstractItemView::SelectedClicked);
+  table_->verticalHeader()->hide();
+  table_->horizontalHeader()->setStretchLastSection(true);
+  table_->setAlternatingRowColors(true);
+  accept_ = new QPushButton("Accept", this);
+  reject_ = new QPushButton("Reject", this);
+  accept_->setObjectName("accept_take");
+  reject_->setObjectName("reject_take");
+  accept_->setToolTip("Undo a rejection: the take returns to the status its history supports");
+  summary_ = new QLabel(this);
+
+  auto* top = new QHBoxLayout;
+  top->addWidget(open);
+  top->addWidget(filter_, 1);
+  top->addWidget(status_);
+  top->addWidget(emotion_);
+  auto* bottom = new QHBoxLayout;
+  bottom->addWidget(summary_, 1);
+  bottom->addWidget(accept_);
+  bottom->addWidget(reject_);
+  auto* layout = new QVBoxLayout(this);
+  layout->setContentsMargins(4, 4, 4, 4);
+  layout->addLayout(top);
+  layout->addWidget(table_, 1);
+  layout->addLayout(bottom);
+
+  connect(open, &QPushButton::clicked, this, &SessionBrowser::OpenSessionRequested);
+  connect(filter_, &QLineEdit::textChanged, proxy_, &TakesFilterProxy::SetText);
+  connect(status_, &QComboBox::currentIndexChanged, this, [this] { proxy_->SetStatus(status_->currentData().toString()); });
+  connect(emotion_, &QComboBox::currentIndexChanged, this, [this] { proxy_->SetEmotion(emotion_->currentData().toString()); });
+  connect(proxy_, &QAbstractItemModel::rowsInserted, this, [this] { summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount())); });
+  connect(proxy_, &QAbstractItemModel::modelReset, this, [this] { summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount())); });
+  connect(proxy_, &QAbstractItemModel::layoutChanged, this, [this] { summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount())); });
+  connect(table_, &QTableView::activated, this, &SessionBrowser::OpenCurrent);
+  connect(table_, &QTableView::doubleClicked, this, &SessionBrowser::OpenCurrent);
+  connect(accept_, &QPushButton::clicked, this, [this] { SetSelectedStatus(true); });
+  connect(reject_, &QPushButton::clicked, this, [this] { SetSelectedStatus(false); });
+  connect(model_, &TakesTableModel::NotesEdited, this,
+          [this](const QString& id, const QString& notes) { SetNotes(id.toStdString(), notes.toStdString()); });
+  connect(context_, &StudioContext::SessionOpened, this, &SessionBrowser::Reload);
+}
+
+void SessionBrowser::Reload() {
+  SessionDocument* session = context_->session();
+  if (!session) return;
+  try {
+    model_->SetRows(session->Takes());
+  } catch (...) {
+    ReportError(this, "Cannot read the catalog", DescribeCurrentException(QString::fromStdString(session->catalog().path().string())));
+  }
+  const QString current = emotion_->currentData().toString();
+  const QSignalBlocker block(emotion_);
+  emotion_->clear();
+  emotion_->addItem("any emotion", QString());
+  QStringList emotions;
+  for (int i = 0; i < model_->rowCount(); ++i)
+    if (const QString e = QString::fromStdString(model_->row(i).emotion); !emotions.contains(e)) emotions << e;
+  emotions.sort();
+  for (const QString& e : emotions) emotion_->addItem(e, e);
+  emotion_->setCurrentIndex(std::max(0, emotion_->findData(current)));
+  table_->resizeColumnsToContents();
+  summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount()));
+}
+
+bool SessionBrowser::SelectTake(const std::string& take_id) {
+  const int row = model_->FindRow(take_id);
+  if (row < 0) return false;
+  const QModelIndex index = proxy_->mapFromSource(model_->index(row, 0));
+  if (!index.isValid()) return false;
+  table_->selectRow(index.row());
+  table_->scrollTo(index);
+  return true;
+}
+
+std::vector<std::string> SessionBrowser::SelectedTakes() const {
+  std::vector<std::string> ids;
+  for (const QModelIndex& index : table_->selectionModel()->selectedRows())
+    ids.push_back(model_->row(proxy_->mapToSource(index).row()).id);
+  return ids;
+}
+
+void SessionBrowser::OpenCurrent() {
+  const QModelIndex index = table_->currentIndex();
+  if (!index.isValid()) return;
+  context_->OpenTake(model_->row(proxy_->mapToSource(index).row()).id);
+}
+
+bool SessionBrowser::SetSelectedStatus(bool accept) {
+  SessionDocument* session = context_->session();
+  if (!session) return false;
+  for (const std::string& id : SelectedTakes()) {
+    try {
+      const std::string status = accept ? AcceptedStatus(session->TakeDir(id) / "take.json") : "rejected";
+      session->catalog().SetStatus(id, status);
+      if (auto row = session->catalog().FindTake(id)) model_->UpdateRow(*row);
+      context_->ShowStatus(QString("%1: %2").arg(QString::fromStdString(id), QString::fromStdString(status)));
+    } catch (...) {
+      ReportError(this, "Cannot change the take's status", DescribeCurrentException(QString::fromStdString(id)));
+      return false;
+    }
+  }
+  return true;
+}
+
+bool SessionBrowser::SetNotes(const std::string& take_id, const std::string& notes) {
+  SessionDocument* session = context_->session();
+  if (!session) return false;
+  try {
+    session->catalog().SetNotes(take_id, notes);
+    if (auto row = session->catalog().FindTake(take_id)) model_->UpdateRow(*row);
+    return true;
+  } catch (...) {
+    ReportError(this, "Cannot save the notes", DescribeCurrentException(QString::fromStdString(take_id)));
+    return false;
+  }
+}
+
+}  // namespace facecap::viewer

@@ -1,0 +1,185 @@
+#include "viewer/studio_context.h"
+
+#include <algorithm>
+
+#include <QUndoStack>
+
+#include "core/error.h"
+#include "viewer/background_job.h"
+#include "prep/head_frame.h"
+#include "viewer/error_report.h"
+
+namespace facecap::viewer {
+
+StudioContext::StudioContext(QObject* parent) : QObject(parent), undo_stack_(new QUndoStack(this)) {}
+
+StudioContext::~StudioContext() {
+  for (BackgroundJob* job : {take_job_.data(), head_job_.data()})
+    if (job) {
+      job->Cancel();
+      job->Wait();
+    }
+}
+
+bool StudioContext::OpenSession(const std::filesystem::path& dir) {
+  try {
+    auto session = SessionDocument::Open(dir);
+    CloseTake();
+    session_ = std::move(session);
+  } catch (...) {
+    ReportError(nullptr, QStringLiteral("Cannot open session"),
+                DescribeCurrentException(QString::fromStdString(dir.string())));
+    return false;
+  }
+  for (const auto& problem : session_->problems()) emit Status(QString::fromStdString(problem));
+  emit SessionOpened();
+  return true;
+}
+
+namespace {
+
+struct OpenedTake {
+  TakeData data;
+  std::optional<TakeLabels> labels;
+  std::optional<TakeAudio> audio;
+  QString notes;
+};
+
+}  // namespace
+
+BackgroundJob* StudioContext::OpenTake(const std::string& take_id) {
+  if (!session_) return nullptr;
+  if (take_job_) take_job_->Cancel();
+  if (head_job_) head_job_->Cancel();
+  // The worker reads only the context, which stays alive and unchanged while the session is open
+  // (opening another session cancels and waits for this job first, in CloseTake).
+  const prep::SessionContext* context = &session_->context();
+  auto* job = BackgroundJob::Start(this, QStringLiteral("open take %1").arg(QString::fromStdString(take_id)),
+                                   [this, context, take_id](const JobControl& control) -> std::function<void()> {
+    auto opened = std::make_shared<OpenedTake>();
+    opened->data = LoadTakeData(*context, take_id, {.head_frame = false}, control);
+    QStringList notes;
+    std::string note;
+    try {
+      opened->labels = TakeLabels::Load(*context, opened->data, &note);
+    } catch (const std::exception& error) {
+      note = std::string("labels not shown: ") + error.what();
+    }
+    if (!note.empty()) notes << QString::fromStdString(note);
+    note.clear();
+    control.ThrowIfCancelled();
+    control.Report("audio", 0.8);
+    try {
+      opened->audio = LoadTakeAudio(*context, opened->data, &note);
+    } catch (const std::exception& error) {
+      note = std::string("audio not shown: ") + error.what();
+    }
+    if (!note.empty()) notes << QString::fromStdString(note);
+    opened->notes = notes.join("; ");
+    control.ThrowIfCancelled();
+    return [this, opened] {
+      undo_stack_->clear();
+      take_ = std::make_unique<TakeData>(std::move(opened->data));
+      labels_ = std::move(opened->labels);
+      audio_ = std::move(opened->audio);
+      take_notes_ = opened->notes;
+      frame_ = 0;
+      if (selected_marker_ >= take_->lab.marker_count()) selected_marker_ = -1;
+      emit TakeOpened();
+      emit FrameChanged(frame_);
+      if (!take_notes_.isEmpty()) emit Status(take_notes_);
+      StartHeadFrame();
+    };
+  });
+  take_job_ = job;
+  connect(job, &BackgroundJob::Finished, this, [this, take_id](bool ok, const QString& error) {
+    if (ok || error == QStringLiteral("cancelled")) return;
+    ReportError(nullptr, QStringLiteral("Cannot open take %1").arg(QString::fromStdString(take_id)), error);
+    emit TakeFailed(error);
+  });
+  return job;
+}
+
+bool StudioContext::head_pending() const { return !head_job_.isNull(); }
+
+void StudioContext::StartHeadFrame() {
+  const prep::SessionContext& context = session_->context();
+  if (!context.face_layout) {
+    take_->head_note = "not a face layout: no head frame";
+    return;
+  }
+  // The worker gets its own copy of the markers; edits made meanwhile are mapped afterwards.
+  auto input = std::make_shared<prep::PrepTake>();
+  input->id = take_->id;
+  input->take_dir = take_->dir;
+  input->lab = take_->lab;
+  const std::string id = take_->id;
+  const prep::SessionContext* session = &context;
+  head_job_ = BackgroundJob::Start(this, "head frame", [=, this](const JobControl& control) -> std::function<void()> {
+    std::string note;
+    try {
+      prep::RunHeadFrame(*input, *session, prep::HeadFrameOptions{});
+    } catch (const CancelledError&) {
+      throw;
+    } catch (const Error& error) {
+      note = error.what();  // the lab view still works; the 3D view says why there is no head frame
+    }
+    control.ThrowIfCancelled();
+    return [=, this] {
+      if (!take_ || take_->id != id) return;
+      take_->head_note = note;
+      if (input->head) {
+        take_->head = std::move(input->head);
+        take_->head_pose = std::move(input->head_pose);
+        for (int m = 0; m < take_->lab.marker_count(); ++m)
+          for (const SampleRun& run : FlagRuns(take_->lab, m, core::kEdited | core::kFilled))
+            take_->UpdateHead(m, run.first, run.end());
+      }
+      emit HeadFrameReady();
+    };
+  });
+}
+
+void StudioContext::CloseTake() {
+  for (BackgroundJob* job : {take_job_.data(), head_job_.data()})
+    if (job) {
+      job->Cancel();
+      job->Wait();
+    }
+  undo_stack_->clear();
+  const bool had = take_ != nullptr;
+  take_.reset();
+  labels_.reset();
+  audio_.reset();
+  take_notes_.clear();
+  frame_ = 0;
+  if (had) emit TakeClosed();
+}
+
+double StudioContext::time_s() const { return take_ && take_->rate_hz() > 0 ? frame_ / take_->rate_hz() : 0.0; }
+
+void StudioContext::SetFrame(std::int64_t frame) {
+  if (!take_) return;
+  frame = std::clamp<std::int64_t>(frame, 0, std::max<std::int64_t>(take_->frames() - 1, 0));
+  if (frame == frame_) return;
+  frame_ = frame;
+  emit FrameChanged(frame_);
+}
+
+void StudioContext::SelectMarker(int marker) {
+  if (take_ && marker >= take_->lab.marker_count()) marker = -1;
+  if (marker == selected_marker_) return;
+  selected_marker_ = marker;
+  emit MarkerSelected(marker);
+}
+
+void StudioContext::SetCoordinates(CoordinateFrame coordinates) {
+  if (coordinates == coordinates_) return;
+  coordinates_ = coordinates;
+  emit CoordinatesChanged();
+}
+
+void StudioContext::NotifyTakeEdited() { emit TakeEdited(); }
+void StudioContext::NotifyLabelsEdited() { emit LabelsEdited(); }
+
+}  // namespace facecap::viewer

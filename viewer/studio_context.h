@@ -1,0 +1,96 @@
+#pragma once
+// The state every panel shares: the open session, the open take (markers, labels, audio), the
+// current frame, the selected marker, the frame of reference and the undo stack. Panels never
+// talk to each other; they change this and react to its signals, which is how a marker picked in
+// the 3D view is selected in the timeline and the cleaning panel too.
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include <QObject>
+#include <QPointer>
+#include <QString>
+
+#include "viewer/frame_geometry.h"
+#include "viewer/label_document.h"
+#include "viewer/session_document.h"
+#include "viewer/take_document.h"
+#include "viewer/waveform.h"
+
+class QUndoStack;
+
+namespace facecap::viewer {
+
+class BackgroundJob;
+
+class StudioContext : public QObject {
+  Q_OBJECT
+
+ public:
+  explicit StudioContext(QObject* parent = nullptr);
+  ~StudioContext() override;
+
+  // Opens a session folder (fast: session.json, layout, catalog). Returns false after reporting
+  // the error; the previous session stays open then.
+  bool OpenSession(const std::filesystem::path& dir);
+  // Loads a take on a worker thread; TakeOpened (or TakeFailed) follows. A pending load is
+  // cancelled. Returns the job (for tests and the progress display), nullptr without a session.
+  // The head frame (prep's stage, ~0.8 s for an hour) follows in a second job so the markers show
+  // at once; HeadFrameReady says when it is there.
+  BackgroundJob* OpenTake(const std::string& take_id);
+  bool head_pending() const;
+  // Drops the open take (e.g. after the session browser deleted it).
+  void CloseTake();
+
+  SessionDocument* session() const { return session_.get(); }
+  TakeData* take() const { return take_.get(); }
+  TakeLabels* labels() { return labels_ ? &*labels_ : nullptr; }
+  const TakeLabels* labels() const { return labels_ ? &*labels_ : nullptr; }
+  const TakeAudio* audio() const { return audio_ ? &*audio_ : nullptr; }
+  const QString& take_notes() const { return take_notes_; }  // why labels/audio/head are absent
+  QUndoStack* undo_stack() const { return undo_stack_; }
+
+  std::int64_t frame() const { return frame_; }
+  int selected_marker() const { return selected_marker_; }
+  CoordinateFrame coordinates() const { return coordinates_; }
+  double time_s() const;
+
+  void SetFrame(std::int64_t frame);       // clamped; emits FrameChanged when it changes
+  void SelectMarker(int marker);           // -1 = none
+  void SetCoordinates(CoordinateFrame coordinates);
+  // Panels that changed take samples or labels call these so every view redraws.
+  void NotifyTakeEdited();
+  void NotifyLabelsEdited();
+  // Shows a short message in the status bar.
+  void ShowStatus(const QString& message) { emit Status(message); }
+
+ signals:
+  void SessionOpened();
+  void TakeOpened();
+  void HeadFrameReady();
+  void TakeFailed(const QString& error);
+  void TakeClosed();
+  void FrameChanged(std::int64_t frame);
+  void MarkerSelected(int marker);
+  void CoordinatesChanged();
+  void TakeEdited();
+  void LabelsEdited();
+  void Status(const QString& message);
+
+ private:
+  std::unique_ptr<SessionDocument> session_;
+  std::unique_ptr<TakeData> take_;
+  std::optional<TakeLabels> labels_;
+  std::optional<TakeAudio> audio_;
+  QString take_notes_;
+  QPointer<BackgroundJob> take_job_, head_job_;
+  void StartHeadFrame();
+  QUndoStack* undo_stack_ = nullptr;
+  std::int64_t frame_ = 0;
+  int selected_marker_ = -1;
+  CoordinateFrame coordinates_ = CoordinateFrame::kLab;
+};
+
+}  // namespace facecap::viewer

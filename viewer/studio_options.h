@@ -1,0 +1,31 @@
+#pragma once
+// facecap-studio's command line:
+//   facecap-studio [SESSION] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE]
+//                  [--marker NAME] [--size WxH] [--head-frame] [--labels]
+#include <optional>
+
+#include <QString>
+#include <QStringList>
+
+namespace facecap::viewer {
+
+// Panels --panel can select (the right-hand tabs).
+inline const QStringList kPanelNames = {"browser", "cleaning", "recording", "prep", "training"};
+
+struct StudioOptions {
+  QString session;
+  QString take;
+  std::optional<qint64> frame;
+  QString panel;  // one of kPanelNames, or empty
+  QString marker;  // marker to select (curves in the timeline, cleaning panel)
+  QString screenshot;
+  int width = 1400, height = 900;
+  bool head_frame = false;
+  bool labels = false;
+};
+
+// Parses arguments (argv[0] first). On --help/--version prints and sets `exit_code` to 0; on a bad
+// argument prints the reason to stderr and sets it to 2. nullopt in both cases.
+std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, int* exit_code);
+
+}  // namespace facecap::viewer

@@ -1,0 +1,159 @@
+#include "viewer/take_document.h"
+
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+#include "core/error.h"
+#include "core/io/file_util.h"
+#include "core/io/registry.h"
+#include "prep/head_frame.h"
+#include "viewer/session_document.h"
+
+namespace facecap::viewer {
+
+namespace fs = std::filesystem;
+
+bool TakeData::PoseValid(std::int64_t f) const {
+  return head_pose.rows() > f && f >= 0 && std::isfinite(head_pose(f, 0));
+}
+
+void TakeData::UpdateHead(int marker, std::int64_t first, std::int64_t end) {
+  if (!head) return;
+  for (std::int64_t f = std::max<std::int64_t>(first, 0); f < std::min(end, frames()); ++f) {
+    head->flags(f, marker) = lab.flags(f, marker);
+    if (!PoseValid(f) || !lab.IsPresent(f, marker)) {
+      head->SetMissing(f, marker);
+      if (!PoseValid(f)) head->flags(f, marker) = core::kInvalid;
+      continue;
+    }
+    Eigen::Matrix3d r;
+    for (int i = 0; i < 9; ++i) r(i / 3, i % 3) = head_pose(f, i);
+    const Eigen::Vector3d t(head_pose(f, 9), head_pose(f, 10), head_pose(f, 11));
+    const Eigen::Vector3d in_head = r.transpose() * (lab.Position(f, marker).cast<double>() - t);
+    head->Position(f, marker) = in_head.cast<float>();
+  }
+}
+
+namespace {
+
+std::vector<SampleRun> Runs(const core::Take& take, int marker, auto&& predicate) {
+  std::vector<SampleRun> runs;
+  const std::int64_t frames = take.frame_count();
+  std::int64_t start = -1;
+  for (std::int64_t f = 0; f <= frames; ++f) {
+    const bool in = f < frames && predicate(f);
+    if (in && start < 0) start = f;
+    if (!in && start >= 0) {
+      runs.push_back({marker, start, f - start});
+      start = -1;
+    }
+  }
+  return runs;
+}
+
+}  // namespace
+
+std::vector<SampleRun> MissingRuns(const core::Take& take, int marker) {
+  return Runs(take, marker, [&](std::int64_t f) { return !take.IsPresent(f, marker); });
+}
+
+std::vector<SampleRun> FlagRuns(const core::Take& take, int marker, std::uint8_t mask) {
+  return Runs(take, marker, [&](std::int64_t f) { return (take.flags(f, marker) & mask) != 0; });
+}
+
+nlohmann::json StudioFlagsJson(const core::Take& take) {
+  nlohmann::json runs = nlohmann::json::array();
+  for (int m = 0; m < take.marker_count(); ++m) {
+    // Runs of one flag value that is not plain "measured": what C3D cannot carry.
+    const std::int64_t frames = take.frame_count();
+    std::int64_t start = -1;
+    std::uint8_t value = 0;
+    for (std::int64_t f = 0; f <= frames; ++f) {
+      const std::uint8_t flag = f < frames ? take.flags(f, m) : 0;
+      const bool special = (flag & (core::kFilled | core::kEdited)) != 0;
+      if (start >= 0 && (!special || flag != value)) {
+        runs.push_back({{"marker", take.marker_names[m]}, {"first", start}, {"frames", f - start}, {"flags", value}});
+        start = -1;
+      }
+      if (special && start < 0) {
+        start = f;
+        value = flag;
+      }
+    }
+  }
+  return runs;
+}
+
+void ApplyStudioFlags(const nlohmann::json& studio, core::Take& take) {
+  if (!studio.is_object() || !studio.contains("flags")) return;
+  for (const auto& run : studio.at("flags")) {
+    const int m = take.FindMarker(run.at("marker").get<std::string>());
+    if (m < 0) continue;
+    const std::int64_t first = run.at("first").get<std::int64_t>();
+    const std::int64_t frames = run.at("frames").get<std::int64_t>();
+    const auto flags = run.at("flags").get<std::uint8_t>();
+    for (std::int64_t f = std::max<std::int64_t>(first, 0); f < std::min(first + frames, take.frame_count()); ++f)
+      if (take.IsPresent(f, m)) take.flags(f, m) = flags;
+  }
+}
+
+TakeData LoadTakeData(const prep::SessionContext& context, const std::string& take_id,
+                      const LoadTakeOptions& options, const JobControl& job) {
+  TakeData data;
+  data.id = take_id;
+  data.dir = context.session_dir / "takes" / take_id;
+  const fs::path json_path = data.dir / "take.json";
+  if (!fs::exists(json_path)) throw IoError(fmt::format("{} is missing: the take folder is incomplete", json_path.string()));
+  job.Report("take.json", 0.0);
+  const std::string text = io::ReadFileBytes(json_path);
+  CheckFormatVersion(text, json_path, kTakeFormatVersion);
+  data.take_json = nlohmann::json::parse(text);
+  std::string markers = "markers.c3d";
+  if (const auto it = data.take_json.find("markers"); it != data.take_json.end() && it->is_string())
+    markers = it->get<std::string>();
+  job.Report("markers", 0.05);
+  data.lab = io::ReadTake(data.dir / markers);
+  if (!(data.lab.rate_hz > 0))
+    throw FormatError((data.dir / markers).string(), {}, "a marker rate > 0 (the file gives none)");
+  try {
+    if (const auto it = data.take_json.find("studio"); it != data.take_json.end()) ApplyStudioFlags(*it, data.lab);
+  } catch (const nlohmann::json::exception& error) {
+    throw FormatError(json_path.string(), {}, std::string("a valid \"studio\" object: ") + error.what());
+  }
+  job.ThrowIfCancelled();
+
+  data.roles.assign(data.lab.marker_count(), core::MarkerRole::kOther);
+  data.layout_index.assign(data.lab.marker_count(), -1);
+  for (int m = 0; m < data.lab.marker_count(); ++m) {
+    const int i = context.layout.Find(data.lab.marker_names[m]);
+    data.layout_index[m] = i;
+    if (i >= 0) data.roles[m] = context.layout.markers[i].role;
+  }
+
+  if (!options.head_frame) {
+    data.head_note = "head frame not computed";
+  } else if (!context.face_layout) {
+    data.head_note = "not a face layout: no head frame";
+  } else {
+    job.Report("head frame", 0.5);
+    prep::PrepTake prep_take;
+    prep_take.id = take_id;
+    prep_take.take_dir = data.dir;
+    prep_take.lab = data.lab;
+    try {
+      prep::RunHeadFrame(prep_take, context, prep::HeadFrameOptions{});
+      data.head = std::move(prep_take.head);
+      data.head_pose = std::move(prep_take.head_pose);
+    } catch (const CancelledError&) {
+      throw;
+    } catch (const Error& error) {
+      data.head_note = error.what();  // the lab view still works; the UI shows why
+    }
+  }
+  job.Report("done", 1.0);
+  return data;
+}
+
+}  // namespace facecap::viewer

@@ -1,0 +1,178 @@
+#include "viewer/timeline_panel.h"
+
+#include <QComboBox>
+#include <QHBoxLayout>
+#include <QLabel>
+#include <QPushButton>
+#include <QShortcut>
+#include <QSlider>
+#include <QSpinBox>
+#include <QStyle>
+#include <QUndoStack>
+#include <QVBoxLayout>
+
+#include "viewer/error_report.h"
+#include "viewer/playback_clock.h"
+#include "viewer/studio_context.h"
+#include "viewer/take_edits.h"
+#include "viewer/timeline_tracks.h"
+
+namespace facecap::viewer {
+
+TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
+    : QWidget(parent), context_(context), clock_(new PlaybackClock(this)), tracks_(new TimelineTracks(context, this)) {
+  setObjectName("timeline");
+  auto button = [this](QStyle::StandardPixmap icon, const QString& tip, const char* name) {
+    auto* b = new QPushButton(style()->standardIcon(icon), QString(), this);
+    b->setToolTip(tip);
+    b->setObjectName(name);
+    return b;
+  };
+  auto* start = button(QStyle::SP_MediaSkipBackward, "First frame (Home)", "first_frame");
+  auto* back = button(QStyle::SP_MediaSeekBackward, "Previous frame (←)", "step_back");
+  play_ = button(QStyle::SP_MediaPlay, "Play / pause (Space)", "play");
+  auto* forward = button(QStyle::SP_MediaSeekForward, "Next frame (→)", "step_forward");
+  auto* end = button(QStyle::SP_MediaSkipForward, "Last frame (End)", "last_frame");
+  speed_ = new QComboBox(this);
+  speed_->setObjectName("speed");
+  for (double s : {0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 4.0}) speed_->addItem(QString("%1×").arg(s), s);
+  speed_->setCurrentIndex(3);
+  frame_ = new QSpinBox(this);
+  frame_->setObjectName("frame");
+  frame_->setRange(0, 0);
+  frame_->setKeyboardTracking(false);
+  time_ = new QLabel("0.000 s", this);
+  time_->setMinimumWidth(120);
+  slider_ = new QSlider(Qt::Horizontal, this);
+  slider_->setObjectName("scrub");
+  slider_->setRange(0, 0);
+  source_ = new QLabel(this);
+  source_->setObjectName("timeline_sources");
+  source_->setStyleSheet("color: gray");
+
+  auto* bar = new QHBoxLayout;
+  bar->setContentsMargins(4, 2, 4, 2);
+  for (QWidget* w : {static_cast<QWidget*>(start), static_cast<QWidget*>(back), static_cast<QWidget*>(play_),
+                     static_cast<QWidget*>(forward), static_cast<QWidget*>(end), static_cast<QWidget*>(speed_),
+                     static_cast<QWidget*>(frame_), static_cast<QWidget*>(time_)})
+    bar->addWidget(w);
+  bar->addWidget(slider_, 1);
+  auto* layout = new QVBoxLayout(this);
+  layout->setContentsMargins(0, 0, 0, 0);
+  layout->setSpacing(0);
+  layout->addLayout(bar);
+  layout->addWidget(tracks_, 1);
+  layout->addWidget(source_);
+
+  connect(start, &QPushButton::clicked, this, [this] { context_->SetFrame(0); });
+  connect(end, &QPushButton::clicked, this, [this] { if (context_->take()) context_->SetFrame(context_->take()->frames() - 1); });
+  connect(back, &QPushButton::clicked, this, [this] { Step(-1); });
+  connect(forward, &QPushButton::clicked, this, [this] { Step(1); });
+  connect(play_, &QPushButton::clicked, this, [this] { clock_->playing() ? Pause() : Play(); });
+  connect(speed_, &QComboBox::currentIndexChanged, this, [this] { clock_->SetSpeed(speed_->currentData().toDouble()); });
+  connect(slider_, &QSlider::valueChanged, this, [this](int value) { context_->SetFrame(value); });
+  connect(frame_, &QSpinBox::valueChanged, this, [this](int value) { context_->SetFrame(value); });
+  connect(clock_, &PlaybackClock::FrameDue, context_, &StudioContext::SetFrame);
+  connect(clock_, &PlaybackClock::PlayingChanged, this, [this](bool playing) {
+    play_->setIcon(style()->standardIcon(playing ? QStyle::SP_MediaPause : QStyle::SP_MediaPlay));
+  });
+  connect(tracks_, &TimelineTracks::FrameRequested, this, [this](std::int64_t frame) {
+    Pause();
+    context_->SetFrame(frame);
+  });
+  connect(tracks_, &TimelineTracks::BoundaryMoved, this, &TimelinePanel::MoveBoundary);
+  connect(tracks_, &TimelineTracks::LabelEdited, this, &TimelinePanel::EditLabel);
+  connect(context_, &StudioContext::TakeOpened, this, &TimelinePanel::OnTakeOpened);
+  connect(context_, &StudioContext::TakeClosed, this, &TimelinePanel::OnTakeOpened);
+  connect(context_, &StudioContext::FrameChanged, this, &TimelinePanel::OnFrameChanged);
+  connect(context_, &StudioContext::LabelsEdited, this, &TimelinePanel::OnTakeOpened);
+
+  // Keyboard transport, active anywhere in the window except text fields.
+  auto shortcut = [this](QKeySequence key, auto slot) {
+    auto* s = new QShortcut(key, window() ? window() : this);
+    s->setContext(Qt::WindowShortcut);
+    connect(s, &QShortcut::activated, this, slot);
+  };
+  shortcut(QKeySequence(Qt::Key_Space), [this] { clock_->playing() ? Pause() : Play(); });
+  shortcut(QKeySequence(Qt::Key_Left), [this] { Step(-1); });
+  shortcut(QKeySequence(Qt::Key_Right), [this] { Step(1); });
+}
+
+void TimelinePanel::SetSpeed(double speed) {
+  const int index = speed_->findData(speed);
+  if (index >= 0) speed_->setCurrentIndex(index);
+  else clock_->SetSpeed(speed);
+}
+
+void TimelinePanel::Play() {
+  if (context_->take()) clock_->Play(context_->frame());
+}
+
+void TimelinePanel::Pause() { clock_->Pause(); }
+
+void TimelinePanel::Step(int frames) {
+  Pause();
+  context_->SetFrame(context_->frame() + frames);
+}
+
+void TimelinePanel::OnTakeOpened() {
+  const TakeData* take = context_->take();
+  const std::int64_t frames = take ? take->frames() : 0;
+  if (take) clock_->SetTake(take->rate_hz(), frames);
+  const int last = static_cast<int>(std::max<std::int64_t>(frames - 1, 0));
+  {
+    const QSignalBlocker a(slider_), b(frame_);
+    slider_->setRange(0, last);
+    frame_->setRange(0, last);
+  }
+  QStringList sources;
+  if (const TakeLabels* labels = context_->labels()) sources << "labels: " + QString::fromStdString(labels->source().origin);
+  if (const TakeAudio* audio = context_->audio()) sources << "audio: " + QString::fromStdString(audio->source);
+  if (!context_->take_notes().isEmpty()) sources << context_->take_notes();
+  source_->setText(sources.join("  ·  "));
+  OnFrameChanged();
+}
+
+void TimelinePanel::OnFrameChanged() {
+  const TakeData* take = context_->take();
+  const auto frame = static_cast<int>(context_->frame());
+  const QSignalBlocker a(slider_), b(frame_);
+  slider_->setValue(frame);
+  frame_->setValue(frame);
+  time_->setText(take ? QString("%1 s / %2 s").arg(context_->time_s(), 0, 'f', 3).arg(take->lab.duration_s(), 0, 'f', 2)
+                      : QString());
+}
+
+void TimelinePanel::MoveBoundary(const QString& tier, int index, double t_s) {
+  TakeLabels* labels = context_->labels();
+  if (!labels) return;
+  core::Annotation before = labels->annotation();
+  try {
+    labels->MoveBoundary(tier.toStdString(), index, t_s);
+  } catch (...) {
+    ReportError(this, "Cannot move the boundary", DescribeCurrentException());
+    return;
+  }
+  core::Annotation after = labels->annotation();
+  labels->set_annotation(before);
+  context_->undo_stack()->push(new LabelEditCommand(context_, std::move(before), std::move(after),
+                                                    QString("move %1 boundary").arg(tier)));
+}
+
+void TimelinePanel::EditLabel(const QString& tier, int index, const QString& label) {
+  TakeLabels* labels = context_->labels();
+  if (!labels) return;
+  core::Annotation before = labels->annotation();
+  try {
+    labels->SetLabel(tier.toStdString(), index, label.toStdString());
+  } catch (...) {
+    ReportError(this, "Cannot change the label", DescribeCurrentException());
+    return;
+  }
+  core::Annotation after = labels->annotation();
+  labels->set_annotation(before);
+  context_->undo_stack()->push(new LabelEditCommand(context_, std::move(before), std::move(after),
+                                                    QString("relabel %1 as \"%2\"").arg(tier, label)));
+}
+
+}  // namespace facecap::viewer

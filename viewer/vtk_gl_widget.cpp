@@ -1,0 +1,214 @@
+// vtk_glew.h must come before any Qt OpenGL header (it refuses to follow gl.h).
+#include <vtk_glew.h>
+
+#include "viewer/vtk_gl_widget.h"
+
+#include <QKeyEvent>
+#include <QMouseEvent>
+#include <QSurfaceFormat>
+#include <QWheelEvent>
+
+#include <vtkCamera.h>
+#include <vtkCommand.h>
+#include <vtkGenericOpenGLRenderWindow.h>
+#include <vtkGenericRenderWindowInteractor.h>
+#include <vtkInteractorStyleTrackballCamera.h>
+#include <vtkOpenGLFramebufferObject.h>
+#include <vtkOpenGLState.h>
+#include <vtkRenderer.h>
+
+namespace facecap::viewer {
+
+void SetDefaultSurfaceFormat() {
+  QSurfaceFormat format;
+  format.setRenderableType(QSurfaceFormat::OpenGL);
+  format.setVersion(3, 2);
+  format.setProfile(QSurfaceFormat::CoreProfile);
+  format.setDepthBufferSize(24);
+  format.setStencilBufferSize(8);
+  format.setRedBufferSize(8);
+  format.setGreenBufferSize(8);
+  format.setBlueBufferSize(8);
+  format.setAlphaBufferSize(8);
+  format.setSamples(0);  // VTK does its own antialiasing passes when asked; MSAA breaks the blit
+  QSurfaceFormat::setDefaultFormat(format);
+}
+
+VtkGlWidget::VtkGlWidget(QWidget* parent)
+    : QOpenGLWidget(parent),
+      window_(vtkSmartPointer<vtkGenericOpenGLRenderWindow>::New()),
+      renderer_(vtkSmartPointer<vtkRenderer>::New()),
+      interactor_(vtkSmartPointer<vtkGenericRenderWindowInteractor>::New()) {
+  setFocusPolicy(Qt::StrongFocus);
+  setMouseTracking(true);
+  setMinimumSize(200, 150);
+  window_->AddRenderer(renderer_);
+  window_->SetReadyForRendering(false);
+  // VTK's default of 8× multisampling makes every frame ~20× slower on Mesa's software renderer
+  // (xvfb, remote desktops) and the Qt framebuffer it is blitted into has no samples anyway.
+  window_->SetMultiSamples(0);
+  // Qt presents the widget's framebuffer; VTK must not blit to framebuffer 0 itself.
+  window_->SetFrameBlitModeToNoBlit();
+  interactor_->SetRenderWindow(window_);
+  // The style calls Render() on the interactor after each camera change; rendering happens only
+  // in paintGL (where Qt's context is current), so the interactor must not render itself: every
+  // forwarded event schedules update() instead.
+  interactor_->EnableRenderOff();
+  auto style = vtkSmartPointer<vtkInteractorStyleTrackballCamera>::New();
+  interactor_->SetInteractorStyle(style);
+  interactor_->Initialize();
+}
+
+VtkGlWidget::~VtkGlWidget() {
+  // VTK releases its GL resources in Finalize; the context must be current for that.
+  makeCurrent();
+  window_->Finalize();
+  doneCurrent();
+}
+
+vtkRenderer* VtkGlWidget::renderer() const { return renderer_; }
+vtkGenericOpenGLRenderWindow* VtkGlWidget::render_window() const { return window_; }
+
+void VtkGlWidget::initializeGL() {
+  window_->SetOwnContext(false);
+  window_->SetIsCurrent(true);
+  window_->OpenGLInitContext();
+}
+
+void VtkGlWidget::resizeGL(int w, int h) {
+  const double ratio = devicePixelRatioF();
+  const int pw = static_cast<int>(w * ratio + 0.5), ph = static_cast<int>(h * ratio + 0.5);
+  window_->SetSize(pw, ph);
+  interactor_->SetSize(pw, ph);
+  interactor_->InvokeEvent(vtkCommand::ConfigureEvent, nullptr);
+}
+
+void VtkGlWidget::paintGL() {
+  const double ratio = devicePixelRatioF();
+  const int pw = static_cast<int>(width() * ratio + 0.5), ph = static_cast<int>(height() * ratio + 0.5);
+  window_->SetIsCurrent(true);
+  vtkOpenGLState* state = window_->GetState();
+  state->Reset();
+  state->Push();
+  // Qt leaves GL_LESS; VTK expects GL_LEQUAL (coincident geometry such as edges on surfaces).
+  state->vtkglDepthFunc(GL_LEQUAL);
+  window_->SetReadyForRendering(true);
+  window_->SetSize(pw, ph);
+  interactor_->SetSize(pw, ph);
+  window_->Render();
+  state->Pop();
+  state->vtkglBindFramebuffer(GL_DRAW_FRAMEBUFFER, defaultFramebufferObject());
+  window_->GetDisplayFramebuffer()->Bind(GL_READ_FRAMEBUFFER);
+  window_->BlitDisplayFramebuffer();
+  window_->SetReadyForRendering(false);
+  rendered_ = true;
+  emit Rendered();
+}
+
+bool VtkGlWidget::WorldToWidget(const double world[3], QPointF* widget) const {
+  if (!rendered_) return false;
+  renderer_->SetWorldPoint(world[0], world[1], world[2], 1.0);
+  renderer_->WorldToDisplay();
+  double display[3];
+  renderer_->GetDisplayPoint(display);
+  const double ratio = devicePixelRatioF();
+  const int* size = window_->GetSize();
+  *widget = QPointF(display[0] / ratio, (size[1] - display[1]) / ratio);
+  return true;
+}
+
+void VtkGlWidget::SetEventPosition(const QPointF& position, Qt::KeyboardModifiers modifiers, bool repeat) {
+  const double ratio = devicePixelRatioF();
+  interactor_->SetEventInformationFlipY(static_cast<int>(position.x() * ratio + 0.5),
+                                        static_cast<int>(position.y() * ratio + 0.5),
+                                        (modifiers & Qt::ControlModifier) ? 1 : 0,
+                                        (modifiers & Qt::ShiftModifier) ? 1 : 0, 0, repeat ? 1 : 0);
+  interactor_->SetAltKey((modifiers & Qt::AltModifier) ? 1 : 0);
+}
+
+void VtkGlWidget::mousePressEvent(QMouseEvent* event) {
+  SetEventPosition(event->position(), event->modifiers(), false);
+  switch (event->button()) {
+    case Qt::LeftButton:
+      left_down_ = true;
+      press_position_ = event->position().toPoint();
+      interactor_->InvokeEvent(vtkCommand::LeftButtonPressEvent, nullptr);
+      break;
+    case Qt::MiddleButton: interactor_->InvokeEvent(vtkCommand::MiddleButtonPressEvent, nullptr); break;
+    case Qt::RightButton: interactor_->InvokeEvent(vtkCommand::RightButtonPressEvent, nullptr); break;
+    default: break;
+  }
+  setFocus();
+  update();
+}
+
+void VtkGlWidget::mouseReleaseEvent(QMouseEvent* event) {
+  SetEventPosition(event->position(), event->modifiers());
+  switch (event->button()) {
+    case Qt::LeftButton: {
+      interactor_->InvokeEvent(vtkCommand::LeftButtonReleaseEvent, nullptr);
+      const QPoint moved = event->position().toPoint() - press_position_;
+      if (left_down_ && moved.manhattanLength() <= 4) emit Clicked(event->position());
+      left_down_ = false;
+      break;
+    }
+    case Qt::MiddleButton: interactor_->InvokeEvent(vtkCommand::MiddleButtonReleaseEvent, nullptr); break;
+    case Qt::RightButton: interactor_->InvokeEvent(vtkCommand::RightButtonReleaseEvent, nullptr); break;
+    default: break;
+  }
+  update();
+}
+
+void VtkGlWidget::mouseMoveEvent(QMouseEvent* event) {
+  SetEventPosition(event->position(), event->modifiers());
+  interactor_->InvokeEvent(vtkCommand::MouseMoveEvent, nullptr);
+  if (event->buttons() != Qt::NoButton) update();
+}
+
+void VtkGlWidget::wheelEvent(QWheelEvent* event) {
+  SetEventPosition(event->position(), event->modifiers());
+  const int delta = event->angleDelta().y();
+  if (delta > 0) interactor_->InvokeEvent(vtkCommand::MouseWheelForwardEvent, nullptr);
+  if (delta < 0) interactor_->InvokeEvent(vtkCommand::MouseWheelBackwardEvent, nullptr);
+  event->accept();
+  update();
+}
+
+void VtkGlWidget::keyPressEvent(QKeyEvent* event) {
+  const QString text = event->text();
+  const char key = text.isEmpty() ? '\0' : text.at(0).toLatin1();
+  // VTK's style quits the application on 'q'/'e' and toggles stereo on '3': keep those in Qt.
+  if (key == 'q' || key == 'e' || key == '3' || key == '\0') {
+    QOpenGLWidget::keyPressEvent(event);
+    return;
+  }
+  const QPointF cursor = mapFromGlobal(QCursor::pos());
+  SetEventPosition(cursor, event->modifiers(), event->isAutoRepeat());
+  interactor_->SetKeyCode(key);
+  interactor_->SetKeySym(text.toLatin1().constData());
+  interactor_->InvokeEvent(vtkCommand::KeyPressEvent, nullptr);
+  interactor_->InvokeEvent(vtkCommand::CharEvent, nullptr);
+  update();
+}
+
+void VtkGlWidget::keyReleaseEvent(QKeyEvent* event) {
+  const QString text = event->text();
+  if (text.isEmpty()) {
+    QOpenGLWidget::keyReleaseEvent(event);
+    return;
+  }
+  interactor_->SetKeyCode(text.at(0).toLatin1());
+  interactor_->InvokeEvent(vtkCommand::KeyReleaseEvent, nullptr);
+}
+
+void VtkGlWidget::enterEvent(QEnterEvent* event) {
+  interactor_->InvokeEvent(vtkCommand::EnterEvent, nullptr);
+  QOpenGLWidget::enterEvent(event);
+}
+
+void VtkGlWidget::leaveEvent(QEvent* event) {
+  interactor_->InvokeEvent(vtkCommand::LeaveEvent, nullptr);
+  QOpenGLWidget::leaveEvent(event);
+}
+
+}  // namespace facecap::viewer
