@@ -87,5 +87,5 @@ void BM_Synthesise(benchmark::State& state) {
 
 BENCHMARK(BM_TrainPaperScale)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainScaling)->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
-BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(5)->UseRealTime();
+BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(50)->UseRealTime();
 BENCHMARK_MAIN();

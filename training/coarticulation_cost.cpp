@@ -22,66 +22,166 @@ UtterancePlan UtterancePlan::Make(std::vector<core::Segment> segments, std::vect
   for (std::size_t i = 1; i < plan.segments.size(); ++i)
     plan.ordered = plan.ordered && plan.segments[i].start_s >= plan.segments[i - 1].start_s &&
                    plan.segments[i].end_s >= plan.segments[i - 1].end_s;
-  for (const auto& s : plan.segments) {
-    const double half = 0.5 * (s.end_s - s.start_s);
-    plan.log_half_width.push_back(half > 0 ? std::log(half) : -std::numeric_limits<double>::infinity());
-  }
   plan.time_segment.assign(plan.rows.size(), -1);
-  if (plan.ordered) {
+  if (plan.ordered && !plan.segments.empty()) {
+    // Territories tile the time line: segment c owns [start_c, start_{c+1}), the first also
+    // everything before it and the last everything after, so gaps (dropped unseen classes) and
+    // frames past the tier's end belong to a neighbour.
+    const std::size_t n = plan.segments.size();
+    const double inf = std::numeric_limits<double>::infinity();
+    for (std::size_t c = 0; c < n; ++c) {
+      plan.territory_start.push_back(c == 0 ? -inf : plan.segments[c].start_s);
+      plan.territory_end.push_back(c + 1 == n ? inf : plan.segments[c + 1].start_s);
+    }
     std::size_t c = 0;
     for (std::size_t k = 0; k < plan.times_s.size(); ++k) {
-      const double t = plan.times_s[k];
-      while (c < plan.segments.size() && plan.segments[c].end_s <= t) ++c;
-      if (c < plan.segments.size() && plan.segments[c].start_s <= t) plan.time_segment[k] = static_cast<int>(c);
+      while (c + 1 < n && plan.territory_end[c] <= plan.times_s[k]) ++c;
+      plan.time_segment[k] = static_cast<int>(c);
     }
-    // The last segment's end belongs to it (tiers end exactly at the last frame's time or later).
-    for (std::size_t k = 0; k < plan.times_s.size(); ++k)
-      if (plan.time_segment[k] < 0 && !plan.segments.empty() && plan.times_s[k] == plan.segments.back().end_s)
-        plan.time_segment[k] = static_cast<int>(plan.segments.size() - 1);
+    plan.covered = true;
+    plan.segment_first_time.assign(plan.segments.size(), 0);
+    plan.segment_end_time.assign(plan.segments.size(), 0);
+    // time_segment is non-decreasing, so each segment's times are one run; empty runs start where
+    // the next non-empty one does.
+    std::int64_t k = static_cast<std::int64_t>(plan.time_segment.size());
+    for (std::size_t s = plan.segments.size(); s-- > 0;) {
+      std::int64_t end = k;
+      while (k > 0 && plan.time_segment[static_cast<std::size_t>(k - 1)] >= static_cast<int>(s)) --k;
+      plan.segment_first_time[s] = k;
+      plan.segment_end_time[s] = end;
+    }
   }
   return plan;
 }
 
 namespace {
 
-double Power(double log_base, double exponent) {  // base^exponent from log base; 0 for base 0
-  return std::isinf(log_base) ? 0.0 : std::exp(exponent * log_base);
+// d^α with exact shortcuts for the exponents the solver's start and bounds make common.
+double Shape(double d, double alpha) {
+  if (!(d > 0)) return 0.0;
+  if (alpha == 1.0) return d;
+  if (alpha == 2.0) return d * d;
+  if (alpha == 0.5) return std::sqrt(d);
+  return std::exp(alpha * std::log(d));
 }
 
-// For each segment c, the segments whose dominance can matter for times inside c. For times in
-// c the largest log-dominance m(t) is at least c's own at its farther edge, floor_c. Segment i is
-// kept for c when its log-dominance at the point of c nearest to τ_i is within
-// kNegligibleLogWeight of floor_c; the scan outward stops once i is below the lowest floor of all.
-std::vector<std::vector<int>> Reach(const UtterancePlan& plan, const double* const* blocks) {
-  const std::size_t n = plan.segments.size();
-  std::vector<double> floor(n);
-  double lowest = std::numeric_limits<double>::infinity();
-  for (std::size_t c = 0; c < n; ++c) {
-    const double* p = blocks[plan.segment_block[c]];
-    const double rate = std::exp(std::max(p[2], p[3]));
-    floor[c] = p[1] - rate * Power(plan.log_half_width[c], p[4]);
-    lowest = std::min(lowest, floor[c]);
-  }
-  std::vector<std::vector<int>> reach(n);
-  for (std::size_t i = 0; i < n; ++i) {
+// Per segment: log A, θ, φ, α and τ, looked up once per evaluation.
+struct SegmentTerms {
+  double log_a, theta, phi, alpha, tau;
+  double LogDominanceAt(double t) const { return log_a - (t < tau ? theta : phi) * Shape(std::abs(t - tau), alpha); }
+};
+
+std::vector<SegmentTerms> Terms(const UtterancePlan& plan, const double* const* blocks) {
+  std::vector<SegmentTerms> terms;
+  terms.reserve(plan.segments.size());
+  for (std::size_t i = 0; i < plan.segments.size(); ++i) {
     const double* p = blocks[plan.segment_block[i]];
-    const double tau = plan.segments[i].centre_s();
+    terms.push_back({p[1], std::exp(p[2]), std::exp(p[3]), p[4], plan.segments[i].centre_s()});
+  }
+  return terms;
+}
+
+// For each segment i, the range of territories [lo, hi] where its dominance can matter. For t in
+// territory c the largest log-dominance m(t) is at least the minimum over the territory of c's
+// own and of each neighbour's (a log-dominance is unimodal in t, so its minimum over an interval
+// is at an end); the largest of these minima is floor_c. Segment i is kept for c when its
+// log-dominance at the point of c nearest to τᵢ is within plan.negligible_log_weight of floor_c; the
+// scan outward stops once i is below every floor further out.
+std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan& plan, const double* const* blocks) {
+  const std::size_t n = plan.segments.size();
+  const std::vector<SegmentTerms> terms = Terms(plan, blocks);
+  std::vector<double> floor(n);
+  for (std::size_t c = 0; c < n; ++c) {
+    // Over an unbounded territory (before the first or after the last segment) no floor holds.
+    const double lo = std::max(plan.territory_start[c], plan.times_s.empty() ? 0.0 : plan.times_s.front());
+    const double hi = std::min(plan.territory_end[c], plan.times_s.empty() ? 0.0 : plan.times_s.back());
+    const auto lowest_over_territory = [&](std::size_t j) {
+      return std::min(terms[j].LogDominanceAt(lo), terms[j].LogDominanceAt(hi));
+    };
+    floor[c] = lowest_over_territory(c);
+    if (c > 0) floor[c] = std::max(floor[c], lowest_over_territory(c - 1));
+    if (c + 1 < n) floor[c] = std::max(floor[c], lowest_over_territory(c + 1));
+  }
+  // The lowest floor from c onward in each direction: once segment i is below it, no territory
+  // further out can keep it.
+  std::vector<double> lowest_after(n), lowest_before(n);
+  for (std::size_t c = n; c-- > 0;) lowest_after[c] = std::min(floor[c], c + 1 < n ? lowest_after[c + 1] : floor[c]);
+  for (std::size_t c = 0; c < n; ++c) lowest_before[c] = std::min(floor[c], c > 0 ? lowest_before[c - 1] : floor[c]);
+  std::vector<std::pair<std::size_t, std::size_t>> ranges(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const SegmentTerms& term = terms[i];
     std::size_t lo = i, hi = i;
+    const double cut = plan.negligible_log_weight;
     for (std::size_t c = i + 1; c < n; ++c) {
-      const double d = std::max(0.0, plan.segments[c].start_s - tau);
-      const double l = p[1] - std::exp(p[3]) * (d > 0 ? std::exp(p[4] * std::log(d)) : 0.0);
-      if (l >= floor[c] - kNegligibleLogWeight) hi = c;
-      if (l < lowest - kNegligibleLogWeight) break;
+      const double l = term.log_a - term.phi * Shape(plan.territory_start[c] - term.tau, term.alpha);
+      if (l >= floor[c] - cut) hi = c;
+      if (l < lowest_after[c] - cut) break;
     }
     for (std::size_t c = i; c-- > 0;) {
-      const double d = std::max(0.0, tau - plan.segments[c].end_s);
-      const double l = p[1] - std::exp(p[2]) * (d > 0 ? std::exp(p[4] * std::log(d)) : 0.0);
-      if (l >= floor[c] - kNegligibleLogWeight) lo = c;
-      if (l < lowest - kNegligibleLogWeight) break;
+      const double l = term.log_a - term.theta * Shape(term.tau - plan.territory_end[c], term.alpha);
+      if (l >= floor[c] - cut) lo = c;
+      if (l < lowest_before[c] - cut) break;
     }
-    for (std::size_t c = lo; c <= hi; ++c) reach[c].push_back(static_cast<int>(i));
+    ranges[i] = {lo, hi};
   }
+  return ranges;
+}
+
+// Per segment c, the segments i whose range [lo_i, hi_i] includes c.
+std::vector<std::vector<int>> Reach(const UtterancePlan& plan, const double* const* blocks) {
+  std::vector<std::vector<int>> reach(plan.segments.size());
+  const auto ranges = ReachRanges(plan, blocks);
+  for (std::size_t i = 0; i < ranges.size(); ++i)
+    for (std::size_t c = ranges[i].first; c <= ranges[i].second; ++c) reach[c].push_back(static_cast<int>(i));
   return reach;
+}
+
+// Values only, segment by segment: each segment's log-dominance over the contiguous run of times
+// it can reach is one vectorised expression (no gathers), then the runs are normalised per time.
+// The same terms as the frame-by-frame path, so the same values to rounding.
+void EvaluateValuesBySegment(const UtterancePlan& plan, const double* const* blocks, double* values) {
+  const auto times = static_cast<Eigen::Index>(plan.rows.size());
+  const auto ranges = ReachRanges(plan, blocks);
+  const Eigen::Map<const Eigen::ArrayXd> t(plan.times_s.data(), times);
+  std::vector<Eigen::Index> first(ranges.size()), length(ranges.size());
+  Eigen::Index total = 0;
+  for (std::size_t i = 0; i < ranges.size(); ++i) {
+    first[i] = plan.segment_first_time[ranges[i].first];
+    length[i] = plan.segment_end_time[ranges[i].second] - first[i];
+    total += length[i];
+  }
+  Eigen::ArrayXd log_dominance(total);
+  Eigen::ArrayXd max_log = Eigen::ArrayXd::Constant(times, -std::numeric_limits<double>::infinity());
+  Eigen::Index at = 0;
+  for (std::size_t i = 0; i < ranges.size(); ++i) {
+    const auto n = length[i];
+    if (n == 0) continue;
+    const double* p = blocks[plan.segment_block[i]];
+    const double tau = plan.segments[i].centre_s();
+    const auto span = t.segment(first[i], n);
+    const Eigen::ArrayXd distance = (span - tau).abs();
+    // d^α; the solver's bounds leave many classes at α = 0.5 or 2, and 1 is the start value.
+    Eigen::ArrayXd shape(n);
+    if (p[4] == 1.0) shape = distance;
+    else if (p[4] == 2.0) shape = distance.square();
+    else if (p[4] == 0.5) shape = distance.sqrt();
+    else shape = (distance > 0).select((p[4] * distance.log()).exp(), 0.0);
+    const Eigen::ArrayXd rate = (span < tau).select(Eigen::ArrayXd::Constant(n, std::exp(p[2])), std::exp(p[3]));
+    log_dominance.segment(at, n) = p[1] - rate * shape;
+    max_log.segment(first[i], n) = max_log.segment(first[i], n).max(log_dominance.segment(at, n));
+    at += n;
+  }
+  Eigen::ArrayXd numerator = Eigen::ArrayXd::Zero(times), denominator = Eigen::ArrayXd::Zero(times);
+  at = 0;
+  for (std::size_t i = 0; i < ranges.size(); ++i) {
+    const auto n = length[i];
+    if (n == 0) continue;
+    const Eigen::ArrayXd w = (log_dominance.segment(at, n) - max_log.segment(first[i], n)).exp();
+    numerator.segment(first[i], n) += w * blocks[plan.segment_block[i]][0];
+    denominator.segment(first[i], n) += w;
+    at += n;
+  }
+  Eigen::Map<Eigen::ArrayXd>(values, times) = numerator / denominator;
 }
 
 }  // namespace
@@ -90,6 +190,7 @@ void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   const auto count = static_cast<Eigen::Index>(plan.segments.size());
   const std::size_t block_count = plan.classes.size();
+  if (!jacobians && plan.ordered && plan.covered) return EvaluateValuesBySegment(plan, blocks, values);
   if (jacobians)
     for (std::size_t b = 0; b < block_count; ++b)
       if (jacobians[b]) std::fill_n(jacobians[b], times * kClassBlockSize, 0.0);

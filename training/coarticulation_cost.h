@@ -29,27 +29,35 @@ namespace facecap::train {
 
 inline constexpr int kClassBlockSize = 5;
 
+// Segments whose log-dominance at t lies more than this below the largest one are skipped: their
+// relative weight is below e^−25 ≈ 1.4e−11, so z moves by less than 1e−9 of the target spread.
+// This is what makes the cost linear in the number of segments a frame can actually see.
+inline constexpr double kNegligibleLogWeight = 25.0;
+// Synthesis writes FAPs that files round to whole FAPU; e^−16 ≈ 1.1e−7 of the largest weight
+// moves z by under 1e−6 of the target spread (< 1e−3 FAPU) and halves the segments evaluated.
+inline constexpr double kSynthesisLogWeight = 16.0;
+
 // The timing of one utterance, shared by every PCA component: the segments (viseme classes as
 // model class indices) and the frames used. Memory is linear in frames + segments.
 struct UtterancePlan {
   std::vector<core::Segment> segments;
   std::vector<std::int64_t> rows;  // frame index of each used time
   std::vector<double> times_s;     // rows / fps
+  double negligible_log_weight = kNegligibleLogWeight;  // pruning cut-off, see above
   std::vector<int> classes;        // distinct classes of the segments, ascending: the block order
   std::vector<int> segment_block;  // per segment: index into `classes`
-  // Pruning (see EvaluatePlan): per time the segment containing it (−1: none), valid when the
-  // segments are in time order; log of each segment's half width (−∞ for zero width).
+  // Pruning (see EvaluatePlan), when the segments are in time order (`ordered`): segment c's
+  // territory [territory_start[c], territory_end[c]) runs from its start to the next one's (the
+  // first and last are unbounded outward); per time the segment whose territory holds it; per
+  // segment its run of times [segment_first_time[c], segment_end_time[c]).
   bool ordered = false;
+  bool covered = false;  // ordered and non-empty: every time has a territory
+  std::vector<double> territory_start, territory_end;
   std::vector<int> time_segment;
-  std::vector<double> log_half_width;
+  std::vector<std::int64_t> segment_first_time, segment_end_time;
   // Builds the plan; requires CheckSegments to pass.
   static UtterancePlan Make(std::vector<core::Segment> segments, std::vector<std::int64_t> rows, double fps);
 };
-
-// Segments whose log-dominance at t lies more than this below the largest one are skipped: their
-// relative weight is below e^−25 ≈ 1.4e−11, so z moves by less than 1e−9 of the target spread.
-// This is what makes the cost linear in the number of segments a frame can actually see.
-inline constexpr double kNegligibleLogWeight = 25.0;
 
 // z(t_k) for every time of the plan and (optionally) the derivatives: `jacobians[b]` (times ×
 // kClassBlockSize, row-major) for block b of plan.classes, zeroed here first; null entries are

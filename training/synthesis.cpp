@@ -1,6 +1,8 @@
 #include "training/synthesis.h"
 
 #include <algorithm>
+#include <atomic>
+#include <thread>
 #include <cmath>
 #include <set>
 
@@ -39,14 +41,24 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   Eigen::MatrixXd scores = Eigen::MatrixXd::Zero(times, model.pca.count());
   if (plan.segments.empty()) return scores;  // nothing seen: the PCA mean
-  std::vector<double> z(static_cast<std::size_t>(times));
-  for (int k = 0; k < model.pca.count(); ++k) {
+  // Components are independent: long utterances spread them over the cores (each column is
+  // written by one thread, so the result does not depend on the thread count).
+  const int count = model.pca.count();
+  const auto evaluate = [&](int k) {
     const auto blocks = BlocksOf(model.components[static_cast<std::size_t>(k)]);
     std::vector<const double*> pointers;
     for (int v : plan.classes) pointers.push_back(blocks[static_cast<std::size_t>(v)].data());
-    EvaluatePlan(plan, pointers.data(), z.data(), nullptr);
-    scores.col(k) = Eigen::Map<const Eigen::VectorXd>(z.data(), times);
-  }
+    EvaluatePlan(plan, pointers.data(), scores.col(k).data(), nullptr);
+  };
+  const int threads = times * count < 20000 ? 1 : std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, count);
+  std::atomic<int> next{0};
+  const auto worker = [&] {
+    for (int k = next++; k < count; k = next++) evaluate(k);
+  };
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
+  worker();
+  for (auto& thread : pool) thread.join();
   return scores;
 }
 
@@ -68,7 +80,8 @@ SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>&
   const std::vector<core::Segment> prepared = model.Prepare(segments);
   std::vector<std::int64_t> rows(static_cast<std::size_t>(frames));
   for (std::int64_t f = 0; f < frames; ++f) rows[static_cast<std::size_t>(f)] = f;
-  const UtterancePlan plan = UtterancePlan::Make(SeenSegments(model, prepared, &result.unseen), std::move(rows), model.fps);
+  UtterancePlan plan = UtterancePlan::Make(SeenSegments(model, prepared, &result.unseen), std::move(rows), model.fps);
+  plan.negligible_log_weight = kSynthesisLogWeight;
   result.scores = EvaluateComponents(model, plan);
   result.faps = model.pca.Reconstruct(result.scores);
   return result;

@@ -16,7 +16,7 @@ void WriteSynthesisFap(const Model& model, const Eigen::MatrixXd& faps, const st
   for (Eigen::Index f = 0; f < faps.rows(); ++f)
     for (std::size_t k = 0; k < model.fap_ids.size(); ++k)
       sequence.Set(f, model.fap_ids[k], faps(f, static_cast<Eigen::Index>(k)));
-  sequence.comments.push_back(" synthesised by facecap with the " + model.emotion + " model");
+  sequence.comments.push_back("synthesised by facecap with the " + model.emotion + " model");
   io::WriteFap(sequence, path);
 }
 

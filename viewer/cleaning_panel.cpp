@@ -240,6 +240,11 @@ bool CleaningPanel::Swap(int other) {
 
 BackgroundJob* CleaningPanel::Save() {
   if (!context_->take()) return nullptr;
+  if (context_->take()->synthetic) {
+    ReportError(this, "Cannot save the take",
+                "this take is not part of a session (a synthesised utterance or a file opened on its own): use File ▸ Export take markers");
+    return nullptr;
+  }
   auto take = std::make_shared<TakeData>(*context_->take());
   // The take.json history lists the marker edits in effect (undone ones are not).
   std::vector<std::string> edits;

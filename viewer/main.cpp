@@ -1,4 +1,4 @@
-// facecap-studio [SESSION] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE]
+// facecap-studio [SESSION|FILE] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE]
 // With --screenshot: opens that state, renders, writes a PNG of the whole window and exits (0 on
 // success, 1 when the session or take could not be opened or the file not written; errors go to
 // stderr instead of dialogs).
@@ -28,14 +28,15 @@ bool OpenState(MainWindow& window, const StudioOptions& options, bool wait) {
   scene.labels = options.labels;
   window.marker_view()->SetOptions(scene);
   if (options.head_frame) context->SetCoordinates(CoordinateFrame::kHead);
-  if (options.take.isEmpty()) return true;
-  if (!context->session()->catalog().FindTake(options.take.toStdString())) {
+  if (options.take.isEmpty() && options.file.isEmpty()) return true;
+  if (options.file.isEmpty() && !context->session()->catalog().FindTake(options.take.toStdString())) {
     ReportError(&window, "Cannot open take",
                 QString("take %1 is not in the session's catalog (%2)")
                     .arg(options.take, QString::fromStdString(context->session()->catalog().path().string())));
     return false;
   }
-  BackgroundJob* job = context->OpenTake(options.take.toStdString());
+  BackgroundJob* job = options.file.isEmpty() ? context->OpenTake(options.take.toStdString())
+                                              : context->OpenTakeFile(options.file.toStdString());
   const qint64 frame = options.frame.value_or(0);
   const std::string marker = options.marker.toStdString();
   QObject::connect(context, &StudioContext::TakeOpened, context, [context, frame, marker] {

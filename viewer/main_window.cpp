@@ -3,7 +3,6 @@
 #include <QAction>
 #include <QApplication>
 #include <QFileDialog>
-#include <QLabel>
 #include <QMenuBar>
 #include <QProgressBar>
 #include <QSplitter>
@@ -21,6 +20,7 @@
 #include "viewer/session_browser.h"
 #include "viewer/studio_context.h"
 #include "viewer/timeline_panel.h"
+#include "viewer/training_panel.h"
 
 namespace facecap::viewer {
 
@@ -51,11 +51,8 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   connect(recording_, &RecordingPanel::TakeRecorded, browser_, &SessionBrowser::Reload);
   prep_ = new PrepPanel(context_, browser_, panels_);
   AddPanel("prep", "Prep && export", prep_);
-  // The training panel arrives with facecap_training (issue 6): it will be one AddPanel here.
-  auto* training = new QLabel("Training and synthesis: this panel arrives with the training library.", panels_);
-  training->setAlignment(Qt::AlignCenter);
-  training->setWordWrap(true);
-  AddPanel("training", "Training", training);
+  training_ = new TrainingPanel(context_, panels_);
+  AddPanel("training", "Training", training_);
 
   progress_ = new QProgressBar(this);
   progress_->setMaximumWidth(220);
@@ -118,6 +115,10 @@ void MainWindow::ChooseSession() {
 void MainWindow::BuildMenus() {
   QMenu* file = menuBar()->addMenu("&File");
   file->addAction("&Open session…", QKeySequence::Open, this, &MainWindow::ChooseSession);
+  file->addAction("Open marker &file…", this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, "Open a marker file on its own", {}, "Marker files (*.c3d *.trc *.tsv)");
+    if (!path.isEmpty()) context_->OpenTakeFile(path.toStdString());
+  });
   file->addAction("&Export take markers…", this, [this] {
     if (!context_->take()) return;
     const QString path = QFileDialog::getSaveFileName(this, "Export the take's markers (as shown, with edits)",

@@ -1,7 +1,7 @@
 #pragma once
 // The studio window: the 3D view and the panel tabs side by side, the timeline below. Panels are
-// independent widgets over one StudioContext; a new panel (the training panel, once its library
-// lands) is one AddPanel call in main_window.cpp.
+// independent widgets over one StudioContext; a new panel is one AddPanel call in
+// main_window.cpp.
 #include <QMainWindow>
 #include <QString>
 
@@ -18,6 +18,7 @@ class RecordingPanel;
 class SessionBrowser;
 class StudioContext;
 class TimelinePanel;
+class TrainingPanel;
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
@@ -33,6 +34,7 @@ class MainWindow : public QMainWindow {
   CleaningPanel* cleaning() const { return cleaning_; }
   RecordingPanel* recording() const { return recording_; }
   PrepPanel* prep() const { return prep_; }
+  TrainingPanel* training() const { return training_; }
   QTabWidget* panels() const { return panels_; }
 
   // Shows the panel named in studio_options.h kPanelNames; false for an unknown name.
@@ -53,6 +55,7 @@ class MainWindow : public QMainWindow {
   CleaningPanel* cleaning_ = nullptr;
   RecordingPanel* recording_ = nullptr;
   PrepPanel* prep_ = nullptr;
+  TrainingPanel* training_ = nullptr;
   QTabWidget* panels_;
   QProgressBar* progress_;
 };

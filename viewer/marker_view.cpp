@@ -96,7 +96,10 @@ void MarkerView::SetOptions(const SceneOptions& options) {
 
 void MarkerView::OnTakeOpened() {
   TakeData* take = context_->take();
-  scene_->SetTake(take, context_->session() ? &context_->session()->context().layout : nullptr);
+  const core::MarkerLayout* layout = take && take->own_layout ? &*take->own_layout
+                                     : context_->session()         ? &context_->session()->context().layout
+                                                                   : nullptr;
+  scene_->SetTake(take, layout);
   Refresh();
   ResetCamera();
 }

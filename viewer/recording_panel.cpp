@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include <QCheckBox>
+#include <QFileDialog>
 #include <QComboBox>
 #include <QFormLayout>
 #include <QHBoxLayout>
@@ -12,6 +13,7 @@
 #include <QVBoxLayout>
 
 #include "core/emotion.h"
+#include "viewer/background_job.h"
 #include "viewer/error_report.h"
 #include "viewer/marker_scene.h"
 #include "viewer/studio_context.h"
@@ -91,6 +93,8 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   url_->setToolTip("qtm://HOST[:PORT] (QTM or `facecap tracker-sim`), replay://FILE[?speed=X], usb://VID:PID");
   connect_ = new QPushButton("Connect", this);
   connect_->setObjectName("connect_source");
+  serve_ = new QPushButton("Emulate tracker…", this);
+  serve_->setToolTip("Serve a session's takes through an emulated QTM tracker in this process");
   status_ = new QLabel("not connected", this);
   status_->setObjectName("source_status");
   live_ = new LiveView(this);
@@ -125,6 +129,7 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   auto* source_row = new QHBoxLayout;
   source_row->addWidget(url_, 1);
   source_row->addWidget(connect_);
+  source_row->addWidget(serve_);
   auto* prompt_row = new QHBoxLayout;
   prompt_row->addWidget(prompt_, 1);
   prompt_row->addWidget(emotion_);
@@ -145,6 +150,10 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   stop_->setEnabled(false);
 
   connect(connect_, &QPushButton::clicked, this, [this] { worker_->connected() ? DisconnectSource() : (void)ConnectSource(); });
+  connect(serve_, &QPushButton::clicked, this, [this] {
+    const QString dir = QFileDialog::getExistingDirectory(this, "Session to serve through the emulated tracker");
+    if (!dir.isEmpty()) ServeSession(dir.toStdString());
+  });
   connect(start_, &QPushButton::clicked, this, &RecordingPanel::StartTake);
   connect(stop_, &QPushButton::clicked, this, &RecordingPanel::StopTake);
   connect(retake_, &QPushButton::clicked, this, &RecordingPanel::Retake);
@@ -183,7 +192,41 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   LoadPrompts();
 }
 
-RecordingPanel::~RecordingPanel() { worker_->Disconnect(); }
+RecordingPanel::~RecordingPanel() {
+  worker_->Disconnect();
+  if (tracker_) tracker_->Stop();
+}
+
+std::uint16_t RecordingPanel::served_port() const { return tracker_ ? tracker_->port() : 0; }
+
+BackgroundJob* RecordingPanel::ServeSession(const fs::path& session_dir) {
+  if (tracker_) {
+    DisconnectSource();
+    tracker_->Stop();
+    tracker_.reset();
+  }
+  status_->setText("starting the emulated tracker…");
+  auto* job = BackgroundJob::Start(this, "emulated tracker", [this, session_dir](const JobControl&) -> std::function<void()> {
+    acq::qtm::EmulatedTrackerOptions options;
+    options.port = 0;  // a free port: a real QTM (or tracker-sim) may hold 22223
+    options.loop = true;
+    auto tracker = std::make_shared<acq::qtm::EmulatedTracker>(acq::qtm::EmulatedTracker::LoadSessionTakes(session_dir), options);
+    tracker->Start();
+    return [this, tracker, session_dir] {
+      tracker_ = tracker;
+      url_->setEditText(QString("qtm://127.0.0.1:%1").arg(tracker->port()));
+      status_->setText(QString("emulated tracker serving %1 on port %2: Connect to record from it")
+                           .arg(QString::fromStdString(session_dir.string())).arg(tracker->port()));
+    };
+  });
+  connect(job, &BackgroundJob::Finished, this, [this](bool ok, const QString& error) {
+    if (!ok) {
+      status_->setText("no emulated tracker: " + error);
+      ReportError(this, "Cannot start the emulated tracker", error);
+    }
+  });
+  return job;
+}
 
 void RecordingPanel::LoadPrompts() {
   prompts_.clear();

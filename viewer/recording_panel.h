@@ -3,11 +3,15 @@
 // watch the live markers with rate, drops and latency, read the prompt and emotion in letters an
 // actor can read from across the room, and start/stop/retake takes through RecordingWorker (the
 // crash-safe recorder) into the open session and its catalog, advancing through the prompts.
+#include <cstdint>
+#include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <QWidget>
 
+#include "acquisition/qtm/tracker_server.h"
 #include "core/speech/prompts.h"
 #include "viewer/recording_worker.h"
 
@@ -19,6 +23,7 @@ class QPushButton;
 
 namespace facecap::viewer {
 
+class BackgroundJob;
 class LiveView;
 class StudioContext;
 
@@ -34,6 +39,11 @@ class RecordingPanel : public QWidget {
   const QString& prompt_text() const { return prompt_text_; }
   // Connects to the URL in the box; false after reporting an error (no session, bad URL).
   bool ConnectSource();
+  // Serves a session's takes through an in-process emulated QTM tracker (acq::qtm::EmulatedTracker,
+  // as `facecap tracker-sim`) on a free local port and puts its qtm:// URL in the box; loaded on a
+  // worker thread. Returns the job.
+  BackgroundJob* ServeSession(const std::filesystem::path& session_dir);
+  std::uint16_t served_port() const;
   void DisconnectSource();
   // Start a take of the current prompt and emotion; Stop; Retake (same prompt, next take number).
   bool StartTake();
@@ -56,7 +66,8 @@ class RecordingPanel : public QWidget {
   RecordingWorker* worker_;
   LiveView* live_;
   QComboBox *url_, *prompt_, *emotion_;
-  QPushButton *connect_, *start_, *stop_, *retake_;
+  QPushButton *connect_, *serve_, *start_, *stop_, *retake_;
+  std::shared_ptr<acq::qtm::EmulatedTracker> tracker_;
   QCheckBox* advance_;
   QLabel *status_, *prompt_label_, *emotion_label_;
   QListWidget* log_;

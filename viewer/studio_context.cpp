@@ -140,6 +140,48 @@ void StudioContext::StartHeadFrame() {
   });
 }
 
+BackgroundJob* StudioContext::OpenTakeFile(const std::filesystem::path& file) {
+  if (take_job_) take_job_->Cancel();
+  if (head_job_) head_job_->Cancel();
+  auto* job = BackgroundJob::Start(this, QStringLiteral("open %1").arg(QString::fromStdString(file.string())),
+                                   [this, file](const JobControl& control) -> std::function<void()> {
+    auto data = std::make_shared<TakeData>(LoadTakeFile(file, control));
+    control.ThrowIfCancelled();
+    return [this, data] {
+      QString note = QStringLiteral("%1 opened on its own (no session: no labels or audio)").arg(QString::fromStdString(data->id));
+      if (!data->HasHead()) note += QStringLiteral("; ") + QString::fromStdString(data->head_note);
+      ShowTake(std::move(*data), std::nullopt, std::nullopt, note);
+    };
+  });
+  take_job_ = job;
+  connect(job, &BackgroundJob::Finished, this, [this, file](bool ok, const QString& error) {
+    if (ok || error == QStringLiteral("cancelled")) return;
+    ReportError(nullptr, QStringLiteral("Cannot open %1").arg(QString::fromStdString(file.string())), error);
+    emit TakeFailed(error);
+  });
+  return job;
+}
+
+void StudioContext::ShowTake(TakeData take, std::optional<TakeLabels> labels, std::optional<TakeAudio> audio,
+                             const QString& notes) {
+  for (BackgroundJob* job : {take_job_.data(), head_job_.data()})
+    if (job) {  // (a continuation's own job has already ended: Wait returns at once)
+      job->Cancel();
+      job->Wait();
+    }
+  undo_stack_->clear();
+  take_ = std::make_unique<TakeData>(std::move(take));
+  labels_ = std::move(labels);
+  audio_ = std::move(audio);
+  take_notes_ = notes;
+  frame_ = 0;
+  if (selected_marker_ >= take_->lab.marker_count()) selected_marker_ = -1;
+  emit TakeOpened();
+  emit FrameChanged(frame_);
+  if (!take_notes_.isEmpty()) emit Status(take_notes_);
+  if (take_->HasHead()) emit HeadFrameReady();
+}
+
 void StudioContext::CloseTake() {
   for (BackgroundJob* job : {take_job_.data(), head_job_.data()})
     if (job) {

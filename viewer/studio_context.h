@@ -41,6 +41,14 @@ class StudioContext : public QObject {
   // at once; HeadFrameReady says when it is there.
   BackgroundJob* OpenTake(const std::string& take_id);
   bool head_pending() const;
+  // Shows a take built in memory (a synthesised utterance, viewer/synthesis_take.h) as the open
+  // take: TakeOpened and, when it has a head frame, HeadFrameReady follow at once. Pending take
+  // loads are cancelled; the session stays open.
+  void ShowTake(TakeData take, std::optional<TakeLabels> labels = std::nullopt,
+                std::optional<TakeAudio> audio = std::nullopt, const QString& notes = {});
+  // Opens a marker file (.c3d, .trc, .tsv) on its own (LoadTakeFile) on a worker thread; TakeOpened
+  // or TakeFailed follows, then HeadFrameReady when its markers matched the face layout.
+  BackgroundJob* OpenTakeFile(const std::filesystem::path& file);
   // Drops the open take (e.g. after the session browser deleted it).
   void CloseTake();
 

@@ -3,6 +3,8 @@
 #include <cstdio>
 
 #include <QCommandLineParser>
+#include <QDir>
+#include <QFileInfo>
 #include <QRegularExpression>
 
 namespace facecap::viewer {
@@ -14,7 +16,7 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
       "With --screenshot it opens the given state, renders, saves a PNG of the window and exits.");
   parser.addHelpOption();
   parser.addVersionOption();
-  parser.addPositionalArgument("SESSION", "session folder to open (session.json + catalog.sqlite)");
+  parser.addPositionalArgument("SESSION|FILE", "session folder to open (session.json + catalog.sqlite), or a marker file (.c3d .trc .tsv)");
   const QCommandLineOption take({"t", "take"}, "take to open", "ID");
   const QCommandLineOption frame({"f", "frame"}, "frame to show (0-based)", "N");
   const QCommandLineOption panel({"p", "panel"}, "panel to show: " + kPanelNames.join(", "), "NAME");
@@ -42,9 +44,27 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
   }
   StudioOptions options;
   const QStringList positional = parser.positionalArguments();
-  if (positional.size() > 1) return fail("at most one SESSION folder, got " + positional.join(" "));
-  if (!positional.isEmpty()) options.session = positional.front();
+  if (positional.size() > 1) return fail("at most one SESSION folder or FILE, got " + positional.join(" "));
   options.take = parser.value(take);
+  if (!positional.isEmpty()) {
+    const QFileInfo info(positional.front());
+    if (info.isFile()) {
+      if (!options.take.isEmpty()) return fail("--take needs a SESSION folder, not the file " + positional.front());
+      // SESSION/takes/<id>/markers.c3d: that take of that session, with its labels and audio.
+      const QDir take_dir = info.absoluteDir();
+      QDir takes = take_dir;
+      const bool in_session = info.fileName() == "markers.c3d" && takes.cdUp() && takes.dirName() == "takes" &&
+                              QFileInfo(takes.absoluteFilePath("../session.json")).isFile();
+      if (in_session) {
+        options.session = QDir::cleanPath(takes.absoluteFilePath(".."));
+        options.take = take_dir.dirName();
+      } else {
+        options.file = info.absoluteFilePath();
+      }
+    } else {
+      options.session = positional.front();
+    }
+  }
   if (parser.isSet(frame)) {
     bool ok = false;
     const qint64 n = parser.value(frame).toLongLong(&ok);
@@ -56,16 +76,16 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
     return fail("--panel " + options.panel + ": expected one of " + kPanelNames.join(", "));
   options.screenshot = parser.value(screenshot);
   options.marker = parser.value(marker);
-  if (!options.marker.isEmpty() && parser.value(take).isEmpty()) return fail("--marker needs --take");
+  if (!options.marker.isEmpty() && options.take.isEmpty() && options.file.isEmpty())
+    return fail("--marker needs --take or a FILE");
   if (parser.isSet(size)) {
     const auto match = QRegularExpression("^(\\d+)x(\\d+)$").match(parser.value(size));
     if (!match.hasMatch()) return fail("--size " + parser.value(size) + ": expected WIDTHxHEIGHT, e.g. 1400x900");
     options.width = std::max(400, match.captured(1).toInt());
     options.height = std::max(300, match.captured(2).toInt());
   }
-  if ((!options.take.isEmpty() || options.frame) && options.session.isEmpty())
-    return fail("--take and --frame need a SESSION folder");
-  if (options.frame && options.take.isEmpty()) return fail("--frame needs --take");
+  if (!options.take.isEmpty() && options.session.isEmpty()) return fail("--take needs a SESSION folder");
+  if (options.frame && options.take.isEmpty() && options.file.isEmpty()) return fail("--frame needs --take or a FILE");
   options.head_frame = parser.isSet(head);
   options.labels = parser.isSet(labels);
   return options;

@@ -1,6 +1,6 @@
 #pragma once
 // facecap-studio's command line:
-//   facecap-studio [SESSION] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE]
+//   facecap-studio [SESSION|FILE] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE]
 //                  [--marker NAME] [--size WxH] [--head-frame] [--labels]
 #include <optional>
 
@@ -14,6 +14,9 @@ inline const QStringList kPanelNames = {"browser", "cleaning", "recording", "pre
 
 struct StudioOptions {
   QString session;
+  // A marker file (.c3d .trc .tsv) to open on its own. A session's own takes/<id>/markers.c3d is
+  // opened as that take of that session instead (session and take set).
+  QString file;
   QString take;
   std::optional<qint64> frame;
   QString panel;  // one of kPanelNames, or empty

@@ -5,6 +5,7 @@
 
 #include <fmt/format.h>
 
+#include "core/data_dir.h"
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/io/registry.h"
@@ -151,6 +152,60 @@ TakeData LoadTakeData(const prep::SessionContext& context, const std::string& ta
     } catch (const Error& error) {
       data.head_note = error.what();  // the lab view still works; the UI shows why
     }
+  }
+  job.Report("done", 1.0);
+  return data;
+}
+
+TakeData LoadTakeFile(const fs::path& file, const JobControl& job) {
+  TakeData data;
+  data.id = file.filename().string();
+  data.dir = file.parent_path();
+  data.synthetic = true;
+  data.take_json = {{"markers", data.id}, {"file", file.string()}};
+  job.Report("markers", 0.0);
+  data.lab = io::ReadTake(file);
+  if (!(data.lab.rate_hz > 0)) throw FormatError(file.string(), {}, "a marker rate > 0 (the file gives none)");
+  job.ThrowIfCancelled();
+  prep::SessionContext context;
+  context.session_dir = data.dir;
+  try {
+    context.layout = core::MarkerLayout::Load(core::DataFile("layouts/paper29.json"));
+  } catch (const Error& error) {
+    data.head_note = std::string("no layout to match: ") + error.what();
+  }
+  data.roles.assign(data.lab.marker_count(), core::MarkerRole::kOther);
+  data.layout_index.assign(data.lab.marker_count(), -1);
+  int references = 0, facial = 0;
+  for (int m = 0; m < data.lab.marker_count(); ++m) {
+    const int i = context.layout.Find(data.lab.marker_names[m]);
+    data.layout_index[m] = i;
+    if (i < 0) continue;
+    data.roles[m] = context.layout.markers[i].role;
+    references += data.roles[m] == core::MarkerRole::kReference;
+    facial += data.roles[m] == core::MarkerRole::kFacial;
+  }
+  if (references < 3 || facial == 0) {
+    if (data.head_note.empty())
+      data.head_note = "the file's markers are not the paper29 face layout's (by name): lab frame only";
+    std::fill(data.layout_index.begin(), data.layout_index.end(), -1);
+    return data;
+  }
+  context.face_layout = true;
+  data.own_layout = context.layout;
+  job.Report("head frame", 0.5);
+  prep::PrepTake prep_take;
+  prep_take.id = data.id;
+  prep_take.take_dir = data.dir;
+  prep_take.lab = data.lab;
+  try {
+    prep::RunHeadFrame(prep_take, context, prep::HeadFrameOptions{});
+    data.head = std::move(prep_take.head);
+    data.head_pose = std::move(prep_take.head_pose);
+  } catch (const CancelledError&) {
+    throw;
+  } catch (const Error& error) {
+    data.head_note = error.what();
   }
   job.Report("done", 1.0);
   return data;

@@ -37,6 +37,10 @@ struct TakeData {
   std::optional<core::Take> head;      // head frame (MPEG-4 axes), when the layout is a face
   Eigen::MatrixXd head_pose;           // frames × 12 lab_from_head (R row-major, t), NaN when invalid
   std::string head_note;               // why there is no head frame (shown in the UI)
+  // Not a take of the open session (a synthesised utterance, or a marker file opened on its own):
+  // shown and exported, never saved into a session.
+  bool synthetic = false;
+  std::optional<core::MarkerLayout> own_layout;  // the layout a file opened on its own matched
 
   std::int64_t frames() const { return lab.frame_count(); }
   double rate_hz() const { return lab.rate_hz; }
@@ -56,6 +60,12 @@ struct LoadTakeOptions {
 // Safe to call from a worker thread (reads only; the context is not modified).
 TakeData LoadTakeData(const prep::SessionContext& context, const std::string& take_id,
                       const LoadTakeOptions& options = {}, const JobControl& job = {});
+
+// Reads a marker file (.c3d, .trc, .tsv) on its own, outside a session: id = the file name. When
+// its markers are those of `layout` (data/layouts/paper29.json by default: ≥ 3 reference and
+// some facial markers by name) it gets the layout's roles and prep's head frame; otherwise lab
+// frame only, with head_note saying why. Throws what io::ReadTake throws.
+TakeData LoadTakeFile(const std::filesystem::path& file, const JobControl& job = {});
 
 // Maximal runs of frames where `marker` is missing (no position), in frame order.
 std::vector<SampleRun> MissingRuns(const core::Take& take, int marker);

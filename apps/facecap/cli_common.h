@@ -24,6 +24,7 @@ void AddPrepCommands(CLI::App& app);         // prep, export
 void AddTrainCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
+void AddViewCommand(CLI::App& app);
 
 // `facecap info` as JSON for any supported file (also used by the demo).
 nlohmann::json DescribeFile(const std::filesystem::path& path);

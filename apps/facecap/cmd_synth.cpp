@@ -36,7 +36,8 @@ void Run(const SynthArgs& args) {
     const core::Annotation labels = io::ReadAnnotation(args.labels);
     const core::LabelTier& tier = train::SpeechTier(labels, args.labels);
     segments = train::SegmentsFromTier(model, tier, map, *set);
-    frames = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(segments.back().end_s * model.fps - 1e-9)));
+    // The frames the labels cover; a tier that ends on a frame time (up to rounding) ends there.
+    frames = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(segments.back().end_s * model.fps - 1e-6)));
   }
   train::SynthesisResult result = train::Synthesize(model, segments, frames);
   std::string emotion = model.emotion;

@@ -1,5 +1,6 @@
 // facecap train CORPUS --out DIR: one model per emotion (PCA + Cohen-Massaro per component),
 // written as DIR/<emotion>.json (docs/model-format.md), with a live line per emotion.
+#include <chrono>
 #include <cstdio>
 #include <map>
 #include <sstream>
@@ -43,9 +44,17 @@ class TrainStatus {
     s.train = e.record.train_rmse;
     s.heldout = e.record.heldout_rmse;
     if (quiet_) return;
-    std::fprintf(stderr, "\rtrain %-9s component %2d/%d  iteration %3d  train %8.3f  held-out %8.3f   ",
-                 e.emotion.c_str(), s.done + (e.finished ? 0 : 1), s.components, s.iteration, s.train, s.heldout);
-    if (s.done == s.components) std::fprintf(stderr, "\rtrain %-9s %d components done%40s\n", e.emotion.c_str(), s.components, "");
+    if (s.done == s.components) {
+      std::fprintf(stderr, "\rtrain %-9s %d components done, mean kept held-out RMSE %.3f (score units)%12s\n",
+                   e.emotion.c_str(), s.components, s.heldout_sum / s.components, "");
+      return;
+    }
+    // The live line is redrawn at most 10 times a second (fits report every iteration).
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < std::chrono::milliseconds(100)) return;
+    last_ = now;
+    std::fprintf(stderr, "\rtrain %-9s %2d/%d components done  iteration %3d  train %8.3f  held-out %8.3f   ",
+                 e.emotion.c_str(), s.done, s.components, s.iteration, s.train, s.heldout);
   }
 
  private:
@@ -55,6 +64,7 @@ class TrainStatus {
   };
   bool quiet_;
   std::map<std::string, State> state_;
+  std::chrono::steady_clock::time_point last_{};
 };
 
 void Run(const TrainArgs& args) {

@@ -31,6 +31,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddTrainCommand(app);
   facecap::cli::AddSynthCommand(app);
   facecap::cli::AddEvalCommand(app);
+  facecap::cli::AddViewCommand(app);
 
   try {
     app.parse(argc, argv);

@@ -1,5 +1,5 @@
-// The `facecap` binary as a user runs it: demo, info, dump, convert, formats, --help, --version,
-// and the way it reports bad input (exit status 1 and one clear line on stderr).
+// The `facecap` binary as a user runs it: demo, info, dump, convert, formats, synth, eval, train,
+// --help, --version, and the way it reports bad input (exit status 1 and one clear line on stderr).
 #include <sys/wait.h>
 
 #include <array>
@@ -71,7 +71,7 @@ TEST_F(Cli, DemoSimulatesASessionAndWritesEveryFormat) {
   for (const char* name : {"session.json", "layout.json", "audio/session.wav", "labels/session.TextGrid",
                            "takes/s003-angry-1/markers_unlabelled.c3d"})
     EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "session" / name)) << name;
-  EXPECT_NE(demo_->out.find("21 takes"), std::string::npos) << demo_->out;
+  EXPECT_NE(demo_->out.find("140 takes"), std::string::npos) << demo_->out;
   // Streamed through the emulated QTM tracker and recorded: every happy take identical to the served one.
   std::size_t identical = 0;
   for (auto at = demo_->out.find("bit-identical"); at != std::string::npos; at = demo_->out.find("bit-identical", at + 1))
@@ -86,6 +86,66 @@ TEST_F(Cli, DemoSimulatesASessionAndWritesEveryFormat) {
   EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "recorded" / "corpus.h5"));
   EXPECT_NE(demo_->out.find("all 13 files written and read back"), std::string::npos) << demo_->out;
   EXPECT_EQ(demo_->out.find("MISMATCH"), std::string::npos) << demo_->out;
+  // …and trained, synthesised and evaluated.
+  const auto demo = demo_dir_->path() / "demo";
+  for (const char* emotion : {"neutral", "happy", "sad", "angry", "surprised", "disgusted", "afraid"}) {
+    EXPECT_TRUE(std::filesystem::exists(demo / "models" / (std::string(emotion) + ".json"))) << emotion;
+    for (const char* ext : {".fap", ".c3d", ".wav", ".TextGrid"})
+      EXPECT_TRUE(std::filesystem::exists(demo / "synth" / (std::string(emotion) + ext))) << emotion << ext;
+  }
+  EXPECT_TRUE(std::filesystem::exists(demo / "models" / "report" / "report.html"));
+  EXPECT_NE(demo_->out.find("140 of 140 takes prepared"), std::string::npos) << demo_->out;
+  EXPECT_NE(demo_->out.find("emotion recognisability"), std::string::npos) << demo_->out;
+  EXPECT_EQ(demo_->out.find("NOT FINITE"), std::string::npos) << demo_->out;
+}
+
+TEST_F(Cli, SynthAndEvalUseTheDemoModels) {
+  ASSERT_EQ(demo_->status, 0) << demo_->err;
+  const auto demo = demo_dir_->path() / "demo";
+  const CliRun text = Facecap("synth --model " + Quote(demo / "models" / "sad.json") +
+                                  " --text 'Vi ses i morgon.' --out " + Quote(dir_ / "sad.fap") + " --csv " +
+                                  Quote(dir_ / "sad.csv") + " --markers " + Quote(dir_ / "sad.trc") + " --audio " +
+                                  Quote(dir_ / "sad.wav") + " --labels-out " + Quote(dir_ / "sad.TextGrid"),
+                              dir_);
+  ASSERT_EQ(text.status, 0) << text.err;
+  const auto fap = nlohmann::json::parse(Facecap("info --json " + Quote(dir_ / "sad.fap"), dir_).out);
+  const auto trc = nlohmann::json::parse(Facecap("info --json " + Quote(dir_ / "sad.trc"), dir_).out);
+  const auto wav = nlohmann::json::parse(Facecap("info --json " + Quote(dir_ / "sad.wav"), dir_).out);
+  EXPECT_EQ(fap["frames"], trc["frames"]);
+  EXPECT_EQ(fap["faps_sent"].size(), 38u);
+  EXPECT_NEAR(wav["seconds"].get<double>(), fap["frames"].get<double>() / 60.0, 0.05);
+  // The same sequence from the written labels gives the same frames.
+  const CliRun labels = Facecap("synth --model " + Quote(demo / "models" / "sad.json") + " --labels " +
+                                    Quote(dir_ / "sad.TextGrid") + " --out " + Quote(dir_ / "again.fap"),
+                                dir_);
+  ASSERT_EQ(labels.status, 0) << labels.err;
+  // Same frame count and values; only the stream name in the header differs.
+  const auto body = [](const std::string& file) { return file.substr(file.find('\n', file.find("2.1 ")) + 1); };
+  EXPECT_EQ(nlohmann::json::parse(Facecap("info --json " + Quote(dir_ / "again.fap"), dir_).out)["frames"], fap["frames"]);
+  EXPECT_TRUE(body(ReadText(dir_ / "again.fap")) == body(ReadText(dir_ / "sad.fap")));
+
+  const CliRun eval = Facecap("eval --json --no-recognition --models " + Quote(demo / "models") + " --corpus " +
+                                  Quote(demo / "session" / "corpus.h5") + " --allow-unseen --report " + Quote(dir_ / "report"),
+                              dir_);
+  ASSERT_EQ(eval.status, 0) << eval.err;
+  const auto json = nlohmann::json::parse(eval.out);
+  ASSERT_EQ(json["emotions"].size(), 7u);
+  for (const auto& e : json["emotions"]) {
+    const auto& methods = e["methods"];
+    EXPECT_EQ(methods[0]["method"], "cohen-massaro");
+    EXPECT_LT(methods[0]["rmse_fapu"].get<double>(), methods[1]["rmse_fapu"].get<double>()) << e["emotion"];
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir_ / "report" / "report.html"));
+
+  const CliRun joy = Facecap("train " + Quote(demo / "session" / "corpus.h5") + " --emotions joy --out " +
+                                 Quote(dir_ / "m"), dir_);
+  EXPECT_EQ(joy.status, 1);
+  EXPECT_NE(joy.err.find("no utterances of emotion \"joy\""), std::string::npos) << joy.err;
+  WriteText(dir_ / "bad.json", R"({"format": "facecap-model", "version": 7})");
+  const CliRun bad = Facecap("synth --model " + Quote(dir_ / "bad.json") + " --text Hej --out " + Quote(dir_ / "x.fap"), dir_);
+  EXPECT_EQ(bad.status, 1);
+  EXPECT_NE(bad.err.find("bad.json"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("version"), std::string::npos) << bad.err;
 }
 
 TEST_F(Cli, InfoJsonHasTheDocumentedKeys) {
@@ -231,7 +291,7 @@ TEST_F(Cli, BadInputGivesOneClearErrorLine) {
 }
 
 TEST_F(Cli, HelpOnEverySubcommandAndVersion) {
-  for (const char* command : {"info", "dump", "convert", "formats", "demo", "simulate"}) {
+  for (const char* command : {"info", "dump", "convert", "formats", "demo", "simulate", "train", "synth", "eval"}) {
     const CliRun help = Facecap(std::string(command) + " --help", dir_);
     EXPECT_EQ(help.status, 0) << command;
     EXPECT_NE(help.out.find("Usage"), std::string::npos) << command << help.out;

@@ -13,5 +13,6 @@ facecap_add_test(sync_test SOURCES sync_test.cpp ../sim/sim_test_support.cpp DEP
 # Labels and export
 facecap_add_test(labels_test SOURCES labels_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
 facecap_add_test(corpus_export_test SOURCES corpus_export_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)
+facecap_add_test(corpus_reader_test SOURCES corpus_reader_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)
 # Pipeline
 facecap_add_test(pipeline_test SOURCES pipeline_test.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)

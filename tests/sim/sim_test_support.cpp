@@ -1,5 +1,6 @@
 #include "tests/sim/sim_test_support.h"
 
+#include <cmath>
 #include <sstream>
 
 #include "core/io/file_util.h"
@@ -21,10 +22,11 @@ Csv ReadCsv(const std::filesystem::path& path) {
     std::stringstream row(line);
     std::vector<double> values;
     for (std::string cell; std::getline(row, cell, ',');) {
-      double value = 0;
-      if (!io::ParseDouble(cell, value)) ADD_FAILURE() << path << ": not a number: " << cell;
+      double value = std::nan("");  // empty field: missing value
+      if (!cell.empty() && !io::ParseDouble(cell, value)) ADD_FAILURE() << path << ": not a number: " << cell;
       values.push_back(value);
     }
+    if (line.back() == ',') values.push_back(std::nan(""));
     rows.push_back(std::move(values));
   }
   csv.values.resize(static_cast<Eigen::Index>(rows.size()), static_cast<Eigen::Index>(csv.header.size()));

@@ -11,7 +11,8 @@
 
 namespace facecap::test {
 
-// Numeric CSV with a header row: the header names and a rows × columns matrix.
+// Numeric CSV with a header row: the header names and a rows × columns matrix; empty fields
+// (missing values) read as NaN.
 struct Csv {
   std::vector<std::string> header;
   Eigen::MatrixXd values;

@@ -278,6 +278,30 @@ TEST(StudioWorkflows, ATrackerThatVanishesMidTakeIsShownAndTheTakeIsKept) {
   panel->DisconnectSource();
 }
 
+TEST(StudioWorkflows, TheRecordingPanelServesASessionThroughItsOwnEmulatedTracker) {
+  TempDir dir;
+  const fs::path source = SimulateSession(dir / "source", 1, {Emotion::kSad}, 51);
+  fs::create_directories(dir / "recorded");
+  for (const char* file : {"session.json", "layout.json", "prompts.tsv"}) fs::copy_file(source / file, dir / "recorded" / file);
+  auto window = ShownWindow();
+  ASSERT_TRUE(window->context()->OpenSession(dir / "recorded"));
+  RecordingPanel* panel = window->recording();
+  bool ok = false;
+  ASSERT_TRUE(WaitForJob(panel->ServeSession(source), &ok));
+  ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
+  ASSERT_GT(panel->served_port(), 0);
+  EXPECT_EQ(panel->url_box()->currentText(), QString("qtm://127.0.0.1:%1").arg(panel->served_port()));
+  QSignalSpy streaming(panel->worker(), &RecordingWorker::Streaming);
+  ASSERT_TRUE(panel->ConnectSource());
+  ASSERT_TRUE(WaitUntil([&] { return streaming.count() > 0 && panel->live_frames() > 5; }, 15000));
+  panel->DisconnectSource();
+  // A session without takes cannot be served: a clear error, no tracker.
+  ASSERT_TRUE(WaitForJob(panel->ServeSession(dir / "recorded"), &ok));
+  EXPECT_FALSE(ok);
+  EXPECT_EQ(panel->served_port(), 0);
+  EXPECT_EQ(TakeRecentErrors().size(), 1);
+}
+
 TEST(StudioWorkflows, PrepRunsOffTheUiThreadWithProgressAndCancel) {
   TempDir dir;
   const fs::path session = SimulateSession(dir / "session", 1, {Emotion::kNeutral, Emotion::kSad}, 31);

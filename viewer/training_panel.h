@@ -1,0 +1,101 @@
+#pragma once
+// The training panel: trains per-emotion models from a corpus (train::TrainModels, as `facecap
+// train`) on a worker thread with a live chart of the train and held-out RMSE of every component,
+// cancel, and the models written to SESSION/models/<emotion>.json; then synthesises Swedish text in
+// a trained emotion (train::SpeakText + Synthesize, as `facecap synth`) and shows the face in the
+// 3D view, beside a recorded take of the same sentence when the corpus has one. The synthesised
+// utterance's files go to SESSION/synth/<emotion>.{c3d,wav,TextGrid,fap}.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+#include <QString>
+#include <QStringList>
+#include <QWidget>
+
+#include "training/trainer.h"
+
+class QCheckBox;
+class QComboBox;
+class QLabel;
+class QLineEdit;
+class QListWidget;
+class QProgressBar;
+class QPushButton;
+class QSpinBox;
+
+namespace facecap::viewer {
+
+class BackgroundJob;
+class RmseChart;
+class StudioContext;
+
+class TrainingPanel : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit TrainingPanel(StudioContext* context, QWidget* parent = nullptr);
+
+  // The corpus file (default SESSION/corpus.h5 when a session opens); reads its emotions on a
+  // worker thread into the emotion list. Returns that job (nullptr when the file does not exist).
+  BackgroundJob* SetCorpus(const std::filesystem::path& corpus);
+  std::filesystem::path corpus() const;
+  // Emotions listed from the corpus and the ones ticked (empty list = train every emotion).
+  QStringList corpus_emotions() const;
+  void SetCheckedEmotions(const QStringList& emotions);
+  QStringList checked_emotions() const;
+  // Where models go: SESSION/models, or next to the corpus without a session.
+  std::filesystem::path models_dir() const;
+  train::TrainOptions CurrentOptions() const;
+
+  // Starts training; nullptr when nothing started (no corpus, a job running, bad options).
+  BackgroundJob* Train();
+  void Cancel();
+  bool training() const { return train_job_ != nullptr; }
+  int events_received() const { return events_; }
+  RmseChart* chart() const { return chart_; }
+  QSpinBox* components_box() const { return components_; }
+  QSpinBox* iterations_box() const { return iterations_; }
+  QComboBox* synth_emotion_box() const { return synth_emotion_; }
+  QLineEdit* text_box() const { return text_; }
+  QCheckBox* beside_box() const { return beside_; }
+
+  // Models found in models_dir() (the synthesis emotion list).
+  void ReloadModels();
+  // Synthesises the text box's text with the chosen emotion's model and shows it; nullptr when
+  // nothing started (no model, empty text, a synthesis running).
+  BackgroundJob* Synthesise();
+  struct SynthesisInfo {
+    QString emotion, text, recorded_take;  // recorded_take empty when none was shown beside it
+    std::int64_t frames = 0;                // of the take shown
+    std::int64_t synthesised_frames = 0;
+    int synthesised_markers = 0;
+    std::filesystem::path markers_file;     // SESSION/synth/<emotion>.c3d
+  };
+  const SynthesisInfo& last_synthesis() const { return last_; }
+
+ signals:
+  void TrainingFinished(bool ok);
+  void SynthesisShown();
+
+ private:
+  void OnEvent(const train::TrainEvent& event);
+  void SetBusy(bool busy);
+
+  StudioContext* context_;
+  QLineEdit *corpus_, *text_;
+  QListWidget* emotions_;
+  QSpinBox *components_, *iterations_;
+  QPushButton *train_, *cancel_, *synthesise_;
+  QProgressBar* progress_;
+  QLabel *status_, *synth_status_;
+  QComboBox *chart_emotion_, *synth_emotion_;
+  QCheckBox* beside_;
+  RmseChart* chart_;
+  BackgroundJob* train_job_ = nullptr;
+  BackgroundJob* synth_job_ = nullptr;
+  int events_ = 0;
+  SynthesisInfo last_;
+};
+
+}  // namespace facecap::viewer
