@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/json_text.h"
 
 namespace facecap::core {
 
@@ -57,12 +58,7 @@ MarkerLayout LayoutFromJson(const nlohmann::json& json, const std::string& sourc
 }  // namespace
 
 MarkerLayout MarkerLayout::FromJsonText(const std::string& text, const std::string& source_name) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& error) {
-    throw FormatError::AtByte(source_name, error.byte, std::string("valid JSON: ") + error.what());
-  }
+  const nlohmann::json json = io::ParseJson(text, source_name);
   try {
     return LayoutFromJson(json, source_name);
   } catch (const nlohmann::json::exception& error) {

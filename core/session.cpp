@@ -5,6 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/json_text.h"
 #include "core/io/file_util.h"
 #include "core/options.h"
 
@@ -38,12 +39,7 @@ bool IsKnownKey(const std::string& key) {
 }  // namespace
 
 SessionInfo SessionInfo::FromJsonText(const std::string& text, const std::string& source_name) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& error) {
-    throw FormatError::AtByte(source_name, error.byte, std::string("valid JSON: ") + error.what());
-  }
+  const nlohmann::json json = io::ParseJson(text, source_name);
   if (!json.is_object()) throw FormatError(source_name, {}, "a JSON object describing a session");
   SessionInfo info;
   try {

@@ -138,8 +138,12 @@ std::vector<std::vector<int>> Reach(const UtterancePlan& plan, const double* con
 
 // Values only, segment by segment: each segment's log-dominance over the contiguous run of times
 // it can reach is one vectorised expression (no gathers), then the runs are normalised per time.
-// The same terms as the frame-by-frame path, so the same values to rounding.
+// The same terms as the frame-by-frame path. Real = float (synthesis: twice the SIMD lanes) keeps
+// times as offsets from the segment centre computed in double, so long utterances lose nothing
+// to the float's range; the weights then carry a relative error of about 1e−6.
+template <typename Real>
 void EvaluateValuesBySegment(const UtterancePlan& plan, const double* const* blocks, double* values) {
+  using Array = Eigen::Array<Real, Eigen::Dynamic, 1>;
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   const auto ranges = ReachRanges(plan, blocks);
   const Eigen::Map<const Eigen::ArrayXd> t(plan.times_s.data(), times);
@@ -150,38 +154,39 @@ void EvaluateValuesBySegment(const UtterancePlan& plan, const double* const* blo
     length[i] = plan.segment_end_time[ranges[i].second] - first[i];
     total += length[i];
   }
-  Eigen::ArrayXd log_dominance(total);
-  Eigen::ArrayXd max_log = Eigen::ArrayXd::Constant(times, -std::numeric_limits<double>::infinity());
+  Array log_dominance(total);
+  Array max_log = Array::Constant(times, -std::numeric_limits<Real>::infinity());
   Eigen::Index at = 0;
   for (std::size_t i = 0; i < ranges.size(); ++i) {
     const auto n = length[i];
     if (n == 0) continue;
     const double* p = blocks[plan.segment_block[i]];
-    const double tau = plan.segments[i].centre_s();
-    const auto span = t.segment(first[i], n);
-    const Eigen::ArrayXd distance = (span - tau).abs();
+    const Array offset = (t.segment(first[i], n) - plan.segments[i].centre_s()).template cast<Real>();
+    const Array distance = offset.abs();
     // d^α; the solver's bounds leave many classes at α = 0.5 or 2, and 1 is the start value.
-    Eigen::ArrayXd shape(n);
+    Array shape(n);
+    const auto alpha = static_cast<Real>(p[4]);
     if (p[4] == 1.0) shape = distance;
     else if (p[4] == 2.0) shape = distance.square();
     else if (p[4] == 0.5) shape = distance.sqrt();
-    else shape = (distance > 0).select((p[4] * distance.log()).exp(), 0.0);
-    const Eigen::ArrayXd rate = (span < tau).select(Eigen::ArrayXd::Constant(n, std::exp(p[2])), std::exp(p[3]));
-    log_dominance.segment(at, n) = p[1] - rate * shape;
+    else shape = (distance > Real(0)).select((alpha * distance.log()).exp(), Real(0));
+    const Array rate = (offset < Real(0)).select(Array::Constant(n, static_cast<Real>(std::exp(p[2]))),
+                                                 static_cast<Real>(std::exp(p[3])));
+    log_dominance.segment(at, n) = static_cast<Real>(p[1]) - rate * shape;
     max_log.segment(first[i], n) = max_log.segment(first[i], n).max(log_dominance.segment(at, n));
     at += n;
   }
-  Eigen::ArrayXd numerator = Eigen::ArrayXd::Zero(times), denominator = Eigen::ArrayXd::Zero(times);
+  Array numerator = Array::Zero(times), denominator = Array::Zero(times);
   at = 0;
   for (std::size_t i = 0; i < ranges.size(); ++i) {
     const auto n = length[i];
     if (n == 0) continue;
-    const Eigen::ArrayXd w = (log_dominance.segment(at, n) - max_log.segment(first[i], n)).exp();
-    numerator.segment(first[i], n) += w * blocks[plan.segment_block[i]][0];
+    const Array w = (log_dominance.segment(at, n) - max_log.segment(first[i], n)).exp();
+    numerator.segment(first[i], n) += w * static_cast<Real>(blocks[plan.segment_block[i]][0]);
     denominator.segment(first[i], n) += w;
     at += n;
   }
-  Eigen::Map<Eigen::ArrayXd>(values, times) = numerator / denominator;
+  Eigen::Map<Eigen::ArrayXd>(values, times) = (numerator / denominator).template cast<double>();
 }
 
 }  // namespace
@@ -190,7 +195,9 @@ void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   const auto count = static_cast<Eigen::Index>(plan.segments.size());
   const std::size_t block_count = plan.classes.size();
-  if (!jacobians && plan.ordered && plan.covered) return EvaluateValuesBySegment(plan, blocks, values);
+  if (!jacobians && plan.covered)
+    return plan.single_precision ? EvaluateValuesBySegment<float>(plan, blocks, values)
+                                 : EvaluateValuesBySegment<double>(plan, blocks, values);
   if (jacobians)
     for (std::size_t b = 0; b < block_count; ++b)
       if (jacobians[b]) std::fill_n(jacobians[b], times * kClassBlockSize, 0.0);

@@ -44,6 +44,8 @@ struct UtterancePlan {
   std::vector<std::int64_t> rows;  // frame index of each used time
   std::vector<double> times_s;     // rows / fps
   double negligible_log_weight = kNegligibleLogWeight;  // pruning cut-off, see above
+  // Values (not derivatives) in float arithmetic: synthesis, whose FAPs files round to whole FAPU.
+  bool single_precision = false;
   std::vector<int> classes;        // distinct classes of the segments, ascending: the block order
   std::vector<int> segment_block;  // per segment: index into `classes`
   // Pruning (see EvaluatePlan), when the segments are in time order (`ordered`): segment c's

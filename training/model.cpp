@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/json_text.h"
 #include "core/io/file_util.h"
 #include "core/mpeg4/fap_table.h"
 
@@ -244,12 +245,7 @@ std::string ModelToJson(const Model& model) {
 }
 
 Model ModelFromJson(const std::string& text, const std::string& source) {
-  json parsed;
-  try {
-    parsed = json::parse(text);
-  } catch (const json::parse_error& e) {
-    throw FormatError::AtByte(source, e.byte, std::string("valid JSON (") + e.what() + ")");
-  }
+  const json parsed = io::ParseJson(text, source);
   const Checked root(parsed, "", source);
   if (!parsed.is_object()) root.Fail("a JSON object");
   if (root["format"].String() != kModelFormat) root["format"].Fail(std::string("\"") + kModelFormat + "\"");

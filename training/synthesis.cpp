@@ -82,6 +82,7 @@ SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>&
   for (std::int64_t f = 0; f < frames; ++f) rows[static_cast<std::size_t>(f)] = f;
   UtterancePlan plan = UtterancePlan::Make(SeenSegments(model, prepared, &result.unseen), std::move(rows), model.fps);
   plan.negligible_log_weight = kSynthesisLogWeight;
+  plan.single_precision = true;
   result.scores = EvaluateComponents(model, plan);
   result.faps = model.pca.Reconstruct(result.scores);
   return result;

@@ -17,9 +17,10 @@ facecap_add_library(facecap_viewer
     takes_table_model.cpp session_browser.cpp
     playback_clock.cpp timeline_tracks.cpp timeline_panel.cpp
     cleaning_ops.cpp cleaning_panel.cpp recording_worker.cpp recording_panel.cpp prep_panel.cpp
-    rmse_chart.cpp synthesis_take.cpp training_panel.cpp
+    rmse_chart.cpp synthesis_take.cpp training_panel.cpp video_export.cpp residual_plot.cpp
     main_window.cpp studio_options.cpp
   DEPS facecap_training facecap_prep facecap_acquisition facecap_core nlohmann_json::nlohmann_json
+       opencv_core opencv_imgproc opencv_videoio
        Qt6::Core Qt6::Gui Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets ${VTK_LIBRARIES})
 target_compile_definitions(facecap_viewer PRIVATE FACECAP_VERSION="${PROJECT_VERSION}")
 # VTK's object factories (the OpenGL2 render window, FreeType text) register through autoinit.

@@ -5,6 +5,7 @@
 #include <QFileDialog>
 #include <QMenuBar>
 #include <QProgressBar>
+#include <QScrollArea>
 #include <QSplitter>
 #include <QStatusBar>
 #include <QTabWidget>
@@ -21,6 +22,7 @@
 #include "viewer/studio_context.h"
 #include "viewer/timeline_panel.h"
 #include "viewer/training_panel.h"
+#include "viewer/video_export.h"
 
 namespace facecap::viewer {
 
@@ -51,8 +53,13 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   connect(recording_, &RecordingPanel::TakeRecorded, browser_, &SessionBrowser::Reload);
   prep_ = new PrepPanel(context_, browser_, panels_);
   AddPanel("prep", "Prep && export", prep_);
-  training_ = new TrainingPanel(context_, panels_);
-  AddPanel("training", "Training", training_);
+  // In a scroll area: the chart and the synthesis controls must not set the window's minimum size.
+  auto* training_scroll = new QScrollArea(panels_);
+  training_ = new TrainingPanel(context_, training_scroll);
+  training_scroll->setWidget(training_);
+  training_scroll->setWidgetResizable(true);
+  training_scroll->setFrameShape(QFrame::NoFrame);
+  AddPanel("training", "Training", training_scroll);
 
   progress_ = new QProgressBar(this);
   progress_->setMaximumWidth(220);
@@ -107,6 +114,24 @@ BackgroundJob* MainWindow::ExportTake(const QString& path) {
   return job;
 }
 
+VideoExport* MainWindow::ExportVideo(const QString& path, qint64 first, qint64 frames) {
+  VideoExportOptions options;
+  options.path = path.toStdString();
+  options.first = first;
+  options.frames = frames;
+  VideoExport* video = VideoExport::Start(marker_view_, context_, options);
+  if (!video) return nullptr;
+  progress_->setValue(0);
+  progress_->show();
+  statusBar()->showMessage(QString("exporting %1 frames of the 3D view to %2…").arg(video->frame_count()).arg(path));
+  connect(video, &VideoExport::Progress, progress_, [this](double f) { progress_->setValue(static_cast<int>(100 * f)); });
+  connect(video, &VideoExport::Finished, this, [this, path](bool ok, const QString& error) {
+    progress_->hide();
+    statusBar()->showMessage(ok ? "video written: " + path : "video not written: " + error, 8000);
+  });
+  return video;
+}
+
 void MainWindow::ChooseSession() {
   const QString dir = QFileDialog::getExistingDirectory(this, "Open session folder");
   if (!dir.isEmpty()) context_->OpenSession(dir.toStdString());
@@ -125,6 +150,14 @@ void MainWindow::BuildMenus() {
                                                       QString::fromStdString(context_->take()->id) + ".c3d",
                                                       "Marker files (*.c3d *.trc *.tsv)");
     if (!path.isEmpty()) ExportTake(path);
+  });
+  file->addAction("Export &video of the 3D view…", this, [this] {
+    if (!context_->take()) return;
+    QString name = QString::fromStdString(context_->take()->id);
+    name.replace(':', '-');
+    const QString path = QFileDialog::getSaveFileName(this, "Export a video of the 3D view (the whole take, real time)",
+                                                      name + ".avi", "Motion-JPEG video (*.avi)");
+    if (!path.isEmpty()) ExportVideo(path);
   });
   file->addSeparator();
   file->addAction("&Quit", QKeySequence::Quit, qApp, &QApplication::quit);

@@ -19,6 +19,7 @@ class SessionBrowser;
 class StudioContext;
 class TimelinePanel;
 class TrainingPanel;
+class VideoExport;
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
@@ -43,6 +44,9 @@ class MainWindow : public QMainWindow {
   // Writes the open take's markers (with unsaved edits) as C3D, TRC or QTM TSV by extension, on a
   // worker thread; nullptr without a take.
   BackgroundJob* ExportTake(const QString& path);
+  // A video (.avi, MJPG) of the 3D view over `frames` frames from `first` (-1 = to the end) of the
+  // open take or synthesised utterance, with progress in the status bar; nullptr without a take.
+  VideoExport* ExportVideo(const QString& path, qint64 first = 0, qint64 frames = -1);
 
  private:
   void BuildMenus();

@@ -132,6 +132,18 @@ void MarkerView::ResetCamera() {
   gl_->update();
 }
 
+QImage MarkerView::RenderFrame(std::int64_t frame) {
+  TakeData* take = context_->take();
+  if (!take) return {};
+  FramePoints points;
+  ComputeFramePoints(*take, frame, context_->coordinates(), points);
+  scene_->Update(points, context_->selected_marker(), options_);
+  QImage image = gl_->grabFramebuffer();  // renders (paintGL) and reads back
+  scene_->Update(points_, context_->selected_marker(), options_);
+  gl_->update();
+  return image;
+}
+
 std::optional<QPointF> MarkerView::ProjectMarker(int marker) const {
   if (marker < 0 || marker >= static_cast<int>(points_.states.size()) || points_.states[marker] == MarkerState::kMissing)
     return std::nullopt;

@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 
+#include <QImage>
 #include <QPointF>
 #include <QWidget>
 
@@ -38,6 +39,9 @@ class MarkerView : public QWidget {
   const FramePoints& frame_points() const { return points_; }
   int triangle_count() const { return scene_->triangle_count(); }
   void ResetCamera();
+  // Renders frame `frame` of the open take with the current camera and options into an image of
+  // the GL widget's size, leaving the view as it was (video export; UI thread only).
+  QImage RenderFrame(std::int64_t frame);
 
  private:
   void OnTakeOpened();

@@ -12,8 +12,10 @@
 #include <QVBoxLayout>
 
 #include "acquisition/catalog/catalog.h"
+#include "prep/head_frame.h"
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
+#include "viewer/residual_plot.h"
 #include "viewer/session_browser.h"
 #include "viewer/studio_context.h"
 
@@ -56,6 +58,8 @@ PrepPanel::PrepPanel(StudioContext* context, SessionBrowser* browser, QWidget* p
   table_->verticalHeader()->hide();
   table_->horizontalHeader()->setStretchLastSection(true);
   table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  table_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  residual_plot_ = new ResidualPlot(this);
 
   auto* buttons = new QHBoxLayout;
   buttons->addWidget(run_);
@@ -70,10 +74,39 @@ PrepPanel::PrepPanel(StudioContext* context, SessionBrowser* browser, QWidget* p
   layout->addWidget(progress_);
   layout->addWidget(result_);
   layout->addWidget(table_, 1);
+  layout->addWidget(residual_plot_);
 
   connect(run_, &QPushButton::clicked, this, [this] { Run(); });
   connect(export_, &QPushButton::clicked, this, [this] { Run(export_format_->currentText()); });
   connect(cancel_, &QPushButton::clicked, this, &PrepPanel::Cancel);
+  connect(table_, &QTableWidget::currentCellChanged, this, [this](int row, int, int previous, int) {
+    if (row >= 0 && row != previous && table_->item(row, 0)) PlotResiduals(table_->item(row, 0)->text().toStdString());
+  });
+}
+
+BackgroundJob* PrepPanel::PlotResiduals(const std::string& take_id) {
+  SessionDocument* session = context_->session();
+  if (!session) return nullptr;
+  residual_plot_->SetMessage(QString("computing the head fit of %1…").arg(QString::fromStdString(take_id)));
+  auto context = std::make_shared<prep::SessionContext>(session->context());
+  auto* job = BackgroundJob::Start(this, "head residual", [this, context, take_id](const JobControl& control) -> std::function<void()> {
+    const TakeData data = LoadTakeData(*context, take_id, {.head_frame = false}, control);
+    auto take = std::make_shared<prep::PrepTake>();
+    take->id = take_id;
+    take->take_dir = data.dir;
+    take->lab = data.lab;
+    if (!context->face_layout) throw Error("the session's layout is not a face layout: no head frame");
+    prep::RunHeadFrame(*take, *context, prep::HeadFrameOptions{});
+    const double rate = data.rate_hz();
+    return [this, take, rate] {
+      residual_plot_->SetResiduals(QString::fromStdString(take->id), take->head_residual_mm, rate);
+    };
+  });
+  connect(job, &BackgroundJob::Finished, this, [this, take_id](bool ok, const QString& error) {
+    if (!ok && error != "cancelled")
+      residual_plot_->SetMessage(QString("no head residual for %1: %2").arg(QString::fromStdString(take_id), error));
+  });
+  return job;
 }
 
 void PrepPanel::SetStages(const std::set<Stage>& stages) {

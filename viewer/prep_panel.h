@@ -21,6 +21,8 @@ class BackgroundJob;
 class SessionBrowser;
 class StudioContext;
 
+class ResidualPlot;
+
 class PrepPanel : public QWidget {
   Q_OBJECT
 
@@ -35,6 +37,10 @@ class PrepPanel : public QWidget {
   const prep::PrepReport& last_report() const { return report_; }
   QTableWidget* summary() const { return table_; }
   void SetStages(const std::set<prep::Stage>& stages);
+  // Plots the head-fit residual per frame of `take_id` (prep's head-frame stage on the take's
+  // markers, on a worker thread); also what selecting a summary row does. nullptr without a session.
+  BackgroundJob* PlotResiduals(const std::string& take_id);
+  ResidualPlot* residual_plot() const { return residual_plot_; }
 
  signals:
   void PrepFinished(bool ok);
@@ -51,6 +57,7 @@ class PrepPanel : public QWidget {
   QProgressBar* progress_;
   QLabel* result_;
   QTableWidget* table_;
+  ResidualPlot* residual_plot_;
   BackgroundJob* job_ = nullptr;
   prep::PrepReport report_;
 };

@@ -4,6 +4,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/json_text.h"
 #include "core/io/file_util.h"
 #include "prep/pipeline.h"
 
@@ -12,12 +13,7 @@ namespace facecap::viewer {
 namespace fs = std::filesystem;
 
 void CheckFormatVersion(const std::string& json_text, const fs::path& file, int supported) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(json_text);
-  } catch (const nlohmann::json::parse_error& error) {
-    throw FormatError::AtByte(file.string(), error.byte, "valid JSON");
-  }
+  const nlohmann::json json = io::ParseJson(json_text, file.string());
   if (!json.is_object()) throw FormatError(file.string(), {}, "a JSON object");
   if (const auto it = json.find("version"); it != json.end()) {
     if (!it->is_number_integer()) throw FormatError(file.string(), {}, "an integer \"version\"");

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/json_text.h"
 
 namespace facecap::core {
 namespace {
@@ -197,15 +198,7 @@ FapMap ParseMap(const nlohmann::json& json, const std::string& source_name, cons
 
 FapMap FapMap::FromJson(const std::string& text, const std::string& source_name, const MarkerLayout& layout,
                         const Fapu& fapu) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& error) {
-    throw FormatError::AtByte(source_name, error.byte, std::string("valid JSON: ") + error.what());
-  } catch (const nlohmann::json::exception& error) {
-    // e.g. a number literal that overflows a double
-    throw FormatError(source_name, {}, std::string("valid JSON: ") + error.what());
-  }
+  const nlohmann::json json = io::ParseJson(text, source_name);
   try {
     return ParseMap(json, source_name, layout, fapu);
   } catch (const nlohmann::json::exception& error) {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/json_text.h"
 #include "core/options.h"
 
 namespace facecap::core {
@@ -82,15 +83,7 @@ Fapu EstimateFapu(const MarkerLayout& layout) {
 }
 
 std::optional<Fapu> FapuFromLayoutJson(const std::string& text, const std::string& source_name) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& error) {
-    throw FormatError::AtByte(source_name, error.byte, std::string("valid JSON: ") + error.what());
-  } catch (const nlohmann::json::exception& error) {
-    // e.g. a number literal that overflows a double
-    throw FormatError(source_name, {}, std::string("valid JSON: ") + error.what());
-  }
+  const nlohmann::json json = io::ParseJson(text, source_name);
   if (!json.is_object() || !json.contains("fapu")) return std::nullopt;
   const auto& object = json["fapu"];
   if (!object.is_object()) throw FormatError(source_name, {}, "\"fapu\" to be an object of *_mm numbers");

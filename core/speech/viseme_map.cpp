@@ -10,6 +10,7 @@
 
 #include "core/data_dir.h"
 #include "core/error.h"
+#include "core/io/json_text.h"
 
 namespace facecap::core {
 namespace {
@@ -73,12 +74,7 @@ VisemeMap VisemeMap::Load(const std::filesystem::path& file) {
   if (!in) throw IoError("cannot open viseme map " + path);
   std::ostringstream buffer;
   buffer << in.rdbuf();
-  json root;
-  try {
-    root = json::parse(buffer.str());
-  } catch (const json::parse_error& error) {
-    throw FormatError::AtByte(path, error.byte, std::string("malformed JSON: ") + error.what());
-  }
+  const json root = io::ParseJson(buffer.str(), path);
 
   VisemeMap map;
   map.source_ = file;

@@ -204,9 +204,12 @@ TEST(VisemeMapLoadTest, ValidatesAndNamesFileAndEntry) {
   EXPECT_THAT(LoadError(dir, text), HasSubstr("missing \"ipa\""));
 
   message = LoadError(dir, MiniMap("[").substr(0, 80));
-  EXPECT_THAT(message, HasSubstr("malformed JSON"));
+  EXPECT_THAT(message, HasSubstr("valid JSON"));
   EXPECT_THAT(message, HasSubstr(file));
 
+  // A number a double cannot hold is a format error too, not a library exception.
+  message = LoadError(dir, "{\"format\": 1e999}");
+  EXPECT_THAT(message, HasSubstr("numbers a double can hold"));
   EXPECT_THROW(VisemeMap::Load(dir / "absent.json"), IoError);
 }
 

@@ -136,6 +136,15 @@ TEST(CohenMassaroCost, ValuesMatchTheCoreEvaluatorWithinThePruningTolerance) {
     double worst = 0;
     for (std::size_t k = 0; k < z.size(); ++k) worst = std::max(worst, std::abs(z[k] - exact[static_cast<Eigen::Index>(k)]));
     EXPECT_LT(worst, 1e-8) << "trial " << trial;  // targets span ±40: 1e-9 of the spread
+    // Synthesis settings: looser cut-off and float arithmetic, still far below a FAPU.
+    auto synthesis_plan = plan;
+    synthesis_plan.negligible_log_weight = train::kSynthesisLogWeight;
+    synthesis_plan.single_precision = true;
+    train::EvaluatePlan(synthesis_plan, pointers.data(), z.data(), nullptr);
+    worst = 0;
+    for (std::size_t k = 0; k < z.size(); ++k) worst = std::max(worst, std::abs(z[k] - exact[static_cast<Eigen::Index>(k)]));
+    EXPECT_LT(worst, 1e-3) << "trial " << trial;
+    EXPECT_GT(worst, 0.0) << "trial " << trial;  // it did take the float path
   }
 }
 

@@ -157,6 +157,7 @@ TEST(ModelFile, BadFilesNameTheKey) {
   ExpectBadModel(with([](auto& j) { j["training"].erase("components"); }), "training.components");
   ExpectBadModel(good.substr(0, good.size() / 2), "valid JSON");
   ExpectBadModel("[1, 2]", "object");
+  ExpectBadModel(R"({"format": "facecap-model", "version": 1e999})", "numbers a double can hold");  // found by fuzzing
 }
 
 TEST(Synthesis, UnseenVisemesFallBackWithoutNaN) {

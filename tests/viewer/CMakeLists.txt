@@ -9,3 +9,9 @@ facecap_add_test(viewer_workflows_test SOURCES viewer_workflows_test.cpp viewer_
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
 facecap_add_test(viewer_training_test SOURCES viewer_training_test.cpp viewer_test_support.cpp
                  DEPS facecap_training ${viewer_test_deps} LABEL viewer TIMEOUT 900)
+facecap_add_test(viewer_export_test SOURCES viewer_export_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} opencv_core opencv_videoio LABEL viewer TIMEOUT 600)
+# Runs `facecap view` (which execs facecap-studio next to it) as a child process.
+if(TARGET viewer_export_test)
+  add_dependencies(viewer_export_test facecap facecap-studio)
+endif()
