@@ -161,19 +161,23 @@ void EvaluateValuesBySegment(const UtterancePlan& plan, const double* const* blo
     const auto n = length[i];
     if (n == 0) continue;
     const double* p = blocks[plan.segment_block[i]];
-    const Array offset = (t.segment(first[i], n) - plan.segments[i].centre_s()).template cast<Real>();
-    const Array distance = offset.abs();
+    const double tau = plan.segments[i].centre_s();
+    // The run splits at τ: before it the anticipatory rate θ applies, from it on the carry-over φ.
+    const auto split = static_cast<Eigen::Index>(
+        std::lower_bound(plan.times_s.begin() + first[i], plan.times_s.begin() + first[i] + n, tau) -
+        (plan.times_s.begin() + first[i]));
+    auto out = log_dominance.segment(at, n);
+    // d = |t − τ| in double, then Real: long utterances lose nothing to a float's range.
+    out.head(split) = (tau - t.segment(first[i], split)).template cast<Real>();
+    out.tail(n - split) = (t.segment(first[i] + split, n - split) - tau).template cast<Real>();
     // d^α; the solver's bounds leave many classes at α = 0.5 or 2, and 1 is the start value.
-    Array shape(n);
     const auto alpha = static_cast<Real>(p[4]);
-    if (p[4] == 1.0) shape = distance;
-    else if (p[4] == 2.0) shape = distance.square();
-    else if (p[4] == 0.5) shape = distance.sqrt();
-    else shape = (distance > Real(0)).select((alpha * distance.log()).exp(), Real(0));
-    const Array rate = (offset < Real(0)).select(Array::Constant(n, static_cast<Real>(std::exp(p[2]))),
-                                                 static_cast<Real>(std::exp(p[3])));
-    log_dominance.segment(at, n) = static_cast<Real>(p[1]) - rate * shape;
-    max_log.segment(first[i], n) = max_log.segment(first[i], n).max(log_dominance.segment(at, n));
+    if (p[4] == 2.0) out = out.square();
+    else if (p[4] == 0.5) out = out.sqrt();
+    else if (p[4] != 1.0) out = (out > Real(0)).select((alpha * out.log()).exp(), Real(0));
+    out.head(split) = static_cast<Real>(p[1]) - static_cast<Real>(std::exp(p[2])) * out.head(split);
+    out.tail(n - split) = static_cast<Real>(p[1]) - static_cast<Real>(std::exp(p[3])) * out.tail(n - split);
+    max_log.segment(first[i], n) = max_log.segment(first[i], n).max(out);
     at += n;
   }
   Array numerator = Array::Zero(times), denominator = Array::Zero(times);

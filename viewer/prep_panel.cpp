@@ -12,6 +12,7 @@
 #include <QVBoxLayout>
 
 #include "acquisition/catalog/catalog.h"
+#include "core/error.h"
 #include "prep/head_frame.h"
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"

@@ -80,7 +80,7 @@ void ResidualPlot::paintEvent(QPaintEvent*) {
   p.drawText(QRectF(0, plot.top() - 6, plot.left() - 4, 12), Qt::AlignRight | Qt::AlignVCenter, QString::number(top, 'g', 3));
   p.drawText(QRectF(0, plot.bottom() - 6, plot.left() - 4, 12), Qt::AlignRight | Qt::AlignVCenter, "0 mm");
   p.drawText(QRectF(plot.left(), 2, plot.width(), 14), Qt::AlignLeft,
-             QString("%1 head-fit residual (RMS of the reference markers): median %2 mm · p95 %3 mm · max %4 mm · %5 frames without a fit")
+             QString("%1 head-fit residual: median %2 · p95 %3 · max %4 mm · %5 frames unfit")
                  .arg(take_).arg(median_, 0, 'f', 3).arg(p95_, 0, 'f', 3).arg(max_, 0, 'f', 3).arg(invalid_));
   p.drawText(QRectF(plot.left(), plot.bottom() + 2, plot.width(), 14), Qt::AlignRight,
              QString("%1 s").arg(n / rate_hz_, 0, 'f', 2));

@@ -11,7 +11,7 @@ namespace facecap::viewer {
 
 RmseChart::RmseChart(QWidget* parent) : QWidget(parent) {
   setObjectName("rmse_chart");
-  setMinimumHeight(160);
+  setMinimumHeight(130);
   setSizePolicy(QSizePolicy::Expanding, QSizePolicy::Expanding);
 }
 
@@ -80,7 +80,7 @@ void RmseChart::paintEvent(QPaintEvent*) {
   QPainter p(this);
   p.setRenderHint(QPainter::Antialiasing);
   p.fillRect(rect(), QColor(250, 250, 250));
-  const QRectF plot = QRectF(rect()).adjusted(52, 10, -12, -28);
+  const QRectF plot = QRectF(rect()).adjusted(52, 20, -12, -28);
   p.setPen(QColor(120, 120, 120));
   p.drawRect(plot);
   const auto it = data_.find(shown_);
@@ -141,7 +141,7 @@ void RmseChart::paintEvent(QPaintEvent*) {
       }
   }
   p.setPen(QColor(60, 60, 60));
-  p.drawText(plot.adjusted(6, 4, -6, -4), Qt::AlignTop | Qt::AlignRight,
+  p.drawText(QRectF(plot.left(), 2, plot.width(), 16), Qt::AlignTop | Qt::AlignRight,
              QString("%1 components · solid train · dashed held-out · dot kept").arg(components));
 }
 

@@ -52,9 +52,10 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   corpus_->setObjectName("corpus_path");
   corpus_->setPlaceholderText("corpus.h5 (facecap prep)");
   auto* browse = new QPushButton("…", this);
+  browse->setFixedWidth(32);
   emotions_ = new QListWidget(this);
   emotions_->setObjectName("train_emotions");
-  emotions_->setMaximumHeight(90);
+  emotions_->setMaximumHeight(46);
   emotions_->setFlow(QListView::LeftToRight);
   emotions_->setWrapping(true);
   components_ = new QSpinBox(this);
@@ -78,7 +79,8 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   text_->setObjectName("synth_text");
   synth_emotion_ = new QComboBox(this);
   synth_emotion_->setObjectName("synth_emotion");
-  beside_ = new QCheckBox("beside a recorded take of the same sentence", this);
+  beside_ = new QCheckBox("beside its recording", this);
+  beside_->setToolTip("Show a recorded take of the same sentence from the corpus beside the synthesised face");
   beside_->setChecked(true);
   synthesise_ = new QPushButton("Synthesise", this);
   synthesise_->setObjectName("synthesise");
@@ -125,8 +127,9 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   synth_layout->addWidget(synth_status_);
 
   auto* layout = new QVBoxLayout(this);
-  layout->addWidget(train_box, 1);
+  // Synthesis on top (two compact rows), training with its chart below taking the rest.
   layout->addWidget(synth_box);
+  layout->addWidget(train_box, 1);
 
   connect(browse, &QPushButton::clicked, this, [this] {
     const QString file = QFileDialog::getOpenFileName(this, "Training corpus", corpus_->text(), "HDF5 corpus (*.h5)");
@@ -398,7 +401,7 @@ BackgroundJob* TrainingPanel::Synthesise() {
                                  .arg(info->synthesised_frames).arg(info->synthesised_frames / model.fps, 0, 'f', 2)
                                  .arg(info->emotion)
                                  .arg(info->recorded_take.isEmpty() ? QString(" · no recorded take of this sentence")
-                                                                    : " · beside recorded " + info->recorded_take + " (+x)")
+                                                                    : " · recorded " + info->recorded_take + " beside it (170 mm along x)")
                                  .arg(unseen));
       emit SynthesisShown();
     };

@@ -28,6 +28,7 @@
 #include "viewer/marker_view.h"
 #include "viewer/prep_panel.h"
 #include "viewer/recording_panel.h"
+#include "viewer/residual_plot.h"
 #include "viewer/session_browser.h"
 #include "viewer/studio_context.h"
 #include "viewer/takes_table_model.h"
@@ -350,6 +351,18 @@ TEST(StudioWorkflows, PrepRunsOffTheUiThreadWithProgressAndCancel) {
   ASSERT_TRUE(context->labels());
   EXPECT_NE(context->labels()->source().origin.find("prep sync"), std::string::npos) << context->labels()->source().origin;
   window->ShowPanel("prep");
+  // Selecting a summary row plots that take's head-fit residual per frame (computed off the UI
+  // thread): one value per frame, its median near the summary's.
+  const ResidualPlot* plot = prep->residual_plot();
+  prep->summary()->setCurrentCell(1, 0);
+  ASSERT_TRUE(WaitUntil([&] { return plot->take().toStdString() == report.takes[1].id && !plot->residuals().empty(); }));
+  EXPECT_EQ(static_cast<std::int64_t>(plot->residuals().size()), report.takes[1].frames);
+  EXPECT_LT(plot->invalid_frames(), report.takes[1].frames / 10);
+  EXPECT_GT(plot->median_mm(), 0.0);
+  EXPECT_NEAR(plot->median_mm(), report.takes[1].head_residual_mm, 0.25 * report.takes[1].head_residual_mm + 0.01);
+  EXPECT_GE(plot->p95_mm(), plot->median_mm());
+  std::printf("head residual of %s: median %.3f mm (prep summary %.3f mm), p95 %.3f mm\n", report.takes[1].id.c_str(),
+              plot->median_mm(), report.takes[1].head_residual_mm, plot->p95_mm());
   SaveWindowShot(*window, "studio_prep");
 }
 
