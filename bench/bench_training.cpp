@@ -2,6 +2,7 @@
 // 7 emotions, ≈ 55 fit sentences per emotion) in under 60 s on 2 cores; training time against
 // corpus size (one emotion with 20, 40 and 80 sentences: 1×, 2×, 4×); synthesis at ≥ 10 000×
 // real time. Sessions are simulated and prepared once per run (not timed).
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -72,20 +73,28 @@ void BM_Synthesise(benchmark::State& state) {
   }
   segments.push_back({t, t + 0.3, 0});
   const auto frames = static_cast<std::int64_t>((t + 0.3) * model.fps);
-  double seconds = 0;
+  // Mean and best over the iterations: this VM pauses both vCPUs now and then, which the mean
+  // carries and the best does not.
+  double total = 0, best = 1e300;
+  int runs = 0;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
     auto result = facecap::train::Synthesize(model, segments, frames);
     benchmark::DoNotOptimize(result.faps.data());
-    seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    total += seconds;
+    best = std::min(best, seconds);
+    ++runs;
   }
-  state.counters["speech_s"] = static_cast<double>(frames) / model.fps;
-  state.counters["x_real_time"] = static_cast<double>(frames) / model.fps / seconds;
+  const double speech = static_cast<double>(frames) / model.fps;
+  state.counters["speech_s"] = speech;
+  state.counters["x_real_time_mean"] = speech / (total / runs);
+  state.counters["x_real_time_best"] = speech / best;
 }
 
 }  // namespace
 
 BENCHMARK(BM_TrainPaperScale)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainScaling)->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
-BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(50)->UseRealTime();
+BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(200)->UseRealTime();
 BENCHMARK_MAIN();

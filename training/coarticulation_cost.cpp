@@ -56,19 +56,23 @@ UtterancePlan UtterancePlan::Make(std::vector<core::Segment> segments, std::vect
 
 namespace {
 
-// d^α with exact shortcuts for the exponents the solver's start and bounds make common.
-double Shape(double d, double alpha) {
+// d^α with exact shortcuts for the exponents the solver's start and bounds make common; in
+// float arithmetic for plans evaluated in single precision (the bounds only steer pruning).
+double Shape(double d, double alpha, bool single) {
   if (!(d > 0)) return 0.0;
   if (alpha == 1.0) return d;
   if (alpha == 2.0) return d * d;
   if (alpha == 0.5) return std::sqrt(d);
+  if (single) return std::exp(static_cast<float>(alpha) * std::log(static_cast<float>(d)));
   return std::exp(alpha * std::log(d));
 }
 
 // Per segment: log A, θ, φ, α and τ, looked up once per evaluation.
 struct SegmentTerms {
   double log_a, theta, phi, alpha, tau;
-  double LogDominanceAt(double t) const { return log_a - (t < tau ? theta : phi) * Shape(std::abs(t - tau), alpha); }
+  bool single;
+  double ShapeAt(double d) const { return Shape(d, alpha, single); }
+  double LogDominanceAt(double t) const { return log_a - (t < tau ? theta : phi) * ShapeAt(std::abs(t - tau)); }
 };
 
 std::vector<SegmentTerms> Terms(const UtterancePlan& plan, const double* const* blocks) {
@@ -76,7 +80,7 @@ std::vector<SegmentTerms> Terms(const UtterancePlan& plan, const double* const* 
   terms.reserve(plan.segments.size());
   for (std::size_t i = 0; i < plan.segments.size(); ++i) {
     const double* p = blocks[plan.segment_block[i]];
-    terms.push_back({p[1], std::exp(p[2]), std::exp(p[3]), p[4], plan.segments[i].centre_s()});
+    terms.push_back({p[1], std::exp(p[2]), std::exp(p[3]), p[4], plan.segments[i].centre_s(), plan.single_precision});
   }
   return terms;
 }
@@ -113,12 +117,12 @@ std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan
     std::size_t lo = i, hi = i;
     const double cut = plan.negligible_log_weight;
     for (std::size_t c = i + 1; c < n; ++c) {
-      const double l = term.log_a - term.phi * Shape(plan.territory_start[c] - term.tau, term.alpha);
+      const double l = term.log_a - term.phi * term.ShapeAt(plan.territory_start[c] - term.tau);
       if (l >= floor[c] - cut) hi = c;
       if (l < lowest_after[c] - cut) break;
     }
     for (std::size_t c = i; c-- > 0;) {
-      const double l = term.log_a - term.theta * Shape(term.tau - plan.territory_end[c], term.alpha);
+      const double l = term.log_a - term.theta * term.ShapeAt(term.tau - plan.territory_end[c]);
       if (l >= floor[c] - cut) lo = c;
       if (l < lowest_before[c] - cut) break;
     }

@@ -33,9 +33,9 @@ inline constexpr int kClassBlockSize = 5;
 // relative weight is below e^−25 ≈ 1.4e−11, so z moves by less than 1e−9 of the target spread.
 // This is what makes the cost linear in the number of segments a frame can actually see.
 inline constexpr double kNegligibleLogWeight = 25.0;
-// Synthesis writes FAPs that files round to whole FAPU; e^−16 ≈ 1.1e−7 of the largest weight
-// moves z by under 1e−6 of the target spread (< 1e−3 FAPU) and halves the segments evaluated.
-inline constexpr double kSynthesisLogWeight = 16.0;
+// Synthesis writes FAPs that files round to whole FAPU; e^−12 ≈ 6e−6 of the largest weight
+// moves z by well under 1e−3 of the target spread (< 0.1 FAPU) and halves the segments evaluated.
+inline constexpr double kSynthesisLogWeight = 12.0;
 
 // The timing of one utterance, shared by every PCA component: the segments (viseme classes as
 // model class indices) and the frames used. Memory is linear in frames + segments.
