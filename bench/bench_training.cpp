@@ -1,7 +1,7 @@
 // Training and synthesis (issue 6 goals): all 7 emotions of a paper-scale corpus (75 sentences ×
 // 7 emotions, ≈ 55 fit sentences per emotion) in under 60 s on 2 cores; training time against
 // corpus size (one emotion with 20, 40 and 80 sentences: 1×, 2×, 4×); synthesis at ≥ 10 000×
-// real time. Sessions are simulated and prepared once per run (not timed).
+// real time with the paper-scale neutral model. Sessions are simulated and prepared once per run (not timed).
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
@@ -38,28 +38,39 @@ const facecap::prep::Corpus& Corpus(int sentences, bool all_emotions) {
   return corpora.emplace(std::make_pair(sentences, all_emotions), std::move(corpus)).first->second;
 }
 
-void Train(benchmark::State& state, const facecap::prep::Corpus& corpus) {
+// The paper-scale models, kept for the synthesis benchmark.
+std::vector<facecap::train::Model>& PaperModels() {
+  static std::vector<facecap::train::Model> models;
+  return models;
+}
+
+void Train(benchmark::State& state, const facecap::prep::Corpus& corpus, std::vector<facecap::train::Model>* keep) {
   double frames = 0, iterations = 0;
   for (auto _ : state) {
-    const auto models = facecap::train::TrainModels(corpus, {});
+    auto models = facecap::train::TrainModels(corpus, {});
     frames = iterations = 0;
     for (const auto& m : models) {
       frames += static_cast<double>(m.training.train_frames);
       for (const auto& c : m.components) iterations += c.iterations;
     }
     state.counters["models"] = static_cast<double>(models.size());
+    if (keep) *keep = std::move(models);
   }
   state.counters["fit_frames"] = frames;
   state.counters["solver_iterations"] = iterations;
 }
 
-void BM_TrainPaperScale(benchmark::State& state) { Train(state, Corpus(75, true)); }
+void BM_TrainPaperScale(benchmark::State& state) { Train(state, Corpus(75, true), &PaperModels()); }
 
-void BM_TrainScaling(benchmark::State& state) { Train(state, Corpus(static_cast<int>(state.range(0)), false)); }
+void BM_TrainScaling(benchmark::State& state) {
+  Train(state, Corpus(static_cast<int>(state.range(0)), false), nullptr);
+}
 
 void BM_Synthesise(benchmark::State& state) {
-  static const auto models = facecap::train::TrainModels(Corpus(20, false), {});
-  const auto& model = models.front();
+  // The neutral model of the paper-scale corpus (trained here when run on its own).
+  if (PaperModels().empty()) PaperModels() = facecap::train::TrainModels(Corpus(75, true), {});
+  const auto& model = *std::find_if(PaperModels().begin(), PaperModels().end(),
+                                    [](const auto& m) { return m.emotion == "neutral"; });
   // A long random utterance: phones of 50–150 ms, a pause now and then.
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> length(0.05, 0.15);
