@@ -4,6 +4,7 @@
 // real time with the paper-scale neutral model. Sessions are simulated and prepared once per run (not timed).
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <map>
 #include <random>
@@ -67,10 +68,15 @@ void BM_TrainScaling(benchmark::State& state) {
 }
 
 void BM_Synthesise(benchmark::State& state) {
-  // The neutral model of the paper-scale corpus (trained here when run on its own).
+  // The neutral model of the paper-scale corpus (trained here when run on its own, or a model file
+  // from FACECAP_BENCH_MODEL, which saves the minute of simulating and training when profiling).
+  if (const char* file = std::getenv("FACECAP_BENCH_MODEL"); file && PaperModels().empty())
+    PaperModels().push_back(facecap::train::LoadModel(file));
   if (PaperModels().empty()) PaperModels() = facecap::train::TrainModels(Corpus(75, true), {});
-  const auto& model = *std::find_if(PaperModels().begin(), PaperModels().end(),
-                                    [](const auto& m) { return m.emotion == "neutral"; });
+  const auto found = std::find_if(PaperModels().begin(), PaperModels().end(),
+                                  [](const auto& m) { return m.emotion == "neutral"; });
+  if (found == PaperModels().end()) return state.SkipWithError("no neutral model");
+  const auto& model = *found;
   // A long random utterance: phones of 50–150 ms, a pause now and then.
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> length(0.05, 0.15);

@@ -178,7 +178,7 @@ void EvaluateValuesBySegment(const UtterancePlan& plan, const double* const* blo
     const auto alpha = static_cast<Real>(p[4]);
     if (p[4] == 2.0) out = out.square();
     else if (p[4] == 0.5) out = out.sqrt();
-    else if (p[4] != 1.0) out = (out > Real(0)).select((alpha * out.log()).exp(), Real(0));
+    else if (p[4] != 1.0) out = (alpha * out.log()).exp();  // d = 0: exp(−∞) clamps to ~0 (select() is not vectorised)
     out.head(split) = static_cast<Real>(p[1]) - static_cast<Real>(std::exp(p[2])) * out.head(split);
     out.tail(n - split) = static_cast<Real>(p[1]) - static_cast<Real>(std::exp(p[3])) * out.tail(n - split);
     max_log.segment(first[i], n) = max_log.segment(first[i], n).max(out);
