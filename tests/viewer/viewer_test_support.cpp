@@ -111,4 +111,16 @@ int CountPixelsNear(const QImage& image, int r, int g, int b, int tolerance, int
   return count;
 }
 
+bool WaitForJob(viewer::BackgroundJob* job, bool* ok, int timeout_ms) {
+  if (!job) return false;
+  bool done = false, success = false;
+  QObject::connect(job, &viewer::BackgroundJob::Finished, [&](bool s, const QString&) {
+    done = true;
+    success = s;
+  });
+  const bool finished = WaitUntil([&] { return done; }, timeout_ms);
+  if (ok) *ok = success;
+  return finished;
+}
+
 }  // namespace facecap::test

@@ -1,18 +1,22 @@
 #pragma once
 // Shared by the viewer suites: one QApplication for the binary (created before any test, with the
-// OpenGL format VTK needs), simulated sessions, waiting on the event loop, screenshots under
-// <build>/viewer-screenshots, pixel counting.
+// OpenGL format VTK needs), simulated sessions, waiting on the event loop and on background jobs,
+// measuring UI-thread stalls, screenshots under <build>/viewer-screenshots, pixel counting.
+#include <algorithm>
 #include <filesystem>
 #include <functional>
 #include <string>
 #include <vector>
 
+#include <QElapsedTimer>
 #include <QImage>
 #include <QString>
+#include <QTimer>
 
 #include "core/emotion.h"
 
 namespace facecap::viewer {
+class BackgroundJob;
 class MainWindow;
 }
 
@@ -25,6 +29,31 @@ std::filesystem::path SimulateSession(const std::filesystem::path& out, int sent
 
 // Runs the event loop until `done` or the timeout; returns done().
 bool WaitUntil(const std::function<bool()>& done, int timeout_ms = 20000);
+
+// Runs the event loop until `job` reports Finished (its success in *ok when given) or the timeout;
+// returns whether it finished.
+bool WaitForJob(viewer::BackgroundJob* job, bool* ok = nullptr, int timeout_ms = 120000);
+
+// The longest time between two ticks of a 5 ms timer on the UI thread while it lives.
+class StallMeter {
+ public:
+  StallMeter() {
+    timer_.setTimerType(Qt::PreciseTimer);
+    timer_.setInterval(5);
+    QObject::connect(&timer_, &QTimer::timeout, [this] {
+      worst_ms_ = std::max(worst_ms_, clock_.nsecsElapsed() / 1e6);
+      clock_.restart();
+    });
+    clock_.start();
+    timer_.start();
+  }
+  double worst_ms() const { return worst_ms_; }
+
+ private:
+  QTimer timer_;
+  QElapsedTimer clock_;
+  double worst_ms_ = 0.0;
+};
 
 // Opens the session and the take in `window` and waits for the take to load. Fails the test
 // (ADD_FAILURE) and returns false otherwise.

@@ -35,38 +35,6 @@ namespace fs = std::filesystem;
 using core::Emotion;
 using namespace facecap::viewer;
 
-// The longest time between two ticks of a 5 ms timer on the UI thread while it lives.
-class StallMeter {
- public:
-  StallMeter() {
-    timer_.setTimerType(Qt::PreciseTimer);
-    timer_.setInterval(5);
-    QObject::connect(&timer_, &QTimer::timeout, [this] {
-      worst_ms_ = std::max(worst_ms_, clock_.nsecsElapsed() / 1e6);
-      clock_.restart();
-    });
-    clock_.start();
-    timer_.start();
-  }
-  double worst_ms() const { return worst_ms_; }
-
- private:
-  QTimer timer_;
-  QElapsedTimer clock_;
-  double worst_ms_ = 0.0;
-};
-
-bool WaitForJob(BackgroundJob* job, bool* ok, int timeout_ms = 120000) {
-  if (!job) return false;
-  bool done = false, success = false;
-  QObject::connect(job, &BackgroundJob::Finished, [&](bool s, const QString&) {
-    done = true;
-    success = s;
-  });
-  const bool finished = WaitUntil([&] { return done; }, timeout_ms);
-  *ok = success;
-  return finished;
-}
 
 TEST(StudioTraining, TrainsWithLiveCurvesAndSynthesisesIntoThe3DView) {
   TempDir dir;

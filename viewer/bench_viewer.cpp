@@ -6,14 +6,6 @@
 // Needs a display for the render benchmark: run as `xvfb-run -a build/bin/bench_viewer`.
 #include <benchmark/benchmark.h>
 
-// Without the studio (FACECAP_BUILD_VIEWER=OFF) Qt is not on the include path: nothing to measure.
-#if !__has_include(<QApplication>)
-#include <cstdio>
-int main() {
-  std::puts("bench_viewer: built without the studio (FACECAP_BUILD_VIEWER=OFF)");
-  return 0;
-}
-#else
 #include <cstdlib>
 #include <filesystem>
 
@@ -194,4 +186,3 @@ int main(int argc, char** argv) {
   benchmark::Shutdown();
   return 0;
 }
-#endif
