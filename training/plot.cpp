@@ -13,86 +13,12 @@
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/options.h"
+#include "training/plot_canvas.h"
 
 namespace facecap::train {
 namespace {
 
-constexpr int kFont = cv::FONT_HERSHEY_SIMPLEX;
-const cv::Scalar kWhite(255, 255, 255);
-const cv::Scalar kText(30, 30, 30);
-const cv::Scalar kAxis(80, 80, 80);
-const cv::Scalar kGrid(228, 228, 228);
-constexpr int kMinSize = 120;
-constexpr int kShift = 4;                      // sub-pixel bits for cv::line / cv::circle
-constexpr double kSub = 1 << kShift;
-
-cv::Scalar ToScalar(Rgb c) { return cv::Scalar(c.b, c.g, c.r); }
-
-// Hershey fonts only have ASCII glyphs: every other UTF-8 sequence becomes one '?', so a label
-// such as "sjuk\xC3\xA5" shows one placeholder rather than two.
-std::string AsciiOnly(std::string_view text) {
-  std::string out;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const auto c = static_cast<unsigned char>(text[i]);
-    if (c < 0x80) {
-      out.push_back(static_cast<char>(c));
-    } else if ((c & 0xC0) != 0x80) {
-      out.push_back('?');
-    }
-  }
-  return out;
-}
-
-struct Font {
-  double scale = 0.45;
-  int thickness = 1;
-};
-
-cv::Size TextSize(const std::string& text, Font font) {
-  int baseline = 0;
-  cv::Size size = cv::getTextSize(AsciiOnly(text), kFont, font.scale, font.thickness, &baseline);
-  size.height += baseline;
-  return size;
-}
-
-enum class Align { kLeft, kCenter, kRight };
-
-// Draws `text` with its box's top edge at `top` and x anchored by `align`.
-void DrawText(cv::Mat& image, const std::string& text, int x, int top, Font font, const cv::Scalar& color,
-              Align align = Align::kLeft) {
-  if (text.empty()) return;
-  int baseline = 0;
-  const std::string ascii = AsciiOnly(text);
-  const cv::Size size = cv::getTextSize(ascii, kFont, font.scale, font.thickness, &baseline);
-  int left = x;
-  if (align == Align::kCenter) left = x - size.width / 2;
-  if (align == Align::kRight) left = x - size.width;
-  cv::putText(image, ascii, cv::Point(left, top + size.height), kFont, font.scale, color, font.thickness, cv::LINE_AA);
-}
-
-// Text rotated 90° counter-clockwise, centred at (cx, cy): drawn into a white patch, rotated, and
-// laid over the image by the darker pixel so the background stays untouched.
-void DrawVerticalText(cv::Mat& image, const std::string& text, int cx, int cy, Font font) {
-  if (text.empty()) return;
-  const cv::Size size = TextSize(text, font);
-  cv::Mat patch(size.height + 2, size.width + 2, CV_8UC3, kWhite);
-  DrawText(patch, text, 1, 1, font, kText);
-  cv::Mat rotated;
-  cv::rotate(patch, rotated, cv::ROTATE_90_COUNTERCLOCKWISE);
-  cv::Rect target(cx - rotated.cols / 2, cy - rotated.rows / 2, rotated.cols, rotated.rows);
-  const cv::Rect clipped = target & cv::Rect(0, 0, image.cols, image.rows);
-  if (clipped.empty()) return;
-  cv::Mat dst = image(clipped);
-  cv::Mat src = rotated(cv::Rect(clipped.x - target.x, clipped.y - target.y, clipped.width, clipped.height));
-  cv::min(dst, src, dst);
-}
-
-std::string FormatNumber(double value, int decimals) {
-  if (std::abs(value) < 0.5 * std::pow(10.0, -decimals)) value = 0.0;  // never print "-0.00"
-  char buffer[64];
-  std::snprintf(buffer, sizeof buffer, "%.*f", decimals, value);
-  return buffer;
-}
+using namespace plot_canvas;  // NOLINT: the drawing vocabulary of this file
 
 std::string TickLabel(double value, const AxisTicks& ticks, bool log) {
   char buffer[64];
@@ -148,20 +74,9 @@ class DashPen {
   double on_, off_, phase_ = 0.0;
 };
 
-std::vector<unsigned char> Encode(const cv::Mat& image) {
-  std::vector<unsigned char> png;
-  // Fixed compression and strategy: the bytes depend on the pixels only.
-  const std::vector<int> params{cv::IMWRITE_PNG_COMPRESSION, 6, cv::IMWRITE_PNG_STRATEGY,
-                                cv::IMWRITE_PNG_STRATEGY_DEFAULT};
-  if (!cv::imencode(".png", image, png, params)) throw Error("could not encode the chart as PNG");
-  return png;
-}
-
 bool Drawable(double x, double y, bool log_y) { return std::isfinite(x) && std::isfinite(y) && (!log_y || y > 0); }
 
-Font TickFont(double scale) { return Font{0.42 * scale, 1}; }
-Font LabelFont(double scale) { return Font{0.5 * scale, 1}; }
-Font TitleFont(double scale) { return Font{0.62 * scale, 1}; }
+
 
 // Ticks with fixed ends where given: the nice grid of the range, cut to the fixed limits.
 AxisTicks FixedTicks(std::optional<double> fixed_lo, std::optional<double> fixed_hi, double data_lo, double data_hi,
@@ -522,65 +437,6 @@ ChartGeometry LineChartGeometry(const LineChart& chart) {
 
 std::vector<unsigned char> RenderPng(const LineChart& chart) { return Encode(RenderLine(chart)); }
 std::vector<unsigned char> RenderPng(const BarChart& chart) { return Encode(RenderBar(chart)); }
-
-std::vector<unsigned char> RenderPng(const Heatmap& chart) {
-  chart.Check();
-  const Font tick = TickFont(chart.font_scale), label = LabelFont(chart.font_scale);
-  const Font title = TitleFont(chart.font_scale);
-  const int rows = static_cast<int>(chart.values.rows()), cols = static_cast<int>(chart.values.cols());
-  const int cell = chart.cell_size;
-  int row_width = 0, col_width = 0;
-  for (const auto& s : chart.row_labels) row_width = std::max(row_width, TextSize(s, tick).width);
-  for (const auto& s : chart.col_labels) col_width = std::max(col_width, TextSize(s, tick).width);
-  const int tick_height = TextSize("0", tick).height, label_height = TextSize("Ag", label).height;
-  // Column labels are drawn under the cells, rotated when they do not fit a cell.
-  const bool rotate = col_width > cell - 6;
-  const int col_band = rotate ? col_width + 8 : tick_height + 8;
-  const int left = 12 + (chart.y_label.empty() ? 0 : label_height + 8) + row_width + 8;
-  const int top = 14 + (chart.title.empty() ? 0 : TextSize("Ag", title).height + 10);
-  const int width = std::max(left + cols * cell + 16, TextSize(chart.title, title).width + 24);
-  const int height = top + rows * cell + col_band + (chart.x_label.empty() ? 0 : label_height + 10) + 12;
-  cv::Mat image(height, width, CV_8UC3, kWhite);
-
-  double lo = 0.0, hi = 0.0;  // white is zero (or the minimum when values are negative)
-  for (Eigen::Index i = 0; i < chart.values.size(); ++i) {
-    const double v = chart.values.data()[i];
-    if (std::isfinite(v)) lo = std::min(lo, v), hi = std::max(hi, v);
-  }
-  for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < cols; ++c) {
-      const double v = chart.values(r, c);
-      const cv::Rect rect(left + c * cell, top + r * cell, cell, cell);
-      if (!std::isfinite(v)) continue;
-      const double t = hi > lo ? (v - lo) / (hi - lo) : 0.0;
-      const cv::Scalar color(255 + t * (chart.color.b - 255.0), 255 + t * (chart.color.g - 255.0),
-                             255 + t * (chart.color.r - 255.0));
-      cv::rectangle(image, rect, color, cv::FILLED);
-      const double luminance = 0.299 * color[2] + 0.587 * color[1] + 0.114 * color[0];
-      const std::string text = FormatNumber(v, chart.decimals);
-      const Font number{0.5 * chart.font_scale, 1};
-      DrawText(image, text, rect.x + cell / 2, rect.y + (cell - TextSize(text, number).height) / 2, number,
-               luminance < 140 ? kWhite : kText, Align::kCenter);
-    }
-    DrawText(image, chart.row_labels[static_cast<std::size_t>(r)], left - 8, top + r * cell + (cell - tick_height) / 2,
-             tick, kText, Align::kRight);
-  }
-  for (int c = 0; c <= cols; ++c) cv::line(image, {left + c * cell, top}, {left + c * cell, top + rows * cell}, kAxis, 1);
-  for (int r = 0; r <= rows; ++r) cv::line(image, {left, top + r * cell}, {left + cols * cell, top + r * cell}, kAxis, 1);
-  for (int c = 0; c < cols; ++c) {
-    const std::string& text = chart.col_labels[static_cast<std::size_t>(c)];
-    const int cx = left + c * cell + cell / 2;
-    if (rotate) {
-      DrawVerticalText(image, text, cx, top + rows * cell + 6 + TextSize(text, tick).width / 2, tick);
-    } else {
-      DrawText(image, text, cx, top + rows * cell + 6, tick, kText, Align::kCenter);
-    }
-  }
-  DrawText(image, chart.title, width / 2, 8, title, kText, Align::kCenter);
-  DrawText(image, chart.x_label, left + cols * cell / 2, top + rows * cell + col_band + 4, label, kText, Align::kCenter);
-  DrawVerticalText(image, chart.y_label, 8 + label_height / 2, top + rows * cell / 2, label);
-  return Encode(image);
-}
 
 std::vector<unsigned char> RenderGridPng(const std::vector<LineChart>& charts, int columns) {
   CheckOption(columns >= 1, "RenderGridPng", "columns", columns, "must be >= 1");
