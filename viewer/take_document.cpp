@@ -54,6 +54,24 @@ std::vector<SampleRun> Runs(const core::Take& take, int marker, auto&& predicate
   return runs;
 }
 
+// The head frame through prep's own stage; a failure leaves the lab view working and says why.
+void AddHeadFrame(const prep::SessionContext& context, const JobControl& job, TakeData& data) {
+  job.Report("head frame", 0.5);
+  prep::PrepTake prep_take;
+  prep_take.id = data.id;
+  prep_take.take_dir = data.dir;
+  prep_take.lab = data.lab;
+  try {
+    prep::RunHeadFrame(prep_take, context, prep::HeadFrameOptions{});
+    data.head = std::move(prep_take.head);
+    data.head_pose = std::move(prep_take.head_pose);
+  } catch (const CancelledError&) {
+    throw;
+  } catch (const Error& error) {
+    data.head_note = error.what();
+  }
+}
+
 }  // namespace
 
 std::vector<SampleRun> MissingRuns(const core::Take& take, int marker) {
@@ -138,20 +156,7 @@ TakeData LoadTakeData(const prep::SessionContext& context, const std::string& ta
   } else if (!context.face_layout) {
     data.head_note = "not a face layout: no head frame";
   } else {
-    job.Report("head frame", 0.5);
-    prep::PrepTake prep_take;
-    prep_take.id = take_id;
-    prep_take.take_dir = data.dir;
-    prep_take.lab = data.lab;
-    try {
-      prep::RunHeadFrame(prep_take, context, prep::HeadFrameOptions{});
-      data.head = std::move(prep_take.head);
-      data.head_pose = std::move(prep_take.head_pose);
-    } catch (const CancelledError&) {
-      throw;
-    } catch (const Error& error) {
-      data.head_note = error.what();  // the lab view still works; the UI shows why
-    }
+    AddHeadFrame(context, job, data);
   }
   job.Report("done", 1.0);
   return data;
@@ -193,20 +198,7 @@ TakeData LoadTakeFile(const fs::path& file, const JobControl& job) {
   }
   context.face_layout = true;
   data.own_layout = context.layout;
-  job.Report("head frame", 0.5);
-  prep::PrepTake prep_take;
-  prep_take.id = data.id;
-  prep_take.take_dir = data.dir;
-  prep_take.lab = data.lab;
-  try {
-    prep::RunHeadFrame(prep_take, context, prep::HeadFrameOptions{});
-    data.head = std::move(prep_take.head);
-    data.head_pose = std::move(prep_take.head_pose);
-  } catch (const CancelledError&) {
-    throw;
-  } catch (const Error& error) {
-    data.head_note = error.what();
-  }
+  AddHeadFrame(context, job, data);
   job.Report("done", 1.0);
   return data;
 }
