@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <numeric>
 #include <random>
 
 #include <benchmark/benchmark.h>
@@ -90,23 +91,22 @@ void BM_Synthesise(benchmark::State& state) {
   }
   segments.push_back({t, t + 0.3, 0});
   const auto frames = static_cast<std::int64_t>((t + 0.3) * model.fps);
-  // Mean and best over the iterations: this VM pauses both vCPUs now and then, which the mean
-  // carries and the best does not.
-  double total = 0, best = 1e300;
-  int runs = 0;
+  // Mean, median and best over the iterations: this VM pauses both vCPUs now and then, which the
+  // mean carries and the median and best do not.
+  std::vector<double> seconds;
   for (auto _ : state) {
     const auto start = std::chrono::steady_clock::now();
     auto result = facecap::train::Synthesize(model, segments, frames);
     benchmark::DoNotOptimize(result.faps.data());
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    total += seconds;
-    best = std::min(best, seconds);
-    ++runs;
+    seconds.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
+  std::sort(seconds.begin(), seconds.end());
   const double speech = static_cast<double>(frames) / model.fps;
+  const double mean = std::accumulate(seconds.begin(), seconds.end(), 0.0) / static_cast<double>(seconds.size());
   state.counters["speech_s"] = speech;
-  state.counters["x_real_time_mean"] = speech / (total / runs);
-  state.counters["x_real_time_best"] = speech / best;
+  state.counters["x_real_time_mean"] = speech / mean;
+  state.counters["x_real_time_median"] = speech / seconds[seconds.size() / 2];
+  state.counters["x_real_time_best"] = speech / seconds.front();
 }
 
 }  // namespace

@@ -6,11 +6,11 @@
 #include <cmath>
 #include <mutex>
 #include <optional>
-#include <thread>
 
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/log.h"
+#include "core/parallel.h"
 #include "prep/corpus_export.h"
 #include "prep/fap_stage.h"
 #include "prep/filter.h"
@@ -131,27 +131,21 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   report.takes.resize(ids.size());
 
   // 1. Load and run the per-take stages in parallel.
-  std::atomic<std::size_t> next{0}, done{0};
-  auto worker = [&] {
-    for (std::size_t i = next++; i < ids.size(); i = next++) {
-      if (job.cancel.cancelled()) return;
-      TakeReport& take_report = report.takes[i];
-      take_report.id = ids[i];
-      try {
-        takes[i] = LoadPrepTake(context, ids[i], options.unlabelled);
-        RunLocalStages(takes[i], take_report, context, options);
-      } catch (const Error& error) {
-        MarkFailed(take_report, Stage::kIdentify, std::string("cannot load the take: ") + error.what());
-      }
-      job.Report("take " + std::to_string(++done) + "/" + std::to_string(ids.size()),
-                 0.6 * static_cast<double>(done) / static_cast<double>(ids.size()));
+  std::atomic<std::size_t> done{0};
+  const int threads = options.threads > 0 ? options.threads : core::HardwareThreads();
+  core::ParallelFor(ids.size(), threads, [&](std::size_t i) {
+    if (job.cancel.cancelled()) return;
+    TakeReport& take_report = report.takes[i];
+    take_report.id = ids[i];
+    try {
+      takes[i] = LoadPrepTake(context, ids[i], options.unlabelled);
+      RunLocalStages(takes[i], take_report, context, options);
+    } catch (const Error& error) {
+      MarkFailed(take_report, Stage::kIdentify, std::string("cannot load the take: ") + error.what());
     }
-  };
-  const int threads = options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
+    job.Report("take " + std::to_string(++done) + "/" + std::to_string(ids.size()),
+               0.6 * static_cast<double>(done) / static_cast<double>(ids.size()));
+  });
   job.ThrowIfCancelled();
 
   // 2. Sync is fitted over the whole session (one clock model), then applied per take below.
@@ -209,19 +203,12 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
       io::WriteFileAtomically(takes[i].take_dir / "take.json", takes[i].take_json.dump(2) + "\n", /*durable=*/false);
     }
   };
-  next = 0;
   done = 0;
-  auto finisher = [&] {
-    for (std::size_t i = next++; i < takes.size(); i = next++) {
-      if (job.cancel.cancelled()) return;
-      finish_take(i);
-      job.Report("labels and faps", 0.65 + 0.25 * static_cast<double>(++done) / static_cast<double>(takes.size()));
-    }
-  };
-  pool.clear();
-  for (int t = 1; t < threads; ++t) pool.emplace_back(finisher);
-  finisher();
-  for (auto& thread : pool) thread.join();
+  core::ParallelFor(takes.size(), threads, [&](std::size_t i) {
+    if (job.cancel.cancelled()) return;
+    finish_take(i);
+    job.Report("labels and faps", 0.65 + 0.25 * static_cast<double>(++done) / static_cast<double>(takes.size()));
+  });
   job.ThrowIfCancelled();
 
   // 4. The corpus: every take that went through every stage.

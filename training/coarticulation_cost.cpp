@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "training/values_avx2.h"
+
 namespace facecap::train {
 
 UtterancePlan UtterancePlan::Make(std::vector<core::Segment> segments, std::vector<std::int64_t> rows, double fps) {
@@ -111,18 +113,51 @@ std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan
   std::vector<double> lowest_after(n), lowest_before(n);
   for (std::size_t c = n; c-- > 0;) lowest_after[c] = std::min(floor[c], c + 1 < n ? lowest_after[c + 1] : floor[c]);
   for (std::size_t c = 0; c < n; ++c) lowest_before[c] = std::min(floor[c], c > 0 ? lowest_before[c - 1] : floor[c]);
+  // Single-precision plans on AVX2 CPUs evaluate the territory edges eight at a time with the
+  // synthesis kernel (the scalar d^α per edge was a quarter of a synthesis).
+  static const bool have_avx2 = avx2::Available();
+  const bool vector = plan.single_precision && have_avx2;
+  constexpr std::size_t kChunk = 8;
+  float chunk[kChunk], scratch[kChunk];
+  const auto edges_in_chunk = [&](const SegmentTerms& term, const double* edges, std::size_t count) {
+    std::fill_n(scratch, kChunk, 0.0f);
+    const avx2::LogDominanceRun run{edges, static_cast<std::int64_t>(count), term.tau, static_cast<float>(term.log_a),
+                                    static_cast<float>(term.theta), static_cast<float>(term.phi),
+                                    static_cast<float>(term.alpha)};
+    avx2::LogDominance(run, chunk, scratch);
+  };
   std::vector<std::pair<std::size_t, std::size_t>> ranges(n);
   for (std::size_t i = 0; i < n; ++i) {
     const SegmentTerms& term = terms[i];
     std::size_t lo = i, hi = i;
     const double cut = plan.negligible_log_weight;
+    // Forward over the starts of the territories after i (past τᵢ, so φ applies); a chunk holds
+    // the starts of [c, c + 8).
     for (std::size_t c = i + 1; c < n; ++c) {
-      const double l = term.log_a - term.phi * term.ShapeAt(plan.territory_start[c] - term.tau);
+      double l;
+      if (vector) {
+        if ((c - i - 1) % kChunk == 0) edges_in_chunk(term, &plan.territory_start[c], std::min(kChunk, n - c));
+        l = chunk[(c - i - 1) % kChunk];
+      } else {
+        l = term.log_a - term.phi * term.ShapeAt(plan.territory_start[c] - term.tau);
+      }
       if (l >= floor[c] - cut) hi = c;
       if (l < lowest_after[c] - cut) break;
     }
+    // Backward over the ends of the territories before i (before τᵢ, so θ applies); a chunk
+    // holds the ends of [low, c], ascending.
+    std::size_t low = 0;
     for (std::size_t c = i; c-- > 0;) {
-      const double l = term.log_a - term.theta * term.ShapeAt(term.tau - plan.territory_end[c]);
+      double l;
+      if (vector) {
+        if ((i - 1 - c) % kChunk == 0) {
+          low = c + 1 >= kChunk ? c + 1 - kChunk : 0;
+          edges_in_chunk(term, &plan.territory_end[low], c + 1 - low);
+        }
+        l = chunk[c - low];
+      } else {
+        l = term.log_a - term.theta * term.ShapeAt(term.tau - plan.territory_end[c]);
+      }
       if (l >= floor[c] - cut) lo = c;
       if (l < lowest_before[c] - cut) break;
     }
@@ -140,72 +175,27 @@ std::vector<std::vector<int>> Reach(const UtterancePlan& plan, const double* con
   return reach;
 }
 
-// Values only, segment by segment: each segment's log-dominance over the contiguous run of times
-// it can reach is one vectorised expression (no gathers), then the runs are normalised per time.
-// The same terms as the frame-by-frame path. Real = float (synthesis: twice the SIMD lanes) keeps
-// times as offsets from the segment centre computed in double, so long utterances lose nothing
-// to the float's range; the weights then carry a relative error of about 1e−6.
-template <typename Real>
-void EvaluateValuesBySegment(const UtterancePlan& plan, const double* const* blocks, double* values) {
-  using Array = Eigen::Array<Real, Eigen::Dynamic, 1>;
-  const auto times = static_cast<Eigen::Index>(plan.rows.size());
-  const auto ranges = ReachRanges(plan, blocks);
-  const Eigen::Map<const Eigen::ArrayXd> t(plan.times_s.data(), times);
-  std::vector<Eigen::Index> first(ranges.size()), length(ranges.size());
-  Eigen::Index total = 0;
-  for (std::size_t i = 0; i < ranges.size(); ++i) {
-    first[i] = plan.segment_first_time[ranges[i].first];
-    length[i] = plan.segment_end_time[ranges[i].second] - first[i];
-    total += length[i];
-  }
-  Array log_dominance(total);
-  Array max_log = Array::Constant(times, -std::numeric_limits<Real>::infinity());
-  Eigen::Index at = 0;
-  for (std::size_t i = 0; i < ranges.size(); ++i) {
-    const auto n = length[i];
-    if (n == 0) continue;
-    const double* p = blocks[plan.segment_block[i]];
-    const double tau = plan.segments[i].centre_s();
-    // The run splits at τ: before it the anticipatory rate θ applies, from it on the carry-over φ.
-    const auto split = static_cast<Eigen::Index>(
-        std::lower_bound(plan.times_s.begin() + first[i], plan.times_s.begin() + first[i] + n, tau) -
-        (plan.times_s.begin() + first[i]));
-    auto out = log_dominance.segment(at, n);
-    // d = |t − τ| in double, then Real: long utterances lose nothing to a float's range.
-    out.head(split) = (tau - t.segment(first[i], split)).template cast<Real>();
-    out.tail(n - split) = (t.segment(first[i] + split, n - split) - tau).template cast<Real>();
-    // d^α; the solver's bounds leave many classes at α = 0.5 or 2, and 1 is the start value.
-    const auto alpha = static_cast<Real>(p[4]);
-    if (p[4] == 2.0) out = out.square();
-    else if (p[4] == 0.5) out = out.sqrt();
-    else if (p[4] != 1.0) out = (alpha * out.log()).exp();  // d = 0: exp(−∞) clamps to ~0 (select() is not vectorised)
-    out.head(split) = static_cast<Real>(p[1]) - static_cast<Real>(std::exp(p[2])) * out.head(split);
-    out.tail(n - split) = static_cast<Real>(p[1]) - static_cast<Real>(std::exp(p[3])) * out.tail(n - split);
-    max_log.segment(first[i], n) = max_log.segment(first[i], n).max(out);
-    at += n;
-  }
-  Array numerator = Array::Zero(times), denominator = Array::Zero(times);
-  at = 0;
-  for (std::size_t i = 0; i < ranges.size(); ++i) {
-    const auto n = length[i];
-    if (n == 0) continue;
-    const Array w = (log_dominance.segment(at, n) - max_log.segment(first[i], n)).exp();
-    numerator.segment(first[i], n) += w * static_cast<Real>(blocks[plan.segment_block[i]][0]);
-    denominator.segment(first[i], n) += w;
-    at += n;
-  }
-  Eigen::Map<Eigen::ArrayXd>(values, times) = (numerator / denominator).template cast<double>();
-}
-
 }  // namespace
+
+ValueRuns ReachedRuns(const UtterancePlan& plan, const double* const* blocks) {
+  ValueRuns runs;
+  if (!plan.covered) return runs;
+  const auto ranges = ReachRanges(plan, blocks);
+  runs.first.resize(ranges.size());
+  runs.length.resize(ranges.size());
+  for (std::size_t i = 0; i < ranges.size(); ++i) {
+    runs.first[i] = plan.segment_first_time[ranges[i].first];
+    runs.length[i] = plan.segment_end_time[ranges[i].second] - runs.first[i];
+    runs.total += runs.length[i];
+  }
+  return runs;
+}
 
 void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double* values, double* const* jacobians) {
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   const auto count = static_cast<Eigen::Index>(plan.segments.size());
   const std::size_t block_count = plan.classes.size();
-  if (!jacobians && plan.covered)
-    return plan.single_precision ? EvaluateValuesBySegment<float>(plan, blocks, values)
-                                 : EvaluateValuesBySegment<double>(plan, blocks, values);
+  if (!jacobians && plan.covered) return EvaluateRuns(plan, blocks, ReachedRuns(plan, blocks), values);
   if (jacobians)
     for (std::size_t b = 0; b < block_count; ++b)
       if (jacobians[b]) std::fill_n(jacobians[b], times * kClassBlockSize, 0.0);

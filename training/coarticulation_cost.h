@@ -66,6 +66,21 @@ struct UtterancePlan {
 // skipped. `blocks[b]` points at class plan.classes[b]'s parameters.
 void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double* values, double* const* jacobians);
 
+// Values-only evaluation in two steps, so that a caller evaluating many components can schedule
+// the biggest first (synthesis): per segment the contiguous run of plan times at which its
+// dominance can matter (the pruning above), then the values. For a covered plan, EvaluatePlan
+// without Jacobians is ReachedRuns then EvaluateRuns.
+struct ValueRuns {
+  std::vector<std::int64_t> first, length;  // per segment: its run of plan times
+  std::int64_t total = 0;                   // Σ length, the work of EvaluateRuns
+};
+ValueRuns ReachedRuns(const UtterancePlan& plan, const double* const* blocks);  // empty unless plan.covered
+// The single-precision kernels: AVX2 + FMA where the CPU has them (kAuto), or the portable Eigen
+// build (kPortable, also what kAuto picks elsewhere). Double precision always runs portably.
+enum class ValuesKernel { kAuto, kPortable };
+void EvaluateRuns(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs, double* values,
+                  ValuesKernel kernel = ValuesKernel::kAuto);
+
 // Ceres cost: residual k = z(t_k) − values[k]. `values` must hold one entry per plan time and
 // outlive the cost (it is not copied: one copy per component is enough).
 class CohenMassaroUtteranceCost final : public ceres::CostFunction {

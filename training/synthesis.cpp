@@ -1,12 +1,11 @@
 #include "training/synthesis.h"
 
 #include <algorithm>
-#include <atomic>
-#include <thread>
 #include <cmath>
 #include <set>
 
 #include "core/error.h"
+#include "core/parallel.h"
 
 namespace facecap::train {
 namespace {
@@ -37,6 +36,17 @@ std::vector<core::Segment> SeenSegments(const Model& model, const std::vector<co
   return kept;
 }
 
+// Runs `job(order[i])` for every i, on up to `threads` threads of the shared pool, in that order.
+template <typename Job>
+void RunInParallel(int threads, const std::vector<int>& order, const Job& job) {
+  core::ParallelFor(order.size(), threads, [&](std::size_t i) { job(order[i]); });
+}
+
+// Long syntheses use every core; short ones are not worth a thread.
+int ThreadsFor(Eigen::Index work, int jobs) {
+  return work < 20000 ? 1 : std::clamp(core::HardwareThreads(), 1, jobs);
+}
+
 Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan) {
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   Eigen::MatrixXd scores = Eigen::MatrixXd::Zero(times, model.pca.count());
@@ -44,22 +54,49 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   // Components are independent: long utterances spread them over the cores (each column is
   // written by one thread, so the result does not depend on the thread count).
   const int count = model.pca.count();
-  const auto evaluate = [&](int k) {
-    const auto blocks = BlocksOf(model.components[static_cast<std::size_t>(k)]);
-    std::vector<const double*> pointers;
-    for (int v : plan.classes) pointers.push_back(blocks[static_cast<std::size_t>(v)].data());
-    EvaluatePlan(plan, pointers.data(), scores.col(k).data(), nullptr);
-  };
-  const int threads = times * count < 20000 ? 1 : std::clamp(static_cast<int>(std::thread::hardware_concurrency()), 1, count);
-  std::atomic<int> next{0};
-  const auto worker = [&] {
-    for (int k = next++; k < count; k = next++) evaluate(k);
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
+  std::vector<std::vector<Block>> blocks(static_cast<std::size_t>(count));
+  std::vector<std::vector<const double*>> pointers(static_cast<std::size_t>(count));
+  for (int k = 0; k < count; ++k) {
+    blocks[static_cast<std::size_t>(k)] = BlocksOf(model.components[static_cast<std::size_t>(k)]);
+    for (int v : plan.classes) pointers[static_cast<std::size_t>(k)].push_back(blocks[static_cast<std::size_t>(k)][static_cast<std::size_t>(v)].data());
+  }
+  const int threads = ThreadsFor(times * count, count);
+  std::vector<int> order(static_cast<std::size_t>(count));
+  for (int k = 0; k < count; ++k) order[static_cast<std::size_t>(k)] = k;
+  if (!plan.covered) {  // unordered segments: no pruning, every component costs the same
+    RunInParallel(threads, order, [&](int k) {
+      EvaluatePlan(plan, pointers[static_cast<std::size_t>(k)].data(), scores.col(k).data(), nullptr);
+    });
+    return scores;
+  }
+  // A component's work is the total length of its segments' runs, and one slow-decaying class
+  // can make it several times another's: find the runs first, then evaluate the biggest first so
+  // that no thread is left with a big one at the end.
+  std::vector<ValueRuns> runs(static_cast<std::size_t>(count));
+  RunInParallel(threads, order, [&](int k) {
+    runs[static_cast<std::size_t>(k)] = ReachedRuns(plan, pointers[static_cast<std::size_t>(k)].data());
+  });
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
+    return runs[static_cast<std::size_t>(a)].total > runs[static_cast<std::size_t>(b)].total;
+  });
+  RunInParallel(threads, order, [&](int k) {
+    EvaluateRuns(plan, pointers[static_cast<std::size_t>(k)].data(), runs[static_cast<std::size_t>(k)], scores.col(k).data());
+  });
   return scores;
+}
+
+// Scores → FAPs, by blocks of rows on the cores (a serial product was a tenth of a synthesis).
+Eigen::MatrixXd ReconstructFaps(const Pca& pca, const Eigen::MatrixXd& scores) {
+  const int threads = ThreadsFor(scores.rows() * scores.cols(), 8);
+  if (threads == 1) return pca.Reconstruct(scores);
+  Eigen::MatrixXd faps(scores.rows(), pca.mean.size());
+  std::vector<int> parts(static_cast<std::size_t>(threads));
+  for (int p = 0; p < threads; ++p) parts[static_cast<std::size_t>(p)] = p;
+  RunInParallel(threads, parts, [&](int p) {
+    const Eigen::Index begin = scores.rows() * p / threads, end = scores.rows() * (p + 1) / threads;
+    faps.middleRows(begin, end - begin) = pca.Reconstruct(scores.middleRows(begin, end - begin));
+  });
+  return faps;
 }
 
 }  // namespace
@@ -84,7 +121,7 @@ SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>&
   plan.negligible_log_weight = kSynthesisLogWeight;
   plan.single_precision = true;
   result.scores = EvaluateComponents(model, plan);
-  result.faps = model.pca.Reconstruct(result.scores);
+  result.faps = ReconstructFaps(model.pca, result.scores);
   return result;
 }
 

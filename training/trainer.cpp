@@ -1,16 +1,15 @@
 #include "training/trainer.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
 #include <mutex>
 #include <set>
-#include <thread>
 
 #include "core/error.h"
 #include "core/options.h"
+#include "core/parallel.h"
 #include "core/take.h"
 #include "training/synthesis.h"
 
@@ -198,58 +197,40 @@ std::vector<Model> TrainModels(const prep::Corpus& corpus, const TrainOptions& o
   std::vector<std::pair<std::size_t, int>> tasks;
   for (std::size_t e = 0; e < models.size(); ++e)
     for (int k = 0; k < models[e].pca.count(); ++k) tasks.emplace_back(e, k);
-  std::atomic<std::size_t> next{0};
-  std::mutex mutex;  // serialises progress and the first error
-  std::exception_ptr failure;
-  std::atomic<bool> stop{false};
+  std::mutex mutex;  // serialises progress
   const auto report = [&](const TrainEvent& event) {
     if (!progress) return;
     const std::lock_guard lock(mutex);
     progress(event);
   };
-  const auto worker = [&] {
-    while (!stop) {
-      const std::size_t t = next++;
-      if (t >= tasks.size()) return;
-      const auto [e, k] = tasks[t];
-      try {
-        if (job && job->cancel.cancelled()) throw CancelledError();
-        Model& model = models[e];
-        const EmotionData& d = data[e];
-        const auto train = ComponentData(d.train, d.train_plans, model.pca, k);
-        const auto heldout = ComponentData(d.validation, d.validation_plans, model.pca, k);
-        TrainEvent event{model.emotion, k, model.pca.count(), {}, false};
-        ComponentFit fit = FitComponent(train, heldout, model.class_count(), options.fit, [&](const IterationRecord& r) {
-          event.record = r;
-          report(event);
-        });
-        ComponentModel& c = model.components[static_cast<std::size_t>(k)];
-        c.coarticulation = std::move(fit.parameters);
-        c.frames_per_class = std::move(fit.frames_per_class);
-        c.curve = std::move(fit.curve);
-        c.best_iteration = fit.best_iteration;
-        c.iterations = fit.iterations;
-        c.stop_reason = std::move(fit.stop_reason);
-        c.seconds = fit.seconds;
-        event.finished = true;
-        for (const auto& r : c.curve)
-          if (r.iteration == c.best_iteration) event.record = r;
-        report(event);
-        if (job) job->Report("train", static_cast<double>(t + 1) / static_cast<double>(tasks.size()));
-      } catch (...) {
-        const std::lock_guard lock(mutex);
-        if (!failure) failure = std::current_exception();
-        stop = true;
-      }
-    }
-  };
-  const int threads = std::max(1, std::min<int>(options.threads > 0 ? options.threads : static_cast<int>(std::thread::hardware_concurrency()),
-                                                static_cast<int>(tasks.size())));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(worker);
-  worker();
-  for (auto& thread : pool) thread.join();
-  if (failure) std::rethrow_exception(failure);
+  // The first failure (or a cancel) skips the tasks not yet started and is rethrown here.
+  const int threads = options.threads > 0 ? options.threads : core::HardwareThreads();
+  core::ParallelFor(tasks.size(), threads, [&](std::size_t t) {
+    const auto [e, k] = tasks[t];
+    if (job && job->cancel.cancelled()) throw CancelledError();
+    Model& model = models[e];
+    const EmotionData& d = data[e];
+    const auto train = ComponentData(d.train, d.train_plans, model.pca, k);
+    const auto heldout = ComponentData(d.validation, d.validation_plans, model.pca, k);
+    TrainEvent event{model.emotion, k, model.pca.count(), {}, false};
+    ComponentFit fit = FitComponent(train, heldout, model.class_count(), options.fit, [&](const IterationRecord& r) {
+      event.record = r;
+      report(event);
+    });
+    ComponentModel& c = model.components[static_cast<std::size_t>(k)];
+    c.coarticulation = std::move(fit.parameters);
+    c.frames_per_class = std::move(fit.frames_per_class);
+    c.curve = std::move(fit.curve);
+    c.best_iteration = fit.best_iteration;
+    c.iterations = fit.iterations;
+    c.stop_reason = std::move(fit.stop_reason);
+    c.seconds = fit.seconds;
+    event.finished = true;
+    for (const auto& r : c.curve)
+      if (r.iteration == c.best_iteration) event.record = r;
+    report(event);
+    if (job) job->Report("train", static_cast<double>(t + 1) / static_cast<double>(tasks.size()));
+  });
 
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   for (std::size_t e = 0; e < models.size(); ++e) {

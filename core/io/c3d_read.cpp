@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <thread>
 #ifdef __linux__
 #include <sys/mman.h>
 #endif
@@ -17,6 +16,7 @@
 #include "core/io/c3d_internal.h"
 #include "core/io/file_util.h"
 #include "core/log.h"
+#include "core/parallel.h"
 
 namespace facecap::io {
 namespace {
@@ -413,12 +413,9 @@ void Reader::ReadPoints(core::Take& take) {
   };
   // Large files decode on all cores in contiguous frame ranges (the work cannot throw).
   const std::uint64_t threads =
-      frames * frame_bytes < (std::uint64_t{64} << 20) ? 1 : std::clamp<std::uint64_t>(std::thread::hardware_concurrency(), 1, 8);
-  std::vector<std::thread> workers;
-  for (std::uint64_t t = 1; t < threads; ++t)
-    workers.emplace_back(decode, frames * t / threads, frames * (t + 1) / threads);
-  decode(0, frames / threads);
-  for (auto& worker : workers) worker.join();
+      frames * frame_bytes < (std::uint64_t{64} << 20) ? 1 : std::clamp<std::uint64_t>(static_cast<std::uint64_t>(core::HardwareThreads()), 1, 8);
+  core::ParallelFor(threads, static_cast<int>(threads),
+              [&](std::size_t t) { decode(frames * t / threads, frames * (t + 1) / threads); });
   take.metadata["c3d.processor"] = c3d::ProcessorName(processor_);
   take.metadata["c3d.storage"] = float_storage ? "float" : "int16";
   take.metadata["c3d.point_scale"] = FormatFloat(scale);

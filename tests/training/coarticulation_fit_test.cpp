@@ -11,45 +11,13 @@
 #include "core/error.h"
 #include "training/coarticulation_fit.h"
 #include "tests/test_support.h"
+#include "tests/training/coarticulation_test_support.h"
 
 namespace facecap::test {
 namespace {
 
 using core::Segment;
 using train::kClassBlockSize;
-
-constexpr int kClasses = 6;
-
-// A random utterance: contiguous segments of 40–160 ms, silence (class 0) at both ends.
-std::vector<Segment> RandomSegments(std::mt19937_64& rng, int count) {
-  std::uniform_real_distribution<double> length(0.04, 0.16);
-  std::uniform_int_distribution<int> cls(1, kClasses - 1);
-  std::vector<Segment> segments{{0.0, 0.3, 0}};
-  double t = 0.3;
-  for (int i = 0; i < count; ++i) {
-    const double end = t + length(rng);
-    segments.push_back({t, end, cls(rng)});
-    t = end;
-  }
-  segments.push_back({t, t + 0.3, 0});
-  return segments;
-}
-
-std::vector<std::int64_t> Rows(const std::vector<Segment>& segments, double fps) {
-  std::vector<std::int64_t> rows;
-  for (std::int64_t f = 0; f / fps < segments.back().end_s; ++f) rows.push_back(f);
-  return rows;
-}
-
-core::CohenMassaroParameters TruthParameters(std::mt19937_64& rng) {
-  std::uniform_real_distribution<double> target(-40, 40), a(0.5, 2.0), rate(20, 60), alpha(0.8, 1.6);
-  core::CohenMassaroParameters p;
-  for (int v = 0; v < kClasses; ++v) {
-    p.target.push_back(v == 0 ? 0.0 : target(rng));
-    p.dominance.push_back({a(rng), rate(rng), rate(rng), alpha(rng)});
-  }
-  return p;
-}
 
 TEST(CohenMassaroCost, AnalyticJacobianMatchesNumericalDifferentiation) {
   auto rng = Rng(1);

@@ -1,0 +1,43 @@
+#pragma once
+// Random utterances and Cohen-Massaro parameters shared by the cost, fit and kernel tests.
+#include <random>
+#include <vector>
+
+#include "core/articulation/cohen_massaro.h"
+
+namespace facecap::test {
+
+inline constexpr int kClasses = 6;
+
+// A random utterance: contiguous segments of 40–160 ms, silence (class 0) at both ends.
+inline std::vector<core::Segment> RandomSegments(std::mt19937_64& rng, int count) {
+  std::uniform_real_distribution<double> length(0.04, 0.16);
+  std::uniform_int_distribution<int> cls(1, kClasses - 1);
+  std::vector<core::Segment> segments{{0.0, 0.3, 0}};
+  double t = 0.3;
+  for (int i = 0; i < count; ++i) {
+    const double end = t + length(rng);
+    segments.push_back({t, end, cls(rng)});
+    t = end;
+  }
+  segments.push_back({t, t + 0.3, 0});
+  return segments;
+}
+
+inline std::vector<std::int64_t> Rows(const std::vector<core::Segment>& segments, double fps) {
+  std::vector<std::int64_t> rows;
+  for (std::int64_t f = 0; f / fps < segments.back().end_s; ++f) rows.push_back(f);
+  return rows;
+}
+
+inline core::CohenMassaroParameters TruthParameters(std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> target(-40, 40), a(0.5, 2.0), rate(20, 60), alpha(0.8, 1.6);
+  core::CohenMassaroParameters p;
+  for (int v = 0; v < kClasses; ++v) {
+    p.target.push_back(v == 0 ? 0.0 : target(rng));
+    p.dominance.push_back({a(rng), rate(rng), rate(rng), alpha(rng)});
+  }
+  return p;
+}
+
+}  // namespace facecap::test

@@ -1,0 +1,147 @@
+// The values-only kernels of synthesis: the AVX2 exp and log against the standard library, and
+// the AVX2 and portable evaluations against each other and against core's exact evaluator, for
+// every exponent shortcut (α = 0.5, 1, 2 and general), slow decays whose reach spans many
+// territories, and times an hour into a take.
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "training/coarticulation_cost.h"
+#include "training/values_avx2.h"
+#include "tests/test_support.h"
+#include "tests/training/coarticulation_test_support.h"
+
+namespace facecap::test {
+namespace {
+
+TEST(Avx2Kernel, ExpAndLogMatchTheStandardLibrary) {
+  if (!train::avx2::Available()) GTEST_SKIP() << "this CPU has no AVX2/FMA; the portable kernel runs instead";
+  auto rng = Rng(11);
+  std::uniform_real_distribution<float> exponent(-87.0f, 88.0f), magnitude(-30.0f, 30.0f);
+  double worst_exp = 0, worst_log = 0;
+  for (int i = 0; i < 100000; ++i) {
+    const float x = exponent(rng);
+    const double truth = std::exp(static_cast<double>(x));
+    worst_exp = std::max(worst_exp, std::abs(train::avx2::Exp(x) - truth) / truth);
+    const float y = std::pow(10.0f, magnitude(rng));
+    worst_log = std::max(worst_log, std::abs(train::avx2::Log(y) - std::log(static_cast<double>(y))) /
+                                        std::max(1.0, std::abs(std::log(static_cast<double>(y)))));
+  }
+  EXPECT_LT(worst_exp, 4e-7);  // a couple of float ulps
+  EXPECT_LT(worst_log, 4e-7);
+  EXPECT_EQ(train::avx2::Exp(0.0f), 1.0f);
+  EXPECT_LT(train::avx2::Exp(-1000.0f), 1e-37f);  // clamps: a far segment's weight, ~0 not NaN
+  EXPECT_NEAR(train::avx2::Log(1.0f), 0.0f, 1e-7f);
+}
+
+struct Case {
+  std::vector<core::Segment> segments;
+  std::vector<std::int64_t> rows;
+  core::CohenMassaroParameters truth;
+};
+
+// Random utterances starting `offset_s` into a take, with exponents drawn from the shortcuts the
+// kernels special-case and general values; `slow` gives long reach (little pruning).
+Case MakeCase(std::mt19937_64& rng, double fps, double offset_s, bool slow) {
+  Case c;
+  c.segments = RandomSegments(rng, 60);
+  for (auto& s : c.segments) {
+    s.start_s += offset_s;
+    s.end_s += offset_s;
+  }
+  const auto first = static_cast<std::int64_t>(std::ceil(offset_s * fps));
+  for (std::int64_t f = first; f / fps < c.segments.back().end_s; ++f) c.rows.push_back(f);
+  c.truth = TruthParameters(rng);
+  const double shortcuts[] = {0.5, 1.0, 2.0};
+  for (std::size_t v = 0; v < c.truth.dominance.size(); ++v) {
+    auto& d = c.truth.dominance[v];
+    if (v < 3) d.alpha = shortcuts[v];
+    if (slow) d = {d.magnitude, 3.0, 4.0, d.alpha};
+  }
+  return c;
+}
+
+std::vector<double> Evaluate(const train::UtterancePlan& plan, const core::CohenMassaroParameters& truth,
+                             train::ValuesKernel kernel) {
+  std::vector<std::array<double, train::kClassBlockSize>> blocks(plan.classes.size());
+  std::vector<const double*> pointers;
+  for (std::size_t b = 0; b < plan.classes.size(); ++b) {
+    const auto v = static_cast<std::size_t>(plan.classes[b]);
+    train::ToBlock(truth.target[v], truth.dominance[v], blocks[b].data());
+    pointers.push_back(blocks[b].data());
+  }
+  std::vector<double> z(plan.rows.size());
+  train::EvaluateRuns(plan, pointers.data(), train::ReachedRuns(plan, pointers.data()), z.data(), kernel);
+  return z;
+}
+
+TEST(ValuesKernels, Avx2AndPortableAgreeWithTheExactEvaluator) {
+  auto rng = Rng(12);
+  int cases = 0;
+  for (const double offset_s : {0.0, 3600.0})
+    for (const bool slow : {false, true}) {
+      const Case c = MakeCase(rng, 60.0, offset_s, slow);
+      auto plan = train::UtterancePlan::Make(c.segments, c.rows, 60.0);
+      plan.negligible_log_weight = train::kSynthesisLogWeight;
+      plan.single_precision = true;
+      ASSERT_TRUE(plan.covered);
+      const auto automatic = Evaluate(plan, c.truth, train::ValuesKernel::kAuto);
+      const auto portable = Evaluate(plan, c.truth, train::ValuesKernel::kPortable);
+      const Eigen::VectorXd exact = core::EvaluateCohenMassaro(c.truth, c.segments, plan.times_s);
+      double worst_auto = 0, worst_portable = 0, worst_between = 0;
+      for (std::size_t k = 0; k < plan.rows.size(); ++k) {
+        const double e = exact[static_cast<Eigen::Index>(k)];
+        worst_auto = std::max(worst_auto, std::abs(automatic[k] - e));
+        worst_portable = std::max(worst_portable, std::abs(portable[k] - e));
+        worst_between = std::max(worst_between, std::abs(automatic[k] - portable[k]));
+      }
+      // Targets span ±40; a FAPU is ~1 score unit, files round to whole FAPU.
+      const std::string name = "offset " + std::to_string(static_cast<int>(offset_s)) + " s, " + (slow ? "slow" : "fast");
+      EXPECT_LT(worst_auto, 1e-3) << name;
+      EXPECT_LT(worst_portable, 1e-3) << name;
+      EXPECT_LT(worst_between, 1e-4) << name;  // measured ≤ 8e-6
+      if (train::avx2::Available()) {
+        EXPECT_GT(worst_between, 0.0) << name << ": both calls ran the same kernel";
+      }
+      std::printf("%s: worst %.3g (auto) %.3g (portable) %.3g (between)\n", name.c_str(), worst_auto, worst_portable, worst_between);
+      ++cases;
+    }
+  EXPECT_EQ(cases, 4);
+}
+
+TEST(ValuesKernels, RunsCoverEveryTimeAndGrowWithReach) {
+  auto rng = Rng(13);
+  const Case fast = MakeCase(rng, 60.0, 0.0, false);
+  Case slow = fast;
+  for (auto& d : slow.truth.dominance) d = {d.magnitude, 3.0, 4.0, d.alpha};
+  auto plan = train::UtterancePlan::Make(fast.segments, fast.rows, 60.0);
+  plan.negligible_log_weight = train::kSynthesisLogWeight;
+  plan.single_precision = true;
+  const auto runs_of = [&](const core::CohenMassaroParameters& truth) {
+    std::vector<std::array<double, train::kClassBlockSize>> blocks(plan.classes.size());
+    std::vector<const double*> pointers;
+    for (std::size_t b = 0; b < plan.classes.size(); ++b) {
+      const auto v = static_cast<std::size_t>(plan.classes[b]);
+      train::ToBlock(truth.target[v], truth.dominance[v], blocks[b].data());
+      pointers.push_back(blocks[b].data());
+    }
+    return train::ReachedRuns(plan, pointers.data());
+  };
+  const auto fast_runs = runs_of(fast.truth), slow_runs = runs_of(slow.truth);
+  ASSERT_EQ(fast_runs.first.size(), plan.segments.size());
+  // Every segment's run holds its own territory's times, so every time is covered.
+  std::vector<int> covered(plan.rows.size(), 0);
+  for (std::size_t i = 0; i < fast_runs.first.size(); ++i) {
+    EXPECT_LE(fast_runs.first[i], plan.segment_first_time[i]) << "segment " << i;
+    EXPECT_GE(fast_runs.first[i] + fast_runs.length[i], plan.segment_end_time[i]) << "segment " << i;
+    for (auto k = fast_runs.first[i]; k < fast_runs.first[i] + fast_runs.length[i]; ++k) ++covered[static_cast<std::size_t>(k)];
+  }
+  for (std::size_t k = 0; k < covered.size(); ++k) ASSERT_GE(covered[k], 1) << "time " << k;
+  // Slow decay reaches much further: more work, and it is what the scheduler sorts by.
+  EXPECT_GT(slow_runs.total, 3 * fast_runs.total);
+}
+
+}  // namespace
+}  // namespace facecap::test
