@@ -3,10 +3,29 @@
 #include <QPointer>
 #include <QThread>
 
+#ifdef __linux__
+#include <sys/resource.h>
+#include <unistd.h>
+#endif
+
 #include "core/error.h"
 #include "viewer/error_report.h"
 
 namespace facecap::viewer {
+namespace {
+
+// Jobs yield the CPU to the UI thread (and to Mesa's render threads) when both want it: on two
+// cores a training or prep job at the UI's priority stalled the UI for 100+ ms at a time. Nice 10
+// gives the job about a tenth of a contended core and all of an idle one. (QThread's priorities
+// are no-ops for SCHED_OTHER on Linux; IdlePriority would starve the job behind playback.)
+// Threads the job starts inherit it, the shared worker pool's included when a job creates it.
+void LowerThisThreadsPriority() {
+#ifdef __linux__
+  ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+#endif
+}
+
+}  // namespace
 
 BackgroundJob* BackgroundJob::Start(QObject* parent, const QString& name, Work work) {
   auto* job = new BackgroundJob(parent, name);
@@ -26,6 +45,7 @@ BackgroundJob* BackgroundJob::Start(QObject* parent, const QString& name, Work w
     }, Qt::QueuedConnection);
   };
   job->thread_ = QThread::create([job, self, control, work = std::move(work), name] {
+    LowerThisThreadsPriority();
     std::function<void()> then;
     bool ok = true;
     QString error;
