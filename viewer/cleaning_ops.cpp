@@ -1,6 +1,9 @@
 #include "viewer/cleaning_ops.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include <fmt/format.h>
 
@@ -84,7 +87,104 @@ SampleBlock ComputeSwap(const TakeData& take, int a, int b, std::int64_t first, 
   return block;
 }
 
-void SaveTakeEdits(TakeData& take, const std::vector<std::string>& edits) {
+std::int64_t CountOverlap(const core::Take& source_take, int source, const core::Take& target_take, int target,
+                          std::int64_t first, std::int64_t end) {
+  std::int64_t both = 0;
+  for (std::int64_t f = first; f < end; ++f) both += source_take.IsPresent(f, source) && target_take.IsPresent(f, target);
+  return both;
+}
+
+SampleBlock ComputeRelabel(const TakeData& take, int source, int target, std::int64_t first, std::int64_t end,
+                           bool overwrite) {
+  CheckRange(take, {source, target}, first, end);
+  if (source == target) throw Error(fmt::format("{} cannot be relabelled as itself: choose another marker", take.lab.marker_names[source]));
+  if (const std::int64_t both = CountOverlap(take.lab, source, take.lab, target, first, end); both > 0 && !overwrite)
+    throw Error(fmt::format("{} already has samples in {} of frames {}–{} where {} has them too: confirm overwriting them",
+                            take.lab.marker_names[target], both, first, end - 1, take.lab.marker_names[source]));
+  SampleBlock block = ReadBlock(take.lab, {source, target}, first, end - first);
+  for (std::int64_t f = 0; f < block.frames; ++f) {
+    if (!std::isfinite(block.positions(f, 0))) continue;
+    block.positions.row(f).segment<3>(3) = block.positions.row(f).segment<3>(0);
+    block.flags(f, 1) = core::kEdited;
+    block.positions.row(f).segment<3>(0).setConstant(std::numeric_limits<float>::quiet_NaN());
+    block.flags(f, 0) = 0;
+  }
+  return block;
+}
+
+std::vector<UnlabelledTrack> UnlabelledTracksIn(const TakeData& take, std::int64_t first, std::int64_t end) {
+  std::vector<UnlabelledTrack> tracks;
+  if (!take.unlabelled) return tracks;
+  const core::Take& stream = *take.unlabelled;
+  first = std::max<std::int64_t>(first, 0);
+  end = std::min(end, stream.frame_count());
+  for (int t = 0; t < stream.marker_count(); ++t) {
+    UnlabelledTrack track{t, stream.marker_names[t], -1, -1, 0};
+    for (std::int64_t f = first; f < end; ++f) track.samples_in_range += stream.IsPresent(f, t);
+    if (track.samples_in_range == 0) continue;
+    for (std::int64_t f = 0; f < stream.frame_count() && track.first < 0; ++f)
+      if (stream.IsPresent(f, t)) track.first = f;
+    for (std::int64_t f = stream.frame_count() - 1; f >= 0 && track.last < 0; --f)
+      if (stream.IsPresent(f, t)) track.last = f;
+    tracks.push_back(std::move(track));
+  }
+  std::stable_sort(tracks.begin(), tracks.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  return tracks;
+}
+
+SampleBlock ComputeAssign(const TakeData& take, int track, int target, std::int64_t first, std::int64_t end,
+                          bool overwrite) {
+  if (!take.unlabelled) throw Error("take " + take.id + " has no unlabelled trajectories (" + take.unlabelled_note + ")");
+  CheckRange(take, {target}, first, end);
+  const core::Take& stream = *take.unlabelled;
+  if (track < 0 || track >= stream.marker_count()) throw Error(fmt::format("no unlabelled track {} in take {}", track, take.id));
+  const std::string& name = stream.marker_names[track];
+  std::int64_t samples = 0;
+  for (std::int64_t f = first; f < end; ++f) samples += stream.IsPresent(f, track);
+  if (samples == 0) throw Error(fmt::format("track {} has no samples in frames {}–{}", name, first, end - 1));
+  if (const std::int64_t both = CountOverlap(stream, track, take.lab, target, first, end); both > 0 && !overwrite)
+    throw Error(fmt::format("{} already has samples in {} of frames {}–{} where track {} has them: confirm overwriting them",
+                            take.lab.marker_names[target], both, first, end - 1, name));
+  SampleBlock block = ReadBlock(take.lab, {target}, first, end - first);
+  for (std::int64_t f = 0; f < block.frames; ++f) {
+    if (!stream.IsPresent(first + f, track)) continue;
+    block.positions.row(f).segment<3>(0) = stream.Position(first + f, track).transpose();
+    block.flags(f, 0) = core::kEdited;
+  }
+  return block;
+}
+
+namespace {
+
+// The first rewrite of a recorded file keeps it as `original` (what a trim removed stays on disk).
+void KeepOriginal(const fs::path& file, const fs::path& original) {
+  if (fs::exists(original)) return;
+  std::error_code error;
+  fs::copy_file(file, original, error);
+  if (error) throw IoError(fmt::format("cannot keep the recorded file as {}: {}", original.string(), error.message()));
+}
+
+// The take's other files in take rows or take time, cut like its markers (atomic rewrites).
+void SaveTrimmedSideFiles(const TakeData& take, TrimRange trim) {
+  std::string unlabelled_name = "markers_unlabelled.c3d";
+  if (const auto it = take.take_json.find("markers_unlabelled"); it != take.take_json.end() && it->is_string())
+    unlabelled_name = it->get<std::string>();
+  const fs::path unlabelled = take.dir / unlabelled_name;
+  if (take.unlabelled && fs::exists(unlabelled)) {
+    KeepOriginal(unlabelled, take.dir / "markers_unlabelled_original.c3d");
+    io::WriteTake(*take.unlabelled, unlabelled);  // already cut in memory with the markers
+  }
+  const fs::path labels = take.dir / "labels.TextGrid";
+  if (fs::exists(labels)) {
+    KeepOriginal(labels, take.dir / "labels_original.TextGrid");
+    core::Annotation annotation = io::ReadAnnotation(labels);
+    io::WriteAnnotation(ShiftAnnotation(annotation, trim.first / take.rate_hz(), take.lab.duration_s()), labels);
+  }
+}
+
+}  // namespace
+
+void SaveTakeEdits(TakeData& take, const std::vector<std::string>& edits, const std::vector<TrimRange>& trims) {
   std::string markers = take.take_json.value("markers", std::string("markers.c3d"));
   const fs::path file = take.dir / markers;
   const fs::path original = take.dir / "markers_original.c3d";
@@ -93,8 +193,14 @@ void SaveTakeEdits(TakeData& take, const std::vector<std::string>& edits) {
     fs::copy_file(file, original, error);
     if (error) throw IoError(fmt::format("cannot keep the recorded markers as {}: {}", original.string(), error.message()));
   }
-  io::WriteTake(take.lab, file);
   nlohmann::json json = take.take_json;
+  if (!trims.empty()) {
+    // take.json is written last: until then it still describes the files as they were.
+    const TrimRange total = ComposeTrims(trims);
+    json = TrimTakeJson(json, total, json.value("frames", total.end), take.rate_hz());
+    SaveTrimmedSideFiles(take, total);
+  }
+  io::WriteTake(take.lab, file);
   std::int64_t filled = 0, edited = 0;
   for (std::int64_t f = 0; f < take.frames(); ++f)
     for (int m = 0; m < take.lab.marker_count(); ++m) {

@@ -10,6 +10,7 @@
 #include <QUndoView>
 #include <QVBoxLayout>
 
+#include "acquisition/catalog/catalog.h"
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
 #include "viewer/studio_context.h"
@@ -72,6 +73,7 @@ CleaningPanel::CleaningPanel(StudioContext* context, TimelineTracks* tracks, QWi
   other->addWidget(swap);
   other->addWidget(swap_with_, 1);
   form->addRow("Edit", other);
+  AddMoreEditRows(form);
   auto* undo_row = new QHBoxLayout;
   undo_row->addWidget(undo);
   undo_row->addWidget(redo);
@@ -101,12 +103,38 @@ CleaningPanel::CleaningPanel(StudioContext* context, TimelineTracks* tracks, QWi
     const int last = static_cast<int>(std::max<std::int64_t>(take->frames() - 1, 0));
     first_->setRange(0, last);
     last_->setRange(0, last);
-    swap_with_->clear();
-    for (int m = 0; m < take->lab.marker_count(); ++m) swap_with_->addItem(QString::fromStdString(take->lab.marker_names[m]), m);
+    FillMarkerLists();
+    RefreshUnlabelled();
     OnSelectionChanged();
   });
   // A preview belongs to one state of the take; any edit or undo makes it stale.
   connect(context_->undo_stack(), &QUndoStack::indexChanged, this, [this] { tracks_->SetPreview(-1, 0, {}); });
+}
+
+QString CleaningPanel::UpdateCatalogAfterTrim(const TakeData& take, TrimRange trim) {
+  // The catalog mirrors take.json's timing (frames, duration, start, dropped rows, events): keep
+  // it in step, as the recorder does when it finalises a take.
+  try {
+    acq::Catalog& catalog = context_->session()->catalog();
+    std::optional<acq::TakeRow> row = catalog.FindTake(take.id);
+    if (!row) return {};
+    row->frames = take.frames();
+    row->duration_s = take.lab.duration_s();
+    row->capture_start_s = take.take_json.value("capture_start_s", row->capture_start_s);
+    if (const auto it = take.take_json.find("dropped_frames"); it != take.take_json.end() && it->is_array())
+      row->dropped_frames = static_cast<std::int64_t>(it->size());
+    catalog.UpsertTake(*row);
+    const double shift_s = trim.first / take.rate_hz();
+    std::vector<acq::EventRow> events;
+    for (acq::EventRow event : catalog.Events(take.id)) {
+      event.time_s -= shift_s;
+      if (event.time_s >= 0 && event.time_s <= take.lab.duration_s()) events.push_back(std::move(event));
+    }
+    catalog.ReplaceEvents(take.id, events);
+    return {};
+  } catch (...) {
+    return "; the catalog was not updated: " + DescribeCurrentException();
+  }
 }
 
 bool CleaningPanel::dirty() const { return !context_->undo_stack()->isClean(); }
@@ -246,18 +274,32 @@ BackgroundJob* CleaningPanel::Save() {
     return nullptr;
   }
   auto take = std::make_shared<TakeData>(*context_->take());
-  // The take.json history lists the marker edits in effect (undone ones are not).
+  // The take.json history lists the marker edits in effect (undone ones are not), and the trims.
   std::vector<std::string> edits;
+  std::vector<TrimRange> trims;
   const QUndoStack* stack = context_->undo_stack();
-  for (int i = 0; i < stack->index(); ++i)
+  for (int i = 0; i < stack->index(); ++i) {
     if (dynamic_cast<const MarkerEditCommand*>(stack->command(i))) edits.push_back(stack->text(i).toStdString());
+    if (const auto* trim = dynamic_cast<const TrimCommand*>(stack->command(i))) trims.push_back(trim->range());
+  }
   result_->setText("saving…");
   auto* job = BackgroundJob::Start(this, "save take", [=, this](const JobControl&) -> std::function<void()> {
-    SaveTakeEdits(*take, edits);
+    SaveTakeEdits(*take, edits, trims);
     return [=, this] {
       if (context_->take() && context_->take()->id == take->id) context_->take()->take_json = take->take_json;
       context_->undo_stack()->setClean();
-      last_result_ = QString("saved %1 (%2 edits)").arg(QString::fromStdString(take->id)).arg(edits.size());
+      QString catalog_note;
+      if (!trims.empty()) catalog_note = UpdateCatalogAfterTrim(*take, ComposeTrims(trims));
+      if (!trims.empty() && context_->take() && context_->take()->id == take->id) {
+        // The edits on the stack (and labels and audio in memory) are in the take's old frames;
+        // the files on disk now are not: open the take again from them (this clears the stack).
+        context_->OpenTake(take->id);
+      }
+      last_result_ = QString("saved %1 (%2 edits%3)")
+                         .arg(QString::fromStdString(take->id))
+                         .arg(edits.size())
+                         .arg(trims.empty() ? QString() : QString(", trimmed to %1 frames").arg(take->frames())) +
+                     catalog_note;
       result_->setText(last_result_);
       emit EditFinished(last_result_);
     };

@@ -1,8 +1,9 @@
 #pragma once
 // The cleaning panel: for the selected marker and a frame range, fill (prep's PCHIP or
-// correlation fill, with a preview on the timeline curves), delete, or swap with another marker;
-// every edit is undoable (the context's QUndoStack, also Edit ▸ Undo/Redo); "Save take" writes
-// markers.c3d and take.json (flags and a history entry).
+// correlation fill, with a preview on the timeline curves), delete, swap with another marker,
+// relabel as another marker, assign an unlabelled track (markers_unlabelled.c3d) to a marker, or
+// trim the take to the range; every edit is undoable (the context's QUndoStack, also Edit ▸
+// Undo/Redo); "Save take" writes markers.c3d and take.json (flags and history entries).
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -13,6 +14,7 @@
 #include "viewer/cleaning_ops.h"
 
 class QComboBox;
+class QFormLayout;
 class QLabel;
 class QPushButton;
 class QSpinBox;
@@ -40,6 +42,18 @@ class CleaningPanel : public QWidget {
   BackgroundJob* Fill();
   bool Delete();
   bool Swap(int other_marker);
+  // What to do when a relabel or an assignment would overwrite samples the target already has:
+  // ask (a dialog; refused when errors are headless, i.e. in tests), refuse, or overwrite.
+  enum class Overwrite { kAsk, kRefuse, kOverwrite };
+  // The selected marker's samples in the range move to `target_marker` (ComputeRelabel).
+  bool Relabel(int target_marker, Overwrite overwrite = Overwrite::kAsk);
+  // Unlabelled track `track` (index in the take's markers_unlabelled.c3d) goes to `target_marker`
+  // over the range (ComputeAssign).
+  bool Assign(int track, int target_marker, Overwrite overwrite = Overwrite::kAsk);
+  // Keeps only the range's frames (TrimCommand); refused with a reason when CheckTrim says so.
+  bool Trim();
+  // The unlabelled tracks with samples in the range, as the panel lists them (track index, text).
+  std::vector<std::pair<int, QString>> ListedTracks() const;
   BackgroundJob* Save();
   bool dirty() const;
   const QString& last_result() const { return last_result_; }
@@ -51,12 +65,22 @@ class CleaningPanel : public QWidget {
   BackgroundJob* StartFill(bool apply);
   bool CheckReady(int* marker, std::int64_t* first, std::int64_t* end);
   void OnSelectionChanged();
+  // The relabel, unlabelled-track and trim rows (cleaning_panel_edits.cpp).
+  void AddMoreEditRows(QFormLayout* form);
+  void FillMarkerLists();
+  void RefreshUnlabelled();
+  bool ConfirmOverwrite(Overwrite overwrite, std::int64_t samples, const QString& target);
+  void ShowResult(const QString& text);
+  // After a saved trim: the catalog row's frames, duration, start and events; a note when it fails.
+  QString UpdateCatalogAfterTrim(const TakeData& take, TrimRange trim);
 
   StudioContext* context_;
   TimelineTracks* tracks_;
   QLabel* marker_;
   QSpinBox *first_, *last_;
-  QComboBox *method_, *swap_with_;
+  QComboBox *method_, *swap_with_, *relabel_to_ = nullptr, *unlabelled_ = nullptr, *assign_to_ = nullptr;
+  QLabel* unlabelled_note_ = nullptr;
+  QPushButton* assign_ = nullptr;
   QLabel* result_;
   QUndoView* history_;
   QString last_result_;

@@ -9,6 +9,7 @@
 #include "core/io/file_util.h"
 #include "core/io/registry.h"
 #include "prep/labels_stage.h"
+#include "viewer/take_trim.h"
 
 namespace facecap::viewer {
 
@@ -32,8 +33,9 @@ std::optional<TakeSync> FindTakeSync(const prep::SessionContext& context, const 
       const auto json = nlohmann::json::parse(io::ReadFileBytes(truth));
       TakeSync sync;
       sync.audio_file = json.value("audio_file", take.take_json.value("audio_file", ""));
-      sync.offset_s = json.at("offset_s").get<double>();
       sync.scale = 1.0 + json.value("drift_ppm", 0.0) * 1e-6;
+      // The truth gives the audio time of the recorded frame 0; a studio trim moved frame 0 later.
+      sync.offset_s = json.at("offset_s").get<double>() + TrimmedSeconds(take.take_json) * sync.scale;
       sync.origin = "simulator truth";
       return sync;
     } catch (const nlohmann::json::exception& error) {
@@ -66,7 +68,7 @@ std::optional<TakeLabels> TakeLabels::Load(const prep::SessionContext& context, 
   }
   const fs::path truth = context.session_dir / "truth" / take.id / "phones.TextGrid";
   if (fs::exists(truth))
-    return TakeLabels(io::ReadAnnotation(truth), {truth, 0.0, 1.0, "truth/" + take.id + "/phones.TextGrid (ground truth)"},
+    return TakeLabels(io::ReadAnnotation(truth), {truth, TrimmedSeconds(take.take_json), 1.0, "truth/" + take.id + "/phones.TextGrid (ground truth)"},
                       duration, context.visemes);
   looked_for.push_back(truth.string());
   if (note) {

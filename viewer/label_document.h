@@ -69,6 +69,12 @@ class TakeLabels {
   const LabelSource& source() const { return source_; }
   const core::Annotation& annotation() const { return annotation_; }
   void set_annotation(core::Annotation annotation) { annotation_ = std::move(annotation); }
+  // After a trim in memory (not saved yet): take time 0 is now `shift_s` later in the file and
+  // the take lasts `duration_s`. The file itself is not touched.
+  void ShiftTakeTime(double shift_s, double duration_s) {
+    source_.offset_s += shift_s * source_.scale;
+    duration_s_ = duration_s;
+  }
   double ToTake(double file_s) const { return (file_s - source_.offset_s) / source_.scale; }
   double ToFile(double take_s) const { return source_.offset_s + take_s * source_.scale; }
 

@@ -182,6 +182,16 @@ void StudioContext::ShowTake(TakeData take, std::optional<TakeLabels> labels, st
   if (take_->HasHead()) emit HeadFrameReady();
 }
 
+void StudioContext::ReplaceTakeData(TakeData take) {
+  if (!take_) return;
+  take.take_json = std::move(take_->take_json);
+  take_ = std::make_unique<TakeData>(std::move(take));
+  frame_ = std::clamp<std::int64_t>(frame_, 0, std::max<std::int64_t>(take_->frames() - 1, 0));
+  emit TakeOpened();
+  emit FrameChanged(frame_);
+  if (take_->HasHead()) emit HeadFrameReady();
+}
+
 void StudioContext::CloseTake() {
   for (BackgroundJob* job : {take_job_.data(), head_job_.data()})
     if (job) {

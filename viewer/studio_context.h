@@ -49,6 +49,11 @@ class StudioContext : public QObject {
   // Opens a marker file (.c3d, .trc, .tsv) on its own (LoadTakeFile) on a worker thread; TakeOpened
   // or TakeFailed follows, then HeadFrameReady when its markers matched the face layout.
   BackgroundJob* OpenTakeFile(const std::filesystem::path& file);
+  // Replaces the open take's samples after an edit that changes its frames (a trim, or its
+  // undo): every view rebuilds as for a newly opened take (TakeOpened, HeadFrameReady), but the
+  // undo stack, labels and audio stay, and so does take.json (it describes the files on disk,
+  // which only a save changes). The current frame is clamped into the take.
+  void ReplaceTakeData(TakeData take);
   // Drops the open take (e.g. after the session browser deleted it).
   void CloseTake();
 
@@ -57,6 +62,7 @@ class StudioContext : public QObject {
   TakeLabels* labels() { return labels_ ? &*labels_ : nullptr; }
   const TakeLabels* labels() const { return labels_ ? &*labels_ : nullptr; }
   const TakeAudio* audio() const { return audio_ ? &*audio_ : nullptr; }
+  TakeAudio* audio() { return audio_ ? &*audio_ : nullptr; }
   const QString& take_notes() const { return take_notes_; }  // why labels/audio/head are absent
   QUndoStack* undo_stack() const { return undo_stack_; }
 

@@ -72,6 +72,27 @@ void AddHeadFrame(const prep::SessionContext& context, const JobControl& job, Ta
   }
 }
 
+// takes/<id>/markers_unlabelled.c3d (take.json "markers_unlabelled" names it) when it exists.
+void LoadUnlabelled(TakeData& data) {
+  std::string name = "markers_unlabelled.c3d";
+  if (const auto it = data.take_json.find("markers_unlabelled"); it != data.take_json.end() && it->is_string())
+    name = it->get<std::string>();
+  const fs::path file = data.dir / name;
+  if (!fs::exists(file)) {
+    data.unlabelled_note = "no unlabelled trajectories: the take was recorded from a labelled stream (no " + name + ")";
+    return;
+  }
+  core::Take unlabelled = io::ReadTake(file);
+  // Assigning copies rows one to one, which is only right when both files hold the same frames.
+  if (unlabelled.frame_count() != data.lab.frame_count() || unlabelled.first_frame != data.lab.first_frame) {
+    data.unlabelled_note = fmt::format("{} has frames {}–{}, the take {}–{}: not the same rows, not offered", name,
+                                       unlabelled.first_frame, unlabelled.first_frame + unlabelled.frame_count() - 1,
+                                       data.lab.first_frame, data.lab.first_frame + data.lab.frame_count() - 1);
+    return;
+  }
+  data.unlabelled = std::move(unlabelled);
+}
+
 }  // namespace
 
 std::vector<SampleRun> MissingRuns(const core::Take& take, int marker) {
@@ -142,6 +163,7 @@ TakeData LoadTakeData(const prep::SessionContext& context, const std::string& ta
     throw FormatError(json_path.string(), {}, std::string("a valid \"studio\" object: ") + error.what());
   }
   job.ThrowIfCancelled();
+  LoadUnlabelled(data);
 
   data.roles.assign(data.lab.marker_count(), core::MarkerRole::kOther);
   data.layout_index.assign(data.lab.marker_count(), -1);

@@ -41,6 +41,11 @@ struct TakeData {
   // shown and exported, never saved into a session.
   bool synthetic = false;
   std::optional<core::MarkerLayout> own_layout;  // the layout a file opened on its own matched
+  // markers_unlabelled.c3d (tracks U<id>, same rows as `lab`) when the take was recorded from an
+  // unlabelled stream; unlabelled_note says why there is none. The cleaning panel assigns its
+  // tracks to labels; a trim cuts it with the take.
+  std::optional<core::Take> unlabelled;
+  std::string unlabelled_note;
 
   std::int64_t frames() const { return lab.frame_count(); }
   double rate_hz() const { return lab.rate_hz; }

@@ -1,5 +1,8 @@
 #include "viewer/take_edits.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include "viewer/error_report.h"
 #include "viewer/studio_context.h"
 
@@ -57,6 +60,36 @@ void MarkerEditCommand::Apply(const SampleBlock& block) {
   WriteBlock(block, take->lab);
   for (int m : block.markers) take->UpdateHead(m, block.first, block.first + block.frames);
   context_->NotifyTakeEdited();
+}
+
+TrimCommand::TrimCommand(StudioContext* context, TrimRange range, const QString& text)
+    : QUndoCommand(text), context_(context), range_(range), before_(*context->take()) {
+  if (const TakeAudio* audio = context->audio()) audio_before_ = *audio;
+}
+
+void TrimCommand::redo() {
+  const double shift_s = range_.first / before_.rate_hz();
+  const double duration_s = range_.frames() / before_.rate_hz();
+  if (TakeLabels* labels = context_->labels()) labels->ShiftTakeTime(shift_s, duration_s);
+  if (TakeAudio* audio = context_->audio()) {
+    // Envelope buckets are take time from frame 0: drop those before the new frame 0.
+    for (Envelope& channel : audio->channels) {
+      const auto drop = std::min(channel.min.size(), static_cast<std::size_t>(std::llround(shift_s * channel.buckets_per_s)));
+      const auto keep = std::min(channel.min.size() - drop, static_cast<std::size_t>(std::ceil(duration_s * channel.buckets_per_s)));
+      channel.min = std::vector<float>(channel.min.begin() + drop, channel.min.begin() + drop + keep);
+      channel.max = std::vector<float>(channel.max.begin() + drop, channel.max.begin() + drop + keep);
+    }
+    audio->duration_s = duration_s;
+  }
+  context_->ReplaceTakeData(TrimTakeData(before_, range_.first, range_.end));
+  context_->NotifyLabelsEdited();
+}
+
+void TrimCommand::undo() {
+  if (TakeLabels* labels = context_->labels()) labels->ShiftTakeTime(-range_.first / before_.rate_hz(), before_.lab.duration_s());
+  if (TakeAudio* audio = context_->audio(); audio && audio_before_) *audio = *audio_before_;
+  context_->ReplaceTakeData(before_);
+  context_->NotifyLabelsEdited();
 }
 
 }  // namespace facecap::viewer

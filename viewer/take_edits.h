@@ -1,7 +1,8 @@
 #pragma once
 // Every edit the studio makes to a take is a QUndoCommand on the context's undo stack: label
 // edits (saved to the label file at once, so the file always shows what the timeline shows) and
-// marker edits (gap fill, delete, swap; kept in memory until "Save take").
+// marker edits (gap fill, delete, swap, relabel, assign; kept in memory until "Save take") and
+// trims (the whole take cut to a frame range; also kept until "Save take").
 #include <cstdint>
 #include <vector>
 
@@ -10,6 +11,9 @@
 
 #include "core/annotation.h"
 #include "core/take.h"
+#include "viewer/take_document.h"
+#include "viewer/take_trim.h"
+#include "viewer/waveform.h"
 
 namespace facecap::viewer {
 
@@ -48,6 +52,23 @@ class MarkerEditCommand : public QUndoCommand {
   void Apply(const SampleBlock& block);
   StudioContext* context_;
   SampleBlock before_, after_;
+};
+
+// Cuts the open take to `range` (TrimTakeData) and moves the labels and waveform shown with it,
+// so the timeline stays in step before anything is saved. Keeps the take as it was for undo (one
+// copy of the take in memory). Saving writes the trim (SaveTakeEdits with range()).
+class TrimCommand : public QUndoCommand {
+ public:
+  TrimCommand(StudioContext* context, TrimRange range, const QString& text);
+  void redo() override;
+  void undo() override;
+  TrimRange range() const { return range_; }
+
+ private:
+  StudioContext* context_;
+  TrimRange range_;
+  TakeData before_;
+  std::optional<TakeAudio> audio_before_;
 };
 
 }  // namespace facecap::viewer
