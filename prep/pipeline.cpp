@@ -1,5 +1,5 @@
-// RunPrep: every stage over every take of a session, with a per-take report, take.json history
-// and the corpus export.
+// RunPrep: every stage over every take of a session (or the selected ones), with a per-take
+// report, take.json history and the corpus export.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -38,6 +38,30 @@ std::vector<std::string> SessionTakeIds(const std::filesystem::path& session_dir
   std::vector<std::string> ids;
   for (auto& [start, id] : takes) ids.push_back(std::move(id));
   return ids;
+}
+
+// The sync fit over the whole session when only some takes are prepared: the others take part
+// through their take.json alone (read only: nothing of theirs is written). A take.json that
+// cannot be read is left out, as a take that fails to load is in a whole-session run.
+std::vector<PrepTake> LoadSyncPeers(const std::filesystem::path& session_dir, const std::vector<std::string>& all_ids,
+                                    const std::set<std::string>& selected) {
+  std::vector<PrepTake> peers;
+  for (const auto& id : all_ids) {
+    if (selected.count(id)) continue;
+    PrepTake peer;
+    peer.id = id;
+    peer.take_dir = session_dir / "takes" / id;
+    try {
+      peer.take_json = nlohmann::json::parse(io::ReadFileBytes(peer.take_dir / "take.json"));
+    } catch (const std::exception& error) {
+      Log().warn("prep: take {} left out of the sync fit: {}", id, error.what());
+      continue;
+    }
+    if (peer.take_json.contains("audio_file") && peer.take_json["audio_file"].is_string())
+      peer.audio_file = peer.take_json["audio_file"].get<std::string>();
+    peers.push_back(std::move(peer));
+  }
+  return peers;
 }
 
 void MarkFailed(TakeReport& report, Stage stage, const std::string& error) {
@@ -106,10 +130,32 @@ void FillSampleFractions(const PrepTake& take, TakeReport& report) {
 
 }  // namespace
 
+std::vector<std::string> SelectPrepTakes(const std::filesystem::path& session_dir,
+                                         const std::vector<std::string>& take_ids) {
+  std::vector<std::string> ids = SessionTakeIds(session_dir);
+  if (take_ids.empty()) return ids;
+  const std::set<std::string> known(ids.begin(), ids.end());
+  std::vector<std::string> unknown;
+  for (const auto& id : take_ids)
+    if (!known.count(id)) unknown.push_back(id);
+  if (!unknown.empty()) {
+    std::string message = "prep: session " + session_dir.string() + " has no take";
+    message += unknown.size() > 1 ? "s " : " ";
+    for (std::size_t i = 0; i < unknown.size(); ++i) message += (i ? ", " : "") + unknown[i];
+    message += " (takes are the folder names under takes/ that hold a take.json";
+    if (!ids.empty()) message += ", e.g. " + ids.front();
+    throw Error(message + ")");
+  }
+  const std::set<std::string> wanted(take_ids.begin(), take_ids.end());
+  std::erase_if(ids, [&](const std::string& id) { return !wanted.count(id); });
+  return ids;  // capture order, as a whole-session run
+}
+
 nlohmann::json PrepReport::ToJson() const {
   nlohmann::json json;
   json["seconds"] = seconds;
   json["corpus"] = corpus.string();
+  json["export_note"] = export_note;
   json["takes"] = nlohmann::json::array();
   for (const auto& take : takes)
     json["takes"].push_back({{"id", take.id}, {"ok", take.ok}, {"failed_stage", take.failed_stage},
@@ -124,8 +170,11 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   options.Check();
   const auto started = std::chrono::steady_clock::now();
   const SessionContext context = LoadSessionContext(session_dir);
-  const std::vector<std::string> ids = SessionTakeIds(session_dir);
+  const std::vector<std::string> ids = SelectPrepTakes(session_dir, options.take_ids);
   if (ids.empty()) throw Error("prep: " + session_dir.string() + " has no takes");
+  // A subset of the session's takes (take_ids named some, not all).
+  const std::vector<std::string> all_ids = options.take_ids.empty() ? ids : SessionTakeIds(session_dir);
+  const bool subset = ids.size() < all_ids.size();
   std::vector<PrepTake> takes(ids.size());
   PrepReport report;
   report.takes.resize(ids.size());
@@ -148,12 +197,22 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   });
   job.ThrowIfCancelled();
 
-  // 2. Sync is fitted over the whole session (one clock model), then applied per take below.
+  // 2. Sync is fitted over the whole session (one clock model), then applied per take below. With
+  // a subset the other takes join the fit through their take.json, in capture order.
   std::optional<SessionSyncResult> fit;
   if (options.stages.count(Stage::kSync)) {
+    std::vector<PrepTake> peers;
+    if (subset) peers = LoadSyncPeers(session_dir, all_ids, {ids.begin(), ids.end()});
     std::vector<PrepTake*> ordered;
-    for (std::size_t i = 0; i < takes.size(); ++i)
-      if (report.takes[i].ok) ordered.push_back(&takes[i]);
+    std::size_t next_selected = 0, next_peer = 0;
+    for (const auto& id : all_ids) {
+      if (next_selected < ids.size() && ids[next_selected] == id) {
+        if (report.takes[next_selected].ok) ordered.push_back(&takes[next_selected]);
+        ++next_selected;
+      } else if (next_peer < peers.size() && peers[next_peer].id == id) {
+        ordered.push_back(&peers[next_peer++]);
+      }
+    }
     job.Report("sync", 0.65);
     try {
       fit = FitSessionSync(context, ordered, {});
@@ -211,8 +270,15 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   });
   job.ThrowIfCancelled();
 
-  // 4. The corpus: every take that went through every stage.
-  if (options.stages.count(Stage::kExport)) {
+  // 4. The corpus: every take that went through every stage. A subset goes only where it was sent
+  // explicitly, so the session's own corpus is never replaced by part of it.
+  const bool explicit_destination = options.export_h5 ? !options.corpus.empty() : !options.export_dir.empty();
+  if (options.stages.count(Stage::kExport) && subset && !explicit_destination) {
+    report.export_note = "export skipped: " + std::to_string(ids.size()) + " of " + std::to_string(all_ids.size()) +
+                         " takes were prepared, and a corpus of them would replace the session's; name the destination "
+                         "explicitly (facecap prep/export --out) to export them, or prepare every take";
+    Log().info("prep: {}", report.export_note);
+  } else if (options.stages.count(Stage::kExport)) {
     std::vector<const PrepTake*> ready;
     for (std::size_t i = 0; i < takes.size(); ++i)
       if (report.takes[i].ok) ready.push_back(&takes[i]);

@@ -1,7 +1,7 @@
 #pragma once
-// Prep as one job: load a session, run the chosen stages on every take (identify → head frame →
-// gaps → filter → sync → labels → faps), record what each stage did in take.json, and export the
-// corpus. Long work reports progress and can be cancelled; a take that fails a stage is reported
+// Prep as one job: load a session, run the chosen stages on every take, or on the takes named in
+// PrepOptions::take_ids (identify → head frame → gaps → filter → sync → labels → faps), record
+// what each stage did in take.json, and export the corpus. Long work reports progress and can be cancelled; a take that fails a stage is reported
 // (take, stage, reason) and left out of the corpus, the others go on.
 #include <filesystem>
 #include <set>
@@ -33,6 +33,16 @@ struct PrepOptions {
   std::filesystem::path export_dir;        // empty = <session>/export
   int test_sentences_per_emotion = 10;
   int threads = 0;                         // 0 = hardware concurrency
+  // Only these takes (folder names under takes/) are loaded, prepared and written; empty = all.
+  // Unknown ids fail RunPrep before anything is written (Error naming them and the session).
+  // The sync fit still uses every take's take.json (read only), so a selected take gets the same
+  // clock model as in a whole-session run. The export of a subset would replace the session's
+  // corpus with a partial one (and change its train/test split), so with a subset the export
+  // stage writes only to a destination named explicitly (corpus / export_dir) and is otherwise
+  // skipped, saying so in PrepReport::export_note.
+  std::vector<std::string> take_ids;
+  // Throws OptionsError naming the field: stages not empty, test_sentences_per_emotion ≥ 0,
+  // threads ≥ 0, take_ids without empty or repeated ids.
   void Check() const;
 };
 
@@ -56,9 +66,15 @@ struct TakeReport {
 struct PrepReport {
   std::vector<TakeReport> takes;
   std::filesystem::path corpus;            // empty when not exported
+  std::string export_note;                 // why the export stage was skipped (a take subset), else empty
   double seconds = 0.0;
   nlohmann::json ToJson() const;
 };
+
+// The takes RunPrep prepares: every take of the session in capture order, or those of `take_ids`
+// (in capture order). Throws Error naming the unknown ids and the session.
+std::vector<std::string> SelectPrepTakes(const std::filesystem::path& session_dir,
+                                         const std::vector<std::string>& take_ids);
 
 PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& options, const JobControl& job = {});
 

@@ -3,6 +3,8 @@
 // chosen export formats.
 #include <cstdio>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "acquisition/catalog/catalog.h"
 #include "apps/facecap/cli_common.h"
@@ -26,6 +28,7 @@ void PrintReport(const prep::PrepReport& report) {
   }
   std::printf("%d of %zu takes prepared in %.2f s%s%s\n", ok, report.takes.size(), report.seconds,
               report.corpus.empty() ? "" : "; corpus ", report.corpus.c_str());
+  if (!report.export_note.empty()) std::printf("%s\n", report.export_note.c_str());
 }
 
 // Prepared takes move on in the catalog: "labelled" when labels were attached, else "cleaned".
@@ -42,6 +45,7 @@ void UpdateCatalog(const std::filesystem::path& session, const prep::PrepReport&
 
 struct PrepArgs {
   std::string session, stages = "head,gaps,filter,sync,labels,faps,export", labels, out, report, format;
+  std::vector<std::string> takes;
   bool unlabelled = false, truth_labels = false, quiet = false;
   int test_sentences = 10;
 };
@@ -53,6 +57,7 @@ void Run(const PrepArgs& args, prep::PrepOptions options) {
   options.use_truth_transcription = args.truth_labels;
   options.corpus = args.out;
   options.test_sentences_per_emotion = args.test_sentences;
+  options.take_ids = args.takes;
   JobControl job;
   if (!args.quiet) job.progress = ProgressPrinter("prep");
   const prep::PrepReport report = prep::RunPrep(args.session, options, job);
@@ -72,6 +77,10 @@ void AddCommonOptions(CLI::App* command, PrepArgs& args) {
                     "Without aligner output, use the session's own transcription (truth/<take>/phones.TextGrid)");
   command->add_flag("--unlabelled", args.unlabelled, "Start from markers_unlabelled.c3d and identify the markers");
   command->add_option("--test-sentences", args.test_sentences, "Test sentences per emotion")->capture_default_str();
+  command->add_option("--takes", args.takes,
+                      "Only these takes, e.g. s001-happy-1,s002-happy-1 (default all). Sync still fits over "
+                      "every take; the corpus is then written only to an --out given explicitly")
+      ->delimiter(',');
   command->add_option("--report", args.report, "Write the per-take report as JSON");
   command->add_flag("--quiet", args.quiet, "No progress bar");
 }

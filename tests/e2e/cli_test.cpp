@@ -273,6 +273,26 @@ TEST_F(Cli, SimulateChecksOptionsBeforeWork) {
   EXPECT_FALSE(std::filesystem::exists(dir_ / "t"));
 }
 
+TEST_F(Cli, PrepTakesPreparesOnlyThoseAndMovesOnlyThemInTheCatalog) {
+  const CliRun sim = Facecap("simulate --quiet --sentences 3 --emotions neutral --seed 6 --out " + Quote(dir_ / "s"), dir_);
+  ASSERT_EQ(sim.status, 0) << sim.err;
+  const CliRun prep = Facecap("prep " + Quote(dir_ / "s") + " --quiet --test-sentences 1 --takes s002-neutral-1", dir_);
+  ASSERT_EQ(prep.status, 0) << prep.out << prep.err;
+  EXPECT_NE(prep.out.find("1 of 1 takes prepared"), std::string::npos) << prep.out;
+  EXPECT_NE(prep.out.find("export skipped"), std::string::npos) << prep.out;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "s" / "corpus.h5"));
+  const CliRun takes = Facecap("takes --json " + Quote(dir_ / "s"), dir_);
+  ASSERT_EQ(takes.status, 0) << takes.err;
+  const auto rows = nlohmann::json::parse(takes.out);
+  ASSERT_EQ(rows.size(), 3u);
+  for (const auto& row : rows)
+    EXPECT_EQ(row["status"], row["id"] == "s002-neutral-1" ? "labelled" : "recorded") << row["id"];
+  const CliRun unknown = Facecap("prep " + Quote(dir_ / "s") + " --quiet --takes s002-neutral-1,s007-neutral-1", dir_);
+  EXPECT_EQ(unknown.status, 1);
+  EXPECT_EQ(unknown.err.rfind("facecap: error: prep: session ", 0), 0u) << unknown.err;
+  EXPECT_NE(unknown.err.find("has no take s007-neutral-1"), std::string::npos) << unknown.err;
+}
+
 TEST_F(Cli, BadInputGivesOneClearErrorLine) {
   std::string bytes = ReadText(Demo("take.c3d"));
   WriteText(dir_ / "cut.c3d", bytes.substr(0, 1000));

@@ -1,8 +1,11 @@
 // The prep pipeline end to end: a simulated session from raw takes to corpus.h5 with every stage,
 // take.json history and per-take reports; a real body capture (QTM's Qualisys.c3d) where the face
-// stages say clearly that they do not apply while gaps and filtering still run; and bad input
-// that names the take, the stage and what was searched.
+// stages say clearly that they do not apply while gaps and filtering still run; bad input
+// that names the take, the stage and what was searched; and prep of one take of three, which
+// writes that take only and gets the same sync as a whole-session run.
 #include <hdf5.h>
+
+#include <map>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -123,6 +126,74 @@ TEST(PrepPipeline, BadInputNamesTakeStageAndWhatWasSearched) {
   }
   EXPECT_THROW(prep::ParseStages("head,wash"), OptionsError);
   EXPECT_THROW(prep::RunPrep(dir / "nowhere", {}), Error);
+}
+
+TEST(PrepPipeline, SelectedTakesOnlyWritesThoseAndFitsSyncOverTheSession) {
+  TempDir dir;
+  sim::SimulationOptions simulation = SmallSession(dir / "s");
+  simulation.sentences = 3;
+  simulation.emotions = {core::Emotion::kNeutral};
+  sim::Simulate(simulation);
+  const fs::path session = dir / "s";
+  const std::vector<std::string> all = prep::SelectPrepTakes(session, {});
+  ASSERT_EQ(all.size(), 3u);
+  std::map<std::string, std::string> before;
+  for (const auto& id : all) before[id] = ReadText(session / "takes" / id / "take.json");
+
+  prep::PrepOptions options;
+  options.test_sentences_per_emotion = 1;
+  options.take_ids = {all[1]};
+  const prep::PrepReport report = prep::RunPrep(session, options);
+  ASSERT_EQ(report.takes.size(), 1u);
+  const prep::TakeReport& take = report.takes[0];
+  EXPECT_EQ(take.id, all[1]);
+  EXPECT_TRUE(take.ok) << take.failed_stage << ": " << take.error;
+  for (const char* stage : {"head", "gaps", "filter", "sync", "labels", "faps"})
+    EXPECT_TRUE(take.stages.contains(stage)) << stage;
+  // Sync was fitted with the other takes' captures too: the offset is the simulator's.
+  const auto truth = nlohmann::json::parse(ReadText(session / "truth" / all[1] / "sync.json"));
+  EXPECT_NEAR(take.stages["sync"]["offset_s"].get<double>(), truth["offset_s"].get<double>(), 1e-4);
+  // The selected take has its prep history and audio; the others are byte for byte as they were.
+  const auto json = nlohmann::json::parse(ReadText(session / "takes" / all[1] / "take.json"));
+  EXPECT_EQ(json["history"].back()["stage"], "prep");
+  EXPECT_TRUE(json["history"].back()["ok"].get<bool>());
+  EXPECT_TRUE(fs::exists(session / "takes" / all[1] / "audio.wav"));
+  for (const std::string& other : {all[0], all[2]}) {
+    EXPECT_EQ(ReadText(session / "takes" / other / "take.json"), before[other]) << other;
+    EXPECT_FALSE(fs::exists(session / "takes" / other / "audio.wav")) << other;
+  }
+  // A subset does not replace the session's corpus…
+  EXPECT_TRUE(report.corpus.empty());
+  EXPECT_FALSE(fs::exists(session / "corpus.h5"));
+  EXPECT_NE(report.export_note.find("1 of 3 takes"), std::string::npos) << report.export_note;
+  // …but goes to a corpus named explicitly.
+  options.corpus = dir / "one.h5";
+  EXPECT_EQ(prep::RunPrep(session, options).corpus, dir / "one.h5");
+  EXPECT_TRUE(fs::exists(dir / "one.h5"));
+  EXPECT_FALSE(fs::exists(session / "corpus.h5"));
+}
+
+TEST(PrepPipeline, UnknownTakeIdsAreNamedBeforeAnythingIsWritten) {
+  TempDir dir;
+  sim::Simulate(SmallSession(dir / "s"));
+  const fs::path session = dir / "s";
+  const std::vector<std::string> all = prep::SelectPrepTakes(session, {});
+  const std::string before = ReadText(session / "takes" / all[0] / "take.json");
+  prep::PrepOptions options;
+  options.take_ids = {all[0], "s009-happy-1", "nope"};
+  try {
+    prep::RunPrep(session, options);
+    ADD_FAILURE() << "no error for unknown takes";
+  } catch (const Error& error) {
+    const std::string what = error.what();
+    EXPECT_NE(what.find("has no takes s009-happy-1, nope"), std::string::npos) << what;
+    EXPECT_NE(what.find(session.string()), std::string::npos) << what;
+  }
+  EXPECT_EQ(ReadText(session / "takes" / all[0] / "take.json"), before);
+  options.take_ids = {all[0], all[0]};
+  EXPECT_THROW(options.Check(), OptionsError);
+  options.take_ids = {""};
+  EXPECT_THROW(options.Check(), OptionsError);
 }
 
 }  // namespace
