@@ -62,7 +62,7 @@ add_subdirectory(apps/facecap)
 if(FACECAP_BUILD_VIEWER)
   # Debian's VTK 9.1 config references MPI::MPI_C (ARCHITECTURE.md).
   find_package(MPI COMPONENTS C)
-  find_package(Qt6 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Test)
+  find_package(Qt6 REQUIRED COMPONENTS Core Gui Widgets OpenGL OpenGLWidgets Multimedia Test)
   # Named components only: the full package drags in VTK's Qt5 widgets (Qt5 is not used here).
   find_package(VTK REQUIRED COMPONENTS
     CommonCore CommonDataModel CommonColor CommonTransforms FiltersCore FiltersGeneral FiltersSources

@@ -17,7 +17,7 @@ PACKAGES=(
   libsndfile1-dev libespeak-ng-dev espeak-ng-data espeak-ng
   libsqlite3-dev libhdf5-dev libtinyxml2-dev libusb-1.0-0-dev libltc-dev
   libceres-dev libopencv-dev
-  qt6-base-dev libqt6opengl6-dev libvtk9-dev
+  qt6-base-dev libqt6opengl6-dev qt6-multimedia-dev libvtk9-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   xvfb xauth praat python3-h5py
   clang libclang-rt-14-dev

@@ -1,5 +1,5 @@
 # facecap-studio (issue 7): the Qt6 desktop app over the same libraries the CLI uses.
-# The root finds Qt6 (Core Gui Widgets OpenGL OpenGLWidgets Test), MPI C and VTK. VTK is asked
+# The root finds Qt6 (Core Gui Widgets OpenGL OpenGLWidgets Multimedia Test), MPI C and VTK. VTK is asked
 # again here for exactly the modules the studio links: Debian's VTK 9.1 ships its Qt support for
 # Qt5 only, so asking for every module would require Qt5 (ARCHITECTURE.md, known quirks).
 find_package(VTK REQUIRED COMPONENTS
@@ -15,13 +15,13 @@ facecap_add_library(facecap_viewer
     label_document.cpp waveform.cpp background_job.cpp error_report.cpp screenshot.cpp
     vtk_gl_widget.cpp marker_scene.cpp marker_view.cpp
     takes_table_model.cpp session_browser.cpp
-    playback_clock.cpp timeline_tracks.cpp timeline_panel.cpp
+    playback_clock.cpp audio_playback.cpp timeline_tracks.cpp timeline_panel.cpp
     cleaning_ops.cpp cleaning_panel.cpp recording_worker.cpp recording_panel.cpp prep_panel.cpp
     rmse_chart.cpp synthesis_take.cpp training_panel.cpp video_export.cpp residual_plot.cpp
     main_window.cpp studio_options.cpp
   DEPS facecap_training facecap_prep facecap_acquisition facecap_core nlohmann_json::nlohmann_json
        opencv_core opencv_imgproc opencv_videoio
-       Qt6::Core Qt6::Gui Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets ${VTK_LIBRARIES})
+       Qt6::Core Qt6::Gui Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets Qt6::Multimedia ${VTK_LIBRARIES})
 target_compile_definitions(facecap_viewer PRIVATE FACECAP_VERSION="${PROJECT_VERSION}")
 # VTK's object factories (the OpenGL2 render window, FreeType text) register through autoinit.
 vtk_module_autoinit(TARGETS facecap_viewer MODULES ${VTK_LIBRARIES})

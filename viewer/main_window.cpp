@@ -51,7 +51,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   recording_ = new RecordingPanel(context_, panels_);
   AddPanel("recording", "Recording", recording_);
   connect(recording_, &RecordingPanel::TakeRecorded, browser_, &SessionBrowser::Reload);
-  prep_ = new PrepPanel(context_, browser_, panels_);
+  prep_ = new PrepPanel(context_, panels_);
   AddPanel("prep", "Prep && export", prep_);
   // In a scroll area: the chart and the synthesis controls must not set the window's minimum size.
   auto* training_scroll = new QScrollArea(panels_);

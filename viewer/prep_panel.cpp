@@ -17,15 +17,13 @@
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
 #include "viewer/residual_plot.h"
-#include "viewer/session_browser.h"
 #include "viewer/studio_context.h"
 
 namespace facecap::viewer {
 
 using prep::Stage;
 
-PrepPanel::PrepPanel(StudioContext* context, SessionBrowser* browser, QWidget* parent)
-    : QWidget(parent), context_(context), browser_(browser) {
+PrepPanel::PrepPanel(StudioContext* context, QWidget* parent) : QWidget(parent), context_(context) {
   setObjectName("prep_panel");
   auto* grid = new QGridLayout;
   const prep::PrepOptions defaults;
@@ -39,6 +37,10 @@ PrepPanel::PrepPanel(StudioContext* context, SessionBrowser* browser, QWidget* p
     ++i;
   }
   truth_labels_ = new QCheckBox("use the session's transcription when there is no aligner output", this);
+  selected_only_ = new QCheckBox("Selected takes only", this);
+  selected_only_->setObjectName("prep_selected_only");
+  selected_only_->setToolTip("Prepare only the takes selected in the Session panel (sync is still fitted over "
+                             "every take; the corpus is not exported for a subset)");
   run_ = new QPushButton("Run prep", this);
   run_->setObjectName("run_prep");
   export_format_ = new QComboBox(this);
@@ -68,9 +70,10 @@ PrepPanel::PrepPanel(StudioContext* context, SessionBrowser* browser, QWidget* p
   buttons->addWidget(export_);
   buttons->addWidget(cancel_);
   auto* layout = new QVBoxLayout(this);
-  layout->addWidget(new QLabel("Stages (all takes of the session; sync is fitted over the whole session)", this));
+  layout->addWidget(new QLabel("Stages (sync is fitted over the whole session)", this));
   layout->addLayout(grid);
   layout->addWidget(truth_labels_);
+  layout->addWidget(selected_only_);
   layout->addLayout(buttons);
   layout->addWidget(progress_);
   layout->addWidget(result_);
@@ -80,9 +83,17 @@ PrepPanel::PrepPanel(StudioContext* context, SessionBrowser* browser, QWidget* p
   connect(run_, &QPushButton::clicked, this, [this] { Run(); });
   connect(export_, &QPushButton::clicked, this, [this] { Run(export_format_->currentText()); });
   connect(cancel_, &QPushButton::clicked, this, &PrepPanel::Cancel);
+  connect(context_, &StudioContext::TakeSelectionChanged, this, &PrepPanel::ShowSelection);
+  ShowSelection();
   connect(table_, &QTableWidget::currentCellChanged, this, [this](int row, int, int previous, int) {
     if (row >= 0 && row != previous && table_->item(row, 0)) PlotResiduals(table_->item(row, 0)->text().toStdString());
   });
+}
+
+void PrepPanel::ShowSelection() {
+  const std::size_t count = context_->selected_takes().size();
+  selected_only_->setText(count == 0 ? QString("Selected takes only (none selected in the Session panel)")
+                                     : QString("Selected takes only (%1 selected)").arg(count));
 }
 
 BackgroundJob* PrepPanel::PlotResiduals(const std::string& take_id) {
@@ -136,6 +147,13 @@ BackgroundJob* PrepPanel::Run(const QString& export_format) {
   }
   options.use_truth_transcription = truth_labels_->isChecked();
   options.test_sentences_per_emotion = 1;
+  if (selected_only_->isChecked()) {
+    if (context_->selected_takes().empty()) {
+      ReportError(this, "Cannot run prep", "\"Selected takes only\" is on but no take is selected in the Session panel");
+      return nullptr;
+    }
+    options.take_ids = context_->selected_takes();
+  }
   try {
     options.Check();
   } catch (...) {
@@ -164,7 +182,7 @@ BackgroundJob* PrepPanel::Run(const QString& export_format) {
       report_ = *report;
       ShowReport();
       if (!catalog_warning.empty()) result_->setText(result_->text() + QString::fromStdString(catalog_warning));
-      browser_->Reload();
+      context_->NotifyCatalogChanged();
     };
   });
   connect(job_, &BackgroundJob::Progress, this, [this](const QString& stage, double fraction) {
@@ -188,7 +206,7 @@ BackgroundJob* PrepPanel::Run(const QString& export_format) {
 }
 
 void PrepPanel::ShowReport() {
-  const auto selected = browser_->SelectedTakes();
+  const auto& selected = context_->selected_takes();
   table_->setRowCount(static_cast<int>(report_.takes.size()));
   int ok = 0;
   for (int r = 0; r < static_cast<int>(report_.takes.size()); ++r) {
@@ -208,9 +226,10 @@ void PrepPanel::ShowReport() {
     }
   }
   table_->resizeColumnsToContents();
-  result_->setText(QString("%1 of %2 takes prepared in %3 s%4")
+  result_->setText(QString("%1 of %2 takes prepared in %3 s%4%5")
                        .arg(ok).arg(report_.takes.size()).arg(report_.seconds, 0, 'f', 2)
-                       .arg(report_.corpus.empty() ? QString() : "; corpus " + QString::fromStdString(report_.corpus.string())));
+                       .arg(report_.corpus.empty() ? QString() : "; corpus " + QString::fromStdString(report_.corpus.string()))
+                       .arg(report_.export_note.empty() ? QString() : "; " + QString::fromStdString(report_.export_note)));
 }
 
 }  // namespace facecap::viewer

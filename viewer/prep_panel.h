@@ -2,8 +2,10 @@
 // The prep and export panel: runs prep::RunPrep (the CLI's `facecap prep` / `facecap export`) on a
 // worker thread with progress and cancel, then lists the per-take summary (frames, filled %,
 // head residual, sync jitter, result) and moves prepared takes on in the catalog as the CLI does.
-// RunPrep prepares the whole session (its audio sync is one fit over every take), so the takes
-// selected in the session browser are highlighted in the summary rather than prepared alone.
+// With "Selected takes only" it prepares just the takes selected in the session browser (read
+// from StudioContext::selected_takes; the sync is still fitted over the whole session and the
+// export of a subset is skipped, as prep::PrepOptions::take_ids says); either way the selected
+// takes are highlighted in the summary.
 #include <QWidget>
 
 #include "prep/pipeline.h"
@@ -18,7 +20,6 @@ class QTableWidget;
 namespace facecap::viewer {
 
 class BackgroundJob;
-class SessionBrowser;
 class StudioContext;
 
 class ResidualPlot;
@@ -27,7 +28,7 @@ class PrepPanel : public QWidget {
   Q_OBJECT
 
  public:
-  PrepPanel(StudioContext* context, SessionBrowser* browser, QWidget* parent = nullptr);
+  explicit PrepPanel(StudioContext* context, QWidget* parent = nullptr);
 
   // Starts prep (export: h5, fap or csv; empty = the stages chosen in the panel). nullptr when
   // nothing started (no session, a job running).
@@ -37,6 +38,7 @@ class PrepPanel : public QWidget {
   const prep::PrepReport& last_report() const { return report_; }
   QTableWidget* summary() const { return table_; }
   void SetStages(const std::set<prep::Stage>& stages);
+  QCheckBox* selected_only() const { return selected_only_; }
   // Plots the head-fit residual per frame of `take_id` (prep's head-frame stage on the take's
   // markers, on a worker thread); also what selecting a summary row does. nullptr without a session.
   BackgroundJob* PlotResiduals(const std::string& take_id);
@@ -47,11 +49,11 @@ class PrepPanel : public QWidget {
 
  private:
   void ShowReport();
+  void ShowSelection();
 
   StudioContext* context_;
-  SessionBrowser* browser_;
   std::vector<std::pair<prep::Stage, QCheckBox*>> stages_;
-  QCheckBox* truth_labels_;
+  QCheckBox *truth_labels_, *selected_only_;
   QComboBox* export_format_;
   QPushButton *run_, *export_, *cancel_;
   QProgressBar* progress_;

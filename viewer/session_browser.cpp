@@ -5,6 +5,7 @@
 #include <QComboBox>
 #include <QHBoxLayout>
 #include <QHeaderView>
+#include <QItemSelectionModel>
 #include <QLabel>
 #include <QLineEdit>
 #include <QPushButton>
@@ -96,11 +97,17 @@ SessionBrowser::SessionBrowser(StudioContext* context, QWidget* parent)
   connect(model_, &TakesTableModel::NotesEdited, this,
           [this](const QString& id, const QString& notes) { SetNotes(id.toStdString(), notes.toStdString()); });
   connect(context_, &StudioContext::SessionOpened, this, &SessionBrowser::Reload);
+  connect(context_, &StudioContext::CatalogChanged, this, &SessionBrowser::Reload);
+  // The selection is shared through the context (prep's "Selected takes only").
+  connect(table_->selectionModel(), &QItemSelectionModel::selectionChanged, this,
+          [this] { context_->SetSelectedTakes(SelectedTakes()); });
 }
 
 void SessionBrowser::Reload() {
   SessionDocument* session = context_->session();
   if (!session) return;
+  // The same session re-read (after prep or a recording) keeps its selected rows.
+  const std::vector<std::string> selected = SelectedTakes();
   try {
     model_->SetRows(session->Takes());
   } catch (...) {
@@ -118,6 +125,15 @@ void SessionBrowser::Reload() {
   emotion_->setCurrentIndex(std::max(0, emotion_->findData(current)));
   table_->resizeColumnsToContents();
   summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount()));
+  {
+    const QSignalBlocker quiet(table_->selectionModel());
+    for (const std::string& id : selected)
+      if (const int row = model_->FindRow(id); row >= 0)
+        if (const QModelIndex index = proxy_->mapFromSource(model_->index(row, 0)); index.isValid())
+          table_->selectionModel()->select(index, QItemSelectionModel::Select | QItemSelectionModel::Rows);
+  }
+  // A model reset clears the selection without selectionChanged.
+  context_->SetSelectedTakes(SelectedTakes());
 }
 
 bool SessionBrowser::SelectTake(const std::string& take_id) {

@@ -224,4 +224,10 @@ void StudioContext::SetCoordinates(CoordinateFrame coordinates) {
 void StudioContext::NotifyTakeEdited() { emit TakeEdited(); }
 void StudioContext::NotifyLabelsEdited() { emit LabelsEdited(); }
 
+void StudioContext::SetSelectedTakes(std::vector<std::string> take_ids) {
+  if (take_ids == selected_takes_) return;
+  selected_takes_ = std::move(take_ids);
+  emit TakeSelectionChanged();
+}
+
 }  // namespace facecap::viewer

@@ -8,6 +8,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <QObject>
 #include <QPointer>
@@ -71,6 +72,12 @@ class StudioContext : public QObject {
   // Panels that changed take samples or labels call these so every view redraws.
   void NotifyTakeEdited();
   void NotifyLabelsEdited();
+  // The takes selected in the session browser, in table order: the browser publishes them here and
+  // other panels (prep's "Selected takes only") read them, so no panel calls the browser.
+  const std::vector<std::string>& selected_takes() const { return selected_takes_; }
+  void SetSelectedTakes(std::vector<std::string> take_ids);  // emits TakeSelectionChanged when different
+  // Panels that changed the catalog (prep moving takes on) call this; the browser re-reads it.
+  void NotifyCatalogChanged() { emit CatalogChanged(); }
   // Shows a short message in the status bar.
   void ShowStatus(const QString& message) { emit Status(message); }
 
@@ -85,6 +92,8 @@ class StudioContext : public QObject {
   void CoordinatesChanged();
   void TakeEdited();
   void LabelsEdited();
+  void TakeSelectionChanged();
+  void CatalogChanged();
   void Status(const QString& message);
 
  private:
@@ -98,6 +107,7 @@ class StudioContext : public QObject {
   QUndoStack* undo_stack_ = nullptr;
   std::int64_t frame_ = 0;
   int selected_marker_ = -1;
+  std::vector<std::string> selected_takes_;
   CoordinateFrame coordinates_ = CoordinateFrame::kLab;
 };
 

@@ -11,6 +11,7 @@
 #include <QUndoStack>
 #include <QVBoxLayout>
 
+#include "viewer/audio_playback.h"
 #include "viewer/error_report.h"
 #include "viewer/playback_clock.h"
 #include "viewer/studio_context.h"
@@ -20,7 +21,11 @@
 namespace facecap::viewer {
 
 TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
-    : QWidget(parent), context_(context), clock_(new PlaybackClock(this)), tracks_(new TimelineTracks(context, this)) {
+    : QWidget(parent),
+      context_(context),
+      clock_(new PlaybackClock(this)),
+      audio_(new AudioPlayback(this)),
+      tracks_(new TimelineTracks(context, this)) {
   setObjectName("timeline");
   auto button = [this](QStyle::StandardPixmap icon, const QString& tip, const char* name) {
     auto* b = new QPushButton(style()->standardIcon(icon), QString(), this);
@@ -46,6 +51,13 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   slider_ = new QSlider(Qt::Horizontal, this);
   slider_->setObjectName("scrub");
   slider_->setRange(0, 0);
+  mute_ = new QPushButton(style()->standardIcon(QStyle::SP_MediaVolume), QString(), this);
+  mute_->setObjectName("mute");
+  mute_->setToolTip("Mute the take's speech");
+  mute_->setCheckable(true);
+  audio_note_ = new QLabel(this);
+  audio_note_->setObjectName("audio_note");
+  audio_note_->setStyleSheet("color: gray");
   source_ = new QLabel(this);
   source_->setObjectName("timeline_sources");
   source_->setStyleSheet("color: gray");
@@ -57,6 +69,8 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
                      static_cast<QWidget*>(frame_), static_cast<QWidget*>(time_)})
     bar->addWidget(w);
   bar->addWidget(slider_, 1);
+  bar->addWidget(mute_);
+  bar->addWidget(audio_note_);
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
   layout->setSpacing(0);
@@ -69,12 +83,28 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   connect(back, &QPushButton::clicked, this, [this] { Step(-1); });
   connect(forward, &QPushButton::clicked, this, [this] { Step(1); });
   connect(play_, &QPushButton::clicked, this, [this] { clock_->playing() ? Pause() : Play(); });
-  connect(speed_, &QComboBox::currentIndexChanged, this, [this] { clock_->SetSpeed(speed_->currentData().toDouble()); });
+  connect(speed_, &QComboBox::currentIndexChanged, this, [this] {
+    clock_->SetSpeed(speed_->currentData().toDouble());
+    SyncAudio();  // the audio follows the new speed from the frame shown now
+  });
+  connect(slider_, &QSlider::sliderPressed, this, &TimelinePanel::Pause);  // scrubbing stops playback and audio
   connect(slider_, &QSlider::valueChanged, this, [this](int value) { context_->SetFrame(value); });
+  connect(mute_, &QPushButton::toggled, this, [this](bool muted) {
+    audio_->SetMuted(muted);
+    mute_->setIcon(style()->standardIcon(muted ? QStyle::SP_MediaVolumeMuted : QStyle::SP_MediaVolume));
+    SyncAudio();
+  });
+  connect(audio_, &AudioPlayback::StateChanged, this, &TimelinePanel::ShowAudioState);
+  connect(clock_, &PlaybackClock::FrameDue, this, [this](std::int64_t frame) {
+    if (frame < last_played_frame_) SyncAudio();  // looped to the start
+    last_played_frame_ = frame;
+  });
   connect(frame_, &QSpinBox::valueChanged, this, [this](int value) { context_->SetFrame(value); });
   connect(clock_, &PlaybackClock::FrameDue, context_, &StudioContext::SetFrame);
   connect(clock_, &PlaybackClock::PlayingChanged, this, [this](bool playing) {
     play_->setIcon(style()->standardIcon(playing ? QStyle::SP_MediaPause : QStyle::SP_MediaPlay));
+    last_played_frame_ = -1;
+    SyncAudio();
   });
   connect(tracks_, &TimelineTracks::FrameRequested, this, [this](std::int64_t frame) {
     Pause();
@@ -96,6 +126,18 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   shortcut(QKeySequence(Qt::Key_Space), [this] { clock_->playing() ? Pause() : Play(); });
   shortcut(QKeySequence(Qt::Key_Left), [this] { Step(-1); });
   shortcut(QKeySequence(Qt::Key_Right), [this] { Step(1); });
+  ShowAudioState();
+}
+
+void TimelinePanel::SyncAudio() {
+  const TakeData* take = context_->take();
+  if (clock_->playing() && take) audio_->Start(clock_->CurrentFrame(), take->rate_hz(), clock_->speed());
+  else audio_->Stop();
+}
+
+void TimelinePanel::ShowAudioState() {
+  audio_note_->setText(audio_->note());
+  mute_->setEnabled(audio_->device_available() && audio_->has_speech());
 }
 
 void TimelinePanel::SetSpeed(double speed) {
@@ -119,6 +161,8 @@ void TimelinePanel::OnTakeOpened() {
   const TakeData* take = context_->take();
   const std::int64_t frames = take ? take->frames() : 0;
   if (take) clock_->SetTake(take->rate_hz(), frames);
+  const TakeAudio* take_audio = context_->audio();
+  audio_->SetSpeech(take_audio ? take_audio->speech : nullptr);
   const int last = static_cast<int>(std::max<std::int64_t>(frames - 1, 0));
   {
     const QSignalBlocker a(slider_), b(frame_);

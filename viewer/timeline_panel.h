@@ -1,7 +1,11 @@
 #pragma once
 // The timeline panel: transport (play/pause, step, start/end, speed), a scrub slider, the frame
 // and time, and the painted tracks. Playback runs on a PlaybackClock at the take's rate × speed.
-// Label edits from the tracks become undoable commands that save the label file at once.
+// Label edits from the tracks become undoable commands that save the label file at once. The
+// take's speech plays along through AudioPlayback when there is an audio output (a mute button;
+// a "no audio device" note otherwise, and playback runs silent).
+#include <cstdint>
+
 #include <QWidget>
 
 class QComboBox;
@@ -12,6 +16,7 @@ class QSpinBox;
 
 namespace facecap::viewer {
 
+class AudioPlayback;
 class PlaybackClock;
 class StudioContext;
 class TimelineTracks;
@@ -24,6 +29,8 @@ class TimelinePanel : public QWidget {
 
   TimelineTracks* tracks() const { return tracks_; }
   PlaybackClock* clock() const { return clock_; }
+  AudioPlayback* audio() const { return audio_; }
+  QLabel* audio_note() const { return audio_note_; }
   QSlider* slider() const { return slider_; }
   QPushButton* play_button() const { return play_; }
   void SetSpeed(double speed);
@@ -35,17 +42,22 @@ class TimelinePanel : public QWidget {
  private:
   void OnTakeOpened();
   void OnFrameChanged();
+  // Starts the audio at the clock's frame and speed when playing, else stops it.
+  void SyncAudio();
+  void ShowAudioState();
   void MoveBoundary(const QString& tier, int index, double t_s);
   void EditLabel(const QString& tier, int index, const QString& label);
 
   StudioContext* context_;
   PlaybackClock* clock_;
+  AudioPlayback* audio_;
   TimelineTracks* tracks_;
-  QPushButton* play_;
+  QPushButton *play_, *mute_;
   QSlider* slider_;
   QSpinBox* frame_;
   QComboBox* speed_;
-  QLabel *time_, *source_;
+  QLabel *time_, *source_, *audio_note_;
+  std::int64_t last_played_frame_ = -1;  // a frame before it means the clock looped: restart the audio
 };
 
 }  // namespace facecap::viewer

@@ -381,6 +381,7 @@ BackgroundJob* TrainingPanel::Synthesise() {
     take_audio.channels.push_back(MakeEnvelope(audio.samples.data(), audio.frame_count(), audio.channel_count(),
                                                audio.rate_hz, 0.0));
     take_audio.channels.back().name = "speech (synthesised)";
+    take_audio.speech = MakeSpeechPcm(audio.samples.data(), audio.frame_count(), audio.channel_count(), audio.rate_hz, 0.0);
     LabelSource source{stem + ".TextGrid", 0.0, 1.0, "synthesised (" + stem + ".TextGrid)"};
     auto labels = std::make_shared<TakeLabels>(spoken.labels, source, duration);
     auto info = std::make_shared<SynthesisInfo>();

@@ -52,6 +52,18 @@ Envelope MakeEnvelope(const float* samples, std::int64_t count, std::int64_t str
   return envelope;
 }
 
+std::shared_ptr<const SpeechPcm> MakeSpeechPcm(const float* samples, std::int64_t count, std::int64_t stride,
+                                               double rate_hz, double start_s) {
+  auto pcm = std::make_shared<SpeechPcm>();
+  pcm->rate_hz = rate_hz;
+  pcm->start_s = start_s;
+  pcm->samples.resize(static_cast<std::size_t>(std::max<std::int64_t>(count, 0)));
+  for (std::int64_t i = 0; i < count; ++i)
+    pcm->samples[static_cast<std::size_t>(i)] =
+        static_cast<std::int16_t>(std::lround(std::clamp(samples[i * stride], -1.0f, 1.0f) * 32767.0f));
+  return pcm;
+}
+
 std::optional<TakeAudio> LoadTakeAudio(const prep::SessionContext& context, const TakeData& take, std::string* note) {
   const double duration = take.lab.duration_s();
   const fs::path own = take.dir / "audio.wav";
@@ -89,6 +101,14 @@ std::optional<TakeAudio> LoadTakeAudio(const prep::SessionContext& context, cons
                         : (c == context.info.speech_channel ? "speech" : c == context.info.sync_channel ? "sync" : "ch " + std::to_string(c + 1));
     audio.channels.push_back(std::move(envelope));
   }
+  // Playback plays the speech channel (session.json speech_channel; the first when it names none).
+  // Its rate is the recording's own: the sync scale (ppm) is inaudible over a take.
+  const int speech = context.info.speech_channel >= 0 && context.info.speech_channel < track.channel_count()
+                         ? context.info.speech_channel
+                         : 0;
+  if (track.channel_count() > 0)
+    audio.speech = MakeSpeechPcm(track.samples.data() + first * track.channel_count() + speech, last - first,
+                                 track.channel_count(), track.rate_hz, start_s + static_cast<double>(first) / rate);
   return audio;
 }
 

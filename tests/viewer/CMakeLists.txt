@@ -7,6 +7,8 @@ facecap_add_test(viewer_widgets_test SOURCES viewer_widgets_test.cpp viewer_test
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
 facecap_add_test(viewer_workflows_test SOURCES viewer_workflows_test.cpp viewer_test_support.cpp
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
+facecap_add_test(viewer_prep_test SOURCES viewer_prep_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
 facecap_add_test(viewer_training_test SOURCES viewer_training_test.cpp viewer_test_support.cpp
                  DEPS facecap_training ${viewer_test_deps} LABEL viewer TIMEOUT 900)
 facecap_add_test(viewer_export_test SOURCES viewer_export_test.cpp viewer_test_support.cpp
