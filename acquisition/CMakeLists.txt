@@ -2,9 +2,9 @@ facecap_add_library(facecap_acquisition
   SOURCES
     frame.cpp marker_source.cpp
     # QTM RT protocol, client and emulated tracker
-    qtm/protocol.cpp qtm/parameters_xml.cpp qtm/tracker_server.cpp qtm/tracker_commands.cpp qtm/qtm_client.cpp qtm/qtm_client_udp.cpp
+    qtm/protocol.cpp qtm/parameters_xml.cpp qtm/tracker_server.cpp qtm/tracker_commands.cpp qtm/qtm_client.cpp qtm/qtm_client_udp.cpp qtm/discovery.cpp
     # Recorder (journal) and session catalog
-    recorder/journal.cpp recorder/recorder.cpp recorder/take_finaliser.cpp catalog/catalog.cpp
+    recorder/journal.cpp recorder/recorder.cpp recorder/take_finaliser.cpp catalog/catalog.cpp catalog/session_folder.cpp
     # USB adapter and simulated device
     usb/usb_framing.cpp usb/libusb_transport.cpp usb/simulated_usb_device.cpp usb/usb_source.cpp
     # Replay source

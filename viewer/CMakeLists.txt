@@ -16,7 +16,7 @@ facecap_add_library(facecap_viewer
     vtk_gl_widget.cpp marker_scene.cpp marker_view.cpp
     takes_table_model.cpp session_browser.cpp
     playback_clock.cpp timeline_tracks.cpp timeline_panel.cpp
-    cleaning_ops.cpp cleaning_panel.cpp recording_worker.cpp recording_panel.cpp prep_panel.cpp
+    cleaning_ops.cpp cleaning_panel.cpp recording_worker.cpp source_finder.cpp recording_panel.cpp prep_panel.cpp
     rmse_chart.cpp synthesis_take.cpp training_panel.cpp video_export.cpp residual_plot.cpp
     main_window.cpp studio_options.cpp
   DEPS facecap_training facecap_prep facecap_acquisition facecap_core nlohmann_json::nlohmann_json

@@ -137,8 +137,16 @@ void MainWindow::ChooseSession() {
   if (!dir.isEmpty()) context_->OpenSession(dir.toStdString());
 }
 
+void MainWindow::ChooseNewSession() {
+  // A save dialog, so a folder that does not exist yet can be named (the session creates it).
+  const QString dir = QFileDialog::getSaveFileName(this, "New session folder (a new or empty folder)", {}, {}, nullptr,
+                                                   QFileDialog::ShowDirsOnly | QFileDialog::DontConfirmOverwrite);
+  if (!dir.isEmpty() && context_->CreateSession(dir.toStdString())) ShowPanel("recording");
+}
+
 void MainWindow::BuildMenus() {
   QMenu* file = menuBar()->addMenu("&File");
+  file->addAction("&New session…", QKeySequence::New, this, &MainWindow::ChooseNewSession);
   file->addAction("&Open session…", QKeySequence::Open, this, &MainWindow::ChooseSession);
   file->addAction("Open marker &file…", this, [this] {
     const QString path = QFileDialog::getOpenFileName(this, "Open a marker file on its own", {}, "Marker files (*.c3d *.trc *.tsv)");
@@ -162,6 +170,7 @@ void MainWindow::BuildMenus() {
   file->addSeparator();
   file->addAction("&Quit", QKeySequence::Quit, qApp, &QApplication::quit);
   connect(browser_, &SessionBrowser::OpenSessionRequested, this, &MainWindow::ChooseSession);
+  connect(browser_, &SessionBrowser::NewSessionRequested, this, &MainWindow::ChooseNewSession);
 
   QMenu* edit = menuBar()->addMenu("&Edit");
   QAction* undo = context_->undo_stack()->createUndoAction(this, "&Undo");

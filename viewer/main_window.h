@@ -51,6 +51,8 @@ class MainWindow : public QMainWindow {
  private:
   void BuildMenus();
   void ChooseSession();
+  // File ▸ New session…: asks for a new (or empty) folder and creates the session there.
+  void ChooseNewSession();
 
   StudioContext* context_;
   MarkerView* marker_view_;

@@ -16,6 +16,7 @@
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
 #include "viewer/marker_scene.h"
+#include "viewer/source_finder.h"
 #include "viewer/studio_context.h"
 #include "viewer/vtk_gl_widget.h"
 
@@ -95,6 +96,11 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   connect_->setObjectName("connect_source");
   serve_ = new QPushButton("Emulate tracker…", this);
   serve_->setToolTip("Serve a session's takes through an emulated QTM tracker in this process");
+  finder_ = new SourceFinder(this);
+  drive_ = new QCheckBox("Drive captures (master)", this);
+  drive_->setObjectName("drive_captures");
+  drive_->setToolTip("qtm:// sources: Record sends TakeControl, New, Start and Stop sends Stop, so the tracker's "
+                     "captures are the takes (QTM master mode)");
   status_ = new QLabel("not connected", this);
   status_->setObjectName("source_status");
   live_ = new LiveView(this);
@@ -130,6 +136,9 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   source_row->addWidget(url_, 1);
   source_row->addWidget(connect_);
   source_row->addWidget(serve_);
+  auto* finder_row = new QHBoxLayout;
+  finder_row->addWidget(finder_, 1);
+  finder_row->addWidget(drive_, 0, Qt::AlignTop);
   auto* prompt_row = new QHBoxLayout;
   prompt_row->addWidget(prompt_, 1);
   prompt_row->addWidget(emotion_);
@@ -140,6 +149,7 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   buttons->addWidget(advance_);
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(source_row);
+  layout->addLayout(finder_row);
   layout->addWidget(status_);
   layout->addWidget(live_, 2);
   layout->addLayout(prompt_row);
@@ -154,6 +164,7 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
     const QString dir = QFileDialog::getExistingDirectory(this, "Session to serve through the emulated tracker");
     if (!dir.isEmpty()) ServeSession(dir.toStdString());
   });
+  connect(finder_, &SourceFinder::SourceChosen, this, [this](const QString& url) { url_->setEditText(url); });
   connect(start_, &QPushButton::clicked, this, &RecordingPanel::StartTake);
   connect(stop_, &QPushButton::clicked, this, &RecordingPanel::StopTake);
   connect(retake_, &QPushButton::clicked, this, &RecordingPanel::Retake);
@@ -279,7 +290,8 @@ bool RecordingPanel::ConnectSource() {
   }
   try {
     live_frames_ = 0;
-    worker_->Connect(url_->currentText().trimmed().toStdString(), context_->session()->dir());
+    connected_url_ = url_->currentText().trimmed();
+    worker_->Connect(connected_url_.toStdString(), context_->session()->dir());
   } catch (...) {
     ReportError(this, "Cannot connect", DescribeCurrentException(url_->currentText()));
     return false;
@@ -308,7 +320,11 @@ bool RecordingPanel::BeginTake(bool advance_after) {
   info.take_number = NextTakeNumber(context_->session()->dir(), info.sentence_id, info.emotion);
   info.take_id = info.sentence_id + "-" + info.emotion + "-" + std::to_string(info.take_number);
   advance_after_take_ = advance_after;
-  worker_->StartTake(info);
+  // Only a QTM RT source takes capture commands; other sources record what they stream.
+  const bool drive = drive_->isChecked() && connected_url_.startsWith("qtm://");
+  if (drive_->isChecked() && !drive)
+    context_->ShowStatus("Drive captures applies to qtm:// sources only; recording without driving the tracker");
+  worker_->StartTake(info, drive);
   return true;
 }
 

@@ -25,6 +25,7 @@ namespace facecap::viewer {
 
 class BackgroundJob;
 class LiveView;
+class SourceFinder;
 class StudioContext;
 
 class RecordingPanel : public QWidget {
@@ -36,6 +37,10 @@ class RecordingPanel : public QWidget {
 
   RecordingWorker* worker() const { return worker_; }
   QComboBox* url_box() const { return url_; }
+  SourceFinder* source_finder() const { return finder_; }
+  // "Drive captures (master)": with a qtm:// source, Record starts the tracker's capture
+  // (TakeControl, New, Start) and Stop stops it, as `facecap record --drive`.
+  QCheckBox* drive_box() const { return drive_; }
   const QString& prompt_text() const { return prompt_text_; }
   // Connects to the URL in the box; false after reporting an error (no session, bad URL).
   bool ConnectSource();
@@ -68,7 +73,9 @@ class RecordingPanel : public QWidget {
   QComboBox *url_, *prompt_, *emotion_;
   QPushButton *connect_, *serve_, *start_, *stop_, *retake_;
   std::shared_ptr<acq::qtm::EmulatedTracker> tracker_;
-  QCheckBox* advance_;
+  QCheckBox *advance_, *drive_;
+  SourceFinder* finder_;
+  QString connected_url_;  // the URL Connect opened (the box may be edited since)
   QLabel *status_, *prompt_label_, *emotion_label_;
   QListWidget* log_;
   std::vector<core::Prompt> prompts_;

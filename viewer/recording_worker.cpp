@@ -2,6 +2,7 @@
 
 #include <chrono>
 
+#include "acquisition/qtm/qtm_client.h"
 #include "core/error.h"
 
 namespace facecap::viewer {
@@ -30,9 +31,10 @@ void RecordingWorker::Disconnect() {
   thread_.join();
 }
 
-void RecordingWorker::StartTake(const acq::TakeInfo& info) {
+void RecordingWorker::StartTake(const acq::TakeInfo& info, bool drive_capture) {
   std::lock_guard lock(mutex_);
   start_request_ = info;
+  drive_request_ = drive_capture;
   stop_request_ = false;
 }
 
@@ -55,6 +57,31 @@ void RecordingWorker::FinishTake(acq::TakeRecorder& recorder, const std::string&
   }
 }
 
+std::string RecordingWorker::CaptureError(const acq::MarkerSource& source) {
+  if (const auto* qtm = dynamic_cast<const acq::qtm::QtmClient*>(&source))
+    if (std::string reason = qtm->last_command_error(); !reason.empty()) return reason;
+  return "the source does not take capture commands";
+}
+
+void RecordingWorker::EndTake(acq::MarkerSource& source, acq::TakeRecorder& recorder, const std::string& take_id) {
+  if (driving_) {
+    driving_ = false;
+    if (!source.StopCapture())
+      emit TakeFailed(QString::fromStdString(take_id),
+                      "the tracker did not stop the capture (" + QString::fromStdString(CaptureError(source)) +
+                          "); the take ends here, the tracker may still be capturing");
+    // What the tracker sent up to its stop is part of the take.
+    while (std::optional<acq::Frame> frame = source.NextFrame(std::chrono::milliseconds(0))) {
+      try {
+        recorder.Add(*frame);
+      } catch (const std::exception&) {
+        break;  // the journal failure is reported by Finish()
+      }
+    }
+  }
+  FinishTake(recorder, take_id);
+}
+
 void RecordingWorker::Loop(std::unique_ptr<acq::MarkerSource> source, std::filesystem::path session_dir) {
   source->Start();
   acq::TakeRecorder recorder;
@@ -74,23 +101,35 @@ void RecordingWorker::Loop(std::unique_ptr<acq::MarkerSource> source, std::files
       }
     }
     std::optional<acq::TakeInfo> start;
-    bool stop = false;
+    bool stop = false, drive = false;
     {
       std::lock_guard lock(mutex_);
       start.swap(start_request_);
       std::swap(stop, stop_request_);
+      drive = drive_request_;
     }
-    if (stop && recorder.recording()) FinishTake(recorder, take_id);
+    if (stop && recorder.recording()) EndTake(*source, recorder, take_id);
     if (start) {
-      if (recorder.recording()) FinishTake(recorder, take_id);  // retake: close the running take first
+      if (recorder.recording()) EndTake(*source, recorder, take_id);  // retake: close the running take first
       try {
         const acq::StreamDescription description = source->description();
         if (!(description.rate_hz > 0)) throw Error("the source is not streaming yet (" + status.message + ")");
+        if (drive) {
+          if (!source->StartCapture())
+            throw Error("the tracker refused to start a capture (TakeControl, New, Start): " + CaptureError(*source) +
+                        ". Is another client master, or a measurement already running? Nothing was recorded.");
+          driving_ = true;
+        }
         recorder.Begin(session_dir, *start, description);
         take_id = start->take_id;
         recording_ = true;
         emit TakeStarted(QString::fromStdString(take_id));
       } catch (const std::exception& error) {
+        if (driving_) {
+          // The capture we started has no take to go into (e.g. the take folder exists): stop it.
+          driving_ = false;
+          source->StopCapture();
+        }
         emit TakeFailed(QString::fromStdString(start->take_id), QString::fromUtf8(error.what()));
       }
     }
@@ -101,7 +140,7 @@ void RecordingWorker::Loop(std::unique_ptr<acq::MarkerSource> source, std::files
         } catch (const std::exception& error) {
           // The journal holds every complete record; finishing turns it into a take now.
           emit TakeFailed(QString::fromStdString(take_id), QString::fromUtf8(error.what()));
-          FinishTake(recorder, take_id);
+          EndTake(*source, recorder, take_id);
         }
       }
       if (Clock::now() - last_live > std::chrono::milliseconds(33)) {
@@ -131,7 +170,7 @@ void RecordingWorker::Loop(std::unique_ptr<acq::MarkerSource> source, std::files
       emit StatusChanged(live);
     }
   }
-  if (recorder.recording()) FinishTake(recorder, take_id);
+  if (recorder.recording()) EndTake(*source, recorder, take_id);
   source->Stop();
   LiveStatus live;
   live.state = "disconnected";

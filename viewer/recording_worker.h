@@ -47,7 +47,10 @@ class RecordingWorker : public QObject {
   bool recording() const { return recording_.load(); }
 
   // Requests for the loop (thread-safe; answered by TakeStarted/TakeFinished/TakeFailed).
-  void StartTake(const acq::TakeInfo& info);
+  // `drive_capture`: the source is the master's tracker (QTM master mode): the loop calls its
+  // StartCapture() before the take begins (a refusal is TakeFailed and nothing is recorded) and
+  // StopCapture() when it stops. Those commands wait for QTM's replies, which is why they run here.
+  void StartTake(const acq::TakeInfo& info, bool drive_capture = false);
   void StopTake();
 
  signals:
@@ -61,12 +64,19 @@ class RecordingWorker : public QObject {
  private:
   void Loop(std::unique_ptr<acq::MarkerSource> source, std::filesystem::path session_dir);
   void FinishTake(acq::TakeRecorder& recorder, const std::string& take_id);
+  // Ends a take: a driven capture is stopped first and the frames it had already sent are
+  // drained into the take, then the take is finished.
+  void EndTake(acq::MarkerSource& source, acq::TakeRecorder& recorder, const std::string& take_id);
+  // The tracker's reason for refusing a capture command (QtmClient), or a generic one.
+  static std::string CaptureError(const acq::MarkerSource& source);
 
   std::thread thread_;
   std::atomic<bool> stop_{false}, recording_{false};
   std::mutex mutex_;  // guards the requests
   std::optional<acq::TakeInfo> start_request_;
+  bool drive_request_ = false;
   bool stop_request_ = false;
+  bool driving_ = false;  // loop thread only: the running take's capture was started by us
 };
 
 }  // namespace facecap::viewer

@@ -39,6 +39,9 @@ SessionBrowser::SessionBrowser(StudioContext* context, QWidget* parent)
   setObjectName("session_browser");
   proxy_->setSourceModel(model_);
   auto* open = new QPushButton("Open session…", this);
+  auto* create = new QPushButton("New session…", this);
+  create->setObjectName("new_session");
+  create->setToolTip("Create an empty session folder to record into");
   filter_ = new QLineEdit(this);
   filter_->setObjectName("take_filter");
   filter_->setPlaceholderText("Filter: id, sentence, prompt, notes");
@@ -69,6 +72,7 @@ SessionBrowser::SessionBrowser(StudioContext* context, QWidget* parent)
 
   auto* top = new QHBoxLayout;
   top->addWidget(open);
+  top->addWidget(create);
   top->addWidget(filter_, 1);
   top->addWidget(status_);
   top->addWidget(emotion_);
@@ -83,6 +87,7 @@ SessionBrowser::SessionBrowser(StudioContext* context, QWidget* parent)
   layout->addLayout(bottom);
 
   connect(open, &QPushButton::clicked, this, &SessionBrowser::OpenSessionRequested);
+  connect(create, &QPushButton::clicked, this, &SessionBrowser::NewSessionRequested);
   connect(filter_, &QLineEdit::textChanged, proxy_, &TakesFilterProxy::SetText);
   connect(status_, &QComboBox::currentIndexChanged, this, [this] { proxy_->SetStatus(status_->currentData().toString()); });
   connect(emotion_, &QComboBox::currentIndexChanged, this, [this] { proxy_->SetEmotion(emotion_->currentData().toString()); });

@@ -44,6 +44,7 @@ class SessionBrowser : public QWidget {
 
  signals:
   void OpenSessionRequested();
+  void NewSessionRequested();
 
  private:
   void OpenCurrent();

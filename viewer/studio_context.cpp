@@ -4,6 +4,7 @@
 
 #include <QUndoStack>
 
+#include "acquisition/catalog/session_folder.h"
 #include "core/error.h"
 #include "viewer/background_job.h"
 #include "prep/head_frame.h"
@@ -33,6 +34,18 @@ bool StudioContext::OpenSession(const std::filesystem::path& dir) {
   }
   for (const auto& problem : session_->problems()) emit Status(QString::fromStdString(problem));
   emit SessionOpened();
+  return true;
+}
+
+bool StudioContext::CreateSession(const std::filesystem::path& dir) {
+  try {
+    acq::CreateSession(dir, acq::DefaultSessionInfo(dir));
+  } catch (...) {
+    ReportError(nullptr, QStringLiteral("Cannot create the session"), DescribeCurrentException(QString::fromStdString(dir.string())));
+    return false;
+  }
+  if (!OpenSession(dir)) return false;
+  emit Status(QStringLiteral("new session %1: record takes into it from the Recording panel").arg(QString::fromStdString(dir.string())));
   return true;
 }
 

@@ -35,6 +35,10 @@ class StudioContext : public QObject {
   // Opens a session folder (fast: session.json, layout, catalog). Returns false after reporting
   // the error; the previous session stays open then.
   bool OpenSession(const std::filesystem::path& dir);
+  // Creates an empty session there (acq::CreateSession: session.json, takes/, catalog.sqlite, the
+  // layout `facecap record` records into) and opens it. Returns false after reporting the error
+  // (an existing non-empty folder that is not a session, an unwritable place); nothing is written then.
+  bool CreateSession(const std::filesystem::path& dir);
   // Loads a take on a worker thread; TakeOpened (or TakeFailed) follows. A pending load is
   // cancelled. Returns the job (for tests and the progress display), nullptr without a session.
   // The head frame (prep's stage, ~0.8 s for an hour) follows in a second job so the markers show

@@ -199,13 +199,30 @@ bool QtmClient::RunCommands(std::vector<std::string> texts, std::vector<std::str
   std::future<bool> done = command->done.get_future();
   {
     std::lock_guard lock(mutex_);
-    if (!connected_ || std::this_thread::get_id() == thread_.get_id()) return false;
+    last_command_error_.clear();
+    if (!connected_ || std::this_thread::get_id() == thread_.get_id()) {
+      last_command_error_ = connected_ ? "called from the I/O thread" : "not connected to the tracker";
+      return false;
+    }
     commands_.push_back(command);
   }
   const std::uint64_t one = 1;
   [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof(one));
   const auto wait = options_.command_timeout * static_cast<int>(command->texts.size()) + std::chrono::milliseconds(500);
-  return done.wait_for(wait) == std::future_status::ready && done.get();
+  if (done.wait_for(wait) != std::future_status::ready) {
+    std::lock_guard lock(mutex_);
+    last_command_error_ = "no reply within " + std::to_string(wait.count()) + " ms";
+    return false;
+  }
+  const bool ok = done.get();
+  std::lock_guard lock(mutex_);
+  if (!ok && last_command_error_.empty()) last_command_error_ = "the connection closed before the reply";
+  return ok;
+}
+
+std::string QtmClient::last_command_error() const {
+  std::lock_guard lock(mutex_);
+  return last_command_error_;
 }
 
 void QtmClient::SetState(SourceState state, const std::string& message) {
@@ -478,7 +495,11 @@ bool QtmClient::Session() {
           send(command->texts[i]);
           const Packet reply = await_reply(command->texts[i]);
           ok = reply.type == PacketType::kCommand && reply.Text() == command->expected[i];
-          if (!ok) Log().warn("QTM client: '{}' answered '{}'", command->texts[i], reply.Text());
+          if (!ok) {
+            Log().warn("QTM client: '{}' answered '{}'", command->texts[i], reply.Text());
+            std::lock_guard lock(mutex_);
+            last_command_error_ = "'" + command->texts[i] + "' answered '" + std::string(reply.Text()) + "'";
+          }
         }
       } catch (...) {
         command->done.set_value(false);

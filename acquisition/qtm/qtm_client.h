@@ -92,6 +92,9 @@ class QtmClient : public MarkerSource {
   bool StartCapture() override;
   // TakeControl, Stop.
   bool StopCapture() override;
+  // Why the last StartCapture/StopCapture returned false ("'Start' answered 'Measurement is
+  // already running'", "no reply within 6500 ms", "not connected to the tracker"); empty after success.
+  std::string last_command_error() const;
 
   struct Stats {
     std::uint64_t frame_gaps = 0;     // frames missing from the tracker's numbering
@@ -143,6 +146,7 @@ class QtmClient : public MarkerSource {
   StreamDescription description_;
   Stats stats_;
   std::deque<std::shared_ptr<Command>> commands_;  // posted, not yet sent
+  std::string last_command_error_;
   bool connected_ = false;
   bool capturing_ = true;  // assume a running capture until an event says otherwise
   std::optional<std::uint32_t> last_frame_number_;

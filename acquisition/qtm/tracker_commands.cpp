@@ -95,6 +95,11 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
   }
   if (words.empty()) return error("Parse Error");
   const std::string verb = Lower(words[0]);
+  for (const char* control : {"takecontrol", "releasecontrol", "new", "start", "stop", "close", "save"})
+    if (verb == control) {
+      std::lock_guard lock(mutex_);
+      control_commands_.push_back(verb);
+    }
   const std::string rest = words.size() > 1 ? std::string(text.substr(text.find(words[1]))) : std::string();
   auto is_master = [&] {
     std::lock_guard lock(mutex_);

@@ -231,6 +231,11 @@ bool EmulatedTracker::StartCapture() {
   return true;
 }
 
+std::vector<std::string> EmulatedTracker::ControlCommands() const {
+  std::lock_guard lock(mutex_);
+  return control_commands_;
+}
+
 bool EmulatedTracker::StopCapture() {
   std::lock_guard lock(mutex_);
   if (!capturing_) return false;

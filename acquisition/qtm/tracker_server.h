@@ -105,6 +105,10 @@ class EmulatedTracker {
   // capture now (false if one is running), stop the running one (false if none).
   bool StartCapture();
   bool StopCapture();
+  // The capture-control commands clients sent (TakeControl, ReleaseControl, New, Start, Stop,
+  // Close, Save; lower case, in arrival order, refused ones included), so tests and tools can see
+  // what a master client did.
+  std::vector<std::string> ControlCommands() const;
 
   // The takes of a session folder (takes/<id>/markers.c3d, or markers_unlabelled.c3d), in take-id
   // order, each with metadata "take_id" and, from take.json, "timecode"/"timecode_fps".
@@ -143,6 +147,7 @@ class EmulatedTracker {
   std::size_t current_take_ = 0;   // the take being (or last) captured
   std::size_t next_take_ = 0;
   std::optional<Frame> last_frame_;
+  std::vector<std::string> control_commands_;
 
   std::atomic<std::uint64_t> frames_served_{0}, frames_dropped_{0};
   std::thread accept_thread_, clock_thread_, discovery_thread_;

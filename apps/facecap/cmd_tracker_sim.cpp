@@ -1,9 +1,6 @@
 // facecap tracker-sim: an emulated Qualisys QTM tracker (QTM RT protocol on real sockets) serving
 // a recorded take, a simulated session's takes or any marker files, at their real frame rate.
 // `facecap devices`: USB devices (libusb) and QTM trackers that answer discovery.
-#include <arpa/inet.h>
-#include <poll.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -14,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "acquisition/qtm/discovery.h"
 #include "acquisition/qtm/protocol.h"
 #include "acquisition/qtm/tracker_server.h"
 #include "acquisition/usb/libusb_transport.h"
@@ -147,50 +145,6 @@ void AddTrackerSim(CLI::App& app) {
   });
 }
 
-// Broadcasts a QTM discovery request and collects replies for `wait`.
-std::vector<std::string> DiscoverTrackers(std::chrono::milliseconds wait) {
-  std::vector<std::string> found;
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  if (fd < 0) return found;
-  const int yes = 1;
-  ::setsockopt(fd, SOL_SOCKET, SO_BROADCAST, &yes, sizeof(yes));
-  sockaddr_in local{};
-  local.sin_family = AF_INET;
-  ::bind(fd, reinterpret_cast<sockaddr*>(&local), sizeof(local));
-  socklen_t len = sizeof(local);
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &len);
-  const std::string request = acq::qtm::EncodeDiscoverRequest(ntohs(local.sin_port));
-  for (const char* address : {"255.255.255.255", "127.0.0.1"}) {
-    sockaddr_in to{};
-    to.sin_family = AF_INET;
-    to.sin_port = htons(acq::qtm::kDiscoveryPort);
-    ::inet_pton(AF_INET, address, &to.sin_addr);
-    ::sendto(fd, request.data(), request.size(), 0, reinterpret_cast<sockaddr*>(&to), sizeof(to));
-  }
-  const auto deadline = std::chrono::steady_clock::now() + wait;
-  std::uint8_t buffer[1024];
-  while (std::chrono::steady_clock::now() < deadline) {
-    pollfd p{fd, POLLIN, 0};
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - std::chrono::steady_clock::now());
-    if (::poll(&p, 1, static_cast<int>(std::max<std::int64_t>(left.count(), 1))) <= 0) continue;
-    sockaddr_in from{};
-    socklen_t from_len = sizeof(from);
-    const ssize_t n = ::recvfrom(fd, buffer, sizeof(buffer), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
-    if (n <= 0) continue;
-    try {
-      const auto reply = acq::qtm::DecodeDiscoverReply(std::span(buffer, static_cast<std::size_t>(n)));
-      char host[INET_ADDRSTRLEN] = {};
-      ::inet_ntop(AF_INET, &from.sin_addr, host, sizeof(host));
-      const std::string line = std::string("qtm://") + host + ":" + std::to_string(reply.base_port + 1) + "  " + reply.info;
-      if (std::find(found.begin(), found.end(), line) == found.end()) found.push_back(line);
-    } catch (const Error&) {
-      // Not a discovery reply: ignore, as QTM clients do.
-    }
-  }
-  ::close(fd);
-  return found;
-}
-
 void AddDevices(CLI::App& app) {
   auto* command = app.add_subcommand("devices", "List USB trackers/sync boxes (libusb) and QTM trackers that answer discovery");
   auto wait_ms = std::make_shared<int>(1000);
@@ -203,9 +157,11 @@ void AddDevices(CLI::App& app) {
       std::printf("  usb://%04x:%04x  bus %d address %d  %s %s%s\n", device.vendor_id, device.product_id, device.bus,
                   device.address, device.manufacturer.c_str(), device.product.c_str(),
                   device.known_name.empty() ? "" : ("  [" + device.known_name + "]").c_str());
-    const auto trackers = DiscoverTrackers(std::chrono::milliseconds(std::max(*wait_ms, 1)));
+    acq::qtm::DiscoveryOptions discovery;
+    discovery.wait = std::chrono::milliseconds(std::max(*wait_ms, 1));
+    const auto trackers = acq::qtm::DiscoverTrackers(discovery);
     std::printf("QTM trackers answering discovery on UDP %u (%zu)\n", acq::qtm::kDiscoveryPort, trackers.size());
-    for (const auto& tracker : trackers) std::printf("  %s\n", tracker.c_str());
+    for (const auto& tracker : trackers) std::printf("  %s  %s\n", tracker.Url().c_str(), tracker.info.c_str());
   });
 }
 

@@ -15,3 +15,5 @@ facecap_add_test(viewer_export_test SOURCES viewer_export_test.cpp viewer_test_s
 if(TARGET viewer_export_test)
   add_dependencies(viewer_export_test facecap facecap-studio)
 endif()
+facecap_add_test(viewer_recording_test SOURCES viewer_recording_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 300)

@@ -1,0 +1,86 @@
+#include "acquisition/catalog/session_folder.h"
+
+#include <unistd.h>
+
+#include <chrono>
+#include <ctime>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "acquisition/catalog/catalog.h"
+#include "core/emotion.h"
+#include "core/error.h"
+
+namespace facecap::acq {
+
+namespace fs = std::filesystem;
+
+core::SessionInfo DefaultSessionInfo(const fs::path& session_dir) {
+  core::SessionInfo info;
+  info.name = fs::absolute(session_dir).lexically_normal().filename().string();
+  if (info.name.empty()) info.name = fs::absolute(session_dir).lexically_normal().parent_path().filename().string();
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm local{};
+  localtime_r(&now, &local);
+  char date[16];
+  std::strftime(date, sizeof(date), "%Y-%m-%d", &local);
+  info.date = date;
+  info.marker_layout = "paper29";  // data/layouts/paper29.json (prep::LoadSessionContext falls back to it)
+  for (core::Emotion e : core::kAllEmotions) info.emotions.emplace_back(core::ToString(e));
+  return info;
+}
+
+void CreateSession(const fs::path& session_dir, const core::SessionInfo& info) {
+  info.Check();
+  if (session_dir.empty()) throw OptionsError("no session folder given");
+  const fs::path dir = fs::absolute(session_dir).lexically_normal();
+  std::error_code ec;
+  // Every refusal comes before the first write, so a bad path leaves the disk as it was.
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw IoError(fmt::format("{} is a file, not a folder: choose a new or empty folder for the session", dir.string()));
+  const bool existed = fs::is_directory(dir, ec);
+  if (existed) {
+    if (fs::exists(dir / "session.json", ec))
+      throw Error(fmt::format("{} is already a session (it has session.json): open it instead. Nothing was changed.",
+                              dir.string()));
+    if (!fs::is_empty(dir, ec) || ec)
+      throw Error(fmt::format("{} is not empty and not a session: choose a new or empty folder. Nothing was changed.",
+                              dir.string()));
+  }
+  // The folders to create, outermost first; the nearest existing one must be writable.
+  std::vector<fs::path> missing;
+  fs::path existing = dir;
+  while (!existing.empty() && !fs::exists(existing, ec)) {
+    missing.insert(missing.begin(), existing);
+    if (existing == existing.parent_path()) break;
+    existing = existing.parent_path();
+  }
+  if (!fs::is_directory(existing, ec))
+    throw IoError(fmt::format("cannot create {}: {} is not a folder. Nothing was changed.", dir.string(), existing.string()));
+  if (::access(existing.c_str(), W_OK | X_OK) != 0)
+    throw IoError(fmt::format("cannot create the session {}: {} is not writable. Nothing was changed.", dir.string(),
+                              existing.string()));
+
+  try {
+    for (const fs::path& folder : missing) {
+      fs::create_directory(folder, ec);
+      if (ec) throw IoError(fmt::format("cannot create {}: {}", folder.string(), ec.message()));
+    }
+    info.Save(dir / "session.json");
+    fs::create_directory(dir / "takes", ec);
+    if (ec) throw IoError(fmt::format("cannot create {}: {}", (dir / "takes").string(), ec.message()));
+    Catalog::Open(dir);  // creates catalog.sqlite with its schema
+  } catch (...) {
+    // Undo what this call created: the new folders, or the files put into the empty one.
+    std::error_code ignored;
+    if (!missing.empty()) {
+      fs::remove_all(missing.front(), ignored);
+    } else {
+      for (const auto& entry : fs::directory_iterator(dir, ignored)) fs::remove_all(entry.path(), ignored);
+    }
+    throw;
+  }
+}
+
+}  // namespace facecap::acq
