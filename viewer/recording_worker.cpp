@@ -108,6 +108,22 @@ void RecordingWorker::Loop(std::unique_ptr<acq::MarkerSource> source, std::files
       std::swap(stop, stop_request_);
       drive = drive_request_;
     }
+    auto record = [&](const acq::Frame& f) {
+      try {
+        recorder.Add(f);
+      } catch (const std::exception& error) {
+        // The journal holds every complete record; finishing turns it into a take now.
+        emit TakeFailed(QString::fromStdString(take_id), QString::fromUtf8(error.what()));
+        EndTake(*source, recorder, take_id);
+      }
+    };
+    // A frame that arrived before a stop (or retake) request belongs to the running take; without
+    // this, a driven stop would drain the frames after it into the take but leave it out.
+    bool frame_recorded = false;
+    if (frame && (stop || start) && recorder.recording()) {
+      record(*frame);
+      frame_recorded = true;
+    }
     if (stop && recorder.recording()) EndTake(*source, recorder, take_id);
     if (start) {
       if (recorder.recording()) EndTake(*source, recorder, take_id);  // retake: close the running take first
@@ -134,15 +150,7 @@ void RecordingWorker::Loop(std::unique_ptr<acq::MarkerSource> source, std::files
       }
     }
     if (frame) {
-      if (recorder.recording()) {
-        try {
-          recorder.Add(*frame);
-        } catch (const std::exception& error) {
-          // The journal holds every complete record; finishing turns it into a take now.
-          emit TakeFailed(QString::fromStdString(take_id), QString::fromUtf8(error.what()));
-          EndTake(*source, recorder, take_id);
-        }
-      }
+      if (recorder.recording() && !frame_recorded) record(*frame);
       if (Clock::now() - last_live > std::chrono::milliseconds(33)) {
         last_live = Clock::now();
         emit Live(QVector<float>(frame->positions.begin(), frame->positions.end()));

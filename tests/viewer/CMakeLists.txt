@@ -17,3 +17,7 @@ if(TARGET viewer_export_test)
 endif()
 facecap_add_test(viewer_recording_test SOURCES viewer_recording_test.cpp viewer_test_support.cpp
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 300)
+# Runs `facecap record` into a session the studio created.
+if(TARGET viewer_recording_test)
+  add_dependencies(viewer_recording_test facecap)
+endif()

@@ -3,7 +3,8 @@
 // click fills the URL; the USB list is what libusb enumerates; driving the tracker as master
 // starts and stops its capture around a 2 s take that lands in the catalog; a refused start says
 // why and records nothing; File ▸ New session's library call makes a session `acq::Catalog` opens
-// with 0 takes and refuses bad folders without touching them.
+// with 0 takes, that `facecap record --session` records into, and refuses bad folders without
+// touching them.
 #include <sys/socket.h>
 #include <netinet/in.h>
 #include <unistd.h>
@@ -18,6 +19,7 @@
 #include <QListWidget>
 #include <QMenu>
 #include <QMenuBar>
+#include <QProcess>
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QTest>
@@ -190,6 +192,21 @@ TEST(StudioRecording, NewSessionMakesAnEmptyCatalogAndRefusesBadFolders) {
   const acq::RecoverySummary recovered = acq::RecoverSession(session);
   EXPECT_TRUE(recovered.takes.empty());
   EXPECT_TRUE(recovered.failures.empty());
+  // And the CLI itself records into it (a simulated take replayed 4× real time, 0.5 s of it).
+  const fs::path source = SimulateSession(dir / "source", 1, {Emotion::kNeutral}, 67);
+  QProcess record;
+  record.start(QString::fromStdString((fs::path(FACECAP_BINARY_DIR) / "bin" / "facecap").string()),
+               {"record", "--source", QString::fromStdString("replay://" + (source / "takes" / "s001-neutral-1" / "markers.c3d").string() + "?speed=4"),
+                "--session", QString::fromStdString(session.string()), "--emotion", "neutral", "--sentence", "s001",
+                "--duration", "0.5", "--quiet"});
+  ASSERT_TRUE(record.waitForFinished(60000));
+  EXPECT_EQ(record.exitCode(), 0) << record.readAllStandardError().toStdString();
+  const auto recorded = acq::Catalog::Open(session).Takes();
+  ASSERT_EQ(recorded.size(), 1u);
+  EXPECT_EQ(recorded[0].id, "s001-neutral-1");
+  EXPECT_NEAR(static_cast<double>(recorded[0].frames), 30.0, 2.0);
+  ASSERT_TRUE(context->OpenSession(session));  // the studio opens what the CLI recorded
+  EXPECT_EQ(window->browser()->model()->rowCount(), 1);
 
   // A non-empty folder that is not a session: refused, left as it was, the session stays open.
   fs::create_directories(dir / "photos");
