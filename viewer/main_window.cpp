@@ -53,13 +53,8 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   connect(recording_, &RecordingPanel::TakeRecorded, browser_, &SessionBrowser::Reload);
   prep_ = new PrepPanel(context_, panels_);
   AddPanel("prep", "Prep && export", prep_);
-  // In a scroll area: the chart and the synthesis controls must not set the window's minimum size.
-  auto* training_scroll = new QScrollArea(panels_);
-  training_ = new TrainingPanel(context_, training_scroll);
-  training_scroll->setWidget(training_);
-  training_scroll->setWidgetResizable(true);
-  training_scroll->setFrameShape(QFrame::NoFrame);
-  AddPanel("training", "Training", training_scroll);
+  training_ = new TrainingPanel(context_, panels_);
+  AddPanel("training", "Training", training_);
 
   progress_ = new QProgressBar(this);
   progress_->setMaximumWidth(220);
@@ -85,9 +80,15 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
 
 MainWindow::~MainWindow() = default;
 
+// Every panel sits in a scroll area: a panel's controls must not set the window's minimum size
+// (the README's and the tests' 1280×800 screenshots; small laptop screens).
 void MainWindow::AddPanel(const QString& name, const QString& title, QWidget* panel) {
-  panel->setProperty("panel_name", name);
-  panels_->addTab(panel, title);
+  auto* scroll = new QScrollArea(panels_);
+  scroll->setWidget(panel);
+  scroll->setWidgetResizable(true);
+  scroll->setFrameShape(QFrame::NoFrame);
+  scroll->setProperty("panel_name", name);
+  panels_->addTab(scroll, title);
 }
 
 bool MainWindow::ShowPanel(const QString& name) {
