@@ -289,7 +289,10 @@ BackgroundJob* CleaningPanel::Save() {
       if (context_->take() && context_->take()->id == take->id) context_->take()->take_json = take->take_json;
       context_->undo_stack()->setClean();
       QString catalog_note;
-      if (!trims.empty()) catalog_note = UpdateCatalogAfterTrim(*take, ComposeTrims(trims));
+      if (!trims.empty()) {
+        catalog_note = UpdateCatalogAfterTrim(*take, ComposeTrims(trims));
+        context_->NotifyCatalogChanged();  // the browser shows the new duration and frames
+      }
       if (!trims.empty() && context_->take() && context_->take()->id == take->id) {
         // The edits on the stack (and labels and audio in memory) are in the take's old frames;
         // the files on disk now are not: open the take again from them (this clears the stack).

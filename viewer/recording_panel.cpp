@@ -222,8 +222,10 @@ BackgroundJob* RecordingPanel::ServeSession(const fs::path& session_dir) {
     options.port = 0;  // a free port: a real QTM (or tracker-sim) may hold 22223
     options.loop = true;
     auto tracker = std::make_shared<acq::qtm::EmulatedTracker>(acq::qtm::EmulatedTracker::LoadSessionTakes(session_dir), options);
-    tracker->Start();
     return [this, tracker, session_dir] {
+      // Started here, not on the job's thread: its streaming threads would inherit the job's
+      // lowered priority, and the emulated hardware must keep real time.
+      tracker->Start();
       tracker_ = tracker;
       url_->setEditText(QString("qtm://127.0.0.1:%1").arg(tracker->port()));
       status_->setText(QString("emulated tracker serving %1 on port %2: Connect to record from it")

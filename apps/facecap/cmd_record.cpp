@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "acquisition/catalog/catalog.h"
+#include "acquisition/catalog/session_folder.h"
 #include "acquisition/marker_source.h"
 #include "acquisition/recorder/recorder.h"
 #include "apps/facecap/cli_common.h"
@@ -146,7 +147,14 @@ void RunRecord(const RecordArgs& args) {
   if (args.takes < 1) throw OptionsError("--takes " + std::to_string(args.takes) + " must be >= 1");
   if (args.duration < 0) throw OptionsError("--duration must be >= 0");
   PromptCursor prompts(args);
-  std::filesystem::create_directories(args.session);
+  // A new (or empty) folder becomes a session first, as the studio's New session makes it, so the
+  // studio and prep open what this records.
+  const std::filesystem::path session_dir(args.session);
+  std::error_code ec;
+  if (!std::filesystem::exists(session_dir) || std::filesystem::is_empty(session_dir, ec)) {
+    acq::CreateSession(session_dir, acq::DefaultSessionInfo(session_dir));
+    std::printf("created session %s\n", args.session.c_str());
+  }
   // Opening a session finishes whatever an earlier, interrupted recording left as journals.
   for (const auto& take : acq::RecoverSession(args.session).takes)
     std::printf("recovered %s from its journal (%lld frames) before recording\n", take.take_id.c_str(),

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/io/c3d.h"
+#include "core/session.h"
 #include "sim/simulator.h"
 #include "tests/test_support.h"
 
@@ -114,6 +115,10 @@ TEST(AcquisitionCli, TrackerSimToRecordIsBitExact) {
   EXPECT_EQ(rows[0]["id"], "s001-angry-1");
   EXPECT_EQ(rows[0]["status"], "recorded");
   EXPECT_EQ(rows[0]["dropped_frames"], 0);
+  // The new folder became a whole session (session.json), so the studio and prep open it.
+  const core::SessionInfo info = core::SessionInfo::Load(dir / "rec" / "session.json");
+  EXPECT_EQ(info.name, "rec");
+  EXPECT_NE(out.find("created session"), std::string::npos) << out;
 }
 
 TEST(AcquisitionCli, DisconnectMidTakeLeavesAGapAndRecordingResumes) {
