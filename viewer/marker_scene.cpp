@@ -89,6 +89,13 @@ std::vector<std::array<int, 3>> FaceTriangles(const TakeData& take, const core::
   return triangles;
 }
 
+unsigned char TrailShade(std::size_t i, std::size_t n, int c) {
+  constexpr double kBackground[3] = {0.14, 0.155, 0.19}, kTrail[3] = {0.8, 0.8, 0.85};
+  const double age = n > 1 ? static_cast<double>(i) / static_cast<double>(n - 1) : 1.0;
+  const double value = kBackground[c] + (kTrail[c] - kBackground[c]) * (0.25 + 0.75 * age);
+  return static_cast<unsigned char>(std::lround(255.0 * value));
+}
+
 struct MarkerScene::Impl {
   vtkRenderer* renderer = nullptr;
   const TakeData* take = nullptr;
@@ -157,9 +164,11 @@ MarkerScene::MarkerScene(vtkRenderer* renderer) : impl_(std::make_unique<Impl>()
   vtkNew<vtkCellArray> lines;
   s.trails->SetLines(lines);
   s.trail_mapper->SetInputData(s.trails);
+  s.trail_mapper->SetColorModeToDirectScalars();
+  s.trail_mapper->SetScalarModeToUsePointData();
   s.trail_actor->SetMapper(s.trail_mapper);
-  s.trail_actor->GetProperty()->SetColor(0.8, 0.8, 0.85);
-  s.trail_actor->GetProperty()->SetOpacity(0.6);
+  // Opaque, fading into the background colour with age: a translucent trail actor sent every
+  // frame through VTK's translucent pass (300 markers: 24 → 16 ms per frame in software GL).
   s.trail_actor->GetProperty()->LightingOff();
   renderer->AddActor(s.trail_actor);
 
@@ -301,6 +310,8 @@ void MarkerScene::Update(const FramePoints& frame, int selected, const SceneOpti
   // Trails: each marker's path over the last trail_s.
   vtkNew<vtkPoints> trail_points;
   vtkNew<vtkCellArray> lines;
+  vtkNew<vtkUnsignedCharArray> trail_colors;
+  trail_colors->SetNumberOfComponents(3);
   if (options.trails && take) {
     const auto span = static_cast<std::int64_t>(options.trail_s * take->rate_hz());
     std::vector<vtkIdType> ids;
@@ -308,12 +319,18 @@ void MarkerScene::Update(const FramePoints& frame, int selected, const SceneOpti
       const auto path = TrailPoints(*take, m, frame.frame - span, frame.frame + 1, frame.coordinates);
       if (path.size() < 2) continue;
       ids.clear();
-      for (const auto& p : path) ids.push_back(trail_points->InsertNextPoint(p.x(), p.y(), p.z()));
+      for (std::size_t i = 0; i < path.size(); ++i) {
+        ids.push_back(trail_points->InsertNextPoint(path[i].x(), path[i].y(), path[i].z()));
+        const unsigned char rgb[3] = {TrailShade(i, path.size(), 0), TrailShade(i, path.size(), 1),
+                                      TrailShade(i, path.size(), 2)};
+        trail_colors->InsertNextTypedTuple(rgb);
+      }
       lines->InsertNextCell(static_cast<vtkIdType>(ids.size()), ids.data());
     }
   }
   s.trails->SetPoints(trail_points);
   s.trails->SetLines(lines);
+  s.trails->GetPointData()->SetScalars(trail_colors);
   s.trails->Modified();
   s.trail_actor->SetVisibility(options.trails);
 

@@ -34,6 +34,12 @@ inline constexpr std::array<unsigned char, 3> kSelectedColor = {255, 235, 60};
 std::vector<std::array<int, 3>> FaceTriangles(const TakeData& take, const core::MarkerLayout& layout,
                                               double max_edge_mm = 55.0);
 
+// Channel c (0 r, 1 g, 2 b) of the colour of point i of an n-point motion trail, oldest first:
+// from a quarter of the way between the background's middle and the trail colour (old) to the full
+// trail colour (now). Trails are opaque and fade by colour: a translucent actor cost a whole
+// translucent render pass per frame.
+unsigned char TrailShade(std::size_t i, std::size_t n, int c);
+
 class MarkerScene {
  public:
   explicit MarkerScene(vtkRenderer* renderer);

@@ -193,6 +193,17 @@ TEST(ViewerGeometry, FaceTrianglesCoverTheFaceButNotTheMouth) {
   }
 }
 
+TEST(ViewerGeometry, TrailsFadeFromNearTheBackgroundToTheTrailColour) {
+  // 30 points: the newest is the trail colour (0.8, 0.8, 0.85), the oldest a quarter of the way
+  // from the background's middle (0.14, 0.155, 0.19), and the shade rises monotonically.
+  EXPECT_EQ(viewer::TrailShade(29, 30, 0), 204);
+  EXPECT_EQ(viewer::TrailShade(29, 30, 2), 217);
+  EXPECT_EQ(viewer::TrailShade(0, 30, 0), static_cast<unsigned char>(std::lround(255 * (0.14 + 0.25 * 0.66))));
+  EXPECT_EQ(viewer::TrailShade(0, 30, 1), static_cast<unsigned char>(std::lround(255 * (0.155 + 0.25 * 0.645))));
+  for (std::size_t i = 1; i < 30; ++i) EXPECT_GE(viewer::TrailShade(i, 30, 1), viewer::TrailShade(i - 1, 30, 1)) << i;
+  EXPECT_EQ(viewer::TrailShade(0, 1, 0), 204);  // a one-point path is "now"
+}
+
 TEST(ViewerLabels, SimulatedLabelsMapIntoTakeTimeAndBoundaryMovesAreSaved) {
   TempDir dir;
   const fs::path session = CopySession(dir);
