@@ -1,7 +1,9 @@
 #pragma once
 // Data-parallel loops on a process-wide pool of worker threads that start once and then wait for
 // work: a call costs a wake-up, not a thread start (synthesis makes several such calls per
-// utterance and spent a tenth of its time starting threads and unmapping their stacks).
+// utterance and spent a tenth of its time starting threads and unmapping their stacks). Workers
+// start when a call first needs them and take that thread's scheduling priority (in the studio,
+// a background job's lowered one).
 #include <cstddef>
 #include <functional>
 

@@ -1,8 +1,9 @@
 #pragma once
 // Prep as one job: load a session, run the chosen stages on every take, or on the takes named in
 // PrepOptions::take_ids (identify → head frame → gaps → filter → sync → labels → faps), record
-// what each stage did in take.json, and export the corpus. Long work reports progress and can be cancelled; a take that fails a stage is reported
-// (take, stage, reason) and left out of the corpus, the others go on.
+// what each stage did in take.json, and export the corpus. Long work reports progress and can be
+// cancelled; a take that fails a stage is reported (take, stage, reason) and left out of the
+// corpus, the others go on.
 #include <filesystem>
 #include <set>
 #include <string>

@@ -63,17 +63,24 @@ Case MakeCase(std::mt19937_64& rng, double fps, double offset_s, bool slow) {
   return c;
 }
 
+// The parameter blocks of plan.classes under `truth`, and the pointers EvaluatePlan takes.
+struct PlanBlocks {
+  std::vector<std::array<double, train::kClassBlockSize>> blocks;
+  std::vector<const double*> pointers;
+  PlanBlocks(const train::UtterancePlan& plan, const core::CohenMassaroParameters& truth) : blocks(plan.classes.size()) {
+    for (std::size_t b = 0; b < plan.classes.size(); ++b) {
+      const auto v = static_cast<std::size_t>(plan.classes[b]);
+      train::ToBlock(truth.target[v], truth.dominance[v], blocks[b].data());
+      pointers.push_back(blocks[b].data());
+    }
+  }
+};
+
 std::vector<double> Evaluate(const train::UtterancePlan& plan, const core::CohenMassaroParameters& truth,
                              train::ValuesKernel kernel) {
-  std::vector<std::array<double, train::kClassBlockSize>> blocks(plan.classes.size());
-  std::vector<const double*> pointers;
-  for (std::size_t b = 0; b < plan.classes.size(); ++b) {
-    const auto v = static_cast<std::size_t>(plan.classes[b]);
-    train::ToBlock(truth.target[v], truth.dominance[v], blocks[b].data());
-    pointers.push_back(blocks[b].data());
-  }
+  const PlanBlocks blocks(plan, truth);
   std::vector<double> z(plan.rows.size());
-  train::EvaluateRuns(plan, pointers.data(), train::ReachedRuns(plan, pointers.data()), z.data(), kernel);
+  train::EvaluateRuns(plan, blocks.pointers.data(), train::ReachedRuns(plan, blocks.pointers.data()), z.data(), kernel);
   return z;
 }
 
@@ -120,14 +127,8 @@ TEST(ValuesKernels, RunsCoverEveryTimeAndGrowWithReach) {
   plan.negligible_log_weight = train::kSynthesisLogWeight;
   plan.single_precision = true;
   const auto runs_of = [&](const core::CohenMassaroParameters& truth) {
-    std::vector<std::array<double, train::kClassBlockSize>> blocks(plan.classes.size());
-    std::vector<const double*> pointers;
-    for (std::size_t b = 0; b < plan.classes.size(); ++b) {
-      const auto v = static_cast<std::size_t>(plan.classes[b]);
-      train::ToBlock(truth.target[v], truth.dominance[v], blocks[b].data());
-      pointers.push_back(blocks[b].data());
-    }
-    return train::ReachedRuns(plan, pointers.data());
+    const PlanBlocks blocks(plan, truth);
+    return train::ReachedRuns(plan, blocks.pointers.data());
   };
   const auto fast_runs = runs_of(fast.truth), slow_runs = runs_of(slow.truth);
   ASSERT_EQ(fast_runs.first.size(), plan.segments.size());

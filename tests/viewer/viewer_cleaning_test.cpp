@@ -35,15 +35,6 @@ namespace fs = std::filesystem;
 using core::Emotion;
 using namespace facecap::viewer;
 
-std::unique_ptr<MainWindow> ShownWindow() {
-  auto window = std::make_unique<MainWindow>();
-  window->resize(1280, 800);
-  window->show();
-  EXPECT_TRUE(QTest::qWaitForWindowExposed(window.get()));
-  TakeRecentErrors();
-  return window;
-}
-
 std::string FirstTake(const fs::path& session) {
   std::vector<std::string> ids;
   for (const auto& entry : fs::directory_iterator(session / "takes")) ids.push_back(entry.path().filename().string());

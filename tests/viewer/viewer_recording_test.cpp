@@ -47,15 +47,6 @@ namespace fs = std::filesystem;
 using core::Emotion;
 using namespace facecap::viewer;
 
-std::unique_ptr<MainWindow> ShownWindow() {
-  auto window = std::make_unique<MainWindow>();
-  window->resize(1280, 800);
-  window->show();
-  EXPECT_TRUE(QTest::qWaitForWindowExposed(window.get()));
-  TakeRecentErrors();
-  return window;
-}
-
 // Items of the finder's list whose URL starts with `scheme` (or the explanation lines when empty).
 QList<QListWidgetItem*> Entries(QListWidget* list, const QString& scheme) {
   QList<QListWidgetItem*> items;

@@ -58,6 +58,15 @@ bool WaitUntil(const std::function<bool()>& done, int timeout_ms) {
   return QTest::qWaitFor(done, timeout_ms);
 }
 
+std::unique_ptr<viewer::MainWindow> ShownWindow() {
+  auto window = std::make_unique<viewer::MainWindow>();
+  window->resize(1280, 800);
+  window->show();
+  EXPECT_TRUE(QTest::qWaitForWindowExposed(window.get()));
+  viewer::TakeRecentErrors();
+  return window;
+}
+
 bool OpenSessionAndTake(viewer::MainWindow& window, const std::filesystem::path& session, const std::string& take) {
   viewer::StudioContext* context = window.context();
   if (!context->OpenSession(session)) {

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,9 @@ class StallMeter {
   QElapsedTimer clock_;
   double worst_ms_ = 0.0;
 };
+
+// A studio main window at 1280×800, shown and exposed, with the error log emptied.
+std::unique_ptr<viewer::MainWindow> ShownWindow();
 
 // Opens the session and the take in `window` and waits for the take to load. Fails the test
 // (ADD_FAILURE) and returns false otherwise.

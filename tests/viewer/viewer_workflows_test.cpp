@@ -40,16 +40,6 @@ namespace fs = std::filesystem;
 using core::Emotion;
 using namespace facecap::viewer;
 
-
-std::unique_ptr<MainWindow> ShownWindow() {
-  auto window = std::make_unique<MainWindow>();
-  window->resize(1280, 800);
-  window->show();
-  EXPECT_TRUE(QTest::qWaitForWindowExposed(window.get()));
-  TakeRecentErrors();
-  return window;
-}
-
 TEST(StudioWorkflows, CleaningFillsAGapWithUndoRedoAndSaves) {
   TempDir dir;
   const fs::path session = SimulateSession(dir / "session", 2, {Emotion::kNeutral, Emotion::kHappy}, 11);
