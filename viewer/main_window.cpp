@@ -16,6 +16,7 @@
 #include "viewer/cleaning_panel.h"
 #include "viewer/error_report.h"
 #include "viewer/marker_view.h"
+#include "viewer/new_session_dialog.h"
 #include "viewer/prep_panel.h"
 #include "viewer/recording_panel.h"
 #include "viewer/session_browser.h"
@@ -139,10 +140,9 @@ void MainWindow::ChooseSession() {
 }
 
 void MainWindow::ChooseNewSession() {
-  // A save dialog, so a folder that does not exist yet can be named (the session creates it).
-  const QString dir = QFileDialog::getSaveFileName(this, "New session folder (a new or empty folder)", {}, {}, nullptr,
-                                                   QFileDialog::ShowDirsOnly | QFileDialog::DontConfirmOverwrite);
-  if (!dir.isEmpty() && context_->CreateSession(dir.toStdString())) ShowPanel("recording");
+  // The dialog creates and opens the session itself on OK (and stays open on a refusal).
+  NewSessionDialog dialog(context_, this);
+  if (dialog.exec() == QDialog::Accepted) ShowPanel("recording");
 }
 
 void MainWindow::BuildMenus() {

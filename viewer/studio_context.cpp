@@ -37,11 +37,16 @@ bool StudioContext::OpenSession(const std::filesystem::path& dir) {
   return true;
 }
 
-bool StudioContext::CreateSession(const std::filesystem::path& dir) {
+bool StudioContext::CreateSession(const std::filesystem::path& dir, const core::SessionInfo& info,
+                                  const std::filesystem::path& prompt_file, QString* error) {
   try {
-    acq::CreateSession(dir, acq::DefaultSessionInfo(dir));
+    acq::CreateSession(dir, info, prompt_file);
   } catch (...) {
-    ReportError(nullptr, QStringLiteral("Cannot create the session"), DescribeCurrentException(QString::fromStdString(dir.string())));
+    const QString message = DescribeCurrentException(QString::fromStdString(dir.string()));
+    if (error)
+      *error = message;
+    else
+      ReportError(nullptr, QStringLiteral("Cannot create the session"), message);
     return false;
   }
   if (!OpenSession(dir)) return false;

@@ -14,6 +14,7 @@
 #include <QPointer>
 #include <QString>
 
+#include "core/session.h"
 #include "viewer/frame_geometry.h"
 #include "viewer/label_document.h"
 #include "viewer/session_document.h"
@@ -36,10 +37,15 @@ class StudioContext : public QObject {
   // Opens a session folder (fast: session.json, layout, catalog). Returns false after reporting
   // the error; the previous session stays open then.
   bool OpenSession(const std::filesystem::path& dir);
-  // Creates an empty session there (acq::CreateSession: session.json, takes/, catalog.sqlite, the
-  // layout `facecap record` records into) and opens it. Returns false after reporting the error
-  // (an existing non-empty folder that is not a session, an unwritable place); nothing is written then.
-  bool CreateSession(const std::filesystem::path& dir);
+  // Creates an empty session there with `info` as its session.json (acq::CreateSession: takes/,
+  // catalog.sqlite, the layout `facecap record` records into; a non-empty `prompt_file` copied in
+  // as prompts.tsv, which info.prompts should name) and opens it. The details come from the New
+  // session dialog (viewer/new_session_dialog.h) or acq::DefaultSessionInfo. Returns false after
+  // reporting the error (an existing non-empty folder that is not a session, an unwritable place);
+  // nothing is written then. With `error` given the message goes there instead of ReportError, so
+  // a dialog can show it in place and stay open.
+  bool CreateSession(const std::filesystem::path& dir, const core::SessionInfo& info,
+                     const std::filesystem::path& prompt_file = {}, QString* error = nullptr);
   // Loads a take on a worker thread; TakeOpened (or TakeFailed) follows. A pending load is
   // cancelled. Returns the job (for tests and the progress display), nullptr without a session.
   // The head frame (prep's stage, ~0.8 s for an hour) follows in a second job so the markers show

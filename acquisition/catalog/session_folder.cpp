@@ -31,8 +31,24 @@ core::SessionInfo DefaultSessionInfo(const fs::path& session_dir) {
   return info;
 }
 
-void CreateSession(const fs::path& session_dir, const core::SessionInfo& info) {
-  info.Check();
+namespace {
+
+// The folders CreateSession has to make for `dir`, outermost first (empty when it exists).
+std::vector<fs::path> MissingFolders(const fs::path& dir) {
+  std::error_code ec;
+  std::vector<fs::path> missing;
+  fs::path existing = dir;
+  while (!existing.empty() && !fs::exists(existing, ec)) {
+    missing.insert(missing.begin(), existing);
+    if (existing == existing.parent_path()) break;
+    existing = existing.parent_path();
+  }
+  return missing;
+}
+
+}  // namespace
+
+void CheckNewSessionFolder(const fs::path& session_dir) {
   if (session_dir.empty()) throw OptionsError("no session folder given");
   const fs::path dir = fs::absolute(session_dir).lexically_normal();
   std::error_code ec;
@@ -48,20 +64,25 @@ void CreateSession(const fs::path& session_dir, const core::SessionInfo& info) {
       throw Error(fmt::format("{} is not empty and not a session: choose a new or empty folder. Nothing was changed.",
                               dir.string()));
   }
-  // The folders to create, outermost first; the nearest existing one must be writable.
-  std::vector<fs::path> missing;
-  fs::path existing = dir;
-  while (!existing.empty() && !fs::exists(existing, ec)) {
-    missing.insert(missing.begin(), existing);
-    if (existing == existing.parent_path()) break;
-    existing = existing.parent_path();
-  }
+  // The nearest existing folder must be writable.
+  const std::vector<fs::path> missing = MissingFolders(dir);
+  const fs::path existing = missing.empty() ? dir : missing.front().parent_path();
   if (!fs::is_directory(existing, ec))
     throw IoError(fmt::format("cannot create {}: {} is not a folder. Nothing was changed.", dir.string(), existing.string()));
   if (::access(existing.c_str(), W_OK | X_OK) != 0)
     throw IoError(fmt::format("cannot create the session {}: {} is not writable. Nothing was changed.", dir.string(),
                               existing.string()));
+}
 
+void CreateSession(const fs::path& session_dir, const core::SessionInfo& info, const fs::path& prompt_file) {
+  info.Check();
+  // Every refusal comes before the first write, so a bad path leaves the disk as it was.
+  CheckNewSessionFolder(session_dir);
+  if (!prompt_file.empty() && !fs::is_regular_file(prompt_file))
+    throw IoError(fmt::format("cannot read the prompt list {}: no such file. Nothing was changed.", prompt_file.string()));
+  const fs::path dir = fs::absolute(session_dir).lexically_normal();
+  const std::vector<fs::path> missing = MissingFolders(dir);
+  std::error_code ec;
   try {
     for (const fs::path& folder : missing) {
       fs::create_directory(folder, ec);
@@ -71,6 +92,12 @@ void CreateSession(const fs::path& session_dir, const core::SessionInfo& info) {
     fs::create_directory(dir / "takes", ec);
     if (ec) throw IoError(fmt::format("cannot create {}: {}", (dir / "takes").string(), ec.message()));
     Catalog::Open(dir);  // creates catalog.sqlite with its schema
+    if (!prompt_file.empty()) {
+      fs::copy_file(prompt_file, dir / kSessionPromptsFileName, ec);
+      if (ec)
+        throw IoError(fmt::format("cannot copy the prompt list {} into {}: {}", prompt_file.string(), dir.string(),
+                                  ec.message()));
+    }
   } catch (...) {
     // Undo what this call created: the new folders, or the files put into the empty one.
     std::error_code ignored;

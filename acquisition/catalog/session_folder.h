@@ -12,11 +12,22 @@ namespace facecap::acq {
 // built-in paper29 layout, every emotion; no prompt list (the recorder then uses the default one).
 core::SessionInfo DefaultSessionInfo(const std::filesystem::path& session_dir);
 
+// The file name a prompt list given to CreateSession gets in the session (what `facecap simulate`
+// writes too; SessionInfo::prompts names it).
+inline constexpr const char* kSessionPromptsFileName = "prompts.tsv";
+
+// Throws what CreateSession would refuse `session_dir` with, writing nothing: an empty path, a
+// path that is a file, a folder that is already a session ("open it instead"), a non-empty folder
+// that is not a session, and a place that cannot be written (IoError/Error naming the path). For
+// callers that check a form before creating (the studio's New session dialog).
+void CheckNewSessionFolder(const std::filesystem::path& session_dir);
+
 // Creates `session_dir` (and missing parents) or fills an existing empty folder with
 // session.json (`info`, Check()ed first), takes/ and catalog.sqlite. Refuses, before writing
-// anything, a path that is a file, a folder that is already a session ("open it instead"), a
-// non-empty folder that is not a session, and a place that cannot be written (IoError/Error naming
-// the path). When writing fails halfway, what was created is removed again.
-void CreateSession(const std::filesystem::path& session_dir, const core::SessionInfo& info);
+// anything, what CheckNewSessionFolder refuses. A non-empty `prompt_file` is copied byte for byte
+// to kSessionPromptsFileName (the caller sets info.prompts to that and checks the file parses).
+// When writing fails halfway, what was created is removed again.
+void CreateSession(const std::filesystem::path& session_dir, const core::SessionInfo& info,
+                   const std::filesystem::path& prompt_file = {});
 
 }  // namespace facecap::acq

@@ -4,7 +4,9 @@
 // starts and stops its capture around a 2 s take that lands in the catalog; a refused start says
 // why and records nothing; File ▸ New session's library call makes a session `acq::Catalog` opens
 // with 0 takes, that `facecap record --session` records into, and refuses bad folders without
-// touching them.
+// touching them; the New session dialog writes the details it was given (name, actor, date,
+// layout, emotions, a copied prompt list) and shows a bad prompt list, an empty name or a refused
+// folder in place, writing nothing.
 #include <sys/socket.h>
 #include <netinet/in.h>
 #include <unistd.h>
@@ -16,6 +18,9 @@
 #include <QAction>
 #include <QCheckBox>
 #include <QComboBox>
+#include <QDateEdit>
+#include <QLabel>
+#include <QLineEdit>
 #include <QListWidget>
 #include <QMenu>
 #include <QMenuBar>
@@ -25,15 +30,18 @@
 #include <QTest>
 
 #include "acquisition/catalog/catalog.h"
+#include "acquisition/catalog/session_folder.h"
 #include "acquisition/qtm/qtm_client.h"
 #include "acquisition/qtm/tracker_server.h"
 #include "acquisition/recorder/recorder.h"
 #include "acquisition/usb/libusb_transport.h"
 #include "core/session.h"
+#include "core/speech/prompts.h"
 #include "tests/test_support.h"
 #include "tests/viewer/viewer_test_support.h"
 #include "viewer/error_report.h"
 #include "viewer/main_window.h"
+#include "viewer/new_session_dialog.h"
 #include "viewer/recording_panel.h"
 #include "viewer/session_browser.h"
 #include "viewer/source_finder.h"
@@ -167,7 +175,7 @@ TEST(StudioRecording, NewSessionMakesAnEmptyCatalogAndRefusesBadFolders) {
   EXPECT_TRUE(window->browser()->findChild<QPushButton*>("new_session"));
 
   const fs::path session = dir / "studio" / "actor01";  // the parent is missing too
-  ASSERT_TRUE(context->CreateSession(session)) << TakeRecentErrors().join("; ").toStdString();
+  ASSERT_TRUE(context->CreateSession(session, acq::DefaultSessionInfo(session))) << TakeRecentErrors().join("; ").toStdString();
   ASSERT_TRUE(context->session());
   EXPECT_EQ(fs::canonical(context->session()->dir()), fs::canonical(session));
   EXPECT_EQ(acq::Catalog::Open(session).Takes().size(), 0u);
@@ -202,7 +210,7 @@ TEST(StudioRecording, NewSessionMakesAnEmptyCatalogAndRefusesBadFolders) {
   // A non-empty folder that is not a session: refused, left as it was, the session stays open.
   fs::create_directories(dir / "photos");
   std::ofstream(dir / "photos" / "keep.txt") << "mine";
-  EXPECT_FALSE(context->CreateSession(dir / "photos"));
+  EXPECT_FALSE(context->CreateSession(dir / "photos", acq::DefaultSessionInfo(dir / "photos")));
   QStringList errors = TakeRecentErrors();
   ASSERT_EQ(errors.size(), 1);
   EXPECT_TRUE(errors[0].contains("not empty and not a session")) << errors[0].toStdString();
@@ -211,25 +219,169 @@ TEST(StudioRecording, NewSessionMakesAnEmptyCatalogAndRefusesBadFolders) {
   EXPECT_EQ(entries, 1);
   EXPECT_EQ(fs::canonical(context->session()->dir()), fs::canonical(session));
   // An existing session is not created again (File ▸ Open session… opens it).
-  EXPECT_FALSE(context->CreateSession(session));
+  EXPECT_FALSE(context->CreateSession(session, acq::DefaultSessionInfo(session)));
   errors = TakeRecentErrors();
   ASSERT_EQ(errors.size(), 1);
   EXPECT_TRUE(errors[0].contains("already a session")) << errors[0].toStdString();
   // A place that cannot hold a folder (under a file) and, when not root, an unwritable folder.
-  EXPECT_FALSE(context->CreateSession(dir / "photos" / "keep.txt" / "session"));
+  EXPECT_FALSE(context->CreateSession(dir / "photos" / "keep.txt" / "session", acq::DefaultSessionInfo(dir / "x")));
   errors = TakeRecentErrors();
   ASSERT_EQ(errors.size(), 1);
   EXPECT_TRUE(errors[0].contains("is not a folder")) << errors[0].toStdString();
   if (::geteuid() != 0) {
     fs::create_directories(dir / "locked");
     fs::permissions(dir / "locked", fs::perms::owner_read | fs::perms::owner_exec);
-    EXPECT_FALSE(context->CreateSession(dir / "locked" / "a" / "b"));
+    EXPECT_FALSE(context->CreateSession(dir / "locked" / "a" / "b", acq::DefaultSessionInfo(dir / "x")));
     errors = TakeRecentErrors();
     ASSERT_EQ(errors.size(), 1);
     EXPECT_TRUE(errors[0].contains("not writable")) << errors[0].toStdString();
     EXPECT_FALSE(fs::exists(dir / "locked" / "a"));
     fs::permissions(dir / "locked", fs::perms::owner_all);
   }
+}
+
+// Files and folders directly in `dir` (to show a refusal wrote nothing).
+int EntriesIn(const fs::path& dir) {
+  int entries = 0;
+  for ([[maybe_unused]] const auto& entry : fs::directory_iterator(dir)) ++entries;
+  return entries;
+}
+
+TEST(StudioRecording, NewSessionDialogWritesTheDetailsAndCopiesThePromptList) {
+  TempDir dir;
+  auto window = ShownWindow();
+  StudioContext* context = window->context();
+  // A prompt list as a user writes one: a comment, a blank line, Swedish text, CRLF line ends.
+  const fs::path source_prompts = dir / "lists" / "anna.tsv";
+  fs::create_directories(source_prompts.parent_path());
+  std::ofstream(source_prompts, std::ios::binary) << "# Annas meningar\r\n\r\np01\tHej på dig.\r\n"
+                                                     "p02\tSjön är blå i dag.\r\np03\tVi åker till Göteborg.\r\n";
+  const std::vector<core::Prompt> expected_prompts = core::LoadPrompts(source_prompts);
+  ASSERT_EQ(expected_prompts.size(), 3u);
+
+  const fs::path session = dir / "studio" / "anna-day1";  // the parent is missing too
+  NewSessionDialog dialog(context, window.get());
+  // Defaults: today, paper29, all seven emotions, no prompt list; the name follows the folder.
+  EXPECT_EQ(dialog.date_edit()->date(), QDate::currentDate());
+  EXPECT_EQ(dialog.layout_box()->currentText(), "paper29");
+  for (Emotion e : core::kAllEmotions) EXPECT_TRUE(dialog.emotion_box(e)->isChecked()) << core::ToString(e);
+  EXPECT_TRUE(dialog.prompts_edit()->text().isEmpty());
+  dialog.folder_edit()->setText(QString::fromStdString(session.string()));
+  EXPECT_EQ(dialog.name_edit()->text(), "anna-day1");
+
+  dialog.name_edit()->setText("Anna, day 1");
+  dialog.actor_edit()->setText("anna");
+  dialog.date_edit()->setDate(QDate(2026, 3, 14));
+  dialog.emotion_box(Emotion::kAngry)->setChecked(false);
+  dialog.emotion_box(Emotion::kDisgusted)->setChecked(false);
+  dialog.prompts_edit()->setText(QString::fromStdString(source_prompts.string()));
+  dialog.accept();
+  ASSERT_EQ(dialog.result(), QDialog::Accepted) << dialog.error_text().toStdString();
+  EXPECT_TRUE(dialog.error_text().isEmpty());
+  EXPECT_TRUE(TakeRecentErrors().isEmpty());
+
+  const core::SessionInfo info = core::SessionInfo::Load(session / "session.json");
+  EXPECT_EQ(info.name, "Anna, day 1");
+  EXPECT_EQ(info.actor, "anna");
+  EXPECT_EQ(info.date, "2026-03-14");
+  EXPECT_EQ(info.marker_layout, "paper29");
+  std::vector<std::string> expected_emotions;
+  for (Emotion e : core::kAllEmotions)
+    if (e != Emotion::kAngry && e != Emotion::kDisgusted) expected_emotions.emplace_back(core::ToString(e));
+  EXPECT_EQ(info.emotions, expected_emotions);
+  ASSERT_EQ(info.prompts, "prompts.tsv");
+  const std::vector<core::Prompt> copied = core::LoadPrompts(session / info.prompts);
+  ASSERT_EQ(copied.size(), expected_prompts.size());
+  for (std::size_t i = 0; i < copied.size(); ++i) {
+    EXPECT_EQ(copied[i].id, expected_prompts[i].id);
+    EXPECT_EQ(copied[i].text, expected_prompts[i].text);
+  }
+  // The studio opened it, and the recording panel offers the session's own prompts.
+  ASSERT_TRUE(context->session());
+  EXPECT_EQ(fs::canonical(context->session()->dir()), fs::canonical(session));
+  EXPECT_EQ(acq::Catalog::Open(session).Takes().size(), 0u);
+  auto* prompt_box = window->recording()->findChild<QComboBox*>("prompt");
+  ASSERT_TRUE(prompt_box);
+  ASSERT_EQ(prompt_box->count(), 3);
+  EXPECT_TRUE(prompt_box->itemText(1).startsWith("p02")) << prompt_box->itemText(1).toStdString();
+
+  // `facecap record --session` records into it, one of its own prompts.
+  const fs::path source = SimulateSession(dir / "source", 1, {Emotion::kHappy}, 73);
+  QProcess record;
+  record.start(QString::fromStdString((fs::path(FACECAP_BINARY_DIR) / "bin" / "facecap").string()),
+               {"record", "--source", QString::fromStdString("replay://" + (source / "takes" / "s001-happy-1" / "markers.c3d").string() + "?speed=4"),
+                "--session", QString::fromStdString(session.string()), "--emotion", "happy", "--sentence", "p02",
+                "--duration", "0.5", "--quiet"});
+  ASSERT_TRUE(record.waitForFinished(60000));
+  EXPECT_EQ(record.exitCode(), 0) << record.readAllStandardError().toStdString();
+  const auto recorded = acq::Catalog::Open(session).Takes();
+  ASSERT_EQ(recorded.size(), 1u);
+  EXPECT_EQ(recorded[0].id, "p02-happy-1");
+  // The CLI kept the details (it only creates session.json for a folder without one).
+  EXPECT_EQ(core::SessionInfo::Load(session / "session.json").actor, "anna");
+}
+
+TEST(StudioRecording, NewSessionDialogShowsWhatIsWrongAndWritesNothing) {
+  TempDir dir;
+  auto window = ShownWindow();
+  StudioContext* context = window->context();
+  const fs::path bad_prompts = dir / "bad.tsv";
+  std::ofstream(bad_prompts) << "# ids and sentences\np01\tEn mening.\np02 utan tabb\n";
+  const fs::path target = dir / "new" / "session";
+
+  NewSessionDialog dialog(context, window.get());
+  dialog.folder_edit()->setText(QString::fromStdString(target.string()));
+  dialog.actor_edit()->setText("bo");
+  dialog.prompts_edit()->setText(QString::fromStdString(bad_prompts.string()));
+  EXPECT_FALSE(dialog.Validate());
+  dialog.accept();
+  EXPECT_NE(dialog.result(), QDialog::Accepted);
+  // The prompt reader's own message: file and line.
+  const QString prompt_error = dialog.error_text();
+  std::printf("bad prompt list: %s\n", qUtf8Printable(prompt_error));
+  EXPECT_TRUE(prompt_error.contains(QString::fromStdString(bad_prompts.string()) + ":3")) << prompt_error.toStdString();
+  EXPECT_TRUE(prompt_error.contains("found no TAB")) << prompt_error.toStdString();
+  EXPECT_EQ(dialog.error_label()->text(), prompt_error);
+  EXPECT_FALSE(fs::exists(dir / "new"));
+  EXPECT_FALSE(context->session());
+
+  // An empty name, the prompt list fixed.
+  std::ofstream(bad_prompts) << "p01\tEn mening.\n";
+  dialog.name_edit()->setText("");
+  dialog.accept();
+  EXPECT_NE(dialog.result(), QDialog::Accepted);
+  EXPECT_EQ(dialog.error_text(), "The session needs a name.");
+  EXPECT_FALSE(fs::exists(dir / "new"));
+  // No emotion checked.
+  dialog.name_edit()->setText("bo-1");
+  for (Emotion e : core::kAllEmotions) dialog.emotion_box(e)->setChecked(false);
+  EXPECT_FALSE(dialog.Validate());
+  EXPECT_EQ(dialog.error_text(), "Choose at least one emotion to record.");
+  dialog.emotion_box(Emotion::kNeutral)->setChecked(true);
+
+  // A folder acq::CreateSession refuses: shown in the dialog (not as an error report), untouched.
+  fs::create_directories(dir / "photos");
+  std::ofstream(dir / "photos" / "keep.txt") << "mine";
+  dialog.folder_edit()->setText(QString::fromStdString((dir / "photos").string()));
+  dialog.name_edit()->setText("bo-1");
+  dialog.accept();
+  EXPECT_NE(dialog.result(), QDialog::Accepted);
+  EXPECT_TRUE(dialog.error_text().contains("not empty and not a session")) << dialog.error_text().toStdString();
+  EXPECT_EQ(EntriesIn(dir / "photos"), 1);
+  EXPECT_TRUE(TakeRecentErrors().isEmpty());
+  EXPECT_FALSE(context->session());
+
+  // Fixed: the same dialog then creates the session, the error gone.
+  dialog.folder_edit()->setText(QString::fromStdString(target.string()));
+  ASSERT_TRUE(dialog.Validate());
+  dialog.accept();
+  ASSERT_EQ(dialog.result(), QDialog::Accepted) << dialog.error_text().toStdString();
+  EXPECT_TRUE(dialog.error_text().isEmpty());
+  const core::SessionInfo info = core::SessionInfo::Load(target / "session.json");
+  EXPECT_EQ(info.name, "bo-1");
+  EXPECT_EQ(info.emotions, std::vector<std::string>{"neutral"});
+  EXPECT_EQ(core::LoadPrompts(target / "prompts.tsv").size(), 1u);
+  ASSERT_TRUE(context->session());
 }
 
 // An emulated tracker that waits for a master's Start, serving one simulated take.
@@ -252,7 +404,7 @@ TEST(StudioRecording, DrivingTheTrackerAsMasterStartsAndStopsItsCaptureAroundThe
   auto window = ShownWindow();
   // Recorded into a session the studio created, as File ▸ New session… does.
   const fs::path target = dir / "new-session";
-  ASSERT_TRUE(window->context()->CreateSession(target)) << TakeRecentErrors().join("; ").toStdString();
+  ASSERT_TRUE(window->context()->CreateSession(target, acq::DefaultSessionInfo(target))) << TakeRecentErrors().join("; ").toStdString();
   window->ShowPanel("recording");
   RecordingPanel* panel = window->recording();
   panel->SetEmotion("happy");
@@ -320,7 +472,7 @@ TEST(StudioRecording, ARefusedStartShowsWhyAndRecordsNothing) {
   ASSERT_TRUE(other.StartCapture());
   auto window = ShownWindow();
   const fs::path target = dir / "target";
-  ASSERT_TRUE(window->context()->CreateSession(target));
+  ASSERT_TRUE(window->context()->CreateSession(target, acq::DefaultSessionInfo(target)));
   RecordingPanel* panel = window->recording();
   panel->SetEmotion("sad");
   panel->drive_box()->setChecked(true);
