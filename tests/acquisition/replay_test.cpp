@@ -1,5 +1,6 @@
 // Replay source: exact frames from real files on disk at speed 0, real-time pacing at speed 1 and
 // 4 measured from the frames' own timestamps, looping, the finished state, bad files and URLs.
+#include <algorithm>
 #include <bit>
 #include <cmath>
 
@@ -106,9 +107,15 @@ TEST(ReplaySource, PlaysOtherFormatsThroughTheRegistry) {
   ExpectFramesMatch(Drain(source, 10s), reference);
 }
 
-// Wall-clock span of the frames against their own timestamps (the take's clock).
+// Wall-clock emission of the frames against their own timestamps (the take's clock). This VM
+// pauses its vCPUs for tens of milliseconds now and then (up to ~0.2 s under a parallel ctest), so
+// a frame may come late — even the first, which anchors the times. The pacing is judged against
+// the median offset of emission from schedule: no frame comes early, and most are on time. A
+// wrong speed or a drift (late frames pushing later ones back) spreads the offsets and fails.
 struct Timing {
-  double wall_s = 0, take_s = 0, worst_lag_s = 0;
+  double wall_s = 0, take_s = 0;
+  double earliest_s = 0;     // the earliest frame's offset below the median (≤ 0)
+  double on_time_share = 0;  // frames within 20 ms of the median offset
 };
 Timing Measure(double speed) {
   ReplaySourceOptions options;
@@ -122,26 +129,36 @@ Timing Measure(double speed) {
   if (frames.size() < 2) return timing;
   timing.wall_s = static_cast<double>(frames.back().received_ns - frames.front().received_ns) / 1e9;
   timing.take_s = static_cast<double>(frames.back().timestamp_us - frames.front().timestamp_us) / 1e6;
+  std::vector<double> offset;
   for (const Frame& frame : frames) {
-    // Emission time against the schedule: late frames must not push later ones back (no drift).
     const double wall = static_cast<double>(frame.received_ns - frames.front().received_ns) / 1e9;
     const double due = static_cast<double>(frame.timestamp_us - frames.front().timestamp_us) / 1e6 / speed;
-    timing.worst_lag_s = std::max(timing.worst_lag_s, std::abs(wall - due));
+    offset.push_back(wall - due);
   }
+  std::vector<double> sorted = offset;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  timing.earliest_s = *std::min_element(offset.begin(), offset.end()) - median;
+  const auto on_time = std::count_if(offset.begin(), offset.end(), [&](double o) { return std::abs(o - median) < 0.02; });
+  timing.on_time_share = static_cast<double>(on_time) / static_cast<double>(offset.size());
   return timing;
 }
 
 TEST(ReplaySource, SpeedOneTakesRealTime) {
   const Timing timing = Measure(1.0);
   EXPECT_DOUBLE_EQ(timing.take_s, 0.98);
-  EXPECT_NEAR(timing.wall_s, 0.98, 0.15);
-  EXPECT_LT(timing.worst_lag_s, 0.1);
+  EXPECT_GT(timing.earliest_s, -0.01);
+  EXPECT_GT(timing.on_time_share, 0.8);
+  EXPECT_GT(timing.wall_s, 0.7);  // at speed 4 it would be 0.245 s
+  EXPECT_LT(timing.wall_s, 1.5);
 }
 
 TEST(ReplaySource, SpeedFourIsFourTimesFaster) {
   const Timing timing = Measure(4.0);
-  EXPECT_NEAR(timing.wall_s, 0.245, 0.1);
-  EXPECT_LT(timing.worst_lag_s, 0.1);
+  EXPECT_GT(timing.earliest_s, -0.01);
+  EXPECT_GT(timing.on_time_share, 0.8);
+  EXPECT_GT(timing.wall_s, 0.15);
+  EXPECT_LT(timing.wall_s, 0.6);  // at speed 1 it would be 0.98 s
 }
 
 TEST(ReplaySource, LoopsWithFrameNumbersThatKeepCounting) {
