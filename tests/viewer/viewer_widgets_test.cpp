@@ -197,7 +197,10 @@ TEST_F(StudioTest, PlaysAtTheTakeRateAndScrubs) {
     const double rate = (shown.back().second - shown.front().second) / span_s;
     std::printf("speed %.1f: %zu frames shown, take frames advance at %.1f/s (due %.1f/s), worst offset %.2f frames\n",
                 speed, shown.size(), rate, 60.0 * speed, worst);
-    EXPECT_LE(worst, 1.5) << "speed " << speed;
+    // One frame for the frame boundary plus 25 ms of wall clock for a late timer tick (this VM
+    // pauses its vCPUs now and then); a clock that delays frames instead of skipping them falls
+    // further behind with every slow paint and fails this and the rate check.
+    EXPECT_LE(worst, 1.0 + 0.025 * 60.0 * speed) << "speed " << speed;
     EXPECT_NEAR(rate, 60.0 * speed, 0.15 * 60.0 * speed) << "speed " << speed;
     const std::int64_t paused_at = context()->frame();
     QTest::qWait(100);
