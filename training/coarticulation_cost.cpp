@@ -115,8 +115,7 @@ std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan
   for (std::size_t c = 0; c < n; ++c) lowest_before[c] = std::min(floor[c], c > 0 ? lowest_before[c - 1] : floor[c]);
   // Single-precision plans on AVX2 CPUs evaluate the territory edges eight at a time with the
   // synthesis kernel (the scalar d^α per edge was a quarter of a synthesis).
-  static const bool have_avx2 = avx2::Available();
-  const bool vector = plan.single_precision && have_avx2;
+  const bool vector = plan.single_precision && avx2::Available();
   constexpr std::size_t kChunk = 8;
   float chunk[kChunk], scratch[kChunk];
   const auto edges_in_chunk = [&](const SegmentTerms& term, const double* edges, std::size_t count) {

@@ -97,8 +97,7 @@ void EvaluateAvx2(const UtterancePlan& plan, const double* const* blocks, const 
 void EvaluateRuns(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs, double* values,
                   ValuesKernel kernel) {
   if (!plan.single_precision) return EvaluatePortably<double>(plan, blocks, runs, values);
-  static const bool avx2 = avx2::Available();
-  if (kernel == ValuesKernel::kAuto && avx2) return EvaluateAvx2(plan, blocks, runs, values);
+  if (kernel == ValuesKernel::kAuto && avx2::Available()) return EvaluateAvx2(plan, blocks, runs, values);
   EvaluatePortably<float>(plan, blocks, runs, values);
 }
 

@@ -144,7 +144,10 @@ FACECAP_AVX2 void Accumulate(const float* log_dominance, const float* max_log, s
 FACECAP_AVX2 float Exp(float x) { return _mm256_cvtss_f32(ExpPs(_mm256_set1_ps(x))); }
 FACECAP_AVX2 float Log(float x) { return _mm256_cvtss_f32(LogPs(_mm256_set1_ps(x))); }
 
-bool Available() { return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma"); }
+bool Available() {
+  static const bool available = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");  // asked once
+  return available;
+}
 
 #else  // not x86-64 with GCC/Clang: never available, never called
 

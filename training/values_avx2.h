@@ -7,7 +7,7 @@
 
 namespace facecap::train::avx2 {
 
-// True when this CPU has AVX2 and FMA (and the build targets x86-64).
+// True when this CPU has AVX2 and FMA (and the build targets x86-64); cheap to call.
 bool Available();
 
 // One segment's run of times: out[j] = log_a − rate·d_j^α with d_j = |t_j − τ|, rate θ for times
