@@ -26,4 +26,8 @@ facecap_add_bench(bench_training SOURCES bench_training.cpp DEPS facecap_trainin
 # The studio's benchmark lives in viewer/ (Qt stays there); built when the studio is.
 if(TARGET facecap_viewer)
   facecap_add_bench(bench_viewer SOURCES ${PROJECT_SOURCE_DIR}/viewer/bench_viewer.cpp DEPS facecap_viewer facecap_sim facecap_prep)
+  # UI-thread stalls of the studio window while recording, prepping and training (an event log,
+  # not a google-benchmark loop: each phase runs once).
+  facecap_add_executable(bench_studio_stalls SOURCES ${PROJECT_SOURCE_DIR}/viewer/bench_studio_stalls.cpp
+                         DEPS facecap_viewer facecap_sim facecap_prep facecap_acquisition)
 endif()

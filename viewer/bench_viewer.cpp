@@ -145,7 +145,7 @@ void BM_SceneUpdate300(benchmark::State& state) {
 BENCHMARK(BM_SceneUpdate300)->ArgNames({"trails"})->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 // The whole frame update of the 3D view: geometry, VTK scene update and a synchronous render of
-// the widget (paintGL + Qt's composition), with labels and trails optional.
+// the widget (VTK render, read-back and the paint into the window), with labels and trails optional.
 void BM_FrameRender300(benchmark::State& state) {
   static ManyMarkers many;
   viewer::VtkGlWidget widget;

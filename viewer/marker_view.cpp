@@ -138,7 +138,7 @@ QImage MarkerView::RenderFrame(std::int64_t frame) {
   FramePoints points;
   ComputeFramePoints(*take, frame, context_->coordinates(), points);
   scene_->Update(points, context_->selected_marker(), options_);
-  QImage image = gl_->grabFramebuffer();  // renders (paintGL) and reads back
+  QImage image = gl_->grabFramebuffer();  // renders now and reads back
   scene_->Update(points_, context_->selected_marker(), options_);
   gl_->update();
   return image;

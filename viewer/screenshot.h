@@ -1,7 +1,7 @@
 #pragma once
-// A picture of a whole window including its OpenGL content. QWidget::grab() paints widgets into
-// a pixmap; a QOpenGLWidget's own content there depends on the platform, so every VtkGlWidget is
-// re-rendered and its framebuffer (grabFramebuffer) painted over its place in the picture.
+// A picture of a whole window including its 3D views. QWidget::grab() paints every widget into a
+// pixmap; a VtkGlWidget is a raster widget that renders VTK offscreen in its paint event, so its
+// current frame is part of the picture.
 #include <QImage>
 #include <QString>
 

@@ -5,6 +5,7 @@
 
 #include <QKeyEvent>
 #include <QMouseEvent>
+#include <QPainter>
 #include <QSurfaceFormat>
 #include <QWheelEvent>
 
@@ -16,6 +17,10 @@
 #include <vtkOpenGLFramebufferObject.h>
 #include <vtkOpenGLState.h>
 #include <vtkRenderer.h>
+#include <vtkUnsignedCharArray.h>
+
+#include "viewer/error_report.h"
+#include "viewer/offscreen_gl.h"
 
 namespace facecap::viewer {
 
@@ -30,28 +35,30 @@ void SetDefaultSurfaceFormat() {
   format.setGreenBufferSize(8);
   format.setBlueBufferSize(8);
   format.setAlphaBufferSize(8);
-  format.setSamples(0);  // VTK does its own antialiasing passes when asked; MSAA breaks the blit
+  format.setSamples(0);  // VTK does its own antialiasing passes when asked
   QSurfaceFormat::setDefaultFormat(format);
 }
 
 VtkGlWidget::VtkGlWidget(QWidget* parent)
-    : QOpenGLWidget(parent),
+    : QWidget(parent),
       window_(vtkSmartPointer<vtkGenericOpenGLRenderWindow>::New()),
       renderer_(vtkSmartPointer<vtkRenderer>::New()),
       interactor_(vtkSmartPointer<vtkGenericRenderWindowInteractor>::New()) {
   setFocusPolicy(Qt::StrongFocus);
   setMouseTracking(true);
   setMinimumSize(200, 150);
+  // Every pixel is painted from the frame: no background fill first.
+  setAttribute(Qt::WA_OpaquePaintEvent);
   window_->AddRenderer(renderer_);
   window_->SetReadyForRendering(false);
   // VTK's default of 8× multisampling makes every frame ~20× slower on Mesa's software renderer
-  // (xvfb, remote desktops) and the Qt framebuffer it is blitted into has no samples anyway.
+  // (xvfb, remote desktops).
   window_->SetMultiSamples(0);
-  // Qt presents the widget's framebuffer; VTK must not blit to framebuffer 0 itself.
+  // The frame is read back from VTK's display framebuffer; VTK must not blit to framebuffer 0.
   window_->SetFrameBlitModeToNoBlit();
   interactor_->SetRenderWindow(window_);
   // The style calls Render() on the interactor after each camera change; rendering happens only
-  // in paintGL (where Qt's context is current), so the interactor must not render itself: every
+  // in RenderFrame (where the context is current), so the interactor must not render itself: every
   // forwarded event schedules update() instead.
   interactor_->EnableRenderOff();
   auto style = vtkSmartPointer<vtkInteractorStyleTrackballCamera>::New();
@@ -61,48 +68,81 @@ VtkGlWidget::VtkGlWidget(QWidget* parent)
 
 VtkGlWidget::~VtkGlWidget() {
   // VTK releases its GL resources in Finalize; the context must be current for that.
-  makeCurrent();
-  window_->Finalize();
-  doneCurrent();
+  if (gl_ready_ && gl_->MakeCurrent()) {
+    window_->Finalize();
+    gl_->DoneCurrent();
+  }
 }
 
 vtkRenderer* VtkGlWidget::renderer() const { return renderer_; }
 vtkGenericOpenGLRenderWindow* VtkGlWidget::render_window() const { return window_; }
 
-void VtkGlWidget::initializeGL() {
-  window_->SetOwnContext(false);
-  window_->SetIsCurrent(true);
-  window_->OpenGLInitContext();
+bool VtkGlWidget::MakeCurrent() {
+  if (!gl_) gl_ = std::make_unique<OffscreenGl>(screen());
+  if (!gl_->MakeCurrent()) {
+    if (!gl_failure_reported_)
+      ReportError(this, "Cannot show the 3D view", "no OpenGL 3.2 context could be created on this display");
+    gl_failure_reported_ = true;
+    return false;
+  }
+  if (!gl_ready_) {
+    window_->SetOwnContext(false);
+    window_->SetIsCurrent(true);
+    window_->OpenGLInitContext();
+    gl_ready_ = true;
+  }
+  return true;
 }
 
-void VtkGlWidget::resizeGL(int w, int h) {
+void VtkGlWidget::RenderFrame() {
+  if (!MakeCurrent()) return;
   const double ratio = devicePixelRatioF();
-  const int pw = static_cast<int>(w * ratio + 0.5), ph = static_cast<int>(h * ratio + 0.5);
-  window_->SetSize(pw, ph);
-  interactor_->SetSize(pw, ph);
-  interactor_->InvokeEvent(vtkCommand::ConfigureEvent, nullptr);
-}
-
-void VtkGlWidget::paintGL() {
-  const double ratio = devicePixelRatioF();
-  const int pw = static_cast<int>(width() * ratio + 0.5), ph = static_cast<int>(height() * ratio + 0.5);
+  const int pw = std::max(1, static_cast<int>(width() * ratio + 0.5));
+  const int ph = std::max(1, static_cast<int>(height() * ratio + 0.5));
   window_->SetIsCurrent(true);
   vtkOpenGLState* state = window_->GetState();
   state->Reset();
   state->Push();
-  // Qt leaves GL_LESS; VTK expects GL_LEQUAL (coincident geometry such as edges on surfaces).
+  // VTK expects GL_LEQUAL (coincident geometry such as edges on surfaces).
   state->vtkglDepthFunc(GL_LEQUAL);
   window_->SetReadyForRendering(true);
   window_->SetSize(pw, ph);
   interactor_->SetSize(pw, ph);
   window_->Render();
+  // The finished frame is in VTK's display ("front") framebuffer, bottom row first.
+  if (!pixels_) pixels_ = vtkSmartPointer<vtkUnsignedCharArray>::New();
+  window_->GetRGBACharPixelData(0, 0, pw - 1, ph - 1, 1, pixels_, 0);
   state->Pop();
-  state->vtkglBindFramebuffer(GL_DRAW_FRAMEBUFFER, defaultFramebufferObject());
-  window_->GetDisplayFramebuffer()->Bind(GL_READ_FRAMEBUFFER);
-  window_->BlitDisplayFramebuffer();
   window_->SetReadyForRendering(false);
+  const QImage bottom_up(pixels_->GetPointer(0), pw, ph, pw * 4, QImage::Format_RGBX8888);
+  frame_ = bottom_up.mirrored(false, true);
+  frame_.setDevicePixelRatio(ratio);
   rendered_ = true;
   emit Rendered();
+}
+
+QImage VtkGlWidget::grabFramebuffer() {
+  RenderFrame();
+  return frame_;
+}
+
+void VtkGlWidget::paintEvent(QPaintEvent*) {
+  RenderFrame();
+  QPainter painter(this);
+  if (frame_.isNull()) {
+    painter.fillRect(rect(), Qt::black);
+    return;
+  }
+  painter.drawImage(QRectF(0, 0, width(), height()), frame_);
+}
+
+void VtkGlWidget::resizeEvent(QResizeEvent* event) {
+  const double ratio = devicePixelRatioF();
+  const int pw = static_cast<int>(width() * ratio + 0.5), ph = static_cast<int>(height() * ratio + 0.5);
+  window_->SetSize(pw, ph);
+  interactor_->SetSize(pw, ph);
+  interactor_->InvokeEvent(vtkCommand::ConfigureEvent, nullptr);
+  QWidget::resizeEvent(event);
 }
 
 bool VtkGlWidget::WorldToWidget(const double world[3], QPointF* widget) const {
@@ -179,7 +219,7 @@ void VtkGlWidget::keyPressEvent(QKeyEvent* event) {
   const char key = text.isEmpty() ? '\0' : text.at(0).toLatin1();
   // VTK's style quits the application on 'q'/'e' and toggles stereo on '3': keep those in Qt.
   if (key == 'q' || key == 'e' || key == '3' || key == '\0') {
-    QOpenGLWidget::keyPressEvent(event);
+    QWidget::keyPressEvent(event);
     return;
   }
   const QPointF cursor = mapFromGlobal(QCursor::pos());
@@ -194,7 +234,7 @@ void VtkGlWidget::keyPressEvent(QKeyEvent* event) {
 void VtkGlWidget::keyReleaseEvent(QKeyEvent* event) {
   const QString text = event->text();
   if (text.isEmpty()) {
-    QOpenGLWidget::keyReleaseEvent(event);
+    QWidget::keyReleaseEvent(event);
     return;
   }
   interactor_->SetKeyCode(text.at(0).toLatin1());
@@ -203,12 +243,12 @@ void VtkGlWidget::keyReleaseEvent(QKeyEvent* event) {
 
 void VtkGlWidget::enterEvent(QEnterEvent* event) {
   interactor_->InvokeEvent(vtkCommand::EnterEvent, nullptr);
-  QOpenGLWidget::enterEvent(event);
+  QWidget::enterEvent(event);
 }
 
 void VtkGlWidget::leaveEvent(QEvent* event) {
   interactor_->InvokeEvent(vtkCommand::LeaveEvent, nullptr);
-  QOpenGLWidget::leaveEvent(event);
+  QWidget::leaveEvent(event);
 }
 
 }  // namespace facecap::viewer
