@@ -17,6 +17,7 @@
 #include "viewer/error_report.h"
 #include "viewer/marker_view.h"
 #include "viewer/new_session_dialog.h"
+#include "viewer/session_details_dialog.h"
 #include "viewer/prep_panel.h"
 #include "viewer/recording_panel.h"
 #include "viewer/session_browser.h"
@@ -149,6 +150,13 @@ void MainWindow::BuildMenus() {
   QMenu* file = menuBar()->addMenu("&File");
   file->addAction("&New session…", QKeySequence::New, this, &MainWindow::ChooseNewSession);
   file->addAction("&Open session…", QKeySequence::Open, this, &MainWindow::ChooseSession);
+  QAction* details = file->addAction("Session &details…", this, [this] {
+    if (!context_->session()) return;
+    SessionDetailsDialog dialog(context_, this);
+    dialog.exec();
+  });
+  details->setEnabled(false);
+  connect(context_, &StudioContext::SessionOpened, details, [details] { details->setEnabled(true); });
   file->addAction("Open marker &file…", this, [this] {
     const QString path = QFileDialog::getOpenFileName(this, "Open a marker file on its own", {}, "Marker files (*.c3d *.trc *.tsv)");
     if (!path.isEmpty()) context_->OpenTakeFile(path.toStdString());

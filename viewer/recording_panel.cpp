@@ -171,6 +171,10 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   connect(prompt_, &QComboBox::currentIndexChanged, this, &RecordingPanel::UpdatePrompt);
   connect(emotion_, &QComboBox::currentIndexChanged, this, &RecordingPanel::UpdatePrompt);
   connect(context_, &StudioContext::SessionOpened, this, &RecordingPanel::LoadPrompts);
+  connect(context_, &StudioContext::SessionDetailsChanged, this, [this] {
+    LoadEmotions();
+    UpdatePrompt();
+  });
   connect(worker_, &RecordingWorker::StatusChanged, this, &RecordingPanel::OnStatus);
   connect(worker_, &RecordingWorker::Streaming, this, [this](const QStringList& names, double rate) {
     static const core::MarkerLayout empty;
@@ -252,11 +256,7 @@ void RecordingPanel::LoadPrompts() {
         ReportError(this, "Cannot read the prompt list", DescribeCurrentException());
       }
     }
-    if (!session->context().info.emotions.empty()) {
-      const QSignalBlocker block(emotion_);
-      emotion_->clear();
-      for (const auto& e : session->context().info.emotions) emotion_->addItem(QString::fromStdString(e));
-    }
+    LoadEmotions();
   }
   if (prompts_.empty()) {
     try {
@@ -269,6 +269,16 @@ void RecordingPanel::LoadPrompts() {
   prompt_->clear();
   for (const auto& p : prompts_) prompt_->addItem(QString::fromStdString(p.id + "  " + p.text.substr(0, 40)));
   UpdatePrompt();
+}
+
+void RecordingPanel::LoadEmotions() {
+  SessionDocument* session = context_->session();
+  if (!session || session->context().info.emotions.empty()) return;
+  const QString current = emotion_->currentText();
+  const QSignalBlocker block(emotion_);
+  emotion_->clear();
+  for (const auto& e : session->context().info.emotions) emotion_->addItem(QString::fromStdString(e));
+  if (const int kept = emotion_->findText(current); kept >= 0) emotion_->setCurrentIndex(kept);
 }
 
 void RecordingPanel::UpdatePrompt() {

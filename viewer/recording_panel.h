@@ -63,6 +63,8 @@ class RecordingPanel : public QWidget {
 
  private:
   void LoadPrompts();
+  // The emotion box from the session's emotions, the current one kept when it is still there.
+  void LoadEmotions();
   void UpdatePrompt();
   void OnStatus(const LiveStatus& status);
   bool BeginTake(bool advance_after);

@@ -31,6 +31,8 @@ class SessionDocument {
   std::vector<acq::TakeRow> Takes() const { return catalog_.Takes(); }
 
   std::filesystem::path TakeDir(const std::string& take_id) const { return dir() / "takes" / take_id; }
+  // After session.json was rewritten with new details (acq::UpdateSessionDetails).
+  void SetInfo(core::SessionInfo info) { context_.info = std::move(info); }
 
  private:
   SessionDocument(prep::SessionContext context, acq::Catalog catalog)

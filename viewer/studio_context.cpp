@@ -37,6 +37,23 @@ bool StudioContext::OpenSession(const std::filesystem::path& dir) {
   return true;
 }
 
+bool StudioContext::UpdateSessionDetails(const acq::SessionDetails& details, QString* error) {
+  if (!session_) return false;
+  try {
+    session_->SetInfo(acq::UpdateSessionDetails(session_->dir(), details));
+  } catch (...) {
+    const QString message = DescribeCurrentException(QString::fromStdString(session_->dir().string()));
+    if (error)
+      *error = message;
+    else
+      ReportError(nullptr, QStringLiteral("Cannot change the session's details"), message);
+    return false;
+  }
+  emit SessionDetailsChanged();
+  emit Status(QStringLiteral("session details saved to %1").arg(QString::fromStdString((session_->dir() / "session.json").string())));
+  return true;
+}
+
 bool StudioContext::CreateSession(const std::filesystem::path& dir, const core::SessionInfo& info,
                                   const std::filesystem::path& prompt_file, QString* error) {
   try {

@@ -14,6 +14,7 @@
 #include <QPointer>
 #include <QString>
 
+#include "acquisition/catalog/session_folder.h"
 #include "core/session.h"
 #include "viewer/frame_geometry.h"
 #include "viewer/label_document.h"
@@ -46,6 +47,11 @@ class StudioContext : public QObject {
   // a dialog can show it in place and stay open.
   bool CreateSession(const std::filesystem::path& dir, const core::SessionInfo& info,
                      const std::filesystem::path& prompt_file = {}, QString* error = nullptr);
+  // Writes new details of the open session into its session.json (acq::UpdateSessionDetails: name,
+  // actor, date, tracker, notes, emotions; an emotion with takes cannot be dropped) and emits
+  // SessionDetailsChanged; the open take stays open. False with the reason in `error` (or
+  // reported) when refused; nothing is written then.
+  bool UpdateSessionDetails(const acq::SessionDetails& details, QString* error = nullptr);
   // Loads a take on a worker thread; TakeOpened (or TakeFailed) follows. A pending load is
   // cancelled. Returns the job (for tests and the progress display), nullptr without a session.
   // The head frame (prep's stage, ~0.8 s for an hour) follows in a second job so the markers show
@@ -99,6 +105,7 @@ class StudioContext : public QObject {
 
  signals:
   void SessionOpened();
+  void SessionDetailsChanged();
   void TakeOpened();
   void HeadFrameReady();
   void TakeFailed(const QString& error);

@@ -2,8 +2,10 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
+#include <map>
 #include <vector>
 
 #include <fmt/format.h>
@@ -108,6 +110,44 @@ void CreateSession(const fs::path& session_dir, const core::SessionInfo& info, c
     }
     throw;
   }
+}
+
+SessionDetails DetailsOf(const core::SessionInfo& info) {
+  return SessionDetails{info.name, info.actor, info.date, info.tracker, info.notes, info.emotions};
+}
+
+core::SessionInfo UpdateSessionDetails(const fs::path& session_dir, const SessionDetails& details) {
+  const fs::path file = session_dir / "session.json";
+  if (!fs::is_regular_file(file))
+    throw IoError(fmt::format("{} is not a session: it has no session.json. Nothing was changed.", session_dir.string()));
+  core::SessionInfo info = core::SessionInfo::Load(file);
+  info.name = details.name;
+  info.actor = details.actor;
+  info.date = details.date;
+  info.tracker = details.tracker;
+  info.notes = details.notes;
+  info.emotions = details.emotions;
+  if (info.name.empty()) throw OptionsError("session name: must not be empty. Nothing was changed.");
+  if (info.emotions.empty()) throw OptionsError("emotions: a session records at least one. Nothing was changed.");
+  for (const std::string& emotion : info.emotions)
+    if (!core::ParseEmotion(emotion)) {
+      std::string known;
+      for (core::Emotion e : core::kAllEmotions) known += (known.empty() ? "" : ", ") + std::string(core::ToString(e));
+      throw OptionsError(fmt::format("emotions: '{}' is not one of {}. Nothing was changed.", emotion, known));
+    }
+  info.Check();
+  // Takes recorded in an emotion keep it in the session: prep and training look emotions up there.
+  std::map<std::string, std::vector<std::string>> takes_by_emotion;
+  for (const TakeRow& row : Catalog::Open(session_dir).Takes()) takes_by_emotion[row.emotion].push_back(row.id);
+  for (const auto& [emotion, takes] : takes_by_emotion) {
+    if (emotion.empty() || std::find(info.emotions.begin(), info.emotions.end(), emotion) != info.emotions.end()) continue;
+    throw Error(fmt::format("cannot drop emotion '{}' from {}: the catalog has {} take{} in it ({}{}). Nothing was "
+                            "changed.",
+                            emotion, session_dir.string(), takes.size(), takes.size() == 1 ? "" : "s", takes.front(),
+                            takes.size() > 1 ? ", …" : ""));
+  }
+  info.Save(file);
+  return info;
 }
 
 }  // namespace facecap::acq

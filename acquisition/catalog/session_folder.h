@@ -3,6 +3,8 @@
 // (docs/session-layout.md): session.json, an empty takes/ and the catalog with its schema, so the
 // studio, `facecap record --session DIR` and prep all accept it before the first take.
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "core/session.h"
 
@@ -29,5 +31,19 @@ void CheckNewSessionFolder(const std::filesystem::path& session_dir);
 // When writing fails halfway, what was created is removed again.
 void CreateSession(const std::filesystem::path& session_dir, const core::SessionInfo& info,
                    const std::filesystem::path& prompt_file = {});
+
+// What may change in an existing session's session.json: the description, not what its takes were
+// recorded and prepared with (layout, rates, audio channels and prompt list stay as they are).
+struct SessionDetails {
+  std::string name, actor, date, tracker, notes;
+  std::vector<std::string> emotions;  // each a core::Emotion name
+};
+SessionDetails DetailsOf(const core::SessionInfo& info);
+
+// Writes `details` into `session_dir`/session.json (atomic; every other field and unknown keys
+// kept). Refuses, writing nothing, a folder without session.json, an empty name or emotion list,
+// an unknown emotion, and dropping an emotion the catalog has takes in
+// (Error naming the emotion, how many takes and the first of them). Returns the new SessionInfo.
+core::SessionInfo UpdateSessionDetails(const std::filesystem::path& session_dir, const SessionDetails& details);
 
 }  // namespace facecap::acq

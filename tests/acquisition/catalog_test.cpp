@@ -3,6 +3,8 @@
 #include <sqlite3.h>
 
 #include <atomic>
+#include <fstream>
+#include <sstream>
 #include <random>
 #include <string>
 #include <thread>
@@ -10,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "acquisition/catalog/catalog.h"
+#include "acquisition/catalog/session_folder.h"
 #include "core/error.h"
 #include "tests/test_support.h"
 
@@ -243,6 +246,92 @@ TEST(CatalogTest, NotACatalogOrANewerSchemaIsAFormatError) {
   sqlite3_close(db);
   const std::string newer_text = ErrorText([&] { Catalog::Open(newer.path()); });
   EXPECT_NE(newer_text.find("newer facecap"), std::string::npos) << newer_text;
+}
+
+TEST(SessionDetailsTest, NewDetailsAreWrittenAndEverythingElseIsKept) {
+  test::TempDir dir;
+  const fs::path session = dir.path() / "anna";
+  core::SessionInfo created = DefaultSessionInfo(session);
+  created.emotions = {"neutral", "happy"};
+  created.marker_layout = "paper29";
+  created.prompts = "prompts.tsv";
+  created.extra["studio_layout"] = "wide";
+  CreateSession(session, created);
+  auto rng = test::Rng(7);
+  Catalog::Open(session).UpsertTake(Row("s001-happy-1", rng));
+
+  SessionDetails details = DetailsOf(core::SessionInfo::Load(session / "session.json"));
+  EXPECT_EQ(details.emotions, (std::vector<std::string>{"neutral", "happy"}));
+  details.name = "Anna, day 1";
+  details.actor = "anna";
+  details.date = "2026-03-14";
+  details.tracker = "Qualisys QTM 2023.1";
+  details.notes = "two markers re-glued after take 12\nlight from the left";
+  details.emotions = {"neutral", "happy", "sad"};
+  const core::SessionInfo updated = UpdateSessionDetails(session, details);
+  const core::SessionInfo read = core::SessionInfo::Load(session / "session.json");
+  for (const core::SessionInfo* info : {&updated, &read}) {
+    EXPECT_EQ(info->name, "Anna, day 1");
+    EXPECT_EQ(info->actor, "anna");
+    EXPECT_EQ(info->date, "2026-03-14");
+    EXPECT_EQ(info->tracker, "Qualisys QTM 2023.1");
+    EXPECT_EQ(info->notes, details.notes);
+    EXPECT_EQ(info->emotions, details.emotions);
+    // What the takes were recorded with is untouched.
+    EXPECT_EQ(info->marker_layout, "paper29");
+    EXPECT_EQ(info->prompts, "prompts.tsv");
+    EXPECT_EQ(info->marker_rate_hz, created.marker_rate_hz);
+    EXPECT_EQ(info->sync_channel, created.sync_channel);
+    ASSERT_EQ(info->extra.count("studio_layout"), 1u);
+    EXPECT_EQ(info->extra.at("studio_layout"), created.extra["studio_layout"]);
+  }
+}
+
+TEST(SessionDetailsTest, RefusalsNameTheProblemAndWriteNothing) {
+  test::TempDir dir;
+  const fs::path session = dir.path() / "s";
+  core::SessionInfo created = DefaultSessionInfo(session);
+  created.emotions = {"neutral", "happy"};
+  CreateSession(session, created);
+  auto rng = test::Rng(7);
+  Catalog catalog = Catalog::Open(session);
+  catalog.UpsertTake(Row("s001-happy-1", rng));
+  catalog.UpsertTake(Row("s002-happy-1", rng));
+  auto file_text = [&] {
+    std::ifstream in(session / "session.json", std::ios::binary);
+    std::stringstream text;
+    text << in.rdbuf();
+    return text.str();
+  };
+  const std::string before = file_text();
+  const SessionDetails original = DetailsOf(created);
+
+  SessionDetails drop_happy = original;
+  drop_happy.emotions = {"neutral"};
+  const std::string dropped = ErrorText([&] { UpdateSessionDetails(session, drop_happy); });
+  EXPECT_NE(dropped.find("cannot drop emotion 'happy'"), std::string::npos) << dropped;
+  EXPECT_NE(dropped.find("2 takes"), std::string::npos) << dropped;
+  EXPECT_NE(dropped.find("s001-happy-1"), std::string::npos) << dropped;
+  // An emotion without takes may go.
+  SessionDetails drop_neutral = original;
+  drop_neutral.emotions = {"happy"};
+  SessionDetails unknown = original;
+  unknown.emotions = {"happy", "bored"};
+  const std::string unknown_error = ErrorText([&] { UpdateSessionDetails(session, unknown); });
+  EXPECT_NE(unknown_error.find("'bored' is not one of neutral"), std::string::npos) << unknown_error;
+  SessionDetails unnamed = original;
+  unnamed.name = "";
+  EXPECT_NE(ErrorText([&] { UpdateSessionDetails(session, unnamed); }).find("session name"), std::string::npos);
+  SessionDetails none = original;
+  none.emotions.clear();
+  EXPECT_NE(ErrorText([&] { UpdateSessionDetails(session, none); }).find("at least one"), std::string::npos);
+  EXPECT_EQ(file_text(), before);
+  const std::string missing = ErrorText([&] { UpdateSessionDetails(dir.path() / "nowhere", original); });
+  EXPECT_NE(missing.find("has no session.json"), std::string::npos) << missing;
+  EXPECT_FALSE(fs::exists(dir.path() / "nowhere"));
+
+  EXPECT_EQ(UpdateSessionDetails(session, drop_neutral).emotions, (std::vector<std::string>{"happy"}));
+  EXPECT_NE(file_text(), before);
 }
 
 }  // namespace

@@ -7,9 +7,13 @@
 
 #include <gtest/gtest.h>
 #include <QApplication>
+#include <QCheckBox>
+#include <QComboBox>
+#include <QDateEdit>
 #include <QLabel>
 #include <QLineEdit>
 #include <QMouseEvent>
+#include <QPlainTextEdit>
 #include <QProcess>
 #include <QPushButton>
 #include <QSignalSpy>
@@ -20,6 +24,7 @@
 #include <nlohmann/json.hpp>
 
 #include "acquisition/catalog/catalog.h"
+#include "core/session.h"
 #include "core/io/registry.h"
 #include "tests/test_support.h"
 #include "tests/viewer/viewer_test_support.h"
@@ -29,7 +34,9 @@
 #include "viewer/marker_scene.h"
 #include "viewer/marker_view.h"
 #include "viewer/playback_clock.h"
+#include "viewer/recording_panel.h"
 #include "viewer/session_browser.h"
+#include "viewer/session_details_dialog.h"
 #include "viewer/studio_context.h"
 #include "viewer/takes_table_model.h"
 #include "viewer/timeline_panel.h"
@@ -319,6 +326,54 @@ TEST_F(StudioTest, RejectAcceptAndNotesGoToTheCatalog) {
   browser->model()->setData(browser->model()->index(row, TakesTableModel::kNotes), "lip smack at 1.2 s", Qt::EditRole);
   EXPECT_EQ(acq::Catalog::Open(session_).FindTake("s001-happy-1")->notes, "lip smack at 1.2 s");
   EXPECT_EQ(browser->model()->row(row).notes, "lip smack at 1.2 s");
+  EXPECT_TRUE(TakeRecentErrors().isEmpty());
+}
+
+TEST_F(StudioTest, SessionDetailsAreEditedInPlaceAndRecordedEmotionsStay) {
+  ASSERT_TRUE(OpenSessionAndTake(*window_, session_, "s001-happy-1"));
+  const core::SessionInfo before = core::SessionInfo::Load(session_ / "session.json");
+  SessionDetailsDialog dialog(context(), window_.get());
+  // Filled from session.json; neutral and happy have takes, so they stay (disabled, checked).
+  EXPECT_EQ(dialog.name_edit()->text().toStdString(), before.name);
+  for (Emotion e : {Emotion::kNeutral, Emotion::kHappy}) {
+    EXPECT_TRUE(dialog.emotion_box(e)->isChecked()) << core::ToString(e);
+    EXPECT_FALSE(dialog.emotion_box(e)->isEnabled()) << core::ToString(e);
+  }
+  EXPECT_TRUE(dialog.emotion_box(Emotion::kSad)->isEnabled());
+  // An empty name is refused in the dialog, which stays open; nothing is written.
+  dialog.name_edit()->setText("  ");
+  dialog.accept();
+  EXPECT_NE(dialog.result(), QDialog::Accepted);
+  EXPECT_NE(dialog.error_text().indexOf("session name"), -1) << dialog.error_text().toStdString();
+  EXPECT_EQ(core::SessionInfo::Load(session_ / "session.json").name, before.name);
+
+  dialog.name_edit()->setText("Day 2, afternoon");
+  dialog.actor_edit()->setText("actor07");
+  dialog.date_edit()->setDate(QDate(2026, 12, 1));
+  dialog.tracker_edit()->setText("Qualisys QTM 2023.1");
+  dialog.notes_edit()->setPlainText("LowerLipMid re-glued before s002");
+  dialog.emotion_box(Emotion::kSad)->setChecked(true);
+  QSignalSpy changed(context(), &StudioContext::SessionDetailsChanged);
+  dialog.accept();
+  ASSERT_EQ(dialog.result(), QDialog::Accepted) << dialog.error_text().toStdString();
+  EXPECT_EQ(changed.count(), 1);
+  const core::SessionInfo after = core::SessionInfo::Load(session_ / "session.json");
+  EXPECT_EQ(after.name, "Day 2, afternoon");
+  EXPECT_EQ(after.actor, "actor07");
+  EXPECT_EQ(after.date, "2026-12-01");
+  EXPECT_EQ(after.tracker, "Qualisys QTM 2023.1");
+  EXPECT_EQ(after.notes, "LowerLipMid re-glued before s002");
+  EXPECT_EQ(after.emotions, (std::vector<std::string>{"neutral", "happy", "sad"}));
+  EXPECT_EQ(after.marker_layout, before.marker_layout);
+  EXPECT_EQ(after.prompts, before.prompts);
+  // The open take stays open; the studio's copy and the recording panel follow the file.
+  ASSERT_TRUE(context()->take());
+  EXPECT_EQ(context()->take()->id, "s001-happy-1");
+  EXPECT_EQ(context()->session()->context().info.actor, "actor07");
+  auto* emotions = window_->recording()->findChild<QComboBox*>("emotion");
+  ASSERT_TRUE(emotions);
+  EXPECT_EQ(emotions->count(), 3);
+  EXPECT_EQ(emotions->itemText(2), "sad");
   EXPECT_TRUE(TakeRecentErrors().isEmpty());
 }
 

@@ -1,0 +1,132 @@
+#include "viewer/session_details_dialog.h"
+
+#include <algorithm>
+#include <map>
+#include <string>
+
+#include <QCheckBox>
+#include <QDate>
+#include <QDateEdit>
+#include <QDialogButtonBox>
+#include <QFormLayout>
+#include <QGridLayout>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPlainTextEdit>
+#include <QPushButton>
+#include <QVBoxLayout>
+
+#include "viewer/studio_context.h"
+
+namespace facecap::viewer {
+
+namespace {
+
+QLabel* FixedValue(const std::string& text, QWidget* parent) {
+  auto* label = new QLabel(text.empty() ? QString("—") : QString::fromStdString(text), parent);
+  label->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  label->setToolTip("Fixed once the session exists: its takes were recorded and prepared with it");
+  return label;
+}
+
+}  // namespace
+
+SessionDetailsDialog::SessionDetailsDialog(StudioContext* context, QWidget* parent)
+    : QDialog(parent), context_(context) {
+  setWindowTitle("Session details");
+  setObjectName("session_details_dialog");
+  const SessionDocument* session = context_->session();
+  const core::SessionInfo info = session ? session->context().info : core::SessionInfo{};
+  std::map<std::string, int> takes_by_emotion;
+  if (session)
+    for (const auto& row : session->Takes()) ++takes_by_emotion[row.emotion];
+
+  auto* form = new QFormLayout;
+  form->addRow("Folder:", FixedValue(session ? session->dir().string() : std::string(), this));
+  name_ = new QLineEdit(QString::fromStdString(info.name), this);
+  name_->setObjectName("name");
+  form->addRow("Session name:", name_);
+  actor_ = new QLineEdit(QString::fromStdString(info.actor), this);
+  actor_->setObjectName("actor");
+  form->addRow("Actor:", actor_);
+  date_ = new QDateEdit(this);
+  date_->setObjectName("date");
+  date_->setDisplayFormat("yyyy-MM-dd");
+  date_->setCalendarPopup(true);
+  const QDate date = QDate::fromString(QString::fromStdString(info.date), Qt::ISODate);
+  date_->setDate(date.isValid() ? date : QDate::currentDate());
+  form->addRow("Date:", date_);
+  tracker_ = new QLineEdit(QString::fromStdString(info.tracker), this);
+  tracker_->setObjectName("tracker");
+  tracker_->setPlaceholderText("e.g. Qualisys QTM 2023.1");
+  form->addRow("Tracker:", tracker_);
+
+  auto* emotion_grid = new QGridLayout;
+  for (std::size_t i = 0; i < core::kAllEmotions.size(); ++i) {
+    const std::string name = core::ToString(core::kAllEmotions[i]);
+    const int takes = takes_by_emotion.count(name) ? takes_by_emotion[name] : 0;
+    emotions_[i] = new QCheckBox(QString::fromStdString(name), this);
+    emotions_[i]->setObjectName(QString::fromStdString("emotion_" + name));
+    emotions_[i]->setChecked(std::find(info.emotions.begin(), info.emotions.end(), name) != info.emotions.end() ||
+                             takes > 0);
+    if (takes > 0) {
+      emotions_[i]->setEnabled(false);
+      emotions_[i]->setToolTip(QString("%1 take(s) recorded in %2: it stays").arg(takes).arg(QString::fromStdString(name)));
+    }
+    emotion_grid->addWidget(emotions_[i], static_cast<int>(i / 4), static_cast<int>(i % 4));
+  }
+  form->addRow("Emotions:", emotion_grid);
+  notes_ = new QPlainTextEdit(QString::fromStdString(info.notes), this);
+  notes_->setObjectName("notes");
+  notes_->setFixedHeight(80);
+  form->addRow("Notes:", notes_);
+  form->addRow("Marker layout:", FixedValue(info.marker_layout, this));
+  form->addRow("Prompt list:", FixedValue(info.prompts.empty() ? "built-in Swedish sentences" : info.prompts, this));
+  form->addRow("Marker rate:", FixedValue(QString::number(info.marker_rate_hz).toStdString() + " Hz", this));
+
+  error_ = new QLabel(this);
+  error_->setObjectName("error");
+  error_->setWordWrap(true);
+  error_->setStyleSheet("color: #c0392b;");
+  error_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  auto* buttons = new QDialogButtonBox(QDialogButtonBox::Save | QDialogButtonBox::Cancel, this);
+  auto* layout = new QVBoxLayout(this);
+  layout->addLayout(form);
+  layout->addWidget(error_);
+  layout->addWidget(buttons);
+  setMinimumWidth(560);
+  connect(buttons, &QDialogButtonBox::accepted, this, &SessionDetailsDialog::accept);
+  connect(buttons, &QDialogButtonBox::rejected, this, &SessionDetailsDialog::reject);
+}
+
+QCheckBox* SessionDetailsDialog::emotion_box(core::Emotion emotion) const {
+  for (std::size_t i = 0; i < core::kAllEmotions.size(); ++i)
+    if (core::kAllEmotions[i] == emotion) return emotions_[i];
+  return nullptr;
+}
+
+QString SessionDetailsDialog::error_text() const { return error_->text(); }
+
+acq::SessionDetails SessionDetailsDialog::details() const {
+  acq::SessionDetails details;
+  details.name = name_->text().trimmed().toStdString();
+  details.actor = actor_->text().trimmed().toStdString();
+  details.date = date_->date().toString(Qt::ISODate).toStdString();
+  details.tracker = tracker_->text().trimmed().toStdString();
+  details.notes = notes_->toPlainText().toStdString();
+  for (std::size_t i = 0; i < core::kAllEmotions.size(); ++i)
+    if (emotions_[i]->isChecked()) details.emotions.emplace_back(core::ToString(core::kAllEmotions[i]));
+  return details;
+}
+
+void SessionDetailsDialog::accept() {
+  QString error;
+  if (context_->UpdateSessionDetails(details(), &error)) {
+    error_->clear();
+    QDialog::accept();
+    return;
+  }
+  error_->setText(error.isEmpty() ? QString("No session is open.") : error);
+}
+
+}  // namespace facecap::viewer
