@@ -214,6 +214,22 @@ Eigen::MatrixXd BlendFaps(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, do
   return (1 - weight) * a + weight * b;
 }
 
+SynthesisResult SynthesizeBlended(const Model& model, const Model& other, double weight,
+                                  const std::vector<core::Segment>& segments, std::int64_t frames) {
+  if (other.visemes != model.visemes || other.fps != model.fps)
+    throw Error("emotion blend: the " + other.emotion + " model has other viseme classes or frame rate than the " +
+                model.emotion + " model; blend models trained on the same corpus");
+  if (!(weight >= 0 && weight <= 1)) throw Error("emotion blend weight must be in [0, 1]");
+  SynthesisResult result = Synthesize(model, segments, frames);
+  const SynthesisResult second = Synthesize(other, segments, frames);
+  result.faps = BlendFaps(result.faps, second.faps, weight);
+  for (const std::string& name : second.unseen)
+    if (std::find(result.unseen.begin(), result.unseen.end(), name) == result.unseen.end()) result.unseen.push_back(name);
+  return result;
+}
+
+std::string BlendName(const Model& model, const Model& other) { return model.emotion + "+" + other.emotion; }
+
 Eigen::MatrixXd FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps) {
   if (!model.fap_map) throw Error("the model has no FAP map (train it from a corpus with /fap_map) — cannot make markers");
   if (!model.fapu) throw Error("the model has no FAPU — cannot turn FAPs into millimetres");

@@ -61,6 +61,16 @@ SpokenSequence SpeakText(const Model& model, const std::string& text, const core
 // Error for different sizes or a weight outside [0, 1].
 Eigen::MatrixXd BlendFaps(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b, double weight);
 
+// Emotion blending (`facecap synth --blend-model`, the studio's "blend with"): `segments`
+// synthesised with both models and their FAPs blended, (1 − weight)·model + weight·other. The
+// scores are `model`'s; `unseen` lists either model's unseen classes. Throws Error when the models
+// differ in viseme classes or frame rate (the segments would not mean the same), or for a weight
+// outside [0, 1].
+SynthesisResult SynthesizeBlended(const Model& model, const Model& other, double weight,
+                                  const std::vector<core::Segment>& segments, std::int64_t frames);
+// "happy+sad": what a blend is called in file names and on screen.
+std::string BlendName(const Model& model, const Model& other);
+
 // Marker trajectories (frames × 3n, head frame mm, the map's marker order) for synthesised FAPs.
 // Throws Error when the model has no FAP map or no FAPU.
 Eigen::MatrixXd FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps);

@@ -15,6 +15,7 @@
 #include <QPointer>
 #include <QProgressBar>
 #include <QPushButton>
+#include <QDoubleSpinBox>
 #include <QSpinBox>
 #include <QThread>
 #include <QVBoxLayout>
@@ -82,6 +83,18 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   beside_ = new QCheckBox("beside its recording", this);
   beside_->setToolTip("Show a recorded take of the same sentence from the corpus beside the synthesised face");
   beside_->setChecked(true);
+  blend_emotion_ = new QComboBox(this);
+  blend_emotion_->setObjectName("blend_emotion");
+  blend_emotion_->setToolTip("Emotion blending: synthesise with a second emotion's model too and mix the two "
+                             "trajectories (as facecap synth --blend-model)");
+  blend_weight_ = new QDoubleSpinBox(this);
+  blend_weight_->setObjectName("blend_weight");
+  blend_weight_->setRange(0.0, 1.0);
+  blend_weight_->setSingleStep(0.1);
+  blend_weight_->setDecimals(2);
+  blend_weight_->setValue(0.5);
+  blend_weight_->setToolTip("Weight of the second emotion: 0 = the first only, 1 = the second only");
+  blend_weight_->setEnabled(false);
   synthesise_ = new QPushButton("Synthesise", this);
   synthesise_->setObjectName("synthesise");
   synth_status_ = new QLabel(this);
@@ -124,6 +137,13 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   synth_row->addWidget(beside_, 1);
   synth_row->addWidget(synthesise_);
   synth_layout->addLayout(synth_row);
+  auto* blend_row = new QHBoxLayout;
+  blend_row->addWidget(new QLabel("blended with", this));
+  blend_row->addWidget(blend_emotion_);
+  blend_row->addWidget(new QLabel("weight", this));
+  blend_row->addWidget(blend_weight_);
+  blend_row->addStretch(1);
+  synth_layout->addLayout(blend_row);
   synth_layout->addWidget(synth_status_);
 
   auto* layout = new QVBoxLayout(this);
@@ -131,6 +151,8 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   layout->addWidget(synth_box);
   layout->addWidget(train_box, 1);
 
+  connect(blend_emotion_, &QComboBox::currentIndexChanged, this,
+          [this](int index) { blend_weight_->setEnabled(index > 0); });
   connect(browse, &QPushButton::clicked, this, [this] {
     const QString file = QFileDialog::getOpenFileName(this, "Training corpus", corpus_->text(), "HDF5 corpus (*.h5)");
     if (!file.isEmpty()) SetCorpus(file.toStdString());
@@ -320,6 +342,11 @@ void TrainingPanel::ReloadModels() {
   std::sort(names.begin(), names.end());
   for (const auto& n : names) synth_emotion_->addItem(QString::fromStdString(n));
   if (const int i = synth_emotion_->findText(current); i >= 0) synth_emotion_->setCurrentIndex(i);
+  const QString blend = blend_emotion_->currentText();
+  blend_emotion_->clear();
+  blend_emotion_->addItem("none");
+  for (const auto& n : names) blend_emotion_->addItem(QString::fromStdString(n));
+  if (const int i = blend_emotion_->findText(blend); i >= 0) blend_emotion_->setCurrentIndex(i);
   synthesise_->setEnabled(!names.empty());
   if (names.empty()) synth_status_->setText("no models in " + Q(dir) + ": train first");
 }
@@ -333,6 +360,9 @@ BackgroundJob* TrainingPanel::Synthesise() {
     return nullptr;
   }
   const fs::path model_file = models_dir() / (emotion.toStdString() + ".json");
+  const QString blend = blend_emotion_->currentIndex() > 0 ? blend_emotion_->currentText() : QString();
+  const fs::path blend_file = blend.isEmpty() ? fs::path() : models_dir() / (blend.toStdString() + ".json");
+  const double blend_weight = blend.isEmpty() ? 0.0 : blend_weight_->value();
   const fs::path synth_dir = (context_->session() ? context_->session()->dir() : models_dir().parent_path()) / "synth";
   const fs::path corpus = beside_->isChecked() ? this->corpus() : fs::path();
   core::MarkerLayout layout;
@@ -347,20 +377,28 @@ BackgroundJob* TrainingPanel::Synthesise() {
     const train::Model model = train::LoadModel(model_file);
     const core::VisemeMap map = session_visemes ? *session_visemes : core::VisemeMap::Default();
     const train::SpokenSequence spoken = train::SpeakText(model, text, core::SpeechOptions{}, map);
-    const train::SynthesisResult result = train::Synthesize(model, spoken.segments, spoken.frames);
+    std::string name = model.emotion;
+    train::SynthesisResult result;
+    if (!blend_file.empty()) {
+      const train::Model other = train::LoadModel(blend_file);
+      result = train::SynthesizeBlended(model, other, blend_weight, spoken.segments, spoken.frames);
+      name = train::BlendName(model, other);
+    } else {
+      result = train::Synthesize(model, spoken.segments, spoken.frames);
+    }
     control.ThrowIfCancelled();
     SynthesisTakeInput input;
-    input.id = "synth:" + model.emotion;
+    input.id = "synth:" + name;
     input.synthesised = train::SynthesisMarkers(model, result.faps);
     input.speech_start_s = spoken.lead_s;
     // The files, as `facecap synth` writes them.
     fs::create_directories(synth_dir);
-    const std::string stem = (synth_dir / model.emotion).string();
+    const std::string stem = (synth_dir / name).string();
     io::WriteTake(input.synthesised, stem + ".c3d");
     const core::AudioTrack audio = train::SynthesisAudio(spoken);
     io::WriteAudio(audio, stem + ".wav");
     io::WriteAnnotation(spoken.labels, stem + ".TextGrid");
-    train::WriteSynthesisFap(model, result.faps, model.emotion, stem + ".fap");
+    train::WriteSynthesisFap(model, result.faps, name, stem + ".fap");
     std::optional<prep::Corpus> recorded_corpus;
     if (!corpus.empty() && fs::is_regular_file(corpus)) {
       // Find the sentence without the markers first; then read only that emotion's markers.
@@ -385,7 +423,8 @@ BackgroundJob* TrainingPanel::Synthesise() {
     LabelSource source{stem + ".TextGrid", 0.0, 1.0, "synthesised (" + stem + ".TextGrid)"};
     auto labels = std::make_shared<TakeLabels>(spoken.labels, source, duration);
     auto info = std::make_shared<SynthesisInfo>();
-    info->emotion = QString::fromStdString(model.emotion);
+    info->emotion = QString::fromStdString(name);
+    info->blend_weight = blend_weight;
     info->text = QString::fromStdString(text);
     info->recorded_take = input.recorded ? QString::fromStdString(input.recorded->id) : QString();
     info->frames = built->data.frames();
@@ -400,7 +439,9 @@ BackgroundJob* TrainingPanel::Synthesise() {
       context_->ShowTake(std::move(built->data), std::move(*labels), std::move(take_audio));
       synth_status_->setText(QString("%1 frames (%2 s) in %3%4%5")
                                  .arg(info->synthesised_frames).arg(info->synthesised_frames / model.fps, 0, 'f', 2)
-                                 .arg(info->emotion)
+                                 .arg(blend_file.empty() ? info->emotion
+                                                         : QString("%1 (weight %2 on %3)").arg(info->emotion)
+                                                               .arg(blend_weight, 0, 'f', 2).arg(blend))
                                  .arg(info->recorded_take.isEmpty() ? QString(" · no recorded take of this sentence")
                                                                     : " · recorded " + info->recorded_take + " beside it (170 mm along x)")
                                  .arg(unseen));

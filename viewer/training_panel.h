@@ -17,6 +17,7 @@
 
 class QCheckBox;
 class QComboBox;
+class QDoubleSpinBox;
 class QLabel;
 class QLineEdit;
 class QListWidget;
@@ -59,18 +60,25 @@ class TrainingPanel : public QWidget {
   QComboBox* synth_emotion_box() const { return synth_emotion_; }
   QLineEdit* text_box() const { return text_; }
   QCheckBox* beside_box() const { return beside_; }
+  // Emotion blending (as `facecap synth --blend-model … --blend W`): "none" or a second trained
+  // emotion, and the weight of that second one (0..1).
+  QComboBox* blend_emotion_box() const { return blend_emotion_; }
+  QDoubleSpinBox* blend_weight_box() const { return blend_weight_; }
 
   // Models found in models_dir() (the synthesis emotion list).
   void ReloadModels();
-  // Synthesises the text box's text with the chosen emotion's model and shows it; nullptr when
-  // nothing started (no model, empty text, a synthesis running).
+  // Synthesises the text box's text with the chosen emotion's model (blended with the second one
+  // when chosen) and shows it; nullptr when nothing started (no model, empty text, a synthesis
+  // running).
   BackgroundJob* Synthesise();
   struct SynthesisInfo {
-    QString emotion, text, recorded_take;  // recorded_take empty when none was shown beside it
+    QString emotion, text, recorded_take;  // emotion "happy+sad" for a blend; recorded_take empty
+                                           // when none was shown beside it
     std::int64_t frames = 0;                // of the take shown
     std::int64_t synthesised_frames = 0;
     int synthesised_markers = 0;
     std::filesystem::path markers_file;     // SESSION/synth/<emotion>.c3d
+    double blend_weight = 0.0;              // of the second emotion, 0 without a blend
   };
   const SynthesisInfo& last_synthesis() const { return last_; }
 
@@ -89,7 +97,8 @@ class TrainingPanel : public QWidget {
   QPushButton *train_, *cancel_, *synthesise_;
   QProgressBar* progress_;
   QLabel *status_, *synth_status_;
-  QComboBox *chart_emotion_, *synth_emotion_;
+  QComboBox *chart_emotion_, *synth_emotion_, *blend_emotion_;
+  QDoubleSpinBox* blend_weight_;
   QCheckBox* beside_;
   RmseChart* chart_;
   BackgroundJob* train_job_ = nullptr;

@@ -39,15 +39,14 @@ void Run(const SynthArgs& args) {
     // The frames the labels cover; a tier that ends on a frame time (up to rounding) ends there.
     frames = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(segments.back().end_s * model.fps - 1e-6)));
   }
-  train::SynthesisResult result = train::Synthesize(model, segments, frames);
+  train::SynthesisResult result;
   std::string emotion = model.emotion;
   if (!args.blend_model.empty()) {
     const train::Model other = train::LoadModel(args.blend_model);
-    if (other.visemes != model.visemes || other.fps != model.fps)
-      throw Error("synth: " + args.blend_model + " has other viseme classes or frame rate than " + args.model);
-    const auto second = train::Synthesize(other, segments, frames);
-    result.faps = train::BlendFaps(result.faps, second.faps, args.blend);
-    emotion += "+" + other.emotion;
+    result = train::SynthesizeBlended(model, other, args.blend, segments, frames);
+    emotion = train::BlendName(model, other);
+  } else {
+    result = train::Synthesize(model, segments, frames);
   }
   for (const auto& name : result.unseen)
     std::fprintf(stderr, "facecap: warning: viseme %s was never seen in training; its segments are bridged by their "

@@ -123,6 +123,21 @@ TEST_F(Cli, SynthAndEvalUseTheDemoModels) {
   const auto body = [](const std::string& file) { return file.substr(file.find('\n', file.find("2.1 ")) + 1); };
   EXPECT_EQ(nlohmann::json::parse(Facecap("info --json " + Quote(dir_ / "again.fap"), dir_).out)["frames"], fap["frames"]);
   EXPECT_TRUE(body(ReadText(dir_ / "again.fap")) == body(ReadText(dir_ / "sad.fap")));
+  // Emotion blending: weight 0 is the first model's synthesis exactly; 0.5 is named after both and
+  // differs from it.
+  const auto blend = [&](const char* weight, const char* out) {
+    return Facecap("synth --model " + Quote(demo / "models" / "sad.json") + " --blend-model " +
+                       Quote(demo / "models" / "happy.json") + " --blend " + weight + " --labels " +
+                       Quote(dir_ / "sad.TextGrid") + " --out " + Quote(dir_ / out), dir_);
+  };
+  const CliRun blend0 = blend("0", "blend0.fap");
+  ASSERT_EQ(blend0.status, 0) << blend0.err;
+  EXPECT_TRUE(body(ReadText(dir_ / "blend0.fap")) == body(ReadText(dir_ / "again.fap")));
+  const CliRun half = blend("0.5", "blend.fap");
+  ASSERT_EQ(half.status, 0) << half.err;
+  EXPECT_NE(half.out.find("with sad+happy"), std::string::npos) << half.out;
+  EXPECT_FALSE(body(ReadText(dir_ / "blend.fap")) == body(ReadText(dir_ / "again.fap")));
+  EXPECT_NE(blend("1.5", "x.fap").status, 0);
 
   const CliRun eval = Facecap("eval --json --no-recognition --models " + Quote(demo / "models") + " --corpus " +
                                   Quote(demo / "session" / "corpus.h5") + " --allow-unseen --report " + Quote(dir_ / "report"),

@@ -1,6 +1,7 @@
 // PCA per emotion and the model file: known covariances come back with their variance shares,
 // the variance rule picks the smallest K, models round-trip through JSON exactly, and bad model
 // files name the key that is wrong.
+#include <cmath>
 #include <functional>
 #include <random>
 
@@ -177,6 +178,40 @@ TEST(Synthesis, UnseenVisemesFallBackWithoutNaN) {
   for (Eigen::Index f = 0; f < 10; ++f) EXPECT_LT((mean_only.faps.row(f).transpose() - model.pca.mean).norm(), 1e-12);
   EXPECT_THROW(train::Synthesize(model, segments, 0), Error);
   EXPECT_THROW(train::Synthesize(model, {{0, 1.0, 7}}, 10), Error);
+}
+
+TEST(Synthesis, EmotionBlendMixesTheTwoSynthesesFapByFap) {
+  const train::Model happy = SmallModel();
+  train::Model sad = SmallModel();
+  sad.emotion = "sad";
+  for (int k = 0; k < 3; ++k) sad.components[k].coarticulation.target = {-0.2 * k, 4.0, -6.0 + k};
+  sad.components[0].frames_per_class[2] = 0;  // sad never saw AA in component 0 either
+  const std::vector<core::Segment> segments{{0, 0.3, 0}, {0.3, 0.45, 1}, {0.45, 0.6, 2}, {0.6, 1.0, 0}};
+  const auto a = train::Synthesize(happy, segments, 60);
+  const auto b = train::Synthesize(sad, segments, 60);
+  ASSERT_GT((a.faps - b.faps).cwiseAbs().maxCoeff(), 0.1);  // the two emotions differ
+  const auto blend = train::SynthesizeBlended(happy, sad, 0.3, segments, 60);
+  EXPECT_LT((blend.faps - (0.7 * a.faps + 0.3 * b.faps)).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(blend.scores, a.scores);
+  EXPECT_EQ(blend.unseen, std::vector<std::string>{"AA"});  // listed once
+  EXPECT_EQ(train::SynthesizeBlended(happy, sad, 0.0, segments, 60).faps, a.faps);
+  EXPECT_LT((train::SynthesizeBlended(happy, sad, 1.0, segments, 60).faps - b.faps).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(train::BlendName(happy, sad), "happy+sad");
+  // Models that do not share classes or frame rate, and weights outside [0, 1], are refused.
+  train::Model other_rate = sad;
+  other_rate.fps = 50;
+  try {
+    train::SynthesizeBlended(happy, other_rate, 0.5, segments, 60);
+    ADD_FAILURE() << "blended models of different frame rates";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("the sad model has other viseme classes or frame rate"), std::string::npos)
+        << e.what();
+  }
+  train::Model other_classes = sad;
+  other_classes.visemes = {"sil", "PBM", "EE"};
+  EXPECT_THROW(train::SynthesizeBlended(happy, other_classes, 0.5, segments, 60), Error);
+  EXPECT_THROW(train::SynthesizeBlended(happy, sad, 1.5, segments, 60), Error);
+  EXPECT_THROW(train::SynthesizeBlended(happy, sad, std::nan(""), segments, 60), Error);
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <QTest>
 #include <QTimer>
 
+#include "core/io/c3d.h"
 #include "core/speech/viseme_map.h"
 #include "prep/corpus_reader.h"
 #include "prep/pipeline.h"
@@ -137,6 +138,33 @@ TEST(StudioTraining, TrainsWithLiveCurvesAndSynthesisesIntoThe3DView) {
   const QImage shot = SaveWindowShot(window, "training_synthesis");
   const auto green = StateColor(MarkerState::kMeasured, false);
   EXPECT_GT(CountPixelsNear(shot, green[0], green[1], green[2], 40), 100);
+
+  // Emotion blending: the same text in neutral, then happy blended with neutral at 0.25 — the
+  // markers (affine in the FAPs, one FAP map for both) are 0.75·happy + 0.25·neutral.
+  EXPECT_FALSE(panel->blend_weight_box()->isEnabled());  // "none" chosen
+  panel->synth_emotion_box()->setCurrentText("neutral");
+  ASSERT_TRUE(WaitForJob(panel->Synthesise(), &ok));
+  ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
+  panel->synth_emotion_box()->setCurrentText("happy");
+  panel->blend_emotion_box()->setCurrentText("neutral");
+  EXPECT_TRUE(panel->blend_weight_box()->isEnabled());
+  panel->blend_weight_box()->setValue(0.25);
+  ASSERT_TRUE(WaitForJob(panel->Synthesise(), &ok));
+  ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
+  EXPECT_EQ(panel->last_synthesis().emotion, "happy+neutral");
+  EXPECT_DOUBLE_EQ(panel->last_synthesis().blend_weight, 0.25);
+  EXPECT_EQ(context->take()->frames(), spoken.frames);
+  {
+    const core::Take happy_take = io::ReadC3d(session / "synth" / "happy.c3d");
+    const core::Take neutral_take = io::ReadC3d(session / "synth" / "neutral.c3d");
+    const core::Take blend_take = io::ReadC3d(session / "synth" / "happy+neutral.c3d");
+    ASSERT_EQ(blend_take.positions.rows(), happy_take.positions.rows());
+    ASSERT_EQ(blend_take.positions.cols(), happy_take.positions.cols());
+    EXPECT_GT((happy_take.positions - neutral_take.positions).cwiseAbs().maxCoeff(), 0.05f);  // they differ
+    const Eigen::MatrixXf expected = 0.75f * happy_take.positions + 0.25f * neutral_take.positions;
+    EXPECT_LT((blend_take.positions - expected).cwiseAbs().maxCoeff(), 1e-3f);
+  }
+  panel->blend_emotion_box()->setCurrentText("none");
 
   // A sentence of the corpus: beside its recorded happy take, speech starts lined up.
   const prep::Corpus corpus = prep::ReadCorpus(session / "corpus.h5", {.markers = true, .emotion = std::string("happy")});
