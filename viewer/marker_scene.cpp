@@ -1,6 +1,7 @@
 #include "viewer/marker_scene.h"
 
 #include <cmath>
+#include <map>
 #include <set>
 
 #include <vtkActor.h>
@@ -38,18 +39,17 @@ std::array<unsigned char, 3> StateColor(MarkerState state, bool reference) {
   return {255, 255, 255};
 }
 
-std::vector<std::array<int, 3>> FaceTriangles(const TakeData& take, const core::MarkerLayout& layout, double max_edge_mm) {
-  std::vector<int> facial;  // take marker indices with a neutral position
+namespace {
+
+// Delaunay over one face: `facial` are take markers of distinct layout markers.
+void TriangulateFace(const std::vector<int>& facial, const TakeData& take, const core::MarkerLayout& layout,
+                     double max_edge_mm, std::vector<std::array<int, 3>>& triangles) {
+  if (facial.size() < 3) return;
   vtkNew<vtkPoints> points;
-  for (int m = 0; m < take.lab.marker_count(); ++m) {
-    const int i = take.layout_index[m];
-    if (i < 0 || take.roles[m] != core::MarkerRole::kFacial || !layout.markers[i].neutral_mm) continue;
-    const Eigen::Vector3d& p = *layout.markers[i].neutral_mm;
+  for (int m : facial) {
+    const Eigen::Vector3d& p = *layout.markers[take.layout_index[m]].neutral_mm;
     points->InsertNextPoint(p.x(), p.y(), 0.0);
-    facial.push_back(m);
   }
-  std::vector<std::array<int, 3>> triangles;
-  if (facial.size() < 3) return triangles;
   vtkNew<vtkPolyData> input;
   input->SetPoints(points);
   vtkNew<vtkDelaunay2D> delaunay;
@@ -86,6 +86,24 @@ std::vector<std::array<int, 3>> FaceTriangles(const TakeData& take, const core::
     if (lips == 3 && upper > 0 && lower > 0) continue;
     triangles.push_back(triangle);
   }
+}
+
+}  // namespace
+
+std::vector<std::array<int, 3>> FaceTriangles(const TakeData& take, const core::MarkerLayout& layout, double max_edge_mm) {
+  // Take markers with a neutral position, one face per copy of a layout marker: a synthesised
+  // face shown beside its recording has every marker twice, and each copy gets its own surface.
+  std::vector<std::vector<int>> faces;
+  std::map<int, std::size_t> copies;  // layout index → take markers seen with it
+  for (int m = 0; m < take.lab.marker_count(); ++m) {
+    const int i = take.layout_index[m];
+    if (i < 0 || take.roles[m] != core::MarkerRole::kFacial || !layout.markers[i].neutral_mm) continue;
+    const std::size_t copy = copies[i]++;
+    if (copy >= faces.size()) faces.resize(copy + 1);
+    faces[copy].push_back(m);
+  }
+  std::vector<std::array<int, 3>> triangles;
+  for (const std::vector<int>& facial : faces) TriangulateFace(facial, take, layout, max_edge_mm, triangles);
   return triangles;
 }
 

@@ -30,7 +30,9 @@ inline constexpr std::array<unsigned char, 3> kSelectedColor = {255, 235, 60};
 
 // Triangles over the facial markers of `take` (indices into the take's markers): Delaunay in the
 // frontal (x, y) plane of the layout's neutral face, without triangles longer than
-// `max_edge_mm` and without those spanning the mouth opening (upper and lower lip points).
+// `max_edge_mm` and without those spanning the mouth opening (upper and lower lip points). A take
+// with a layout marker more than once (a synthesised face beside its recording) gets one surface
+// per copy: the first copies of the markers form one face, the second copies the next.
 std::vector<std::array<int, 3>> FaceTriangles(const TakeData& take, const core::MarkerLayout& layout,
                                               double max_edge_mm = 55.0);
 

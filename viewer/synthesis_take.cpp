@@ -95,7 +95,7 @@ SynthesisTake BuildSynthesisTake(const SynthesisTakeInput& input, const core::Ma
     const int i = layout.Find(recorded ? input.recorded_marker_names[m - ns] : names[m]);
     if (i < 0) continue;
     data.roles[m] = layout.markers[i].role;
-    if (!recorded) data.layout_index[m] = i;  // the surface is triangulated over the synthesised face
+    data.layout_index[m] = i;  // both faces get a surface (FaceTriangles: one per copy of a marker)
   }
   data.head_pose = Eigen::MatrixXd::Zero(frames, 12);
   for (std::int64_t f = 0; f < frames; ++f) data.head_pose(f, 0) = data.head_pose(f, 4) = data.head_pose(f, 8) = 1.0;

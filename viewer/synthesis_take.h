@@ -2,7 +2,7 @@
 // A synthesised utterance as a take the 3D view, the timeline and the video export can show:
 // the synthesised face (head frame, the model's FAP-map markers, with the session layout's roles
 // so the surface is drawn over it) and, when the corpus has a recorded take of the same sentence,
-// that take's head-frame markers beside it (prefixed "rec:", moved `offset_mm` along the head
+// that take's head-frame markers beside it with a surface of their own (prefixed "rec:", moved `offset_mm` along the head
 // frame's x axis), shifted so both start speaking on the same frame. Plain data, no Qt widgets:
 // built on a worker thread.
 #include <optional>

@@ -193,6 +193,30 @@ TEST(ViewerGeometry, FaceTrianglesCoverTheFaceButNotTheMouth) {
   }
 }
 
+TEST(ViewerGeometry, EachCopyOfTheFaceGetsItsOwnSurface) {
+  // A synthesised face beside its recording has every layout marker twice: two surfaces, the
+  // second the first over the second copies, none mixing the two faces.
+  auto document = SessionDocument::Open(Session());
+  const TakeData take = LoadTakeData(document->context(), "s001-neutral-1", {.head_frame = false});
+  const int n = take.lab.marker_count();
+  std::vector<std::string> names = take.lab.marker_names;
+  for (const auto& name : take.lab.marker_names) names.push_back("rec:" + name);
+  TakeData doubled;
+  doubled.lab = core::Take(names, 1, take.lab.rate_hz);
+  doubled.roles = take.roles;
+  doubled.roles.insert(doubled.roles.end(), take.roles.begin(), take.roles.end());
+  doubled.layout_index = take.layout_index;
+  doubled.layout_index.insert(doubled.layout_index.end(), take.layout_index.begin(), take.layout_index.end());
+  const auto single = FaceTriangles(take, document->context().layout);
+  const auto both = FaceTriangles(doubled, document->context().layout);
+  ASSERT_GE(single.size(), 20u);
+  ASSERT_EQ(both.size(), 2 * single.size());
+  for (std::size_t t = 0; t < single.size(); ++t) {
+    EXPECT_EQ(both[t], single[t]);
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(both[single.size() + t][k], single[t][k] + n);
+  }
+}
+
 TEST(ViewerGeometry, TrailsFadeFromNearTheBackgroundToTheTrailColour) {
   // 30 points: the newest is the trail colour (0.8, 0.8, 0.85), the oldest a quarter of the way
   // from the background's middle (0.14, 0.155, 0.19), and the shade rises monotonically.
