@@ -25,6 +25,7 @@
 #include <vector>
 
 #include <pthread.h>
+#include <sys/resource.h>
 #include <sched.h>
 #include <time.h>
 #include <unistd.h>
@@ -62,6 +63,12 @@ std::int64_t NowNs() {
   return static_cast<std::int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
 }
 
+std::int64_t ThreadCpuNs() {
+  timespec t{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return static_cast<std::int64_t>(t.tv_sec) * 1000000000 + t.tv_nsec;
+}
+
 struct Interval {
   std::int64_t begin_ns, end_ns;
 };
@@ -71,8 +78,18 @@ struct DispatchRecord {
   std::int64_t begin_ns, duration_ns;
   int type;
   int depth;                   // 0: outermost; else a paint inside it
+  long major_faults;           // page faults that read from disk while it ran (outermost only)
+  std::int64_t cpu_ns;         // the UI thread's own CPU time in it (the rest it waited)
   const char* receiver_class;  // static strings from the meta-object system
 };
+
+// This thread's major page faults so far: code or data the kernel had dropped and reads back
+// from disk (this VM's DAMON evicts cold file pages, such as rarely run library code).
+long MajorFaults() {
+  rusage usage{};
+  getrusage(RUSAGE_THREAD, &usage);
+  return usage.ru_majflt;
+}
 
 class LoggingApplication : public QApplication {
  public:
@@ -82,11 +99,15 @@ class LoggingApplication : public QApplication {
     // Outermost dispatches, and paints inside them (where a frame's time goes).
     if (depth_ > 0 && event->type() != QEvent::Paint) return QApplication::notify(receiver, event);
     const int depth = depth_++;
+    const long faults_before = depth == 0 ? MajorFaults() : 0;
+    const std::int64_t cpu_before = ThreadCpuNs();
     const std::int64_t begin = NowNs();
     const int type = event->type();  // the event may be deleted by its handler
     const char* receiver_class = receiver->metaObject()->className();
     const bool result = QApplication::notify(receiver, event);
-    if (logging_) log_.push_back({begin, NowNs() - begin, type, depth, receiver_class});
+    if (logging_)
+      log_.push_back({begin, NowNs() - begin, type, depth, depth == 0 ? MajorFaults() - faults_before : 0,
+                      ThreadCpuNs() - cpu_before, receiver_class});
     --depth_;
     return result;
   }
@@ -209,7 +230,7 @@ void Report(const Phase& phase, const std::vector<std::int64_t>& ticks, const st
     if (ticks[i - 1] >= phase.span.begin_ns && ticks[i] <= phase.span.end_ns) gaps.push_back({ticks[i - 1], ticks[i]});
   if (gaps.empty()) return;
   std::vector<double> raw, net;
-  int over50 = 0, over50_net = 0;
+  int over50 = 0, over50_net = 0, over50_net_faulting = 0;
   double worst_net = 0;
   Interval worst_net_gap{0, 0};
   for (const Interval& g : gaps) {
@@ -219,6 +240,12 @@ void Report(const Phase& phase, const std::vector<std::int64_t>& ticks, const st
     net.push_back(net_ms);
     over50 += ms > 50;
     over50_net += net_ms > 50;
+    if (net_ms > 50) {
+      long faults = 0;
+      for (const DispatchRecord& r : log)
+        if (r.depth == 0 && r.begin_ns < g.end_ns && r.begin_ns + r.duration_ns > g.begin_ns) faults += r.major_faults;
+      over50_net_faulting += faults > 0;
+    }
     if (net_ms > worst_net) worst_net = net_ms, worst_net_gap = g;
   }
   auto quantile = [](std::vector<double> v, double q) {
@@ -237,13 +264,15 @@ void Report(const Phase& phase, const std::vector<std::int64_t>& ticks, const st
               "p99 %6.1f  max %6.1f ms (>50 ms: %d)  | machine paused %.0f ms",
               phase.name.c_str(), seconds, gaps.size(), quantile(raw, 0.5), quantile(raw, 0.99),
               *std::max_element(raw.begin(), raw.end()), over50, quantile(net, 0.99), worst_net, over50_net, paused);
+  if (over50_net > 0) std::printf("\n          of the gaps over 50 ms net of pauses, %d read pages from disk", over50_net_faulting);
   if (culprit) {
-    std::printf("\n          longest event in that gap: %s to %s, %.1f ms", EventName(culprit->type), culprit->receiver_class,
-                culprit->duration_ns / 1e6);
+    std::printf("\n          longest event in that gap: %s to %s, %.1f ms (UI thread on a CPU %.1f ms), %ld major page "
+                "faults", EventName(culprit->type), culprit->receiver_class, culprit->duration_ns / 1e6,
+                culprit->cpu_ns / 1e6, culprit->major_faults);
     for (const DispatchRecord& r : log)
       if (r.depth > 0 && r.begin_ns >= culprit->begin_ns && r.begin_ns < culprit->begin_ns + culprit->duration_ns &&
           r.duration_ns > 1000000)
-        std::printf("; paint of %s %.1f ms", r.receiver_class, r.duration_ns / 1e6);
+        std::printf("; paint of %s %.1f ms (CPU %.1f)", r.receiver_class, r.duration_ns / 1e6, r.cpu_ns / 1e6);
   }
   std::printf("\n");
   // Window updates in the phase: their time, the 3D views' paints inside them (VTK render and
@@ -278,7 +307,7 @@ void Report(const Phase& phase, const std::vector<std::int64_t>& ticks, const st
         longest = &r;
     *csv << phase.name << ',' << (gaps[i].begin_ns - phase.span.begin_ns) / 1e6 << ',' << raw[i] << ',' << net[i] << ','
          << (longest ? EventName(longest->type) : "") << ',' << (longest ? longest->receiver_class : "") << ','
-         << (longest ? longest->duration_ns / 1e6 : 0.0) << '\n';
+         << (longest ? longest->duration_ns / 1e6 : 0.0) << ',' << (longest ? longest->major_faults : 0) << '\n';
   }
 }
 
@@ -419,7 +448,7 @@ int main(int argc, char** argv) {
   std::ofstream csv;
   if (!log_file.empty()) {
     csv.open(log_file);
-    csv << "phase,at_ms,gap_ms,gap_net_of_pauses_ms,longest_event,receiver,event_ms\n";
+    csv << "phase,at_ms,gap_ms,gap_net_of_pauses_ms,longest_event,receiver,event_ms,event_major_faults\n";
   }
   for (const Phase& phase : phases) Report(phase, ticks, pauses, app.log(), csv.is_open() ? &csv : nullptr);
   window.close();

@@ -11,6 +11,7 @@
 #include <vtkCellArray.h>
 #include <vtkCubeSource.h>
 #include <vtkDelaunay2D.h>
+#include <vtkRenderStepsPass.h>
 #include <vtkGlyph3DMapper.h>
 #include <vtkLabeledDataMapper.h>
 #include <vtkMatrix4x4.h>
@@ -151,6 +152,12 @@ MarkerScene::MarkerScene(vtkRenderer* renderer) : impl_(std::make_unique<Impl>()
   Impl& s = *impl_;
   s.renderer = renderer;
   renderer->GradientBackgroundOn();
+  // The standard passes with plain alpha blending for the one translucent actor (the face
+  // surface): VTK's default order-independent translucency took 4–5 ms of a 9 ms live-view frame
+  // on Mesa's software renderer (median 7–9.6 → 4.5–4.7 ms, bench_studio_stalls), and a single
+  // surface seen from the front needs no sorting.
+  vtkNew<vtkRenderStepsPass> steps;
+  renderer->SetPass(steps);
   renderer->SetBackground(0.08, 0.09, 0.11);
   renderer->SetBackground2(0.20, 0.22, 0.27);
 

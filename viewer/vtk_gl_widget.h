@@ -10,9 +10,10 @@
 // the widget is a plain raster widget that paints the frame read back from VTK's framebuffer.
 // Why: a QOpenGLWidget turns its whole top-level window into an OpenGL-composed one, so every
 // repaint of any label or chart in the studio re-composed the full 1280×800 window in GL — on
-// Mesa's software renderer (xvfb, remote desktops, VMs) that was 11–20 ms per window update on
-// top of the 3D render, the biggest share of the UI thread's time while recording or training
-// (bench_studio_stalls). Reading back a 960×640 frame costs ~1 ms there, and little on a GPU.
+// Mesa's software renderer (xvfb, remote desktops, VMs) 11–14 ms per window update on top of the
+// 3D render, the biggest share of the UI thread's time while recording or training
+// (bench_studio_stalls; ~1 ms per update without it). The read-back is a synchronous copy of the
+// frame (2.4 MB at 960×640), inside the frame times bench_viewer reports.
 //
 // Call SetDefaultSurfaceFormat() before constructing the QApplication.
 #include <memory>
