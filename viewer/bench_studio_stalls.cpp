@@ -206,9 +206,21 @@ bool WaitForJob(viewer::BackgroundJob* job, int timeout_ms) {
   return Wait([&] { return done; }, timeout_ms) && ok;
 }
 
+// Time the hypervisor ran something else on this VM's CPUs (the steal column of /proc/stat,
+// summed over CPUs, ms): it also counts preemptions too short for the probes to notice, which
+// slow the UI thread down without stopping it.
+double StealMs() {
+  std::ifstream stat("/proc/stat");
+  std::string cpu;
+  double user, nice, system, idle, iowait, irq, softirq, steal;
+  if (!(stat >> cpu >> user >> nice >> system >> idle >> iowait >> irq >> softirq >> steal) || cpu != "cpu") return 0.0;
+  return steal * 1000.0 / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
 struct Phase {
   std::string name;
   Interval span{0, 0};
+  double steal_ms = 0.0;
 };
 
 std::int64_t Overlap(const Interval& a, const std::vector<Interval>& pauses) {
@@ -261,9 +273,9 @@ void Report(const Phase& phase, const std::vector<std::int64_t>& ticks, const st
   const double seconds = (phase.span.end_ns - phase.span.begin_ns) / 1e9;
   const double paused = Overlap(phase.span, pauses) / 1e6;
   std::printf("%-9s %6.1f s  ticks %6zu  gap p50 %5.1f  p99 %6.1f  max %6.1f ms  (>50 ms: %d)  | net of pauses: "
-              "p99 %6.1f  max %6.1f ms (>50 ms: %d)  | machine paused %.0f ms",
+              "p99 %6.1f  max %6.1f ms (>50 ms: %d)  | CPUs paused %.0f ms, stolen %.0f ms",
               phase.name.c_str(), seconds, gaps.size(), quantile(raw, 0.5), quantile(raw, 0.99),
-              *std::max_element(raw.begin(), raw.end()), over50, quantile(net, 0.99), worst_net, over50_net, paused);
+              *std::max_element(raw.begin(), raw.end()), over50, quantile(net, 0.99), worst_net, over50_net, paused, phase.steal_ms);
   if (over50_net > 0) std::printf("\n          of the gaps over 50 ms net of pauses, %d read pages from disk", over50_net_faulting);
   if (culprit) {
     std::printf("\n          longest event in that gap: %s to %s, %.1f ms (UI thread on a CPU %.1f ms), %ld major page "
@@ -373,8 +385,10 @@ int main(int argc, char** argv) {
   std::vector<Phase> phases;
   auto run_phase = [&](const std::string& name, const std::function<bool()>& body) {
     Phase phase{name, {NowNs(), 0}};
+    const double steal_before = StealMs();
     const bool ok = body();
     phase.span.end_ns = NowNs();
+    phase.steal_ms = StealMs() - steal_before;
     phases.push_back(phase);
     if (!ok) std::fprintf(stderr, "%s failed: %s\n", name.c_str(), qUtf8Printable(viewer::TakeRecentErrors().join("; ")));
     return ok;

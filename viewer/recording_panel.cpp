@@ -103,6 +103,12 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
                      "captures are the takes (QTM master mode)");
   status_ = new QLabel("not connected", this);
   status_->setObjectName("source_status");
+  // The status changes several times a second: its text must not set the panel's width, or every
+  // longer line widened the panel and resized the live 3D view (a new VTK framebuffer each time,
+  // 50–60 ms of UI-thread CPU in software GL, bench_studio_stalls). Cut at the panel's edge; the
+  // whole line is in the tooltip.
+  status_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
+  status_->setMinimumWidth(0);
   live_ = new LiveView(this);
   prompt_ = new QComboBox(this);
   prompt_->setObjectName("prompt");
@@ -351,12 +357,15 @@ bool RecordingPanel::Retake() {
 
 void RecordingPanel::OnStatus(const LiveStatus& s) {
   const bool bad = s.state == "disconnected" || s.state == "stalled";
-  status_->setStyleSheet(bad ? "color: #d04040; font-weight: bold" : s.recording ? "color: #d04040" : "");
+  // Set only on a change: a new style sheet re-polishes the label and lays the panel out again.
+  const QString style = bad ? "color: #d04040; font-weight: bold" : s.recording ? "color: #d04040" : "";
+  if (status_->styleSheet() != style) status_->setStyleSheet(style);
   QString text = QString("%1 · %2 Hz · %3 frames · %4 dropped · latency %5 ms")
                      .arg(s.state).arg(s.rate_hz, 0, 'f', 1).arg(s.received).arg(s.dropped).arg(s.latency_ms, 0, 'f', 2);
   if (s.recording) text += QString(" · ● REC %1 frames").arg(s.take_frames);
   if (!s.message.isEmpty()) text += " · " + s.message;
   status_->setText(text);
+  status_->setToolTip(text);
   if (!worker_->connected()) connect_->setText("Connect");
 }
 

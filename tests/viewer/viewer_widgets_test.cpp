@@ -6,12 +6,14 @@
 #include <filesystem>
 
 #include <gtest/gtest.h>
+#include <QAction>
 #include <QApplication>
 #include <QCheckBox>
 #include <QComboBox>
 #include <QDateEdit>
 #include <QLabel>
 #include <QLineEdit>
+#include <QMenuBar>
 #include <QMouseEvent>
 #include <QPlainTextEdit>
 #include <QProcess>
@@ -330,7 +332,14 @@ TEST_F(StudioTest, RejectAcceptAndNotesGoToTheCatalog) {
 }
 
 TEST_F(StudioTest, SessionDetailsAreEditedInPlaceAndRecordedEmotionsStay) {
+  // File ▸ Session details… is there, and usable once a session is open.
+  QAction* menu_entry = nullptr;
+  for (QAction* action : window_->menuBar()->findChildren<QAction*>())
+    if (action->text() == "Session &details…") menu_entry = action;
+  ASSERT_TRUE(menu_entry);
+  EXPECT_FALSE(menu_entry->isEnabled());
   ASSERT_TRUE(OpenSessionAndTake(*window_, session_, "s001-happy-1"));
+  EXPECT_TRUE(menu_entry->isEnabled());
   const core::SessionInfo before = core::SessionInfo::Load(session_ / "session.json");
   SessionDetailsDialog dialog(context(), window_.get());
   // Filled from session.json; neutral and happy have takes, so they stay (disabled, checked).

@@ -32,11 +32,30 @@
 #include "viewer/session_browser.h"
 #include "viewer/studio_context.h"
 #include "viewer/takes_table_model.h"
+#include "viewer/vtk_gl_widget.h"
 
 namespace facecap::test {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Counts the events of one type an object receives while it lives.
+class EventCounter : public QObject {
+ public:
+  EventCounter(QObject* target, QEvent::Type type, int* count) : target_(target), type_(type), count_(count) {
+    target_->installEventFilter(this);
+  }
+  ~EventCounter() override { target_->removeEventFilter(this); }
+  bool eventFilter(QObject*, QEvent* event) override {
+    if (event->type() == type_) ++*count_;
+    return false;
+  }
+
+ private:
+  QObject* target_;
+  QEvent::Type type_;
+  int* count_;
+};
 using core::Emotion;
 using namespace facecap::viewer;
 
@@ -157,6 +176,15 @@ TEST(StudioWorkflows, RecordsTwoSecondsFromTheEmulatedTracker) {
   ASSERT_TRUE(WaitUntil([&] { return streaming.count() > 0; }, 15000)) << TakeRecentErrors().join("; ").toStdString();
   EXPECT_EQ(streaming[0][0].toStringList().size(), 29);
 
+  // The live view's first frames compile VTK's shaders (once per run, ~0.1–0.2 s in software GL):
+  // let them pass before the stall meter starts.
+  ASSERT_TRUE(WaitUntil([&] { return panel->live_frames() > 5; }, 10000));
+  // The live view keeps its size while the status line changes (a resize costs a new VTK
+  // framebuffer: the longest UI-thread stalls of a recording were those).
+  auto* live_view = panel->findChild<VtkGlWidget*>();
+  ASSERT_TRUE(live_view);
+  int live_view_resizes = 0;
+  EventCounter resize_counter(live_view, QEvent::Resize, &live_view_resizes);
   double worst_ms = 0;
   {
     StallMeter meter;
@@ -176,6 +204,7 @@ TEST(StudioWorkflows, RecordsTwoSecondsFromTheEmulatedTracker) {
   EXPECT_GT(panel->live_frames(), 20);
   EXPECT_GT(statuses.count(), 3);
   EXPECT_LT(worst_ms, 250.0);
+  EXPECT_EQ(live_view_resizes, 0);
   // The take is in the catalog and the browser, with the files the recorder writes.
   const auto row = acq::Catalog::Open(target).FindTake(take_id.toStdString());
   ASSERT_TRUE(row);
