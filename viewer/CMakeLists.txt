@@ -14,7 +14,7 @@ facecap_add_library(facecap_viewer
     studio_context.cpp session_document.cpp take_document.cpp take_edits.cpp frame_geometry.cpp
     label_document.cpp waveform.cpp background_job.cpp error_report.cpp screenshot.cpp
     offscreen_gl.cpp vtk_gl_widget.cpp marker_scene.cpp marker_view.cpp
-    takes_table_model.cpp session_browser.cpp new_session_dialog.cpp session_details_dialog.cpp
+    takes_table_model.cpp session_browser.cpp new_session_dialog.cpp session_details_dialog.cpp session_form.cpp
     playback_clock.cpp audio_playback.cpp timeline_tracks.cpp timeline_panel.cpp
     cleaning_ops.cpp take_trim.cpp cleaning_panel.cpp cleaning_panel_edits.cpp recording_worker.cpp source_finder.cpp recording_panel.cpp prep_panel.cpp
     rmse_chart.cpp synthesis_take.cpp training_panel.cpp video_export.cpp residual_plot.cpp

@@ -11,7 +11,6 @@
 #include <QDialogButtonBox>
 #include <QFileDialog>
 #include <QFormLayout>
-#include <QGridLayout>
 #include <QHBoxLayout>
 #include <QLabel>
 #include <QLineEdit>
@@ -23,6 +22,7 @@
 #include "core/marker_layout.h"
 #include "core/speech/prompts.h"
 #include "viewer/error_report.h"
+#include "viewer/session_form.h"
 #include "viewer/studio_context.h"
 
 namespace facecap::viewer {
@@ -98,15 +98,8 @@ NewSessionDialog::NewSessionDialog(StudioContext* context, QWidget* parent) : QD
   if (const int paper29 = layout_->findText("paper29"); paper29 >= 0) layout_->setCurrentIndex(paper29);
   form->addRow("Marker layout:", layout_);
 
-  auto* emotion_grid = new QGridLayout;
-  for (std::size_t i = 0; i < core::kAllEmotions.size(); ++i) {
-    const QString name = core::ToString(core::kAllEmotions[i]);
-    emotions_[i] = new QCheckBox(name, this);
-    emotions_[i]->setObjectName("emotion_" + name);
-    emotions_[i]->setChecked(true);
-    emotion_grid->addWidget(emotions_[i], static_cast<int>(i / 4), static_cast<int>(i % 4));
-  }
-  form->addRow("Emotions:", emotion_grid);
+  emotions_ = new EmotionChecks(this);
+  form->addRow("Emotions:", emotions_);
 
   prompts_ = new QLineEdit(this);
   prompts_->setObjectName("prompts");
@@ -117,11 +110,7 @@ NewSessionDialog::NewSessionDialog(StudioContext* context, QWidget* parent) : QD
   prompts_row->addWidget(browse_prompts);
   form->addRow("Prompt list:", prompts_row);
 
-  error_ = new QLabel(this);
-  error_->setObjectName("error");
-  error_->setWordWrap(true);
-  error_->setStyleSheet("color: #c0392b;");
-  error_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  error_ = MakeErrorLabel(this);
 
   auto* buttons = new QDialogButtonBox(QDialogButtonBox::Ok | QDialogButtonBox::Cancel, this);
   buttons->button(QDialogButtonBox::Ok)->setText("Create");
@@ -138,11 +127,7 @@ NewSessionDialog::NewSessionDialog(StudioContext* context, QWidget* parent) : QD
   connect(buttons, &QDialogButtonBox::rejected, this, &NewSessionDialog::reject);
 }
 
-QCheckBox* NewSessionDialog::emotion_box(core::Emotion emotion) const {
-  for (std::size_t i = 0; i < core::kAllEmotions.size(); ++i)
-    if (core::kAllEmotions[i] == emotion) return emotions_[i];
-  return nullptr;
-}
+QCheckBox* NewSessionDialog::emotion_box(core::Emotion emotion) const { return emotions_->box(emotion); }
 
 QString NewSessionDialog::error_text() const { return error_->text(); }
 
@@ -176,8 +161,7 @@ std::optional<NewSessionRequest> NewSessionDialog::Validate() {
   info.actor = actor_->text().trimmed().toStdString();
   info.date = date_->date().toString(Qt::ISODate).toStdString();
   info.marker_layout = layout_->currentText().toStdString();
-  for (std::size_t i = 0; i < core::kAllEmotions.size(); ++i)
-    if (emotions_[i]->isChecked()) info.emotions.emplace_back(core::ToString(core::kAllEmotions[i]));
+  info.emotions = emotions_->Checked();
   const QString prompts = prompts_->text().trimmed();
 
   // The first refusal is shown; the order is the form's, top to bottom.

@@ -6,7 +6,6 @@
 // core::LoadPrompts, the folder through acq::CheckNewSessionFolder) and a refusal is shown in the
 // dialog, which stays open. The fields are exposed and Validate() shows nothing, so tests fill and
 // accept the dialog headless.
-#include <array>
 #include <filesystem>
 #include <optional>
 
@@ -24,6 +23,7 @@ class QLineEdit;
 
 namespace facecap::viewer {
 
+class EmotionChecks;
 class StudioContext;
 
 // What the dialog creates: the folder, its session.json and the prompt list to copy (empty: none,
@@ -72,7 +72,7 @@ class NewSessionDialog : public QDialog {
   QLineEdit* actor_ = nullptr;
   QDateEdit* date_ = nullptr;
   QComboBox* layout_ = nullptr;
-  std::array<QCheckBox*, core::kAllEmotions.size()> emotions_{};
+  EmotionChecks* emotions_ = nullptr;
   QLineEdit* prompts_ = nullptr;
   QLabel* error_ = nullptr;
   // The name follows the folder's while it is empty or still the last suggestion, so a name the

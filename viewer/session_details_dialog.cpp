@@ -9,13 +9,13 @@
 #include <QDateEdit>
 #include <QDialogButtonBox>
 #include <QFormLayout>
-#include <QGridLayout>
 #include <QLabel>
 #include <QLineEdit>
 #include <QPlainTextEdit>
 #include <QPushButton>
 #include <QVBoxLayout>
 
+#include "viewer/session_form.h"
 #include "viewer/studio_context.h"
 
 namespace facecap::viewer {
@@ -61,21 +61,18 @@ SessionDetailsDialog::SessionDetailsDialog(StudioContext* context, QWidget* pare
   tracker_->setPlaceholderText("e.g. Qualisys QTM 2023.1");
   form->addRow("Tracker:", tracker_);
 
-  auto* emotion_grid = new QGridLayout;
-  for (std::size_t i = 0; i < core::kAllEmotions.size(); ++i) {
-    const std::string name = core::ToString(core::kAllEmotions[i]);
+  emotions_ = new EmotionChecks(this);
+  for (core::Emotion e : core::kAllEmotions) {
+    const std::string name = core::ToString(e);
     const int takes = takes_by_emotion.count(name) ? takes_by_emotion[name] : 0;
-    emotions_[i] = new QCheckBox(QString::fromStdString(name), this);
-    emotions_[i]->setObjectName(QString::fromStdString("emotion_" + name));
-    emotions_[i]->setChecked(std::find(info.emotions.begin(), info.emotions.end(), name) != info.emotions.end() ||
-                             takes > 0);
+    QCheckBox* box = emotions_->box(e);
+    box->setChecked(std::find(info.emotions.begin(), info.emotions.end(), name) != info.emotions.end() || takes > 0);
     if (takes > 0) {
-      emotions_[i]->setEnabled(false);
-      emotions_[i]->setToolTip(QString("%1 take(s) recorded in %2: it stays").arg(takes).arg(QString::fromStdString(name)));
+      box->setEnabled(false);
+      box->setToolTip(QString("%1 take(s) recorded in %2: it stays").arg(takes).arg(QString::fromStdString(name)));
     }
-    emotion_grid->addWidget(emotions_[i], static_cast<int>(i / 4), static_cast<int>(i % 4));
   }
-  form->addRow("Emotions:", emotion_grid);
+  form->addRow("Emotions:", emotions_);
   notes_ = new QPlainTextEdit(QString::fromStdString(info.notes), this);
   notes_->setObjectName("notes");
   notes_->setFixedHeight(80);
@@ -84,11 +81,7 @@ SessionDetailsDialog::SessionDetailsDialog(StudioContext* context, QWidget* pare
   form->addRow("Prompt list:", FixedValue(info.prompts.empty() ? "built-in Swedish sentences" : info.prompts, this));
   form->addRow("Marker rate:", FixedValue(QString::number(info.marker_rate_hz).toStdString() + " Hz", this));
 
-  error_ = new QLabel(this);
-  error_->setObjectName("error");
-  error_->setWordWrap(true);
-  error_->setStyleSheet("color: #c0392b;");
-  error_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+  error_ = MakeErrorLabel(this);
   auto* buttons = new QDialogButtonBox(QDialogButtonBox::Save | QDialogButtonBox::Cancel, this);
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(form);
@@ -99,11 +92,7 @@ SessionDetailsDialog::SessionDetailsDialog(StudioContext* context, QWidget* pare
   connect(buttons, &QDialogButtonBox::rejected, this, &SessionDetailsDialog::reject);
 }
 
-QCheckBox* SessionDetailsDialog::emotion_box(core::Emotion emotion) const {
-  for (std::size_t i = 0; i < core::kAllEmotions.size(); ++i)
-    if (core::kAllEmotions[i] == emotion) return emotions_[i];
-  return nullptr;
-}
+QCheckBox* SessionDetailsDialog::emotion_box(core::Emotion emotion) const { return emotions_->box(emotion); }
 
 QString SessionDetailsDialog::error_text() const { return error_->text(); }
 
@@ -114,8 +103,7 @@ acq::SessionDetails SessionDetailsDialog::details() const {
   details.date = date_->date().toString(Qt::ISODate).toStdString();
   details.tracker = tracker_->text().trimmed().toStdString();
   details.notes = notes_->toPlainText().toStdString();
-  for (std::size_t i = 0; i < core::kAllEmotions.size(); ++i)
-    if (emotions_[i]->isChecked()) details.emotions.emplace_back(core::ToString(core::kAllEmotions[i]));
+  details.emotions = emotions_->Checked();
   return details;
 }
 

@@ -5,8 +5,6 @@
 // and prepared with (folder, marker layout, prompt list, rates) is shown but not editable; an
 // emotion the catalog has takes in cannot be dropped (its box is disabled, and the library refuses
 // it too). A refusal is shown in the dialog, which stays open.
-#include <array>
-
 #include <QDialog>
 #include <QString>
 
@@ -21,6 +19,7 @@ class QPlainTextEdit;
 
 namespace facecap::viewer {
 
+class EmotionChecks;
 class StudioContext;
 
 class SessionDetailsDialog : public QDialog {
@@ -50,7 +49,7 @@ class SessionDetailsDialog : public QDialog {
   QDateEdit* date_ = nullptr;
   QLineEdit* tracker_ = nullptr;
   QPlainTextEdit* notes_ = nullptr;
-  std::array<QCheckBox*, core::kAllEmotions.size()> emotions_{};
+  EmotionChecks* emotions_ = nullptr;
   QLabel* error_ = nullptr;
 };
 
