@@ -1,32 +1,34 @@
 // bench_studio_stalls: the recorded interaction log behind issue 7's goal "no UI-thread stall over
 // 50 ms while recording, prepping or training". It drives the real studio window (1280×800) through
-// an idle spell, a recording from the emulated QTM tracker, prep of a session and training on its
-// corpus, and logs on the UI thread
+// an idle spell, a recording from the emulated QTM tracker, prep of a session (repeated for the
+// spell) and training on its corpus, and logs on the UI thread
 //   - every tick of a 5 ms timer (a gap between ticks is a stall: nothing else could run either),
-//   - every event the UI thread dispatches, with its wall time (QApplication::notify),
+//   - every event the UI thread dispatches (QApplication::notify): its wall time, the UI thread's
+//     own CPU time in it and its major page faults, and the paints inside window updates,
 // and, on one thread pinned to each CPU (real-time priority when the process may have it), every
 // wake-up of a 1 ms sleep that comes more than 2 ms late. Those threads do nothing else, so when
 // one is late its CPU was not running at all (this VM's hypervisor pauses its vCPUs for tens of
 // ms); each gap is reported raw and net of the time a CPU was paused during it.
 // Run: `xvfb-run -a -s "-screen 0 1280x800x24" build/bin/bench_studio_stalls [--seconds S]
-//       [--sentences N] [--log FILE]` (S: idle and recording spells, default 10; N: prompts per
-//       emotion of the simulated session that is served, prepared and trained on, default 20) (FILE: CSV of every gap over 20 ms with the longest event inside it).
+//       [--sentences N] [--log FILE]`. S: the idle, recording and prep spells (default 10);
+//       N: prompts per emotion of the simulated session that is served, prepared and trained on
+//       (default 20); FILE: a CSV of every gap over 20 ms with the longest event inside it.
 #include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
-#include <numeric>
 #include <functional>
 #include <memory>
+#include <numeric>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include <pthread.h>
-#include <sys/resource.h>
 #include <sched.h>
+#include <sys/resource.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -73,7 +75,7 @@ struct Interval {
   std::int64_t begin_ns, end_ns;
 };
 
-// One outermost event dispatch on the UI thread.
+// One event dispatch on the UI thread: an outermost one, or a paint inside one.
 struct DispatchRecord {
   std::int64_t begin_ns, duration_ns;
   int type;
@@ -105,14 +107,15 @@ class LoggingApplication : public QApplication {
     const int type = event->type();  // the event may be deleted by its handler
     const char* receiver_class = receiver->metaObject()->className();
     const bool result = QApplication::notify(receiver, event);
-    if (logging_)
+    // Never past the reservation: a reallocation would be a stall of its own.
+    if (logging_ && log_.size() < log_.capacity())
       log_.push_back({begin, NowNs() - begin, type, depth, depth == 0 ? MajorFaults() - faults_before : 0,
                       ThreadCpuNs() - cpu_before, receiver_class});
     --depth_;
     return result;
   }
   void StartLogging() {
-    log_.reserve(4 << 20);
+    log_.reserve(4 << 20);  // ~200 MB of address space; a run dispatches well under a million
     logging_ = true;
   }
   const std::vector<DispatchRecord>& log() const { return log_; }
@@ -206,9 +209,9 @@ bool WaitForJob(viewer::BackgroundJob* job, int timeout_ms) {
   return Wait([&] { return done; }, timeout_ms) && ok;
 }
 
-// Time the hypervisor ran something else on this VM's CPUs (the steal column of /proc/stat,
-// summed over CPUs, ms): it also counts preemptions too short for the probes to notice, which
-// slow the UI thread down without stopping it.
+// Time the hypervisor says it ran something else on this VM's CPUs (the steal column of
+// /proc/stat, summed over CPUs, ms). It would also count preemptions too short for the probes,
+// which slow the UI thread without stopping it; this VM's host reports only part of its pauses.
 double StealMs() {
   std::ifstream stat("/proc/stat");
   std::string cpu;
@@ -227,6 +230,23 @@ std::int64_t Overlap(const Interval& a, const std::vector<Interval>& pauses) {
   std::int64_t total = 0;
   for (const Interval& p : pauses) total += std::max<std::int64_t>(0, std::min(a.end_ns, p.end_ns) - std::max(a.begin_ns, p.begin_ns));
   return total;
+}
+
+// The longest outermost dispatch overlapping `span`, and the major page faults of all of them.
+const DispatchRecord* LongestIn(const std::vector<DispatchRecord>& log, const Interval& span) {
+  const DispatchRecord* longest = nullptr;
+  for (const DispatchRecord& r : log)
+    if (r.depth == 0 && r.begin_ns < span.end_ns && r.begin_ns + r.duration_ns > span.begin_ns &&
+        (!longest || r.duration_ns > longest->duration_ns))
+      longest = &r;
+  return longest;
+}
+
+long FaultsIn(const std::vector<DispatchRecord>& log, const Interval& span) {
+  long faults = 0;
+  for (const DispatchRecord& r : log)
+    if (r.depth == 0 && r.begin_ns < span.end_ns && r.begin_ns + r.duration_ns > span.begin_ns) faults += r.major_faults;
+  return faults;
 }
 
 const char* EventName(int type) {
@@ -252,24 +272,15 @@ void Report(const Phase& phase, const std::vector<std::int64_t>& ticks, const st
     net.push_back(net_ms);
     over50 += ms > 50;
     over50_net += net_ms > 50;
-    if (net_ms > 50) {
-      long faults = 0;
-      for (const DispatchRecord& r : log)
-        if (r.depth == 0 && r.begin_ns < g.end_ns && r.begin_ns + r.duration_ns > g.begin_ns) faults += r.major_faults;
-      over50_net_faulting += faults > 0;
-    }
+    if (net_ms > 50) over50_net_faulting += FaultsIn(log, g) > 0;
     if (net_ms > worst_net) worst_net = net_ms, worst_net_gap = g;
   }
   auto quantile = [](std::vector<double> v, double q) {
     std::sort(v.begin(), v.end());
     return v[std::min(v.size() - 1, static_cast<std::size_t>(q * v.size()))];
   };
-  // The longest dispatch that overlaps the gap that stays longest once machine pauses are taken out.
-  const DispatchRecord* culprit = nullptr;
-  for (const DispatchRecord& r : log)
-    if (r.depth == 0 && r.begin_ns < worst_net_gap.end_ns && r.begin_ns + r.duration_ns > worst_net_gap.begin_ns &&
-        (!culprit || r.duration_ns > culprit->duration_ns))
-      culprit = &r;
+  // The longest dispatch in the gap that stays longest once CPU pauses are taken out.
+  const DispatchRecord* culprit = LongestIn(log, worst_net_gap);
   const double seconds = (phase.span.end_ns - phase.span.begin_ns) / 1e9;
   const double paused = Overlap(phase.span, pauses) / 1e6;
   std::printf("%-9s %6.1f s  ticks %6zu  gap p50 %5.1f  p99 %6.1f  max %6.1f ms  (>50 ms: %d)  | net of pauses: "
@@ -287,8 +298,8 @@ void Report(const Phase& phase, const std::vector<std::int64_t>& ticks, const st
         std::printf("; paint of %s %.1f ms (CPU %.1f)", r.receiver_class, r.duration_ns / 1e6, r.cpu_ns / 1e6);
   }
   std::printf("\n");
-  // Window updates in the phase: their time, the 3D views' paints inside them (VTK render and
-  // blit) and the rest (widget paints, the window's composition and flush).
+  // Window updates in the phase: their time, the 3D views' paints inside them (VTK render,
+  // read-back, drawing the frame) and the rest (the other widgets' paints and the flush).
   std::vector<double> updates, gl_paints, rest;
   for (std::size_t i = 0; i < log.size(); ++i) {
     const DispatchRecord& r = log[i];
@@ -312,11 +323,7 @@ void Report(const Phase& phase, const std::vector<std::int64_t>& ticks, const st
   if (!csv) return;
   for (std::size_t i = 0; i < gaps.size(); ++i) {
     if (raw[i] <= 20) continue;
-    const DispatchRecord* longest = nullptr;
-    for (const DispatchRecord& r : log)
-      if (r.depth == 0 && r.begin_ns < gaps[i].end_ns && r.begin_ns + r.duration_ns > gaps[i].begin_ns &&
-          (!longest || r.duration_ns > longest->duration_ns))
-        longest = &r;
+    const DispatchRecord* longest = LongestIn(log, gaps[i]);
     *csv << phase.name << ',' << (gaps[i].begin_ns - phase.span.begin_ns) / 1e6 << ',' << raw[i] << ',' << net[i] << ','
          << (longest ? EventName(longest->type) : "") << ',' << (longest ? longest->receiver_class : "") << ','
          << (longest ? longest->duration_ns / 1e6 : 0.0) << ',' << (longest ? longest->major_faults : 0) << '\n';
@@ -409,7 +416,12 @@ int main(int argc, char** argv) {
   bool streaming = false, finished = false;
   QObject::connect(recording->worker(), &viewer::RecordingWorker::Streaming, [&] { streaming = true; });
   QObject::connect(recording->worker(), &viewer::RecordingWorker::TakeFinished, [&] { finished = true; });
-  if (!recording->ConnectSource() || !Wait([&] { return streaming; }, 15000)) return 1;
+  if (!recording->ConnectSource() || !Wait([&] { return streaming; }, 15000)) {
+    std::fprintf(stderr, "no stream from the emulated tracker: %s\n", qUtf8Printable(viewer::TakeRecentErrors().join("; ")));
+    std::error_code ignored;
+    fs::remove_all(dir, ignored);
+    return 1;
+  }
   Pump(500);
   run_phase("recording", [&] {
     if (!recording->StartTake()) return false;
