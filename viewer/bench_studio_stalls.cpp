@@ -81,16 +81,21 @@ struct DispatchRecord {
   int type;
   int depth;                   // 0: outermost; else a paint inside it
   long major_faults;           // page faults that read from disk while it ran (outermost only)
+  long minor_faults;           // page faults served from memory (outermost only)
+  long preemptions;            // times the UI thread was switched out involuntarily (outermost only)
   std::int64_t cpu_ns;         // the UI thread's own CPU time in it (the rest it waited)
   const char* receiver_class;  // static strings from the meta-object system
 };
 
-// This thread's major page faults so far: code or data the kernel had dropped and reads back
-// from disk (this VM's DAMON evicts cold file pages, such as rarely run library code).
-long MajorFaults() {
+// This thread's page faults and involuntary context switches so far. A major fault reads code or
+// data back from disk (this VM's DAMON evicts cold file pages, such as rarely run library code).
+struct ThreadCounters {
+  long major_faults = 0, minor_faults = 0, preemptions = 0;
+};
+ThreadCounters Counters() {
   rusage usage{};
   getrusage(RUSAGE_THREAD, &usage);
-  return usage.ru_majflt;
+  return {usage.ru_majflt, usage.ru_minflt, usage.ru_nivcsw};
 }
 
 class LoggingApplication : public QApplication {
@@ -101,16 +106,20 @@ class LoggingApplication : public QApplication {
     // Outermost dispatches, and paints inside them (where a frame's time goes).
     if (depth_ > 0 && event->type() != QEvent::Paint) return QApplication::notify(receiver, event);
     const int depth = depth_++;
-    const long faults_before = depth == 0 ? MajorFaults() : 0;
+    const ThreadCounters before = depth == 0 ? Counters() : ThreadCounters{};
     const std::int64_t cpu_before = ThreadCpuNs();
     const std::int64_t begin = NowNs();
     const int type = event->type();  // the event may be deleted by its handler
     const char* receiver_class = receiver->metaObject()->className();
     const bool result = QApplication::notify(receiver, event);
     // Never past the reservation: a reallocation would be a stall of its own.
-    if (logging_ && log_.size() < log_.capacity())
-      log_.push_back({begin, NowNs() - begin, type, depth, depth == 0 ? MajorFaults() - faults_before : 0,
-                      ThreadCpuNs() - cpu_before, receiver_class});
+    if (logging_ && log_.size() < log_.capacity()) {
+      const std::int64_t duration = NowNs() - begin, cpu = ThreadCpuNs() - cpu_before;
+      const ThreadCounters after = depth == 0 ? Counters() : ThreadCounters{};
+      log_.push_back({begin, duration, type, depth, after.major_faults - before.major_faults,
+                      after.minor_faults - before.minor_faults, after.preemptions - before.preemptions, cpu,
+                      receiver_class});
+    }
     --depth_;
     return result;
   }
@@ -289,9 +298,10 @@ void Report(const Phase& phase, const std::vector<std::int64_t>& ticks, const st
               *std::max_element(raw.begin(), raw.end()), over50, quantile(net, 0.99), worst_net, over50_net, paused, phase.steal_ms);
   if (over50_net > 0) std::printf("\n          of the gaps over 50 ms net of pauses, %d read pages from disk", over50_net_faulting);
   if (culprit) {
-    std::printf("\n          longest event in that gap: %s to %s, %.1f ms (UI thread on a CPU %.1f ms), %ld major page "
-                "faults", EventName(culprit->type), culprit->receiver_class, culprit->duration_ns / 1e6,
-                culprit->cpu_ns / 1e6, culprit->major_faults);
+    std::printf("\n          longest event in that gap: %s to %s, %.1f ms (UI thread on a CPU %.1f ms; page faults %ld "
+                "major, %ld minor; preempted %ld times)", EventName(culprit->type), culprit->receiver_class,
+                culprit->duration_ns / 1e6, culprit->cpu_ns / 1e6, culprit->major_faults, culprit->minor_faults,
+                culprit->preemptions);
     for (const DispatchRecord& r : log)
       if (r.depth > 0 && r.begin_ns >= culprit->begin_ns && r.begin_ns < culprit->begin_ns + culprit->duration_ns &&
           r.duration_ns > 1000000)
