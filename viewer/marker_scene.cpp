@@ -7,11 +7,10 @@
 #include <vtkActor.h>
 #include <vtkActor2D.h>
 #include <vtkCamera.h>
-#include <vtkCellData.h>
 #include <vtkCellArray.h>
+#include <vtkCellData.h>
 #include <vtkCubeSource.h>
 #include <vtkDelaunay2D.h>
-#include <vtkRenderStepsPass.h>
 #include <vtkGlyph3DMapper.h>
 #include <vtkLabeledDataMapper.h>
 #include <vtkMatrix4x4.h>
@@ -21,6 +20,7 @@
 #include <vtkPolyData.h>
 #include <vtkPolyDataMapper.h>
 #include <vtkProperty.h>
+#include <vtkRenderStepsPass.h>
 #include <vtkRenderer.h>
 #include <vtkSphereSource.h>
 #include <vtkStringArray.h>
