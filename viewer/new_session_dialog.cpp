@@ -6,7 +6,6 @@
 
 #include <QCheckBox>
 #include <QComboBox>
-#include <QDate>
 #include <QDateEdit>
 #include <QDialogButtonBox>
 #include <QFileDialog>
@@ -55,9 +54,14 @@ QString FolderName(const QString& folder) {
   return QString::fromStdString(name);
 }
 
-QPushButton* BrowseButton(QWidget* parent, const QString& object_name) {
-  auto* button = new QPushButton("Browse…", parent);
-  button->setObjectName(object_name);
+// A path field with its "Browse…" button (named `button_name`) beside it; the button is returned.
+QPushButton* AddPathRow(QFormLayout* form, const QString& label, QLineEdit* edit, const QString& button_name) {
+  auto* button = new QPushButton("Browse…", edit->parentWidget());
+  button->setObjectName(button_name);
+  auto* row = new QHBoxLayout;
+  row->addWidget(edit, 1);
+  row->addWidget(button);
+  form->addRow(label, row);
   return button;
 }
 
@@ -71,11 +75,7 @@ NewSessionDialog::NewSessionDialog(StudioContext* context, QWidget* parent) : QD
   folder_ = new QLineEdit(this);
   folder_->setObjectName("folder");
   folder_->setPlaceholderText("a new or empty folder");
-  auto* browse_folder = BrowseButton(this, "browse_folder");
-  auto* folder_row = new QHBoxLayout;
-  folder_row->addWidget(folder_, 1);
-  folder_row->addWidget(browse_folder);
-  form->addRow("Folder:", folder_row);
+  QPushButton* browse_folder = AddPathRow(form, "Folder:", folder_, "browse_folder");
 
   name_ = new QLineEdit(this);
   name_->setObjectName("name");
@@ -85,10 +85,7 @@ NewSessionDialog::NewSessionDialog(StudioContext* context, QWidget* parent) : QD
   actor_->setPlaceholderText("actor id or name");
   form->addRow("Actor:", actor_);
 
-  date_ = new QDateEdit(QDate::currentDate(), this);
-  date_->setObjectName("date");
-  date_->setDisplayFormat("yyyy-MM-dd");  // what session.json stores (ISO 8601)
-  date_->setCalendarPopup(true);
+  date_ = MakeSessionDateEdit({}, this);  // today
   form->addRow("Date:", date_);
 
   layout_ = new QComboBox(this);
@@ -104,11 +101,7 @@ NewSessionDialog::NewSessionDialog(StudioContext* context, QWidget* parent) : QD
   prompts_ = new QLineEdit(this);
   prompts_->setObjectName("prompts");
   prompts_->setPlaceholderText("none: the built-in Swedish sentences");
-  auto* browse_prompts = BrowseButton(this, "browse_prompts");
-  auto* prompts_row = new QHBoxLayout;
-  prompts_row->addWidget(prompts_, 1);
-  prompts_row->addWidget(browse_prompts);
-  form->addRow("Prompt list:", prompts_row);
+  QPushButton* browse_prompts = AddPathRow(form, "Prompt list:", prompts_, "browse_prompts");
 
   error_ = MakeErrorLabel(this);
 
@@ -159,7 +152,7 @@ std::optional<NewSessionRequest> NewSessionDialog::Validate() {
   core::SessionInfo& info = request.info;
   info.name = name_->text().trimmed().toStdString();
   info.actor = actor_->text().trimmed().toStdString();
-  info.date = date_->date().toString(Qt::ISODate).toStdString();
+  info.date = SessionDate(date_);
   info.marker_layout = layout_->currentText().toStdString();
   info.emotions = emotions_->Checked();
   const QString prompts = prompts_->text().trimmed();

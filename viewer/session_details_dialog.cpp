@@ -5,7 +5,6 @@
 #include <string>
 
 #include <QCheckBox>
-#include <QDate>
 #include <QDateEdit>
 #include <QDialogButtonBox>
 #include <QFormLayout>
@@ -49,12 +48,7 @@ SessionDetailsDialog::SessionDetailsDialog(StudioContext* context, QWidget* pare
   actor_ = new QLineEdit(QString::fromStdString(info.actor), this);
   actor_->setObjectName("actor");
   form->addRow("Actor:", actor_);
-  date_ = new QDateEdit(this);
-  date_->setObjectName("date");
-  date_->setDisplayFormat("yyyy-MM-dd");
-  date_->setCalendarPopup(true);
-  const QDate date = QDate::fromString(QString::fromStdString(info.date), Qt::ISODate);
-  date_->setDate(date.isValid() ? date : QDate::currentDate());
+  date_ = MakeSessionDateEdit(info.date, this);
   form->addRow("Date:", date_);
   tracker_ = new QLineEdit(QString::fromStdString(info.tracker), this);
   tracker_->setObjectName("tracker");
@@ -100,7 +94,7 @@ acq::SessionDetails SessionDetailsDialog::details() const {
   acq::SessionDetails details;
   details.name = name_->text().trimmed().toStdString();
   details.actor = actor_->text().trimmed().toStdString();
-  details.date = date_->date().toString(Qt::ISODate).toStdString();
+  details.date = SessionDate(date_);
   details.tracker = tracker_->text().trimmed().toStdString();
   details.notes = notes_->toPlainText().toStdString();
   details.emotions = emotions_->Checked();

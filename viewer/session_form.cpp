@@ -1,6 +1,8 @@
 #include "viewer/session_form.h"
 
 #include <QCheckBox>
+#include <QDate>
+#include <QDateEdit>
 #include <QGridLayout>
 #include <QLabel>
 
@@ -39,5 +41,17 @@ QLabel* MakeErrorLabel(QWidget* parent) {
   label->setTextInteractionFlags(Qt::TextSelectableByMouse);
   return label;
 }
+
+QDateEdit* MakeSessionDateEdit(const std::string& iso_date, QWidget* parent) {
+  auto* edit = new QDateEdit(parent);
+  edit->setObjectName("date");
+  edit->setDisplayFormat("yyyy-MM-dd");
+  edit->setCalendarPopup(true);
+  const QDate date = QDate::fromString(QString::fromStdString(iso_date), Qt::ISODate);
+  edit->setDate(date.isValid() ? date : QDate::currentDate());
+  return edit;
+}
+
+std::string SessionDate(const QDateEdit* edit) { return edit->date().toString(Qt::ISODate).toStdString(); }
 
 }  // namespace facecap::viewer

@@ -1,7 +1,7 @@
 #pragma once
 // Pieces the two session dialogs share (File ▸ New session…, File ▸ Session details…): the grid
 // of the seven emotions as check boxes (object names "emotion_<name>", so tests find them) and
-// the red, selectable line a refusal is shown in.
+// the red, selectable line a refusal is shown in, and the date field in session.json's format.
 #include <array>
 #include <string>
 #include <vector>
@@ -11,6 +11,7 @@
 #include "core/emotion.h"
 
 class QCheckBox;
+class QDateEdit;
 class QLabel;
 
 namespace facecap::viewer {
@@ -31,5 +32,10 @@ class EmotionChecks : public QWidget {
 
 // An empty, word-wrapped, selectable red label named "error".
 QLabel* MakeErrorLabel(QWidget* parent);
+
+// A date field named "date" showing `iso_date` (YYYY-MM-DD, what session.json stores), today when
+// that is empty or not a date; SessionDate() reads it back in the same format.
+QDateEdit* MakeSessionDateEdit(const std::string& iso_date, QWidget* parent);
+std::string SessionDate(const QDateEdit* edit);
 
 }  // namespace facecap::viewer

@@ -43,7 +43,8 @@ SessionDetails DetailsOf(const core::SessionInfo& info);
 // Writes `details` into `session_dir`/session.json (atomic; every other field and unknown keys
 // kept). Refuses, writing nothing, a folder without session.json, an empty name or emotion list,
 // an unknown emotion, and dropping an emotion the catalog has takes in
-// (Error naming the emotion, how many takes and the first of them). Returns the new SessionInfo.
+// (Error naming the emotion, how many takes and the first of them; the catalog is opened for that,
+// and created with its schema when absent, as the studio does on opening). Returns the new info.
 core::SessionInfo UpdateSessionDetails(const std::filesystem::path& session_dir, const SessionDetails& details);
 
 }  // namespace facecap::acq
