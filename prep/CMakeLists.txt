@@ -1,6 +1,5 @@
 facecap_add_library(facecap_prep
   SOURCES
-    prep_take.cpp
     # Identify
     hungarian.cpp identify.cpp
     # Head frame and FAPs

@@ -35,13 +35,8 @@ struct TakeMeta {
   std::string text;
 };
 
-std::string JsonString(const nlohmann::json& json, const char* key) {
-  return json.contains(key) && json[key].is_string() ? json[key].get<std::string>() : std::string();
-}
-
 TakeMeta Meta(const PrepTake& take) {
-  TakeMeta meta{JsonString(take.take_json, "emotion"), JsonString(take.take_json, "sentence_id"),
-                JsonString(take.take_json, "text")};
+  TakeMeta meta{take.info.emotion, take.info.sentence_id, take.info.text};
   // Take ids are "<sentence>-<emotion>-<n>" (docs/session-layout.md); a take.json written by
   // hand may lack the keys.
   const auto first = take.id.find('-');
@@ -60,8 +55,7 @@ TakeMeta Meta(const PrepTake& take) {
 double TakeRate(const PrepTake& take) {
   if (take.head && take.head->rate_hz > 0) return take.head->rate_hz;
   if (take.lab.rate_hz > 0) return take.lab.rate_hz;
-  if (take.take_json.contains("rate_hz")) return take.take_json["rate_hz"].get<double>();
-  return 0.0;
+  return take.info.rate_hz;
 }
 
 // Validates every take before anything is written and returns the corpus frame rate.

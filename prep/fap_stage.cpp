@@ -105,7 +105,7 @@ FapSummary RunFaps(PrepTake& take, const SessionContext& context, const FapOptio
     if (missing == 0) ++summary.complete_frames;
   }
 
-  take.AddHistory("faps", {{"fapu", {{"irisd0_mm", summary.fapu.irisd0},
+  take.AddHistory(core::Stage::kFaps, {{"fapu", {{"irisd0_mm", summary.fapu.irisd0},
                                      {"es0_mm", summary.fapu.es0},
                                      {"ens0_mm", summary.fapu.ens0},
                                      {"mns0_mm", summary.fapu.mns0},

@@ -194,7 +194,7 @@ FilterSummary RunFilter(PrepTake& take, const SessionContext& context, const Fil
   }
   summary.rms_change_mm =
       summary.samples_filtered > 0 ? std::sqrt(change2 / static_cast<double>(summary.samples_filtered)) : 0.0;
-  take.AddHistory("filter", {{"frame", summary.head_frame ? "head" : "lab"},
+  take.AddHistory(core::Stage::kFilter, {{"frame", summary.head_frame ? "head" : "lab"},
                              {"order", options.order},
                              {"cutoff_hz", options.cutoff_hz},
                              {"zero_phase", true},

@@ -434,7 +434,7 @@ GapFillSummary RunGapFill(PrepTake& take, const SessionContext& context, const G
   const std::int64_t fillable = summary.filled_samples + summary.left_missing;
   summary.filled_fraction = fillable > 0 ? static_cast<double>(summary.filled_samples) / static_cast<double>(fillable) : 1.0;
 
-  take.AddHistory("gap_fill", {{"frame", summary.head_frame ? "head" : "lab"},
+  take.AddHistory(core::Stage::kGaps, {{"frame", summary.head_frame ? "head" : "lab"},
                                {"gaps", summary.gaps},
                                {"gaps_filled", summary.gaps_filled},
                                {"filled_samples", summary.filled_samples},

@@ -295,7 +295,7 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
   summary.max_residual_mm = *std::max_element(residuals.begin(), residuals.end());
   take.head = std::move(head);
 
-  take.AddHistory("head frame", {{"references", refs.names},
+  take.AddHistory(core::Stage::kHeadFrame, {{"references", refs.names},
                                  {"bone_tolerance_mm", options.bone_tolerance_mm},
                                  {"min_references", options.min_references},
                                  {"frames", summary.frames},

@@ -422,7 +422,7 @@ IdentifySummary RunIdentify(PrepTake& take, const SessionContext& context, const
     if (!options.repair_swaps || channels.empty()) {
       summary.markers.resize(M);
       for (int m = 0; m < M; ++m) summary.markers[m].name = layout.markers[m].name;
-      take.AddHistory("identify", {{"mode", "labelled"}, {"repair_swaps", false}});
+      take.AddHistory(core::Stage::kIdentify, {{"mode", "labelled"}, {"repair_swaps", false}});
       return summary;
     }
     std::size_t most = 0;
@@ -518,7 +518,7 @@ IdentifySummary RunIdentify(PrepTake& take, const SessionContext& context, const
     summary.markers.push_back(std::move(s));
   }
   take.lab = std::move(out);
-  take.AddHistory("identify", {{"mode", summary.was_unlabelled ? "unlabelled" : "labelled"},
+  take.AddHistory(core::Stage::kIdentify, {{"mode", summary.was_unlabelled ? "unlabelled" : "labelled"},
                                {"tracks_in", summary.tracks_in},
                                {"ghosts_rejected", summary.ghosts_rejected},
                                {"labelled_samples", summary.labelled_samples},

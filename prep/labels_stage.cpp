@@ -64,18 +64,14 @@ std::string Join(const std::vector<std::string>& items, const char* separator = 
 
 std::string TakeAudioFile(const PrepTake& take) {
   if (!take.audio_file.empty()) return take.audio_file;
-  if (take.take_json.contains("audio_file") && take.take_json["audio_file"].is_string())
-    return take.take_json["audio_file"].get<std::string>();
-  return {};
+  return take.info.audio_file.value_or("");
 }
 
 // Duration of the take: from the markers when loaded, else from take.json.
 double TakeDuration(const PrepTake& take) {
   if (take.lab.frame_count() > 0 && take.lab.rate_hz > 0) return take.lab.duration_s();
-  const auto& j = take.take_json;
-  if (j.contains("frames") && j.contains("rate_hz") && j["rate_hz"].get<double>() > 0)
-    return j["frames"].get<double>() / j["rate_hz"].get<double>();
-  Fail(take, "the take has no frames (markers not loaded and take.json lacks frames/rate_hz)");
+  if (take.info.frames > 0 && take.info.rate_hz > 0) return take.info.duration_s();
+  Fail(take, "the take has no frames (markers not loaded and take.json has frames = 0)");
 }
 
 // "phones" matches "phones" and "<speaker> - phones", ignoring ASCII case.
@@ -287,7 +283,7 @@ LabelsSummary RunLabels(PrepTake& take, const SessionContext& context, const Lab
     details["drift_ppm"] = take.drift_ppm;
   }
   if (!summary.fallback_phones.empty()) details["fallback_phones"] = summary.fallback_phones;
-  take.AddHistory("labels", std::move(details));
+  take.AddHistory(core::Stage::kLabels, std::move(details));
   return summary;
 }
 

@@ -31,8 +31,8 @@ std::vector<std::string> SessionTakeIds(const std::filesystem::path& session_dir
     throw IoError(session_dir.string() + " is not a session folder (no takes/ inside)");
   for (const auto& entry : std::filesystem::directory_iterator(session_dir / "takes")) {
     if (!std::filesystem::exists(entry.path() / "take.json")) continue;
-    const auto json = nlohmann::json::parse(io::ReadFileBytes(entry.path() / "take.json"));
-    takes.emplace_back(json.value("capture_start_s", 0.0), entry.path().filename().string());
+    const core::TakeInfo info = core::TakeInfo::Load(entry.path() / "take.json");
+    takes.emplace_back(info.capture_start_s.value_or(0.0), entry.path().filename().string());
   }
   std::sort(takes.begin(), takes.end());
   std::vector<std::string> ids;
@@ -52,13 +52,12 @@ std::vector<PrepTake> LoadSyncPeers(const std::filesystem::path& session_dir, co
     peer.id = id;
     peer.take_dir = session_dir / "takes" / id;
     try {
-      peer.take_json = nlohmann::json::parse(io::ReadFileBytes(peer.take_dir / "take.json"));
-    } catch (const std::exception& error) {
+      peer.info = core::TakeInfo::Load(peer.take_dir / "take.json");
+    } catch (const Error& error) {
       Log().warn("prep: take {} left out of the sync fit: {}", id, error.what());
       continue;
     }
-    if (peer.take_json.contains("audio_file") && peer.take_json["audio_file"].is_string())
-      peer.audio_file = peer.take_json["audio_file"].get<std::string>();
+    if (peer.info.audio_file) peer.audio_file = *peer.info.audio_file;
     peers.push_back(std::move(peer));
   }
   return peers;
@@ -256,10 +255,14 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     }
     FillSampleFractions(takes[i], take_report);
     // What prep did stays with the take (atomic rewrite of take.json).
-    if (!takes[i].take_dir.empty() && !takes[i].take_json.is_null()) {
-      takes[i].AddHistory("prep", {{"ok", take_report.ok}, {"failed_stage", take_report.failed_stage},
-                                   {"error", take_report.error}, {"stages", take_report.stages}});
-      io::WriteFileAtomically(takes[i].take_dir / "take.json", takes[i].take_json.dump(2) + "\n", /*durable=*/false);
+    if (!takes[i].take_dir.empty() && !takes[i].info.take_id.empty()) {
+      takes[i].AddHistory(Stage::kPrep, {{"ok", take_report.ok}, {"failed_stage", take_report.failed_stage},
+                                         {"error", take_report.error}, {"stages", take_report.stages}});
+      try {
+        takes[i].info.Save(takes[i].take_dir / "take.json", /*durable=*/false);
+      } catch (const Error& error) {
+        MarkFailed(take_report, Stage::kExport, std::string("cannot write take.json: ") + error.what());
+      }
     }
   };
   done = 0;

@@ -16,8 +16,12 @@
 
 namespace facecap::prep {
 
-enum class Stage { kIdentify, kHeadFrame, kGaps, kFilter, kSync, kLabels, kFaps, kExport };
-const char* ToString(Stage stage);
+// The prep stages are those of the take's life (core/take_info.h), so `--stages`, take.json
+// history and the report use the same names.
+using core::Stage;
+// The stages prep runs, in pipeline order.
+inline constexpr Stage kPrepStages[] = {Stage::kIdentify, Stage::kHeadFrame, Stage::kGaps, Stage::kFilter,
+                                        Stage::kSync,     Stage::kLabels,    Stage::kFaps, Stage::kExport};
 // "identify,head,gaps,filter,sync,labels,faps,export" or "all"; throws OptionsError naming the bad item.
 std::set<Stage> ParseStages(const std::string& list);
 
@@ -50,7 +54,9 @@ struct PrepOptions {
 // Loads session.json, layout.json (or the layout session.json names), FAPU, the FAP map for the
 // layout and the viseme map. Throws IoError/FormatError naming the file.
 SessionContext LoadSessionContext(const std::filesystem::path& session_dir);
-// Loads takes/<id>/markers.c3d (or markers_unlabelled.c3d) and take.json.
+// Loads takes/<id>/take.json and its markers (markers.c3d, or markers_unlabelled.c3d), with the
+// flags the studio saved beside the markers (take.json "studio") applied, so a sample filled or
+// edited by hand reaches the corpus marked as such. Throws FormatError/IoError naming the file.
 PrepTake LoadPrepTake(const SessionContext& context, const std::string& take_id, bool unlabelled);
 
 struct TakeReport {

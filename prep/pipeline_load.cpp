@@ -1,4 +1,5 @@
 // Loading a session and its takes for prep, and the stage list.
+#include <algorithm>
 #include <sstream>
 
 #include "core/data_dir.h"
@@ -10,36 +11,16 @@
 #include "prep/pipeline.h"
 
 namespace facecap::prep {
-namespace {
-
-constexpr std::pair<Stage, const char*> kStageNames[] = {
-    {Stage::kIdentify, "identify"}, {Stage::kHeadFrame, "head"}, {Stage::kGaps, "gaps"},   {Stage::kFilter, "filter"},
-    {Stage::kSync, "sync"},         {Stage::kLabels, "labels"},  {Stage::kFaps, "faps"},   {Stage::kExport, "export"}};
-
-}  // namespace
-
-const char* ToString(Stage stage) {
-  for (const auto& [value, name] : kStageNames)
-    if (value == stage) return name;
-  return "?";
-}
-
 std::set<Stage> ParseStages(const std::string& list) {
   std::set<Stage> stages;
-  if (list == "all") {
-    for (const auto& [value, name] : kStageNames) stages.insert(value);
-    return stages;
-  }
+  if (list == "all") return {std::begin(kPrepStages), std::end(kPrepStages)};
   std::stringstream stream(list);
   for (std::string item; std::getline(stream, item, ',');) {
-    bool known = false;
-    for (const auto& [value, name] : kStageNames)
-      if (item == name) {
-        stages.insert(value);
-        known = true;
-      }
-    if (!known)
+    const std::optional<Stage> stage = core::ParseStage(item);
+    if (!stage || std::find(std::begin(kPrepStages), std::end(kPrepStages), *stage) == std::end(kPrepStages) ||
+        item != core::ToString(*stage))
       throw OptionsError("unknown prep stage \"" + item + "\"; stages are identify, head, gaps, filter, sync, labels, faps, export (or all)");
+    stages.insert(*stage);
   }
   return stages;
 }
@@ -90,10 +71,15 @@ PrepTake LoadPrepTake(const SessionContext& context, const std::string& take_id,
   PrepTake take;
   take.id = take_id;
   take.take_dir = context.session_dir / "takes" / take_id;
-  take.take_json = nlohmann::json::parse(io::ReadFileBytes(take.take_dir / "take.json"));
-  take.lab = io::ReadTake(take.take_dir / (unlabelled ? "markers_unlabelled.c3d" : "markers.c3d"));
-  if (take.take_json.contains("audio_file") && take.take_json["audio_file"].is_string())
-    take.audio_file = take.take_json["audio_file"].get<std::string>();
+  take.info = core::TakeInfo::Load(take.take_dir / "take.json");
+  if (unlabelled) {
+    take.lab = io::ReadTake(take.take_dir / take.info.markers_unlabelled.value_or("markers_unlabelled.c3d"));
+  } else {
+    take.lab = io::ReadTake(take.take_dir / take.info.markers);
+    // The studio's flags belong to markers.c3d's rows (the unlabelled tracks have none).
+    if (take.info.studio) core::ApplyFlagRuns(take.info.studio->flags, take.lab);
+  }
+  if (take.info.audio_file) take.audio_file = *take.info.audio_file;
   return take;
 }
 

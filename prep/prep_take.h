@@ -20,6 +20,7 @@
 #include "core/session.h"
 #include "core/speech/viseme_map.h"
 #include "core/take.h"
+#include "core/take_info.h"
 
 namespace facecap::prep {
 
@@ -37,7 +38,7 @@ struct SessionContext {
 struct PrepTake {
   std::string id;                           // take id (folder name under takes/)
   std::filesystem::path take_dir;
-  nlohmann::json take_json;                 // take.json as read; stages add to "history"
+  core::TakeInfo info;                      // take.json as read; stages add to its history
 
   // Markers as recorded, lab frame, names in layout order when identified. Stages that change
   // samples (identify, gaps, filter) update positions and flags in place.
@@ -57,8 +58,8 @@ struct PrepTake {
   core::Annotation labels;                  // "words", "phones", "visemes" tiers in take time
   Eigen::MatrixXd faps;                     // frames × 38, FAPU, NaN where markers are missing
 
-  // Appends {"stage": stage, ...details} to take_json["history"].
-  void AddHistory(const std::string& stage, nlohmann::json details);
+  // Appends a history entry of `stage` with `details` to info.
+  void AddHistory(core::Stage stage, nlohmann::json details) { info.AddHistory(stage, std::move(details)); }
 };
 
 }  // namespace facecap::prep

@@ -40,25 +40,20 @@ struct TakeInfo {
 }
 
 TakeInfo ReadTakeInfo(PrepTake& take) {
-  const nlohmann::json& json = take.take_json;
+  const core::TakeInfo& record = take.info;
   TakeInfo info;
   info.take = &take;
-  auto need = [&](const char* key) -> const nlohmann::json& {
-    if (!json.contains(key) || json[key].is_null()) Fail(take.id, std::string("take.json has no \"") + key + "\"");
-    return json[key];
-  };
-  try {
-    info.frames = need("frames").get<std::int64_t>();
-    info.rate_hz = need("rate_hz").get<double>();
-    info.capture_start_s = need("capture_start_s").get<double>();
-    info.audio_file = need("audio_file").get<std::string>();
-    if (json.contains("timecode") && json["timecode"].is_string()) info.timecode = json["timecode"].get<std::string>();
-    if (json.contains("timecode_fps") && json["timecode_fps"].is_number()) info.timecode_fps = json["timecode_fps"].get<int>();
-  } catch (const nlohmann::json::exception& e) {
-    Fail(take.id, std::string("take.json has a field of the wrong type: ") + e.what());
-  }
+  if (!record.capture_start_s) Fail(take.id, "take.json has no \"capture_start_s\" (the capture's start on the tracker clock)");
+  if (!record.audio_file)
+    Fail(take.id, "take.json has no \"audio_file\": the take was recorded without audio; record with an audio input "
+                  "(facecap record --audio) or find it in a separate recording (facecap audio import SESSION FILE…)");
+  info.frames = record.frames;
+  info.rate_hz = record.rate_hz;
+  info.capture_start_s = *record.capture_start_s;
+  info.audio_file = *record.audio_file;
+  info.timecode = record.timecode.value_or("");
+  info.timecode_fps = record.timecode_fps.value_or(0);
   if (info.frames <= 0 || !(info.rate_hz > 0)) Fail(take.id, "take.json needs frames > 0 and rate_hz > 0");
-  if (info.audio_file.empty()) Fail(take.id, "take.json has an empty \"audio_file\"");
   return info;
 }
 
@@ -415,7 +410,8 @@ SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<Prep
     if (file.polarity != 0) details["polarity"] = file.polarity > 0 ? "positive" : "negative";
     if (auto c = scanner.capture_of().find(static_cast<int>(t)); c != scanner.capture_of().end())
       details["capture"] = c->second + 1;
-    take.AddHistory("sync fit", std::move(details));
+    details["step"] = "fit";
+    take.AddHistory(core::Stage::kSync, std::move(details));
   }
   return result;
 }
@@ -453,6 +449,10 @@ SyncSummary RunSync(PrepTake& take, const SessionContext& session, const SyncOpt
 
   const fs::path dir = take.take_dir.empty() ? session.session_dir / "takes" / take.id : take.take_dir;
   summary.output = dir / "audio.wav";
+  std::error_code same_error;
+  if (fs::equivalent(source, summary.output, same_error))
+    Fail(take.id, "the take's audio_file " + take.audio_file + " is where prep writes its cut (takes/<id>/audio.wav); "
+                  "prep never writes over a recording: move it (e.g. to audio/" + take.id + ".wav) and change audio_file");
   try {
     fs::create_directories(dir);
     // Through a temp file + rename; not fsync'd one by one: the pipeline syncs the file system once.
@@ -462,14 +462,16 @@ SyncSummary RunSync(PrepTake& take, const SessionContext& session, const SyncOpt
   }
   take.audio = std::move(cut);
   const double start_error_ms = 1e3 * std::abs(static_cast<double>(summary.first_sample) / rate - *take.audio_offset_s);
-  take.AddHistory("sync", {{"audio_file", take.audio_file},
-                           {"output", "audio.wav"},
-                           {"first_sample", summary.first_sample},
-                           {"samples", summary.samples},
-                           {"padded_samples", summary.padded_samples},
-                           {"start_rounding_ms", start_error_ms},
-                           {"resampled", false},
-                           {"drift_over_take_ms", 1e-3 * std::abs(take.drift_ppm) * static_cast<double>(info.frames) / info.rate_hz}});
+  take.AddHistory(core::Stage::kSync,
+                  {{"step", "cut"},
+                   {"audio_file", take.audio_file},
+                   {"output", "audio.wav"},
+                   {"first_sample", summary.first_sample},
+                   {"samples", summary.samples},
+                   {"padded_samples", summary.padded_samples},
+                   {"start_rounding_ms", start_error_ms},
+                   {"resampled", false},
+                   {"drift_over_take_ms", 1e-3 * std::abs(take.drift_ppm) * static_cast<double>(info.frames) / info.rate_hz}});
   (void)options;  // nothing per take to configure yet; checked so a bad set fails the same way
   return summary;
 }

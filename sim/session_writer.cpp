@@ -11,6 +11,7 @@
 #include "core/io/file_util.h"
 #include "core/io/textgrid.h"
 #include "core/mpeg4/fap_table.h"
+#include "core/take_info.h"
 #include "sim/session_audio.h"
 
 namespace facecap::sim {
@@ -72,34 +73,28 @@ std::string ArticulatorsCsv(const Eigen::MatrixXd& values, std::int64_t first_fr
   return out;
 }
 
-nlohmann::ordered_json TakeJson(const SimulationOptions& options, const SimulatedTake& take, const core::MarkerLayout& layout) {
-  nlohmann::ordered_json json;
-  json["format"] = "facecap-take";
-  json["version"] = 1;
-  json["take_id"] = take.id;
-  json["sentence_id"] = take.sentence_id;
-  json["text"] = take.text;
-  json["emotion"] = core::ToString(take.emotion);
-  json["take_number"] = take.take_number;
-  json["rate_hz"] = options.rate_hz;
-  json["frames"] = take.markers.frame_count();
-  json["first_frame"] = take.markers.first_frame;
-  json["capture_start_s"] = take.capture_start_s;
-  json["timecode"] = take.timecode.ToString();
-  json["timecode_fps"] = options.sync_signal.ltc_fps;
-  json["markers"] = "markers.c3d";
-  if (options.unlabelled) json["markers_unlabelled"] = "markers_unlabelled.c3d";
-  json["audio_file"] = take.audio_file;
-  json["dropped_frames"] = take.tracker_log.dropped_frames;
-  json["gaps"] = nlohmann::ordered_json::array();
+core::TakeInfo TakeRecord(const SimulationOptions& options, const SimulatedTake& take, const core::MarkerLayout& layout) {
+  core::TakeInfo info;
+  info.take_id = take.id;
+  info.sentence_id = take.sentence_id;
+  info.text = take.text;
+  info.emotion = core::ToString(take.emotion);
+  info.take_number = take.take_number;
+  info.rate_hz = options.rate_hz;
+  info.frames = take.markers.frame_count();
+  info.first_frame = take.markers.first_frame;
+  info.capture_start_s = take.capture_start_s;
+  info.timecode = take.timecode.ToString();
+  info.timecode_fps = options.sync_signal.ltc_fps;
+  if (options.unlabelled) info.markers_unlabelled = "markers_unlabelled.c3d";
+  info.audio_file = take.audio_file;
+  info.dropped_frames.assign(take.tracker_log.dropped_frames.begin(), take.tracker_log.dropped_frames.end());
   for (const auto& gap : take.tracker_log.gaps)
-    json["gaps"].push_back({{"marker", layout.markers[static_cast<std::size_t>(gap.marker)].name},
-                            {"first_frame", gap.first_frame}, {"frames", gap.frames}, {"cause", gap.cause}});
-  json["status"] = "recorded";
-  json["history"] = nlohmann::ordered_json::array({{{"stage", "simulate"},
-                                                    {"articulation", ToString(options.articulation)},
-                                                    {"seed", options.seed}}});
-  return json;
+    info.gaps.push_back({layout.markers[static_cast<std::size_t>(gap.marker)].name, gap.first_frame, gap.frames, gap.cause});
+  // No time stamp: a simulated session is a function of its options and seed, file for file.
+  info.history.push_back({core::Stage::kSimulate, core::ToString(core::Stage::kSimulate), "",
+                          {{"articulation", ToString(options.articulation)}, {"seed", options.seed}}});
+  return info;
 }
 
 nlohmann::ordered_json CohenMassaroJson(const SimulatedTake& take) {
@@ -130,7 +125,7 @@ void WriteTake(const SimulationOptions& options, const Actor& actor, const Simul
   fs::create_directories(truth_dir);
   io::WriteC3d(take.markers, take_dir / "markers.c3d");
   if (options.unlabelled) io::WriteC3d(take.unlabelled, take_dir / "markers_unlabelled.c3d");
-  WriteJson(take_dir / "take.json", TakeJson(options, take, actor.layout));
+  TakeRecord(options, take, actor.layout).Save(take_dir / "take.json");
 
   const std::int64_t first = take.markers.first_frame;
   io::WriteFileAtomically(truth_dir / "markers_head.csv", MarkersHeadCsv(actor.layout, take.truth.markers_head, first));

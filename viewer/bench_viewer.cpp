@@ -73,10 +73,10 @@ struct HourSession {
   void WriteTakeFolder(const std::string& id, const core::Take& take, const fs::path& template_json) {
     fs::create_directories(dir / "takes" / id);
     io::WriteC3d(take, dir / "takes" / id / "markers.c3d");
-    auto json = nlohmann::json::parse(io::ReadFileBytes(template_json));
-    json["take_id"] = id;
-    json["frames"] = take.frame_count();
-    io::WriteFileAtomically(dir / "takes" / id / "take.json", json.dump(2));
+    core::TakeInfo info = core::TakeInfo::Load(template_json);
+    info.take_id = id;
+    info.frames = take.frame_count();
+    info.Save(dir / "takes" / id / "take.json");
   }
 };
 

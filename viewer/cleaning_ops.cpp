@@ -166,10 +166,7 @@ void KeepOriginal(const fs::path& file, const fs::path& original) {
 
 // The take's other files in take rows or take time, cut like its markers (atomic rewrites).
 void SaveTrimmedSideFiles(const TakeData& take, TrimRange trim) {
-  std::string unlabelled_name = "markers_unlabelled.c3d";
-  if (const auto it = take.take_json.find("markers_unlabelled"); it != take.take_json.end() && it->is_string())
-    unlabelled_name = it->get<std::string>();
-  const fs::path unlabelled = take.dir / unlabelled_name;
+  const fs::path unlabelled = take.dir / take.info.markers_unlabelled.value_or("markers_unlabelled.c3d");
   if (take.unlabelled && fs::exists(unlabelled)) {
     KeepOriginal(unlabelled, take.dir / "markers_unlabelled_original.c3d");
     io::WriteTake(*take.unlabelled, unlabelled);  // already cut in memory with the markers
@@ -185,19 +182,18 @@ void SaveTrimmedSideFiles(const TakeData& take, TrimRange trim) {
 }  // namespace
 
 void SaveTakeEdits(TakeData& take, const std::vector<std::string>& edits, const std::vector<TrimRange>& trims) {
-  std::string markers = take.take_json.value("markers", std::string("markers.c3d"));
-  const fs::path file = take.dir / markers;
+  const fs::path file = take.dir / take.info.markers;
   const fs::path original = take.dir / "markers_original.c3d";
   std::error_code error;
   if (!fs::exists(original)) {
     fs::copy_file(file, original, error);
     if (error) throw IoError(fmt::format("cannot keep the recorded markers as {}: {}", original.string(), error.message()));
   }
-  nlohmann::json json = take.take_json;
+  core::TakeInfo info = take.info;
   if (!trims.empty()) {
     // take.json is written last: until then it still describes the files as they were.
     const TrimRange total = ComposeTrims(trims);
-    json = TrimTakeJson(json, total, json.value("frames", total.end), take.rate_hz());
+    info = TrimTakeInfo(info, total, info.frames, take.rate_hz());
     SaveTrimmedSideFiles(take, total);
   }
   io::WriteTake(take.lab, file);
@@ -207,11 +203,11 @@ void SaveTakeEdits(TakeData& take, const std::vector<std::string>& edits, const 
       filled += (take.lab.flags(f, m) & core::kFilled) != 0;
       edited += (take.lab.flags(f, m) & core::kEdited) != 0;
     }
-  json["studio"] = {{"original_markers", original.filename().string()}, {"flags", StudioFlagsJson(take.lab)}};
-  if (!json.contains("history") || !json["history"].is_array()) json["history"] = nlohmann::json::array();
-  json["history"].push_back({{"stage", "studio edit"}, {"edits", edits}, {"edited_samples", edited}, {"filled_samples", filled}});
-  io::WriteFileAtomically(take.dir / "take.json", json.dump(2) + "\n");
-  take.take_json = std::move(json);
+  info.frames = take.frames();
+  info.studio = core::StudioState{original.filename().string(), core::FlagRunsOf(take.lab)};
+  info.AddHistory(core::Stage::kStudioEdit, {{"edits", edits}, {"edited_samples", edited}, {"filled_samples", filled}});
+  info.Save(take.dir / "take.json");
+  take.info = std::move(info);
 }
 
 }  // namespace facecap::viewer

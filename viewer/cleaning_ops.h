@@ -65,7 +65,7 @@ SampleBlock ComputeAssign(const TakeData& take, int track, int target, std::int6
 // was opened, in order (the markers in `take` are already cut): take.json's timing and row lists
 // move (TrimTakeJson), markers_unlabelled.c3d is cut the same way (the recorded one is kept as
 // markers_unlabelled_original.c3d) and takes/<id>/labels.TextGrid (take time) is shifted and cut.
-// Updates take.take_json. Throws IoError/Error.
+// Updates take.info. Throws IoError/Error.
 void SaveTakeEdits(TakeData& take, const std::vector<std::string>& edits, const std::vector<TrimRange>& trims = {});
 
 }  // namespace facecap::viewer

@@ -120,9 +120,8 @@ QString CleaningPanel::UpdateCatalogAfterTrim(const TakeData& take, TrimRange tr
     if (!row) return {};
     row->frames = take.frames();
     row->duration_s = take.lab.duration_s();
-    row->capture_start_s = take.take_json.value("capture_start_s", row->capture_start_s);
-    if (const auto it = take.take_json.find("dropped_frames"); it != take.take_json.end() && it->is_array())
-      row->dropped_frames = static_cast<std::int64_t>(it->size());
+    row->capture_start_s = take.info.capture_start_s.value_or(row->capture_start_s);
+    row->dropped_frames = static_cast<std::int64_t>(take.info.dropped_frames.size());
     catalog.UpsertTake(*row);
     const double shift_s = trim.first / take.rate_hz();
     std::vector<acq::EventRow> events;
@@ -286,7 +285,7 @@ BackgroundJob* CleaningPanel::Save() {
   auto* job = BackgroundJob::Start(this, "save take", [=, this](const JobControl&) -> std::function<void()> {
     SaveTakeEdits(*take, edits, trims);
     return [=, this] {
-      if (context_->take() && context_->take()->id == take->id) context_->take()->take_json = take->take_json;
+      if (context_->take() && context_->take()->id == take->id) context_->take()->info = take->info;
       context_->undo_stack()->setClean();
       QString catalog_note;
       if (!trims.empty()) {

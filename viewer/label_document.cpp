@@ -16,26 +16,24 @@ namespace facecap::viewer {
 namespace fs = std::filesystem;
 
 std::optional<TakeSync> FindTakeSync(const prep::SessionContext& context, const TakeData& take) {
-  if (const auto it = take.take_json.find("history"); it != take.take_json.end() && it->is_array()) {
-    for (auto entry = it->rbegin(); entry != it->rend(); ++entry)
-      if (entry->is_object() && entry->value("stage", "") == "sync fit" && entry->contains("offset_s")) {
-        TakeSync sync;
-        sync.audio_file = entry->value("audio_file", take.take_json.value("audio_file", ""));
-        sync.offset_s = entry->at("offset_s").get<double>();
-        sync.scale = 1.0 + entry->value("drift_ppm", 0.0) * 1e-6;
-        sync.origin = "prep sync";
-        return sync;
-      }
+  const std::string audio_file = take.info.audio_file.value_or("");
+  if (const core::HistoryEntry* fit = take.info.LastEntry(core::Stage::kSync, "offset_s")) {
+    TakeSync sync;
+    sync.audio_file = fit->details.value("audio_file", audio_file);
+    sync.offset_s = fit->details.value("offset_s", 0.0);
+    sync.scale = 1.0 + fit->details.value("drift_ppm", 0.0) * 1e-6;
+    sync.origin = "prep sync";
+    return sync;
   }
   const fs::path truth = context.session_dir / "truth" / take.id / "sync.json";
   if (fs::exists(truth)) {
     try {
       const auto json = nlohmann::json::parse(io::ReadFileBytes(truth));
       TakeSync sync;
-      sync.audio_file = json.value("audio_file", take.take_json.value("audio_file", ""));
+      sync.audio_file = json.value("audio_file", audio_file);
       sync.scale = 1.0 + json.value("drift_ppm", 0.0) * 1e-6;
       // The truth gives the audio time of the recorded frame 0; a studio trim moved frame 0 later.
-      sync.offset_s = json.at("offset_s").get<double>() + TrimmedSeconds(take.take_json) * sync.scale;
+      sync.offset_s = json.at("offset_s").get<double>() + TrimmedSeconds(take.info) * sync.scale;
       sync.origin = "simulator truth";
       return sync;
     } catch (const nlohmann::json::exception& error) {
@@ -56,7 +54,7 @@ std::optional<TakeLabels> TakeLabels::Load(const prep::SessionContext& context, 
     prep::PrepTake prep_take;
     prep_take.id = take.id;
     prep_take.take_dir = take.dir;
-    prep_take.take_json = take.take_json;
+    prep_take.info = take.info;
     prep_take.audio_file = sync->audio_file;
     if (auto file = prep::FindAlignerOutput(prep_take, context, prep::LabelsOptions{}, &looked_for)) {
       const std::string shown = fs::relative(*file, context.session_dir).string();
@@ -68,7 +66,7 @@ std::optional<TakeLabels> TakeLabels::Load(const prep::SessionContext& context, 
   }
   const fs::path truth = context.session_dir / "truth" / take.id / "phones.TextGrid";
   if (fs::exists(truth))
-    return TakeLabels(io::ReadAnnotation(truth), {truth, TrimmedSeconds(take.take_json), 1.0, "truth/" + take.id + "/phones.TextGrid (ground truth)"},
+    return TakeLabels(io::ReadAnnotation(truth), {truth, TrimmedSeconds(take.info), 1.0, "truth/" + take.id + "/phones.TextGrid (ground truth)"},
                       duration, context.visemes);
   looked_for.push_back(truth.string());
   if (note) {

@@ -11,13 +11,13 @@
 #include <QTableWidget>
 #include <QVBoxLayout>
 
-#include "acquisition/catalog/catalog.h"
 #include "core/error.h"
 #include "prep/head_frame.h"
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
 #include "viewer/residual_plot.h"
 #include "viewer/studio_context.h"
+#include "workflows/prep_workflow.h"
 
 namespace facecap::viewer {
 
@@ -28,9 +28,8 @@ PrepPanel::PrepPanel(StudioContext* context, QWidget* parent) : QWidget(parent),
   auto* grid = new QGridLayout;
   const prep::PrepOptions defaults;
   int i = 0;
-  for (Stage stage : {Stage::kIdentify, Stage::kHeadFrame, Stage::kGaps, Stage::kFilter, Stage::kSync, Stage::kLabels,
-                      Stage::kFaps, Stage::kExport}) {
-    auto* box = new QCheckBox(prep::ToString(stage), this);
+  for (Stage stage : prep::kPrepStages) {
+    auto* box = new QCheckBox(core::ToString(stage), this);
     box->setChecked(defaults.stages.count(stage) > 0);
     stages_.emplace_back(stage, box);
     grid->addWidget(box, i / 4, i % 4);
@@ -161,23 +160,16 @@ BackgroundJob* PrepPanel::Run(const QString& export_format) {
     return nullptr;
   }
   const std::filesystem::path dir = session->dir();
-  const bool labelled = options.stages.count(Stage::kLabels) > 0;
   run_->setEnabled(false);
   export_->setEnabled(false);
   cancel_->setEnabled(true);
   progress_->setValue(0);
   result_->setText("prep running…");
   job_ = BackgroundJob::Start(this, "prep", [=, this](const JobControl& control) -> std::function<void()> {
-    auto report = std::make_shared<prep::PrepReport>(prep::RunPrep(dir, options, control));
-    // As `facecap prep`: prepared takes move on in the catalog (own connection on this thread).
-    std::string catalog_warning;
-    try {
-      acq::Catalog catalog = acq::Catalog::Open(dir);
-      for (const auto& take : report->takes)
-        if (take.ok && catalog.FindTake(take.id)) catalog.SetStatus(take.id, labelled ? "labelled" : "cleaned");
-    } catch (const std::exception& error) {
-      catalog_warning = std::string("; the catalog was not updated: ") + error.what();
-    }
+    // As `facecap prep`: prep, then the catalog (its own connection, on this thread).
+    workflows::PrepWorkflowReport result = workflows::RunPrepWorkflow(dir, options, control);
+    auto report = std::make_shared<prep::PrepReport>(std::move(result.prep));
+    const std::string catalog_warning = result.catalog_warning.empty() ? "" : "; " + result.catalog_warning;
     return [this, report, catalog_warning] {
       report_ = *report;
       ShowReport();

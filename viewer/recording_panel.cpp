@@ -24,22 +24,6 @@ namespace facecap::viewer {
 
 namespace fs = std::filesystem;
 
-int NextTakeNumber(const fs::path& session_dir, const std::string& sentence_id, const std::string& emotion) {
-  int next = 1;
-  const std::string prefix = sentence_id + "-" + emotion + "-";
-  std::error_code error;
-  for (const auto& entry : fs::directory_iterator(session_dir / "takes", error)) {
-    const std::string name = entry.path().filename().string();
-    if (name.rfind(prefix, 0) != 0) continue;
-    try {
-      next = std::max(next, std::stoi(name.substr(prefix.size())) + 1);
-    } catch (const std::exception&) {
-      // A folder named like a take but without a number is not a take of this sequence.
-    }
-  }
-  return next;
-}
-
 // The live stream drawn with the same scene as the 3D view, over a one-frame take.
 class LiveView : public VtkGlWidget {
  public:
@@ -331,12 +315,12 @@ bool RecordingPanel::BeginTake(bool advance_after) {
   }
   const int i = prompt_->currentIndex();
   if (i < 0 || i >= static_cast<int>(prompts_.size())) return false;
-  acq::TakeInfo info;
+  core::TakeInfo info;
   info.sentence_id = prompts_[i].id;
   info.text = prompts_[i].text;
   info.emotion = emotion_->currentText().toStdString();
-  info.take_number = NextTakeNumber(context_->session()->dir(), info.sentence_id, info.emotion);
-  info.take_id = info.sentence_id + "-" + info.emotion + "-" + std::to_string(info.take_number);
+  info.take_number = core::NextTakeNumber(context_->session()->dir(), info.sentence_id, info.emotion);
+  info.take_id = core::MakeTakeId(info.sentence_id, info.emotion, info.take_number);
   advance_after_take_ = advance_after;
   // Only a QTM RT source takes capture commands; other sources record what they stream.
   const bool drive = drive_->isChecked() && connected_url_.startsWith("qtm://");

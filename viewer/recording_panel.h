@@ -86,7 +86,4 @@ class RecordingPanel : public QWidget {
   int live_frames_ = 0;
 };
 
-// The next free take number for sentence × emotion in <session>/takes (1 when none exists).
-int NextTakeNumber(const std::filesystem::path& session_dir, const std::string& sentence_id, const std::string& emotion);
-
 }  // namespace facecap::viewer

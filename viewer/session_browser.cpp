@@ -11,9 +11,8 @@
 #include <QPushButton>
 #include <QTableView>
 #include <QVBoxLayout>
-#include <nlohmann/json.hpp>
-
-#include "core/io/file_util.h"
+#include "core/error.h"
+#include "core/take_info.h"
 #include "viewer/error_report.h"
 #include "viewer/studio_context.h"
 #include "viewer/takes_table_model.h"
@@ -21,18 +20,12 @@
 namespace facecap::viewer {
 
 std::string AcceptedStatus(const std::filesystem::path& take_json) {
-  std::string status = "recorded";
   try {
-    const auto json = nlohmann::json::parse(io::ReadFileBytes(take_json));
-    for (const auto& entry : json.value("history", nlohmann::json::array())) {
-      const std::string stage = entry.value("stage", "");
-      if (stage == "labels") return "labelled";
-      if (stage == "head frame" || stage == "gap_fill" || stage == "filter" || stage == "studio edit") status = "cleaned";
-    }
-  } catch (const std::exception&) {
+    return core::ProgressStatus(core::TakeInfo::Load(take_json));
+  } catch (const Error&) {
     // An unreadable take.json does not stop accepting the take; it keeps the plainest status.
+    return "recorded";
   }
-  return status;
 }
 
 SessionBrowser::SessionBrowser(StudioContext* context, QWidget* parent)

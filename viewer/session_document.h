@@ -11,9 +11,8 @@
 
 namespace facecap::viewer {
 
-// The newest session.json / take.json versions this studio understands.
+// The newest session.json version this studio understands (take.json: core::TakeInfo::kVersion).
 inline constexpr int kSessionFormatVersion = 1;
-inline constexpr int kTakeFormatVersion = 1;
 
 class SessionDocument {
  public:

@@ -219,7 +219,7 @@ void StudioContext::ShowTake(TakeData take, std::optional<TakeLabels> labels, st
 
 void StudioContext::ReplaceTakeData(TakeData take) {
   if (!take_) return;
-  take.take_json = std::move(take_->take_json);
+  take.info = std::move(take_->info);
   take_ = std::make_unique<TakeData>(std::move(take));
   frame_ = std::clamp<std::int64_t>(frame_, 0, std::max<std::int64_t>(take_->frames() - 1, 0));
   emit TakeOpened();

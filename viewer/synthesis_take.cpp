@@ -87,7 +87,10 @@ SynthesisTake BuildSynthesisTake(const SynthesisTakeInput& input, const core::Ma
   TakeData& data = out.data;
   data.id = input.id;
   data.synthetic = true;
-  data.take_json = {{"synthesised", true}, {"recorded", rec ? rec->id : std::string()}};
+  data.info.take_id = input.id;
+  data.info.rate_hz = take.rate_hz;
+  data.info.frames = take.frame_count();
+  data.info.extra = {{"synthesised", true}, {"recorded", rec ? rec->id : std::string()}};
   data.roles.assign(take.marker_count(), core::MarkerRole::kOther);
   data.layout_index.assign(take.marker_count(), -1);
   for (int m = 0; m < take.marker_count(); ++m) {

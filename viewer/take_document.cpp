@@ -74,9 +74,7 @@ void AddHeadFrame(const prep::SessionContext& context, const JobControl& job, Ta
 
 // takes/<id>/markers_unlabelled.c3d (take.json "markers_unlabelled" names it) when it exists.
 void LoadUnlabelled(TakeData& data) {
-  std::string name = "markers_unlabelled.c3d";
-  if (const auto it = data.take_json.find("markers_unlabelled"); it != data.take_json.end() && it->is_string())
-    name = it->get<std::string>();
+  const std::string name = data.info.markers_unlabelled.value_or("markers_unlabelled.c3d");
   const fs::path file = data.dir / name;
   if (!fs::exists(file)) {
     data.unlabelled_note = "no unlabelled trajectories: the take was recorded from a labelled stream (no " + name + ")";
@@ -103,42 +101,6 @@ std::vector<SampleRun> FlagRuns(const core::Take& take, int marker, std::uint8_t
   return Runs(take, marker, [&](std::int64_t f) { return (take.flags(f, marker) & mask) != 0; });
 }
 
-nlohmann::json StudioFlagsJson(const core::Take& take) {
-  nlohmann::json runs = nlohmann::json::array();
-  for (int m = 0; m < take.marker_count(); ++m) {
-    // Runs of one flag value that is not plain "measured": what C3D cannot carry.
-    const std::int64_t frames = take.frame_count();
-    std::int64_t start = -1;
-    std::uint8_t value = 0;
-    for (std::int64_t f = 0; f <= frames; ++f) {
-      const std::uint8_t flag = f < frames ? take.flags(f, m) : 0;
-      const bool special = (flag & (core::kFilled | core::kEdited)) != 0;
-      if (start >= 0 && (!special || flag != value)) {
-        runs.push_back({{"marker", take.marker_names[m]}, {"first", start}, {"frames", f - start}, {"flags", value}});
-        start = -1;
-      }
-      if (special && start < 0) {
-        start = f;
-        value = flag;
-      }
-    }
-  }
-  return runs;
-}
-
-void ApplyStudioFlags(const nlohmann::json& studio, core::Take& take) {
-  if (!studio.is_object() || !studio.contains("flags")) return;
-  for (const auto& run : studio.at("flags")) {
-    const int m = take.FindMarker(run.at("marker").get<std::string>());
-    if (m < 0) continue;
-    const std::int64_t first = run.at("first").get<std::int64_t>();
-    const std::int64_t frames = run.at("frames").get<std::int64_t>();
-    const auto flags = run.at("flags").get<std::uint8_t>();
-    for (std::int64_t f = std::max<std::int64_t>(first, 0); f < std::min(first + frames, take.frame_count()); ++f)
-      if (take.IsPresent(f, m)) take.flags(f, m) = flags;
-  }
-}
-
 TakeData LoadTakeData(const prep::SessionContext& context, const std::string& take_id,
                       const LoadTakeOptions& options, const JobControl& job) {
   TakeData data;
@@ -147,21 +109,13 @@ TakeData LoadTakeData(const prep::SessionContext& context, const std::string& ta
   const fs::path json_path = data.dir / "take.json";
   if (!fs::exists(json_path)) throw IoError(fmt::format("{} is missing: the take folder is incomplete", json_path.string()));
   job.Report("take.json", 0.0);
-  const std::string text = io::ReadFileBytes(json_path);
-  CheckFormatVersion(text, json_path, kTakeFormatVersion);
-  data.take_json = nlohmann::json::parse(text);
-  std::string markers = "markers.c3d";
-  if (const auto it = data.take_json.find("markers"); it != data.take_json.end() && it->is_string())
-    markers = it->get<std::string>();
+  data.info = core::TakeInfo::Load(json_path);
+  const std::string& markers = data.info.markers;
   job.Report("markers", 0.05);
   data.lab = io::ReadTake(data.dir / markers);
   if (!(data.lab.rate_hz > 0))
     throw FormatError((data.dir / markers).string(), {}, "a marker rate > 0 (the file gives none)");
-  try {
-    if (const auto it = data.take_json.find("studio"); it != data.take_json.end()) ApplyStudioFlags(*it, data.lab);
-  } catch (const nlohmann::json::exception& error) {
-    throw FormatError(json_path.string(), {}, std::string("a valid \"studio\" object: ") + error.what());
-  }
+  if (data.info.studio) core::ApplyFlagRuns(data.info.studio->flags, data.lab);
   job.ThrowIfCancelled();
   LoadUnlabelled(data);
 
@@ -189,10 +143,15 @@ TakeData LoadTakeFile(const fs::path& file, const JobControl& job) {
   data.id = file.filename().string();
   data.dir = file.parent_path();
   data.synthetic = true;
-  data.take_json = {{"markers", data.id}, {"file", file.string()}};
   job.Report("markers", 0.0);
   data.lab = io::ReadTake(file);
   if (!(data.lab.rate_hz > 0)) throw FormatError(file.string(), {}, "a marker rate > 0 (the file gives none)");
+  // Never saved (synthetic): a record only so the take reads like any other.
+  data.info.take_id = data.id;
+  data.info.markers = data.id;
+  data.info.rate_hz = data.lab.rate_hz;
+  data.info.frames = data.lab.frame_count();
+  data.info.extra["file"] = file.string();
   job.ThrowIfCancelled();
   prep::SessionContext context;
   context.session_dir = data.dir;

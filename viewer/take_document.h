@@ -9,11 +9,10 @@
 #include <vector>
 
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
-
 #include "core/marker_layout.h"
 #include "core/progress.h"
 #include "core/take.h"
+#include "core/take_info.h"
 #include "prep/prep_take.h"
 
 namespace facecap::viewer {
@@ -30,7 +29,7 @@ struct SampleRun {
 struct TakeData {
   std::string id;
   std::filesystem::path dir;
-  nlohmann::json take_json;            // as on disk
+  core::TakeInfo info;                 // take.json as on disk (a file opened on its own: a stand-in)
   core::Take lab;                      // markers.c3d, flags from take.json "studio" applied
   std::vector<core::MarkerRole> roles; // per marker; kOther when the layout does not know it
   std::vector<int> layout_index;       // per marker: index in the session layout, or -1
@@ -60,8 +59,8 @@ struct LoadTakeOptions {
   bool head_frame = true;  // run prep's head-frame stage (needs a face layout)
 };
 
-// Reads <session>/takes/<take_id>: take.json (format version checked), markers.c3d, saved studio
-// flags, and (options) the head frame. Throws facecap::Error naming the file and the problem.
+// Reads <session>/takes/<take_id>: take.json (core::TakeInfo), markers.c3d, saved studio flags,
+// and (options) the head frame. Throws facecap::Error naming the file and the problem.
 // Safe to call from a worker thread (reads only; the context is not modified).
 TakeData LoadTakeData(const prep::SessionContext& context, const std::string& take_id,
                       const LoadTakeOptions& options = {}, const JobControl& job = {});
@@ -76,10 +75,5 @@ TakeData LoadTakeFile(const std::filesystem::path& file, const JobControl& job =
 std::vector<SampleRun> MissingRuns(const core::Take& take, int marker);
 // Runs where `(flags & mask) != 0`.
 std::vector<SampleRun> FlagRuns(const core::Take& take, int marker, std::uint8_t mask);
-
-// The "studio" object of take.json that keeps flags C3D cannot store: {"flags": [{"marker", "first",
-// "frames", "flags"}], "original_markers": file}. ApplyStudioFlags sets those flags on `take`.
-nlohmann::json StudioFlagsJson(const core::Take& take);
-void ApplyStudioFlags(const nlohmann::json& studio, core::Take& take);
 
 }  // namespace facecap::viewer

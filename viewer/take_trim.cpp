@@ -17,21 +17,15 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kTrimStage = "studio trim";
-
-bool HasSyncFit(const nlohmann::json& take_json) {
-  const auto it = take_json.find("history");
-  if (it == take_json.end() || !it->is_array()) return false;
-  return std::any_of(it->begin(), it->end(),
-                     [](const nlohmann::json& entry) { return entry.is_object() && entry.value("stage", "") == "sync fit"; });
-}
+// A take with a timecode but no rate for it (recorders that do not know it) counts at 30 fps,
+// QTM's default.
+int TimecodeFps(const core::TakeInfo& info) { return info.timecode_fps.value_or(30); }
 
 // Timecode frames the take's start moves by, when the take has a timecode; nullopt when not.
 // Throws when the shift is not a whole number of timecode frames (the timecode would lie).
-std::optional<std::int64_t> TimecodeShift(const nlohmann::json& take_json, std::int64_t first, double rate_hz) {
-  const auto it = take_json.find("timecode");
-  if (it == take_json.end() || !it->is_string()) return std::nullopt;
-  const int fps = take_json.value("timecode_fps", 0) > 0 ? take_json.value("timecode_fps", 0) : 30;
+std::optional<std::int64_t> TimecodeShift(const core::TakeInfo& info, std::int64_t first, double rate_hz) {
+  if (!info.timecode) return std::nullopt;
+  const int fps = TimecodeFps(info);
   const double frames = static_cast<double>(first) / rate_hz * fps;
   const double whole = std::round(frames);
   if (std::abs(frames - whole) > 1e-6) {
@@ -51,11 +45,10 @@ std::string FormatTimecode(std::int64_t frames, int fps) {
 }
 
 // Keeps the 0-based rows of [first, end) in a list of rows, shifted by -first.
-nlohmann::json TrimRowList(const nlohmann::json& rows, TrimRange range) {
-  nlohmann::json kept = nlohmann::json::array();
-  for (const auto& row : rows)
-    if (row.is_number_integer() && row.get<std::int64_t>() >= range.first && row.get<std::int64_t>() < range.end)
-      kept.push_back(row.get<std::int64_t>() - range.first);
+std::vector<std::int64_t> TrimRowList(const std::vector<std::int64_t>& rows, TrimRange range) {
+  std::vector<std::int64_t> kept;
+  for (const std::int64_t row : rows)
+    if (row >= range.first && row < range.end) kept.push_back(row - range.first);
   return kept;
 }
 
@@ -79,10 +72,10 @@ void CheckTrim(const TakeData& take, std::int64_t first, std::int64_t end) {
     throw Error(fmt::format("frames {}–{} are outside take {} (frames 0–{})", first, end - 1, take.id, take.frames() - 1));
   if (first == 0 && end == take.frames()) throw Error(fmt::format("frames 0–{} are the whole take: nothing to trim", end - 1));
   if (take.synthetic) throw Error("this take is not part of a session: export it instead of trimming it");
-  if (fs::exists(take.dir / "audio.wav") || HasSyncFit(take.take_json))
+  if (fs::exists(take.dir / "audio.wav") || take.info.LastEntry(core::Stage::kSync, "offset_s"))
     throw Error("prep has already cut this take's audio and fitted its sync from the current first frame (takes/" + take.id +
                 "/audio.wav, a \"sync fit\" history entry): trimming now would put them out of step; trim before prep");
-  TimecodeShift(take.take_json, first, take.rate_hz());
+  TimecodeShift(take.info, first, take.rate_hz());
 }
 
 core::Take TrimRows(const core::Take& take, std::int64_t first, std::int64_t end) {
@@ -119,62 +112,56 @@ TakeData TrimTakeData(const TakeData& take, std::int64_t first, std::int64_t end
   return out;
 }
 
-nlohmann::json TrimTakeJson(const nlohmann::json& take_json, TrimRange range, std::int64_t frames_before, double rate_hz) {
-  nlohmann::json json = take_json;
+core::TakeInfo TrimTakeInfo(const core::TakeInfo& take_info, TrimRange range, std::int64_t frames_before,
+                            double rate_hz) {
+  core::TakeInfo info = take_info;
   const double shift_s = range.first / rate_hz;
   const double duration_s = range.frames() / rate_hz;
-  json["frames"] = range.frames();
-  if (json.contains("first_frame") && json["first_frame"].is_number_integer())
-    json["first_frame"] = json["first_frame"].get<std::int64_t>() + range.first;
-  if (json.contains("tracker_first_frame") && json["tracker_first_frame"].is_number_integer())
-    json["tracker_first_frame"] = json["tracker_first_frame"].get<std::int64_t>() + range.first;
-  if (json.contains("capture_start_s") && json["capture_start_s"].is_number())
-    json["capture_start_s"] = json["capture_start_s"].get<double>() + shift_s;
-  if (const auto frames = TimecodeShift(json, range.first, rate_hz)) {
-    const int fps = json.value("timecode_fps", 0) > 0 ? json.value("timecode_fps", 0) : 30;
-    const std::int64_t start = prep::TimecodeToFrames(json["timecode"].get<std::string>(), fps);
-    if (start < 0) throw Error("take.json \"timecode\" " + json["timecode"].dump() + " is not HH:MM:SS:FF");
-    json["timecode"] = FormatTimecode(start + *frames, fps);
+  info.frames = range.frames();
+  info.first_frame += range.first;
+  if (info.capture_start_s) *info.capture_start_s += shift_s;
+  if (const auto frames = TimecodeShift(info, range.first, rate_hz)) {
+    const int fps = TimecodeFps(info);
+    const std::int64_t start = prep::TimecodeToFrames(*info.timecode, fps);
+    if (start < 0) throw Error("take.json \"timecode\" \"" + *info.timecode + "\" is not HH:MM:SS:FF");
+    info.timecode = FormatTimecode(start + *frames, fps);
   }
-  if (json.contains("dropped_frames") && json["dropped_frames"].is_array()) {
-    json["dropped_frames"] = TrimRowList(json["dropped_frames"], range);
-    if (json.contains("dropped_frame_count")) json["dropped_frame_count"] = json["dropped_frames"].size();
+  info.dropped_frames = TrimRowList(info.dropped_frames, range);
+  std::vector<core::TakeGap> gaps;
+  for (core::TakeGap gap : info.gaps) {
+    const std::int64_t gap_first = std::max(gap.first_frame, range.first);
+    const std::int64_t gap_end = std::min(gap.first_frame + gap.frames, range.end);
+    if (gap_end <= gap_first) continue;
+    gap.first_frame = gap_first - range.first;
+    gap.frames = gap_end - gap_first;
+    gaps.push_back(std::move(gap));
   }
-  if (json.contains("gaps") && json["gaps"].is_array()) {
-    nlohmann::json gaps = nlohmann::json::array();
-    for (auto gap : json["gaps"]) {
-      const std::int64_t gap_first = std::max(gap.value("first_frame", std::int64_t{0}), range.first);
-      const std::int64_t gap_end = std::min(gap.value("first_frame", std::int64_t{0}) + gap.value("frames", std::int64_t{0}), range.end);
-      if (gap_end <= gap_first) continue;
-      gap["first_frame"] = gap_first - range.first;
-      gap["frames"] = gap_end - gap_first;
-      gaps.push_back(std::move(gap));
-    }
-    json["gaps"] = std::move(gaps);
-  }
+  info.gaps = std::move(gaps);
   std::int64_t events_dropped = 0;
-  if (json.contains("events") && json["events"].is_array()) {
-    nlohmann::json events = nlohmann::json::array();
-    for (auto event : json["events"]) {
-      const double t = event.value("time_s", 0.0) - shift_s;
-      if (t < 0 || t > duration_s) {
+  if (info.recording) {
+    core::RecordingInfo& recording = *info.recording;
+    recording.tracker_first_frame += range.first;
+    recording.dropped_frame_count = static_cast<std::int64_t>(info.dropped_frames.size());
+    std::vector<core::TakeEvent> events;
+    for (core::TakeEvent event : recording.events) {
+      event.time_s -= shift_s;
+      if (event.time_s < 0 || event.time_s > duration_s) {
         ++events_dropped;
         continue;
       }
-      event["time_s"] = t;
       events.push_back(std::move(event));
     }
-    json["events"] = std::move(events);
+    recording.events = std::move(events);
+    // The take's audio recording is not cut: its estimated frame 0 moves with the take's.
+    if (recording.audio_offset_estimate_s) *recording.audio_offset_estimate_s += shift_s;
   }
-  if (!json.contains("history") || !json["history"].is_array()) json["history"] = nlohmann::json::array();
-  json["history"].push_back({{"stage", kTrimStage},
-                             {"kept_first", range.first},
-                             {"kept_last", range.end - 1},
-                             {"frames_before", frames_before},
-                             {"frames_after", range.frames()},
-                             {"time_shift_s", shift_s},
-                             {"events_dropped", events_dropped}});
-  return json;
+  info.AddHistory(core::Stage::kStudioTrim, {{"kept_first", range.first},
+                                             {"kept_last", range.end - 1},
+                                             {"frames_before", frames_before},
+                                             {"frames_after", range.frames()},
+                                             {"time_shift_s", shift_s},
+                                             {"events_dropped", events_dropped}});
+  return info;
 }
 
 core::Annotation ShiftAnnotation(const core::Annotation& annotation, double shift_s, double duration_s) {
@@ -201,11 +188,10 @@ core::Annotation ShiftAnnotation(const core::Annotation& annotation, double shif
   return out;
 }
 
-double TrimmedSeconds(const nlohmann::json& take_json) {
+double TrimmedSeconds(const core::TakeInfo& info) {
   double seconds = 0.0;
-  if (const auto it = take_json.find("history"); it != take_json.end() && it->is_array())
-    for (const auto& entry : *it)
-      if (entry.is_object() && entry.value("stage", "") == kTrimStage) seconds += entry.value("time_shift_s", 0.0);
+  for (const core::HistoryEntry& entry : info.history)
+    if (entry.stage == core::Stage::kStudioTrim) seconds += entry.details.value("time_shift_s", 0.0);
   return seconds;
 }
 

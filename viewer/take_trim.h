@@ -14,10 +14,9 @@
 #include <cstdint>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
 #include "core/annotation.h"
 #include "core/take.h"
+#include "core/take_info.h"
 #include "viewer/take_document.h"
 
 namespace facecap::viewer {
@@ -43,15 +42,15 @@ core::Take TrimRows(const core::Take& take, std::int64_t first, std::int64_t end
 // `take` with lab, head, head_pose and unlabelled cut to [first, end).
 TakeData TrimTakeData(const TakeData& take, std::int64_t first, std::int64_t end);
 
-// take.json after the trim (keys as above) with a "studio trim" history entry. `frames_before` is
-// the frame count before the trim. Throws Error for a timecode that does not parse.
-nlohmann::json TrimTakeJson(const nlohmann::json& take_json, TrimRange range, std::int64_t frames_before,
-                            double rate_hz);
+// The take record after the trim (keys as above) with a "studio trim" history entry.
+// `frames_before` is the frame count before the trim. A timecode without a timecode_fps counts at
+// 30 fps. Throws Error for a timecode that does not parse.
+core::TakeInfo TrimTakeInfo(const core::TakeInfo& info, TrimRange range, std::int64_t frames_before, double rate_hz);
 // Labels in take time after the take's time moved by `shift_s`: every time − shift_s, intervals
 // and points outside [0, duration_s] dropped, the rest clipped to it.
 core::Annotation ShiftAnnotation(const core::Annotation& annotation, double shift_s, double duration_s);
 // Seconds of take time the saved trims removed from the recording's start (their "studio trim"
 // entries): what to add to a take time to get the time in files written before any trim.
-double TrimmedSeconds(const nlohmann::json& take_json);
+double TrimmedSeconds(const core::TakeInfo& info);
 
 }  // namespace facecap::viewer

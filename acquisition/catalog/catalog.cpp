@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/io/file_util.h"
+#include "core/take_info.h"
 
 namespace facecap::acq {
 namespace {
@@ -342,63 +343,51 @@ RebuildSummary Catalog::Rebuild() {
   CatalogTransaction transaction(db_, path_);
   for (const auto& file : files) {
     const std::string folder = file.parent_path().filename().string();
-    nlohmann::json json;
+    core::TakeInfo info;
     try {
-      json = nlohmann::json::parse(io::ReadFileBytes(file));
-      if (!json.is_object()) throw std::runtime_error("not a JSON object");
-    } catch (const std::exception& e) {
-      summary.problems.push_back(fmt::format("{}: skipped, cannot read take.json: {}", file.string(), e.what()));
+      info = core::TakeInfo::Load(file);
+    } catch (const Error& e) {
+      summary.problems.push_back(fmt::format("skipped, cannot read take.json: {}", e.what()));
       continue;
     }
-    try {
-      TakeRow row;
-      row.id = json.value("take_id", folder);
-      if (row.id != folder) {
-        summary.problems.push_back(
-            fmt::format("{}: take_id \"{}\" differs from its folder; the folder name is used", file.string(), row.id));
-        row.id = folder;
-      }
-      row.sentence_id = json.value("sentence_id", "");
-      row.prompt_text = json.value("text", "");
-      row.emotion = json.value("emotion", "");
-      row.take_number = json.value("take_number", 0);
-      row.capture_start_s = json.value("capture_start_s", 0.0);
-      row.frames = json.value("frames", std::int64_t{0});
-      const double rate = json.value("rate_hz", 0.0);
-      row.duration_s = json.value("duration_s", rate > 0 ? static_cast<double>(row.frames) / rate : 0.0);
-      // take.json lists the dropped rows (docs/session-layout.md); the recorder adds the count.
-      const auto dropped = json.find("dropped_frames");
-      if (json.contains("dropped_frame_count")) row.dropped_frames = json["dropped_frame_count"].get<std::int64_t>();
-      else if (dropped != json.end() && dropped->is_array()) row.dropped_frames = static_cast<std::int64_t>(dropped->size());
-      else if (dropped != json.end() && dropped->is_number()) row.dropped_frames = dropped->get<std::int64_t>();
-      row.recovered = json.value("recovered", false);
-      row.status = json.value("status", "recorded");
-      if (!IsValidTakeStatus(row.status)) {
-        summary.problems.push_back(
-            fmt::format("{}: status \"{}\" is not a catalog status; stored as \"recorded\"", file.string(), row.status));
-        row.status = "recorded";
-      }
-      const auto existing = FindTake(row.id);
-      if (existing) {
-        row.status = existing->status;
-        row.notes = existing->notes;
-        ++summary.updated;
-      } else {
-        ++summary.added;
-      }
-      UpsertTake(row);
-      if (const auto events = json.find("events"); events != json.end() && events->is_array()) {
-        statements_->delete_events.Reset().Bind(1, row.id).Run("removing events");
-        for (const auto& e : *events)
-          statements_->add_event.Reset()
-              .Bind(1, row.id)
-              .Bind(2, e.value("time_s", 0.0))
-              .Bind(3, e.value("kind", std::string("other")))
-              .Bind(4, e.value("text", std::string()))
-              .Run("adding an event");
-      }
-    } catch (const nlohmann::json::exception& e) {
-      summary.problems.push_back(fmt::format("{}: skipped, a value has the wrong type: {}", file.string(), e.what()));
+    TakeRow row;
+    row.id = info.take_id;
+    if (row.id != folder) {
+      summary.problems.push_back(
+          fmt::format("{}: take_id \"{}\" differs from its folder; the folder name is used", file.string(), row.id));
+      row.id = folder;
+    }
+    row.sentence_id = info.sentence_id;
+    row.prompt_text = info.text;
+    row.emotion = info.emotion;
+    row.take_number = info.take_number;
+    row.capture_start_s = info.capture_start_s.value_or(0.0);
+    row.frames = info.frames;
+    row.duration_s = info.duration_s();
+    // take.json lists the dropped rows (docs/session-layout.md); the recorder adds the count.
+    row.dropped_frames = info.recording ? info.recording->dropped_frame_count
+                                        : static_cast<std::int64_t>(info.dropped_frames.size());
+    row.recovered = info.recording && info.recording->recovered;
+    row.status = info.status;
+    if (!IsValidTakeStatus(row.status)) {
+      summary.problems.push_back(
+          fmt::format("{}: status \"{}\" is not a catalog status; stored as \"recorded\"", file.string(), row.status));
+      row.status = "recorded";
+    }
+    const auto existing = FindTake(row.id);
+    if (existing) {
+      row.status = existing->status;
+      row.notes = existing->notes;
+      ++summary.updated;
+    } else {
+      row.notes = info.notes;
+      ++summary.added;
+    }
+    UpsertTake(row);
+    if (info.recording) {
+      statements_->delete_events.Reset().Bind(1, row.id).Run("removing events");
+      for (const auto& e : info.recording->events)
+        statements_->add_event.Reset().Bind(1, row.id).Bind(2, e.time_s).Bind(3, e.kind).Bind(4, e.text).Run("adding an event");
     }
   }
   transaction.Commit();

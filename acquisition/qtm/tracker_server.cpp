@@ -22,6 +22,7 @@
 #include "acquisition/qtm/tracker_internal.h"
 #include "core/error.h"
 #include "core/io/file_util.h"
+#include "core/take_info.h"
 #include "core/io/c3d.h"
 #include "core/io/registry.h"
 #include "core/log.h"
@@ -528,35 +529,33 @@ void EmulatedTracker::DiscoveryLoop() {
   }
 }
 
-std::vector<core::Take> EmulatedTracker::LoadSessionTakes(const std::filesystem::path& session_dir, bool unlabelled) {
+std::vector<core::Take> EmulatedTracker::LoadSessionTakes(const std::filesystem::path& session_dir, bool unlabelled,
+                                                          const std::string& emotion) {
   const std::filesystem::path takes_dir = session_dir / "takes";
+  if (!std::filesystem::is_directory(takes_dir))
+    throw IoError(session_dir.string() + " is not a session folder (no takes/ inside; see docs/session-layout.md)");
   std::vector<std::filesystem::path> dirs;
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(takes_dir, ec))
-    if (entry.is_directory()) dirs.push_back(entry.path());
+    if (entry.is_directory() && std::filesystem::exists(entry.path() / "take.json")) dirs.push_back(entry.path());
   std::sort(dirs.begin(), dirs.end());
   std::vector<core::Take> takes;
   const char* file = unlabelled ? "markers_unlabelled.c3d" : "markers.c3d";
   for (const auto& dir : dirs) {
+    const core::TakeInfo info = core::TakeInfo::Load(dir / "take.json");
+    if (!emotion.empty() && info.emotion != emotion) continue;
     if (!std::filesystem::exists(dir / file)) continue;
     core::Take take = io::ReadTake(dir / file);
     take.metadata["take_id"] = dir.filename().string();
-    std::ifstream json_in(dir / "take.json");
-    if (json_in) {
-      const nlohmann::json json = nlohmann::json::parse(json_in, nullptr, /*allow_exceptions=*/false);
-      if (json.is_object()) {
-        if (json.contains("timecode") && json["timecode"].is_string()) take.metadata["timecode"] = json["timecode"];
-        if (json.contains("capture_start_s") && json["capture_start_s"].is_number())
-          take.metadata["capture_start_s"] = io::FormatDouble(json["capture_start_s"].get<double>());
-        if (json.contains("timecode_fps") && json["timecode_fps"].is_number())
-          take.metadata["timecode_fps"] = std::to_string(json["timecode_fps"].get<int>());
-      }
-    }
+    if (info.timecode) take.metadata["timecode"] = *info.timecode;
+    if (info.timecode_fps) take.metadata["timecode_fps"] = std::to_string(*info.timecode_fps);
+    // The session's tracker clock, so frame timestamps (and a recording of them) keep capture times.
+    if (info.capture_start_s) take.metadata["capture_start_s"] = io::FormatDouble(*info.capture_start_s);
     takes.push_back(std::move(take));
   }
   if (takes.empty())
-    throw Error("no takes with " + std::string(file) + " under " + takes_dir.string() +
-                " (is this a session folder? see docs/session-layout.md)");
+    throw Error("no takes with " + std::string(file) + (emotion.empty() ? "" : " of emotion " + emotion) + " under " +
+                takes_dir.string() + " (is this a session folder? see docs/session-layout.md)");
   return takes;
 }
 

@@ -111,9 +111,11 @@ class EmulatedTracker {
   std::vector<std::string> ControlCommands() const;
 
   // The takes of a session folder (takes/<id>/markers.c3d, or markers_unlabelled.c3d), in take-id
-  // order, each with metadata "take_id" and, from take.json, "timecode"/"timecode_fps".
-  // Throws Error when the folder has no takes.
-  static std::vector<core::Take> LoadSessionTakes(const std::filesystem::path& session_dir, bool unlabelled = false);
+  // order, only those of `emotion` when it is not empty, each with metadata "take_id" and, from
+  // take.json, "timecode"/"timecode_fps"/"capture_start_s". Throws FormatError for a take.json
+  // that does not load, Error when nothing is left to serve.
+  static std::vector<core::Take> LoadSessionTakes(const std::filesystem::path& session_dir, bool unlabelled = false,
+                                                  const std::string& emotion = {});
 
   struct Client;  // one connection (defined in the .cpp)
 

@@ -46,49 +46,16 @@ bool IsFinal(const fs::path& take_dir) {
   const fs::path journal = take_dir / kJournalFileName;
   if (!fs::exists(take_dir / "markers.c3d", ec) || !fs::exists(take_dir / "take.json", ec)) return false;
   try {
-    const auto json = nlohmann::json::parse(io::ReadFileBytes(take_dir / "take.json"));
+    const core::TakeInfo info = core::TakeInfo::Load(take_dir / "take.json");
     const auto size = fs::file_size(journal, ec);
-    return !ec && json.value("journal_bytes", std::uint64_t{0}) == size &&
-           (json.value("recovered", false) || JournalIsClosed(journal));
+    return !ec && info.recording && info.recording->journal_bytes == size &&
+           (info.recording->recovered || JournalIsClosed(journal));
   } catch (const std::exception&) {
     return false;
   }
 }
 
 }  // namespace
-
-nlohmann::ordered_json TakeInfoToJson(const TakeInfo& info) {
-  return {{"take_id", info.take_id},         {"sentence_id", info.sentence_id}, {"text", info.text},
-          {"emotion", info.emotion},         {"take_number", info.take_number}, {"audio_file", info.audio_file},
-          {"timecode_fps", info.timecode_fps}, {"notes", info.notes}};
-}
-
-TakeInfo TakeInfoFromJson(const nlohmann::json& json) {
-  TakeInfo info;
-  info.take_id = json.value("take_id", "");
-  info.sentence_id = json.value("sentence_id", "");
-  info.text = json.value("text", "");
-  info.emotion = json.value("emotion", "");
-  info.take_number = json.value("take_number", 0);
-  info.audio_file = json.value("audio_file", "");
-  info.timecode_fps = json.value("timecode_fps", 0);
-  info.notes = json.value("notes", "");
-  return info;
-}
-
-void CheckTakeId(const std::string& id) {
-  const auto reject = [&](const char* rule) {
-    throw OptionsError(fmt::format("take id \"{}\" {}: a take id names one folder under takes/", id, rule));
-  };
-  if (id.empty()) reject("is empty");
-  if (id.size() > 128) reject("is longer than 128 bytes");
-  if (id.front() == '.') reject("starts with '.' (hidden, \".\" or \"..\")");
-  for (const char c : id) {
-    if (c == '/' || c == '\\') reject("contains a path separator");
-    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) reject("contains a NUL or control character");
-  }
-  if (id.find("..") != std::string::npos) reject("contains \"..\"");
-}
 
 void RecorderOptions::Check() const {
   journal.Check();
@@ -99,11 +66,15 @@ TakeRecorder::TakeRecorder(RecorderOptions options) : options_(std::move(options
 
 TakeRecorder::~TakeRecorder() = default;  // JournalWriter's destructor syncs an unfinished take
 
-void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& info, const StreamDescription& description) {
+void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& take, const StreamDescription& description) {
   if (journal_) throw OptionsError(fmt::format("take \"{}\" is still being recorded; Finish() it first", take_id_));
-  CheckTakeId(info.take_id);
+  core::CheckTakeId(take.take_id);
   CheckOption(std::isfinite(description.rate_hz) && description.rate_hz > 0, "StreamDescription", "rate_hz",
               description.rate_hz, "must be > 0 (the tracker's frame rate)");
+  TakeInfo info = take;
+  info.rate_hz = description.rate_hz;
+  info.frames = 0;
+  info.Check();
   const fs::path takes_dir = session_dir / "takes";
   const fs::path take_dir = takes_dir / info.take_id;
   std::error_code ec;
@@ -117,7 +88,7 @@ void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& info, cons
   fs::create_directory(take_dir, ec);
   if (ec) throw IoError(fmt::format("cannot create the take folder {}: {}", take_dir.string(), ec.message()));
   SyncDirectory(takes_dir);
-  journal_ = std::make_unique<JournalWriter>(take_dir / kJournalFileName, description, TakeInfoToJson(info),
+  journal_ = std::make_unique<JournalWriter>(take_dir / kJournalFileName, description, info.ToJson(),
                                              options_.journal);
   session_dir_ = session_dir;
   take_dir_ = take_dir;

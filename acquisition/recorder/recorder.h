@@ -29,28 +29,14 @@
 #include "acquisition/marker_source.h"
 #include "acquisition/recorder/journal.h"
 #include "core/progress.h"
+#include "core/take_info.h"
 
 namespace facecap::acq {
 
-// What is being recorded; stored in the journal header so recovery can rebuild take.json.
-struct TakeInfo {
-  std::string take_id;      // folder name under takes/, "<sentence-id>-<emotion>-<n>" by convention
-  std::string sentence_id;
-  std::string text;         // the prompt sentence
-  std::string emotion;
-  int take_number = 0;
-  std::string audio_file;   // relative to the session folder; empty when unknown
-  int timecode_fps = 0;     // SMPTE frame rate of the timecode; 0 when unknown
-  std::string notes;
-};
-
-nlohmann::ordered_json TakeInfoToJson(const TakeInfo& info);
-// Missing keys keep their defaults; throws nlohmann::json::exception for wrongly typed values.
-TakeInfo TakeInfoFromJson(const nlohmann::json& json);
-
-// Throws OptionsError unless `id` is a safe single folder name: non-empty, at most 128 bytes, no
-// '/', '\\', NUL or other control characters, not starting with '.' (so not "." or ".." either).
-void CheckTakeId(const std::string& id);
+// What is being recorded is a core::TakeInfo (take id, sentence, prompt, emotion, take number,
+// notes, and audio_file/timecode_fps when known); Begin stores it in the journal header so
+// recovery can rebuild take.json, and Finish completes it with what the journal holds.
+using core::TakeInfo;
 
 struct RecorderOptions {
   JournalOptions journal;
@@ -94,8 +80,9 @@ class TakeRecorder {
   TakeRecorder(const TakeRecorder&) = delete;
   TakeRecorder& operator=(const TakeRecorder&) = delete;
 
-  // Creates <session_dir>/takes/<take_id>/ and its journal. Throws OptionsError (bad take id,
-  // description rate_hz not > 0 and finite, a take already in progress) or IoError (the take
+  // Creates <session_dir>/takes/<take_id>/ and its journal. `info.rate_hz` and `info.frames` are
+  // set from the stream. Throws OptionsError (bad take id, description rate_hz not > 0 and
+  // finite, a take already in progress) or IoError (the take
   // already exists — never overwritten — or the folder/journal cannot be created).
   void Begin(const std::filesystem::path& session_dir, const TakeInfo& info, const StreamDescription& description);
   // Journals one frame (buffered; the disk sees it within flush_interval_ms). Throws IoError once

@@ -3,7 +3,6 @@
 // finished one.
 #include <algorithm>
 #include <cmath>
-#include <ctime>
 #include <limits>
 #include <map>
 #include <numeric>
@@ -21,17 +20,7 @@ namespace facecap::acq {
 namespace {
 
 namespace fs = std::filesystem;
-using Json = nlohmann::ordered_json;
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-
-std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
-}
 
 std::string EventKindName(SourceEvent::Kind kind) {
   switch (kind) {
@@ -224,8 +213,8 @@ core::Take BuildUnlabelled(const std::vector<Frame>& frames, const RowPlan& plan
   return take;
 }
 
-Json Gaps(const core::Take& take, const std::vector<bool>& filled) {
-  Json gaps = Json::array();
+std::vector<core::TakeGap> Gaps(const core::Take& take, const std::vector<bool>& filled) {
+  std::vector<core::TakeGap> gaps;
   for (int m = 0; m < take.marker_count(); ++m) {
     std::int64_t start = -1;
     bool occluded = false;
@@ -236,8 +225,7 @@ Json Gaps(const core::Take& take, const std::vector<bool>& filled) {
         occluded = occluded || filled[static_cast<std::size_t>(r)];
       } else if (start >= 0) {
         // Runs made only of dropped rows are reported as dropped_frames, not as occlusions.
-        if (occluded) gaps.push_back({{"marker", take.marker_names[static_cast<std::size_t>(m)]}, {"first_frame", start},
-                                      {"frames", r - start}, {"cause", "occluded"}});
+        if (occluded) gaps.push_back({take.marker_names[static_cast<std::size_t>(m)], start, r - start, "occluded"});
         start = -1;
       }
     }
@@ -245,7 +233,20 @@ Json Gaps(const core::Take& take, const std::vector<bool>& filled) {
   return gaps;
 }
 
-void UpdateCatalog(const fs::path& session_dir, const TakeInfo& info, const TakeSummary& summary, double capture_start_s,
+// The take record the recorder began with, from the journal header. Journals written before take
+// records were typed carried only what was known when the take began (no rate or frames, an
+// empty audio_file and timecode_fps 0 for "unknown").
+TakeInfo InfoFromJournal(const JournalContents& journal, const fs::path& journal_path) {
+  nlohmann::json meta = nlohmann::json::parse(journal.metadata.dump());
+  if (!meta.is_object()) meta = nlohmann::json::object();
+  if (!meta.contains("rate_hz")) meta["rate_hz"] = journal.description.rate_hz;
+  if (!meta.contains("frames")) meta["frames"] = 0;
+  if (const auto fps = meta.find("timecode_fps"); fps != meta.end() && fps->is_number() && fps->get<double>() == 0)
+    meta.erase(fps);
+  return TakeInfo::FromJson(meta, journal_path.string() + " (header metadata)");
+}
+
+void UpdateCatalog(const fs::path& session_dir, const TakeInfo& info, const TakeSummary& summary,
                    const std::vector<EventRow>& events) {
   Catalog catalog = Catalog::Open(session_dir);
   TakeRow row;
@@ -256,7 +257,7 @@ void UpdateCatalog(const fs::path& session_dir, const TakeInfo& info, const Take
   row.prompt_text = info.text;
   row.emotion = info.emotion;
   row.take_number = info.take_number;
-  row.capture_start_s = capture_start_s;
+  row.capture_start_s = info.capture_start_s.value_or(0.0);
   row.duration_s = summary.duration_s;
   row.frames = summary.rows;
   row.dropped_frames = summary.dropped_frames;
@@ -270,7 +271,7 @@ void UpdateCatalog(const fs::path& session_dir, const TakeInfo& info, const Take
 TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, bool recovered,
                          const RecorderOptions& options) {
   const JournalContents journal = ReadJournal(take_dir / kJournalFileName);
-  TakeInfo info = TakeInfoFromJson(journal.metadata);
+  TakeInfo info = InfoFromJournal(journal, take_dir / kJournalFileName);
   TakeSummary summary;
   summary.take_id = take_dir.filename().string();
   summary.take_dir = take_dir;
@@ -290,7 +291,7 @@ TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, 
   std::vector<bool> filled(static_cast<std::size_t>(plan.rows), false);
   for (std::int64_t r : plan.row)
     if (r >= 0) filled[static_cast<std::size_t>(r)] = true;
-  Json dropped = Json::array();
+  std::vector<std::int64_t> dropped;
   for (std::int64_t r = 0; r < plan.rows; ++r)
     if (!filled[static_cast<std::size_t>(r)]) dropped.push_back(r);
   summary.rows = plan.rows;
@@ -302,12 +303,12 @@ TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, 
   const Frame* first = journal.frames.empty() ? nullptr : &journal.frames[plan.order.front()];
   // Events count from the first frame on the host clock, the only clock events and frames share.
   std::vector<EventRow> events;
-  Json events_json = Json::array();
+  core::RecordingInfo recording;
   for (const auto& e : journal.events) {
     // Frames without a host stamp give events no reference: they are then placed at 0.
     const double t = first && first->received_ns != 0 ? static_cast<double>(e.received_ns - first->received_ns) * 1e-9 : 0.0;
     events.push_back({summary.take_id, t, EventKindName(e.kind), e.text});
-    events_json.push_back({{"time_s", t}, {"kind", EventKindName(e.kind)}, {"text", e.text}});
+    recording.events.push_back({t, EventKindName(e.kind), e.text});
   }
 
   try {
@@ -324,54 +325,44 @@ TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, 
   const core::Take unlabelled = BuildUnlabelled(journal.frames, plan, rate, summary.warnings);
   if (unlabelled.marker_count() > 0) io::WriteC3d(unlabelled, take_dir / "markers_unlabelled.c3d");
 
-  const double capture_start_s = first ? static_cast<double>(first->timestamp_us) * 1e-6 : 0.0;
-  Json json;
-  json["format"] = "facecap-take";
-  json["version"] = 1;
-  json["take_id"] = summary.take_id;
-  json["sentence_id"] = info.sentence_id;
-  json["text"] = info.text;
-  json["emotion"] = info.emotion;
-  json["take_number"] = info.take_number;
-  json["rate_hz"] = rate;
-  json["frames"] = plan.rows;
-  json["first_frame"] = take.first_frame;
-  json["tracker_first_frame"] = plan.first_number;
-  json["capture_start_s"] = capture_start_s;
-  json["timecode"] = nullptr;
+  info.take_id = summary.take_id;
+  info.rate_hz = rate;
+  info.frames = plan.rows;
+  info.first_frame = take.first_frame;
+  info.capture_start_s = first ? static_cast<double>(first->timestamp_us) * 1e-6 : 0.0;
+  info.timecode.reset();
   if (first)
     for (const auto& tc : first->timecodes)
       if (tc.kind == Timecode::Kind::kSmpte) {
-        json["timecode"] = fmt::format("{:02}:{:02}:{:02}:{:02}", tc.hours(), tc.minutes(), tc.seconds(), tc.frame());
+        info.timecode = fmt::format("{:02}:{:02}:{:02}:{:02}", tc.hours(), tc.minutes(), tc.seconds(), tc.frame());
         break;
       }
-  json["timecode_fps"] = info.timecode_fps > 0 ? Json(info.timecode_fps) : Json(nullptr);
-  json["markers"] = "markers.c3d";
-  if (unlabelled.marker_count() > 0) json["markers_unlabelled"] = "markers_unlabelled.c3d";
-  json["audio_file"] = info.audio_file.empty() ? Json(nullptr) : Json(info.audio_file);
-  json["dropped_frames"] = dropped;
-  json["dropped_frame_count"] = summary.dropped_frames;
-  json["duplicate_frames"] = summary.duplicate_frames;
-  json["gaps"] = Gaps(take, filled);
-  json["status"] = "recorded";
-  json["recovered"] = recovered;
-  json["journal"] = kJournalFileName;
-  json["journal_bytes"] = journal.file_bytes;  // RecoverSession: finalised from this very journal
-  json["journal_closed"] = journal.closed;
-  json["journal_stop_reason"] = journal.stop_reason;
-  json["events"] = events_json;
-  json["warnings"] = summary.warnings;
-  json["history"] = Json::array({{{"stage", "record"}, {"started_utc", journal.created_utc},
-                                  {"frames_received", summary.frames_received}}});
+  info.markers = "markers.c3d";
+  if (unlabelled.marker_count() > 0) info.markers_unlabelled = "markers_unlabelled.c3d";
+  info.dropped_frames = std::move(dropped);
+  info.gaps = Gaps(take, filled);
+  info.status = "recorded";
+  recording.tracker_first_frame = plan.first_number;
+  recording.dropped_frame_count = summary.dropped_frames;
+  recording.duplicate_frames = summary.duplicate_frames;
+  recording.recovered = recovered;
+  recording.journal = kJournalFileName;
+  recording.journal_bytes = journal.file_bytes;  // RecoverSession: finalised from this very journal
+  recording.journal_closed = journal.closed;
+  recording.journal_stop_reason = journal.stop_reason;
+  recording.warnings = summary.warnings;
+  info.recording = std::move(recording);
+  info.history.clear();
+  info.AddHistory(core::Stage::kRecord, {{"started_utc", journal.created_utc}, {"frames_received", summary.frames_received}});
   if (recovered)
-    json["history"].push_back({{"stage", "recover"}, {"utc", UtcNow()}, {"journal_closed", journal.closed},
-                               {"frames_recovered", summary.frames_received},
-                               {"stop_reason", journal.stop_reason}});
-  io::WriteFileAtomically(take_dir / "take.json", json.dump(2, ' ', false, Json::error_handler_t::replace) + "\n");
+    info.AddHistory(core::Stage::kRecover, {{"journal_closed", journal.closed},
+                                            {"frames_recovered", summary.frames_received},
+                                            {"stop_reason", journal.stop_reason}});
+  info.Save(take_dir / "take.json");
 
   if (options.update_catalog) {
     try {
-      UpdateCatalog(session_dir, info, summary, capture_start_s, events);
+      UpdateCatalog(session_dir, info, summary, events);
     } catch (const Error& e) {
       summary.warnings.push_back(fmt::format("catalog not updated ({}); rebuild it from the take files", e.what()));
     }

@@ -6,11 +6,11 @@
 #include <string>
 #include <vector>
 
-#include "acquisition/catalog/catalog.h"
 #include "apps/facecap/cli_common.h"
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "prep/pipeline.h"
+#include "workflows/prep_workflow.h"
 
 namespace facecap::cli {
 namespace {
@@ -31,18 +31,6 @@ void PrintReport(const prep::PrepReport& report) {
   if (!report.export_note.empty()) std::printf("%s\n", report.export_note.c_str());
 }
 
-// Prepared takes move on in the catalog: "labelled" when labels were attached, else "cleaned".
-void UpdateCatalog(const std::filesystem::path& session, const prep::PrepReport& report, bool labelled) {
-  try {
-    acq::Catalog catalog = acq::Catalog::Open(session);
-    catalog.Rebuild();
-    for (const auto& take : report.takes)
-      if (take.ok && catalog.FindTake(take.id)) catalog.SetStatus(take.id, labelled ? "labelled" : "cleaned");
-  } catch (const Error& error) {
-    std::fprintf(stderr, "facecap: warning: the catalog was not updated: %s\n", error.what());
-  }
-}
-
 struct PrepArgs {
   std::string session, stages = "head,gaps,filter,sync,labels,faps,export", labels, out, report, format;
   std::vector<std::string> takes;
@@ -60,11 +48,12 @@ void Run(const PrepArgs& args, prep::PrepOptions options) {
   options.take_ids = args.takes;
   JobControl job;
   if (!args.quiet) job.progress = ProgressPrinter("prep");
-  const prep::PrepReport report = prep::RunPrep(args.session, options, job);
+  const workflows::PrepWorkflowReport result = workflows::RunPrepWorkflow(args.session, options, job);
+  const prep::PrepReport& report = result.prep;
   if (!args.quiet) EndProgressLine();
   PrintReport(report);
   if (!args.report.empty()) io::WriteFileAtomically(args.report, report.ToJson().dump(2) + "\n");
-  UpdateCatalog(args.session, report, options.stages.count(prep::Stage::kLabels) > 0);
+  if (!result.catalog_warning.empty()) std::fprintf(stderr, "facecap: warning: %s\n", result.catalog_warning.c_str());
   int failed = 0;
   for (const auto& take : report.takes) failed += take.ok ? 0 : 1;
   if (failed == static_cast<int>(report.takes.size())) throw Error("prep: no take could be prepared");

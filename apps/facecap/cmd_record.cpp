@@ -54,13 +54,6 @@ class PromptCursor {
   std::size_t next_ = 0;
 };
 
-// The next free take number for a sentence and emotion (takes are never overwritten).
-int NextTakeNumber(const std::filesystem::path& session, const std::string& sentence, const std::string& emotion) {
-  int number = 1;
-  while (std::filesystem::exists(session / "takes" / (sentence + "-" + emotion + "-" + std::to_string(number)))) ++number;
-  return number;
-}
-
 // A key the user pressed in interactive mode ('\n' for Enter), or 0.
 char PollKey() {
   pollfd p{STDIN_FILENO, POLLIN, 0};
@@ -184,12 +177,12 @@ void RunRecord(const RecordArgs& args) {
   acq::TakeRecorder recorder;
   for (int k = 0; k < args.takes; ++k) {
     const core::Prompt& prompt = prompts.current();
-    acq::TakeInfo info;
+    core::TakeInfo info;
     info.sentence_id = prompt.id;
     info.text = prompt.text;
     info.emotion = core::ToString(*emotion);
-    info.take_number = NextTakeNumber(args.session, prompt.id, info.emotion);
-    info.take_id = prompt.id + "-" + info.emotion + "-" + std::to_string(info.take_number);
+    info.take_number = core::NextTakeNumber(args.session, prompt.id, info.emotion);
+    info.take_id = core::MakeTakeId(prompt.id, info.emotion, info.take_number);
     if (args.interactive) {
       std::printf("\n  [%s]  %s\n  Enter: start and stop, r: retake, q: quit\n", info.emotion.c_str(), prompt.text.c_str());
       std::fflush(stdout);

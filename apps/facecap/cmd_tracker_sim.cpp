@@ -39,30 +39,6 @@ struct TempSession {
 };
 void OnSignal(int) { g_stop = 1; }
 
-// The takes of a session in take-id order (optionally one emotion's), with their timecodes.
-std::vector<core::Take> LoadSessionTakes(const std::filesystem::path& session, const std::string& emotion,
-                                         bool unlabelled, std::vector<std::string>& ids) {
-  if (!std::filesystem::is_directory(session / "takes"))
-    throw IoError(session.string() + " is not a session folder (no takes/ inside)");
-  for (const auto& entry : std::filesystem::directory_iterator(session / "takes"))
-    if (emotion.empty() || entry.path().filename().string().find("-" + emotion + "-") != std::string::npos)
-      ids.push_back(entry.path().filename().string());
-  std::sort(ids.begin(), ids.end());
-  std::vector<core::Take> takes;
-  for (const auto& id : ids) {
-    const auto dir = session / "takes" / id;
-    core::Take take = io::ReadTake(dir / (unlabelled ? "markers_unlabelled.c3d" : "markers.c3d"));
-    const auto json = nlohmann::json::parse(io::ReadFileBytes(dir / "take.json"));
-    if (json.contains("timecode")) take.metadata["timecode"] = json["timecode"].get<std::string>();
-    if (json.contains("timecode_fps")) take.metadata["timecode_fps"] = std::to_string(json["timecode_fps"].get<int>());
-    // The session's tracker clock, so frame timestamps (and a recording of them) keep capture times.
-    if (json.contains("capture_start_s")) take.metadata["capture_start_s"] = io::FormatDouble(json["capture_start_s"].get<double>());
-    takes.push_back(std::move(take));
-  }
-  if (takes.empty()) throw Error("no takes to serve in " + session.string() + (emotion.empty() ? "" : " for " + emotion));
-  return takes;
-}
-
 void AddTrackerSim(CLI::App& app) {
   auto* command = app.add_subcommand("tracker-sim", "Emulate a Qualisys QTM tracker (QTM RT protocol) serving recorded takes");
   struct Args {
@@ -93,7 +69,6 @@ void AddTrackerSim(CLI::App& app) {
     const int sources = !args->session.empty() + !args->files.empty() + (args->simulate > 0);
     if (sources != 1) throw OptionsError("tracker-sim: give exactly one of --session, --file or --simulate N");
     std::vector<core::Take> takes;
-    std::vector<std::string> names;
     std::optional<TempSession> simulated;
     if (args->simulate > 0) {
       // The synthetic actor performs first (in a temporary session), then the tracker serves it.
@@ -108,13 +83,13 @@ void AddTrackerSim(CLI::App& app) {
         options.emotions = {*emotion};
       }
       sim::Simulate(options);
-      takes = LoadSessionTakes(simulated->path, args->emotion, args->unlabelled, names);
+      takes = acq::qtm::EmulatedTracker::LoadSessionTakes(simulated->path, args->unlabelled, args->emotion);
     } else if (!args->session.empty()) {
-      takes = LoadSessionTakes(args->session, args->emotion, args->unlabelled, names);
+      takes = acq::qtm::EmulatedTracker::LoadSessionTakes(args->session, args->unlabelled, args->emotion);
     } else {
       for (const auto& file : args->files) takes.push_back(io::ReadTake(file));
-      names = args->files;
     }
+    const std::size_t take_count = takes.size();
     acq::qtm::EmulatedTrackerOptions options;
     options.bind_address = args->bind;
     if (args->port < 0 || args->port > 65535) throw OptionsError("--port " + std::to_string(args->port) + " must be 0..65535");
@@ -127,7 +102,7 @@ void AddTrackerSim(CLI::App& app) {
     acq::qtm::EmulatedTracker tracker(std::move(takes), options);
     tracker.Start();
     std::printf("emulated QTM tracker on %s:%u serving %zu take(s) at %g Hz (%zu markers)\n", args->bind.c_str(),
-                tracker.port(), names.size(), tracker.description().rate_hz, tracker.description().marker_names.size());
+                tracker.port(), take_count, tracker.description().rate_hz, tracker.description().marker_names.size());
     std::fflush(stdout);
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);

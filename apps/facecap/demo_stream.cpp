@@ -12,8 +12,7 @@
 #include "core/error.h"
 #include "core/io/c3d.h"
 #include "core/io/file_util.h"
-
-#include <nlohmann/json.hpp>
+#include "core/take_info.h"
 
 namespace facecap::cli {
 namespace {
@@ -41,12 +40,12 @@ StreamResult StreamAndRecord(const std::filesystem::path& simulated_session, con
   std::sort(ids.begin(), ids.end());
   if (max_takes > 0 && static_cast<int>(ids.size()) > max_takes) ids.resize(static_cast<std::size_t>(max_takes));
   std::vector<core::Take> served;
-  std::vector<nlohmann::json> served_json;
+  std::vector<core::TakeInfo> served_info;
   for (const auto& id : ids) {
     served.push_back(io::ReadC3d(simulated_session / "takes" / id / "markers.c3d"));
-    served_json.push_back(nlohmann::json::parse(io::ReadFileBytes(simulated_session / "takes" / id / "take.json")));
+    served_info.push_back(core::TakeInfo::Load(core::TakeInfoPath(simulated_session, id)));
     // The tracker's clock of the session, so the recording keeps its capture times.
-    served.back().metadata["capture_start_s"] = io::FormatDouble(served_json.back().value("capture_start_s", 0.0));
+    served.back().metadata["capture_start_s"] = io::FormatDouble(served_info.back().capture_start_s.value_or(0.0));
   }
   if (served.empty()) throw Error("no " + emotion + " takes in " + simulated_session.string());
 
@@ -72,14 +71,14 @@ StreamResult StreamAndRecord(const std::filesystem::path& simulated_session, con
   acq::TakeRecorder recorder;
   for (std::size_t k = 0; k < served.size(); ++k) {
     const auto& id = ids[k];
-    acq::TakeInfo info;
+    core::TakeInfo info;
     info.take_id = id;
-    info.sentence_id = served_json[k].value("sentence_id", id.substr(0, id.find('-')));
-    info.text = served_json[k].value("text", "");
+    info.sentence_id = served_info[k].sentence_id;
+    info.text = served_info[k].text;
     info.emotion = emotion;
     info.take_number = 1;
     // The audio recorder ran beside the tracker all session long (the same file as simulated).
-    info.audio_file = served_json[k].value("audio_file", "");
+    info.audio_file = served_info[k].audio_file;
     recorder.Begin(recorded_session, info, client.description());
     if (!client.StartCapture()) throw Error("the emulated tracker refused Start");
     // Frames until the capture stops and the stream goes quiet.

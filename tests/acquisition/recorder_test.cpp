@@ -387,7 +387,7 @@ TEST(RecorderTest, TakeIdsThatCouldEscapeTheSessionAreRejected) {
     EXPECT_THROW(recorder.Begin(session.path(), Info(id), Description(2)), OptionsError) << id;
   }
   EXPECT_FALSE(fs::exists(session.path().parent_path() / "x"));
-  EXPECT_NO_THROW(CheckTakeId("s014-angry-1"));
+  EXPECT_NO_THROW(core::CheckTakeId("s014-angry-1"));
   StreamDescription no_rate = Description(2);
   no_rate.rate_hz = 0;
   EXPECT_THROW(recorder.Begin(session.path(), Info("ok"), no_rate), OptionsError);

@@ -1,5 +1,6 @@
 set(core_deps facecap_core)
 facecap_add_test(core_model_test SOURCES core_model_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(take_info_test SOURCES take_info_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(file_util_test SOURCES file_util_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(registry_test SOURCES registry_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(parallel_test SOURCES parallel_test.cpp DEPS ${core_deps} LABEL core)

@@ -40,7 +40,8 @@ std::vector<PrepTake> SplitTakes(int sentences, const std::vector<std::string>& 
       for (int n = 1; n <= (s == 3 ? 2 : 1); ++n) {  // sentence 3 recorded twice
         PrepTake take;
         take.id = std::string(sentence) + "-" + emotion + "-" + std::to_string(n);
-        take.take_json = {{"sentence_id", sentence}, {"emotion", emotion}};
+        take.info.sentence_id = sentence;
+        take.info.emotion = emotion;
         takes.push_back(std::move(take));
       }
     }
@@ -59,7 +60,7 @@ std::map<std::string, std::set<std::string>> TestSentences(const std::vector<Pre
   std::map<std::string, std::set<std::string>> out;
   for (const auto& take : takes)
     if (split.at(take.id) == "test")
-      out[take.take_json["emotion"].get<std::string>()].insert(take.take_json["sentence_id"].get<std::string>());
+      out[take.info.emotion].insert(take.info.sentence_id);
   return out;
 }
 
@@ -138,7 +139,7 @@ class CorpusExport : public ::testing::Test {
     PrepTake take;
     take.id = id;
     take.take_dir = session / "takes" / id;
-    take.take_json = test::ReadJson(take.take_dir / "take.json");
+    take.info = core::TakeInfo::Load(take.take_dir / "take.json");
     const fs::path truth = session / "truth" / id;
     const auto sync = test::ReadJson(truth / "sync.json");
     take.audio_offset_s = sync["offset_s"].get<double>();
@@ -150,7 +151,7 @@ class CorpusExport : public ::testing::Test {
     std::vector<std::string> names;
     for (const auto& marker : context_->layout.markers) names.push_back(marker.name);
     const auto frames = markers.values.rows();
-    core::Take head(names, frames, take.take_json["rate_hz"].get<double>());
+    core::Take head(names, frames, take.info.rate_hz);
     for (Eigen::Index r = 0; r < frames; ++r)
       for (Eigen::Index c = 0; c < 3 * static_cast<Eigen::Index>(names.size()); ++c)
         head.positions(r, c) = static_cast<float>(markers.values(r, c + 1));
@@ -333,9 +334,9 @@ TEST_F(CorpusExport, Hdf5ReadsBackWithTheCApi) {
         EXPECT_EQ(segments[k].label, expected[k].label);
       }
     }
-    EXPECT_EQ(StringAttr(group.id, "emotion"), take.take_json["emotion"].get<std::string>());
-    EXPECT_EQ(StringAttr(group.id, "sentence_id"), take.take_json["sentence_id"].get<std::string>());
-    EXPECT_EQ(StringAttr(group.id, "text"), take.take_json["text"].get<std::string>());
+    EXPECT_EQ(StringAttr(group.id, "emotion"), take.info.emotion);
+    EXPECT_EQ(StringAttr(group.id, "sentence_id"), take.info.sentence_id);
+    EXPECT_EQ(StringAttr(group.id, "text"), take.info.text);
     const std::string split = StringAttr(group.id, "split");
     EXPECT_EQ(split, splits.at(take.id));
     test_count += split == "test";
@@ -383,7 +384,7 @@ TEST_F(CorpusExport, H5pyReadsTheFile) {
     expected += take.id + " (" + t + ", 38) (" + t + ", " + n + ", 3) (" + t + ", 12) (" + t + ", " + n + ") " +
                 std::to_string(take.labels.FindTier("phones")->size()) + " " +
                 take.labels.FindTier("visemes")->intervals.front().label + " " +
-                take.take_json["emotion"].get<std::string>() + " " + splits.at(take.id) + "\n";
+                take.info.emotion + " " + splits.at(take.id) + "\n";
   }
   EXPECT_EQ(output, expected);
 }
@@ -414,8 +415,8 @@ TEST_F(CorpusExport, FapFilesAndCsvReadBack) {
   EXPECT_EQ(index.substr(0, index.find('\n')), "id,emotion,sentence,split,frames");
   EXPECT_EQ(std::count(index.begin(), index.end(), '\n'), static_cast<long>(takes_->size() + 1));
   const auto& first = takes_->front();
-  EXPECT_NE(index.find(first.id + "," + first.take_json["emotion"].get<std::string>() + "," +
-                       first.take_json["sentence_id"].get<std::string>() + ","),
+  EXPECT_NE(index.find(first.id + "," + first.info.emotion + "," +
+                       first.info.sentence_id + ","),
             std::string::npos);
 }
 

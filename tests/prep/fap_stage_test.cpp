@@ -72,7 +72,7 @@ TEST_F(FapSession, LayoutNeutralFapsMatchTruthWithinImpliedNoise) {
     EXPECT_TRUE(summary.fapu_measured);
     EXPECT_EQ(summary.neutral_frames, 0);
     EXPECT_GT(summary.complete_frames, summary.frames / 2) << id;
-    EXPECT_EQ(take.take_json["history"].back()["stage"], "faps");
+    EXPECT_EQ(take.info.history.back().stage, core::Stage::kFaps);
     const Csv truth = ReadCsv(Session() / "truth" / id / "faps.csv");
     ASSERT_EQ(truth.values.rows(), take.faps.rows());
     ASSERT_EQ(take.faps.cols(), 38);

@@ -35,7 +35,7 @@ TruthTake LoadTake(const fs::path& session, const std::string& id, std::mt19937_
   prep::PrepTake& take = out.take;
   take.id = id;
   take.take_dir = session / "takes" / id;
-  take.take_json = ReadJson(take.take_dir / "take.json");
+  take.info = core::TakeInfo::Load(take.take_dir / "take.json");
   take.lab = io::ReadC3d(take.take_dir / "markers.c3d");
   const Csv csv = ReadCsv(session / "truth" / id / "markers_head.csv");
   const Eigen::Index frames = take.lab.frame_count();
@@ -228,8 +228,8 @@ TEST_F(GapFillSession, LabFramePositionsFollowTheHeadPose) {
       EXPECT_LT((take.lab.Position(f, m).cast<double>() - expected).norm(), 1e-2);
       EXPECT_EQ(take.lab.flags(f, m), core::kFilled);
     }
-  ASSERT_TRUE(take.take_json["history"].is_array());
-  EXPECT_EQ(take.take_json["history"].back()["stage"], "gap_fill");
+  ASSERT_FALSE(take.info.history.empty());
+  EXPECT_EQ(take.info.history.back().name, "gaps");
 }
 
 // ------------------------------------------------------------------------------------------------

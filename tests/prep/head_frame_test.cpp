@@ -102,7 +102,7 @@ TEST_F(HeadFrameSession, PoseAndHeadMarkersMatchTruthWithinNoise) {
     EXPECT_LT(summary.median_residual_mm, 2.0 * kSigmaMm);
     ASSERT_TRUE(take.head);
     ASSERT_EQ(take.head->frame_count(), take.lab.frame_count());
-    EXPECT_EQ(take.take_json["history"].back()["stage"], "head frame");
+    EXPECT_EQ(take.info.history.back().name, "head");
 
     const Csv truth_pose = ReadCsv(Session() / "truth" / id / "head_pose.csv");
     const Csv truth_head = ReadCsv(Session() / "truth" / id / "markers_head.csv");

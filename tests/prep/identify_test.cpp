@@ -131,8 +131,8 @@ class IdentifySession : public ::testing::Test {
       const auto truth = ReadJson(session / "truth" / id / "tracker.json");
       for (const auto& t : truth.at("unlabelled")) swaps += !t.at("swapped_to").is_null();
       tracks += summary.tracks_in;
-      ASSERT_TRUE(take.take_json.contains("history"));
-      EXPECT_EQ(take.take_json["history"].back()["stage"], "identify");
+      ASSERT_FALSE(take.info.history.empty());
+      EXPECT_EQ(take.info.history.back().stage, core::Stage::kIdentify);
     }
     std::printf("[identify] %s: %lld/%lld right (%.4f %%), %lld wrong, %d tracks, %d swapped tracks, ghost samples labelled %lld\n",
                 session.filename().string().c_str(), static_cast<long long>(total.right), static_cast<long long>(total.truth),

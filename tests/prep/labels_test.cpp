@@ -63,7 +63,7 @@ class Labels : public ::testing::Test {
     PrepTake take;
     take.id = id;
     take.take_dir = Session() / "takes" / id;
-    take.take_json = test::ReadJson(take.take_dir / "take.json");
+    take.info = core::TakeInfo::Load(take.take_dir / "take.json");
     if (synced) {
       const auto sync = test::ReadJson(Session() / "truth" / id / "sync.json");
       take.audio_offset_s = sync["offset_s"].get<double>();
@@ -149,7 +149,7 @@ TEST_F(Labels, SimulatorAlignerOutputWithinItsJitter) {
     worst = std::max(worst, error);
     EXPECT_LE(error, tolerance) << id;
     // Every tier covers the take without holes, and visemes follow the phones one to one.
-    const double duration = take.take_json["frames"].get<double>() / take.take_json["rate_hz"].get<double>();
+    const double duration = take.info.duration_s();
     for (const char* name : {"words", "phones", "visemes"}) {
       const auto* tier = take.labels.FindTier(name);
       ASSERT_NE(tier, nullptr) << name;
@@ -159,8 +159,8 @@ TEST_F(Labels, SimulatorAlignerOutputWithinItsJitter) {
         EXPECT_DOUBLE_EQ(tier->intervals[k].start_s, tier->intervals[k - 1].end_s);
     }
     ASSERT_EQ(take.labels.FindTier("visemes")->size(), take.labels.FindTier("phones")->size());
-    EXPECT_EQ(take.take_json["history"].back()["stage"], "labels");
-    EXPECT_EQ(take.take_json["history"].back()["phone_set"], "espeak-sv");
+    EXPECT_EQ(take.info.history.back().stage, core::Stage::kLabels);
+    EXPECT_EQ(take.info.history.back().details["phone_set"], "espeak-sv");
   }
   std::cout << "simulator aligner: max boundary error " << worst * 1000 << " ms (jitter ±"
             << sim::SimulationOptions{}.aligner_jitter_s * 1000 << " ms)\n";
@@ -329,7 +329,7 @@ TEST_F(Labels, LabelsThatDoNotCoverTheTakeAreRejected) {
 
   // Labels for only the first 30 % of the take.
   PrepTake partial = Take(id);
-  const double duration = partial.take_json["frames"].get<double>() / partial.take_json["rate_hz"].get<double>();
+  const double duration = partial.info.duration_s();
   const double scale = 1 + 1e-6 * partial.drift_ppm;
   core::Annotation labels;
   core::LabelTier phones{"phones", core::TierKind::kInterval, 0, 0, {}, {}};
@@ -396,7 +396,7 @@ TEST_F(Labels, MissingFilesAndSyncAreExplained) {
   const auto summary = RunLabels(unsynced, context, truth);
   EXPECT_TRUE(summary.from_truth);
   EXPECT_DOUBLE_EQ(MaxBoundaryError(unsynced.labels, Truth(id)), 0.0);
-  EXPECT_EQ(unsynced.take_json["history"].back()["from_truth"], true);
+  EXPECT_EQ(unsynced.info.history.back().details["from_truth"], true);
   // With no aligner output at all it stands in as well.
   truth.labels_dir = empty.path();
   EXPECT_TRUE(RunLabels(take, context, truth).from_truth);

@@ -5,6 +5,7 @@
 // writes that take only and gets the same sync as a whole-session run.
 #include <hdf5.h>
 
+#include <algorithm>
 #include <map>
 
 #include <gtest/gtest.h>
@@ -13,6 +14,8 @@
 #include "core/error.h"
 #include "core/io/c3d.h"
 #include "core/io/file_util.h"
+#include "core/take_info.h"
+#include "prep/corpus_reader.h"
 #include "prep/pipeline.h"
 #include "sim/simulator.h"
 #include "tests/test_support.h"
@@ -87,8 +90,52 @@ fs::path BodySession(const TempDir& dir, const fs::path& c3d) {
   io::WriteFileAtomically(session / "layout.json", layout.ToJsonText());
   fs::copy_file(c3d, session / "takes" / "walk-neutral-1" / "markers.c3d");
   io::WriteFileAtomically(session / "takes" / "walk-neutral-1" / "take.json",
-                          nlohmann::json{{"take_id", "walk-neutral-1"}, {"emotion", "neutral"}, {"frames", take.frame_count()}}.dump());
+                          nlohmann::json{{"take_id", "walk-neutral-1"}, {"emotion", "neutral"}, {"rate_hz", take.rate_hz},
+                                         {"frames", take.frame_count()}}.dump());
   return session;
+}
+
+// Samples filled or edited in the studio are kept as flag runs in take.json ("studio"), since
+// markers.c3d cannot carry them; prep applies them when it loads the take, so they reach the
+// corpus as filled / edited, not as measured.
+TEST(PrepPipeline, StudioFlagsReachTheCorpus) {
+  TempDir dir;
+  sim::Simulate(SmallSession(dir / "s"));
+  const std::string id = "s001-neutral-1";
+  const fs::path take_json = dir / "s" / "takes" / id / "take.json";
+  const core::Take markers = io::ReadC3d(dir / "s" / "takes" / id / "markers.c3d");
+  const int marker = markers.FindMarker("LowerLipMid");
+  ASSERT_GE(marker, 0);
+  // Two runs on samples the tracker did measure, well inside the take.
+  std::vector<std::int64_t> present;
+  for (std::int64_t f = 20; f < markers.frame_count() - 20 && present.size() < 12; ++f)
+    if (markers.IsPresent(f, marker)) present.push_back(f);
+  ASSERT_EQ(present.size(), 12u);
+  const std::uint8_t filled = core::kFilled | core::kEdited, edited = core::kEdited;
+  core::TakeInfo info = core::TakeInfo::Load(take_json);
+  info.studio = core::StudioState{"markers_original.c3d",
+                                  {{"LowerLipMid", present[0], 1, filled}, {"LowerLipMid", present[6], 1, edited}}};
+  info.Save(take_json);
+
+  prep::PrepOptions options;
+  options.test_sentences_per_emotion = 1;
+  const prep::PrepReport report = prep::RunPrep(dir / "s", options);
+  for (const auto& take : report.takes) ASSERT_TRUE(take.ok) << take.id << ": " << take.error;
+  const prep::Corpus corpus = prep::ReadCorpus(report.corpus);
+  const prep::CorpusUtterance* utterance = nullptr;
+  for (const auto& u : corpus.utterances)
+    if (u.id == id) utterance = &u;
+  ASSERT_NE(utterance, nullptr);
+  const auto names = corpus.marker_names;
+  const auto column = std::find(names.begin(), names.end(), "LowerLipMid") - names.begin();
+  const auto flag = [&](std::int64_t f) {
+    return utterance->flags[static_cast<std::size_t>(f * static_cast<std::int64_t>(names.size()) + column)];
+  };
+  EXPECT_EQ(flag(present[0]) & (core::kFilled | core::kEdited), filled);
+  EXPECT_EQ(flag(present[6]) & (core::kFilled | core::kEdited), edited);
+  // Its neighbours stay as the tracker measured them.
+  EXPECT_EQ(flag(present[3]) & (core::kFilled | core::kEdited), 0);
+  EXPECT_TRUE(flag(present[3]) & core::kMeasured);
 }
 
 TEST(PrepPipeline, RealBodyCaptureGetsGapsAndFilterAndAClearFaceReport) {

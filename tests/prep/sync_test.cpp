@@ -46,11 +46,11 @@ Loaded Load(const fs::path& dir) {
     auto take = std::make_unique<PrepTake>();
     take->id = entry.path().filename().string();
     take->take_dir = entry.path();
-    take->take_json = ReadJson(entry.path() / "take.json");
+    take->info = core::TakeInfo::Load(entry.path() / "take.json");
     loaded.takes.push_back(std::move(take));
   }
   std::sort(loaded.takes.begin(), loaded.takes.end(), [](const auto& a, const auto& b) {
-    return a->take_json["capture_start_s"].template get<double>() < b->take_json["capture_start_s"].template get<double>();
+    return a->info.capture_start_s.value_or(0) < b->info.capture_start_s.value_or(0);
   });
   return loaded;
 }
@@ -131,7 +131,7 @@ TEST_F(SessionPulses, OffsetsDriftAndMatchesFollowTheTruth) {
   const double worst = ExpectMatchesTruth(loaded, result, 0.2e-3, 2.0);
   // Capture i went to the i-th take in capture order.
   for (std::size_t t = 0; t < loaded.takes.size(); ++t)
-    EXPECT_EQ(loaded.takes[t]->take_json["history"].back()["capture"].get<int>(), static_cast<int>(t) + 1);
+    EXPECT_EQ(loaded.takes[t]->info.history.back().details["capture"].get<int>(), static_cast<int>(t) + 1);
   EXPECT_LT(result.jitter_rms_ms, 0.02);
   EXPECT_LT(result.jitter_max_ms, 0.1);
   const auto truth = ReadJson(Dir() / "truth" / "session.json");
@@ -152,10 +152,11 @@ TEST_F(SessionPulses, PerTakeAudioStartsAtTheFirstFrame) {
     ASSERT_TRUE(take->audio.has_value());
     EXPECT_EQ(written.channel_count(), 2);
     EXPECT_EQ(written.frame_count(), take->audio->frame_count());
-    const double frames = take->take_json["frames"].get<double>();
+    const double frames = static_cast<double>(take->info.frames);
     EXPECT_NEAR(written.duration_s(), frames / 60.0, 1e-3) << take->id;
     EXPECT_EQ(summary.padded_samples, 0);
-    EXPECT_EQ(take->take_json["history"].back()["stage"], "sync");
+    EXPECT_EQ(take->info.history.back().stage, core::Stage::kSync);
+    EXPECT_EQ(take->info.history.back().details["step"], "cut");
     // Same onset as the source at the true offset (the cut is exact to a sample) …
     const auto truth = ReadJson(Dir() / "truth" / take->id / "sync.json");
     const double onset = SpeechOnset(written, 0, 0.01);
@@ -205,9 +206,9 @@ TEST_F(SessionPulses, ChannelWithoutSyncIsAClearError) {
 TEST_F(SessionPulses, FrameCountMismatchNamesTheTake) {
   Loaded loaded = Load(Dir());
   PrepTake& bad = *loaded.takes[4];
-  bad.take_json["frames"] = bad.take_json["frames"].get<int>() + 7;
+  bad.info.frames += 7;
   const std::string message = ErrorOf([&] { prep::FitSessionSync(loaded.context, loaded.Pointers(), {}); });
-  EXPECT_NE(message.find("take " + bad.id + ", sync: no capture of " + std::to_string(bad.take_json["frames"].get<int>()) +
+  EXPECT_NE(message.find("take " + bad.id + ", sync: no capture of " + std::to_string(bad.info.frames) +
                          " frames"),
             std::string::npos)
       << message;
@@ -216,7 +217,7 @@ TEST_F(SessionPulses, FrameCountMismatchNamesTheTake) {
 
 TEST_F(SessionPulses, MissingAudioFileAndUnfittedTakeAreClearErrors) {
   Loaded loaded = Load(Dir());
-  loaded.takes[0]->take_json["audio_file"] = "audio/elsewhere.wav";
+  loaded.takes[0]->info.audio_file = "audio/elsewhere.wav";
   const std::string message = ErrorOf([&] { prep::FitSessionSync(loaded.context, loaded.Pointers(), {}); });
   EXPECT_NE(message.find("take " + loaded.takes[0]->id + ", sync: audio file audio/elsewhere.wav not found"),
             std::string::npos)
@@ -237,7 +238,7 @@ TEST_F(SessionPulses, StartStopPulses) {
   for (const auto& take : loaded.takes) {
     const double offset = ReadJson(Dir() / "truth" / take->id / "sync.json")["offset_s"];
     times.push_back(offset);
-    times.push_back(offset + take->take_json["frames"].get<double>() / 60.0 * scale);
+    times.push_back(offset + static_cast<double>(take->info.frames) / 60.0 * scale);
   }
   std::vector<float> sync(static_cast<std::size_t>(audio.frame_count()), 0.0f);
   sim::SyncSignalOptions signal;

@@ -21,6 +21,7 @@
 #include "viewer/session_document.h"
 #include "viewer/studio_options.h"
 #include "viewer/take_document.h"
+#include "viewer/take_trim.h"
 #include "viewer/waveform.h"
 
 namespace facecap::test {
@@ -112,7 +113,7 @@ TEST(ViewerTake, LoadsMarkersHeadFrameAndRoles) {
   auto document = SessionDocument::Open(Session());
   const TakeData take = LoadTakeData(document->context(), "s001-neutral-1");
   EXPECT_EQ(take.lab.marker_count(), 29);
-  EXPECT_EQ(take.frames(), take.take_json["frames"].get<std::int64_t>());
+  EXPECT_EQ(take.frames(), take.info.frames);
   ASSERT_TRUE(take.HasHead()) << take.head_note;
   EXPECT_EQ(take.head_pose.rows(), take.frames());
   int references = 0;
@@ -348,11 +349,42 @@ TEST(ViewerCleaning, FillDeleteSwapAndSaveRoundTrip) {
   EXPECT_TRUE(reread.lab.flags(20, m) & core::kEdited);
   EXPECT_FALSE(reread.lab.IsPresent(42, other));
   EXPECT_NEAR((reread.lab.Position(20, m) - b).norm(), 0.0f, 1e-3f);
-  EXPECT_EQ(reread.take_json["history"].back()["stage"], "studio edit");
-  EXPECT_EQ(reread.take_json["history"].back()["edits"].size(), 3u);
+  EXPECT_EQ(reread.info.history.back().stage, core::Stage::kStudioEdit);
+  EXPECT_EQ(reread.info.history.back().details["edits"].size(), 3u);
   // The original file still has the gap.
   const core::Take original = io::ReadTake(take_dir / "markers_original.c3d");
   EXPECT_FALSE(original.IsPresent(gap->first, m));
+}
+
+// A take the recorder wrote carries a timecode without its rate (timecode_fps null): a trim counts
+// it at 30 fps instead of failing on the null (it used to throw a raw JSON type error).
+TEST(ViewerCleaning, TrimOfARecordedTakeWithATimecodeButNoRate) {
+  core::TakeInfo info = core::TakeInfo::FromJsonText(
+      R"({"take_id":"s001-happy-1","rate_hz":60,"frames":600,"capture_start_s":2.0,"timecode":"10:00:00:00",
+          "timecode_fps":null,"dropped_frames":[5,130],"tracker_first_frame":900,"dropped_frame_count":2,
+          "events":[{"time_s":0.5,"kind":"other","text":"early"},{"time_s":3.0,"kind":"other","text":"kept"}]})",
+      "take.json");
+  const core::TakeInfo trimmed = TrimTakeInfo(info, {120, 420}, 600, 60.0);
+  EXPECT_EQ(trimmed.frames, 300);
+  EXPECT_EQ(trimmed.first_frame, 121);
+  EXPECT_DOUBLE_EQ(*trimmed.capture_start_s, 4.0);
+  EXPECT_EQ(trimmed.timecode, "10:00:02:00");  // 2 s at the default 30 fps
+  EXPECT_EQ(trimmed.dropped_frames, (std::vector<std::int64_t>{10}));
+  ASSERT_TRUE(trimmed.recording);
+  EXPECT_EQ(trimmed.recording->tracker_first_frame, 1020);
+  EXPECT_EQ(trimmed.recording->dropped_frame_count, 1);
+  ASSERT_EQ(trimmed.recording->events.size(), 1u);
+  EXPECT_DOUBLE_EQ(trimmed.recording->events[0].time_s, 1.0);
+  ASSERT_EQ(trimmed.history.size(), 1u);
+  EXPECT_EQ(trimmed.history[0].stage, core::Stage::kStudioTrim);
+  EXPECT_DOUBLE_EQ(TrimmedSeconds(trimmed), 2.0);
+  // A first frame that is not a whole timecode frame is refused with the step that would work.
+  try {
+    TrimTakeInfo(info, {1, 420}, 600, 60.0);
+    FAIL();
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("multiple of 2"), std::string::npos) << error.what();
+  }
 }
 
 TEST(ViewerOptions, CommandLine) {
