@@ -15,7 +15,7 @@ PACKAGES=(
   build-essential cmake pkg-config ccache git
   libeigen3-dev nlohmann-json3-dev libcli11-dev libspdlog-dev libfmt-dev
   libsndfile1-dev libespeak-ng-dev espeak-ng-data espeak-ng
-  libsqlite3-dev libhdf5-dev libtinyxml2-dev libusb-1.0-0-dev libltc-dev
+  libsqlite3-dev libhdf5-dev libtinyxml2-dev libusb-1.0-0-dev libltc-dev libpulse-dev pulseaudio
   libceres-dev libopencv-dev
   qt6-base-dev libqt6opengl6-dev qt6-multimedia-dev libvtk9-dev
   libgtest-dev libgmock-dev libbenchmark-dev

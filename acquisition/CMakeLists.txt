@@ -9,5 +9,8 @@ facecap_add_library(facecap_acquisition
     usb/usb_framing.cpp usb/libusb_transport.cpp usb/simulated_usb_device.cpp usb/usb_source.cpp
     # Replay source
     replay/replay_source.cpp
+    # Live audio through PulseAudio (record source, playback sink, device lists, private server)
+    audio/audio_source.cpp audio/audio_devices.cpp audio/pulse_client.cpp audio/pulse_source.cpp audio/pulse_sink.cpp
+    audio/pulse_server.cpp
   DEPS facecap_core facecap_sim
-  PRIVATE_DEPS PkgConfig::TINYXML2 PkgConfig::SQLITE3 PkgConfig::LIBUSB Threads::Threads)
+  PRIVATE_DEPS PkgConfig::TINYXML2 PkgConfig::SQLITE3 PkgConfig::LIBUSB PkgConfig::LIBPULSE Threads::Threads)

@@ -1,6 +1,6 @@
 // facecap tracker-sim: an emulated Qualisys QTM tracker (QTM RT protocol on real sockets) serving
 // a recorded take, a simulated session's takes or any marker files, at their real frame rate.
-// `facecap devices`: USB devices (libusb) and QTM trackers that answer discovery.
+// `facecap devices`: USB devices (libusb), QTM trackers that answer discovery, PulseAudio sources.
 #include <unistd.h>
 
 #include <algorithm>
@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "acquisition/audio/audio_devices.h"
 #include "acquisition/qtm/discovery.h"
 #include "acquisition/qtm/protocol.h"
 #include "acquisition/qtm/tracker_server.h"
@@ -146,10 +147,14 @@ void AddTrackerSim(CLI::App& app) {
 }
 
 void AddDevices(CLI::App& app) {
-  auto* command = app.add_subcommand("devices", "List USB trackers/sync boxes (libusb) and QTM trackers that answer discovery");
+  auto* command = app.add_subcommand(
+      "devices", "List USB trackers/sync boxes (libusb), QTM trackers that answer discovery and PulseAudio sources");
   auto wait_ms = std::make_shared<int>(1000);
+  auto pulse_server = std::make_shared<std::string>();
   command->add_option("--wait-ms", *wait_ms, "How long to wait for discovery replies")->capture_default_str();
-  command->callback([wait_ms] {
+  command->add_option("--pulse-server", *pulse_server,
+                      "PulseAudio server to list (e.g. unix:/run/user/1000/pulse/native); default: libpulse's own lookup");
+  command->callback([wait_ms, pulse_server] {
     std::string error;
     const auto usb = acq::ListUsbDevices(&error);
     std::printf("USB devices (%zu)%s\n", usb.size(), error.empty() ? "" : (" — " + error).c_str());
@@ -162,6 +167,15 @@ void AddDevices(CLI::App& app) {
     const auto trackers = acq::qtm::DiscoverTrackers(discovery);
     std::printf("QTM trackers answering discovery on UDP %u (%zu)\n", acq::qtm::kDiscoveryPort, trackers.size());
     for (const auto& tracker : trackers) std::printf("  %s  %s\n", tracker.Url().c_str(), tracker.info.c_str());
+    // pulse:// URLs for OpenAudioSource; without a reachable sound server, the reason instead.
+    acq::AudioListOptions list;
+    list.server = *pulse_server;
+    std::string audio_error;
+    const auto sources = acq::ListAudioSources(&audio_error, list);
+    std::printf("PulseAudio sources (%zu)%s\n", sources.size(), audio_error.empty() ? "" : (" — " + audio_error).c_str());
+    for (const auto& source : sources)
+      std::printf("  %s  %d Hz, %d channels%s  %s\n", source.Url().c_str(), source.rate_hz, source.channels,
+                  source.is_monitor ? " (monitor)" : "", source.description.c_str());
   });
 }
 

@@ -11,3 +11,5 @@ facecap_add_test(catalog_test SOURCES catalog_test.cpp DEPS ${acq_deps} PkgConfi
 facecap_add_test(usb_test SOURCES usb_test.cpp DEPS ${acq_deps} LABEL acquisition)
 # Replay source
 facecap_add_test(replay_test SOURCES replay_test.cpp DEPS ${acq_deps} LABEL acquisition)
+# Live audio through a private PulseAudio daemon per test
+facecap_add_test(pulse_audio_test SOURCES pulse_audio_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 180)
