@@ -66,6 +66,9 @@ class MarkerSource {
   // Ask the tracker to start/stop a capture (QTM master mode). Returns false when not supported.
   virtual bool StartCapture() { return false; }
   virtual bool StopCapture() { return false; }
+  // Why the last StartCapture/StopCapture returned false, in the tracker's words when it gave
+  // some; a generic reason for sources that take no capture commands.
+  virtual std::string last_command_error() const { return "the source does not take capture commands"; }
 };
 
 // Opens "qtm://host[:port]", "replay://FILE[?speed=X]" or "usb://VID:PID". Throws OptionsError

@@ -1,5 +1,7 @@
 #include "viewer/recording_panel.h"
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 #include <QCheckBox>
@@ -8,6 +10,7 @@
 #include <QFormLayout>
 #include <QHBoxLayout>
 #include <QLabel>
+#include <QLineEdit>
 #include <QListWidget>
 #include <QPushButton>
 #include <QVBoxLayout>
@@ -23,6 +26,8 @@
 namespace facecap::viewer {
 
 namespace fs = std::filesystem;
+
+constexpr const char* kNoAudio = "none";
 
 // The live stream drawn with the same scene as the 3D view, over a one-frame take.
 class LiveView : public VtkGlWidget {
@@ -81,6 +86,16 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   serve_ = new QPushButton("Emulate tracker…", this);
   serve_->setToolTip("Serve a session's takes through an emulated QTM tracker in this process");
   finder_ = new SourceFinder(this);
+  audio_ = new QComboBox(this);
+  audio_->setObjectName("audio_source");
+  audio_->setEditable(true);
+  audio_->addItems({kNoAudio, "pulse://default"});
+  audio_->setToolTip("Audio recorded beside the markers into each take (speech and the tracker's sync signal, in the "
+                     "channels session.json names): pulse://SOURCE, or none. \"Audio inputs\" lists them.");
+  audio_server_ = new QLineEdit(this);
+  audio_server_->setObjectName("audio_server");
+  audio_server_->setPlaceholderText("sound server (default)");
+  audio_server_->setToolTip("PulseAudio server of the audio input, e.g. unix:/run/user/1000/pulse/native; empty = yours");
   drive_ = new QCheckBox("Drive captures (master)", this);
   drive_->setObjectName("drive_captures");
   drive_->setToolTip("qtm:// sources: Record sends TakeControl, New, Start and Stop sends Stop, so the tracker's "
@@ -126,6 +141,10 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   source_row->addWidget(url_, 1);
   source_row->addWidget(connect_);
   source_row->addWidget(serve_);
+  auto* audio_row = new QHBoxLayout;
+  audio_row->addWidget(new QLabel("Audio", this));
+  audio_row->addWidget(audio_, 2);
+  audio_row->addWidget(audio_server_, 1);
   auto* finder_row = new QHBoxLayout;
   finder_row->addWidget(finder_, 1);
   finder_row->addWidget(drive_, 0, Qt::AlignTop);
@@ -139,6 +158,7 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
   buttons->addWidget(advance_);
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(source_row);
+  layout->addLayout(audio_row);
   layout->addLayout(finder_row);
   layout->addWidget(status_);
   layout->addWidget(live_, 2);
@@ -155,6 +175,8 @@ RecordingPanel::RecordingPanel(StudioContext* context, QWidget* parent)
     if (!dir.isEmpty()) ServeSession(dir.toStdString());
   });
   connect(finder_, &SourceFinder::SourceChosen, this, [this](const QString& url) { url_->setEditText(url); });
+  connect(finder_, &SourceFinder::AudioSourceChosen, this, [this](const QString& url) { audio_->setEditText(url); });
+  connect(audio_server_, &QLineEdit::textChanged, finder_, &SourceFinder::SetAudioServer);
   connect(start_, &QPushButton::clicked, this, &RecordingPanel::StartTake);
   connect(stop_, &QPushButton::clicked, this, &RecordingPanel::StopTake);
   connect(retake_, &QPushButton::clicked, this, &RecordingPanel::Retake);
@@ -293,7 +315,16 @@ bool RecordingPanel::ConnectSource() {
   try {
     live_frames_ = 0;
     connected_url_ = url_->currentText().trimmed();
-    worker_->Connect(connected_url_.toStdString(), context_->session()->dir());
+    // The audio input records what session.json says is there: its rate, and channels enough
+    // for the speech and sync channels it names.
+    const core::SessionInfo& info = context_->session()->context().info;
+    QString audio_url = audio_->currentText().trimmed();
+    if (audio_url == kNoAudio) audio_url.clear();
+    acq::AudioSourceOptions audio;
+    audio.server = audio_server_->text().trimmed().toStdString();
+    audio.rate_hz = static_cast<int>(std::lround(info.audio_rate_hz));
+    audio.channels = std::max(2, std::max(info.speech_channel, info.sync_channel) + 1);
+    worker_->Connect(connected_url_.toStdString(), context_->session()->dir(), audio_url.toStdString(), audio);
   } catch (...) {
     ReportError(this, "Cannot connect", DescribeCurrentException(url_->currentText()));
     return false;
@@ -347,6 +378,11 @@ void RecordingPanel::OnStatus(const LiveStatus& s) {
   QString text = QString("%1 · %2 Hz · %3 frames · %4 dropped · latency %5 ms")
                      .arg(s.state).arg(s.rate_hz, 0, 'f', 1).arg(s.received).arg(s.dropped).arg(s.latency_ms, 0, 'f', 2);
   if (s.recording) text += QString(" · ● REC %1 frames").arg(s.take_frames);
+  if (s.has_audio) {
+    text += " · audio " + s.audio_state;
+    if (s.recording) text += QString(" %1 s").arg(s.take_audio_s, 0, 'f', 1);
+    if (!s.audio_message.isEmpty() && s.audio_state != "streaming") text += " (" + s.audio_message + ")";
+  }
   if (!s.message.isEmpty()) text += " · " + s.message;
   status_->setText(text);
   status_->setToolTip(text);

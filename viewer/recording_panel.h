@@ -1,6 +1,7 @@
 #pragma once
 // The recording panel: connect to a source (QTM RT / the emulated tracker, a replay file, USB),
-// watch the live markers with rate, drops and latency, read the prompt and emotion in letters an
+// choose an audio input to record beside it (speech and the tracker's sync signal, through the sound
+// server), watch the live markers with rate, drops and latency, read the prompt and emotion in letters an
 // actor can read from across the room, and start/stop/retake takes through RecordingWorker (the
 // crash-safe recorder) into the open session and its catalog, advancing through the prompts.
 #include <cstdint>
@@ -18,6 +19,7 @@
 class QCheckBox;
 class QComboBox;
 class QLabel;
+class QLineEdit;
 class QListWidget;
 class QPushButton;
 
@@ -41,6 +43,10 @@ class RecordingPanel : public QWidget {
   // "Drive captures (master)": with a qtm:// source, Record starts the tracker's capture
   // (TakeControl, New, Start) and Stop stops it, as `facecap record --drive`.
   QCheckBox* drive_box() const { return drive_; }
+  // The audio input ("" or "none": markers only; pulse://SOURCE) and its PulseAudio server (""
+  // = the user's), used by the next Connect.
+  QComboBox* audio_box() const { return audio_; }
+  QLineEdit* audio_server_box() const { return audio_server_; }
   const QString& prompt_text() const { return prompt_text_; }
   // Connects to the URL in the box; false after reporting an error (no session, bad URL).
   bool ConnectSource();
@@ -72,7 +78,8 @@ class RecordingPanel : public QWidget {
   StudioContext* context_;
   RecordingWorker* worker_;
   LiveView* live_;
-  QComboBox *url_, *prompt_, *emotion_;
+  QComboBox *url_, *prompt_, *emotion_, *audio_;
+  QLineEdit* audio_server_;
   QPushButton *connect_, *serve_, *start_, *stop_, *retake_;
   std::shared_ptr<acq::qtm::EmulatedTracker> tracker_;
   QCheckBox *advance_, *drive_;

@@ -1,24 +1,22 @@
 #pragma once
-// The recording loop off the UI thread: one thread pulls frames from a MarkerSource (OpenSource:
-// qtm://, replay://, usb://), feeds the crash-safe TakeRecorder while a take runs, forwards tracker
-// events, and reports live frames (at most 30 per second) and the source's status (4 per second)
-// as queued signals. The UI only posts requests (start, stop) that the loop picks up, so a slow
-// disk or a vanished tracker never blocks the window. Finish() (markers.c3d, take.json, catalog
-// row) runs on this thread too.
+// The studio's side of the recording workflow (acq::RecordingSession, the one `facecap record`
+// runs too): it owns the session's recording thread and turns what that thread reports into
+// queued Qt signals — live frames (at most 30 per second), the source's status (4 per second),
+// takes started, finished and failed. The UI only posts requests (start, stop), so a slow disk or
+// a vanished tracker never blocks the window.
 #include <atomic>
+#include <chrono>
 #include <filesystem>
-#include <mutex>
+#include <memory>
 #include <optional>
 #include <string>
-#include <thread>
 
 #include <QObject>
 #include <QString>
 #include <QStringList>
 #include <QVector>
 
-#include "acquisition/marker_source.h"
-#include "acquisition/recorder/recorder.h"
+#include "acquisition/recorder/recording_session.h"
 
 namespace facecap::viewer {
 
@@ -30,6 +28,10 @@ struct LiveStatus {
   double latency_ms = 0.0;
   bool recording = false;
   quint64 take_frames = 0;
+  // The audio input beside the tracker, when one is recording.
+  bool has_audio = false;
+  QString audio_state, audio_message;
+  double take_audio_s = 0.0;
 };
 
 class RecordingWorker : public QObject {
@@ -39,17 +41,18 @@ class RecordingWorker : public QObject {
   explicit RecordingWorker(QObject* parent = nullptr);
   ~RecordingWorker() override;  // Disconnect(): a running take is finished first
 
-  // Opens `url` and starts the loop; takes go into `session_dir`. Throws OptionsError for a bad
-  // URL (before any thread starts). Network trouble arrives later as status.
-  void Connect(const std::string& url, const std::filesystem::path& session_dir);
+  // Opens `url` (and the audio input `audio_url` with `audio`, when not empty) and starts the
+  // loop; takes go into `session_dir`. Throws OptionsError for a bad URL (before any thread
+  // starts). Network and sound-server trouble arrives later as status.
+  void Connect(const std::string& url, const std::filesystem::path& session_dir, const std::string& audio_url = {},
+               const acq::AudioSourceOptions& audio = {});
   void Disconnect();
-  bool connected() const { return thread_.joinable(); }
-  bool recording() const { return recording_.load(); }
+  bool connected() const { return session_ != nullptr; }
+  bool recording() const { return session_ && session_->recording(); }
 
-  // Requests for the loop (thread-safe; answered by TakeStarted/TakeFinished/TakeFailed).
-  // `drive_capture`: the source is the master's tracker (QTM master mode): the loop calls its
-  // StartCapture() before the take begins (a refusal is TakeFailed and nothing is recorded) and
-  // StopCapture() when it stops. Those commands wait for QTM's replies, which is why they run here.
+  // Requests for the loop (answered by TakeStarted/TakeFinished/TakeFailed). `drive_capture`: the
+  // source is the master's tracker (QTM master mode): its StartCapture() comes before the take
+  // begins (a refusal is TakeFailed and nothing is recorded), StopCapture() when it stops.
   void StartTake(const acq::TakeInfo& info, bool drive_capture = false);
   void StopTake();
 
@@ -62,21 +65,9 @@ class RecordingWorker : public QObject {
   void TakeFailed(const QString& take_id, const QString& error);
 
  private:
-  void Loop(std::unique_ptr<acq::MarkerSource> source, std::filesystem::path session_dir);
-  void FinishTake(acq::TakeRecorder& recorder, const std::string& take_id);
-  // Ends a take: a driven capture is stopped first and the frames it had already sent are
-  // drained into the take, then the take is finished.
-  void EndTake(acq::MarkerSource& source, acq::TakeRecorder& recorder, const std::string& take_id);
-  // The tracker's reason for refusing a capture command (QtmClient), or a generic one.
-  static std::string CaptureError(const acq::MarkerSource& source);
-
-  std::thread thread_;
-  std::atomic<bool> stop_{false}, recording_{false};
-  std::mutex mutex_;  // guards the requests
-  std::optional<acq::TakeInfo> start_request_;
-  bool drive_request_ = false;
-  bool stop_request_ = false;
-  bool driving_ = false;  // loop thread only: the running take's capture was started by us
+  std::unique_ptr<acq::RecordingSession> session_;
+  std::atomic<std::int64_t> last_live_ns_{0};  // recording thread: live frames are throttled
+  double audio_rate_hz_ = 48000.0;
 };
 
 }  // namespace facecap::viewer

@@ -5,6 +5,7 @@
 #include <QPushButton>
 #include <QVBoxLayout>
 
+#include "acquisition/audio/audio_devices.h"
 #include "acquisition/qtm/discovery.h"
 #include "acquisition/usb/libusb_transport.h"
 #include "viewer/background_job.h"
@@ -19,6 +20,10 @@ SourceFinder::SourceFinder(QWidget* parent) : QWidget(parent), discovery_port_(a
   list_usb_ = new QPushButton("USB devices", this);
   list_usb_->setObjectName("list_usb");
   list_usb_->setToolTip("USB devices (libusb), as `facecap devices`; usb://VID:PID opens one");
+  list_audio_ = new QPushButton("Audio inputs", this);
+  list_audio_->setObjectName("list_audio");
+  list_audio_->setToolTip("The sound server's audio inputs (PulseAudio sources, monitors of outputs included), as "
+                          "`facecap devices`; click one to record audio beside the markers");
   list_ = new QListWidget(this);
   list_->setObjectName("found_sources");
   list_->setMaximumHeight(90);
@@ -26,6 +31,7 @@ SourceFinder::SourceFinder(QWidget* parent) : QWidget(parent), discovery_port_(a
   auto* buttons = new QHBoxLayout;
   buttons->addWidget(find_trackers_);
   buttons->addWidget(list_usb_);
+  buttons->addWidget(list_audio_);
   buttons->addStretch(1);
   auto* layout = new QVBoxLayout(this);
   layout->setContentsMargins(0, 0, 0, 0);
@@ -33,6 +39,7 @@ SourceFinder::SourceFinder(QWidget* parent) : QWidget(parent), discovery_port_(a
   layout->addWidget(list_);
   connect(find_trackers_, &QPushButton::clicked, this, &SourceFinder::FindTrackers);
   connect(list_usb_, &QPushButton::clicked, this, &SourceFinder::ListUsb);
+  connect(list_audio_, &QPushButton::clicked, this, [this] { ListAudio(audio_server_); });
   connect(list_, &QListWidget::itemClicked, this, &SourceFinder::Choose);
   connect(list_, &QListWidget::itemActivated, this, &SourceFinder::Choose);
 }
@@ -40,7 +47,9 @@ SourceFinder::SourceFinder(QWidget* parent) : QWidget(parent), discovery_port_(a
 void SourceFinder::Choose(QListWidgetItem* item) {
   if (!item) return;
   const QString url = item->data(kUrlRole).toString();
-  if (!url.isEmpty()) emit SourceChosen(url);
+  if (url.isEmpty()) return;
+  if (item->data(kKindRole).toInt() == kAudio) emit AudioSourceChosen(url);
+  else emit SourceChosen(url);
 }
 
 void SourceFinder::ShowEntries(Kind kind, const QList<QPair<QString, QString>>& items, const QString& nothing) {
@@ -103,6 +112,28 @@ BackgroundJob* SourceFinder::ListUsb() {
     return [this, items, nothing] { ShowEntries(kUsb, items, nothing); };
   });
   connect(job, &BackgroundJob::Finished, this, [this] { list_usb_->setEnabled(true); });
+  return job;
+}
+
+BackgroundJob* SourceFinder::ListAudio(const QString& server) {
+  list_audio_->setEnabled(false);
+  acq::AudioListOptions options;
+  options.server = server.toStdString();
+  // Asking the sound server waits for its answer (up to 2 s when it does not answer).
+  auto* job = BackgroundJob::Start(this, "audio inputs", [this, options](const JobControl&) -> std::function<void()> {
+    std::string error;
+    const std::vector<acq::AudioDeviceInfo> sources = acq::ListAudioSources(&error, options);
+    QList<QPair<QString, QString>> items;
+    for (const auto& s : sources) {
+      const QString url = QString::fromStdString(s.Url());
+      items.append({QString("%1  —  %2 Hz, %3 channels%4  %5").arg(url).arg(s.rate_hz).arg(s.channels)
+                        .arg(s.is_monitor ? " (monitor)" : "").arg(QString::fromStdString(s.description)),
+                    url});
+    }
+    const QString nothing = "no audio inputs" + (error.empty() ? QString() : ": " + QString::fromStdString(error));
+    return [this, items, nothing] { ShowEntries(kAudio, items, nothing); };
+  });
+  connect(job, &BackgroundJob::Finished, this, [this] { list_audio_->setEnabled(true); });
   return job;
 }
 

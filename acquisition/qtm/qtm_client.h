@@ -94,7 +94,7 @@ class QtmClient : public MarkerSource {
   bool StopCapture() override;
   // Why the last StartCapture/StopCapture returned false ("'Start' answered 'Measurement is
   // already running'", "no reply within 6500 ms", "not connected to the tracker"); empty after success.
-  std::string last_command_error() const;
+  std::string last_command_error() const override;
 
   struct Stats {
     std::uint64_t frame_gaps = 0;     // frames missing from the tracker's numbering

@@ -429,6 +429,9 @@ void EmulatedTracker::ClockLoop() {
     lock.unlock();
     Broadcast(EncodeEvent(EventId::kCaptureStarted));
     Log().info("emulated tracker: capture {} started ({} frames)", current_take_ + 1, take.frame_count());
+    // Hardware that runs with the capture (the session's audio, played into a sound card) starts
+    // with frame 0, which is due right now.
+    if (options_.on_capture_started) options_.on_capture_started(current_take_);
     const auto start = Clock::now();
     std::map<std::string, std::string> cache;  // component list → packet, per frame
     bool interrupted = false;

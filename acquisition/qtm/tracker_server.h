@@ -34,6 +34,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <list>
 #include <optional>
 #include <memory>
@@ -74,6 +75,9 @@ struct EmulatedTrackerOptions {
   std::string host_name = "facecap";  // in discovery replies
   int send_timeout_ms = 2000;         // a client that cannot take a packet this long is dropped
   TrackerFaults faults;
+  // Called on the clock thread as each capture starts, just before its frame 0 is sent, with the
+  // index of the take (into the takes given to the tracker). Must not block.
+  std::function<void(std::size_t take)> on_capture_started;
   // Throws OptionsError naming the field.
   void Check() const;
 };

@@ -17,196 +17,20 @@
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/options.h"
+#include "acquisition/recorder/journal_records.h"
 
 namespace facecap::acq {
 namespace {
 
 namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
+using namespace journal_records;
 
 constexpr char kMagic[8] = {'F', 'C', 'J', 'R', 'N', 'L', '\r', '\n'};
 constexpr std::uint32_t kVersion = 1;
 constexpr std::size_t kHeaderFixed = 16;  // magic, version, JSON length
-constexpr std::uint32_t kTypeFrame = 0x4D415246;   // "FRAM"
-constexpr std::uint32_t kTypeEvent = 0x544E5645;   // "EVNT"
-constexpr std::uint32_t kTypeClosed = 0x534F4C43;  // "CLOS"
-constexpr std::size_t kRecordOverhead = 12;        // type, length, CRC
-constexpr std::size_t kClosedRecordBytes = kRecordOverhead + 16;
-
-constexpr std::array<std::uint32_t, 256> MakeCrcTable() {
-  std::array<std::uint32_t, 256> table{};
-  for (std::uint32_t i = 0; i < 256; ++i) {
-    std::uint32_t crc = i;
-    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ ((crc & 1u) ? 0x82F63B78u : 0u);
-    table[i] = crc;
-  }
-  return table;
-}
-constexpr auto kCrcTable = MakeCrcTable();
-
-// Little-endian encoding, independent of the host's byte order.
-void PutU32(std::string& out, std::uint32_t v) {
-  const char b[4] = {static_cast<char>(v), static_cast<char>(v >> 8), static_cast<char>(v >> 16), static_cast<char>(v >> 24)};
-  out.append(b, 4);
-}
-void PutU64(std::string& out, std::uint64_t v) {
-  PutU32(out, static_cast<std::uint32_t>(v));
-  PutU32(out, static_cast<std::uint32_t>(v >> 32));
-}
-void PutF32(std::string& out, float v) {
-  std::uint32_t bits;
-  std::memcpy(&bits, &v, 4);
-  PutU32(out, bits);
-}
-void PutCount(std::string& out, std::size_t n) {
-  // A vector this large cannot be journalled faithfully; it is a programming error upstream.
-  FACECAP_CHECK(n <= 0xffffffffu);
-  PutU32(out, static_cast<std::uint32_t>(n));
-}
-void PutFloats(std::string& out, const std::vector<float>& values) {
-  PutCount(out, values.size());
-  for (float v : values) PutF32(out, v);
-}
-
-std::uint32_t GetU32(const char* p) {
-  const auto* b = reinterpret_cast<const unsigned char*>(p);
-  return static_cast<std::uint32_t>(b[0]) | static_cast<std::uint32_t>(b[1]) << 8 |
-         static_cast<std::uint32_t>(b[2]) << 16 | static_cast<std::uint32_t>(b[3]) << 24;
-}
-
-// Bounds-checked cursor over one payload: every read fails (returns false) rather than overrun.
-class Cursor {
- public:
-  explicit Cursor(std::string_view bytes) : bytes_(bytes) {}
-  bool U32(std::uint32_t& v) {
-    if (remaining() < 4) return false;
-    v = GetU32(bytes_.data() + pos_);
-    pos_ += 4;
-    return true;
-  }
-  bool U64(std::uint64_t& v) {
-    std::uint32_t lo = 0, hi = 0;
-    if (!U32(lo) || !U32(hi)) return false;
-    v = static_cast<std::uint64_t>(hi) << 32 | lo;
-    return true;
-  }
-  bool I64(std::int64_t& v) {
-    std::uint64_t u = 0;
-    if (!U64(u)) return false;
-    v = static_cast<std::int64_t>(u);
-    return true;
-  }
-  bool F32(float& v) {
-    std::uint32_t bits = 0;
-    if (!U32(bits)) return false;
-    std::memcpy(&v, &bits, 4);
-    return true;
-  }
-  // A count of items of `item_bytes` each that must fit in what is left (bounded allocation).
-  bool Count(std::uint32_t& n, std::size_t item_bytes) { return U32(n) && n <= remaining() / item_bytes; }
-  bool Floats(std::vector<float>& values) {
-    std::uint32_t n = 0;
-    if (!Count(n, 4)) return false;
-    values.resize(n);
-    for (auto& v : values) F32(v);
-    return true;
-  }
-  bool Bytes(std::string& text, std::size_t n) {
-    if (remaining() < n) return false;
-    text.assign(bytes_.data() + pos_, n);
-    pos_ += n;
-    return true;
-  }
-  std::size_t remaining() const { return bytes_.size() - pos_; }
-
- private:
-  std::string_view bytes_;
-  std::size_t pos_ = 0;
-};
-
-void EncodeFrame(const Frame& frame, std::string& out) {
-  PutU32(out, frame.frame_number);
-  PutU64(out, static_cast<std::uint64_t>(frame.timestamp_us));
-  PutU64(out, static_cast<std::uint64_t>(frame.received_ns));
-  PutFloats(out, frame.positions);
-  PutFloats(out, frame.residuals);
-  PutCount(out, frame.unlabelled.size());
-  for (const auto& p : frame.unlabelled) {
-    PutF32(out, p.x);
-    PutF32(out, p.y);
-    PutF32(out, p.z);
-    PutF32(out, p.residual);
-    PutU32(out, p.id);
-  }
-  PutCount(out, frame.analog.size());
-  for (const auto& block : frame.analog) {
-    PutU32(out, block.device_id);
-    PutU32(out, block.first_sample);
-    PutU32(out, block.channel_count);
-    PutU32(out, block.samples_per_channel);
-    PutFloats(out, block.samples);
-  }
-  PutCount(out, frame.timecodes.size());
-  for (const auto& tc : frame.timecodes) {
-    PutU32(out, static_cast<std::uint32_t>(tc.kind));
-    PutU32(out, tc.hi);
-    PutU32(out, tc.lo);
-  }
-}
-
-bool DecodeFrame(std::string_view payload, Frame& frame) {
-  Cursor in(payload);
-  std::uint32_t n = 0;
-  if (!in.U32(frame.frame_number) || !in.I64(frame.timestamp_us) || !in.I64(frame.received_ns)) return false;
-  if (!in.Floats(frame.positions) || !in.Floats(frame.residuals)) return false;
-  if (!in.Count(n, 20)) return false;
-  frame.unlabelled.resize(n);
-  for (auto& p : frame.unlabelled)
-    if (!in.F32(p.x) || !in.F32(p.y) || !in.F32(p.z) || !in.F32(p.residual) || !in.U32(p.id)) return false;
-  if (!in.Count(n, 20)) return false;
-  frame.analog.resize(n);
-  for (auto& block : frame.analog)
-    if (!in.U32(block.device_id) || !in.U32(block.first_sample) || !in.U32(block.channel_count) ||
-        !in.U32(block.samples_per_channel) || !in.Floats(block.samples))
-      return false;
-  if (!in.Count(n, 12)) return false;
-  frame.timecodes.resize(n);
-  for (auto& tc : frame.timecodes) {
-    std::uint32_t kind = 0;
-    if (!in.U32(kind) || !in.U32(tc.hi) || !in.U32(tc.lo)) return false;
-    tc.kind = static_cast<Timecode::Kind>(kind);
-  }
-  return in.remaining() == 0;
-}
-
-void EncodeEvent(const SourceEvent& event, std::string& out) {
-  PutU32(out, static_cast<std::uint32_t>(event.kind));
-  PutU64(out, static_cast<std::uint64_t>(event.received_ns));
-  PutCount(out, event.text.size());
-  out += event.text;
-}
-
-bool DecodeEvent(std::string_view payload, SourceEvent& event) {
-  Cursor in(payload);
-  std::uint32_t kind = 0, n = 0;
-  if (!in.U32(kind) || kind > static_cast<std::uint32_t>(SourceEvent::Kind::kOther)) return false;
-  event.kind = static_cast<SourceEvent::Kind>(kind);
-  return in.I64(event.received_ns) && in.Count(n, 1) && in.Bytes(event.text, n) && in.remaining() == 0;
-}
-
-// Appends type, length, payload (written by `encode` in place) and the CRC.
-template <typename Encode>
-void AppendRecord(std::string& out, std::uint32_t type, Encode&& encode) {
-  const std::size_t start = out.size();
-  PutU32(out, type);
-  PutU32(out, 0);
-  encode(out);
-  const std::size_t length = out.size() - start - 8;
-  FACECAP_CHECK(length <= JournalReadOptions{}.max_record_bytes);
-  const auto l = static_cast<std::uint32_t>(length);
-  for (int i = 0; i < 4; ++i) out[start + 4 + static_cast<std::size_t>(i)] = static_cast<char>(l >> (8 * i));
-  PutU32(out, Crc32c(std::string_view(out).substr(start)));
-}
+// Records the writer makes stay within what any reader accepts by default.
+const std::uint32_t kMaxPayload = JournalReadOptions{}.max_record_bytes;
 
 Json DescriptionToJson(const StreamDescription& d) {
   Json analog = Json::array();
@@ -284,12 +108,6 @@ void SyncDirectory(const fs::path& dir) {
 
 }  // namespace
 
-std::uint32_t Crc32c(std::string_view bytes, std::uint32_t crc) {
-  crc = ~crc;
-  for (unsigned char c : bytes) crc = kCrcTable[(crc ^ c) & 0xffu] ^ (crc >> 8);
-  return ~crc;
-}
-
 void JournalOptions::Check() const {
   CheckOption(flush_interval_ms > 0, "JournalOptions", "flush_interval_ms", flush_interval_ms, "must be > 0");
   CheckOption(flush_interval_ms <= 60000, "JournalOptions", "flush_interval_ms", flush_interval_ms,
@@ -300,9 +118,15 @@ void JournalOptions::Check() const {
 // Writer -------------------------------------------------------------------------------------------
 
 JournalWriter::JournalWriter(const fs::path& path, const StreamDescription& description, const Json& metadata,
-                             JournalOptions options)
+                             JournalOptions options, const std::optional<JournalAudio>& audio)
     : path_(path), options_(options) {
   options_.Check();
+  if (audio) {
+    CheckOption(audio->format.channels > 0 && static_cast<std::uint32_t>(audio->format.channels) <= kMaxAudioChannels,
+                "JournalAudio", "format.channels", audio->format.channels, "must be 1..256");
+    CheckOption(audio->format.rate_hz > 0, "JournalAudio", "format.rate_hz", audio->format.rate_hz, "must be > 0");
+    audio_channels_ = audio->format.channels;
+  }
   fd_ = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_APPEND | O_CLOEXEC, 0644);
   if (fd_ < 0) {
     const int e = errno;
@@ -312,8 +136,11 @@ JournalWriter::JournalWriter(const fs::path& path, const StreamDescription& desc
     throw IoError(fmt::format("cannot create journal {}: {}", path.string(), std::strerror(e)));
   }
   ::flock(fd_, LOCK_EX | LOCK_NB);  // fresh O_EXCL file: nobody else can hold it yet
-  const Json header{{"format", "facecap-journal"}, {"version", kVersion}, {"stream", DescriptionToJson(description)},
-                    {"metadata", metadata}, {"created_utc", UtcNow()}};
+  Json header{{"format", "facecap-journal"}, {"version", kVersion}, {"stream", DescriptionToJson(description)},
+              {"metadata", metadata}, {"created_utc", UtcNow()}};
+  if (audio)
+    header["audio"] = {{"rate_hz", audio->format.rate_hz}, {"channels", audio->format.channels},
+                       {"channel_names", audio->format.channel_names}, {"source", audio->source}};
   const std::string text = header.dump(-1, ' ', false, Json::error_handler_t::replace);
   std::string bytes(kMagic, sizeof kMagic);
   PutU32(bytes, kVersion);
@@ -346,7 +173,7 @@ void JournalWriter::Append(const Frame& frame) {
   ThrowIfFailed();
   FACECAP_CHECK(!closed_);
   scratch_.clear();
-  AppendRecord(scratch_, kTypeFrame, [&](std::string& out) { EncodeFrame(frame, out); });
+  AppendRecord(scratch_, kTypeFrame, kMaxPayload, [&](std::string& out) { EncodeFrame(frame, out); });
   ++frames_appended_;
   bool wake = false;
   {
@@ -362,10 +189,28 @@ void JournalWriter::AppendEvent(const SourceEvent& event) {
   ThrowIfFailed();
   FACECAP_CHECK(!closed_);
   scratch_.clear();
-  AppendRecord(scratch_, kTypeEvent, [&](std::string& out) { EncodeEvent(event, out); });
+  AppendRecord(scratch_, kTypeEvent, kMaxPayload, [&](std::string& out) { EncodeEvent(event, out); });
   ++events_appended_;
   std::lock_guard lock(buffer_mutex_);
   pending_ += scratch_;
+}
+
+void JournalWriter::AppendAudio(const AudioBlock& block) {
+  ThrowIfFailed();
+  FACECAP_CHECK(!closed_);
+  FACECAP_CHECK(audio_channels_ > 0 && block.channels == audio_channels_);  // a writer made with its format
+  if (block.frames() == 0) return;
+  scratch_.clear();
+  AppendRecord(scratch_, kTypeAudio, kMaxPayload, [&](std::string& out) { EncodeAudio(block, out); });
+  audio_samples_appended_ += static_cast<std::uint64_t>(block.frames());
+  bool wake = false;
+  {
+    std::lock_guard lock(buffer_mutex_);
+    pending_ += scratch_;
+    pending_audio_ = audio_samples_appended_;
+    wake = pending_.size() >= options_.flush_bytes;
+  }
+  if (wake) wake_.notify_one();
 }
 
 void JournalWriter::Flush() {
@@ -379,7 +224,7 @@ void JournalWriter::Close() {
   StopFlusher();
   {
     std::lock_guard lock(buffer_mutex_);
-    AppendRecord(pending_, kTypeClosed, [&](std::string& out) {
+    AppendRecord(pending_, kTypeClosed, kMaxPayload, [&](std::string& out) {
       PutU64(out, frames_appended_);
       PutU64(out, events_appended_);
     });
@@ -412,17 +257,19 @@ void JournalWriter::FlusherLoop() {
 void JournalWriter::FlushNow() {
   std::lock_guard io(io_mutex_);
   std::string data;
-  std::uint64_t frames = 0;
+  std::uint64_t frames = 0, audio = 0;
   {
     std::lock_guard lock(buffer_mutex_);
     if (failed_.load()) throw IoError(failure_message_);
     data.swap(pending_);
     frames = pending_frames_;
+    audio = pending_audio_;
   }
   if (data.empty()) return;
   if (const int e = WriteAll(fd_, data); e != 0) Fail("write", e);
   if (::fdatasync(fd_) != 0) Fail("fdatasync", errno);
   durable_frames_.store(frames, std::memory_order_release);
+  durable_audio_.store(audio, std::memory_order_release);
 }
 
 void JournalWriter::ThrowIfFailed() const {
@@ -473,6 +320,16 @@ JournalContents ParseJournal(std::string_view bytes, const std::string& source_n
     out.description = DescriptionFromJson(header.at("stream"));
     out.metadata = header.value("metadata", Json::object());
     out.created_utc = header.value("created_utc", "");
+    if (const auto audio = header.find("audio"); audio != header.end() && audio->is_object()) {
+      JournalAudio a;
+      a.format.rate_hz = audio->at("rate_hz").get<int>();
+      a.format.channels = audio->at("channels").get<int>();
+      a.format.channel_names = audio->value("channel_names", std::vector<std::string>{});
+      a.source = audio->value("source", "");
+      if (a.format.rate_hz <= 0 || a.format.channels <= 0 || a.format.channels > static_cast<int>(kMaxAudioChannels))
+        throw FormatError::AtByte(source_name, kHeaderFixed, "an audio rate > 0 and 1..256 channels in the header");
+      out.audio = std::move(a);
+    }
   } catch (const nlohmann::json::exception& e) {
     throw FormatError::AtByte(source_name, kHeaderFixed, std::string("a valid JSON header: ") + e.what());
   }
@@ -513,6 +370,11 @@ JournalContents ParseJournal(std::string_view bytes, const std::string& source_n
       SourceEvent event;
       ok = DecodeEvent(payload, event);
       if (ok) out.events.push_back(std::move(event));
+    } else if (type == kTypeAudio) {
+      AudioBlock block;
+      // A block must match the header's channel count; audio without an audio header is corrupt.
+      ok = out.audio && DecodeAudio(payload, block) && block.channels == out.audio->format.channels;
+      if (ok) out.audio_blocks.push_back(std::move(block));
     } else if (type == kTypeClosed) {
       ok = length == 16;
       if (ok) out.closed = true;

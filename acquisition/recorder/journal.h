@@ -14,10 +14,12 @@
 //     16  N   UTF-8 JSON object: {"format":"facecap-journal","version":1,
 //               "stream":{"rate_hz","unlabelled","marker_names":[…],
 //                         "analog":[{"name","unit","rate_hz","device_id"}]},
-//               "metadata":{…take facts, opaque to the journal…}, "created_utc":"…"}
+//               "metadata":{…take facts, opaque to the journal…}, "created_utc":"…",
+//               "audio":{"rate_hz","channels","channel_names":[…],"source"}   (takes with audio)}
 //     16+N 4  u32 CRC-32C of bytes [0, 16+N)
 //   records, back to back until the end of the file
-//     0   4   u32 type: 0x4D415246 "FRAM" frame, 0x544E5645 "EVNT" event, 0x534F4C43 "CLOS" closed
+//     0   4   u32 type: 0x4D415246 "FRAM" frame, 0x544E5645 "EVNT" event, 0x49445541 "AUDI" audio
+//             block, 0x534F4C43 "CLOS" closed
 //     4   4   u32 L = payload length (<= JournalReadOptions::max_record_bytes)
 //     8   L   payload
 //     8+L 4   u32 CRC-32C (Castagnoli) of the 8+L bytes before it (type, length and payload)
@@ -29,7 +31,13 @@
 //                 u32 S, S × f32 samples}                                 (analog blocks)
 //     u32 T, T × {u32 kind, u32 hi, u32 lo}                               (timecodes)
 //   EVNT payload: u32 kind (SourceEvent::Kind), i64 received_ns, u32 K, K bytes of text
+//   AUDI payload: u64 first_sample (the source's running sample counter), i64 host_ns (capture
+//                 time of the block's first sample, CLOCK_MONOTONIC), u32 C channels (1..256),
+//                 u32 F, F × C f32 samples, interleaved
 //   CLOS payload: u64 frames appended, u64 events appended (written once, by Close)
+//
+// Audio recorded beside the markers goes through the same records, the same flusher and the same
+// fdatasync as the frames, so a crash loses at most the last flush interval of either.
 //
 // A reader accepts every complete record whose checksum holds and stops at the first one that is
 // torn (runs past the end of the file) or corrupt (bad checksum, impossible length, payload that
@@ -49,6 +57,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "acquisition/audio/audio_source.h"
 #include "acquisition/frame.h"
 #include "acquisition/marker_source.h"
 
@@ -58,6 +67,12 @@ inline constexpr const char* kJournalFileName = "journal.fcj";
 
 // CRC-32C (Castagnoli, reflected polynomial 0x82F63B78), as in iSCSI/ext4; `crc` chains calls.
 std::uint32_t Crc32c(std::string_view bytes, std::uint32_t crc = 0);
+
+// The audio input of a take, as its journal header records it.
+struct JournalAudio {
+  AudioFormat format;   // rate, channels, channel names
+  std::string source;   // e.g. "pulse://fcsink.monitor"
+};
 
 struct JournalOptions {
   // Longest time appended data may sit in memory before it is written and fdatasync'd (ms, > 0).
@@ -80,8 +95,10 @@ class JournalWriter {
  public:
   // Creates `path` and writes + syncs the header. Throws IoError (exists, cannot create/write),
   // OptionsError (bad options).
+  // `audio`: the take also records audio (AppendAudio); its format goes into the header.
   JournalWriter(const std::filesystem::path& path, const StreamDescription& description,
-                const nlohmann::ordered_json& metadata, JournalOptions options = {});
+                const nlohmann::ordered_json& metadata, JournalOptions options = {},
+                const std::optional<JournalAudio>& audio = std::nullopt);
   // Without Close(): writes and syncs what is buffered (no CLOS record: the take reads as
   // interrupted and RecoverSession finalises it). Never throws.
   ~JournalWriter();
@@ -91,6 +108,9 @@ class JournalWriter {
   // Buffers one record (no disk I/O on this thread). Throws IoError once the journal has failed.
   void Append(const Frame& frame);
   void AppendEvent(const SourceEvent& event);
+  // Buffers one audio block (the writer must have been made with `audio`, and the block must have
+  // its channel count). Throws IoError once the journal has failed.
+  void AppendAudio(const AudioBlock& block);
   // Writes and fdatasyncs everything appended so far, now. Throws IoError.
   void Flush();
   // Appends the CLOS record, flushes, closes the file. Idempotent. Throws IoError.
@@ -100,6 +120,9 @@ class JournalWriter {
   std::uint64_t frames_appended() const { return frames_appended_; }
   // Frames known to be on disk (written and fdatasync'd). Safe to read from any thread.
   std::uint64_t durable_frames() const { return durable_frames_.load(std::memory_order_acquire); }
+  // Audio samples (per channel) appended, and of those on disk; the latter safe from any thread.
+  std::uint64_t audio_samples_appended() const { return audio_samples_appended_; }
+  std::uint64_t durable_audio_samples() const { return durable_audio_.load(std::memory_order_acquire); }
   // True once a write failed; the message is what Append will throw.
   bool failed() const { return failed_.load(std::memory_order_acquire); }
 
@@ -116,6 +139,8 @@ class JournalWriter {
   bool closed_ = false;
   std::uint64_t frames_appended_ = 0;  // feeding thread only
   std::uint64_t events_appended_ = 0;
+  std::uint64_t audio_samples_appended_ = 0;
+  int audio_channels_ = 0;             // 0: the take records no audio
   std::string scratch_;                // encoding buffer, feeding thread only
 
   std::mutex io_mutex_;                // serialises writes to fd_
@@ -123,10 +148,12 @@ class JournalWriter {
   std::condition_variable wake_;
   std::string pending_;
   std::uint64_t pending_frames_ = 0;   // frames_appended_ as of the end of pending_
+  std::uint64_t pending_audio_ = 0;    // audio_samples_appended_ as of the end of pending_
   bool stop_ = false;
   std::string failure_message_;
   std::atomic<bool> failed_{false};
   std::atomic<std::uint64_t> durable_frames_{0};
+  std::atomic<std::uint64_t> durable_audio_{0};
   std::thread flusher_;
 };
 
@@ -141,6 +168,8 @@ struct JournalContents {
   std::string created_utc;
   std::vector<Frame> frames;        // in file order
   std::vector<SourceEvent> events;
+  std::optional<JournalAudio> audio;     // the header's audio input, when the take recorded audio
+  std::vector<AudioBlock> audio_blocks;  // in file order
   bool closed = false;              // a CLOS record was read
   std::uint64_t file_bytes = 0;
   std::uint64_t valid_bytes = 0;    // end of the last complete, valid record

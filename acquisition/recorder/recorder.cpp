@@ -59,6 +59,7 @@ bool IsFinal(const fs::path& take_dir) {
 
 void RecorderOptions::Check() const {
   journal.Check();
+  audio.Check();
   CheckOption(max_rows > 0, "RecorderOptions", "max_rows", max_rows, "must be > 0");
 }
 
@@ -66,7 +67,8 @@ TakeRecorder::TakeRecorder(RecorderOptions options) : options_(std::move(options
 
 TakeRecorder::~TakeRecorder() = default;  // JournalWriter's destructor syncs an unfinished take
 
-void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& take, const StreamDescription& description) {
+void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& take, const StreamDescription& description,
+                         const std::optional<JournalAudio>& audio) {
   if (journal_) throw OptionsError(fmt::format("take \"{}\" is still being recorded; Finish() it first", take_id_));
   core::CheckTakeId(take.take_id);
   CheckOption(std::isfinite(description.rate_hz) && description.rate_hz > 0, "StreamDescription", "rate_hz",
@@ -89,7 +91,8 @@ void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& take, cons
   if (ec) throw IoError(fmt::format("cannot create the take folder {}: {}", take_dir.string(), ec.message()));
   SyncDirectory(takes_dir);
   journal_ = std::make_unique<JournalWriter>(take_dir / kJournalFileName, description, info.ToJson(),
-                                             options_.journal);
+                                             options_.journal, audio);
+  has_audio_ = audio.has_value();
   session_dir_ = session_dir;
   take_dir_ = take_dir;
   take_id_ = info.take_id;
@@ -104,6 +107,11 @@ void TakeRecorder::Add(const Frame& frame) {
   // received_ns comes from the same clock (CLOCK_MONOTONIC); 0 means the source did not stamp it.
   if (frame.received_ns > 0)
     latencies_ms_.push_back(static_cast<float>(static_cast<double>(MonotonicNowNs() - frame.received_ns) * 1e-6));
+}
+
+void TakeRecorder::AddAudio(const AudioBlock& block) {
+  FACECAP_CHECK(journal_ != nullptr && has_audio_);  // AddAudio() without an audio take is a programming error
+  journal_->AppendAudio(block);
 }
 
 void TakeRecorder::AddEvent(const SourceEvent& event) {
@@ -122,12 +130,18 @@ TakeSummary TakeRecorder::Finish() {
   std::unique_ptr<JournalWriter> journal = std::move(journal_);
   journal->Close();
   journal.reset();
-  return FinaliseTake(session_dir_, take_dir_, /*recovered=*/false, options_);
+  TakeSummary summary = FinaliseTake(session_dir_, take_dir_, /*recovered=*/false, options_);
+  summary.stats = stats();
+  return summary;
 }
 
 std::uint64_t TakeRecorder::frames() const { return journal_ ? journal_->frames_appended() : 0; }
 
 std::uint64_t TakeRecorder::durable_frames() const { return journal_ ? journal_->durable_frames() : 0; }
+
+std::uint64_t TakeRecorder::audio_samples() const { return journal_ ? journal_->audio_samples_appended() : 0; }
+
+std::uint64_t TakeRecorder::durable_audio_samples() const { return journal_ ? journal_->durable_audio_samples() : 0; }
 
 RecorderStats TakeRecorder::stats() const {
   RecorderStats stats;

@@ -9,6 +9,8 @@
 //   journal.fcj               the raw record of every frame received (kept; it is the source)
 //   markers.c3d               labelled markers (float storage, frame numbers from 1) + analog
 //   markers_unlabelled.c3d    unlabelled points as tracks U<id>, when the stream had any
+//   recording.wav             the audio recorded beside the markers (float 32, every channel of
+//                             the audio input), when the take had one; take.json audio_file names it
 //   take.json                 docs/session-layout.md keys plus dropped_frame_count,
 //                             tracker_first_frame, events, recovered, journal_stop_reason, warnings
 //
@@ -28,6 +30,7 @@
 #include "acquisition/frame.h"
 #include "acquisition/marker_source.h"
 #include "acquisition/recorder/journal.h"
+#include "acquisition/recorder/take_audio.h"
 #include "core/progress.h"
 #include "core/take_info.h"
 
@@ -38,13 +41,23 @@ namespace facecap::acq {
 // recovery can rebuild take.json, and Finish completes it with what the journal holds.
 using core::TakeInfo;
 
+// Where a take's own audio recording goes, relative to the take folder.
+inline constexpr const char* kTakeRecordingFileName = "recording.wav";
+
 struct RecorderOptions {
   JournalOptions journal;
+  TakeAudioOptions audio;      // how journalled audio blocks become recording.wav
   bool update_catalog = true;  // register finalised takes in <session>/catalog.sqlite
   // Upper bound on rows in markers.c3d (a wild frame-number jump must not allocate unbounded
   // memory); a take needing more is left as its journal and reported. > 0.
   std::int64_t max_rows = 1 << 24;
   void Check() const;  // throws OptionsError naming the field
+};
+
+// Receive→journal latency over the frames of the current take (ms, host monotonic clock).
+struct RecorderStats {
+  std::uint64_t frames = 0;
+  double p50_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
 };
 
 // What finalising a take produced.
@@ -60,13 +73,11 @@ struct TakeSummary {
   bool journal_closed = false;        // the journal had its CLOS record
   std::string journal_stop_reason;    // why reading stopped early (torn tail…), empty when clean
   std::vector<std::string> warnings;  // e.g. analog not storable, catalog not updated
+  std::int64_t audio_samples = 0;     // samples (per channel) in recording.wav; 0 without audio
+  std::optional<double> audio_offset_estimate_s;  // frame 0 in recording.wav by the host clock
+  RecorderStats stats;                // receive → journal latency (TakeRecorder::Finish only)
 };
 
-// Receive→journal latency over the frames of the current take (ms, host monotonic clock).
-struct RecorderStats {
-  std::uint64_t frames = 0;
-  double p50_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
-};
 
 // Not thread-safe: Begin/Add/AddEvent/Finish are called from one thread (the one pulling frames
 // from the MarkerSource). stats() and durable_frames() may be read from that thread only too,
@@ -84,10 +95,14 @@ class TakeRecorder {
   // set from the stream. Throws OptionsError (bad take id, description rate_hz not > 0 and
   // finite, a take already in progress) or IoError (the take
   // already exists — never overwritten — or the folder/journal cannot be created).
-  void Begin(const std::filesystem::path& session_dir, const TakeInfo& info, const StreamDescription& description);
+  // With `audio` the take also records audio blocks (AddAudio) into the same journal.
+  void Begin(const std::filesystem::path& session_dir, const TakeInfo& info, const StreamDescription& description,
+             const std::optional<JournalAudio>& audio = std::nullopt);
   // Journals one frame (buffered; the disk sees it within flush_interval_ms). Throws IoError once
   // the journal cannot be written: the take has stopped, the journal holds every complete record.
   void Add(const Frame& frame);
+  // Journals one audio block (the take must have been begun with `audio`). Throws IoError as Add.
+  void AddAudio(const AudioBlock& block);
   // Journals a tracker event; an event with received_ns == 0 is stamped with the arrival time.
   // Its take time is received_ns relative to the first frame's received_ns. Throws IoError as Add.
   void AddEvent(const SourceEvent& event);
@@ -100,6 +115,9 @@ class TakeRecorder {
   bool recording() const { return journal_ != nullptr; }
   std::uint64_t frames() const;          // frames added to the current take
   std::uint64_t durable_frames() const;  // of those, on disk (see JournalWriter)
+  std::uint64_t audio_samples() const;   // audio samples (per channel) added to the current take
+  std::uint64_t durable_audio_samples() const;  // of those, on disk; safe from any thread
+  bool has_audio() const { return has_audio_; }
   RecorderStats stats() const;
 
  private:
@@ -109,6 +127,7 @@ class TakeRecorder {
   std::string take_id_;
   std::unique_ptr<JournalWriter> journal_;
   std::vector<float> latencies_ms_;
+  bool has_audio_ = false;
 };
 
 // Turns the journal of `take_dir` into markers.c3d + take.json (and a catalog row when

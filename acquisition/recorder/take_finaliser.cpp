@@ -12,6 +12,7 @@
 #include "acquisition/catalog/catalog.h"
 #include "acquisition/recorder/recorder.h"
 #include "core/error.h"
+#include "core/io/audio_file.h"
 #include "core/io/c3d.h"
 #include "core/io/file_util.h"
 #include "core/take.h"
@@ -233,6 +234,31 @@ std::vector<core::TakeGap> Gaps(const core::Take& take, const std::vector<bool>&
   return gaps;
 }
 
+// The take's own audio (journal AUDI records) → recording.wav; take.json names it as the take's
+// audio_file, with where frame 0 lies in it by the host clock (prep's sync refines that).
+void WriteRecordedAudio(const JournalContents& journal, const Frame* first, const fs::path& take_dir,
+                        const RecorderOptions& options, TakeInfo& info, core::RecordingInfo& recording,
+                        TakeSummary& summary) {
+  if (!journal.audio) return;
+  if (journal.audio_blocks.empty()) {
+    summary.warnings.push_back("the audio input (" + journal.audio->source +
+                               ") delivered no audio during the take: the take has markers only");
+    return;
+  }
+  TakeAudio assembled = AssembleTakeAudio(journal.audio_blocks, journal.audio->format, first, options.audio);
+  for (auto& warning : assembled.warnings) summary.warnings.push_back(std::move(warning));
+  io::WriteAudio(assembled.audio, take_dir / kTakeRecordingFileName, io::AudioEncoding::kFloat32);
+  const std::string file = (fs::path("takes") / take_dir.filename() / kTakeRecordingFileName).generic_string();
+  if (info.audio_file && *info.audio_file != file)
+    summary.warnings.push_back("audio_file " + *info.audio_file + " replaced by the take's own recording " + file);
+  info.audio_file = file;
+  recording.audio_rate_hz = assembled.audio.rate_hz;
+  recording.audio_samples = assembled.audio.frame_count();
+  recording.audio_offset_estimate_s = assembled.frame0_offset_s;
+  summary.audio_samples = assembled.audio.frame_count();
+  summary.audio_offset_estimate_s = assembled.frame0_offset_s;
+}
+
 // The take record the recorder began with, from the journal header. Journals written before take
 // records were typed carried only what was known when the take began (no rate or frames, an
 // empty audio_file and timecode_fps 0 for "unknown").
@@ -324,6 +350,7 @@ TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, 
   }
   const core::Take unlabelled = BuildUnlabelled(journal.frames, plan, rate, summary.warnings);
   if (unlabelled.marker_count() > 0) io::WriteC3d(unlabelled, take_dir / "markers_unlabelled.c3d");
+  WriteRecordedAudio(journal, first, take_dir, options, info, recording, summary);
 
   info.take_id = summary.take_id;
   info.rate_hz = rate;

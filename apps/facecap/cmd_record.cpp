@@ -4,6 +4,9 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <mutex>
 #include <cstdio>
 #include <map>
 #include <thread>
@@ -14,18 +17,21 @@
 #include "acquisition/catalog/session_folder.h"
 #include "acquisition/marker_source.h"
 #include "acquisition/recorder/recorder.h"
+#include "acquisition/recorder/recording_session.h"
 #include "apps/facecap/cli_common.h"
 #include "core/emotion.h"
 #include "core/error.h"
+#include "core/session.h"
 #include "core/speech/prompts.h"
+#include "core/take_info.h"
 
 namespace facecap::cli {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
 struct RecordArgs {
   std::string source, session, emotion, prompts, sentence;
+  std::string audio, audio_server;
+  int audio_channels = 0;  // 0 = what session.json's speech and sync channels need
   int takes = 1;
   double duration = 0;  // 0 = until the tracker stops the capture
   double speed = 0;     // replay:// sources: playback speed (0 = the URL's or real time)
@@ -63,75 +69,41 @@ char PollKey() {
   return n > 0 ? line[0] : 'q';
 }
 
-void PrintStatus(const acq::MarkerSource& source, std::uint64_t frames, bool terminal) {
-  const acq::SourceStatus status = source.status();
-  if (!terminal) return;
-  std::fprintf(stderr, "\r%-12s %7.1f Hz  %8llu frames  %6llu dropped  latency %6.2f ms   ", acq::ToString(status.state),
-               status.rate_hz, static_cast<unsigned long long>(frames),
-               static_cast<unsigned long long>(status.frames_dropped), status.latency_ms);
+// What the recording thread reports, for this (the main) thread to wait on.
+struct Reports {
+  std::mutex mutex;
+  std::condition_variable changed;
+  bool streaming = false;
+  std::optional<acq::TakeSummary> finished;
+  std::vector<std::string> errors;
+  acq::RecordingStatus status;
+};
+
+void PrintStatus(const acq::RecordingStatus& status, double audio_rate_hz) {
+  std::fprintf(stderr, "\r%-12s %7.1f Hz  %8llu frames  %6llu dropped  latency %6.2f ms", acq::ToString(status.markers.state),
+               status.markers.rate_hz, static_cast<unsigned long long>(status.take_frames),
+               static_cast<unsigned long long>(status.markers.frames_dropped), status.markers.latency_ms);
+  if (status.audio)
+    std::fprintf(stderr, "  audio %s %.1f s", acq::ToString(status.audio->state),
+                 static_cast<double>(status.take_audio_samples) / audio_rate_hz);
+  std::fprintf(stderr, "   ");
   std::fflush(stderr);
 }
 
-// Records one take: frames from now until the capture stops (tracker event, or the frame
-// numbers restart with the next capture), the duration is reached, the user presses Enter, or the
-// source ends. `got_frames` is false when the source ended before any frame came.
-struct TakeOutcome {
-  bool got_frames = false;
-  bool quit = false, retake = false;
-  std::optional<acq::Frame> carry;  // the first frame of the next capture, when one began
-};
-
-TakeOutcome RecordOneTake(acq::MarkerSource& source, acq::TakeRecorder& recorder, const RecordArgs& args,
-                          double rate_hz, std::optional<acq::Frame> first) {
-  TakeOutcome outcome;
-  const bool terminal = isatty(STDERR_FILENO) && !args.quiet;
-  const auto max_frames = args.duration > 0 ? static_cast<std::uint64_t>(args.duration * rate_hz + 0.5) : 0;
-  std::uint64_t frames = 0;
-  std::int64_t last_number = -1;
-  bool stop_seen = false;
-  auto last_frame_at = Clock::now(), last_status = Clock::now();
-  auto add = [&](const acq::Frame& frame) {
-    recorder.Add(frame);
-    last_number = frame.frame_number;
-    ++frames;
-    last_frame_at = Clock::now();
-    outcome.got_frames = true;
-  };
-  if (first) add(*first);
-  while (true) {
-    if (max_frames > 0 && frames >= max_frames) break;
-    if (auto frame = source.NextFrame(std::chrono::milliseconds(50))) {
-      if (last_number >= 0 && static_cast<std::int64_t>(frame->frame_number) <= last_number) {
-        outcome.carry = std::move(frame);  // the tracker started the next capture
-        break;
-      }
-      add(*frame);
-    }
-    for (const auto& event : source.TakeEvents()) {
-      if (outcome.got_frames) recorder.AddEvent(event);
-      if (event.kind == acq::SourceEvent::Kind::kCaptureStopped && outcome.got_frames) stop_seen = true;
-    }
-    const auto quiet_for = Clock::now() - last_frame_at;
-    if (stop_seen && quiet_for > std::chrono::milliseconds(200)) break;
-    const acq::SourceState state = source.status().state;
-    if (state == acq::SourceState::kFinished && quiet_for > std::chrono::milliseconds(200)) break;
-    if (!outcome.got_frames && quiet_for > std::chrono::seconds(15)) break;  // nothing arrives at all
-    if (outcome.got_frames && quiet_for > std::chrono::seconds(10)) break;   // the tracker went away
-    if (args.interactive) {
-      const char key = PollKey();
-      if (key == '\n' || key == 'q' || key == 'r') {
-        outcome.quit = key == 'q';
-        outcome.retake = key == 'r';
-        break;
-      }
-    }
-    if (Clock::now() - last_status > std::chrono::milliseconds(250)) {
-      PrintStatus(source, frames, terminal);
-      last_status = Clock::now();
-    }
+acq::RecordingOptions MakeOptions(const RecordArgs& args, const core::SessionInfo& session) {
+  acq::RecordingOptions options;
+  options.source_url = args.source;
+  if (args.speed > 0) {
+    if (options.source_url.rfind("replay://", 0) != 0) throw OptionsError("--speed applies to replay:// sources only");
+    options.source_url += (options.source_url.find('?') == std::string::npos ? "?speed=" : "&speed=") + std::to_string(args.speed);
   }
-  if (terminal) std::fprintf(stderr, "\n");
-  return outcome;
+  options.audio_url = args.audio;
+  options.audio.server = args.audio_server;
+  options.audio.rate_hz = static_cast<int>(std::lround(session.audio_rate_hz));
+  // Every channel session.json names (speech, sync) must exist in what is recorded.
+  options.audio.channels =
+      args.audio_channels > 0 ? args.audio_channels : std::max(2, std::max(session.speech_channel, session.sync_channel) + 1);
+  return options;
 }
 
 void RunRecord(const RecordArgs& args) {
@@ -139,6 +111,7 @@ void RunRecord(const RecordArgs& args) {
   if (!emotion) throw OptionsError("--emotion \"" + args.emotion + "\" is not one of neutral, happy, sad, surprised, disgusted, afraid, angry");
   if (args.takes < 1) throw OptionsError("--takes " + std::to_string(args.takes) + " must be >= 1");
   if (args.duration < 0) throw OptionsError("--duration must be >= 0");
+  if (args.audio_channels < 0) throw OptionsError("--audio-channels must be >= 1");
   PromptCursor prompts(args);
   // A new (or empty) folder becomes a session first, as the studio's New session makes it, so the
   // studio and prep open what this records.
@@ -148,73 +121,125 @@ void RunRecord(const RecordArgs& args) {
     acq::CreateSession(session_dir, acq::DefaultSessionInfo(session_dir));
     std::printf("created session %s\n", args.session.c_str());
   }
+  const core::SessionInfo session = core::SessionInfo::Load(session_dir / "session.json");
   // Opening a session finishes whatever an earlier, interrupted recording left as journals.
   for (const auto& take : acq::RecoverSession(args.session).takes)
     std::printf("recovered %s from its journal (%lld frames) before recording\n", take.take_id.c_str(),
                 static_cast<long long>(take.frames_received));
-  std::string url = args.source;
-  if (args.speed > 0) {
-    if (url.rfind("replay://", 0) != 0) throw OptionsError("--speed applies to replay:// sources only");
-    url += (url.find('?') == std::string::npos ? "?speed=" : "&speed=") + std::to_string(args.speed);
+
+  Reports reports;
+  acq::RecordingCallbacks callbacks;
+  callbacks.streaming = [&](const acq::StreamDescription&) {
+    std::lock_guard lock(reports.mutex);
+    reports.streaming = true;
+    reports.changed.notify_all();
+  };
+  callbacks.status = [&](const acq::RecordingStatus& status) {
+    std::lock_guard lock(reports.mutex);
+    reports.status = status;
+  };
+  callbacks.take_finished = [&](const acq::TakeSummary& summary) {
+    std::lock_guard lock(reports.mutex);
+    reports.finished = summary;
+    reports.changed.notify_all();
+  };
+  callbacks.take_failed = [&](const std::string& id, const std::string& error) {
+    std::lock_guard lock(reports.mutex);
+    reports.errors.push_back("take " + id + ": " + error);
+    reports.changed.notify_all();
+  };
+  acq::RecordingSession recording(session_dir, MakeOptions(args, session), std::move(callbacks));
+  recording.Start();
+  {
+    std::unique_lock lock(reports.mutex);
+    reports.changed.wait_for(lock, std::chrono::seconds(15), [&] { return reports.streaming; });
+    if (!reports.streaming)
+      throw Error("no stream from " + args.source + " within 15 s (" + reports.status.markers.message + ")");
   }
-  std::unique_ptr<acq::MarkerSource> source = acq::OpenSource(url);
-  source->Start();
-  // The stream description is known once the source streams (parameters read).
-  const auto deadline = Clock::now() + std::chrono::seconds(15);
-  std::optional<acq::Frame> first;
-  while (Clock::now() < deadline && !first) {
-    first = source->NextFrame(std::chrono::milliseconds(100));
-    if (!first && source->status().state == acq::SourceState::kFinished) break;
-    if (args.interactive || args.drive) break;
-  }
-  while (Clock::now() < deadline && source->status().state != acq::SourceState::kStreaming && !first)
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  const acq::StreamDescription description = source->description();
-  if (description.rate_hz <= 0)
-    throw Error("no stream from " + args.source + " (" + source->status().message + ")");
-  std::printf("recording from %s: %g Hz, %zu markers, %zu analog channels → %s\n", args.source.c_str(),
-              description.rate_hz, description.marker_names.size(), description.analog.size(), args.session.c_str());
-  acq::TakeRecorder recorder;
+  const acq::StreamDescription description = recording.description();
+  std::printf("recording from %s: %g Hz, %zu markers, %zu analog channels%s → %s\n", args.source.c_str(),
+              description.rate_hz, description.marker_names.size(), description.analog.size(),
+              args.audio.empty() ? "" : (", audio from " + args.audio).c_str(), args.session.c_str());
+  const bool terminal = isatty(STDERR_FILENO) && !args.quiet;
+  acq::RecorderStats stats;
+  int failures = 0;
   for (int k = 0; k < args.takes; ++k) {
     const core::Prompt& prompt = prompts.current();
-    core::TakeInfo info;
-    info.sentence_id = prompt.id;
-    info.text = prompt.text;
-    info.emotion = core::ToString(*emotion);
-    info.take_number = core::NextTakeNumber(args.session, prompt.id, info.emotion);
-    info.take_id = core::MakeTakeId(prompt.id, info.emotion, info.take_number);
+    acq::TakeRequest request;
+    request.info.sentence_id = prompt.id;
+    request.info.text = prompt.text;
+    request.info.emotion = core::ToString(*emotion);
+    request.info.take_number = core::NextTakeNumber(args.session, prompt.id, request.info.emotion);
+    request.info.take_id = core::MakeTakeId(prompt.id, request.info.emotion, request.info.take_number);
+    request.drive_capture = args.drive;
+    request.max_frames = args.duration > 0 ? static_cast<std::int64_t>(args.duration * description.rate_hz + 0.5) : 0;
+    request.begin_with_capture = !args.interactive && !args.drive;
+    request.end_with_capture = true;
     if (args.interactive) {
-      std::printf("\n  [%s]  %s\n  Enter: start and stop, r: retake, q: quit\n", info.emotion.c_str(), prompt.text.c_str());
+      std::printf("\n  [%s]  %s\n  Enter: start and stop, r: retake, q: quit\n", request.info.emotion.c_str(), prompt.text.c_str());
       std::fflush(stdout);
       char key = 0;
       while ((key = PollKey()) == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
       if (key == 'q') break;
-      while (source->NextFrame(std::chrono::milliseconds(0))) {
-      }  // start from now, not from what queued while waiting
-      first.reset();
     }
-    if (args.drive && !source->StartCapture())
-      throw Error("the tracker at " + args.source + " refused Start (is another client master?)");
-    recorder.Begin(args.session, info, description);
-    TakeOutcome outcome = RecordOneTake(*source, recorder, args, description.rate_hz, std::move(first));
-    first = std::move(outcome.carry);
-    if (args.drive) source->StopCapture();
-    const acq::TakeSummary summary = recorder.Finish();
-    std::printf("take %s: %lld frames (%lld dropped), %.2f s\n", summary.take_id.c_str(),
-                static_cast<long long>(summary.rows), static_cast<long long>(summary.dropped_frames), summary.duration_s);
+    {
+      std::lock_guard lock(reports.mutex);
+      reports.finished.reset();
+      reports.errors.clear();
+    }
+    recording.StartTake(request);
+    bool quit = false, retake = false;
+    std::optional<acq::TakeSummary> summary;
+    std::vector<std::string> errors;
+    while (true) {
+      std::unique_lock lock(reports.mutex);
+      reports.changed.wait_for(lock, std::chrono::milliseconds(100));
+      if (reports.finished || (!recording.recording() && !reports.errors.empty())) {
+        summary = reports.finished;
+        errors = reports.errors;
+        break;
+      }
+      if (terminal) PrintStatus(reports.status, session.audio_rate_hz);
+      lock.unlock();
+      if (args.interactive) {
+        const char key = PollKey();
+        if (key == '\n' || key == 'q' || key == 'r') {
+          quit = key == 'q';
+          retake = key == 'r';
+          recording.StopTake();
+        }
+      }
+    }
+    if (terminal) std::fprintf(stderr, "\n");
+    for (const auto& error : errors) std::fprintf(stderr, "facecap: %s\n", error.c_str());
+    if (!summary) {
+      // A take that could not begin (the tracker refused, the take exists) records nothing.
+      ++failures;
+      break;
+    }
+    stats = summary->stats;
+    std::printf("take %s: %lld frames (%lld dropped), %.2f s", summary->take_id.c_str(),
+                static_cast<long long>(summary->rows), static_cast<long long>(summary->dropped_frames),
+                summary->duration_s);
+    if (summary->audio_samples > 0)
+      std::printf(", audio %.2f s (frame 0 at %.3f s by the host clock)",
+                  static_cast<double>(summary->audio_samples) / session.audio_rate_hz,
+                  summary->audio_offset_estimate_s.value_or(0.0));
+    std::printf("\n");
+    for (const auto& warning : summary->warnings) std::printf("  warning: %s\n", warning.c_str());
     std::fflush(stdout);
-    if (outcome.retake) {
-      acq::Catalog::Open(args.session).SetStatus(summary.take_id, "rejected");
+    if (retake) {
+      acq::Catalog::Open(args.session).SetStatus(summary->take_id, "rejected");
       --k;
       continue;
     }
     prompts.Advance();
-    if (outcome.quit || !outcome.got_frames) break;
+    if (quit || summary->rows == 0) break;
   }
-  source->Stop();
-  const acq::RecorderStats stats = recorder.stats();
+  recording.Stop();
   std::printf("receive → journal latency: p50 %.3f ms, p99 %.3f ms, max %.3f ms over the last take\n", stats.p50_ms,
               stats.p99_ms, stats.max_ms);
+  if (failures > 0) throw Error("recording stopped: a take could not be recorded (see above)");
 }
 
 }  // namespace
@@ -233,6 +258,11 @@ void AddRecordCommands(CLI::App& app) {
   record->add_option("--speed", args->speed, "replay:// only: play the file X times real time");
   record->add_flag("--drive", args->drive, "Drive the tracker's captures (QTM TakeControl/Start/Stop)");
   record->add_flag("--quiet", args->quiet, "No live status line");
+  record->add_option("--audio", args->audio,
+                     "Record audio beside the markers from this input (pulse://SOURCE; `facecap devices` lists them)");
+  record->add_option("--audio-server", args->audio_server, "PulseAudio server of --audio (default: the user's)");
+  record->add_option("--audio-channels", args->audio_channels,
+                     "Audio channels to record (default: enough for session.json's speech and sync channels, at least 2)");
   record->callback([args] { RunRecord(*args); });
 
   auto* takes = app.add_subcommand("takes", "List the takes of a session from its catalog");

@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "acquisition/audio/audio_devices.h"
+#include "acquisition/audio/session_audio_player.h"
 #include "acquisition/qtm/discovery.h"
 #include "acquisition/qtm/protocol.h"
 #include "acquisition/qtm/tracker_server.h"
@@ -43,7 +44,7 @@ void OnSignal(int) { g_stop = 1; }
 void AddTrackerSim(CLI::App& app) {
   auto* command = app.add_subcommand("tracker-sim", "Emulate a Qualisys QTM tracker (QTM RT protocol) serving recorded takes");
   struct Args {
-    std::string session, emotion, bind = "127.0.0.1", faults;
+    std::string session, emotion, bind = "127.0.0.1", faults, audio_out, audio_server;
     int simulate = 0;
     std::uint64_t seed = 1;
     std::vector<std::string> files;
@@ -66,6 +67,9 @@ void AddTrackerSim(CLI::App& app) {
   command->add_flag("--unlabelled", args->unlabelled, "Serve markers_unlabelled.c3d (3DNoLabels streams)");
   command->add_option("--pause", args->pause, "Seconds between captures")->capture_default_str();
   command->add_option("--fault", args->faults, "Faults: drop:P,disconnect-after:S,jitter-ms:J,corrupt:P[,seed:N]");
+  command->add_option("--audio-out", args->audio_out,
+                      "Play each take's audio (speech + sync) into this sink as its capture runs (pulse://SINK)");
+  command->add_option("--audio-server", args->audio_server, "PulseAudio server of --audio-out (default: the user's)");
   command->callback([args] {
     const int sources = !args->session.empty() + !args->files.empty() + (args->simulate > 0);
     if (sources != 1) throw OptionsError("tracker-sim: give exactly one of --session, --file or --simulate N");
@@ -91,6 +95,20 @@ void AddTrackerSim(CLI::App& app) {
       for (const auto& file : args->files) takes.push_back(io::ReadTake(file));
     }
     const std::size_t take_count = takes.size();
+    // The sound card beside the tracker: each capture's audio plays as the capture runs.
+    std::unique_ptr<acq::SessionAudioPlayer> player;
+    if (!args->audio_out.empty()) {
+      if (!args->files.empty()) throw OptionsError("--audio-out needs a session (--session or --simulate): files have no audio");
+      std::vector<std::string> ids;
+      for (const auto& take : takes) ids.push_back(take.metadata.at("take_id"));
+      const std::filesystem::path session = simulated ? simulated->path : std::filesystem::path(args->session);
+      acq::AudioSinkOptions sink_options;
+      sink_options.server = args->audio_server;
+      player = std::make_unique<acq::SessionAudioPlayer>(
+          acq::ServedSessionAudio(session, ids),
+          [&](const acq::AudioFormat& format) { return acq::OpenAudioSink(args->audio_out, format, sink_options); });
+      player->Start();
+    }
     acq::qtm::EmulatedTrackerOptions options;
     options.bind_address = args->bind;
     if (args->port < 0 || args->port > 65535) throw OptionsError("--port " + std::to_string(args->port) + " must be 0..65535");
@@ -100,10 +118,12 @@ void AddTrackerSim(CLI::App& app) {
     options.autostart = !args->wait_for_start;
     options.pause_between_takes_s = args->pause;
     options.faults = acq::qtm::TrackerFaults::Parse(args->faults);
+    if (player) options.on_capture_started = [&player](std::size_t take) { player->CaptureStarted(take); };
     acq::qtm::EmulatedTracker tracker(std::move(takes), options);
     tracker.Start();
-    std::printf("emulated QTM tracker on %s:%u serving %zu take(s) at %g Hz (%zu markers)\n", args->bind.c_str(),
-                tracker.port(), take_count, tracker.description().rate_hz, tracker.description().marker_names.size());
+    std::printf("emulated QTM tracker on %s:%u serving %zu take(s) at %g Hz (%zu markers)%s\n", args->bind.c_str(),
+                tracker.port(), take_count, tracker.description().rate_hz, tracker.description().marker_names.size(),
+                player ? (", audio into " + args->audio_out).c_str() : "");
     std::fflush(stdout);
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
@@ -115,6 +135,10 @@ void AddTrackerSim(CLI::App& app) {
     // Give clients a moment to drain the last frames before the sockets close.
     std::this_thread::sleep_for(std::chrono::milliseconds(300));
     tracker.Stop();
+    if (player) {
+      player->Stop();
+      if (!player->error().empty()) std::fprintf(stderr, "facecap: warning: audio output stopped: %s\n", player->error().c_str());
+    }
     std::printf("served %llu frames (%llu dropped by fault injection)\n",
                 static_cast<unsigned long long>(tracker.frames_served()),
                 static_cast<unsigned long long>(tracker.frames_dropped()));

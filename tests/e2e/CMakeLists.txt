@@ -1,8 +1,18 @@
 # End-to-end tests run the real `facecap` binary as a child process.
+add_library(facecap_e2e_support STATIC e2e_support.cpp)
+target_include_directories(facecap_e2e_support PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(facecap_e2e_support PUBLIC facecap_core)
+target_compile_definitions(facecap_e2e_support PRIVATE FACECAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
 facecap_add_test(cli_test SOURCES cli_test.cpp DEPS facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 600)
 add_dependencies(cli_test facecap)
 target_compile_definitions(cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
 facecap_add_test(acquisition_cli_test SOURCES acquisition_cli_test.cpp
-                 DEPS facecap_sim facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 300)
+                 DEPS facecap_e2e_support facecap_sim facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 300)
 add_dependencies(acquisition_cli_test facecap)
 target_compile_definitions(acquisition_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+# A capture day: tracker-sim playing audio into a private PulseAudio null sink, record, prep.
+facecap_add_test(capture_day_test SOURCES capture_day_test.cpp
+                 DEPS facecap_e2e_support facecap_acquisition facecap_prep facecap_sim facecap_core LABEL e2e TIMEOUT 300)
+add_dependencies(capture_day_test facecap)
+target_compile_definitions(capture_day_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")

@@ -18,59 +18,13 @@
 #include "core/io/c3d.h"
 #include "core/session.h"
 #include "sim/simulator.h"
+#include "tests/e2e/e2e_support.h"
 #include "tests/test_support.h"
 
 namespace facecap::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string Quote(const fs::path& path) { return "'" + path.string() + "'"; }
-
-// Runs a command to completion; returns exit status and stdout.
-std::pair<int, std::string> RunCommand(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return {-1, out};
-  std::array<char, 4096> buffer{};
-  std::size_t got = 0;
-  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) out.append(buffer.data(), got);
-  const int raw = pclose(pipe);
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
-}
-
-// `facecap tracker-sim` in the background on an ephemeral port; the port is read from its log.
-class TrackerProcess {
- public:
-  TrackerProcess(const std::string& args, const fs::path& log) : log_(log) {
-    pid_ = fork();
-    if (pid_ == 0) {
-      const std::string command = std::string("exec '") + FACECAP_CLI + "' tracker-sim --port 0 " + args + " > " + Quote(log) + " 2>&1";
-      execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
-      _exit(127);
-    }
-    const std::regex listening("on 127\\.0\\.0\\.1:([0-9]+)");
-    for (int i = 0; i < 200 && port_ == 0; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(25));
-      std::smatch match;
-      const std::string text = fs::exists(log) ? ReadText(log) : "";
-      if (std::regex_search(text, match, listening)) port_ = std::stoi(match[1]);
-    }
-  }
-  ~TrackerProcess() {
-    if (pid_ > 0) {
-      kill(pid_, SIGTERM);
-      int status = 0;
-      waitpid(pid_, &status, 0);
-    }
-  }
-  int port() const { return port_; }
-
- private:
-  fs::path log_;
-  pid_t pid_ = -1;
-  int port_ = 0;
-};
 
 sim::SimulationOptions Session(const fs::path& out, int sentences) {
   sim::SimulationOptions options;
@@ -81,19 +35,10 @@ sim::SimulationOptions Session(const fs::path& out, int sentences) {
   return options;
 }
 
-bool SamePositions(const core::Take& a, const core::Take& b) {
-  if (a.frame_count() != b.frame_count() || a.marker_names != b.marker_names) return false;
-  for (Eigen::Index i = 0; i < a.positions.size(); ++i) {
-    const float x = a.positions.data()[i], y = b.positions.data()[i];
-    if (!(x == y || (std::isnan(x) && std::isnan(y)))) return false;
-  }
-  return true;
-}
-
 TEST(AcquisitionCli, TrackerSimToRecordIsBitExact) {
   TempDir dir;
   sim::Simulate(Session(dir / "sim", 2));
-  TrackerProcess tracker("--wait-for-start --session " + Quote(dir / "sim"), dir / "tracker.log");
+  TrackerProcess tracker(FACECAP_CLI, "--wait-for-start --session " + Quote(dir / "sim"), dir / "tracker.log");
   ASSERT_GT(tracker.port(), 0) << ReadText(dir / "tracker.log");
   const auto [status, out] = RunCommand(std::string("'") + FACECAP_CLI + "' record --quiet --drive --takes 2 --emotion angry --prompts " +
                                  Quote(dir / "sim" / "prompts.tsv") + " --session " + Quote(dir / "rec") +
@@ -124,7 +69,7 @@ TEST(AcquisitionCli, TrackerSimToRecordIsBitExact) {
 TEST(AcquisitionCli, DisconnectMidTakeLeavesAGapAndRecordingResumes) {
   TempDir dir;
   sim::Simulate(Session(dir / "sim", 1));
-  TrackerProcess tracker("--loop --fault disconnect-after:1 --session " + Quote(dir / "sim"), dir / "tracker.log");
+  TrackerProcess tracker(FACECAP_CLI, "--loop --fault disconnect-after:1 --session " + Quote(dir / "sim"), dir / "tracker.log");
   ASSERT_GT(tracker.port(), 0) << ReadText(dir / "tracker.log");
   const auto [status, out] = RunCommand(std::string("'") + FACECAP_CLI + "' record --quiet --takes 1 --duration 2.5 --emotion angry " +
                                  "--session " + Quote(dir / "rec") + " --source qtm://127.0.0.1:" + std::to_string(tracker.port()));

@@ -1,0 +1,75 @@
+#pragma once
+// The byte-level records of the take journal (format in journal.h): little-endian encoding, a
+// bounds-checked decoding cursor, and the FRAM / EVNT / AUDI payloads. Internal to the recorder;
+// journal.cpp frames the records and owns the file.
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "acquisition/audio/audio_source.h"
+#include "acquisition/frame.h"
+#include "acquisition/marker_source.h"
+#include "acquisition/recorder/journal.h"  // Crc32c
+#include "core/error.h"
+
+namespace facecap::acq::journal_records {
+
+inline constexpr std::uint32_t kTypeFrame = 0x4D415246;   // "FRAM"
+inline constexpr std::uint32_t kTypeEvent = 0x544E5645;   // "EVNT"
+inline constexpr std::uint32_t kTypeAudio = 0x49445541;   // "AUDI"
+inline constexpr std::uint32_t kTypeClosed = 0x534F4C43;  // "CLOS"
+inline constexpr std::size_t kRecordOverhead = 12;        // type, length, CRC
+inline constexpr std::size_t kClosedRecordBytes = kRecordOverhead + 16;
+// More channels than any audio interface has: a larger count in a record is corruption.
+inline constexpr std::uint32_t kMaxAudioChannels = 256;
+
+void PutU32(std::string& out, std::uint32_t v);
+void PutU64(std::string& out, std::uint64_t v);
+void PutF32(std::string& out, float v);
+void PutCount(std::string& out, std::size_t n);  // FACECAP_CHECKs n fits in 32 bits
+void PutFloats(std::string& out, const std::vector<float>& values);  // count, then the values
+std::uint32_t GetU32(const char* p);
+
+// Bounds-checked cursor over one payload: every read fails (returns false) rather than overrun.
+class Cursor {
+ public:
+  explicit Cursor(std::string_view bytes) : bytes_(bytes) {}
+  bool U32(std::uint32_t& v);
+  bool U64(std::uint64_t& v);
+  bool I64(std::int64_t& v);
+  bool F32(float& v);
+  // A count of items of `item_bytes` each that must fit in what is left (bounded allocation).
+  bool Count(std::uint32_t& n, std::size_t item_bytes) { return U32(n) && n <= remaining() / item_bytes; }
+  bool Floats(std::vector<float>& values);
+  bool Bytes(std::string& text, std::size_t n);
+  std::size_t remaining() const { return bytes_.size() - pos_; }
+
+ private:
+  std::string_view bytes_;
+  std::size_t pos_ = 0;
+};
+
+void EncodeFrame(const Frame& frame, std::string& out);
+bool DecodeFrame(std::string_view payload, Frame& frame);
+void EncodeEvent(const SourceEvent& event, std::string& out);
+bool DecodeEvent(std::string_view payload, SourceEvent& event);
+// AUDI payload: u64 first_sample, i64 host_ns, u32 channels, u32 F, F × channels f32 (interleaved).
+void EncodeAudio(const AudioBlock& block, std::string& out);
+bool DecodeAudio(std::string_view payload, AudioBlock& block);
+
+// Appends type, length, payload (written by `encode` in place) and the CRC-32C of all three.
+template <typename Encode>
+void AppendRecord(std::string& out, std::uint32_t type, std::uint32_t max_payload, Encode&& encode) {
+  const std::size_t start = out.size();
+  PutU32(out, type);
+  PutU32(out, 0);
+  encode(out);
+  const std::size_t length = out.size() - start - 8;
+  FACECAP_CHECK(length <= max_payload);
+  const auto l = static_cast<std::uint32_t>(length);
+  for (int i = 0; i < 4; ++i) out[start + 4 + static_cast<std::size_t>(i)] = static_cast<char>(l >> (8 * i));
+  PutU32(out, Crc32c(std::string_view(out).substr(start)));
+}
+
+}  // namespace facecap::acq::journal_records

@@ -1,0 +1,72 @@
+#include "tests/e2e/e2e_support.h"
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <regex>
+#include <thread>
+
+#include "tests/test_support.h"
+
+namespace facecap::test {
+
+namespace fs = std::filesystem;
+
+std::string Quote(const fs::path& path) { return "'" + path.string() + "'"; }
+
+std::pair<int, std::string> RunCommand(const std::string& command) {
+  std::string out;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return {-1, out};
+  std::array<char, 4096> buffer{};
+  std::size_t got = 0;
+  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) out.append(buffer.data(), got);
+  const int raw = pclose(pipe);
+  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+}
+
+TrackerProcess::TrackerProcess(const std::string& cli, const std::string& args, const fs::path& log) {
+  pid_ = fork();
+  if (pid_ == 0) {
+    const std::string command = "exec '" + cli + "' tracker-sim --port 0 " + args + " > " + Quote(log) + " 2>&1";
+    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  // The log says where it listens once it does (or why it could not start).
+  const std::regex listening("on 127\\.0\\.0\\.1:([0-9]+)");
+  for (int i = 0; i < 800 && port_ == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(25));
+    std::smatch match;
+    const std::string text = fs::exists(log) ? ReadText(log) : "";
+    if (std::regex_search(text, match, listening)) port_ = std::stoi(match[1]);
+    int status = 0;
+    if (waitpid(pid_, &status, WNOHANG) == pid_) {  // it ended: no port will come
+      pid_ = -1;
+      break;
+    }
+  }
+}
+
+TrackerProcess::~TrackerProcess() {
+  if (pid_ > 0) {
+    kill(pid_, SIGTERM);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+  }
+}
+
+bool SamePositions(const core::Take& a, const core::Take& b) {
+  if (a.frame_count() != b.frame_count() || a.marker_names != b.marker_names) return false;
+  for (Eigen::Index i = 0; i < a.positions.size(); ++i) {
+    const float x = a.positions.data()[i], y = b.positions.data()[i];
+    if (!(x == y || (std::isnan(x) && std::isnan(y)))) return false;
+  }
+  return true;
+}
+
+}  // namespace facecap::test
