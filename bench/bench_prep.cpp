@@ -2,10 +2,18 @@
 // (35, 140 and 560 takes: 1×, 4×, 16×; the last is larger than the paper's 7 × 75). Goal (issue
 // 5): a paper-scale session in under 10 s on 2 cores, cost linear in frames. The sessions are
 // simulated once per run (not timed).
+// BM_LtcPaperSession: the sync stage alone on the paper-scale LTC session (`facecap simulate
+// --sentences 75 --emotions all --seed 5 --sync ltc`, session audio = 0 or per-take = 1), with how
+// many takes it synced and their offset error against truth/<take>/sync.json. Simulating it takes
+// about a minute and prep about half of that, too long for ctest; tests/prep/sync_ltc_test.cpp
+// covers 50 small sessions instead.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <random>
 
@@ -53,7 +61,43 @@ void BM_PrepSession(benchmark::State& state) {
   state.counters["us_per_frame"] = frames > 0 ? 1e6 * seconds / frames : 0.0;
 }
 
+void BM_LtcPaperSession(benchmark::State& state) {
+  const bool per_take = state.range(0) != 0;
+  const auto dir = std::filesystem::temp_directory_path() /
+                   ("facecap_bench_ltc_" + std::to_string(per_take) + "_" + std::to_string(std::random_device{}()));
+  facecap::sim::SimulationOptions options;
+  options.out_dir = dir;
+  options.seed = 5;
+  options.sync = facecap::sim::SyncMode::kLtc;
+  options.audio = per_take ? facecap::sim::AudioMode::kPerTake : facecap::sim::AudioMode::kSession;
+  facecap::sim::Simulate(options);
+  ::sync();
+  facecap::prep::PrepOptions prep;
+  prep.stages = {facecap::prep::Stage::kSync};
+  for (auto _ : state) {
+    const facecap::prep::PrepReport report = facecap::prep::RunPrep(dir, prep);
+    int fitted = 0, synced = 0;
+    double worst = 0, sum = 0;
+    for (const auto& take : report.takes) {
+      if (!take.ok || !take.stages.contains("sync")) continue;
+      std::ifstream in(dir / "truth" / take.id / "sync.json");
+      const double truth = nlohmann::json::parse(in)["offset_s"].get<double>();
+      const double error = 1e6 * (take.stages["sync"]["offset_s"].get<double>() - truth);
+      ++fitted;
+      synced += std::abs(error) <= 50 ? 1 : 0;
+      worst = std::max(worst, std::abs(error));
+      sum += error;
+    }
+    state.counters["takes"] = static_cast<double>(report.takes.size());
+    state.counters["takes_synced"] = synced;  // offset within 50 µs of the truth
+    state.counters["max_offset_error_us"] = worst;
+    state.counters["mean_offset_error_us"] = fitted > 0 ? sum / fitted : 0.0;
+  }
+  std::filesystem::remove_all(dir);
+}
+
 }  // namespace
 
 BENCHMARK(BM_PrepSession)->Arg(5)->Arg(20)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_LtcPaperSession)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK_MAIN();

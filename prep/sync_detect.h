@@ -66,19 +66,48 @@ struct LtcFrame {
   double position = 0;         // samples (refined, see DecodeLtc)
   std::int64_t frame_number = 0;
   std::string timecode;        // "HH:MM:SS:FF"
-  // The start was snapped to a transition and lies one LTC frame after the previous frame's.
-  // libltc's estimate is within a fraction of a sample mid-stream but can be bits off for the
-  // first frames after the signal starts or drops out; such frames stay unrefined and the fit
-  // leaves them out.
+  // The start was snapped to a transition between two code levels and lies a whole number of
+  // LTC frames (≤ 1 s) from a neighbouring frame's snapped start. Starts where the code came out
+  // of noise or a dropout stay unrefined; the fit leaves unrefined frames out when it can.
   bool refined = false;
 };
 
-// Decodes SMPTE LTC at `fps` with libltc, feeding blocks of ≤ 1 s and draining the decoder's
-// queue after each (it holds only the frames of one block). libltc's frame start is approximate
-// (it is derived from the bit clock estimate), so each start is moved to the nearest zero crossing
-// of the signal (every LTC bit starts with a transition) within a quarter bit cell (a mid-bit
-// transition of a 1 bit is half a cell away, so a wider snap could pick it).
+// Decodes SMPTE LTC at `fps` with libltc, so that bad signal costs only the frames it touches:
+//  - A slicer turns the channel into transitions: hysteresis at ± half the standard deviation of
+//    the trailing 8 bit cells around their mean (it follows level changes and either polarity),
+//    plus an onset where the signal jumps above 6 such deviations (code starting after hiss).
+//    Only stretches of ≥ 40 intervals that are each a half (0.35–0.65) or a whole (0.8–1.2) bit
+//    cell count as code, starting at their first interval as loud as the code (≥ 0.35 × the
+//    median peak); noise, speech, silence and dropouts do not. libltc never sees anything else:
+//    fed noise, its bit-clock estimate collapses to a few samples, after which libltc 1.3's
+//    silence guard ignores every real transition as "too long" and it never locks again — 20 ms
+//    of hiss before the code used to lose the whole file.
+//  - Each stretch gets a fresh decoder, fed the slicer's clean ±0.5 square wave (no 8-bit
+//    quantization of weak codes, no overflow of loud ones), after a preamble ending in a sync
+//    word at the stretch's first transition, so a frame starting there decodes too. A stretch
+//    ends at the first irregular interval or when no transition comes for 1.2 cells; the frame
+//    whose sync word ended just before then gets its closing transition fed (half a cell later:
+//    a sync word ends in a 1), so it decodes too. A decoder that has been fed 3 frames of regular
+//    code without reporting one is reset there.
+//  - A frame's start is the transition that reported it (the one after its sync word) minus one
+//    nominal frame — libltc's own start estimate can be bits off after a restart — snapped to the
+//    nearest crossing of the local midpoint in the original signal within a quarter bit cell.
+// Frames come back in audio order, without reverse frames and impossible timecodes. Cost: one pass
+// (≈ 0.4 s per 10 min at 48 kHz), memory independent of the length.
 std::vector<LtcFrame> DecodeLtc(const ChannelView& channel, double rate_hz, int fps);
+
+// A stretch of decoded LTC whose timecode advanced with the audio: every member is a whole number
+// of frames after the previous one (within a quarter frame, plus 100 ppm of the gap), so a run
+// survives dropouts but not a jump of the timecode (an LTC generator restarted at another time).
+struct LtcRun {
+  std::vector<std::size_t> frames;  // indices into the decoded frames, in audio order
+  std::int64_t first_frame = 0, last_frame = 0;  // timecode frame numbers of the first and last
+};
+
+// Runs of ≥ 2 frames, in audio order. A frame that fits none of the last few runs starts a new
+// one, so an isolated wrong timecode becomes a run of one and is dropped instead of splitting the
+// run it sits in.
+std::vector<LtcRun> GroupLtcRuns(const std::vector<LtcFrame>& frames, double rate_hz, int fps);
 
 // Frames since midnight of "HH:MM:SS:FF" at `fps` (non-drop); -1 when the text is not a timecode.
 std::int64_t TimecodeToFrames(const std::string& timecode, int fps);

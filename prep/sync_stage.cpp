@@ -66,7 +66,7 @@ TakeInfo ReadTakeInfo(PrepTake& take) {
 struct FitPoint {
   double audio_s = 0, tracker_s = 0;
   int file = 0;
-  int take = -1;  // index into the takes, −1 for LTC frames between captures
+  int take = -1;  // index into the takes (LTC: the take whose timecode anchors the frame)
 };
 
 // A capture found in the sync channel: its leading edges (pulses) or start and stop (start/stop).
@@ -238,40 +238,75 @@ class FileScanner {
                                         " frames at " + Seconds(captures[s].edges.front() / rate_) + " s");
   }
 
+  // LTC: the decoded frames fall into runs whose timecode advanced with the audio (one run for a
+  // generator that ran through the recording; one per stretch for one that was stopped, muted or
+  // restarted between captures). Takes take runs in capture order, by their take.json timecode,
+  // and each frame's tracker time comes from the nearest earlier take of its run — (its
+  // capture_start_s, its timecode) — so a generator that restarted at another time between
+  // captures still maps right, and a free-running one (where all anchors agree) as before.
   void ScanLtc(const ChannelView& view, const std::vector<int>& members, int file_index, FileSync& sync,
                std::vector<FitPoint>& points) {
     const TakeInfo& anchor = takes_[static_cast<std::size_t>(members.front())];
     const int fps = anchor.timecode_fps > 0 ? anchor.timecode_fps : 30;
-    const std::int64_t anchor_frame = TimecodeToFrames(anchor.timecode, fps);
-    if (anchor_frame < 0) {
+    if (TimecodeToFrames(anchor.timecode, fps) < 0) {
       if (options_.mode == SyncOptions::kLtc)
         Fail(anchor.take->id, "LTC needs take.json \"timecode\" (HH:MM:SS:FF), found \"" + anchor.timecode + "\"");
       return;
     }
     const std::vector<LtcFrame> frames = DecodeLtc(view, rate_, fps);
-    if (frames.size() < 2) return;
+    const std::vector<LtcRun> runs = GroupLtcRuns(frames, rate_, fps);
+    if (runs.empty()) return;
     sync.mode = SyncOptions::kLtc;
     sync.captures_found = static_cast<int>(frames.size());
-    // Every take's capture must lie inside the decoded timecode (QTM starts captures on frames).
-    const std::int64_t lowest = std::min_element(frames.begin(), frames.end(), [](auto& a, auto& b) {
-                                  return a.frame_number < b.frame_number;
-                                })->frame_number;
-    const std::int64_t highest = std::max_element(frames.begin(), frames.end(), [](auto& a, auto& b) {
-                                   return a.frame_number < b.frame_number;
-                                 })->frame_number;
+    auto describe = [&](const LtcRun& run) {
+      return frames[run.frames.front()].timecode + "–" + frames[run.frames.back()].timecode + " at " +
+             Seconds(frames[run.frames.front()].position / rate_) + " s";
+    };
+    // Runs → the takes in them (indices into takes_, capture order); a run may hold several.
+    std::vector<std::vector<int>> in_run(runs.size());
+    std::size_t next = 0;
     for (int t : members) {
       const TakeInfo& take = takes_[static_cast<std::size_t>(t)];
       const std::int64_t start = TimecodeToFrames(take.timecode, fps);
+      if (start < 0) Fail(take.take->id, "LTC needs take.json \"timecode\" (HH:MM:SS:FF), found \"" + take.timecode + "\"");
       const auto end = start + static_cast<std::int64_t>(std::floor(take.frames / take.rate_hz * fps));
-      if (start < lowest || end > highest)
+      std::size_t r = next;
+      while (r < runs.size() && (start > runs[r].last_frame || end < runs[r].first_frame)) ++r;
+      if (r == runs.size()) {
+        std::string found;
+        for (std::size_t k = next; k < runs.size() && k < next + kMaxListed; ++k) found += (k > next ? ", " : "") + describe(runs[k]);
+        if (runs.size() > next + kMaxListed) found += ", …";
         Fail(take.take->id, "timecode " + take.timecode + " for " + std::to_string(take.frames) + " frames is not in the LTC of " +
-                                where_ + ", decoded " + frames.front().timecode + "–" + frames.back().timecode + ")");
+                                where_ + "); decoded LTC runs from the previous take's on (timecodes at audio time): " +
+                                (found.empty() ? "none" : found));
+      }
+      in_run[r].push_back(t);
+      next = r;
     }
-    const auto refined = std::count_if(frames.begin(), frames.end(), [](const LtcFrame& f) { return f.refined; });
-    for (const LtcFrame& frame : frames)
-      if (frame.refined || 2 * refined < static_cast<std::ptrdiff_t>(frames.size()))
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      if (in_run[r].empty()) {
+        sync.unmatched_captures.push_back("LTC " + describe(runs[r]) + " (no take)");
+        continue;
+      }
+      // libltc's start can be bits off where a frame could not be checked against a neighbour;
+      // such frames stay out unless they are most of the run.
+      const auto refined = std::count_if(runs[r].frames.begin(), runs[r].frames.end(),
+                                         [&](std::size_t k) { return frames[k].refined; });
+      const bool all = 2 * refined < static_cast<std::ptrdiff_t>(runs[r].frames.size());
+      std::size_t a = 0;  // the anchoring take: the last one starting at or before the frame
+      for (std::size_t k : runs[r].frames) {
+        const LtcFrame& frame = frames[k];
+        if (!frame.refined && !all) continue;
+        while (a + 1 < in_run[r].size() &&
+               TimecodeToFrames(takes_[static_cast<std::size_t>(in_run[r][a + 1])].timecode, fps) <= frame.frame_number)
+          ++a;
+        const TakeInfo& take = takes_[static_cast<std::size_t>(in_run[r][a])];
+        const std::int64_t take_frame = TimecodeToFrames(take.timecode, fps);
         points.push_back({frame.position / rate_,
-                        anchor.capture_start_s + static_cast<double>(frame.frame_number - anchor_frame) / fps, file_index, -1});
+                          take.capture_start_s + static_cast<double>(frame.frame_number - take_frame) / fps, file_index,
+                          in_run[r][a]});
+      }
+    }
   }
 
   const SessionContext& session_;

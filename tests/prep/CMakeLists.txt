@@ -10,6 +10,7 @@ facecap_add_test(gap_fill_test SOURCES gap_fill_test.cpp ../sim/sim_test_support
 facecap_add_test(filter_test SOURCES filter_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
 # Sync
 facecap_add_test(sync_test SOURCES sync_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} PkgConfig::LTC LABEL prep)
+facecap_add_test(sync_ltc_test SOURCES sync_ltc_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
 # Labels and export
 facecap_add_test(labels_test SOURCES labels_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
 facecap_add_test(corpus_export_test SOURCES corpus_export_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)
