@@ -216,11 +216,11 @@ Loaded Load(const fs::path& dir) {
     auto take = std::make_unique<prep::PrepTake>();
     take->id = entry.path().filename().string();
     take->take_dir = entry.path();
-    take->take_json = ReadJson(entry.path() / "take.json");
+    take->info = core::TakeInfo::Load(entry.path() / "take.json");
     loaded.takes.push_back(std::move(take));
   }
   std::sort(loaded.takes.begin(), loaded.takes.end(), [](const auto& a, const auto& b) {
-    return a->take_json["capture_start_s"].template get<double>() < b->take_json["capture_start_s"].template get<double>();
+    return a->info.capture_start_s.value_or(0) < b->info.capture_start_s.value_or(0);
   });
   return loaded;
 }
@@ -298,7 +298,7 @@ TEST(SyncLtcStage, HissBetweenCapturesWhereTheGeneratorIsMuted) {
   const double scale = 1 + 1e-6 * ReadJson(dir / "s" / "truth" / "session.json")["drift_ppm"].get<double>();
   for (const auto& take : loaded.takes) {
     const double offset = ReadJson(dir / "s" / "truth" / take->id / "sync.json")["offset_s"];
-    const double end = offset + take->take_json["frames"].get<double>() / 60.0 * scale;
+    const double end = offset + static_cast<double>(take->info.frames) / 60.0 * scale;
     for (auto i = static_cast<std::size_t>((offset - 0.3) * kRate); i < static_cast<std::size_t>((end + 0.3) * kRate); ++i)
       audible[i] = true;
   }
@@ -327,10 +327,10 @@ TEST(SyncLtcStage, GeneratorRestartedForEachCapture) {
   RewriteSync(dir / "s" / "audio" / "session.wav", [&](std::vector<float>& sync) {
     for (const auto& take : loaded.takes) {
       const double offset = ReadJson(dir / "s" / "truth" / take->id / "sync.json")["offset_s"];
-      const double seconds = take->take_json["frames"].get<double>() / 60.0 + 0.6;
+      const double seconds = static_cast<double>(take->info.frames) / 60.0 + 0.6;
       sim::SyncSignalOptions signal;
       sim::AddLtc(offset - 0.3 * scale, seconds, next, kRate, drift, signal, sync);
-      take->take_json["timecode"] = next.Plus(9, kFps).ToString();  // 0.3 s in
+      take->info.timecode = next.Plus(9, kFps).ToString();  // 0.3 s in
       next = next.Plus(static_cast<std::int64_t>(std::ceil(seconds * kFps)), kFps);
     }
   }, rng);
