@@ -223,6 +223,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   // 3. Per take again, in parallel: cut the take's audio, labels, FAPs, take.json.
   auto finish_take = [&](std::size_t i) {
     TakeReport& take_report = report.takes[i];
+    if (take_report.ok && fit && fit->failed_takes.count(take_report.id)) MarkFailed(take_report, Stage::kSync, fit->failed_takes.at(take_report.id));
     if (take_report.ok && fit) {
       take_report.sync_jitter_ms = fit->jitter_rms_ms;
       try {

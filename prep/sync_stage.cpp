@@ -30,6 +30,10 @@ struct TakeInfo {
   std::int64_t frames = 0;
   double rate_hz = 0;
   double capture_start_s = 0;
+  // The capture the tracker made (its sync pulses are in the audio): a take trimmed in the studio
+  // holds only part of it, so it is matched by the capture's frame count and starts later in it.
+  std::int64_t capture_frames = 0;
+  double capture_origin_s = 0;  // tracker time of the capture's first frame
   std::string audio_file;
   std::string timecode;
   int timecode_fps = 0;
@@ -54,8 +58,27 @@ TakeInfo ReadTakeInfo(PrepTake& take) {
   info.timecode = record.timecode.value_or("");
   info.timecode_fps = record.timecode_fps.value_or(0);
   if (info.frames <= 0 || !(info.rate_hz > 0)) Fail(take.id, "take.json needs frames > 0 and rate_hz > 0");
+  // Studio trims (history "studio trim": rows kept_first.. of frames_before): the first says how
+  // long the capture was, their kept_first add up to where the take now starts in it.
+  info.capture_frames = info.frames;
+  std::int64_t shift = 0;
+  bool first_trim = true;
+  for (const core::HistoryEntry& entry : record.history) {
+    if (entry.stage != core::Stage::kStudioTrim) continue;
+    if (first_trim) info.capture_frames = entry.details.value("frames_before", info.frames);
+    first_trim = false;
+    shift += entry.details.value("kept_first", std::int64_t{0});
+  }
+  info.capture_origin_s = info.capture_start_s - static_cast<double>(shift) / info.rate_hz;
   return info;
 }
+
+// A problem with a whole audio file: every take in it fails with this reason.
+struct FileProblem : Error {
+  using Error::Error;
+};
+
+[[noreturn]] void FailFile(const std::string& what) { throw FileProblem(what); }
 
 // One (audio time, tracker time) pair of the fit.
 struct FitPoint {
@@ -138,17 +161,17 @@ class FileScanner {
     const TakeInfo& first = takes_[static_cast<std::size_t>(members.front())];
     const fs::path path = session_.session_dir / file;
     if (!fs::exists(path))
-      Fail(first.take->id, "audio file " + file + " not found (looked for " + path.string() + ")");
+      FailFile("audio file " + file + " not found (looked for " + path.string() + ")");
     // Read once for the fit and kept for RunSync's cuts (an hour of session audio is ~1 GB).
     std::shared_ptr<const core::AudioTrack> audio_ptr;
     try {
       audio_ptr = CachedAudio(path);
     } catch (const Error& e) {
-      Fail(first.take->id, std::string("cannot read ") + file + ": " + e.what());
+      FailFile(std::string("cannot read ") + file + ": " + e.what());
     }
     const core::AudioTrack& audio = *audio_ptr;
     if (channel_ >= audio.channel_count())
-      Fail(first.take->id, "sync channel " + std::to_string(channel_ + 1) + " requested but " + file + " has " +
+      FailFile("sync channel " + std::to_string(channel_ + 1) + " requested but " + file + " has " +
                                std::to_string(audio.channel_count()) + " channel(s)");
     const ChannelView view{audio.samples.data() + channel_, audio.frame_count(), audio.channel_count()};
     rate_ = audio.rate_hz;
@@ -169,7 +192,7 @@ class FileScanner {
       std::ostringstream detail;
       detail << searched << " found in " << where_ << ", edge threshold " << threshold_ << " full scale, "
              << edge_count_ << " edges)";
-      Fail(first.take->id, detail.str());
+      FailFile(detail.str());
     }
     sync.takes = static_cast<int>(members.size());
     sync.edges = static_cast<std::int64_t>(points.size() - before);
@@ -208,13 +231,15 @@ class FileScanner {
     for (int t : members) {
       const TakeInfo& take = takes_[static_cast<std::size_t>(t)];
       std::size_t c = next;
-      while (c < captures.size() && captures[c].frames != take.frames) ++c;
+      while (c < captures.size() && captures[c].frames != take.capture_frames) ++c;
       if (c == captures.size()) {
+        // This take fails; the next ones may still find their captures after `next`.
         const std::vector<Capture> rest(captures.begin() + static_cast<std::ptrdiff_t>(next), captures.end());
-        Fail(take.take->id, "no capture of " + std::to_string(take.frames) + " frames in " + where_ + ", " +
-                                ToString(mode) + ", polarity " + (polarity > 0 ? "+" : "−") + "); " +
-                                std::to_string(next) + " earlier capture(s) went to earlier takes; remaining captures " +
-                                "(frames at audio time): " + ListCaptures(rest, rate_));
+        TakeFailed(t, "no capture of " + std::to_string(take.capture_frames) + " frames in " + where_ + ", " +
+                          ToString(mode) + ", polarity " + (polarity > 0 ? "+" : "−") + "); " + std::to_string(next) +
+                          " earlier capture(s) went to earlier takes; remaining captures (frames at audio time): " +
+                          ListCaptures(rest, rate_));
+        continue;
       }
       for (std::size_t s = next; s < c; ++s)
         sync.unmatched_captures.push_back("capture " + std::to_string(s + 1) + ": " + std::to_string(captures[s].frames) +
@@ -222,8 +247,8 @@ class FileScanner {
       const Capture& capture = captures[c];
       for (std::size_t k = 0; k < capture.edges.size(); ++k) {
         // Start/stop: the stop pulse marks the end of the last frame period.
-        const double frame = mode == SyncOptions::kPulses ? static_cast<double>(k) : static_cast<double>(k * take.frames);
-        points.push_back({capture.edges[k] / rate_, take.capture_start_s + frame / take.rate_hz, file_index, t});
+        const double frame = mode == SyncOptions::kPulses ? static_cast<double>(k) : static_cast<double>(k * take.capture_frames);
+        points.push_back({capture.edges[k] / rate_, take.capture_origin_s + frame / take.rate_hz, file_index, t});
       }
       capture_of_[t] = static_cast<int>(c);
       next = c + 1;
@@ -245,7 +270,7 @@ class FileScanner {
     const int fps = anchor.timecode_fps > 0 ? anchor.timecode_fps : 30;
     if (TimecodeToFrames(anchor.timecode, fps) < 0) {
       if (options_.mode == SyncOptions::kLtc)
-        Fail(anchor.take->id, "LTC needs take.json \"timecode\" (HH:MM:SS:FF), found \"" + anchor.timecode + "\"");
+        FailFile("LTC needs take.json \"timecode\" (HH:MM:SS:FF), found \"" + anchor.timecode + "\"");
       return;
     }
     const std::vector<LtcFrame> frames = DecodeLtc(view, rate_, fps);
@@ -263,7 +288,10 @@ class FileScanner {
     for (int t : members) {
       const TakeInfo& take = takes_[static_cast<std::size_t>(t)];
       const std::int64_t start = TimecodeToFrames(take.timecode, fps);
-      if (start < 0) Fail(take.take->id, "LTC needs take.json \"timecode\" (HH:MM:SS:FF), found \"" + take.timecode + "\"");
+      if (start < 0) {
+        TakeFailed(t, "LTC needs take.json \"timecode\" (HH:MM:SS:FF), found \"" + take.timecode + "\"");
+        continue;
+      }
       const auto end = start + static_cast<std::int64_t>(std::floor(take.frames / take.rate_hz * fps));
       std::size_t r = next;
       while (r < runs.size() && (start > runs[r].last_frame || end < runs[r].first_frame)) ++r;
@@ -271,9 +299,10 @@ class FileScanner {
         std::string found;
         for (std::size_t k = next; k < runs.size() && k < next + kMaxListed; ++k) found += (k > next ? ", " : "") + describe(runs[k]);
         if (runs.size() > next + kMaxListed) found += ", …";
-        Fail(take.take->id, "timecode " + take.timecode + " for " + std::to_string(take.frames) + " frames is not in the LTC of " +
-                                where_ + "); decoded LTC runs from the previous take's on (timecodes at audio time): " +
-                                (found.empty() ? "none" : found));
+        TakeFailed(t, "timecode " + take.timecode + " for " + std::to_string(take.frames) + " frames is not in the LTC of " +
+                          where_ + "); decoded LTC runs from the previous take's on (timecodes at audio time): " +
+                          (found.empty() ? "none" : found));
+        continue;
       }
       in_run[r].push_back(t);
       next = r;
@@ -313,6 +342,14 @@ class FileScanner {
   double threshold_ = 0;
   std::size_t edge_count_ = 0;
   std::map<int, int> capture_of_;
+  std::map<int, std::string> failed_;
+
+ public:
+  // Takes (indices into takes_) that could not be placed, with the reason.
+  const std::map<int, std::string>& failed() const { return failed_; }
+  void TakeFailed(int t, const std::string& what) {
+    failed_[t] = "take " + takes_[static_cast<std::size_t>(t)].take->id + ", sync: " + what;
+  }
 };
 
 // The last source file RunSync read, shared by the takes of one session recording.
@@ -358,10 +395,18 @@ SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<Prep
   options.Check();
   SessionSyncResult result;
   if (takes_in_capture_order.empty()) return result;
-  std::vector<TakeInfo> takes;
-  for (PrepTake* take : takes_in_capture_order) takes.push_back(ReadTakeInfo(*take));
   const int channel = options.channel >= 0 ? options.channel : session.info.sync_channel;
-  if (channel < 0) Fail(takes.front().take->id, "session.json has no sync channel (sync_channel = -1) and none was given");
+  if (channel < 0)
+    Fail(takes_in_capture_order.front()->id, "session.json has no sync channel (sync_channel = -1) and none was given");
+  // A take that cannot take part (no audio file, no capture start) fails alone.
+  std::vector<TakeInfo> takes;
+  for (PrepTake* take : takes_in_capture_order) {
+    try {
+      takes.push_back(ReadTakeInfo(*take));
+    } catch (const Error& error) {
+      result.failed_takes[take->id] = error.what();
+    }
+  }
 
   // Files in order of their first take; each file's takes keep capture order.
   std::vector<std::string> files;
@@ -376,26 +421,74 @@ SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<Prep
     members[static_cast<std::size_t>(found - files.begin())].push_back(static_cast<int>(t));
   }
 
+  // A file without usable sync fails its takes, a take without its capture fails alone; the rest
+  // of the session is fitted.
   std::vector<FitPoint> points;
   FileScanner scanner(session, options, channel, takes);
-  for (std::size_t f = 0; f < files.size(); ++f)
-    result.files.push_back(scanner.Scan(files[f], static_cast<int>(f), members[f], points));
+  for (std::size_t f = 0; f < files.size(); ++f) {
+    try {
+      result.files.push_back(scanner.Scan(files[f], static_cast<int>(f), members[f], points));
+    } catch (const FileProblem& problem) {
+      FileSync failed;
+      failed.audio_file = files[f];
+      result.files.push_back(failed);
+      for (int t : members[f]) scanner.TakeFailed(t, problem.what());
+    }
+  }
+  for (const auto& [t, why] : scanner.failed()) result.failed_takes[takes[static_cast<std::size_t>(t)].take->id] = why;
+  std::vector<bool> use(points.size(), true);
+  for (std::size_t i = 0; i < points.size(); ++i)
+    if (points[i].take >= 0 && scanner.failed().count(points[i].take)) use[i] = false;
 
   // Fit; LTC frames that decoded to a wrong timecode sit a frame or more off and are dropped
-  // (one pass, at a tenth of an LTC frame). Pulse edges are never dropped: a bad one must show.
-  std::vector<bool> use(points.size(), true);
-  ClockFit fit = SolveClock(points, use, static_cast<int>(files.size()));
-  bool dropped = false;
-  for (std::size_t i = 0; i < points.size(); ++i)
-    if (result.files[static_cast<std::size_t>(points[i].file)].mode == SyncOptions::kLtc &&
-        std::abs(Residual(points[i], fit)) > 1.0 / 300)
-      use[i] = false, dropped = true;
-  if (dropped) fit = SolveClock(points, use, static_cast<int>(files.size()));
+  // (one pass, at a tenth of an LTC frame). Pulse edges are never dropped: a bad one must show,
+  // and a file whose worst edge exceeds max_jitter_ms fails its takes (refitting without it).
+  ClockFit fit;
+  double worst = 0;
+  std::size_t worst_point = 0;
+  auto solve = [&] {
+    fit = SolveClock(points, use, static_cast<int>(files.size()));
+    worst = 0;
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (use[i] && std::abs(Residual(points[i], fit)) > worst) worst = std::abs(Residual(points[i], fit)), worst_point = i;
+  };
+  const auto any_used = [&] { return std::find(use.begin(), use.end(), true) != use.end(); };
+  if (any_used()) {
+    solve();
+    bool dropped = false;
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (use[i] && result.files[static_cast<std::size_t>(points[i].file)].mode == SyncOptions::kLtc &&
+          std::abs(Residual(points[i], fit)) > 1.0 / 300)
+        use[i] = false, dropped = true;
+    if (dropped) solve();
+  }
+  while (any_used() && 1e3 * worst > options.max_jitter_ms) {
+    const FitPoint& p = points[worst_point];
+    std::ostringstream detail;
+    detail << "clock fit residual " << 1e3 * worst << " ms at audio " << p.audio_s << " s of "
+           << files[static_cast<std::size_t>(p.file)] << " exceeds max_jitter_ms = " << options.max_jitter_ms
+           << ": a capture matched to the wrong take or a glitching sync line";
+    const int bad_file = p.file;
+    for (int t : members[static_cast<std::size_t>(bad_file)])
+      if (!result.failed_takes.count(takes[static_cast<std::size_t>(t)].take->id))
+        result.failed_takes[takes[static_cast<std::size_t>(t)].take->id] =
+            "take " + takes[static_cast<std::size_t>(t)].take->id + ", sync: " + detail.str();
+    for (std::size_t i = 0; i < points.size(); ++i)
+      if (points[i].file == bad_file) use[i] = false;
+    if (any_used()) solve();
+  }
+  // Nothing could be fitted: the session's sync fails as a whole, with the first take's reason.
+  if (!any_used()) {
+    if (!result.failed_takes.empty()) {
+      const std::string& first = takes_in_capture_order.front()->id;
+      throw Error(result.failed_takes.count(first) ? result.failed_takes.at(first) : result.failed_takes.begin()->second);
+    }
+    Fail(takes_in_capture_order.front()->id, "no sync edge to fit");
+  }
 
   std::vector<double> sum2(files.size(), 0);
   std::vector<std::int64_t> count(files.size(), 0);
-  double total2 = 0, worst = 0;
-  std::size_t worst_point = 0;
+  double total2 = 0;
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (!use[i]) continue;
     const double r = Residual(points[i], fit);
@@ -403,9 +496,7 @@ SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<Prep
     sum2[f] += r * r;
     ++count[f];
     total2 += r * r;
-    FileSync& file = result.files[f];
-    file.jitter_max_ms = std::max(file.jitter_max_ms, 1e3 * std::abs(r));
-    if (std::abs(r) > worst) worst = std::abs(r), worst_point = i;
+    result.files[f].jitter_max_ms = std::max(result.files[f].jitter_max_ms, 1e3 * std::abs(r));
     ++result.edges;
   }
   for (std::size_t f = 0; f < files.size(); ++f) {
@@ -416,25 +507,18 @@ SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<Prep
   result.drift_ppm = 1e6 * fit.drift;
   result.jitter_rms_ms = result.edges ? 1e3 * std::sqrt(total2 / static_cast<double>(result.edges)) : 0;
   result.jitter_max_ms = 1e3 * worst;
-  if (result.jitter_max_ms > options.max_jitter_ms) {
-    const FitPoint& p = points[worst_point];
-    const std::string id = p.take >= 0 ? takes[static_cast<std::size_t>(p.take)].take->id : takes.front().take->id;
-    std::ostringstream detail;
-    detail << "clock fit residual " << result.jitter_max_ms << " ms at audio " << p.audio_s << " s of "
-           << files[static_cast<std::size_t>(p.file)] << " exceeds max_jitter_ms = " << options.max_jitter_ms
-           << " (RMS " << result.jitter_rms_ms << " ms): a capture matched to the wrong take or a glitching sync line";
-    Fail(id, detail.str());
-  }
 
   for (std::size_t t = 0; t < takes.size(); ++t) {
     TakeInfo& info = takes[t];
+    PrepTake& take = *info.take;
+    if (result.failed_takes.count(take.id)) continue;
     const std::size_t f = static_cast<std::size_t>(std::find(files.begin(), files.end(), info.audio_file) - files.begin());
     const FileSync& file = result.files[f];
-    PrepTake& take = *info.take;
     take.audio_offset_s = fit.offsets[f] + info.capture_start_s * (1.0 + fit.drift);
     take.drift_ppm = result.drift_ppm;
     take.audio_file = info.audio_file;
-    nlohmann::json details{{"mode", ToString(file.mode)},
+    nlohmann::json details{{"step", "fit"},
+                           {"mode", ToString(file.mode)},
                            {"audio_file", info.audio_file},
                            {"channel", channel},
                            {"offset_s", *take.audio_offset_s},
@@ -445,7 +529,7 @@ SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<Prep
     if (file.polarity != 0) details["polarity"] = file.polarity > 0 ? "positive" : "negative";
     if (auto c = scanner.capture_of().find(static_cast<int>(t)); c != scanner.capture_of().end())
       details["capture"] = c->second + 1;
-    details["step"] = "fit";
+    if (info.capture_frames != info.frames) details["capture_frames"] = info.capture_frames;
     take.AddHistory(core::Stage::kSync, std::move(details));
   }
   return result;

@@ -12,6 +12,7 @@
 //
 // RunSync (per take) then cuts the take's audio, all channels, from its first frame for its
 // duration into PrepTake::audio and takes/<id>/audio.wav.
+#include <map>
 #include <string>
 #include <vector>
 
@@ -50,16 +51,22 @@ struct FileSync {
 struct SessionSyncResult {
   double drift_ppm = 0;
   std::vector<FileSync> files;
+  // Takes that could not be placed, with the reason ("take <id>, sync: …"): no audio file, a file
+  // without usable sync (all its takes), no capture of the take's frame count, a file whose fit
+  // residual exceeds max_jitter_ms. The others are fitted without them.
+  std::map<std::string, std::string> failed_takes;
   std::int64_t edges = 0;
   double jitter_rms_ms = 0, jitter_max_ms = 0;  // residuals over all edges
 };
 
 // Fits the clock model for `takes_in_capture_order` (the session's takes, in capture order) and
-// sets each take's audio_offset_s (audio time of its frame 0), drift_ppm and audio_file, adding a
-// "sync fit" history entry. Reads take_json keys frames, rate_hz, capture_start_s, audio_file and,
-// for LTC, timecode and timecode_fps. Throws Error naming the take, the stage and what was
-// searched when an audio file is missing, no sync is found in its channel, a take has no capture
-// with its frame count, or the residuals exceed max_jitter_ms. Audio files are read one at a time.
+// sets each placed take's audio_offset_s (audio time of its frame 0), drift_ppm and audio_file,
+// adding a "sync" history entry (step "fit"). Reads the take records' frames, rate_hz,
+// capture_start_s, audio_file, studio trims (a trimmed take is found by its whole capture) and,
+// for LTC, timecode and timecode_fps. A take that cannot be placed is listed in failed_takes
+// with the reason (naming the take, the stage and what was searched) and the rest of the session
+// is fitted without it; only when no take can be placed does it throw that Error. Audio files
+// are read one at a time.
 SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<PrepTake*> takes_in_capture_order,
                                  const SyncOptions& options);
 

@@ -5,6 +5,7 @@ facecap_add_test(qtm_conformance_test SOURCES qtm_conformance_test.cpp DEPS ${ac
 facecap_add_test(qtm_client_test SOURCES qtm_client_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
 # Recorder (journal) and session catalog
 facecap_add_test(recorder_test SOURCES recorder_test.cpp DEPS ${acq_deps} LABEL acquisition)
+facecap_add_test(recorder_audio_test SOURCES recorder_audio_test.cpp DEPS ${acq_deps} LABEL acquisition)
 facecap_add_test(recorder_crash_test SOURCES recorder_crash_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
 facecap_add_test(catalog_test SOURCES catalog_test.cpp DEPS ${acq_deps} PkgConfig::SQLITE3 Threads::Threads LABEL acquisition)
 # USB adapter and simulated device

@@ -18,7 +18,9 @@
 #include "acquisition/recorder/journal.h"
 #include "acquisition/recorder/recorder.h"
 #include "core/error.h"
+#include "core/io/audio_file.h"
 #include "core/io/c3d.h"
+#include "core/take_info.h"
 #include "core/io/file_util.h"
 #include "tests/test_support.h"
 
@@ -158,6 +160,109 @@ TEST(RecorderCrashTest, SigkillMidTakeLosesNoSyncedFrame) {
   EXPECT_EQ(json["frames"], take.frames_received);
   RecordProperty("durable_reported", std::to_string(last));
   RecordProperty("recovered", std::to_string(take.frames_received));
+}
+
+constexpr int kAudioRate = 48000;
+constexpr int kAudioBlock = 240;  // 5 ms, stereo
+
+// Audio block k of the child's stream: samples from the seed and k alone.
+AudioBlock AudioFor(std::uint64_t seed, std::uint64_t k) {
+  std::mt19937_64 rng(seed * 7919u + k);
+  std::uniform_real_distribution<float> value(-1.0f, 1.0f);
+  AudioBlock block;
+  block.first_sample = k * kAudioBlock;
+  block.host_ns = static_cast<std::int64_t>(k) * 5'000'000;
+  block.channels = 2;
+  block.samples.resize(2 * kAudioBlock);
+  for (float& v : block.samples) v = value(rng);
+  return block;
+}
+
+// Child of the audio kill test: frames at 200 Hz and audio blocks every 5 ms into one take,
+// reporting (durable frames, durable audio samples) over `fd` on every change. Never returns.
+[[noreturn]] void RecordWithAudioUntilKilled(const fs::path& session, int fd, std::uint64_t seed) {
+  try {
+    RecorderOptions options;
+    options.journal.flush_interval_ms = 50;
+    options.update_catalog = false;
+    TakeRecorder recorder(options);
+    JournalAudio audio;
+    audio.format.rate_hz = kAudioRate;
+    audio.format.channels = 2;
+    audio.source = "pulse://crash-test";
+    recorder.Begin(session, Info(), Description(), audio);
+    std::uint64_t reported_frames = 0, reported_audio = 0;
+    const auto deadline = Clock::now() + std::chrono::seconds(30);
+    for (std::uint32_t n = 1; Clock::now() < deadline; ++n) {
+      recorder.Add(FrameFor(seed, n));
+      recorder.AddAudio(AudioFor(seed, n - 1));
+      const std::uint64_t frames = recorder.durable_frames(), samples = recorder.durable_audio_samples();
+      if (frames != reported_frames || samples != reported_audio) {
+        const std::uint64_t report[2] = {frames, samples};
+        if (::write(fd, report, sizeof report) != static_cast<ssize_t>(sizeof report)) ::_exit(5);
+        reported_frames = frames;
+        reported_audio = samples;
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(300));
+    }
+    ::_exit(3);
+  } catch (...) {
+    ::_exit(4);
+  }
+}
+
+// SIGKILL during a take with audio: recovery restores the markers and the audio up to the last
+// fdatasync, sample for sample.
+TEST(RecorderCrashTest, SigkillMidTakeWithAudioLosesNoSyncedSample) {
+  test::TempDir session;
+  const std::uint64_t seed = test::Seed() + 2;
+  int fds[2];
+  ASSERT_EQ(::pipe(fds), 0);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    ::close(fds[0]);
+    RecordWithAudioUntilKilled(session.path(), fds[1], seed);
+  }
+  ::close(fds[1]);
+  std::uint64_t durable[2] = {0, 0};
+  int reports = 0;
+  const auto deadline = Clock::now() + std::chrono::seconds(20);
+  while ((reports < 4 || durable[1] < 20000) && Clock::now() < deadline) {
+    pollfd p{fds[0], POLLIN, 0};
+    if (::poll(&p, 1, 100) <= 0) continue;
+    if (::read(fds[0], durable, sizeof durable) != static_cast<ssize_t>(sizeof durable)) break;
+    ++reports;
+  }
+  std::this_thread::sleep_for(std::chrono::microseconds(test::Rng(2)() % 60000));
+  ASSERT_EQ(::kill(pid, SIGKILL), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) << "child ended early, status " << status;
+  for (std::uint64_t value[2]; ::read(fds[0], value, sizeof value) == static_cast<ssize_t>(sizeof value);)
+    durable[0] = value[0], durable[1] = value[1];
+  ::close(fds[0]);
+  ASSERT_GE(reports, 4) << "the child reported too few syncs";
+
+  const RecoverySummary summary = RecoverSession(session.path());
+  ASSERT_EQ(summary.takes.size(), 1u) << (summary.failures.empty() ? "" : summary.failures.front());
+  const TakeSummary& take = summary.takes[0];
+  EXPECT_GE(take.frames_received, static_cast<std::int64_t>(durable[0])) << "frames reported durable were lost";
+  EXPECT_GE(take.audio_samples, static_cast<std::int64_t>(durable[1])) << "audio reported durable was lost";
+  const fs::path take_dir = session / "takes" / Info().take_id;
+  ExpectRowsMatch(io::ReadC3d(take_dir / "markers.c3d"), seed, take.frames_received);
+  const core::AudioTrack audio = io::ReadAudio(take_dir / kTakeRecordingFileName);
+  ASSERT_EQ(audio.frame_count(), take.audio_samples);
+  for (std::int64_t s = 0; s < audio.frame_count(); ++s) {
+    const AudioBlock block = AudioFor(seed, static_cast<std::uint64_t>(s / kAudioBlock));
+    for (int c = 0; c < 2; ++c)
+      ASSERT_EQ(audio.samples(s, c), block.samples[static_cast<std::size_t>((s % kAudioBlock) * 2 + c)]) << "sample " << s;
+  }
+  const core::TakeInfo info = core::TakeInfo::Load(take_dir / "take.json");
+  EXPECT_EQ(info.audio_file, "takes/" + Info().take_id + "/recording.wav");
+  EXPECT_TRUE(info.recording && info.recording->recovered);
+  RecordProperty("durable_audio_reported", std::to_string(durable[1]));
+  RecordProperty("audio_recovered", std::to_string(take.audio_samples));
 }
 
 TEST(RecorderCrashTest, FullDiskIsACleanErrorAndTheJournalStaysReadable) {

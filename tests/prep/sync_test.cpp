@@ -203,27 +203,62 @@ TEST_F(SessionPulses, ChannelWithoutSyncIsAClearError) {
   EXPECT_NE(message.find("searched 0–"), std::string::npos) << message;
 }
 
-TEST_F(SessionPulses, FrameCountMismatchNamesTheTake) {
+// A take whose capture is not in the audio fails alone: the others are fitted without it.
+TEST_F(SessionPulses, FrameCountMismatchFailsThatTakeOnly) {
   Loaded loaded = Load(Dir());
   PrepTake& bad = *loaded.takes[4];
   bad.info.frames += 7;
-  const std::string message = ErrorOf([&] { prep::FitSessionSync(loaded.context, loaded.Pointers(), {}); });
+  const auto result = prep::FitSessionSync(loaded.context, loaded.Pointers(), {});
+  ASSERT_EQ(result.failed_takes.size(), 1u);
+  const std::string& message = result.failed_takes.at(bad.id);
   EXPECT_NE(message.find("take " + bad.id + ", sync: no capture of " + std::to_string(bad.info.frames) +
                          " frames"),
             std::string::npos)
       << message;
   EXPECT_NE(message.find("remaining captures"), std::string::npos) << message;
+  EXPECT_FALSE(bad.audio_offset_s);
+  for (std::size_t t = 0; t < loaded.takes.size(); ++t) {
+    if (t == 4) continue;
+    ASSERT_TRUE(loaded.takes[t]->audio_offset_s) << loaded.takes[t]->id;
+    const auto truth = ReadJson(loaded.context.session_dir / "truth" / loaded.takes[t]->id / "sync.json");
+    EXPECT_NEAR(*loaded.takes[t]->audio_offset_s, truth["offset_s"].get<double>(), 50e-6) << loaded.takes[t]->id;
+  }
 }
 
 TEST_F(SessionPulses, MissingAudioFileAndUnfittedTakeAreClearErrors) {
   Loaded loaded = Load(Dir());
   loaded.takes[0]->info.audio_file = "audio/elsewhere.wav";
-  const std::string message = ErrorOf([&] { prep::FitSessionSync(loaded.context, loaded.Pointers(), {}); });
+  loaded.takes[1]->info.audio_file.reset();
+  const auto result = prep::FitSessionSync(loaded.context, loaded.Pointers(), {});
+  ASSERT_EQ(result.failed_takes.size(), 2u);
+  const std::string& message = result.failed_takes.at(loaded.takes[0]->id);
   EXPECT_NE(message.find("take " + loaded.takes[0]->id + ", sync: audio file audio/elsewhere.wav not found"),
             std::string::npos)
       << message;
+  EXPECT_NE(result.failed_takes.at(loaded.takes[1]->id).find("facecap audio import"), std::string::npos);
+  EXPECT_TRUE(loaded.takes[2]->audio_offset_s);  // the rest of the session syncs
   const std::string unfitted = ErrorOf([&] { prep::RunSync(*loaded.takes[1], loaded.context, {}); });
   EXPECT_NE(unfitted.find("run FitSessionSync"), std::string::npos) << unfitted;
+}
+
+// A take trimmed in the studio keeps rows kept_first.. of its capture: sync finds the capture by
+// its whole frame count (the pulses are all in the audio) and places the take's new frame 0.
+TEST_F(SessionPulses, ATrimmedTakeIsFoundByItsWholeCapture) {
+  Loaded loaded = Load(Dir());
+  PrepTake& take = *loaded.takes[2];
+  const std::int64_t before = take.info.frames, kept_first = 30;
+  take.info.frames = before - kept_first - 10;
+  *take.info.capture_start_s += kept_first / take.info.rate_hz;
+  take.info.AddHistory(core::Stage::kStudioTrim, {{"kept_first", kept_first}, {"kept_last", before - 11},
+                                                  {"frames_before", before}, {"frames_after", take.info.frames}});
+  const auto result = prep::FitSessionSync(loaded.context, loaded.Pointers(), {});
+  EXPECT_TRUE(result.failed_takes.empty()) << result.failed_takes.begin()->second;
+  const auto truth = ReadJson(loaded.context.session_dir / "truth" / take.id / "sync.json");
+  const double scale = 1.0 + 1e-6 * truth["drift_ppm"].get<double>();
+  ASSERT_TRUE(take.audio_offset_s);
+  EXPECT_NEAR(*take.audio_offset_s, truth["offset_s"].get<double>() + kept_first / take.info.rate_hz * scale, 50e-6);
+  EXPECT_EQ(take.info.history.back().details["capture_frames"], before);
+  EXPECT_LT(result.jitter_max_ms, 0.05);
 }
 
 TEST_F(SessionPulses, StartStopPulses) {
