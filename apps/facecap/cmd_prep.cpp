@@ -1,6 +1,7 @@
 // facecap prep SESSION: raw takes → training corpus (docs/corpus-format.md), with a per-take
 // summary table; facecap export SESSION --format h5|fap|csv: the same pipeline ending in the
-// chosen export formats.
+// chosen export formats; facecap export SESSION --format aligner --out DIR: a corpus for the
+// Montreal Forced Aligner (docs/aligner.md), whose output prep --labels reads back.
 #include <cstdio>
 #include <sstream>
 #include <string>
@@ -9,6 +10,7 @@
 #include "apps/facecap/cli_common.h"
 #include "core/error.h"
 #include "core/io/file_util.h"
+#include "prep/aligner_export.h"
 #include "prep/pipeline.h"
 #include "workflows/prep_workflow.h"
 
@@ -33,6 +35,7 @@ void PrintReport(const prep::PrepReport& report) {
 
 struct PrepArgs {
   std::string session, stages = "head,gaps,filter,sync,labels,faps,export", labels, out, report, format;
+  std::string phone_set = "ipa";  // aligner export only
   std::vector<std::string> takes;
   bool unlabelled = false, truth_labels = false, quiet = false;
   int test_sentences = 10;
@@ -59,9 +62,42 @@ void Run(const PrepArgs& args, prep::PrepOptions options) {
   if (failed == static_cast<int>(report.takes.size())) throw Error("prep: no take could be prepared");
 }
 
+void RunAlignerExport(const PrepArgs& args, const CLI::App& command) {
+  for (const char* option : {"--labels", "--truth-labels", "--unlabelled", "--test-sentences"})
+    if (command.count(option) > 0)
+      throw Error(std::string("export --format aligner: ") + option + " does not apply (the export runs no prep stage)");
+  if (args.out.empty()) throw Error("export --format aligner needs --out DIR, the folder to write the aligner's corpus into");
+  prep::AlignerExportOptions options;
+  options.out_dir = args.out;
+  options.take_ids = args.takes;
+  const auto set = core::ParsePhoneSet(args.phone_set);
+  if (!set) throw Error("export: unknown --phone-set \"" + args.phone_set + "\" (espeak-sv, sampa-sv, ipa, arpabet)");
+  options.phone_set = *set;
+  JobControl job;
+  if (!args.quiet) job.progress = ProgressPrinter("export");
+  const prep::AlignerExportSummary summary = prep::ExportForAligner(args.session, options, job);
+  if (!args.quiet) EndProgressLine();
+  double seconds_of_audio = 0;
+  for (const auto& take : summary.takes) seconds_of_audio += take.wav_duration_s();
+  std::printf("%zu takes (%.1f s of speech) exported for the aligner into %s in %.2f s; manifest %s\n",
+              summary.takes.size(), seconds_of_audio, (summary.out_dir / summary.speaker).c_str(), summary.seconds,
+              summary.manifest.c_str());
+  for (const auto& skipped : summary.skipped) std::printf("skipped %s: %s\n", skipped.id.c_str(), skipped.reason.c_str());
+  if (!summary.removed.empty()) std::printf("removed %zu files of the earlier export\n", summary.removed.size());
+  // swedish_mfa's dictionary is IPA; another phone set means the user's own dictionary and model.
+  const std::string models = options.phone_set == core::PhoneSet::kIpa
+                                 ? std::string("swedish_mfa swedish_mfa")
+                                 : std::string("DICTIONARY(") + core::ToString(options.phone_set) + ") ACOUSTIC_MODEL";
+  std::printf("next: mfa align %s %s OUT; cp %s OUT/; facecap prep %s --labels OUT (docs/aligner.md)\n",
+              summary.out_dir.c_str(), models.c_str(), summary.manifest.c_str(), args.session.c_str());
+  if (!args.report.empty()) io::WriteFileAtomically(args.report, io::ReadFileBytes(summary.manifest));
+}
+
 void AddCommonOptions(CLI::App* command, PrepArgs& args) {
   command->add_option("SESSION", args.session, "Session folder")->required()->check(CLI::ExistingDirectory);
-  command->add_option("--labels", args.labels, "Folder with forced-aligner output (default SESSION/labels)");
+  command->add_option("--labels", args.labels,
+                      "Folder with forced-aligner output (default SESSION/labels); MFA's output of an aligner export, "
+                      "with its facecap_aligner.json copied in, is read per take in take time (docs/aligner.md)");
   command->add_flag("--truth-labels", args.truth_labels,
                     "Without aligner output, use the session's own transcription (truth/<take>/phones.TextGrid)");
   command->add_flag("--unlabelled", args.unlabelled, "Start from markers_unlabelled.c3d and identify the markers");
@@ -89,14 +125,25 @@ void AddPrepCommands(CLI::App& app) {
     Run(*args, options);
   });
 
-  auto* export_command = app.add_subcommand("export", "Prepare a session and export it: corpus.h5, MPEG-4 .fap files or CSV");
+  auto* export_command = app.add_subcommand(
+      "export", "Prepare a session and export it: corpus.h5, MPEG-4 .fap files or CSV; or a corpus for the Montreal "
+                "Forced Aligner (--format aligner)");
   auto export_args = std::make_shared<PrepArgs>();
   AddCommonOptions(export_command, *export_args);
-  export_command->add_option("--format", export_args->format, "h5, fap or csv")
+  export_command->add_option("--format", export_args->format,
+                             "h5, fap or csv; or aligner: a corpus for the Montreal Forced Aligner (docs/aligner.md)")
       ->required()
-      ->check(CLI::IsMember({"h5", "fap", "csv"}));
-  export_command->add_option("--out", export_args->out, "h5: the corpus file; fap/csv: the folder (default SESSION/export)");
-  export_command->callback([export_args] {
+      ->check(CLI::IsMember({"h5", "fap", "csv", "aligner"}));
+  export_command->add_option("--out", export_args->out,
+                             "h5: the corpus file; fap/csv: the folder (default SESSION/export); aligner: the folder "
+                             "(required; empty, new, or an earlier aligner export of this session)");
+  export_command->add_option("--phone-set", export_args->phone_set,
+                             "aligner: the phone set of the dictionary you align with, recorded for prep --labels "
+                             "(ipa for swedish_mfa; espeak-sv, sampa-sv, arpabet)")
+      ->capture_default_str();
+  export_command->callback([export_args, export_command] {
+    if (export_args->format == "aligner") return RunAlignerExport(*export_args, *export_command);
+    if (export_command->count("--phone-set") > 0) throw Error("export: --phone-set applies to --format aligner only");
     prep::PrepOptions options;
     options.export_h5 = export_args->format == "h5";
     options.export_fap = export_args->format == "fap";

@@ -361,5 +361,74 @@ TEST_F(Cli, InfoOnQualisysC3dMatchesTheVendorFacts) {
   EXPECT_EQ(frame["markers"].size(), 55u);
 }
 
+// The Montreal Forced Aligner round trip as a user runs it (docs/aligner.md): export the corpus,
+// let "MFA" write OUT/<speaker>/<take-id>.TextGrid (here the session's own take-time truth, which
+// is what a perfect aligner would give for the exported wav), copy the manifest, prep --labels OUT.
+// A plain TEST, so it runs without the suite's demo.
+TEST(CliAligner, ExportForTheAlignerAndPrepItsOutput) {
+  namespace fs = std::filesystem;
+  TempDir dir;
+  const fs::path session = dir / "s", corpus = dir / "corpus", out = dir / "mfa_out";
+  ASSERT_EQ(Facecap("simulate --out " + Quote(session) + " --sentences 1 --emotions neutral,happy --seed 5 --quiet", dir).status, 0);
+  // The truth's phones are espeak mnemonics; with MFA's swedish_mfa the default (ipa) is right.
+  const CliRun exported =
+      Facecap("export " + Quote(session) + " --format aligner --phone-set espeak-sv --out " + Quote(corpus) + " --quiet", dir);
+  ASSERT_EQ(exported.status, 0) << exported.err;
+  EXPECT_NE(exported.out.find("2 takes"), std::string::npos) << exported.out;
+  EXPECT_NE(exported.out.find("next: mfa align " + corpus.string() + " DICTIONARY(espeak-sv) ACOUSTIC_MODEL OUT"),
+            std::string::npos)
+      << exported.out;
+  const auto manifest = nlohmann::json::parse(ReadText(corpus / "facecap_aligner.json"));
+  EXPECT_EQ(manifest["speaker"], "simulated_actor_seed_5");
+  EXPECT_EQ(manifest["phone_set"], "espeak-sv");
+  ASSERT_EQ(manifest["takes"].size(), 2u);
+  const std::string speaker = manifest["speaker"];
+  fs::create_directories(out / speaker);
+  for (const auto& take : manifest["takes"]) {
+    const std::string id = take["id"];
+    const auto wav = nlohmann::json::parse(Facecap("info --json " + Quote(corpus / take["wav"].get<std::string>()), dir).out);
+    EXPECT_EQ(wav["channels"], 1) << id;
+    EXPECT_EQ(wav["rate_hz"], 48000.0) << id;
+    EXPECT_EQ(wav["frames"], take["samples"]) << id;
+    EXPECT_EQ(ReadText(corpus / take["lab"].get<std::string>()), take["text"].get<std::string>() + "\n") << id;
+    fs::copy_file(session / "truth" / id / "phones.TextGrid", out / speaker / (id + ".TextGrid"));
+  }
+
+  // Without the manifest beside them the files' time base is unknown: every take fails, saying so.
+  const CliRun guessed = Facecap("prep " + Quote(session) + " --labels " + Quote(out) + " --quiet --stages sync,labels", dir);
+  EXPECT_EQ(guessed.status, 1);
+  EXPECT_NE(guessed.out.find("holds no facecap_aligner.json"), std::string::npos) << guessed.out;
+
+  fs::copy_file(corpus / "facecap_aligner.json", out / "facecap_aligner.json");
+  const CliRun prepared = Facecap("prep " + Quote(session) + " --labels " + Quote(out) + " --quiet --report " +
+                                      Quote(dir / "report.json") + " --test-sentences 0",
+                                  dir);
+  ASSERT_EQ(prepared.status, 0) << prepared.out << prepared.err;
+  EXPECT_NE(prepared.out.find("2 of 2 takes prepared"), std::string::npos) << prepared.out;
+  for (const auto& take : nlohmann::json::parse(ReadText(dir / "report.json"))["takes"]) {
+    const std::string id = take["id"];
+    EXPECT_EQ(fs::path(take["stages"]["labels"]["source"].get<std::string>()), out / speaker / (id + ".TextGrid"));
+    const auto history = nlohmann::json::parse(ReadText(session / "takes" / id / "take.json"))["history"];
+    bool labelled = false;
+    for (const auto& entry : history)
+      if (entry["stage"] == "labels") labelled = entry["time_base"] == "take" && entry["phone_set"] == "espeak-sv";
+    EXPECT_TRUE(labelled) << id;
+  }
+
+  // Refusals: a folder with a user's file, no --out, an option that does not apply.
+  fs::create_directories(dir / "busy");
+  WriteText(dir / "busy" / "notes.txt", "mine");
+  const CliRun busy = Facecap("export " + Quote(session) + " --format aligner --out " + Quote(dir / "busy") + " --quiet", dir);
+  EXPECT_EQ(busy.status, 1);
+  EXPECT_NE(busy.err.find("is not empty"), std::string::npos) << busy.err;
+  EXPECT_EQ(ReadText(dir / "busy" / "notes.txt"), "mine");
+  const CliRun no_out = Facecap("export " + Quote(session) + " --format aligner --quiet", dir);
+  EXPECT_EQ(no_out.status, 1);
+  EXPECT_NE(no_out.err.find("needs --out"), std::string::npos) << no_out.err;
+  const CliRun labels = Facecap("export " + Quote(session) + " --format aligner --out " + Quote(dir / "x") + " --labels " + Quote(out), dir);
+  EXPECT_EQ(labels.status, 1);
+  EXPECT_NE(labels.err.find("--labels does not apply"), std::string::npos) << labels.err;
+}
+
 }  // namespace
 }  // namespace facecap::test

@@ -16,3 +16,5 @@ facecap_add_test(corpus_export_test SOURCES corpus_export_test.cpp ../sim/sim_te
 facecap_add_test(corpus_reader_test SOURCES corpus_reader_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)
 # Pipeline
 facecap_add_test(pipeline_test SOURCES pipeline_test.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)
+# The Montreal Forced Aligner round trip (export, per-take TextGrids back into the corpus)
+facecap_add_test(aligner_test SOURCES aligner_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
