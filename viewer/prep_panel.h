@@ -39,6 +39,8 @@ class PrepPanel : public QWidget {
   QTableWidget* summary() const { return table_; }
   void SetStages(const std::set<prep::Stage>& stages);
   QCheckBox* selected_only() const { return selected_only_; }
+  // "use the session's transcription when there is no aligner output" (PrepOptions::use_truth_transcription).
+  QCheckBox* truth_labels_box() const { return truth_labels_; }
   // Plots the head-fit residual per frame of `take_id` (prep's head-frame stage on the take's
   // markers, on a worker thread); also what selecting a summary row does. nullptr without a session.
   BackgroundJob* PlotResiduals(const std::string& take_id);

@@ -169,6 +169,13 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
     SetCorpus(context_->session()->dir() / "corpus.h5");
     ReloadModels();
   });
+  // Prep (in the prep panel) writes the corpus and then says the catalog changed: a corpus that is
+  // new or rewritten since it was read is read again, so what was just prepared can be trained on.
+  connect(context_, &StudioContext::CatalogChanged, this, [this] {
+    std::error_code error;
+    const auto written = fs::last_write_time(corpus(), error);
+    if (!error && !training() && written != corpus_read_time_) SetCorpus(corpus());
+  });
 }
 
 fs::path TrainingPanel::corpus() const { return corpus_->text().trimmed().toStdString(); }
@@ -176,6 +183,8 @@ fs::path TrainingPanel::corpus() const { return corpus_->text().trimmed().toStdS
 BackgroundJob* TrainingPanel::SetCorpus(const fs::path& corpus) {
   corpus_->setText(Q(corpus));
   emotions_->clear();
+  std::error_code time_error;
+  corpus_read_time_ = fs::last_write_time(corpus, time_error);
   if (!fs::is_regular_file(corpus)) {
     status_->setText(QString("no corpus at %1: run prep (Prep && export) first").arg(Q(corpus)));
     return nullptr;

@@ -105,6 +105,7 @@ class TrainingPanel : public QWidget {
   BackgroundJob* synth_job_ = nullptr;
   int events_ = 0;
   SynthesisInfo last_;
+  std::filesystem::file_time_type corpus_read_time_{};  // of the corpus last read (SetCorpus)
 };
 
 }  // namespace facecap::viewer

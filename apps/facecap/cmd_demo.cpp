@@ -21,6 +21,7 @@
 #include "core/io/textgrid.h"
 #include "prep/pipeline.h"
 #include "sim/simulator.h"
+#include "workflows/prep_workflow.h"
 
 namespace facecap::cli {
 namespace {
@@ -99,37 +100,44 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
               summary.takes, static_cast<long long>(summary.frames), summary.capture_seconds, summary.gaps,
               summary.dropped_frames, summary.audio_seconds);
 
-  // 2. Stream through the emulated tracker and record, as a lab would.
-  std::printf("2. stream and record: 3 happy takes through an emulated QTM tracker (QTM RT over TCP, real time) into %s\n",
-              (demo_dir / "recorded").c_str());
-  const StreamResult streamed = StreamAndRecord(options.out_dir, demo_dir / "recorded", "happy", 3);
-  std::printf("   %d takes, %lld frames, %lld dropped; receive → journal p99 latency %.3f ms; catalog %s\n\n",
-              streamed.takes, streamed.frames, streamed.dropped, streamed.p99_latency_ms,
-              (demo_dir / "recorded" / "catalog.sqlite").c_str());
-
-  // 3. Prep: the recorded session (its captures, the session-long audio with the sync channel, the
-  // aligner's labels) through every stage to a training corpus.
+  // 2. Stream through the emulated tracker and record markers and audio, as a lab would.
   const std::filesystem::path recorded = demo_dir / "recorded";
+  std::printf("2. capture day: 3 happy takes through an emulated QTM tracker (QTM RT over TCP, real time) with its audio "
+              "through PulseAudio, recorded into %s\n",
+              recorded.c_str());
+  const StreamResult streamed = StreamAndRecord(options.out_dir, recorded, "happy", 3);
+  std::printf("   %d takes, %lld frames, %lld dropped, %.1f s of audio; receive → journal p99 latency %.3f ms; catalog "
+              "%s\n\n",
+              streamed.takes, streamed.frames, streamed.dropped, streamed.audio_seconds, streamed.p99_latency_ms,
+              (recorded / "catalog.sqlite").c_str());
+
+  // 3. Prep: the recorded takes (markers, their own audio recordings with the sync channel, the
+  // sentences' transcription standing in for the aligner) through every stage to a corpus, and
+  // the catalog after it — the workflow `facecap prep` runs.
   std::printf("3. prep the recorded session: head frame, gaps, filter, audio sync, labels, visemes, FAPs → %s\n",
               (recorded / "corpus.h5").c_str());
   JobControl prep_job;
   prep_job.progress = ProgressPrinter("   prep");
   prep::PrepOptions prep_options;
   prep_options.test_sentences_per_emotion = 1;  // three sentences: two to train, one to test
-  const prep::PrepReport prepared = prep::RunPrep(recorded, prep_options, prep_job);
+  prep_options.use_truth_transcription = true;
+  const prep::PrepReport prepared = workflows::RunPrepWorkflow(recorded, prep_options, prep_job).prep;
   EndProgressLine();
   int prepared_ok = 0;
-  double worst_head = 0, filled = 0;
+  double worst_head = 0, filled = 0, worst_sync_ms = 0;
   for (const auto& take : prepared.takes) {
     prepared_ok += take.ok ? 1 : 0;
     worst_head = std::max(worst_head, take.head_residual_mm);
     filled += take.filled_fraction / static_cast<double>(prepared.takes.size());
+    worst_sync_ms = std::max(worst_sync_ms, take.sync_jitter_ms);
     if (!take.ok) std::printf("   %s: %s: %s\n", take.id.c_str(), take.failed_stage.c_str(), take.error.c_str());
+    else if (take.stages.contains("sync"))
+      std::printf("   %-20s found in its recording at %.4f s by the sync pulses\n", take.id.c_str(),
+                  take.stages["sync"].value("offset_s", 0.0));
   }
   std::printf("   %d of %zu takes prepared in %.2f s (median head-fit residual ≤ %.3f mm, %.2f %% of samples "
-              "gap-filled, sync jitter %.3f ms)\n\n",
-              prepared_ok, prepared.takes.size(), prepared.seconds, worst_head, 100 * filled,
-              prepared.takes.empty() ? 0.0 : prepared.takes.front().sync_jitter_ms);
+              "gap-filled, sync jitter ≤ %.4f ms)\n\n",
+              prepared_ok, prepared.takes.size(), prepared.seconds, worst_head, 100 * filled, worst_sync_ms);
 
   // 4. Every format.
   const std::filesystem::path out_dir = demo_dir / "formats";
@@ -184,6 +192,11 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
               FormatDescription(DescribeFile(out_dir / "take.c3d")).c_str());
   if (prepared_ok != static_cast<int>(prepared.takes.size())) {
     std::fprintf(stderr, "facecap demo: %zu take(s) failed prep\n", prepared.takes.size() - prepared_ok);
+    return 1;
+  }
+  if (streamed.takes_with_audio != streamed.takes) {
+    std::fprintf(stderr, "facecap demo: %d of %d recorded take(s) have no audio\n", streamed.takes - streamed.takes_with_audio,
+                 streamed.takes);
     return 1;
   }
   if (streamed.mismatched_takes) {

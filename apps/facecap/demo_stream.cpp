@@ -1,23 +1,25 @@
 #include "apps/facecap/demo_stream.h"
 
-#include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
-#include <thread>
+#include <mutex>
+#include <optional>
 
-#include "acquisition/catalog/catalog.h"
-#include "acquisition/qtm/qtm_client.h"
+#include "acquisition/audio/pulse_server.h"
+#include "acquisition/audio/session_audio_player.h"
 #include "acquisition/qtm/tracker_server.h"
-#include "acquisition/recorder/recorder.h"
+#include "acquisition/recorder/recording_session.h"
 #include "core/error.h"
 #include "core/io/c3d.h"
-#include "core/io/file_util.h"
+#include "core/session.h"
 #include "core/take_info.h"
 
 namespace facecap::cli {
 namespace {
 
-using Clock = std::chrono::steady_clock;
+namespace fs = std::filesystem;
 
 // Bit-exact equality of positions, NaN matching NaN (a missing marker stays missing).
 bool SamePositions(const core::Take& a, const core::Take& b) {
@@ -29,94 +31,139 @@ bool SamePositions(const core::Take& a, const core::Take& b) {
   return true;
 }
 
+// The session a lab sets up before the day: the actor's details and layout, the prompt list,
+// and (standing in for the forced aligner, which needs the day's audio) each sentence's
+// time-aligned transcription.
+void SetUpSession(const fs::path& simulated, const fs::path& recorded, const std::vector<std::string>& ids) {
+  fs::remove_all(recorded);
+  fs::create_directories(recorded);
+  for (const char* name : {"session.json", "layout.json", "prompts.tsv"}) fs::copy_file(simulated / name, recorded / name);
+  for (const auto& id : ids) {
+    fs::create_directories(recorded / "truth" / id);
+    fs::copy_file(simulated / "truth" / id / "phones.TextGrid", recorded / "truth" / id / "phones.TextGrid");
+  }
+}
+
+// What the recording thread reports, waited on by the demo's thread.
+struct Reports {
+  std::mutex mutex;
+  std::condition_variable changed;
+  bool streaming = false;
+  std::optional<acq::TakeSummary> finished;
+  std::string failure;
+};
+
 }  // namespace
 
-StreamResult StreamAndRecord(const std::filesystem::path& simulated_session, const std::filesystem::path& recorded_session,
+StreamResult StreamAndRecord(const fs::path& simulated_session, const fs::path& recorded_session,
                              const std::string& emotion, int max_takes) {
+  std::vector<core::Take> served = acq::qtm::EmulatedTracker::LoadSessionTakes(simulated_session, false, emotion);
+  if (max_takes > 0 && static_cast<int>(served.size()) > max_takes) served.resize(static_cast<std::size_t>(max_takes));
   std::vector<std::string> ids;
-  for (const auto& entry : std::filesystem::directory_iterator(simulated_session / "takes"))
-    if (entry.path().filename().string().find("-" + emotion + "-") != std::string::npos)
-      ids.push_back(entry.path().filename().string());
-  std::sort(ids.begin(), ids.end());
-  if (max_takes > 0 && static_cast<int>(ids.size()) > max_takes) ids.resize(static_cast<std::size_t>(max_takes));
-  std::vector<core::Take> served;
-  std::vector<core::TakeInfo> served_info;
-  for (const auto& id : ids) {
-    served.push_back(io::ReadC3d(simulated_session / "takes" / id / "markers.c3d"));
-    served_info.push_back(core::TakeInfo::Load(core::TakeInfoPath(simulated_session, id)));
-    // The tracker's clock of the session, so the recording keeps its capture times.
-    served.back().metadata["capture_start_s"] = io::FormatDouble(served_info.back().capture_start_s.value_or(0.0));
-  }
-  if (served.empty()) throw Error("no " + emotion + " takes in " + simulated_session.string());
+  for (const auto& take : served) ids.push_back(take.metadata.at("take_id"));
 
+  std::unique_ptr<acq::PrivatePulseServer> sound_server;
+  try {
+    sound_server = std::make_unique<acq::PrivatePulseServer>();
+  } catch (const Error& error) {
+    throw Error(std::string("the demo records audio through PulseAudio and could not start its own sound server (is "
+                            "pulseaudio installed? ./run.sh setup installs it): ") + error.what());
+  }
+  acq::AudioSinkOptions sink_options;
+  sink_options.server = sound_server->server();
+  acq::SessionAudioPlayer player(acq::ServedSessionAudio(simulated_session, ids), [&](const acq::AudioFormat& format) {
+    return acq::OpenAudioSink(sound_server->sink_url(), format, sink_options);
+  });
+  player.Start();
   acq::qtm::EmulatedTrackerOptions tracker_options;
-  tracker_options.port = 0;          // any free loopback port
+  tracker_options.port = 0;           // any free loopback port
   tracker_options.autostart = false;  // the recorder drives the captures, as with QTM in master mode
+  tracker_options.on_capture_started = [&player](std::size_t take) { player.CaptureStarted(take); };
   acq::qtm::EmulatedTracker tracker(served, tracker_options);
   tracker.Start();
-  acq::qtm::QtmClientOptions client_options;
-  client_options.port = tracker.port();
-  acq::qtm::QtmClient client(client_options);
-  client.Start();
-  const auto deadline = Clock::now() + std::chrono::seconds(10);
-  while (client.status().state != acq::SourceState::kStreaming && Clock::now() < deadline)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  if (client.status().state != acq::SourceState::kStreaming)
-    throw Error("the QTM RT client did not connect to the emulated tracker: " + client.status().message);
-  std::printf("   emulated QTM tracker on 127.0.0.1:%u, QTM RT client connected (protocol 1.28)\n", tracker.port());
+  std::printf("   emulated QTM tracker on 127.0.0.1:%u, its sound card a PulseAudio null sink (%s)\n", tracker.port(),
+              sound_server->server().c_str());
+
+  SetUpSession(simulated_session, recorded_session, ids);
+  const core::SessionInfo session = core::SessionInfo::Load(recorded_session / "session.json");
+  acq::RecordingOptions options;
+  options.source_url = "qtm://127.0.0.1:" + std::to_string(tracker.port());
+  options.audio_url = sound_server->monitor_url();
+  options.audio.server = sound_server->server();
+  options.audio.rate_hz = static_cast<int>(std::lround(session.audio_rate_hz));
+  options.audio.channels = std::max(2, std::max(session.speech_channel, session.sync_channel) + 1);
+  Reports reports;
+  acq::RecordingCallbacks callbacks;
+  callbacks.streaming = [&](const acq::StreamDescription&) {
+    std::lock_guard lock(reports.mutex);
+    reports.streaming = true;
+    reports.changed.notify_all();
+  };
+  callbacks.take_finished = [&](const acq::TakeSummary& summary) {
+    std::lock_guard lock(reports.mutex);
+    reports.finished = summary;
+    reports.changed.notify_all();
+  };
+  callbacks.take_failed = [&](const std::string& id, const std::string& error) {
+    std::lock_guard lock(reports.mutex);
+    reports.failure = id + ": " + error;
+    reports.changed.notify_all();
+  };
+  acq::RecordingSession recording(recorded_session, options, std::move(callbacks));
+  recording.Start();
+  {
+    std::unique_lock lock(reports.mutex);
+    if (!reports.changed.wait_for(lock, std::chrono::seconds(10), [&] { return reports.streaming; }))
+      throw Error("the QTM RT client did not connect to the emulated tracker within 10 s");
+  }
+  std::printf("   QTM RT client connected (protocol 1.28); audio from %s\n", options.audio_url.c_str());
 
   StreamResult result;
-  std::filesystem::remove_all(recorded_session);
-  std::filesystem::create_directories(recorded_session);
-  acq::TakeRecorder recorder;
   for (std::size_t k = 0; k < served.size(); ++k) {
-    const auto& id = ids[k];
-    core::TakeInfo info;
-    info.take_id = id;
-    info.sentence_id = served_info[k].sentence_id;
-    info.text = served_info[k].text;
-    info.emotion = emotion;
-    info.take_number = 1;
-    // The audio recorder ran beside the tracker all session long (the same file as simulated).
-    info.audio_file = served_info[k].audio_file;
-    recorder.Begin(recorded_session, info, client.description());
-    if (!client.StartCapture()) throw Error("the emulated tracker refused Start");
-    // Frames until the capture stops and the stream goes quiet.
-    bool stopped = false;
-    auto last_frame = Clock::now();
-    while (!(stopped && Clock::now() - last_frame > std::chrono::milliseconds(150)) &&
-           Clock::now() - last_frame < std::chrono::seconds(5)) {
-      if (auto frame = client.NextFrame(std::chrono::milliseconds(20))) {
-        recorder.Add(*frame);
-        last_frame = Clock::now();
-      }
-      for (const auto& event : client.TakeEvents()) {
-        recorder.AddEvent(event);
-        if (event.kind == acq::SourceEvent::Kind::kCaptureStopped) stopped = true;
-      }
+    const core::TakeInfo served_info = core::TakeInfo::Load(core::TakeInfoPath(simulated_session, ids[k]));
+    acq::TakeRequest request;
+    request.info.sentence_id = served_info.sentence_id;
+    request.info.text = served_info.text;
+    request.info.emotion = served_info.emotion;
+    request.info.take_number = core::NextTakeNumber(recorded_session, served_info.sentence_id, served_info.emotion);
+    request.info.take_id = core::MakeTakeId(served_info.sentence_id, served_info.emotion, request.info.take_number);
+    request.drive_capture = true;
+    request.end_with_capture = true;  // the served capture ends by itself
+    {
+      std::lock_guard lock(reports.mutex);
+      reports.finished.reset();
+      reports.failure.clear();
     }
-    result.p99_latency_ms = std::max(result.p99_latency_ms, recorder.stats().p99_ms);
-    const acq::TakeSummary summary = recorder.Finish();
+    recording.StartTake(request);
+    std::unique_lock lock(reports.mutex);
+    // A take lasts as long as the served capture (a few seconds) plus the audio post-roll.
+    const bool done = reports.changed.wait_for(lock, std::chrono::seconds(60), [&] {
+      return reports.finished.has_value() || (!reports.failure.empty() && !recording.recording());
+    });
+    if (!done) throw Error("recording " + request.info.take_id + " did not end within 60 s");
+    if (!reports.finished) throw Error("recording " + request.info.take_id + " failed: " + reports.failure);
+    const acq::TakeSummary summary = *reports.finished;
+    lock.unlock();
     const core::Take recorded = io::ReadC3d(summary.take_dir / "markers.c3d");
     const bool same = SamePositions(served[k], recorded);
     result.mismatched_takes += same ? 0 : 1;
     ++result.takes;
     result.frames += summary.rows;
     result.dropped += summary.dropped_frames;
-    std::printf("   %-20s %4lld frames streamed and recorded, %lld dropped, markers %s the served ones\n", id.c_str(),
-                static_cast<long long>(summary.rows), static_cast<long long>(summary.dropped_frames),
-                same ? "bit-identical to" : "DIFFERENT from");
+    result.p99_latency_ms = std::max(result.p99_latency_ms, summary.stats.p99_ms);
+    const double audio_s = static_cast<double>(summary.audio_samples) / session.audio_rate_hz;
+    result.takes_with_audio += summary.audio_samples > 0 ? 1 : 0;
+    result.audio_seconds += audio_s;
+    std::printf("   %-20s %4lld frames (%lld dropped), markers %s the served ones; audio %.2f s, frame 0 at %.3f s by "
+                "the host clock\n",
+                summary.take_id.c_str(), static_cast<long long>(summary.rows),
+                static_cast<long long>(summary.dropped_frames), same ? "bit-identical to" : "DIFFERENT from", audio_s,
+                summary.audio_offset_estimate_s.value_or(0.0));
   }
-  client.Stop();
+  recording.Stop();
   tracker.Stop();
-  // The rest of the session folder a lab would have beside the captures: the session description,
-  // the marker layout, the prompts, the audio recorder's file and the aligner's labels.
-  for (const char* name : {"session.json", "layout.json", "prompts.tsv"})
-    std::filesystem::copy_file(simulated_session / name, recorded_session / name,
-                               std::filesystem::copy_options::overwrite_existing);
-  for (const char* folder : {"audio", "labels"})
-    std::filesystem::copy(simulated_session / folder, recorded_session / folder,
-                          std::filesystem::copy_options::recursive | std::filesystem::copy_options::overwrite_existing);
+  player.Stop();
+  if (!player.error().empty()) throw Error("the emulated sound card stopped playing: " + player.error());
   return result;
 }
 

@@ -78,8 +78,20 @@ TEST_F(Cli, DemoSimulatesASessionAndWritesEveryFormat) {
     ++identical;
   EXPECT_EQ(identical, 3u) << demo_->out;
   EXPECT_EQ(demo_->out.find("DIFFERENT"), std::string::npos) << demo_->out;
-  for (const char* take : {"s001-happy-1", "s002-happy-1", "s003-happy-1"})
-    EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "recorded" / "takes" / take / "markers.c3d")) << take;
+  // The takes were recorded with their audio through PulseAudio, and prep found each take in its own
+  // recording by the sync pulses.
+  for (const char* take : {"s001-happy-1", "s002-happy-1", "s003-happy-1"}) {
+    const auto dir = demo_dir_->path() / "demo" / "recorded" / "takes" / take;
+    EXPECT_TRUE(std::filesystem::exists(dir / "markers.c3d")) << take;
+    EXPECT_TRUE(std::filesystem::exists(dir / "recording.wav")) << take;
+    const auto json = nlohmann::json::parse(ReadText(dir / "take.json"));
+    EXPECT_EQ(json["audio_file"], "takes/" + std::string(take) + "/recording.wav");
+    bool synced = false;
+    for (const auto& entry : json["history"])
+      synced |= entry["stage"] == "sync" && entry.value("step", "") == "fit" && entry["offset_s"].get<double>() > 0;
+    EXPECT_TRUE(synced) << json.dump(2);
+  }
+  EXPECT_NE(demo_->out.find("found in its recording at"), std::string::npos) << demo_->out;
   EXPECT_TRUE(std::filesystem::exists(demo_dir_->path() / "demo" / "recorded" / "catalog.sqlite"));
   // …and prepared into a corpus.
   EXPECT_NE(demo_->out.find("3 of 3 takes prepared"), std::string::npos) << demo_->out;

@@ -25,3 +25,7 @@ facecap_add_test(viewer_recording_test SOURCES viewer_recording_test.cpp viewer_
 if(TARGET viewer_recording_test)
   add_dependencies(viewer_recording_test facecap)
 endif()
+# A capture day in the studio: an emulated tracker with its audio through a private PulseAudio
+# daemon, recorded, trimmed, prepped and trained on through the panels.
+facecap_add_test(viewer_capture_day_test SOURCES viewer_capture_day_test.cpp viewer_test_support.cpp
+                 DEPS facecap_training ${viewer_test_deps} LABEL viewer TIMEOUT 600)
