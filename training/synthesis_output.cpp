@@ -5,7 +5,10 @@
 
 #include "core/fap_sequence.h"
 #include "core/io/fap_file.h"
+#include "core/error.h"
+#include "core/io/audio_file.h"
 #include "core/io/file_util.h"
+#include "core/io/registry.h"
 
 namespace facecap::train {
 
@@ -52,6 +55,54 @@ core::AudioTrack SynthesisAudio(const SpokenSequence& spoken) {
   for (std::int64_t i = 0; i < speech; ++i) audio.samples(lead + i, 0) = spoken.speech.audio[static_cast<std::size_t>(i)];
   audio.channel_names = {"speech"};
   return audio;
+}
+
+SynthesisRun RunSynthesis(const SynthesisRequest& request) {
+  if (!request.model) throw Error("synthesis: no model given");
+  if (request.text.empty() == request.segments.empty())
+    throw Error("synthesis: give exactly one of a text or time-aligned segments");
+  const Model& model = *request.model;
+  SynthesisRun run;
+  std::vector<core::Segment> segments = request.segments;
+  run.frames = request.frames;
+  if (!request.text.empty()) {
+    run.spoken = SpeakText(model, request.text, core::SpeechOptions{}, request.visemes, request.lead_s);
+    segments = run.spoken->segments;
+    run.frames = run.spoken->frames;
+  }
+  if (run.frames <= 0) throw Error("synthesis: the sequence covers no frame");
+  if (request.blend_with) {
+    run.result = SynthesizeBlended(model, *request.blend_with, request.blend_weight, segments, run.frames);
+    run.name = BlendName(model, *request.blend_with);
+  } else {
+    run.result = Synthesize(model, segments, run.frames);
+    run.name = model.emotion;
+  }
+  return run;
+}
+
+SynthesisFiles SynthesisFiles::AllIn(const std::filesystem::path& dir, const std::string& stem, bool with_speech) {
+  SynthesisFiles files;
+  const std::string base = (dir / stem).string();
+  files.fap = base + ".fap";
+  files.markers = base + ".c3d";
+  if (with_speech) {
+    files.audio = base + ".wav";
+    files.labels = base + ".TextGrid";
+  }
+  return files;
+}
+
+void WriteSynthesisFiles(const Model& model, const SynthesisRun& run, const SynthesisFiles& files) {
+  if (!run.spoken && (!files.audio.empty() || !files.labels.empty()))
+    throw Error("synthesis: audio and labels come from synthesising text (label files carry no audio)");
+  for (const auto* path : {&files.fap, &files.csv, &files.markers, &files.audio, &files.labels})
+    if (!path->empty() && path->has_parent_path()) std::filesystem::create_directories(path->parent_path());
+  if (!files.fap.empty()) WriteSynthesisFap(model, run.result.faps, run.name, files.fap);
+  if (!files.csv.empty()) WriteSynthesisCsv(model, run.result.faps, files.csv);
+  if (!files.markers.empty()) io::WriteTake(SynthesisMarkers(model, run.result.faps), files.markers);
+  if (!files.audio.empty()) io::WriteAudio(SynthesisAudio(*run.spoken), files.audio);
+  if (!files.labels.empty()) io::WriteAnnotation(run.spoken->labels, files.labels);
 }
 
 }  // namespace facecap::train

@@ -1,8 +1,12 @@
 #pragma once
 // Synthesised utterances as files other tools read: an MPEG-4 .fap stream, CSV, marker
-// trajectories as a core::Take (for C3D/TRC through the format registry) and the speech audio.
+// trajectories as a core::Take (for C3D/TRC through the format registry) and the speech audio;
+// and the one synthesis workflow `facecap synth`, the studio's training panel and the demo run
+// (RunSynthesis, then WriteSynthesisFiles).
 #include <filesystem>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -26,5 +30,42 @@ core::Take SynthesisMarkers(const Model& model, const Eigen::MatrixXd& faps);
 
 // espeak's mono speech with `lead_s` of silence before and after, to line up with the frames.
 core::AudioTrack SynthesisAudio(const SpokenSequence& spoken);
+
+// What to synthesise: Swedish text (espeak-ng gives its phones and timing) or time-aligned
+// segments (from labels), with one model or a blend of two.
+struct SynthesisRequest {
+  const Model* model = nullptr;           // required
+  const Model* blend_with = nullptr;      // emotion blending: (1 − blend_weight)·model + blend_weight·blend_with
+  double blend_weight = 0.5;
+  std::string text;                       // either text …
+  std::vector<core::Segment> segments;    // … or segments covering `frames` frames
+  std::int64_t frames = 0;
+  core::VisemeMap visemes = core::VisemeMap::Default();
+  double lead_s = 0.3;                    // text: silence before and after the speech (s)
+};
+
+struct SynthesisRun {
+  SynthesisResult result;
+  std::optional<SpokenSequence> spoken;   // with text: espeak's speech, labels and timing
+  std::string name;                       // the model's emotion, or "happy+sad" for a blend
+  std::int64_t frames = 0;
+};
+
+// Synthesises the request. Throws Error for a request without a model, with both or neither of
+// text and segments, and what Synthesize/SynthesizeBlended/SpeakText throw.
+SynthesisRun RunSynthesis(const SynthesisRequest& request);
+
+// The files of one synthesis; empty paths are not written.
+struct SynthesisFiles {
+  std::filesystem::path fap, csv, markers, audio, labels;
+  // <dir>/<stem>.fap, .c3d, .wav (text only) and .TextGrid (text only): what the studio and the
+  // demo write.
+  static SynthesisFiles AllIn(const std::filesystem::path& dir, const std::string& stem, bool with_speech);
+};
+
+// Writes the files asked for (parent folders created; the .fap named after run.name), markers by
+// extension (.c3d, .trc, .tsv). Throws Error for audio or labels of a synthesis without text
+// (label files carry no audio), IoError/Error when a file cannot be written.
+void WriteSynthesisFiles(const Model& model, const SynthesisRun& run, const SynthesisFiles& files);
 
 }  // namespace facecap::train

@@ -21,8 +21,6 @@
 #include <QVBoxLayout>
 
 #include "core/error.h"
-#include "core/io/audio_file.h"
-#include "core/io/registry.h"
 #include "core/speech/viseme_map.h"
 #include "prep/corpus_reader.h"
 #include "training/model.h"
@@ -384,30 +382,27 @@ BackgroundJob* TrainingPanel::Synthesise() {
   synth_status_->setText("synthesising…");
   synth_job_ = BackgroundJob::Start(this, "synthesise", [=, this](const JobControl& control) -> std::function<void()> {
     const train::Model model = train::LoadModel(model_file);
-    const core::VisemeMap map = session_visemes ? *session_visemes : core::VisemeMap::Default();
-    const train::SpokenSequence spoken = train::SpeakText(model, text, core::SpeechOptions{}, map);
-    std::string name = model.emotion;
-    train::SynthesisResult result;
-    if (!blend_file.empty()) {
-      const train::Model other = train::LoadModel(blend_file);
-      result = train::SynthesizeBlended(model, other, blend_weight, spoken.segments, spoken.frames);
-      name = train::BlendName(model, other);
-    } else {
-      result = train::Synthesize(model, spoken.segments, spoken.frames);
-    }
+    std::optional<train::Model> other;
+    if (!blend_file.empty()) other = train::LoadModel(blend_file);
+    train::SynthesisRequest request;
+    request.model = &model;
+    request.blend_with = other ? &*other : nullptr;
+    request.blend_weight = blend_weight;
+    request.text = text;
+    if (session_visemes) request.visemes = *session_visemes;
+    const train::SynthesisRun run = train::RunSynthesis(request);
+    const train::SynthesisResult& result = run.result;
+    const train::SpokenSequence& spoken = *run.spoken;
+    const std::string& name = run.name;
     control.ThrowIfCancelled();
+    // The files, as `facecap synth` writes them.
+    train::WriteSynthesisFiles(model, run, train::SynthesisFiles::AllIn(synth_dir, name, /*with_speech=*/true));
+    const std::string stem = (synth_dir / name).string();
     SynthesisTakeInput input;
     input.id = "synth:" + name;
     input.synthesised = train::SynthesisMarkers(model, result.faps);
     input.speech_start_s = spoken.lead_s;
-    // The files, as `facecap synth` writes them.
-    fs::create_directories(synth_dir);
-    const std::string stem = (synth_dir / name).string();
-    io::WriteTake(input.synthesised, stem + ".c3d");
     const core::AudioTrack audio = train::SynthesisAudio(spoken);
-    io::WriteAudio(audio, stem + ".wav");
-    io::WriteAnnotation(spoken.labels, stem + ".TextGrid");
-    train::WriteSynthesisFap(model, result.faps, name, stem + ".fap");
     std::optional<prep::Corpus> recorded_corpus;
     if (!corpus.empty() && fs::is_regular_file(corpus)) {
       // Find the sentence without the markers first; then read only that emotion's markers.

@@ -1,11 +1,12 @@
 // facecap synth --model FILE (--labels FILE | --text TEXT) --out OUT.fap: expressive FAP
 // trajectories for a time-aligned phone/viseme sequence or for Swedish text (through espeak-ng),
 // with optional CSV, markers (C3D/TRC/TSV by extension), audio and labels, and emotion blending.
+#include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "apps/facecap/cli_common.h"
 #include "core/error.h"
-#include "core/io/audio_file.h"
 #include "core/io/registry.h"
 #include "core/speech/viseme_map.h"
 #include "training/synthesis.h"
@@ -22,52 +23,36 @@ struct SynthArgs {
 void Run(const SynthArgs& args) {
   if (args.labels.empty() == args.text.empty()) throw Error("synth: give exactly one of --labels FILE or --text TEXT");
   const train::Model model = train::LoadModel(args.model);
-  const core::VisemeMap map = core::VisemeMap::Default();
-  std::vector<core::Segment> segments;
-  std::int64_t frames = 0;
-  std::optional<train::SpokenSequence> spoken;
-  if (!args.text.empty()) {
-    spoken = train::SpeakText(model, args.text, core::SpeechOptions{}, map, args.lead_s);
-    segments = spoken->segments;
-    frames = spoken->frames;
-  } else {
+  std::optional<train::Model> other;
+  if (!args.blend_model.empty()) other = train::LoadModel(args.blend_model);
+  train::SynthesisRequest request;
+  request.model = &model;
+  request.blend_with = other ? &*other : nullptr;
+  request.blend_weight = args.blend;
+  request.text = args.text;
+  request.lead_s = args.lead_s;
+  if (!args.labels.empty()) {
     const auto set = core::ParsePhoneSet(args.phone_set);
     if (!set) throw Error("synth: unknown --phone-set \"" + args.phone_set + "\" (espeak-sv, sampa-sv, ipa, arpabet)");
     const core::Annotation labels = io::ReadAnnotation(args.labels);
     const core::LabelTier& tier = train::SpeechTier(labels, args.labels);
-    segments = train::SegmentsFromTier(model, tier, map, *set);
+    request.segments = train::SegmentsFromTier(model, tier, request.visemes, *set);
     // The frames the labels cover; a tier that ends on a frame time (up to rounding) ends there.
-    frames = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(segments.back().end_s * model.fps - 1e-6)));
+    request.frames =
+        std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(request.segments.back().end_s * model.fps - 1e-6)));
   }
-  train::SynthesisResult result;
-  std::string emotion = model.emotion;
-  if (!args.blend_model.empty()) {
-    const train::Model other = train::LoadModel(args.blend_model);
-    result = train::SynthesizeBlended(model, other, args.blend, segments, frames);
-    emotion = train::BlendName(model, other);
-  } else {
-    result = train::Synthesize(model, segments, frames);
-  }
-  for (const auto& name : result.unseen)
+  const train::SynthesisRun run = train::RunSynthesis(request);
+  for (const auto& name : run.result.unseen)
     std::fprintf(stderr, "facecap: warning: viseme %s was never seen in training; its segments are bridged by their "
                          "neighbours (docs/model.md)\n", name.c_str());
-  for (const std::string* path : {&args.out, &args.csv, &args.markers, &args.audio, &args.labels_out})
-    if (!path->empty() && std::filesystem::path(*path).has_parent_path())
-      std::filesystem::create_directories(std::filesystem::path(*path).parent_path());
-  const std::string name = std::filesystem::path(args.out).stem().string();
-  train::WriteSynthesisFap(model, result.faps, name, args.out);
-  if (!args.csv.empty()) train::WriteSynthesisCsv(model, result.faps, args.csv);
-  if (!args.markers.empty()) io::WriteTake(train::SynthesisMarkers(model, result.faps), args.markers);
-  if (!args.audio.empty()) {
-    if (!spoken) throw Error("synth: --audio needs --text (label files carry no audio)");
-    io::WriteAudio(train::SynthesisAudio(*spoken), args.audio);
-  }
-  if (!args.labels_out.empty()) {
-    if (!spoken) throw Error("synth: --labels-out needs --text");
-    io::WriteAnnotation(spoken->labels, args.labels_out);
-  }
-  std::printf("synthesised %lld frames (%.2f s at %g Hz) with %s → %s\n", static_cast<long long>(frames),
-              static_cast<double>(frames) / model.fps, model.fps, emotion.c_str(), args.out.c_str());
+  if ((!args.audio.empty() || !args.labels_out.empty()) && !run.spoken)
+    throw Error("synth: --audio and --labels-out need --text (label files carry no audio)");
+  // The .fap is named after the file, as it always was.
+  train::SynthesisRun named = run;
+  named.name = std::filesystem::path(args.out).stem().string();
+  train::WriteSynthesisFiles(model, named, {args.out, args.csv, args.markers, args.audio, args.labels_out});
+  std::printf("synthesised %lld frames (%.2f s at %g Hz) with %s → %s\n", static_cast<long long>(run.frames),
+              static_cast<double>(run.frames) / model.fps, model.fps, run.name.c_str(), args.out.c_str());
 }
 
 }  // namespace

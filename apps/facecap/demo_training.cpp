@@ -4,8 +4,6 @@
 #include <cstdio>
 
 #include "apps/facecap/cli_common.h"
-#include "core/io/audio_file.h"
-#include "core/io/registry.h"
 #include "core/speech/viseme_map.h"
 #include "prep/corpus_reader.h"
 #include "prep/pipeline.h"
@@ -62,15 +60,15 @@ int RunTrainingDemo(const std::filesystem::path& demo_dir, const std::filesystem
   const core::VisemeMap map = core::VisemeMap::Default();
   int bad = 0;
   for (const auto& model : models) {
-    const train::SpokenSequence spoken = train::SpeakText(model, kNewSentence, core::SpeechOptions{}, map);
-    const train::SynthesisResult result = train::Synthesize(model, spoken.segments, spoken.frames);
+    train::SynthesisRequest request;
+    request.model = &model;
+    request.text = kNewSentence;
+    request.visemes = map;
+    const train::SynthesisRun run = train::RunSynthesis(request);
+    const train::SynthesisResult& result = run.result;
     const bool finite = result.faps.allFinite();
     bad += finite ? 0 : 1;
-    const std::string stem = (synth_dir / model.emotion).string();
-    train::WriteSynthesisFap(model, result.faps, model.emotion, stem + ".fap");
-    io::WriteTake(train::SynthesisMarkers(model, result.faps), stem + ".c3d");
-    io::WriteAudio(train::SynthesisAudio(spoken), stem + ".wav");
-    io::WriteAnnotation(spoken.labels, stem + ".TextGrid");
+    train::WriteSynthesisFiles(model, run, train::SynthesisFiles::AllIn(synth_dir, model.emotion, /*with_speech=*/true));
     const Eigen::Index jaw = 0;  // FAP 3, open_jaw
     std::printf("   %-9s %lld frames, open_jaw range %6.1f … %6.1f FAPU, files %s.{fap,c3d,wav,TextGrid}%s\n",
                 model.emotion.c_str(), static_cast<long long>(result.faps.rows()), result.faps.col(jaw).minCoeff(),

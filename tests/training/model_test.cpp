@@ -11,9 +11,11 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/io/fap_file.h"
 #include "core/mpeg4/fap_table.h"
 #include "training/model.h"
 #include "training/synthesis.h"
+#include "training/synthesis_output.h"
 #include "tests/test_support.h"
 
 namespace facecap::test {
@@ -212,6 +214,51 @@ TEST(Synthesis, EmotionBlendMixesTheTwoSynthesesFapByFap) {
   EXPECT_THROW(train::SynthesizeBlended(happy, other_classes, 0.5, segments, 60), Error);
   EXPECT_THROW(train::SynthesizeBlended(happy, sad, 1.5, segments, 60), Error);
   EXPECT_THROW(train::SynthesizeBlended(happy, sad, std::nan(""), segments, 60), Error);
+}
+
+// The one synthesis workflow (facecap synth, the studio, the demo): the same FAPs as the
+// library call, the files asked for, and the requests it refuses.
+TEST(Synthesis, WorkflowRunsAndWritesWhatWasAskedFor) {
+  const train::Model happy = SmallModel();
+  train::Model sad = SmallModel();
+  sad.emotion = "sad";
+  for (int k = 0; k < 3; ++k) sad.components[k].coarticulation.target = {-0.2 * k, 4.0, -6.0 + k};
+  const std::vector<core::Segment> segments{{0, 0.3, 0}, {0.3, 0.45, 1}, {0.6, 1.0, 0}};
+  train::SynthesisRequest request;
+  request.model = &happy;
+  request.segments = segments;
+  request.frames = 60;
+  const train::SynthesisRun run = train::RunSynthesis(request);
+  EXPECT_EQ(run.name, "happy");
+  EXPECT_FALSE(run.spoken);
+  EXPECT_EQ(run.result.faps, train::Synthesize(happy, segments, 60).faps);
+  request.blend_with = &sad;
+  request.blend_weight = 0.25;
+  const train::SynthesisRun blended = train::RunSynthesis(request);
+  EXPECT_EQ(blended.name, "happy+sad");
+  EXPECT_EQ(blended.result.faps, train::SynthesizeBlended(happy, sad, 0.25, segments, 60).faps);
+
+  test::TempDir dir;
+  train::SynthesisFiles files;
+  files.fap = dir / "out" / "a.fap";
+  files.csv = dir / "out" / "a.csv";
+  train::WriteSynthesisFiles(happy, run, files);
+  const core::FapSequence fap = io::ReadFap(files.fap);
+  EXPECT_EQ(fap.frame_count(), 60);
+  EXPECT_EQ(fap.name, "happy");
+  EXPECT_TRUE(std::filesystem::exists(files.csv));
+  // Audio and labels come from text only; a request needs a model and exactly one of text and segments.
+  const train::SynthesisFiles all = train::SynthesisFiles::AllIn(dir / "b", "happy", /*with_speech=*/true);
+  EXPECT_EQ(all.audio, dir / "b" / "happy.wav");
+  EXPECT_THROW(train::WriteSynthesisFiles(happy, run, all), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir / "b" / "happy.fap"));  // refused before anything is written
+  train::SynthesisRequest no_model;
+  no_model.segments = segments;
+  no_model.frames = 60;
+  EXPECT_THROW(train::RunSynthesis(no_model), Error);
+  train::SynthesisRequest both = request;
+  both.text = "hej";
+  EXPECT_THROW(train::RunSynthesis(both), Error);
 }
 
 }  // namespace
