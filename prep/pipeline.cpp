@@ -278,8 +278,10 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   // explicitly, so the session's own corpus is never replaced by part of it.
   const bool explicit_destination = options.export_h5 ? !options.corpus.empty() : !options.export_dir.empty();
   if (options.stages.count(Stage::kExport) && subset && !explicit_destination) {
-    report.export_note = "export skipped: " + std::to_string(ids.size()) + " of " + std::to_string(all_ids.size()) +
-                         " takes were prepared, and a corpus of them would replace the session's; name the destination "
+    const auto prepared = std::count_if(report.takes.begin(), report.takes.end(), [](const TakeReport& t) { return t.ok; });
+    report.export_note = "export skipped: " + std::to_string(ids.size()) + " of the session's " +
+                         std::to_string(all_ids.size()) + " takes were selected (" + std::to_string(prepared) +
+                         " prepared), and a corpus of them would replace the session's; name the destination "
                          "explicitly (facecap prep/export --out) to export them, or prepare every take";
     Log().info("prep: {}", report.export_note);
   } else if (options.stages.count(Stage::kExport)) {
