@@ -21,6 +21,7 @@ void AddSimulateCommand(CLI::App& app);
 void AddAcquisitionCommands(CLI::App& app);  // tracker-sim, devices
 void AddRecordCommands(CLI::App& app);       // record, takes, recover
 void AddPrepCommands(CLI::App& app);         // prep, export
+void AddAudioCommands(CLI::App& app);        // audio import
 void AddTrainCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddAcquisitionCommands(app);
   facecap::cli::AddRecordCommands(app);
   facecap::cli::AddPrepCommands(app);
+  facecap::cli::AddAudioCommands(app);
   facecap::cli::AddTrainCommand(app);
   facecap::cli::AddSynthCommand(app);
   facecap::cli::AddEvalCommand(app);

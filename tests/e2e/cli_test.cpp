@@ -4,11 +4,15 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <string>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "core/audio_track.h"
+#include "core/io/audio_file.h"
+#include "core/take_info.h"
 #include "tests/test_support.h"
 
 namespace facecap::test {
@@ -306,6 +310,55 @@ TEST_F(Cli, PrepTakesPreparesOnlyThoseAndMovesOnlyThemInTheCatalog) {
   EXPECT_EQ(unknown.status, 1);
   EXPECT_EQ(unknown.err.rfind("facecap: error: prep: session ", 0), 0u) << unknown.err;
   EXPECT_NE(unknown.err.find("has no take s007-neutral-1"), std::string::npos) << unknown.err;
+}
+
+// facecap audio import (the DAT case): a markers-only copy of a simulated session (no audio_file,
+// no audio/) gets its takes' audio from the session recording — a dry run first, which writes
+// nothing — and then prep syncs them; a file without sync is named on stderr, exit status 1.
+TEST(CliAudio, ImportIntoAMarkersOnlySessionThenPrep) {
+  namespace fs = std::filesystem;
+  TempDir dir;
+  const CliRun sim = Facecap("simulate --quiet --sentences 2 --emotions neutral,happy --seed 8 --out " + Quote(dir / "s"), dir);
+  ASSERT_EQ(sim.status, 0) << sim.err;
+  const fs::path copy = dir / "c";
+  fs::create_directories(copy);
+  for (const char* name : {"takes", "labels"}) fs::copy(dir / "s" / name, copy / name, fs::copy_options::recursive);
+  for (const char* name : {"session.json", "layout.json", "prompts.tsv"}) fs::copy_file(dir / "s" / name, copy / name);
+  for (const auto& entry : fs::directory_iterator(copy / "takes")) {
+    core::TakeInfo info = core::TakeInfo::Load(entry.path() / "take.json");
+    info.audio_file.reset();
+    info.Save(entry.path() / "take.json");
+  }
+  const fs::path take_json = copy / "takes" / "s001-happy-1" / "take.json";
+  const std::string before = ReadText(take_json);
+  const std::string import = "audio import " + Quote(copy) + " " + Quote(dir / "s" / "audio" / "session.wav") + " --quiet";
+
+  const CliRun dry = Facecap(import + " --dry-run", dir);
+  ASSERT_EQ(dry.status, 0) << dry.out << dry.err;
+  EXPECT_NE(dry.out.find("dry run: would import 4 of 4 takes"), std::string::npos) << dry.out;
+  EXPECT_EQ(ReadText(take_json), before);
+  EXPECT_FALSE(fs::exists(copy / "audio"));
+
+  const CliRun run = Facecap(import, dir);
+  ASSERT_EQ(run.status, 0) << run.out << run.err;
+  EXPECT_NE(run.out.find("imported 4 of 4 takes"), std::string::npos) << run.out;
+  EXPECT_NE(run.out.find("s001-happy-1           imported   audio/session.wav"), std::string::npos) << run.out;
+  EXPECT_EQ(core::TakeInfo::Load(take_json).audio_file.value_or(""), "audio/session.wav");
+  EXPECT_TRUE(fs::exists(copy / "audio" / "session.wav"));
+  const CliRun prep = Facecap("prep " + Quote(copy) + " --quiet --test-sentences 1", dir);
+  ASSERT_EQ(prep.status, 0) << prep.out << prep.err;
+  EXPECT_NE(prep.out.find("4 of 4 takes prepared"), std::string::npos) << prep.out;
+
+  core::AudioTrack silence(2, 96000, 48000);
+  silence.samples.setZero();
+  io::WriteAudio(silence, dir / "nosync.wav");
+  const CliRun bad = Facecap("audio import " + Quote(copy) + " " + Quote(dir / "nosync.wav") + " --quiet", dir);
+  EXPECT_EQ(bad.status, 1) << bad.out;
+  EXPECT_EQ(bad.err.rfind("facecap: error: audio import: no pulse train, start/stop pulses or LTC found", 0), 0u) << bad.err;
+  EXPECT_NE(bad.err.find("nosync.wav"), std::string::npos) << bad.err;
+  const CliRun help = Facecap("audio import --help", dir);
+  EXPECT_EQ(help.status, 0);
+  EXPECT_NE(help.out.find("--dry-run"), std::string::npos) << help.out;
 }
 
 TEST_F(Cli, BadInputGivesOneClearErrorLine) {

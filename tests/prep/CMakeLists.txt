@@ -17,3 +17,5 @@ facecap_add_test(corpus_export_test SOURCES corpus_export_test.cpp ../sim/sim_te
 facecap_add_test(corpus_reader_test SOURCES corpus_reader_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)
 # Pipeline
 facecap_add_test(pipeline_test SOURCES pipeline_test.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)
+# Audio recorded elsewhere
+facecap_add_test(audio_import_test SOURCES audio_import_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
