@@ -240,6 +240,19 @@ HistoryEntry* TakeInfo::LastEntry(Stage stage, std::string_view key) {
   return const_cast<HistoryEntry*>(static_cast<const TakeInfo&>(*this).LastEntry(stage, key));
 }
 
+std::int64_t TakeInfo::CaptureFrames() const {
+  for (const HistoryEntry& entry : history)
+    if (entry.stage == Stage::kStudioTrim) return entry.details.value("frames_before", frames);
+  return frames;
+}
+
+std::int64_t TakeInfo::TrimmedRows() const {
+  std::int64_t rows = 0;
+  for (const HistoryEntry& entry : history)
+    if (entry.stage == Stage::kStudioTrim) rows += entry.details.value("kept_first", std::int64_t{0});
+  return rows;
+}
+
 void TakeInfo::Check() const {
   CheckTakeId(take_id);
   CheckOption(std::isfinite(rate_hz) && rate_hz > 0, "take", "rate_hz", rate_hz, "must be > 0 (the marker rate)");

@@ -130,6 +130,11 @@ struct TakeInfo {
   nlohmann::json extra = nlohmann::json::object();  // keys this version does not know, kept
 
   double duration_s() const { return rate_hz > 0 ? static_cast<double>(frames) / rate_hz : 0.0; }
+  // The capture the tracker made, which a take trimmed in the studio ("studio trim" history)
+  // holds only part of: its frame count (frames when never trimmed), and the rows cut from its
+  // start. Sync pulses and audio recordings hold the whole capture.
+  std::int64_t CaptureFrames() const;
+  std::int64_t TrimmedRows() const;
 
   // Appends {"stage", "utc" (now), …details}.
   void AddHistory(Stage stage, nlohmann::json details = nlohmann::json::object());

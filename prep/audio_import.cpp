@@ -33,109 +33,14 @@ constexpr int kMinTrainPulses = 16;
 constexpr double kIsolationS = 1.0;
 constexpr std::size_t kListed = 6;  // captures named in one message
 
+// Seconds a studio trim cut from the start of the take's capture (0 when never trimmed).
+double SecondsTrimmed(const core::TakeInfo& info) {
+  return info.rate_hz > 0 ? static_cast<double>(info.TrimmedRows()) / info.rate_hz : 0.0;
+}
+
 std::string Seconds(double s) { return std::abs(s) < 100 ? fmt::format("{:.2f}", s) : fmt::format("{:.1f}", s); }
 
 }  // namespace
-
-// --- Matching --------------------------------------------------------------------------------
-
-FileMatch MatchCaptures(const std::vector<double>& take_start_s, const std::vector<MatchCandidate>& candidates,
-                        const MatchRule& rule, const JobControl& job) {
-  const int takes = static_cast<int>(take_start_s.size()), count = static_cast<int>(candidates.size());
-  FileMatch match{std::vector<int>(take_start_s.size(), -1), std::vector<std::vector<int>>(take_start_s.size())};
-  if (candidates.empty()) return match;
-  const auto start = [&](int k) { return take_start_s[candidates[k].take]; };
-  const auto allowed = [&](double dt) { return 1e-6 * rule.max_drift_ppm * std::abs(dt) + rule.tolerance_s; };
-
-  // Per take its candidates by audio time; takes by start time.
-  std::vector<std::vector<int>> by_take(take_start_s.size());
-  int captures = 0;
-  for (int k = 0; k < count; ++k) by_take[candidates[k].take].push_back(k), captures = std::max(captures, candidates[k].capture + 1);
-  for (auto& list : by_take)
-    std::sort(list.begin(), list.end(), [&](int a, int b) { return candidates[a].audio_s < candidates[b].audio_s; });
-  std::vector<int> order(take_start_s.size()), position(take_start_s.size());
-  for (int t = 0; t < takes; ++t) order[t] = t;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return take_start_s[a] < take_start_s[b]; });
-  for (int i = 0; i < takes; ++i) position[order[i]] = i;
-
-  // Bound per anchor: members of its set have offsets within the drift over the span of its own.
-  double lo = INFINITY, hi = -INFINITY;
-  for (const auto& c : candidates) lo = std::min(lo, take_start_s[c.take]), hi = std::max(hi, take_start_s[c.take]);
-  std::vector<std::pair<double, int>> offsets;
-  for (int k = 0; k < count; ++k) offsets.push_back({candidates[k].audio_s - start(k), k});
-  std::sort(offsets.begin(), offsets.end());
-  std::vector<std::pair<int, int>> anchors;  // (bound, candidate)
-  for (std::size_t i = 0, a = 0, b = 0; i < offsets.size(); ++i) {
-    while (offsets[i].first - offsets[a].first > allowed(hi - lo)) ++a;
-    while (b < offsets.size() && offsets[b].first - offsets[i].first <= allowed(hi - lo)) ++b;
-    anchors.push_back({static_cast<int>(b - a), offsets[i].second});
-  }
-  std::stable_sort(anchors.begin(), anchors.end(), [](const auto& x, const auto& y) { return x.first > y.first; });
-
-  // Grows the set of `anchor`: outwards in tracker time, each take's candidate nearest the time
-  // its nearest member predicts, if it agrees with that member and with the anchor.
-  std::vector<int> take_stamp(take_start_s.size(), -1), capture_stamp(static_cast<std::size_t>(captures), -1);
-  const auto grow = [&](int anchor, std::vector<int>& members) {
-    members.assign(1, anchor);
-    take_stamp[candidates[anchor].take] = capture_stamp[candidates[anchor].capture] = anchor;
-    const double anchor_t = start(anchor), anchor_a = candidates[anchor].audio_s;
-    int left = position[candidates[anchor].take] - 1, right = left + 2;
-    int edge[2] = {anchor, anchor};  // the outermost members below and above
-    while (left >= 0 || right < takes) {
-      const bool go_left = right >= takes || (left >= 0 && anchor_t - take_start_s[order[left]] <= take_start_s[order[right]] - anchor_t);
-      const int t = go_left ? order[left--] : order[right++];
-      if (take_stamp[t] == anchor || by_take[t].empty()) continue;
-      const int near = edge[go_left ? 0 : 1];
-      const double dt_near = take_start_s[t] - start(near), dt_anchor = take_start_s[t] - anchor_t;
-      const double predicted = candidates[near].audio_s + dt_near;
-      auto it = std::lower_bound(by_take[t].begin(), by_take[t].end(), predicted - allowed(dt_near),
-                                 [&](int k, double a) { return candidates[k].audio_s < a; });
-      int best = -1;
-      for (; it != by_take[t].end() && candidates[*it].audio_s <= predicted + allowed(dt_near); ++it) {
-        const MatchCandidate& c = candidates[*it];
-        if (std::abs(c.audio_s - anchor_a - dt_anchor) > allowed(dt_anchor)) continue;
-        if (rule.one_take_per_capture && capture_stamp[c.capture] == anchor) continue;
-        if (best < 0 || std::abs(c.audio_s - predicted) < std::abs(candidates[best].audio_s - predicted)) best = *it;
-      }
-      if (best < 0) continue;
-      members.push_back(best);
-      take_stamp[t] = capture_stamp[candidates[best].capture] = anchor;
-      edge[go_left ? 0 : 1] = best;
-    }
-  };
-
-  // Best sets: the first fixes every take's choice; an equally good one that disagrees makes rivals.
-  int best_score = -1;
-  std::vector<int> choice(take_start_s.size(), -1), this_choice(take_start_s.size()), members, in_best(candidates.size(), 0);
-  const bool has_preferred = rule.preferred_take >= 0 && !by_take[rule.preferred_take].empty();
-  for (std::size_t n = 0; n < anchors.size(); ++n) {
-    if ((n & 255) == 0) job.ThrowIfCancelled();
-    const auto [bound, anchor] = anchors[n];
-    if (2 * bound + (has_preferred ? 1 : 0) < best_score) break;
-    if (in_best[anchor]) continue;  // it would grow the same set again
-    grow(anchor, members);
-    int score = 2 * static_cast<int>(members.size());
-    for (int k : members) score += candidates[k].take == rule.preferred_take ? 1 : 0;
-    if (score < best_score) continue;
-    std::fill(this_choice.begin(), this_choice.end(), -1);
-    for (int k : members) this_choice[candidates[k].take] = k;
-    if (score > best_score) {
-      best_score = score;
-      choice = this_choice;
-      for (auto& r : match.rivals) r.clear();
-      std::fill(in_best.begin(), in_best.end(), 0);
-    }
-    for (int t = 0; t < takes; ++t) {
-      auto& r = match.rivals[t];
-      if (this_choice[t] == choice[t]) continue;
-      if (r.empty()) r.push_back(choice[t]);
-      if (std::find(r.begin(), r.end(), this_choice[t]) == r.end()) r.push_back(this_choice[t]);
-    }
-    for (int k : members) in_best[k] = 1;
-  }
-  for (int t = 0; t < takes; ++t) match.chosen[t] = match.rivals[t].empty() ? choice[t] : -1;
-  return match;
-}
 
 namespace {
 
@@ -257,9 +162,11 @@ FileResult MatchFile(Scan scan, const std::vector<TakeEntry>& takes, const std::
       const std::int64_t tc = TimecodeToFrames(take.info.timecode.value_or(""), s.fps);
       if (tc < 0) continue;
       for (int c = 0; c < static_cast<int>(s.captures.size()); ++c)
-        if (auto a = LtcFrame0(s.captures[c], tc, take.info.duration_s() * s.fps, s.fps)) result.candidates.push_back({t, c, *a});
+        if (auto a = LtcFrame0(s.captures[c], tc, take.info.duration_s() * s.fps, s.fps))
+          result.candidates.push_back({t, c, *a - SecondsTrimmed(take.info)});  // where its capture began, as for pulses
     } else {
-      const auto [from, to] = by_frames.equal_range(take.info.frames);
+      // A take trimmed in the studio is found by its whole capture.
+      const auto [from, to] = by_frames.equal_range(take.info.CaptureFrames());
       for (auto it = from; it != to; ++it) result.candidates.push_back({t, it->second, s.captures[it->second].start_s});
     }
   }
@@ -395,27 +302,6 @@ void Place(const fs::path& session, ImportedFile& file) {
   if (!ok) fail(saved == EEXIST ? "it appeared meanwhile; run the import again" : std::strerror(saved));
 }
 
-// The sync stage gives each take of a file, in capture order, the next capture with its frame
-// count; say so where that would differ from what was found here (an unmatched capture of the
-// same length before a take's own).
-void WarnAboutSyncOrder(ImportedFile& file, const FileResult& result, const std::vector<TakeEntry>& takes) {
-  if (result.scan.mode == SyncOptions::kLtc) return;
-  std::size_t next = 0;
-  for (std::size_t t = 0; t < takes.size(); ++t) {
-    const int k = result.match.chosen[t];
-    const ImportedTake& r = takes[t].report;
-    if (k < 0 || (r.result != ImportedTake::kImported && r.result != ImportedTake::kUnchanged)) continue;
-    const auto own = static_cast<std::size_t>(result.candidates[k].capture);
-    std::size_t c = next;
-    while (c < own && result.scan.captures[c].frames != takes[t].info.frames) ++c;
-    if (c != own)
-      file.warnings.push_back("prep's sync stage will give " + takes[t].info.take_id + " capture " + std::to_string(c + 1) +
-                              " (the first of " + std::to_string(takes[t].info.frames) + " frames after the previous take's), not "
-                              "its own capture " + std::to_string(own + 1) + ", and its fit will then fail");
-    next = own + 1;
-  }
-}
-
 }  // namespace
 
 void AudioImportOptions::Check() const {
@@ -472,7 +358,8 @@ AudioImportReport ImportAudio(const fs::path& session_dir, const std::vector<fs:
     take.report.result = ImportedTake::kSkipped;
     try {
       take.info = core::TakeInfo::Load(take.path);
-      take.start_s = take.info.capture_start_s.value_or(0);
+      // The capture's start: a studio trim moved the take's frame 0 later into it.
+      take.start_s = take.info.capture_start_s.value_or(0) - SecondsTrimmed(take.info);
       take.report.previous_audio_file = take.info.audio_file.value_or("");
       take.usable = take.info.capture_start_s && take.info.frames > 0;
       take.report.result = take.usable ? ImportedTake::kNotFound : ImportedTake::kSkipped;
@@ -567,7 +454,7 @@ AudioImportReport ImportAudio(const fs::path& session_dir, const std::vector<fs:
     const MatchCandidate& c = results[f].candidates[k];
     r.source = files[f].string();
     r.capture = c.capture + 1;
-    r.frame0_audio_s = c.audio_s;
+    r.frame0_audio_s = c.audio_s + SecondsTrimmed(takes[t].info);
     r.mode = ToString(results[f].scan.mode);
     r.audio_file = file.audio_file;
     if (!file.error.empty()) {
@@ -587,7 +474,6 @@ AudioImportReport ImportAudio(const fs::path& session_dir, const std::vector<fs:
   for (std::size_t f = 0; f < files.size(); ++f) {
     if (!report.files[f].error.empty()) continue;
     if (!used[f]) report.files[f].placement.clear();  // nothing to place
-    if (!report.files[f].takes.empty()) WarnAboutSyncOrder(report.files[f], results[f], takes);
   }
   std::vector<std::string> silent;
   for (const TakeEntry& take : takes)

@@ -8,6 +8,7 @@
 
 #include "core/error.h"
 #include "core/options.h"
+#include "prep/capture_match.h"
 #include "prep/sync_audio_cache.h"
 #include "prep/sync_detect.h"
 
@@ -54,18 +55,9 @@ TakeInfo ReadTakeInfo(PrepTake& take) {
   info.timecode = record.timecode.value_or("");
   info.timecode_fps = record.timecode_fps.value_or(0);
   if (info.frames <= 0 || !(info.rate_hz > 0)) Fail(take.id, "take.json needs frames > 0 and rate_hz > 0");
-  // Studio trims (history "studio trim": rows kept_first.. of frames_before): the first says how
-  // long the capture was, their kept_first add up to where the take now starts in it.
-  info.capture_frames = info.frames;
-  std::int64_t shift = 0;
-  bool first_trim = true;
-  for (const core::HistoryEntry& entry : record.history) {
-    if (entry.stage != core::Stage::kStudioTrim) continue;
-    if (first_trim) info.capture_frames = entry.details.value("frames_before", info.frames);
-    first_trim = false;
-    shift += entry.details.value("kept_first", std::int64_t{0});
-  }
-  info.capture_origin_s = info.capture_start_s - static_cast<double>(shift) / info.rate_hz;
+  // A take trimmed in the studio is found by its whole capture.
+  info.capture_frames = record.CaptureFrames();
+  info.capture_origin_s = info.capture_start_s - static_cast<double>(record.TrimmedRows()) / info.rate_hz;
   return info;
 }
 
@@ -221,25 +213,38 @@ class FileScanner {
     sync.mode = mode;
     sync.polarity = polarity;
     sync.captures_found = static_cast<int>(captures.size());
-    // In order: each take takes the next capture with its frame count; captures skipped on the way
-    // (aborted captures that were never saved as takes) are reported, not fatal.
-    std::size_t next = 0;
-    for (int t : members) {
+    // Captures go to takes by frame count and by time: the takes' start differences on the
+    // tracker clock must match their captures' on the audio clock (MatchCaptures, as `facecap
+    // audio import` places takes), so an aborted capture — never saved as a take, perhaps as long
+    // as the next one — is left over and reported, not taken.
+    std::vector<double> starts;
+    std::vector<MatchCandidate> candidates;
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      const TakeInfo& take = takes_[static_cast<std::size_t>(members[i])];
+      starts.push_back(take.capture_origin_s);
+      for (std::size_t c = 0; c < captures.size(); ++c)
+        if (captures[c].frames == take.capture_frames)
+          candidates.push_back({static_cast<int>(i), static_cast<int>(c), captures[c].edges.front() / rate_});
+    }
+    const FileMatch match = MatchCaptures(starts, candidates, MatchRule{});
+    std::vector<bool> used(captures.size(), false);
+    for (std::size_t i = 0; i < members.size(); ++i) {
+      const int t = members[i];
       const TakeInfo& take = takes_[static_cast<std::size_t>(t)];
-      std::size_t c = next;
-      while (c < captures.size() && captures[c].frames != take.capture_frames) ++c;
-      if (c == captures.size()) {
-        // This take fails; the next ones may still find their captures after `next`.
-        const std::vector<Capture> rest(captures.begin() + static_cast<std::ptrdiff_t>(next), captures.end());
-        TakeFailed(t, "no capture of " + std::to_string(take.capture_frames) + " frames in " + where_ + ", " +
-                          ToString(mode) + ", polarity " + (polarity > 0 ? "+" : "−") + "); " + std::to_string(next) +
-                          " earlier capture(s) went to earlier takes; remaining captures (frames at audio time): " +
-                          ListCaptures(rest, rate_));
+      if (match.chosen[i] < 0) {
+        const bool tied = !match.rivals.empty() && !match.rivals[i].empty();
+        const bool any = std::any_of(candidates.begin(), candidates.end(),
+                                     [&](const MatchCandidate& k) { return k.take == static_cast<int>(i); });
+        const std::string what = tied ? " frames fit the other takes' times equally well"
+                                 : any ? " frames at a time that fits the other takes'"
+                                       : " frames";
+        TakeFailed(t, std::string(tied ? "two captures of " : "no capture of ") + std::to_string(take.capture_frames) +
+                          what + " in " + where_ + ", " + ToString(mode) + ", polarity " + (polarity > 0 ? "+" : "−") +
+                          "); captures (frames at audio time): " + ListCaptures(captures, rate_));
         continue;
       }
-      for (std::size_t s = next; s < c; ++s)
-        sync.unmatched_captures.push_back("capture " + std::to_string(s + 1) + ": " + std::to_string(captures[s].frames) +
-                                          " frames at " + Seconds(captures[s].edges.front() / rate_) + " s");
+      const std::size_t c = static_cast<std::size_t>(candidates[static_cast<std::size_t>(match.chosen[i])].capture);
+      used[c] = true;
       const Capture& capture = captures[c];
       for (std::size_t k = 0; k < capture.edges.size(); ++k) {
         // Start/stop: the stop pulse marks the end of the last frame period.
@@ -247,11 +252,11 @@ class FileScanner {
         points.push_back({capture.edges[k] / rate_, take.capture_origin_s + frame / take.rate_hz, file_index, t});
       }
       capture_of_[t] = static_cast<int>(c);
-      next = c + 1;
     }
-    for (std::size_t s = next; s < captures.size(); ++s)
-      sync.unmatched_captures.push_back("capture " + std::to_string(s + 1) + ": " + std::to_string(captures[s].frames) +
-                                        " frames at " + Seconds(captures[s].edges.front() / rate_) + " s");
+    for (std::size_t s = 0; s < captures.size(); ++s)
+      if (!used[s])
+        sync.unmatched_captures.push_back("capture " + std::to_string(s + 1) + ": " + std::to_string(captures[s].frames) +
+                                          " frames at " + Seconds(captures[s].edges.front() / rate_) + " s");
   }
 
   // LTC: the decoded frames fall into runs whose timecode advanced with the audio (one run for a

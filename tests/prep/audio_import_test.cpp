@@ -272,9 +272,8 @@ sim::SimulationOptions TenNeutral(const fs::path& out, sim::AudioMode audio, std
   return options;
 }
 
-// An aborted capture as long as the next take: the capture times still tell them apart, and the
-// import warns that prep's sync stage (which takes the first capture of a take's length after the
-// previous take's) would not.
+// An aborted capture as long as the next take: the capture times tell them apart, for the import
+// and for prep's sync stage alike (both match by prep/capture_match.h).
 TEST(AudioImport, AbortedCaptureAsLongAsTheNextTake) {
   TempDir dir;
   TenNeutral(dir / "s", sim::AudioMode::kSession, 4);
@@ -287,9 +286,35 @@ TEST(AudioImport, AbortedCaptureAsLongAsTheNextTake) {
   EXPECT_EQ(Find(report, "s010-neutral-1").capture, 10);
   ASSERT_EQ(report.files[0].unmatched_captures.size(), 1u);
   EXPECT_EQ(report.files[0].unmatched_captures[0].rfind("capture 9: 229 frames at ", 0), 0u);
-  ASSERT_EQ(report.files[0].warnings.size(), 1u);
-  EXPECT_EQ(report.files[0].warnings[0].rfind("prep's sync stage will give s010-neutral-1 capture 9 ", 0), 0u)
-      << report.files[0].warnings[0];
+  EXPECT_TRUE(report.files[0].warnings.empty()) << report.files[0].warnings[0];
+  ExpectPrepSyncs(copy, dir / "s", 5e-5);
+}
+
+// A take trimmed in the studio before its audio was imported: found by its whole capture, frame 0
+// where the trim put it, and prep syncs it there.
+TEST_F(DatSession, ATrimmedTakeIsFoundByItsWholeCapture) {
+  const fs::path copy = MarkersOnlyCopy(Original(), dir / "c");
+  const std::string id = TakeIds(copy).front();
+  core::TakeInfo info = core::TakeInfo::Load(core::TakeInfoPath(copy, id));
+  const std::int64_t before = info.frames, kept_first = 30;
+  info.frames = before - kept_first - 12;
+  *info.capture_start_s += kept_first / info.rate_hz;
+  info.AddHistory(core::Stage::kStudioTrim, {{"kept_first", kept_first}, {"kept_last", before - 13},
+                                             {"frames_before", before}, {"frames_after", info.frames}});
+  info.Save(core::TakeInfoPath(copy, id));
+  const prep::AudioImportReport report = prep::ImportAudio(copy, {Recording()}, {});
+  const prep::ImportedTake& take = Find(report, id);
+  ASSERT_EQ(take.result, prep::ImportedTake::kImported) << take.reason;
+  const double scale = 1.0 + 1e-6 * ReadJson(Original() / "truth" / "session.json")["drift_ppm"].get<double>();
+  const double truth = TruthOffset(Original(), id) + kept_first / info.rate_hz * scale;
+  EXPECT_NEAR(take.frame0_audio_s, truth, 1e-4);
+  prep::PrepOptions options;
+  options.stages = {prep::Stage::kSync};
+  const prep::PrepReport prepared = prep::RunPrep(copy, options);
+  for (const auto& t : prepared.takes) {
+    ASSERT_TRUE(t.ok) << t.id << ": " << t.error;
+    if (t.id == id) EXPECT_NEAR(t.stages["sync"]["offset_s"].get<double>(), truth, 5e-5);
+  }
 }
 
 TEST_F(DatSession, SameFileTwiceIsFoundInTwoAndNothingChanges) {

@@ -212,7 +212,7 @@ TEST(PrepPipeline, SelectedTakesOnlyWritesThoseAndFitsSyncOverTheSession) {
   // A subset does not replace the session's corpus…
   EXPECT_TRUE(report.corpus.empty());
   EXPECT_FALSE(fs::exists(session / "corpus.h5"));
-  EXPECT_NE(report.export_note.find("1 of 3 takes"), std::string::npos) << report.export_note;
+  EXPECT_NE(report.export_note.find("1 of the session's 3 takes were selected (1 prepared)"), std::string::npos) << report.export_note;
   // …but goes to a corpus named explicitly.
   options.corpus = dir / "one.h5";
   EXPECT_EQ(prep::RunPrep(session, options).corpus, dir / "one.h5");

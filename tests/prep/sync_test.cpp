@@ -215,7 +215,7 @@ TEST_F(SessionPulses, FrameCountMismatchFailsThatTakeOnly) {
                          " frames"),
             std::string::npos)
       << message;
-  EXPECT_NE(message.find("remaining captures"), std::string::npos) << message;
+  EXPECT_NE(message.find("captures (frames at audio time): "), std::string::npos) << message;
   EXPECT_FALSE(bad.audio_offset_s);
   for (std::size_t t = 0; t < loaded.takes.size(); ++t) {
     if (t == 4) continue;
