@@ -5,7 +5,9 @@
 // records the markers from the tracker and the audio from the sink's monitor; `facecap prep`
 // finds each take in its recording by the sync pulses and builds the corpus. The recorded markers
 // must equal the served ones, and prep's offset of each take in its recording must agree with the
-// simulator's truth within 0.2 ms.
+// simulator's truth within 0.2 ms. And the DAT path: markers recorded alone, the audio from a
+// separate recorder brought in by `facecap audio import`, the same corpus as the simulated session's.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <optional>
@@ -122,6 +124,72 @@ TEST(CaptureDay, TrackerAudioOutRecordAudioPrepCorpus) {
     EXPECT_GT(utterance.frames(), 100);
     EXPECT_FALSE(utterance.phones.empty());
   }
+}
+
+// The DAT path: the markers recorded from the tracker alone, the audio on a separate recorder
+// (the simulated session-long recording), brought together by `facecap audio import`; prep then
+// gives the corpus that prepping the simulated session directly gives.
+TEST(CaptureDay, MarkersOnlyThenAudioImportGivesTheSessionsCorpus) {
+  TempDir dir;
+  sim::SimulationOptions simulation;
+  simulation.out_dir = dir / "sim";
+  simulation.sentences = 2;
+  simulation.emotions = {core::Emotion::kSad};
+  simulation.seed = Seed() + 1;
+  sim::Simulate(simulation);
+  const fs::path rec = dir / "rec";
+  fs::create_directories(rec);
+  for (const char* name : {"session.json", "layout.json", "prompts.tsv"}) fs::copy_file(dir / "sim" / name, rec / name);
+  // The forced aligner ran on the separate recorder's file: its labels are in that file's time.
+  fs::copy(dir / "sim" / "labels", rec / "labels", fs::copy_options::recursive);
+  {
+    TrackerProcess tracker(FACECAP_CLI, "--wait-for-start --session " + Quote(dir / "sim"), dir / "tracker.log");
+    ASSERT_GT(tracker.port(), 0) << ReadText(dir / "tracker.log");
+    const auto [status, out] = RunCommand(std::string("'") + FACECAP_CLI + "' record --quiet --drive --takes 2 --emotion sad " +
+                                          "--prompts " + Quote(dir / "sim" / "prompts.tsv") + " --session " + Quote(rec) +
+                                          " --source qtm://127.0.0.1:" + std::to_string(tracker.port()));
+    ASSERT_EQ(status, 0) << out;
+  }
+  for (const char* id : {"s001-sad-1", "s002-sad-1"})
+    ASSERT_FALSE(core::TakeInfo::Load(core::TakeInfoPath(rec, id)).audio_file) << id << " was recorded without audio";
+
+  const auto [import_status, import_out] = RunCommand(std::string("'") + FACECAP_CLI + "' audio import --quiet " + Quote(rec) +
+                                                      " " + Quote(dir / "sim" / "audio" / "session.wav"));
+  ASSERT_EQ(import_status, 0) << import_out;
+  for (const char* id : {"s001-sad-1", "s002-sad-1"})
+    EXPECT_EQ(core::TakeInfo::Load(core::TakeInfoPath(rec, id)).audio_file, "audio/session.wav") << id << "\n" << import_out;
+  for (const fs::path& session : {rec, dir / "sim"}) {
+    const auto [prep_status, prep_out] =
+        RunCommand(std::string("'") + FACECAP_CLI + "' prep --quiet --test-sentences 1 " + Quote(session));
+    ASSERT_EQ(prep_status, 0) << prep_out;
+  }
+  const prep::Corpus recorded = prep::ReadCorpus(rec / "corpus.h5");
+  const prep::Corpus direct = prep::ReadCorpus(dir / "sim" / "corpus.h5");
+  ASSERT_EQ(recorded.utterances.size(), direct.utterances.size());
+  double worst_fap = 0, worst_phone = 0;
+  std::int64_t values = 0;
+  for (std::size_t u = 0; u < direct.utterances.size(); ++u) {
+    const auto& a = recorded.utterances[u];
+    const auto& b = direct.utterances[u];
+    ASSERT_EQ(a.id, b.id);
+    ASSERT_EQ(a.faps.rows(), b.faps.rows()) << a.id;
+    for (Eigen::Index i = 0; i < a.faps.size(); ++i) {
+      const double x = a.faps.data()[i], y = b.faps.data()[i];
+      ASSERT_EQ(std::isnan(x), std::isnan(y)) << a.id;
+      if (!std::isnan(x)) worst_fap = std::max(worst_fap, std::abs(x - y)), ++values;
+    }
+    ASSERT_EQ(a.phones.size(), b.phones.size()) << a.id;
+    for (std::size_t p = 0; p < a.phones.size(); ++p) {
+      EXPECT_EQ(a.phones[p].label, b.phones[p].label);
+      worst_phone = std::max({worst_phone, std::abs(a.phones[p].start_s - b.phones[p].start_s),
+                              std::abs(a.phones[p].end_s - b.phones[p].end_s)});
+    }
+  }
+  EXPECT_GT(values, 1000);
+  EXPECT_LT(worst_fap, 1e-3);
+  EXPECT_LT(worst_phone, 1e-3);
+  std::printf("DAT path: %lld FAP values, worst difference %.3g FAPU; worst phone boundary %.3g ms\n",
+              static_cast<long long>(values), worst_fap, 1e3 * worst_phone);
 }
 
 }  // namespace
