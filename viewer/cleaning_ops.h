@@ -64,7 +64,8 @@ SampleBlock ComputeAssign(const TakeData& take, int track, int target, std::int6
 // "studio edit" history entry listing `edits`. `trims` are the trims in effect since the take
 // was opened, in order (the markers in `take` are already cut): take.json's timing and row lists
 // move (TrimTakeJson), markers_unlabelled.c3d is cut the same way (the recorded one is kept as
-// markers_unlabelled_original.c3d) and takes/<id>/labels.TextGrid (take time) is shifted and cut.
+// markers_unlabelled_original.c3d) and takes/<id>/labels.TextGrid (take time) is shifted and cut
+// (its content before the studio kept in takes/<id>/studio_originals/, label_history.h).
 // Updates take.info. Throws IoError/Error.
 void SaveTakeEdits(TakeData& take, const std::vector<std::string>& edits, const std::vector<TrimRange>& trims = {});
 

@@ -10,11 +10,14 @@
 #include <QUndoView>
 #include <QVBoxLayout>
 
-#include "acquisition/catalog/catalog.h"
+#include "core/error.h"
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
 #include "viewer/studio_context.h"
+#include "viewer/take_save.h"
 #include "viewer/timeline_tracks.h"
+#include "viewer/unsaved_edits.h"
+#include "viewer/unsaved_prompt.h"
 
 namespace facecap::viewer {
 
@@ -47,6 +50,9 @@ CleaningPanel::CleaningPanel(StudioContext* context, TimelineTracks* tracks, QWi
   auto* redo = new QPushButton("Redo", this);
   auto* save = new QPushButton("Save take", this);
   save->setObjectName("save_take");
+  auto* revert = new QPushButton("Revert to recorded…", this);
+  revert->setObjectName("revert_take");
+  revert->setToolTip("bring the take back to what was recorded (markers, trims, flags, its label edits); the current files are kept aside");
   result_ = new QLabel(this);
   result_->setObjectName("cleaning_result");
   result_->setWordWrap(true);
@@ -78,6 +84,7 @@ CleaningPanel::CleaningPanel(StudioContext* context, TimelineTracks* tracks, QWi
   undo_row->addWidget(undo);
   undo_row->addWidget(redo);
   undo_row->addStretch();
+  undo_row->addWidget(revert);
   undo_row->addWidget(save);
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(form);
@@ -94,9 +101,18 @@ CleaningPanel::CleaningPanel(StudioContext* context, TimelineTracks* tracks, QWi
   connect(fill, &QPushButton::clicked, this, &CleaningPanel::Fill);
   connect(remove, &QPushButton::clicked, this, &CleaningPanel::Delete);
   connect(swap, &QPushButton::clicked, this, [this] { Swap(swap_with_->currentData().toInt()); });
-  connect(undo, &QPushButton::clicked, context_->undo_stack(), &QUndoStack::undo);
-  connect(redo, &QPushButton::clicked, context_->undo_stack(), &QUndoStack::redo);
+  connect(undo, &QPushButton::clicked, context_, &StudioContext::Undo);
+  connect(redo, &QPushButton::clicked, context_, &StudioContext::Redo);
   connect(save, &QPushButton::clicked, this, &CleaningPanel::Save);
+  connect(revert, &QPushButton::clicked, this, [this] { RevertOpenTake(this, context_); });
+  // Save is offered while there is something to save; the history list (whose clicks move the
+  // stack directly) waits while a save writes the files.
+  save->setEnabled(false);
+  connect(context_->unsaved(), &UnsavedEdits::ModifiedChanged, save, [this, save](bool modified) {
+    save->setEnabled(modified && context_->take() && !context_->take()->synthetic);
+  });
+  connect(context_, &StudioContext::SavingChanged, history_, [this](bool saving) { history_->setEnabled(!saving); });
+  connect(context_, &StudioContext::TakeSaved, this, &CleaningPanel::ShowResult);
   connect(context_, &StudioContext::MarkerSelected, this, &CleaningPanel::OnSelectionChanged);
   connect(context_, &StudioContext::TakeOpened, this, [this] {
     const TakeData* take = context_->take();
@@ -109,31 +125,6 @@ CleaningPanel::CleaningPanel(StudioContext* context, TimelineTracks* tracks, QWi
   });
   // A preview belongs to one state of the take; any edit or undo makes it stale.
   connect(context_->undo_stack(), &QUndoStack::indexChanged, this, [this] { tracks_->SetPreview(-1, 0, {}); });
-}
-
-QString CleaningPanel::UpdateCatalogAfterTrim(const TakeData& take, TrimRange trim) {
-  // The catalog mirrors take.json's timing (frames, duration, start, dropped rows, events): keep
-  // it in step, as the recorder does when it finalises a take.
-  try {
-    acq::Catalog& catalog = context_->session()->catalog();
-    std::optional<acq::TakeRow> row = catalog.FindTake(take.id);
-    if (!row) return {};
-    row->frames = take.frames();
-    row->duration_s = take.lab.duration_s();
-    row->capture_start_s = take.info.capture_start_s.value_or(row->capture_start_s);
-    row->dropped_frames = static_cast<std::int64_t>(take.info.dropped_frames.size());
-    catalog.UpsertTake(*row);
-    const double shift_s = trim.first / take.rate_hz();
-    std::vector<acq::EventRow> events;
-    for (acq::EventRow event : catalog.Events(take.id)) {
-      event.time_s -= shift_s;
-      if (event.time_s >= 0 && event.time_s <= take.lab.duration_s()) events.push_back(std::move(event));
-    }
-    catalog.ReplaceEvents(take.id, events);
-    return {};
-  } catch (...) {
-    return "; the catalog was not updated: " + DescribeCurrentException();
-  }
 }
 
 bool CleaningPanel::dirty() const { return !context_->undo_stack()->isClean(); }
@@ -210,7 +201,8 @@ BackgroundJob* CleaningPanel::StartFill(bool apply) {
       if (result->filled > 0) {
         SampleBlock before = ReadBlock(context_->take()->lab, {marker}, first, end - first);
         const QString text = QString("fill %1 %2–%3 (%4)").arg(name).arg(first).arg(end - 1).arg(method_name);
-        context_->undo_stack()->push(new MarkerEditCommand(context_, std::move(before), result->block, text));
+        if (!context_->PushEdit(new MarkerEditCommand(context_, std::move(before), result->block, text)))
+          ShowResult("not filled: " + context_->EditsBlocked());
       }
       emit EditFinished(last_result_);
     };
@@ -233,7 +225,8 @@ bool CleaningPanel::Delete() {
     SampleBlock before = ReadBlock(take.lab, {marker}, first, end - first);
     SampleBlock after = ComputeDelete(take, marker, first, end);
     const QString text = QString("delete %1 %2–%3").arg(QString::fromStdString(take.lab.marker_names[marker])).arg(first).arg(end - 1);
-    context_->undo_stack()->push(new MarkerEditCommand(context_, std::move(before), std::move(after), text));
+    if (!context_->PushEdit(new MarkerEditCommand(context_, std::move(before), std::move(after), text)))
+      throw Error(context_->EditsBlocked().toStdString());
     last_result_ = text;
     result_->setText(text);
     return true;
@@ -255,7 +248,8 @@ bool CleaningPanel::Swap(int other) {
                              .arg(QString::fromStdString(take.lab.marker_names[marker]),
                                   QString::fromStdString(take.lab.marker_names[other]))
                              .arg(first).arg(end - 1);
-    context_->undo_stack()->push(new MarkerEditCommand(context_, std::move(before), std::move(after), text));
+    if (!context_->PushEdit(new MarkerEditCommand(context_, std::move(before), std::move(after), text)))
+      throw Error(context_->EditsBlocked().toStdString());
     last_result_ = text;
     result_->setText(text);
     return true;
@@ -266,51 +260,12 @@ bool CleaningPanel::Swap(int other) {
 }
 
 BackgroundJob* CleaningPanel::Save() {
-  if (!context_->take()) return nullptr;
-  if (context_->take()->synthetic) {
-    ReportError(this, "Cannot save the take",
-                "this take is not part of a session (a synthesised utterance or a file opened on its own): use File ▸ Export take markers");
-    return nullptr;
-  }
-  auto take = std::make_shared<TakeData>(*context_->take());
-  // The take.json history lists the marker edits in effect (undone ones are not), and the trims.
-  std::vector<std::string> edits;
-  std::vector<TrimRange> trims;
-  const QUndoStack* stack = context_->undo_stack();
-  for (int i = 0; i < stack->index(); ++i) {
-    if (dynamic_cast<const MarkerEditCommand*>(stack->command(i))) edits.push_back(stack->text(i).toStdString());
-    if (const auto* trim = dynamic_cast<const TrimCommand*>(stack->command(i))) trims.push_back(trim->range());
-  }
+  BackgroundJob* job = SaveOpenTake(context_, this);
+  if (!job) return nullptr;
   result_->setText("saving…");
-  auto* job = BackgroundJob::Start(this, "save take", [=, this](const JobControl&) -> std::function<void()> {
-    SaveTakeEdits(*take, edits, trims);
-    return [=, this] {
-      if (context_->take() && context_->take()->id == take->id) context_->take()->info = take->info;
-      context_->undo_stack()->setClean();
-      QString catalog_note;
-      if (!trims.empty()) {
-        catalog_note = UpdateCatalogAfterTrim(*take, ComposeTrims(trims));
-        context_->NotifyCatalogChanged();  // the browser shows the new duration and frames
-      }
-      if (!trims.empty() && context_->take() && context_->take()->id == take->id) {
-        // The edits on the stack (and labels and audio in memory) are in the take's old frames;
-        // the files on disk now are not: open the take again from them (this clears the stack).
-        context_->OpenTake(take->id);
-      }
-      last_result_ = QString("saved %1 (%2 edits%3)")
-                         .arg(QString::fromStdString(take->id))
-                         .arg(edits.size())
-                         .arg(trims.empty() ? QString() : QString(", trimmed to %1 frames").arg(take->frames())) +
-                     catalog_note;
-      result_->setText(last_result_);
-      emit EditFinished(last_result_);
-    };
-  });
   connect(job, &BackgroundJob::Finished, this, [this](bool ok, const QString& error) {
-    if (!ok) {
-      result_->setText("save failed: " + error);
-      ReportError(this, "Cannot save the take", error);
-    }
+    if (!ok) ShowResult("save failed: " + error);
+    emit EditFinished(last_result_);
   });
   return job;
 }

@@ -3,7 +3,8 @@
 // correlation fill, with a preview on the timeline curves), delete, swap with another marker,
 // relabel as another marker, assign an unlabelled track (markers_unlabelled.c3d) to a marker, or
 // trim the take to the range; every edit is undoable (the context's QUndoStack, also Edit ▸
-// Undo/Redo); "Save take" writes markers.c3d and take.json (flags and history entries).
+// Undo/Redo); "Save take" writes the take (SaveOpenTake: markers.c3d, take.json's flags and
+// history entries, the label file), "Revert to recorded…" brings back the recorded take.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -71,8 +72,6 @@ class CleaningPanel : public QWidget {
   void RefreshUnlabelled();
   bool ConfirmOverwrite(Overwrite overwrite, std::int64_t samples, const QString& target);
   void ShowResult(const QString& text);
-  // After a saved trim: the catalog row's frames, duration, start and events; a note when it fails.
-  QString UpdateCatalogAfterTrim(const TakeData& take, TrimRange trim);
 
   StudioContext* context_;
   TimelineTracks* tracks_;

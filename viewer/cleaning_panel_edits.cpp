@@ -129,7 +129,8 @@ bool CleaningPanel::Relabel(int target, Overwrite overwrite) {
     SampleBlock after = ComputeRelabel(take, marker, target, first, end, both > 0);
     SampleBlock before = ReadBlock(take.lab, {marker, target}, first, end - first);
     const QString text = QString("relabel %1 as %2 %3–%4").arg(source_name, target_name).arg(first).arg(end - 1);
-    context_->undo_stack()->push(new MarkerEditCommand(context_, std::move(before), std::move(after), text));
+    if (!context_->PushEdit(new MarkerEditCommand(context_, std::move(before), std::move(after), text)))
+      throw Error(context_->EditsBlocked().toStdString());
     ShowResult(both > 0 ? QString("%1 (%2 samples of %3 overwritten)").arg(text).arg(both).arg(target_name) : text);
     return true;
   } catch (...) {
@@ -156,7 +157,8 @@ bool CleaningPanel::Assign(int track, int target, Overwrite overwrite) {
     SampleBlock after = ComputeAssign(*take, track, target, first, end, both > 0);
     SampleBlock before = ReadBlock(take->lab, {target}, first, end - first);
     const QString text = QString("assign %1 to %2 %3–%4").arg(track_name, target_name).arg(first).arg(end - 1);
-    context_->undo_stack()->push(new MarkerEditCommand(context_, std::move(before), std::move(after), text));
+    if (!context_->PushEdit(new MarkerEditCommand(context_, std::move(before), std::move(after), text)))
+      throw Error(context_->EditsBlocked().toStdString());
     ShowResult(both > 0 ? QString("%1 (%2 samples of %3 overwritten)").arg(text).arg(both).arg(target_name) : text);
     return true;
   } catch (...) {
@@ -176,7 +178,7 @@ bool CleaningPanel::Trim() {
     if (context_->head_pending()) throw Error("the head frame is still being computed: trim when it is shown");
     CheckTrim(*take, first, end);
     const QString text = QString("trim to frames %1–%2 (%3 of %4)").arg(first).arg(end - 1).arg(end - first).arg(take->frames());
-    context_->undo_stack()->push(new TrimCommand(context_, {first, end}, text));
+    if (!context_->PushEdit(new TrimCommand(context_, {first, end}, text))) throw Error(context_->EditsBlocked().toStdString());
     ShowResult(text);
     return true;
   } catch (...) {

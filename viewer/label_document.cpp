@@ -117,32 +117,49 @@ std::vector<TakeLabels::Tier> TakeLabels::Tiers() const {
   return tiers;
 }
 
-core::LabelTier& TakeLabels::FileTier(const std::string& name) {
-  core::LabelTier* tier = annotation_.FindTier(name);
+const core::LabelTier& TakeLabels::FileTier(const std::string& name) const {
+  const core::LabelTier* tier = annotation_.FindTier(name);
   if (!tier || tier->kind != core::TierKind::kInterval)
     throw Error(fmt::format("{} has no interval tier \"{}\"", source_.path.string(), name));
   return *tier;
 }
 
-double TakeLabels::MoveBoundary(const std::string& tier_name, int index, double t_s) {
-  core::LabelTier& tier = FileTier(tier_name);
+LabelEdit TakeLabels::PlanBoundaryMove(const std::string& tier_name, int index, double t_s) const {
+  const core::LabelTier& tier = FileTier(tier_name);
   if (index < 0 || index + 1 >= static_cast<int>(tier.intervals.size()))
     throw Error(fmt::format("tier \"{}\" has no boundary after interval {}", tier_name, index));
-  auto& left = tier.intervals[index];
-  auto& right = tier.intervals[index + 1];
+  const auto& left = tier.intervals[index];
+  const auto& right = tier.intervals[index + 1];
   constexpr double kMinimum = 0.001;
-  const double file_t = std::clamp(ToFile(t_s), left.start_s + kMinimum, right.end_s - kMinimum);
-  left.end_s = file_t;
-  right.start_s = file_t;
-  return ToTake(file_t);
+  LabelEdit edit;
+  edit.kind = LabelEdit::Kind::kBoundary;
+  edit.tier = tier_name;
+  edit.index = index;
+  edit.old_s = left.end_s;
+  edit.new_s = std::clamp(ToFile(t_s), left.start_s + kMinimum, right.end_s - kMinimum);
+  return edit;
 }
 
-void TakeLabels::SetLabel(const std::string& tier_name, int index, const std::string& label) {
-  core::LabelTier& tier = FileTier(tier_name);
+LabelEdit TakeLabels::PlanLabel(const std::string& tier_name, int index, const std::string& label) const {
+  const core::LabelTier& tier = FileTier(tier_name);
   if (index < 0 || index >= static_cast<int>(tier.intervals.size()))
     throw Error(fmt::format("tier \"{}\" has no interval {}", tier_name, index));
-  tier.intervals[index].label = label;
+  LabelEdit edit;
+  edit.kind = LabelEdit::Kind::kLabel;
+  edit.tier = tier_name;
+  edit.index = index;
+  edit.old_label = tier.intervals[index].label;
+  edit.new_label = label;
+  return edit;
 }
+
+double TakeLabels::MoveBoundary(const std::string& tier, int index, double t_s) {
+  const LabelEdit edit = PlanBoundaryMove(tier, index, t_s);
+  Apply(edit, true);
+  return ToTake(edit.new_s);
+}
+
+void TakeLabels::SetLabel(const std::string& tier, int index, const std::string& label) { Apply(PlanLabel(tier, index, label), true); }
 
 void TakeLabels::Save() const { io::WriteAnnotation(annotation_, source_.path); }
 

@@ -1,8 +1,10 @@
 #pragma once
 // The take's label tiers as the timeline shows and edits them, and where the take sits in its
 // audio recording. Labels stay in the file they came from (the aligner's labels/<audio>.TextGrid
-// that prep reads, in that file's own time), so an edit in the studio is what prep uses next;
-// the timeline works in take time (s from frame 0) and maps through the take's sync.
+// that prep reads, in that file's own time), so a saved edit in the studio is what prep uses
+// next; the timeline works in take time (s from frame 0) and maps through the take's sync. Edits
+// change the annotation in memory (LabelEdit, viewer/label_history.h); saving the take writes
+// the file (viewer/take_save.h).
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -11,6 +13,7 @@
 #include "core/annotation.h"
 #include "core/speech/viseme_map.h"
 #include "prep/prep_take.h"
+#include "viewer/label_history.h"
 #include "viewer/take_document.h"
 
 namespace facecap::viewer {
@@ -63,6 +66,12 @@ class TakeLabels {
   // Throws Error for an unknown tier or index.
   double MoveBoundary(const std::string& tier, int index, double t_s);
   void SetLabel(const std::string& tier, int index, const std::string& label);
+  // The same as edits, without changing anything: what MoveBoundary / SetLabel would do, with the
+  // values before and after (file time). Throw Error for an unknown tier or index.
+  LabelEdit PlanBoundaryMove(const std::string& tier, int index, double t_s) const;
+  LabelEdit PlanLabel(const std::string& tier, int index, const std::string& label) const;
+  // ApplyLabelEdit on the annotation (throws Error when it does not fit).
+  void Apply(const LabelEdit& edit, bool forward) { ApplyLabelEdit(annotation_, edit, forward); }
   // Writes the whole file back atomically (io::WriteAnnotation, format from the extension).
   void Save() const;
 
@@ -79,7 +88,7 @@ class TakeLabels {
   double ToFile(double take_s) const { return source_.offset_s + take_s * source_.scale; }
 
  private:
-  core::LabelTier& FileTier(const std::string& name);
+  const core::LabelTier& FileTier(const std::string& name) const;
 
   core::Annotation annotation_;
   LabelSource source_;

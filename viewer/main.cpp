@@ -1,7 +1,12 @@
-// facecap-studio [SESSION|FILE] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE]
+// facecap-studio [SESSION|FILE] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE] [--edit OP]...
 // With --screenshot: opens that state, renders, writes a PNG of the whole window and exits (0 on
 // success, 1 when the session or take could not be opened or the file not written; errors go to
-// stderr instead of dialogs).
+// stderr instead of dialogs). With --edit: makes those edits once the take (and its head frame)
+// is shown and prints one line per edit to stdout, the last when every edit is in the crash
+// journal ("edits journalled: N records in <file>"); errors go to stderr, the prompts about
+// unsaved changes stay (the studio runs on with the edits unsaved).
+#include <cstdio>
+
 #include <QApplication>
 #include <QEventLoop>
 #include <QTimer>
@@ -11,6 +16,9 @@
 #include "viewer/main_window.h"
 #include "viewer/marker_view.h"
 #include "viewer/screenshot.h"
+#include "viewer/scripted_edits.h"
+#include "viewer/unsaved_edits.h"
+#include "viewer/unsaved_prompt.h"
 #include "viewer/studio_context.h"
 #include "viewer/studio_options.h"
 #include "viewer/vtk_gl_widget.h"
@@ -18,6 +26,22 @@
 using namespace facecap::viewer;
 
 namespace {
+
+void ApplyEdits(MainWindow& window, const QStringList& edits) {
+  for (const QString& op : edits) {
+    const QString problem = ApplyScriptedEdit(window, op);
+    std::printf("edit %s: %s\n", qUtf8Printable(op), problem.isEmpty() ? "done" : qUtf8Printable(problem));
+    std::fflush(stdout);
+  }
+  const UnsavedEdits* unsaved = window.context()->unsaved();
+  if (unsaved->journal_open())
+    std::printf("edits journalled: %llu records in %s (last append %.2f ms)\n",
+                static_cast<unsigned long long>(unsaved->journal_records()),
+                unsaved->journal_path().c_str(), unsaved->last_append_ms());
+  else
+    std::printf("edits not journalled: %s\n", qUtf8Printable(unsaved->journal_problem()));
+  std::fflush(stdout);
+}
 
 // Opens what the options name; in screenshot mode waits for the take to load. False on failure.
 bool OpenState(MainWindow& window, const StudioOptions& options, bool wait) {
@@ -37,8 +61,23 @@ bool OpenState(MainWindow& window, const StudioOptions& options, bool wait) {
   }
   BackgroundJob* job = options.file.isEmpty() ? context->OpenTake(options.take.toStdString())
                                               : context->OpenTakeFile(options.file.toStdString());
+  if (!job) return false;
   const qint64 frame = options.frame.value_or(0);
   const std::string marker = options.marker.toStdString();
+  if (!options.edits.isEmpty()) {
+    const QStringList edits = options.edits;
+    QObject::connect(context, &StudioContext::TakeOpened, &window, [&window, edits] {
+      // From the event loop (the load has ended and the head frame job has started), after the
+      // head frame (a trim waits for it).
+      QTimer::singleShot(0, &window, [&window, edits] {
+        auto apply = [&window, edits] { ApplyEdits(window, edits); };
+        if (window.context()->head_pending())
+          QObject::connect(window.context(), &StudioContext::HeadFrameReady, &window, apply, Qt::SingleShotConnection);
+        else
+          apply();
+      });
+    }, Qt::SingleShotConnection);
+  }
   QObject::connect(context, &StudioContext::TakeOpened, context, [context, frame, marker] {
     context->SetFrame(frame);
     if (marker.empty()) return;
@@ -76,7 +115,9 @@ int main(int argc, char** argv) {
   const std::optional<StudioOptions> options = ParseStudioOptions(QApplication::arguments(), &exit_code);
   if (!options) return exit_code;
   const bool screenshot = !options->screenshot.isEmpty();
-  SetHeadlessErrors(screenshot);
+  // Scripted runs (--screenshot, --edit) report errors on stderr: nobody is there to close a dialog.
+  SetHeadlessErrors(screenshot || !options->edits.isEmpty());
+  SetInteractivePrompts(!screenshot);
 
   MainWindow window;
   window.resize(options->width, options->height);

@@ -2,12 +2,15 @@
 
 #include <QAction>
 #include <QApplication>
+#include <QCloseEvent>
 #include <QFileDialog>
+#include <QLabel>
 #include <QMenuBar>
 #include <QProgressBar>
 #include <QScrollArea>
 #include <QSplitter>
 #include <QStatusBar>
+#include <QTableView>
 #include <QTabWidget>
 #include <QUndoStack>
 
@@ -22,8 +25,12 @@
 #include "viewer/session_browser.h"
 #include "viewer/session_details_dialog.h"
 #include "viewer/studio_context.h"
+#include "viewer/take_save.h"
+#include "viewer/takes_table_model.h"
 #include "viewer/timeline_panel.h"
 #include "viewer/training_panel.h"
+#include "viewer/unsaved_edits.h"
+#include "viewer/unsaved_prompt.h"
 #include "viewer/video_export.h"
 
 namespace facecap::viewer {
@@ -63,10 +70,20 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   progress_->setRange(0, 100);
   progress_->hide();
   statusBar()->addPermanentWidget(progress_);
+  unsaved_label_ = new QLabel(this);
+  unsaved_label_->setObjectName("unsaved_status");
+  unsaved_label_->setStyleSheet("color: #b03000;");
+  statusBar()->addPermanentWidget(unsaved_label_);
   connect(context_, &StudioContext::Status, this, [this](const QString& message) { statusBar()->showMessage(message, 8000); });
-  connect(context_, &StudioContext::SessionOpened, this, [this] {
-    setWindowTitle("facecap-studio — " + QString::fromStdString(context_->session()->dir().string()));
-  });
+  connect(context_, &StudioContext::SessionOpened, this, &MainWindow::ShowModified);
+  connect(context_, &StudioContext::TakeClosed, this, &MainWindow::ShowModified);
+  connect(context_, &StudioContext::TakeSaved, this, [this](const QString& summary) { statusBar()->showMessage(summary, 8000); });
+  connect(context_->unsaved(), &UnsavedEdits::ModifiedChanged, this, &MainWindow::ShowModified);
+  // Every path that would leave the open take (the browser, the File menu, the command line,
+  // other sessions) comes through the context, which asks this one prompt first.
+  context_->SetLeaveGuard([this](const QString& action) { return AskToSaveChanges(this, context_, action) != UnsavedChoice::kCancelled; });
+  // Queued so the offer comes after the take is on screen, from the event loop.
+  connect(context_->unsaved(), &UnsavedEdits::RestoreAvailable, this, [this] { OfferRestore(this, context_); }, Qt::QueuedConnection);
   connect(context_, &StudioContext::TakeOpened, this, [this] {
     progress_->hide();
     browser_->SelectTake(context_->take()->id);
@@ -75,9 +92,44 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
                                  .arg(context_->take()->frames())
                                  .arg(context_->take()->rate_hz()),
                              8000);
+    ShowModified();
   });
   connect(context_, &StudioContext::TakeFailed, this, [this] { progress_->hide(); });
   BuildMenus();
+  ShowModified();
+}
+
+void MainWindow::ShowModified() {
+  const TakeData* take = context_->take();
+  const UnsavedEdits* unsaved = context_->unsaved();
+  const bool modified = unsaved->modified();
+  QString title = "facecap-studio";
+  if (context_->session()) title += " — " + QString::fromStdString(context_->session()->dir().string());
+  if (take) title += " — " + QString::fromStdString(take->id);
+  setWindowTitle(title + "[*]");
+  setWindowModified(modified);
+  const std::string modified_id = modified && take ? take->id : std::string();
+  if (modified_id != browser_->model()->modified_take()) {
+    browser_->model()->SetModifiedTake(modified_id);
+    browser_->table()->resizeColumnToContents(TakesTableModel::kId);  // "id *" in bold stays on one line
+  }
+  QString line;
+  if (modified) {
+    line = QString("%1: %2 unsaved change%3").arg(QString::fromStdString(take->id)).arg(unsaved->unsaved_count()).arg(unsaved->unsaved_count() == 1 ? "" : "s");
+    if (!unsaved->journal_problem().isEmpty()) line += " (not crash-safe: " + unsaved->journal_problem() + ")";
+  }
+  unsaved_label_->setText(line);
+  unsaved_label_->setToolTip(modified ? unsaved->Pending().texts.join("\n") : QString());
+  if (save_action_) save_action_->setEnabled(modified && take && !take->synthetic);
+  if (revert_action_) revert_action_->setEnabled(take && !take->synthetic && context_->session());
+}
+
+void MainWindow::closeEvent(QCloseEvent* event) {
+  if (AskToSaveChanges(this, context_, "closing the studio") == UnsavedChoice::kCancelled) {
+    event->ignore();
+    return;
+  }
+  event->accept();
 }
 
 MainWindow::~MainWindow() = default;
@@ -177,17 +229,29 @@ void MainWindow::BuildMenus() {
     if (!path.isEmpty()) ExportVideo(path);
   });
   file->addSeparator();
-  file->addAction("&Quit", QKeySequence::Quit, qApp, &QApplication::quit);
+  save_action_ = file->addAction("&Save take", QKeySequence::Save, this, [this] { SaveOpenTake(context_, this); });
+  save_action_->setObjectName("save_take_action");
+  revert_action_ = file->addAction("&Revert take to recorded…", this, [this] { RevertOpenTake(this, context_); });
+  revert_action_->setObjectName("revert_take_action");
+  file->addSeparator();
+  // Through the window's close, so unsaved changes are asked about (closeEvent).
+  quit_action_ = file->addAction("&Quit", QKeySequence::Quit, this, &QWidget::close);
   connect(browser_, &SessionBrowser::OpenSessionRequested, this, &MainWindow::ChooseSession);
   connect(browser_, &SessionBrowser::NewSessionRequested, this, &MainWindow::ChooseNewSession);
 
   QMenu* edit = menuBar()->addMenu("&Edit");
-  QAction* undo = context_->undo_stack()->createUndoAction(this, "&Undo");
-  undo->setShortcut(QKeySequence::Undo);
-  QAction* redo = context_->undo_stack()->createRedoAction(this, "&Redo");
-  redo->setShortcut(QKeySequence::Redo);
-  edit->addAction(undo);
-  edit->addAction(redo);
+  // Not QUndoStack::createUndoAction: undo and redo wait while a save writes the files.
+  QUndoStack* stack = context_->undo_stack();
+  QAction* undo = edit->addAction("&Undo", QKeySequence::Undo, context_, &StudioContext::Undo);
+  QAction* redo = edit->addAction("&Redo", QKeySequence::Redo, context_, &StudioContext::Redo);
+  undo->setEnabled(false);
+  redo->setEnabled(false);
+  connect(stack, &QUndoStack::canUndoChanged, undo, &QAction::setEnabled);
+  connect(stack, &QUndoStack::canRedoChanged, redo, &QAction::setEnabled);
+  connect(stack, &QUndoStack::undoTextChanged, undo, [undo](const QString& text) { undo->setText(text.isEmpty() ? "&Undo" : "&Undo " + text); });
+  connect(stack, &QUndoStack::redoTextChanged, redo, [redo](const QString& text) { redo->setText(text.isEmpty() ? "&Redo" : "&Redo " + text); });
+  edit->addSeparator();
+  edit->addAction("Revert take to &recorded…", this, [this] { RevertOpenTake(this, context_); });
 
   QMenu* view = menuBar()->addMenu("&View");
   QAction* head = view->addAction("&Head frame");

@@ -5,6 +5,8 @@
 #include <QMainWindow>
 #include <QString>
 
+class QAction;
+class QLabel;
 class QProgressBar;
 class QTabWidget;
 
@@ -47,8 +49,22 @@ class MainWindow : public QMainWindow {
   // A video (.avi, MJPG) of the 3D view over `frames` frames from `first` (-1 = to the end) of the
   // open take or synthesised utterance, with progress in the status bar; nullptr without a take.
   VideoExport* ExportVideo(const QString& path, qint64 first = 0, qint64 frames = -1);
+  // File ▸ Save take (Ctrl+S), enabled while the open take has unsaved changes.
+  QAction* save_action() const { return save_action_; }
+  QAction* quit_action() const { return quit_action_; }
+  QAction* revert_action() const { return revert_action_; }
+  // The status bar's "take X: N unsaved changes" (empty when there are none).
+  QLabel* unsaved_label() const { return unsaved_label_; }
+
+ protected:
+  // Closing the window (its close button, File ▸ Quit / Ctrl+Q, or an application quit, which
+  // closes every window first) asks about unsaved changes; Cancel keeps the window open.
+  void closeEvent(QCloseEvent* event) override;
 
  private:
+  // Title "facecap-studio — <session> — <take>[*]", the modified mark, the take's row, the
+  // status line and the Save action, from the undo stack's clean state.
+  void ShowModified();
   void BuildMenus();
   void ChooseSession();
   // File ▸ New session…: asks for a new (or empty) folder and creates the session there.
@@ -64,6 +80,10 @@ class MainWindow : public QMainWindow {
   TrainingPanel* training_ = nullptr;
   QTabWidget* panels_;
   QProgressBar* progress_;
+  QLabel* unsaved_label_ = nullptr;
+  QAction* save_action_ = nullptr;
+  QAction* quit_action_ = nullptr;
+  QAction* revert_action_ = nullptr;
 };
 
 }  // namespace facecap::viewer

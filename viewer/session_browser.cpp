@@ -88,8 +88,9 @@ SessionBrowser::SessionBrowser(StudioContext* context, QWidget* parent)
   connect(proxy_, &QAbstractItemModel::rowsInserted, this, [this] { summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount())); });
   connect(proxy_, &QAbstractItemModel::modelReset, this, [this] { summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount())); });
   connect(proxy_, &QAbstractItemModel::layoutChanged, this, [this] { summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount())); });
+  // activated comes with a double-click (or Enter, or a single click where the style says so);
+  // doubleClicked as well would open the take twice, and ask twice about unsaved changes.
   connect(table_, &QTableView::activated, this, &SessionBrowser::OpenCurrent);
-  connect(table_, &QTableView::doubleClicked, this, &SessionBrowser::OpenCurrent);
   connect(accept_, &QPushButton::clicked, this, [this] { SetSelectedStatus(true); });
   connect(reject_, &QPushButton::clicked, this, [this] { SetSelectedStatus(false); });
   connect(model_, &TakesTableModel::NotesEdited, this,
@@ -154,7 +155,8 @@ std::vector<std::string> SessionBrowser::SelectedTakes() const {
 void SessionBrowser::OpenCurrent() {
   const QModelIndex index = table_->currentIndex();
   if (!index.isValid()) return;
-  context_->OpenTake(model_->row(proxy_->mapToSource(index).row()).id);
+  // Refused (the open take's unsaved changes kept): the open take's row stays selected.
+  if (!context_->OpenTake(model_->row(proxy_->mapToSource(index).row()).id) && context_->take()) SelectTake(context_->take()->id);
 }
 
 bool SessionBrowser::SetSelectedStatus(bool accept) {

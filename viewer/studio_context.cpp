@@ -9,12 +9,16 @@
 #include "viewer/background_job.h"
 #include "prep/head_frame.h"
 #include "viewer/error_report.h"
+#include "viewer/unsaved_edits.h"
 
 namespace facecap::viewer {
 
-StudioContext::StudioContext(QObject* parent) : QObject(parent), undo_stack_(new QUndoStack(this)) {}
+StudioContext::StudioContext(QObject* parent)
+    : QObject(parent), undo_stack_(new QUndoStack(this)), unsaved_(new UnsavedEdits(this, undo_stack_)) {}
 
 StudioContext::~StudioContext() {
+  // The stack is cleared as it is destroyed: that must not look like the edits went away.
+  unsaved_->Detach();
   for (BackgroundJob* job : {take_job_.data(), head_job_.data()})
     if (job) {
       job->Cancel();
@@ -22,7 +26,45 @@ StudioContext::~StudioContext() {
     }
 }
 
+bool StudioContext::MayLeaveTake(const QString& action) {
+  if (!take_ || undo_stack_->isClean() || !leave_guard_) return true;
+  return leave_guard_(action);
+}
+
+QString StudioContext::EditsBlocked() const {
+  if (saving_) return QStringLiteral("the take is being saved: edit again when the save has finished");
+  if (loading_) return QStringLiteral("a take is being opened: edit when it is shown");
+  return {};
+}
+
+bool StudioContext::PushEdit(QUndoCommand* command) {
+  if (const QString blocked = EditsBlocked(); !blocked.isEmpty()) {
+    delete command;
+    emit Status("not done: " + blocked);
+    return false;
+  }
+  undo_stack_->push(command);
+  return true;
+}
+
+void StudioContext::Undo() {
+  if (const QString blocked = EditsBlocked(); !blocked.isEmpty()) emit Status("not undone: " + blocked);
+  else undo_stack_->undo();
+}
+
+void StudioContext::Redo() {
+  if (const QString blocked = EditsBlocked(); !blocked.isEmpty()) emit Status("not redone: " + blocked);
+  else undo_stack_->redo();
+}
+
+void StudioContext::SetSaving(bool saving) {
+  if (saving == saving_) return;
+  saving_ = saving;
+  emit SavingChanged(saving);
+}
+
 bool StudioContext::OpenSession(const std::filesystem::path& dir) {
+  if (!MayLeaveTake(QStringLiteral("opening the session %1").arg(QString::fromStdString(dir.string())))) return false;
   try {
     auto session = SessionDocument::Open(dir);
     CloseTake();
@@ -56,6 +98,10 @@ bool StudioContext::UpdateSessionDetails(const acq::SessionDetails& details, QSt
 
 bool StudioContext::CreateSession(const std::filesystem::path& dir, const core::SessionInfo& info,
                                   const std::filesystem::path& prompt_file, QString* error) {
+  if (!MayLeaveTake(QStringLiteral("creating the session %1").arg(QString::fromStdString(dir.string())))) {
+    if (error) *error = QStringLiteral("Not created: the open take's unsaved changes were kept (Cancel).");
+    return false;
+  }
   try {
     acq::CreateSession(dir, info, prompt_file);
   } catch (...) {
@@ -78,19 +124,24 @@ struct OpenedTake {
   std::optional<TakeLabels> labels;
   std::optional<TakeAudio> audio;
   QString notes;
+  std::vector<BaseFile> base;  // the files as they were read, for the crash journal
+  JournalProbe journal;
 };
 
 }  // namespace
 
 BackgroundJob* StudioContext::OpenTake(const std::string& take_id) {
   if (!session_) return nullptr;
+  if (!MayLeaveTake(QStringLiteral("opening take %1").arg(QString::fromStdString(take_id)))) return nullptr;
   if (take_job_) take_job_->Cancel();
   if (head_job_) head_job_->Cancel();
   // The worker reads only the context, which stays alive and unchanged while the session is open
   // (opening another session cancels and waits for this job first, in CloseTake).
   const prep::SessionContext* context = &session_->context();
+  const std::uint64_t generation = ++load_generation_;
+  loading_ = true;
   auto* job = BackgroundJob::Start(this, QStringLiteral("open take %1").arg(QString::fromStdString(take_id)),
-                                   [this, context, take_id](const JobControl& control) -> std::function<void()> {
+                                   [this, context, take_id, generation](const JobControl& control) -> std::function<void()> {
     auto opened = std::make_shared<OpenedTake>();
     opened->data = LoadTakeData(*context, take_id, {.head_frame = false}, control);
     QStringList notes;
@@ -112,7 +163,13 @@ BackgroundJob* StudioContext::OpenTake(const std::string& take_id) {
     if (!note.empty()) notes << QString::fromStdString(note);
     opened->notes = notes.join("; ");
     control.ThrowIfCancelled();
-    return [this, opened] {
+    // What the files held when they were read: a crash journal of this take must match it.
+    opened->base = FingerprintFiles(context->session_dir, TakeBaseFiles(opened->data, opened->labels ? &*opened->labels : nullptr));
+    opened->journal = ProbeEditJournal(opened->data.dir);
+    control.ThrowIfCancelled();
+    return [this, opened, generation] {
+      if (generation != load_generation_) return;  // a newer open was asked for meanwhile
+      loading_ = false;
       undo_stack_->clear();
       take_ = std::make_unique<TakeData>(std::move(opened->data));
       labels_ = std::move(opened->labels);
@@ -123,11 +180,13 @@ BackgroundJob* StudioContext::OpenTake(const std::string& take_id) {
       emit TakeOpened();
       emit FrameChanged(frame_);
       if (!take_notes_.isEmpty()) emit Status(take_notes_);
+      unsaved_->TakeLoaded(std::move(opened->base), std::move(opened->journal));
       StartHeadFrame();
     };
   });
   take_job_ = job;
-  connect(job, &BackgroundJob::Finished, this, [this, take_id](bool ok, const QString& error) {
+  connect(job, &BackgroundJob::Finished, this, [this, take_id, generation](bool ok, const QString& error) {
+    if (!ok && generation == load_generation_) loading_ = false;
     if (ok || error == QStringLiteral("cancelled")) return;
     ReportError(nullptr, QStringLiteral("Cannot open take %1").arg(QString::fromStdString(take_id)), error);
     emit TakeFailed(error);
@@ -150,6 +209,7 @@ void StudioContext::StartHeadFrame() {
   input->lab = take_->lab;
   const std::string id = take_->id;
   const prep::SessionContext* session = &context;
+  const std::uint64_t generation = ++head_generation_;
   head_job_ = BackgroundJob::Start(this, "head frame", [=, this](const JobControl& control) -> std::function<void()> {
     std::string note;
     try {
@@ -161,7 +221,9 @@ void StudioContext::StartHeadFrame() {
     }
     control.ThrowIfCancelled();
     return [=, this] {
-      if (!take_ || take_->id != id) return;
+      if (!take_ || take_->id != id || generation != head_generation_) return;  // an older job's result
+      // No longer pending for those who react to HeadFrameReady (the job object goes later).
+      head_job_ = nullptr;
       take_->head_note = note;
       if (input->head) {
         take_->head = std::move(input->head);
@@ -176,20 +238,26 @@ void StudioContext::StartHeadFrame() {
 }
 
 BackgroundJob* StudioContext::OpenTakeFile(const std::filesystem::path& file) {
+  if (!MayLeaveTake(QStringLiteral("opening %1").arg(QString::fromStdString(file.string())))) return nullptr;
   if (take_job_) take_job_->Cancel();
   if (head_job_) head_job_->Cancel();
+  const std::uint64_t generation = ++load_generation_;
+  loading_ = true;
   auto* job = BackgroundJob::Start(this, QStringLiteral("open %1").arg(QString::fromStdString(file.string())),
-                                   [this, file](const JobControl& control) -> std::function<void()> {
+                                   [this, file, generation](const JobControl& control) -> std::function<void()> {
     auto data = std::make_shared<TakeData>(LoadTakeFile(file, control));
     control.ThrowIfCancelled();
-    return [this, data] {
+    return [this, data, generation] {
+      if (generation != load_generation_) return;
+      loading_ = false;
       QString note = QStringLiteral("%1 opened on its own (no session: no labels or audio)").arg(QString::fromStdString(data->id));
       if (!data->HasHead()) note += QStringLiteral("; ") + QString::fromStdString(data->head_note);
       ShowTake(std::move(*data), std::nullopt, std::nullopt, note);
     };
   });
   take_job_ = job;
-  connect(job, &BackgroundJob::Finished, this, [this, file](bool ok, const QString& error) {
+  connect(job, &BackgroundJob::Finished, this, [this, file, generation](bool ok, const QString& error) {
+    if (!ok && generation == load_generation_) loading_ = false;
     if (ok || error == QStringLiteral("cancelled")) return;
     ReportError(nullptr, QStringLiteral("Cannot open %1").arg(QString::fromStdString(file.string())), error);
     emit TakeFailed(error);
@@ -197,13 +265,16 @@ BackgroundJob* StudioContext::OpenTakeFile(const std::filesystem::path& file) {
   return job;
 }
 
-void StudioContext::ShowTake(TakeData take, std::optional<TakeLabels> labels, std::optional<TakeAudio> audio,
+bool StudioContext::ShowTake(TakeData take, std::optional<TakeLabels> labels, std::optional<TakeAudio> audio,
                              const QString& notes) {
+  if (!MayLeaveTake(QStringLiteral("showing %1").arg(QString::fromStdString(take.id)))) return false;
   for (BackgroundJob* job : {take_job_.data(), head_job_.data()})
     if (job) {  // (a continuation's own job has already ended: Wait returns at once)
       job->Cancel();
       job->Wait();
     }
+  ++load_generation_;
+  loading_ = false;
   undo_stack_->clear();
   take_ = std::make_unique<TakeData>(std::move(take));
   labels_ = std::move(labels);
@@ -214,7 +285,9 @@ void StudioContext::ShowTake(TakeData take, std::optional<TakeLabels> labels, st
   emit TakeOpened();
   emit FrameChanged(frame_);
   if (!take_notes_.isEmpty()) emit Status(take_notes_);
+  unsaved_->TakeLoaded({}, {});
   if (take_->HasHead()) emit HeadFrameReady();
+  return true;
 }
 
 void StudioContext::ReplaceTakeData(TakeData take) {
@@ -233,6 +306,8 @@ void StudioContext::CloseTake() {
       job->Cancel();
       job->Wait();
     }
+  ++load_generation_;  // a load that finished meanwhile must not install its take now
+  loading_ = false;
   undo_stack_->clear();
   const bool had = take_ != nullptr;
   take_.reset();

@@ -5,6 +5,7 @@
 // the 3D view is selected in the timeline and the cleaning panel too.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -22,11 +23,13 @@
 #include "viewer/take_document.h"
 #include "viewer/waveform.h"
 
+class QUndoCommand;
 class QUndoStack;
 
 namespace facecap::viewer {
 
 class BackgroundJob;
+class UnsavedEdits;
 
 class StudioContext : public QObject {
   Q_OBJECT
@@ -34,6 +37,15 @@ class StudioContext : public QObject {
  public:
   explicit StudioContext(QObject* parent = nullptr);
   ~StudioContext() override;
+
+  // Every call below that would replace the open take (OpenSession, CreateSession, OpenTake,
+  // OpenTakeFile, ShowTake) first asks `guard` when the take has unsaved changes; the guard saves
+  // or discards them and returns true to go on, or false to stay (the call then does nothing and
+  // returns false / nullptr). The main window installs the Save / Discard / Cancel prompt
+  // (viewer/unsaved_prompt.h); without a guard unsaved changes are dropped.
+  void SetLeaveGuard(std::function<bool(const QString& action)> guard) { leave_guard_ = std::move(guard); }
+  // True when the open take may be replaced: no unsaved changes, or the guard said so.
+  bool MayLeaveTake(const QString& action);
 
   // Opens a session folder (fast: session.json, layout, catalog). Returns false after reporting
   // the error; the previous session stays open then.
@@ -61,7 +73,7 @@ class StudioContext : public QObject {
   // Shows a take built in memory (a synthesised utterance, viewer/synthesis_take.h) as the open
   // take: TakeOpened and, when it has a head frame, HeadFrameReady follow at once. Pending take
   // loads are cancelled; the session stays open.
-  void ShowTake(TakeData take, std::optional<TakeLabels> labels = std::nullopt,
+  bool ShowTake(TakeData take, std::optional<TakeLabels> labels = std::nullopt,
                 std::optional<TakeAudio> audio = std::nullopt, const QString& notes = {});
   // Opens a marker file (.c3d, .trc, .tsv) on its own (LoadTakeFile) on a worker thread; TakeOpened
   // or TakeFailed follows, then HeadFrameReady when its markers matched the face layout.
@@ -82,6 +94,22 @@ class StudioContext : public QObject {
   TakeAudio* audio() { return audio_ ? &*audio_ : nullptr; }
   const QString& take_notes() const { return take_notes_; }  // why labels/audio/head are absent
   QUndoStack* undo_stack() const { return undo_stack_; }
+  // The open take's unsaved changes and their crash journal.
+  UnsavedEdits* unsaved() const { return unsaved_; }
+
+  // Every edit goes on the undo stack through these, so none lands while a save writes the files
+  // or a take is still opening (the edit would be lost or saved over): then the command is
+  // deleted, the reason shown, and false returned.
+  bool PushEdit(QUndoCommand* command);
+  void Undo();
+  void Redo();
+  // Why edits are refused now ("" when they are not).
+  QString EditsBlocked() const;
+  bool saving() const { return saving_; }
+  // Set by the save (viewer/take_save.h) while it writes the open take's files.
+  void SetSaving(bool saving);
+  // After a save of the open take: a one-line summary for the panels.
+  void NotifyTakeSaved(const QString& summary) { emit TakeSaved(summary); }
 
   std::int64_t frame() const { return frame_; }
   int selected_marker() const { return selected_marker_; }
@@ -110,6 +138,8 @@ class StudioContext : public QObject {
   void HeadFrameReady();
   void TakeFailed(const QString& error);
   void TakeClosed();
+  void TakeSaved(const QString& summary);
+  void SavingChanged(bool saving);
   void FrameChanged(std::int64_t frame);
   void MarkerSelected(int marker);
   void CoordinatesChanged();
@@ -128,6 +158,12 @@ class StudioContext : public QObject {
   QPointer<BackgroundJob> take_job_, head_job_;
   void StartHeadFrame();
   QUndoStack* undo_stack_ = nullptr;
+  UnsavedEdits* unsaved_ = nullptr;
+  std::function<bool(const QString&)> leave_guard_;
+  bool saving_ = false;
+  bool loading_ = false;          // a take is being opened (OpenTake, OpenTakeFile)
+  std::uint64_t load_generation_ = 0;  // the newest load; an older one's result is dropped
+  std::uint64_t head_generation_ = 0;  // the newest head-frame job
   std::int64_t frame_ = 0;
   int selected_marker_ = -1;
   std::vector<std::string> selected_takes_;

@@ -7,6 +7,8 @@
 #include <QFileInfo>
 #include <QRegularExpression>
 
+#include "viewer/scripted_edits.h"
+
 namespace facecap::viewer {
 
 std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, int* exit_code) {
@@ -25,7 +27,11 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
   const QCommandLineOption size("size", "window size (default 1400x900)", "WxH");
   const QCommandLineOption head("head-frame", "show markers in the head frame");
   const QCommandLineOption labels("labels", "show marker names in the 3D view");
-  parser.addOptions({take, frame, panel, marker, screenshot, size, head, labels});
+  const QCommandLineOption edit("edit",
+                                "once the take is open, make this edit (repeatable, in order): delete:MARKER:FIRST:LAST, "
+                                "swap:MARKER:OTHER:FIRST:LAST, trim:FIRST:LAST, boundary:TIER:INDEX:DELTA_S, label:TIER:INDEX:TEXT, undo, redo",
+                                "OP");
+  parser.addOptions({take, frame, panel, marker, screenshot, size, head, labels, edit});
   auto fail = [&](const QString& message) -> std::optional<StudioOptions> {
     std::fprintf(stderr, "facecap-studio: error: %s\n", qUtf8Printable(message));
     *exit_code = 2;
@@ -88,6 +94,11 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
   if (options.frame && options.take.isEmpty() && options.file.isEmpty()) return fail("--frame needs --take or a FILE");
   options.head_frame = parser.isSet(head);
   options.labels = parser.isSet(labels);
+  options.edits = parser.values(edit);
+  for (const QString& op : options.edits)
+    if (const QString problem = CheckScriptedEdit(op); !problem.isEmpty()) return fail(problem);
+  if (!options.edits.isEmpty() && options.take.isEmpty() && options.file.isEmpty()) return fail("--edit needs --take or a FILE");
+  if (!options.edits.isEmpty() && !options.screenshot.isEmpty()) return fail("--edit cannot be combined with --screenshot");
   return options;
 }
 

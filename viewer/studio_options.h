@@ -1,7 +1,7 @@
 #pragma once
 // facecap-studio's command line:
 //   facecap-studio [SESSION|FILE] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE]
-//                  [--marker NAME] [--size WxH] [--head-frame] [--labels]
+//                  [--marker NAME] [--size WxH] [--head-frame] [--labels] [--edit OP]...
 #include <optional>
 
 #include <QString>
@@ -25,6 +25,8 @@ struct StudioOptions {
   int width = 1400, height = 900;
   bool head_frame = false;
   bool labels = false;
+  // Edits made once the take is open (viewer/scripted_edits.h), in order.
+  QStringList edits;
 };
 
 // Parses arguments (argv[0] first). On --help/--version prints and sets `exit_code` to 0; on a bad

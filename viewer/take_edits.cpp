@@ -1,6 +1,7 @@
 #include "viewer/take_edits.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 
 #include "viewer/error_report.h"
@@ -8,51 +9,50 @@
 
 namespace facecap::viewer {
 
-LabelEditCommand::LabelEditCommand(StudioContext* context, core::Annotation before, core::Annotation after,
-                                   const QString& text)
-    : QUndoCommand(text), context_(context), before_(std::move(before)), after_(std::move(after)) {}
+namespace {
+std::atomic<std::uint64_t> next_serial{1};
+}  // namespace
 
-void LabelEditCommand::Apply(const core::Annotation& annotation) {
+StudioCommand::StudioCommand(const QString& text) : QUndoCommand(text), serial_(next_serial++) {}
+
+void StudioCommand::redo() {
+  if (skip_redo_) {
+    skip_redo_ = false;
+    return;
+  }
+  Redo();
+}
+
+LabelEditCommand::LabelEditCommand(StudioContext* context, LabelEdit edit, const QString& text)
+    : StudioCommand(text), context_(context), edit_(std::move(edit)) {}
+
+void LabelEditCommand::Apply(bool forward) {
   TakeLabels* labels = context_->labels();
   if (!labels) return;
-  labels->set_annotation(annotation);
   try {
-    labels->Save();
+    labels->Apply(edit_, forward);
   } catch (...) {
-    ReportError(nullptr, "Cannot save the labels", DescribeCurrentException(QString::fromStdString(labels->source().path.string())));
+    ReportError(nullptr, "Cannot change the labels", DescribeCurrentException(QString::fromStdString(labels->source().path.string())));
   }
   context_->NotifyLabelsEdited();
 }
 
-SampleBlock ReadBlock(const core::Take& take, std::vector<int> markers, std::int64_t first, std::int64_t frames) {
-  SampleBlock block;
-  block.markers = std::move(markers);
-  block.first = first;
-  block.frames = frames;
-  const auto n = static_cast<Eigen::Index>(block.markers.size());
-  block.positions.resize(frames, 3 * n);
-  block.flags.resize(frames, n);
-  for (std::int64_t f = 0; f < frames; ++f)
-    for (Eigen::Index k = 0; k < n; ++k) {
-      block.positions.row(f).segment<3>(3 * k) = take.Position(first + f, block.markers[k]).transpose();
-      block.flags(f, k) = take.flags(first + f, block.markers[k]);
-    }
-  return block;
+JournalCommand LabelEditCommand::ToJournal() const {
+  JournalCommand command;
+  command.kind = JournalCommand::Kind::kLabelEdit;
+  command.text = text().toStdString();
+  command.label = edit_;
+  return command;
 }
 
-void WriteBlock(const SampleBlock& block, core::Take& take) {
-  for (std::int64_t f = 0; f < block.frames; ++f)
-    for (std::size_t k = 0; k < block.markers.size(); ++k) {
-      const int m = block.markers[k];
-      const std::int64_t row = block.first + f;
-      take.Position(row, m) = block.positions.row(f).segment<3>(3 * k).transpose();
-      take.flags(row, m) = block.flags(f, k);
-      if (!take.IsPresent(row, m)) take.SetMissing(row, m);
-    }
+QString DescribeLabelEdit(const LabelEdit& edit) {
+  const QString tier = QString::fromStdString(edit.tier);
+  if (edit.kind == LabelEdit::Kind::kBoundary) return QString("move %1 boundary after interval %2").arg(tier).arg(edit.index);
+  return QString("relabel %1 interval %2 as \"%3\"").arg(tier).arg(edit.index).arg(QString::fromStdString(edit.new_label));
 }
 
 MarkerEditCommand::MarkerEditCommand(StudioContext* context, SampleBlock before, SampleBlock after, const QString& text)
-    : QUndoCommand(text), context_(context), before_(std::move(before)), after_(std::move(after)) {}
+    : StudioCommand(text), context_(context), before_(std::move(before)), after_(std::move(after)) {}
 
 void MarkerEditCommand::Apply(const SampleBlock& block) {
   TakeData* take = context_->take();
@@ -62,12 +62,29 @@ void MarkerEditCommand::Apply(const SampleBlock& block) {
   context_->NotifyTakeEdited();
 }
 
+JournalCommand MarkerEditCommand::ToJournal() const {
+  JournalCommand command;
+  command.kind = JournalCommand::Kind::kMarkerEdit;
+  command.text = text().toStdString();
+  command.before = before_;
+  command.after = after_;
+  return command;
+}
+
 TrimCommand::TrimCommand(StudioContext* context, TrimRange range, const QString& text)
-    : QUndoCommand(text), context_(context), range_(range), before_(*context->take()) {
+    : StudioCommand(text), context_(context), range_(range), before_(*context->take()) {
   if (const TakeAudio* audio = context->audio()) audio_before_ = *audio;
 }
 
-void TrimCommand::redo() {
+JournalCommand TrimCommand::ToJournal() const {
+  JournalCommand command;
+  command.kind = JournalCommand::Kind::kTrim;
+  command.text = text().toStdString();
+  command.trim = range_;
+  return command;
+}
+
+void TrimCommand::Redo() {
   const double shift_s = range_.first / before_.rate_hz();
   const double duration_s = range_.frames() / before_.rate_hz();
   if (TakeLabels* labels = context_->labels()) labels->ShiftTakeTime(shift_s, duration_s);
@@ -85,7 +102,7 @@ void TrimCommand::redo() {
   context_->NotifyLabelsEdited();
 }
 
-void TrimCommand::undo() {
+void TrimCommand::Undo() {
   if (TakeLabels* labels = context_->labels()) labels->ShiftTakeTime(-range_.first / before_.rate_hz(), before_.lab.duration_s());
   if (TakeAudio* audio = context_->audio(); audio && audio_before_) *audio = *audio_before_;
   context_->ReplaceTakeData(before_);

@@ -1,16 +1,19 @@
 #pragma once
-// Every edit the studio makes to a take is a QUndoCommand on the context's undo stack: label
-// edits (saved to the label file at once, so the file always shows what the timeline shows) and
-// marker edits (gap fill, delete, swap, relabel, assign; kept in memory until "Save take") and
-// trims (the whole take cut to a frame range; also kept until "Save take").
+// Every edit the studio makes to a take is a StudioCommand on the context's undo stack: label
+// edits, marker edits (gap fill, delete, swap, relabel, assign) and trims (the whole take cut to a
+// frame range). All stay in memory until the take is saved (viewer/take_save.h); while they are
+// unsaved the crash journal (viewer/unsaved_edits.h) keeps them on disk.
 #include <cstdint>
+#include <optional>
 #include <vector>
 
-#include <Eigen/Core>
 #include <QUndoCommand>
 
 #include "core/annotation.h"
 #include "core/take.h"
+#include "viewer/edit_journal.h"
+#include "viewer/label_history.h"
+#include "viewer/sample_block.h"
 #include "viewer/take_document.h"
 #include "viewer/take_trim.h"
 #include "viewer/waveform.h"
@@ -19,34 +22,59 @@ namespace facecap::viewer {
 
 class StudioContext;
 
-class LabelEditCommand : public QUndoCommand {
+// The studio's commands. Each can describe itself for the crash journal, and can be pushed as
+// already applied (SkipFirstRedo): label edits a reopened take's files already hold, and a
+// journal's commands below its clean point, go back on the stack without being applied twice.
+class StudioCommand : public QUndoCommand {
  public:
-  LabelEditCommand(StudioContext* context, core::Annotation before, core::Annotation after, const QString& text);
-  void redo() override { Apply(after_); }
-  void undo() override { Apply(before_); }
+  explicit StudioCommand(const QString& text);
+  void SkipFirstRedo() { skip_redo_ = true; }
+  void redo() final;
+  void undo() final { Undo(); }
+  virtual JournalCommand ToJournal() const = 0;
+  // Unique for the process (an address can be reused once a command is deleted; this cannot).
+  std::uint64_t serial() const { return serial_; }
+
+ protected:
+  virtual void Redo() = 0;
+  virtual void Undo() = 0;
 
  private:
-  void Apply(const core::Annotation& annotation);
+  bool skip_redo_ = false;
+  std::uint64_t serial_;
+};
+
+// One boundary move or label change in the open take's label file (in memory until saved).
+class LabelEditCommand : public StudioCommand {
+ public:
+  LabelEditCommand(StudioContext* context, LabelEdit edit, const QString& text);
+  const LabelEdit& edit() const { return edit_; }
+  JournalCommand ToJournal() const override;
+
+ protected:
+  void Redo() override { Apply(true); }
+  void Undo() override { Apply(false); }
+
+ private:
+  void Apply(bool forward);
   StudioContext* context_;
-  core::Annotation before_, after_;
+  LabelEdit edit_;
 };
 
-// The samples of some markers over frames [first, first + frames): positions and flags.
-struct SampleBlock {
-  std::vector<int> markers;
-  std::int64_t first = 0, frames = 0;
-  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> positions;  // frames × 3·markers
-  Eigen::Matrix<std::uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> flags;  // frames × markers
-};
-SampleBlock ReadBlock(const core::Take& take, std::vector<int> markers, std::int64_t first, std::int64_t frames);
-void WriteBlock(const SampleBlock& block, core::Take& take);
+// "move phones boundary after interval 12", "relabel words interval 3 as "barnen"".
+QString DescribeLabelEdit(const LabelEdit& edit);
 
-class MarkerEditCommand : public QUndoCommand {
+class MarkerEditCommand : public StudioCommand {
  public:
   // `after` holds the new samples of the same markers and frames as `before`.
   MarkerEditCommand(StudioContext* context, SampleBlock before, SampleBlock after, const QString& text);
-  void redo() override { Apply(after_); }
-  void undo() override { Apply(before_); }
+  const SampleBlock& before() const { return before_; }
+  const SampleBlock& after() const { return after_; }
+  JournalCommand ToJournal() const override;
+
+ protected:
+  void Redo() override { Apply(after_); }
+  void Undo() override { Apply(before_); }
 
  private:
   void Apply(const SampleBlock& block);
@@ -57,12 +85,15 @@ class MarkerEditCommand : public QUndoCommand {
 // Cuts the open take to `range` (TrimTakeData) and moves the labels and waveform shown with it,
 // so the timeline stays in step before anything is saved. Keeps the take as it was for undo (one
 // copy of the take in memory). Saving writes the trim (SaveTakeEdits with range()).
-class TrimCommand : public QUndoCommand {
+class TrimCommand : public StudioCommand {
  public:
   TrimCommand(StudioContext* context, TrimRange range, const QString& text);
-  void redo() override;
-  void undo() override;
   TrimRange range() const { return range_; }
+  JournalCommand ToJournal() const override;
+
+ protected:
+  void Redo() override;
+  void Undo() override;
 
  private:
   StudioContext* context_;

@@ -112,9 +112,35 @@ TakeData TrimTakeData(const TakeData& take, std::int64_t first, std::int64_t end
   return out;
 }
 
+namespace {
+
+constexpr const char* kTimingKeys[] = {"frames", "first_frame", "capture_start_s", "timecode", "dropped_frames", "gaps"};
+constexpr const char* kRecordingTimingKeys[] = {"tracker_first_frame", "dropped_frame_count", "events", "audio_offset_estimate_s"};
+
+}  // namespace
+
+nlohmann::json TimingOf(const core::TakeInfo& info) {
+  const auto json = nlohmann::json::parse(info.ToJson().dump());
+  nlohmann::json timing = nlohmann::json::object();
+  for (const char* key : kTimingKeys) timing[key] = json.contains(key) ? json[key] : nlohmann::json();
+  if (info.recording)
+    for (const char* key : kRecordingTimingKeys) timing[key] = json.contains(key) ? json[key] : nlohmann::json();
+  return timing;
+}
+
+core::TakeInfo WithTiming(const core::TakeInfo& info, const nlohmann::json& timing) {
+  auto json = nlohmann::json::parse(info.ToJson().dump());
+  for (const auto& [key, value] : timing.items()) {
+    if (value.is_null()) json.erase(key);
+    else json[key] = value;
+  }
+  return core::TakeInfo::FromJson(json, "take.json (timing restored)");
+}
+
 core::TakeInfo TrimTakeInfo(const core::TakeInfo& take_info, TrimRange range, std::int64_t frames_before,
                             double rate_hz) {
   core::TakeInfo info = take_info;
+  const nlohmann::json before = TimingOf(take_info);
   const double shift_s = range.first / rate_hz;
   const double duration_s = range.frames() / rate_hz;
   info.frames = range.frames();
@@ -160,7 +186,8 @@ core::TakeInfo TrimTakeInfo(const core::TakeInfo& take_info, TrimRange range, st
                                              {"frames_before", frames_before},
                                              {"frames_after", range.frames()},
                                              {"time_shift_s", shift_s},
-                                             {"events_dropped", events_dropped}});
+                                             {"events_dropped", events_dropped},
+                                             {"before", before}});
   return info;
 }
 
@@ -190,8 +217,10 @@ core::Annotation ShiftAnnotation(const core::Annotation& annotation, double shif
 
 double TrimmedSeconds(const core::TakeInfo& info) {
   double seconds = 0.0;
-  for (const core::HistoryEntry& entry : info.history)
+  for (const core::HistoryEntry& entry : info.history) {
+    if (entry.stage == core::Stage::kStudioRevert) seconds = 0.0;  // the trims before it were undone
     if (entry.stage == core::Stage::kStudioTrim) seconds += entry.details.value("time_shift_s", 0.0);
+  }
   return seconds;
 }
 

@@ -14,6 +14,8 @@
 #include <cstdint>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "core/annotation.h"
 #include "core/take.h"
 #include "core/take_info.h"
@@ -42,7 +44,8 @@ core::Take TrimRows(const core::Take& take, std::int64_t first, std::int64_t end
 // `take` with lab, head, head_pose and unlabelled cut to [first, end).
 TakeData TrimTakeData(const TakeData& take, std::int64_t first, std::int64_t end);
 
-// The take record after the trim (keys as above) with a "studio trim" history entry.
+// The take record after the trim (keys as above) with a "studio trim" history entry, whose
+// "before" object holds the timing keys as they were (TimingOf), so a revert can put them back.
 // `frames_before` is the frame count before the trim. A timecode without a timecode_fps counts at
 // 30 fps. Throws Error for a timecode that does not parse.
 core::TakeInfo TrimTakeInfo(const core::TakeInfo& info, TrimRange range, std::int64_t frames_before, double rate_hz);
@@ -50,7 +53,16 @@ core::TakeInfo TrimTakeInfo(const core::TakeInfo& info, TrimRange range, std::in
 // and points outside [0, duration_s] dropped, the rest clipped to it.
 core::Annotation ShiftAnnotation(const core::Annotation& annotation, double shift_s, double duration_s);
 // Seconds of take time the saved trims removed from the recording's start (their "studio trim"
-// entries): what to add to a take time to get the time in files written before any trim.
+// entries since the last "studio revert"): what to add to a take time to get the time in files
+// written before any trim.
 double TrimmedSeconds(const core::TakeInfo& info);
+
+// take.json's keys that a trim changes, as TakeInfo::ToJson writes them (absent ones as null):
+// frames, first_frame, capture_start_s, timecode, dropped_frames, gaps and, for recorded takes,
+// tracker_first_frame, dropped_frame_count, events, audio_offset_estimate_s.
+nlohmann::json TimingOf(const core::TakeInfo& info);
+// `info` with those keys set from `timing` (null removes the key). Throws FormatError when the
+// result is not a valid take record.
+core::TakeInfo WithTiming(const core::TakeInfo& info, const nlohmann::json& timing);
 
 }  // namespace facecap::viewer

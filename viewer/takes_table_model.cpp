@@ -1,6 +1,7 @@
 #include "viewer/takes_table_model.h"
 
 #include <QColor>
+#include <QFont>
 
 namespace facecap::viewer {
 
@@ -28,6 +29,14 @@ void TakesTableModel::UpdateRow(const acq::TakeRow& row) {
   emit dataChanged(index(i, 0), index(i, kColumnCount - 1));
 }
 
+void TakesTableModel::SetModifiedTake(const std::string& id) {
+  if (id == modified_) return;
+  const int before = FindRow(modified_);
+  modified_ = id;
+  for (const int row : {before, FindRow(modified_)})
+    if (row >= 0) emit dataChanged(index(row, kId), index(row, kId));
+}
+
 QVariant TakesTableModel::data(const QModelIndex& index, int role) const {
   if (!index.isValid() || index.row() >= static_cast<int>(rows_.size())) return {};
   const acq::TakeRow& r = rows_[index.row()];
@@ -36,12 +45,13 @@ QVariant TakesTableModel::data(const QModelIndex& index, int role) const {
       case kTake: return r.take_number;
       case kDuration: return r.duration_s;
       case kDropped: return static_cast<qlonglong>(r.dropped_frames);
+      case kId: return QString::fromStdString(r.id);
       default: return data(index, Qt::DisplayRole);
     }
   }
   if (role == Qt::DisplayRole || role == Qt::EditRole) {
     switch (index.column()) {
-      case kId: return QString::fromStdString(r.id);
+      case kId: return QString::fromStdString(r.id) + (role == Qt::DisplayRole && r.id == modified_ ? " *" : "");
       case kSentence: return QString::fromStdString(r.sentence_id);
       case kEmotion: return QString::fromStdString(r.emotion);
       case kTake: return r.take_number;
@@ -51,6 +61,14 @@ QVariant TakesTableModel::data(const QModelIndex& index, int role) const {
       case kNotes: return QString::fromStdString(r.notes);
       case kPrompt: return QString::fromStdString(r.prompt_text);
       default: return {};
+    }
+  }
+  if (index.column() == kId && !modified_.empty() && r.id == modified_) {
+    if (role == Qt::ToolTipRole) return QStringLiteral("unsaved changes (File ▸ Save take, Ctrl+S)");
+    if (role == Qt::FontRole) {
+      QFont font;
+      font.setBold(true);
+      return font;
     }
   }
   if (role == Qt::ForegroundRole && index.column() == kStatus) {

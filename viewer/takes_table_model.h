@@ -24,6 +24,9 @@ class TakesTableModel : public QAbstractTableModel {
   // Replaces the row with the same id (after a status or notes change).
   void UpdateRow(const acq::TakeRow& row);
   const acq::TakeRow& row(int index) const { return rows_.at(index); }
+  // The open take while it has unsaved changes ("" for none): its id shows "id *", in bold.
+  void SetModifiedTake(const std::string& id);
+  const std::string& modified_take() const { return modified_; }
   int FindRow(const std::string& id) const;
 
   int rowCount(const QModelIndex& parent = {}) const override { return parent.isValid() ? 0 : static_cast<int>(rows_.size()); }
@@ -38,6 +41,7 @@ class TakesTableModel : public QAbstractTableModel {
 
  private:
   std::vector<acq::TakeRow> rows_;
+  std::string modified_;
 };
 
 // Free text over id, sentence, emotion, prompt and notes; exact status and emotion (empty = any).

@@ -190,33 +190,23 @@ void TimelinePanel::OnFrameChanged() {
 void TimelinePanel::MoveBoundary(const QString& tier, int index, double t_s) {
   TakeLabels* labels = context_->labels();
   if (!labels) return;
-  core::Annotation before = labels->annotation();
   try {
-    labels->MoveBoundary(tier.toStdString(), index, t_s);
+    const LabelEdit edit = labels->PlanBoundaryMove(tier.toStdString(), index, t_s);
+    context_->PushEdit(new LabelEditCommand(context_, edit, DescribeLabelEdit(edit)));
   } catch (...) {
     ReportError(this, "Cannot move the boundary", DescribeCurrentException());
-    return;
   }
-  core::Annotation after = labels->annotation();
-  labels->set_annotation(before);
-  context_->undo_stack()->push(new LabelEditCommand(context_, std::move(before), std::move(after),
-                                                    QString("move %1 boundary").arg(tier)));
 }
 
 void TimelinePanel::EditLabel(const QString& tier, int index, const QString& label) {
   TakeLabels* labels = context_->labels();
   if (!labels) return;
-  core::Annotation before = labels->annotation();
   try {
-    labels->SetLabel(tier.toStdString(), index, label.toStdString());
+    const LabelEdit edit = labels->PlanLabel(tier.toStdString(), index, label.toStdString());
+    context_->PushEdit(new LabelEditCommand(context_, edit, DescribeLabelEdit(edit)));
   } catch (...) {
     ReportError(this, "Cannot change the label", DescribeCurrentException());
-    return;
   }
-  core::Annotation after = labels->annotation();
-  labels->set_annotation(before);
-  context_->undo_stack()->push(new LabelEditCommand(context_, std::move(before), std::move(after),
-                                                    QString("relabel %1 as \"%2\"").arg(tier, label)));
 }
 
 }  // namespace facecap::viewer

@@ -1,7 +1,7 @@
 #pragma once
 // The timeline panel: transport (play/pause, step, start/end, speed), a scrub slider, the frame
 // and time, and the painted tracks. Playback runs on a PlaybackClock at the take's rate × speed.
-// Label edits from the tracks become undoable commands that save the label file at once. The
+// Label edits from the tracks become undoable commands (kept in memory until the take is saved). The
 // take's speech plays along through AudioPlayback when there is an audio output (a mute button;
 // a "no audio device" note otherwise, and playback runs silent).
 #include <cstdint>
@@ -38,6 +38,11 @@ class TimelinePanel : public QWidget {
   void Play();
   void Pause();
   void Step(int frames);
+  // What dragging a boundary / editing a label in the tracks does (also the command line's --edit):
+  // the boundary after file interval `index` of `tier` to take time t_s, or the label of interval
+  // `index`, as an undoable edit.
+  void MoveBoundary(const QString& tier, int index, double t_s);
+  void EditLabel(const QString& tier, int index, const QString& label);
 
  private:
   void OnTakeOpened();
@@ -45,8 +50,6 @@ class TimelinePanel : public QWidget {
   // Starts the audio at the clock's frame and speed when playing, else stops it.
   void SyncAudio();
   void ShowAudioState();
-  void MoveBoundary(const QString& tier, int index, double t_s);
-  void EditLabel(const QString& tier, int index, const QString& label);
 
   StudioContext* context_;
   PlaybackClock* clock_;

@@ -217,10 +217,13 @@ TEST(StudioCleaning, AssignsAnUnlabelledTrackToAMarker) {
   context->undo_stack()->undo();
   EXPECT_TRUE(SameSamples(context->take()->lab, before));
 
-  // A take without markers_unlabelled.c3d: the control says so and is disabled.
+  // A take without markers_unlabelled.c3d: the control says so and is disabled. (The relabel is
+  // still on the stack, unsaved: reopening asks, and the test discards it.)
   fs::remove(options.out_dir / "takes" / take_id / "markers_unlabelled.c3d");
   QSignalSpy opened(context, &StudioContext::TakeOpened);
+  MessageBoxAnswerer discard(QMessageBox::Discard);
   context->OpenTake(take_id);
+  EXPECT_TRUE(discard.answered());
   ASSERT_TRUE(WaitUntil([&] { return opened.count() > 0 && !context->head_pending(); }));
   EXPECT_FALSE(ui.assign->isEnabled());
   EXPECT_FALSE(ui.tracks->isEnabled());

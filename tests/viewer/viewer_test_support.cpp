@@ -1,10 +1,13 @@
 #include "tests/viewer/viewer_test_support.h"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 
 #include <gtest/gtest.h>
+#include <QAbstractButton>
 #include <QApplication>
+#include <QScreen>
 #include <QSignalSpy>
 #include <QTest>
 
@@ -32,11 +35,36 @@ class QtEnvironment : public testing::Environment {
     app_ = std::make_unique<QApplication>(argc, argv);
     // Modal dialogs would hang a test: errors go to stderr and TakeRecentErrors().
     viewer::SetHeadlessErrors(true);
+    // The studio's prompts are real modal boxes, answered by MessageBoxAnswerer. One nobody
+    // answers would hang the test until ctest's timeout: after 120 polls (≥ 60 s) on the same box
+    // it fails the test and closes the box instead (a guard against hangs, not a measurement).
+    watchdog_.setInterval(500);
+    QObject::connect(&watchdog_, &QTimer::timeout, [this] {
+      QWidget* modal = QApplication::activeModalWidget();
+      if (!modal || modal != watched_) {
+        watched_ = modal;
+        polls_ = 0;
+        return;
+      }
+      if (++polls_ < 120) return;
+      auto* box = qobject_cast<QMessageBox*>(modal);
+      ADD_FAILURE() << "a modal dialog nobody answered: " << modal->objectName().toStdString() << " "
+                    << (box ? box->text().toStdString() : std::string());
+      modal->close();
+      polls_ = 0;
+    });
+    watchdog_.start();
   }
-  void TearDown() override { app_.reset(); }
+  void TearDown() override {
+    watchdog_.stop();
+    app_.reset();
+  }
 
  private:
   std::unique_ptr<QApplication> app_;
+  QTimer watchdog_;
+  QPointer<QWidget> watched_;
+  int polls_ = 0;
 };
 
 [[maybe_unused]] testing::Environment* const qt_environment = testing::AddGlobalTestEnvironment(new QtEnvironment);
@@ -56,6 +84,47 @@ std::filesystem::path SimulateSession(const std::filesystem::path& out, int sent
 
 bool WaitUntil(const std::function<bool()>& done, int timeout_ms) {
   return QTest::qWaitFor(done, timeout_ms);
+}
+
+MessageBoxAnswerer::MessageBoxAnswerer(QMessageBox::StandardButton button, std::string screenshot)
+    : button_(button), screenshot_(std::move(screenshot)) {
+  timer_.setInterval(10);
+  QObject::connect(&timer_, &QTimer::timeout, [this] { Poll(); });
+  timer_.start();
+}
+
+MessageBoxAnswerer::MessageBoxAnswerer(QString button_name, std::string screenshot)
+    : button_name_(std::move(button_name)), screenshot_(std::move(screenshot)) {
+  timer_.setInterval(10);
+  QObject::connect(&timer_, &QTimer::timeout, [this] { Poll(); });
+  timer_.start();
+}
+
+void MessageBoxAnswerer::Poll() {
+  auto* box = qobject_cast<QMessageBox*>(QApplication::activeModalWidget());
+  if (answered_ || !box || !box->isVisible()) return;
+  QAbstractButton* target = button_ != QMessageBox::NoButton ? box->button(button_) : box->findChild<QAbstractButton*>(button_name_);
+  object_name_ = box->objectName();
+  text_ = box->text();
+  informative_ = box->informativeText();
+  buttons_.clear();
+  for (QAbstractButton* b : box->buttons()) buttons_ << b->text();
+  if (!screenshot_.empty()) {
+    // The box alone, and the whole (virtual) screen with the box over the studio window.
+    box->grab().save(QString::fromStdString(ScreenshotPath(screenshot_).string()), "PNG");
+    QApplication::processEvents();
+    if (QScreen* screen = QGuiApplication::primaryScreen())
+      screen->grabWindow(0).save(QString::fromStdString(ScreenshotPath(screenshot_ + "_screen").string()), "PNG");
+  }
+  answered_ = true;
+  timer_.stop();
+  if (target) {
+    target->click();
+  } else {
+    ADD_FAILURE() << "the message box \"" << text_.toStdString() << "\" has no button " << button_name_.toStdString()
+                  << static_cast<int>(button_);
+    box->reject();
+  }
 }
 
 std::unique_ptr<viewer::MainWindow> ShownWindow() {
@@ -85,6 +154,31 @@ bool OpenSessionAndTake(viewer::MainWindow& window, const std::filesystem::path&
   WaitUntil([&] { return window.findChild<viewer::VtkGlWidget*>()->rendered(); }, 5000);
   QTest::qWait(50);
   return true;
+}
+
+::testing::AssertionResult SamplesMatch(const core::Take& a, const core::Take& b) {
+  if (a.frame_count() != b.frame_count() || a.marker_count() != b.marker_count())
+    return ::testing::AssertionFailure() << "shape " << a.frame_count() << "×" << a.marker_count() << " vs " << b.frame_count()
+                                         << "×" << b.marker_count();
+  for (std::int64_t f = 0; f < a.frame_count(); ++f)
+    for (int m = 0; m < a.marker_count(); ++m) {
+      for (int k = 0; k < 3; ++k) {
+        const float x = a.Position(f, m)[k], y = b.Position(f, m)[k];
+        if (!(x == y || (std::isnan(x) && std::isnan(y))))
+          return ::testing::AssertionFailure() << "frame " << f << " marker " << a.marker_names[m] << ": " << x << " vs " << y;
+      }
+      if (a.flags(f, m) != b.flags(f, m))
+        return ::testing::AssertionFailure() << "flags at frame " << f << " marker " << a.marker_names[m] << ": "
+                                             << int(a.flags(f, m)) << " vs " << int(b.flags(f, m));
+    }
+  return ::testing::AssertionSuccess();
+}
+
+std::map<std::string, std::string> FileSnapshot(const std::filesystem::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir))
+    if (entry.is_regular_file()) files[entry.path().lexically_relative(dir).generic_string()] = ReadText(entry.path());
+  return files;
 }
 
 std::filesystem::path ScreenshotPath(const std::string& name) {

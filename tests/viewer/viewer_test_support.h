@@ -11,10 +11,17 @@
 
 #include <QElapsedTimer>
 #include <QImage>
+#include <QMessageBox>
+#include <QPointer>
 #include <QString>
 #include <QTimer>
 
+#include <map>
+
+#include <gtest/gtest.h>
+
 #include "core/emotion.h"
+#include "core/take.h"
 
 namespace facecap::viewer {
 class BackgroundJob;
@@ -56,12 +63,44 @@ class StallMeter {
   double worst_ms_ = 0.0;
 };
 
+// Answers the next QMessageBox that becomes QApplication::activeModalWidget() while it lives (the
+// studio's prompts are real modal boxes): polled by a 10 ms timer, which runs inside the box's own
+// event loop, so it works for boxes opened from code the test calls. Clicks the standard `button`
+// or the button whose objectName is `button_name`, once, after recording the box's texts and
+// saving a grab of it as ScreenshotPath(screenshot) when a name is given.
+class MessageBoxAnswerer {
+ public:
+  explicit MessageBoxAnswerer(QMessageBox::StandardButton button, std::string screenshot = {});
+  explicit MessageBoxAnswerer(QString button_name, std::string screenshot = {});
+  bool answered() const { return answered_; }
+  const QString& object_name() const { return object_name_; }
+  const QString& text() const { return text_; }          // the box's text
+  const QString& informative() const { return informative_; }
+  const QStringList& buttons() const { return buttons_; }  // the texts of its buttons
+
+ private:
+  void Poll();
+  QMessageBox::StandardButton button_ = QMessageBox::NoButton;
+  QString button_name_;
+  std::string screenshot_;
+  QTimer timer_;
+  bool answered_ = false;
+  QString object_name_, text_, informative_;
+  QStringList buttons_;
+};
+
 // A studio main window at 1280×800, shown and exposed, with the error log emptied.
 std::unique_ptr<viewer::MainWindow> ShownWindow();
 
 // Opens the session and the take in `window` and waits for the take to load. Fails the test
 // (ADD_FAILURE) and returns false otherwise.
 bool OpenSessionAndTake(viewer::MainWindow& window, const std::filesystem::path& session, const std::string& take);
+
+// Equal positions (NaN = NaN, otherwise bit for bit) and flags.
+::testing::AssertionResult SamplesMatch(const core::Take& a, const core::Take& b);
+
+// Every file under `dir` (recursively) by relative path, with its bytes: "byte-identical" checks.
+std::map<std::string, std::string> FileSnapshot(const std::filesystem::path& dir);
 
 // <build>/viewer-screenshots/<name>.png; the folder is created.
 std::filesystem::path ScreenshotPath(const std::string& name);

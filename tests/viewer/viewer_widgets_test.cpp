@@ -1,7 +1,7 @@
 // The real studio window driven with QTest under xvfb: the 3D view draws markers (pixel counts on
 // the grabbed window), a synthetic click on a marker's projection selects it everywhere, playback
 // and scrubbing move the frame at the take's rate, dragging a phone boundary and editing a label
-// change the label file (and undo restores it), accept/reject and notes reach the catalog, bad
+// change the labels (undo restores them, saving writes the file), accept/reject and notes reach the catalog, bad
 // input is reported without touching the session, and `facecap-studio --screenshot` works.
 #include <filesystem>
 
@@ -235,7 +235,10 @@ TEST_F(StudioTest, PlaysAtTheTakeRateAndScrubs) {
   EXPECT_EQ(context()->frame(), take->frames() - 1);
 }
 
-TEST_F(StudioTest, DraggingAPhoneBoundaryRewritesTheLabelFileAndUndoRestoresIt) {
+// Label edits are unsaved changes like marker edits: the drag moves the boundary in memory (the
+// file is untouched), undo/redo move it back and forth, and Save writes the file (after keeping
+// the aligner's bytes in labels/studio_originals/).
+TEST_F(StudioTest, DraggingAPhoneBoundaryMovesItAndSavingWritesTheLabelFile) {
   ASSERT_TRUE(OpenSessionAndTake(*window_, session_, "s001-happy-1"));
   TimelineTracks* tracks = window_->timeline()->tracks();
   const TakeLabels* labels = context()->labels();
@@ -269,8 +272,10 @@ TEST_F(StudioTest, DraggingAPhoneBoundaryRewritesTheLabelFileAndUndoRestoresIt) 
   QTest::mouseRelease(tracks, Qt::LeftButton, Qt::NoModifier, to);
 
   const double moved_take_s = tracks->XToTime(to.x()) - boundary;
-  const core::Annotation after = io::ReadAnnotation(file);
+  const core::Annotation after = labels->annotation();
   const double file_after = after.FindTier("phones")->intervals[index].end_s;
+  EXPECT_EQ(ReadText(file), bytes_before) << "an unsaved label edit must not touch the label file";
+  EXPECT_TRUE(window_->isWindowModified());
   std::printf("boundary dragged %d px: %.4f s in take time, %.6f s in the label file\n", dx, moved_take_s,
               file_after - file_before);
   EXPECT_NEAR(file_after - file_before, moved_take_s * labels->source().scale, 1e-5);
@@ -278,12 +283,21 @@ TEST_F(StudioTest, DraggingAPhoneBoundaryRewritesTheLabelFileAndUndoRestoresIt) 
   EXPECT_NEAR(after.FindTier("phones")->intervals[index + 1].start_s, file_after, 1e-9);
   SaveWindowShot(*window_, "studio_boundary_dragged");
 
+  const auto in_memory = [&] { return labels->annotation().FindTier("phones")->intervals[index].end_s; };
   context()->undo_stack()->undo();
-  EXPECT_NEAR(io::ReadAnnotation(file).FindTier("phones")->intervals[index].end_s, file_before, 1e-9);
+  EXPECT_EQ(in_memory(), file_before);
+  EXPECT_FALSE(window_->isWindowModified());
   context()->undo_stack()->redo();
+  EXPECT_EQ(in_memory(), file_after);
+  bool ok = false;
+  ASSERT_TRUE(WaitForJob(window_->cleaning()->Save(), &ok));
+  ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
   EXPECT_NEAR(io::ReadAnnotation(file).FindTier("phones")->intervals[index].end_s, file_after, 1e-9);
-  context()->undo_stack()->undo();
-  EXPECT_EQ(ReadText(file).size(), bytes_before.size());
+  EXPECT_EQ(ReadText(session_ / "labels" / "studio_originals" / "session.TextGrid"), bytes_before);
+  EXPECT_FALSE(window_->isWindowModified());
+  context()->undo_stack()->undo();  // below the saved state: modified again, the file as saved
+  EXPECT_TRUE(window_->isWindowModified());
+  EXPECT_EQ(in_memory(), file_before);
 
   // Double-click a word and type a new label.
   const auto words = std::find_if(tiers.begin(), tiers.end(), [](const auto& t) { return t.name == "words"; });
@@ -295,7 +309,12 @@ TEST_F(StudioTest, DraggingAPhoneBoundaryRewritesTheLabelFileAndUndoRestoresIt) 
   ASSERT_TRUE(editor && editor->isVisible());
   editor->setText("barnen");
   QTest::keyClick(editor, Qt::Key_Return);
-  EXPECT_EQ(io::ReadAnnotation(file).FindTier("words")->intervals[word->index].label, "barnen");
+  EXPECT_EQ(labels->annotation().FindTier("words")->intervals[word->index].label, "barnen");
+  ASSERT_TRUE(WaitForJob(window_->cleaning()->Save(), &ok));
+  ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
+  const core::Annotation saved = io::ReadAnnotation(file);
+  EXPECT_EQ(saved.FindTier("words")->intervals[word->index].label, "barnen");
+  EXPECT_NEAR(saved.FindTier("phones")->intervals[index].end_s, file_before, 1e-9);
 }
 
 TEST_F(StudioTest, RejectAcceptAndNotesGoToTheCatalog) {
