@@ -25,3 +25,12 @@ facecap_add_test(viewer_recording_test SOURCES viewer_recording_test.cpp viewer_
 if(TARGET viewer_recording_test)
   add_dependencies(viewer_recording_test facecap)
 endif()
+# The unsaved-changes prompts, saved label edits and revert; the crash journal, which runs
+# facecap-studio as a child process and kills it.
+facecap_add_test(viewer_unsaved_test SOURCES viewer_unsaved_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
+facecap_add_test(viewer_journal_test SOURCES viewer_journal_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
+if(TARGET viewer_journal_test)
+  add_dependencies(viewer_journal_test facecap-studio)
+endif()
