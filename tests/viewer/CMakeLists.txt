@@ -29,3 +29,12 @@ endif()
 # daemon, recorded, trimmed, prepped and trained on through the panels.
 facecap_add_test(viewer_capture_day_test SOURCES viewer_capture_day_test.cpp viewer_test_support.cpp
                  DEPS facecap_training ${viewer_test_deps} LABEL viewer TIMEOUT 600)
+# The unsaved-changes prompts, saved label edits and revert; the crash journal, which runs
+# facecap-studio as a child process and kills it.
+facecap_add_test(viewer_unsaved_test SOURCES viewer_unsaved_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
+facecap_add_test(viewer_journal_test SOURCES viewer_journal_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
+if(TARGET viewer_journal_test)
+  add_dependencies(viewer_journal_test facecap-studio)
+endif()
