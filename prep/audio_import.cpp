@@ -481,8 +481,8 @@ AudioImportReport ImportAudio(const fs::path& session_dir, const std::vector<fs:
       silent.push_back(take.report.take_id);
   if (!silent.empty())
     report.notes.push_back(std::to_string(silent.size()) + " take(s) still have no audio_file (" + silent.front() +
-                           (silent.size() > 1 ? ", …" : "") + "): facecap prep's sync fit needs every take of the session "
-                           "to have one and fails for all takes until they do (import their recording, or move them out of takes/)");
+                           (silent.size() > 1 ? ", …" : "") + "): facecap prep's sync stage will fail those takes "
+                           "until their recording is imported; the others sync");
 
   if (!options.dry_run) {
     job.Report("write", 0.95);
