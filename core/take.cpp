@@ -52,4 +52,13 @@ double Take::PresentFraction() const {
   return static_cast<double>(present) / static_cast<double>(total);
 }
 
+bool SamePositions(const Take& a, const Take& b) {
+  if (a.frame_count() != b.frame_count() || a.marker_names != b.marker_names) return false;
+  for (Eigen::Index i = 0; i < a.positions.size(); ++i) {
+    const float x = a.positions.data()[i], y = b.positions.data()[i];
+    if (!(x == y || (std::isnan(x) && std::isnan(y)))) return false;
+  }
+  return true;
+}
+
 }  // namespace facecap::core

@@ -94,4 +94,8 @@ class Take {
   std::vector<ParameterGroup> extra_groups;
 };
 
+// The same markers (names, frames) at bit-identical positions, a missing sample matching a missing
+// one: what a recording of a served take must be.
+bool SamePositions(const Take& a, const Take& b);
+
 }  // namespace facecap::core

@@ -3,15 +3,16 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <ctime>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
 #include "core/io/file_util.h"
+#include "core/io/json_fields.h"
 #include "core/io/json_text.h"
 #include "core/options.h"
 #include "core/take.h"
+#include "core/utc_time.h"
 
 namespace facecap::core {
 namespace {
@@ -48,117 +49,7 @@ bool IsKnownKey(const std::string& key) {
          std::any_of(std::begin(kRecordingKeys), std::end(kRecordingKeys), is);
 }
 
-std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
-}
-
-const char* TypeName(const Json& value) {
-  if (value.is_null()) return "null";
-  if (value.is_boolean()) return "a boolean";
-  if (value.is_number()) return "a number";
-  if (value.is_string()) return "a string";
-  if (value.is_array()) return "an array";
-  return "an object";
-}
-
-// Reads the fields of one JSON object, each failure a FormatError naming the file and the field
-// ("take.json field "gaps[2].frames": an integer, found a string").
-class Fields {
- public:
-  Fields(const Json& object, const std::string& source, std::string prefix = {})
-      : object_(object), source_(source), prefix_(std::move(prefix)) {}
-
-  [[noreturn]] void Fail(std::string_view key, std::string_view expected, const Json* found = nullptr) const {
-    std::string what = fmt::format("take.json field \"{}{}\": {}", prefix_, key, expected);
-    if (found) what += fmt::format(", found {}", TypeName(*found));
-    else what += ", but it is missing";
-    throw FormatError(source_, {}, what);
-  }
-  const Json* Find(std::string_view key) const {
-    const auto it = object_.find(key);
-    return it == object_.end() ? nullptr : &*it;
-  }
-  // Present and not null.
-  const Json* Given(std::string_view key) const {
-    const Json* value = Find(key);
-    return value && !value->is_null() ? value : nullptr;
-  }
-
-  std::string String(std::string_view key, std::string fallback = {}) const {
-    const Json* v = Given(key);
-    if (!v) return fallback;
-    if (!v->is_string()) Fail(key, "a string", v);
-    return v->get<std::string>();
-  }
-  std::optional<std::string> OptionalString(std::string_view key) const {
-    if (!Given(key)) return std::nullopt;
-    return String(key);
-  }
-  std::string RequiredString(std::string_view key, std::string_view what) const {
-    if (!Given(key)) Fail(key, what);
-    return String(key);
-  }
-  double Number(std::string_view key, double fallback) const {
-    const Json* v = Given(key);
-    if (!v) return fallback;
-    if (!v->is_number()) Fail(key, "a number", v);
-    return v->get<double>();
-  }
-  std::optional<double> OptionalNumber(std::string_view key) const {
-    if (!Given(key)) return std::nullopt;
-    return Number(key, 0.0);
-  }
-  std::int64_t Integer(std::string_view key, std::int64_t fallback) const {
-    const Json* v = Given(key);
-    if (!v) return fallback;
-    if (v->is_number_integer()) return v->get<std::int64_t>();
-    // 120.0 is an integer written by a tool that does not distinguish; 120.5 is not.
-    if (v->is_number_float()) {
-      const double d = v->get<double>();
-      if (std::isfinite(d) && d == std::floor(d) && std::abs(d) < 9.0e15) return static_cast<std::int64_t>(d);
-    }
-    Fail(key, "an integer", v);
-  }
-  std::optional<std::int64_t> OptionalInteger(std::string_view key) const {
-    if (!Given(key)) return std::nullopt;
-    return Integer(key, 0);
-  }
-  bool Bool(std::string_view key, bool fallback) const {
-    const Json* v = Given(key);
-    if (!v) return fallback;
-    if (!v->is_boolean()) Fail(key, "true or false", v);
-    return v->get<bool>();
-  }
-  const Json* Array(std::string_view key) const {
-    const Json* v = Given(key);
-    if (v && !v->is_array()) Fail(key, "an array", v);
-    return v;
-  }
-  // Each element of array `key` must be an object; `read` gets a Fields over it.
-  template <typename Read>
-  void ForEachObject(std::string_view key, Read&& read) const {
-    const Json* array = Array(key);
-    if (!array) return;
-    for (std::size_t i = 0; i < array->size(); ++i) {
-      const std::string element = fmt::format("{}[{}]", key, i);
-      if (!(*array)[i].is_object()) Fail(element, "an object", &(*array)[i]);
-      read(Fields((*array)[i], source_, prefix_ + element + "."));
-    }
-  }
-  const Json& object() const { return object_; }
-
- private:
-  const Json& object_;
-  const std::string& source_;
-  std::string prefix_;
-};
-
-HistoryEntry ReadHistoryEntry(const Fields& fields) {
+HistoryEntry ReadHistoryEntry(const io::JsonFields& fields) {
   HistoryEntry entry;
   entry.name = fields.RequiredString("stage", "the stage's name");
   const std::optional<Stage> stage = ParseStage(entry.name);
@@ -172,7 +63,7 @@ HistoryEntry ReadHistoryEntry(const Fields& fields) {
   return entry;
 }
 
-std::optional<RecordingInfo> ReadRecording(const Fields& f) {
+std::optional<RecordingInfo> ReadRecording(const io::JsonFields& f) {
   // Recorded takes carry the journal; older or hand-written files may carry only some facts.
   if (std::none_of(std::begin(kRecordingKeys), std::end(kRecordingKeys), [&](const char* k) { return f.Find(k); }))
     return std::nullopt;
@@ -187,7 +78,7 @@ std::optional<RecordingInfo> ReadRecording(const Fields& f) {
   r.journal_bytes = static_cast<std::uint64_t>(bytes);
   r.journal_closed = f.Bool("journal_closed", false);
   r.journal_stop_reason = f.String("journal_stop_reason");
-  f.ForEachObject("events", [&](const Fields& e) {
+  f.ForEachObject("events", [&](const io::JsonFields& e) {
     r.events.push_back({e.Number("time_s", 0.0), e.String("kind", "other"), e.String("text")});
   });
   if (const Json* warnings = f.Array("warnings"))
@@ -273,8 +164,9 @@ void TakeInfo::Check() const {
 }
 
 TakeInfo TakeInfo::FromJson(const nlohmann::json& json, const std::string& source_name) {
-  if (!json.is_object()) throw FormatError(source_name, {}, std::string("a JSON object describing a take, found ") + TypeName(json));
-  const Fields f(json, source_name);
+  if (!json.is_object())
+    throw FormatError(source_name, {}, std::string("a JSON object describing a take, found ") + io::JsonTypeName(json));
+  const io::JsonFields f(json, source_name, "take.json");
   if (const std::string format = f.String("format", "facecap-take"); format != "facecap-take")
     f.Fail("format", "\"facecap-take\"", f.Find("format"));
   if (const std::int64_t version = f.Integer("version", kVersion); version > kVersion || version < 1)
@@ -305,7 +197,7 @@ TakeInfo TakeInfo::FromJson(const nlohmann::json& json, const std::string& sourc
       if (!(*rows)[i].is_number_integer()) f.Fail(fmt::format("dropped_frames[{}]", i), "a row number", &(*rows)[i]);
       info.dropped_frames.push_back((*rows)[i].get<std::int64_t>());
     }
-  f.ForEachObject("gaps", [&](const Fields& g) {
+  f.ForEachObject("gaps", [&](const io::JsonFields& g) {
     info.gaps.push_back({g.RequiredString("marker", "the marker's name"), g.Integer("first_frame", 0),
                          g.Integer("frames", 0), g.String("cause")});
   });
@@ -313,10 +205,10 @@ TakeInfo TakeInfo::FromJson(const nlohmann::json& json, const std::string& sourc
   info.recording = ReadRecording(f);
   if (const Json* studio = f.Given("studio")) {
     if (!studio->is_object()) f.Fail("studio", "an object", studio);
-    const Fields s(*studio, source_name, "studio.");
+    const io::JsonFields s(*studio, source_name, "take.json", "studio");
     StudioState state;
     state.original_markers = s.String("original_markers");
-    s.ForEachObject("flags", [&](const Fields& run) {
+    s.ForEachObject("flags", [&](const io::JsonFields& run) {
       const std::int64_t flags = run.Integer("flags", 0);
       if (flags < 0 || flags > 255) run.Fail("flags", "sample flag bits 0..255", run.Find("flags"));
       state.flags.push_back({run.RequiredString("marker", "the marker's name"), run.Integer("first", 0),
@@ -324,7 +216,7 @@ TakeInfo TakeInfo::FromJson(const nlohmann::json& json, const std::string& sourc
     });
     info.studio = std::move(state);
   }
-  f.ForEachObject("history", [&](const Fields& entry) { info.history.push_back(ReadHistoryEntry(entry)); });
+  f.ForEachObject("history", [&](const io::JsonFields& entry) { info.history.push_back(ReadHistoryEntry(entry)); });
   for (const auto& [key, value] : json.items())
     if (!IsKnownKey(key)) info.extra[key] = value;
   try {

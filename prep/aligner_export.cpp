@@ -11,6 +11,8 @@
 #include "core/error.h"
 #include "core/io/audio_file.h"
 #include "core/io/file_util.h"
+#include "core/io/json_fields.h"
+#include "core/io/json_text.h"
 #include "core/log.h"
 #include "core/options.h"
 #include "core/parallel.h"
@@ -25,47 +27,6 @@ namespace {
 namespace fs = std::filesystem;
 
 constexpr const char* kFormat = "facecap-aligner-corpus";
-
-const char* JsonType(const nlohmann::json& value) {
-  if (value.is_null()) return "null";
-  if (value.is_boolean()) return "a boolean";
-  if (value.is_number()) return "a number";
-  if (value.is_string()) return "a string";
-  if (value.is_array()) return "an array";
-  return "an object";
-}
-
-// Required fields of one JSON object, each failure a FormatError naming the file and the field.
-class Fields {
- public:
-  Fields(const nlohmann::json& object, const std::string& source, std::string where)
-      : object_(object), source_(source), where_(std::move(where)) {
-    if (!object_.is_object()) Fail("", std::string("an object, found ") + JsonType(object_));
-  }
-  const nlohmann::json& Get(const char* key, bool (nlohmann::json::*is)() const noexcept, const char* what) const {
-    const auto it = object_.find(key);
-    if (it == object_.end()) Fail(key, std::string("missing (") + what + ")");
-    if (!((*it).*is)()) Fail(key, std::string(what) + ", found " + JsonType(*it));
-    return *it;
-  }
-  std::string String(const char* key) const { return Get(key, &nlohmann::json::is_string, "a string").get<std::string>(); }
-  double Number(const char* key) const { return Get(key, &nlohmann::json::is_number, "a number").get<double>(); }
-  std::int64_t Integer(const char* key) const {
-    return Get(key, &nlohmann::json::is_number_integer, "an integer").get<std::int64_t>();
-  }
-  bool Bool(const char* key) const { return Get(key, &nlohmann::json::is_boolean, "true or false").get<bool>(); }
-  const nlohmann::json& Array(const char* key) const { return Get(key, &nlohmann::json::is_array, "an array"); }
-  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
-    const std::string field = where_ + (key.empty() || where_.empty() ? "" : ".") + key;
-    throw FormatError(source_, {}, "aligner manifest field \"" + (field.empty() ? std::string("(root)") : field) +
-                                       "\": " + what);
-  }
-
- private:
-  const nlohmann::json& object_;
-  const std::string& source_;
-  std::string where_;
-};
 
 std::string SafeName(const std::string& text) {
   std::string out;
@@ -249,53 +210,49 @@ std::string AlignerManifest::ToJsonText() const {
 }
 
 AlignerManifest AlignerManifest::FromJsonText(const std::string& text, const std::string& source_name) {
-  nlohmann::json json;
-  try {
-    json = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw FormatError::AtByte(source_name, e.byte, std::string("valid JSON (") + e.what() + ")");
-  }
-  const Fields root(json, source_name, "");
-  if (root.String("format") != kFormat)
-    root.Fail("format", "\"" + std::string(kFormat) + "\" expected, found \"" + root.String("format") + "\"");
-  if (root.Integer("version") > kVersion)
-    root.Fail("version", std::to_string(root.Integer("version")) + " is newer than this facecap reads (" +
-                             std::to_string(kVersion) + "); update facecap or export again");
+  const nlohmann::json json = io::ParseJson(text, source_name);
+  const io::JsonFields root(json, source_name, "aligner manifest");
+  const std::string format = root.RequiredString("format");
+  if (format != kFormat) root.Fail("format", "\"" + std::string(kFormat) + "\"", root.Find("format"));
+  if (const std::int64_t version = root.RequiredInteger("version"); version > kVersion)
+    root.Fail("version", "a version this facecap reads (" + std::to_string(kVersion) + "; " + std::to_string(version) +
+                             " is newer: update facecap or export again)", root.Find("version"));
   AlignerManifest manifest;
-  manifest.complete = root.Bool("complete");
-  manifest.session = root.String("session");
-  manifest.session_dir = root.String("session_dir");
-  manifest.speaker = root.String("speaker");
-  manifest.speech_channel = static_cast<int>(root.Integer("speech_channel"));
-  const auto set = core::ParsePhoneSet(root.String("phone_set"));
-  if (!set) root.Fail("phone_set", "\"" + root.String("phone_set") + "\" is not espeak-sv, sampa-sv, ipa or arpabet");
+  manifest.complete = root.RequiredBool("complete");
+  manifest.session = root.RequiredString("session");
+  manifest.session_dir = root.RequiredString("session_dir");
+  manifest.speaker = root.RequiredString("speaker");
+  manifest.speech_channel = static_cast<int>(root.RequiredInteger("speech_channel"));
+  const std::string phone_set = root.RequiredString("phone_set");
+  const auto set = core::ParsePhoneSet(phone_set);
+  if (!set) root.Fail("phone_set", "espeak-sv, sampa-sv, ipa or arpabet (\"" + phone_set + "\" is none of them)", root.Find("phone_set"));
   manifest.phone_set = *set;
-  if (root.String("time_base") != "take") root.Fail("time_base", "\"take\" expected, found \"" + root.String("time_base") + "\"");
-  const auto& takes = root.Array("takes");
+  if (root.RequiredString("time_base") != "take") root.Fail("time_base", "\"take\"", root.Find("time_base"));
+  const nlohmann::json& takes = root.RequiredArray("takes");
   for (std::size_t i = 0; i < takes.size(); ++i) {
-    const Fields f(takes[i], source_name, "takes[" + std::to_string(i) + "]");
+    const io::JsonFields f = root.Element("takes", i, takes);
     AlignerTake take;
-    take.id = f.String("id");
-    take.wav = f.String("wav");
-    take.lab = f.String("lab");
-    take.text = f.String("text");
-    take.audio_file = f.String("audio_file");
-    take.audio_rate_hz = f.Number("audio_rate_hz");
-    take.first_sample = f.Integer("first_sample");
-    take.samples = f.Integer("samples");
-    take.padded_samples = f.Integer("padded_samples");
-    take.offset_s = f.Number("offset_s");
-    take.drift_ppm = f.Number("drift_ppm");
-    take.frames = f.Integer("frames");
-    take.rate_hz = f.Number("rate_hz");
+    take.id = f.RequiredString("id");
+    take.wav = f.RequiredString("wav");
+    take.lab = f.RequiredString("lab");
+    take.text = f.RequiredString("text");
+    take.audio_file = f.RequiredString("audio_file");
+    take.audio_rate_hz = f.RequiredNumber("audio_rate_hz");
+    take.first_sample = f.RequiredInteger("first_sample");
+    take.samples = f.RequiredInteger("samples");
+    take.padded_samples = f.RequiredInteger("padded_samples");
+    take.offset_s = f.RequiredNumber("offset_s");
+    take.drift_ppm = f.RequiredNumber("drift_ppm");
+    take.frames = f.RequiredInteger("frames");
+    take.rate_hz = f.RequiredNumber("rate_hz");
     if (!(take.audio_rate_hz > 0) || !(take.rate_hz > 0) || take.samples < 0 || take.frames < 0)
-      f.Fail("", "audio_rate_hz and rate_hz must be > 0, samples and frames >= 0");
+      f.Fail("", "audio_rate_hz and rate_hz > 0, samples and frames >= 0", &takes[i]);
     manifest.takes.push_back(std::move(take));
   }
-  const auto& skipped = root.Array("skipped");
+  const nlohmann::json& skipped = root.RequiredArray("skipped", "an array (of the takes left out)");
   for (std::size_t i = 0; i < skipped.size(); ++i) {
-    const Fields f(skipped[i], source_name, "skipped[" + std::to_string(i) + "]");
-    manifest.skipped.push_back({f.String("id"), f.String("reason")});
+    const io::JsonFields f = root.Element("skipped", i, skipped);
+    manifest.skipped.push_back({f.RequiredString("id"), f.RequiredString("reason")});
   }
   return manifest;
 }

@@ -9,15 +9,15 @@
 #include <cstdlib>
 #include <chrono>
 #include <cstring>
-#include <ctime>
 #include <fstream>
 #include <limits>
 
 #include <fmt/format.h>
 
-#include "acquisition/recorder/journal.h"
 #include "core/error.h"
+#include "core/io/byte_codec.h"
 #include "core/io/file_util.h"
+#include "core/utc_time.h"
 
 namespace facecap::viewer {
 
@@ -33,96 +33,14 @@ constexpr std::uint32_t kTypeClean = 0x4E454C43;  // "CLEN"
 constexpr std::uint32_t kTypeIndex = 0x58444E49;  // "INDX"
 constexpr std::size_t kRecordOverhead = 12;
 
-void PutU32(std::string& out, std::uint32_t v) {
-  const char b[4] = {static_cast<char>(v), static_cast<char>(v >> 8), static_cast<char>(v >> 16), static_cast<char>(v >> 24)};
-  out.append(b, 4);
-}
-void PutU64(std::string& out, std::uint64_t v) {
-  PutU32(out, static_cast<std::uint32_t>(v));
-  PutU32(out, static_cast<std::uint32_t>(v >> 32));
-}
-void PutI64(std::string& out, std::int64_t v) { PutU64(out, static_cast<std::uint64_t>(v)); }
-void PutF32(std::string& out, float v) {
-  std::uint32_t bits;
-  std::memcpy(&bits, &v, 4);
-  PutU32(out, bits);
-}
-void PutF64(std::string& out, double v) {
-  std::uint64_t bits;
-  std::memcpy(&bits, &v, 8);
-  PutU64(out, bits);
-}
-void PutString(std::string& out, const std::string& text) {
-  FACECAP_CHECK(text.size() <= 0xffffffffu);
-  PutU32(out, static_cast<std::uint32_t>(text.size()));
-  out += text;
-}
-
-std::uint32_t GetU32(const char* p) {
-  const auto* b = reinterpret_cast<const unsigned char*>(p);
-  return static_cast<std::uint32_t>(b[0]) | static_cast<std::uint32_t>(b[1]) << 8 | static_cast<std::uint32_t>(b[2]) << 16 |
-         static_cast<std::uint32_t>(b[3]) << 24;
-}
-
-// Bounds-checked reads over one payload: a read past the end fails instead of overrunning, and
-// no count is trusted before the bytes it implies are known to be there.
-class Cursor {
- public:
-  explicit Cursor(std::string_view bytes) : bytes_(bytes) {}
-  bool U32(std::uint32_t& v) {
-    if (remaining() < 4) return false;
-    v = GetU32(bytes_.data() + pos_);
-    pos_ += 4;
-    return true;
-  }
-  bool U64(std::uint64_t& v) {
-    std::uint32_t lo = 0, hi = 0;
-    if (!U32(lo) || !U32(hi)) return false;
-    v = static_cast<std::uint64_t>(hi) << 32 | lo;
-    return true;
-  }
-  bool I64(std::int64_t& v) {
-    std::uint64_t u = 0;
-    if (!U64(u)) return false;
-    v = static_cast<std::int64_t>(u);
-    return true;
-  }
-  bool I32(int& v) {
-    std::uint32_t u = 0;
-    if (!U32(u)) return false;
-    v = static_cast<std::int32_t>(u);
-    return true;
-  }
-  bool F32(float& v) {
-    std::uint32_t bits = 0;
-    if (!U32(bits)) return false;
-    std::memcpy(&v, &bits, 4);
-    return true;
-  }
-  bool F64(double& v) {
-    std::uint64_t bits = 0;
-    if (!U64(bits)) return false;
-    std::memcpy(&v, &bits, 8);
-    return true;
-  }
-  bool String(std::string& text) {
-    std::uint32_t n = 0;
-    if (!U32(n) || remaining() < n) return false;
-    text.assign(bytes_.data() + pos_, n);
-    pos_ += n;
-    return true;
-  }
-  bool Byte(std::uint8_t& v) {
-    if (remaining() < 1) return false;
-    v = static_cast<std::uint8_t>(bytes_[pos_++]);
-    return true;
-  }
-  std::size_t remaining() const { return bytes_.size() - pos_; }
-
- private:
-  std::string_view bytes_;
-  std::size_t pos_ = 0;
-};
+using io::GetU32;
+using io::PutF32;
+using io::PutF64;
+using io::PutI64;
+using io::PutString;
+using io::PutU32;
+using io::PutU64;
+using Cursor = io::ByteCursor;
 
 void EncodeBlock(const SampleBlock& block, std::string& out) {
   PutU32(out, static_cast<std::uint32_t>(block.markers.size()));
@@ -247,17 +165,8 @@ std::string EncodeRecord(const JournalRecord& record) {
   std::string patch;
   PutU32(patch, length);
   out.replace(4, 4, patch);
-  PutU32(out, acq::Crc32c(out));
+  PutU32(out, io::Crc32c(out));
   return out;
-}
-
-std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
 }
 
 std::string EncodeHeader(const std::string& take_id, const std::vector<BaseFile>& base) {
@@ -269,13 +178,13 @@ std::string EncodeHeader(const std::string& take_id, const std::vector<BaseFile>
       files.push_back({{"file", file.file}, {"missing", true}});
   }
   const nlohmann::ordered_json header{{"format", "facecap-studio-journal"}, {"version", kVersion}, {"take_id", take_id},
-                                      {"created_utc", UtcNow()}, {"base", std::move(files)}};
+                                      {"created_utc", core::UtcNow()}, {"base", std::move(files)}};
   const std::string json = header.dump();
   std::string out(kMagic, sizeof kMagic);
   PutU32(out, kVersion);
   PutU32(out, static_cast<std::uint32_t>(json.size()));
   out += json;
-  PutU32(out, acq::Crc32c(out));
+  PutU32(out, io::Crc32c(out));
   return out;
 }
 
@@ -318,7 +227,7 @@ std::vector<BaseFile> FingerprintFiles(const fs::path& session_dir, const std::v
       while (in) {
         in.read(chunk.data(), static_cast<std::streamsize>(chunk.size()));
         const auto got = static_cast<std::size_t>(in.gcount());
-        crc = acq::Crc32c(std::string_view(chunk.data(), got), crc);
+        crc = io::Crc32c(std::string_view(chunk.data(), got), crc);
         file.bytes += got;
       }
       if (in.bad()) throw IoError("cannot read " + path.string() + " to fingerprint it");
@@ -404,7 +313,7 @@ EditJournalContents ParseEditJournal(std::string_view bytes, const std::string& 
   const std::uint32_t json_bytes = GetU32(bytes.data() + 12);
   if (json_bytes > bytes.size() - kHeaderFixed - 4) throw FormatError::AtByte(source_name, 12, "a header that fits in the file (torn header)");
   const std::size_t header_end = kHeaderFixed + json_bytes;
-  if (GetU32(bytes.data() + header_end) != acq::Crc32c(bytes.substr(0, header_end)))
+  if (GetU32(bytes.data() + header_end) != io::Crc32c(bytes.substr(0, header_end)))
     throw FormatError::AtByte(source_name, header_end, "the header's CRC-32C");
   try {
     const auto header = nlohmann::json::parse(bytes.substr(kHeaderFixed, json_bytes));
@@ -436,7 +345,7 @@ EditJournalContents ParseEditJournal(std::string_view bytes, const std::string& 
       contents.stop_reason = fmt::format("torn record at byte {} (length {} runs past the end)", pos, length);
       break;
     }
-    if (GetU32(bytes.data() + pos + 8 + length) != acq::Crc32c(bytes.substr(pos, 8 + length))) {
+    if (GetU32(bytes.data() + pos + 8 + length) != io::Crc32c(bytes.substr(pos, 8 + length))) {
       contents.stop_reason = fmt::format("checksum mismatch in the record at byte {}", pos);
       break;
     }

@@ -1,10 +1,10 @@
 #include "viewer/take_revert.h"
 
-#include <ctime>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "core/utc_time.h"
 #include "core/io/file_util.h"
 #include "core/io/registry.h"
 #include "viewer/take_trim.h"
@@ -16,15 +16,6 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kUnlabelledOriginal = "markers_unlabelled_original.c3d";
-
-std::string UtcStamp() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y%m%dT%H%M%SZ", &tm);
-  return text;
-}
 
 fs::path UnlabelledFile(const RevertPlan& plan) {
   return plan.take_dir / plan.info.markers_unlabelled.value_or("markers_unlabelled.c3d");
@@ -119,8 +110,8 @@ RevertPlan PlanRevert(const core::TakeInfo& info, const fs::path& session_dir, c
 
 RevertResult RevertTake(const RevertPlan& plan) {
   RevertResult result;
-  fs::path aside = plan.take_dir / "studio_reverted" / UtcStamp();
-  for (int n = 2; fs::exists(aside); ++n) aside = plan.take_dir / "studio_reverted" / (UtcStamp() + "-" + std::to_string(n));
+  fs::path aside = plan.take_dir / "studio_reverted" / core::UtcStamp();
+  for (int n = 2; fs::exists(aside); ++n) aside = plan.take_dir / "studio_reverted" / (core::UtcStamp() + "-" + std::to_string(n));
   std::error_code error;
   fs::create_directories(aside, error);
   if (error) throw IoError(fmt::format("cannot create {}: {}", aside.string(), error.message()));

@@ -27,16 +27,11 @@ QString UpdateCatalogTiming(StudioContext* context, const core::TakeInfo& info, 
     acq::Catalog& catalog = context->session()->catalog();
     std::optional<acq::TakeRow> row = catalog.FindTake(info.take_id);
     if (!row) return {};
-    row->frames = info.frames;
-    row->duration_s = info.duration_s();
-    row->capture_start_s = info.capture_start_s.value_or(row->capture_start_s);
-    row->dropped_frames = static_cast<std::int64_t>(info.dropped_frames.size());
+    acq::UpdateRowFromTake(info, *row);
     catalog.UpsertTake(*row);
     std::vector<acq::EventRow> events;
     if (events_from_info) {
-      if (info.recording)
-        for (const core::TakeEvent& event : info.recording->events) events.push_back({info.take_id, event.time_s, event.kind, event.text});
-      if (!info.recording) events = catalog.Events(info.take_id);
+      events = info.recording ? acq::EventRowsOfTake(info) : catalog.Events(info.take_id);
     } else {
       for (acq::EventRow event : catalog.Events(info.take_id)) {
         event.time_s -= shift_s;

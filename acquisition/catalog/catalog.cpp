@@ -144,6 +144,28 @@ void CheckStatus(const std::string& status) {
 
 }  // namespace
 
+void UpdateRowFromTake(const core::TakeInfo& info, TakeRow& row) {
+  row.id = info.take_id;
+  row.sentence_id = info.sentence_id;
+  row.prompt_text = info.text;
+  row.emotion = info.emotion;
+  row.take_number = info.take_number;
+  row.capture_start_s = info.capture_start_s.value_or(0.0);
+  row.frames = info.frames;
+  row.duration_s = info.duration_s();
+  // take.json lists the dropped rows (docs/session-layout.md); the recorder adds the count.
+  row.dropped_frames = info.recording ? info.recording->dropped_frame_count
+                                      : static_cast<std::int64_t>(info.dropped_frames.size());
+  row.recovered = info.recording && info.recording->recovered;
+}
+
+std::vector<EventRow> EventRowsOfTake(const core::TakeInfo& info) {
+  std::vector<EventRow> rows;
+  if (info.recording)
+    for (const core::TakeEvent& e : info.recording->events) rows.push_back({info.take_id, e.time_s, e.kind, e.text});
+  return rows;
+}
+
 bool IsValidTakeStatus(const std::string& status) {
   return std::any_of(std::begin(kTakeStatuses), std::end(kTakeStatuses), [&](const char* s) { return status == s; });
 }
@@ -350,24 +372,13 @@ RebuildSummary Catalog::Rebuild() {
       summary.problems.push_back(fmt::format("skipped, cannot read take.json: {}", e.what()));
       continue;
     }
-    TakeRow row;
-    row.id = info.take_id;
-    if (row.id != folder) {
+    if (info.take_id != folder) {
       summary.problems.push_back(
-          fmt::format("{}: take_id \"{}\" differs from its folder; the folder name is used", file.string(), row.id));
-      row.id = folder;
+          fmt::format("{}: take_id \"{}\" differs from its folder; the folder name is used", file.string(), info.take_id));
+      info.take_id = folder;
     }
-    row.sentence_id = info.sentence_id;
-    row.prompt_text = info.text;
-    row.emotion = info.emotion;
-    row.take_number = info.take_number;
-    row.capture_start_s = info.capture_start_s.value_or(0.0);
-    row.frames = info.frames;
-    row.duration_s = info.duration_s();
-    // take.json lists the dropped rows (docs/session-layout.md); the recorder adds the count.
-    row.dropped_frames = info.recording ? info.recording->dropped_frame_count
-                                        : static_cast<std::int64_t>(info.dropped_frames.size());
-    row.recovered = info.recording && info.recording->recovered;
+    TakeRow row;
+    UpdateRowFromTake(info, row);
     row.status = info.status;
     if (!IsValidTakeStatus(row.status)) {
       summary.problems.push_back(
@@ -386,7 +397,7 @@ RebuildSummary Catalog::Rebuild() {
     UpsertTake(row);
     if (info.recording) {
       statements_->delete_events.Reset().Bind(1, row.id).Run("removing events");
-      for (const auto& e : info.recording->events)
+      for (const auto& e : EventRowsOfTake(info))
         statements_->add_event.Reset().Bind(1, row.id).Bind(2, e.time_s).Bind(3, e.kind).Bind(4, e.text).Run("adding an event");
     }
   }

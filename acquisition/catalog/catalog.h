@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "core/take_info.h"
+
 struct sqlite3;
 
 namespace facecap::acq {
@@ -50,6 +52,14 @@ struct EventRow {
   std::string text;
   bool operator==(const EventRow&) const = default;
 };
+
+// Sets the columns of `row` that come from the take's record (id, sentence, prompt, emotion,
+// take number, capture start, frames, duration, dropped rows, recovered), keeping what users
+// decide (status, notes).
+void UpdateRowFromTake(const core::TakeInfo& info, TakeRow& row);
+// The take's events as catalog rows (a recorded take's; empty for others).
+std::vector<EventRow> EventRowsOfTake(const core::TakeInfo& info);
+
 
 struct CatalogOptions {
   int busy_timeout_ms = 5000;  // how long a statement waits for another connection's lock

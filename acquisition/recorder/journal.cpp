@@ -10,13 +10,13 @@
 #include <array>
 #include <cerrno>
 #include <cstring>
-#include <ctime>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/options.h"
+#include "core/utc_time.h"
 #include "acquisition/recorder/journal_records.h"
 
 namespace facecap::acq {
@@ -48,15 +48,6 @@ StreamDescription DescriptionFromJson(const Json& j) {
     d.analog.push_back({a.at("name").get<std::string>(), a.value("unit", ""), a.value("rate_hz", 0.0),
                         a.value("device_id", 0u)});
   return d;
-}
-
-std::string UtcNow() {
-  const std::time_t now = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
 }
 
 // Blocks SIGXFSZ on this thread for one write, so exceeding RLIMIT_FSIZE makes write() fail with
@@ -137,7 +128,7 @@ JournalWriter::JournalWriter(const fs::path& path, const StreamDescription& desc
   }
   ::flock(fd_, LOCK_EX | LOCK_NB);  // fresh O_EXCL file: nobody else can hold it yet
   Json header{{"format", "facecap-journal"}, {"version", kVersion}, {"stream", DescriptionToJson(description)},
-              {"metadata", metadata}, {"created_utc", UtcNow()}};
+              {"metadata", metadata}, {"created_utc", core::UtcNow()}};
   if (audio)
     header["audio"] = {{"rate_hz", audio->format.rate_hz}, {"channels", audio->format.channels},
                        {"channel_names", audio->format.channel_names}, {"source", audio->source}};

@@ -60,13 +60,14 @@
 #include "acquisition/audio/audio_source.h"
 #include "acquisition/frame.h"
 #include "acquisition/marker_source.h"
+#include "core/io/byte_codec.h"
 
 namespace facecap::acq {
 
 inline constexpr const char* kJournalFileName = "journal.fcj";
 
-// CRC-32C (Castagnoli, reflected polynomial 0x82F63B78), as in iSCSI/ext4; `crc` chains calls.
-std::uint32_t Crc32c(std::string_view bytes, std::uint32_t crc = 0);
+// CRC-32C (Castagnoli) of the records: core/io/byte_codec.h's.
+using io::Crc32c;
 
 // The audio input of a take, as its journal header records it.
 struct JournalAudio {

@@ -1,6 +1,6 @@
 #pragma once
-// The byte-level records of the take journal (format in journal.h): little-endian encoding, a
-// bounds-checked decoding cursor, and the FRAM / EVNT / AUDI payloads. Internal to the recorder;
+// The byte-level records of the take journal (format in journal.h): the FRAM / EVNT / AUDI
+// payloads over core/io/byte_codec.h's little-endian encoding and bounds-checked cursor. Internal to the recorder;
 // journal.cpp frames the records and owns the file.
 #include <cstdint>
 #include <string>
@@ -12,6 +12,7 @@
 #include "acquisition/marker_source.h"
 #include "acquisition/recorder/journal.h"  // Crc32c
 #include "core/error.h"
+#include "core/io/byte_codec.h"
 
 namespace facecap::acq::journal_records {
 
@@ -24,31 +25,14 @@ inline constexpr std::size_t kClosedRecordBytes = kRecordOverhead + 16;
 // More channels than any audio interface has: a larger count in a record is corruption.
 inline constexpr std::uint32_t kMaxAudioChannels = 256;
 
-void PutU32(std::string& out, std::uint32_t v);
-void PutU64(std::string& out, std::uint64_t v);
-void PutF32(std::string& out, float v);
-void PutCount(std::string& out, std::size_t n);  // FACECAP_CHECKs n fits in 32 bits
-void PutFloats(std::string& out, const std::vector<float>& values);  // count, then the values
-std::uint32_t GetU32(const char* p);
-
-// Bounds-checked cursor over one payload: every read fails (returns false) rather than overrun.
-class Cursor {
- public:
-  explicit Cursor(std::string_view bytes) : bytes_(bytes) {}
-  bool U32(std::uint32_t& v);
-  bool U64(std::uint64_t& v);
-  bool I64(std::int64_t& v);
-  bool F32(float& v);
-  // A count of items of `item_bytes` each that must fit in what is left (bounded allocation).
-  bool Count(std::uint32_t& n, std::size_t item_bytes) { return U32(n) && n <= remaining() / item_bytes; }
-  bool Floats(std::vector<float>& values);
-  bool Bytes(std::string& text, std::size_t n);
-  std::size_t remaining() const { return bytes_.size() - pos_; }
-
- private:
-  std::string_view bytes_;
-  std::size_t pos_ = 0;
-};
+// The encoding is core/io/byte_codec.h's, named here as the record code uses it.
+using io::GetU32;
+using io::PutCount;
+using io::PutF32;
+using io::PutFloats;
+using io::PutU32;
+using io::PutU64;
+using Cursor = io::ByteCursor;
 
 void EncodeFrame(const Frame& frame, std::string& out);
 bool DecodeFrame(std::string_view payload, Frame& frame);

@@ -340,4 +340,56 @@ void RecordingSession::ReportStatus(bool force) {
   callbacks_.status(status);
 }
 
+RecordingCallbacks RecordingWaiter::Callbacks() {
+  RecordingCallbacks callbacks;
+  callbacks.streaming = [this](const StreamDescription&) {
+    std::lock_guard lock(mutex_);
+    streaming_ = true;
+    changed_.notify_all();
+  };
+  callbacks.status = [this](const RecordingStatus& status) {
+    std::lock_guard lock(mutex_);
+    status_ = status;
+  };
+  callbacks.take_finished = [this](const TakeSummary& summary) {
+    std::lock_guard lock(mutex_);
+    finished_ = summary;
+    changed_.notify_all();
+  };
+  callbacks.take_failed = [this](const std::string& id, const std::string& error) {
+    std::lock_guard lock(mutex_);
+    errors_.push_back("take " + id + ": " + error);
+    changed_.notify_all();
+  };
+  return callbacks;
+}
+
+bool RecordingWaiter::WaitForStream(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  return changed_.wait_for(lock, timeout, [this] { return streaming_; });
+}
+
+void RecordingWaiter::ExpectTake() {
+  std::lock_guard lock(mutex_);
+  finished_.reset();
+  errors_.clear();
+}
+
+RecordingWaiter::Outcome RecordingWaiter::WaitForTake(const RecordingSession& session, std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  // A failure while nothing records is a take that could not begin; one during a take is
+  // followed by the take's finish.
+  const auto over = [&] { return finished_.has_value() || (!errors_.empty() && !session.recording()); };
+  Outcome outcome;
+  outcome.done = changed_.wait_for(lock, timeout, over);
+  outcome.finished = finished_;
+  outcome.errors = errors_;
+  return outcome;
+}
+
+RecordingStatus RecordingWaiter::status() const {
+  std::lock_guard lock(mutex_);
+  return status_;
+}
+
 }  // namespace facecap::acq

@@ -21,6 +21,7 @@
 //   finish markers.c3d, recording.wav, take.json and the catalog row (TakeRecorder::Finish).
 #include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
 #include <filesystem>
@@ -30,6 +31,7 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "acquisition/audio/audio_source.h"
 #include "acquisition/marker_source.h"
@@ -142,6 +144,38 @@ class RecordingSession {
   Clock::time_point last_frame_at_{}, take_began_at_{}, post_roll_deadline_{}, last_status_{};
   bool stop_seen_ = false;
   std::uint64_t take_frames_ = 0;
+};
+
+// What the recording thread reports, for a thread that waits on it (`facecap record`, the demo):
+// Callbacks() gives the callbacks to make the RecordingSession with; then wait for the stream and
+// for each take requested.
+class RecordingWaiter {
+ public:
+  struct Outcome {
+    bool done = false;                    // the take finished, or failed without being recorded
+    std::optional<TakeSummary> finished;  // when it was recorded
+    std::vector<std::string> errors;      // "take <id>: <why>", in order
+  };
+
+  // The callbacks to give RecordingSession. They must outlive nothing: the waiter must outlive
+  // the session.
+  RecordingCallbacks Callbacks();
+  // Until the stream is described or `timeout`; true when it is.
+  bool WaitForStream(std::chrono::milliseconds timeout);
+  // Forgets the last take's outcome: call before RecordingSession::StartTake.
+  void ExpectTake();
+  // Waits up to `timeout` for the take requested since ExpectTake; done = false on timeout, so a
+  // caller can poll keys or print status between waits.
+  Outcome WaitForTake(const RecordingSession& session, std::chrono::milliseconds timeout);
+  RecordingStatus status() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::condition_variable changed_;
+  bool streaming_ = false;
+  std::optional<TakeSummary> finished_;
+  std::vector<std::string> errors_;
+  RecordingStatus status_;
 };
 
 }  // namespace facecap::acq

@@ -272,24 +272,14 @@ TakeInfo InfoFromJournal(const JournalContents& journal, const fs::path& journal
   return TakeInfo::FromJson(meta, journal_path.string() + " (header metadata)");
 }
 
-void UpdateCatalog(const fs::path& session_dir, const TakeInfo& info, const TakeSummary& summary,
-                   const std::vector<EventRow>& events) {
+void UpdateCatalog(const fs::path& session_dir, const TakeInfo& info) {
   Catalog catalog = Catalog::Open(session_dir);
   TakeRow row;
-  if (const auto existing = catalog.FindTake(summary.take_id)) row = *existing;  // keeps a user's status/notes
+  if (const auto existing = catalog.FindTake(info.take_id)) row = *existing;  // keeps a user's status/notes
   else row.notes = info.notes;
-  row.id = summary.take_id;
-  row.sentence_id = info.sentence_id;
-  row.prompt_text = info.text;
-  row.emotion = info.emotion;
-  row.take_number = info.take_number;
-  row.capture_start_s = info.capture_start_s.value_or(0.0);
-  row.duration_s = summary.duration_s;
-  row.frames = summary.rows;
-  row.dropped_frames = summary.dropped_frames;
-  row.recovered = summary.recovered;
+  UpdateRowFromTake(info, row);
   catalog.UpsertTake(row);
-  catalog.ReplaceEvents(row.id, events);
+  catalog.ReplaceEvents(row.id, EventRowsOfTake(info));
 }
 
 }  // namespace
@@ -328,12 +318,10 @@ TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, 
 
   const Frame* first = journal.frames.empty() ? nullptr : &journal.frames[plan.order.front()];
   // Events count from the first frame on the host clock, the only clock events and frames share.
-  std::vector<EventRow> events;
   core::RecordingInfo recording;
   for (const auto& e : journal.events) {
     // Frames without a host stamp give events no reference: they are then placed at 0.
     const double t = first && first->received_ns != 0 ? static_cast<double>(e.received_ns - first->received_ns) * 1e-9 : 0.0;
-    events.push_back({summary.take_id, t, EventKindName(e.kind), e.text});
     recording.events.push_back({t, EventKindName(e.kind), e.text});
   }
 
@@ -389,7 +377,7 @@ TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, 
 
   if (options.update_catalog) {
     try {
-      UpdateCatalog(session_dir, info, summary, events);
+      UpdateCatalog(session_dir, info);
     } catch (const Error& e) {
       summary.warnings.push_back(fmt::format("catalog not updated ({}); rebuild it from the take files", e.what()));
     }

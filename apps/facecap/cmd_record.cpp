@@ -5,8 +5,6 @@
 
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
-#include <mutex>
 #include <cstdio>
 #include <map>
 #include <thread>
@@ -69,16 +67,6 @@ char PollKey() {
   return n > 0 ? line[0] : 'q';
 }
 
-// What the recording thread reports, for this (the main) thread to wait on.
-struct Reports {
-  std::mutex mutex;
-  std::condition_variable changed;
-  bool streaming = false;
-  std::optional<acq::TakeSummary> finished;
-  std::vector<std::string> errors;
-  acq::RecordingStatus status;
-};
-
 void PrintStatus(const acq::RecordingStatus& status, double audio_rate_hz) {
   std::fprintf(stderr, "\r%-12s %7.1f Hz  %8llu frames  %6llu dropped  latency %6.2f ms", acq::ToString(status.markers.state),
                status.markers.rate_hz, static_cast<unsigned long long>(status.take_frames),
@@ -127,35 +115,11 @@ void RunRecord(const RecordArgs& args) {
     std::printf("recovered %s from its journal (%lld frames) before recording\n", take.take_id.c_str(),
                 static_cast<long long>(take.frames_received));
 
-  Reports reports;
-  acq::RecordingCallbacks callbacks;
-  callbacks.streaming = [&](const acq::StreamDescription&) {
-    std::lock_guard lock(reports.mutex);
-    reports.streaming = true;
-    reports.changed.notify_all();
-  };
-  callbacks.status = [&](const acq::RecordingStatus& status) {
-    std::lock_guard lock(reports.mutex);
-    reports.status = status;
-  };
-  callbacks.take_finished = [&](const acq::TakeSummary& summary) {
-    std::lock_guard lock(reports.mutex);
-    reports.finished = summary;
-    reports.changed.notify_all();
-  };
-  callbacks.take_failed = [&](const std::string& id, const std::string& error) {
-    std::lock_guard lock(reports.mutex);
-    reports.errors.push_back("take " + id + ": " + error);
-    reports.changed.notify_all();
-  };
-  acq::RecordingSession recording(session_dir, MakeOptions(args, session), std::move(callbacks));
+  acq::RecordingWaiter waiter;
+  acq::RecordingSession recording(session_dir, MakeOptions(args, session), waiter.Callbacks());
   recording.Start();
-  {
-    std::unique_lock lock(reports.mutex);
-    reports.changed.wait_for(lock, std::chrono::seconds(15), [&] { return reports.streaming; });
-    if (!reports.streaming)
-      throw Error("no stream from " + args.source + " within 15 s (" + reports.status.markers.message + ")");
-  }
+  if (!waiter.WaitForStream(std::chrono::seconds(15)))
+    throw Error("no stream from " + args.source + " within 15 s (" + waiter.status().markers.message + ")");
   const acq::StreamDescription description = recording.description();
   std::printf("recording from %s: %g Hz, %zu markers, %zu analog channels%s → %s\n", args.source.c_str(),
               description.rate_hz, description.marker_names.size(), description.analog.size(),
@@ -182,25 +146,12 @@ void RunRecord(const RecordArgs& args) {
       while ((key = PollKey()) == 0) std::this_thread::sleep_for(std::chrono::milliseconds(20));
       if (key == 'q') break;
     }
-    {
-      std::lock_guard lock(reports.mutex);
-      reports.finished.reset();
-      reports.errors.clear();
-    }
+    waiter.ExpectTake();
     recording.StartTake(request);
     bool quit = false, retake = false;
-    std::optional<acq::TakeSummary> summary;
-    std::vector<std::string> errors;
-    while (true) {
-      std::unique_lock lock(reports.mutex);
-      reports.changed.wait_for(lock, std::chrono::milliseconds(100));
-      if (reports.finished || (!recording.recording() && !reports.errors.empty())) {
-        summary = reports.finished;
-        errors = reports.errors;
-        break;
-      }
-      if (terminal) PrintStatus(reports.status, session.audio_rate_hz);
-      lock.unlock();
+    acq::RecordingWaiter::Outcome outcome;
+    while (!(outcome = waiter.WaitForTake(recording, std::chrono::milliseconds(100))).done) {
+      if (terminal) PrintStatus(waiter.status(), session.audio_rate_hz);
       if (args.interactive) {
         const char key = PollKey();
         if (key == '\n' || key == 'q' || key == 'r') {
@@ -210,6 +161,8 @@ void RunRecord(const RecordArgs& args) {
         }
       }
     }
+    const std::optional<acq::TakeSummary>& summary = outcome.finished;
+    const std::vector<std::string>& errors = outcome.errors;
     if (terminal) std::fprintf(stderr, "\n");
     for (const auto& error : errors) std::fprintf(stderr, "facecap: %s\n", error.c_str());
     if (!summary) {

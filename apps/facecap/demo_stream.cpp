@@ -2,9 +2,7 @@
 
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
-#include <mutex>
 #include <optional>
 
 #include "acquisition/audio/pulse_server.h"
@@ -21,16 +19,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Bit-exact equality of positions, NaN matching NaN (a missing marker stays missing).
-bool SamePositions(const core::Take& a, const core::Take& b) {
-  if (a.frame_count() != b.frame_count() || a.marker_names != b.marker_names) return false;
-  for (Eigen::Index i = 0; i < a.positions.size(); ++i) {
-    const float x = a.positions.data()[i], y = b.positions.data()[i];
-    if (!(x == y || (std::isnan(x) && std::isnan(y)))) return false;
-  }
-  return true;
-}
-
 // The session a lab sets up before the day: the actor's details and layout, the prompt list,
 // and (standing in for the forced aligner, which needs the day's audio) each sentence's
 // time-aligned transcription.
@@ -43,15 +31,6 @@ void SetUpSession(const fs::path& simulated, const fs::path& recorded, const std
     fs::copy_file(simulated / "truth" / id / "phones.TextGrid", recorded / "truth" / id / "phones.TextGrid");
   }
 }
-
-// What the recording thread reports, waited on by the demo's thread.
-struct Reports {
-  std::mutex mutex;
-  std::condition_variable changed;
-  bool streaming = false;
-  std::optional<acq::TakeSummary> finished;
-  std::string failure;
-};
 
 }  // namespace
 
@@ -92,30 +71,11 @@ StreamResult StreamAndRecord(const fs::path& simulated_session, const fs::path& 
   options.audio.server = sound_server->server();
   options.audio.rate_hz = static_cast<int>(std::lround(session.audio_rate_hz));
   options.audio.channels = std::max(2, std::max(session.speech_channel, session.sync_channel) + 1);
-  Reports reports;
-  acq::RecordingCallbacks callbacks;
-  callbacks.streaming = [&](const acq::StreamDescription&) {
-    std::lock_guard lock(reports.mutex);
-    reports.streaming = true;
-    reports.changed.notify_all();
-  };
-  callbacks.take_finished = [&](const acq::TakeSummary& summary) {
-    std::lock_guard lock(reports.mutex);
-    reports.finished = summary;
-    reports.changed.notify_all();
-  };
-  callbacks.take_failed = [&](const std::string& id, const std::string& error) {
-    std::lock_guard lock(reports.mutex);
-    reports.failure = id + ": " + error;
-    reports.changed.notify_all();
-  };
-  acq::RecordingSession recording(recorded_session, options, std::move(callbacks));
+  acq::RecordingWaiter waiter;
+  acq::RecordingSession recording(recorded_session, options, waiter.Callbacks());
   recording.Start();
-  {
-    std::unique_lock lock(reports.mutex);
-    if (!reports.changed.wait_for(lock, std::chrono::seconds(10), [&] { return reports.streaming; }))
-      throw Error("the QTM RT client did not connect to the emulated tracker within 10 s");
-  }
+  if (!waiter.WaitForStream(std::chrono::seconds(10)))
+    throw Error("the QTM RT client did not connect to the emulated tracker within 10 s");
   std::printf("   QTM RT client connected (protocol 1.28); audio from %s\n", options.audio_url.c_str());
 
   StreamResult result;
@@ -129,23 +89,16 @@ StreamResult StreamAndRecord(const fs::path& simulated_session, const fs::path& 
     request.info.take_id = core::MakeTakeId(served_info.sentence_id, served_info.emotion, request.info.take_number);
     request.drive_capture = true;
     request.end_with_capture = true;  // the served capture ends by itself
-    {
-      std::lock_guard lock(reports.mutex);
-      reports.finished.reset();
-      reports.failure.clear();
-    }
+    waiter.ExpectTake();
     recording.StartTake(request);
-    std::unique_lock lock(reports.mutex);
     // A take lasts as long as the served capture (a few seconds) plus the audio post-roll.
-    const bool done = reports.changed.wait_for(lock, std::chrono::seconds(60), [&] {
-      return reports.finished.has_value() || (!reports.failure.empty() && !recording.recording());
-    });
-    if (!done) throw Error("recording " + request.info.take_id + " did not end within 60 s");
-    if (!reports.finished) throw Error("recording " + request.info.take_id + " failed: " + reports.failure);
-    const acq::TakeSummary summary = *reports.finished;
-    lock.unlock();
+    const acq::RecordingWaiter::Outcome outcome = waiter.WaitForTake(recording, std::chrono::seconds(60));
+    if (!outcome.done) throw Error("recording " + request.info.take_id + " did not end within 60 s");
+    if (!outcome.finished)
+      throw Error("recording " + request.info.take_id + " failed: " + (outcome.errors.empty() ? "" : outcome.errors.front()));
+    const acq::TakeSummary& summary = *outcome.finished;
     const core::Take recorded = io::ReadC3d(summary.take_dir / "markers.c3d");
-    const bool same = SamePositions(served[k], recorded);
+    const bool same = core::SamePositions(served[k], recorded);
     result.mismatched_takes += same ? 0 : 1;
     ++result.takes;
     result.frames += summary.rows;

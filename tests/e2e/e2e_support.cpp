@@ -60,13 +60,4 @@ TrackerProcess::~TrackerProcess() {
   }
 }
 
-bool SamePositions(const core::Take& a, const core::Take& b) {
-  if (a.frame_count() != b.frame_count() || a.marker_names != b.marker_names) return false;
-  for (Eigen::Index i = 0; i < a.positions.size(); ++i) {
-    const float x = a.positions.data()[i], y = b.positions.data()[i];
-    if (!(x == y || (std::isnan(x) && std::isnan(y)))) return false;
-  }
-  return true;
-}
-
 }  // namespace facecap::test

@@ -29,7 +29,6 @@ class TrackerProcess {
   int port_ = 0;
 };
 
-// Bit-exact equality of positions, NaN matching NaN (a missing marker stays missing).
-bool SamePositions(const core::Take& a, const core::Take& b);
+using core::SamePositions;
 
 }  // namespace facecap::test

@@ -313,7 +313,9 @@ TEST_F(DatSession, ATrimmedTakeIsFoundByItsWholeCapture) {
   const prep::PrepReport prepared = prep::RunPrep(copy, options);
   for (const auto& t : prepared.takes) {
     ASSERT_TRUE(t.ok) << t.id << ": " << t.error;
-    if (t.id == id) EXPECT_NEAR(t.stages["sync"]["offset_s"].get<double>(), truth, 5e-5);
+    if (t.id == id) {
+      EXPECT_NEAR(t.stages["sync"]["offset_s"].get<double>(), truth, 5e-5);
+    }
   }
 }
 

@@ -39,15 +39,6 @@ namespace fs = std::filesystem;
 using core::Emotion;
 using namespace facecap::viewer;
 
-bool SamePositions(const core::Take& a, const core::Take& b) {
-  if (a.frame_count() != b.frame_count() || a.marker_names != b.marker_names) return false;
-  for (Eigen::Index i = 0; i < a.positions.size(); ++i) {
-    const float x = a.positions.data()[i], y = b.positions.data()[i];
-    if (!(x == y || (std::isnan(x) && std::isnan(y)))) return false;
-  }
-  return true;
-}
-
 TEST(StudioCaptureDay, RecordsMarkersAndAudioThenTrimsPrepsAndTrains) {
   acq::PrivatePulseServer sound_card;
   TempDir dir;
@@ -116,7 +107,7 @@ TEST(StudioCaptureDay, RecordsMarkersAndAudioThenTrimsPrepsAndTrains) {
     ASSERT_EQ(info.audio_file, "takes/" + id + "/recording.wav");
     const core::AudioTrack audio = io::ReadAudio(session / *info.audio_file);
     EXPECT_GT(audio.duration_s(), served[k].duration_s());
-    EXPECT_TRUE(SamePositions(served[k], io::ReadC3d(session / "takes" / id / "markers.c3d"))) << id;
+    EXPECT_TRUE(core::SamePositions(served[k], io::ReadC3d(session / "takes" / id / "markers.c3d"))) << id;
   }
 
   // Trim the first take to rows [30, frames − 10) and save it.

@@ -71,23 +71,6 @@ struct PanelWidgets {
   QLabel *note, *result;
 };
 
-// Equal positions (NaN = NaN) and flags: "undo restores exactly".
-::testing::AssertionResult SameSamples(const core::Take& a, const core::Take& b) {
-  if (a.frame_count() != b.frame_count() || a.marker_count() != b.marker_count())
-    return ::testing::AssertionFailure() << "shape " << a.frame_count() << "×" << a.marker_count() << " vs " << b.frame_count() << "×" << b.marker_count();
-  for (std::int64_t f = 0; f < a.frame_count(); ++f)
-    for (int m = 0; m < a.marker_count(); ++m) {
-      for (int k = 0; k < 3; ++k) {
-        const float x = a.Position(f, m)[k], y = b.Position(f, m)[k];
-        if (!(x == y || (std::isnan(x) && std::isnan(y))))
-          return ::testing::AssertionFailure() << "frame " << f << " marker " << a.marker_names[m] << ": " << x << " vs " << y;
-      }
-      if (a.flags(f, m) != b.flags(f, m))
-        return ::testing::AssertionFailure() << "flags at frame " << f << " marker " << a.marker_names[m];
-    }
-  return ::testing::AssertionSuccess();
-}
-
 TEST(StudioCleaning, RelabelsARangeAndUndoRestoresIt) {
   TempDir dir;
   const fs::path session = SimulateSession(dir / "session", 1, {Emotion::kNeutral}, 31);
@@ -111,7 +94,7 @@ TEST(StudioCleaning, RelabelsARangeAndUndoRestoresIt) {
   QTest::mouseClick(ui.relabel, Qt::LeftButton);
   EXPECT_TRUE(ui.result->text().contains("confirm overwriting")) << ui.result->text().toStdString();
   EXPECT_EQ(context->undo_stack()->count(), 0);
-  EXPECT_TRUE(SameSamples(context->take()->lab, opened));
+  EXPECT_TRUE(SamplesMatch(context->take()->lab, opened));
 
   // Bad input says what is wrong: the marker itself, an empty range.
   PanelWidgets::Choose(ui.relabel_to, "LowerLipMid");
@@ -149,9 +132,9 @@ TEST(StudioCleaning, RelabelsARangeAndUndoRestoresIt) {
   EXPECT_EQ(after.Position(last + 1, target), before.Position(last + 1, target));
 
   context->undo_stack()->undo();
-  EXPECT_TRUE(SameSamples(context->take()->lab, before));
+  EXPECT_TRUE(SamplesMatch(context->take()->lab, before));
   context->undo_stack()->undo();
-  EXPECT_TRUE(SameSamples(context->take()->lab, opened));
+  EXPECT_TRUE(SamplesMatch(context->take()->lab, opened));
 
   // Confirmed overwriting (what the dialog's Yes does) replaces the target's own samples.
   ASSERT_TRUE(window->cleaning()->Relabel(target, CleaningPanel::Overwrite::kOverwrite));
@@ -215,7 +198,7 @@ TEST(StudioCleaning, AssignsAnUnlabelledTrackToAMarker) {
   }
   EXPECT_GT(assigned, 0);
   context->undo_stack()->undo();
-  EXPECT_TRUE(SameSamples(context->take()->lab, before));
+  EXPECT_TRUE(SamplesMatch(context->take()->lab, before));
 
   // A take without markers_unlabelled.c3d: the control says so and is disabled. (The relabel is
   // still on the stack, unsaved: reopening asks, and the test discards it.)
@@ -268,7 +251,7 @@ TEST(StudioCleaning, TrimsTheTakeSavesAndReopensIt) {
   EXPECT_EQ(context->take()->lab.Position(0, 0), opened.Position(first, 0));
   EXPECT_NEAR(context->labels()->source().offset_s, label_offset + first / 60.0 * label_scale, 1e-9);
   context->undo_stack()->undo();
-  EXPECT_TRUE(SameSamples(context->take()->lab, opened));
+  EXPECT_TRUE(SamplesMatch(context->take()->lab, opened));
   EXPECT_NEAR(context->labels()->source().offset_s, label_offset, 1e-12);
   context->undo_stack()->redo();
   EXPECT_EQ(context->take()->frames(), kept);
