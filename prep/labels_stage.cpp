@@ -264,13 +264,6 @@ std::optional<LabelFile> FindLabelFile(const PrepTake& take, const SessionContex
   return std::nullopt;
 }
 
-std::optional<fs::path> FindAlignerOutput(const PrepTake& take, const SessionContext& context,
-                                          const LabelsOptions& options, std::vector<std::string>* looked_for) {
-  const std::optional<LabelFile> found = FindLabelFile(take, context, options, looked_for);
-  if (!found || found->time_base != LabelTimeBase::kAudio) return std::nullopt;
-  return found->file;
-}
-
 LabelsSummary RunLabels(PrepTake& take, const SessionContext& context, const LabelsOptions& options) {
   options.Check();
   if (!context.visemes) Fail(take, "the session has no viseme map (data/visemes/swedish25.json not loaded)");

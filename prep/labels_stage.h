@@ -113,11 +113,5 @@ LabelsSummary RunLabels(PrepTake& take, const SessionContext& context, const Lab
 std::optional<LabelFile> FindLabelFile(const PrepTake& take, const SessionContext& context,
                                        const LabelsOptions& options, std::vector<std::string>* looked_for = nullptr);
 
-// The per-recording file (audio time) RunLabels would read, or nullopt — also for per-take output
-// of an aligner export, whose take time a caller of this older function would misread as audio
-// time (use FindLabelFile for both).
-std::optional<std::filesystem::path> FindAlignerOutput(const PrepTake& take, const SessionContext& context,
-                                                       const LabelsOptions& options,
-                                                       std::vector<std::string>* looked_for = nullptr);
 
 }  // namespace facecap::prep

@@ -49,20 +49,25 @@ std::optional<TakeLabels> TakeLabels::Load(const prep::SessionContext& context, 
   if (fs::exists(own)) return TakeLabels(io::ReadAnnotation(own), {own, 0.0, 1.0, "takes/" + take.id + "/labels.TextGrid"}, duration, context.visemes);
 
   std::vector<std::string> looked_for{own.string()};
+  // The aligner's output, as prep finds it: per recording (audio time, through the take's sync)
+  // or an aligner export's per-take files (take time, docs/aligner.md).
   const std::optional<TakeSync> sync = FindTakeSync(context, take);
-  if (sync) {
-    prep::PrepTake prep_take;
-    prep_take.id = take.id;
-    prep_take.take_dir = take.dir;
-    prep_take.info = take.info;
-    prep_take.audio_file = sync->audio_file;
-    if (auto file = prep::FindAlignerOutput(prep_take, context, prep::LabelsOptions{}, &looked_for)) {
-      const std::string shown = fs::relative(*file, context.session_dir).string();
-      return TakeLabels(io::ReadAnnotation(*file), {*file, sync->offset_s, sync->scale, shown + " (" + sync->origin + ")"},
-                        duration, context.visemes);
-    }
-  } else {
-    looked_for.push_back("aligner output (needs the take's sync: run prep)");
+  prep::PrepTake prep_take;
+  prep_take.id = take.id;
+  prep_take.take_dir = take.dir;
+  prep_take.info = take.info;
+  prep_take.audio_file = sync ? sync->audio_file : take.info.audio_file.value_or("");
+  if (const auto found = prep::FindLabelFile(prep_take, context, prep::LabelsOptions{}, &looked_for)) {
+    const std::string shown = fs::relative(found->file, context.session_dir).string();
+    if (found->time_base == prep::LabelTimeBase::kTake)
+      return TakeLabels(io::ReadAnnotation(found->file),
+                        {found->file, TrimmedSeconds(take.info), 1.0, shown + " (aligner output, take time)"}, duration,
+                        context.visemes);
+    if (sync)
+      return TakeLabels(io::ReadAnnotation(found->file),
+                        {found->file, sync->offset_s, sync->scale, shown + " (" + sync->origin + ")"}, duration,
+                        context.visemes);
+    looked_for.push_back(shown + " (found, but in its recording's time: it needs the take's sync, run prep)");
   }
   const fs::path truth = context.session_dir / "truth" / take.id / "phones.TextGrid";
   if (fs::exists(truth))

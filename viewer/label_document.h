@@ -51,7 +51,8 @@ class TakeLabels {
   };
 
   // Looks, in order, for takes/<id>/labels.TextGrid (take time), the aligner output prep would
-  // read (through the take's sync), and truth/<id>/phones.TextGrid (take time, simulated
+  // read (prep::FindLabelFile: a per-recording file through the take's sync, or an aligner
+  // export's per-take file in take time), and truth/<id>/phones.TextGrid (take time, simulated
   // sessions). nullopt with `note` saying what was looked for when none exists. Throws
   // facecap::Error when a file exists but cannot be read.
   static std::optional<TakeLabels> Load(const prep::SessionContext& context, const TakeData& take, std::string* note);

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/io/registry.h"
+#include "prep/aligner_export.h"
 #include "prep/pipeline.h"
 #include "tests/test_support.h"
 #include "tests/viewer/viewer_test_support.h"
@@ -276,6 +277,38 @@ TEST(ViewerLabels, SimulatedLabelsMapIntoTakeTimeAndBoundaryMovesAreSaved) {
   EXPECT_THROW(labels->MoveBoundary("nonexistent", 0, 0.0), Error);
   labels->SetLabel("phones", file_index, "X");
   EXPECT_EQ(labels->annotation().FindTier("phones")->intervals[file_index].label, "X");
+}
+
+// Labels from a forced aligner run on an aligner export (docs/aligner.md): its per-take TextGrids
+// in take time, found through the export's manifest in the labels folder, with no sync needed.
+TEST(ViewerLabels, AnAlignerExportsPerTakeOutputIsShownInTakeTime) {
+  TempDir dir;
+  const fs::path session = CopySession(dir);
+  const prep::AlignerExportSummary exported = prep::ExportForAligner(session, {.out_dir = dir / "export"});
+  // What MFA writes: <speaker>/<take-id>.TextGrid, the wav's time (the take's); here from the truth.
+  fs::remove_all(session / "labels");
+  fs::create_directories(session / "labels" / exported.speaker);
+  fs::copy_file(exported.manifest, session / "labels" / prep::kAlignerManifestName);
+  const std::string id = "s001-happy-1";
+  const core::Annotation truth = io::ReadAnnotation(session / "truth" / id / "phones.TextGrid");
+  io::WriteAnnotation(truth, session / "labels" / exported.speaker / (id + ".TextGrid"));
+
+  auto document = SessionDocument::Open(session);
+  const TakeData take = LoadTakeData(document->context(), id, {.head_frame = false});
+  std::string note;
+  auto labels = TakeLabels::Load(document->context(), take, &note);
+  ASSERT_TRUE(labels) << note;
+  EXPECT_EQ(labels->source().path, session / "labels" / exported.speaker / (id + ".TextGrid"));
+  EXPECT_EQ(labels->source().offset_s, 0.0);  // take time, not the recording's
+  EXPECT_NE(labels->source().origin.find("take time"), std::string::npos) << labels->source().origin;
+  const auto* phones = truth.FindTier("phones");
+  ASSERT_TRUE(phones);
+  const auto tiers = labels->Tiers();
+  ASSERT_GE(tiers.size(), 2u);
+  ASSERT_EQ(tiers[1].name, "phones");
+  ASSERT_FALSE(tiers[1].intervals.empty());
+  for (const auto& interval : tiers[1].intervals)
+    EXPECT_DOUBLE_EQ(interval.start_s, phones->intervals[static_cast<std::size_t>(interval.index)].start_s);
 }
 
 TEST(ViewerAudio, WaveformIsCutFromTheSessionRecording) {
