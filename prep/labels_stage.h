@@ -113,5 +113,4 @@ LabelsSummary RunLabels(PrepTake& take, const SessionContext& context, const Lab
 std::optional<LabelFile> FindLabelFile(const PrepTake& take, const SessionContext& context,
                                        const LabelsOptions& options, std::vector<std::string>* looked_for = nullptr);
 
-
 }  // namespace facecap::prep

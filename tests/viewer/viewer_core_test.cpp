@@ -284,7 +284,9 @@ TEST(ViewerLabels, SimulatedLabelsMapIntoTakeTimeAndBoundaryMovesAreSaved) {
 TEST(ViewerLabels, AnAlignerExportsPerTakeOutputIsShownInTakeTime) {
   TempDir dir;
   const fs::path session = CopySession(dir);
-  const prep::AlignerExportSummary exported = prep::ExportForAligner(session, {.out_dir = dir / "export"});
+  prep::AlignerExportOptions options;
+  options.out_dir = dir / "export";
+  const prep::AlignerExportSummary exported = prep::ExportForAligner(session, options);
   // What MFA writes: <speaker>/<take-id>.TextGrid, the wav's time (the take's); here from the truth.
   fs::remove_all(session / "labels");
   fs::create_directories(session / "labels" / exported.speaker);
