@@ -14,3 +14,5 @@ facecap_add_test(usb_test SOURCES usb_test.cpp DEPS ${acq_deps} LABEL acquisitio
 facecap_add_test(replay_test SOURCES replay_test.cpp DEPS ${acq_deps} LABEL acquisition)
 # Live audio through a private PulseAudio daemon per test
 facecap_add_test(pulse_audio_test SOURCES pulse_audio_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 180)
+# The recording workflow: a replayed marker file and audio through a private PulseAudio daemon
+facecap_add_test(recording_session_test SOURCES recording_session_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 180)
