@@ -1,6 +1,8 @@
 #include "tests/e2e/e2e_support.h"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -28,6 +30,38 @@ std::pair<int, std::string> RunCommand(const std::string& command) {
   while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) out.append(buffer.data(), got);
   const int raw = pclose(pipe);
   return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
+}
+
+BoundedRun RunBounded(const std::vector<std::string>& argv, std::size_t address_space_mib) {
+  BoundedRun run;
+  char output_template[] = "/tmp/facecap-bounded-XXXXXX";
+  const int output_fd = mkstemp(output_template);
+  if (output_fd < 0 || argv.empty()) return run;
+  std::vector<char*> args;
+  for (const std::string& arg : argv) args.push_back(const_cast<char*>(arg.c_str()));
+  args.push_back(nullptr);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const rlimit limit{address_space_mib << 20, address_space_mib << 20};
+    setrlimit(RLIMIT_AS, &limit);
+    dup2(output_fd, STDOUT_FILENO);
+    dup2(output_fd, STDERR_FILENO);
+    const int null_fd = open("/dev/null", O_RDONLY);
+    if (null_fd >= 0) dup2(null_fd, STDIN_FILENO);
+    execv(args[0], args.data());
+    _exit(127);
+  }
+  int status = 0;
+  rusage usage{};
+  if (pid > 0 && wait4(pid, &status, 0, &usage) == pid) {
+    if (WIFEXITED(status)) run.exit_code = WEXITSTATUS(status);
+    if (WIFSIGNALED(status)) run.signal = WTERMSIG(status);
+    run.peak_rss_kib = usage.ru_maxrss;
+  }
+  close(output_fd);
+  run.output = ReadText(output_template);
+  std::remove(output_template);
+  return run;
 }
 
 TrackerProcess::TrackerProcess(const std::string& cli, const std::string& args, const fs::path& log) {

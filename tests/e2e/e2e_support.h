@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "core/take.h"
 
@@ -13,6 +14,17 @@ namespace facecap::test {
 std::string Quote(const std::filesystem::path& path);
 // Runs a shell command to completion; returns its exit status and output (stdout and stderr).
 std::pair<int, std::string> RunCommand(const std::string& command);
+
+// One run of a program under an address-space limit (RLIMIT_AS, as `ulimit -v`), for the tests
+// that feed facecap hostile input: how it ended, what it printed and its peak resident memory.
+struct BoundedRun {
+  int exit_code = -1;    // -1 when it did not exit normally
+  int signal = 0;        // the signal that ended it, if one did
+  std::string output;    // stdout and stderr
+  long peak_rss_kib = 0;  // ru_maxrss of the child
+};
+// Runs `argv` (argv[0] a path, no shell) with its address space limited to `address_space_mib`.
+BoundedRun RunBounded(const std::vector<std::string>& argv, std::size_t address_space_mib);
 
 // `facecap tracker-sim` in the background on an ephemeral port, read from its log once it
 // listens. SIGTERM and reaped on destruction.
