@@ -6,7 +6,7 @@ facecap_add_library(facecap_core
     mpeg4/fap_table.cpp mpeg4/fapu.cpp mpeg4/fap_map.cpp articulation/cohen_massaro.cpp articulation/second_order.cpp
     # Speech: espeak-ng front end, phone sets and viseme maps
     speech/espeak_frontend.cpp speech/viseme_map.cpp speech/prompts.cpp
-    io/file_util.cpp io/json_text.cpp io/json_fields.cpp io/byte_codec.cpp io/registry.cpp
+    io/file_util.cpp io/output_paths.cpp io/json_text.cpp io/json_fields.cpp io/byte_codec.cpp io/registry.cpp
     # C3D
     io/c3d.cpp io/c3d_read.cpp io/c3d_write.cpp
     # QTM TSV and TRC

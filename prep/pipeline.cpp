@@ -4,6 +4,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <mutex>
 #include <optional>
 
@@ -24,15 +25,20 @@
 namespace facecap::prep {
 namespace {
 
-// Take ids in capture order (take.json capture_start_s, then id).
+// Take ids in capture order (take.json capture_start_s, then id). A take.json that cannot be read
+// is listed last: loading it then fails that take alone, with the file and field in its report.
 std::vector<std::string> SessionTakeIds(const std::filesystem::path& session_dir) {
   std::vector<std::pair<double, std::string>> takes;
   if (!std::filesystem::is_directory(session_dir / "takes"))
     throw IoError(session_dir.string() + " is not a session folder (no takes/ inside)");
   for (const auto& entry : std::filesystem::directory_iterator(session_dir / "takes")) {
     if (!std::filesystem::exists(entry.path() / "take.json")) continue;
-    const core::TakeInfo info = core::TakeInfo::Load(entry.path() / "take.json");
-    takes.emplace_back(info.capture_start_s.value_or(0.0), entry.path().filename().string());
+    double start = std::numeric_limits<double>::infinity();
+    try {
+      start = core::TakeInfo::Load(entry.path() / "take.json").capture_start_s.value_or(0.0);
+    } catch (const Error&) {
+    }
+    takes.emplace_back(start, entry.path().filename().string());
   }
   std::sort(takes.begin(), takes.end());
   std::vector<std::string> ids;

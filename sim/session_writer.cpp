@@ -9,6 +9,7 @@
 #include "core/io/audio_file.h"
 #include "core/io/c3d.h"
 #include "core/io/file_util.h"
+#include "core/io/output_paths.h"
 #include "core/io/textgrid.h"
 #include "core/mpeg4/fap_table.h"
 #include "core/take_info.h"
@@ -156,6 +157,32 @@ void WriteTake(const SimulationOptions& options, const Actor& actor, const Simul
 }
 
 }  // namespace
+
+bool CheckSimulationFolder(const fs::path& out, bool replace) {
+  const io::OutputCheck check{"simulate --out", {}, replace};
+  if (!io::IsSessionFolder(out)) {
+    io::CheckOutputFolder(out, check);
+    return false;
+  }
+  const core::SessionInfo earlier = core::SessionInfo::Load(out / "session.json");
+  if (earlier.tracker != kSimulatorTracker)
+    throw OptionsError("simulate --out " + out.string() + ": is a recorded session (tracker \"" + earlier.tracker +
+                       "\"); the simulator never writes into one — choose another folder");
+  if (!replace)
+    throw OptionsError("simulate --out " + out.string() +
+                       ": already holds a simulated session; pass --force to replace it");
+  return true;
+}
+
+void RemoveSessionData(const fs::path& out) {
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(out, ec)) {
+    if (io::SessionDataReason(entry.path()).has_value() && fs::remove_all(entry.path(), ec) == static_cast<std::uintmax_t>(-1))
+      throw IoError("simulate: cannot remove " + entry.path().string() + " of the earlier simulated session: " +
+                    ec.message());
+  }
+  if (ec) throw IoError("simulate: cannot list " + out.string() + ": " + ec.message());
+}
 
 void WriteSimulatedSession(const SimulationOptions& options, const core::SessionInfo& info, const Actor& actor,
                            const std::vector<SimulatedTake>& takes, const SessionClock& clock,

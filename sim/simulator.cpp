@@ -170,6 +170,7 @@ SimulationSummary Simulate(const SimulationOptions& options, const JobControl& j
     probe.voice = options.voice;
     espeak.Speak("a", probe);  // throws naming the voice when espeak-ng lacks it
   }
+  const bool replaces_earlier = CheckSimulationFolder(options.out_dir, options.replace);
   job.Report("prepare", 0.0);
 
   std::mt19937_64 session_rng(options.seed);
@@ -203,7 +204,7 @@ SimulationSummary Simulate(const SimulationOptions& options, const JobControl& j
   info.name = options.out_dir.filename().string();
   info.date = "2026-12-12";
   info.actor = "simulated actor (seed " + std::to_string(options.seed) + ")";
-  info.tracker = "facecap simulator";
+  info.tracker = kSimulatorTracker;
   info.marker_rate_hz = options.rate_hz;
   info.marker_layout = "layout.json";
   info.fapu = actor.fapu;
@@ -217,6 +218,7 @@ SimulationSummary Simulate(const SimulationOptions& options, const JobControl& j
   info.extra["articulation"] = ToString(options.articulation);
   info.extra["seed"] = std::to_string(options.seed);
   job.Report("write", 0.9);
+  if (replaces_earlier) RemoveSessionData(options.out_dir);
   WriteSimulatedSession(options, info, actor, takes, clock, audio, job);
 
   SimulationSummary summary;

@@ -29,6 +29,7 @@ struct SimulationOptions {
   ArticulationModel articulation = ArticulationModel::kSecondOrder;
   double rate_hz = 60.0;
   bool unlabelled = false;  // also write markers_unlabelled.c3d per take
+  bool replace = false;     // out_dir may hold an earlier simulated session, which is replaced (--force)
   AudioMode audio = AudioMode::kSession;
   SyncMode sync = SyncMode::kPulses;
   double audio_rate_hz = 48000.0;

@@ -9,6 +9,7 @@
 #include "core/io/audio_file.h"
 #include "core/io/file_util.h"
 #include "core/io/registry.h"
+#include "core/options.h"
 
 namespace facecap::train {
 
@@ -57,8 +58,19 @@ core::AudioTrack SynthesisAudio(const SpokenSequence& spoken) {
   return audio;
 }
 
+void SynthesisRequest::Check() const {
+  CheckOption(std::isfinite(lead_s) && lead_s >= 0 && lead_s <= 60, "synthesis", "lead_s", lead_s,
+              "must be between 0 and 60 s");
+  CheckOption(blend_weight >= 0 && blend_weight <= 1, "synthesis", "blend_weight", blend_weight,
+              "must be between 0 and 1");
+  if (model)
+    CheckOption(frames >= 0 && static_cast<double>(frames) <= kMaxSeconds * model->fps, "synthesis", "frames", frames,
+                "must be at most " + DescribeValue(kMaxSeconds) + " s of frames (labels that long are not one utterance)");
+}
+
 SynthesisRun RunSynthesis(const SynthesisRequest& request) {
   if (!request.model) throw Error("synthesis: no model given");
+  request.Check();
   if (request.text.empty() == request.segments.empty())
     throw Error("synthesis: give exactly one of a text or time-aligned segments");
   const Model& model = *request.model;
@@ -69,6 +81,8 @@ SynthesisRun RunSynthesis(const SynthesisRequest& request) {
     run.spoken = SpeakText(model, request.text, core::SpeechOptions{}, request.visemes, request.lead_s);
     segments = run.spoken->segments;
     run.frames = run.spoken->frames;
+    CheckOption(static_cast<double>(run.frames) <= SynthesisRequest::kMaxSeconds * model.fps, "synthesis", "text",
+                DescribeValue(run.frames) + " frames", "is too long for one utterance; split it");
   }
   if (run.frames <= 0) throw Error("synthesis: the sequence covers no frame");
   if (request.blend_with) {

@@ -42,6 +42,13 @@ struct SynthesisRequest {
   std::int64_t frames = 0;
   core::VisemeMap visemes = core::VisemeMap::Default();
   double lead_s = 0.3;                    // text: silence before and after the speech (s)
+
+  // One utterance is at most this long (frames and lead included): what a synthesis allocates is
+  // bounded by it, whatever a label file or an option says.
+  static constexpr double kMaxSeconds = 600;
+  // Throws OptionsError naming the field: lead_s finite in [0, 60], blend_weight in [0, 1],
+  // frames at most kMaxSeconds of the model's frame rate.
+  void Check() const;
 };
 
 struct SynthesisRun {

@@ -3,6 +3,8 @@
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <cctype>
+#include <cstring>
 #include <system_error>
 #include <utility>
 
@@ -275,6 +277,51 @@ Catalog Catalog::Open(const fs::path& session_dir, const CatalogOptions& options
   return catalog;
 }
 
+namespace {
+
+// `file:` URI of a path (RFC 3986 percent-encoding of everything but unreserved characters and /).
+std::string FileUri(const fs::path& path, const char* query) {
+  std::string uri = "file:";
+  for (const unsigned char ch : fs::absolute(path).string()) {
+    if (std::isalnum(ch) || std::strchr("-._~/", ch)) uri += static_cast<char>(ch);
+    else uri += fmt::format("%{:02X}", ch);
+  }
+  return uri + "?" + query;
+}
+
+}  // namespace
+
+std::optional<Catalog> Catalog::OpenReadOnly(const fs::path& session_dir, const CatalogOptions& options) {
+  const fs::path path = session_dir / kCatalogFileName;
+  std::error_code ec;
+  if (!fs::is_regular_file(path, ec)) return std::nullopt;
+  // mode=ro still needs the WAL index (-shm), which a read-only folder cannot create; immutable=1
+  // then reads the main file alone (changes still in a -wal file are not seen: a writer
+  // checkpoints them when it closes, so a session copied to read-only media has none).
+  for (const char* query : {"mode=ro", "immutable=1"}) {
+    sqlite3* db = nullptr;
+    const int rc = sqlite3_open_v2(FileUri(path, query).c_str(), &db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
+    Catalog catalog(path, db);
+    if (rc != SQLITE_OK) continue;
+    sqlite3_extended_result_codes(db, 1);
+    sqlite3_busy_timeout(db, std::max(0, options.busy_timeout_ms));
+    if (sqlite3_exec(db, "SELECT MAX(version) FROM schema_version", nullptr, nullptr, nullptr) != SQLITE_OK) {
+      if (std::string_view(query) == "immutable=1") ThrowSqlite(db, path, "reading (read-only)");
+      continue;
+    }
+    Statement version(db, catalog.path_, "SELECT MAX(version) FROM schema_version");
+    version.Step("reading the schema version");
+    if (version.Int(0) > kSchemaVersion)
+      throw FormatError::AtByte(path.string(), 0,
+                                fmt::format("catalog schema version <= {}, found {}: written by a newer facecap; "
+                                            "update facecap",
+                                            kSchemaVersion, version.Int(0)));
+    catalog.statements_ = std::make_unique<Statements>(db, catalog.path_);
+    return catalog;
+  }
+  throw IoError(fmt::format("cannot open the catalog {} for reading", path.string()));
+}
+
 void Catalog::UpsertTake(const TakeRow& row) {
   if (row.id.empty()) throw OptionsError("catalog take row: id must not be empty");
   CheckStatus(row.status);
@@ -352,28 +399,26 @@ std::vector<EventRow> Catalog::Events(const std::string& take_id) const {
   return rows;
 }
 
-RebuildSummary Catalog::Rebuild() {
-  RebuildSummary summary;
-  const fs::path takes_dir = session_dir_ / "takes";
+TakeFileScan ScanTakeFiles(const fs::path& session_dir) {
+  TakeFileScan scan;
+  const fs::path takes_dir = session_dir / "takes";
   std::error_code ec;
-  if (!fs::is_directory(takes_dir, ec)) return summary;
+  if (!fs::is_directory(takes_dir, ec)) return scan;
   std::vector<fs::path> files;
   for (const auto& entry : fs::directory_iterator(takes_dir, ec))
     if (entry.is_directory(ec) && fs::exists(entry.path() / "take.json", ec)) files.push_back(entry.path() / "take.json");
   std::sort(files.begin(), files.end());
-
-  CatalogTransaction transaction(db_, path_);
   for (const auto& file : files) {
     const std::string folder = file.parent_path().filename().string();
     core::TakeInfo info;
     try {
       info = core::TakeInfo::Load(file);
     } catch (const Error& e) {
-      summary.problems.push_back(fmt::format("skipped, cannot read take.json: {}", e.what()));
+      scan.unreadable.push_back({folder, e.what()});
       continue;
     }
     if (info.take_id != folder) {
-      summary.problems.push_back(
+      scan.problems.push_back(
           fmt::format("{}: take_id \"{}\" differs from its folder; the folder name is used", file.string(), info.take_id));
       info.take_id = folder;
     }
@@ -381,17 +426,34 @@ RebuildSummary Catalog::Rebuild() {
     UpdateRowFromTake(info, row);
     row.status = info.status;
     if (!IsValidTakeStatus(row.status)) {
-      summary.problems.push_back(
+      scan.problems.push_back(
           fmt::format("{}: status \"{}\" is not a catalog status; stored as \"recorded\"", file.string(), row.status));
       row.status = "recorded";
     }
-    const auto existing = FindTake(row.id);
-    if (existing) {
+    row.notes = info.notes;
+    scan.rows.push_back(std::move(row));
+    scan.infos.push_back(std::move(info));
+  }
+  return scan;
+}
+
+RebuildSummary Catalog::Rebuild() {
+  TakeFileScan scan = ScanTakeFiles(session_dir_);
+  RebuildSummary summary;
+  summary.unreadable = scan.unreadable;
+  summary.problems = scan.problems;
+  for (const auto& bad : scan.unreadable)
+    summary.problems.push_back(fmt::format("skipped, cannot read take.json: {}", bad.error));
+  CatalogTransaction transaction(db_, path_);
+  for (std::size_t i = 0; i < scan.rows.size(); ++i) {
+    TakeRow& row = scan.rows[i];
+    const core::TakeInfo& info = scan.infos[i];
+    if (const auto existing = FindTake(row.id)) {
+      // The catalog is where users change status and notes.
       row.status = existing->status;
       row.notes = existing->notes;
       ++summary.updated;
     } else {
-      row.notes = info.notes;
       ++summary.added;
     }
     UpsertTake(row);

@@ -65,9 +65,26 @@ struct CatalogOptions {
   int busy_timeout_ms = 5000;  // how long a statement waits for another connection's lock
 };
 
+// A take folder whose take.json cannot be read: listed as such, never silently left out.
+struct UnreadableTake {
+  std::string id;     // the folder name
+  std::string error;  // names the file and the field
+};
+
+// The rows the take.json files under <session>/takes/ give (sorted by id), with status and notes
+// as the files hold them.
+struct TakeFileScan {
+  std::vector<TakeRow> rows;
+  std::vector<core::TakeInfo> infos;     // parallel to rows
+  std::vector<UnreadableTake> unreadable;
+  std::vector<std::string> problems;     // values replaced (folder name, status), one line each
+};
+TakeFileScan ScanTakeFiles(const std::filesystem::path& session_dir);
+
 struct RebuildSummary {
   int added = 0;                      // takes not in the catalog before
   int updated = 0;                    // existing rows refreshed from their take.json
+  std::vector<UnreadableTake> unreadable;
   std::vector<std::string> problems;  // take.json files skipped or values replaced, one line each
 };
 
@@ -76,6 +93,10 @@ class Catalog {
   // Opens `<session_dir>/catalog.sqlite`, creating the file and schema when absent (the session
   // folder must exist). Throws IoError, FormatError (not a catalog, or a newer schema version).
   static Catalog Open(const std::filesystem::path& session_dir, const CatalogOptions& options = {});
+  // Opens an existing catalog for reading only, e.g. of a session on read-only media or another
+  // user's; nothing when the session has no catalog. Its write methods then throw IoError.
+  static std::optional<Catalog> OpenReadOnly(const std::filesystem::path& session_dir,
+                                             const CatalogOptions& options = {});
   ~Catalog();
   Catalog(Catalog&&) noexcept;
   Catalog& operator=(Catalog&&) noexcept;

@@ -35,6 +35,11 @@ void EndProgressLine() {
   if (isatty(fileno(stderr))) std::fprintf(stderr, "\n");
 }
 
+CLI::Option* AddForceFlag(CLI::App* command, bool& force) {
+  return command->add_flag("--force", force,
+                           "Replace outputs that already exist (never an input, never a session's recorded data)");
+}
+
 void PrintJson(const nlohmann::json& json) { std::printf("%s\n", json.dump(2).c_str()); }
 
 std::string FormatDescription(const nlohmann::json& description) {

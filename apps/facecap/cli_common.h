@@ -37,6 +37,10 @@ std::function<void(const ProgressEvent&)> ProgressPrinter(std::string job_name);
 // Ends the redrawn progress line (terminal only).
 void EndProgressLine();
 
+// `--force`, described once for every command that writes outputs: an existing output is replaced
+// only with it; inputs and a session's recorded data never are (core/io/output_paths.h).
+CLI::Option* AddForceFlag(CLI::App* command, bool& force);
+
 // Prints JSON with two-space indentation and a newline.
 void PrintJson(const nlohmann::json& json);
 

@@ -7,6 +7,7 @@
 #include "core/io/audio_file.h"
 #include "core/io/c3d.h"
 #include "core/io/fap_file.h"
+#include "core/io/output_paths.h"
 #include "core/io/registry.h"
 #include "core/io/textgrid.h"
 
@@ -16,7 +17,7 @@ void AddConvertCommand(CLI::App& app) {
   auto* command = app.add_subcommand("convert", "Convert a file to the format of OUT's extension");
   struct Args {
     std::string input, output, textgrid_style = "long";
-    bool c3d_int16 = false;
+    bool c3d_int16 = false, force = false;
   };
   auto args = std::make_shared<Args>();
   command->add_option("IN", args->input, "Input file (format detected from content)")->required()->check(CLI::ExistingFile);
@@ -26,10 +27,10 @@ void AddConvertCommand(CLI::App& app) {
   command->add_option("--textgrid-style", args->textgrid_style, "TextGrid output: long, short or chronological")
       ->check(CLI::IsMember({"long", "short", "chronological"}))
       ->capture_default_str();
+  AddForceFlag(command, args->force);
   command->callback([args] {
     const std::filesystem::path out = args->output;
-    if (std::filesystem::exists(out) && std::filesystem::equivalent(args->input, out))
-      throw Error("convert would overwrite its input " + args->input + "; choose another OUT");
+    io::CheckOutputFile(out, {"OUT", {args->input}, args->force});
     const io::FormatInfo& format = io::DetectFormat(args->input);
     switch (format.kind) {
       case io::DataKind::kMarkers: {

@@ -17,6 +17,8 @@
 #include "core/io/audio_file.h"
 #include "core/io/c3d.h"
 #include "core/io/fap_file.h"
+#include "core/io/file_util.h"
+#include "core/io/output_paths.h"
 #include "core/io/registry.h"
 #include "core/io/textgrid.h"
 #include "prep/pipeline.h"
@@ -83,13 +85,30 @@ struct Output {
   const char* unit;
 };
 
+// The demo's folder is its own scratch space: new, empty, or an earlier demo's (it carries this
+// file), whose contents the demo replaces without asking. Any other folder is refused.
+constexpr const char* kDemoMarker = ".facecap-demo";
+
+void ClaimDemoFolder(const std::filesystem::path& demo_dir) {
+  const bool earlier_demo = std::filesystem::is_regular_file(demo_dir / kDemoMarker);
+  std::error_code ec;
+  if (!earlier_demo && std::filesystem::is_directory(demo_dir, ec) && !std::filesystem::is_empty(demo_dir, ec))
+    throw OptionsError("demo --out " + demo_dir.string() +
+                       ": is not empty and not an earlier demo's folder; the demo replaces only its own output — "
+                       "choose a new or empty folder");
+  io::CheckOutputFolder(demo_dir, {"--out", {}, earlier_demo});  // not a file, not inside a session's data
+  std::filesystem::create_directories(demo_dir);
+  io::WriteFileAtomically(demo_dir / kDemoMarker, "written by `facecap demo`, which replaces this folder's contents\n");
+}
+
 int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
+  ClaimDemoFolder(demo_dir);
   // 1. Simulate.
   sim::SimulationOptions options;
   options.out_dir = demo_dir / "session";
   options.sentences = sentences;
   options.unlabelled = true;
-  std::filesystem::remove_all(options.out_dir);
+  options.replace = true;  // the demo's own folder (ClaimDemoFolder)
   std::printf("1. simulate: %d sentences × 7 emotions, 60 Hz markers, 48 kHz session audio → %s\n", sentences,
               options.out_dir.c_str());
   JobControl job;
@@ -217,7 +236,8 @@ void AddDemoCommand(CLI::App& app) {
   auto* command = app.add_subcommand("demo", "Run the demo: simulate, stream and record, prep, every format, train, synthesise, evaluate");
   auto out = std::make_shared<std::string>("demo");
   auto sentences = std::make_shared<int>(20);
-  command->add_option("--out", *out, "Output folder")->capture_default_str();
+  command->add_option("--out", *out, "Output folder: new, empty, or an earlier demo's, whose contents are replaced")
+      ->capture_default_str();
   command->add_option("--sentences", *sentences, "Prompt sentences to simulate per emotion")->capture_default_str();
   command->callback([out, sentences] {
     if (const int status = RunDemo(*out, *sentences); status != 0) throw Error("the demo failed");

@@ -4,6 +4,7 @@
 
 #include "apps/facecap/cli_common.h"
 #include "core/error.h"
+#include "core/io/output_paths.h"
 #include "training/evaluation.h"
 #include "training/report.h"
 
@@ -12,7 +13,7 @@ namespace {
 
 struct EvalArgs {
   std::string models, corpus, report;
-  bool json = false, allow_unseen = false, no_recognition = false;
+  bool json = false, allow_unseen = false, no_recognition = false, force = false;
 };
 
 std::vector<train::Model> LoadModels(const std::filesystem::path& dir) {
@@ -58,13 +59,15 @@ void PrintTable(const train::Evaluation& evaluation) {
 }
 
 void Run(const EvalArgs& args) {
+  const std::filesystem::path report =
+      args.report.empty() ? std::filesystem::path(args.models) / "report" : std::filesystem::path(args.report);
+  io::CheckOutputFolder(report, {"--report", {args.corpus}, args.force});
   const auto models = LoadModels(args.models);
   const prep::Corpus corpus = prep::ReadCorpus(args.corpus);
   train::EvalOptions options;
   options.allow_unseen_visemes = args.allow_unseen;
   options.recognition = !args.no_recognition;
   const train::Evaluation evaluation = train::Evaluate(corpus, models, options);
-  const std::filesystem::path report = args.report.empty() ? std::filesystem::path(args.models) / "report" : std::filesystem::path(args.report);
   train::WriteReport(evaluation, models, report);
   if (args.json) {
     PrintJson(evaluation.ToJson());
@@ -88,6 +91,7 @@ void AddEvalCommand(CLI::App& app) {
   command->add_flag("--allow-unseen", args->allow_unseen,
                     "Evaluate test sentences with visemes unseen in training (documented fallback)");
   command->add_flag("--no-recognition", args->no_recognition, "Skip the emotion-recognisability check");
+  AddForceFlag(command, args->force);
   command->callback([args] { Run(*args); });
 }
 

@@ -10,6 +10,7 @@
 #include "apps/facecap/cli_common.h"
 #include "core/error.h"
 #include "core/io/file_util.h"
+#include "core/io/output_paths.h"
 #include "prep/aligner_export.h"
 #include "prep/pipeline.h"
 #include "workflows/prep_workflow.h"
@@ -37,9 +38,25 @@ struct PrepArgs {
   std::string session, stages = "head,gaps,filter,sync,labels,faps,export", labels, out, report, format;
   std::string phone_set = "ipa";  // aligner export only
   std::vector<std::string> takes;
-  bool unlabelled = false, truth_labels = false, quiet = false;
+  bool unlabelled = false, truth_labels = false, quiet = false, force = false;
   int test_sentences = 10;
 };
+
+// The files and folders this run will write, checked before any work (core/io/output_paths.h).
+void CheckPrepOutputs(const PrepArgs& args, const prep::PrepOptions& options) {
+  const std::filesystem::path session = args.session;
+  const io::OutputCheck check{"--out", {session}, args.force};
+  // A subset of takes is exported only to a destination named explicitly (prep/pipeline.h).
+  const bool exports = options.stages.count(prep::Stage::kExport) > 0 && (args.takes.empty() || !args.out.empty() ||
+                                                                          !options.export_dir.empty());
+  if (exports && options.export_h5) io::CheckOutputFile(args.out.empty() ? session / "corpus.h5" : std::filesystem::path(args.out), check);
+  if (exports && (options.export_fap || options.export_csv)) {
+    const std::filesystem::path dir = options.export_dir.empty() ? session / "export" : options.export_dir;
+    if (options.export_fap) io::CheckOutputFolder(dir / "fap", check);
+    if (options.export_csv) io::CheckOutputFolder(dir / "csv", check);
+  }
+  if (!args.report.empty()) io::CheckOutputFile(args.report, {"--report", {session}, args.force});
+}
 
 void Run(const PrepArgs& args, prep::PrepOptions options) {
   options.unlabelled = args.unlabelled;
@@ -49,6 +66,7 @@ void Run(const PrepArgs& args, prep::PrepOptions options) {
   options.corpus = args.out;
   options.test_sentences_per_emotion = args.test_sentences;
   options.take_ids = args.takes;
+  CheckPrepOutputs(args, options);
   JobControl job;
   if (!args.quiet) job.progress = ProgressPrinter("prep");
   const workflows::PrepWorkflowReport result = workflows::RunPrepWorkflow(args.session, options, job);
@@ -67,6 +85,8 @@ void RunAlignerExport(const PrepArgs& args, const CLI::App& command) {
     if (command.count(option) > 0)
       throw Error(std::string("export --format aligner: ") + option + " does not apply (the export runs no prep stage)");
   if (args.out.empty()) throw Error("export --format aligner needs --out DIR, the folder to write the aligner's corpus into");
+  io::CheckOutputFolder(args.out, {"--out", {args.session}, args.force});
+  if (!args.report.empty()) io::CheckOutputFile(args.report, {"--report", {args.session}, args.force});
   prep::AlignerExportOptions options;
   options.out_dir = args.out;
   options.take_ids = args.takes;
@@ -108,6 +128,7 @@ void AddCommonOptions(CLI::App* command, PrepArgs& args) {
       ->delimiter(',');
   command->add_option("--report", args.report, "Write the per-take report as JSON");
   command->add_flag("--quiet", args.quiet, "No progress bar");
+  AddForceFlag(command, args.force);
 }
 
 }  // namespace

@@ -19,6 +19,7 @@
 #include "apps/facecap/cli_common.h"
 #include "core/emotion.h"
 #include "core/error.h"
+#include "core/options.h"
 #include "core/session.h"
 #include "core/speech/prompts.h"
 #include "core/take_info.h"
@@ -94,11 +95,59 @@ acq::RecordingOptions MakeOptions(const RecordArgs& args, const core::SessionInf
   return options;
 }
 
+// `facecap takes`: the catalog, refreshed from the take.json files first; on a session that cannot
+// be written (read-only media, another user's folder) the take.json files are listed as they are,
+// with status and notes from the catalog where it can be read. A take whose take.json cannot be
+// read is listed as "unreadable" with the reason, never left out.
+void ListTakes(const std::filesystem::path& session_dir, bool as_json) {
+  std::vector<acq::TakeRow> rows;
+  std::vector<acq::UnreadableTake> unreadable;
+  try {
+    acq::Catalog catalog = acq::Catalog::Open(session_dir);
+    unreadable = catalog.Rebuild().unreadable;  // picks up takes written without a catalog (e.g. simulated)
+    rows = catalog.Takes();
+  } catch (const IoError& error) {
+    std::fprintf(stderr, "facecap: note: the catalog cannot be updated (%s); listing the take.json files read-only\n",
+                 error.what());
+    acq::TakeFileScan scan = acq::ScanTakeFiles(session_dir);
+    const std::optional<acq::Catalog> catalog = acq::Catalog::OpenReadOnly(session_dir);
+    for (acq::TakeRow& row : scan.rows)
+      if (const auto stored = catalog ? catalog->FindTake(row.id) : std::nullopt) {
+        row.status = stored->status;
+        row.notes = stored->notes;
+      }
+    rows = std::move(scan.rows);
+    unreadable = std::move(scan.unreadable);
+  }
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& row : rows)
+    list.push_back({{"id", row.id}, {"sentence_id", row.sentence_id}, {"emotion", row.emotion},
+                    {"take_number", row.take_number}, {"duration_s", row.duration_s}, {"frames", row.frames},
+                    {"dropped_frames", row.dropped_frames}, {"status", row.status}, {"notes", row.notes},
+                    {"recovered", row.recovered}, {"prompt_text", row.prompt_text}});
+  for (const auto& bad : unreadable) list.push_back({{"id", bad.id}, {"status", "unreadable"}, {"error", bad.error}});
+  std::sort(list.begin(), list.end(), [](const auto& a, const auto& b) { return a["id"] < b["id"]; });
+  if (as_json) return PrintJson(list);
+  std::printf("%-24s %-10s %8s %8s %8s  %s\n", "take", "emotion", "frames", "dropped", "seconds", "status");
+  for (const auto& row : list) {
+    if (row["status"] == "unreadable") {
+      std::printf("%-24s %-10s %8s %8s %8s  unreadable: %s\n", row["id"].get<std::string>().c_str(), "?", "-", "-", "-",
+                  row["error"].get<std::string>().c_str());
+      continue;
+    }
+    std::printf("%-24s %-10s %8lld %8lld %8.2f  %s\n", row["id"].get<std::string>().c_str(),
+                row["emotion"].get<std::string>().c_str(), row["frames"].get<long long>(),
+                row["dropped_frames"].get<long long>(), row["duration_s"].get<double>(),
+                row["status"].get<std::string>().c_str());
+  }
+}
+
 void RunRecord(const RecordArgs& args) {
   const auto emotion = core::ParseEmotion(args.emotion);
   if (!emotion) throw OptionsError("--emotion \"" + args.emotion + "\" is not one of neutral, happy, sad, surprised, disgusted, afraid, angry");
   if (args.takes < 1) throw OptionsError("--takes " + std::to_string(args.takes) + " must be >= 1");
-  if (args.duration < 0) throw OptionsError("--duration must be >= 0");
+  if (!(args.duration >= 0 && args.duration <= 86400))  // also NaN
+    throw OptionsError("--duration " + DescribeValue(args.duration) + " must be between 0 and 86400 s (a day)");
   if (args.audio_channels < 0) throw OptionsError("--audio-channels must be >= 1");
   PromptCursor prompts(args);
   // A new (or empty) folder becomes a session first, as the studio's New session makes it, so the
@@ -223,23 +272,7 @@ void AddRecordCommands(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   takes->add_option("SESSION", *session, "Session folder")->required()->check(CLI::ExistingDirectory);
   takes->add_flag("--json", *json, "Print JSON");
-  takes->callback([session, json] {
-    acq::Catalog catalog = acq::Catalog::Open(*session);
-    catalog.Rebuild();  // picks up takes written without a catalog (e.g. by the simulator)
-    nlohmann::json list = nlohmann::json::array();
-    for (const auto& row : catalog.Takes())
-      list.push_back({{"id", row.id}, {"sentence_id", row.sentence_id}, {"emotion", row.emotion},
-                      {"take_number", row.take_number}, {"duration_s", row.duration_s}, {"frames", row.frames},
-                      {"dropped_frames", row.dropped_frames}, {"status", row.status}, {"notes", row.notes},
-                      {"recovered", row.recovered}, {"prompt_text", row.prompt_text}});
-    if (*json) return PrintJson(list);
-    std::printf("%-24s %-10s %8s %8s %8s  %s\n", "take", "emotion", "frames", "dropped", "seconds", "status");
-    for (const auto& row : list)
-      std::printf("%-24s %-10s %8lld %8lld %8.2f  %s\n", row["id"].get<std::string>().c_str(),
-                  row["emotion"].get<std::string>().c_str(), row["frames"].get<long long>(),
-                  row["dropped_frames"].get<long long>(), row["duration_s"].get<double>(),
-                  row["status"].get<std::string>().c_str());
-  });
+  takes->callback([session, json] { ListTakes(*session, *json); });
 
   auto* recover = app.add_subcommand("recover", "Rebuild takes whose recording was interrupted from their journals");
   auto recover_session = std::make_shared<std::string>();

@@ -35,7 +35,7 @@ void AddSimulateCommand(CLI::App& app) {
     int sentences = 75;
     std::uint64_t seed = 1;
     double rate = 60, noise = 0.2;
-    bool unlabelled = false, quiet = false;
+    bool unlabelled = false, quiet = false, force = false;
   };
   auto args = std::make_shared<Args>();
   command->add_option("--out", args->out, "Session folder to write")->required();
@@ -58,6 +58,7 @@ void AddSimulateCommand(CLI::App& app) {
       ->check(CLI::IsMember({"pulses", "ltc"}))
       ->capture_default_str();
   command->add_flag("--quiet", args->quiet, "No progress output");
+  AddForceFlag(command, args->force);
   command->callback([args] {
     sim::SimulationOptions options;
     options.out_dir = args->out;
@@ -69,6 +70,7 @@ void AddSimulateCommand(CLI::App& app) {
     options.tracker.noise_mm = args->noise;
     sim::ParseGapLevel(args->gaps, options.tracker.gaps);
     options.unlabelled = args->unlabelled;
+    options.replace = args->force;
     options.audio = args->audio == "per-take" ? sim::AudioMode::kPerTake : sim::AudioMode::kSession;
     options.sync = args->sync == "ltc" ? sim::SyncMode::kLtc : sim::SyncMode::kPulses;
     JobControl job;

@@ -7,7 +7,9 @@
 
 #include "apps/facecap/cli_common.h"
 #include "core/error.h"
+#include "core/io/output_paths.h"
 #include "core/io/registry.h"
+#include "core/options.h"
 #include "core/speech/viseme_map.h"
 #include "training/synthesis.h"
 #include "training/synthesis_output.h"
@@ -18,10 +20,32 @@ namespace {
 struct SynthArgs {
   std::string model, labels, text, out, csv, markers, audio, labels_out, blend_model, phone_set = "espeak-sv";
   double blend = 0.5, lead_s = 0.3;
+  bool force = false;
 };
+
+// Every file synth writes, checked before any work: never onto an input, never over an existing
+// file without --force.
+void CheckOutputs(const SynthArgs& args) {
+  std::vector<std::filesystem::path> inputs = {args.model};
+  if (!args.labels.empty()) inputs.emplace_back(args.labels);
+  if (!args.blend_model.empty()) inputs.emplace_back(args.blend_model);
+  const std::pair<const char*, const std::string*> outputs[] = {
+      {"--out", &args.out}, {"--csv", &args.csv}, {"--markers", &args.markers}, {"--audio", &args.audio},
+      {"--labels-out", &args.labels_out}};
+  std::vector<std::filesystem::path> seen;
+  for (const auto& [option, path] : outputs) {
+    if (path->empty()) continue;
+    io::CheckOutputFile(*path, {option, inputs, args.force});
+    for (const auto& earlier : seen)
+      if (std::filesystem::absolute(earlier).lexically_normal() == std::filesystem::absolute(*path).lexically_normal())
+        throw OptionsError(std::string(option) + " " + *path + ": is also another output of this command");
+    seen.emplace_back(*path);
+  }
+}
 
 void Run(const SynthArgs& args) {
   if (args.labels.empty() == args.text.empty()) throw Error("synth: give exactly one of --labels FILE or --text TEXT");
+  CheckOutputs(args);
   const train::Model model = train::LoadModel(args.model);
   std::optional<train::Model> other;
   if (!args.blend_model.empty()) other = train::LoadModel(args.blend_model);
@@ -38,6 +62,10 @@ void Run(const SynthArgs& args) {
     const core::LabelTier& tier = train::SpeechTier(labels, args.labels);
     request.segments = train::SegmentsFromTier(model, tier, request.visemes, *set);
     // The frames the labels cover; a tier that ends on a frame time (up to rounding) ends there.
+    const double end_s = request.segments.back().end_s;
+    if (!(end_s <= train::SynthesisRequest::kMaxSeconds))
+      throw OptionsError("--labels " + args.labels + ": the labels end at " + DescribeValue(end_s) +
+                         " s; one utterance is at most " + DescribeValue(train::SynthesisRequest::kMaxSeconds) + " s");
     request.frames =
         std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(request.segments.back().end_s * model.fps - 1e-6)));
   }
@@ -74,7 +102,9 @@ void AddSynthCommand(CLI::App& app) {
   command->add_option("--blend", args->blend, "Weight of the second model, 0..1")->capture_default_str()->check(CLI::Range(0.0, 1.0));
   command->add_option("--phone-set", args->phone_set, "Phone set of --labels: espeak-sv, sampa-sv, ipa, arpabet")
       ->capture_default_str();
-  command->add_option("--lead", args->lead_s, "With --text: seconds of silence before and after")->capture_default_str();
+  command->add_option("--lead", args->lead_s, "With --text: seconds of silence before and after (0..60)")
+      ->capture_default_str();
+  AddForceFlag(command, args->force);
   command->callback([args] { Run(*args); });
 }
 

@@ -7,6 +7,7 @@
 
 #include "apps/facecap/cli_common.h"
 #include "core/error.h"
+#include "core/io/output_paths.h"
 #include "prep/corpus_reader.h"
 #include "training/trainer.h"
 
@@ -18,7 +19,7 @@ struct TrainArgs {
   int components = 10, threads = 0, max_iterations = 40, patience = 5, stride = 2;
   double variance = 0.0;
   std::uint64_t seed = 1;
-  bool quiet = false;
+  bool quiet = false, force = false;
 };
 
 std::vector<std::string> SplitList(const std::string& text) {
@@ -78,6 +79,7 @@ void Run(const TrainArgs& args) {
   options.fit.patience = args.patience;
   options.frame_stride = args.stride;
   options.Check();
+  io::CheckOutputFolder(args.out, {"--out", {args.corpus}, args.force});
   const prep::Corpus corpus = prep::ReadCorpus(args.corpus);
   TrainStatus status(args.quiet);
   const auto models = train::TrainModels(corpus, options, [&](const train::TrainEvent& e) { status(e); });
@@ -118,6 +120,7 @@ void AddTrainCommand(CLI::App& app) {
       ->capture_default_str();
   command->add_option("--seed", args->seed, "Seed of the validation split")->capture_default_str();
   command->add_flag("--quiet", args->quiet, "No progress lines");
+  AddForceFlag(command, args->force);
   command->callback([args] { Run(*args); });
 }
 

@@ -37,7 +37,9 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
-    return app.exit(error);
+    // Help and --version exit 0; every usage error exits 1 like any other user error (CLI11's own
+    // codes, 100 and up, would read as crashes to scripts).
+    return app.exit(error) == 0 ? 0 : 1;
   } catch (const facecap::Error& error) {
     std::fprintf(stderr, "facecap: error: %s\n", error.what());
     return 1;

@@ -16,3 +16,8 @@ facecap_add_test(capture_day_test SOURCES capture_day_test.cpp
                  DEPS facecap_e2e_support facecap_acquisition facecap_prep facecap_sim facecap_core LABEL e2e TIMEOUT 300)
 add_dependencies(capture_day_test facecap)
 target_compile_definitions(capture_day_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+# Data safety: the overwrite rule of every command, read-only sessions, unreadable take records.
+facecap_add_test(data_safety_test SOURCES data_safety_test.cpp
+                 DEPS facecap_e2e_support facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 300)
+add_dependencies(data_safety_test facecap)
+target_compile_definitions(data_safety_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
