@@ -72,6 +72,12 @@ TEST_F(DataSafety, AnExistingOutputFileIsReplacedOnlyWithForce) {
                 "already exists; pass --force");
   ExpectRefused({"prep", Session().string(), "--truth-labels", "--report", out.string(), "--quiet"},
                 "already exists; pass --force");
+  ExpectRefused({"prep", Session().string(), "--truth-labels", "--out", out.string(), "--quiet"},
+                "already exists; pass --force");
+  ExpectRefused({"export", Session().string(), "--format", "h5", "--out", out.string(), "--quiet"},
+                "already exists; pass --force");
+  ExpectRefused({"export", Session().string(), "--format", "aligner", "--out", models.string(), "--quiet"},
+                "already exists and is not empty");
   fs::create_directories(models / "csv");  // export --format csv writes OUT/csv/
   WriteText(models / "csv" / "keep.csv", "x");
   ExpectRefused({"export", Session().string(), "--format", "csv", "--out", models.string(), "--quiet"},
