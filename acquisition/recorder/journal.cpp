@@ -26,9 +26,6 @@ namespace fs = std::filesystem;
 using Json = nlohmann::ordered_json;
 using namespace journal_records;
 
-constexpr char kMagic[8] = {'F', 'C', 'J', 'R', 'N', 'L', '\r', '\n'};
-constexpr std::uint32_t kVersion = 1;
-constexpr std::size_t kHeaderFixed = 16;  // magic, version, JSON length
 // Records the writer makes stay within what any reader accepts by default.
 const std::uint32_t kMaxPayload = JournalReadOptions{}.max_record_bytes;
 
@@ -37,17 +34,6 @@ Json DescriptionToJson(const StreamDescription& d) {
   for (const auto& a : d.analog)
     analog.push_back({{"name", a.name}, {"unit", a.unit}, {"rate_hz", a.rate_hz}, {"device_id", a.device_id}});
   return {{"rate_hz", d.rate_hz}, {"unlabelled", d.unlabelled}, {"marker_names", d.marker_names}, {"analog", analog}};
-}
-
-StreamDescription DescriptionFromJson(const Json& j) {
-  StreamDescription d;
-  d.rate_hz = j.at("rate_hz").get<double>();
-  d.unlabelled = j.value("unlabelled", false);
-  d.marker_names = j.at("marker_names").get<std::vector<std::string>>();
-  for (const auto& a : j.value("analog", Json::array()))
-    d.analog.push_back({a.at("name").get<std::string>(), a.value("unit", ""), a.value("rate_hz", 0.0),
-                        a.value("device_id", 0u)});
-  return d;
 }
 
 // Blocks SIGXFSZ on this thread for one write, so exceeding RLIMIT_FSIZE makes write() fail with
@@ -138,6 +124,9 @@ JournalWriter::JournalWriter(const fs::path& path, const StreamDescription& desc
   PutCount(bytes, text.size());
   bytes += text;
   PutU32(bytes, Crc32c(bytes));
+  // A copy of the header as the first record: a damaged header then costs nothing (the reader
+  // finds the copy by its checksum).
+  if (text.size() <= kMaxPayload) AppendRecord(bytes, kTypeHeader, kMaxPayload, [&](std::string& out) { out += text; });
   int e = WriteAll(fd_, bytes);
   if (e == 0 && ::fdatasync(fd_) != 0) e = errno;
   if (e != 0) {
@@ -290,103 +279,7 @@ void JournalWriter::Fail(const std::string& what, int error_number) {
   throw IoError(failure_message_);
 }
 
-// Reader -------------------------------------------------------------------------------------------
-
-JournalContents ParseJournal(std::string_view bytes, const std::string& source_name, const JournalReadOptions& options) {
-  JournalContents out;
-  out.file_bytes = bytes.size();
-  if (bytes.size() < kHeaderFixed + 4 || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0)
-    throw FormatError::AtByte(source_name, 0, "a facecap journal header (magic \"FCJRNL\\r\\n\")");
-  const std::uint32_t version = GetU32(bytes.data() + 8);
-  if (version != kVersion)
-    throw FormatError::AtByte(source_name, 8, fmt::format("journal version {} (this facecap reads {})", version, kVersion));
-  const std::uint32_t json_length = GetU32(bytes.data() + 12);
-  if (json_length > bytes.size() - kHeaderFixed - 4)
-    throw FormatError::AtByte(source_name, 12, fmt::format("a header length that fits the file, not {}", json_length));
-  const std::size_t header_end = kHeaderFixed + json_length;
-  if (GetU32(bytes.data() + header_end) != Crc32c(bytes.substr(0, header_end)))
-    throw FormatError::AtByte(source_name, header_end, "a valid header checksum (the header is damaged)");
-  try {
-    const Json header = Json::parse(bytes.substr(kHeaderFixed, json_length));
-    out.description = DescriptionFromJson(header.at("stream"));
-    out.metadata = header.value("metadata", Json::object());
-    out.created_utc = header.value("created_utc", "");
-    if (const auto audio = header.find("audio"); audio != header.end() && audio->is_object()) {
-      JournalAudio a;
-      a.format.rate_hz = audio->at("rate_hz").get<int>();
-      a.format.channels = audio->at("channels").get<int>();
-      a.format.channel_names = audio->value("channel_names", std::vector<std::string>{});
-      a.source = audio->value("source", "");
-      if (a.format.rate_hz <= 0 || a.format.channels <= 0 || a.format.channels > static_cast<int>(kMaxAudioChannels))
-        throw FormatError::AtByte(source_name, kHeaderFixed, "an audio rate > 0 and 1..256 channels in the header");
-      out.audio = std::move(a);
-    }
-  } catch (const nlohmann::json::exception& e) {
-    throw FormatError::AtByte(source_name, kHeaderFixed, std::string("a valid JSON header: ") + e.what());
-  }
-
-  std::size_t pos = header_end + 4;
-  out.valid_bytes = pos;
-  while (pos < bytes.size()) {
-    const std::size_t left = bytes.size() - pos;
-    if (left < kRecordOverhead) {
-      out.stop_reason = fmt::format("torn record at byte {}: {} bytes left, a record needs at least {}", pos, left,
-                                    kRecordOverhead);
-      break;
-    }
-    const std::uint32_t type = GetU32(bytes.data() + pos);
-    const std::uint32_t length = GetU32(bytes.data() + pos + 4);
-    if (length > options.max_record_bytes) {
-      out.stop_reason = fmt::format("corrupt record at byte {}: length {} exceeds the limit of {} bytes", pos, length,
-                                    options.max_record_bytes);
-      break;
-    }
-    if (length > left - kRecordOverhead) {
-      out.stop_reason = fmt::format("torn record at byte {}: length {} runs past the end of the file ({} bytes)", pos,
-                                    length, bytes.size());
-      break;
-    }
-    const std::string_view covered = bytes.substr(pos, 8 + length);
-    if (GetU32(bytes.data() + pos + 8 + length) != Crc32c(covered)) {
-      out.stop_reason = fmt::format("checksum mismatch in record at byte {} (torn or corrupt)", pos);
-      break;
-    }
-    const std::string_view payload = covered.substr(8);
-    bool ok = true;
-    if (type == kTypeFrame) {
-      Frame frame;
-      ok = DecodeFrame(payload, frame);
-      if (ok) out.frames.push_back(std::move(frame));
-    } else if (type == kTypeEvent) {
-      SourceEvent event;
-      ok = DecodeEvent(payload, event);
-      if (ok) out.events.push_back(std::move(event));
-    } else if (type == kTypeAudio) {
-      AudioBlock block;
-      // A block must match the header's channel count; audio without an audio header is corrupt.
-      ok = out.audio && DecodeAudio(payload, block) && block.channels == out.audio->format.channels;
-      if (ok) out.audio_blocks.push_back(std::move(block));
-    } else if (type == kTypeClosed) {
-      ok = length == 16;
-      if (ok) out.closed = true;
-    }  // other types: written by a later version; skipped, their checksum vouches for the framing
-    if (!ok) {
-      out.stop_reason = fmt::format("corrupt record at byte {}: payload does not parse", pos);
-      break;
-    }
-    pos += kRecordOverhead + length;
-    out.valid_bytes = pos;
-    if (out.closed && pos < bytes.size()) {
-      out.stop_reason = fmt::format("{} bytes after the closed record at byte {} ignored", bytes.size() - pos, pos);
-      break;
-    }
-  }
-  return out;
-}
-
-JournalContents ReadJournal(const fs::path& path, const JournalReadOptions& options) {
-  return ParseJournal(io::ReadFileBytes(path), path.string(), options);
-}
+// Reader: journal_reader.cpp --------------------------------------------------------------------
 
 bool JournalIsClosed(const fs::path& path) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);

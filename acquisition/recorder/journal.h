@@ -19,7 +19,7 @@
 //     16+N 4  u32 CRC-32C of bytes [0, 16+N)
 //   records, back to back until the end of the file
 //     0   4   u32 type: 0x4D415246 "FRAM" frame, 0x544E5645 "EVNT" event, 0x49445541 "AUDI" audio
-//             block, 0x534F4C43 "CLOS" closed
+//             block, 0x534F4C43 "CLOS" closed, 0x44414548 "HEAD" a copy of the header's JSON
 //     4   4   u32 L = payload length (<= JournalReadOptions::max_record_bytes)
 //     8   L   payload
 //     8+L 4   u32 CRC-32C (Castagnoli) of the 8+L bytes before it (type, length and payload)
@@ -35,14 +35,21 @@
 //                 time of the block's first sample, CLOCK_MONOTONIC), u32 C channels (1..256),
 //                 u32 F, F × C f32 samples, interleaved
 //   CLOS payload: u64 frames appended, u64 events appended (written once, by Close)
+//   HEAD payload: the header's JSON text, byte for byte (the writer's first record, so a damaged
+//                 header costs nothing; readers of version 1 without it skip it as unknown)
 //
 // Audio recorded beside the markers goes through the same records, the same flusher and the same
 // fdatasync as the frames, so a crash loses at most the last flush interval of either.
 //
-// A reader accepts every complete record whose checksum holds and stops at the first one that is
-// torn (runs past the end of the file) or corrupt (bad checksum, impossible length, payload that
-// does not parse), reporting the byte offset; records of unknown type with a valid checksum are
-// skipped so later versions can add kinds. A journal without a CLOS record was not closed (crash).
+// A reader accepts every complete record whose checksum holds. A record that is corrupt (bad
+// checksum, impossible length, payload that does not parse) costs only its own bytes: reading
+// resynchronises on the next record of a known type whose checksum holds, and the skipped stretch
+// is reported (JournalContents::skipped). When no intact record follows, the rest is a torn tail
+// (the crash case) and reading stops there. A damaged header (bad checksum, length or magic) is
+// rebuilt from its HEAD copy; a journal without one (older writers) uses the header's text as
+// read, checked against the frames, or else what the frames say (rate from their numbers and
+// timestamps, markers by count). Records of unknown type with a valid checksum are skipped so
+// later versions can add kinds. A journal without a CLOS record was not closed (crash).
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -163,6 +170,13 @@ struct JournalReadOptions {
   std::uint32_t max_record_bytes = 64u << 20;
 };
 
+// A damaged stretch the reader skipped: bytes [begin, end) up to the next intact record.
+struct JournalSkip {
+  std::uint64_t begin = 0, end = 0;
+  std::uint64_t records = 0;  // records in it whose framing could be followed (at least 1)
+  std::string reason;         // what was wrong at `begin`
+};
+
 struct JournalContents {
   StreamDescription description;
   nlohmann::ordered_json metadata;  // as given to the writer
@@ -173,14 +187,25 @@ struct JournalContents {
   std::vector<AudioBlock> audio_blocks;  // in file order
   bool closed = false;              // a CLOS record was read
   std::uint64_t file_bytes = 0;
-  std::uint64_t valid_bytes = 0;    // end of the last complete, valid record
-  // Empty when the file ends cleanly after a record; otherwise why reading stopped at
-  // valid_bytes ("torn record at byte 1234: …", "checksum mismatch in record at byte …").
+  std::uint64_t valid_bytes = 0;    // end of the last record whose checksum held
+  std::vector<JournalSkip> skipped;  // damaged stretches, in file order
+  // Empty when the header was intact; otherwise what it was rebuilt from.
+  std::string header_repair;
+  // Empty when the whole file read cleanly; otherwise, for people, everything that was not: the
+  // header repair, the skipped stretches (bytes, records, where and why) and why reading stopped
+  // at valid_bytes ("torn record at byte 1234: …", "checksum mismatch in record at byte …").
   std::string stop_reason;
+
+  std::uint64_t skipped_bytes() const;
+  std::uint64_t skipped_records() const;
+  // For a take's history: skipped_bytes, skipped_records, skipped_ranges, header_repair (only
+  // those that apply; an empty object for an undamaged journal).
+  nlohmann::json DamageDetails() const;
 };
 
 // Reads every complete, valid record. Throws IoError (unreadable) or FormatError (file, byte) only
-// when the header itself is unusable; damage after the header ends the read cleanly (stop_reason).
+// when nothing tells the stream (no intact header, no copy, no frames to rebuild it from) or the
+// header is intact but of another version; other damage is skipped and reported.
 JournalContents ReadJournal(const std::filesystem::path& path, const JournalReadOptions& options = {});
 JournalContents ParseJournal(std::string_view bytes, const std::string& source_name,
                              const JournalReadOptions& options = {});

@@ -20,6 +20,10 @@ inline constexpr std::uint32_t kTypeFrame = 0x4D415246;   // "FRAM"
 inline constexpr std::uint32_t kTypeEvent = 0x544E5645;   // "EVNT"
 inline constexpr std::uint32_t kTypeAudio = 0x49445541;   // "AUDI"
 inline constexpr std::uint32_t kTypeClosed = 0x534F4C43;  // "CLOS"
+inline constexpr std::uint32_t kTypeHeader = 0x44414548;  // "HEAD": a copy of the header's JSON
+inline constexpr char kMagic[8] = {'F', 'C', 'J', 'R', 'N', 'L', '\r', '\n'};
+inline constexpr std::uint32_t kVersion = 1;
+inline constexpr std::size_t kHeaderFixed = 16;  // magic, version, JSON length
 inline constexpr std::size_t kRecordOverhead = 12;        // type, length, CRC
 inline constexpr std::size_t kClosedRecordBytes = kRecordOverhead + 16;
 // More channels than any audio interface has: a larger count in a record is corruption.

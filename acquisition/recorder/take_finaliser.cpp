@@ -265,6 +265,7 @@ void WriteRecordedAudio(const JournalContents& journal, const Frame* first, cons
 TakeInfo InfoFromJournal(const JournalContents& journal, const fs::path& journal_path) {
   nlohmann::json meta = nlohmann::json::parse(journal.metadata.dump());
   if (!meta.is_object()) meta = nlohmann::json::object();
+  if (!meta.contains("take_id")) meta["take_id"] = journal_path.parent_path().filename().string();  // header lost
   if (!meta.contains("rate_hz")) meta["rate_hz"] = journal.description.rate_hz;
   if (!meta.contains("frames")) meta["frames"] = 0;
   if (const auto fps = meta.find("timecode_fps"); fps != meta.end() && fps->is_number() && fps->get<double>() == 0)
@@ -369,10 +370,13 @@ TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, 
   info.recording = std::move(recording);
   info.history.clear();
   info.AddHistory(core::Stage::kRecord, {{"started_utc", journal.created_utc}, {"frames_received", summary.frames_received}});
-  if (recovered)
-    info.AddHistory(core::Stage::kRecover, {{"journal_closed", journal.closed},
-                                            {"frames_recovered", summary.frames_received},
-                                            {"stop_reason", journal.stop_reason}});
+  if (recovered) {
+    nlohmann::json details = {{"journal_closed", journal.closed},
+                              {"frames_recovered", summary.frames_received},
+                              {"stop_reason", journal.stop_reason}};
+    details.update(journal.DamageDetails());  // skipped bytes, records and ranges; header repair
+    info.AddHistory(core::Stage::kRecover, std::move(details));
+  }
   info.Save(take_dir / "take.json");
 
   if (options.update_catalog) {

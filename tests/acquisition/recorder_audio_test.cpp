@@ -104,7 +104,7 @@ TEST(RecorderAudio, JournalRoundTripsAudioBlocksBitForBit) {
   }
 }
 
-TEST(RecorderAudio, ADamagedAudioRecordEndsTheReadThere) {
+TEST(RecorderAudio, ADamagedAudioRecordCostsOnlyThatBlock) {
   test::TempDir dir;
   const fs::path path = dir / kJournalFileName;
   auto rng = test::Rng(2);
@@ -116,13 +116,14 @@ TEST(RecorderAudio, ADamagedAudioRecordEndsTheReadThere) {
   std::string bytes = io::ReadFileBytes(path);
   const JournalContents whole = ParseJournal(bytes, "j");
   ASSERT_EQ(whole.audio_blocks.size(), 6u);
-  // Flip one sample byte of the fourth block: its checksum fails; the three before it stay.
+  // Flip one sample byte of the fourth block: its checksum fails; the blocks around it stay.
   const std::size_t record = bytes.size() - 28 - 3 * (12 + 24 + kBlock * 2 * 4);
   bytes[record + 40] = static_cast<char>(bytes[record + 40] ^ 0x40);
   const JournalContents damaged = ParseJournal(bytes, "j");
-  EXPECT_EQ(damaged.audio_blocks.size(), 3u);
+  EXPECT_EQ(damaged.audio_blocks.size(), 5u);
+  EXPECT_EQ(damaged.audio_blocks[3].first_sample, static_cast<std::uint64_t>(4 * kBlock));  // the fifth: the fourth is lost
   EXPECT_NE(damaged.stop_reason.find("checksum mismatch"), std::string::npos) << damaged.stop_reason;
-  EXPECT_FALSE(damaged.closed);
+  EXPECT_TRUE(damaged.closed);
 }
 
 TEST(RecorderAudio, TakeGetsItsRecordingWithLostSamplesAsSilence) {

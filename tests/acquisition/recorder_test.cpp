@@ -170,7 +170,7 @@ TEST(JournalTest, TornTailAtEveryByteOfTheLastRecordKeepsTheCompleteOnes) {
   EXPECT_EQ(ParseJournal(written.bytes, "whole").frames.size(), 6u);
 }
 
-TEST(JournalTest, FlippedBitStopsAtThatRecord) {
+TEST(JournalTest, FlippedBitCostsOnlyThatRecord) {
   test::TempDir dir;
   const WrittenJournal written = WriteFrames(dir / kJournalFileName, 8, /*close=*/true, 3);
   auto rng = test::Rng(4);
@@ -181,19 +181,22 @@ TEST(JournalTest, FlippedBitStopsAtThatRecord) {
     const std::size_t at = begin + rng() % (end - begin);
     bytes[at] = static_cast<char>(bytes[at] ^ (1 << (rng() % 8)));
     const JournalContents read = ParseJournal(bytes, "flipped");
-    EXPECT_EQ(read.frames.size(), record) << "bit flipped at byte " << at;
-    EXPECT_EQ(read.valid_bytes, begin);
-    EXPECT_FALSE(read.closed);
+    EXPECT_EQ(read.frames.size(), written.frames.size() - 1) << "bit flipped at byte " << at;
+    ASSERT_EQ(read.skipped.size(), 1u) << read.stop_reason;
+    EXPECT_EQ(read.skipped[0].begin, begin);
+    EXPECT_TRUE(read.closed);
     EXPECT_NE(read.stop_reason.find(std::to_string(begin)), std::string::npos) << read.stop_reason;
   }
-  // A damaged header is not silently accepted.
+  // A damaged header is not silently accepted: it is rebuilt from its copy, and says so.
   std::string bytes = written.bytes;
   bytes[20] = static_cast<char>(bytes[20] ^ 0x10);
-  EXPECT_THROW(ParseJournal(bytes, "header"), FormatError);
+  const JournalContents repaired = ParseJournal(bytes, "header");
+  EXPECT_EQ(repaired.frames.size(), written.frames.size());
+  EXPECT_NE(repaired.header_repair.find("copy"), std::string::npos) << repaired.header_repair;
   EXPECT_THROW(ParseJournal(std::string_view(written.bytes).substr(0, 10), "short"), FormatError);
 }
 
-TEST(JournalTest, LyingLengthsAreBoundedAndStopTheRead) {
+TEST(JournalTest, LyingLengthsAreBoundedAndCostOnlyTheirRecord) {
   test::TempDir dir;
   const WrittenJournal written = WriteFrames(dir / kJournalFileName, 4, /*close=*/true, 5);
   const std::size_t at = written.record_offsets[2];
@@ -201,14 +204,14 @@ TEST(JournalTest, LyingLengthsAreBoundedAndStopTheRead) {
     std::string bytes = written.bytes;
     PutU32At(bytes, at + 4, 0xFFFFFFF0u);
     const JournalContents read = ParseJournal(bytes, "huge");
-    EXPECT_EQ(read.frames.size(), 2u);
+    EXPECT_EQ(read.frames.size(), 3u);
     EXPECT_NE(read.stop_reason.find("exceeds the limit"), std::string::npos) << read.stop_reason;
   }
   {  // below the cap but past the end of the file: torn
     std::string bytes = written.bytes;
     PutU32At(bytes, at + 4, static_cast<std::uint32_t>(bytes.size()));
     const JournalContents read = ParseJournal(bytes, "past end");
-    EXPECT_EQ(read.frames.size(), 2u);
+    EXPECT_EQ(read.frames.size(), 3u);
     EXPECT_NE(read.stop_reason.find("runs past the end"), std::string::npos) << read.stop_reason;
   }
   {  // an inner count that lies, inside a record whose checksum was recomputed to match
@@ -217,7 +220,7 @@ TEST(JournalTest, LyingLengthsAreBoundedAndStopTheRead) {
     PutU32At(bytes, at + 8 + 20, 0x7FFFFFFFu);  // the positions count
     PutU32At(bytes, at + 8 + length, Crc32c(std::string_view(bytes).substr(at, 8 + length)));
     const JournalContents read = ParseJournal(bytes, "inner");
-    EXPECT_EQ(read.frames.size(), 2u);
+    EXPECT_EQ(read.frames.size(), 3u);
     EXPECT_NE(read.stop_reason.find("does not parse"), std::string::npos) << read.stop_reason;
   }
 }
