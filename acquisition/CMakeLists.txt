@@ -14,5 +14,5 @@ facecap_add_library(facecap_acquisition
     audio/pulse_server.cpp audio/session_audio_player.cpp
   DEPS facecap_core facecap_sim
   PRIVATE_DEPS PkgConfig::TINYXML2 PkgConfig::SQLITE3 PkgConfig::LIBUSB PkgConfig::LIBPULSE Threads::Threads)
-# The journal's resynchronising reader
-target_sources(facecap_acquisition PRIVATE recorder/journal_reader.cpp)
+# The emulated tracker's per-client send queues and the journal's resynchronising reader
+target_sources(facecap_acquisition PRIVATE qtm/tracker_client.cpp recorder/journal_reader.cpp)

@@ -1,10 +1,10 @@
 // The emulated tracker's command interpreter: every command of FACTS.md §1 with QTM's replies.
 #include <arpa/inet.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdlib>
-#include <sstream>
 
 #include "acquisition/qtm/parameters_xml.h"
 #include "acquisition/qtm/tracker_internal.h"
@@ -28,16 +28,28 @@ bool ParsePositive(const std::string& text, long& value) {
   return !text.empty() && *end == '\0' && value >= 1;
 }
 
-// The parts of a StreamFrames command after the verb. Returns false for a parse error.
-struct StreamRequest {
-  bool stop = false;
-  int divisor = 1;
-  bool udp = false;
-  std::string udp_host;
-  std::uint16_t udp_port = 0;
-  std::vector<ComponentType> components;
-  std::string key;
-};
+// Every n-th frame; more than this would never send a frame of any take.
+constexpr long kMaxDivisor = 1000000;
+
+}  // namespace
+
+TrackerCommand ParseTrackerCommand(std::string_view text) {
+  TrackerCommand command;
+  // Split by hand (no stream locale, no copies per word beyond the word itself).
+  std::size_t pos = 0, rest_at = std::string_view::npos;
+  const auto space = [](char c) { return std::isspace(static_cast<unsigned char>(c)) != 0; };
+  while (pos < text.size()) {
+    while (pos < text.size() && space(text[pos])) ++pos;
+    if (pos >= text.size()) break;
+    const std::size_t begin = pos;
+    while (pos < text.size() && !space(text[pos])) ++pos;
+    if (command.words.size() == 1) rest_at = begin;
+    command.words.emplace_back(text.substr(begin, pos - begin));
+  }
+  if (!command.words.empty()) command.verb = Lower(command.words[0]);
+  if (rest_at != std::string_view::npos) command.rest = std::string(text.substr(rest_at));
+  return command;
+}
 
 bool ParseStreamFrames(const std::vector<std::string>& words, double rate_hz, StreamRequest& request) {
   std::size_t i = 1;
@@ -56,7 +68,10 @@ bool ParseStreamFrames(const std::vector<std::string>& words, double rate_hz, St
     // The C++ SDK writes "FrequencyDivisor: n" with a space, so the number may be the next word.
     if (number.empty() && i + 1 < words.size()) number = words[++i];
     if (!ParsePositive(number, n)) return false;
-    request.divisor = is_divisor ? static_cast<int>(n) : std::max(1, static_cast<int>(std::lround(rate_hz / static_cast<double>(n))));
+    // Bounded before the cast: a divisor that wraps to 0 would divide by zero on the clock thread.
+    if (is_divisor && n > kMaxDivisor) return false;
+    const double divisor = is_divisor ? static_cast<double>(n) : std::round(rate_hz / static_cast<double>(n));
+    request.divisor = static_cast<int>(std::clamp(divisor, 1.0, static_cast<double>(kMaxDivisor)));
   } else {
     return false;
   }
@@ -82,25 +97,22 @@ bool ParseStreamFrames(const std::vector<std::string>& words, double rate_hz, St
   return true;
 }
 
-}  // namespace
-
 bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
-  const int timeout = options_.send_timeout_ms;
-  auto reply = [&](const std::string& message) { return client.Send(EncodeCommand(message), timeout); };
-  auto error = [&](const std::string& message) { return client.Send(EncodeError(message), timeout); };
-  std::vector<std::string> words;
-  {
-    std::istringstream in{std::string(text)};
-    for (std::string word; in >> word;) words.push_back(word);
-  }
+  auto reply = [&](const std::string& message) { return client.Send(EncodeCommand(message)); };
+  auto error = [&](const std::string& message) { return client.Send(EncodeError(message)); };
+  const TrackerCommand command = ParseTrackerCommand(text);
+  const std::vector<std::string>& words = command.words;
   if (words.empty()) return error("Parse Error");
-  const std::string verb = Lower(words[0]);
+  const std::string& verb = command.verb;
   for (const char* control : {"takecontrol", "releasecontrol", "new", "start", "stop", "close", "save"})
     if (verb == control) {
+      // Bounded: a client repeating commands forever must not grow the server.
       std::lock_guard lock(mutex_);
+      if (control_commands_.size() >= kControlHistory) control_commands_.pop_front();
       control_commands_.push_back(verb);
+      ++control_command_count_;
     }
-  const std::string rest = words.size() > 1 ? std::string(text.substr(text.find(words[1]))) : std::string();
+  const std::string& rest = command.rest;
   auto is_master = [&] {
     std::lock_guard lock(mutex_);
     return master_.get() == &client;
@@ -130,7 +142,7 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
       if (capturing_) state = EventId::kCaptureStarted;
       else if (any_capture_) state = EventId::kCaptureStopped;
     }
-    return client.Send(EncodeEvent(state), timeout);
+    return client.Send(EncodeEvent(state));
   }
   if (verb == "getparameters") {
     ParameterSections sections;
@@ -146,7 +158,7 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
       std::lock_guard lock(mutex_);
       xml.capture_time_s = takes_[current_take_].duration_s();
     }
-    return client.Send(EncodeString(PacketType::kXml, MakeParametersXml(description_, sections, xml)), timeout);
+    return client.Send(EncodeString(PacketType::kXml, MakeParametersXml(description_, sections, xml)));
   }
   if (verb == "getcurrentframe") {
     std::vector<ComponentType> components;
@@ -160,8 +172,8 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
       std::lock_guard lock(mutex_);
       frame = last_frame_;
     }
-    if (!frame) return client.Send(EncodePacket(PacketType::kNoMoreData, {}), timeout);
-    return client.Send(EncodeDataPacket(*frame, components), timeout);
+    if (!frame) return client.Send(EncodePacket(PacketType::kNoMoreData, {}));
+    return client.Send(EncodeDataPacket(*frame, components));
   }
   if (verb == "streamframes") {
     StreamRequest request;
@@ -170,6 +182,14 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
     if (request.udp) {
       if (!request.udp_host.empty() && ::inet_pton(AF_INET, request.udp_host.c_str(), &target.sin_addr) != 1)
         return error("Parse Error");
+      // The stream goes back to whoever asked, unless the operator allowed redirects: otherwise any
+      // client could aim a flood of datagrams at a third host.
+      if (!options_.udp_redirect && target.sin_addr.s_addr != client.peer_addr.sin_addr.s_addr) {
+        char own[INET_ADDRSTRLEN] = {};
+        ::inet_ntop(AF_INET, &client.peer_addr.sin_addr, own, sizeof(own));
+        return error("UDP streams go only to the client's own address (" + std::string(own) +
+                     "); the tracker was not started with UDP redirects allowed");
+      }
       target.sin_port = htons(request.udp_port);
     }
     std::lock_guard lock(mutex_);
@@ -258,7 +278,7 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
       Log().warn("emulated tracker: GetCaptureC3D failed: {}", e.what());
       return error("Capture could not be sent: " + std::string(e.what()));
     }
-    return reply("Sending capture") && client.Send(packet, std::max(timeout, 10000));
+    return reply("Sending capture") && client.Send(packet);
   }
   return error("Parse Error");
 }

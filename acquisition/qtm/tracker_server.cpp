@@ -120,6 +120,10 @@ void EmulatedTrackerOptions::Check() const {
               "must be >= 0");
   CheckOption(cameras >= 0 && cameras <= 100, "EmulatedTrackerOptions", "cameras", cameras, "must be in [0, 100]");
   CheckOption(send_timeout_ms > 0, "EmulatedTrackerOptions", "send_timeout_ms", send_timeout_ms, "must be > 0");
+  CheckOption(handshake_timeout_ms > 0, "EmulatedTrackerOptions", "handshake_timeout_ms", handshake_timeout_ms,
+              "must be > 0");
+  CheckOption(max_send_queue_bytes >= (64u << 10), "EmulatedTrackerOptions", "max_send_queue_bytes",
+              max_send_queue_bytes, "must be >= 65536 (a Data packet must fit)");
   CheckOption(port != 1, "EmulatedTrackerOptions", "port", port, "must be 0 (ephemeral) or > 1");
   MakeAddress(bind_address, 0);
   faults.Check();
@@ -162,6 +166,11 @@ void EmulatedTracker::Start() {
     throw IoError("cannot listen on " + options_.bind_address + ":" + std::to_string(options_.port) + ": " +
                   std::strerror(errno) + " (is another tracker running? use port 0 for any free port)");
   port_ = BoundPort(listen_fd.get());
+  // UDP streams leave from the server's own address (its bind rule), never from all interfaces.
+  UniqueFd data_fd(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+  const sockaddr_in data_addr = MakeAddress(options_.bind_address, 0);
+  if (!data_fd.valid() || ::bind(data_fd.get(), reinterpret_cast<const sockaddr*>(&data_addr), sizeof(data_addr)) != 0)
+    throw IoError("cannot bind the UDP data socket to " + options_.bind_address + ": " + std::strerror(errno));
   UniqueFd udp_fd(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0));
   if (options_.discovery) {
     const sockaddr_in uaddr = MakeAddress(options_.bind_address, options_.discovery_port);
@@ -173,6 +182,7 @@ void EmulatedTracker::Start() {
   }
   listen_fd_ = listen_fd.Release();
   udp_fd_ = udp_fd.Release();
+  data_fd_ = data_fd.Release();
   {
     std::lock_guard lock(mutex_);
     running_ = true;
@@ -206,7 +216,8 @@ void EmulatedTracker::Stop() {
   client_threads_.clear();
   UniqueFd(listen_fd_).Reset();
   UniqueFd(udp_fd_).Reset();
-  listen_fd_ = udp_fd_ = -1;
+  UniqueFd(data_fd_).Reset();
+  listen_fd_ = udp_fd_ = data_fd_ = -1;
 }
 
 bool EmulatedTracker::capturing() const {
@@ -234,7 +245,12 @@ bool EmulatedTracker::StartCapture() {
 
 std::vector<std::string> EmulatedTracker::ControlCommands() const {
   std::lock_guard lock(mutex_);
-  return control_commands_;
+  return {control_commands_.begin(), control_commands_.end()};
+}
+
+std::uint64_t EmulatedTracker::control_command_count() const {
+  std::lock_guard lock(mutex_);
+  return control_command_count_;
 }
 
 bool EmulatedTracker::StopCapture() {
@@ -251,7 +267,8 @@ void EmulatedTracker::Broadcast(const std::string& bytes) {
     std::lock_guard lock(mutex_);
     targets = clients_;
   }
-  for (const auto& client : targets) client->Send(bytes, options_.send_timeout_ms);
+  const auto packet = std::make_shared<const std::string>(bytes);
+  for (const auto& client : targets) client->Enqueue(packet, Client::Kind::kReply);
 }
 
 void EmulatedTracker::AcceptLoop() {
@@ -276,81 +293,37 @@ void EmulatedTracker::AcceptLoop() {
     UniqueFd fd(::accept4(listen_fd_, reinterpret_cast<sockaddr*>(&peer), &len, SOCK_CLOEXEC));
     if (!fd.valid()) continue;
     ConfigureStreamSocket(fd.get());
-    auto client = std::make_shared<Client>();
     char text[INET_ADDRSTRLEN] = {};
     ::inet_ntop(AF_INET, &peer.sin_addr, text, sizeof(text));
-    client->peer = std::string(text) + ":" + std::to_string(ntohs(peer.sin_port));
-    client->peer_addr = peer;
+    const std::string peer_name = std::string(text) + ":" + std::to_string(ntohs(peer.sin_port));
     bool refused = false;
     {
       std::lock_guard lock(mutex_);
-      if (static_cast<int>(clients_.size()) >= options_.max_clients) {
-        refused = true;
-      } else {
-        client->fd = std::move(fd);
-        clients_.push_back(client);
-      }
+      refused = static_cast<int>(clients_.size()) >= options_.max_clients;
     }
     if (refused) {
-      Log().warn("emulated tracker: refusing {} (already {} clients)", client->peer, options_.max_clients);
-      SendAll(fd.get(), EncodeError("Too many clients (at most " + std::to_string(options_.max_clients) + ")"), 500);
+      Log().warn("emulated tracker: refusing {} (already {} clients)", peer_name, options_.max_clients);
+      // A fresh socket's buffer takes this short packet at once; never wait for a hostile peer.
+      SendAll(fd.get(), EncodeError("Too many clients (at most " + std::to_string(options_.max_clients) + ")"), 1);
       continue;  // fd closes here
+    }
+    std::shared_ptr<Client> client;
+    try {
+      client = std::make_shared<Client>(std::move(fd), options_.max_send_queue_bytes, &frames_dropped_behind_);
+    } catch (const Error& e) {
+      Log().warn("emulated tracker: refusing {}: {}", peer_name, e.what());
+      continue;
+    }
+    client->peer = peer_name;
+    client->peer_addr = peer;
+    // Queued before the client is visible to Broadcast, so the greeting is always its first packet.
+    client->Send(EncodeCommand("QTM RT Interface connected."));
+    {
+      std::lock_guard lock(mutex_);
+      clients_.push_back(client);
     }
     client_threads_.emplace_back(std::thread([this, client] { ClientLoop(client); }), client);
   }
-}
-
-void EmulatedTracker::ClientLoop(std::shared_ptr<Client> client) {
-  Log().debug("emulated tracker: client {} connected", client->peer);
-  client->Send(EncodeCommand("QTM RT Interface connected."), options_.send_timeout_ms);
-  PacketReader reader(1u << 20);  // commands are short; a client sending megabytes is broken
-  char buffer[65536];
-  const double disconnect_after = options_.faults.disconnect_after_s;
-  while (client->open) {
-    {
-      std::lock_guard lock(mutex_);
-      if (!running_) break;
-    }
-    if (disconnect_after > 0 &&
-        std::chrono::duration<double>(Clock::now() - client->connected_at).count() >= disconnect_after) {
-      Log().info("emulated tracker: fault disconnect-after closes {}", client->peer);
-      break;
-    }
-    pollfd p{client->fd.get(), POLLIN, 0};
-    if (::poll(&p, 1, 50) <= 0) continue;
-    const ssize_t n = ::recv(client->fd.get(), buffer, sizeof(buffer), 0);
-    if (n <= 0) break;
-    reader.Feed(buffer, static_cast<std::size_t>(n));
-    bool keep = true;
-    try {
-      while (keep) {
-        const std::optional<Packet> packet = reader.Next();
-        if (!packet) break;
-        if (packet->type != PacketType::kCommand) {
-          client->Send(EncodeError("Parse Error"), options_.send_timeout_ms);
-          continue;
-        }
-        keep = HandleCommand(*client, packet->Text());
-      }
-    } catch (const Error& e) {  // framing lost: nothing after this can be trusted
-      Log().warn("emulated tracker: closing {}: {}", client->peer, e.what());
-      client->Send(EncodeError("Parse Error"), options_.send_timeout_ms);
-      keep = false;
-    }
-    if (!keep) break;
-  }
-  {
-    std::lock_guard lock(mutex_);
-    clients_.erase(std::remove(clients_.begin(), clients_.end(), client), clients_.end());
-    if (master_ == client) master_.reset();
-  }
-  {
-    std::lock_guard lock(client->send_mutex);
-    client->open = false;
-    client->fd.Reset();
-  }
-  Log().debug("emulated tracker: client {} disconnected", client->peer);
-  client->done = true;
 }
 
 Frame EmulatedTracker::MakeFrame(const core::Take& take, std::int64_t row) const {
@@ -433,7 +406,7 @@ void EmulatedTracker::ClockLoop() {
     // with frame 0, which is due right now.
     if (options_.on_capture_started) options_.on_capture_started(current_take_);
     const auto start = Clock::now();
-    std::map<std::string, std::string> cache;  // component list → packet, per frame
+    std::map<std::string, SharedPacket> cache;  // component list → packet, per frame
     bool interrupted = false;
     for (std::int64_t row = 0; row < take.frame_count() && !interrupted; ++row) {
       // Deadlines count from the capture start, so late frames (jitter, slow sends) never drift.
@@ -459,32 +432,35 @@ void EmulatedTracker::ClockLoop() {
       cache.clear();
       for (const auto& client : targets) {
         auto [it, inserted] = cache.try_emplace(client->components_key);
-        if (inserted) it->second = EncodeDataPacket(frame, client->components);
+        if (inserted) it->second = std::make_shared<const std::string>(EncodeDataPacket(frame, client->components));
       }
       // Snapshot what each target needs while the lock is held; send without it.
-      std::vector<std::tuple<std::shared_ptr<Client>, std::string, bool, sockaddr_in>> sends;
+      std::vector<std::tuple<std::shared_ptr<Client>, SharedPacket, bool, sockaddr_in>> sends;
       for (const auto& client : targets)
         sends.emplace_back(client, cache[client->components_key], client->udp, client->udp_target);
       lock.unlock();
       if (drop) ++frames_dropped_;
       for (auto& [client, packet, udp, target] : sends) {
         if (faults.corrupt > 0 && unit(rng) < faults.corrupt) {
+          std::string damaged = *packet;  // this client's copy only
           const int bytes = 1 + static_cast<int>(unit(rng) * 4);
           for (int b = 0; b < bytes; ++b)
-            packet[static_cast<std::size_t>(unit(rng) * static_cast<double>(packet.size())) % packet.size()] =
+            damaged[static_cast<std::size_t>(unit(rng) * static_cast<double>(damaged.size())) % damaged.size()] =
                 static_cast<char>(rng());
+          packet = std::make_shared<const std::string>(std::move(damaged));
         }
         if (udp) {
           // Best effort, as UDP is: a full socket buffer loses the frame (the client sees a gap).
-          if (::sendto(udp_fd_, packet.data(), packet.size(), MSG_DONTWAIT, reinterpret_cast<const sockaddr*>(&target),
-                       sizeof(target)) < 0 &&
+          if (::sendto(data_fd_, packet->data(), packet->size(), MSG_DONTWAIT,
+                       reinterpret_cast<const sockaddr*>(&target), sizeof(target)) < 0 &&
               errno == EMSGSIZE && !warned_udp_size) {
             Log().warn("emulated tracker: a {}-byte Data packet does not fit one UDP datagram; stream over TCP instead",
-                       packet.size());
+                       packet->size());
             warned_udp_size = true;
           }
-        } else
-          client->Send(packet, options_.send_timeout_ms);
+        } else {
+          client->Enqueue(std::move(packet), Client::Kind::kData);  // never waits: a slow client loses its own frames
+        }
       }
     }
     lock.lock();

@@ -25,14 +25,24 @@
 //   channels are grouped into one device per rate (ids 1, 2, …); a device with no samples that
 //   frame is left out, and the whole component when none has samples.
 // - At most `max_clients`; the next one gets Error `Too many clients (at most 10)` and is closed.
+//   A connection that sends no command within `handshake_timeout_ms` is closed, so idle sockets
+//   cannot hold those places.
+// - Hostile or slow clients cost only themselves: each has a bounded send queue (Data packets it
+//   cannot take are dropped for it alone; it is closed when it takes nothing for
+//   `send_timeout_ms`), and a client behind on its replies is not read until it catches up. The
+//   control-command history kept for tests is bounded (the last kControlHistory).
+// - UDP streams (`StreamFrames … UDP[:addr]:port`) leave from a socket bound to the server's own
+//   address and go only to the requesting client's address, unless `udp_redirect` allows others.
 // - Discovery (UDP, optional): a 10-byte request → reply `<host>, QTM 2.x (facecap emulator),
 //   N cameras` + the base port (port − 1) big-endian.
 // Threads: one acceptor, one clock, one per client, one for discovery; every wait is bounded so
-// Stop() returns within ~0.2 s. Nothing throws out of those threads (errors are logged).
+// Stop() returns within ~0.2 s, and no thread waits for another client's socket. Nothing throws
+// out of those threads (errors are logged).
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <filesystem>
 #include <functional>
 #include <list>
@@ -73,7 +83,15 @@ struct EmulatedTrackerOptions {
   double pause_between_takes_s = 0.5;
   int cameras = 5;
   std::string host_name = "facecap";  // in discovery replies
-  int send_timeout_ms = 2000;         // a client that cannot take a packet this long is dropped
+  int send_timeout_ms = 2000;         // a client that takes no byte this long (queue not empty) is dropped
+  // A connection that has sent no command packet this long after connecting is closed (> 0).
+  int handshake_timeout_ms = 5000;
+  // Bytes queued for one client beyond which its Data packets are dropped and its commands not
+  // read (>= 64 KiB); events beyond twice this close it.
+  std::size_t max_send_queue_bytes = 1u << 20;
+  // Let `StreamFrames … UDP:addr:port` name another host than the client's own (QTM does; off
+  // by default, so a client cannot aim the stream at a third party).
+  bool udp_redirect = false;
   TrackerFaults faults;
   // Called on the clock thread as each capture starts, just before its frame 0 is sent, with the
   // index of the take (into the takes given to the tracker). Must not block.
@@ -103,6 +121,8 @@ class EmulatedTracker {
   int client_count() const;
   std::uint64_t frames_served() const { return frames_served_.load(); }  // clock ticks sent or dropped
   std::uint64_t frames_dropped() const { return frames_dropped_.load(); }  // by the drop fault
+  // Data packets not queued for a client because it was behind (its queue full), over all clients.
+  std::uint64_t frames_dropped_behind() const { return frames_dropped_behind_.load(); }
   // Blocks until the last take's capture has stopped (not with loop), at most `timeout`.
   bool WaitUntilFinished(std::chrono::milliseconds timeout) const;
   // What `Start`/`Stop` from a master client do (for the CLI and tests): start the next take's
@@ -111,8 +131,11 @@ class EmulatedTracker {
   bool StopCapture();
   // The capture-control commands clients sent (TakeControl, ReleaseControl, New, Start, Stop,
   // Close, Save; lower case, in arrival order, refused ones included), so tests and tools can see
-  // what a master client did.
+  // what a master client did. Only the last kControlHistory are kept; control_command_count()
+  // counts them all.
+  static constexpr std::size_t kControlHistory = 256;
   std::vector<std::string> ControlCommands() const;
+  std::uint64_t control_command_count() const;
 
   // The takes of a session folder (takes/<id>/markers.c3d, or markers_unlabelled.c3d), in take-id
   // order, only those of `emotion` when it is not empty, each with metadata "take_id" and, from
@@ -121,7 +144,8 @@ class EmulatedTracker {
   static std::vector<core::Take> LoadSessionTakes(const std::filesystem::path& session_dir, bool unlabelled = false,
                                                   const std::string& emotion = {});
 
-  struct Client;  // one connection (defined in the .cpp)
+  struct Client;        // one connection (tracker_internal.h)
+  class CommandProbe;   // runs commands without a socket, for the fuzzer (tracker_internal.h)
 
  private:
   void AcceptLoop();
@@ -137,7 +161,8 @@ class EmulatedTracker {
   EmulatedTrackerOptions options_;
   StreamDescription description_;
   std::uint16_t port_ = 0, discovery_port_ = 0;
-  int listen_fd_ = -1, udp_fd_ = -1;
+  int listen_fd_ = -1, udp_fd_ = -1;  // udp_fd_: discovery
+  int data_fd_ = -1;                   // UDP streams, bound to the server's address
 
   mutable std::mutex mutex_;  // guards everything below
   mutable std::condition_variable cv_;
@@ -153,9 +178,10 @@ class EmulatedTracker {
   std::size_t current_take_ = 0;   // the take being (or last) captured
   std::size_t next_take_ = 0;
   std::optional<Frame> last_frame_;
-  std::vector<std::string> control_commands_;
+  std::deque<std::string> control_commands_;  // the last kControlHistory
+  std::uint64_t control_command_count_ = 0;
 
-  std::atomic<std::uint64_t> frames_served_{0}, frames_dropped_{0};
+  std::atomic<std::uint64_t> frames_served_{0}, frames_dropped_{0}, frames_dropped_behind_{0};
   std::thread accept_thread_, clock_thread_, discovery_thread_;
 };
 

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <optional>
@@ -49,8 +50,8 @@ void AddTrackerSim(CLI::App& app) {
     std::uint64_t seed = 1;
     std::vector<std::string> files;
     int port = acq::qtm::kLittleEndianPort;
-    bool discovery = false, loop = false, wait_for_start = false, unlabelled = false;
-    double pause = 0.5;
+    bool discovery = false, loop = false, wait_for_start = false, unlabelled = false, udp_redirect = false;
+    double pause = 0.5, handshake_timeout = 5.0;
   };
   auto args = std::make_shared<Args>();
   command->add_option("--session", args->session, "Serve the takes of this session folder, in take-id order");
@@ -66,6 +67,11 @@ void AddTrackerSim(CLI::App& app) {
   command->add_flag("--wait-for-start", args->wait_for_start, "Capture only when a master client sends Start");
   command->add_flag("--unlabelled", args->unlabelled, "Serve markers_unlabelled.c3d (3DNoLabels streams)");
   command->add_option("--pause", args->pause, "Seconds between captures")->capture_default_str();
+  command->add_option("--handshake-timeout", args->handshake_timeout,
+                      "Close a connection that sends no command this many seconds after connecting")
+      ->capture_default_str();
+  command->add_flag("--allow-udp-redirect", args->udp_redirect,
+                    "Let StreamFrames UDP:addr:port name another host than the client's own (QTM does; off for safety)");
   command->add_option("--fault", args->faults, "Faults: drop:P,disconnect-after:S,jitter-ms:J,corrupt:P[,seed:N]");
   command->add_option("--audio-out", args->audio_out,
                       "Play each take's audio (speech + sync) into this sink as its capture runs (pulse://SINK)");
@@ -117,6 +123,10 @@ void AddTrackerSim(CLI::App& app) {
     options.loop = args->loop;
     options.autostart = !args->wait_for_start;
     options.pause_between_takes_s = args->pause;
+    if (!(args->handshake_timeout > 0 && args->handshake_timeout <= 3600))
+      throw OptionsError("--handshake-timeout " + io::FormatDouble(args->handshake_timeout) + " must be in (0, 3600] seconds");
+    options.handshake_timeout_ms = std::max(1, static_cast<int>(std::lround(args->handshake_timeout * 1000.0)));
+    options.udp_redirect = args->udp_redirect;
     options.faults = acq::qtm::TrackerFaults::Parse(args->faults);
     if (player) options.on_capture_started = [&player](std::size_t take) { player->CaptureStarted(take); };
     acq::qtm::EmulatedTracker tracker(std::move(takes), options);

@@ -16,6 +16,12 @@ facecap_add_test(replay_test SOURCES replay_test.cpp DEPS ${acq_deps} LABEL acqu
 facecap_add_test(pulse_audio_test SOURCES pulse_audio_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 180)
 # The recording workflow: a replayed marker file and audio through a private PulseAudio daemon
 facecap_add_test(recording_session_test SOURCES recording_session_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 180)
+# Hostile input: the emulated tracker against hostile clients (tracker-sim as a child for its memory)
+facecap_add_test(tracker_server_hostile_test SOURCES tracker_server_hostile_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 300)
+if(TARGET tracker_server_hostile_test)
+  add_dependencies(tracker_server_hostile_test facecap)
+  target_compile_definitions(tracker_server_hostile_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+endif()
 # Hostile input: a damaged recording journal loses only the damaged bytes
 facecap_add_test(journal_damage_test SOURCES journal_damage_test.cpp DEPS ${acq_deps} LABEL acquisition)
 if(TARGET journal_damage_test)
