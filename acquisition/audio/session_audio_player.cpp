@@ -98,8 +98,19 @@ void SessionAudioPlayer::Stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-void SessionAudioPlayer::CaptureStarted(std::size_t index) {
-  if (index < takes_.size()) pending_.store(static_cast<std::int64_t>(index));
+void SessionAudioPlayer::CaptureStarted(std::size_t index, std::optional<std::chrono::steady_clock::time_point> frame0) {
+  if (index >= takes_.size()) return;
+  // The sink's timing is on the same clock (CLOCK_MONOTONIC).
+  pending_frame0_ns_.store(
+      frame0 ? std::chrono::duration_cast<std::chrono::nanoseconds>(frame0->time_since_epoch()).count() : 0);
+  pending_.store(static_cast<std::int64_t>(index));
+}
+
+AudioSinkOptions SessionAudioPlayer::SoundCardSinkOptions(const std::string& server) {
+  AudioSinkOptions options;
+  options.server = server;
+  options.buffer_ms = kSoundCardBufferMs;
+  return options;
 }
 
 std::string SessionAudioPlayer::error() const {
@@ -120,7 +131,13 @@ void SessionAudioPlayer::Loop() {
         const ServedTakeAudio& take = takes_[static_cast<std::size_t>(index)];
         playing = files_.at(take.file).get();
         position = std::llround((take.frame0_s - options_.lead_s) * format.rate_hz);
-        end = position + std::llround((options_.lead_s + take.duration_s + options_.tail_s) * format.rate_hz);
+        // The next sample written is heard at `heard_ns`; with frame 0 announced for later,
+        // start that much earlier in the file, so frame 0 is heard when it is due.
+        const std::int64_t frame0_ns = pending_frame0_ns_.load();
+        const std::int64_t heard_ns = sink_->status().next_sample_host_ns;
+        const double early_s = static_cast<double>(frame0_ns - heard_ns) * 1e-9 - options_.lead_s;
+        if (frame0_ns > 0 && heard_ns > 0 && early_s > 0) position -= std::llround(early_s * format.rate_hz);
+        end = std::llround((take.frame0_s + take.duration_s + options_.tail_s) * format.rate_hz);
         ++takes_started_;
       }
       std::fill(buffer.begin(), buffer.end(), 0.0f);

@@ -6,8 +6,14 @@
 // A recorder listening to that sink (its monitor) then gets what a sound card beside a real
 // tracker would: audio whose sync channel prep can match to the recorded frames.
 //
-// Between captures the sink gets silence, so its latency stays steady.
+// Between captures the sink gets silence, so its latency stays steady. Like a hardware sync output,
+// the audio is meant to play in step with the capture, not a buffer's length after it: when the
+// tracker announces a capture's frame 0 in advance (CaptureStarted with its time), the take's audio
+// is placed in the sink's stream so that frame 0 is heard at that moment, and a sink buffer of a
+// few hundred milliseconds (SoundCardSinkOptions) rides out a busy machine's scheduling stalls
+// without a gap in the sync signal.
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -61,8 +67,18 @@ class SessionAudioPlayer {
 
   void Start();  // the playing thread
   void Stop();   // idempotent
-  // From the tracker's clock thread: take `index` (into the takes given) starts now. Non-blocking.
-  void CaptureStarted(std::size_t index);
+  // From the tracker's clock thread: take `index` (into the takes given) starts; its frame 0 is
+  // due at `frame0`, or now when not given. Audio that can no longer be heard in time plays late,
+  // whole. Non-blocking.
+  void CaptureStarted(std::size_t index, std::optional<std::chrono::steady_clock::time_point> frame0 = std::nullopt);
+
+  // The sink of the emulated sound card: `server` ("" = the user's), a buffer deep enough to
+  // absorb stalls of a loaded machine (kSoundCardBufferMs). A tracker that announces captures at
+  // least this long ahead keeps the audio in step with the frames.
+  static constexpr int kSoundCardBufferMs = 300;
+  static AudioSinkOptions SoundCardSinkOptions(const std::string& server);
+  // The tracker's start delay that keeps this player in step: a little more than the buffer.
+  static constexpr double kCaptureStartDelayS = kSoundCardBufferMs / 1000.0 + 0.1;
 
   std::uint64_t takes_started() const { return takes_started_.load(); }
   // Why playing stopped (the sink failed), empty while it plays.
@@ -78,6 +94,7 @@ class SessionAudioPlayer {
   std::thread thread_;
   std::atomic<bool> stop_{false};
   std::atomic<std::int64_t> pending_{-1};  // a take whose capture just started
+  std::atomic<std::int64_t> pending_frame0_ns_{0};  // and when its frame 0 is due (0 = now)
   std::atomic<std::uint64_t> takes_started_{0};
   mutable std::mutex error_mutex_;
   std::string error_;

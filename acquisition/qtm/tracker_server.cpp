@@ -116,6 +116,8 @@ void TrackerFaults::Check() const {
 void EmulatedTrackerOptions::Check() const {
   CheckOption(max_clients >= 1 && max_clients <= 64, "EmulatedTrackerOptions", "max_clients", max_clients,
               "must be in [1, 64]");
+  CheckOption(capture_start_delay_s >= 0 && capture_start_delay_s <= 10, "EmulatedTrackerOptions",
+              "capture_start_delay_s", capture_start_delay_s, "must be in [0, 10] s");
   CheckOption(pause_between_takes_s >= 0, "EmulatedTrackerOptions", "pause_between_takes_s", pause_between_takes_s,
               "must be >= 0");
   CheckOption(cameras >= 0 && cameras <= 100, "EmulatedTrackerOptions", "cameras", cameras, "must be in [0, 100]");
@@ -402,10 +404,11 @@ void EmulatedTracker::ClockLoop() {
     lock.unlock();
     Broadcast(EncodeEvent(EventId::kCaptureStarted));
     Log().info("emulated tracker: capture {} started ({} frames)", current_take_ + 1, take.frame_count());
-    // Hardware that runs with the capture (the session's audio, played into a sound card) starts
-    // with frame 0, which is due right now.
-    if (options_.on_capture_started) options_.on_capture_started(current_take_);
-    const auto start = Clock::now();
+    // Hardware that runs with the capture (the session's audio, played into a sound card) is
+    // told when frame 0 is due: after the start delay, which the first deadline below waits out.
+    const auto start = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(options_.capture_start_delay_s));
+    if (options_.on_capture_started) options_.on_capture_started(current_take_, start);
     std::map<std::string, SharedPacket> cache;  // component list → packet, per frame
     bool interrupted = false;
     for (std::int64_t row = 0; row < take.frame_count() && !interrupted; ++row) {

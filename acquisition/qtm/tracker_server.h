@@ -93,9 +93,13 @@ struct EmulatedTrackerOptions {
   // by default, so a client cannot aim the stream at a third party).
   bool udp_redirect = false;
   TrackerFaults faults;
-  // Called on the clock thread as each capture starts, just before its frame 0 is sent, with the
-  // index of the take (into the takes given to the tracker). Must not block.
-  std::function<void(std::size_t take)> on_capture_started;
+  // How long after a capture starts (its CaptureStarted event) its frame 0 is sent, like QTM's
+  // start delay: hardware that runs with the capture is told this far ahead, so that a sound card
+  // with a deep buffer still sounds the sync signal in step with the frames (0..10 s).
+  double capture_start_delay_s = 0.0;
+  // Called on the clock thread as each capture starts, with the index of the take (into the takes
+  // given to the tracker) and when its frame 0 will be sent. Must not block.
+  std::function<void(std::size_t take, std::chrono::steady_clock::time_point frame0)> on_capture_started;
   // Throws OptionsError naming the field.
   void Check() const;
 };

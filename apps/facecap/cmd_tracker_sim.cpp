@@ -108,8 +108,7 @@ void AddTrackerSim(CLI::App& app) {
       std::vector<std::string> ids;
       for (const auto& take : takes) ids.push_back(take.metadata.at("take_id"));
       const std::filesystem::path session = simulated ? simulated->path : std::filesystem::path(args->session);
-      acq::AudioSinkOptions sink_options;
-      sink_options.server = args->audio_server;
+      const acq::AudioSinkOptions sink_options = acq::SessionAudioPlayer::SoundCardSinkOptions(args->audio_server);
       player = std::make_unique<acq::SessionAudioPlayer>(
           acq::ServedSessionAudio(session, ids),
           [&](const acq::AudioFormat& format) { return acq::OpenAudioSink(args->audio_out, format, sink_options); });
@@ -128,7 +127,10 @@ void AddTrackerSim(CLI::App& app) {
     options.handshake_timeout_ms = std::max(1, static_cast<int>(std::lround(args->handshake_timeout * 1000.0)));
     options.udp_redirect = args->udp_redirect;
     options.faults = acq::qtm::TrackerFaults::Parse(args->faults);
-    if (player) options.on_capture_started = [&player](std::size_t take) { player->CaptureStarted(take); };
+    if (player) {
+      options.capture_start_delay_s = acq::SessionAudioPlayer::kCaptureStartDelayS;
+      options.on_capture_started = [&player](std::size_t take, auto frame0) { player->CaptureStarted(take, frame0); };
+    }
     acq::qtm::EmulatedTracker tracker(std::move(takes), options);
     tracker.Start();
     std::printf("emulated QTM tracker on %s:%u serving %zu take(s) at %g Hz (%zu markers)%s\n", args->bind.c_str(),

@@ -48,8 +48,7 @@ StreamResult StreamAndRecord(const fs::path& simulated_session, const fs::path& 
     throw Error(std::string("the demo records audio through PulseAudio and could not start its own sound server (is "
                             "pulseaudio installed? ./run.sh setup installs it): ") + error.what());
   }
-  acq::AudioSinkOptions sink_options;
-  sink_options.server = sound_server->server();
+  const acq::AudioSinkOptions sink_options = acq::SessionAudioPlayer::SoundCardSinkOptions(sound_server->server());
   acq::SessionAudioPlayer player(acq::ServedSessionAudio(simulated_session, ids), [&](const acq::AudioFormat& format) {
     return acq::OpenAudioSink(sound_server->sink_url(), format, sink_options);
   });
@@ -57,7 +56,8 @@ StreamResult StreamAndRecord(const fs::path& simulated_session, const fs::path& 
   acq::qtm::EmulatedTrackerOptions tracker_options;
   tracker_options.port = 0;           // any free loopback port
   tracker_options.autostart = false;  // the recorder drives the captures, as with QTM in master mode
-  tracker_options.on_capture_started = [&player](std::size_t take) { player.CaptureStarted(take); };
+  tracker_options.capture_start_delay_s = acq::SessionAudioPlayer::kCaptureStartDelayS;
+  tracker_options.on_capture_started = [&player](std::size_t take, auto frame0) { player.CaptureStarted(take, frame0); };
   acq::qtm::EmulatedTracker tracker(served, tracker_options);
   tracker.Start();
   std::printf("   emulated QTM tracker on 127.0.0.1:%u, its sound card a PulseAudio null sink (%s)\n", tracker.port(),

@@ -89,9 +89,9 @@ TEST(CaptureDay, TrackerAudioOutRecordAudioPrepCorpus) {
     const core::TakeInfo info = core::TakeInfo::Load(core::TakeInfoPath(rec, id));
     ASSERT_EQ(info.audio_file, "takes/" + std::string(id) + "/recording.wav") << out;
     ASSERT_TRUE(info.recording && info.recording->audio_samples && info.recording->audio_offset_estimate_s);
-    // The host clock places frame 0 within the audio path's latency (a few tens of ms).
-    EXPECT_GT(*info.recording->audio_offset_estimate_s, -0.2) << id;
-    EXPECT_LT(*info.recording->audio_offset_estimate_s, 0.5) << id;
+    // The host clock places frame 0 inside the recording (how well: below, against the truth).
+    EXPECT_GT(*info.recording->audio_offset_estimate_s, 0.0) << id;
+    EXPECT_LT(*info.recording->audio_offset_estimate_s, 1.0) << id;
   }
 
   const auto [prep_status, prep_out] = RunCommand(std::string("'") + FACECAP_CLI + "' prep --quiet --truth-labels " +
@@ -114,6 +114,9 @@ TEST(CaptureDay, TrackerAudioOutRecordAudioPrepCorpus) {
     const double prep_offset_s = fit->details["offset_s"].get<double>();
     EXPECT_LT(std::abs(prep_offset_s - truth_offset_s), 0.2e-3) << id << ": prep " << prep_offset_s << " s, truth "
                                                                 << truth_offset_s << " s";
+    // The sound card plays in step with the capture (the tracker announces frame 0 ahead), so
+    // the host clock alone is off by the audio path's latency only: a few ms, well under 0.1 s.
+    EXPECT_LT(std::abs(*info.recording->audio_offset_estimate_s - truth_offset_s), 0.1) << id;
     std::printf("%s: frame 0 at %.6f s of its recording (truth %.6f s, error %.2f us; host-clock estimate %.4f s)\n",
                 id, prep_offset_s, truth_offset_s, 1e6 * (prep_offset_s - truth_offset_s),
                 info.recording->audio_offset_estimate_s.value_or(0.0));

@@ -46,8 +46,7 @@ TEST(StudioCaptureDay, RecordsMarkersAndAudioThenTrimsPrepsAndTrains) {
   std::vector<core::Take> served = acq::qtm::EmulatedTracker::LoadSessionTakes(source);
   std::vector<std::string> ids;
   for (const auto& take : served) ids.push_back(take.metadata.at("take_id"));
-  acq::AudioSinkOptions sink_options;
-  sink_options.server = sound_card.server();
+  const acq::AudioSinkOptions sink_options = acq::SessionAudioPlayer::SoundCardSinkOptions(sound_card.server());
   acq::SessionAudioPlayer player(acq::ServedSessionAudio(source, ids), [&](const acq::AudioFormat& format) {
     return acq::OpenAudioSink(sound_card.sink_url(), format, sink_options);
   });
@@ -55,7 +54,8 @@ TEST(StudioCaptureDay, RecordsMarkersAndAudioThenTrimsPrepsAndTrains) {
   acq::qtm::EmulatedTrackerOptions tracker_options;
   tracker_options.port = 0;
   tracker_options.autostart = false;  // the studio drives the captures (QTM master mode)
-  tracker_options.on_capture_started = [&player](std::size_t take) { player.CaptureStarted(take); };
+  tracker_options.capture_start_delay_s = acq::SessionAudioPlayer::kCaptureStartDelayS;
+  tracker_options.on_capture_started = [&player](std::size_t take, auto frame0) { player.CaptureStarted(take, frame0); };
   acq::qtm::EmulatedTracker tracker(served, tracker_options);
   tracker.Start();
 
