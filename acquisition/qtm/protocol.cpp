@@ -56,6 +56,15 @@ class Reader {
                               std::to_string(remaining()) + " remain",
                           offset());
   }
+  // `count` items of `item_bytes` each. Divides instead of multiplying, so a count that is itself
+  // a product of two wire fields (channels × samples) cannot wrap around the check.
+  void NeedItems(std::uint64_t count, std::uint64_t item_bytes, const char* what) const {
+    if (count > remaining() / item_bytes)
+      throw ProtocolError(std::string(what) + " declares " + std::to_string(count) + " items of " +
+                              std::to_string(item_bytes) + " bytes but only " + std::to_string(remaining()) +
+                              " bytes remain",
+                          offset());
+  }
   std::uint8_t U8() {
     Need(1, "u8");
     return bytes_[pos_++];
@@ -145,8 +154,7 @@ void Decode3d(Reader r, Frame& frame, bool with_residuals) {
   const std::uint32_t count = r.U32();
   r.U16();
   r.U16();
-  const std::uint64_t per = with_residuals ? 16 : 12;
-  r.Need(per * count, "3D marker list");
+  r.NeedItems(count, with_residuals ? 16 : 12, "3D marker list");
   frame.positions.resize(3 * static_cast<std::size_t>(count));
   frame.residuals.assign(count, -1.0f);
   for (std::uint32_t m = 0; m < count; ++m) {
@@ -161,8 +169,7 @@ void Decode3dNoLabels(Reader r, Frame& frame, bool with_residuals) {
   const std::uint32_t count = r.U32();
   r.U16();
   r.U16();
-  const std::uint64_t per = with_residuals ? 20 : 16;
-  r.Need(per * count, "3DNoLabels marker list");
+  r.NeedItems(count, with_residuals ? 20 : 16, "3DNoLabels marker list");
   frame.unlabelled.resize(count);
   for (UnlabelledPoint& p : frame.unlabelled) {
     p.x = r.F32();
@@ -188,14 +195,20 @@ void EncodeAnalog(Writer& w, const Frame& frame) {
     w.U32(b.channel_count);
     w.U32(b.samples_per_channel);
     w.U32(b.first_sample);
-    const std::size_t n = static_cast<std::size_t>(b.channel_count) * b.samples_per_channel;
-    for (std::size_t i = 0; i < n; ++i) w.F32(i < b.samples.size() ? b.samples[i] : std::nanf(""));
+    // A block that claims more samples than a packet holds is refused before anything is written.
+    const std::uint64_t n = static_cast<std::uint64_t>(b.channel_count) * b.samples_per_channel;
+    if (n > kMaxPacketBytes / 4)
+      throw ProtocolError("analog device " + std::to_string(b.device_id) + " has " + std::to_string(b.channel_count) +
+                              " channels × " + std::to_string(b.samples_per_channel) +
+                              " samples, more than a packet holds",
+                          0);
+    for (std::uint64_t i = 0; i < n; ++i) w.F32(i < b.samples.size() ? b.samples[i] : std::nanf(""));
   }
 }
 
 void DecodeAnalog(Reader r, Frame& frame) {
   const std::uint32_t devices = r.U32();
-  r.Need(16ull * devices, "analog device list");  // each device has at least its 16-byte header
+  r.NeedItems(devices, 16, "analog device list");  // each device has at least its 16-byte header
   frame.analog.clear();
   frame.analog.reserve(devices);
   for (std::uint32_t d = 0; d < devices; ++d) {
@@ -204,8 +217,9 @@ void DecodeAnalog(Reader r, Frame& frame) {
     block.channel_count = r.U32();
     block.samples_per_channel = r.U32();
     block.first_sample = r.U32();
+    // Both counts come from the wire: their product fits in 64 bits, 4 × it need not.
     const std::uint64_t n = static_cast<std::uint64_t>(block.channel_count) * block.samples_per_channel;
-    r.Need(4 * n, "analog samples");
+    r.NeedItems(n, 4, "analog samples (channels × samples per channel)");
     block.samples.resize(static_cast<std::size_t>(n));
     for (float& s : block.samples) s = r.F32();
     frame.analog.push_back(std::move(block));
@@ -214,7 +228,7 @@ void DecodeAnalog(Reader r, Frame& frame) {
 
 void DecodeTimecode(Reader r, Frame& frame) {
   const std::uint32_t count = r.U32();
-  r.Need(12ull * count, "timecode list");
+  r.NeedItems(count, 12, "timecode list");
   frame.timecodes.resize(count);
   for (Timecode& t : frame.timecodes) {
     t.kind = static_cast<Timecode::Kind>(r.U32());
@@ -241,7 +255,7 @@ constexpr ComponentName kComponentNames[] = {
 }  // namespace
 
 ProtocolError::ProtocolError(const std::string& what, std::uint64_t offset)
-    : Error("QTM RT protocol error at byte " + std::to_string(offset) + ": " + what), offset_(offset) {}
+    : FormatError("QTM RT stream", Position{offset, std::nullopt}, what), offset_(offset) {}
 
 const char* ToString(PacketType type) {
   switch (type) {
@@ -433,7 +447,7 @@ Frame DecodeDataPayload(std::span<const std::uint8_t> payload, std::uint64_t pay
   frame.timestamp_us = r.I64();
   frame.frame_number = r.U32();
   const std::uint32_t count = r.U32();
-  r.Need(8ull * count, "component list");  // every component has at least its header
+  r.NeedItems(count, 8, "component list");  // every component has at least its header
   for (std::uint32_t c = 0; c < count; ++c) {
     const std::uint64_t at = r.offset();
     const std::uint32_t size = r.U32();

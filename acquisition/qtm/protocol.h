@@ -6,9 +6,11 @@
 //
 // Contracts:
 // - Every decoder takes untrusted bytes: every size and count is checked against the bytes that
-//   remain before anything is allocated, and anything that does not add up throws ProtocolError
-//   naming the byte offset (from the start of the stream/packet as documented per function).
-//   Decoders never read out of bounds and never allocate more than the input's size allows.
+//   remain before anything is allocated (count <= remaining / item size, so no product of two
+//   counts can wrap around), and anything that does not add up throws ProtocolError (a
+//   FormatError of the "QTM RT stream") naming the byte offset (from the start of the
+//   stream/packet as documented per function). Decoders never read out of bounds and never
+//   allocate more than the input's size allows.
 // - Encoders produce exactly the layouts in FACTS.md §1 (all integers little-endian except the
 //   big-endian ports of discovery).
 #include <cstdint>
@@ -59,8 +61,9 @@ enum class EventId : std::uint8_t {
 };
 const char* ToString(EventId id);  // "CaptureStarted", …; "Event <n>" for ids not listed
 
-// Bytes that break the protocol. `offset` is where in the stream (or packet) the problem is.
-class ProtocolError : public Error {
+// Bytes that break the protocol. `offset` is where in the stream (or packet) the problem is. A
+// FormatError whose file is "QTM RT stream": "QTM RT stream at byte 24: <what>".
+class ProtocolError : public FormatError {
  public:
   ProtocolError(const std::string& what, std::uint64_t offset);
   std::uint64_t offset() const { return offset_; }
