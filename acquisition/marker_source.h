@@ -24,6 +24,13 @@ struct SourceStatus {
   std::uint64_t frames_dropped = 0; // gaps in the tracker's frame numbers
   double latency_ms = 0.0;          // receive → queue (or tracker clock → host clock when known)
   std::uint64_t status_sequence = 0;  // increments on every change
+  // The last failure (malformed data, a lost connection), kept after the state moves on, so a
+  // recorder that got nothing can say why; empty when there was none.
+  std::string last_error;
+  // Non-empty while the source refuses what the tracker offers because it cannot be recorded
+  // (its parameters break DescriptionProblem's rules): why. The source keeps retrying (the
+  // tracker may be reconfigured), but a recorder waiting for a stream can give up at once.
+  std::string refused;
 };
 
 // What a source knows about its stream before the first frame (from QTM's GetParameters, the
@@ -39,6 +46,43 @@ struct StreamDescription {
     std::uint32_t device_id = 0;
   };
   std::vector<AnalogChannelInfo> analog;
+};
+
+// What facecap records from any source: a stream description beyond these (from QTM's
+// parameters, a file's header, a USB device's description or a take journal's header) cannot be
+// stored (C3D's 16-bit counts) or would make one take need memory out of all proportion to what
+// was received, so sources and the recorder refuse it at start, naming the field.
+inline constexpr double kMinStreamRateHz = 0.1;
+inline constexpr double kMaxStreamRateHz = 100000.0;        // beyond the fastest high-speed camera modes
+inline constexpr std::size_t kMaxStreamMarkers = 65535;     // C3D POINT:USED is a 16-bit count
+inline constexpr std::size_t kMaxAnalogChannels = 4096;     // all devices together
+inline constexpr double kMaxAnalogRateHz = 1'000'000.0;     // per channel
+inline constexpr double kMaxAnalogSamplesPerFrame = 65535;  // C3D: analog samples per frame is a 16-bit word
+
+// Why `description` cannot be recorded, naming the field and the rule ("rate_hz = 1e+300 must be
+// in [0.1, 100000] Hz", "analog[2].rate_hz = 1e+12 …"); empty when it can.
+std::string DescriptionProblem(const StreamDescription& description);
+
+// The frame shape a description announces, for checking frames as they arrive: a labelled stream
+// sends 3 coordinates per label (and one residual per label, or none); every analog block comes
+// from an announced device with exactly the channels announced for it, carries channels ×
+// samples values, and at most 8 × (analog rate / frame rate) + 64 samples per channel (QTM may
+// deliver a few frames' analog at once, never thousands).
+class StreamShape {
+ public:
+  explicit StreamShape(const StreamDescription& description);
+  // Why `frame` does not fit (empty when it does), e.g. "analog device 1 sent 4294967295
+  // channels, the stream announced 2".
+  std::string Problem(const Frame& frame) const;
+  std::string BlockProblem(const AnalogBlock& block) const;
+
+ private:
+  struct Device {
+    std::uint32_t channels = 0;
+    std::uint64_t max_samples = 0;  // per channel and block
+  };
+  std::size_t markers_ = 0;
+  std::vector<std::pair<std::uint32_t, Device>> devices_;  // by device id, sorted
 };
 
 // Events the tracker reports besides frames (QTM RT event packets).
@@ -74,5 +118,8 @@ class MarkerSource {
 // Opens "qtm://host[:port]", "replay://FILE[?speed=X]" or "usb://VID:PID". Throws OptionsError
 // naming the URL and the schemes it knows.
 std::unique_ptr<MarkerSource> OpenSource(const std::string& url);
+// Parses `url` as OpenSource would, without opening anything, touching the disk or the network:
+// throws the same OptionsError for a URL OpenSource would refuse.
+void CheckSourceUrl(const std::string& url);
 
 }  // namespace facecap::acq

@@ -222,6 +222,46 @@ long long ChildNumber(const tinyxml2::XMLElement* parent, const char* name, cons
   return value;
 }
 
+// A frequency in [kMinStreamRateHz, max_hz]: strtod reads "inf", "nan" and "1e300" too, and any
+// of those would size a take's storage.
+double ChildRate(const tinyxml2::XMLElement* parent, const std::string& where, double max_hz) {
+  const char* text = ChildText(parent, "Frequency");
+  if (text == nullptr) Fail(where + " lacks <Frequency>");
+  char* end = nullptr;
+  const double rate = std::strtod(text, &end);
+  if (end == text || !std::isfinite(rate) || rate < kMinStreamRateHz || rate > max_hz)
+    Fail(where + "/Frequency = '" + text + "' must be a rate in [" + Fixed(kMinStreamRateHz, 1) + ", " +
+         Fixed(max_hz, 0) + "] Hz");
+  return rate;
+}
+
+[[noreturn]] void FailTooManyLabels(const std::string& announced) {
+  Fail("The_3D/Labels = " + announced + ": facecap records at most " + std::to_string(kMaxStreamMarkers) +
+       " labelled markers (a C3D file holds no more); reduce the labels in QTM's AIM model or stream unlabelled "
+       "(qtm://…?unlabelled=1)");
+}
+
+// A DOM costs about twenty bytes per byte of a label list: a list longer than a take can hold is
+// refused from the text itself, before tinyxml2 builds one (naming the announced count when the
+// text has one). Only a shortcut: the DOM walk below checks Labels against the elements.
+void RefuseHugeLabelLists(std::string_view xml) {
+  std::size_t elements = 0;
+  for (std::size_t at = xml.find("<Label"); at != std::string_view::npos && elements <= kMaxStreamMarkers;
+       at = xml.find("<Label", at + 6)) {
+    const char next = at + 6 < xml.size() ? xml[at + 6] : '\0';
+    if (next == '>' || next == '/' || std::isspace(static_cast<unsigned char>(next))) ++elements;
+  }
+  if (elements <= kMaxStreamMarkers) return;
+  std::string announced = "more than " + std::to_string(kMaxStreamMarkers) + " <Label> elements";
+  if (const std::size_t at = xml.find("<Labels>"); at != std::string_view::npos) {
+    const std::size_t begin = at + 8;
+    std::size_t end = begin;
+    while (end < xml.size() && end - begin < 19 && std::isdigit(static_cast<unsigned char>(xml[end]))) ++end;
+    if (end > begin) announced = std::string(xml.substr(begin, end - begin));
+  }
+  FailTooManyLabels(announced);
+}
+
 }  // namespace
 
 ParameterSections ParameterSections::Parse(std::string_view list) {
@@ -266,6 +306,7 @@ std::string MakeParametersXml(const StreamDescription& description, const Parame
 }
 
 StreamDescription ParseParametersXml(std::string_view xml) {
+  RefuseHugeLabelLists(xml);
   tinyxml2::XMLDocument doc;
   if (doc.Parse(xml.data(), xml.size()) != tinyxml2::XML_SUCCESS)
     Fail(std::string("not well-formed (") + doc.ErrorName() + " at line " + std::to_string(doc.ErrorLineNum()) + ")");
@@ -274,16 +315,10 @@ StreamDescription ParseParametersXml(std::string_view xml) {
     Fail(std::string("root element is <") + (root ? root->Name() : "") + ">, expected <QTM_Parameters_Ver_1.xx>");
 
   StreamDescription d;
-  if (const auto* general = root->FirstChildElement("General")) {
-    const char* text = ChildText(general, "Frequency");
-    if (text == nullptr) Fail("General lacks <Frequency>");
-    char* end = nullptr;
-    d.rate_hz = std::strtod(text, &end);
-    if (end == text || !(d.rate_hz > 0) || !std::isfinite(d.rate_hz))
-      Fail(std::string("General/Frequency = '") + text + "' is not a positive rate");
-  }
+  if (const auto* general = root->FirstChildElement("General")) d.rate_hz = ChildRate(general, "General", kMaxStreamRateHz);
   if (const auto* the_3d = root->FirstChildElement("The_3D")) {
     const long long labels = ChildNumber(the_3d, "Labels", "The_3D");
+    if (labels > static_cast<long long>(kMaxStreamMarkers)) FailTooManyLabels(std::to_string(labels));
     const tinyxml2::XMLElement* label = the_3d->FirstChildElement("Label");
     // Count by walking the elements, never by trusting Labels, so a huge number allocates nothing.
     for (long long i = 0; i < labels; ++i, label = label->NextSiblingElement("Label")) {
@@ -295,15 +330,25 @@ StreamDescription ParseParametersXml(std::string_view xml) {
     }
   }
   if (const auto* analog = root->FirstChildElement("Analog")) {
+    std::vector<std::uint32_t> ids;
     for (const auto* device = analog->FirstChildElement("Device"); device != nullptr;
          device = device->NextSiblingElement("Device")) {
-      const auto id = static_cast<std::uint32_t>(ChildNumber(device, "Device_ID", "Analog/Device"));
+      const long long raw_id = ChildNumber(device, "Device_ID", "Analog/Device");
+      if (raw_id > 0xffffffffLL) Fail("Analog/Device/Device_ID = " + std::to_string(raw_id) + " does not fit 32 bits");
+      const auto id = static_cast<std::uint32_t>(raw_id);
+      const std::string where = "Analog/Device " + std::to_string(id);
+      // Frames name their analog device by id: two devices with one id could not be told apart.
+      if (std::find(ids.begin(), ids.end(), id) != ids.end()) Fail(where + " appears twice");
+      ids.push_back(id);
       const long long channels = ChildNumber(device, "Channels", "Analog/Device");
-      const char* freq = ChildText(device, "Frequency");
-      if (freq == nullptr) Fail("Analog/Device " + std::to_string(id) + " lacks <Frequency>");
-      const double rate = std::strtod(freq, nullptr);
+      if (channels > static_cast<long long>(kMaxAnalogChannels) ||
+          d.analog.size() + static_cast<std::size_t>(channels) > kMaxAnalogChannels)
+        Fail(where + "/Channels = " + std::to_string(channels) + ": facecap records at most " +
+             std::to_string(kMaxAnalogChannels) + " analog channels in all");
+      const double rate = ChildRate(device, where, kMaxAnalogRateHz);
       long long seen = 0;
-      for (const auto* ch = device->FirstChildElement("Channel"); ch != nullptr; ch = ch->NextSiblingElement("Channel")) {
+      for (const auto* ch = device->FirstChildElement("Channel"); ch != nullptr && seen <= channels;
+           ch = ch->NextSiblingElement("Channel")) {
         StreamDescription::AnalogChannelInfo info;
         const char* label = ChildText(ch, "Label");
         const char* unit = ChildText(ch, "Unit");
@@ -315,10 +360,13 @@ StreamDescription ParseParametersXml(std::string_view xml) {
         ++seen;
       }
       if (seen != channels)
-        Fail("Analog/Device " + std::to_string(id) + " says Channels = " + std::to_string(channels) + " but has " +
-             std::to_string(seen) + " <Channel> elements");
+        Fail(where + " says Channels = " + std::to_string(channels) + " but has " +
+             (seen > channels ? "more" : std::to_string(seen)) + " <Channel> elements");
     }
   }
+  // What only the sections together say (analog samples per camera frame).
+  if (d.rate_hz > 0)
+    if (const std::string why = DescriptionProblem(d); !why.empty()) Fail(why);
   return d;
 }
 

@@ -42,7 +42,11 @@ std::string MakeParametersXml(const StreamDescription& description, const Parame
 // Reads rate (General/Frequency), labels (The_3D) and analog channels (Analog) from QTM's XML;
 // sections that are absent leave their fields empty. Throws ProtocolError (offset 0) with a
 // message naming the broken element for malformed XML, a wrong root, Labels = N with fewer than
-// N <Label> elements, or a device whose Channels does not match its <Channel> elements.
+// N <Label> elements, or a device whose Channels does not match its <Channel> elements; and for
+// what facecap cannot record (acquisition/marker_source.h's limits): a frequency that is not a
+// finite rate in range (General up to kMaxStreamRateHz, a device up to kMaxAnalogRateHz, and at
+// most kMaxAnalogSamplesPerFrame per camera frame), more than kMaxStreamMarkers labels, more than
+// kMaxAnalogChannels channels, or two devices with one Device_ID.
 StreamDescription ParseParametersXml(std::string_view xml);
 
 }  // namespace facecap::acq::qtm

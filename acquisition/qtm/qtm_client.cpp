@@ -7,7 +7,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <bit>
 #include <cerrno>
+#include <charconv>
 #include <cstring>
 #include <utility>
 
@@ -30,6 +32,12 @@ class ConnectionLost : public Error {
 class Stopping : public Error {
  public:
   Stopping() : Error("stopping") {}
+};
+// Parameters that are malformed or describe a stream facecap cannot record (DescriptionProblem):
+// the connection closes and SourceStatus::refused says why.
+class ParametersRefused : public ProtocolError {
+ public:
+  using ProtocolError::ProtocolError;
 };
 
 std::int64_t MonotonicNs() {
@@ -99,14 +107,26 @@ QtmClientOptions QtmClientOptions::FromUrl(const std::string& url) {
     rest.resize(q);
   }
   QtmClientOptions options;
-  if (const std::size_t colon = rest.rfind(':'); colon != std::string::npos) {
+  // "[v6 address]:port" keeps its colons inside the brackets.
+  const std::size_t bracket = rest.rfind(']');
+  if (const std::size_t colon = rest.rfind(':');
+      colon != std::string::npos && (rest.front() != '[' || (bracket != std::string::npos && colon > bracket))) {
     const std::string port = rest.substr(colon + 1);
-    char* end = nullptr;
-    const long value = std::strtol(port.c_str(), &end, 10);
-    if (port.empty() || *end != '\0' || value < 1 || value > 65535)
+    int value = 0;
+    const auto [end, ec] = std::from_chars(port.data(), port.data() + port.size(), value);
+    if (port.empty() || ec != std::errc() || end != port.data() + port.size() || value < 1 || value > 65535)
       throw OptionsError("'" + url + "': port '" + port + "' must be 1..65535");
     options.port = static_cast<std::uint16_t>(value);
     rest.resize(colon);
+  }
+  if (rest.size() >= 2 && rest.front() == '[' && rest.back() == ']') {
+    rest = rest.substr(1, rest.size() - 2);
+    if (rest.empty() || rest.find_first_not_of("0123456789abcdefABCDEF:.%") != std::string::npos)
+      throw OptionsError("'" + url + "': [" + rest + "] is not an IPv6 address");
+  } else if (rest.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789.-_") !=
+             std::string::npos) {
+    throw OptionsError("'" + url + "': host '" + rest +
+                       "' may hold only letters, digits, '.', '-' and '_' (or an IPv6 address in brackets)");
   }
   if (rest.empty()) throw OptionsError("'" + url + "' names no host (qtm://host[:port])");
   options.host = rest;
@@ -240,6 +260,23 @@ void QtmClient::PushEvent(SourceEvent::Kind kind, const std::string& text) {
 
 bool QtmClient::HandleFrame(Frame frame, bool datagram) {
   frame.received_ns = MonotonicNs();
+  // A frame unlike what the parameters announced (a device's channel count, the label count)
+  // would make the take's storage follow the tracker's word rather than what it delivered.
+  if (std::string why = shape_ ? shape_->Problem(frame) : std::string(); !why.empty()) {
+    std::uint64_t count = 0;
+    {
+      std::lock_guard lock(mutex_);
+      count = ++stats_.shape_mismatches;
+    }
+    // Rate-limited: the 1st, 2nd, 4th, 8th … misshapen frame is logged and reported.
+    if (std::has_single_bit(count)) {
+      const std::string text = "dropped a frame unlike the announced stream (" + std::to_string(count) +
+                               " so far): " + why;
+      Log().warn("QTM client {}:{}: {}", options_.host, options_.port, text);
+      PushEvent(SourceEvent::Kind::kOther, text);
+    }
+    return false;
+  }
   std::unique_lock lock(mutex_);
   if (datagram && last_frame_number_ && frame.frame_number <= *last_frame_number_ &&
       *last_frame_number_ - frame.frame_number < kUdpReorderWindow) {
@@ -288,6 +325,13 @@ void QtmClient::Run() {
     try {
       streamed = Session();
     } catch (const Stopping&) {
+    } catch (const ParametersRefused& e) {
+      why = e.detail();
+      Log().error("QTM client {}:{}: malformed or unrecordable parameters, closing the connection: {}", options_.host,
+                  options_.port, why);
+      std::lock_guard lock(mutex_);
+      ++stats_.protocol_errors;
+      status_.refused = why;
     } catch (const ProtocolError& e) {
       why = e.what();
       Log().error("QTM client {}:{}: malformed data, closing the connection: {}", options_.host, options_.port, why);
@@ -300,6 +344,7 @@ void QtmClient::Run() {
     std::deque<std::shared_ptr<Command>> orphaned;
     {
       std::lock_guard lock(mutex_);
+      if (!why.empty()) status_.last_error = why;
       streamed = streamed || connected_;
       connected_ = false;
       orphaned.swap(commands_);
@@ -448,8 +493,13 @@ bool QtmClient::Session() {
     throw ProtocolError("GetParameters answered with a " + std::string(ToString(xml.type)) + " packet: '" +
                             std::string(xml.Text()) + "'",
                         xml.offset);
-  StreamDescription description = ParseParametersXml(xml.Text());
-  if (!(description.rate_hz > 0)) throw ProtocolError("the parameters carry no General/Frequency", xml.offset);
+  StreamDescription description;
+  try {
+    description = ParseParametersXml(xml.Text());
+    if (!(description.rate_hz > 0)) throw ProtocolError("the parameters carry no General/Frequency", xml.offset);
+  } catch (const ProtocolError& e) {
+    throw ParametersRefused("the tracker's parameters cannot be recorded: " + e.detail(), xml.offset);
+  }
   description.unlabelled = options_.unlabelled;
   if (options_.unlabelled) description.marker_names.clear();
   if (!options_.analog) description.analog.clear();
@@ -463,8 +513,10 @@ bool QtmClient::Session() {
   }
   send("StreamFrames AllFrames " + udp_target + components);
   bool reconnected = false;
+  shape_.emplace(description);  // what every frame of this connection must look like
   {
     std::lock_guard lock(mutex_);
+    status_.refused.clear();
     description_ = std::move(description);
     stats_.version_minor = version;
     reconnected = stats_.connections > 0;

@@ -12,7 +12,15 @@
 //
 // Counters: status().frames_dropped = gaps in the tracker's frame numbers (within a capture,
 // including frames missed while reconnecting) + frames dropped from a full queue; stats() has
-// them apart. Frame numbering restarts with every capture (CaptureStarted), which is no gap.
+// them apart.
+//
+// Hostile or broken trackers: parameters that are malformed or describe a stream facecap cannot
+// record (marker_source.h's limits: frequencies, label and channel counts) close the connection
+// and set status().refused (retried with backoff: QTM may be reconfigured). A frame whose shape
+// differs from what the parameters announced (StreamShape: label count, an analog device's
+// channel count, samples per channel) is dropped and counted (stats().shape_mismatches, and as a
+// frame-number gap once a good frame follows), and reported as a SourceEvent kOther (the 1st,
+// 2nd, 4th … of them). Frame numbering restarts with every capture (CaptureStarted), which is no gap.
 // status().latency_ms = how much later than the fastest frame so far this frame arrived, relative
 // to the tracker clock (network + queueing jitter; the clocks' offset cancels out).
 //
@@ -108,6 +116,8 @@ class QtmClient : public MarkerSource {
     std::uint64_t udp_malformed = 0;  // not a well-formed Data packet: dropped
     std::uint64_t udp_oversized = 0;  // larger than udp_max_datagram_bytes: dropped
     std::uint64_t udp_late = 0;       // frame number not above the last (reordered/duplicate): dropped
+    // Frames whose shape is not what the parameters announced (StreamShape): dropped.
+    std::uint64_t shape_mismatches = 0;
   };
   // A frame number this far (or less) below the last one is a late datagram, not a new numbering.
   static constexpr std::uint32_t kUdpReorderWindow = 256;
@@ -153,6 +163,7 @@ class QtmClient : public MarkerSource {
   std::int64_t min_offset_ns_ = 0;
   bool have_offset_ = false;
   std::deque<std::int64_t> recent_ns_;  // receive times over the last second, for rate_hz
+  std::optional<StreamShape> shape_;    // of the current connection's parameters; I/O thread only
 };
 
 }  // namespace facecap::acq::qtm

@@ -19,6 +19,7 @@
 #include "acquisition/qtm/protocol.h"
 #include "acquisition/qtm/qtm_client.h"
 #include "acquisition/qtm/tracker_server.h"
+#include "tests/acquisition/fake_qtm_server.h"
 #include "core/error.h"
 #include "core/log.h"
 #include "tests/test_support.h"
@@ -220,70 +221,7 @@ TEST(QtmClient, UnlabelledStreamAndQueueOverflow) {
   EXPECT_TRUE(frames.back().positions.empty());
 }
 
-// A fake "tracker" that follows `script` on each connection, for malformed-input tests.
-class FakeServer {
- public:
-  using Script = std::function<void(int fd)>;
-  explicit FakeServer(Script script) : script_(std::move(script)) {
-    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    ::bind(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr));
-    ::listen(fd_, 4);
-    socklen_t len = sizeof(addr);
-    ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len);
-    port_ = ntohs(addr.sin_port);
-    thread_ = std::thread([this] {
-      while (!stop_) {
-        pollfd p{fd_, POLLIN, 0};
-        if (::poll(&p, 1, 50) <= 0) continue;
-        const int client = ::accept(fd_, nullptr, nullptr);
-        if (client < 0) continue;
-        ++connections_;
-        script_(client);
-        ::close(client);
-      }
-    });
-  }
-  ~FakeServer() {
-    stop_ = true;
-    thread_.join();
-    ::close(fd_);
-  }
-  std::uint16_t port() const { return port_; }
-  int connections() const { return connections_; }
-
-  // Replies to the handshake like QTM, then hands over to `after` with the parameters XML.
-  static void Handshake(int fd, const std::string& xml) {
-    auto send = [&](const std::string& b) { SendAll(fd, b, 1000); };
-    send(EncodeCommand("QTM RT Interface connected."));
-    PacketReader reader;
-    char buffer[4096];
-    for (int replies = 0; replies < 3;) {
-      pollfd p{fd, POLLIN, 0};
-      if (::poll(&p, 1, 2000) <= 0) return;
-      const ssize_t n = ::recv(fd, buffer, sizeof(buffer), 0);
-      if (n <= 0) return;
-      reader.Feed(buffer, static_cast<std::size_t>(n));
-      while (auto packet = reader.Next()) {
-        const std::string text(packet->Text());
-        if (text.rfind("Version", 0) == 0) send(EncodeCommand("Version set to 1.28"));
-        else if (text == "GetState") send(EncodeEvent(EventId::kConnected));
-        else if (text.rfind("GetParameters", 0) == 0) send(EncodeString(PacketType::kXml, xml));
-        ++replies;
-      }
-    }
-  }
-
- private:
-  Script script_;
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
-  std::atomic<bool> stop_{false};
-  std::atomic<int> connections_{0};
-  std::thread thread_;
-};
+using test::FakeServer;
 
 class CapturedLog {
  public:
@@ -541,6 +479,89 @@ TEST(QtmClient, CorruptFaultOverUdpKeepsTheConnection) {
   EXPECT_EQ(client.stats().connections, 1u);
   EXPECT_EQ(client.stats().protocol_errors, 0u);
   client.Stop();
+}
+
+// A frame unlike what the parameters announced (an analog device with 2^32 − 1 channels and no
+// samples, an unannounced device, the wrong label count) is dropped, counted and reported; the
+// frames around it arrive.
+TEST(QtmClient, MisshapenFramesAreDroppedCountedAndReported) {
+  CapturedLog log;
+  std::atomic<bool> done{false};
+  FakeServer server([&](int fd) {
+    if (!FakeServer::Handshake(fd, FakeServer::ParametersXml("60", 1, 2, "120"))) return;
+    auto frame = [](std::uint32_t number, int markers) {
+      Frame f;
+      f.frame_number = number;
+      f.timestamp_us = number * 16667;
+      f.positions.assign(3 * static_cast<std::size_t>(markers), 1.5f);
+      f.residuals.assign(static_cast<std::size_t>(markers), 0.2f);
+      return f;
+    };
+    const std::vector<float> four = {1, 2, 3, 4};
+    SendAll(fd, test::DataPacketWithAnalog(frame(1, 1), 1, 2, 2, four), 1000);
+    SendAll(fd, test::DataPacketWithAnalog(frame(2, 1), 1, 0xffffffffu, 0, {}), 1000);  // 2^32 − 1 channels
+    SendAll(fd, test::DataPacketWithAnalog(frame(3, 1), 1, 2, 2, four), 1000);
+    SendAll(fd, test::DataPacketWithAnalog(frame(4, 1), 7, 2, 2, four), 1000);  // never announced
+    SendAll(fd, test::DataPacketWithAnalog(frame(5, 2), 1, 2, 2, four), 1000);  // 2 markers, 1 label
+    SendAll(fd, test::DataPacketWithAnalog(frame(6, 1), 1, 2, 100000, std::vector<float>(200000, 0.5f)), 1000);
+    SendAll(fd, test::DataPacketWithAnalog(frame(7, 1), 1, 2, 2, four), 1000);
+    while (!done) std::this_thread::sleep_for(5ms);
+  });
+  struct Finish {
+    std::atomic<bool>& done;
+    ~Finish() { done = true; }  // before the server joins its thread, however the test ends
+  } finish{done};
+  QtmClient client(ClientOptions(server.port()));
+  client.Start();
+  ASSERT_TRUE(WaitFor([&] { return client.stats().shape_mismatches == 4 && client.status().frames_received == 3; }))
+      << client.stats().shape_mismatches << " " << client.status().frames_received;
+  std::vector<std::uint32_t> numbers;
+  while (auto f = client.NextFrame(10ms)) {
+    numbers.push_back(f->frame_number);
+    ASSERT_EQ(f->analog.size(), 1u);
+    EXPECT_EQ(f->analog[0].samples, (std::vector<float>{1, 2, 3, 4}));
+  }
+  EXPECT_EQ(numbers, (std::vector<std::uint32_t>{1, 3, 7}));
+  const std::vector<SourceEvent> events = client.TakeEvents();
+  std::vector<std::string> reported;
+  for (const auto& e : events)
+    if (e.kind == SourceEvent::Kind::kOther) reported.push_back(e.text);
+  ASSERT_EQ(reported.size(), 3u);  // the 1st, 2nd and 4th of them (rate-limited)
+  EXPECT_NE(reported[0].find("analog device 1 sent 4294967295 channels, the stream announced 2"), std::string::npos)
+      << reported[0];
+  EXPECT_NE(reported[1].find("analog device 7 was not announced"), std::string::npos) << reported[1];
+  EXPECT_NE(reported[2].find("samples per channel"), std::string::npos) << reported[2];
+  EXPECT_EQ(client.stats().connections, 1u);  // misshapen frames cost themselves, not the connection
+  EXPECT_EQ(client.status().frames_dropped, 4u);  // the gaps they left in the numbering (2, 4, 5, 6)
+  EXPECT_NE(log.text().find("unlike the announced stream"), std::string::npos);
+  client.Stop();
+}
+
+// Parameters facecap cannot record are refused at the handshake, with the reason in
+// status().refused (what `facecap record` reports), and the client keeps retrying.
+TEST(QtmClient, UnrecordableParametersAreRefusedWithTheReason) {
+  struct Case {
+    std::string xml, names;
+  };
+  const std::vector<Case> cases = {
+      {FakeServer::ParametersXml("1e300", 1), "General/Frequency = '1e300'"},
+      {FakeServer::ParametersXml("60", 1, 2, "1e12"), "Analog/Device 1/Frequency = '1e12'"},
+      {FakeServer::ParametersXml("60", 70000), "The_3D/Labels = 70000"},
+  };
+  for (const Case& c : cases) {
+    CapturedLog log;
+    FakeServer server([&](int fd) { FakeServer::Handshake(fd, c.xml); });
+    QtmClient client(ClientOptions(server.port()));
+    client.Start();
+    ASSERT_TRUE(WaitFor([&] { return client.stats().protocol_errors >= 2; })) << c.names;
+    const SourceStatus status = client.status();
+    EXPECT_NE(status.state, SourceState::kStreaming);
+    EXPECT_NE(status.refused.find(c.names), std::string::npos) << status.refused;
+    EXPECT_NE(status.refused.find("cannot be recorded"), std::string::npos) << status.refused;
+    EXPECT_EQ(status.last_error, status.refused);
+    EXPECT_EQ(client.stats().connections, 0u);
+    client.Stop();
+  }
 }
 
 TEST(QtmClient, OptionsAndUrls) {

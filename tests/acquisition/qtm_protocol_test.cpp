@@ -348,5 +348,85 @@ TEST(QtmParametersXml, GarbageIsAProtocolError) {
   }
 }
 
+// Channels × samples of 2^31 each: 2^62 values, whose 4-byte size wraps to 0 in 64 bits. The
+// check must divide, not multiply: a clean ProtocolError (a FormatError), never length_error.
+TEST(QtmProtocol, AnalogCountsWhoseProductOverflowsAreAFormatError) {
+  const std::string analog_head = Hex("0000000000000000 01000000 01000000");
+  for (const char* counts : {"00000080 00000080", "ffffffff ffffffff", "00000040 00000001", "01000000 00000040"}) {
+    const std::string payload = analog_head + Hex("1c000000 03000000 01000000 07000000") + Hex(counts) + Hex("00000000");
+    try {
+      DecodeDataPayload(AsBytes(payload), 8);
+      FAIL() << counts;
+    } catch (const FormatError& e) {
+      EXPECT_EQ(e.path(), "QTM RT stream") << counts;
+      EXPECT_EQ(e.position().byte_offset, 8u + 16 + 8 + 20) << counts;  // after the device header
+      EXPECT_NE(std::string(e.what()).find("analog samples"), std::string::npos) << e.what();
+    }
+  }
+  // Streamed, as a client meets it: the same error through the packet reader.
+  const std::string packet = Hex("34000000 03000000") + analog_head + Hex("1c000000 03000000 01000000 07000000") +
+                             Hex("00000080 00000080 00000000");
+  PacketReader reader;
+  reader.Feed(packet.data(), packet.size());
+  const auto p = reader.Next();
+  ASSERT_TRUE(p.has_value());
+  EXPECT_THROW(DecodeDataPacket(*p), ProtocolError);
+  // A frame that claims more samples than a packet can hold is refused by the encoder too.
+  Frame frame;
+  frame.analog.push_back({1, 0, 0x80000000u, 0x80000000u, {1.0f}});
+  const ComponentType analog[] = {ComponentType::kAnalog};
+  EXPECT_THROW(EncodeDataPacket(frame, analog), ProtocolError);
+}
+
+std::string General(const std::string& frequency) {
+  return "<QTM_Parameters_Ver_1.28><General><Frequency>" + frequency + "</Frequency></General></QTM_Parameters_Ver_1.28>";
+}
+
+std::string AnalogDevice(const std::string& id, int channels, const std::string& frequency) {
+  std::string xml = "<Device><Device_ID>" + id + "</Device_ID><Channels>" + std::to_string(channels) +
+                    "</Channels><Frequency>" + frequency + "</Frequency>";
+  for (int c = 0; c < channels; ++c) xml += "<Channel><Label>c" + std::to_string(c) + "</Label></Channel>";
+  return xml + "</Device>";
+}
+
+std::string WithAnalog(const std::string& devices, const std::string& frequency = "60") {
+  return "<QTM_Parameters_Ver_1.28><General><Frequency>" + frequency + "</Frequency></General><Analog>" + devices +
+         "</Analog></QTM_Parameters_Ver_1.28>";
+}
+
+std::string Labels(int count) {
+  std::string xml = "<QTM_Parameters_Ver_1.28><General><Frequency>60</Frequency></General><The_3D><Labels>" +
+                    std::to_string(count) + "</Labels>";
+  for (int i = 0; i < count; ++i) xml += "<Label><Name>m" + std::to_string(i) + "</Name></Label>";
+  return xml + "</The_3D></QTM_Parameters_Ver_1.28>";
+}
+
+void ExpectRefused(const std::string& xml, const std::string& names) {
+  try {
+    ParseParametersXml(xml);
+    ADD_FAILURE() << "accepted: " << names;
+  } catch (const ProtocolError& e) {
+    EXPECT_NE(std::string(e.what()).find(names), std::string::npos) << e.what();
+  }
+}
+
+// Parameters that would size a take by the tracker's word are refused at start, naming the
+// element: frequencies that are not finite rates in range, too many labels or channels.
+TEST(QtmParametersXml, UnrecordableParametersAreRefusedNamingTheElement) {
+  EXPECT_EQ(ParseParametersXml(General("60")).rate_hz, 60.0);
+  for (const char* bad : {"1e300", "inf", "nan", "0", "-60", "0.01", "1e6"}) ExpectRefused(General(bad), "General/Frequency");
+  EXPECT_EQ(ParseParametersXml(WithAnalog(AnalogDevice("1", 2, "1200"))).analog.size(), 2u);
+  for (const char* bad : {"1e12", "nan", "0", "-1", "2e6"})
+    ExpectRefused(WithAnalog(AnalogDevice("1", 2, bad)), "Analog/Device 1/Frequency");
+  // In range per channel, but 100000 samples per 1 Hz camera frame: more than C3D stores.
+  ExpectRefused(WithAnalog(AnalogDevice("1", 1, "100000"), "1"), "samples per");
+  ExpectRefused(WithAnalog(AnalogDevice("1", 1, "60") + AnalogDevice("1", 1, "60")), "appears twice");
+  ExpectRefused(WithAnalog(AnalogDevice("4294967296", 1, "60")), "does not fit 32 bits");
+  ExpectRefused(WithAnalog(AnalogDevice("1", 5000, "60")), "Analog/Device 1/Channels = 5000");
+  ExpectRefused(WithAnalog(AnalogDevice("1", 3000, "60") + AnalogDevice("2", 3000, "60")), "Analog/Device 2/Channels");
+  EXPECT_EQ(ParseParametersXml(Labels(65535)).marker_names.size(), 65535u);
+  ExpectRefused(Labels(200000), "The_3D/Labels = 200000");
+}
+
 }  // namespace
 }  // namespace facecap::acq::qtm
