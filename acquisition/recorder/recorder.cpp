@@ -55,12 +55,24 @@ bool IsFinal(const fs::path& take_dir) {
   }
 }
 
+// Bytes a record adds to the journal (journal.h's layout: type, length, payload, CRC).
+std::uint64_t FrameRecordBytes(const Frame& f) {
+  std::uint64_t bytes = 12 + 20 + 4 + 4 * f.positions.size() + 4 + 4 * f.residuals.size() + 4 + 20 * f.unlabelled.size() +
+                        4 + 4 + 12 * f.timecodes.size();
+  for (const AnalogBlock& block : f.analog) bytes += 20 + 4 * block.samples.size();
+  return bytes;
+}
+
+std::uint64_t AudioRecordBytes(const AudioBlock& block) { return 12 + 24 + 4 * block.samples.size(); }
+
 }  // namespace
 
 void RecorderOptions::Check() const {
   journal.Check();
   audio.Check();
-  CheckOption(max_rows > 0, "RecorderOptions", "max_rows", max_rows, "must be > 0");
+  CheckOption(max_gap_frames >= 0, "RecorderOptions", "max_gap_frames", max_gap_frames,
+              "must be >= 0 (0 = ten seconds of frames)");
+  CheckOption(max_take_bytes >= (1u << 20), "RecorderOptions", "max_take_bytes", max_take_bytes, "must be >= 1 MiB");
 }
 
 TakeRecorder::TakeRecorder(RecorderOptions options) : options_(std::move(options)) { options_.Check(); }
@@ -71,8 +83,8 @@ void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& take, cons
                          const std::optional<JournalAudio>& audio) {
   if (journal_) throw OptionsError(fmt::format("take \"{}\" is still being recorded; Finish() it first", take_id_));
   core::CheckTakeId(take.take_id);
-  CheckOption(std::isfinite(description.rate_hz) && description.rate_hz > 0, "StreamDescription", "rate_hz",
-              description.rate_hz, "must be > 0 (the tracker's frame rate)");
+  if (const std::string why = DescriptionProblem(description); !why.empty())
+    throw OptionsError("cannot record this stream: StreamDescription." + why + ". Nothing was recorded.");
   TakeInfo info = take;
   info.rate_hz = description.rate_hz;
   info.frames = 0;
@@ -93,6 +105,7 @@ void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& take, cons
   journal_ = std::make_unique<JournalWriter>(take_dir / kJournalFileName, description, info.ToJson(),
                                              options_.journal, audio);
   has_audio_ = audio.has_value();
+  journal_bytes_ = 0;
   session_dir_ = session_dir;
   take_dir_ = take_dir;
   take_id_ = info.take_id;
@@ -101,8 +114,17 @@ void TakeRecorder::Begin(const fs::path& session_dir, const TakeInfo& take, cons
   latencies_ms_.reserve(static_cast<std::size_t>(std::min(description.rate_hz * 600.0, 4.0e6)));
 }
 
+void TakeRecorder::CountJournalBytes(std::uint64_t record_bytes) {
+  if (journal_bytes_ + record_bytes > options_.max_take_bytes)
+    throw Error(fmt::format("take \"{}\" stopped at the per-take limit: its journal would pass max_take_bytes = {} "
+                            "bytes; the take keeps the {} frames before",
+                            take_id_, options_.max_take_bytes, journal_->frames_appended()));
+  journal_bytes_ += record_bytes;
+}
+
 void TakeRecorder::Add(const Frame& frame) {
   FACECAP_CHECK(journal_ != nullptr);  // Add() before Begin() is a programming error
+  CountJournalBytes(FrameRecordBytes(frame));
   journal_->Append(frame);
   // received_ns comes from the same clock (CLOCK_MONOTONIC); 0 means the source did not stamp it.
   if (frame.received_ns > 0)
@@ -111,6 +133,7 @@ void TakeRecorder::Add(const Frame& frame) {
 
 void TakeRecorder::AddAudio(const AudioBlock& block) {
   FACECAP_CHECK(journal_ != nullptr && has_audio_);  // AddAudio() without an audio take is a programming error
+  CountJournalBytes(AudioRecordBytes(block));
   journal_->AppendAudio(block);
 }
 
@@ -133,6 +156,23 @@ TakeSummary TakeRecorder::Finish() {
   TakeSummary summary = FinaliseTake(session_dir_, take_dir_, /*recovered=*/false, options_);
   summary.stats = stats();
   return summary;
+}
+
+bool TakeRecorder::Discard() {
+  FACECAP_CHECK(journal_ != nullptr);
+  if (journal_->frames_appended() > 0) return false;
+  try {
+    journal_->Close();
+  } catch (const Error&) {
+    // The journal is going away; a failed close changes nothing.
+  }
+  journal_.reset();  // releases the journal's lock before its file goes
+  std::error_code ec;
+  fs::remove(take_dir_ / kJournalFileName, ec);
+  if (ec) return false;
+  fs::remove(take_dir_, ec);  // only if empty: anything else in it is not ours to delete
+  SyncDirectory(take_dir_.parent_path());
+  return !ec;
 }
 
 std::uint64_t TakeRecorder::frames() const { return journal_ ? journal_->frames_appended() : 0; }
@@ -184,6 +224,20 @@ RecoverySummary RecoverSession(const fs::path& session_dir, const RecorderOption
     }
     try {
       summary.takes.push_back(FinaliseTake(session_dir, dir, /*recovered=*/true, options));
+    } catch (const FormatError& e) {
+      // The journal's content can never make a take: trying again at every recovery (and every
+      // `facecap record`, which recovers first) would fail the same way for ever.
+      const fs::path aside = dir / kSetAsideJournalFileName;
+      std::error_code rename_ec;
+      if (fs::exists(aside, rename_ec)) rename_ec = std::make_error_code(std::errc::file_exists);
+      else fs::rename(journal, aside, rename_ec);
+      if (rename_ec)
+        summary.failures.push_back(fmt::format("{}: {} (could not set the journal aside as {}: {})", id, e.what(),
+                                               aside.string(), rename_ec.message()));
+      else
+        summary.set_aside.push_back(fmt::format(
+            "{}: {}; the journal cannot make a take and was renamed to {} (kept as it was; recovery no longer tries it)",
+            id, e.what(), aside.string()));
     } catch (const Error& e) {
       summary.failures.push_back(id + ": " + e.what());
     }

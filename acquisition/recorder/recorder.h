@@ -18,6 +18,17 @@
 // the tracker skipped become all-missing rows (listed in take.json dropped_frames, 0-based), so
 // time stays right; repeated or out-of-order frame numbers are kept in frame-number order, a
 // repeat of an already filled row is counted as a duplicate (still in the journal).
+// A jump of the frame number by more than max_gap_frames (either way: a wild number, a counter
+// that restarted or wrapped) is not believed: the frames after it follow on after the gap the
+// host clock measured between the two frames (at most max_gap_frames missing rows), numbered
+// from there; take.json gets a "frame-jump" event and a warning saying where.
+//
+// Limits (a hostile or broken source must not make a take need memory out of proportion to what
+// it delivered): Begin refuses a stream description that breaks DescriptionProblem's rules
+// (marker_source.h: frame and analog rates, label and channel counts); a take stops once its
+// journal reaches max_take_bytes; finalising reads at most that much of a journal and sizes the
+// take's rows within kTakeRowBytesPerJournalByte times it (a take that would need more keeps its
+// first rows, with a warning; the rest stays in the journal).
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -44,13 +55,27 @@ using core::TakeInfo;
 // Where a take's own audio recording goes, relative to the take folder.
 inline constexpr const char* kTakeRecordingFileName = "recording.wav";
 
+// max_gap_frames = 0: this many seconds of frames at the stream's rate.
+inline constexpr double kDefaultMaxGapSeconds = 10.0;
+// A take's rows in memory (markers, unlabelled tracks, analog, and markers.c3d as it is written)
+// take about twice the bytes of the journal records they come from, more with missing rows.
+inline constexpr std::uint64_t kTakeRowBytesPerJournalByte = 4;
+// Room for a journal's header (stream description, take record) beyond max_take_bytes of records.
+inline constexpr std::uint64_t kJournalHeaderAllowance = 2u << 20;
+
 struct RecorderOptions {
   JournalOptions journal;
   TakeAudioOptions audio;      // how journalled audio blocks become recording.wav
   bool update_catalog = true;  // register finalised takes in <session>/catalog.sqlite
-  // Upper bound on rows in markers.c3d (a wild frame-number jump must not allocate unbounded
-  // memory); a take needing more is left as its journal and reported. > 0.
-  std::int64_t max_rows = 1 << 24;
+  // The longest run of skipped frame numbers recorded as missing rows; a larger jump is not
+  // believed (see "Rows" above). Frames, >= 0; 0 = kDefaultMaxGapSeconds of frames.
+  std::int64_t max_gap_frames = 0;
+  // The per-take limit (bytes of journal records, >= 1 MiB): a live take ends when its journal
+  // would pass it, keeping every frame before (256 MiB ≈ 10 min of 29 markers at 120 Hz with
+  // stereo 48 kHz audio, over an hour without audio). Finalising reads at most this much of a
+  // journal (plus its header) and gives the take's rows at most kTakeRowBytesPerJournalByte times
+  // it, so it needs at most about 6 × max_take_bytes in all.
+  std::uint64_t max_take_bytes = 256ull << 20;
   void Check() const;  // throws OptionsError naming the field
 };
 
@@ -92,14 +117,16 @@ class TakeRecorder {
   TakeRecorder& operator=(const TakeRecorder&) = delete;
 
   // Creates <session_dir>/takes/<take_id>/ and its journal. `info.rate_hz` and `info.frames` are
-  // set from the stream. Throws OptionsError (bad take id, description rate_hz not > 0 and
-  // finite, a take already in progress) or IoError (the take
-  // already exists — never overwritten — or the folder/journal cannot be created).
+  // set from the stream. Throws OptionsError (bad take id, a description facecap cannot record —
+  // DescriptionProblem names the field —, a take already in progress) before anything is created,
+  // or IoError (the take already exists — never overwritten — or the folder/journal cannot be
+  // created).
   // With `audio` the take also records audio blocks (AddAudio) into the same journal.
   void Begin(const std::filesystem::path& session_dir, const TakeInfo& info, const StreamDescription& description,
              const std::optional<JournalAudio>& audio = std::nullopt);
   // Journals one frame (buffered; the disk sees it within flush_interval_ms). Throws IoError once
   // the journal cannot be written: the take has stopped, the journal holds every complete record.
+  // Throws Error (and journals nothing more) once the take's journal would pass max_take_bytes.
   void Add(const Frame& frame);
   // Journals one audio block (the take must have been begun with `audio`). Throws IoError as Add.
   void AddAudio(const AudioBlock& block);
@@ -111,6 +138,11 @@ class TakeRecorder {
   // finish later. A catalog failure is a warning in the summary, not an error (the catalog can be
   // rebuilt from take.json).
   TakeSummary Finish();
+  // Ends a take that received no frame without making it a take: closes the journal and removes
+  // the take folder (journal.fcj and the folder itself), so an empty take never reaches the
+  // session or its catalog. Returns false (and keeps the journal, for RecoverSession) when the
+  // take has frames or the files cannot be removed.
+  bool Discard();
 
   bool recording() const { return journal_ != nullptr; }
   std::uint64_t frames() const;          // frames added to the current take
@@ -128,23 +160,35 @@ class TakeRecorder {
   std::unique_ptr<JournalWriter> journal_;
   std::vector<float> latencies_ms_;
   bool has_audio_ = false;
+  std::uint64_t journal_bytes_ = 0;  // records appended to the current take's journal (bytes)
+  void CountJournalBytes(std::uint64_t record_bytes);  // throws Error past max_take_bytes
 };
 
 // Turns the journal of `take_dir` into markers.c3d + take.json (and a catalog row when
-// `update_catalog`), from every complete record. Throws FormatError when the journal header is
-// unusable, IoError/Error when files cannot be written.
+// `update_catalog`), from every complete record (up to the per-take limit). Throws FormatError
+// when the journal cannot make a take (its header is unusable, or its frame rate is out of
+// range), IoError/Error when files cannot be written.
 TakeSummary FinaliseTake(const std::filesystem::path& session_dir, const std::filesystem::path& take_dir,
                          bool recovered, const RecorderOptions& options = {});
 
+// A journal that cannot make a take is renamed to this (in its take folder), so recovery, which
+// looks for journal.fcj, stops trying it; the file is kept as it was.
+inline constexpr const char* kSetAsideJournalFileName = "journal.set-aside.fcj";
+
 struct RecoverySummary {
   std::vector<TakeSummary> takes;     // takes recovered, by id
-  std::vector<std::string> failures;  // takes that could not be recovered, with the reason
+  std::vector<std::string> failures;  // takes that could not be recovered this time, with the reason
+  // Takes whose journal can never make a take (FormatError: its content, not the disk): renamed
+  // to kSetAsideJournalFileName, with the reason. Reported once: the next recovery skips them.
+  std::vector<std::string> set_aside;
   int already_final = 0;              // takes with a closed journal, markers.c3d and take.json
 };
 
 // Finalises every take folder of the session whose journal was not closed or lacks markers.c3d or
 // take.json; marks them `recovered: true` (take.json, history, catalog). Takes already finalised
-// are left untouched. Throws IoError only when the session folder cannot be listed.
+// are left untouched; a journal whose content cannot make a take is set aside (see above), so
+// recovery never fails the same way twice. Throws IoError only when the session folder cannot be
+// listed.
 RecoverySummary RecoverSession(const std::filesystem::path& session_dir, const RecorderOptions& options = {},
                                const JobControl& job = {});
 

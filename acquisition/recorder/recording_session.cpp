@@ -3,6 +3,7 @@
 #include <time.h>
 
 #include <cmath>
+#include <thread>
 
 #include "core/error.h"
 #include "core/options.h"
@@ -81,12 +82,27 @@ StreamDescription RecordingSession::description() const {
 }
 
 void RecordingSession::Loop() {
-  markers_->Start();
-  if (audio_) audio_->Start();
+  // Exceptions never leave this thread: a source that cannot start is reported, not thrown.
+  try {
+    markers_->Start();
+    source_started_ = true;
+    if (audio_) audio_->Start();
+  } catch (const std::exception& error) {
+    source_error_ = std::string(source_started_ ? "the audio source cannot start: " : "the marker source cannot start: ") +
+                    error.what();
+  }
+  if (!source_error_.empty()) {
+    ReportStatus(/*force=*/true);
+    while (!stop_) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (source_started_) markers_->Stop();
+    return;
+  }
   while (!stop_) {
     std::optional<Frame> frame = markers_->NextFrame(std::chrono::milliseconds(10));
     DrainAudio();
-    if (!streaming_announced_ && (frame || markers_->status().state == SourceState::kStreaming)) {
+    // Described once it has streamed at all: a state that flips back within a poll (a tracker
+    // whose first frame is malformed) still counts, so the take and its failure can be reported.
+    if (!streaming_announced_) {
       const StreamDescription description = markers_->description();
       if (description.rate_hz > 0) {
         {
@@ -161,6 +177,7 @@ void RecordingSession::BeginTake(TakeRequest request) {
     return;
   }
   take_ = std::move(request);
+  last_failure_.clear();
   phase_ = Phase::kMarkers;
   recording_ = true;
   stop_seen_ = false;
@@ -291,6 +308,16 @@ void RecordingSession::FinishTake() {
   phase_ = Phase::kIdle;
   recording_ = false;
   const std::string id = take_.info.take_id;
+  if (recorder_.frames() == 0) {
+    // Nothing to keep: a take of no frames would only stand in the catalog as if recorded.
+    const SourceStatus markers = markers_->status();
+    const std::string why = !markers.last_error.empty() ? markers.last_error : markers.message;
+    const bool removed = recorder_.Discard();
+    if (callbacks_.take_failed)
+      callbacks_.take_failed(id, "no marker frame arrived during the take (the source: " + why + "); nothing was recorded" +
+                                     (removed ? "" : ", but its empty take folder could not be removed"));
+    return;
+  }
   try {
     const TakeSummary summary = recorder_.Finish();
     if (callbacks_.take_finished) callbacks_.take_finished(summary);
@@ -319,6 +346,9 @@ void RecordingSession::CheckEndConditions() {
 }
 
 void RecordingSession::Fail(const std::string& error) {
+  // Frames and audio meet the same stopped journal (or per-take limit): one report is enough.
+  if (error == last_failure_) return;
+  last_failure_ = error;
   if (callbacks_.take_failed) callbacks_.take_failed(take_.info.take_id, error);
 }
 
@@ -329,6 +359,7 @@ void RecordingSession::ReportStatus(bool force) {
   last_status_ = now;
   RecordingStatus status;
   status.markers = markers_->status();
+  status.source_error = !source_error_.empty() ? source_error_ : status.markers.refused;
   if (audio_) status.audio = audio_->status();
   status.recording = phase_ != Phase::kIdle;
   if (status.recording) {
@@ -350,6 +381,7 @@ RecordingCallbacks RecordingWaiter::Callbacks() {
   callbacks.status = [this](const RecordingStatus& status) {
     std::lock_guard lock(mutex_);
     status_ = status;
+    if (!status.source_error.empty()) changed_.notify_all();
   };
   callbacks.take_finished = [this](const TakeSummary& summary) {
     std::lock_guard lock(mutex_);
@@ -366,7 +398,8 @@ RecordingCallbacks RecordingWaiter::Callbacks() {
 
 bool RecordingWaiter::WaitForStream(std::chrono::milliseconds timeout) {
   std::unique_lock lock(mutex_);
-  return changed_.wait_for(lock, timeout, [this] { return streaming_; });
+  changed_.wait_for(lock, timeout, [this] { return streaming_ || !status_.source_error.empty(); });
+  return streaming_;
 }
 
 void RecordingWaiter::ExpectTake() {

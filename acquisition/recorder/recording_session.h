@@ -18,7 +18,10 @@
 //          capture: those frames are kept for the next take), the source finishing, or 10 s of
 //          silence (the tracker went away); a driven take stops the capture and keeps the frames
 //          the tracker still sends;
-//   finish markers.c3d, recording.wav, take.json and the catalog row (TakeRecorder::Finish).
+//   finish markers.c3d, recording.wav, take.json and the catalog row (TakeRecorder::Finish);
+//          a take that received no marker frame is not a take: its folder is removed
+//          (TakeRecorder::Discard) and take_failed says why (the source's last error), so a
+//          tracker that sends nothing usable leaves no empty take in the session or its catalog.
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -66,6 +69,9 @@ struct RecordingStatus {
   std::uint64_t take_frames = 0;
   std::uint64_t take_audio_samples = 0;
   std::uint64_t durable_frames = 0;  // of the take, fdatasync'd
+  // Non-empty when the marker source cannot deliver a stream to record: it could not start (an
+  // unreadable replay file) or it refuses what the tracker offers (SourceStatus::refused).
+  std::string source_error;
 };
 
 // Called on the recording thread. Keep them short (post to another thread for real work).
@@ -144,6 +150,9 @@ class RecordingSession {
   Clock::time_point last_frame_at_{}, take_began_at_{}, post_roll_deadline_{}, last_status_{};
   bool stop_seen_ = false;
   std::uint64_t take_frames_ = 0;
+  std::string source_error_;            // see RecordingStatus::source_error
+  std::string last_failure_;            // of the running take, so it is reported once
+  bool source_started_ = false;
 };
 
 // What the recording thread reports, for a thread that waits on it (`facecap record`, the demo):
@@ -160,7 +169,8 @@ class RecordingWaiter {
   // The callbacks to give RecordingSession. They must outlive nothing: the waiter must outlive
   // the session.
   RecordingCallbacks Callbacks();
-  // Until the stream is described or `timeout`; true when it is.
+  // Until the stream is described, the source reports it cannot deliver one
+  // (RecordingStatus::source_error), or `timeout`; true when the stream is described.
   bool WaitForStream(std::chrono::milliseconds timeout);
   // Forgets the last take's outcome: call before RecordingSession::StartTake.
   void ExpectTake();

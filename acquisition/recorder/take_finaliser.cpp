@@ -34,31 +34,64 @@ std::string EventKindName(SourceEvent::Kind kind) {
   return "other";
 }
 
-// Frames in row order: the row of a frame is its frame number minus the first one.
-struct RowPlan {
-  std::vector<std::size_t> order;   // indices into frames, sorted by frame number (stable)
-  std::vector<std::int64_t> row;    // per entry of `order`; -1 for a duplicate
-  std::int64_t rows = 0;
-  std::uint32_t first_number = 0;
-  std::int64_t duplicates = 0;
+// Frames in row order. Row = frame number minus the first one, except across a jump: frame
+// numbers that move by more than max_gap_frames (either way) are not believed, so the frames
+// after a jump follow on after the gap the host clock measured (at most max_gap_frames rows).
+struct FrameJump {
+  std::size_t frame = 0;  // index into frames of the first frame after the jump
+  std::uint32_t from = 0, to = 0;
+  std::int64_t gap_rows = 0;  // missing rows recorded for it
 };
 
-RowPlan PlanRows(const std::vector<Frame>& frames, std::int64_t max_rows, const std::string& take_id) {
+struct RowPlan {
+  std::vector<std::size_t> order;   // indices into frames, sorted by row (stable)
+  std::vector<std::int64_t> row;    // per entry of `order`; -1 for a duplicate or a row beyond the limit
+  std::int64_t rows = 0;
+  std::uint32_t first_number = 0;   // the tracker's number of row 0
+  std::int64_t duplicates = 0;
+  std::int64_t left_out = 0;        // frames beyond the rows the per-take limit allows
+  std::vector<FrameJump> jumps;
+};
+
+std::int64_t MaxGapFrames(const RecorderOptions& options, double rate_hz) {
+  if (options.max_gap_frames > 0) return options.max_gap_frames;
+  return std::max<std::int64_t>(1, std::llround(kDefaultMaxGapSeconds * rate_hz));
+}
+
+// Rows per frame in arrival (file) order, jumps rebased; then sorted.
+RowPlan PlanRows(const std::vector<Frame>& frames, std::int64_t max_gap, double rate_hz) {
   RowPlan plan;
+  if (frames.empty()) return plan;
+  std::vector<std::int64_t> row_of(frames.size());
+  std::int64_t segment_base = 0, prev_row = 0;
+  std::uint32_t segment_first = frames.front().frame_number, prev_number = segment_first;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const std::uint32_t number = frames[i].frame_number;
+    const std::int64_t delta = static_cast<std::int64_t>(number) - prev_number;
+    if (i > 0 && (delta > max_gap + 1 || delta < -(max_gap + 1))) {
+      // How many frames the host clock says went by; a stamp missing on either side says none.
+      std::int64_t gap = 0;
+      const Frame &before = frames[i - 1], &after = frames[i];
+      if (before.received_ns > 0 && after.received_ns > before.received_ns)
+        gap = std::llround(static_cast<double>(after.received_ns - before.received_ns) * 1e-9 * rate_hz) - 1;
+      gap = std::clamp<std::int64_t>(gap, 0, max_gap);
+      segment_base = prev_row + 1 + gap;
+      segment_first = number;
+      plan.jumps.push_back({i, prev_number, number, gap});
+    }
+    row_of[i] = segment_base + (static_cast<std::int64_t>(number) - segment_first);
+    prev_number = number;
+    prev_row = row_of[i];
+  }
+  const std::int64_t lowest = *std::min_element(row_of.begin(), row_of.end());
+  for (std::int64_t& r : row_of) r -= lowest;
   plan.order.resize(frames.size());
   std::iota(plan.order.begin(), plan.order.end(), std::size_t{0});
-  std::stable_sort(plan.order.begin(), plan.order.end(),
-                   [&](std::size_t a, std::size_t b) { return frames[a].frame_number < frames[b].frame_number; });
-  if (frames.empty()) return plan;
+  std::stable_sort(plan.order.begin(), plan.order.end(), [&](std::size_t a, std::size_t b) { return row_of[a] < row_of[b]; });
   plan.first_number = frames[plan.order.front()].frame_number;
-  plan.rows = static_cast<std::int64_t>(frames[plan.order.back()].frame_number) - plan.first_number + 1;
-  if (plan.rows > max_rows)
-    throw Error(fmt::format("take \"{}\": frame numbers run from {} to {} ({} rows), more than max_rows = {}; the "
-                            "journal is kept unchanged",
-                            take_id, plan.first_number, frames[plan.order.back()].frame_number, plan.rows, max_rows));
   std::int64_t last = -1;
   for (std::size_t i : plan.order) {
-    const std::int64_t r = static_cast<std::int64_t>(frames[i].frame_number) - plan.first_number;
+    const std::int64_t r = row_of[i];
     if (r == last) {
       ++plan.duplicates;
       plan.row.push_back(-1);
@@ -67,7 +100,19 @@ RowPlan PlanRows(const std::vector<Frame>& frames, std::int64_t max_rows, const 
       last = r;
     }
   }
+  plan.rows = last + 1;
   return plan;
+}
+
+// Keeps the first `max_rows` rows; the frames of later rows are left out (they stay in the journal).
+void LimitRows(RowPlan& plan, std::int64_t max_rows) {
+  if (plan.rows <= max_rows) return;
+  for (std::int64_t& r : plan.row)
+    if (r >= max_rows) {
+      r = -1;
+      ++plan.left_out;
+    }
+  plan.rows = max_rows;
 }
 
 void FillLabelled(const std::vector<Frame>& frames, const RowPlan& plan, core::Take& take,
@@ -95,10 +140,20 @@ void FillLabelled(const std::vector<Frame>& frames, const RowPlan& plan, core::T
                                    misshapen, markers));
 }
 
-// Analog channels from the frames' blocks. A channel is (device, index within device) in the order
-// of the stream description. A block's samples land at the position its running sample number
-// gives (relative to the device's first block), so a dropped frame leaves a NaN hole rather than
-// shifting every later sample; devices that do not count samples are placed by row.
+// Samples per row of each announced analog channel (its rate over the frame rate, rounded: C3D
+// stores a whole number of analog samples per frame).
+std::vector<std::int64_t> AnalogPerRow(const StreamDescription& description, double rate_hz) {
+  std::vector<std::int64_t> per_row;
+  for (const auto& info : description.analog)
+    per_row.push_back(std::max<std::int64_t>(0, std::llround(info.rate_hz / rate_hz)));
+  return per_row;
+}
+
+// Analog channels: those the stream announced, a channel being (device, index within device) in
+// the order of the description. Blocks unlike the announcement (StreamShape) are left out. A
+// block's samples land at the position its running sample number gives (relative to the device's
+// first block), so a dropped frame leaves a NaN hole rather than shifting every later sample;
+// devices that do not count samples are placed by row.
 void FillAnalog(const std::vector<Frame>& frames, const RowPlan& plan, const StreamDescription& description,
                 core::Take& take, std::vector<std::string>& warnings) {
   std::map<std::pair<std::uint32_t, std::uint32_t>, std::size_t> channel_of;
@@ -108,92 +163,84 @@ void FillAnalog(const std::vector<Frame>& frames, const RowPlan& plan, const Str
     channel_of[{info.device_id, index}] = take.analog.size();
     take.analog.push_back({info.name, info.unit, "", info.rate_hz, {}, 1.0, 0.0});
   }
+  const std::vector<std::int64_t> per_row = AnalogPerRow(description, take.rate_hz);
+  for (std::size_t c = 0; c < take.analog.size(); ++c)
+    take.analog[c].samples.assign(static_cast<std::size_t>(take.frame_count() * per_row[c]), kNaN);
+  const StreamShape shape(description);
   struct Device {
     std::int64_t base_row = -1;
     std::uint32_t base_sample = 0;
     bool counts = false;  // first_sample advances
-    std::int64_t per_frame = 0;
   };
   std::map<std::uint32_t, Device> devices;
-  for (std::size_t k = 0; k < plan.order.size(); ++k) {
-    if (plan.row[k] < 0) continue;
-    for (const auto& block : frames[plan.order[k]].analog) {
-      Device& d = devices[block.device_id];
-      if (d.base_row < 0) {
-        d.base_row = plan.row[k];
-        d.base_sample = block.first_sample;
-        d.per_frame = block.samples_per_channel;
-      } else if (block.first_sample != d.base_sample) {
-        d.counts = true;
-      }
-      for (std::uint32_t c = 0; c < block.channel_count; ++c) {
-        if (channel_of.count({block.device_id, c})) continue;
-        channel_of[{block.device_id, c}] = take.analog.size();
-        take.analog.push_back({fmt::format("Analog{}.{}", block.device_id, c + 1), "", "",
-                               block.samples_per_channel * take.rate_hz, {}, 1.0, 0.0});
-      }
-    }
-  }
-  if (take.analog.empty()) return;
-  // Samples per frame of a channel: from its rate when known, else from its device's blocks.
-  std::vector<std::int64_t> per_frame(take.analog.size(), 0);
-  for (const auto& [key, index] : channel_of) {
-    auto& channel = take.analog[index];
-    if (channel.rate_hz <= 0 && devices.count(key.first)) channel.rate_hz = devices[key.first].per_frame * take.rate_hz;
-    per_frame[index] = std::max<std::int64_t>(0, std::llround(channel.rate_hz / take.rate_hz));
-    channel.samples.assign(static_cast<std::size_t>(take.frame_count() * per_frame[index]), kNaN);
-  }
-  std::int64_t clipped = 0, malformed = 0;
-  for (std::size_t k = 0; k < plan.order.size(); ++k) {
-    if (plan.row[k] < 0) continue;
-    for (const auto& block : frames[plan.order[k]].analog) {
-      const std::size_t spc = block.samples_per_channel;
-      if (block.samples.size() != static_cast<std::size_t>(block.channel_count) * spc) {
-        ++malformed;
-        continue;
-      }
-      const Device& d = devices[block.device_id];
-      for (std::uint32_t c = 0; c < block.channel_count; ++c) {
-        const std::size_t index = channel_of[{block.device_id, c}];
-        auto& samples = take.analog[index].samples;
-        // uint32 difference so a wrapping sample counter still places correctly.
-        const std::int64_t start = d.counts ? d.base_row * per_frame[index] +
-                                                  static_cast<std::uint32_t>(block.first_sample - d.base_sample)
-                                            : plan.row[k] * per_frame[index];
-        for (std::size_t s = 0; s < spc; ++s) {
-          const std::int64_t at = start + static_cast<std::int64_t>(s);
-          if (at < 0 || at >= static_cast<std::int64_t>(samples.size())) {
-            ++clipped;
-            continue;
+  std::int64_t clipped = 0, misshapen = 0;
+  std::string first_problem;
+  for (int pass = 0; pass < 2; ++pass) {  // 1st: each device's first block and whether it counts; 2nd: place
+    for (std::size_t k = 0; k < plan.order.size(); ++k) {
+      if (plan.row[k] < 0) continue;
+      for (const auto& block : frames[plan.order[k]].analog) {
+        if (std::string why = shape.BlockProblem(block); !why.empty()) {
+          if (pass == 1 && misshapen++ == 0) first_problem = std::move(why);
+          continue;
+        }
+        Device& d = devices[block.device_id];
+        if (pass == 0) {
+          if (d.base_row < 0) {
+            d.base_row = plan.row[k];
+            d.base_sample = block.first_sample;
+          } else if (block.first_sample != d.base_sample) {
+            d.counts = true;
           }
-          samples[static_cast<std::size_t>(at)] = block.samples[c * spc + s];
+          continue;
+        }
+        const std::size_t spc = block.samples_per_channel;
+        for (std::uint32_t c = 0; c < block.channel_count; ++c) {
+          const std::size_t index = channel_of.at({block.device_id, c});
+          auto& samples = take.analog[index].samples;
+          // uint32 difference so a wrapping sample counter still places correctly.
+          const std::int64_t start = d.counts ? d.base_row * per_row[index] +
+                                                    static_cast<std::uint32_t>(block.first_sample - d.base_sample)
+                                              : plan.row[k] * per_row[index];
+          for (std::size_t s = 0; s < spc; ++s) {
+            const std::int64_t at = start + static_cast<std::int64_t>(s);
+            if (at < 0 || at >= static_cast<std::int64_t>(samples.size())) {
+              ++clipped;
+              continue;
+            }
+            samples[static_cast<std::size_t>(at)] = block.samples[c * spc + s];
+          }
         }
       }
     }
   }
-  if (malformed > 0)
-    warnings.push_back(fmt::format("{} analog blocks had a sample count that does not match channels × samples; "
-                                   "left out of markers.c3d (kept in the journal)",
-                                   malformed));
+  if (misshapen > 0)
+    warnings.push_back(fmt::format("{} analog blocks unlike the stream's announced analog devices were left out of "
+                                   "markers.c3d (kept in the journal); the first: {}",
+                                   misshapen, first_problem));
   if (clipped > 0)
     warnings.push_back(fmt::format("{} analog samples fell outside the take's frames and were left out of markers.c3d "
                                    "(kept in the journal)",
                                    clipped));
 }
 
+// The unlabelled tracks of the placed frames, in order of first appearance (at most 65535, a
+// C3D file's limit).
+std::map<std::uint32_t, int> TracksOf(const std::vector<Frame>& frames, const RowPlan& plan) {
+  std::map<std::uint32_t, int> track_of;
+  for (std::size_t k = 0; k < plan.order.size() && track_of.size() < kMaxStreamMarkers; ++k) {
+    if (plan.row[k] < 0) continue;
+    for (const auto& p : frames[plan.order[k]].unlabelled)
+      if (track_of.size() < kMaxStreamMarkers) track_of.emplace(p.id, static_cast<int>(track_of.size()));
+  }
+  return track_of;
+}
+
 // Unlabelled points become tracks U<id>, in order of first appearance.
 core::Take BuildUnlabelled(const std::vector<Frame>& frames, const RowPlan& plan, double rate_hz,
                            std::vector<std::string>& warnings) {
-  std::map<std::uint32_t, int> track_of;
-  std::vector<std::string> names;
-  for (std::size_t k = 0; k < plan.order.size(); ++k) {
-    if (plan.row[k] < 0) continue;
-    for (const auto& p : frames[plan.order[k]].unlabelled)
-      if (!track_of.count(p.id) && names.size() < 65535) {
-        track_of[p.id] = static_cast<int>(names.size());
-        names.push_back(fmt::format("U{}", p.id));
-      }
-  }
+  const std::map<std::uint32_t, int> track_of = TracksOf(frames, plan);
+  std::vector<std::string> names(track_of.size());
+  for (const auto& [id, track] : track_of) names[static_cast<std::size_t>(track)] = fmt::format("U{}", id);
   core::Take take(names, names.empty() ? 0 : plan.rows, rate_hz);
   if (names.empty()) return take;
   std::int64_t skipped = 0;
@@ -282,25 +329,126 @@ void UpdateCatalog(const fs::path& session_dir, const TakeInfo& info) {
   catalog.ReplaceEvents(row.id, EventRowsOfTake(info));
 }
 
+// Memory a take needs per row when finalised: per marker or track 3 floats of position, a
+// residual, a camera mask and a flag byte in core::Take plus 16 bytes of markers.c3d as it is
+// serialised; per analog sample 4 bytes each in the take and the file; per row a little for the
+// dropped-frame list and take.json.
+constexpr std::int64_t kBytesPerRow = 64;
+constexpr std::int64_t kBytesPerMarkerRow = 12 + 4 + 1 + 1 + 16;
+constexpr std::int64_t kBytesPerAnalogSample = 8;
+
+bool InRange(double value, double low, double high) { return std::isfinite(value) && value >= low && value <= high; }
+
+// The journal, or its first max_bytes when it is longer (recording stops a take at that size, so
+// only a journal written otherwise gets here): a take is recovered up to the limit rather than
+// failing to load for ever.
+JournalContents ReadJournalWithin(const fs::path& path, std::uint64_t max_bytes, std::vector<std::string>& warnings) {
+  std::error_code ec;
+  const std::uint64_t size = fs::file_size(path, ec);
+  if (ec || size <= max_bytes) return ReadJournal(path);
+  JournalContents journal = ParseJournal(io::ReadFileHead(path, static_cast<std::size_t>(max_bytes)), path.string());
+  const std::string note = fmt::format(
+      "the journal has {} bytes, more than the per-take limit reads ({} bytes): the take holds the records of its "
+      "first {} bytes, the rest stays in the journal",
+      size, max_bytes, journal.valid_bytes);
+  journal.stop_reason = journal.stop_reason.empty() ? note : note + "; reading stopped: " + journal.stop_reason;
+  journal.file_bytes = size;  // take.json names the journal as it is on disk
+  warnings.push_back(note);
+  return journal;
+}
+
+// What of a journal's stream description a take can hold (journals written before the recorder
+// checked descriptions may carry anything): labels beyond the C3D limit and analog devices with
+// a rate out of range are left out, with a warning. A frame rate out of range leaves nothing to
+// build: FormatError.
+StreamDescription RecordableDescription(const StreamDescription& d, const std::string& journal_name,
+                                        std::vector<std::string>& warnings) {
+  if (!InRange(d.rate_hz, kMinStreamRateHz, kMaxStreamRateHz))
+    throw FormatError::AtByte(journal_name, 16,
+                              fmt::format("a stream rate_hz in [{:g}, {:g}] Hz in the header, not {:g}", kMinStreamRateHz,
+                                          kMaxStreamRateHz, d.rate_hz));
+  StreamDescription out = d;
+  if (out.marker_names.size() > kMaxStreamMarkers) {
+    warnings.push_back(fmt::format("the stream names {} labels; the take holds the first {} (the C3D limit), the "
+                                   "journal keeps every coordinate",
+                                   out.marker_names.size(), kMaxStreamMarkers));
+    out.marker_names.resize(kMaxStreamMarkers);
+  }
+  // A device is kept whole or not at all: its blocks carry every channel of it.
+  std::map<std::uint32_t, bool> device_ok;
+  std::map<std::uint32_t, std::size_t> device_channels;
+  for (const auto& channel : d.analog) {
+    const bool ok = InRange(channel.rate_hz, kMinStreamRateHz, kMaxAnalogRateHz) &&
+                    channel.rate_hz / d.rate_hz <= kMaxAnalogSamplesPerFrame;
+    device_ok.emplace(channel.device_id, true).first->second &= ok;
+    ++device_channels[channel.device_id];
+  }
+  std::size_t kept = 0;
+  for (auto& [id, ok] : device_ok) {
+    ok = ok && kept + device_channels[id] <= kMaxAnalogChannels;
+    if (ok) kept += device_channels[id];
+  }
+  out.analog.clear();
+  std::string first_left;
+  for (const auto& channel : d.analog) {
+    if (device_ok[channel.device_id]) out.analog.push_back(channel);
+    else if (first_left.empty())
+      first_left = fmt::format("\"{}\" of device {} at {:g} Hz", channel.name, channel.device_id, channel.rate_hz);
+  }
+  if (out.analog.size() < d.analog.size())
+    warnings.push_back(fmt::format("{} of {} analog channels left out of markers.c3d (a rate not in [{:g}, {:g}] Hz, "
+                                   "more than {:g} samples per frame, or more than {} channels), the first {}; the journal "
+                                   "keeps their samples",
+                                   d.analog.size() - out.analog.size(), d.analog.size(), kMinStreamRateHz,
+                                   kMaxAnalogRateHz, kMaxAnalogSamplesPerFrame, kMaxAnalogChannels, first_left));
+  return out;
+}
+
 }  // namespace
 
 TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, bool recovered,
                          const RecorderOptions& options) {
-  const JournalContents journal = ReadJournal(take_dir / kJournalFileName);
-  TakeInfo info = InfoFromJournal(journal, take_dir / kJournalFileName);
+  options.Check();
+  const fs::path journal_path = take_dir / kJournalFileName;
   TakeSummary summary;
+  // Saturating: a limit near 2^64 means "no limit", not a wrapped-around small one.
+  constexpr std::uint64_t kMax = std::numeric_limits<std::int64_t>::max();
+  const std::uint64_t read_limit = std::min(options.max_take_bytes, kMax - kJournalHeaderAllowance) + kJournalHeaderAllowance;
+  const JournalContents journal = ReadJournalWithin(journal_path, read_limit, summary.warnings);
+  TakeInfo info = InfoFromJournal(journal, journal_path);
   summary.take_id = take_dir.filename().string();
   summary.take_dir = take_dir;
   summary.recovered = recovered;
   summary.journal_closed = journal.closed;
   summary.journal_stop_reason = journal.stop_reason;
   summary.frames_received = static_cast<std::int64_t>(journal.frames.size());
-  const double rate = journal.description.rate_hz;
-  if (!(std::isfinite(rate) && rate > 0))
-    throw FormatError::AtByte((take_dir / kJournalFileName).string(), 16, "a stream rate_hz > 0 in the header");
+  const StreamDescription description = RecordableDescription(journal.description, journal_path.string(), summary.warnings);
+  const double rate = description.rate_hz;
 
-  const RowPlan plan = PlanRows(journal.frames, options.max_rows, summary.take_id);
-  core::Take take(journal.description.marker_names, plan.rows, rate);
+  const std::int64_t max_gap = MaxGapFrames(options, rate);
+  RowPlan plan = PlanRows(journal.frames, max_gap, rate);
+  // The per-take limit, before anything of the take's size is allocated.
+  const std::vector<std::int64_t> analog_per_row = AnalogPerRow(description, rate);
+  const std::int64_t bytes_per_row =
+      kBytesPerRow +
+      kBytesPerMarkerRow * static_cast<std::int64_t>(description.marker_names.size() + TracksOf(journal.frames, plan).size()) +
+      kBytesPerAnalogSample * std::accumulate(analog_per_row.begin(), analog_per_row.end(), std::int64_t{0});
+  const auto row_budget = static_cast<std::int64_t>(std::min(options.max_take_bytes, kMax / kTakeRowBytesPerJournalByte) *
+                                                    kTakeRowBytesPerJournalByte);
+  const std::int64_t max_rows = row_budget / bytes_per_row;
+  const std::int64_t planned_rows = plan.rows;
+  LimitRows(plan, max_rows);
+  if (plan.left_out > 0)
+    summary.warnings.push_back(fmt::format(
+        "the take would need {} rows of {} bytes, more than the per-take limit allows ({} bytes of rows for "
+        "max_take_bytes = {}): it holds the first {} rows, the {} frames after them stay in the journal",
+        planned_rows, bytes_per_row, row_budget, options.max_take_bytes, plan.rows, plan.left_out));
+  for (const FrameJump& jump : plan.jumps)
+    summary.warnings.push_back(fmt::format(
+        "frame numbers jumped from {} to {}, more than max_gap_frames = {}: not believed, the frames after it follow "
+        "on after {} missing rows (the gap the host clock measured, at most max_gap_frames)",
+        jump.from, jump.to, max_gap, jump.gap_rows));
+  core::Take take(description.marker_names, plan.rows, rate);
   take.first_frame = 1;
   take.metadata["manufacturer.Software"] = "facecap recorder";
   FillLabelled(journal.frames, plan, take, summary.warnings);
@@ -314,7 +462,7 @@ TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, 
   summary.dropped_frames = static_cast<std::int64_t>(dropped.size());
   summary.duplicate_frames = plan.duplicates;
   summary.duration_s = take.duration_s();
-  FillAnalog(journal.frames, plan, journal.description, take, summary.warnings);
+  FillAnalog(journal.frames, plan, description, take, summary.warnings);
 
   const Frame* first = journal.frames.empty() ? nullptr : &journal.frames[plan.order.front()];
   // Events count from the first frame on the host clock, the only clock events and frames share.
@@ -324,6 +472,17 @@ TakeSummary FinaliseTake(const fs::path& session_dir, const fs::path& take_dir, 
     const double t = first && first->received_ns != 0 ? static_cast<double>(e.received_ns - first->received_ns) * 1e-9 : 0.0;
     recording.events.push_back({t, EventKindName(e.kind), e.text});
   }
+  for (const FrameJump& jump : plan.jumps) {
+    const Frame& after = journal.frames[jump.frame];
+    const double t = first && first->received_ns != 0 && after.received_ns != 0
+                         ? static_cast<double>(after.received_ns - first->received_ns) * 1e-9
+                         : 0.0;
+    recording.events.push_back({t, "frame-jump",
+                                fmt::format("frame numbers jumped from {} to {}; {} missing rows recorded", jump.from,
+                                            jump.to, jump.gap_rows)});
+  }
+  std::stable_sort(recording.events.begin(), recording.events.end(),
+                   [](const core::TakeEvent& a, const core::TakeEvent& b) { return a.time_s < b.time_s; });
 
   try {
     io::WriteC3d(take, take_dir / "markers.c3d");

@@ -16,3 +16,5 @@ facecap_add_test(replay_test SOURCES replay_test.cpp DEPS ${acq_deps} LABEL acqu
 facecap_add_test(pulse_audio_test SOURCES pulse_audio_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 180)
 # The recording workflow: a replayed marker file and audio through a private PulseAudio daemon
 facecap_add_test(recording_session_test SOURCES recording_session_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 180)
+# What hostile sources can do to a take: frame-number jumps, lying descriptions, the per-take limit
+facecap_add_test(hostile_recording_test SOURCES hostile_recording_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
