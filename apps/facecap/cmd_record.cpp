@@ -16,6 +16,7 @@
 #include "acquisition/marker_source.h"
 #include "acquisition/recorder/recorder.h"
 #include "acquisition/recorder/recording_session.h"
+#include "acquisition/replay/replay_source.h"
 #include "apps/facecap/cli_common.h"
 #include "core/emotion.h"
 #include "core/error.h"
@@ -33,6 +34,7 @@ struct RecordArgs {
   int takes = 1;
   double duration = 0;  // 0 = until the tracker stops the capture
   double speed = 0;     // replay:// sources: playback speed (0 = the URL's or real time)
+  std::int64_t max_gap_frames = 0;  // 0 = RecorderOptions' default (ten seconds of frames)
   bool interactive = false, drive = false, quiet = false;
 };
 
@@ -85,6 +87,7 @@ acq::RecordingOptions MakeOptions(const RecordArgs& args, const core::SessionInf
     if (options.source_url.rfind("replay://", 0) != 0) throw OptionsError("--speed applies to replay:// sources only");
     options.source_url += (options.source_url.find('?') == std::string::npos ? "?speed=" : "&speed=") + std::to_string(args.speed);
   }
+  options.recorder.max_gap_frames = args.max_gap_frames;
   options.audio_url = args.audio;
   options.audio.server = args.audio_server;
   options.audio.rate_hz = static_cast<int>(std::lround(session.audio_rate_hz));
@@ -94,13 +97,30 @@ acq::RecordingOptions MakeOptions(const RecordArgs& args, const core::SessionInf
   return options;
 }
 
+// Everything about the sources that can be known without them, before anything touches the disk:
+// a bad URL must not leave a new session folder behind.
+void CheckSources(const RecordArgs& args) {
+  const acq::RecordingOptions options = MakeOptions(args, acq::DefaultSessionInfo(args.session));
+  options.Check();
+  acq::CheckSourceUrl(options.source_url);
+  if (options.source_url.rfind("replay://", 0) == 0) {
+    const std::filesystem::path file = acq::ParseReplayUrl(options.source_url).file;
+    std::error_code ec;
+    if (!std::filesystem::is_regular_file(file, ec))
+      throw OptionsError("--source " + args.source + ": " + file.string() + " is not a file");
+  }
+  if (!args.audio.empty()) acq::ParsePulseUrl(args.audio, "source");
+}
+
 void RunRecord(const RecordArgs& args) {
   const auto emotion = core::ParseEmotion(args.emotion);
   if (!emotion) throw OptionsError("--emotion \"" + args.emotion + "\" is not one of neutral, happy, sad, surprised, disgusted, afraid, angry");
   if (args.takes < 1) throw OptionsError("--takes " + std::to_string(args.takes) + " must be >= 1");
   if (args.duration < 0) throw OptionsError("--duration must be >= 0");
   if (args.audio_channels < 0) throw OptionsError("--audio-channels must be >= 1");
+  if (args.max_gap_frames < 0) throw OptionsError("--max-gap-frames must be >= 0 (0 = ten seconds of frames)");
   PromptCursor prompts(args);
+  CheckSources(args);
   // A new (or empty) folder becomes a session first, as the studio's New session makes it, so the
   // studio and prep open what this records.
   const std::filesystem::path session_dir(args.session);
@@ -111,15 +131,23 @@ void RunRecord(const RecordArgs& args) {
   }
   const core::SessionInfo session = core::SessionInfo::Load(session_dir / "session.json");
   // Opening a session finishes whatever an earlier, interrupted recording left as journals.
-  for (const auto& take : acq::RecoverSession(args.session).takes)
+  const acq::RecoverySummary recovered = acq::RecoverSession(args.session);
+  for (const auto& take : recovered.takes)
     std::printf("recovered %s from its journal (%lld frames) before recording\n", take.take_id.c_str(),
                 static_cast<long long>(take.frames_received));
+  // Neither stops this recording: they concern earlier takes, and `facecap recover` retries failures.
+  for (const auto& aside : recovered.set_aside) std::fprintf(stderr, "facecap: warning: set aside %s\n", aside.c_str());
+  for (const auto& failure : recovered.failures)
+    std::fprintf(stderr, "facecap: warning: could not recover %s\n", failure.c_str());
 
   acq::RecordingWaiter waiter;
   acq::RecordingSession recording(session_dir, MakeOptions(args, session), waiter.Callbacks());
   recording.Start();
-  if (!waiter.WaitForStream(std::chrono::seconds(15)))
-    throw Error("no stream from " + args.source + " within 15 s (" + waiter.status().markers.message + ")");
+  if (!waiter.WaitForStream(std::chrono::seconds(15))) {
+    const acq::RecordingStatus status = waiter.status();
+    if (!status.source_error.empty()) throw Error("cannot record from " + args.source + ": " + status.source_error);
+    throw Error("no stream from " + args.source + " within 15 s (" + status.markers.message + ")");
+  }
   const acq::StreamDescription description = recording.description();
   std::printf("recording from %s: %g Hz, %zu markers, %zu analog channels%s → %s\n", args.source.c_str(),
               description.rate_hz, description.marker_names.size(), description.analog.size(),
@@ -211,6 +239,9 @@ void AddRecordCommands(CLI::App& app) {
   record->add_option("--speed", args->speed, "replay:// only: play the file X times real time");
   record->add_flag("--drive", args->drive, "Drive the tracker's captures (QTM TakeControl/Start/Stop)");
   record->add_flag("--quiet", args->quiet, "No live status line");
+  record->add_option("--max-gap-frames", args->max_gap_frames,
+                     "Longest run of skipped frame numbers recorded as missing rows; a larger jump is not believed "
+                     "and the frames after it are renumbered to follow on (0 = ten seconds of frames)");
   record->add_option("--audio", args->audio,
                      "Record audio beside the markers from this input (pulse://SOURCE; `facecap devices` lists them)");
   record->add_option("--audio-server", args->audio_server, "PulseAudio server of --audio (default: the user's)");
@@ -250,9 +281,11 @@ void AddRecordCommands(CLI::App& app) {
       std::printf("recovered %s: %lld frames%s\n", take.take_id.c_str(), static_cast<long long>(take.frames_received),
                   take.journal_stop_reason.empty() ? "" : (" (" + take.journal_stop_reason + ")").c_str());
     for (const auto& failure : summary.failures) std::printf("could not recover %s\n", failure.c_str());
-    std::printf("%zu take(s) recovered, %d already complete, %zu failed\n", summary.takes.size(), summary.already_final,
-                summary.failures.size());
-    if (!summary.failures.empty()) throw Error("some takes could not be recovered");
+    for (const auto& aside : summary.set_aside) std::printf("set aside %s\n", aside.c_str());
+    std::printf("%zu take(s) recovered, %d already complete, %zu failed, %zu set aside\n", summary.takes.size(),
+                summary.already_final, summary.failures.size(), summary.set_aside.size());
+    // A set-aside journal is reported (and fails this run) once; the next recovery no longer meets it.
+    if (!summary.failures.empty() || !summary.set_aside.empty()) throw Error("some takes could not be recovered");
   });
 }
 

@@ -16,3 +16,8 @@ facecap_add_test(capture_day_test SOURCES capture_day_test.cpp
                  DEPS facecap_e2e_support facecap_acquisition facecap_prep facecap_sim facecap_core LABEL e2e TIMEOUT 300)
 add_dependencies(capture_day_test facecap)
 target_compile_definitions(capture_day_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+# `facecap record` / `recover` against a hostile tracker and the journals it leaves, under RLIMIT_AS.
+facecap_add_test(hostile_tracker_test SOURCES hostile_tracker_test.cpp
+                 DEPS facecap_e2e_support facecap_acquisition facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 300)
+add_dependencies(hostile_tracker_test facecap)
+target_compile_definitions(hostile_tracker_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
