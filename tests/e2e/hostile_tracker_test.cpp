@@ -175,11 +175,12 @@ TEST(HostileTracker, AFrameNumberJumpIsBoundedAndAGapWithinTheLimitIsKept) {
   const fs::path take_dir = dir / "session" / "takes" / "take-neutral-1";
   EXPECT_LT(fs::file_size(take_dir / "markers.c3d"), 1u << 20);
   const auto take = nlohmann::json::parse(ReadText(take_dir / "take.json"));
-  // 160 frames and the 20 believed missing ones; the host clock saw no frame between 120 and
-  // 2,000,121 (at most one, if the sender was late).
+  // 160 frames, the 20 believed missing ones, and for the jump what the host clock measured
+  // between frames 120 and 2,000,121 (about one frame period, more if the sender was late), at
+  // most --max-gap-frames: a few rows more, never 2,000,000.
   const int rows = take["frames"].get<int>();
   EXPECT_GE(rows, 180);
-  EXPECT_LE(rows, 181);
+  EXPECT_LE(rows, 180 + 30);
   EXPECT_EQ(take["dropped_frame_count"].get<int>(), rows - 160);
   int jumps = 0;
   for (const auto& event : take["events"]) jumps += event["kind"] == "frame-jump" ? 1 : 0;
