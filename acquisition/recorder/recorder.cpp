@@ -225,6 +225,12 @@ RecoverySummary RecoverSession(const fs::path& session_dir, const RecorderOption
     try {
       summary.takes.push_back(FinaliseTake(session_dir, dir, /*recovered=*/true, options));
     } catch (const FormatError& e) {
+      // Only the journal's own content (its header, its take record, its stream) sets it aside;
+      // any other file's error is reported and retried next time.
+      if (e.path().rfind(journal.string(), 0) != 0) {
+        summary.failures.push_back(id + ": " + e.what());
+        continue;
+      }
       // The journal's content can never make a take: trying again at every recovery (and every
       // `facecap record`, which recovers first) would fail the same way for ever.
       const fs::path aside = dir / kSetAsideJournalFileName;
