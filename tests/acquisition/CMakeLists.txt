@@ -28,3 +28,5 @@ if(TARGET journal_damage_test)
   add_dependencies(journal_damage_test facecap)
   target_compile_definitions(journal_damage_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
 endif()
+# What hostile sources can do to a take: frame-number jumps, lying descriptions, the per-take limit
+facecap_add_test(hostile_recording_test SOURCES hostile_recording_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
