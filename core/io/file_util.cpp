@@ -1,13 +1,22 @@
 #include "core/io/file_util.h"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <array>
+#include <atomic>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
+#include <limits>
+#include <map>
+#include <mutex>
+#include <optional>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "core/error.h"
 
@@ -15,44 +24,197 @@ namespace facecap::io {
 
 namespace {
 
-// ifstream opens a folder without complaint on Linux and then reports an absurd size; refuse
-// folders up front so the message is about the path rather than an allocation failure.
-void RefuseFolder(const std::filesystem::path& path) {
-  std::error_code error;
-  if (std::filesystem::is_directory(path, error))
-    throw IoError("cannot read " + path.string() + ": it is a folder, not a file");
+// What kind of non-regular file `mode` is, for the message.
+const char* KindOf(mode_t mode) {
+  if (S_ISDIR(mode)) return "a folder";
+  if (S_ISFIFO(mode)) return "a FIFO (named pipe)";
+  if (S_ISCHR(mode)) return "a character device";
+  if (S_ISBLK(mode)) return "a block device";
+  if (S_ISSOCK(mode)) return "a socket";
+  return "not a regular file";
+}
+
+[[noreturn]] void RefuseKind(const std::filesystem::path& path, mode_t mode) {
+  throw IoError("cannot read " + path.string() + ": it is " + KindOf(mode) +
+                ", not a regular file; facecap reads only regular files");
+}
+
+class Descriptor {
+ public:
+  explicit Descriptor(int fd) : fd_(fd) {}
+  ~Descriptor() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+  Descriptor(const Descriptor&) = delete;
+  Descriptor& operator=(const Descriptor&) = delete;
+  int get() const { return fd_; }
+  int release() { return std::exchange(fd_, -1); }
+
+ private:
+  int fd_;
+};
+
+// read() until `size` bytes or the end of the file; returns the bytes read. Throws IoError.
+std::size_t ReadFully(int fd, char* data, std::size_t size, const std::filesystem::path& path) {
+  std::size_t done = 0;
+  while (done < size) {
+    const ssize_t n = ::read(fd, data + done, size - done);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw IoError("cannot read " + path.string() + ": " + std::strerror(errno));
+    }
+    if (n == 0) break;
+    done += static_cast<std::size_t>(n);
+  }
+  return done;
 }
 
 }  // namespace
 
-std::string ReadFileBytes(const std::filesystem::path& path) {
-  RefuseFolder(path);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open " + path.string() + ": " + std::strerror(errno));
-  in.seekg(0, std::ios::end);
-  const std::streamoff size = in.tellg();
-  if (size < 0) throw IoError("cannot read " + path.string() + " (not a regular file?)");
-  in.seekg(0, std::ios::beg);
-  std::string bytes(static_cast<size_t>(size), '\0');
-  if (size > 0 && !in.read(bytes.data(), size))
+void RequireRegularFile(const std::filesystem::path& path) {
+  struct stat status {};
+  if (::stat(path.c_str(), &status) != 0) throw IoError("cannot open " + path.string() + ": " + std::strerror(errno));
+  if (!S_ISREG(status.st_mode)) RefuseKind(path, status.st_mode);
+}
+
+int OpenRegularFileForReading(const std::filesystem::path& path) {
+  RequireRegularFile(path);
+  Descriptor fd(::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC));
+  if (fd.get() < 0) throw IoError("cannot open " + path.string() + ": " + std::strerror(errno));
+  struct stat status {};
+  if (::fstat(fd.get(), &status) != 0) throw IoError("cannot read " + path.string() + ": " + std::strerror(errno));
+  if (!S_ISREG(status.st_mode)) RefuseKind(path, status.st_mode);
+  const int flags = ::fcntl(fd.get(), F_GETFL);
+  if (flags < 0 || ::fcntl(fd.get(), F_SETFL, flags & ~O_NONBLOCK) != 0)
     throw IoError("cannot read " + path.string() + ": " + std::strerror(errno));
+  return fd.release();
+}
+
+std::string ReadFileBytes(const std::filesystem::path& path) {
+  const Descriptor fd(OpenRegularFileForReading(path));
+  struct stat status {};
+  if (::fstat(fd.get(), &status) != 0) throw IoError("cannot read " + path.string() + ": " + std::strerror(errno));
+  std::string bytes(static_cast<std::size_t>(status.st_size), '\0');
+  bytes.resize(ReadFully(fd.get(), bytes.data(), bytes.size(), path));  // a file that shrank meanwhile
   return bytes;
 }
 
 std::string ReadFileHead(const std::filesystem::path& path, std::size_t max_bytes) {
-  RefuseFolder(path);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open " + path.string() + ": " + std::strerror(errno));
+  const Descriptor fd(OpenRegularFileForReading(path));
   std::string bytes(max_bytes, '\0');
-  in.read(bytes.data(), static_cast<std::streamsize>(max_bytes));
-  bytes.resize(static_cast<size_t>(in.gcount()));
+  bytes.resize(ReadFully(fd.get(), bytes.data(), bytes.size(), path));
   return bytes;
 }
 
+namespace {
+
+// "<name>.tmp-<pid>-<n>" → pid, when `file` is exactly that for `name`.
+std::optional<pid_t> TemporaryOwner(std::string_view file, std::string_view name) {
+  const std::string_view marker = ".tmp-";
+  if (file.size() <= name.size() + marker.size() || file.substr(0, name.size()) != name ||
+      file.substr(name.size(), marker.size()) != marker)
+    return std::nullopt;
+  const std::string_view rest = file.substr(name.size() + marker.size());
+  const std::size_t dash = rest.find('-');
+  if (dash == std::string_view::npos || dash == 0 || dash + 1 == rest.size()) return std::nullopt;
+  for (std::size_t i = 0; i < rest.size(); ++i)
+    if (i != dash && (rest[i] < '0' || rest[i] > '9')) return std::nullopt;
+  long long pid = 0;
+  const auto parsed = std::from_chars(rest.data(), rest.data() + dash, pid);
+  if (parsed.ec != std::errc() || pid <= 0 || pid > std::numeric_limits<pid_t>::max()) return std::nullopt;
+  return static_cast<pid_t>(pid);
+}
+
+bool ProcessRuns(pid_t pid) {
+  if (pid == ::getpid()) return true;
+  return ::kill(pid, 0) == 0 || errno != ESRCH;  // EPERM: it runs, as another user
+}
+
+// Per folder: its temporaries by target name, as last listed, and the folder's change time then.
+// Listing a folder per write would make writing N files into it quadratic.
+struct FolderTemporaries {
+  struct timespec changed {};
+  std::map<std::string, std::vector<std::string>, std::less<>> by_target;  // target name → temporaries
+};
+
+std::mutex temporaries_mutex;
+std::map<std::string, FolderTemporaries> temporaries_by_folder;
+
+bool SameTime(const struct timespec& a, const struct timespec& b) {
+  return a.tv_sec == b.tv_sec && a.tv_nsec == b.tv_nsec;
+}
+
+std::optional<struct timespec> ChangeTime(const std::filesystem::path& folder) {
+  struct stat status {};
+  if (::stat(folder.c_str(), &status) != 0) return std::nullopt;
+  return status.st_mtim;
+}
+
+// Lists `folder`'s entries that look like "<anything>.tmp-<pid>-<n>", grouped by <anything>.
+FolderTemporaries ListTemporaries(const std::filesystem::path& folder, const struct timespec& changed) {
+  FolderTemporaries listed;
+  listed.changed = changed;
+  DIR* dir = ::opendir(folder.c_str());
+  if (dir == nullptr) return listed;
+  while (const dirent* entry = ::readdir(dir)) {
+    const std::string_view file = entry->d_name;
+    const std::size_t marker = file.rfind(".tmp-");
+    if (marker == std::string_view::npos || marker == 0) continue;
+    const std::string_view target = file.substr(0, marker);
+    if (TemporaryOwner(file, target)) listed.by_target[std::string(target)].emplace_back(file);
+  }
+  ::closedir(dir);
+  return listed;
+}
+
+// After our own write changed the folder, remembers its new change time so that change alone
+// does not cause a new listing.
+void NoteOwnChange(const std::filesystem::path& folder, const struct timespec& before) {
+  const auto after = ChangeTime(folder);
+  if (!after) return;
+  const std::lock_guard<std::mutex> lock(temporaries_mutex);
+  auto found = temporaries_by_folder.find(folder.string());
+  if (found != temporaries_by_folder.end() && SameTime(found->second.changed, before)) found->second.changed = *after;
+}
+
+}  // namespace
+
+std::filesystem::path TemporaryPathFor(const std::filesystem::path& path) {
+  static std::atomic<std::uint32_t> counter{std::random_device{}() & 0xffff};
+  return path.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(counter++ & 0xffffff);
+}
+
+int RemoveStaleTemporaries(const std::filesystem::path& path) {
+  const std::filesystem::path folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+  const std::string name = path.filename().string();
+  const auto changed = ChangeTime(folder);
+  if (!changed || name.empty()) return 0;
+  const std::lock_guard<std::mutex> lock(temporaries_mutex);
+  FolderTemporaries& known = temporaries_by_folder[folder.string()];
+  if (!SameTime(known.changed, *changed)) known = ListTemporaries(folder, *changed);
+  const auto found = known.by_target.find(name);
+  if (found == known.by_target.end()) return 0;
+  int removed = 0;
+  std::vector<std::string>& temporaries = found->second;
+  for (auto it = temporaries.begin(); it != temporaries.end();) {
+    const auto owner = TemporaryOwner(*it, name);
+    if (owner && !ProcessRuns(*owner)) {
+      std::error_code error;
+      if (std::filesystem::remove(folder / *it, error)) ++removed;
+      it = temporaries.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (temporaries.empty()) known.by_target.erase(found);
+  return removed;
+}
+
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes, bool durable) {
-  std::random_device entropy;
-  const std::filesystem::path temporary =
-      path.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(entropy() & 0xffff);
+  RemoveStaleTemporaries(path);
+  const std::filesystem::path folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
+  const auto folder_before = ChangeTime(folder);
+  const std::filesystem::path temporary = TemporaryPathFor(path);
   auto fail = [&](const char* what) {
     const std::string reason = std::strerror(errno);
     ::unlink(temporary.c_str());
@@ -76,6 +238,7 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view byt
   }
   if (::close(fd) != 0) fail("close");
   if (::rename(temporary.c_str(), path.c_str()) != 0) fail("rename into");
+  if (folder_before) NoteOwnChange(folder, *folder_before);
 }
 
 bool LineReader::Next(std::string_view& line) {
@@ -174,14 +337,12 @@ bool ParseInt64(std::string_view text, std::int64_t& value) { return ParseNumber
 
 std::string FormatDouble(double value) {
   std::array<char, 32> buffer{};
-  auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
-  return std::string(buffer.data(), result.ptr);
+  return std::string(buffer.data(), FormatShortestTo(buffer.data(), buffer.data() + buffer.size(), value));
 }
 
 std::string FormatFloat(float value) {
   std::array<char, 32> buffer{};
-  auto result = std::to_chars(buffer.data(), buffer.data() + buffer.size(), value);
-  return std::string(buffer.data(), result.ptr);
+  return std::string(buffer.data(), FormatShortestTo(buffer.data(), buffer.data() + buffer.size(), value));
 }
 
 void SyncFileSystem(const std::filesystem::path& path) {

@@ -2,6 +2,7 @@
 // File helpers shared by every format: whole-file reads with clear errors, atomic writes (a file
 // is either the old one or the complete new one, never half-written), and text scanning.
 #include <charconv>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -9,6 +10,16 @@
 #include <vector>
 
 namespace facecap::io {
+
+// Every reader opens its input through these, so none can be handed a FIFO, a device or a folder:
+// opening a FIFO for reading blocks until a writer comes, and a device can stream without end.
+// Throws IoError naming the path and what it is ("a FIFO (named pipe), not a regular file"), checked
+// before the file is opened for reading.
+void RequireRegularFile(const std::filesystem::path& path);
+// RequireRegularFile, then opens without blocking and checks the open descriptor again (a path
+// swapped for a FIFO in between cannot block either). Returns a close-on-exec descriptor in
+// blocking mode, which the caller closes. Throws IoError.
+int OpenRegularFileForReading(const std::filesystem::path& path);
 
 // Whole file as bytes. Throws IoError naming the file when it cannot be opened or read.
 std::string ReadFileBytes(const std::filesystem::path& path);
@@ -19,7 +30,19 @@ std::string ReadFileHead(const std::filesystem::path& path, std::size_t max_byte
 // Throws IoError (with the OS reason, e.g. "No space left on device") and leaves `path` untouched.
 // `durable = false` skips the fsync (readers still see the old or the whole new file): for derived
 // files written in bulk, whose caller syncs the file system once at the end (SyncFileSystem).
+// First removes what killed writers left for `path` (RemoveStaleTemporaries).
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes, bool durable = true);
+
+// The temporary an atomic write of `path` goes through: "<path>.tmp-<pid>-<n>" beside it. Every
+// atomic writer in facecap names its temporaries so, which is what lets RemoveStaleTemporaries know
+// them for ours.
+std::filesystem::path TemporaryPathFor(const std::filesystem::path& path);
+// Removes the temporaries of `path` ("<name>.tmp-<pid>-<n>" exactly) whose process no longer runs,
+// as a killed `facecap convert` leaves them; those of live processes (including this one) are left
+// alone, as is every other file. Best effort: returns how many were removed, never throws. A
+// folder is listed once and again only when it changes, so writing many files into one folder
+// stays linear.
+int RemoveStaleTemporaries(const std::filesystem::path& path);
 // Flushes the file system holding `path` (syncfs); throws IoError naming the path.
 void SyncFileSystem(const std::filesystem::path& path);
 
@@ -57,8 +80,17 @@ bool ParseDouble(std::string_view text, double& value);
 bool ParseFloat(std::string_view text, float& value);
 bool ParseInt64(std::string_view text, std::int64_t& value);
 
-// Shortest text that reads back to exactly `value` (round-trip exact).
+// Shortest text that reads back to exactly `value` (round-trip exact). A whole number below 1e15
+// in magnitude is written without an exponent ("100000", never "1e+05"): counts, frame numbers and
+// rates are read back by integer parsers, ours and other programs'.
 std::string FormatDouble(double value);
 std::string FormatFloat(float value);
+// The same into [first, last) (at least 32 characters); returns the end of the text.
+template <typename T>
+char* FormatShortestTo(char* first, char* last, T value) {
+  const bool whole = value > T(-1e15) && value < T(1e15) && value == std::trunc(value);  // false for NaN
+  if (whole) return std::to_chars(first, last, value, std::chars_format::fixed).ptr;
+  return std::to_chars(first, last, value).ptr;
+}
 
 }  // namespace facecap::io

@@ -456,15 +456,23 @@ std::string SerializeQtmTsv(const core::Take& take) {
     out.PutDouble(value);
     out.Put('\n');
   };
+  // Counts are integers: the reader (and QTM) parse them as such.
+  const auto count_line = [&](std::string_view key, std::int64_t value) {
+    out.Put(key);
+    out.Reserve(text::Builder::kNumberBytes + 1);
+    out.Put('\t');
+    out.PutInt(value);
+    out.Put('\n');
+  };
   std::int64_t cameras = 0;
   ParseInt64(meta("no_of_cameras", "0"), cameras);
   const double analog_rate = take.analog.empty() ? 0.0 : take.analog.front().rate_hz;
   key_line("FILE_VERSION", "2.0.0");
-  number_line("NO_OF_FRAMES", static_cast<double>(frames));
-  number_line("NO_OF_CAMERAS", static_cast<double>(cameras));
-  number_line("NO_OF_MARKERS", markers);
+  count_line("NO_OF_FRAMES", frames);
+  count_line("NO_OF_CAMERAS", cameras);
+  count_line("NO_OF_MARKERS", markers);
   number_line("FREQUENCY", take.rate_hz);
-  number_line("NO_OF_ANALOG", static_cast<double>(take.analog.size()));
+  count_line("NO_OF_ANALOG", static_cast<std::int64_t>(take.analog.size()));
   number_line("ANALOG_FREQUENCY", analog_rate);
   key_line("DESCRIPTION", meta("description", "--"));
   out.Put("TIME_STAMP\t");

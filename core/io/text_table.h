@@ -13,6 +13,8 @@
 #include <string_view>
 #include <vector>
 
+#include "core/io/file_util.h"
+
 namespace facecap::io::text {
 
 inline bool IsLineEnd(char c) { return c == '\n' || c == '\r'; }
@@ -111,14 +113,15 @@ class Builder {
     std::memcpy(cursor_, text.data(), text.size());
     cursor_ += text.size();
   }
-  // Shortest text that reads back to exactly `value`.
+  // Shortest text that reads back to exactly `value`; whole numbers without an exponent
+  // (FormatShortestTo), so a count or rate of 100000 is never written "1e+05".
   void PutFloat(float value) {
     Reserve(kNumberBytes);
-    cursor_ = std::to_chars(cursor_, limit_, value).ptr;
+    cursor_ = FormatShortestTo(cursor_, limit_, value);
   }
   void PutDouble(double value) {
     Reserve(kNumberBytes);
-    cursor_ = std::to_chars(cursor_, limit_, value).ptr;
+    cursor_ = FormatShortestTo(cursor_, limit_, value);
   }
   void PutInt(std::int64_t value) {
     Reserve(kNumberBytes);

@@ -24,3 +24,5 @@ facecap_add_test(articulation_test SOURCES articulation_test.cpp DEPS ${core_dep
 # Speech: espeak-ng front end, phone sets and viseme maps
 facecap_add_test(espeak_frontend_test SOURCES espeak_frontend_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(viseme_map_test SOURCES viseme_map_test.cpp DEPS ${core_deps} LABEL core)
+# Hostile and damaged input (issue 14)
+facecap_add_test(text_writers_test SOURCES text_writers_test.cpp DEPS ${core_deps} LABEL core)
