@@ -115,8 +115,11 @@ std::vector<std::string> Strings(const core::Parameter& parameter) {
   }
   const std::size_t length = parameter.dimensions[0];
   if (length == 0) {
-    std::size_t count = 1;
-    for (std::size_t d = 1; d < parameter.dimensions.size(); ++d) count *= parameter.dimensions[d];
+    // Empty strings take no bytes, so the other dimensions (up to 254 of up to 255) are not bounded
+    // by the file: saturate at the most entries any 16-bit count can index.
+    std::uint64_t count = 1;
+    for (std::size_t d = 1; d < parameter.dimensions.size(); ++d)
+      count = std::min<std::uint64_t>(count * parameter.dimensions[d], kMaxCount);
     strings.assign(count, std::string());
     return strings;
   }
@@ -139,11 +142,12 @@ std::vector<std::string> StringsContinued(const std::vector<core::ParameterGroup
   const core::Parameter* first = FindParameter(groups, group, name);
   if (first == nullptr) return all;
   all = Strings(*first);
-  for (int part = 2;; ++part) {
+  // Entries past kMaxCount cannot be indexed by any count; stopping there bounds the copies.
+  for (int part = 2; all.size() < kMaxCount; ++part) {
     const core::Parameter* next = FindParameter(groups, group, fmt::format("{}{}", name, part));
     if (next == nullptr) break;
     const std::vector<std::string> more = Strings(*next);
-    all.insert(all.end(), more.begin(), more.end());
+    all.insert(all.end(), more.begin(), more.begin() + static_cast<std::ptrdiff_t>(std::min(more.size(), kMaxCount - all.size())));
   }
   return all;
 }

@@ -32,13 +32,22 @@
 //   travel in extra_groups under their group's name and are written back into that group.
 // - Damaged files: the parameter record chain is followed past the declared block count but ends
 //   where it would run into the data (header word 9); an unusable POINT:DATA_START (e.g. 0) falls back
-//   to header word 9. Anything else that does not add up (a frame count the file cannot hold,
-//   a record running off the end, a negative record offset, unknown parameter type or processor)
-//   is a FormatError naming the file and byte; nothing is allocated before the size is checked.
+//   to header word 9; a record whose offset points into its own description has the description cut
+//   there, one whose data reach into the next record is dropped, as is a parameter of an undefined
+//   group. Each such repair is reported (ParseC3dWithRepairs) and logged as a warning (ReadC3d,
+//   ParseC3d), so a user knows the file is damaged. Anything else that does not add up (a frame count
+//   the file cannot hold, a record running off the end, a negative record offset, unknown parameter
+//   type or processor) is a FormatError naming the file and byte.
+// - Storage is bounded by the file: nothing is allocated before the bytes it describes are known to
+//   be there. Counts from parameters obey the same rule as header words: POINT:USED and ANALOG:USED
+//   (also when stored as floats) must be whole numbers from 0 to 65535, and a frame that holds no
+//   data (no points, no analog values) is believed at most 65535 times, since no byte of the file
+//   backs it. So a take read from N bytes holds O(N) samples plus at most 65535 names per list.
 #include <cstdint>
 #include <filesystem>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "core/take.h"
 
@@ -58,14 +67,25 @@ struct C3dWriteOptions {
 // True when the bytes look like a C3D header (parameter-block pointer and the 0x50 key).
 bool SniffC3d(std::span<const std::uint8_t> head);
 
-// Throws FormatError (file, byte offset, what was expected) or IoError.
+// A take and what the reader had to repair to read it: one sentence per repair, naming the byte
+// or parameter; empty for a file that follows the standard.
+struct C3dReadResult {
+  core::Take take;
+  std::vector<std::string> repairs;
+};
+
+// Throw FormatError (file, byte offset, what was expected) or IoError.
+C3dReadResult ReadC3dWithRepairs(const std::filesystem::path& path);
+C3dReadResult ParseC3dWithRepairs(std::span<const std::uint8_t> bytes, const std::string& source_name);
+// As above, logging each repair as a warning "<file>: damaged C3D repaired on reading: <repair>".
 core::Take ReadC3d(const std::filesystem::path& path);
 core::Take ParseC3d(std::span<const std::uint8_t> bytes, const std::string& source_name);
 
 // Throws OptionsError (bad options), Error when the take cannot be stored as C3D (analog rate not
 // a whole multiple of the frame rate, channels of different rates or lengths, more than 65535
 // markers, first_frame < 1, rate_hz <= 0, coordinates that do not fit int16 at a fixed
-// point_scale, more than 255 events) or IoError; the file is written atomically.
+// point_scale, more than 255 events, more than 65535 frames with no markers and no analog) or
+// IoError; the file is written atomically.
 void WriteC3d(const core::Take& take, const std::filesystem::path& path, const C3dWriteOptions& options = {});
 std::string SerializeC3d(const core::Take& take, const C3dWriteOptions& options = {});
 

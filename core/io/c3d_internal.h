@@ -16,6 +16,12 @@ namespace facecap::io::c3d {
 
 static_assert(std::endian::native == std::endian::little, "facecap's C3D code assumes a little-endian host");
 
+// C3D keeps counts (POINT:USED, ANALOG:USED, header words) in 16 bits: no file can index more.
+inline constexpr std::uint64_t kMaxCount = 65535;
+// A frame with no points and no analog values occupies no bytes, so nothing in the file can confirm
+// how many there are; reader and writer believe at most what the header's 16-bit words can say.
+inline constexpr std::uint64_t kMaxFramesWithoutData = 65535;
+
 // The parameter section's 4th byte.
 enum class Processor : std::uint8_t { kIntel = 84, kDec = 85, kMips = 86 };
 

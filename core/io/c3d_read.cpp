@@ -4,15 +4,14 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#ifdef __linux__
-#include <sys/mman.h>
-#endif
+#include <map>
 #include <vector>
 
 #include <fmt/format.h>
 
 #include "core/error.h"
 #include "core/io/c3d.h"
+#include "core/io/c3d_decode.h"
 #include "core/io/c3d_internal.h"
 #include "core/io/file_util.h"
 #include "core/log.h"
@@ -21,85 +20,11 @@
 namespace facecap::io {
 namespace {
 
+using c3d::DecodeFrames;
+using c3d::FrameLayout;
 using c3d::Processor;
 constexpr std::uint64_t kBlock = 512;
 constexpr std::uint16_t kEventKey = 0x3039;  // 12345: the header holds 4-character events
-constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-
-// Each worker pre-faults the part of the big arrays it is about to write, in one system call:
-// in a VM, taking a page fault per 4 KiB costs about as much as the decoding. (Transparent huge
-// pages were tried and rejected: compaction made the first parse of a process 5× slower.)
-void Prefault(void* data, std::size_t bytes) {
-#if defined(__linux__) && defined(MADV_POPULATE_WRITE)
-  constexpr std::uintptr_t kPage = 4096;
-  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kPage - 1) & ~(kPage - 1);
-  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kPage - 1);
-  if (end > begin + 16 * kPage) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_POPULATE_WRITE);
-#else
-  (void)data;
-  (void)bytes;
-#endif
-}
-
-struct FrameLayout {
-  std::uint64_t points, channels, per_frame, frame_bytes, word;
-  float coordinate_scale, residual_scale;
-  bool analog_identity;  // every channel has scale 1 and offset 0: stored value = sample
-  const double* factor;
-  const double* offset;
-  float* const* analog_out;
-};
-
-// Decodes frames [begin, end). `load_point` gives a point's 4 words as floats (int16 values are
-// exact in float), `load_analog` one analog word; both are inlined per storage and processor, so
-// the inner loops carry no dispatch.
-template <typename LoadPoint, typename LoadAnalog>
-void DecodeFrames(const std::uint8_t* data, const FrameLayout& l, std::uint64_t begin, std::uint64_t end,
-                  core::Take& take, LoadPoint load_point, LoadAnalog load_analog) {
-  const std::uint64_t markers = l.points;
-  Prefault(take.positions.data() + begin * 3 * markers, (end - begin) * 3 * markers * sizeof(float));
-  Prefault(take.residuals.data() + begin * markers, (end - begin) * markers * sizeof(float));
-  Prefault(take.camera_masks.data() + begin * markers, (end - begin) * markers);
-  Prefault(take.flags.data() + begin * markers, (end - begin) * markers);
-  for (std::uint64_t f = begin; f < end; ++f) {
-    const std::uint8_t* src = data + f * l.frame_bytes;
-    float* position = take.positions.data() + f * 3 * markers;
-    float* residual = take.residuals.data() + f * markers;
-    std::uint8_t* mask = take.camera_masks.data() + f * markers;
-    std::uint8_t* flag = take.flags.data() + f * markers;
-    for (std::uint64_t m = 0; m < markers; ++m) {
-      float v[4];
-      load_point(src + 4 * l.word * m, v);
-      const float w = v[3];
-      const float x = v[0] * l.coordinate_scale, y = v[1] * l.coordinate_scale, z = v[2] * l.coordinate_scale;
-      // Only W < 0 marks a missing sample (the standard); (0,0,0) with W >= 0 is a real position.
-      if (!(w >= 0.0f) || std::isnan(x + y + z)) [[unlikely]] {
-        position[3 * m] = position[3 * m + 1] = position[3 * m + 2] = kNaN;
-        residual[m] = -1.0f;
-        mask[m] = 0;
-        flag[m] = 0;
-        continue;
-      }
-      // In float files W is a float whose integer value carries the int16 packing.
-      const auto packed = static_cast<std::uint32_t>(std::min(w, 65535.0f));
-      position[3 * m] = x;
-      position[3 * m + 1] = y;
-      position[3 * m + 2] = z;
-      residual[m] = static_cast<float>(packed & 0xff) * l.residual_scale;
-      mask[m] = static_cast<std::uint8_t>((packed >> 8) & 0x7f);
-      flag[m] = core::kMeasured;
-    }
-    const std::uint8_t* analog = src + 4 * l.word * markers;
-    for (std::uint64_t s = 0; s < l.per_frame; ++s) {
-      const std::uint64_t sample = f * l.per_frame + s;
-      for (std::uint64_t c = 0; c < l.channels; ++c) {
-        const float raw = load_analog(analog + l.word * (s * l.channels + c));
-        l.analog_out[c][sample] =
-            l.analog_identity ? raw : static_cast<float>((static_cast<double>(raw) - l.offset[c]) * l.factor[c]);
-      }
-    }
-  }
-}
 
 // Names from a corrupt file can hold any byte; messages show them as ASCII.
 std::string Printable(std::string_view text) {
@@ -113,6 +38,7 @@ class Reader {
  public:
   Reader(std::span<const std::uint8_t> bytes, const std::string& source) : bytes_(bytes), source_(source) {}
   core::Take Read();
+  std::vector<std::string> TakeRepairs() { return std::move(repairs_); }
 
  private:
   [[noreturn]] void Fail(std::uint64_t offset, const std::string& expected) const {
@@ -125,10 +51,23 @@ class Reader {
     return c3d::FindParameter(groups_, group, name);
   }
 
+  // Byte offset of a parameter's data in the file (for messages), or 0.
+  std::uint64_t DataAt(std::string_view group, std::string_view name) const {
+    const auto found = data_at_.find(fmt::format("{}:{}", group, name));
+    return found != data_at_.end() ? found->second : 0;
+  }
+  std::uint64_t Count(std::string_view group, std::string_view name, std::uint64_t fallback) const;
+
   void ReadParameters(std::uint64_t start);
   void NormaliseData(core::Parameter& parameter, const std::uint8_t* data) const;
-  std::uint64_t DataStart() const;
-  void FrameRange(core::Take& take, std::uint64_t& frames) const;
+  std::uint64_t DataStart();
+  // The frame count, and where it came from (for messages).
+  struct Frames {
+    std::uint64_t count = 0;
+    std::string source;
+    std::uint64_t at = 0;
+  };
+  Frames FrameRange(core::Take& take) const;
   void ReadPoints(core::Take& take);
   void ReadEvents(core::Take& take) const;
   void KeepGroups(core::Take& take) const;
@@ -138,6 +77,8 @@ class Reader {
   Processor processor_ = Processor::kIntel;
   std::uint64_t parameter_start_ = 0;
   std::vector<core::ParameterGroup> groups_;
+  std::map<std::string, std::uint64_t> data_at_;  // "GROUP:NAME" → byte of its data
+  std::vector<std::string> repairs_;              // what a damaged file needed, one sentence each
 };
 
 void Reader::NormaliseData(core::Parameter& parameter, const std::uint8_t* data) const {
@@ -154,11 +95,14 @@ void Reader::NormaliseData(core::Parameter& parameter, const std::uint8_t* data)
 
 // Records are chained by their offset-to-next; the chain must move forward, which bounds the loop
 // by the file size. The section's declared block count is not trusted (real files get it wrong).
+// Where a record and its offset disagree, the offset wins (it is what every reader follows) and
+// the repair is noted.
 void Reader::ReadParameters(std::uint64_t start) {
   const std::uint64_t size = bytes_.size();
   struct Pending {
     int group_id;
     core::Parameter parameter;
+    std::uint64_t data_at;
   };
   std::vector<Pending> pending;
   std::vector<int> group_ids;
@@ -167,7 +111,18 @@ void Reader::ReadParameters(std::uint64_t start) {
   // offset of 16129).
   const std::uint64_t data_block = Word(9);
   const std::uint64_t chain_end = data_block > bytes_[0] ? std::min(size, (data_block - 1) * kBlock) : size;
+  const std::uint64_t declared_blocks = bytes_[start + 2];
+  const std::uint64_t declared_end = start + declared_blocks * kBlock;
+  std::uint64_t records_end = 0;  // end of the last record read
+  std::vector<std::pair<int, std::string>> cut_descriptions;  // (group id, parameter) or (0, group)
+  struct Overlap {
+    int group_id;
+    std::string name;
+    std::uint64_t at, data_size, next;
+  };
+  std::vector<Overlap> overlapping;  // parameters dropped because their data run into the next record
   std::uint64_t at = start + 4;
+  std::string last_name;
   while (at + 2 <= chain_end) {
     const auto name_length = static_cast<std::int8_t>(bytes_[at]);
     const auto id = static_cast<std::int8_t>(bytes_[at + 1]);
@@ -179,18 +134,33 @@ void Reader::ReadParameters(std::uint64_t start) {
     const std::string shown = Printable(name);
     const std::int16_t offset = c3d::LoadI16(&bytes_[offset_at], processor_);
     if (offset < 0) Fail(offset_at, fmt::format("a non-negative offset to the next parameter record after \"{}\"", shown));
+    // Where the next record starts; a record must not reach into it.
+    const std::uint64_t next = offset == 0 ? size : offset_at + static_cast<std::uint64_t>(offset);
     std::uint64_t body = offset_at + 2;
     auto need = [&](std::uint64_t bytes, const char* what) {
       if (body + bytes > size) Fail(body, fmt::format("{} of parameter record \"{}\" within the file", what, shown));
     };
-    if (id < 0) {
+    // The description: a length byte and the text, cut where the next record starts (writers that
+    // leave the length byte out count their offset without it). True when it was cut.
+    auto description = [&](std::string& text) {
+      if (offset != 0 && next <= body) {  // not even the length byte before the next record
+        text.clear();
+        return true;
+      }
       need(1, "the description length");
-      const std::uint64_t description_length = bytes_[body];
+      std::uint64_t description_length = bytes_[body];
+      const bool cut = offset != 0 && body + 1 + description_length > next;
+      if (cut) description_length = next - body - 1;
       need(1 + description_length, "the description");
+      text.assign(reinterpret_cast<const char*>(&bytes_[body + 1]), description_length);
+      body += 1 + description_length;
+      return cut;
+    };
+    if (id < 0) {
       core::ParameterGroup group;
       group.name = std::move(name);
       group.locked = name_length < 0;
-      group.description.assign(reinterpret_cast<const char*>(&bytes_[body + 1]), description_length);
+      if (description(group.description)) cut_descriptions.emplace_back(0, group.name);
       const auto known = std::find(group_ids.begin(), group_ids.end(), -id);
       if (known != group_ids.end()) {
         core::ParameterGroup& existing = groups_[known - group_ids.begin()];
@@ -218,50 +188,116 @@ void Reader::ReadParameters(std::uint64_t start) {
       for (std::uint8_t d : parameter.dimensions) elements = std::min(elements * d, size + 1);
       const std::uint64_t data_size = elements * static_cast<std::uint64_t>(std::abs(parameter.type));
       if (elements > size) Fail(body, fmt::format("the data of parameter \"{}\" within the file", shown));
-      need(data_size + 1, "the data");
-      parameter.data.resize(data_size);
-      NormaliseData(parameter, &bytes_[body]);
-      body += data_size;
-      const std::uint64_t description_length = bytes_[body];
-      need(1 + description_length, "the description");
-      parameter.description.assign(reinterpret_cast<const char*>(&bytes_[body + 1]), description_length);
-      pending.push_back({id, std::move(parameter)});
+      if (offset != 0 && next <= size && body + data_size > next) {
+        // Its dimensions promise bytes that belong to the next record: the values are not its own.
+        overlapping.push_back({id, shown, at, data_size, next});
+      } else {
+        need(data_size, "the data");
+        parameter.data.resize(data_size);
+        NormaliseData(parameter, &bytes_[body]);
+        const std::uint64_t data_at = body;
+        body += data_size;
+        if (description(parameter.description)) cut_descriptions.emplace_back(id, parameter.name);
+        pending.push_back({id, std::move(parameter), data_at});
+      }
     }
+    records_end = std::max(records_end, std::min(body, next));
+    last_name = shown;
     if (offset == 0) break;
-    at = offset_at + static_cast<std::uint64_t>(offset);
+    at = next;
   }
-  for (auto& [group_id, parameter] : pending) {
+  if (at > chain_end)
+    repairs_.push_back(fmt::format("the offset after parameter record \"{}\" points to byte {}, past the {} at byte {}; "
+                                   "the parameter section was ended there",
+                                   last_name, at, chain_end < size ? "data start" : "end of the file", chain_end));
+  if (declared_blocks > 0 && records_end > declared_end)
+    repairs_.push_back(fmt::format("parameter records continue past the {} block{} the section declares (byte {}) up to "
+                                   "byte {}; they were read",
+                                   declared_blocks, declared_blocks == 1 ? "" : "s", declared_end, records_end));
+  auto group_name = [&](int group_id) -> std::string {
+    const auto known = std::find(group_ids.begin(), group_ids.end(), group_id);
+    return known == group_ids.end() ? std::to_string(group_id) : groups_[known - group_ids.begin()].name;
+  };
+  for (const Overlap& o : overlapping)
+    repairs_.push_back(fmt::format("parameter {}:{} at byte {} declares {} bytes of data, but the next record starts at "
+                                   "byte {}; the parameter was dropped",
+                                   group_name(o.group_id), o.name, o.at, o.data_size, o.next));
+  if (!cut_descriptions.empty()) {
+    std::string names;
+    for (std::size_t i = 0; i < cut_descriptions.size() && i < 4; ++i) {
+      const auto& [group_id, name] = cut_descriptions[i];
+      names += fmt::format("{}{}{}", i > 0 ? ", " : "", group_id == 0 ? "" : group_name(group_id) + ":", Printable(name));
+    }
+    if (cut_descriptions.size() > 4) names += ", …";
+    const bool one = cut_descriptions.size() == 1;
+    repairs_.push_back(fmt::format("{} parameter record{} ({}) reach{} past the offset to the next record; the "
+                                   "description{} cut there",
+                                   cut_descriptions.size(), one ? "" : "s", names, one ? "es" : "",
+                                   one ? " was" : "s were"));
+  }
+  for (auto& [group_id, parameter, data_at] : pending) {
     const auto known = std::find(group_ids.begin(), group_ids.end(), group_id);
     if (known == group_ids.end()) {
-      Log().warn("{}: parameter {} belongs to undefined group {}; dropped", source_, parameter.name, group_id);
+      repairs_.push_back(fmt::format("parameter {} belongs to undefined group {}; it was dropped",
+                                     Printable(parameter.name), group_id));
       continue;
     }
-    groups_[known - group_ids.begin()].parameters.push_back(std::move(parameter));
+    core::ParameterGroup& group = groups_[known - group_ids.begin()];
+    data_at_.emplace(group.name + ":" + parameter.name, data_at);
+    group.parameters.push_back(std::move(parameter));
   }
 }
 
 // POINT:DATA_START wins over header word 9 when it is usable: sample08's TEST files show both
 // agreeing, and writers that get one wrong mostly leave the parameter at 0.
-std::uint64_t Reader::DataStart() const {
+std::uint64_t Reader::DataStart() {
   const std::uint64_t size = bytes_.size();
   auto usable = [&](std::uint64_t block) {
     return block >= 2 && block * kBlock - kBlock <= size && (block - 1) * kBlock > parameter_start_;
   };
-  if (const auto parameter = c3d::FirstUnsigned(Find("POINT", "DATA_START")); parameter && usable(*parameter))
-    return (*parameter - 1) * kBlock;
   const std::uint64_t header = Word(9);
-  if (usable(header)) return (header - 1) * kBlock;
+  const auto parameter = c3d::FirstUnsigned(Find("POINT", "DATA_START"));
+  if (parameter && usable(*parameter)) {
+    if (*parameter != header)
+      repairs_.push_back(fmt::format("header word 9 (data start block {}) and POINT:DATA_START (block {}) disagree; "
+                                     "POINT:DATA_START was used",
+                                     header, *parameter));
+    return (*parameter - 1) * kBlock;
+  }
+  if (usable(header)) {
+    if (parameter)
+      repairs_.push_back(fmt::format("POINT:DATA_START = {} is not a usable data start block; header word 9 (block {}) "
+                                     "was used",
+                                     *parameter, header));
+    return (header - 1) * kBlock;
+  }
   Fail(16, fmt::format("a data start block (header word 9 = {}, POINT:DATA_START) after the parameter section and "
                        "within the file",
                        header));
 }
 
+// POINT:USED and ANALOG:USED: 16-bit counts, which some writers store as floats. A float that is not
+// a whole number from 0 to 65535 is refused rather than believed (2e7 "points" of a 1 KB file).
+std::uint64_t Reader::Count(std::string_view group, std::string_view name, std::uint64_t fallback) const {
+  const core::Parameter* parameter = Find(group, name);
+  if (parameter != nullptr && parameter->type == 4 && parameter->data.size() >= 4) {
+    const float value = c3d::LoadIntelFloat(parameter->data.data());
+    if (!(value >= 0.0f && value <= static_cast<float>(c3d::kMaxCount) && value == std::floor(value)))
+      Fail(DataAt(group, name), fmt::format("{}:{} (stored as a float) to be a whole number from 0 to {}, as C3D "
+                                            "counts are 16-bit; found {}",
+                                            group, name, c3d::kMaxCount, value));
+    return static_cast<std::uint64_t>(value);
+  }
+  const auto used = c3d::FirstUnsigned(parameter);
+  return used ? *used : fallback;
+}
+
 // Header words 4/5 are 16-bit; beyond 65535 frames the header saturates and TRIAL's 32-bit
 // ACTUAL_START/END_FIELD (low word first) or POINT:LONG_FRAMES/FRAMES carry the real range.
-void Reader::FrameRange(core::Take& take, std::uint64_t& frames) const {
+Reader::Frames Reader::FrameRange(core::Take& take) const {
   std::uint64_t first = Word(4);
   const std::uint64_t last = Word(5);
-  frames = last >= first ? last - first + 1 : 0;
+  Frames frames{last >= first ? last - first + 1 : 0, "header words 4 and 5", 6};
   if (last == 65535 || last < first) {
     const core::Parameter* start = Find("TRIAL", "ACTUAL_START_FIELD");
     const core::Parameter* end = Find("TRIAL", "ACTUAL_END_FIELD");
@@ -274,20 +310,20 @@ void Reader::FrameRange(core::Take& take, std::uint64_t& frames) const {
     const auto long_frames = c3d::FirstNumber(Find("POINT", "LONG_FRAMES"));
     if (s && e && *s >= 1 && *e >= *s) {
       first = *s;
-      frames = *e - *s + 1;
+      frames = {*e - *s + 1, "TRIAL:ACTUAL_START_FIELD and TRIAL:ACTUAL_END_FIELD", DataAt("TRIAL", "ACTUAL_END_FIELD")};
     } else if (long_frames && *long_frames >= 1 && *long_frames < 4294967296.0) {
-      frames = static_cast<std::uint64_t>(*long_frames);
+      frames = {static_cast<std::uint64_t>(*long_frames), "POINT:LONG_FRAMES", DataAt("POINT", "LONG_FRAMES")};
     } else if (const auto point_frames = c3d::FirstUnsigned(Find("POINT", "FRAMES")); point_frames) {
-      frames = *point_frames;
+      frames = {*point_frames, "POINT:FRAMES", DataAt("POINT", "FRAMES")};
     }
   }
   take.first_frame = static_cast<std::int64_t>(std::max<std::uint64_t>(first, 1));
+  return frames;
 }
 
 void Reader::ReadPoints(core::Take& take) {
   const std::uint64_t size = bytes_.size();
-  const auto used = c3d::FirstUnsigned(Find("POINT", "USED"));
-  const std::uint64_t points = used ? *used : Word(2);
+  const std::uint64_t points = Count("POINT", "USED", Word(2));
   const auto scale_parameter = c3d::FirstNumber(Find("POINT", "SCALE"));
   const float scale = static_cast<float>(scale_parameter ? *scale_parameter : HeaderFloat(7));
   const bool float_storage = scale < 0.0f;
@@ -298,9 +334,8 @@ void Reader::ReadPoints(core::Take& take) {
 
   // Analog layout: header word 3 (values per frame) divided by ANALOG:USED is the layout the data
   // really has; ANALOG:RATE / POINT:RATE and header word 10 are fallbacks.
-  const auto analog_used = c3d::FirstUnsigned(Find("ANALOG", "USED"));
   const std::uint64_t w3 = Word(3), w10 = Word(10);
-  const std::uint64_t channels = analog_used ? *analog_used : (w10 > 0 ? w3 / w10 : 0);
+  const std::uint64_t channels = Count("ANALOG", "USED", w10 > 0 ? w3 / w10 : 0);
   std::uint64_t per_frame = 0;
   if (channels > 0) {
     const auto analog_rate = c3d::FirstNumber(Find("ANALOG", "RATE"));
@@ -314,8 +349,8 @@ void Reader::ReadPoints(core::Take& take) {
     }
   }
 
-  std::uint64_t frames = 0;
-  FrameRange(take, frames);
+  const Frames declared = FrameRange(take);
+  std::uint64_t frames = declared.count;
   const std::uint64_t data_start = DataStart();
   const std::uint64_t word = float_storage ? 4 : 2;
   const std::uint64_t analog_values = channels * per_frame;
@@ -328,6 +363,10 @@ void Reader::ReadPoints(core::Take& take) {
                      "byte {}; the file is truncated or its frame count is wrong",
                      complete + 1, frames, frame_bytes, data_start, points, analog_values, size));
   }
+  if (frame_bytes == 0 && frames > c3d::kMaxFramesWithoutData)
+    Fail(declared.at, fmt::format("at most {} frames when a frame holds no data (no points, no analog values); {} give "
+                                  "{} frames, which nothing in the file backs",
+                                  c3d::kMaxFramesWithoutData, declared.source, frames));
 
   // Names and per-channel settings (bounded by the parameter data already in memory).
   const std::vector<std::string> labels = c3d::StringsContinued(groups_, "POINT", "LABELS");
@@ -503,13 +542,33 @@ core::Take Reader::Read() {
 
 }  // namespace
 
+C3dReadResult ParseC3dWithRepairs(std::span<const std::uint8_t> bytes, const std::string& source_name) {
+  Reader reader(bytes, source_name);
+  C3dReadResult result;
+  result.take = reader.Read();
+  result.repairs = reader.TakeRepairs();
+  return result;
+}
+
+C3dReadResult ReadC3dWithRepairs(const std::filesystem::path& path) {
+  const std::string bytes = ReadFileBytes(path);
+  return ParseC3dWithRepairs(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), path.string());
+}
+
+void LogC3dRepairs(const std::string& source_name, const std::vector<std::string>& repairs) {
+  for (const std::string& repair : repairs) Log().warn("{}: damaged C3D repaired on reading: {}", source_name, repair);
+}
+
 core::Take ParseC3d(std::span<const std::uint8_t> bytes, const std::string& source_name) {
-  return Reader(bytes, source_name).Read();
+  C3dReadResult result = ParseC3dWithRepairs(bytes, source_name);
+  LogC3dRepairs(source_name, result.repairs);
+  return std::move(result.take);
 }
 
 core::Take ReadC3d(const std::filesystem::path& path) {
-  const std::string bytes = ReadFileBytes(path);
-  return ParseC3d(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), path.string());
+  C3dReadResult result = ReadC3dWithRepairs(path);
+  LogC3dRepairs(path.string(), result.repairs);
+  return std::move(result.take);
 }
 
 }  // namespace facecap::io

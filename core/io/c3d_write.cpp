@@ -130,6 +130,10 @@ void Writer::CheckTake() {
     throw Error(fmt::format("C3D needs a frame rate > 0; the take has rate_hz = {}", take_.rate_hz));
   if (take_.first_frame < 1 || take_.first_frame + frames_ - 1 > 0xffffffffLL)
     throw Error(fmt::format("C3D frame numbers run from 1 to 2^32-1; the take has first_frame = {}", take_.first_frame));
+  if (markers_ == 0 && take_.analog.empty() && static_cast<std::uint64_t>(frames_) > c3d::kMaxFramesWithoutData)
+    throw Error(fmt::format("C3D holds at most {} frames with no markers and no analog channels (nothing in the file "
+                            "would back a larger count); the take has {} frames",
+                            c3d::kMaxFramesWithoutData, frames_));
   residuals_ok_ = take_.residuals.rows() == frames_ && take_.residuals.cols() == markers_;
   masks_ok_ = take_.camera_masks.rows() == frames_ && take_.camera_masks.cols() == markers_;
   if (!take_.analog.empty()) {

@@ -25,4 +25,6 @@ facecap_add_test(articulation_test SOURCES articulation_test.cpp DEPS ${core_dep
 facecap_add_test(espeak_frontend_test SOURCES espeak_frontend_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(viseme_map_test SOURCES viseme_map_test.cpp DEPS ${core_deps} LABEL core)
 # Hostile and damaged input (issue 14)
+facecap_add_test(c3d_hostile_test SOURCES c3d_hostile_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(c3d_repair_test SOURCES c3d_repair_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(text_writers_test SOURCES text_writers_test.cpp DEPS ${core_deps} LABEL core)

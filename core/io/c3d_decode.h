@@ -1,0 +1,94 @@
+#pragma once
+// The C3D reader's inner loop: frames of points (and the analog samples interleaved with them)
+// decoded into a Take's matrices, for each storage and processor, with no dispatch per sample.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+
+#include "core/take.h"
+
+namespace facecap::io::c3d {
+
+inline constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+// Each worker pre-faults the part of the big arrays it is about to write, in one system call:
+// in a VM, taking a page fault per 4 KiB costs about as much as the decoding. (Transparent huge
+// pages were tried and rejected: compaction made the first parse of a process 5× slower.)
+inline void Prefault(void* data, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_POPULATE_WRITE)
+  constexpr std::uintptr_t kPage = 4096;
+  const auto begin = (reinterpret_cast<std::uintptr_t>(data) + kPage - 1) & ~(kPage - 1);
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes) & ~(kPage - 1);
+  if (end > begin + 16 * kPage) madvise(reinterpret_cast<void*>(begin), end - begin, MADV_POPULATE_WRITE);
+#else
+  (void)data;
+  (void)bytes;
+#endif
+}
+
+struct FrameLayout {
+  std::uint64_t points, channels, per_frame, frame_bytes, word;
+  float coordinate_scale, residual_scale;
+  bool analog_identity;  // every channel has scale 1 and offset 0: stored value = sample
+  const double* factor;
+  const double* offset;
+  float* const* analog_out;
+};
+
+// Decodes frames [begin, end). `load_point` gives a point's 4 words as floats (int16 values are
+// exact in float), `load_analog` one analog word; both are inlined per storage and processor, so
+// the inner loops carry no dispatch.
+template <typename LoadPoint, typename LoadAnalog>
+void DecodeFrames(const std::uint8_t* data, const FrameLayout& l, std::uint64_t begin, std::uint64_t end,
+                  core::Take& take, LoadPoint load_point, LoadAnalog load_analog) {
+  const std::uint64_t markers = l.points;
+  Prefault(take.positions.data() + begin * 3 * markers, (end - begin) * 3 * markers * sizeof(float));
+  Prefault(take.residuals.data() + begin * markers, (end - begin) * markers * sizeof(float));
+  Prefault(take.camera_masks.data() + begin * markers, (end - begin) * markers);
+  Prefault(take.flags.data() + begin * markers, (end - begin) * markers);
+  for (std::uint64_t f = begin; f < end; ++f) {
+    const std::uint8_t* src = data + f * l.frame_bytes;
+    float* position = take.positions.data() + f * 3 * markers;
+    float* residual = take.residuals.data() + f * markers;
+    std::uint8_t* mask = take.camera_masks.data() + f * markers;
+    std::uint8_t* flag = take.flags.data() + f * markers;
+    for (std::uint64_t m = 0; m < markers; ++m) {
+      float v[4];
+      load_point(src + 4 * l.word * m, v);
+      const float w = v[3];
+      const float x = v[0] * l.coordinate_scale, y = v[1] * l.coordinate_scale, z = v[2] * l.coordinate_scale;
+      // Only W < 0 marks a missing sample (the standard); (0,0,0) with W >= 0 is a real position.
+      if (!(w >= 0.0f) || std::isnan(x + y + z)) [[unlikely]] {
+        position[3 * m] = position[3 * m + 1] = position[3 * m + 2] = kNaN;
+        residual[m] = -1.0f;
+        mask[m] = 0;
+        flag[m] = 0;
+        continue;
+      }
+      // In float files W is a float whose integer value carries the int16 packing.
+      const auto packed = static_cast<std::uint32_t>(std::min(w, 65535.0f));
+      position[3 * m] = x;
+      position[3 * m + 1] = y;
+      position[3 * m + 2] = z;
+      residual[m] = static_cast<float>(packed & 0xff) * l.residual_scale;
+      mask[m] = static_cast<std::uint8_t>((packed >> 8) & 0x7f);
+      flag[m] = core::kMeasured;
+    }
+    const std::uint8_t* analog = src + 4 * l.word * markers;
+    for (std::uint64_t s = 0; s < l.per_frame; ++s) {
+      const std::uint64_t sample = f * l.per_frame + s;
+      for (std::uint64_t c = 0; c < l.channels; ++c) {
+        const float raw = load_analog(analog + l.word * (s * l.channels + c));
+        l.analog_out[c][sample] =
+            l.analog_identity ? raw : static_cast<float>((static_cast<double>(raw) - l.offset[c]) * l.factor[c]);
+      }
+    }
+  }
+}
+
+}  // namespace facecap::io::c3d
