@@ -1,14 +1,19 @@
 #include "core/io/audio_file.h"
 
 #include <sndfile.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstring>
+#include <limits>
 #include <memory>
-#include <random>
 #include <vector>
 
+#include <fmt/format.h>
+
 #include "core/error.h"
+#include "core/io/file_util.h"
 
 namespace facecap::io {
 namespace {
@@ -30,34 +35,129 @@ bool SniffAudio(std::span<const std::uint8_t> head) {
          HasPrefix(head, "fLaC");
 }
 
-core::AudioTrack ReadAudio(const std::filesystem::path& path) {
-  SF_INFO info{};
-  SndfileHandle file(sf_open(path.c_str(), SFM_READ, &info));
-  if (!file) {
-    if (::access(path.c_str(), R_OK) != 0) throw IoError("cannot open " + path.string() + ": " + std::strerror(errno));
-    throw FormatError::AtByte(path.string(), 0, std::string("a WAV or FLAC file readable by libsndfile (") +
-                                                    sf_strerror(nullptr) + ")");
-  }
-  if (info.channels <= 0 || info.channels > 1024 || info.samplerate <= 0)
-    throw FormatError::AtByte(path.string(), 0,
-                              "1..1024 channels and a positive rate, found " + std::to_string(info.channels) +
-                                  " channels at " + std::to_string(info.samplerate) + " Hz");
-  // Read in blocks rather than trusting the header's frame count: memory then grows only with
-  // the samples that really decode.
-  constexpr sf_count_t kBlockFrames = 1 << 16;
-  std::vector<float> interleaved;
-  std::vector<float> block(static_cast<size_t>(kBlockFrames) * static_cast<size_t>(info.channels));
+std::int64_t AudioSampleBudget(std::uint64_t file_bytes) {
+  const std::uint64_t limit = std::numeric_limits<std::int64_t>::max() / kMaxAudioSamplesPerByte;
+  return std::max(kAudioSampleAllowance,
+                  static_cast<std::int64_t>(std::min(file_bytes, limit)) * kMaxAudioSamplesPerByte);
+}
+
+namespace {
+
+// libsndfile's virtual I/O over bytes in memory (read-only).
+struct MemoryFile {
+  std::span<const std::uint8_t> bytes;
+  sf_count_t position = 0;
+};
+
+sf_count_t MemoryLength(void* user) { return static_cast<sf_count_t>(static_cast<MemoryFile*>(user)->bytes.size()); }
+sf_count_t MemorySeek(sf_count_t offset, int whence, void* user) {
+  auto* file = static_cast<MemoryFile*>(user);
+  const sf_count_t size = static_cast<sf_count_t>(file->bytes.size());
+  sf_count_t base = whence == SEEK_CUR ? file->position : whence == SEEK_END ? size : 0;
+  if (offset > 0 && base > std::numeric_limits<sf_count_t>::max() - offset) return -1;
+  const sf_count_t target = base + offset;
+  if (target < 0) return -1;
+  file->position = target;
+  return target;
+}
+sf_count_t MemoryRead(void* out, sf_count_t count, void* user) {
+  auto* file = static_cast<MemoryFile*>(user);
+  const sf_count_t size = static_cast<sf_count_t>(file->bytes.size());
+  if (count <= 0 || file->position >= size) return 0;
+  const sf_count_t n = std::min(count, size - file->position);
+  std::memcpy(out, file->bytes.data() + file->position, static_cast<std::size_t>(n));
+  file->position += n;
+  return n;
+}
+sf_count_t MemoryWrite(const void*, sf_count_t, void*) { return 0; }
+sf_count_t MemoryTell(void* user) { return static_cast<MemoryFile*>(user)->position; }
+
+std::string SamplesText(std::int64_t samples) { return std::to_string(samples) + " samples"; }
+
+// Checks the header against the limits, then decodes block by block into storage that grows with
+// the samples that really arrive (blocks of 1 Mi samples, copied once into the track at the end,
+// each block freed as it is copied, so the peak stays near the decoded size).
+core::AudioTrack Decode(SNDFILE* file, const SF_INFO& info, const std::string& source, std::uint64_t file_bytes) {
+  if (info.channels <= 0 || info.channels > kMaxAudioChannels || info.samplerate <= 0 ||
+      info.samplerate > kMaxAudioRateHz)
+    throw FormatError::AtByte(source, 0,
+                              fmt::format("1..{} channels at 1..{} Hz; the header says {} channels at {} Hz",
+                                          kMaxAudioChannels, kMaxAudioRateHz, info.channels, info.samplerate));
+  const std::int64_t channels = info.channels;
+  const std::int64_t budget = AudioSampleBudget(file_bytes);
+  const auto over_budget = [&](const std::string& what) {
+    return FormatError::AtByte(
+        source, 0,
+        fmt::format("audio of at most {} for a file of {} bytes ({} per byte, and always up to {}); {}. The header is "
+                    "wrong, or the file is too long to read whole: cut it into takes",
+                    SamplesText(budget), file_bytes, kMaxAudioSamplesPerByte, SamplesText(kAudioSampleAllowance),
+                    what));
+  };
+  // libsndfile reports SF_COUNT_MAX when the length is unknown (a streamed file): decoding decides.
+  if (info.frames != SF_COUNT_MAX && info.frames > budget / channels)
+    throw over_budget(fmt::format("the header declares {} frames × {} channels", info.frames, channels));
+  // Blocks are left uninitialised (new float[]), so only the samples decoded into them take memory.
+  struct Block {
+    std::unique_ptr<float[]> samples;
+    std::size_t size = 0;
+  };
+  constexpr std::int64_t kBlockSamples = std::int64_t{1} << 20;
+  const std::int64_t block_frames = std::max<std::int64_t>(1, kBlockSamples / channels);
+  std::vector<Block> blocks;
+  std::int64_t frames = 0;
   while (true) {
-    const sf_count_t got = sf_readf_float(file.get(), block.data(), kBlockFrames);
+    Block block{std::unique_ptr<float[]>(new float[static_cast<std::size_t>(block_frames * channels)]), 0};
+    const sf_count_t got = sf_readf_float(file, block.samples.get(), block_frames);
     if (got <= 0) break;
-    interleaved.insert(interleaved.end(), block.begin(), block.begin() + got * info.channels);
+    frames += got;
+    if (frames > budget / channels)
+      throw over_budget(fmt::format("it decodes to more than {} frames × {} channels", budget / channels, channels));
+    block.size = static_cast<std::size_t>(got * channels);
+    blocks.push_back(std::move(block));
   }
-  if (sf_error(file.get()) != SF_ERR_NO_ERROR)
-    throw FormatError::AtByte(path.string(), 0, std::string("decodable audio: ") + sf_strerror(file.get()));
-  const std::int64_t frames = static_cast<std::int64_t>(interleaved.size()) / info.channels;
-  core::AudioTrack audio(info.channels, frames, info.samplerate);
-  std::memcpy(audio.samples.data(), interleaved.data(), interleaved.size() * sizeof(float));
+  if (sf_error(file) != SF_ERR_NO_ERROR)
+    throw FormatError::AtByte(source, 0, std::string("decodable audio: ") + sf_strerror(file));
+  core::AudioTrack audio;
+  audio.rate_hz = info.samplerate;
+  audio.samples.resize(frames, channels);  // uninitialised: every element is copied below
+  float* out = audio.samples.data();
+  for (Block& block : blocks) {
+    std::memcpy(out, block.samples.get(), block.size * sizeof(float));
+    out += block.size;
+    block.samples.reset();
+  }
   return audio;
+}
+
+[[noreturn]] void Unreadable(const std::string& source, SNDFILE* file) {
+  throw FormatError::AtByte(source, 0,
+                            std::string("a WAV or FLAC file readable by libsndfile (") + sf_strerror(file) + ")");
+}
+
+}  // namespace
+
+core::AudioTrack ReadAudio(const std::filesystem::path& path) {
+  // Refuses FIFOs and devices before they can block; the descriptor is ours to close, after libsndfile's.
+  struct Descriptor {
+    int fd;
+    ~Descriptor() { ::close(fd); }
+  } const descriptor{OpenRegularFileForReading(path)};
+  struct stat status {};
+  const std::uint64_t file_bytes =
+      ::fstat(descriptor.fd, &status) == 0 ? static_cast<std::uint64_t>(status.st_size) : 0;
+  SF_INFO info{};
+  SndfileHandle file(sf_open_fd(descriptor.fd, SFM_READ, &info, SF_FALSE));
+  if (!file) Unreadable(path.string(), nullptr);
+  return Decode(file.get(), info, path.string(), file_bytes);
+}
+
+core::AudioTrack ParseAudio(std::span<const std::uint8_t> bytes, const std::string& source_name) {
+  SF_VIRTUAL_IO io{MemoryLength, MemorySeek, MemoryRead, MemoryWrite, MemoryTell};
+  MemoryFile memory{bytes, 0};
+  SF_INFO info{};
+  SndfileHandle file(sf_open_virtual(&io, SFM_READ, &info, &memory));
+  if (!file) Unreadable(source_name, nullptr);
+  return Decode(file.get(), info, source_name, bytes.size());
 }
 
 void WriteAudio(const core::AudioTrack& audio, const std::filesystem::path& path, AudioEncoding encoding,
@@ -85,8 +185,8 @@ void WriteAudio(const core::AudioTrack& audio, const std::filesystem::path& path
     throw Error("libsndfile cannot write " + std::to_string(info.channels) + " channels at " +
                 std::to_string(info.samplerate) + " Hz to " + path.string());
 
-  std::random_device entropy;
-  const std::filesystem::path temporary = path.string() + ".tmp-" + std::to_string(entropy() & 0xffffff);
+  RemoveStaleTemporaries(path);
+  const std::filesystem::path temporary = TemporaryPathFor(path);
   {
     SndfileHandle file(sf_open(temporary.c_str(), SFM_WRITE, &info));
     if (!file) throw IoError("cannot create " + temporary.string() + ": " + sf_strerror(nullptr));
