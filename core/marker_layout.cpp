@@ -1,11 +1,9 @@
 #include "core/marker_layout.h"
 
-#include <fstream>
-#include <sstream>
-
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/file_util.h"
 #include "core/io/json_text.h"
 
 namespace facecap::core {
@@ -107,11 +105,7 @@ MarkerLayout LayoutFromJson(const nlohmann::json& json, const std::string& sourc
 }  // namespace
 
 MarkerLayout MarkerLayout::Load(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open marker layout " + path.string());
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return FromJsonText(buffer.str(), path.string());
+  return FromJsonText(io::ReadFileBytes(path), path.string());  // refuses FIFOs and devices
 }
 
 std::string MarkerLayout::ToJsonText() const {

@@ -1,12 +1,12 @@
 #include "core/speech/prompts.h"
 
-#include <fstream>
 #include <map>
 
 #include <fmt/format.h>
 
 #include "core/data_dir.h"
 #include "core/error.h"
+#include "core/io/file_util.h"
 #include "core/io/text_encoding.h"
 
 namespace facecap::core {
@@ -22,14 +22,17 @@ std::string Trim(const std::string& text) {
 }  // namespace
 
 std::vector<Prompt> LoadPrompts(const std::filesystem::path& file) {
-  const std::string path = file.string();
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw IoError("cannot open prompt file " + path);
+  return ParsePrompts(io::ReadFileBytes(file), file.string());  // refuses FIFOs and devices
+}
+
+std::vector<Prompt> ParsePrompts(std::string_view text, const std::string& path) {
   std::vector<Prompt> prompts;
   std::map<std::string, std::uint64_t> first_line;  // id → line it was defined on
-  std::string line;
-  for (std::uint64_t number = 1; std::getline(in, line); ++number) {
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+  io::LineReader lines(text);
+  std::string_view view;
+  while (lines.Next(view)) {
+    const std::uint64_t number = lines.line_number();
+    std::string line(view);
     if (number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     if (Trim(line).empty() || line.front() == '#') continue;
     if (!io::IsValidUtf8(line)) throw FormatError::AtLine(path, number, "not valid UTF-8 (save the file as UTF-8)");
@@ -53,7 +56,6 @@ std::vector<Prompt> LoadPrompts(const std::filesystem::path& file) {
     }
     prompts.push_back(std::move(prompt));
   }
-  if (in.bad()) throw IoError("error reading prompt file " + path);
   return prompts;
 }
 

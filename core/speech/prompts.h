@@ -5,6 +5,7 @@
 // with '#' are ignored; a UTF-8 BOM and CRLF line ends are accepted.
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace facecap::core {
@@ -18,6 +19,8 @@ struct Prompt {
 // and 1-based line for a line without a TAB, an empty id or text, an id with blanks, invalid
 // UTF-8, or an id already used (the message names the earlier line).
 std::vector<Prompt> LoadPrompts(const std::filesystem::path& path);
+// The same rules on text in memory; `source_name` names it in errors.
+std::vector<Prompt> ParsePrompts(std::string_view text, const std::string& source_name);
 
 // LoadPrompts(DataFile("prompts/sv_sentences.tsv")): the 75+ sentences written for facecap.
 std::vector<Prompt> DefaultPrompts();

@@ -1,15 +1,14 @@
 #include "core/speech/viseme_map.h"
 
 #include <algorithm>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "core/data_dir.h"
 #include "core/error.h"
+#include "core/io/file_util.h"
 #include "core/io/json_text.h"
 
 namespace facecap::core {
@@ -70,11 +69,7 @@ std::optional<PhoneSet> ParsePhoneSet(std::string_view text) {
 
 VisemeMap VisemeMap::Load(const std::filesystem::path& file) {
   const std::string path = file.string();
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw IoError("cannot open viseme map " + path);
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const json root = io::ParseJson(buffer.str(), path);
+  const json root = io::ParseJson(io::ReadFileBytes(file), path);  // refuses FIFOs and devices
 
   VisemeMap map;
   map.source_ = file;
