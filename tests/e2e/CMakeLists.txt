@@ -16,3 +16,8 @@ facecap_add_test(capture_day_test SOURCES capture_day_test.cpp
                  DEPS facecap_e2e_support facecap_acquisition facecap_prep facecap_sim facecap_core LABEL e2e TIMEOUT 300)
 add_dependencies(capture_day_test facecap)
 target_compile_definitions(capture_day_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+# Hostile files through the CLI under an address-space limit (issue 14).
+facecap_add_test(hostile_files_test SOURCES hostile_files_test.cpp
+                 DEPS facecap_e2e_support facecap_core LABEL e2e TIMEOUT 300)
+add_dependencies(hostile_files_test facecap)
+target_compile_definitions(hostile_files_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
