@@ -2,7 +2,7 @@
 // The Swedish prompt sentences the actor reads (data/prompts/sv_sentences.tsv by default).
 //
 // File format: UTF-8 text, one prompt per line as `id<TAB>text`; blank lines and lines starting
-// with '#' are ignored; a UTF-8 BOM and CRLF line ends are accepted.
+// with '#' are ignored; a UTF-8 BOM and LF, CRLF or CR line ends are accepted.
 #include <filesystem>
 #include <string>
 #include <string_view>
