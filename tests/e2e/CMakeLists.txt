@@ -26,3 +26,8 @@ facecap_add_test(hostile_tracker_test SOURCES hostile_tracker_test.cpp
                  DEPS facecap_e2e_support facecap_acquisition facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 300)
 add_dependencies(hostile_tracker_test facecap)
 target_compile_definitions(hostile_tracker_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+# Hostile files through the CLI under an address-space limit (issue 14).
+facecap_add_test(hostile_files_test SOURCES hostile_files_test.cpp
+                 DEPS facecap_e2e_support facecap_core LABEL e2e TIMEOUT 300)
+add_dependencies(hostile_files_test facecap)
+target_compile_definitions(hostile_files_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
