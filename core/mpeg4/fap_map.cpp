@@ -1,14 +1,13 @@
 #include "core/mpeg4/fap_map.h"
 
 #include <cmath>
-#include <fstream>
 #include <set>
-#include <sstream>
 
 #include <Eigen/QR>
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/file_util.h"
 #include "core/io/json_text.h"
 
 namespace facecap::core {
@@ -207,11 +206,7 @@ FapMap FapMap::FromJson(const std::string& text, const std::string& source_name,
 }
 
 FapMap FapMap::Load(const std::filesystem::path& path, const MarkerLayout& layout, const Fapu& fapu) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open FAP map " + path.string());
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return FromJson(buffer.str(), path.string(), layout, fapu);
+  return FromJson(io::ReadFileBytes(path), path.string(), layout, fapu);  // refuses FIFOs by name
 }
 
 std::string FapMap::ToJson() const {

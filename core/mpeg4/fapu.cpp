@@ -1,12 +1,11 @@
 #include "core/mpeg4/fapu.h"
 
 #include <cmath>
-#include <fstream>
-#include <sstream>
 
 #include <nlohmann/json.hpp>
 
 #include "core/error.h"
+#include "core/io/file_util.h"
 #include "core/io/json_text.h"
 #include "core/options.h"
 
@@ -106,13 +105,8 @@ std::optional<Fapu> FapuFromLayoutJson(const std::string& text, const std::strin
 
 namespace {
 
-std::string ReadFile(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw IoError("cannot open marker layout " + path.string());
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
+// Through ReadFileBytes: a FIFO or device is refused by name instead of blocking the reader.
+std::string ReadFile(const std::filesystem::path& path) { return io::ReadFileBytes(path); }
 
 }  // namespace
 
