@@ -2,153 +2,175 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <map>
 
 #include "core/io/file_util.h"
 #include "core/mpeg4/fap_table.h"
-#include "prep/hdf5_util.h"
+#include "prep/h5_file.h"
 
 namespace facecap::prep {
 namespace {
 
-using namespace h5;  // NOLINT: the HDF5 helpers are this file's vocabulary
+using h5read::Attribute;
+using h5read::Datatype;
+using h5read::Object;
 
 constexpr int kNewestVersion = 1;
+// Sane limits of one corpus, far above a recording session (2^24 frames are 77 hours at 60 Hz);
+// they are checked before anything is allocated, and the stored bytes are checked against the
+// file's real size as well, so a header that lies cannot make the reader allocate more.
+constexpr std::uint64_t kMaxFrames = std::uint64_t{1} << 24;
+constexpr std::uint64_t kMaxMarkers = 4096;
+constexpr std::uint64_t kMaxLabelRows = std::uint64_t{1} << 22;
+constexpr std::uint64_t kMaxStrings = std::uint64_t{1} << 16;
 
 // Every complaint names the corpus file and the HDF5 object.
 class Reader {
  public:
-  explicit Reader(std::filesystem::path path) : path_(std::move(path)) {}
+  Reader(std::unique_ptr<h5read::FileBytes> bytes, const std::string& name) : file_(std::move(bytes), name) {}
 
   [[noreturn]] void Fail(const std::string& object, const std::string& expected) const {
-    throw FormatError(path_.string(), {}, object + ": " + expected);
+    throw FormatError(file_.name(), {}, object + ": " + expected);
   }
 
-  bool HasAttr(hid_t owner, const char* name) const { return H5Aexists(owner, name) > 0; }
+  h5read::File& file() { return file_; }
 
-  Hid OpenAttr(hid_t owner, const std::string& object, const char* name) const {
-    if (!HasAttr(owner, name)) Fail(object, std::string("missing attribute \"") + name + "\"");
-    return Hid(H5Aopen(owner, name, H5P_DEFAULT), H5Aclose, "open an attribute");
+  const Attribute& Attr(const Object& owner, const char* name) const {
+    const Attribute* attribute = owner.FindAttribute(name);
+    if (!attribute) Fail(owner.path, std::string("missing attribute \"") + name + "\"");
+    return *attribute;
   }
 
-  // Element count of a simple dataspace (scalar = 1), with its dimensions.
-  std::vector<hsize_t> Dims(hid_t space) const {
-    const int rank = H5Sget_simple_extent_ndims(space);
-    std::vector<hsize_t> dims(static_cast<std::size_t>(std::max(rank, 0)));
-    if (rank > 0) H5Sget_simple_extent_dims(space, dims.data(), nullptr);
-    return dims;
+  std::vector<std::string> Strings(const Object& owner, const char* name) {
+    const Attribute& attribute = Attr(owner, name);
+    if (attribute.space.count() > kMaxStrings)
+      Fail(owner.path + " attribute \"" + name + "\"", "expected at most " + std::to_string(kMaxStrings) + " strings");
+    return file_.Strings(owner, attribute);
   }
 
-  std::vector<std::string> Strings(hid_t owner, const std::string& object, const char* name) const {
-    const Hid attr = OpenAttr(owner, object, name);
-    const Hid file_type(H5Aget_type(attr.get()), H5Tclose, "read an attribute type");
-    const std::string where = object + " attribute \"" + name + "\"";
-    if (H5Tget_class(file_type.get()) != H5T_STRING || H5Tis_variable_str(file_type.get()) <= 0)
-      Fail(where, "expected variable-length strings");
-    const Hid space(H5Aget_space(attr.get()), H5Sclose, "read an attribute space");
-    hsize_t count = 1;
-    for (hsize_t d : Dims(space.get())) count *= d;
-    if (count > (1u << 20)) Fail(where, "expected at most 2^20 strings");
-    std::vector<char*> raw(count, nullptr);
-    const Hid type = StringType();
-    Check(H5Aread(attr.get(), type.get(), raw.data()), "read " + where);
-    std::vector<std::string> out;
-    for (char* s : raw) out.emplace_back(s ? s : "");
-    H5Dvlen_reclaim(type.get(), space.get(), H5P_DEFAULT, raw.data());
-    return out;
-  }
-
-  std::string String(hid_t owner, const std::string& object, const char* name) const {
-    auto values = Strings(owner, object, name);
-    if (values.size() != 1) Fail(object + " attribute \"" + name + "\"", "expected one string");
+  std::string String(const Object& owner, const char* name) {
+    auto values = Strings(owner, name);
+    if (values.size() != 1) Fail(owner.path + " attribute \"" + name + "\"", "expected one string");
     return values.front();
   }
 
-  template <typename T>
-  std::vector<T> Numbers(hid_t owner, const std::string& object, const char* name, hid_t memory_type) const {
-    const Hid attr = OpenAttr(owner, object, name);
-    const Hid file_type(H5Aget_type(attr.get()), H5Tclose, "read an attribute type");
-    const auto cls = H5Tget_class(file_type.get());
-    if (cls != H5T_INTEGER && cls != H5T_FLOAT)
-      Fail(object + " attribute \"" + name + "\"", "expected numbers");
-    const Hid space(H5Aget_space(attr.get()), H5Sclose, "read an attribute space");
-    hsize_t count = 1;
-    for (hsize_t d : Dims(space.get())) count *= d;
-    if (count > (1u << 20)) Fail(object + " attribute \"" + name + "\"", "expected at most 2^20 numbers");
-    std::vector<T> out(count);
-    Check(H5Aread(attr.get(), memory_type, out.data()), std::string("read attribute ") + name);
-    return out;
-  }
+  std::vector<double> Numbers(const Object& owner, const char* name) { return file_.Doubles(owner, Attr(owner, name)); }
 
-  double Double(hid_t owner, const std::string& object, const char* name) const {
-    const auto values = Numbers<double>(owner, object, name, H5T_NATIVE_DOUBLE);
-    if (values.size() != 1) Fail(object + " attribute \"" + name + "\"", "expected one number");
+  double Double(const Object& owner, const char* name) {
+    const auto values = Numbers(owner, name);
+    if (values.size() != 1) Fail(owner.path + " attribute \"" + name + "\"", "expected one number");
     return values.front();
   }
 
-  // A numeric dataset of exactly `expected` dimensions (0 = any size, returned in `dims`),
-  // converted to `memory_type`.
+  std::vector<int> Ints(const Object& owner, const char* name) {
+    std::vector<int> out;
+    for (double v : Numbers(owner, name)) {
+      if (!(std::abs(v) < 2147483648.0) || v != std::floor(v))
+        Fail(owner.path + " attribute \"" + name + "\"", "expected integers, found " + io::FormatDouble(v));
+      out.push_back(static_cast<int>(v));
+    }
+    return out;
+  }
+
+  // The links of a group, each opened: name → object.
+  std::map<std::string, Object> Children(const Object& group) {
+    std::map<std::string, Object> out;
+    for (const auto& [name, address] : file_.Links(group))
+      out.emplace(name, file_.Open(address, (group.path == "/" ? "/" : group.path + "/") + name));
+    return out;
+  }
+
+  static const Object* Find(const std::map<std::string, Object>& children, const char* name) {
+    const auto it = children.find(name);
+    return it == children.end() ? nullptr : &it->second;
+  }
+
+  const Object& Group(const std::map<std::string, Object>& children, const std::string& parent,
+                      const char* name) const {
+    const Object* group = Find(children, name);
+    if (!group) Fail((parent == "/" ? "/" : parent + "/") + name, "missing group");
+    if (!group->is_group()) Fail(group->path, "expected a group");
+    return *group;
+  }
+
+  // A numeric dataset of exactly `dims` dimensions (0 = any size, returned in `dims`), each
+  // dimension at most `limits[d]`, converted to T. The stored bytes are checked before they are
+  // read (File::RawData), so what is allocated is what the file holds.
   template <typename T>
-  std::vector<T> Numeric(hid_t group, const std::string& object, const char* name, hid_t memory_type,
-                         std::vector<hsize_t>& dims) const {
-    const std::string where = object + "/" + name;
-    if (H5Lexists(group, name, H5P_DEFAULT) <= 0) Fail(where, "missing dataset");
-    const Hid set(H5Dopen2(group, name, H5P_DEFAULT), H5Dclose, "open a dataset");
-    const Hid file_type(H5Dget_type(set.get()), H5Tclose, "read a dataset type");
-    const auto cls = H5Tget_class(file_type.get());
-    if (cls != H5T_INTEGER && cls != H5T_FLOAT) Fail(where, "expected a numeric dataset");
-    const Hid space(H5Dget_space(set.get()), H5Sclose, "read a dataset space");
-    const auto actual = Dims(space.get());
-    if (actual.size() != dims.size()) Fail(where, "expected rank " + std::to_string(dims.size()) + ", found " +
-                                                      std::to_string(actual.size()));
-    hsize_t count = 1;
+  std::vector<T> Numeric(const std::map<std::string, Object>& children, const std::string& parent, const char* name,
+                         std::vector<std::uint64_t>& dims, const std::vector<std::uint64_t>& limits) {
+    const std::string where = parent + "/" + name;
+    const Object* set = Find(children, name);
+    if (!set) Fail(where, "missing dataset");
+    if (!set->is_dataset()) Fail(where, "expected a dataset");
+    const Datatype& type = *set->type;
+    if (!type.numeric()) Fail(where, "expected a numeric dataset, found " + type.Describe());
+    const auto& actual = set->space->dims;
+    if (actual.size() != dims.size())
+      Fail(where, "expected rank " + std::to_string(dims.size()) + ", found " + std::to_string(actual.size()));
     for (std::size_t d = 0; d < dims.size(); ++d) {
       if (dims[d] != 0 && actual[d] != dims[d])
         Fail(where, "expected dimension " + std::to_string(d) + " = " + std::to_string(dims[d]) + ", found " +
                         std::to_string(actual[d]));
-      count *= actual[d];
+      if (actual[d] > limits[d])
+        Fail(where, "dimension " + std::to_string(d) + " is " + std::to_string(actual[d]) + ", expected at most " +
+                        std::to_string(limits[d]));
     }
-    // A corpus is at most a few GB; a lying header must not make us allocate more.
-    if (count > (hsize_t{1} << 32)) Fail(where, "expected fewer than 2^32 elements");
     dims = actual;
+    const std::vector<std::uint8_t> bytes = file_.RawData(*set);
+    const std::size_t count = bytes.size() / std::max<std::uint32_t>(type.size, 1);
     std::vector<T> out(count);
-    if (count > 0) Check(H5Dread(set.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()), "read " + where);
+    if constexpr (std::is_same_v<T, float>) {
+      if (type.type_class == Datatype::Class::kFloat && type.size == 4) {
+        // The file is little-endian IEEE, as is every platform facecap builds on.
+        std::memcpy(out.data(), bytes.data(), bytes.size());
+        return out;
+      }
+    }
+    for (std::size_t i = 0; i < count; ++i) {
+      const double value = h5read::NumberAt(type, &bytes[i * type.size]);
+      if constexpr (std::is_integral_v<T>) {
+        if (type.type_class != Datatype::Class::kInteger || value < 0 || value > 255)
+          Fail(where + " value " + std::to_string(i), "expected an integer in [0, 255]");
+      }
+      out[i] = static_cast<T>(value);
+    }
     return out;
   }
 
-  std::vector<CorpusSegment> Segments(hid_t group, const std::string& object, const char* name, bool required,
-                                      double duration_s) const {
-    const std::string where = object + "/" + name;
-    if (H5Lexists(group, name, H5P_DEFAULT) <= 0) {
+  std::vector<CorpusSegment> Segments(const std::map<std::string, Object>& children, const std::string& parent,
+                                      const char* name, bool required, double duration_s) {
+    const std::string where = parent + "/" + name;
+    const Object* set = Find(children, name);
+    if (!set) {
       if (required) Fail(where, "missing label table");
       return {};
     }
-    struct Row {
-      double start_s;
-      double end_s;
-      char* label;
-    };
-    const Hid set(H5Dopen2(group, name, H5P_DEFAULT), H5Dclose, "open a dataset");
-    const Hid space(H5Dget_space(set.get()), H5Sclose, "read a dataset space");
-    const auto dims = Dims(space.get());
+    if (!set->is_dataset()) Fail(where, "expected a label table dataset");
+    const auto& dims = set->space->dims;
     if (dims.size() != 1) Fail(where, "expected a one-dimensional table");
-    if (dims[0] > (1u << 24)) Fail(where, "expected fewer than 2^24 rows");
-    const Hid file_type(H5Dget_type(set.get()), H5Tclose, "read a dataset type");
-    if (H5Tget_class(file_type.get()) != H5T_COMPOUND) Fail(where, "expected a compound {start_s, end_s, label} table");
-    for (const char* field : {"start_s", "end_s", "label"})
-      if (H5Tget_member_index(file_type.get(), field) < 0) Fail(where, std::string("missing field \"") + field + "\"");
-    const Hid string_type = StringType();
-    Hid memory(H5Tcreate(H5T_COMPOUND, sizeof(Row)), H5Tclose, "create the segment type");
-    Check(H5Tinsert(memory.get(), "start_s", HOFFSET(Row, start_s), H5T_NATIVE_DOUBLE), "build the segment type");
-    Check(H5Tinsert(memory.get(), "end_s", HOFFSET(Row, end_s), H5T_NATIVE_DOUBLE), "build the segment type");
-    Check(H5Tinsert(memory.get(), "label", HOFFSET(Row, label), string_type.get()), "build the segment type");
-    std::vector<Row> rows(dims[0]);
-    if (!rows.empty())
-      Check(H5Dread(set.get(), memory.get(), H5S_ALL, H5S_ALL, H5P_DEFAULT, rows.data()), "read " + where);
+    if (dims[0] > kMaxLabelRows) Fail(where, "expected at most " + std::to_string(kMaxLabelRows) + " rows");
+    const Datatype& type = *set->type;
+    if (type.type_class != Datatype::Class::kCompound) Fail(where, "expected a compound {start_s, end_s, label} table");
+    const Datatype::Member* fields[3] = {type.FindMember("start_s"), type.FindMember("end_s"),
+                                         type.FindMember("label")};
+    const char* field_names[3] = {"start_s", "end_s", "label"};
+    for (int f = 0; f < 3; ++f)
+      if (!fields[f]) Fail(where, std::string("missing field \"") + field_names[f] + "\"");
+    if (!fields[0]->type.numeric() || !fields[1]->type.numeric())
+      Fail(where, "expected numeric start_s and end_s fields");
+    if (fields[2]->type.type_class != Datatype::Class::kVlenString) Fail(where, "expected a string label field");
+    const std::vector<std::uint8_t> bytes = file_.RawData(*set);
     std::vector<CorpusSegment> out;
-    out.reserve(rows.size());
-    for (const Row& row : rows) out.push_back({row.start_s, row.end_s, row.label ? row.label : ""});
-    if (!rows.empty()) H5Dvlen_reclaim(memory.get(), space.get(), H5P_DEFAULT, rows.data());
+    out.reserve(static_cast<std::size_t>(dims[0]));
+    for (std::size_t i = 0; i < dims[0]; ++i) {
+      const std::uint8_t* row = &bytes[i * type.size];
+      const std::uint64_t label_offset = *set->storage->address + i * type.size + fields[2]->offset;
+      out.push_back({h5read::NumberAt(fields[0]->type, row + fields[0]->offset),
+                     h5read::NumberAt(fields[1]->type, row + fields[1]->offset),
+                     file_.VlenString(row + fields[2]->offset, label_offset, where + " row " + std::to_string(i))});
+    }
     // Tolerance: label times are take time in seconds, written from the same doubles.
     const double tolerance = 1e-6;
     for (std::size_t i = 0; i < out.size(); ++i) {
@@ -160,47 +182,46 @@ class Reader {
         Fail(row, "expected to start where row " + std::to_string(i - 1) + " ends (" +
                       io::FormatDouble(out[i - 1].end_s) + " s)");
     }
-    if (required && (out.empty() || std::abs(out.front().start_s) > tolerance ||
-                     out.back().end_s < duration_s - 1.0 / 1000.0))
+    if (required &&
+        (out.empty() || std::abs(out.front().start_s) > tolerance || out.back().end_s < duration_s - 1.0 / 1000.0))
       Fail(where, "expected rows covering [0, " + io::FormatDouble(duration_s) + "] s");
     return out;
   }
 
-  const std::filesystem::path& path() const { return path_; }
-
  private:
-  std::filesystem::path path_;
+  h5read::File file_;
 };
 
-void ReadUtterance(const Reader& reader, hid_t group, const std::string& id, const Corpus& corpus,
-                   const CorpusReadOptions& options, CorpusUtterance& u) {
-  const std::string object = "/utterances/" + id;
-  u.id = id;
-  u.split = reader.String(group, object, "split");
+void ReadUtterance(Reader& reader, const Object& group, const Corpus& corpus, const CorpusReadOptions& options,
+                   CorpusUtterance& u) {
+  const std::string& object = group.path;
+  u.split = reader.String(group, "split");
   if (u.split != "train" && u.split != "test")
     reader.Fail(object + " attribute \"split\"", "expected \"train\" or \"test\", found \"" + u.split + "\"");
-  const auto fap_count = static_cast<hsize_t>(corpus.fap_ids.size());
-  std::vector<hsize_t> dims{0, fap_count};
-  const auto faps = reader.Numeric<double>(group, object, "faps", H5T_NATIVE_DOUBLE, dims);
+  const auto children = reader.Children(group);
+  const auto fap_count = static_cast<std::uint64_t>(corpus.fap_ids.size());
+  const auto markers = static_cast<std::uint64_t>(corpus.marker_names.size());
+  std::vector<std::uint64_t> dims{0, fap_count};
+  const auto faps = reader.Numeric<double>(children, object, "faps", dims, {kMaxFrames, fap_count});
   const auto frames = static_cast<Eigen::Index>(dims[0]);
   if (frames == 0) reader.Fail(object + "/faps", "expected at least one frame");
   u.faps = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
       faps.data(), frames, static_cast<Eigen::Index>(fap_count));
   if (options.markers) {
-    const auto markers = static_cast<hsize_t>(corpus.marker_names.size());
-    std::vector<hsize_t> marker_dims{dims[0], markers, 3};
-    const auto positions = reader.Numeric<float>(group, object, "markers", H5T_NATIVE_FLOAT, marker_dims);
+    std::vector<std::uint64_t> marker_dims{dims[0], markers, 3};
+    const auto positions = reader.Numeric<float>(children, object, "markers", marker_dims, {kMaxFrames, markers, 3});
     u.markers = Eigen::Map<const Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
         positions.data(), frames, static_cast<Eigen::Index>(3 * markers));
-    std::vector<hsize_t> flag_dims{dims[0], markers};
-    u.flags = reader.Numeric<std::uint8_t>(group, object, "flags", H5T_NATIVE_UINT8, flag_dims);
+    std::vector<std::uint64_t> flag_dims{dims[0], markers};
+    u.flags = reader.Numeric<std::uint8_t>(children, object, "flags", flag_dims, {kMaxFrames, markers});
   }
   const double duration = static_cast<double>(frames) / corpus.fps;
-  u.phones = reader.Segments(group, object, "phones", true, duration);
-  u.visemes = reader.Segments(group, object, "visemes", true, duration);
-  u.words = reader.Segments(group, object, "words", false, duration);
+  u.phones = reader.Segments(children, object, "phones", true, duration);
+  u.visemes = reader.Segments(children, object, "visemes", true, duration);
+  u.words = reader.Segments(children, object, "words", false, duration);
   std::map<std::string, int> class_index;
-  for (std::size_t c = 0; c < corpus.viseme_classes.size(); ++c) class_index[corpus.viseme_classes[c]] = static_cast<int>(c);
+  for (std::size_t c = 0; c < corpus.viseme_classes.size(); ++c)
+    class_index[corpus.viseme_classes[c]] = static_cast<int>(c);
   for (std::size_t i = 0; i < u.visemes.size(); ++i) {
     const auto it = class_index.find(u.visemes[i].label);
     if (it == class_index.end())
@@ -209,6 +230,92 @@ void ReadUtterance(const Reader& reader, hid_t group, const std::string& id, con
                       u.visemes[i].label + "\"");
     u.viseme_class.push_back(it->second);
   }
+}
+
+void ReadFapMap(Reader& reader, const Object& group, const Corpus& corpus, CorpusFapMap& map) {
+  map.marker_names = reader.Strings(group, "marker_names");
+  if (map.marker_names.size() > kMaxMarkers)
+    reader.Fail("/fap_map attribute \"marker_names\"", "expected at most " + std::to_string(kMaxMarkers) + " markers");
+  if (group.FindAttribute("layout")) map.layout = reader.String(group, "layout");
+  const auto children = reader.Children(group);
+  const auto n3 = static_cast<std::uint64_t>(3 * map.marker_names.size());
+  const auto rows = static_cast<std::uint64_t>(corpus.fap_ids.size());
+  std::vector<std::uint64_t> dims{rows, n3};
+  const auto m = reader.Numeric<double>(children, "/fap_map", "m", dims, {rows, n3});
+  map.m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      m.data(), static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(n3));
+  dims = {n3};
+  const auto x0 = reader.Numeric<double>(children, "/fap_map", "x0", dims, {n3});
+  map.x0 = Eigen::Map<const Eigen::VectorXd>(x0.data(), static_cast<Eigen::Index>(n3));
+  dims = {rows};
+  const auto f0 = reader.Numeric<double>(children, "/fap_map", "f0", dims, {rows});
+  map.f0 = Eigen::Map<const Eigen::VectorXd>(f0.data(), static_cast<Eigen::Index>(rows));
+  if (!map.m.allFinite() || !map.x0.allFinite() || !map.f0.allFinite())
+    reader.Fail("/fap_map", "expected finite m, x0 and f0");
+}
+
+Corpus Read(Reader& reader, const std::filesystem::path& path, const CorpusReadOptions& options) {
+  Corpus corpus;
+  corpus.path = path;
+  const Object root = reader.file().Root();
+  if (!root.is_group()) reader.Fail("/", "expected the root group");
+  const std::string format = reader.String(root, "format");
+  if (format != "facecap-corpus")
+    reader.Fail("/ attribute \"format\"", "expected \"facecap-corpus\", found \"" + format + "\"");
+  const auto version = reader.Ints(root, "version");
+  if (version.size() != 1 || version[0] < 1 || version[0] > kNewestVersion)
+    reader.Fail("/ attribute \"version\"",
+                "expected version 1 (this facecap reads corpus versions up to " + std::to_string(kNewestVersion) + ")");
+  corpus.version = version[0];
+  corpus.fps = reader.Double(root, "fps");
+  if (!(corpus.fps > 0 && corpus.fps < 1e5)) reader.Fail("/ attribute \"fps\"", "expected a frame rate in (0, 1e5) Hz");
+  corpus.fap_ids = reader.Ints(root, "fap_ids");
+  if (corpus.fap_ids != core::MarkerFapIds())
+    reader.Fail("/ attribute \"fap_ids\"", "expected the 38 marker FAPs 3–18, 31–42, 51–60 in that order");
+  corpus.marker_names = reader.Strings(root, "marker_names");
+  if (corpus.marker_names.size() > kMaxMarkers)
+    reader.Fail("/ attribute \"marker_names\"", "expected at most " + std::to_string(kMaxMarkers) + " markers");
+  corpus.viseme_classes = reader.Strings(root, "viseme_classes");
+  if (corpus.viseme_classes.empty()) reader.Fail("/ attribute \"viseme_classes\"", "expected at least one class");
+  if (root.FindAttribute("session")) corpus.session = reader.String(root, "session");
+
+  const auto top = reader.Children(root);
+  if (const Object* fapu = Reader::Find(top, "fapu"); fapu && fapu->FindAttribute("mw0")) {
+    core::Fapu f;
+    f.irisd0 = reader.Double(*fapu, "irisd0");
+    f.es0 = reader.Double(*fapu, "es0");
+    f.ens0 = reader.Double(*fapu, "ens0");
+    f.mns0 = reader.Double(*fapu, "mns0");
+    f.mw0 = reader.Double(*fapu, "mw0");
+    try {
+      f.Check();
+    } catch (const OptionsError& e) {
+      reader.Fail("/fapu", std::string("expected five positive distances: ") + e.what());
+    }
+    corpus.fapu = f;
+  }
+  if (Reader::Find(top, "fap_map")) {
+    CorpusFapMap map;
+    ReadFapMap(reader, reader.Group(top, "/", "fap_map"), corpus, map);
+    corpus.fap_map = std::move(map);
+  }
+
+  const Object& utterances = reader.Group(top, "/", "utterances");
+  // Links come sorted by name (the take ids); each group is opened only when it is read.
+  for (const auto& [id, address] : reader.file().Links(utterances)) {
+    const Object group = reader.file().Open(address, "/utterances/" + id);
+    if (!group.is_group()) reader.Fail(group.path, "expected an utterance group");
+    const std::string emotion = reader.String(group, "emotion");
+    if (options.emotion && emotion != *options.emotion) continue;
+    CorpusUtterance u;
+    u.id = id;
+    u.emotion = emotion;
+    u.sentence_id = reader.String(group, "sentence_id");
+    u.text = reader.String(group, "text");
+    ReadUtterance(reader, group, corpus, options, u);
+    corpus.utterances.push_back(std::move(u));
+  }
+  return corpus;
 }
 
 }  // namespace
@@ -232,95 +339,14 @@ std::vector<const CorpusUtterance*> Corpus::Select(const std::string& emotion, c
 }
 
 Corpus ReadCorpus(const std::filesystem::path& path, const CorpusReadOptions& options) {
-  const QuietHdf5 quiet;
-  const Reader reader(path);
   if (!std::filesystem::is_regular_file(path)) throw IoError("cannot open corpus " + path.string() + ": no such file");
-  if (H5Fis_hdf5(path.c_str()) <= 0)
-    throw FormatError(path.string(), {}, "an HDF5 file (facecap corpus.h5, docs/corpus-format.md)");
-  const Hid file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose, ("open " + path.string()).c_str());
-  Corpus corpus;
-  corpus.path = path;
-  const std::string format = reader.String(file.get(), "/", "format");
-  if (format != "facecap-corpus") reader.Fail("/ attribute \"format\"", "expected \"facecap-corpus\", found \"" + format + "\"");
-  const auto version = reader.Numbers<int>(file.get(), "/", "version", H5T_NATIVE_INT);
-  if (version.size() != 1 || version[0] < 1 || version[0] > kNewestVersion)
-    reader.Fail("/ attribute \"version\"", "expected version 1 (this facecap reads corpus versions up to " +
-                                               std::to_string(kNewestVersion) + ")");
-  corpus.version = version[0];
-  corpus.fps = reader.Double(file.get(), "/", "fps");
-  if (!(corpus.fps > 0 && corpus.fps < 1e5)) reader.Fail("/ attribute \"fps\"", "expected a frame rate in (0, 1e5) Hz");
-  corpus.fap_ids = reader.Numbers<int>(file.get(), "/", "fap_ids", H5T_NATIVE_INT);
-  if (corpus.fap_ids != core::MarkerFapIds())
-    reader.Fail("/ attribute \"fap_ids\"", "expected the 38 marker FAPs 3–18, 31–42, 51–60 in that order");
-  corpus.marker_names = reader.Strings(file.get(), "/", "marker_names");
-  corpus.viseme_classes = reader.Strings(file.get(), "/", "viseme_classes");
-  if (corpus.viseme_classes.empty()) reader.Fail("/ attribute \"viseme_classes\"", "expected at least one class");
-  if (reader.HasAttr(file.get(), "session")) corpus.session = reader.String(file.get(), "/", "session");
+  Reader reader(h5read::FileBytes::Open(path.string()), path.string());
+  return Read(reader, path, options);
+}
 
-  if (H5Lexists(file.get(), "fapu", H5P_DEFAULT) > 0) {
-    const Hid fapu(H5Gopen2(file.get(), "fapu", H5P_DEFAULT), H5Gclose, "open /fapu");
-    if (reader.HasAttr(fapu.get(), "mw0")) {
-      core::Fapu f;
-      f.irisd0 = reader.Double(fapu.get(), "/fapu", "irisd0");
-      f.es0 = reader.Double(fapu.get(), "/fapu", "es0");
-      f.ens0 = reader.Double(fapu.get(), "/fapu", "ens0");
-      f.mns0 = reader.Double(fapu.get(), "/fapu", "mns0");
-      f.mw0 = reader.Double(fapu.get(), "/fapu", "mw0");
-      try {
-        f.Check();
-      } catch (const OptionsError& e) {
-        reader.Fail("/fapu", std::string("expected five positive distances: ") + e.what());
-      }
-      corpus.fapu = f;
-    }
-  }
-  if (H5Lexists(file.get(), "fap_map", H5P_DEFAULT) > 0) {
-    const Hid group(H5Gopen2(file.get(), "fap_map", H5P_DEFAULT), H5Gclose, "open /fap_map");
-    CorpusFapMap map;
-    map.marker_names = reader.Strings(group.get(), "/fap_map", "marker_names");
-    if (reader.HasAttr(group.get(), "layout")) map.layout = reader.String(group.get(), "/fap_map", "layout");
-    const auto n3 = static_cast<hsize_t>(3 * map.marker_names.size());
-    const auto rows = static_cast<hsize_t>(corpus.fap_ids.size());
-    std::vector<hsize_t> dims{rows, n3};
-    const auto m = reader.Numeric<double>(group.get(), "/fap_map", "m", H5T_NATIVE_DOUBLE, dims);
-    map.m = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-        m.data(), static_cast<Eigen::Index>(rows), static_cast<Eigen::Index>(n3));
-    dims = {n3};
-    const auto x0 = reader.Numeric<double>(group.get(), "/fap_map", "x0", H5T_NATIVE_DOUBLE, dims);
-    map.x0 = Eigen::Map<const Eigen::VectorXd>(x0.data(), static_cast<Eigen::Index>(n3));
-    dims = {rows};
-    const auto f0 = reader.Numeric<double>(group.get(), "/fap_map", "f0", H5T_NATIVE_DOUBLE, dims);
-    map.f0 = Eigen::Map<const Eigen::VectorXd>(f0.data(), static_cast<Eigen::Index>(rows));
-    if (!map.m.allFinite() || !map.x0.allFinite() || !map.f0.allFinite())
-      reader.Fail("/fap_map", "expected finite m, x0 and f0");
-    corpus.fap_map = std::move(map);
-  }
-
-  if (H5Lexists(file.get(), "utterances", H5P_DEFAULT) <= 0) reader.Fail("/utterances", "missing group");
-  const Hid utterances(H5Gopen2(file.get(), "utterances", H5P_DEFAULT), H5Gclose, "open /utterances");
-  H5G_info_t info{};
-  Check(H5Gget_info(utterances.get(), &info), "list /utterances");
-  std::vector<std::string> ids;
-  for (hsize_t i = 0; i < info.nlinks; ++i) {
-    const ssize_t size = H5Lget_name_by_idx(utterances.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, nullptr, 0, H5P_DEFAULT);
-    if (size < 0 || size > 4096) reader.Fail("/utterances", "expected utterance names under 4096 bytes");
-    std::string name(static_cast<std::size_t>(size), '\0');
-    H5Lget_name_by_idx(utterances.get(), ".", H5_INDEX_NAME, H5_ITER_INC, i, name.data(), name.size() + 1, H5P_DEFAULT);
-    ids.push_back(name);
-  }
-  std::sort(ids.begin(), ids.end());
-  for (const auto& id : ids) {
-    const Hid group(H5Gopen2(utterances.get(), id.c_str(), H5P_DEFAULT), H5Gclose, ("open /utterances/" + id).c_str());
-    const std::string emotion = reader.String(group.get(), "/utterances/" + id, "emotion");
-    if (options.emotion && emotion != *options.emotion) continue;
-    CorpusUtterance u;
-    u.emotion = emotion;
-    u.sentence_id = reader.String(group.get(), "/utterances/" + id, "sentence_id");
-    u.text = reader.String(group.get(), "/utterances/" + id, "text");
-    ReadUtterance(reader, group.get(), id, corpus, options, u);
-    corpus.utterances.push_back(std::move(u));
-  }
-  return corpus;
+Corpus ReadCorpusBytes(std::string_view bytes, const std::string& name, const CorpusReadOptions& options) {
+  Reader reader(h5read::FileBytes::Memory(bytes.data(), bytes.size()), name);
+  return Read(reader, name, options);
 }
 
 }  // namespace facecap::prep

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -68,11 +69,16 @@ struct CorpusReadOptions {
   std::optional<std::string> emotion;  // read only this emotion's utterances
 };
 
-// Throws IoError when the file cannot be opened as HDF5, FormatError(path, …) naming the HDF5
-// object (e.g. "/utterances/s001-happy-1/faps") and what was expected for anything malformed: a
-// wrong format name or a newer version, missing attributes, datasets of the wrong rank or size,
-// NaN/inverted label times, tiers that do not cover the frames, viseme labels outside
-// viseme_classes, an unknown split.
+// Throws IoError when the file cannot be opened or read, FormatError(path, …) naming the HDF5
+// object (e.g. "/utterances/s001-happy-1/faps") and what was expected for anything malformed: not
+// an HDF5 file of the corpus writer's kind (prep/h5_file.h), damaged HDF5 structures, a wrong format
+// name or a newer version, missing attributes, datasets of the wrong type, rank or size (or with
+// no data stored), NaN/inverted label times, tiers that do not cover the frames, viseme labels
+// outside viseme_classes, an unknown split. What it allocates is bounded by the file's size: every
+// declared size is checked against the bytes that hold it before memory is reserved for it.
 Corpus ReadCorpus(const std::filesystem::path& path, const CorpusReadOptions& options = {});
+// The same from a corpus file's bytes in memory (e.g. the fuzz target); `name` is the file name
+// used in errors.
+Corpus ReadCorpusBytes(std::string_view bytes, const std::string& name, const CorpusReadOptions& options = {});
 
 }  // namespace facecap::prep

@@ -1,6 +1,7 @@
 #pragma once
-// Small RAII and attribute/dataset helpers over the HDF5 C API, shared by the corpus writer and
-// reader (docs/corpus-format.md). Every failure becomes IoError("HDF5: cannot <what>").
+// Small RAII and attribute/dataset helpers over the HDF5 C API for the corpus writer
+// (docs/corpus-format.md). Every failure becomes IoError("HDF5: cannot <what>"). The reader does
+// not use libhdf5: it parses the files itself, bounded (prep/h5_file.h).
 #include <hdf5.h>
 
 #include <initializer_list>
