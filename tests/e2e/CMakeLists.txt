@@ -16,3 +16,8 @@ facecap_add_test(capture_day_test SOURCES capture_day_test.cpp
                  DEPS facecap_e2e_support facecap_acquisition facecap_prep facecap_sim facecap_core LABEL e2e TIMEOUT 300)
 add_dependencies(capture_day_test facecap)
 target_compile_definitions(capture_day_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+# facecap train / eval on hostile corpus.h5 files (issue 14), under an address-space limit.
+facecap_add_test(hostile_corpus_test SOURCES hostile_corpus_test.cpp ../prep/tiny_corpus.cpp
+                 DEPS facecap_e2e_support facecap_prep facecap_core PkgConfig::HDF5 LABEL e2e TIMEOUT 300)
+add_dependencies(hostile_corpus_test facecap)
+target_compile_definitions(hostile_corpus_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
