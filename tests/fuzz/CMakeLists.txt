@@ -10,3 +10,4 @@ facecap_add_fuzzer(qtm_packets SOURCES fuzz_qtm_packets.cpp DEPS facecap_acquisi
 facecap_add_fuzzer(model_json SOURCES fuzz_model_json.cpp DEPS facecap_training)
 facecap_add_fuzzer(take_info SOURCES fuzz_take_info.cpp DEPS facecap_core)
 facecap_add_fuzzer(journal SOURCES fuzz_journal.cpp DEPS facecap_acquisition)
+facecap_add_fuzzer(corpus_reader SOURCES fuzz_corpus_reader.cpp DEPS facecap_prep)
