@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstring>
 #include <map>
+#include <type_traits>
 
 #include "core/io/file_util.h"
 #include "core/mpeg4/fap_table.h"

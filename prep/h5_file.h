@@ -1,6 +1,6 @@
 #pragma once
 // A bounded, validating reader of the HDF5 subset that facecap's corpus writer produces
-// (docs/corpus-format.md, "Reading"): superblock version 0/1 with 8-byte offsets, version-1 object
+// (docs/corpus-format.md, "Reading it back"): superblock version 0/1 with 8-byte offsets, version-1 object
 // headers, symbol-table groups (v1 B-trees, symbol nodes, local heaps), attributes, contiguous or
 // compact datasets of little-endian integers, IEEE floats, variable-length strings (global heap)
 // and compounds of those. Anything outside it (chunked or filtered data, the newer group and
@@ -13,7 +13,6 @@
 // against the bytes that hold it before use, so a damaged or hostile file ends in a FormatError,
 // and what is allocated is bounded by the file's real size. Writing still uses libhdf5.
 #include <cstdint>
-#include <cstdio>
 #include <map>
 #include <memory>
 #include <optional>

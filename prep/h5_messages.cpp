@@ -1,9 +1,10 @@
 // The object header messages of the HDF5 subset (HDF5 File Format Specification, section IV.A.2):
 // dataspace, datatype, data layout and attribute. Each field is checked against the bytes of its
 // message before it is used; types outside the subset are refused by name.
+#include <algorithm>
 #include <bit>
 #include <cstring>
-#include <limits>
+#include <string>
 
 #include "prep/h5_file.h"
 
