@@ -1,6 +1,6 @@
 #pragma once
 // A tiny corpus.h5 written by our own exporter (prep::WriteCorpusH5) from hand-built prepared
-// takes: a few KB, every group, attribute and dataset kind of docs/corpus-format.md present
+// takes: tens of KB, every group, attribute and dataset kind of docs/corpus-format.md present
 // (/fapu, /fap_map, per utterance faps/markers/head_pose/flags and the phones/visemes/words
 // tables). For the hostile-input tests (byte mutations), the CLI tests and the fuzz seeds.
 #include <cstdint>
@@ -10,7 +10,9 @@
 namespace facecap::test {
 
 struct TinyCorpusOptions {
-  int utterances = 2;      // alternating "neutral"/"happy", the first of each emotion held out
+  // Alternating "neutral"/"happy", sentence s100, s100, s101, s101, …; the exporter holds one
+  // sentence per emotion out for testing (none while an emotion has only one).
+  int utterances = 2;
   int frames = 12;         // per utterance, at 60 Hz
   int markers = 3;         // all facial (they make up the /fap_map columns)
   bool fap_map = true;     // write /fap_map (and /fapu)
