@@ -16,3 +16,4 @@ facecap_add_fuzzer(source_url SOURCES fuzz_source_url.cpp DEPS facecap_acquisiti
 facecap_add_fuzzer(audio_file SOURCES fuzz_audio_file.cpp DEPS facecap_core)
 facecap_add_fuzzer(marker_layout SOURCES fuzz_marker_layout.cpp DEPS facecap_core)
 facecap_add_fuzzer(prompts SOURCES fuzz_prompts.cpp DEPS facecap_core)
+facecap_add_fuzzer(corpus_reader SOURCES fuzz_corpus_reader.cpp DEPS facecap_prep)
