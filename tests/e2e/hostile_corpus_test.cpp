@@ -40,7 +40,9 @@ class HostileCorpusCli : public ::testing::Test {
   static void ExpectBothRefuse(const fs::path& corpus, const std::string& needle) {
     const std::vector<std::vector<std::string>> commands = {
         {FACECAP_CLI, "train", corpus.string(), "--out", (dir_->path() / "unused").string(), "--quiet"},
-        {FACECAP_CLI, "eval", "--models", Models().string(), "--corpus", corpus.string()},
+        // A report folder of its own: an existing one is refused before the corpus is read.
+        {FACECAP_CLI, "eval", "--models", Models().string(), "--corpus", corpus.string(), "--report",
+         (dir_->path() / ("report-" + corpus.stem().string())).string()},
     };
     for (const auto& argv : commands) {
       SCOPED_TRACE(argv[1]);
@@ -59,7 +61,9 @@ TempDir* HostileCorpusCli::dir_ = nullptr;
 
 TEST_F(HostileCorpusCli, TheGoodCorpusEvaluates) {
   const BoundedRun run =
-      RunBounded({FACECAP_CLI, "eval", "--models", Models().string(), "--corpus", Good().string()}, kAddressSpaceMib);
+      RunBounded({FACECAP_CLI, "eval", "--models", Models().string(), "--corpus", Good().string(), "--report",
+                  (dir_->path() / "report-good").string()},
+                 kAddressSpaceMib);
   EXPECT_EQ(run.exit_code, 0) << run.output;
   EXPECT_NE(run.output.find("report: "), std::string::npos) << run.output;
 }
