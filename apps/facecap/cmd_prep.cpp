@@ -49,7 +49,8 @@ void CheckPrepOutputs(const PrepArgs& args, const prep::PrepOptions& options) {
   // A subset of takes is exported only to a destination named explicitly (prep/pipeline.h).
   const bool exports = options.stages.count(prep::Stage::kExport) > 0 && (args.takes.empty() || !args.out.empty() ||
                                                                           !options.export_dir.empty());
-  if (exports && options.export_h5) io::CheckOutputFile(args.out.empty() ? session / "corpus.h5" : std::filesystem::path(args.out), check);
+  if (exports && options.export_h5)
+    io::CheckOutputFile(args.out.empty() ? session / "corpus.h5" : std::filesystem::path(args.out), check);
   if (exports && (options.export_fap || options.export_csv)) {
     const std::filesystem::path dir = options.export_dir.empty() ? session / "export" : options.export_dir;
     if (options.export_fap) io::CheckOutputFolder(dir / "fap", check);
