@@ -4,7 +4,8 @@
 #   ./run.sh test          install what is missing, build, run the whole test suite
 #   ./run.sh setup         only install the Debian packages that are missing
 #   ./run.sh build         only configure and build (Release, build/, binaries in build/bin/)
-#   ./run.sh fuzz [SECS]   clang + libFuzzer build into build-fuzz/, run every target SECS seconds (default 60)
+#   ./run.sh fuzz [SECS]   clang + libFuzzer build into build-fuzz/, run every target SECS seconds (default 60),
+#                          one per core at a time
 # Environment: FACECAP_BUILD_VIEWER=OFF skips the Qt app; FACECAP_JOBS overrides the build parallelism.
 set -euo pipefail
 cd "$(dirname "$0")"
@@ -61,32 +62,43 @@ run_tests() {
   (cd build && "${wrap[@]}" ctest --output-on-failure -j "$(build_jobs)" --timeout 900)
 }
 
+# One fuzz target for SECS seconds under libFuzzer's memory limit; prints "<name> <execs> <ok|CRASH>".
+fuzz_one() {
+  local bin=$1 secs=$2 name corpus work
+  name=$(basename "$bin")
+  corpus="$ROOT/tests/fuzz/corpus/${name#fuzz_}"
+  work="build-fuzz/corpus/${name#fuzz_}"
+  mkdir -p "$work"
+  local result=ok
+  if ! "$bin" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
+      -artifact_prefix="build-fuzz/findings/${name}-" "$work" "$corpus" 2>"build-fuzz/$name.log"; then
+    result=CRASH
+  fi
+  local execs
+  execs=$(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "build-fuzz/$name.log" | grep -Eo '[0-9]+$' || echo 0)
+  echo "$name $execs $result"
+}
+
 fuzz() {
   local secs=${1:-60}
   command -v clang++ >/dev/null || { echo "clang++ is missing: run ./run.sh setup" >&2; exit 1; }
   cmake -S . -B build-fuzz -DCMAKE_BUILD_TYPE=RelWithDebInfo -DFACECAP_FUZZ=ON -DFACECAP_BUILD_VIEWER=OFF \
     -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ >/dev/null
   cmake --build build-fuzz -j "$(build_jobs)" --target facecap_fuzz_all
-  local total=0 failed=0
   mkdir -p build-fuzz/findings
-  for bin in build-fuzz/bin/fuzz_*; do
-    local name corpus work
-    name=$(basename "$bin")
-    corpus="$ROOT/tests/fuzz/corpus/${name#fuzz_}"
-    work="build-fuzz/corpus/${name#fuzz_}"
-    mkdir -p "$work"
-    log "fuzzing $name for ${secs}s"
-    if ! "$bin" -max_total_time="$secs" -rss_limit_mb=2048 -timeout=10 -print_final_stats=1 \
-        -artifact_prefix="build-fuzz/findings/${name}-" "$work" "$corpus" 2>"build-fuzz/$name.log"; then
-      failed=$((failed + 1))
-      log "$name FOUND A CRASH: see build-fuzz/$name.log and build-fuzz/findings/"
-    fi
-    local execs
-    execs=$(grep -Eo 'stat::number_of_executed_units: *[0-9]+' "build-fuzz/$name.log" | grep -Eo '[0-9]+$' || echo 0)
-    log "$name: $execs executions"
+  # Targets run side by side, one per core, each for the whole SECS.
+  log "fuzzing every target for ${secs}s, $(build_jobs) at a time"
+  export -f fuzz_one
+  export ROOT
+  local results
+  results=$(ls build-fuzz/bin/fuzz_* | xargs -P "$(build_jobs)" -I{} bash -c 'fuzz_one "$1" "$2"' _ {} "$secs")
+  local total=0 failed=0 name execs result
+  while read -r name execs result; do
+    log "$name: $execs executions ($result)"
+    [ "$result" = CRASH ] && { failed=$((failed + 1)); log "$name FOUND A CRASH: see build-fuzz/$name.log and build-fuzz/findings/"; }
     total=$((total + execs))
-  done
-  log "fuzzing done: $total executions in all, $failed targets with crashes"
+  done < <(sort <<<"$results")
+  log "fuzzing done: $total executions in all, $failed targets with crashes or out-of-memory"
   [ "$failed" -eq 0 ]
 }
 

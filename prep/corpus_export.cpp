@@ -199,11 +199,6 @@ void WriteRoot(hid_t file, const SessionContext& context, const std::vector<cons
   if (context.fap_map) WriteFapMap(file, *context.fap_map);
 }
 
-// Unique temporary name beside `out`, so the final rename stays within one file system.
-fs::path TempPath(const fs::path& out) {
-  return out.parent_path() / ("." + out.filename().string() + ".tmp-" + std::to_string(::getpid()));
-}
-
 std::vector<std::string> FapHeader() {
   std::vector<std::string> header;
   for (int id : core::MarkerFapIds()) header.push_back("fap" + std::to_string(id));
@@ -253,7 +248,10 @@ void WriteCorpusH5(const fs::path& out, const SessionContext& context, const std
   const double fps = CheckReady(takes);
   const auto splits = AssignSplits(takes, options);
   if (!out.parent_path().empty()) CreateDir(out.parent_path());
-  const fs::path temp = TempPath(out);
+  // Named as every atomic writer names its temporary (beside `out`, so the rename stays within one
+  // file system), so that one a killed prep left is known as ours and removed here.
+  io::RemoveStaleTemporaries(out);
+  const fs::path temp = io::TemporaryPathFor(out);
   const QuietHdf5 quiet;
   try {
     Hid file(H5Fcreate(temp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose,

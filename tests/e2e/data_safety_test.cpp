@@ -150,6 +150,22 @@ TEST_F(DataSafety, TheDemoReplacesOnlyItsOwnEarlierFolder) {
   EXPECT_EQ(ReadText(folder / "session" / "notes.txt"), "a user's notes");
 }
 
+// A killed prep leaves its corpus temporary behind; the next export of that corpus removes it (a
+// pid above the kernel's pid_max is never a live process), and leaves a live process's alone.
+TEST_F(DataSafety, AStaleCorpusTemporaryIsRemovedByTheNextExport) {
+  const fs::path corpus = dir_ / "corpus.h5";
+  const fs::path stale = dir_ / "corpus.h5.tmp-4194305-7";
+  const fs::path live = dir_ / ("corpus.h5.tmp-" + std::to_string(getpid()) + "-3");
+  WriteText(stale, "half a corpus");
+  WriteText(live, "another writer's corpus");
+  const BoundedRun prep = Facecap({"prep", Session().string(), "--truth-labels", "--test-sentences", "1", "--out",
+                                   corpus.string(), "--quiet"});
+  ASSERT_EQ(prep.exit_code, 0) << prep.output;
+  EXPECT_TRUE(fs::exists(corpus));
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(live));
+}
+
 TEST_F(DataSafety, UsageErrorsExitOneAndHelpExitsZero) {
   for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
            {"convert"}, {"--no-such-flag"}, {"info", (dir_ / "missing.c3d").string()}, {"simulate", "--rate", "x"}}) {
