@@ -412,6 +412,11 @@ core::Take ParseQtmTsv(std::string_view input, const std::string& source) {
     event.name = raw.name;
     event.time_s = raw.time ? *raw.time - time_origin
                             : (static_cast<double>(*raw.frame) - static_cast<double>(take.first_frame)) / take.rate_hz;
+    // A frame-only event's time comes from its frame number; it must be a time the file (and our
+    // writer, which writes it back as seconds) can hold.
+    if (!text::IsSaneTime(event.time_s) || !text::IsSaneTime(event.time_s + time_origin))
+      throw FormatError::AtLine(source, raw.line,
+                                "an event frame number whose time (frame / FREQUENCY) is a sane number of seconds");
     take.events.push_back(std::move(event));
   }
   // TRAJECTORY_TYPES says whole trajectories were gap-filled or virtual: mark their samples so.
