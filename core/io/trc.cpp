@@ -263,6 +263,11 @@ core::Take ParseTrc(std::string_view input, const std::string& source) {
   else if (rows >= 2 && last.time > first.time) take.rate_hz = text::RateFromTimes(rows, first.time, last.time);
   if (!text::IsSaneRate(take.rate_hz))
     throw FormatError::AtLine(source, values_line, "a DataRate of 1e-6 to 1e9 Hz (or a Time column) to know the frame rate");
+  // Times are written back from frame numbers ((frame − 1) / rate): they must stay sane too.
+  const double last_frame_s = static_cast<double>(take.first_frame - 1 + std::max<std::int64_t>(rows, 1)) / take.rate_hz;
+  if (!text::IsSaneTime(static_cast<double>(take.first_frame - 1) / take.rate_hz) || !text::IsSaneTime(last_frame_s))
+    throw FormatError::AtLine(source, values_line,
+                              "frame numbers whose times (frame / DataRate) are within ±1e12 s");
   return take;
 }
 
