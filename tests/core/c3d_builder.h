@@ -4,10 +4,16 @@
 // whose offsets lie. Header-only so both the core tests and the CLI tests can use it.
 #include <cstdint>
 #include <cstring>
+#include <span>
 #include <string>
 #include <vector>
 
 namespace facecap::test {
+
+// A built file's bytes as the C3D parser takes them.
+inline std::span<const std::uint8_t> Bytes(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
 
 struct C3dParameter {
   std::string group, name;

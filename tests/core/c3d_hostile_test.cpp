@@ -18,9 +18,7 @@ using test::C3dFile;
 using test::C3dFloat;
 using test::C3dInt16;
 
-std::span<const std::uint8_t> Bytes(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
+using test::Bytes;
 
 // The error names the file and every word in `words` (the parameter, the rule).
 void ExpectRefused(const std::string& bytes, const std::vector<std::string>& words) {

@@ -19,9 +19,7 @@ using test::C3dFile;
 using test::C3dFloat;
 using test::C3dInt16;
 
-std::span<const std::uint8_t> Bytes(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
+using test::Bytes;
 
 // Two markers, three frames of float data: a small sound file to damage.
 C3dFile Sound() {
