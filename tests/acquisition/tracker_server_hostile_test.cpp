@@ -107,6 +107,13 @@ class RawClient {
       if (packet->type != PacketType::kData) return packet;
     return std::nullopt;
   }
+  // The reply to a command: events (a capture that autostarts announces itself at any moment)
+  // and data frames are skipped.
+  std::optional<Packet> NextReply() {
+    while (std::optional<Packet> packet = Next())
+      if (packet->type != PacketType::kData && packet->type != PacketType::kEvent) return packet;
+    return std::nullopt;
+  }
   // Reads (and discards) until the server closes the connection; false on the guard.
   bool WaitForClose() {
     const auto deadline = Clock::now() + kGuard;
@@ -381,7 +388,9 @@ TEST(TrackerServerHostile, UdpStreamsLeaveFromTheServersAddressAndGoOnlyToTheCli
   ASSERT_TRUE(client.connected());
   ASSERT_TRUE(client.Next());
   client.Command("Version 1.28");
-  ASSERT_TRUE(client.Next());
+  const std::optional<Packet> version = client.NextReply();
+  ASSERT_TRUE(version);
+  ASSERT_EQ(version->Text(), "Version set to 1.28");
   ASSERT_TRUE(WaitFor([&] { return tracker.capturing(); }));
 
   // Aimed at a third host: refused with an error, and not one datagram goes there.
@@ -389,7 +398,7 @@ TEST(TrackerServerHostile, UdpStreamsLeaveFromTheServersAddressAndGoOnlyToTheCli
   pollfd p[2] = {{client.fd(), POLLIN, 0}, {third.fd, POLLIN, 0}};
   ASSERT_GT(::poll(p, 2, static_cast<int>(std::chrono::milliseconds(kGuard).count())), 0) << "neither a reply nor a datagram";
   ASSERT_FALSE(p[1].revents & POLLIN) << "the stream went to the third host";
-  const std::optional<Packet> refusal = client.Next();
+  const std::optional<Packet> refusal = client.NextReply();
   ASSERT_TRUE(refusal);
   EXPECT_EQ(refusal->type, PacketType::kError);
   EXPECT_NE(std::string(refusal->Text()).find("client's own address (127.0.0.1)"), std::string::npos) << refusal->Text();
