@@ -21,8 +21,12 @@ facecap_add_bench(bench_simulate SOURCES bench_simulate.cpp DEPS facecap_sim)
 facecap_add_bench(bench_acquisition SOURCES bench_acquisition.cpp DEPS facecap_acquisition)
 # Prep on simulated sessions of 35, 140 and 560 takes (scaling and the paper-scale goal).
 facecap_add_bench(bench_prep SOURCES bench_prep.cpp DEPS facecap_prep facecap_sim)
+# Head frame, gap fill + filter and the sync scan one at a time at paper scale (once ctest timings).
+facecap_add_bench(bench_prep_stages SOURCES bench_prep_stages.cpp DEPS facecap_prep facecap_sim)
 # Training all emotions of a paper-scale corpus, scaling with corpus size, synthesis speed.
 facecap_add_bench(bench_training SOURCES bench_training.cpp DEPS facecap_training facecap_prep facecap_sim)
+# `facecap synth --labels` end to end on an hour of labels, per stage (read, synthesise, .fap, C3D).
+facecap_add_bench(bench_synthesis SOURCES bench_synthesis.cpp DEPS facecap_training facecap_prep facecap_sim)
 # The studio's benchmark lives in viewer/ (Qt stays there); built when the studio is.
 if(TARGET facecap_viewer)
   facecap_add_bench(bench_viewer SOURCES ${PROJECT_SOURCE_DIR}/viewer/bench_viewer.cpp DEPS facecap_viewer facecap_sim facecap_prep)

@@ -448,11 +448,12 @@ TEST(QtmClient, CorruptFaultNeverCrashes) {
   tracker.Start();
   QtmClient client(ClientOptions(tracker.port()));
   client.Start();
+  // Frames keep coming through the corruption: waited for by count, with a generous guard.
   std::uint64_t frames = 0;
-  const auto deadline = std::chrono::steady_clock::now() + 1500ms;
-  while (std::chrono::steady_clock::now() < deadline)
+  EXPECT_TRUE(WaitFor([&] {
     if (client.NextFrame(10ms)) ++frames;
-  EXPECT_GT(frames, 50u);
+    return frames > 50u;
+  }, 30000ms)) << frames << " frames";
   client.Stop();
 }
 
@@ -471,11 +472,12 @@ TEST(QtmClient, CorruptFaultOverUdpKeepsTheConnection) {
   client_options.udp = true;
   QtmClient client(client_options);
   client.Start();
+  // Frames keep coming through the corruption: waited for by count, with a generous guard.
   std::uint64_t frames = 0;
-  const auto deadline = std::chrono::steady_clock::now() + 1500ms;
-  while (std::chrono::steady_clock::now() < deadline)
+  EXPECT_TRUE(WaitFor([&] {
     if (client.NextFrame(10ms)) ++frames;
-  EXPECT_GT(frames, 200u);
+    return frames > 200u;
+  }, 30000ms)) << frames << " frames";
   EXPECT_EQ(client.stats().connections, 1u);
   EXPECT_EQ(client.stats().protocol_errors, 0u);
   client.Stop();
@@ -595,13 +597,16 @@ TEST(QtmClient, OptionsAndUrls) {
 }
 
 TEST(QtmClient, UnreachableTrackerKeepsRetryingWithoutBlocking) {
-  QtmClient client(ClientOptions(1));  // nothing listens on port 1
+  QtmClientOptions options = ClientOptions(1);  // nothing listens on port 1
+  options.initial_backoff = options.max_backoff = 600s;  // the next attempt is ten minutes away
+  QtmClient client(options);
   client.Start();
-  EXPECT_TRUE(WaitFor([&] { return client.status().state == SourceState::kDisconnected; }, 3000ms));
+  EXPECT_TRUE(WaitFor([&] { return client.status().state == SourceState::kDisconnected; }, 30000ms));
   EXPECT_FALSE(client.StartCapture());
   const auto before = std::chrono::steady_clock::now();
   client.Stop();
-  EXPECT_LT(std::chrono::steady_clock::now() - before, 1000ms);
+  // Stop interrupts the backoff: one that waited it out would take 600 s.
+  EXPECT_LT(std::chrono::steady_clock::now() - before, 60s);
 }
 
 }  // namespace

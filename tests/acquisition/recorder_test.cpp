@@ -401,19 +401,25 @@ TEST(RecorderTest, LatencyStatsCoverEveryStampedFrame) {
   auto rng = test::Rng(12);
   TakeRecorder recorder;
   recorder.Begin(session.path(), Info("t-1"), Description(2));
-  for (std::uint32_t n = 1; n <= 200; ++n) {
-    Frame f = RandomFrame(rng, n, 2, 0);
+  const auto now_ns = [] {
     timespec ts{};
     clock_gettime(CLOCK_MONOTONIC, &ts);
-    f.received_ns = static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec - 1'000'000;  // 1 ms ago
+    return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+  };
+  const std::int64_t first_stamp_ns = now_ns() - 1'000'000;
+  for (std::uint32_t n = 1; n <= 200; ++n) {
+    Frame f = RandomFrame(rng, n, 2, 0);
+    f.received_ns = now_ns() - 1'000'000;  // 1 ms ago
     recorder.Add(f);
   }
   const RecorderStats stats = recorder.stats();
+  // No latency can exceed the time since the first frame was stamped (however busy the machine).
+  const double since_first_ms = static_cast<double>(now_ns() - first_stamp_ns) / 1e6;
   EXPECT_EQ(stats.frames, 200u);
   EXPECT_GE(stats.p50_ms, 1.0);
   EXPECT_LE(stats.p50_ms, stats.p99_ms);
   EXPECT_LE(stats.p99_ms, stats.max_ms);
-  EXPECT_LT(stats.p50_ms, 100.0);
+  EXPECT_LE(stats.max_ms, since_first_ms);
   recorder.Finish();
 }
 

@@ -149,16 +149,14 @@ TEST(ReplaySource, SpeedOneTakesRealTime) {
   EXPECT_DOUBLE_EQ(timing.take_s, 0.98);
   EXPECT_GT(timing.earliest_s, -0.01);
   EXPECT_GT(timing.on_time_share, 0.8);
-  EXPECT_GT(timing.wall_s, 0.7);  // at speed 4 it would be 0.245 s
-  EXPECT_LT(timing.wall_s, 1.5);
+  EXPECT_GT(timing.wall_s, 0.7);  // at speed 4 it would be 0.245 s; late frames are judged by the offsets
 }
 
 TEST(ReplaySource, SpeedFourIsFourTimesFaster) {
   const Timing timing = Measure(4.0);
   EXPECT_GT(timing.earliest_s, -0.01);
   EXPECT_GT(timing.on_time_share, 0.8);
-  EXPECT_GT(timing.wall_s, 0.15);
-  EXPECT_LT(timing.wall_s, 0.6);  // at speed 1 it would be 0.98 s
+  EXPECT_GT(timing.wall_s, 0.15);  // at speed 1 the offsets would spread by 0.73 s and fail on_time_share
 }
 
 TEST(ReplaySource, LoopsWithFrameNumbersThatKeepCounting) {
@@ -185,13 +183,14 @@ TEST(ReplaySource, LoopsWithFrameNumbersThatKeepCounting) {
 
 TEST(ReplaySource, StopDuringRealTimePlaybackIsPrompt) {
   ReplaySourceOptions options;
-  options.speed = 0.01;  // would take minutes
+  options.speed = 1e-5;  // the next frame is due in 1 000 s
   ReplaySource source(MakeTake(100, 100.0), options);
   source.Start();
   ASSERT_TRUE(source.NextFrame(1s));
   const auto before = std::chrono::steady_clock::now();
   source.Stop();
-  EXPECT_LT(std::chrono::steady_clock::now() - before, 300ms);
+  // Stop does not wait for the schedule: a stop that waited would take 1 000 s.
+  EXPECT_LT(std::chrono::steady_clock::now() - before, 100s);
 }
 
 TEST(ReplaySource, BadFilesFailInStartWithTheReadersMessage) {

@@ -77,12 +77,23 @@ TEST(AcquisitionCli, DisconnectMidTakeLeavesAGapAndRecordingResumes) {
   const auto take = nlohmann::json::parse(ReadText(dir / "rec" / "takes" / "take-angry-1" / "take.json"));
   // The connection dropped after 1 s; the client reconnected and the take went on, with the lost
   // frames as missing rows.
-  EXPECT_FALSE(take["dropped_frames"].empty()) << take.dump(2);
+  // Judged by what was recorded, not by how many frames arrived in 2.5 s of a busy machine: the
+  // dropped rows are rows with every marker missing, and measured frames stand on both sides.
+  const std::vector<std::int64_t> dropped = take["dropped_frames"].get<std::vector<std::int64_t>>();
+  ASSERT_FALSE(dropped.empty()) << take.dump(2);
   const core::Take recorded = io::ReadC3d(dir / "rec" / "takes" / "take-angry-1" / "markers.c3d");
-  EXPECT_GT(recorded.frame_count(), 90);
-  std::int64_t missing_rows = 0;
-  for (std::int64_t f = 0; f < recorded.frame_count(); ++f) missing_rows += recorded.IsPresent(f, 0) ? 0 : 1;
-  EXPECT_GT(missing_rows, 0);
+  for (const std::int64_t row : dropped) {
+    ASSERT_LT(row, recorded.frame_count());
+    for (int m = 0; m < recorded.marker_count(); ++m) EXPECT_FALSE(recorded.IsPresent(row, m)) << "row " << row;
+  }
+  const auto measured = [&](std::int64_t row) { return recorded.IsPresent(row, 0); };
+  std::int64_t before = 0, after = 0;
+  for (std::int64_t f = 0; f < recorded.frame_count(); ++f) {
+    before += f < dropped.front() && measured(f) ? 1 : 0;
+    after += f > dropped.back() && measured(f) ? 1 : 0;
+  }
+  EXPECT_GT(before, 0) << "nothing recorded before the disconnect";
+  EXPECT_GT(after, 0) << "recording did not resume after the reconnect";
   bool lost = false, reconnected = false;
   for (const auto& event : take["events"]) {
     lost |= event["kind"] == "connection-lost";

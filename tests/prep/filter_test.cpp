@@ -3,7 +3,6 @@
 // simulated data against the noise-free truth, options, and the speed of both prep stages.
 #include "prep/filter.h"
 
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -231,30 +230,6 @@ TEST_F(FilterSession, ReducesNoiseAgainstTheTruthAndKeepsTheLabFrameConsistent) 
   std::printf("per-coordinate RMS error vs truth: raw %.3f mm, filtered %.3f mm\n", raw_rms, filtered_rms);
   EXPECT_NEAR(raw_rms, 0.2, 0.01);
   EXPECT_LT(filtered_rms, 0.75 * raw_rms);
-}
-
-TEST_F(FilterSession, BothStagesAreFast) {
-  // Paper scale is 525 takes × ~220 frames × 29 markers; time gap fill + filter per take here.
-  std::mt19937_64 rng = Rng(6);
-  std::vector<prep::PrepTake> takes;
-  for (const auto& id : Ids()) {
-    Eigen::MatrixXd truth;
-    takes.push_back(Load(id, rng, truth));
-  }
-  const int repeats = 10;
-  const auto start = std::chrono::steady_clock::now();
-  for (int r = 0; r < repeats; ++r)
-    for (const prep::PrepTake& source : takes) {
-      prep::PrepTake take = source;
-      prep::RunGapFill(take, {}, {});
-      prep::RunFilter(take, {}, {});
-    }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  const double per_take_ms = 1e3 * seconds / (repeats * static_cast<double>(takes.size()));
-  std::printf("gap fill + filter: %.2f ms per take (%.2f s for 525 takes, copies included)\n", per_take_ms,
-              per_take_ms * 525 / 1e3);
-  // Measured 1.2–1.9 s on 2 busy cores; the bound only catches gross regressions.
-  EXPECT_LT(per_take_ms * 525 / 1e3, 8.0);
 }
 
 }  // namespace

@@ -3,7 +3,6 @@
 // errors for unusable layouts, and paper-scale speed.
 #include "prep/head_frame.h"
 
-#include <chrono>
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -312,26 +311,28 @@ TEST(HeadAngles, RoundTripAndSimulatorConvention) {
   EXPECT_GT((prep::RotationFromHeadAngles(0.1, 0, 0) * Eigen::Vector3d::UnitZ()).x(), 0.09);
 }
 
-TEST_F(HeadFrameSession, PaperScaleSessionIsFast) {
+TEST_F(HeadFrameSession, APaperScaleTakeIsSolvedFrameByFrame) {
+  // One take tiled to 525 takes × 220 frames: the stage is per frame, so every tile's head frame
+  // equals the source's. (Its speed is bench_prep_stages' BM_HeadFrame.)
   const SessionContext context = LoadContext(Session());
-  const PrepTake source = LoadTake(Session(), TakeIds().front());
-  // One take tiled to 525 takes × 220 frames: the stage is per frame, so one long take measures it.
-  const std::int64_t frames = 525 * 220;
+  PrepTake source = LoadTake(Session(), TakeIds().front());
+  const std::int64_t frames = 525 * 220, n = source.lab.frame_count();
   PrepTake big = source;
   big.lab.ResizeFrames(frames);
-  for (std::int64_t f = source.lab.frame_count(); f < frames; ++f) {
-    const std::int64_t from = f % source.lab.frame_count();
-    big.lab.positions.row(f) = source.lab.positions.row(from);
-    big.lab.flags.row(f) = source.lab.flags.row(from);
+  for (std::int64_t f = n; f < frames; ++f) {
+    big.lab.positions.row(f) = source.lab.positions.row(f % n);
+    big.lab.flags.row(f) = source.lab.flags.row(f % n);
   }
-  const auto start = std::chrono::steady_clock::now();
   const auto summary = prep::RunHeadFrame(big, context, {});
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("head frame: %lld frames in %.3f s\n", static_cast<long long>(frames), seconds);
+  prep::RunHeadFrame(source, context, {});
   EXPECT_EQ(summary.frames, frames);
-#ifdef NDEBUG
-  EXPECT_LT(seconds, 1.0);
-#endif
+  ASSERT_TRUE(big.head && source.head);
+  ASSERT_EQ(big.head->frame_count(), frames);
+  for (const std::int64_t f : {n, 7 * n + 3, frames - 1}) {
+    const Eigen::ArrayXf tiled = big.head->positions.row(f).transpose().array(),
+                        alone = source.head->positions.row(f % n).transpose().array();
+    EXPECT_TRUE(((tiled == alone) || (tiled.isNaN() && alone.isNaN())).all()) << "frame " << f;
+  }
 }
 
 }  // namespace

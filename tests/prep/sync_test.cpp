@@ -3,7 +3,6 @@
 // the first frame; clear errors for a channel without sync, a frame-count mismatch and a missing
 // file. PrepTakes and the SessionContext are built straight from the session folder.
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -356,9 +355,9 @@ TEST(SyncDetect, SubSampleEdgesOfEitherPolarity) {
   }
 }
 
-// A session-long file must scan in seconds: 10 minutes of a 2-channel 48 kHz recording (pulses
+// A session-long file: 10 minutes of a 2-channel 48 kHz recording (pulses
 // in 4 captures) through the strided view, edges and trains.
-TEST(SyncDetect, ScansTenMinutesQuickly) {
+TEST(SyncDetect, ScansTenMinutesOfFourCaptures) {  // its speed: bench_prep_stages BM_SyncScan
   const double rate = 48000, period = 1.0 / 60;
   const auto samples = static_cast<std::int64_t>(600 * rate);
   std::vector<double> times;
@@ -371,15 +370,11 @@ TEST(SyncDetect, ScansTenMinutesQuickly) {
   sim::ApplyRecorderChain(rate, signal, rng, sync);
   std::vector<float> interleaved(2 * sync.size(), 0.0f);
   for (std::size_t i = 0; i < sync.size(); ++i) interleaved[2 * i + 1] = sync[i];
-  const auto start = std::chrono::steady_clock::now();
   const prep::EdgeScan scan = prep::DetectEdges({interleaved.data() + 1, samples, 2});
   const auto trains = prep::GroupPulseTrains(prep::LeadingEdges(scan.edges, prep::DetectPolarity(scan.edges, rate * period)),
                                              rate * period, 16);
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   ASSERT_EQ(trains.size(), 4u);
   for (const auto& train : trains) EXPECT_EQ(train.size(), 6000u);
-  std::cout << "scan of 600 s at 48 kHz: " << seconds << " s\n";
-  EXPECT_LT(seconds, 2.0);
 }
 
 TEST(SyncDetect, TimecodeFramesAndOptions) {

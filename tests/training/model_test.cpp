@@ -12,6 +12,7 @@
 
 #include "core/error.h"
 #include "core/io/fap_file.h"
+#include "core/io/registry.h"
 #include "core/mpeg4/fap_table.h"
 #include "training/model.h"
 #include "training/synthesis.h"
@@ -259,6 +260,47 @@ TEST(Synthesis, WorkflowRunsAndWritesWhatWasAskedFor) {
   train::SynthesisRequest both = request;
   both.text = "hej";
   EXPECT_THROW(train::RunSynthesis(both), Error);
+}
+
+TEST(SynthesisRequest, LabelFilesGiveTheirSegmentsAndFramesUpToTwoHours) {
+  const train::Model model = SmallModel();
+  test::TempDir dir;
+  // Phones (espeak-sv) on a "phones" tier beside a words tier: p and m fall in PBM, A: in AA.
+  core::Annotation labels;
+  labels.end_s = 1.0;
+  labels.tiers.push_back({"words", core::TierKind::kInterval, 0.0, 1.0, {{0.0, 1.0, "pam"}}, {}});
+  labels.tiers.push_back({"phones", core::TierKind::kInterval, 0.0, 1.0,
+                          {{0.0, 0.2, ""}, {0.2, 0.35, "p"}, {0.35, 0.6, "A:"}, {0.6, 0.7, "m"}, {0.7, 1.0, ""}}, {}});
+  io::WriteAnnotation(labels, dir / "a.TextGrid");
+  train::SynthesisRequest request;
+  request.model = &model;
+  train::SetSegmentsFromLabels(request, dir / "a.TextGrid", core::PhoneSet::kEspeakSwedish);
+  ASSERT_EQ(request.segments.size(), 5u);
+  EXPECT_EQ(request.segments[1].viseme, model.ClassIndex("PBM"));
+  EXPECT_EQ(request.segments[2].viseme, model.ClassIndex("AA"));
+  EXPECT_EQ(request.segments[4].viseme, 0);
+  EXPECT_EQ(request.frames, 60);  // 1.0 s at 60 Hz, ending on a frame time
+  EXPECT_DOUBLE_EQ(request.segments[3].end_s, 0.7);
+
+  // The paper's whole corpus (1 961 s) is one request; past two hours is refused naming the file.
+  labels.end_s = labels.tiers[0].end_s = labels.tiers[1].end_s = 7300;
+  labels.tiers[0].intervals.back().end_s = 7300;
+  labels.tiers[1].intervals.back().end_s = 7300;
+  io::WriteAnnotation(labels, dir / "long.TextGrid");
+  try {
+    train::SetSegmentsFromLabels(request, dir / "long.TextGrid", core::PhoneSet::kEspeakSwedish);
+    FAIL() << "labels ending at 7300 s accepted";
+  } catch (const OptionsError& e) {
+    EXPECT_NE(std::string(e.what()).find("long.TextGrid"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("7200"), std::string::npos) << e.what();
+  }
+  labels.end_s = labels.tiers[0].end_s = labels.tiers[1].end_s = 1961;
+  labels.tiers[0].intervals.back().end_s = 1961;
+  labels.tiers[1].intervals.back().end_s = 1961;
+  io::WriteAnnotation(labels, dir / "corpus.TextGrid");
+  train::SetSegmentsFromLabels(request, dir / "corpus.TextGrid", core::PhoneSet::kEspeakSwedish);
+  EXPECT_EQ(request.frames, 1961 * 60);
+  EXPECT_NO_THROW(request.Check());
 }
 
 }  // namespace

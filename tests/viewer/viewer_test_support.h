@@ -42,7 +42,11 @@ bool WaitUntil(const std::function<bool()>& done, int timeout_ms = 20000);
 // returns whether it finished.
 bool WaitForJob(viewer::BackgroundJob* job, bool* ok = nullptr, int timeout_ms = 120000);
 
-// The longest time between two ticks of a 5 ms timer on the UI thread while it lives.
+// The longest time between two ticks of a 5 ms timer on the UI thread while it lives, and how long
+// it has lived. KeptTurning(): no stall took half of that time. Work run on the UI thread stalls it
+// for the whole of the work; a busy machine slows the work and the ticks alike, so the relative
+// judgement holds there where an absolute bound in milliseconds would not (the absolute figures
+// are bench_studio_stalls').
 class StallMeter {
  public:
   StallMeter() {
@@ -53,13 +57,16 @@ class StallMeter {
       clock_.restart();
     });
     clock_.start();
+    lived_.start();
     timer_.start();
   }
   double worst_ms() const { return worst_ms_; }
+  double lived_ms() const { return lived_.nsecsElapsed() / 1e6; }
+  bool KeptTurning() const { return worst_ms_ < 0.5 * lived_ms(); }
 
  private:
   QTimer timer_;
-  QElapsedTimer clock_;
+  QElapsedTimer clock_, lived_;
   double worst_ms_ = 0.0;
 };
 

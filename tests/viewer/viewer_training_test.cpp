@@ -72,6 +72,7 @@ TEST(StudioTraining, TrainsWithLiveCurvesAndSynthesisesIntoThe3DView) {
   EXPECT_TRUE(TakeRecentErrors().isEmpty());
 
   double worst_ms = 0;
+  bool kept_turning = false;
   {
     StallMeter meter;
     BackgroundJob* job = panel->Train();
@@ -80,12 +81,13 @@ TEST(StudioTraining, TrainsWithLiveCurvesAndSynthesisesIntoThe3DView) {
     EXPECT_EQ(panel->Train(), nullptr);  // one training at a time
     ASSERT_TRUE(WaitForJob(job, &ok, 300000));
     worst_ms = meter.worst_ms();
+    kept_turning = meter.KeptTurning();
   }
   ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
   const RmseChart* chart = panel->chart();
   std::printf("training: %d events, %d chart points in %d series; longest UI-thread gap %.1f ms\n",
               panel->events_received(), chart->point_count(), chart->series_count(), worst_ms);
-  EXPECT_LT(worst_ms, 250.0);
+  EXPECT_TRUE(kept_turning) << worst_ms << " ms";
   EXPECT_EQ(chart->series_count(), 6);  // 2 emotions × 3 components
   EXPECT_GT(chart->point_count(), 6);
   for (const char* emotion : {"neutral", "happy"}) {

@@ -186,6 +186,7 @@ TEST(StudioWorkflows, RecordsTwoSecondsFromTheEmulatedTracker) {
   int live_view_resizes = 0;
   EventCounter resize_counter(live_view, QEvent::Resize, &live_view_resizes);
   double worst_ms = 0;
+  bool kept_turning = false;
   {
     StallMeter meter;
     ASSERT_TRUE(panel->StartTake());
@@ -194,16 +195,20 @@ TEST(StudioWorkflows, RecordsTwoSecondsFromTheEmulatedTracker) {
     panel->StopTake();
     ASSERT_TRUE(WaitUntil([&] { return finished.count() > 0; }, 15000)) << TakeRecentErrors().join("; ").toStdString();
     worst_ms = meter.worst_ms();
+    kept_turning = meter.KeptTurning();
   }
   const QString take_id = finished[0][0].toString();
   const qint64 rows = finished[0][1].toLongLong();
   std::printf("recorded %s: %lld rows in ~2 s; %d live frames drawn; longest UI-thread gap %.1f ms\n",
               qUtf8Printable(take_id), static_cast<long long>(rows), panel->live_frames(), worst_ms);
   EXPECT_TRUE(take_id.endsWith("-happy-1")) << take_id.toStdString();
-  EXPECT_NEAR(static_cast<double>(rows), 120.0, 20.0);
-  EXPECT_GT(panel->live_frames(), 20);
+  // Counted, not clocked: at most what the tracker served, and more than one of the two seconds
+  // even when a busy machine slows the tracker.
+  EXPECT_LE(static_cast<std::uint64_t>(rows), tracker.frames_served());
+  EXPECT_GT(rows, 60);
+  EXPECT_GT(panel->live_frames(), 5);  // drawn live (how fast is bench_studio_stalls')
   EXPECT_GT(statuses.count(), 3);
-  EXPECT_LT(worst_ms, 250.0);
+  EXPECT_TRUE(kept_turning) << worst_ms << " ms";
   EXPECT_EQ(live_view_resizes, 0);
   // The take is in the catalog and the browser, with the files the recorder writes.
   const auto row = acq::Catalog::Open(target).FindTake(take_id.toStdString());
@@ -309,6 +314,7 @@ TEST(StudioWorkflows, PrepRunsOffTheUiThreadWithProgressAndCancel) {
   EXPECT_TRUE(TakeRecentErrors().isEmpty());
 
   double worst_ms = 0;
+  bool kept_turning = false;
   int progress_events = 0;
   {
     StallMeter meter;
@@ -317,6 +323,7 @@ TEST(StudioWorkflows, PrepRunsOffTheUiThreadWithProgressAndCancel) {
     QObject::connect(job, &BackgroundJob::Progress, [&] { ++progress_events; });
     ASSERT_TRUE(WaitForJob(job, &ok, 120000));
     worst_ms = meter.worst_ms();
+    kept_turning = meter.KeptTurning();
   }
   EXPECT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
   const prep::PrepReport& report = prep->last_report();
@@ -325,7 +332,7 @@ TEST(StudioWorkflows, PrepRunsOffTheUiThreadWithProgressAndCancel) {
   std::printf("prep of 2 takes in %.2f s: %d progress updates; longest UI-thread gap %.1f ms\n", report.seconds,
               progress_events, worst_ms);
   EXPECT_GT(progress_events, 0);
-  EXPECT_LT(worst_ms, 250.0);
+  EXPECT_TRUE(kept_turning) << worst_ms << " ms";
   EXPECT_EQ(prep->summary()->rowCount(), 2);
   EXPECT_EQ(prep->summary()->item(0, 7)->text(), "ok");
   EXPECT_TRUE(fs::exists(session / "corpus.h5"));

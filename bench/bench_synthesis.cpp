@@ -1,0 +1,123 @@
+// `facecap synth --labels` end to end (issue 16 goal: ≥ 10 000× real time for an hour of labels):
+// the label file read and mapped to segments, the synthesis, the .fap and the C3D written — the
+// workflow the CLI runs (SetSegmentsFromLabels, RunSynthesis, WriteSynthesisFiles), each stage
+// timed on its own so the output says where the time goes. The model is the neutral model of a
+// small simulated corpus (or FACECAP_BENCH_MODEL); the labels are an hour of random espeak-sv
+// phones of 50–150 ms with a pause now and then, written as a Praat TextGrid.
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <random>
+
+#include <benchmark/benchmark.h>
+
+#include "core/io/registry.h"
+#include "core/speech/viseme_map.h"
+#include "prep/corpus_reader.h"
+#include "prep/pipeline.h"
+#include "sim/simulator.h"
+#include "training/synthesis_output.h"
+#include "training/trainer.h"
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+const fs::path& WorkDir() {
+  static const fs::path dir = [] {
+    const fs::path d = fs::temp_directory_path() / ("facecap_bench_synthesis_" + std::to_string(std::random_device{}()));
+    fs::create_directories(d);
+    return d;
+  }();
+  return dir;
+}
+
+const facecap::train::Model& NeutralModel() {
+  static const facecap::train::Model model = [] {
+    if (const char* file = std::getenv("FACECAP_BENCH_MODEL")) return facecap::train::LoadModel(file);
+    facecap::sim::SimulationOptions options;
+    options.out_dir = WorkDir() / "session";
+    options.sentences = 12;
+    options.emotions = {facecap::core::Emotion::kNeutral};
+    facecap::sim::Simulate(options);
+    facecap::prep::RunPrep(options.out_dir, {});
+    auto models = facecap::train::TrainModels(facecap::prep::ReadCorpus(options.out_dir / "corpus.h5"), {});
+    return models.front();
+  }();
+  return model;
+}
+
+// `seconds` of random phones as a TextGrid with a words tier (as an aligner writes) and a phones tier.
+fs::path LabelFile(double seconds) {
+  const fs::path path = WorkDir() / ("labels_" + std::to_string(static_cast<int>(seconds)) + ".TextGrid");
+  if (fs::exists(path)) return path;
+  const facecap::core::VisemeMap map = facecap::core::VisemeMap::Default();
+  std::vector<std::string> phones;
+  for (const char* phone : {"p", "b", "m", "f", "v", "t", "d", "n", "s", "l", "r", "k", "g", "h", "j", "i:", "e:", "E",
+                            "y:", "u:", "o:", "A:", "a", "@"})
+    if (map.Lookup(facecap::core::PhoneSet::kEspeakSwedish, phone)) phones.emplace_back(phone);
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> length(0.05, 0.15);
+  std::uniform_int_distribution<std::size_t> pick(0, phones.size() - 1);
+  facecap::core::LabelTier tier{"phones", facecap::core::TierKind::kInterval, 0.0, seconds, {}, {}};
+  facecap::core::LabelTier words{"words", facecap::core::TierKind::kInterval, 0.0, seconds, {}, {}};
+  double t = 0.0;
+  while (t < seconds - 0.3) {
+    const double end = std::min(seconds - 0.3, t + length(rng));
+    tier.intervals.push_back({t, end, tier.intervals.size() % 25 == 0 ? "" : phones[pick(rng)]});
+    t = end;
+  }
+  tier.intervals.push_back({t, seconds, ""});
+  for (double w = 0; w < seconds; w += 0.5) words.intervals.push_back({w, std::min(seconds, w + 0.5), "ord"});
+  facecap::core::Annotation labels;
+  labels.end_s = seconds;
+  labels.tiers = {words, tier};
+  facecap::io::WriteAnnotation(labels, path);
+  return path;
+}
+
+double Since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+void BM_SynthLabelsEndToEnd(benchmark::State& state) {
+  const facecap::train::Model& model = NeutralModel();
+  const double speech_s = static_cast<double>(state.range(0));
+  const fs::path labels = LabelFile(speech_s);
+  double read_s = 0, synth_s = 0, fap_s = 0, c3d_s = 0, total_s = 0;
+  for (auto _ : state) {
+    const auto start = Clock::now();
+    facecap::train::SynthesisRequest request;
+    request.model = &model;
+    facecap::train::SetSegmentsFromLabels(request, labels, facecap::core::PhoneSet::kEspeakSwedish);
+    read_s = Since(start);
+    const auto synth_start = Clock::now();
+    facecap::train::SynthesisRun run = facecap::train::RunSynthesis(request);
+    synth_s = Since(synth_start);
+    const auto fap_start = Clock::now();
+    facecap::train::WriteSynthesisFiles(model, run, {.fap = WorkDir() / "out.fap"});
+    fap_s = Since(fap_start);
+    const auto c3d_start = Clock::now();
+    facecap::train::WriteSynthesisFiles(model, run, {.markers = WorkDir() / "out.c3d"});
+    c3d_s = Since(c3d_start);
+    total_s = Since(start);
+  }
+  state.counters["speech_s"] = speech_s;
+  state.counters["read_labels_s"] = read_s;
+  state.counters["synthesis_s"] = synth_s;
+  state.counters["write_fap_s"] = fap_s;
+  state.counters["fap_MB"] = static_cast<double>(fs::file_size(WorkDir() / "out.fap")) / 1e6;
+  state.counters["write_c3d_s"] = c3d_s;
+  state.counters["x_real_time"] = speech_s / total_s;
+  state.counters["x_real_time_kernel"] = speech_s / synth_s;
+}
+
+}  // namespace
+
+BENCHMARK(BM_SynthLabelsEndToEnd)->Arg(600)->Arg(3600)->Unit(benchmark::kSecond)->Iterations(3)->UseRealTime();
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  std::filesystem::remove_all(WorkDir());
+}
