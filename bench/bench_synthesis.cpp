@@ -94,10 +94,13 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
     facecap::train::SynthesisRun run = facecap::train::RunSynthesis(request);
     synth_s = Since(synth_start);
     const auto fap_start = Clock::now();
-    facecap::train::WriteSynthesisFiles(model, run, {.fap = WorkDir() / "out.fap"});
+    facecap::train::SynthesisFiles fap_only, c3d_only;
+    fap_only.fap = WorkDir() / "out.fap";
+    c3d_only.markers = WorkDir() / "out.c3d";
+    facecap::train::WriteSynthesisFiles(model, run, fap_only);
     fap_s = Since(fap_start);
     const auto c3d_start = Clock::now();
-    facecap::train::WriteSynthesisFiles(model, run, {.markers = WorkDir() / "out.c3d"});
+    facecap::train::WriteSynthesisFiles(model, run, c3d_only);
     c3d_s = Since(c3d_start);
     total_s = Since(start);
   }

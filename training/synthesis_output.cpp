@@ -1,5 +1,6 @@
 #include "training/synthesis_output.h"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -56,6 +57,19 @@ core::AudioTrack SynthesisAudio(const SpokenSequence& spoken) {
   for (std::int64_t i = 0; i < speech; ++i) audio.samples(lead + i, 0) = spoken.speech.audio[static_cast<std::size_t>(i)];
   audio.channel_names = {"speech"};
   return audio;
+}
+
+void SetSegmentsFromLabels(SynthesisRequest& request, const std::filesystem::path& labels, core::PhoneSet phone_set) {
+  if (!request.model) throw Error("synthesis: no model");
+  const Model& model = *request.model;
+  const core::Annotation annotation = io::ReadAnnotation(labels);
+  request.segments = SegmentsFromTier(model, SpeechTier(annotation, labels.string()), request.visemes, phone_set);
+  // The frames the labels cover; a tier that ends on a frame time (up to rounding) ends there.
+  const double end_s = request.segments.back().end_s;
+  if (!(end_s <= SynthesisRequest::kMaxSeconds))
+    throw OptionsError("--labels " + labels.string() + ": the labels end at " + DescribeValue(end_s) +
+                       " s; one utterance is at most " + DescribeValue(SynthesisRequest::kMaxSeconds) + " s");
+  request.frames = std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(end_s * model.fps - 1e-6)));
 }
 
 void SynthesisRequest::Check() const {

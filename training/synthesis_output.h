@@ -44,8 +44,9 @@ struct SynthesisRequest {
   double lead_s = 0.3;                    // text: silence before and after the speech (s)
 
   // One utterance is at most this long (frames and lead included): what a synthesis allocates is
-  // bounded by it, whatever a label file or an option says.
-  static constexpr double kMaxSeconds = 600;
+  // bounded by it, whatever a label file or an option says. Two hours: the paper's whole corpus
+  // (1 961 s) synthesises in one go; at 60 Hz that is 432 000 frames, ≈ 0.3 GB of FAPs.
+  static constexpr double kMaxSeconds = 7200;
   // Throws OptionsError naming the field: lead_s finite in [0, 60], blend_weight in [0, 1],
   // frames at most kMaxSeconds of the model's frame rate.
   void Check() const;
@@ -57,6 +58,13 @@ struct SynthesisRun {
   std::string name;                       // the model's emotion, or "happy+sad" for a blend
   std::int64_t frames = 0;
 };
+
+// The segments of a time-aligned label file (any format the registry reads; the "visemes",
+// "phones" or "<speaker> - phones" tier, phones of `phone_set` or viseme class names) and the
+// frames they cover, into request.segments and request.frames. Throws FormatError for the file,
+// Error naming the file for a missing tier or unknown phones, OptionsError when the labels end
+// past kMaxSeconds.
+void SetSegmentsFromLabels(SynthesisRequest& request, const std::filesystem::path& labels, core::PhoneSet phone_set);
 
 // Synthesises the request. Throws Error for a request without a model, with both or neither of
 // text and segments, and what Synthesize/SynthesizeBlended/SpeakText throw.

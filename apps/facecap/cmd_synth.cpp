@@ -58,16 +58,7 @@ void Run(const SynthArgs& args) {
   if (!args.labels.empty()) {
     const auto set = core::ParsePhoneSet(args.phone_set);
     if (!set) throw Error("synth: unknown --phone-set \"" + args.phone_set + "\" (espeak-sv, sampa-sv, ipa, arpabet)");
-    const core::Annotation labels = io::ReadAnnotation(args.labels);
-    const core::LabelTier& tier = train::SpeechTier(labels, args.labels);
-    request.segments = train::SegmentsFromTier(model, tier, request.visemes, *set);
-    // The frames the labels cover; a tier that ends on a frame time (up to rounding) ends there.
-    const double end_s = request.segments.back().end_s;
-    if (!(end_s <= train::SynthesisRequest::kMaxSeconds))
-      throw OptionsError("--labels " + args.labels + ": the labels end at " + DescribeValue(end_s) +
-                         " s; one utterance is at most " + DescribeValue(train::SynthesisRequest::kMaxSeconds) + " s");
-    request.frames =
-        std::max<std::int64_t>(1, static_cast<std::int64_t>(std::ceil(request.segments.back().end_s * model.fps - 1e-6)));
+    train::SetSegmentsFromLabels(request, args.labels, *set);
   }
   const train::SynthesisRun run = train::RunSynthesis(request);
   for (const auto& name : run.result.unseen)

@@ -1,7 +1,10 @@
 #include "core/io/fap_file.h"
 
+#include <algorithm>
+#include <array>
+#include <charconv>
 #include <cmath>
-#include <sstream>
+#include <string>
 #include <vector>
 
 #include "core/error.h"
@@ -83,17 +86,22 @@ core::FapSequence ParseFap(std::string_view text, const std::string& source_name
                                     std::to_string(declared_frames) + " frames)");
     SplitWhitespaceInto(line, fields);
     // A mask written without spaces ("0011…") is accepted too.
-    std::string compact;
-    if (fields.size() == 1 && fields[0].size() == core::kFapCount) compact = std::string(fields[0]);
-    else if (fields.size() == core::kFapCount)
-      for (auto field : fields) compact += field.size() == 1 ? field[0] : '?';
-    if (compact.size() != core::kFapCount)
+    std::array<char, core::kFapCount> mask{};
+    bool mask_shaped = false;
+    if (fields.size() == 1 && fields[0].size() == core::kFapCount) {
+      std::copy(fields[0].begin(), fields[0].end(), mask.begin());
+      mask_shaped = true;
+    } else if (fields.size() == core::kFapCount) {
+      for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = fields[i].size() == 1 ? fields[i][0] : '?';
+      mask_shaped = true;
+    }
+    if (!mask_shaped)
       throw FormatError::AtLine(source_name, reader.line_number(),
                                 "a mask of 68 flags (0/1) for frame " + std::to_string(frame) + ", found " +
                                     std::to_string(fields.size()) + " fields");
     int tokens_needed = 1;
     for (int fap = 1; fap <= core::kFapCount; ++fap) {
-      const char flag = compact[static_cast<size_t>(fap - 1)];
+      const char flag = mask[static_cast<size_t>(fap - 1)];
       if (flag != '0' && flag != '1')
         throw FormatError::AtLine(source_name, reader.line_number(),
                                   "mask flag " + std::to_string(fap) + " of frame " + std::to_string(frame) + " to be 0 or 1");
@@ -114,7 +122,7 @@ core::FapSequence ParseFap(std::string_view text, const std::string& source_name
     for (int fap = 1; fap <= core::kFapCount; ++fap) {
       if (!faps.mask(frame, fap - 1)) continue;
       const int count = TokenCount(fap);
-      std::vector<double> numbers(static_cast<size_t>(count));
+      std::array<double, 6> numbers{};
       for (int k = 0; k < count; ++k) {
         // FAP values are integers in the standard; the bound keeps the int conversions of FAPs 1
         // and 2 (and the rounding when writing) defined for any input.
@@ -140,30 +148,47 @@ core::FapSequence ParseFap(std::string_view text, const std::string& source_name
 core::FapSequence ReadFap(const std::filesystem::path& path) { return ParseFap(ReadFileBytes(path), path.string()); }
 
 std::string SerializeFap(const core::FapSequence& faps) {
-  std::ostringstream out;
-  for (const auto& comment : faps.comments) out << "# " << comment << "\n";
+  std::string out;
+  for (const auto& comment : faps.comments) out += "# " + comment + "\n";
   std::string name = faps.name.empty() ? "facecap" : faps.name;
   for (char& c : name)
     if (c == ' ' || c == '\t') c = '_';
-  out << "2.1 " << name << " " << FormatDouble(faps.fps) << " " << faps.frame_count() << "\n";
+  out += "2.1 " + name + " " + FormatDouble(faps.fps) + " " + std::to_string(faps.frame_count()) + "\n";
+  // Written with to_chars into one growing string: a synthesis of an hour is ~70 MB of text, and
+  // stream formatting made writing it the slowest part of `facecap synth`.
+  char number[32];
+  const auto append_integer = [&](long long value) {
+    out += ' ';
+    out.append(number, std::to_chars(number, number + sizeof(number), value).ptr);
+  };
+  std::string mask_line(2 * core::kFapCount, ' ');
+  mask_line.back() = '\n';
   for (std::int64_t frame = 0; frame < faps.frame_count(); ++frame) {
-    for (int fap = 1; fap <= core::kFapCount; ++fap) out << (fap > 1 ? " " : "") << (faps.mask(frame, fap - 1) ? 1 : 0);
-    out << "\n" << frame;
+    int masked = 0;
+    for (int fap = 1; fap <= core::kFapCount; ++fap) {
+      const bool on = faps.mask(frame, fap - 1);
+      mask_line[static_cast<std::size_t>(2 * (fap - 1))] = on ? '1' : '0';
+      masked += on ? 1 : 0;
+    }
+    if (out.capacity() - out.size() < mask_line.size() + 24 + 12 * static_cast<std::size_t>(masked + 10))
+      out.reserve(out.size() + (out.size() / 2) + 4096);
+    out += mask_line;
+    out.append(number, std::to_chars(number, number + sizeof(number), frame).ptr);
     for (int fap = 1; fap <= core::kFapCount; ++fap) {
       if (!faps.mask(frame, fap - 1)) continue;
-      if (fap == 1) for (int v : faps.viseme[static_cast<size_t>(frame)]) out << " " << v;
-      else if (fap == 2) for (int v : faps.expression[static_cast<size_t>(frame)]) out << " " << v;
+      if (fap == 1) for (int v : faps.viseme[static_cast<size_t>(frame)]) append_integer(v);
+      else if (fap == 2) for (int v : faps.expression[static_cast<size_t>(frame)]) append_integer(v);
       else {
         const double value = faps.values(frame, fap - 1);
         if (!std::isfinite(value) || std::abs(value) > kMaxFapMagnitude)
           throw Error("cannot write FAP " + std::to_string(fap) + " of frame " + std::to_string(frame) + " = " +
                       FormatDouble(value) + " to a .fap file: values must be finite and within +-2^31");
-        out << " " << std::llround(value);
+        append_integer(std::llround(value));
       }
     }
-    out << "\n";
+    out += '\n';
   }
-  return out.str();
+  return out;
 }
 
 void WriteFap(const core::FapSequence& faps, const std::filesystem::path& path) {

@@ -53,6 +53,27 @@ TEST(FapFile, ParsesHeaderMaskAndCompoundFaps) {
   EXPECT_EQ(faps.Value(1, 68), -2);
 }
 
+TEST(FapFile, WritesTheStandardsTextExactly) {
+  // Comments, the header, a mask line of 68 flags separated by spaces, then the frame number and
+  // the masked FAPs in order (FAP 1 four tokens, FAP 2 six), values rounded to integers.
+  core::FapSequence faps(2, 25.0);
+  faps.name = "two words";
+  faps.comments = {"by facecap"};
+  faps.mask(0, 0) = 1;
+  faps.viseme[0] = {1, 2, 50, 0};
+  faps.Set(0, 3, -120.4);
+  faps.Set(0, 68, 33);
+  faps.mask(1, 1) = 1;
+  faps.expression[1] = {2, 63, 5, 10, 0, 1};
+  faps.Set(1, 4, 1e6 + 0.5);
+  std::string mask0(68 * 2 - 1, '0'), mask1 = mask0;
+  for (int i = 0; i < 67; ++i) mask0[static_cast<size_t>(2 * i + 1)] = mask1[static_cast<size_t>(2 * i + 1)] = ' ';
+  mask0[0] = mask0[4] = mask0[2 * 67] = '1';
+  mask1[2] = mask1[6] = '1';
+  EXPECT_EQ(SerializeFap(faps), "# by facecap\n2.1 two_words 25 2\n" + mask0 + "\n0 1 2 50 0 -120 33\n" + mask1 +
+                                    "\n1 2 63 5 10 0 1 1000001\n");
+}
+
 TEST(FapFile, RoundTripIsExactForIntegerValues) {
   const core::FapSequence faps = RandomFaps(1, 200);
   test::TempDir dir;
