@@ -83,7 +83,7 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   const facecap::train::Model& model = NeutralModel();
   const double speech_s = static_cast<double>(state.range(0));
   const fs::path labels = LabelFile(speech_s);
-  double read_s = 0, synth_s = 0, fap_s = 0, c3d_s = 0, total_s = 0;
+  double read_s = 0, synth_s = 0, write_s = 0, fap_s = 0, c3d_s = 0, markers_s = 0, total_s = 0;
   for (auto _ : state) {
     const auto start = Clock::now();
     facecap::train::SynthesisRequest request;
@@ -93,30 +93,43 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
     const auto synth_start = Clock::now();
     facecap::train::SynthesisRun run = facecap::train::RunSynthesis(request);
     synth_s = Since(synth_start);
-    const auto fap_start = Clock::now();
+    // The CLI's write: .fap and C3D side by side.
+    const auto write_start = Clock::now();
+    facecap::train::SynthesisFiles both;
+    both.fap = WorkDir() / "out.fap";
+    both.markers = WorkDir() / "out.c3d";
+    facecap::train::WriteSynthesisFiles(model, run, both);
+    write_s = Since(write_start);
+    total_s = Since(start);
+    // Each output alone, to say where the write time goes (not part of the total).
     facecap::train::SynthesisFiles fap_only, c3d_only;
-    fap_only.fap = WorkDir() / "out.fap";
-    c3d_only.markers = WorkDir() / "out.c3d";
+    fap_only.fap = WorkDir() / "alone.fap";
+    c3d_only.markers = WorkDir() / "alone.c3d";
+    const auto fap_start = Clock::now();
     facecap::train::WriteSynthesisFiles(model, run, fap_only);
     fap_s = Since(fap_start);
     const auto c3d_start = Clock::now();
     facecap::train::WriteSynthesisFiles(model, run, c3d_only);
     c3d_s = Since(c3d_start);
-    total_s = Since(start);
+    const auto markers_start = Clock::now();
+    const facecap::core::Take markers = facecap::train::SynthesisMarkers(model, run.result.faps);
+    markers_s = Since(markers_start);
   }
   state.counters["speech_s"] = speech_s;
   state.counters["read_labels_s"] = read_s;
   state.counters["synthesis_s"] = synth_s;
-  state.counters["write_fap_s"] = fap_s;
+  state.counters["write_both_s"] = write_s;
+  state.counters["write_fap_alone_s"] = fap_s;
   state.counters["fap_MB"] = static_cast<double>(fs::file_size(WorkDir() / "out.fap")) / 1e6;
-  state.counters["write_c3d_s"] = c3d_s;
+  state.counters["write_c3d_alone_s"] = c3d_s;  // markers from FAPs included
+  state.counters["markers_from_faps_s"] = markers_s;
   state.counters["x_real_time"] = speech_s / total_s;
   state.counters["x_real_time_kernel"] = speech_s / synth_s;
 }
 
 }  // namespace
 
-BENCHMARK(BM_SynthLabelsEndToEnd)->Arg(600)->Arg(3600)->Unit(benchmark::kSecond)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_SynthLabelsEndToEnd)->Arg(600)->Arg(1200)->Arg(2400)->Arg(3600)->Unit(benchmark::kSecond)->Iterations(3)->UseRealTime();
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);

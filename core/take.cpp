@@ -3,6 +3,8 @@
 #include <cmath>
 #include <limits>
 
+#include "core/memory.h"
+
 namespace facecap::core {
 
 Take::Take(std::vector<std::string> names, std::int64_t frames, double rate)
@@ -18,6 +20,10 @@ void Take::ResizeFrames(std::int64_t frames) {
   camera_masks.conservativeResize(frames, markers);
   flags.conservativeResize(frames, markers);
   if (frames > old_frames) {
+    if (old_frames == 0) {  // fresh storage, about to be filled
+      AdviseHugePagesFor(positions);
+      AdviseHugePagesFor(residuals);
+    }
     const std::int64_t added = frames - old_frames;
     positions.bottomRows(added).setConstant(std::numeric_limits<float>::quiet_NaN());
     residuals.bottomRows(added).setConstant(-1.0f);

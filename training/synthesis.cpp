@@ -5,6 +5,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "core/memory.h"
 #include "core/parallel.h"
 
 namespace facecap::train {
@@ -49,7 +50,9 @@ int ThreadsFor(Eigen::Index work, int jobs) {
 
 Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan) {
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
-  Eigen::MatrixXd scores = Eigen::MatrixXd::Zero(times, model.pca.count());
+  Eigen::MatrixXd scores(times, model.pca.count());
+  core::AdviseHugePagesFor(scores);
+  scores.setZero();
   if (plan.segments.empty()) return scores;  // nothing seen: the PCA mean
   // Components are independent: long utterances spread them over the cores (each column is
   // written by one thread, so the result does not depend on the thread count).
@@ -90,11 +93,14 @@ Eigen::MatrixXd ReconstructFaps(const Pca& pca, const Eigen::MatrixXd& scores) {
   const int threads = ThreadsFor(scores.rows() * scores.cols(), 8);
   if (threads == 1) return pca.Reconstruct(scores);
   Eigen::MatrixXd faps(scores.rows(), pca.mean.size());
+  core::AdviseHugePagesFor(faps);
   std::vector<int> parts(static_cast<std::size_t>(threads));
   for (int p = 0; p < threads; ++p) parts[static_cast<std::size_t>(p)] = p;
   RunInParallel(threads, parts, [&](int p) {
     const Eigen::Index begin = scores.rows() * p / threads, end = scores.rows() * (p + 1) / threads;
-    faps.middleRows(begin, end - begin) = pca.Reconstruct(scores.middleRows(begin, end - begin));
+    // Into place: no per-part temporary the size of the result.
+    faps.middleRows(begin, end - begin).noalias() = scores.middleRows(begin, end - begin) * pca.components;
+    faps.middleRows(begin, end - begin).rowwise() += pca.mean.transpose();
   });
   return faps;
 }
@@ -230,10 +236,12 @@ SynthesisResult SynthesizeBlended(const Model& model, const Model& other, double
 
 std::string BlendName(const Model& model, const Model& other) { return model.emotion + "+" + other.emotion; }
 
-Eigen::MatrixXd FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps) {
+core::PointMatrix FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps) {
   if (!model.fap_map) throw Error("the model has no FAP map (train it from a corpus with /fap_map) — cannot make markers");
   if (!model.fapu) throw Error("the model has no FAPU — cannot turn FAPs into millimetres");
-  return model.fap_map->ToFapMap(*model.fapu).ToMarkerFrames(faps);
+  core::PointMatrix markers;
+  model.fap_map->ToFapMap(*model.fapu).ToMarkerFrames(faps, markers);
+  return markers;
 }
 
 }  // namespace facecap::train

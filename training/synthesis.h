@@ -17,6 +17,7 @@
 #include "core/annotation.h"
 #include "core/speech/espeak_frontend.h"
 #include "core/speech/viseme_map.h"
+#include "core/take.h"
 #include "training/model.h"
 
 namespace facecap::train {
@@ -71,8 +72,9 @@ SynthesisResult SynthesizeBlended(const Model& model, const Model& other, double
 // "happy+sad": what a blend is called in file names and on screen.
 std::string BlendName(const Model& model, const Model& other);
 
-// Marker trajectories (frames × 3n, head frame mm, the map's marker order) for synthesised FAPs.
+// Marker trajectories (frames × 3n floats as a Take holds them, head frame mm, the map's marker
+// order) for synthesised FAPs.
 // Throws Error when the model has no FAP map or no FAPU.
-Eigen::MatrixXd FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps);
+core::PointMatrix FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps);
 
 }  // namespace facecap::train

@@ -2,27 +2,27 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <string>
+#include <vector>
 
 #include "core/fap_sequence.h"
+#include "core/memory.h"
 #include "core/io/fap_file.h"
 #include "core/error.h"
 #include "core/io/audio_file.h"
 #include "core/io/file_util.h"
 #include "core/io/registry.h"
 #include "core/options.h"
+#include "core/parallel.h"
 
 namespace facecap::train {
 
 void WriteSynthesisFap(const Model& model, const Eigen::MatrixXd& faps, const std::string& name,
                        const std::filesystem::path& path) {
-  core::FapSequence sequence(faps.rows(), model.fps);
-  sequence.name = name;
-  for (Eigen::Index f = 0; f < faps.rows(); ++f)
-    for (std::size_t k = 0; k < model.fap_ids.size(); ++k)
-      sequence.Set(f, model.fap_ids[k], faps(f, static_cast<Eigen::Index>(k)));
-  sequence.comments.push_back("synthesised by facecap with the " + model.emotion + " model");
-  io::WriteFap(sequence, path);
+  io::WriteFap(io::UniformFapStream{name, model.fps, {"synthesised by facecap with the " + model.emotion + " model"},
+                                    model.fap_ids, faps},
+               path);
 }
 
 void WriteSynthesisCsv(const Model& model, const Eigen::MatrixXd& faps, const std::filesystem::path& path) {
@@ -38,10 +38,14 @@ void WriteSynthesisCsv(const Model& model, const Eigen::MatrixXd& faps, const st
 }
 
 core::Take SynthesisMarkers(const Model& model, const Eigen::MatrixXd& faps) {
-  const Eigen::MatrixXd markers = FapsToMarkers(model, faps);
-  core::Take take(model.fap_map->marker_names, faps.rows(), model.fps);
-  take.positions = markers.cast<float>();
+  core::PointMatrix markers = FapsToMarkers(model, faps);
+  core::Take take(model.fap_map->marker_names, 0, model.fps);
+  take.positions = std::move(markers);
+  take.residuals.resize(faps.rows(), take.marker_count());
+  core::AdviseHugePagesFor(take.residuals);
   take.residuals.setZero();
+  take.camera_masks.setZero(faps.rows(), take.marker_count());
+  take.flags.resize(faps.rows(), take.marker_count());
   take.flags.setConstant(core::kMeasured);
   take.metadata["source"] = "facecap synth";
   take.metadata["emotion"] = model.emotion;
@@ -126,11 +130,14 @@ void WriteSynthesisFiles(const Model& model, const SynthesisRun& run, const Synt
     throw Error("synthesis: audio and labels come from synthesising text (label files carry no audio)");
   for (const auto* path : {&files.fap, &files.csv, &files.markers, &files.audio, &files.labels})
     if (!path->empty() && path->has_parent_path()) std::filesystem::create_directories(path->parent_path());
-  if (!files.fap.empty()) WriteSynthesisFap(model, run.result.faps, run.name, files.fap);
-  if (!files.csv.empty()) WriteSynthesisCsv(model, run.result.faps, files.csv);
-  if (!files.markers.empty()) io::WriteTake(SynthesisMarkers(model, run.result.faps), files.markers);
-  if (!files.audio.empty()) io::WriteAudio(SynthesisAudio(*run.spoken), files.audio);
-  if (!files.labels.empty()) io::WriteAnnotation(run.spoken->labels, files.labels);
+  // The outputs are independent: written side by side (an hour's .fap and C3D are ~50 and ~100 MB).
+  std::vector<std::function<void()>> writes;
+  if (!files.fap.empty()) writes.emplace_back([&] { WriteSynthesisFap(model, run.result.faps, run.name, files.fap); });
+  if (!files.csv.empty()) writes.emplace_back([&] { WriteSynthesisCsv(model, run.result.faps, files.csv); });
+  if (!files.markers.empty()) writes.emplace_back([&] { io::WriteTake(SynthesisMarkers(model, run.result.faps), files.markers); });
+  if (!files.audio.empty()) writes.emplace_back([&] { io::WriteAudio(SynthesisAudio(*run.spoken), files.audio); });
+  if (!files.labels.empty()) writes.emplace_back([&] { io::WriteAnnotation(run.spoken->labels, files.labels); });
+  core::ParallelFor(writes.size(), core::HardwareThreads(), [&](std::size_t i) { writes[i](); });
 }
 
 }  // namespace facecap::train

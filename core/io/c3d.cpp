@@ -19,6 +19,7 @@ void C3dWriteOptions::Check() const {
   if (!std::isfinite(point_scale) || point_scale < 0.0)
     throw OptionsError(fmt::format("C3dWriteOptions::point_scale = {} must be >= 0 (0 = choose from the data)",
                                    point_scale));
+  if (chunk_bytes < 1) throw OptionsError("C3dWriteOptions::chunk_bytes = 0 must be >= 1");
 }
 
 bool SniffC3d(std::span<const std::uint8_t> head) {

@@ -60,6 +60,9 @@ struct C3dWriteOptions {
   // it, else chosen so the largest coordinate maps to 32000 counts. (Float storage sets |POINT:SCALE|
   // to span the largest residual in 255 steps, as it only scales W's residual byte there.)
   double point_scale = 0.0;
+  // WriteC3d encodes the data section this many bytes (whole frames, at least one) at a time: what
+  // writing a file holds beside the take, however long the take.
+  std::size_t chunk_bytes = std::size_t{4} << 20;
   // Checks the rules above; throws OptionsError naming the field.
   void Check() const;
 };

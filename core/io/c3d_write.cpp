@@ -91,7 +91,10 @@ AnalogCoding ChooseCoding(const core::AnalogChannel& channel, bool float_storage
 class Writer {
  public:
   Writer(const core::Take& take, const C3dWriteOptions& options) : take_(take), options_(options) {}
+  // The whole file in memory, or streamed to `file` a chunk of frames at a time (an hour of
+  // synthesised markers is ~100 MB that need not exist twice).
   std::string Write();
+  void WriteTo(AtomicFileWriter& file);
 
  private:
   void CheckTake();
@@ -99,7 +102,12 @@ class Writer {
   void BuildGroups(int data_start);
   std::string ParameterSection() const;
   void WriteHeader(std::uint8_t* header, int data_start) const;
+  // Checks the take and builds the parameter section; returns the header block and parameters.
+  std::string Prepare();
+  std::size_t FrameBytes() const;
+  // Encodes frames [begin, end) into `data` (frame `begin` at data[0]).
   void WriteData(std::uint8_t* data, std::int64_t begin, std::int64_t end) const;
+  void WriteDataInParallel(std::uint8_t* data, std::int64_t begin, std::int64_t end) const;
 
   struct Group {
     std::string name, description;
@@ -405,7 +413,7 @@ void Writer::WriteData(std::uint8_t* data, std::int64_t begin, std::int64_t end)
     offset[c] = coding_[c].offset;
   }
   for (std::int64_t f = begin; f < end; ++f) {
-    std::uint8_t* out = data + static_cast<std::size_t>(f) * frame_bytes;
+    std::uint8_t* out = data + static_cast<std::size_t>(f - begin) * frame_bytes;
     const float* position = take_.positions.row(f).data();
     for (int m = 0; m < markers_; ++m, out += 4 * word) {
       const float x = position[3 * m], y = position[3 * m + 1], z = position[3 * m + 2];
@@ -439,7 +447,11 @@ void Writer::WriteData(std::uint8_t* data, std::int64_t begin, std::int64_t end)
   }
 }
 
-std::string Writer::Write() {
+std::size_t Writer::FrameBytes() const {
+  return (float_ ? 4 : 2) * (4 * static_cast<std::size_t>(markers_) + take_.analog.size() * per_frame_);
+}
+
+std::string Writer::Prepare() {
   options_.Check();
   float_ = options_.storage == C3dWriteOptions::Storage::kFloat;
   CheckTake();
@@ -450,22 +462,50 @@ std::string Writer::Write() {
   const int data_start = static_cast<int>(2 + ParameterSection().size() / kBlock);
   BuildGroups(data_start);
   const std::string parameters = ParameterSection();
-  const std::size_t frame_bytes =
-      (float_ ? 4 : 2) * (4 * static_cast<std::size_t>(markers_) + take_.analog.size() * per_frame_);
-  const std::size_t data_bytes = frame_bytes * static_cast<std::size_t>(frames_);
-  std::string out(kBlock + parameters.size() + (data_bytes + kBlock - 1) / kBlock * kBlock, '\0');
-  auto* bytes = reinterpret_cast<std::uint8_t*>(out.data());
-  WriteHeader(bytes, data_start);
-  std::memcpy(bytes + kBlock, parameters.data(), parameters.size());
-  // Large takes are encoded on all cores in contiguous frame ranges (the work cannot throw).
-  const int threads = data_bytes < (std::size_t{64} << 20) ? 1 : std::clamp<int>(static_cast<int>(std::thread::hardware_concurrency()), 1, 8);
+  std::string head(kBlock + parameters.size(), '\0');
+  WriteHeader(reinterpret_cast<std::uint8_t*>(head.data()), data_start);
+  std::memcpy(head.data() + kBlock, parameters.data(), parameters.size());
+  return head;
+}
+
+// Large ranges are encoded on all cores in contiguous frame ranges (the work cannot throw).
+void Writer::WriteDataInParallel(std::uint8_t* data, std::int64_t begin, std::int64_t end) const {
+  const std::size_t bytes = FrameBytes() * static_cast<std::size_t>(end - begin);
+  const int threads = bytes < (std::size_t{2} << 20) ? 1 : std::clamp<int>(static_cast<int>(std::thread::hardware_concurrency()), 1, 8);
+  const std::int64_t frames = end - begin;
+  const auto part = [&](int t) { return begin + frames * t / threads; };
   std::vector<std::thread> workers;
-  std::uint8_t* data = bytes + kBlock + parameters.size();
   for (int t = 1; t < threads; ++t)
-    workers.emplace_back([this, data, t, threads] { WriteData(data, frames_ * t / threads, frames_ * (t + 1) / threads); });
-  WriteData(data, 0, frames_ / threads);
+    workers.emplace_back([this, data, t, &part] { WriteData(data + FrameBytes() * static_cast<std::size_t>(part(t) - part(0)), part(t), part(t + 1)); });
+  WriteData(data, begin, part(1));
   for (auto& worker : workers) worker.join();
+}
+
+std::string Writer::Write() {
+  std::string out = Prepare();
+  const std::size_t data_bytes = FrameBytes() * static_cast<std::size_t>(frames_);
+  const std::size_t head = out.size();
+  out.resize(head + (data_bytes + kBlock - 1) / kBlock * kBlock, '\0');
+  WriteDataInParallel(reinterpret_cast<std::uint8_t*>(out.data()) + head, 0, frames_);
   return out;
+}
+
+void Writer::WriteTo(AtomicFileWriter& file) {
+  file.Write(Prepare());
+  const std::size_t frame_bytes = FrameBytes();
+  const std::size_t data_bytes = frame_bytes * static_cast<std::size_t>(frames_);
+  // Chunks of whole frames, encoded into one reused buffer.
+  const std::int64_t chunk_frames =
+      std::max<std::int64_t>(1, static_cast<std::int64_t>(options_.chunk_bytes / std::max<std::size_t>(frame_bytes, 1)));
+  std::string chunk;
+  for (std::int64_t first = 0; first < frames_ && frame_bytes > 0; first += chunk_frames) {
+    const std::int64_t last = std::min(frames_, first + chunk_frames);
+    chunk.resize(frame_bytes * static_cast<std::size_t>(last - first));
+    WriteDataInParallel(reinterpret_cast<std::uint8_t*>(chunk.data()), first, last);
+    file.Write(chunk);
+  }
+  const std::size_t padding = (data_bytes + kBlock - 1) / kBlock * kBlock - data_bytes;
+  file.Write(std::string(padding, '\0'));
 }
 
 }  // namespace
@@ -475,7 +515,9 @@ std::string SerializeC3d(const core::Take& take, const C3dWriteOptions& options)
 }
 
 void WriteC3d(const core::Take& take, const std::filesystem::path& path, const C3dWriteOptions& options) {
-  WriteFileAtomically(path, SerializeC3d(take, options));
+  AtomicFileWriter file(path);
+  Writer(take, options).WriteTo(file);
+  file.Commit();
 }
 
 }  // namespace facecap::io

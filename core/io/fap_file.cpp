@@ -147,52 +147,116 @@ core::FapSequence ParseFap(std::string_view text, const std::string& source_name
 
 core::FapSequence ReadFap(const std::filesystem::path& path) { return ParseFap(ReadFileBytes(path), path.string()); }
 
-std::string SerializeFap(const core::FapSequence& faps) {
+namespace {
+
+// Writers format into one string (to_chars, no streams: an hour of synthesis is ~55 MB of text)
+// and hand it to the file a chunk at a time.
+constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
+
+std::string HeaderText(const std::vector<std::string>& comments, std::string name, double fps, std::int64_t frames) {
   std::string out;
-  for (const auto& comment : faps.comments) out += "# " + comment + "\n";
-  std::string name = faps.name.empty() ? "facecap" : faps.name;
+  for (const auto& comment : comments) out += "# " + comment + "\n";
+  if (name.empty()) name = "facecap";
   for (char& c : name)
     if (c == ' ' || c == '\t') c = '_';
-  out += "2.1 " + name + " " + FormatDouble(faps.fps) + " " + std::to_string(faps.frame_count()) + "\n";
-  // Written with to_chars into one growing string: a synthesis of an hour is ~70 MB of text, and
-  // stream formatting made writing it the slowest part of `facecap synth`.
-  char number[32];
-  const auto append_integer = [&](long long value) {
-    out += ' ';
-    out.append(number, std::to_chars(number, number + sizeof(number), value).ptr);
-  };
-  std::string mask_line(2 * core::kFapCount, ' ');
-  mask_line.back() = '\n';
-  for (std::int64_t frame = 0; frame < faps.frame_count(); ++frame) {
-    int masked = 0;
-    for (int fap = 1; fap <= core::kFapCount; ++fap) {
-      const bool on = faps.mask(frame, fap - 1);
-      mask_line[static_cast<std::size_t>(2 * (fap - 1))] = on ? '1' : '0';
-      masked += on ? 1 : 0;
+  return out + "2.1 " + name + " " + FormatDouble(fps) + " " + std::to_string(frames) + "\n";
+}
+
+void AppendInteger(std::string& out, long long value) {
+  char number[24];
+  out.append(number, std::to_chars(number, number + sizeof(number), value).ptr);
+}
+
+void AppendValue(std::string& out, double value, int fap, std::int64_t frame) {
+  if (!std::isfinite(value) || std::abs(value) > kMaxFapMagnitude)
+    throw Error("cannot write FAP " + std::to_string(fap) + " of frame " + std::to_string(frame) + " = " +
+                FormatDouble(value) + " to a .fap file: values must be finite and within +-2^31");
+  out += ' ';
+  AppendInteger(out, std::llround(value));
+}
+
+// "f f f … f\n": the 68 flags of a mask line, separated by spaces.
+std::string MaskLine(const std::array<bool, core::kFapCount>& sent) {
+  std::string line(2 * core::kFapCount, ' ');
+  for (std::size_t i = 0; i < sent.size(); ++i) line[2 * i] = sent[i] ? '1' : '0';
+  line.back() = '\n';
+  return line;
+}
+
+void AppendFrame(std::string& out, const core::FapSequence& faps, std::int64_t frame) {
+  std::array<bool, core::kFapCount> sent{};
+  for (int fap = 1; fap <= core::kFapCount; ++fap) sent[static_cast<std::size_t>(fap - 1)] = faps.mask(frame, fap - 1);
+  out += MaskLine(sent);
+  AppendInteger(out, frame);
+  for (int fap = 1; fap <= core::kFapCount; ++fap) {
+    if (!sent[static_cast<std::size_t>(fap - 1)]) continue;
+    if (fap == 1) {
+      for (int v : faps.viseme[static_cast<size_t>(frame)]) (out += ' ', AppendInteger(out, v));
+    } else if (fap == 2) {
+      for (int v : faps.expression[static_cast<size_t>(frame)]) (out += ' ', AppendInteger(out, v));
+    } else {
+      AppendValue(out, faps.values(frame, fap - 1), fap, frame);
     }
-    if (out.capacity() - out.size() < mask_line.size() + 24 + 12 * static_cast<std::size_t>(masked + 10))
-      out.reserve(out.size() + (out.size() / 2) + 4096);
-    out += mask_line;
-    out.append(number, std::to_chars(number, number + sizeof(number), frame).ptr);
-    for (int fap = 1; fap <= core::kFapCount; ++fap) {
-      if (!faps.mask(frame, fap - 1)) continue;
-      if (fap == 1) for (int v : faps.viseme[static_cast<size_t>(frame)]) append_integer(v);
-      else if (fap == 2) for (int v : faps.expression[static_cast<size_t>(frame)]) append_integer(v);
-      else {
-        const double value = faps.values(frame, fap - 1);
-        if (!std::isfinite(value) || std::abs(value) > kMaxFapMagnitude)
-          throw Error("cannot write FAP " + std::to_string(fap) + " of frame " + std::to_string(frame) + " = " +
-                      FormatDouble(value) + " to a .fap file: values must be finite and within +-2^31");
-        append_integer(std::llround(value));
-      }
-    }
-    out += '\n';
   }
+  out += '\n';
+}
+
+}  // namespace
+
+std::string SerializeFap(const core::FapSequence& faps) {
+  std::string out = HeaderText(faps.comments, faps.name, faps.fps, faps.frame_count());
+  for (std::int64_t frame = 0; frame < faps.frame_count(); ++frame) AppendFrame(out, faps, frame);
   return out;
 }
 
 void WriteFap(const core::FapSequence& faps, const std::filesystem::path& path) {
-  WriteFileAtomically(path, SerializeFap(faps));
+  AtomicFileWriter file(path);
+  std::string out = HeaderText(faps.comments, faps.name, faps.fps, faps.frame_count());
+  out.reserve(kChunkBytes + 4096);
+  for (std::int64_t frame = 0; frame < faps.frame_count(); ++frame) {
+    AppendFrame(out, faps, frame);
+    if (out.size() >= kChunkBytes) {
+      file.Write(out);
+      out.clear();
+    }
+  }
+  file.Write(out);
+  file.Commit();
+}
+
+void WriteFap(const UniformFapStream& stream, const std::filesystem::path& path) {
+  const Eigen::MatrixXd& values = stream.values;
+  std::array<bool, core::kFapCount> sent{};
+  for (const int fap : stream.fap_ids) {
+    if (fap < 3 || fap > core::kFapCount || sent[static_cast<std::size_t>(fap - 1)])
+      throw Error("a uniform FAP stream sends each of FAPs 3–68 at most once; FAP " + std::to_string(fap) + " is not");
+    sent[static_cast<std::size_t>(fap - 1)] = true;
+  }
+  if (values.cols() != static_cast<Eigen::Index>(stream.fap_ids.size()))
+    throw Error("a uniform FAP stream needs one column per FAP: " + std::to_string(values.cols()) + " columns for " +
+                std::to_string(stream.fap_ids.size()) + " FAPs");
+  // Columns in FAP order, as the data line lists them.
+  std::vector<Eigen::Index> column_of_fap;
+  for (int fap = 3; fap <= core::kFapCount; ++fap)
+    if (sent[static_cast<std::size_t>(fap - 1)])
+      column_of_fap.push_back(std::find(stream.fap_ids.begin(), stream.fap_ids.end(), fap) - stream.fap_ids.begin());
+  const std::string mask_line = MaskLine(sent);
+  AtomicFileWriter file(path);
+  std::string out = HeaderText(stream.comments, stream.name, stream.fps, values.rows());
+  out.reserve(kChunkBytes + 4096);
+  for (Eigen::Index frame = 0; frame < values.rows(); ++frame) {
+    out += mask_line;
+    AppendInteger(out, frame);
+    for (const Eigen::Index column : column_of_fap)
+      AppendValue(out, values(frame, column), stream.fap_ids[static_cast<std::size_t>(column)], frame);
+    out += '\n';
+    if (out.size() >= kChunkBytes) {
+      file.Write(out);
+      out.clear();
+    }
+  }
+  file.Write(out);
+  file.Commit();
 }
 
 }  // namespace facecap::io

@@ -6,6 +6,9 @@
 #include <span>
 #include <string>
 #include <string_view>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include "core/fap_sequence.h"
 
@@ -16,8 +19,21 @@ bool SniffFap(std::span<const std::uint8_t> head);
 core::FapSequence ReadFap(const std::filesystem::path& path);
 core::FapSequence ParseFap(std::string_view text, const std::string& source_name);
 
-// Values are rounded to integers, as the format's users expect.
+// Values are rounded to integers, as the format's users expect. Throws Error for a value that is
+// not finite or beyond ±2^31, IoError when the file cannot be written (`path` then untouched).
 void WriteFap(const core::FapSequence& faps, const std::filesystem::path& path);
 std::string SerializeFap(const core::FapSequence& faps);
+
+// A stream in which every frame sends the same FAPs, as a synthesis does: written straight from
+// its frames × FAPs values (column k holds FAP fap_ids[k], each of 3–68 at most once), the same
+// text WriteFap writes for the equivalent FapSequence, without building one.
+struct UniformFapStream {
+  std::string name;
+  double fps = 0;
+  std::vector<std::string> comments;
+  std::vector<int> fap_ids;
+  const Eigen::MatrixXd& values;
+};
+void WriteFap(const UniformFapStream& stream, const std::filesystem::path& path);
 
 }  // namespace facecap::io

@@ -210,35 +210,63 @@ int RemoveStaleTemporaries(const std::filesystem::path& path) {
   return removed;
 }
 
-void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes, bool durable) {
-  RemoveStaleTemporaries(path);
-  const std::filesystem::path folder = path.parent_path().empty() ? std::filesystem::path(".") : path.parent_path();
-  const auto folder_before = ChangeTime(folder);
-  const std::filesystem::path temporary = TemporaryPathFor(path);
-  auto fail = [&](const char* what) {
-    const std::string reason = std::strerror(errno);
-    ::unlink(temporary.c_str());
-    throw IoError(std::string("cannot ") + what + " " + path.string() + ": " + reason);
-  };
-  const int fd = ::open(temporary.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) fail("create");
+AtomicFileWriter::AtomicFileWriter(std::filesystem::path path) : path_(std::move(path)) {
+  RemoveStaleTemporaries(path_);
+  folder_ = path_.parent_path().empty() ? std::filesystem::path(".") : path_.parent_path();
+  if (const auto before = ChangeTime(folder_)) {
+    have_folder_time_ = true;
+    folder_seconds_ = before->tv_sec;
+    folder_nanoseconds_ = before->tv_nsec;
+  }
+  temporary_ = TemporaryPathFor(path_);
+  fd_ = ::open(temporary_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) Fail("create");
+}
+
+AtomicFileWriter::~AtomicFileWriter() {
+  if (fd_ < 0) return;
+  ::close(fd_);
+  ::unlink(temporary_.c_str());
+}
+
+void AtomicFileWriter::Fail(const char* what) {
+  const std::string reason = std::strerror(errno);
+  if (fd_ >= 0) ::close(fd_);
+  fd_ = -1;
+  ::unlink(temporary_.c_str());
+  throw IoError(std::string("cannot ") + what + " " + path_.string() + ": " + reason);
+}
+
+void AtomicFileWriter::Write(std::string_view bytes) {
+  if (fd_ < 0) throw IoError("cannot write " + path_.string() + ": already committed or failed");
   std::size_t written = 0;
   while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    const ssize_t n = ::write(fd_, bytes.data() + written, bytes.size() - written);
     if (n < 0) {
       if (errno == EINTR) continue;
-      ::close(fd);
-      fail("write");
+      Fail("write");
     }
     written += static_cast<size_t>(n);
   }
-  if (durable && ::fsync(fd) != 0) {
-    ::close(fd);
-    fail("flush");
+}
+
+void AtomicFileWriter::Commit(bool durable) {
+  if (fd_ < 0) throw IoError("cannot write " + path_.string() + ": already committed or failed");
+  if (durable && ::fsync(fd_) != 0) Fail("flush");
+  if (::close(std::exchange(fd_, -1)) != 0) Fail("close");
+  if (::rename(temporary_.c_str(), path_.c_str()) != 0) Fail("rename into");
+  if (have_folder_time_) {
+    struct timespec before {};
+    before.tv_sec = static_cast<time_t>(folder_seconds_);
+    before.tv_nsec = static_cast<long>(folder_nanoseconds_);
+    NoteOwnChange(folder_, before);
   }
-  if (::close(fd) != 0) fail("close");
-  if (::rename(temporary.c_str(), path.c_str()) != 0) fail("rename into");
-  if (folder_before) NoteOwnChange(folder, *folder_before);
+}
+
+void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes, bool durable) {
+  AtomicFileWriter writer(path);
+  writer.Write(bytes);
+  writer.Commit(durable);
 }
 
 bool LineReader::Next(std::string_view& line) {

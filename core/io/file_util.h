@@ -33,6 +33,27 @@ std::string ReadFileHead(const std::filesystem::path& path, std::size_t max_byte
 // First removes what killed writers left for `path` (RemoveStaleTemporaries).
 void WriteFileAtomically(const std::filesystem::path& path, std::string_view bytes, bool durable = true);
 
+// The same, in pieces: for outputs too large to hold whole (an hour of synthesised FAPs or markers
+// is 50–100 MB), encoded chunk by chunk into a reused buffer. The bytes go to TemporaryPathFor(path);
+// Commit() puts them in place (fsync'd first when durable). Destroyed without Commit — an
+// exception while encoding — the temporary is removed and `path` is untouched. Throws IoError.
+class AtomicFileWriter {
+ public:
+  explicit AtomicFileWriter(std::filesystem::path path);
+  ~AtomicFileWriter();
+  AtomicFileWriter(const AtomicFileWriter&) = delete;
+  AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
+  void Write(std::string_view bytes);
+  void Commit(bool durable = true);
+
+ private:
+  [[noreturn]] void Fail(const char* what);
+  std::filesystem::path path_, folder_, temporary_;
+  int fd_ = -1;
+  bool have_folder_time_ = false;
+  std::int64_t folder_seconds_ = 0, folder_nanoseconds_ = 0;
+};
+
 // The temporary an atomic write of `path` goes through: "<path>.tmp-<pid>-<n>" beside it. Every
 // atomic writer in facecap names its temporaries so, which is what lets RemoveStaleTemporaries know
 // them for ours.

@@ -1,5 +1,6 @@
 #include "core/mpeg4/fap_map.h"
 
+#include <algorithm>
 #include <cmath>
 #include <set>
 
@@ -9,6 +10,7 @@
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/io/json_text.h"
+#include "core/memory.h"
 
 namespace facecap::core {
 namespace {
@@ -104,6 +106,23 @@ Eigen::MatrixXd FapMap::ToMarkerFrames(const Eigen::Ref<const Eigen::MatrixXd>& 
   Eigen::MatrixXd markers = (faps.rowwise() - f0_.transpose()) * pseudo_inverse_.transpose();
   markers.rowwise() += x0_.transpose();
   return markers;
+}
+
+void FapMap::ToMarkerFrames(const Eigen::Ref<const Eigen::MatrixXd>& faps, PointMatrix& markers) const {
+  if (faps.cols() != FapCount())
+    throw Error("FapMap::ToMarkerFrames: got " + std::to_string(faps.cols()) + " columns, expected " +
+                std::to_string(FapCount()));
+  markers.resize(faps.rows(), pseudo_inverse_.rows());
+  AdviseHugePagesFor(markers);
+  constexpr Eigen::Index kBlock = 2048;  // 2048 × 87 doubles: stays in cache
+  // Row-major like the Take, so the float copy runs along memory.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> block;
+  for (Eigen::Index first = 0; first < faps.rows(); first += kBlock) {
+    const Eigen::Index rows = std::min(kBlock, faps.rows() - first);
+    block.noalias() = (faps.middleRows(first, rows).rowwise() - f0_.transpose()) * pseudo_inverse_.transpose();
+    block.rowwise() += x0_.transpose();
+    markers.middleRows(first, rows) = block.cast<float>();
+  }
 }
 
 Eigen::VectorXd FapMap::ProjectFaps(const Eigen::Ref<const Eigen::VectorXd>& faps) const {

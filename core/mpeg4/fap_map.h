@@ -35,6 +35,7 @@
 
 #include "core/marker_layout.h"
 #include "core/mpeg4/fapu.h"
+#include "core/take.h"
 
 namespace facecap::core {
 
@@ -86,6 +87,9 @@ class FapMap {
   Eigen::VectorXd ToMarkers(const Eigen::Ref<const Eigen::VectorXd>& faps) const;
   // Row by row: frames × 38 → frames × 3n.
   Eigen::MatrixXd ToMarkerFrames(const Eigen::Ref<const Eigen::MatrixXd>& faps) const;
+  // The same as floats into `markers` (resized to frames × 3·markers: a Take's positions), a block
+  // of frames at a time, so an hour of synthesis makes no frames-sized double temporaries.
+  void ToMarkerFrames(const Eigen::Ref<const Eigen::MatrixXd>& faps, PointMatrix& markers) const;
   // ToFaps(ToMarkers(faps)): the nearest reachable FAP vector (orthogonal projection onto the
   // range of U⁻¹M, in FAPU).
   Eigen::VectorXd ProjectFaps(const Eigen::Ref<const Eigen::VectorXd>& faps) const;

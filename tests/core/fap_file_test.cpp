@@ -1,11 +1,14 @@
 // MPEG-4 ASCII .fap files: header and comments, mask lines, FAPs 1 and 2 with their extra tokens,
 // round trips and clear errors.
+#include <cmath>
+#include <iterator>
 #include <random>
 
 #include <gtest/gtest.h>
 
 #include "core/error.h"
 #include "core/io/fap_file.h"
+#include "core/io/file_util.h"
 #include "tests/test_support.h"
 
 namespace facecap::io {
@@ -72,6 +75,37 @@ TEST(FapFile, WritesTheStandardsTextExactly) {
   mask1[2] = mask1[6] = '1';
   EXPECT_EQ(SerializeFap(faps), "# by facecap\n2.1 two_words 25 2\n" + mask0 + "\n0 1 2 50 0 -120 33\n" + mask1 +
                                     "\n1 2 63 5 10 0 1 1000001\n");
+}
+
+TEST(FapFile, AUniformStreamIsWrittenAsItsFapSequenceWouldBe) {
+  auto rng = test::Rng(9);
+  std::normal_distribution<double> value(0.0, 300.0);
+  const std::vector<int> ids = {5, 3, 19, 68, 4};  // any order: the data line lists FAP order
+  Eigen::MatrixXd values(40, static_cast<Eigen::Index>(ids.size()));
+  for (Eigen::Index i = 0; i < values.size(); ++i) values.data()[i] = value(rng);
+  core::FapSequence faps(values.rows(), 60.0);
+  faps.name = "uniform stream";
+  faps.comments = {"one", "two"};
+  for (Eigen::Index f = 0; f < values.rows(); ++f)
+    for (std::size_t k = 0; k < ids.size(); ++k) faps.Set(f, ids[k], values(f, static_cast<Eigen::Index>(k)));
+  test::TempDir dir;
+  WriteFap(UniformFapStream{faps.name, 60.0, faps.comments, ids, values}, dir / "u.fap");
+  EXPECT_EQ(ReadFileBytes(dir / "u.fap"), SerializeFap(faps));
+  // Chunked through the file: a long stream equals its whole text too.
+  Eigen::MatrixXd long_values = Eigen::MatrixXd::Constant(20000, 5, -1234.0);
+  core::FapSequence long_faps(long_values.rows(), 60.0);
+  for (Eigen::Index f = 0; f < long_values.rows(); ++f)
+    for (std::size_t k = 0; k < ids.size(); ++k) long_faps.Set(f, ids[k], -1234.0);
+  WriteFap(UniformFapStream{"", 60.0, {}, ids, long_values}, dir / "long.fap");
+  EXPECT_EQ(ReadFileBytes(dir / "long.fap"), SerializeFap(long_faps));
+  // A FAP twice, FAPs 1–2 (compound) or a column count that does not match are refused, nothing written.
+  EXPECT_THROW(WriteFap(UniformFapStream{"x", 60.0, {}, {3, 3, 4, 5, 6}, values}, dir / "bad.fap"), Error);
+  EXPECT_THROW(WriteFap(UniformFapStream{"x", 60.0, {}, {1, 3, 4, 5, 6}, values}, dir / "bad.fap"), Error);
+  EXPECT_THROW(WriteFap(UniformFapStream{"x", 60.0, {}, {3, 4}, values}, dir / "bad.fap"), Error);
+  values(7, 2) = std::nan("");
+  EXPECT_THROW(WriteFap(UniformFapStream{"x", 60.0, {}, ids, values}, dir / "bad.fap"), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad.fap"));
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), std::filesystem::directory_iterator()), 2);
 }
 
 TEST(FapFile, RoundTripIsExactForIntegerValues) {

@@ -327,6 +327,15 @@ TEST_F(FapMapTest, ArbitraryFapsAreProjectedOntoReachableOnes) {
   Eigen::MatrixXd frames(1, 38);
   frames.row(0) = f.transpose();
   EXPECT_LT((map.ToMarkerFrames(frames).row(0).transpose() - map.ToMarkers(f)).cwiseAbs().maxCoeff(), 1e-9);
+  // The blockwise float version agrees with the double one over several blocks and a partial one.
+  Eigen::MatrixXd many(5000, 38);
+  for (Eigen::Index i = 0; i < many.size(); ++i) many.data()[i] = value(rng);
+  core::PointMatrix floats;
+  map.ToMarkerFrames(many, floats);
+  const Eigen::MatrixXd doubles = map.ToMarkerFrames(many);
+  ASSERT_EQ(floats.rows(), 5000);
+  ASSERT_EQ(floats.cols(), doubles.cols());
+  EXPECT_LT((floats.cast<double>() - doubles).cwiseAbs().maxCoeff(), 1e-4 * (1.0 + doubles.cwiseAbs().maxCoeff()));
 }
 
 TEST_F(FapMapTest, JsonRoundTrip) {
