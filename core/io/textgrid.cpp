@@ -34,35 +34,39 @@ struct Field {
   }
 };
 
+// The tokens with one of lookahead, read from the text as the parser asks for them.
 class TokenStream {
  public:
-  TokenStream(std::vector<PraatToken> tokens, const std::string& source, std::uint64_t last_line)
-      : tokens_(std::move(tokens)), source_(source), last_line_(last_line) {}
+  TokenStream(std::string_view text, const std::string& source, std::uint64_t last_line)
+      : tokenizer_(text, source), source_(source), last_line_(last_line) {
+    Advance();
+  }
 
-  bool AtEnd() const { return position_ >= tokens_.size(); }
-  std::size_t Remaining() const { return tokens_.size() - position_; }
-  const PraatToken& Peek() const { return tokens_[position_]; }
+  bool AtEnd() const { return !have_; }
+  // At most this many tokens are left (each takes two bytes but the last).
+  std::size_t Remaining() const { return have_ ? 1 + tokenizer_.RemainingBytes() / 2 : 0; }
   const std::string& source() const { return source_; }
 
   [[noreturn]] void Fail(std::uint64_t line, const std::string& message) const {
     throw FormatError::AtLine(source_, line, message);
   }
-  std::uint64_t Line() const { return AtEnd() ? last_line_ : tokens_[position_].line; }
+  std::uint64_t Line() const { return AtEnd() ? last_line_ : next_.line; }
 
-  const PraatToken& Take(PraatToken::Kind kind, const Field& field) {
+  // The next token, which must be of `kind`; moved out (valid until the next call).
+  PraatToken& Take(PraatToken::Kind kind, const Field& field) {
     if (AtEnd())
       Fail(last_line_, fmt::format("expected {} for {}, found the end of the file (truncated?)", ToString(kind),
                                    field.Describe()));
-    const PraatToken& token = tokens_[position_];
-    if (token.kind != kind) {
-      std::string found = ToString(token.kind);
-      if (token.kind == PraatToken::Kind::kString) found = fmt::format("the string \"{}\"", token.text.substr(0, 40));
-      if (token.kind == PraatToken::Kind::kFlag) found = "<" + token.text + ">";
-      if (token.kind == PraatToken::Kind::kNumber) found = "the number " + FormatDouble(token.number);
-      Fail(token.line, fmt::format("expected {} for {}, found {}", ToString(kind), field.Describe(), found));
+    if (next_.kind != kind) {
+      std::string found = ToString(next_.kind);
+      if (next_.kind == PraatToken::Kind::kString) found = fmt::format("the string \"{}\"", next_.text.substr(0, 40));
+      if (next_.kind == PraatToken::Kind::kFlag) found = "<" + next_.text + ">";
+      if (next_.kind == PraatToken::Kind::kNumber) found = "the number " + FormatDouble(next_.number);
+      Fail(next_.line, fmt::format("expected {} for {}, found {}", ToString(kind), field.Describe(), found));
     }
-    ++position_;
-    return token;
+    std::swap(taken_, next_);
+    Advance();
+    return taken_;
   }
 
   double Time(const Field& field) {
@@ -73,7 +77,7 @@ class TokenStream {
     return token.number;
   }
 
-  std::string String(const Field& field) { return std::move(tokens_[TakeIndex(PraatToken::Kind::kString, field)].text); }
+  std::string String(const Field& field) { return std::move(Take(PraatToken::Kind::kString, field).text); }
 
   // Counts must be whole and non-negative; `limit` bounds them so a corrupt count cannot make a
   // loop run (or a vector reserve) far beyond what the file could hold.
@@ -86,15 +90,13 @@ class TokenStream {
   }
 
  private:
-  std::size_t TakeIndex(PraatToken::Kind kind, const Field& field) {
-    Take(kind, field);
-    return position_ - 1;
-  }
+  void Advance() { have_ = tokenizer_.Next(next_); }
 
-  std::vector<PraatToken> tokens_;
+  PraatTokenizer tokenizer_;
   const std::string& source_;
   std::uint64_t last_line_;
-  std::size_t position_ = 0;
+  PraatToken next_, taken_;
+  bool have_ = false;
 };
 
 void CheckDomain(TokenStream& in, std::uint64_t line, double xmin, double xmax, const std::string& whose) {
@@ -214,7 +216,7 @@ core::Annotation ParseTextGrid(std::string_view bytes, const std::string& source
   const std::string text = NormalizeNewlines(DecodeText(bytes, source_name));
   std::uint64_t last_line = 1 + static_cast<std::uint64_t>(std::count(text.begin(), text.end(), '\n'));
   if (!text.empty() && text.back() == '\n') --last_line;
-  TokenStream in(TokenizePraatText(text, source_name), source_name, last_line);
+  TokenStream in(text, source_name, last_line);
   if (in.AtEnd()) in.Fail(1, "a Praat TextGrid, found no values at all (empty file?)");
   const std::uint64_t line = in.Line();
   const std::string file_type = in.String(Field{"file type (\"ooTextFile\")"});

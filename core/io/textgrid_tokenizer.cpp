@@ -23,13 +23,11 @@ const char* ToString(PraatToken::Kind kind) {
   return "?";
 }
 
-std::vector<PraatToken> TokenizePraatText(std::string_view text, const std::string& source_name) {
-  std::vector<PraatToken> tokens;
-  // A token takes at least two bytes (itself and a separator) except the last one.
-  tokens.reserve(std::min<std::size_t>(text.size() / 2 + 1, 1u << 20));
-  std::uint64_t line = 1;
-  std::size_t i = 0;
+bool PraatTokenizer::Next(PraatToken& token) {
+  const std::string_view text = text_;
   const std::size_t n = text.size();
+  std::size_t& i = position_;
+  std::uint64_t& line = line_;
   while (i < n) {
     const char c = text[i];
     if (c == '\n') {
@@ -44,16 +42,17 @@ std::vector<PraatToken> TokenizePraatText(std::string_view text, const std::stri
       while (i < n && text[i] != '\n') ++i;
       continue;
     }
-    PraatToken token;
     token.line = line;
     token.offset = i;
+    token.text.clear();
+    token.number = 0.0;
     if (c == '"') {
       token.kind = PraatToken::Kind::kString;
       std::size_t k = i + 1;
       while (true) {
         const std::size_t quote = text.find('"', k);
         if (quote == std::string_view::npos)
-          throw FormatError::AtLine(source_name, token.line,
+          throw FormatError::AtLine(source_name_, token.line,
                                     "a closing '\"' for the string that starts on this line (file truncated?)");
         token.text.append(text.substr(k, quote - k));
         if (quote + 1 < n && text[quote + 1] == '"') {  // "" is an escaped quote
@@ -65,19 +64,17 @@ std::vector<PraatToken> TokenizePraatText(std::string_view text, const std::stri
         break;
       }
       for (char t : token.text) line += t == '\n';
-      tokens.push_back(std::move(token));
-      continue;
+      return true;
     }
     if (c == '<') {
       std::size_t k = i + 1;
       while (k < n && text[k] != '>' && !IsSpace(text[k])) ++k;
       if (k >= n || text[k] != '>')
-        throw FormatError::AtLine(source_name, line, "a closing '>' for the flag \"" + std::string(text.substr(i, k - i)) + "\"");
+        throw FormatError::AtLine(source_name_, line, "a closing '>' for the flag \"" + std::string(text.substr(i, k - i)) + "\"");
       token.kind = PraatToken::Kind::kFlag;
       token.text.assign(text.substr(i + 1, k - i - 1));
       i = k + 1;
-      tokens.push_back(std::move(token));
-      continue;
+      return true;
     }
     std::size_t end = i;
     const bool number = IsDigit(c) || c == '+' || c == '-' || (c == '.' && i + 1 < n && IsDigit(text[i + 1]));
@@ -88,17 +85,24 @@ std::vector<PraatToken> TokenizePraatText(std::string_view text, const std::stri
       if (word == "--undefined--") {
         token.number = std::numeric_limits<double>::quiet_NaN();
       } else if (!ParseDouble(word, token.number)) {
-        throw FormatError::AtLine(source_name, line,
-                                  "a number, found \"" + std::string(word.substr(0, 40)) + "\"");
+        throw FormatError::AtLine(source_name_, line, "a number, found \"" + std::string(word.substr(0, 40)) + "\"");
       }
-      tokens.push_back(std::move(token));
-    } else {
-      // Any other word is a label (`xmin`, `=`, `item [1]:`); a quote ends it so that
-      // `text="a"` written without spaces still yields its string.
-      while (end < n && !IsSpace(text[end]) && text[end] != '"') ++end;
+      i = end;
+      return true;
     }
+    // Any other word is a label (`xmin`, `=`, `item [1]:`); a quote ends it so that
+    // `text="a"` written without spaces still yields its string.
+    while (end < n && !IsSpace(text[end]) && text[end] != '"') ++end;
     i = end;
   }
+  return false;
+}
+
+std::vector<PraatToken> TokenizePraatText(std::string_view text, const std::string& source_name) {
+  PraatTokenizer tokenizer(text, source_name);
+  std::vector<PraatToken> tokens;
+  PraatToken token;
+  while (tokenizer.Next(token)) tokens.push_back(token);
   return tokens;
 }
 
