@@ -26,6 +26,7 @@ void AddTrainCommand(CLI::App& app);
 void AddSynthCommand(CLI::App& app);
 void AddEvalCommand(CLI::App& app);
 void AddViewCommand(CLI::App& app);
+void AddFaceCommands(CLI::App& app);       // face prepare
 
 // `facecap info` as JSON for any supported file (also used by the demo).
 nlohmann::json DescribeFile(const std::filesystem::path& path);

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddSynthCommand(app);
   facecap::cli::AddEvalCommand(app);
   facecap::cli::AddViewCommand(app);
+  facecap::cli::AddFaceCommands(app);
 
   try {
     app.parse(argc, argv);

@@ -1,0 +1,257 @@
+#include "face/face_deformer.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <string>
+
+#include <Eigen/Geometry>
+
+#include "core/error.h"
+#include "core/mpeg4/fap_table.h"
+
+namespace facecap::face {
+namespace {
+
+constexpr double kAngleUnitRad = 1e-5;  // AU
+
+double Value(const FapValues& faps, int id) {
+  const double v = faps[id - 1];
+  return std::isfinite(v) ? v : 0.0;
+}
+
+// The three head / eyeball angles (MPEG-4 signs: pitch positive = down, yaw positive = toward the
+// face's left, roll positive = the top toward the face's right): R = Ry(yaw) · Rx(pitch) · Rz(roll).
+Eigen::Matrix3f Rotation(double yaw, double pitch, double roll) {
+  return (Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitY()) * Eigen::AngleAxisd(pitch, Eigen::Vector3d::UnitX()) *
+          Eigen::AngleAxisd(roll, Eigen::Vector3d::UnitZ()))
+      .toRotationMatrix()
+      .cast<float>();
+}
+
+}  // namespace
+
+FapValues FapValuesOf(const core::FapSequence& sequence, std::int64_t frame) {
+  FapValues values;
+  for (int id = 1; id <= core::kFapCount; ++id) values[id - 1] = sequence.IsSent(frame, id) ? sequence.Value(frame, id) : 0.0;
+  return values;
+}
+
+FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
+    : rig_(rig),
+      fap_map_(core::kFapCount, -1),
+      fap_step_mm_(core::kFapCount, Eigen::Vector3f::Zero()),
+      fap_vertex_(core::kFapCount, -1),
+      supported_(core::kFapCount, false),
+      follower_vertex_(static_cast<std::size_t>(mesh.vertex_count()), false) {
+  const int n = mesh.vertex_count();
+  neutral_.resize(3, n);
+  for (int v = 0; v < n; ++v) neutral_.col(v) = mesh.vertices[static_cast<std::size_t>(v)].cast<float>();
+  const EdgeGraph graph = SurfaceGraph(mesh);
+  auto on_surface = [&](int v) { return graph.offsets[static_cast<std::size_t>(v) + 1] > graph.offsets[static_cast<std::size_t>(v)]; };
+  for (const VertexRange* range : {&rig.left_eye.vertices, &rig.right_eye.vertices, &rig.jaw.lower_teeth, &rig.jaw.cavity})
+    for (int v = range->first; v < range->first + range->count; ++v)
+      if (on_surface(v))
+        throw Error("face rig \"" + rig.name + "\": vertex " + std::to_string(v) +
+                    " belongs to an eyeball, the lower teeth or the mouth cavity and to the skin surface");
+
+  // Which feature points the deformation holds: those of the skinned FAPs, and the chin.
+  const bool has_jaw = rig.FindFap(3) || rig.FindFap(14) || rig.FindFap(15);
+  std::vector<int> constrained;
+  double largest_radius = rig.jaw.chin_radius_mm;
+  for (const RigFap& fap : rig.faps) {
+    const core::FapDefinition* definition = core::FindFap(fap.id);
+    const int index = fap.id - 1;
+    supported_[static_cast<std::size_t>(index)] = true;
+    if (fap.kind == FapKind::kHead) continue;
+    const int vertex = rig.FeaturePointVertex(definition->feature_point);
+    fap_vertex_[static_cast<std::size_t>(index)] = vertex;
+    if (fap.kind == FapKind::kEyeball) continue;
+    fap_step_mm_[static_cast<std::size_t>(index)] = (definition->direction * rig.fapu.UnitMm(definition->unit)).cast<float>();
+    if (fap.kind != FapKind::kSkin) continue;
+    if (vertex < 0 || !on_surface(vertex))
+      throw Error("face rig \"" + rig.name + "\": FAP " + std::to_string(fap.id) + "'s feature point " +
+                  std::string(definition->feature_point) + " is not a vertex of the skin surface");
+    constrained.push_back(vertex);
+    largest_radius = std::max(largest_radius, fap.radius_mm);
+  }
+  if (has_jaw) {
+    chin_vertex_ = rig.FeaturePointVertex("2.1");
+    if (chin_vertex_ < 0 || !on_surface(chin_vertex_))
+      throw Error("face rig \"" + rig.name + "\": the jaw FAPs need feature point 2.1 (the chin) on the skin surface");
+    constrained.push_back(chin_vertex_);
+    glide_anchor_mm_ = mesh.vertices[static_cast<std::size_t>(rig.FeaturePointVertex(rig.jaw.glide_anchor))];
+    for (const std::string& id : rig.jaw.followers) follower_vertex_[static_cast<std::size_t>(rig.FeaturePointVertex(id))] = true;
+  }
+  const ConstrainedPoints points =
+      ComputeConstrainedPoints(graph, constrained, (rig.skinning.cutoff_radii + 1.0) * largest_radius);
+
+  // One map per (feature point, radius); the first skinned FAP at a point also corrects the jaw there.
+  std::map<std::pair<int, double>, int> map_of;
+  std::map<int, int> correction_of;
+  for (const RigFap& fap : rig.faps) {
+    if (fap.kind != FapKind::kSkin) continue;
+    const int vertex = fap_vertex_[static_cast<std::size_t>(fap.id - 1)];
+    auto [it, inserted] = map_of.emplace(std::pair{vertex, fap.radius_mm}, static_cast<int>(maps_.size()));
+    if (inserted) maps_.push_back(IndependentSkinMap(points, vertex, fap.radius_mm, rig.skinning));
+    fap_map_[static_cast<std::size_t>(fap.id - 1)] = it->second;
+    correction_of.emplace(vertex, it->second);
+  }
+  if (has_jaw) {
+    jaw_map_ = JawWeights(mesh, graph, rig.jaw);
+    if (!correction_of.count(chin_vertex_)) {
+      correction_of.emplace(chin_vertex_, static_cast<int>(maps_.size()));
+      maps_.push_back(IndependentSkinMap(points, chin_vertex_, rig.jaw.chin_radius_mm, rig.skinning));
+    }
+    for (int vertex : points.vertices) {
+      Constraint constraint;
+      constraint.vertex = vertex;
+      constraint.correction_map = correction_of.at(vertex);
+      constraint.role = vertex == chin_vertex_                               ? Constraint::kChin
+                        : follower_vertex_[static_cast<std::size_t>(vertex)] ? Constraint::kFollower
+                                                                             : Constraint::kStays;
+      constraint.jaw_weight = jaw_map_.At(vertex);
+      if (constraint.jaw_weight > 0.0f || constraint.role != Constraint::kStays) constraints_.push_back(constraint);
+    }
+  }
+  const RigEye* rig_eyes[2] = {&rig.left_eye, &rig.right_eye};
+  for (int e = 0; e < 2; ++e)
+    eyes_[e] = Eye{rig_eyes[e]->vertices, rig_eyes[e]->centre_mm.cast<float>(), 23 + e, 25 + e, 27 + e};
+}
+
+bool FaceDeformer::Supports(int fap_id) const {
+  return fap_id >= 1 && fap_id <= core::kFapCount && supported_[static_cast<std::size_t>(fap_id - 1)];
+}
+
+std::vector<int> FaceDeformer::SupportedFaps() const {
+  std::vector<int> ids;
+  for (int id = 1; id <= core::kFapCount; ++id)
+    if (Supports(id)) ids.push_back(id);
+  return ids;
+}
+
+int FaceDeformer::FeatureVertex(int fap_id) const {
+  return Supports(fap_id) ? fap_vertex_[static_cast<std::size_t>(fap_id - 1)] : -1;
+}
+
+const WeightMap* FaceDeformer::SkinMap(int fap_id) const {
+  if (!Supports(fap_id) || fap_map_[static_cast<std::size_t>(fap_id - 1)] < 0) return nullptr;
+  return &maps_[static_cast<std::size_t>(fap_map_[static_cast<std::size_t>(fap_id - 1)])];
+}
+
+std::int64_t FaceDeformer::weight_count() const {
+  std::int64_t count = static_cast<std::int64_t>(jaw_map_.vertices.size());
+  for (const WeightMap& map : maps_) count += static_cast<std::int64_t>(map.vertices.size());
+  return count;
+}
+
+Eigen::Matrix3Xf FaceDeformer::Deform(const FapValues& faps) const {
+  Eigen::Matrix3Xf vertices;
+  Deform(faps, vertices);
+  return vertices;
+}
+
+void FaceDeformer::Deform(const FapValues& faps, Eigen::Matrix3Xf& vertices) const {
+  vertices = neutral_;
+  // Per map, the displacement (mm) its weight 1 stands for this frame.
+  thread_local std::vector<Eigen::Vector3f> coefficient;
+  coefficient.assign(maps_.size(), Eigen::Vector3f::Zero());
+  for (int id = 1; id <= core::kFapCount; ++id) {
+    const int map = fap_map_[static_cast<std::size_t>(id - 1)];
+    const double value = Value(faps, id);
+    if (map >= 0 && value != 0.0)
+      coefficient[static_cast<std::size_t>(map)] += static_cast<float>(value) * fap_step_mm_[static_cast<std::size_t>(id - 1)];
+  }
+
+  // The mandible: rotation about the jaw axis, the condyle's glide, thrust and shift.
+  if (chin_vertex_ >= 0) {
+    const double drop_mm = supported_[2] ? std::max(0.0, Value(faps, 3)) * rig_.fapu.UnitMm(core::FapUnit::kMNS) : 0.0;
+    const double thrust_mm = supported_[13] ? Value(faps, 14) * rig_.fapu.UnitMm(core::FapUnit::kMNS) : 0.0;
+    const double shift_mm = supported_[14] ? -Value(faps, 15) * rig_.fapu.UnitMm(core::FapUnit::kMW) : 0.0;
+    if (drop_mm != 0.0 || thrust_mm != 0.0 || shift_mm != 0.0) {
+      const Eigen::Matrix3d rotation =
+          Eigen::AngleAxisd(drop_mm / rig_.jaw.rotation_radius_mm, rig_.jaw.axis).toRotationMatrix();
+      const Eigen::Vector3d& pivot = rig_.jaw.pivot_mm;
+      // The glide puts the anchor straight below its neutral place; thrust and shift add to it.
+      const Eigen::Vector3d anchor_target = glide_anchor_mm_ + Eigen::Vector3d(0.0, -drop_mm, 0.0);
+      const Eigen::Vector3d translation = anchor_target - (rotation * (glide_anchor_mm_ - pivot) + pivot) +
+                                          Eigen::Vector3d(shift_mm, 0.0, thrust_mm);
+      // motion(p) = rotation · p + offset − p
+      const Eigen::Vector3d offset = pivot - rotation * pivot + translation;
+      const Eigen::Matrix3f motion_linear = (rotation - Eigen::Matrix3d::Identity()).cast<float>();
+      const Eigen::Vector3f motion_offset = offset.cast<float>();
+      const WeightMap& jaw = jaw_map_;
+      for (std::size_t k = 0; k < jaw.vertices.size(); ++k) {
+        const int v = jaw.vertices[k];
+        vertices.col(v) += jaw.weights[k] * (motion_linear * neutral_.col(v) + motion_offset);
+      }
+      // What the FAPs' definitions ask at the feature points, and the correction that gives it.
+      for (const Constraint& constraint : constraints_) {
+        const Eigen::Vector3d p = neutral_.col(constraint.vertex).cast<double>();
+        const Eigen::Vector3d moved = constraint.jaw_weight * (rotation * p + offset - p);
+        Eigen::Vector3d wanted = Eigen::Vector3d::Zero();
+        if (constraint.role == Constraint::kChin) wanted = {shift_mm, -drop_mm, thrust_mm};
+        if (constraint.role == Constraint::kFollower) wanted = {shift_mm, -drop_mm, 0.0};
+        coefficient[static_cast<std::size_t>(constraint.correction_map)] += (wanted - moved).cast<float>();
+      }
+    }
+  }
+
+  for (std::size_t m = 0; m < maps_.size(); ++m) {
+    const Eigen::Vector3f c = coefficient[m];
+    if (c.isZero()) continue;
+    const WeightMap& map = maps_[m];
+    const int* index = map.vertices.data();
+    const float* weight = map.weights.data();
+    float* out = vertices.data();
+    for (std::size_t k = 0, size = map.vertices.size(); k < size; ++k) {
+      float* p = out + 3 * static_cast<std::ptrdiff_t>(index[k]);
+      p[0] += weight[k] * c[0];
+      p[1] += weight[k] * c[1];
+      p[2] += weight[k] * c[2];
+    }
+  }
+
+  for (const Eye& eye : eyes_) {
+    const double yaw = supported_[static_cast<std::size_t>(eye.yaw_fap - 1)] ? Value(faps, eye.yaw_fap) * kAngleUnitRad : 0.0;
+    const double pitch = supported_[static_cast<std::size_t>(eye.pitch_fap - 1)] ? Value(faps, eye.pitch_fap) * kAngleUnitRad : 0.0;
+    const double thrust = supported_[static_cast<std::size_t>(eye.thrust_fap - 1)]
+                              ? Value(faps, eye.thrust_fap) * rig_.fapu.UnitMm(core::FapUnit::kES)
+                              : 0.0;
+    if (yaw == 0.0 && pitch == 0.0 && thrust == 0.0) continue;
+    const Eigen::Matrix3f rotation = Rotation(yaw, pitch, 0.0);
+    const Eigen::Vector3f centre_after = eye.centre + Eigen::Vector3f(0.0f, 0.0f, static_cast<float>(thrust));
+    for (int v = eye.vertices.first; v < eye.vertices.first + eye.vertices.count; ++v)
+      vertices.col(v) = rotation * (neutral_.col(v) - eye.centre) + centre_after;
+  }
+
+  const double head_pitch = supported_[47] ? Value(faps, 48) * kAngleUnitRad : 0.0;
+  const double head_yaw = supported_[48] ? Value(faps, 49) * kAngleUnitRad : 0.0;
+  const double head_roll = supported_[49] ? Value(faps, 50) * kAngleUnitRad : 0.0;
+  if (head_pitch != 0.0 || head_yaw != 0.0 || head_roll != 0.0) {
+    const Eigen::Matrix3f rotation = Rotation(head_yaw, head_pitch, head_roll);
+    const Eigen::Vector3f pivot = rig_.head_pivot_mm.cast<float>();
+    vertices = (rotation * (vertices.colwise() - pivot)).colwise() + pivot;
+  }
+}
+
+FapValues FaceDeformer::Measure(const Eigen::Matrix3Xf& vertices) const {
+  FapValues values = FapValues::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (vertices.cols() != neutral_.cols())
+    throw Error("FaceDeformer::Measure: " + std::to_string(vertices.cols()) + " vertices given, the face has " +
+                std::to_string(neutral_.cols()));
+  auto displacement = [&](int v) { return (vertices.col(v) - neutral_.col(v)).cast<double>().eval(); };
+  const Eigen::Vector3d chin = chin_vertex_ >= 0 ? displacement(chin_vertex_) : Eigen::Vector3d::Zero();
+  for (const RigFap& fap : rig_.faps) {
+    if (fap.kind != FapKind::kSkin && fap.kind != FapKind::kJaw) continue;
+    const core::FapDefinition* definition = core::FindFap(fap.id);
+    const int vertex = fap_vertex_[static_cast<std::size_t>(fap.id - 1)];
+    Eigen::Vector3d moved = displacement(vertex);
+    if (fap.kind == FapKind::kSkin && follower_vertex_[static_cast<std::size_t>(vertex)]) moved.y() -= chin.y();
+    values[fap.id - 1] = definition->direction.dot(moved) / rig_.fapu.UnitMm(definition->unit);
+  }
+  return values;
+}
+
+}  // namespace facecap::face
