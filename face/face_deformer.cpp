@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <string>
+#include <tuple>
 
 #include <Eigen/Geometry>
 
@@ -56,9 +57,15 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
         throw Error("face rig \"" + rig.name + "\": vertex " + std::to_string(v) +
                     " belongs to an eyeball, the lower teeth or the mouth cavity and to the skin surface");
 
-  // Which feature points the deformation holds: those of the skinned FAPs, and the chin.
+  // Which feature points the deformation holds, and along which axes: those of the skinned FAPs
+  // along their directions, and the chin along the jaw FAPs' (MPEG-4 directions are axes).
+  auto axis_of = [](const Eigen::Vector3d& direction) {
+    int axis = 0;
+    direction.cwiseAbs().maxCoeff(&axis);
+    return axis;
+  };
   const bool has_jaw = rig.FindFap(3) || rig.FindFap(14) || rig.FindFap(15);
-  std::vector<int> constrained;
+  std::vector<std::pair<int, unsigned>> constrained;
   double largest_radius = rig.jaw.chin_radius_mm;
   for (const RigFap& fap : rig.faps) {
     const core::FapDefinition* definition = core::FindFap(fap.id);
@@ -69,50 +76,99 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
     fap_vertex_[static_cast<std::size_t>(index)] = vertex;
     if (fap.kind == FapKind::kEyeball) continue;
     fap_step_mm_[static_cast<std::size_t>(index)] = (definition->direction * rig.fapu.UnitMm(definition->unit)).cast<float>();
-    if (fap.kind != FapKind::kSkin) continue;
-    if (vertex < 0 || !on_surface(vertex))
-      throw Error("face rig \"" + rig.name + "\": FAP " + std::to_string(fap.id) + "'s feature point " +
+    if (fap.kind == FapKind::kJaw) {
+      if (vertex < 0 || !on_surface(vertex))
+        throw Error("face rig "" + rig.name + "": the jaw FAPs need feature point 2.1 (the chin) on the skin surface");
+      chin_vertex_ = vertex;
+    } else if (vertex < 0 || !on_surface(vertex)) {
+      throw Error("face rig "" + rig.name + "": FAP " + std::to_string(fap.id) + "'s feature point " +
                   std::string(definition->feature_point) + " is not a vertex of the skin surface");
-    constrained.push_back(vertex);
-    largest_radius = std::max(largest_radius, fap.radius_mm);
+    } else {
+      largest_radius = std::max(largest_radius, fap.radius_mm);
+    }
+    constrained.emplace_back(vertex, 1u << axis_of(definition->direction));
   }
   if (has_jaw) {
-    chin_vertex_ = rig.FeaturePointVertex("2.1");
-    if (chin_vertex_ < 0 || !on_surface(chin_vertex_))
-      throw Error("face rig \"" + rig.name + "\": the jaw FAPs need feature point 2.1 (the chin) on the skin surface");
-    constrained.push_back(chin_vertex_);
     glide_anchor_mm_ = mesh.vertices[static_cast<std::size_t>(rig.FeaturePointVertex(rig.jaw.glide_anchor))];
     for (const std::string& id : rig.jaw.followers) follower_vertex_[static_cast<std::size_t>(rig.FeaturePointVertex(id))] = true;
   }
   const ConstrainedPoints points =
       ComputeConstrainedPoints(graph, constrained, (rig.skinning.cutoff_radii + 1.0) * largest_radius);
 
-  // One map per (feature point, radius); the first skinned FAP at a point also corrects the jaw there.
-  std::map<std::pair<int, double>, int> map_of;
-  std::map<int, int> correction_of;
-  for (const RigFap& fap : rig.faps) {
-    if (fap.kind != FapKind::kSkin) continue;
-    const int vertex = fap_vertex_[static_cast<std::size_t>(fap.id - 1)];
-    auto [it, inserted] = map_of.emplace(std::pair{vertex, fap.radius_mm}, static_cast<int>(maps_.size()));
-    if (inserted) maps_.push_back(IndependentSkinMap(points, vertex, fap.radius_mm, rig.skinning));
-    fap_map_[static_cast<std::size_t>(fap.id - 1)] = it->second;
-    correction_of.emplace(vertex, it->second);
+  // One map per (feature point, radius, axis); the first skinned FAP at a point and axis also
+  // corrects the jaw there. The chin gets maps of the chin radius.
+  std::map<std::tuple<int, double, int>, int> map_of;
+  std::map<std::pair<int, int>, int> correction_of;
+  std::vector<double> map_radius;
+  std::vector<int> map_axis;
+  auto map_for = [&](int vertex, double radius, int axis) {
+    auto [it, inserted] = map_of.emplace(std::tuple{vertex, radius, axis}, static_cast<int>(maps_.size()));
+    if (inserted) {
+      maps_.push_back(IndependentSkinMap(points, vertex, radius, rig.skinning, axis));
+      map_radius.push_back(radius);
+      map_axis.push_back(axis);
+    }
+    correction_of.emplace(std::pair{vertex, axis}, it->second);
+    return it->second;
+  };
+  for (const RigFap& fap : rig.faps)
+    if (fap.kind == FapKind::kSkin)
+      fap_map_[static_cast<std::size_t>(fap.id - 1)] =
+          map_for(fap_vertex_[static_cast<std::size_t>(fap.id - 1)], fap.radius_mm, axis_of(core::FindFap(fap.id)->direction));
+  if (has_jaw)
+    for (int axis = 0; axis < 3; ++axis)
+      if (points.axes[static_cast<std::size_t>(points.IndexOf(chin_vertex_))] >> axis & 1u && !correction_of.count({chin_vertex_, axis}))
+        map_for(chin_vertex_, rig.jaw.chin_radius_mm, axis);
+
+  // Per axis, groups of feature points closer than share_within × the smaller radius (union-find).
+  std::vector<int> group_of_map(maps_.size(), -1), representatives;
+  for (int axis = 0; axis < 3; ++axis) {
+    std::vector<int> members;  // point indices measured along `axis`
+    for (std::size_t p = 0; p < points.vertices.size(); ++p)
+      if (points.axes[p] >> axis & 1u) members.push_back(static_cast<int>(p));
+    std::vector<int> parent(members.size());
+    for (std::size_t k = 0; k < members.size(); ++k) parent[k] = static_cast<int>(k);
+    auto root = [&](int k) {
+      while (parent[static_cast<std::size_t>(k)] != k) k = parent[static_cast<std::size_t>(k)];
+      return k;
+    };
+    auto radius_of = [&](int p) {
+      return map_radius[static_cast<std::size_t>(correction_of.at({points.vertices[static_cast<std::size_t>(p)], axis}))];
+    };
+    for (std::size_t a = 0; a < members.size(); ++a)
+      for (std::size_t b = a + 1; b < members.size(); ++b)
+        if (points.distances[static_cast<std::size_t>(members[a])][static_cast<std::size_t>(points.vertices[static_cast<std::size_t>(members[b])])] <
+            rig.skinning.share_within * std::min(radius_of(members[a]), radius_of(members[b])))
+          parent[static_cast<std::size_t>(root(static_cast<int>(b)))] = root(static_cast<int>(a));
+    std::vector<int> size(members.size(), 0);
+    for (std::size_t k = 0; k < members.size(); ++k) ++size[static_cast<std::size_t>(root(static_cast<int>(k)))];
+    for (std::size_t k = 0; k < members.size(); ++k) {
+      const int r = root(static_cast<int>(k));
+      if (size[static_cast<std::size_t>(r)] < 2) continue;
+      const int group = axis * static_cast<int>(points.vertices.size()) + r;
+      const int vertex = points.vertices[static_cast<std::size_t>(members[k])];
+      representatives.push_back(correction_of.at({vertex, axis}));
+      for (const auto& [key, map] : map_of)
+        if (std::get<0>(key) == vertex && std::get<2>(key) == axis) group_of_map[static_cast<std::size_t>(map)] = group;
+    }
   }
+  ShareOverlaps(maps_, group_of_map, representatives, n);
+
   if (has_jaw) {
     jaw_map_ = JawWeights(mesh, graph, rig.jaw);
-    if (!correction_of.count(chin_vertex_)) {
-      correction_of.emplace(chin_vertex_, static_cast<int>(maps_.size()));
-      maps_.push_back(IndependentSkinMap(points, chin_vertex_, rig.jaw.chin_radius_mm, rig.skinning));
-    }
-    for (int vertex : points.vertices) {
+    thrust_map_ = JawWeights(mesh, graph, rig.jaw, false);
+    for (std::size_t p = 0; p < points.vertices.size(); ++p) {
       Constraint constraint;
-      constraint.vertex = vertex;
-      constraint.correction_map = correction_of.at(vertex);
-      constraint.role = vertex == chin_vertex_                               ? Constraint::kChin
-                        : follower_vertex_[static_cast<std::size_t>(vertex)] ? Constraint::kFollower
-                                                                             : Constraint::kStays;
-      constraint.jaw_weight = jaw_map_.At(vertex);
-      if (constraint.jaw_weight > 0.0f || constraint.role != Constraint::kStays) constraints_.push_back(constraint);
+      constraint.vertex = points.vertices[p];
+      for (int axis = 0; axis < 3; ++axis)
+        if (points.axes[p] >> axis & 1u) constraint.correction_map[axis] = correction_of.at({constraint.vertex, axis});
+      constraint.role = constraint.vertex == chin_vertex_                               ? Constraint::kChin
+                        : follower_vertex_[static_cast<std::size_t>(constraint.vertex)] ? Constraint::kFollower
+                                                                                        : Constraint::kStays;
+      constraint.jaw_weight = jaw_map_.At(constraint.vertex);
+      constraint.thrust_weight = thrust_map_.At(constraint.vertex);
+      if (constraint.jaw_weight > 0.0f || constraint.thrust_weight > 0.0f || constraint.role != Constraint::kStays)
+        constraints_.push_back(constraint);
     }
   }
   const RigEye* rig_eyes[2] = {&rig.left_eye, &rig.right_eye};
@@ -141,7 +197,7 @@ const WeightMap* FaceDeformer::SkinMap(int fap_id) const {
 }
 
 std::int64_t FaceDeformer::weight_count() const {
-  std::int64_t count = static_cast<std::int64_t>(jaw_map_.vertices.size());
+  std::int64_t count = static_cast<std::int64_t>(jaw_map_.vertices.size() + thrust_map_.vertices.size());
   for (const WeightMap& map : maps_) count += static_cast<std::int64_t>(map.vertices.size());
   return count;
 }
@@ -175,8 +231,9 @@ void FaceDeformer::Deform(const FapValues& faps, Eigen::Matrix3Xf& vertices) con
       const Eigen::Vector3d& pivot = rig_.jaw.pivot_mm;
       // The glide puts the anchor straight below its neutral place; thrust and shift add to it.
       const Eigen::Vector3d anchor_target = glide_anchor_mm_ + Eigen::Vector3d(0.0, -drop_mm, 0.0);
-      const Eigen::Vector3d translation = anchor_target - (rotation * (glide_anchor_mm_ - pivot) + pivot) +
-                                          Eigen::Vector3d(shift_mm, 0.0, thrust_mm);
+      // Thrust has a map of its own (the lower lip stays; push_b_lip moves it forward).
+      const Eigen::Vector3d translation =
+          anchor_target - (rotation * (glide_anchor_mm_ - pivot) + pivot) + Eigen::Vector3d(shift_mm, 0.0, 0.0);
       // motion(p) = rotation · p + offset − p
       const Eigen::Vector3d offset = pivot - rotation * pivot + translation;
       const Eigen::Matrix3f motion_linear = (rotation - Eigen::Matrix3d::Identity()).cast<float>();
@@ -186,14 +243,22 @@ void FaceDeformer::Deform(const FapValues& faps, Eigen::Matrix3Xf& vertices) con
         const int v = jaw.vertices[k];
         vertices.col(v) += jaw.weights[k] * (motion_linear * neutral_.col(v) + motion_offset);
       }
+      if (thrust_mm != 0.0) {
+        const float thrust = static_cast<float>(thrust_mm);
+        for (std::size_t k = 0; k < thrust_map_.vertices.size(); ++k) vertices(2, thrust_map_.vertices[k]) += thrust_map_.weights[k] * thrust;
+      }
       // What the FAPs' definitions ask at the feature points, and the correction that gives it.
       for (const Constraint& constraint : constraints_) {
         const Eigen::Vector3d p = neutral_.col(constraint.vertex).cast<double>();
-        const Eigen::Vector3d moved = constraint.jaw_weight * (rotation * p + offset - p);
+        const Eigen::Vector3d moved = constraint.jaw_weight * (rotation * p + offset - p) +
+                                      Eigen::Vector3d(0.0, 0.0, constraint.thrust_weight * thrust_mm);
         Eigen::Vector3d wanted = Eigen::Vector3d::Zero();
         if (constraint.role == Constraint::kChin) wanted = {shift_mm, -drop_mm, thrust_mm};
         if (constraint.role == Constraint::kFollower) wanted = {shift_mm, -drop_mm, 0.0};
-        coefficient[static_cast<std::size_t>(constraint.correction_map)] += (wanted - moved).cast<float>();
+        // Only along the axes some FAP reads there; elsewhere the skin follows the jaw freely.
+        for (int axis = 0; axis < 3; ++axis)
+          if (constraint.correction_map[axis] >= 0)
+            coefficient[static_cast<std::size_t>(constraint.correction_map[axis])][axis] += static_cast<float>(wanted[axis] - moved[axis]);
       }
     }
   }

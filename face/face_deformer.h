@@ -67,9 +67,10 @@ class FaceDeformer {
  private:
   struct Constraint {
     int vertex = 0;
-    int correction_map = 0;  // index into maps_
+    int correction_map[3] = {-1, -1, -1};  // per head axis the map that corrects it; -1: no FAP reads it
     enum Role { kStays, kChin, kFollower } role = kStays;
     float jaw_weight = 0.0f;
+    float thrust_weight = 0.0f;
   };
   struct Eye {
     VertexRange vertices;
@@ -87,6 +88,7 @@ class FaceDeformer {
   std::vector<bool> supported_;
   std::vector<Constraint> constraints_;
   WeightMap jaw_map_;
+  WeightMap thrust_map_;  // the mandible without the lower lip
   int chin_vertex_ = -1;
   Eigen::Vector3d glide_anchor_mm_ = Eigen::Vector3d::Zero();
   std::vector<bool> follower_vertex_;

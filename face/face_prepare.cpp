@@ -100,7 +100,9 @@ Eigen::Vector3d EyeballCentre(const FaceMesh& mesh, const std::vector<int>& hole
 
 // Influence radius (mm) of each skinned FAP on this face.
 double SkinRadiusMm(int id) {
-  if (id == 6 || id == 7 || id == 12 || id == 13 || (id >= 53 && id <= 54) || id == 59 || id == 60) return 15.0;  // lip corners
+  // Lips and corners: wide enough that the simulated actor's poses and the synthesis ranges turn no
+  // triangle over with every other lip point held (12 / 15 mm did; tests/face/face_validity_test).
+  if (id == 6 || id == 7 || id == 12 || id == 13 || (id >= 53 && id <= 54) || id == 59 || id == 60) return 25.0;  // lip corners
   if (id == 18) return 18.0;                                                                                  // chin boss
   if (id >= 19 && id <= 22) return 7.0;                                                                       // eyelids
   if (id >= 31 && id <= 38) return 15.0;                                                                      // eyebrows
@@ -108,7 +110,7 @@ double SkinRadiusMm(int id) {
   if (id == 41 || id == 42) return 20.0;                                                                      // cheek bones
   if (id == 61 || id == 62) return 8.0;                                                                       // nostrils
   if (id == 63 || id == 64) return 12.0;                                                                      // nose tip
-  return 12.0;                                                                                                // the lips
+  return 18.0;                                                                                                // the lips
 }
 
 FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::vector<RigFeaturePoint>& points,
@@ -116,7 +118,8 @@ FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::
                  const VertexRange& right_eye, const std::string& source_name) {
   FaceRig rig;
   rig.name = "mediapipe";
-  rig.description = "MediaPipe's canonical face mesh prepared by facecap (face/face_prepare.h) from " + source_name +
+  rig.description = "MediaPipe's canonical face mesh prepared by facecap (face/face_prepare.h) from " +
+                    std::filesystem::path(source_name).filename().string() +
                     ": cut mouth and eyes, Loop-subdivided twice, with inner lips, mouth bowl, teeth and eyeballs";
   rig.feature_points = points;
   auto at = [&](const char* id) { return mesh.vertices[static_cast<std::size_t>(rig.FeaturePointVertex(id))]; };

@@ -183,7 +183,9 @@ std::string RigToJson(const FaceRig& rig) {
                  {"cavity_hinge_y_mm", jaw.cavity_hinge_y_mm},
                  {"cavity_blend_mm", jaw.cavity_blend_mm}};
   json["head"] = {{"pivot_mm", VectorJson(rig.head_pivot_mm)}};
-  json["skinning"] = {{"cutoff_radii", rig.skinning.cutoff_radii}, {"hole_fraction", rig.skinning.hole_fraction}};
+  json["skinning"] = {{"cutoff_radii", rig.skinning.cutoff_radii},
+                      {"hole_fraction", rig.skinning.hole_fraction},
+                      {"share_within", rig.skinning.share_within}};
   return json.dump(2) + "\n";
 }
 
@@ -321,6 +323,7 @@ FaceRig RigFromJson(std::string_view text, const std::string& source_name, int v
     const io::JsonFields fields(*skinning, source_name, kDocument, "skinning");
     rig.skinning.cutoff_radii = read.Positive(fields, "skinning", "cutoff_radii", 10);
     rig.skinning.hole_fraction = read.Positive(fields, "skinning", "hole_fraction", 0.9);
+    rig.skinning.share_within = read.Positive(fields, "skinning", "share_within", 10);
   }
   return rig;
 }

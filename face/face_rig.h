@@ -78,6 +78,7 @@ struct RigJaw {
 struct RigSkinning {
   double cutoff_radii = 3.0;   // weights are zero beyond cutoff_radii × r (exp(−9) ≈ 1e-4)
   double hole_fraction = 0.5;  // the independence holes' radius, as a share of the distance between feature points
+  double share_within = 0.75;  // feature points closer than this × the smaller radius share out their overlap
 };
 
 struct UnsupportedFap {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
@@ -49,16 +50,21 @@ EdgeGraph SurfaceGraph(const FaceMesh& mesh) {
   return BuildEdgeGraph(mesh.vertices, surface);
 }
 
-ConstrainedPoints ComputeConstrainedPoints(const EdgeGraph& graph, std::vector<int> vertices, double max_distance_mm) {
-  std::sort(vertices.begin(), vertices.end());
-  vertices.erase(std::unique(vertices.begin(), vertices.end()), vertices.end());
+ConstrainedPoints ComputeConstrainedPoints(const EdgeGraph& graph, const std::vector<std::pair<int, unsigned>>& axes_of_vertex,
+                                           double max_distance_mm) {
+  std::map<int, unsigned> merged;
+  for (const auto& [vertex, axes] : axes_of_vertex) merged[vertex] |= axes;
   ConstrainedPoints points;
-  points.vertices = std::move(vertices);
-  for (int vertex : points.vertices) points.distances.push_back(EdgeDistances(graph, vertex, max_distance_mm));
+  for (const auto& [vertex, axes] : merged) {
+    points.vertices.push_back(vertex);
+    points.axes.push_back(axes);
+    points.distances.push_back(EdgeDistances(graph, vertex, max_distance_mm));
+  }
   return points;
 }
 
-WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double radius_mm, const RigSkinning& skinning) {
+WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double radius_mm, const RigSkinning& skinning,
+                             int axis) {
   const int centre_index = points.IndexOf(centre);
   FACECAP_CHECK(centre_index >= 0);
   const std::vector<double>& own = points.distances[static_cast<std::size_t>(centre_index)];
@@ -71,7 +77,7 @@ WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double
   std::vector<Hole> holes;
   double at_centre = 1.0;
   for (std::size_t q = 0; q < points.vertices.size(); ++q) {
-    if (static_cast<int>(q) == centre_index) continue;
+    if (static_cast<int>(q) == centre_index || !(points.axes[q] >> axis & 1u)) continue;
     const double d = own[static_cast<std::size_t>(points.vertices[q])];
     if (!(d < support)) continue;
     const double s = std::min(radius_mm, skinning.hole_fraction * d);
@@ -100,7 +106,29 @@ WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double
   return map;
 }
 
-WeightMap JawWeights(const FaceMesh& mesh, const EdgeGraph& graph, const RigJaw& jaw) {
+void ShareOverlaps(std::vector<WeightMap>& maps, const std::vector<int>& group_of_map, const std::vector<int>& representatives,
+                   int vertex_count) {
+  int groups = 0;
+  for (int g : group_of_map) groups = std::max(groups, g + 1);
+  std::vector<std::vector<double>> total(static_cast<std::size_t>(groups));
+  for (int m : representatives) {
+    const int g = group_of_map[static_cast<std::size_t>(m)];
+    if (g < 0) continue;
+    auto& sum = total[static_cast<std::size_t>(g)];
+    if (sum.empty()) sum.assign(static_cast<std::size_t>(vertex_count), 0.0);
+    const WeightMap& map = maps[static_cast<std::size_t>(m)];
+    for (std::size_t k = 0; k < map.vertices.size(); ++k) sum[static_cast<std::size_t>(map.vertices[k])] += map.weights[k];
+  }
+  for (std::size_t m = 0; m < maps.size(); ++m) {
+    const int g = group_of_map[m];
+    if (g < 0 || total[static_cast<std::size_t>(g)].empty()) continue;
+    WeightMap& map = maps[m];
+    for (std::size_t k = 0; k < map.vertices.size(); ++k)
+      map.weights[k] = static_cast<float>(map.weights[k] / std::max(1.0, total[static_cast<std::size_t>(g)][static_cast<std::size_t>(map.vertices[k])]));
+  }
+}
+
+WeightMap JawWeights(const FaceMesh& mesh, const EdgeGraph& graph, const RigJaw& jaw, bool carry_lower_lip) {
   const int n = mesh.vertex_count();
   // -1: free; otherwise the fixed value.
   std::vector<double> fixed(static_cast<std::size_t>(n), -1.0);
@@ -131,8 +159,10 @@ WeightMap JawWeights(const FaceMesh& mesh, const EdgeGraph& graph, const RigJaw&
     const double b = mesh.vertices[static_cast<std::size_t>(contour.back())].x();
     return [=](double x) { return std::clamp(std::min(std::max(a, b) - x, x - std::min(a, b)) / ramp, 0.0, 1.0); };
   };
-  const auto inner_ramp = ramp_from_corners_of(jaw.lower_lip_contour);
-  const auto outer_ramp = ramp_from_corners_of(jaw.lower_lip_outer_contour);
+  const auto ramp_inner = ramp_from_corners_of(jaw.lower_lip_contour);
+  const auto ramp_outer = ramp_from_corners_of(jaw.lower_lip_outer_contour);
+  auto inner_ramp = [&](double x) { return carry_lower_lip ? ramp_inner(x) : 0.0; };
+  auto outer_ramp = [&](double x) { return carry_lower_lip ? ramp_outer(x) : 0.0; };
   // The lower lip in the x-y plane: the outer contour, then the inner one back. Inside it the
   // inner contour's ramp; the outer contour's corners lie farther out, so at any x its ramp is at
   // least the inner one's and the weight only grows downward.
