@@ -23,6 +23,8 @@ facecap_add_bench(bench_acquisition SOURCES bench_acquisition.cpp DEPS facecap_a
 facecap_add_bench(bench_prep SOURCES bench_prep.cpp DEPS facecap_prep facecap_sim)
 # Training all emotions of a paper-scale corpus, scaling with corpus size, synthesis speed.
 facecap_add_bench(bench_training SOURCES bench_training.cpp DEPS facecap_training facecap_prep facecap_sim)
+# FAP deformation of the talking-head face (frames/s with all 68 FAPs; goal >= 2 000 on one core).
+facecap_add_bench(bench_face SOURCES bench_face.cpp DEPS facecap_face)
 # The studio's benchmark lives in viewer/ (Qt stays there); built when the studio is.
 if(TARGET facecap_viewer)
   facecap_add_bench(bench_viewer SOURCES ${PROJECT_SOURCE_DIR}/viewer/bench_viewer.cpp DEPS facecap_viewer facecap_sim facecap_prep)

@@ -227,7 +227,7 @@ void FaceDeformer::Deform(const FapValues& faps, Eigen::Matrix3Xf& vertices) con
     const double shift_mm = supported_[14] ? -Value(faps, 15) * rig_.fapu.UnitMm(core::FapUnit::kMW) : 0.0;
     if (drop_mm != 0.0 || thrust_mm != 0.0 || shift_mm != 0.0) {
       const Eigen::Matrix3d rotation =
-          Eigen::AngleAxisd(drop_mm / rig_.jaw.rotation_radius_mm, rig_.jaw.axis).toRotationMatrix();
+          Eigen::AngleAxisd(drop_mm / rig_.jaw.rotation_radius_mm, rig_.jaw.axis.normalized()).toRotationMatrix();
       const Eigen::Vector3d& pivot = rig_.jaw.pivot_mm;
       // The glide puts the anchor straight below its neutral place; thrust and shift add to it.
       const Eigen::Vector3d anchor_target = glide_anchor_mm_ + Eigen::Vector3d(0.0, -drop_mm, 0.0);

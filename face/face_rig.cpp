@@ -285,8 +285,8 @@ FaceRig RigFromJson(std::string_view text, const std::string& source_name, int v
   RigJaw& j = rig.jaw;
   j.pivot_mm = read.Vector(jaw, "jaw", "pivot_mm");
   j.axis = read.Vector(jaw, "jaw", "axis");
+  // Kept as written (the deformer normalises it), so a rig reads back to the same text.
   if (j.axis.norm() < 1e-9) Bad(source_name, "jaw.axis", "a direction (not zero)", "[0, 0, 0]");
-  j.axis.normalize();
   j.rotation_radius_mm = read.Positive(jaw, "jaw", "rotation_radius_mm", 1e5);
   j.glide_anchor = jaw.RequiredString("glide_anchor", "a feature point id");
   j.upper_lip_contour = read.VertexList(jaw, "jaw", "upper_lip_contour");

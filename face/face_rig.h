@@ -47,7 +47,7 @@ struct RigEye {
 
 struct RigJaw {
   Eigen::Vector3d pivot_mm = Eigen::Vector3d::Zero();  // a point on the jaw (condyle) axis
-  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();     // unit; positive rotation lowers the chin
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitX();     // direction (any length); positive rotation lowers the chin
   // open_jaw turns the mandible by θ = drop / rotation_radius_mm while the condyle glides so that
   // the glide anchor moves straight down by the drop (open_jaw × MNS).
   double rotation_radius_mm = 250.0;

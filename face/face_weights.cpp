@@ -151,6 +151,8 @@ WeightMap JawWeights(const FaceMesh& mesh, const EdgeGraph& graph, const RigJaw&
     for (int v : *upper) fixed[static_cast<std::size_t>(v)] = 0.0;
   const double half_width = 0.5 * std::abs(mesh.vertices[static_cast<std::size_t>(jaw.lower_lip_contour.front())].x() -
                                           mesh.vertices[static_cast<std::size_t>(jaw.lower_lip_contour.back())].x());
+  if (!(half_width > 1e-6))
+    throw Error("face rig: jaw.lower_lip_contour's ends (the mouth corners) must lie apart in x");
   const double ramp = jaw.corner_ramp * half_width;
   // Linear, not a smooth step: its steepest slope is what folds triangles near the corners (see
   // docs/face-model.md), and a line has the smallest steepest slope for the rise.
