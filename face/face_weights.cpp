@@ -106,6 +106,18 @@ WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double
   return map;
 }
 
+// max(1, sum) with its corner rounded (C1): 1 up to a sum of 1, a parabola over the next
+// kShareBlend, then sum − kShareBlend / 2. A plain max(1, sum) leaves a crease in the skin along the
+// line where the sum crosses 1 (visible in shading, boxy because edge distances are); the group
+// then moves at most (1 + b) / (1 + b/2) − 1 ≈ 7 % more than its points around them. A wider blend
+// (0.25, 0.5) smooths the crease more but turned triangles over in the validity tests.
+constexpr double kShareBlend = 0.15;
+double SharedDivisor(double sum) {
+  if (sum <= 1.0) return 1.0;
+  if (sum <= 1.0 + kShareBlend) return 1.0 + (sum - 1.0) * (sum - 1.0) / (2.0 * kShareBlend);
+  return sum - 0.5 * kShareBlend;
+}
+
 void ShareOverlaps(std::vector<WeightMap>& maps, const std::vector<int>& group_of_map, const std::vector<int>& representatives,
                    int vertex_count) {
   int groups = 0;
@@ -124,7 +136,7 @@ void ShareOverlaps(std::vector<WeightMap>& maps, const std::vector<int>& group_o
     if (g < 0 || total[static_cast<std::size_t>(g)].empty()) continue;
     WeightMap& map = maps[m];
     for (std::size_t k = 0; k < map.vertices.size(); ++k)
-      map.weights[k] = static_cast<float>(map.weights[k] / std::max(1.0, total[static_cast<std::size_t>(g)][static_cast<std::size_t>(map.vertices[k])]));
+      map.weights[k] = static_cast<float>(map.weights[k] / SharedDivisor(total[static_cast<std::size_t>(g)][static_cast<std::size_t>(map.vertices[k])]));
   }
 }
 
