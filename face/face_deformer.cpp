@@ -100,13 +100,11 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
   std::map<std::tuple<int, double, int>, int> map_of;
   std::map<std::pair<int, int>, int> correction_of;
   std::vector<double> map_radius;
-  std::vector<int> map_axis;
   auto map_for = [&](int vertex, double radius, int axis) {
     auto [it, inserted] = map_of.emplace(std::tuple{vertex, radius, axis}, static_cast<int>(maps_.size()));
     if (inserted) {
       maps_.push_back(IndependentSkinMap(points, vertex, radius, rig.skinning, axis));
       map_radius.push_back(radius);
-      map_axis.push_back(axis);
     }
     correction_of.emplace(std::pair{vertex, axis}, it->second);
     return it->second;

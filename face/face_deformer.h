@@ -7,11 +7,12 @@
 //    point along its MPEG-4 direction by value × FAPU × w, w = exp(−d²/r²) with d the shortest
 //    path along mesh edges from the feature point and r the FAP's radius;
 //  - then independence: every weight map is 1 at its own feature point and 0 at every other
-//    constrained feature point (holes, face_weights.h), and the jaw's effect at the feature points
-//    is corrected per frame to what the FAPs' definitions ask: the chin moves by open_jaw,
-//    thrust_jaw and shift_jaw exactly, the lower-lip points follow it down and sideways (as MPEG-4
-//    decoders carry the lower lip with the jaw), every other feature point stays.
-// So moving FAP i moves no other FAP's feature point, as facecap measures FAPs from markers
+//    feature point that a FAP reads along the same axis (holes, face_weights.h), and the jaw's
+//    effect at the feature points is corrected per frame to what the FAPs' definitions ask: the
+//    chin moves by open_jaw, thrust_jaw and shift_jaw exactly, the lower-lip points follow it down
+//    and sideways (as MPEG-4 decoders carry the lower lip with the jaw), every other feature point
+//    stays along the axes its FAPs read.
+// So moving FAP i changes no other FAP's value, as facecap measures FAPs from markers
 // (data/fap_maps/paper29.json: lower-lip vertical FAPs relative to the chin). Details and the
 // supported FAPs: docs/face-model.md.
 #include <cstdint>
