@@ -36,3 +36,6 @@ facecap_add_test(hostile_corpus_test SOURCES hostile_corpus_test.cpp ../prep/tin
                  DEPS facecap_e2e_support facecap_prep facecap_core PkgConfig::HDF5 LABEL e2e TIMEOUT 300)
 add_dependencies(hostile_corpus_test facecap)
 target_compile_definitions(hostile_corpus_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+facecap_add_test(face_cli_test SOURCES face_cli_test.cpp DEPS facecap_e2e_support facecap_core LABEL e2e TIMEOUT 120)
+add_dependencies(face_cli_test facecap)
+target_compile_definitions(face_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
