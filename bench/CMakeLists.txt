@@ -27,6 +27,8 @@ facecap_add_bench(bench_prep_stages SOURCES bench_prep_stages.cpp DEPS facecap_p
 facecap_add_bench(bench_training SOURCES bench_training.cpp DEPS facecap_training facecap_prep facecap_sim)
 # `facecap synth --labels` end to end on an hour of labels, per stage (read, synthesise, .fap, C3D).
 facecap_add_bench(bench_synthesis SOURCES bench_synthesis.cpp DEPS facecap_training facecap_prep facecap_sim)
+# FAP deformation of the talking-head face (frames/s with all 68 FAPs; goal >= 2 000 on one core).
+facecap_add_bench(bench_face SOURCES bench_face.cpp DEPS facecap_face)
 # The studio's benchmark lives in viewer/ (Qt stays there); built when the studio is.
 if(TARGET facecap_viewer)
   facecap_add_bench(bench_viewer SOURCES ${PROJECT_SOURCE_DIR}/viewer/bench_viewer.cpp DEPS facecap_viewer facecap_sim facecap_prep)
