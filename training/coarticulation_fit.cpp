@@ -151,7 +151,7 @@ void FitOptions::Check() const {
   CheckOption(patience >= 1, kOwner, "patience", patience, "must be >= 1");
   CheckOption(std::isfinite(initial_rate) && initial_rate > 0, kOwner, "initial_rate", initial_rate, "must be > 0");
   CheckOption(initial_alpha >= core::kMinDominanceAlpha && initial_alpha <= core::kMaxDominanceAlpha, kOwner,
-              "initial_alpha", initial_alpha, "must be in [0.5, 2]");
+              "initial_alpha", initial_alpha, "must be in " + core::DominanceAlphaRange());
   CheckOption(std::isfinite(prior_weight) && prior_weight >= 0, kOwner, "prior_weight", prior_weight, "must be >= 0");
   CheckOption(function_tolerance > 0, kOwner, "function_tolerance", function_tolerance, "must be > 0");
   CheckOption(threads >= 1, kOwner, "threads", threads, "must be >= 1");

@@ -17,7 +17,11 @@ namespace facecap::train {
 
 struct FitOptions {
   int max_iterations = 40;         // solver iterations (successful or not)
-  int patience = 5;                // successful iterations without a held-out improvement before stopping
+  // Successful iterations without a held-out improvement before stopping. The held-out error of
+  // the first iterations is not monotone (a step that helps the training frames can hurt held-out
+  // ones for a few iterations before both fall): with 5, the paper-scale afraid model's first
+  // component stopped at iteration 6 with a held-out error 14 % above what 8 reaches.
+  int patience = 8;
   double initial_rate = 30.0;      // θ = φ at the start (s^−α with α = 1): dominance ≈ e^−1 at 33 ms
   double initial_alpha = 1.0;
   // Weight of the weak priors towards the initial values: on each target (as prior_weight² of
@@ -30,7 +34,8 @@ struct FitOptions {
   double function_tolerance = 1e-7;
   int threads = 1;                 // Ceres threads for this one problem
   // Throws OptionsError naming the field: max_iterations >= 1, patience >= 1, initial_rate > 0,
-  // initial_alpha in [0.5, 2], prior_weight >= 0, function_tolerance > 0, threads >= 1.
+  // initial_alpha in [kMinDominanceAlpha, kMaxDominanceAlpha], prior_weight >= 0,
+  // function_tolerance > 0, threads >= 1.
   void Check() const;
 };
 

@@ -138,7 +138,7 @@ ComponentModel ReadComponent(const Checked& j, const Checked& t, std::size_t cla
     if (!(theta[v] > 0)) j["theta"].At(v).Fail("a rate > 0 (s^-alpha)");
     if (!(phi[v] > 0)) j["phi"].At(v).Fail("a rate > 0 (s^-alpha)");
     if (!(alpha[v] >= core::kMinDominanceAlpha && alpha[v] <= core::kMaxDominanceAlpha))
-      j["alpha"].At(v).Fail("a shape in [0.5, 2]");
+      j["alpha"].At(v).Fail("a shape in " + core::DominanceAlphaRange());
     c.coarticulation.dominance.push_back({a[v], theta[v], phi[v], alpha[v]});
     const auto n = frames.At(v).Integer();
     if (n < 0) frames.At(v).Fail("a frame count >= 0");

@@ -16,7 +16,9 @@ namespace {
 
 struct TrainArgs {
   std::string corpus, out, emotions;
-  int components = 10, threads = 0, max_iterations = 40, patience = 5, stride = 2;
+  // Defaults are the library's (TrainOptions), described once.
+  int components = train::PcaOptions{}.components, threads = 0, stride = train::TrainOptions{}.frame_stride;
+  int max_iterations = train::FitOptions{}.max_iterations, patience = train::FitOptions{}.patience;
   double variance = 0.0;
   std::uint64_t seed = 1;
   bool quiet = false, force = false;

@@ -6,6 +6,10 @@
 #include "core/options.h"
 
 namespace facecap::core {
+
+std::string DominanceAlphaRange() {
+  return "[" + DescribeValue(kMinDominanceAlpha) + ", " + DescribeValue(kMaxDominanceAlpha) + "]";
+}
 namespace {
 
 constexpr const char* kOwner = "CohenMassaroParameters";
@@ -22,7 +26,7 @@ void CheckDominance(const std::vector<DominanceParameters>& dominance) {
     CheckOption(std::isfinite(d.phi) && d.phi > 0.0, kOwner, field + ".phi", d.phi,
                 "must be finite and > 0 (s^-alpha)");
     CheckOption(d.alpha >= kMinDominanceAlpha && d.alpha <= kMaxDominanceAlpha, kOwner, field + ".alpha", d.alpha,
-                "must be in [0.5, 2]");
+                "must be in " + DominanceAlphaRange());
   }
 }
 

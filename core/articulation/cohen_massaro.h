@@ -25,6 +25,7 @@
 #include <cmath>
 #include <cstddef>
 #include <span>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -37,15 +38,21 @@ struct DominanceParametersT {
   T magnitude;  // A > 0: relative strength against neighbouring segments
   T theta;      // θ > 0 (s^−α): anticipatory decay rate, before the centre
   T phi;        // φ > 0 (s^−α): carry-over decay rate, after the centre
-  T alpha;      // α in [0.5, 2]: shape of the decay (1 = exponential in time, 2 = Gaussian)
+  T alpha;      // α in [0.5, 4]: shape of the decay (1 = exponential in time, 2 = Gaussian)
 };
 using DominanceParameters = DominanceParametersT<double>;
 
 // Bounds on α. Below 0.5 the dominance has a near-vertical cusp at the centre (unbounded slope
-// in t, which makes fits chase single samples); above 2 it becomes a flat-topped super-Gaussian
-// that leaves a segment's neighbours no influence. The same bounds go to Ceres as parameter limits.
+// in t, which makes fits chase single samples). Above 2 it becomes a flat-topped super-Gaussian;
+// fits want that for about a third of the classes (at the old bound of 2, 636 of 1 890 fitted
+// class shapes of the paper-scale corpus sat on it), and allowing up to 4 lowered the held-out
+// error of every emotion (mean −4.5 % with patience 8) while only 8 % stay on the new bound;
+// allowing 8 was no better (docs/model.md, bench_training). The same bounds go to Ceres as
+// parameter limits.
 inline constexpr double kMinDominanceAlpha = 0.5;
-inline constexpr double kMaxDominanceAlpha = 2.0;
+inline constexpr double kMaxDominanceAlpha = 4.0;
+// "[0.5, 4]", for messages.
+std::string DominanceAlphaRange();
 
 struct CohenMassaroParameters {
   std::vector<double> target;                   // per viseme class

@@ -173,7 +173,7 @@ TEST(CohenMassaro, ChecksNameTheBadField) {
   EXPECT_NE(message(TwoClasses(0, 1, ok, {0.0, 10, 10, 1})).find("dominance[1].magnitude = 0"), std::string::npos);
   EXPECT_NE(message(TwoClasses(0, 1, {1, -2, 10, 1}, ok)).find("dominance[0].theta = -2"), std::string::npos);
   EXPECT_NE(message(TwoClasses(0, 1, ok, {1, 10, 0, 1})).find("dominance[1].phi"), std::string::npos);
-  EXPECT_NE(message(TwoClasses(0, 1, ok, {1, 10, 10, 2.5})).find("dominance[1].alpha = 2.5 must be in [0.5, 2]"),
+  EXPECT_NE(message(TwoClasses(0, 1, ok, {1, 10, 10, 4.5})).find("dominance[1].alpha = 4.5 must be in [0.5, 4]"),
             std::string::npos);
   EXPECT_NE(message(TwoClasses(0, 1, ok, {1, 10, 10, 0.4})).find("alpha"), std::string::npos);
   EXPECT_NE(message(TwoClasses(std::nan(""), 1, ok, ok)).find("target[0]"), std::string::npos);
