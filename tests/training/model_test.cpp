@@ -154,7 +154,7 @@ TEST(ModelFile, BadFilesNameTheKey) {
   ExpectBadModel(with([](auto& j) { j["pca"]["mean"].erase(0); }), "pca.mean");
   ExpectBadModel(with([](auto& j) { j["coarticulation"]["components"][1]["theta"][2] = -1; }),
                  "coarticulation.components[1].theta[2]");
-  ExpectBadModel(with([](auto& j) { j["coarticulation"]["components"][0]["alpha"][0] = 3; }), "alpha[0]");
+  ExpectBadModel(with([](auto& j) { j["coarticulation"]["components"][0]["alpha"][0] = 4.5; }), "alpha[0]");
   ExpectBadModel(with([](auto& j) { j["coarticulation"]["components"][0].erase("magnitude"); }), "magnitude");
   ExpectBadModel(with([](auto& j) { j["coarticulation"]["components"].erase(2); }), "coarticulation.components");
   ExpectBadModel(with([](auto& j) { j["fap_ids"][0] = 1; }), "fap_ids");
