@@ -1,7 +1,8 @@
 // Training and synthesis (issue 6 goals): all 7 emotions of a paper-scale corpus (75 sentences ×
 // 7 emotions, ≈ 55 fit sentences per emotion) in under 60 s on 2 cores; training time against
 // corpus size (one emotion with 20, 40 and 80 sentences: 1×, 2×, 4×); synthesis at ≥ 10 000×
-// real time with the paper-scale neutral model. Sessions are simulated and prepared once per run (not timed).
+// real time with the paper-scale neutral model; the paper's classic quasi-Newton fit on the same
+// objective beside facecap's Levenberg–Marquardt. Sessions are simulated and prepared once per run (not timed).
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -27,6 +28,9 @@ const facecap::prep::Corpus& Corpus(int sentences, bool all_emotions) {
   static std::map<std::pair<int, bool>, facecap::prep::Corpus> corpora;
   auto it = corpora.find({sentences, all_emotions});
   if (it != corpora.end()) return it->second;
+  // FACECAP_BENCH_CORPUS: a prepared paper-scale corpus.h5 (saves simulating and prepping one).
+  if (const char* file = std::getenv("FACECAP_BENCH_CORPUS"); file && sentences == 75 && all_emotions)
+    return corpora.emplace(std::make_pair(sentences, all_emotions), facecap::prep::ReadCorpus(file)).first->second;
   const fs::path dir = fs::temp_directory_path() / ("facecap_bench_training_" + std::to_string(sentences) +
                                                     (all_emotions ? "_all_" : "_neutral_") + std::to_string(std::random_device{}()));
   facecap::sim::SimulationOptions options;
@@ -46,23 +50,42 @@ std::vector<facecap::train::Model>& PaperModels() {
   return models;
 }
 
-void Train(benchmark::State& state, const facecap::prep::Corpus& corpus, std::vector<facecap::train::Model>* keep) {
-  double frames = 0, iterations = 0;
+void Train(benchmark::State& state, const facecap::prep::Corpus& corpus, std::vector<facecap::train::Model>* keep,
+           const facecap::train::TrainOptions& options = {}) {
+  double frames = 0, iterations = 0, heldout = 0, at_limit = 0, components = 0;
   for (auto _ : state) {
-    auto models = facecap::train::TrainModels(corpus, {});
-    frames = iterations = 0;
+    auto models = facecap::train::TrainModels(corpus, options);
+    frames = iterations = heldout = at_limit = components = 0;
     for (const auto& m : models) {
       frames += static_cast<double>(m.training.train_frames);
-      for (const auto& c : m.components) iterations += c.iterations;
+      heldout += m.training.validation_rmse_fapu / static_cast<double>(models.size());
+      for (const auto& c : m.components) {
+        iterations += c.iterations;
+        at_limit += c.stop_reason.starts_with("iteration limit") ? 1 : 0;
+        ++components;
+      }
     }
     state.counters["models"] = static_cast<double>(models.size());
     if (keep) *keep = std::move(models);
   }
   state.counters["fit_frames"] = frames;
   state.counters["solver_iterations"] = iterations;
+  state.counters["heldout_rmse_fapu_mean"] = heldout;       // over the emotions' validation sentences
+  state.counters["components_at_iteration_limit"] = at_limit;  // the rest stopped early (held-out) or converged
+  state.counters["components"] = components;
 }
 
 void BM_TrainPaperScale(benchmark::State& state) { Train(state, Corpus(75, true), &PaperModels()); }
+
+// The paper's classic approach on the same objective (quasi-Newton on the gradient, early stopping
+// on held-out sentences), given ten times the iterations: what Levenberg–Marquardt is measured against.
+void BM_TrainPaperScaleQuasiNewton(benchmark::State& state) {
+  facecap::train::TrainOptions options;
+  options.fit.method = facecap::train::FitOptions::Method::kQuasiNewton;
+  options.fit.max_iterations = 10 * options.fit.max_iterations;
+  options.fit.patience = 5 * options.fit.patience;
+  Train(state, Corpus(75, true), nullptr, options);
+}
 
 void BM_TrainScaling(benchmark::State& state) {
   Train(state, Corpus(static_cast<int>(state.range(0)), false), nullptr);
@@ -112,6 +135,7 @@ void BM_Synthesise(benchmark::State& state) {
 }  // namespace
 
 BENCHMARK(BM_TrainPaperScale)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_TrainPaperScaleQuasiNewton)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainScaling)->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(200)->UseRealTime();
 BENCHMARK_MAIN();

@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -80,6 +81,59 @@ class PriorCost final : public ceres::SizedCostFunction<kClassBlockSize, kClassB
   Prior prior_;
 };
 
+// The objective in the quasi-Newton method's unbounded variables: per class [T, log A, log θ,
+// log φ, u] with α = lo + (hi − lo)·σ(u). Values and gradients come from the Ceres problem itself
+// (Problem::Evaluate), so both methods minimise exactly the same sum of squares and priors.
+class UnboundedObjective final : public ceres::FirstOrderFunction {
+ public:
+  UnboundedObjective(ceres::Problem& problem, std::vector<double*> order) : problem_(problem), order_(std::move(order)) {}
+
+  static double Alpha(double u) {
+    return core::kMinDominanceAlpha + (core::kMaxDominanceAlpha - core::kMinDominanceAlpha) / (1.0 + std::exp(-u));
+  }
+  static double U(double alpha) {
+    const double s = std::clamp((alpha - core::kMinDominanceAlpha) / (core::kMaxDominanceAlpha - core::kMinDominanceAlpha),
+                                1e-9, 1.0 - 1e-9);
+    return std::log(s / (1.0 - s));
+  }
+  // x ↔ the live blocks (in `order_`).
+  void ToBlocks(const double* x) const {
+    for (std::size_t b = 0; b < order_.size(); ++b)
+      for (int j = 0; j < kClassBlockSize; ++j)
+        order_[b][j] = j == 4 ? Alpha(x[b * kClassBlockSize + j]) : x[b * kClassBlockSize + j];
+  }
+  std::vector<double> FromBlocks() const {
+    std::vector<double> x(order_.size() * kClassBlockSize);
+    for (std::size_t b = 0; b < order_.size(); ++b)
+      for (int j = 0; j < kClassBlockSize; ++j) x[b * kClassBlockSize + j] = j == 4 ? U(order_[b][j]) : order_[b][j];
+    return x;
+  }
+
+  bool Evaluate(const double* x, double* cost, double* gradient) const override {
+    ToBlocks(x);
+    ceres::Problem::EvaluateOptions evaluate;
+    evaluate.parameter_blocks = order_;
+    std::vector<double> g;
+    if (!problem_.Evaluate(evaluate, cost, nullptr, gradient ? &g : nullptr, nullptr)) return false;
+    if (gradient)
+      for (std::size_t i = 0; i < g.size(); ++i) {
+        const int j = static_cast<int>(i % kClassBlockSize);
+        double chain = 1.0;
+        if (j == 4) {  // dα/du = (hi − lo)·σ(u)(1 − σ(u))
+          const double sigma = 1.0 / (1.0 + std::exp(-x[i]));
+          chain = (core::kMaxDominanceAlpha - core::kMinDominanceAlpha) * sigma * (1.0 - sigma);
+        }
+        gradient[i] = g[i] * chain;
+      }
+    return true;
+  }
+  int NumParameters() const override { return static_cast<int>(order_.size()) * kClassBlockSize; }
+
+ private:
+  ceres::Problem& problem_;
+  std::vector<double*> order_;
+};
+
 // Records the curve, keeps the best held-out parameters, stops after `patience` stale iterations.
 class EarlyStopping final : public ceres::IterationCallback {
  public:
@@ -89,7 +143,11 @@ class EarlyStopping final : public ceres::IterationCallback {
       : live_(live), heldout_(heldout), train_count_(train_count), prior_cost_(std::move(prior_cost)),
         options_(options), progress_(progress), fit_(fit), best_(live) {}
 
+  // Called first at every iteration (the quasi-Newton method brings its variables to the blocks).
+  void SetBeforeEach(std::function<void()> sync) { sync_ = std::move(sync); }
+
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
+    if (sync_) sync_();
     fit_.iterations = summary.iteration;
     if (summary.iteration > 0 && !summary.step_is_successful) return ceres::SOLVER_CONTINUE;
     IterationRecord record;
@@ -122,6 +180,7 @@ class EarlyStopping final : public ceres::IterationCallback {
   const FitProgress& progress_;
   ComponentFit& fit_;
   Blocks best_;
+  std::function<void()> sync_;
   double best_rmse_ = 0.0;
   int stale_ = 0;
   bool stopped_ = false;
@@ -268,31 +327,56 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
   };
 
   EarlyStopping stopping(blocks, heldout, train_count, prior_cost, options, progress, fit);
-  ceres::Solver::Options solver;
-  solver.minimizer_type = ceres::TRUST_REGION;
-  solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-  // Each utterance touches only its own classes' blocks, so the normal equations are assembled
-  // block-sparse (about a third of the dense work for typical sentences).
-  solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-  solver.max_num_iterations = options.max_iterations;
-  solver.function_tolerance = options.function_tolerance;
-  solver.num_threads = options.threads;
-  solver.update_state_every_iteration = true;  // the callback reads the live parameters
-  solver.callbacks.push_back(&stopping);
-  solver.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver, &problem, &summary);
+  bool failed = false, no_convergence = false;
+  std::string message;
+  if (options.method == FitOptions::Method::kQuasiNewton) {
+    std::vector<double*> order;
+    for (auto& b : blocks)
+      if (problem.HasParameterBlock(b.data())) order.push_back(b.data());
+    auto* objective = new UnboundedObjective(problem, order);
+    std::vector<double> x = objective->FromBlocks();
+    stopping.SetBeforeEach([objective, &x] { objective->ToBlocks(x.data()); });
+    ceres::GradientProblem gradient_problem(objective);  // takes ownership
+    ceres::GradientProblemSolver::Options solver;
+    solver.line_search_direction_type = ceres::BFGS;
+    solver.max_num_iterations = options.max_iterations;
+    solver.function_tolerance = options.function_tolerance;
+    solver.update_state_every_iteration = true;
+    solver.callbacks.push_back(&stopping);
+    solver.logging_type = ceres::SILENT;
+    ceres::GradientProblemSolver::Summary summary;
+    ceres::Solve(solver, gradient_problem, x.data(), &summary);
+    failed = summary.termination_type == ceres::FAILURE;
+    no_convergence = summary.termination_type == ceres::NO_CONVERGENCE;
+    message = summary.message;
+  } else {
+    ceres::Solver::Options solver;
+    solver.minimizer_type = ceres::TRUST_REGION;
+    solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    // Each utterance touches only its own classes' blocks, so the normal equations are assembled
+    // block-sparse (about a third of the dense work for typical sentences).
+    solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    solver.max_num_iterations = options.max_iterations;
+    solver.function_tolerance = options.function_tolerance;
+    solver.num_threads = options.threads;
+    solver.update_state_every_iteration = true;  // the callback reads the live parameters
+    solver.callbacks.push_back(&stopping);
+    solver.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    failed = summary.termination_type == ceres::FAILURE;
+    no_convergence = summary.termination_type == ceres::NO_CONVERGENCE;
+    message = summary.message;
+  }
 
   blocks = stopping.best();
   fit.parameters = ToParameters(blocks);
   fit.stop_reason = stopping.stopped()
                         ? "early stopping: held-out error did not improve for " + std::to_string(options.patience) +
                               " iterations"
-                        : summary.termination_type == ceres::NO_CONVERGENCE
-                              ? "iteration limit (" + std::to_string(options.max_iterations) + ")"
-                              : "converged: " + summary.message;
-  if (summary.termination_type == ceres::FAILURE)
-    throw Error("Cohen-Massaro fit failed: " + summary.message);
+                        : no_convergence ? "iteration limit (" + std::to_string(options.max_iterations) + ")"
+                                         : "converged: " + message;
+  if (failed) throw Error("Cohen-Massaro fit failed: " + message);
   fit.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   return fit;
 }

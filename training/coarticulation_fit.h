@@ -16,6 +16,11 @@
 namespace facecap::train {
 
 struct FitOptions {
+  // Levenberg–Marquardt on the residuals (facecap's), or the paper's classic approach on the same
+  // objective: a quasi-Newton method (BFGS with line search) on its gradient, α kept in its box by
+  // α = lo + (hi − lo)·σ(u). The second exists to be compared against (bench_training).
+  enum class Method { kLevenbergMarquardt, kQuasiNewton };
+  Method method = Method::kLevenbergMarquardt;
   int max_iterations = 40;         // solver iterations (successful or not)
   // Successful iterations without a held-out improvement before stopping. The held-out error of
   // the first iterations is not monotone (a step that helps the training frames can hurt held-out

@@ -4,6 +4,7 @@
 // minimum, reproducibility, and clear errors.
 #include <ceres/gradient_checker.h>
 
+#include <cstdio>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -164,6 +165,34 @@ TEST(CohenMassaroFit, RecoversKnownParametersToTheNoiseFloor) {
   for (int v = 1; v < kClasses; ++v)
     EXPECT_NEAR(fit.parameters.target[static_cast<std::size_t>(v)], s.truth.target[static_cast<std::size_t>(v)], 1.5)
         << "class " << v;
+}
+
+// The paper's classic approach (quasi-Newton on the gradient) minimises the same objective: given
+// iterations enough it reaches the noise floor too, keeps α in its box, and needs many more
+// iterations than Levenberg–Marquardt for it (the reason facecap uses LM; bench_training times both).
+TEST(CohenMassaroFit, QuasiNewtonReachesTheSameFloorWithMoreIterations) {
+  auto rng = Rng(3);
+  const double sigma = 1.0;
+  const Synthetic s = MakeSynthetic(rng, 30, 8, sigma);
+  train::FitOptions lm;
+  lm.max_iterations = 100;
+  lm.patience = 10;
+  train::FitOptions qn = lm;
+  qn.method = train::FitOptions::Method::kQuasiNewton;
+  qn.max_iterations = 2000;
+  qn.patience = 50;
+  const train::ComponentFit by_lm = train::FitComponent(s.train, s.heldout, kClasses, lm);
+  const train::ComponentFit by_qn = train::FitComponent(s.train, s.heldout, kClasses, qn);
+  const double heldout_lm = train::Rmse(by_lm.parameters, s.heldout), heldout_qn = train::Rmse(by_qn.parameters, s.heldout);
+  EXPECT_LT(heldout_qn, 1.05 * sigma) << by_qn.stop_reason;
+  EXPECT_NEAR(heldout_qn, heldout_lm, 0.03 * sigma);
+  for (const auto& d : by_qn.parameters.dominance) {
+    EXPECT_GE(d.alpha, core::kMinDominanceAlpha);
+    EXPECT_LE(d.alpha, core::kMaxDominanceAlpha);
+  }
+  EXPECT_GT(by_qn.best_iteration, 3 * by_lm.best_iteration) << by_qn.stop_reason << " / " << by_lm.stop_reason;
+  std::printf("held-out RMSE: LM %.4f at iteration %d, quasi-Newton %.4f at iteration %d\n", heldout_lm,
+              by_lm.best_iteration, heldout_qn, by_qn.best_iteration);
 }
 
 TEST(CohenMassaroFit, EarlyStoppingKeepsTheHeldOutMinimum) {
