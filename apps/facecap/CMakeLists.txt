@@ -6,3 +6,9 @@ facecap_add_executable(facecap
   DEPS facecap_core facecap_sim facecap_acquisition facecap_prep facecap_training facecap_workflows facecap_face CLI11::CLI11
        nlohmann_json::nlohmann_json)
 target_compile_definitions(facecap PRIVATE FACECAP_VERSION="${PROJECT_VERSION}")
+# `facecap render` where the renderer is built (FACECAP_BUILD_RENDER: VTK offscreen and FFmpeg).
+if(TARGET facecap_render)
+  target_sources(facecap PRIVATE cmd_render.cpp)
+  target_link_libraries(facecap PRIVATE facecap_render)
+  target_compile_definitions(facecap PRIVATE FACECAP_HAVE_RENDER=1)
+endif()

@@ -34,6 +34,9 @@ int main(int argc, char** argv) {
   facecap::cli::AddEvalCommand(app);
   facecap::cli::AddViewCommand(app);
   facecap::cli::AddFaceCommands(app);
+#ifdef FACECAP_HAVE_RENDER
+  facecap::cli::AddRenderCommand(app);
+#endif
 
   try {
     app.parse(argc, argv);
