@@ -19,6 +19,7 @@ PACKAGES=(
   libsqlite3-dev libhdf5-dev libtinyxml2-dev libusb-1.0-0-dev libltc-dev libpulse-dev pulseaudio
   libceres-dev libopencv-dev
   qt6-base-dev libqt6opengl6-dev qt6-multimedia-dev libvtk9-dev
+  libavformat-dev libavcodec-dev libavutil-dev libswscale-dev libswresample-dev libx11-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   xvfb xauth praat python3-h5py
   clang libclang-rt-14-dev

@@ -29,6 +29,10 @@ facecap_add_bench(bench_training SOURCES bench_training.cpp DEPS facecap_trainin
 facecap_add_bench(bench_synthesis SOURCES bench_synthesis.cpp DEPS facecap_training facecap_prep facecap_sim)
 # FAP deformation of the talking-head face (frames/s with all 68 FAPs; goal >= 2 000 on one core).
 facecap_add_bench(bench_face SOURCES bench_face.cpp DEPS facecap_face)
+# The talking head's renderer: frames/s at 640×480, drawing alone and with H.264 encoding (needs xvfb-run).
+if(TARGET facecap_render)
+  facecap_add_bench(bench_render SOURCES bench_render.cpp DEPS facecap_render)
+endif()
 # The studio's benchmark lives in viewer/ (Qt stays there); built when the studio is.
 if(TARGET facecap_viewer)
   facecap_add_bench(bench_viewer SOURCES ${PROJECT_SOURCE_DIR}/viewer/bench_viewer.cpp DEPS facecap_viewer facecap_sim facecap_prep)

@@ -2,8 +2,10 @@
 
 #include <X11/Xlib.h>
 
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
+#include <thread>
 
 #include <vtkCamera.h>
 #include <vtkNew.h>
@@ -27,16 +29,37 @@ void RenderSettings::Check() const {
   look.Check();
 }
 
-void RequireDisplay() {
+namespace {
+
+const char* const kHowToGetADisplay =
+    "; rendering needs an X display: on a machine without one run the command under "
+    "xvfb-run -a -s \"-screen 0 1280x800x24\" (Mesa renders there)";
+
+// Opens $DISPLAY. An X server resets itself when its last client leaves (Xvfb does by default),
+// and a connection asked for during the reset is refused, so a refusal is retried for a while.
+Display* OpenDisplay() {
   const char* name = std::getenv("DISPLAY");
-  const char* how = "; rendering needs an X display: on a machine without one run the command under "
-                    "xvfb-run -a -s \"-screen 0 1280x800x24\" (Mesa renders there)";
-  if (name == nullptr || *name == '\0') throw Error(std::string("DISPLAY is not set") + how);
-  // VTK's X render window aborts the process when the display cannot be opened; ask first.
-  Display* display = XOpenDisplay(name);
-  if (display == nullptr) throw Error(std::string("cannot open the X display \"") + name + "\"" + how);
-  XCloseDisplay(display);
+  if (name == nullptr || *name == '\0') throw Error(std::string("DISPLAY is not set") + kHowToGetADisplay);
+  for (int attempt = 0; attempt < 40; ++attempt) {
+    if (Display* display = XOpenDisplay(name)) return display;
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  throw Error(std::string("cannot open the X display \"") + name + "\"" + kHowToGetADisplay);
 }
+
+// The renderer's own connection, handed to VTK (whose X window aborts the process when it cannot
+// open a display itself) and closed after the window is gone.
+struct DisplayConnection {
+  Display* display = OpenDisplay();
+  DisplayConnection() = default;
+  DisplayConnection(const DisplayConnection&) = delete;
+  DisplayConnection& operator=(const DisplayConnection&) = delete;
+  ~DisplayConnection() { XCloseDisplay(display); }
+};
+
+}  // namespace
+
+void RequireDisplay() { DisplayConnection check; }
 
 namespace {
 
@@ -58,6 +81,7 @@ struct FaceRenderer::Impl {
   Impl(const face::FaceModel& model, const RenderSettings& s)
       : settings(s), deformer(model.mesh, model.rig), scene(model.mesh, model.rig, s.look) {}
 
+  DisplayConnection connection;  // first: outlives the window
   RenderSettings settings;
   face::FaceDeformer deformer;
   FaceScene scene;
@@ -70,12 +94,13 @@ struct FaceRenderer::Impl {
 
 FaceRenderer::FaceRenderer(const face::FaceModel& model, const RenderSettings& settings) {
   settings.Check();
-  RequireDisplay();
   impl_ = std::make_unique<Impl>(model, settings);
   Impl& m = *impl_;
   m.renderer = vtkSmartPointer<vtkRenderer>::New();
   m.scene.AddTo(m.renderer);
+  m.renderer->SetUseFXAA(settings.fxaa);
   m.window = vtkSmartPointer<vtkRenderWindow>::New();
+  m.window->SetDisplayId(m.connection.display);
   m.window->SetOffScreenRendering(1);
   m.window->SetMultiSamples(settings.multisamples);
   m.window->SetSize(settings.width, settings.height);

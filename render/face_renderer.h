@@ -20,7 +20,11 @@ struct RenderSettings {
   int height = 480;
   View view = View::kFront;
   FaceLook look;
-  int multisamples = 8;  // anti-aliasing samples per pixel (0 = none)
+  // Anti-aliasing: FXAA (a cheap filter over the finished picture) and/or multisampling
+  // (samples per pixel, 0 = none; sharper edges, but 3–4 times the drawing time under Mesa's
+  // llvmpipe: bench_render).
+  bool fxaa = true;
+  int multisamples = 0;
 
   // Throws OptionsError naming the field: width and height 16..8192, multisamples 0..16, the look's rules.
   void Check() const;

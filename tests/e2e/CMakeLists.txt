@@ -39,3 +39,10 @@ target_compile_definitions(hostile_corpus_test PRIVATE FACECAP_CLI="$<TARGET_FIL
 facecap_add_test(face_cli_test SOURCES face_cli_test.cpp DEPS facecap_e2e_support facecap_core LABEL e2e TIMEOUT 120)
 add_dependencies(face_cli_test facecap)
 target_compile_definitions(face_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+# `facecap render` (needs an X display: run.sh test wraps ctest in xvfb-run).
+if(TARGET facecap_render)
+  facecap_add_test(render_cli_test SOURCES render_cli_test.cpp ../render/render_test_support.cpp
+                   DEPS facecap_e2e_support facecap_render facecap_core LABEL e2e TIMEOUT 300)
+  add_dependencies(render_cli_test facecap)
+  target_compile_definitions(render_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+endif()
