@@ -14,7 +14,7 @@ facecap_add_library(facecap_core
     # Label files
     io/textgrid.cpp io/textgrid_tokenizer.cpp io/textgrid_writer.cpp io/textgrid_tiers.cpp io/text_encoding.cpp io/htk_label.cpp io/label_json.cpp io/bas_partitur.cpp
     # Audio and MPEG-4 FAP files
-    io/audio_file.cpp io/fap_file.cpp
+    io/audio_file.cpp io/audio_stream.cpp io/fap_file.cpp
   DEPS Eigen3::Eigen nlohmann_json::nlohmann_json spdlog::spdlog fmt::fmt
   PRIVATE_DEPS PkgConfig::SNDFILE PkgConfig::ESPEAK)
 # Shipped data (data/) is found through the source tree in development builds.

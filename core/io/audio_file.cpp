@@ -13,15 +13,14 @@
 #include <fmt/format.h>
 
 #include "core/error.h"
+#include "core/io/audio_internal.h"
+#include "core/io/audio_stream.h"
 #include "core/io/file_util.h"
 
 namespace facecap::io {
 namespace {
 
-struct SndfileCloser {
-  void operator()(SNDFILE* file) const { sf_close(file); }
-};
-using SndfileHandle = std::unique_ptr<SNDFILE, SndfileCloser>;
+using detail::SndfileHandle;
 
 bool HasPrefix(std::span<const std::uint8_t> head, const char* magic, std::size_t at = 0) {
   const std::size_t n = std::strlen(magic);
@@ -74,28 +73,47 @@ sf_count_t MemoryTell(void* user) { return static_cast<MemoryFile*>(user)->posit
 
 std::string SamplesText(std::int64_t samples) { return std::to_string(samples) + " samples"; }
 
-// Checks the header against the limits, then decodes block by block into storage that grows with
-// the samples that really arrive (blocks of 1 Mi samples, copied once into the track at the end,
-// each block freed as it is copied, so the peak stays near the decoded size).
-core::AudioTrack Decode(SNDFILE* file, const SF_INFO& info, const std::string& source, std::uint64_t file_bytes) {
+}  // namespace
+
+namespace detail {
+
+FormatError AudioOverBudget(const std::string& source, std::uint64_t file_bytes, const std::string& what) {
+  return FormatError::AtByte(
+      source, 0,
+      fmt::format("audio of at most {} for a file of {} bytes ({} per byte, and always up to {}); {}. The header is "
+                  "wrong, or the file is too long to read whole: cut it into takes",
+                  SamplesText(AudioSampleBudget(file_bytes)), file_bytes, kMaxAudioSamplesPerByte,
+                  SamplesText(kAudioSampleAllowance), what));
+}
+
+void CheckAudioHeader(const SF_INFO& info, const std::string& source, std::uint64_t file_bytes) {
   if (info.channels <= 0 || info.channels > kMaxAudioChannels || info.samplerate <= 0 ||
       info.samplerate > kMaxAudioRateHz)
     throw FormatError::AtByte(source, 0,
                               fmt::format("1..{} channels at 1..{} Hz; the header says {} channels at {} Hz",
                                           kMaxAudioChannels, kMaxAudioRateHz, info.channels, info.samplerate));
+  // libsndfile reports SF_COUNT_MAX when the length is unknown (a streamed file): decoding decides.
+  if (info.frames != SF_COUNT_MAX && info.frames > AudioSampleBudget(file_bytes) / info.channels)
+    throw AudioOverBudget(source, file_bytes,
+                          fmt::format("the header declares {} frames × {} channels", info.frames, info.channels));
+}
+
+void ThrowUnreadable(const std::string& source, SNDFILE* file) {
+  throw FormatError::AtByte(source, 0,
+                            std::string("a WAV or FLAC file readable by libsndfile (") + sf_strerror(file) + ")");
+}
+
+}  // namespace detail
+
+namespace {
+
+// Checks the header against the limits, then decodes block by block into storage that grows with
+// the samples that really arrive (blocks of 1 Mi samples, copied once into the track at the end,
+// each block freed as it is copied, so the peak stays near the decoded size).
+core::AudioTrack Decode(SNDFILE* file, const SF_INFO& info, const std::string& source, std::uint64_t file_bytes) {
+  detail::CheckAudioHeader(info, source, file_bytes);
   const std::int64_t channels = info.channels;
   const std::int64_t budget = AudioSampleBudget(file_bytes);
-  const auto over_budget = [&](const std::string& what) {
-    return FormatError::AtByte(
-        source, 0,
-        fmt::format("audio of at most {} for a file of {} bytes ({} per byte, and always up to {}); {}. The header is "
-                    "wrong, or the file is too long to read whole: cut it into takes",
-                    SamplesText(budget), file_bytes, kMaxAudioSamplesPerByte, SamplesText(kAudioSampleAllowance),
-                    what));
-  };
-  // libsndfile reports SF_COUNT_MAX when the length is unknown (a streamed file): decoding decides.
-  if (info.frames != SF_COUNT_MAX && info.frames > budget / channels)
-    throw over_budget(fmt::format("the header declares {} frames × {} channels", info.frames, channels));
   // Blocks are left uninitialised (new float[]), so only the samples decoded into them take memory.
   struct Block {
     std::unique_ptr<float[]> samples;
@@ -111,7 +129,8 @@ core::AudioTrack Decode(SNDFILE* file, const SF_INFO& info, const std::string& s
     if (got <= 0) break;
     frames += got;
     if (frames > budget / channels)
-      throw over_budget(fmt::format("it decodes to more than {} frames × {} channels", budget / channels, channels));
+      throw detail::AudioOverBudget(
+          source, file_bytes, fmt::format("it decodes to more than {} frames × {} channels", budget / channels, channels));
     block.size = static_cast<std::size_t>(got * channels);
     blocks.push_back(std::move(block));
   }
@@ -129,11 +148,6 @@ core::AudioTrack Decode(SNDFILE* file, const SF_INFO& info, const std::string& s
   return audio;
 }
 
-[[noreturn]] void Unreadable(const std::string& source, SNDFILE* file) {
-  throw FormatError::AtByte(source, 0,
-                            std::string("a WAV or FLAC file readable by libsndfile (") + sf_strerror(file) + ")");
-}
-
 }  // namespace
 
 core::AudioTrack ReadAudio(const std::filesystem::path& path) {
@@ -147,7 +161,7 @@ core::AudioTrack ReadAudio(const std::filesystem::path& path) {
       ::fstat(descriptor.fd, &status) == 0 ? static_cast<std::uint64_t>(status.st_size) : 0;
   SF_INFO info{};
   SndfileHandle file(sf_open_fd(descriptor.fd, SFM_READ, &info, SF_FALSE));
-  if (!file) Unreadable(path.string(), nullptr);
+  if (!file) detail::ThrowUnreadable(path.string(), nullptr);
   return Decode(file.get(), info, path.string(), file_bytes);
 }
 
@@ -156,57 +170,15 @@ core::AudioTrack ParseAudio(std::span<const std::uint8_t> bytes, const std::stri
   MemoryFile memory{bytes, 0};
   SF_INFO info{};
   SndfileHandle file(sf_open_virtual(&io, SFM_READ, &info, &memory));
-  if (!file) Unreadable(source_name, nullptr);
+  if (!file) detail::ThrowUnreadable(source_name, nullptr);
   return Decode(file.get(), info, source_name, bytes.size());
 }
 
 void WriteAudio(const core::AudioTrack& audio, const std::filesystem::path& path, AudioEncoding encoding,
                 bool durable) {
-  std::string extension = path.extension().string();
-  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  int container = 0;
-  if (extension == ".wav") container = SF_FORMAT_WAV;
-  else if (extension == ".flac") container = SF_FORMAT_FLAC;
-  else throw Error("cannot write audio to " + path.string() + ": use .wav or .flac");
-  int subtype = SF_FORMAT_PCM_16;
-  if (encoding == AudioEncoding::kPcm24) subtype = SF_FORMAT_PCM_24;
-  if (encoding == AudioEncoding::kFloat32) {
-    if (container == SF_FORMAT_FLAC) throw Error("FLAC stores PCM only; write " + path.string() + " as PCM 16 or 24");
-    subtype = SF_FORMAT_FLOAT;
-  }
-  if (audio.channel_count() <= 0 || audio.rate_hz <= 0)
-    throw Error("cannot write " + path.string() + ": audio needs at least one channel and a positive rate");
-
-  SF_INFO info{};
-  info.channels = audio.channel_count();
-  info.samplerate = static_cast<int>(audio.rate_hz + 0.5);
-  info.format = container | subtype;
-  if (!sf_format_check(&info))
-    throw Error("libsndfile cannot write " + std::to_string(info.channels) + " channels at " +
-                std::to_string(info.samplerate) + " Hz to " + path.string());
-
-  RemoveStaleTemporaries(path);
-  const std::filesystem::path temporary = TemporaryPathFor(path);
-  {
-    SndfileHandle file(sf_open(temporary.c_str(), SFM_WRITE, &info));
-    if (!file) throw IoError("cannot create " + temporary.string() + ": " + sf_strerror(nullptr));
-    // Clip rather than wrap when a float sample exceeds full scale.
-    sf_command(file.get(), SFC_SET_CLIPPING, nullptr, SF_TRUE);
-    const sf_count_t written = sf_writef_float(file.get(), audio.samples.data(), audio.frame_count());
-    if (written != audio.frame_count()) {
-      const std::string reason = sf_strerror(file.get());
-      file.reset();
-      std::filesystem::remove(temporary);
-      throw IoError("cannot write " + path.string() + ": " + reason);
-    }
-    if (durable) sf_write_sync(file.get());
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) {
-    std::filesystem::remove(temporary);
-    throw IoError("cannot write " + path.string() + ": " + error.message());
-  }
+  AudioWriter writer(path, audio.channel_count(), audio.rate_hz, encoding);
+  writer.WriteFloat(audio.samples.data(), audio.frame_count());
+  writer.Commit(durable);
 }
 
 }  // namespace facecap::io

@@ -5,6 +5,7 @@ facecap_add_test(file_util_test SOURCES file_util_test.cpp DEPS ${core_deps} LAB
 facecap_add_test(registry_test SOURCES registry_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(parallel_test SOURCES parallel_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(audio_file_test SOURCES audio_file_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(audio_stream_test SOURCES audio_stream_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(fap_file_test SOURCES fap_file_test.cpp DEPS ${core_deps} LABEL core)
 # C3D
 facecap_add_test(c3d_test SOURCES c3d_test.cpp DEPS ${core_deps} LABEL core)
