@@ -25,6 +25,38 @@
 namespace facecap::prep {
 namespace {
 
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
+
+// PrepReport::timing: seconds per stage summed over the takes, added to from the worker threads.
+class StageTimes {
+ public:
+  void Add(const std::string& stage, double seconds) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    seconds_[stage] += seconds;
+  }
+  // Runs body() and adds its time to `stage`, also when it throws.
+  template <typename Body>
+  void Time(const std::string& stage, Body&& body) {
+    struct Stop {
+      StageTimes& times;
+      const std::string& stage;
+      Clock::time_point start = Clock::now();
+      ~Stop() { times.Add(stage, SecondsSince(start)); }
+    } stop{*this, stage};
+    body();
+  }
+  void AddTo(std::map<std::string, double>& timing) const {
+    std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [stage, seconds] : seconds_) timing["stage " + stage] += seconds;
+  }
+
+ private:
+  mutable std::mutex mutex_;
+  std::map<std::string, double> seconds_;
+};
+
 // Take ids in capture order (take.json capture_start_s, then id). A take.json that cannot be read
 // is listed last: loading it then fails that take alone, with the file and field in its report.
 std::vector<std::string> SessionTakeIds(const std::filesystem::path& session_dir) {
@@ -78,11 +110,12 @@ void MarkFailed(TakeReport& report, Stage stage, const std::string& error) {
 }
 
 // The per-take stages before sync (independent per take, so they run in parallel).
-void RunLocalStages(PrepTake& take, TakeReport& report, const SessionContext& context, const PrepOptions& options) {
+void RunLocalStages(PrepTake& take, TakeReport& report, const SessionContext& context, const PrepOptions& options,
+                    StageTimes& times) {
   auto run = [&](Stage stage, auto&& body) {
     if (!report.ok || !options.stages.count(stage)) return;
     try {
-      body();
+      times.Time(ToString(stage), body);
     } catch (const Error& error) {
       MarkFailed(report, stage, error.what());
     }
@@ -161,6 +194,7 @@ nlohmann::json PrepReport::ToJson() const {
   json["seconds"] = seconds;
   json["corpus"] = corpus.string();
   json["export_note"] = export_note;
+  json["timing"] = timing;
   json["takes"] = nlohmann::json::array();
   for (const auto& take : takes)
     json["takes"].push_back({{"id", take.id}, {"ok", take.ok}, {"failed_stage", take.failed_stage},
@@ -173,7 +207,15 @@ nlohmann::json PrepReport::ToJson() const {
 
 PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& options, const JobControl& job) {
   options.Check();
-  const auto started = std::chrono::steady_clock::now();
+  const auto started = Clock::now();
+  PrepReport report;
+  StageTimes times;
+  auto phase_started = started;
+  const auto end_phase = [&](int phase, const std::string& name) {
+    const auto now = Clock::now();
+    report.timing["wall " + std::to_string(phase) + " " + name] = std::chrono::duration<double>(now - phase_started).count();
+    phase_started = now;
+  };
   const SessionContext context = LoadSessionContext(session_dir);
   const std::vector<std::string> ids = SelectPrepTakes(session_dir, options.take_ids);
   if (ids.empty()) throw Error("prep: " + session_dir.string() + " has no takes");
@@ -181,7 +223,6 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   const std::vector<std::string> all_ids = options.take_ids.empty() ? ids : SessionTakeIds(session_dir);
   const bool subset = ids.size() < all_ids.size();
   std::vector<PrepTake> takes(ids.size());
-  PrepReport report;
   report.takes.resize(ids.size());
 
   // 1. Load and run the per-take stages in parallel.
@@ -192,8 +233,8 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     TakeReport& take_report = report.takes[i];
     take_report.id = ids[i];
     try {
-      takes[i] = LoadPrepTake(context, ids[i], options.unlabelled);
-      RunLocalStages(takes[i], take_report, context, options);
+      times.Time("load", [&] { takes[i] = LoadPrepTake(context, ids[i], options.unlabelled); });
+      RunLocalStages(takes[i], take_report, context, options, times);
     } catch (const Error& error) {
       MarkFailed(take_report, Stage::kIdentify, std::string("cannot load the take: ") + error.what());
     }
@@ -201,6 +242,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
                0.6 * static_cast<double>(done) / static_cast<double>(ids.size()));
   });
   job.ThrowIfCancelled();
+  end_phase(1, "load and local stages");
 
   // 2. Sync is fitted over the whole session (one clock model), then applied per take below. With
   // a subset the other takes join the fit through their take.json, in capture order.
@@ -224,6 +266,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     } catch (const Error& error) {
       for (std::size_t i = 0; i < takes.size(); ++i) MarkFailed(report.takes[i], Stage::kSync, error.what());
     }
+    end_phase(2, "sync fit");
   }
 
   // 3. Per take again, in parallel: cut the take's audio, labels, FAPs, take.json.
@@ -233,7 +276,8 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     if (take_report.ok && fit) {
       take_report.sync_jitter_ms = fit->jitter_rms_ms;
       try {
-        const SyncSummary s = RunSync(takes[i], context, {});
+        SyncSummary s;
+        times.Time("sync cut", [&] { s = RunSync(takes[i], context, {}); });
         take_report.stages["sync"] = {{"offset_s", s.offset_s}, {"drift_ppm", s.drift_ppm},
                                       {"jitter_rms_ms", fit->jitter_rms_ms}, {"jitter_max_ms", fit->jitter_max_ms}};
       } catch (const Error& error) {
@@ -245,7 +289,8 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
         LabelsOptions labels;
         if (!options.labels_dir.empty()) labels.labels_dir = options.labels_dir;
         labels.use_truth_transcription = options.use_truth_transcription;
-        const LabelsSummary s = RunLabels(takes[i], context, labels);
+        LabelsSummary s;
+        times.Time("labels", [&] { s = RunLabels(takes[i], context, labels); });
         take_report.stages["labels"] = {{"source", s.source.string()}, {"phones", s.phones}, {"words", s.words},
                                         {"coverage", s.coverage}};
       } catch (const Error& error) {
@@ -254,7 +299,8 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     }
     if (take_report.ok && options.stages.count(Stage::kFaps)) {
       try {
-        const FapSummary s = RunFaps(takes[i], context, {});
+        FapSummary s;
+        times.Time("faps", [&] { s = RunFaps(takes[i], context, {}); });
         take_report.stages["faps"] = {{"complete_frames", s.complete_frames}, {"missing_values", s.missing_values}};
       } catch (const Error& error) {
         MarkFailed(take_report, Stage::kFaps, error.what());
@@ -266,7 +312,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
       takes[i].AddHistory(Stage::kPrep, {{"ok", take_report.ok}, {"failed_stage", take_report.failed_stage},
                                          {"error", take_report.error}, {"stages", take_report.stages}});
       try {
-        takes[i].info.Save(takes[i].take_dir / "take.json", /*durable=*/false);
+        times.Time("take.json", [&] { takes[i].info.Save(takes[i].take_dir / "take.json", /*durable=*/false); });
       } catch (const Error& error) {
         MarkFailed(take_report, Stage::kExport, std::string("cannot write take.json: ") + error.what());
       }
@@ -279,6 +325,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     job.Report("labels and faps", 0.65 + 0.25 * static_cast<double>(++done) / static_cast<double>(takes.size()));
   });
   job.ThrowIfCancelled();
+  end_phase(3, "per take (sync cut, labels, faps, take.json)");
 
   // 4. The corpus: every take that went through every stage. A subset goes only where it was sent
   // explicitly, so the session's own corpus is never replaced by part of it.
@@ -306,10 +353,13 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     if (options.export_fap) WriteFapFiles(export_dir / "fap", context, ready, exporting);
     if (options.export_csv) WriteCorpusCsv(export_dir / "csv", context, ready, exporting);
   }
+  end_phase(4, "export");
   // One flush for the hundreds of take.json and audio files written above (each was renamed into
   // place whole, so readers never saw a partial file).
   io::SyncFileSystem(session_dir);
-  report.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  end_phase(5, "flush");
+  times.AddTo(report.timing);
+  report.seconds = SecondsSince(started);
   job.Report("done", 1.0);
   return report;
 }

@@ -5,6 +5,7 @@
 // cancelled; a take that fails a stage is reported (take, stage, reason) and left out of the
 // corpus, the others go on.
 #include <filesystem>
+#include <map>
 #include <set>
 #include <string>
 #include <vector>
@@ -75,6 +76,12 @@ struct PrepReport {
   std::filesystem::path corpus;            // empty when not exported
   std::string export_note;                 // why the export stage was skipped (a take subset), else empty
   double seconds = 0.0;
+  // Where the time went, in seconds. "wall <n> <phase>": each phase in order (1 load and local
+  // stages, 2 sync fit, 3 per take (sync cut, labels, faps, take.json), 4 export, 5 flush);
+  // "stage <name>": that stage's calls summed over the takes ("load", "identify", "head", "gaps",
+  // "filter", "sync cut", "labels", "faps", "take.json"). Takes run side by side on the threads,
+  // so a phase's stages add up to about threads × its wall time.
+  std::map<std::string, double> timing;
   nlohmann::json ToJson() const;
 };
 

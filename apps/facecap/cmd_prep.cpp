@@ -18,6 +18,12 @@
 namespace facecap::cli {
 namespace {
 
+std::string FormatSeconds(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.2f s", seconds);
+  return text;
+}
+
 void PrintReport(const prep::PrepReport& report) {
   std::printf("%-22s %7s %8s %8s %8s %10s %10s  %s\n", "take", "frames", "filled%", "invalid%", "missing%",
               "head mm", "sync ms", "result");
@@ -32,6 +38,16 @@ void PrintReport(const prep::PrepReport& report) {
   std::printf("%d of %zu takes prepared in %.2f s%s%s\n", ok, report.takes.size(), report.seconds,
               report.corpus.empty() ? "" : "; corpus ", report.corpus.c_str());
   if (!report.export_note.empty()) std::printf("%s\n", report.export_note.c_str());
+  // Where the time went (wall per phase; per stage summed over the takes, which run side by side).
+  std::string phases, stages;
+  for (const auto& [name, seconds] : report.timing) {
+    const bool wall = name.rfind("wall ", 0) == 0;
+    std::string& list = wall ? phases : stages;
+    // "wall 2 sync fit" → "sync fit", "stage head" → "head"
+    const std::string shown = wall ? name.substr(name.find(' ', 5) + 1) : name.substr(name.find(' ') + 1);
+    list += (list.empty() ? "" : ", ") + shown + " " + FormatSeconds(seconds);
+  }
+  if (!phases.empty()) std::printf("time: %s\nsummed over takes: %s\n", phases.c_str(), stages.c_str());
 }
 
 struct PrepArgs {
