@@ -387,7 +387,14 @@ AlignerExportSummary ExportForAligner(const fs::path& session_dir, const Aligner
       return;
     }
     FACECAP_CHECK(IsInside(cut.output, scratch.path()));  // the session is never written
-    const core::AudioTrack& audio = *take.audio;
+    // The speech channel of prep's own cut (RunSync wrote it to the scratch folder).
+    core::AudioTrack audio;
+    try {
+      audio = io::ReadAudio(cut.output);
+    } catch (const Error& e) {
+      failed[k] = e.what();
+      return;
+    }
     const int channel = context.info.speech_channel;
     if (channel < 0 || channel >= audio.channel_count()) {
       failed[k] = take.audio_file + " has " + std::to_string(audio.channel_count()) +
@@ -411,7 +418,6 @@ AlignerExportSummary ExportForAligner(const fs::path& session_dir, const Aligner
     entry.rate_hz = take.info.rate_hz;
     io::WriteAudio(mono, out / entry.wav, io::AudioEncoding::kPcm16, /*durable=*/false);
     io::WriteFileAtomically(out / entry.lab, entry.text + "\n", /*durable=*/false);
-    take.audio.reset();  // a session's worth of cuts need not stay in memory
     std::error_code error;
     fs::remove_all(take.take_dir, error);
     job.Report("take " + std::to_string(++done) + "/" + std::to_string(planned.size()),

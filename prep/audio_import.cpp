@@ -20,6 +20,7 @@
 #include "core/options.h"
 #include "core/session.h"
 #include "core/take_info.h"
+#include "prep/sync_channel.h"
 #include "prep/sync_detect.h"
 
 namespace facecap::prep {
@@ -70,16 +71,17 @@ struct TakeEntry {
   ImportedTake report;
 };
 
-// Reads `path` whole and finds its captures; throws Error naming the file and what was searched.
+// Reads the sync channel of `path` (in place where it can, prep/sync_channel.h) and finds its captures; throws Error naming the file and what was searched.
 Scan ScanFile(const fs::path& path, int channel, SyncOptions::Mode mode, double marker_rate_hz, int fps) {
-  const core::AudioTrack audio = io::ReadAudio(path);
+  const io::AudioReader audio(path);
   if (channel >= audio.channel_count())
     throw Error(path.string() + " has " + std::to_string(audio.channel_count()) + " channel(s), but the sync is in channel " +
                 std::to_string(channel + 1) + ": give the right one with --channel (0-based) or fix session.json sync_channel");
-  const ChannelView view{audio.samples.data() + channel, audio.frame_count(), audio.channel_count()};
-  const double rate = audio.rate_hz, period = rate / marker_rate_hz;
+  std::vector<float> decoded;
+  const ChannelView view = ViewSyncChannel(audio, channel, decoded);
+  const double rate = audio.rate_hz(), period = rate / marker_rate_hz;
   Scan scan;
-  scan.duration_s = audio.duration_s();
+  scan.duration_s = static_cast<double>(view.count) / rate;
   std::string searched;
   if (mode != SyncOptions::kLtc) {
     const EdgeScan edges = DetectEdges(view);

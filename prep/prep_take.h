@@ -13,7 +13,6 @@
 #include <nlohmann/json.hpp>
 
 #include "core/annotation.h"
-#include "core/audio_track.h"
 #include "core/marker_layout.h"
 #include "core/mpeg4/fap_map.h"
 #include "core/mpeg4/fapu.h"
@@ -53,7 +52,7 @@ struct PrepTake {
   std::optional<double> audio_offset_s;
   double drift_ppm = 0.0;
   std::string audio_file;                   // the session-relative file the offset refers to
-  std::optional<core::AudioTrack> audio;    // per-take audio aligned to frame 0 (sync stage)
+                                            // (the sync stage writes the take's cut to takes/<id>/audio.wav)
 
   core::Annotation labels;                  // "words", "phones", "visemes" tiers in take time
   Eigen::MatrixXd faps;                     // frames × 38, FAPU, NaN where markers are missing

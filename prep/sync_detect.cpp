@@ -7,8 +7,32 @@
 #include <cstdio>
 #include <memory>
 
+#include "core/io/audio_stream.h"
+
 namespace facecap::prep {
 namespace {
+
+// A ChannelView of one encoding: the detectors below are templates over it, so that reading a
+// sample is a load and a multiply, not a switch.
+template <io::AudioEncoding kEncoding>
+struct TypedView {
+  const std::uint8_t* data;
+  std::int64_t count;
+  std::int64_t step;  // bytes between samples
+  float operator[](std::int64_t i) const { return io::StoredSample<kEncoding>(data + i * step); }
+};
+
+// Calls body(typed view) for the view's encoding.
+template <typename Body>
+decltype(auto) WithTypedView(const ChannelView& x, Body&& body) {
+  const std::int64_t step = x.stride * io::StoredSampleBytes(x.encoding);
+  switch (x.encoding) {
+    case io::AudioEncoding::kPcm16: return body(TypedView<io::AudioEncoding::kPcm16>{x.data, x.count, step});
+    case io::AudioEncoding::kPcm24: return body(TypedView<io::AudioEncoding::kPcm24>{x.data, x.count, step});
+    case io::AudioEncoding::kFloat32: break;
+  }
+  return body(TypedView<io::AudioEncoding::kFloat32>{x.data, x.count, step});
+}
 
 // Level windows around an edge, in samples from the steepest difference. At 48 kHz the 8 kHz
 // one-pole settles to 98 % within 3 samples, so levels 3..7 samples away are the flat parts.
@@ -24,7 +48,8 @@ double Median(std::vector<double>& values) {
 
 // Robust noise of the first difference from ≤ 200 000 evenly spread samples: the MAD ignores the
 // sparse edges (≤ 2 per frame period) and speech bursts that are not the majority of the file.
-double DifferenceNoise(const ChannelView& x) {
+template <typename View>
+double DifferenceNoise(const View& x) {
   if (x.count < 2) return 0;
   const std::int64_t step = std::max<std::int64_t>(1, x.count / 200000);
   std::vector<double> values;
@@ -33,14 +58,16 @@ double DifferenceNoise(const ChannelView& x) {
   return 1.4826 * Median(values);
 }
 
-double MeanOf(const ChannelView& x, std::int64_t from, std::int64_t to) {  // [from, to]
+template <typename View>
+double MeanOf(const View& x, std::int64_t from, std::int64_t to) {  // [from, to]
   double sum = 0;
   for (std::int64_t i = from; i <= to; ++i) sum += x[i];
   return sum / static_cast<double>(to - from + 1);
 }
 
 // Sub-sample crossing of `level` by x in [from, to], the one nearest `near`; NaN when none.
-double Crossing(const ChannelView& x, std::int64_t from, std::int64_t to, double level, double near) {
+template <typename View>
+double Crossing(const View& x, std::int64_t from, std::int64_t to, double level, double near) {
   double best = std::nan("");
   for (std::int64_t j = from; j < to; ++j) {
     const double a = x[j] - level, b = x[j + 1] - level;
@@ -55,9 +82,8 @@ struct LtcDecoderDeleter {
   void operator()(LTCDecoder* decoder) const { ltc_decoder_free(decoder); }
 };
 
-}  // namespace
-
-EdgeScan DetectEdges(const ChannelView& x) {
+template <typename View>
+EdgeScan DetectEdgesIn(const View& x) {
   EdgeScan scan;
   scan.noise_rms = DifferenceNoise(x);
   // 8 σ keeps noise out (a false edge per ~10¹⁵ samples); the floor keeps digital silence and
@@ -87,6 +113,12 @@ EdgeScan DetectEdges(const ChannelView& x) {
     scan.edges.push_back({position, static_cast<float>(height)});
   }
   return scan;
+}
+
+}  // namespace
+
+EdgeScan DetectEdges(const ChannelView& x) {
+  return WithTypedView(x, [](const auto& typed) { return DetectEdgesIn(typed); });
 }
 
 int DetectPolarity(const std::vector<SyncEdge>& edges, double frame_period_samples) {
@@ -181,9 +213,10 @@ bool Regular(double cells) {
 
 // One libltc decoder over one stretch of regular code, fed the slicer's square wave sample by
 // sample (in chunks) from `Open` to `Close`.
+template <typename View>
 class LtcStretch {
  public:
-  LtcStretch(const ChannelView& x, double rate_hz, int fps, std::vector<LtcFrame>& out)
+  LtcStretch(const View& x, double rate_hz, int fps, std::vector<LtcFrame>& out)
       : x_(x), fps_(fps), bit_(rate_hz / (fps * 80.0)), frame_samples_(rate_hz / fps), out_(out),
         queue_(static_cast<int>(kChunk / frame_samples_) + 8) {}
 
@@ -268,7 +301,7 @@ class LtcStretch {
     return out;
   }
 
-  const ChannelView& x_;
+  const View& x_;
   int fps_;
   double bit_, frame_samples_;
   std::vector<LtcFrame>& out_;
@@ -278,9 +311,10 @@ class LtcStretch {
 };
 
 // The slicer and the stretch logic of DecodeLtc, one pass over the channel.
+template <typename View>
 class LtcFrontEnd {
  public:
-  LtcFrontEnd(const ChannelView& x, double rate_hz, int fps, std::vector<LtcFrame>& frames)
+  LtcFrontEnd(const View& x, double rate_hz, int fps, std::vector<LtcFrame>& frames)
       : x_(x), bit_(rate_hz / (fps * 80.0)), frame_samples_(rate_hz / fps),
         window_(std::max<std::int64_t>(8, std::llround(kLevelCells * bit_))), stretch_(x, rate_hz, fps, frames) {
     pending_.reserve(static_cast<std::size_t>(kChunk) + 1024);
@@ -407,10 +441,10 @@ class LtcFrontEnd {
     pending_.clear();
   }
 
-  const ChannelView& x_;
+  const View& x_;
   double bit_, frame_samples_;
   std::int64_t window_;
-  LtcStretch stretch_;
+  LtcStretch<View> stretch_;
   bool high_ = false, have_flip_ = false, buffering_ = false;
   double last_flip_ = 0;           // sub-sample time of the last transition
   std::int64_t last_flip_at_ = 0;  // its sample
@@ -428,7 +462,9 @@ std::vector<LtcFrame> DecodeLtc(const ChannelView& x, double rate_hz, int fps) {
   if (x.count <= 0 || fps <= 0 || !(rate_hz > 0)) return frames;
   const double bit = rate_hz / (fps * 80.0);  // samples per bit cell
   const double frame_samples = rate_hz / fps;
-  LtcFrontEnd(x, rate_hz, fps, frames).Run();
+  WithTypedView(x, [&](const auto& typed) {
+    LtcFrontEnd<std::decay_t<decltype(typed)>>(typed, rate_hz, fps, frames).Run();
+  });
 
   // A start is trusted when it lies a whole number of frames from a neighbour's snapped start
   // (the encoder quantizes starts to ±1 sample; 100 ppm of drift allowed over the gap).

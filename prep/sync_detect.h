@@ -10,15 +10,28 @@
 #include <string>
 #include <vector>
 
+#include "core/io/audio_file.h"
+
 namespace facecap::prep {
 
-// One channel of an interleaved buffer, without copying it (a 1 h session file is ~1.4 GB as
-// float; copying a channel out would double that).
+// One channel of interleaved samples, viewed where they lie: floats in memory, or a WAV file's
+// own 16- or 24-bit PCM or float, mapped (io::AudioReader::MapStored). An hour of stereo session
+// audio is 0.7 GB as PCM 16; decoding it to float would double that and copying a channel out
+// would add more. Samples read as float exactly as the file's decoder gives them, so what is
+// found does not depend on how the channel is held.
 struct ChannelView {
-  const float* data = nullptr;
+  ChannelView() = default;
+  // Floats; `stride` in samples (= channel count when interleaved).
+  ChannelView(const float* samples, std::int64_t count, std::int64_t stride)
+      : data(reinterpret_cast<const std::uint8_t*>(samples)), count(count), stride(stride) {}
+  // Stored samples from the channel's first one; `stride` in samples.
+  ChannelView(const std::uint8_t* stored, std::int64_t count, std::int64_t stride, io::AudioEncoding encoding)
+      : data(stored), count(count), stride(stride), encoding(encoding) {}
+
+  const std::uint8_t* data = nullptr;
   std::int64_t count = 0;   // samples in the channel
-  std::int64_t stride = 1;  // floats between consecutive samples (= channel count when interleaved)
-  float operator[](std::int64_t i) const { return data[i * stride]; }
+  std::int64_t stride = 1;  // samples between consecutive samples of the channel
+  io::AudioEncoding encoding = io::AudioEncoding::kFloat32;
 };
 
 // A step in the signal: where it crosses half its height, its signed height (full-scale units).

@@ -4,12 +4,13 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "core/error.h"
 #include "core/options.h"
 #include "prep/capture_match.h"
-#include "prep/sync_audio_cache.h"
+#include "prep/sync_channel.h"
 #include "prep/sync_detect.h"
 
 namespace facecap::prep {
@@ -150,20 +151,25 @@ class FileScanner {
     const fs::path path = session_.session_dir / file;
     if (!fs::exists(path))
       FailFile("audio file " + file + " not found (looked for " + path.string() + ")");
-    // Read once for the fit and kept for RunSync's cuts (an hour of session audio is ~1 GB).
-    std::shared_ptr<const core::AudioTrack> audio_ptr;
+    // The sync channel is viewed where the file stores it (ViewSyncChannel); RunSync's cuts then
+    // read their parts of the file again, from the page cache.
+    std::optional<io::AudioReader> recording;
+    std::vector<float> decoded;
+    ChannelView view;
     try {
-      audio_ptr = CachedSyncAudio(path);
+      recording.emplace(path);
+      if (channel_ >= recording->channel_count())
+        FailFile("sync channel " + std::to_string(channel_ + 1) + " requested but " + file + " has " +
+                 std::to_string(recording->channel_count()) + " channel(s)");
+      view = ViewSyncChannel(*recording, channel_, decoded);
+    } catch (const FileProblem&) {
+      throw;
     } catch (const Error& e) {
       FailFile(std::string("cannot read ") + file + ": " + e.what());
     }
-    const core::AudioTrack& audio = *audio_ptr;
-    if (channel_ >= audio.channel_count())
-      FailFile("sync channel " + std::to_string(channel_ + 1) + " requested but " + file + " has " +
-                               std::to_string(audio.channel_count()) + " channel(s)");
-    const ChannelView view{audio.samples.data() + channel_, audio.frame_count(), audio.channel_count()};
-    rate_ = audio.rate_hz;
-    where_ = "channel " + std::to_string(channel_ + 1) + " of " + file + " (searched 0–" + Seconds(audio.duration_s()) + " s";
+    rate_ = recording->rate_hz();
+    where_ = "channel " + std::to_string(channel_ + 1) + " of " + file + " (searched 0–" +
+             Seconds(static_cast<double>(view.count) / rate_) + " s";
     FileSync sync;
     sync.audio_file = file;
     const auto before = points.size();

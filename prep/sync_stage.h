@@ -11,7 +11,7 @@
 // the timecode's frame time, anchored by a take's (capture_start_s, timecode) pair.
 //
 // RunSync (per take) then cuts the take's audio, all channels, from its first frame for its
-// duration into PrepTake::audio and takes/<id>/audio.wav.
+// duration into takes/<id>/audio.wav.
 #include <map>
 #include <string>
 #include <vector>
@@ -65,8 +65,8 @@ struct SessionSyncResult {
 // capture_start_s, audio_file, studio trims (a trimmed take is found by its whole capture) and,
 // for LTC, timecode and timecode_fps. A take that cannot be placed is listed in failed_takes
 // with the reason (naming the take, the stage and what was searched) and the rest of the session
-// is fitted without it; only when no take can be placed does it throw that Error. Audio files
-// are read one at a time.
+// is fitted without it; only when no take can be placed does it throw that Error. Each audio
+// file's sync channel is read once, in place where the file stores it plainly (prep/sync_channel.h).
 SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<PrepTake*> takes_in_capture_order,
                                  const SyncOptions& options);
 
@@ -81,12 +81,14 @@ struct SyncSummary {
 };
 
 // Cuts the take's audio (all channels) from sample round(audio_offset_s · rate) for
-// frames / rate_hz · (1 + drift) seconds into take.audio and writes takes/<id>/audio.wav
-// (float 32, atomically). No resampling: the drift over a take (20 ppm × 10 s = 0.2 ms, ≈ 10
-// samples at 48 kHz) is below what labels or visemes resolve, and the rounding of the start is
-// ≤ half a sample; both are documented in the history entry. Needs FitSessionSync first (throws
-// Error otherwise). The most recently read source file is kept in memory so the takes of one
-// session recording do not each re-read it.
+// frames / rate_hz · (1 + drift) seconds into takes/<id>/audio.wav (atomically, not fsync'd: the
+// pipeline syncs the file system once), zeros where the take runs past either end of its
+// recording. The cut keeps the recording's encoding when it is WAV PCM 16, PCM 24 or float 32 (its
+// bytes are copied: the cut decodes to exactly the recording's samples), else it is float 32. No
+// resampling: the drift over a take (20 ppm × 10 s = 0.2 ms, ≈ 10 samples at 48 kHz) is below
+// what labels or visemes resolve, and the rounding of the start is ≤ half a sample; both are
+// documented in the history entry. Reads only the take's part of the recording, so takes are cut
+// in parallel. Needs FitSessionSync first (throws Error otherwise).
 SyncSummary RunSync(PrepTake& take, const SessionContext& session, const SyncOptions& options);
 
 }  // namespace facecap::prep

@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "core/io/audio_file.h"
+#include "core/io/audio_stream.h"
 #include "core/io/textgrid.h"
 #include "prep/sync_detect.h"
 #include "prep/sync_stage.h"
@@ -148,9 +149,12 @@ TEST_F(SessionPulses, PerTakeAudioStartsAtTheFirstFrame) {
     const prep::SyncSummary summary = prep::RunSync(*take, loaded.context, {});
     ASSERT_TRUE(fs::exists(take->take_dir / "audio.wav")) << take->id;
     const core::AudioTrack written = io::ReadAudio(take->take_dir / "audio.wav");
-    ASSERT_TRUE(take->audio.has_value());
     EXPECT_EQ(written.channel_count(), 2);
-    EXPECT_EQ(written.frame_count(), take->audio->frame_count());
+    EXPECT_EQ(written.frame_count(), summary.samples);
+    // In the recording's own encoding (PCM 16), its samples exactly: copied, not decoded.
+    EXPECT_EQ(io::AudioReader(take->take_dir / "audio.wav").stored_encoding(), io::AudioEncoding::kPcm16) << take->id;
+    ASSERT_LE(summary.first_sample + summary.samples, source.frame_count());
+    EXPECT_TRUE(written.samples == source.samples.middleRows(summary.first_sample, summary.samples)) << take->id;
     const double frames = static_cast<double>(take->info.frames);
     EXPECT_NEAR(written.duration_s(), frames / 60.0, 1e-3) << take->id;
     EXPECT_EQ(summary.padded_samples, 0);
@@ -189,6 +193,48 @@ TEST_F(SessionPulses, InvertedPolarityGivesTheSameFit) {
   const auto result = prep::FitSessionSync(loaded.context, loaded.Pointers(), {});
   EXPECT_EQ(result.files[0].polarity, -1);
   ExpectMatchesTruth(loaded, result, 0.2e-3, 2.0);
+}
+
+// A recording libsndfile must decode (FLAC) is scanned from its decoded sync channel: the same
+// samples, so the same fit to the last bit; its cuts are float 32 with the same samples, and a
+// take that runs past the end of its recording is padded with zeros.
+TEST_F(SessionPulses, AFlacRecordingGivesTheSameFitAndFloatCuts) {
+  Loaded wav = Load(Dir());
+  const auto wav_fit = prep::FitSessionSync(wav.context, wav.Pointers(), {});
+  TempDir copy;
+  fs::copy(Dir(), copy / "s", fs::copy_options::recursive);
+  const core::AudioTrack source = io::ReadAudio(Dir() / "audio" / "session.wav");
+  io::WriteAudio(source, copy / "s" / "audio" / "session.flac", io::AudioEncoding::kPcm16);
+  ASSERT_FALSE(io::AudioReader(copy / "s" / "audio" / "session.flac").stored_encoding());  // decoded
+  Loaded flac = Load(copy / "s");
+  for (auto& take : flac.takes) take->info.audio_file = "audio/session.flac";
+  const auto flac_fit = prep::FitSessionSync(flac.context, flac.Pointers(), {});
+  EXPECT_EQ(flac_fit.drift_ppm, wav_fit.drift_ppm);
+  EXPECT_EQ(flac_fit.jitter_max_ms, wav_fit.jitter_max_ms);
+  EXPECT_EQ(flac_fit.edges, wav_fit.edges);
+  ASSERT_EQ(flac.takes.size(), wav.takes.size());
+  for (std::size_t t = 0; t < flac.takes.size(); ++t) {
+    PrepTake& take = *flac.takes[t];
+    ASSERT_TRUE(take.audio_offset_s) << take.id;
+    EXPECT_EQ(*take.audio_offset_s, *wav.takes[t]->audio_offset_s) << take.id;
+    const prep::SyncSummary cut = prep::RunSync(take, flac.context, {});
+    EXPECT_EQ(io::AudioReader(cut.output).stored_encoding(), io::AudioEncoding::kFloat32) << take.id;
+    const core::AudioTrack written = io::ReadAudio(cut.output);
+    EXPECT_TRUE(written.samples == source.samples.middleRows(cut.first_sample, cut.samples)) << take.id;
+  }
+  // The last take moved to end 0.5 s after the recording does.
+  PrepTake& last = *flac.takes.back();
+  const double rate = source.rate_hz;
+  last.audio_offset_s = static_cast<double>(source.frame_count()) / rate + 0.5 -
+                        static_cast<double>(last.info.frames) / last.info.rate_hz;
+  const prep::SyncSummary padded = prep::RunSync(last, flac.context, {});
+  const std::int64_t inside = source.frame_count() - padded.first_sample;
+  EXPECT_EQ(padded.padded_samples, padded.samples - inside);
+  EXPECT_NEAR(static_cast<double>(padded.padded_samples), 0.5 * rate, 10);  // and the drift over the take
+  const core::AudioTrack written = io::ReadAudio(padded.output);
+  ASSERT_EQ(written.frame_count(), padded.samples);
+  EXPECT_TRUE(written.samples.topRows(inside) == source.samples.bottomRows(inside));
+  EXPECT_EQ(written.samples.bottomRows(padded.padded_samples).cwiseAbs().maxCoeff(), 0.0f);
 }
 
 TEST_F(SessionPulses, ChannelWithoutSyncIsAClearError) {
@@ -375,6 +421,44 @@ TEST(SyncDetect, ScansTenMinutesOfFourCaptures) {  // its speed: bench_prep_stag
                                              rate * period, 16);
   ASSERT_EQ(trains.size(), 4u);
   for (const auto& train : trains) EXPECT_EQ(train.size(), 6000u);
+}
+
+// The detectors read a file's own 16- and 24-bit samples in place (ChannelView over stored
+// bytes) and find exactly what they find in the same samples as float.
+TEST(SyncDetect, StoredSamplesFindWhatTheirFloatsFind) {
+  const double rate = 48000, period = 1.0 / 60;
+  std::vector<double> times;
+  for (int k = 0; k < 300; ++k) times.push_back(0.7 + k * period);
+  std::vector<float> sync(static_cast<std::size_t>(8 * rate), 0.0f);
+  sim::SyncSignalOptions signal;
+  sim::AddFramePulses(times, period, rate, signal, sync);
+  auto rng = Rng(9);
+  sim::ApplyRecorderChain(rate, signal, rng, sync);
+  for (const io::AudioEncoding encoding : {io::AudioEncoding::kPcm16, io::AudioEncoding::kPcm24}) {
+    // Two interleaved channels, the sync second, as a WAV file stores them.
+    const int bytes = io::StoredSampleBytes(encoding);
+    const double scale = encoding == io::AudioEncoding::kPcm16 ? 32768.0 : 8388608.0;
+    std::vector<std::uint8_t> stored(sync.size() * 2 * static_cast<std::size_t>(bytes), 0);
+    std::vector<float> as_float(sync.size());
+    for (std::size_t i = 0; i < sync.size(); ++i) {
+      const auto value = static_cast<std::int32_t>(std::clamp(std::lround(sync[i] * scale), -static_cast<long>(scale),
+                                                              static_cast<long>(scale) - 1));
+      for (int b = 0; b < bytes; ++b)
+        stored[(2 * i + 1) * static_cast<std::size_t>(bytes) + static_cast<std::size_t>(b)] =
+            static_cast<std::uint8_t>((static_cast<std::uint32_t>(value) >> (8 * b)) & 0xff);
+      as_float[i] = static_cast<float>(value / scale);
+    }
+    const auto count = static_cast<std::int64_t>(sync.size());
+    const prep::EdgeScan from_stored = prep::DetectEdges({stored.data() + bytes, count, 2, encoding});
+    const prep::EdgeScan from_float = prep::DetectEdges({as_float.data(), count, 1});
+    ASSERT_EQ(from_stored.edges.size(), 600u);
+    ASSERT_EQ(from_stored.edges.size(), from_float.edges.size());
+    EXPECT_EQ(from_stored.threshold, from_float.threshold);
+    for (std::size_t k = 0; k < from_float.edges.size(); ++k) {
+      EXPECT_EQ(from_stored.edges[k].position, from_float.edges[k].position) << k;
+      EXPECT_EQ(from_stored.edges[k].height, from_float.edges[k].height) << k;
+    }
+  }
 }
 
 TEST(SyncDetect, TimecodeFramesAndOptions) {
