@@ -99,24 +99,17 @@ int SndfileSubtype(AudioEncoding encoding) {
   return 0;
 }
 
-// Stored samples → float as libsndfile converts them: integers scaled by a power of two (exact).
+template <AudioEncoding kEncoding>
+void StoredToFloat(const std::uint8_t* in, std::size_t samples, float* out) {
+  constexpr int kBytes = kEncoding == AudioEncoding::kPcm16 ? 2 : kEncoding == AudioEncoding::kPcm24 ? 3 : 4;
+  for (std::size_t i = 0; i < samples; ++i) out[i] = StoredSample<kEncoding>(in + i * kBytes);
+}
+
 void StoredToFloat(AudioEncoding encoding, const std::uint8_t* in, std::size_t samples, float* out) {
   switch (encoding) {
-    case AudioEncoding::kPcm16:
-      for (std::size_t i = 0; i < samples; ++i, in += 2)
-        out[i] = static_cast<float>(static_cast<std::int16_t>(Le16(in))) * (1.0f / 32768.0f);
-      return;
-    case AudioEncoding::kPcm24:
-      for (std::size_t i = 0; i < samples; ++i, in += 3) {
-        const auto value = static_cast<std::int32_t>(static_cast<std::uint32_t>(in[0]) << 8 |
-                                                     static_cast<std::uint32_t>(in[1]) << 16 |
-                                                     static_cast<std::uint32_t>(in[2]) << 24);
-        out[i] = static_cast<float>(value) * (1.0f / 2147483648.0f);
-      }
-      return;
-    case AudioEncoding::kFloat32:
-      std::memcpy(out, in, samples * sizeof(float));
-      return;
+    case AudioEncoding::kPcm16: return StoredToFloat<AudioEncoding::kPcm16>(in, samples, out);
+    case AudioEncoding::kPcm24: return StoredToFloat<AudioEncoding::kPcm24>(in, samples, out);
+    case AudioEncoding::kFloat32: return StoredToFloat<AudioEncoding::kFloat32>(in, samples, out);
   }
 }
 
@@ -138,6 +131,7 @@ struct AudioReader::State {
     if (fd >= 0) ::close(fd);
   }
   int fd = -1;
+  std::uint64_t file_bytes = 0;
   std::uint64_t data_offset = 0;
   mutable std::mutex mutex;            // libsndfile's handle, the map
   detail::SndfileHandle file;          // decoded files only
@@ -150,6 +144,7 @@ AudioReader::AudioReader(const fs::path& path) : path_(path), state_(std::make_u
   state_->fd = OpenRegularFileForReading(path);
   struct stat status {};
   const std::uint64_t file_bytes = ::fstat(state_->fd, &status) == 0 ? static_cast<std::uint64_t>(status.st_size) : 0;
+  state_->file_bytes = file_bytes;
   SF_INFO info{};
   // libsndfile moves the descriptor's offset; the stored samples are read with pread, which
   // does not use it. The descriptor is ours to close (State), after libsndfile's handle.
@@ -210,11 +205,16 @@ std::int64_t AudioReader::ReadFloat(std::int64_t first, std::int64_t count, floa
   std::lock_guard<std::mutex> lock(state_->mutex);
   SNDFILE* file = state_->file.get();
   if (sf_seek(file, first, SEEK_SET) < 0) return 0;  // at or past the end
+  // FLAC stores silence in a few bytes per block: decoding stops at the budget, as ReadAudio's.
+  const std::int64_t budget_frames = AudioSampleBudget(state_->file_bytes) / channels_;
   std::int64_t done = 0;
   while (done < count) {
     const sf_count_t got = sf_readf_float(file, out + done * channels_, count - done);
     if (got <= 0) break;
     done += got;
+    if (first + done > budget_frames)
+      throw detail::AudioOverBudget(path_.string(), state_->file_bytes,
+                                    fmt::format("it decodes to more than {} frames × {} channels", budget_frames, channels_));
   }
   if (sf_error(file) != SF_ERR_NO_ERROR)
     throw FormatError::AtByte(path_.string(), 0, std::string("decodable audio: ") + sf_strerror(file));

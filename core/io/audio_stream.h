@@ -3,6 +3,7 @@
 // recording of an hour is 0.7 GB as 16-bit PCM and 1.4 GB as float. ReadAudio/WriteAudio
 // (audio_file.h) are for files that fit in memory; WriteAudio is an AudioWriter.
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -14,6 +15,26 @@ namespace facecap::io {
 
 // Bytes of one sample as WAV stores it: 2, 3 or 4.
 int StoredSampleBytes(AudioEncoding encoding);
+
+// One stored sample (little-endian, on a little-endian host) as float, full scale ±1, exactly as
+// libsndfile converts it: integers scaled by a power of two, floats as they are.
+template <AudioEncoding kEncoding>
+inline float StoredSample(const std::uint8_t* at) {
+  if constexpr (kEncoding == AudioEncoding::kPcm16) {
+    std::int16_t value;
+    std::memcpy(&value, at, sizeof value);
+    return static_cast<float>(value) * (1.0f / 32768.0f);
+  } else if constexpr (kEncoding == AudioEncoding::kPcm24) {
+    const auto value = static_cast<std::int32_t>(static_cast<std::uint32_t>(at[0]) << 8 |
+                                                 static_cast<std::uint32_t>(at[1]) << 16 |
+                                                 static_cast<std::uint32_t>(at[2]) << 24);
+    return static_cast<float>(value) * (1.0f / 2147483648.0f);
+  } else {
+    float value;
+    std::memcpy(&value, at, sizeof value);
+    return value;
+  }
+}
 
 // One audio file (WAV or FLAC) opened for reading parts of it. Its header is checked as ReadAudio
 // checks it (channels, rate, declared length against the file's size) when it is opened.
@@ -41,7 +62,8 @@ class AudioReader {
 
   // Frames [first, first + count) as float, interleaved, full scale ±1 (what ReadAudio gives),
   // into `out` (count × channels); returns the frames read, fewer only at the end of the file.
-  // Throws FormatError when the file cannot be decoded there.
+  // Throws FormatError when the file cannot be decoded there or decodes to more than
+  // AudioSampleBudget allows (a FLAC of silence can hold billions of samples).
   std::int64_t ReadFloat(std::int64_t first, std::int64_t count, float* out) const;
   // The same frames as stored (stored_encoding() only; little-endian, interleaved), into `out`
   // (count × channels × StoredSampleBytes bytes). Throws IoError when the file cannot be read.

@@ -178,6 +178,32 @@ TEST(AudioReader, LyingDataSizeReadsWhatExists) {
   ExpectSameAsReadAudio(dir / "lie.wav", 0, 750);
 }
 
+// FLAC's STREAMINFO total (36 bits ending at byte 25) set to 0: "unknown", as a streaming encoder
+// leaves it, so only decoding can tell how long the file is.
+std::string WithUnknownFlacLength(std::string flac) {
+  flac[21] = static_cast<char>(static_cast<std::uint8_t>(flac[21]) & 0xf0);
+  for (int i = 22; i < 26; ++i) flac[i] = 0;
+  return flac;
+}
+
+// Real silence compresses to almost nothing: decoding in parts stops at the budget as ReadAudio's.
+TEST(AudioReader, DecodingStopsAtTheBudget) {
+  test::TempDir dir;
+  WriteAudio(core::AudioTrack(1, kAudioSampleAllowance + 48000, 48000), dir / "silence.flac");
+  test::WriteText(dir / "streamed.flac", WithUnknownFlacLength(ReadFileBytes(dir / "silence.flac")));
+  const AudioReader reader(dir / "streamed.flac");
+  std::vector<float> block(1 << 20);
+  std::int64_t first = 0;
+  try {
+    while (const std::int64_t got = reader.ReadFloat(first, 1 << 20, block.data())) first += got;
+    ADD_FAILURE() << "decoded " << first << " frames";
+  } catch (const FormatError& error) {
+    EXPECT_NE(std::string(error.what()).find("decodes to more than 16777216 frames"), std::string::npos) << error.what();
+    EXPECT_NE(std::string(error.what()).find("streamed.flac"), std::string::npos) << error.what();
+  }
+  EXPECT_LE(first, kAudioSampleAllowance);
+}
+
 TEST(AudioReader, RefusesWhatReadAudioRefuses) {
   test::TempDir dir;
   test::WriteText(dir / "junk.wav", "RIFF....WAVEjunk that is not a wave file");
