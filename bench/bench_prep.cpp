@@ -1,7 +1,13 @@
-// Prep from raw takes to corpus.h5 on simulated sessions of 5, 20 and 80 sentences × 7 emotions
-// (35, 140 and 560 takes: 1×, 4×, 16×; the last is larger than the paper's 7 × 75). Goal (issue
-// 5): a paper-scale session in under 10 s on 2 cores, cost linear in frames. The sessions are
-// simulated once per run (not timed).
+// Prep from raw takes to corpus.h5 on simulated sessions of 5, 20, 80 and 300 sentences × 7
+// emotions (35, 140, 560 and 2 100 takes: 1×, 4×, 16×, 60×; the paper's is 7 × 75 = 525). Goal
+// (issues 5, 16): the paper-scale session in under 10 s on 2 cores, cost linear in frames
+// (us_per_frame stays flat). Counters say where the time goes (PrepReport::timing): wall_* are the
+// phases' wall seconds (local = load, head, gaps, filter; sync_fit; per_take = sync cut, labels,
+// faps, take.json; export; flush), sum_* each stage's seconds summed over the takes (they run side
+// by side, so a phase's sums reach threads × its wall). The sessions are simulated once per run
+// (not timed); beyond the 80 shipped prompts the sentences repeat under new ids. The 2 100-take
+// session is 4 GB on disk (a 2.6 GB session recording) and takes minutes to simulate: run it on
+// its own with --benchmark_filter=BM_PrepSession/300.
 // BM_LtcPaperSession: the sync stage alone on the paper-scale LTC session (`facecap simulate
 // --sentences 75 --emotions all --seed 5 --sync ltc`, session audio = 0 or per-take = 1), with how
 // many takes it synced and their offset error against truth/<take>/sync.json. Simulating it takes
@@ -12,6 +18,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -19,13 +26,27 @@
 
 #include <benchmark/benchmark.h>
 
+#include "core/speech/prompts.h"
 #include "prep/pipeline.h"
 #include "sim/simulator.h"
 
 namespace {
 
+std::map<int, std::filesystem::path> sessions;  // removed at exit
+
+// The shipped prompts, repeated under new ids (s081, …) up to `sentences`.
+std::filesystem::path RepeatedPrompts(int sentences, const std::filesystem::path& file) {
+  const std::vector<facecap::core::Prompt> shipped = facecap::core::DefaultPrompts();
+  std::ofstream out(file);
+  for (int s = 0; s < sentences; ++s) {
+    char id[16];
+    std::snprintf(id, sizeof id, "s%03d", s + 1);
+    out << id << '\t' << shipped[static_cast<std::size_t>(s) % shipped.size()].text << '\n';
+  }
+  return file;
+}
+
 const std::filesystem::path& Session(int sentences) {
-  static std::map<int, std::filesystem::path> sessions;
   auto& path = sessions[sentences];
   if (path.empty()) {
     path = std::filesystem::temp_directory_path() /
@@ -33,12 +54,28 @@ const std::filesystem::path& Session(int sentences) {
     facecap::sim::SimulationOptions options;
     options.out_dir = path;
     options.sentences = sentences;
+    if (sentences > static_cast<int>(facecap::core::DefaultPrompts().size()))
+      options.prompts_file = RepeatedPrompts(sentences, path.string() + ".prompts.tsv");
     facecap::sim::Simulate(options);
     // Let the freshly written session reach the disk first: otherwise prep's fsyncs wait for the
     // simulator's gigabyte of dirty audio pages and the figure measures the page cache.
     ::sync();
   }
   return path;
+}
+
+// "wall 2 sync fit" → "wall_sync_fit", "stage take.json" → "sum_take_json".
+std::string CounterName(const std::string& timing) {
+  static const std::map<std::string, std::string> phases = {
+      {"1", "local"}, {"2", "sync_fit"}, {"3", "per_take"}, {"4", "export"}, {"5", "flush"}};
+  if (timing.rfind("wall ", 0) == 0) {
+    const auto found = phases.find(timing.substr(5, timing.find(' ', 5) - 5));
+    return "wall_" + (found != phases.end() ? found->second : timing.substr(5));
+  }
+  std::string name = "sum_" + timing.substr(timing.find(' ') + 1);
+  for (char& c : name)
+    if (c == ' ' || c == '.') c = '_';
+  return name;
 }
 
 void BM_PrepSession(benchmark::State& state) {
@@ -57,6 +94,7 @@ void BM_PrepSession(benchmark::State& state) {
     state.counters["takes"] = static_cast<double>(report.takes.size());
     state.counters["takes_ok"] = ok;
     state.counters["frames"] = frames;
+    for (const auto& [name, phase_seconds] : report.timing) state.counters[CounterName(name)] = phase_seconds;
   }
   state.counters["us_per_frame"] = frames > 0 ? 1e6 * seconds / frames : 0.0;
 }
@@ -98,6 +136,16 @@ void BM_LtcPaperSession(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_PrepSession)->Arg(5)->Arg(20)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_PrepSession)->Arg(5)->Arg(20)->Arg(80)->Arg(300)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_LtcPaperSession)->Arg(0)->Arg(1)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
-BENCHMARK_MAIN();
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  for (const auto& [sentences, path] : sessions) {
+    std::error_code error;
+    std::filesystem::remove_all(path, error);
+    std::filesystem::remove(path.string() + ".prompts.tsv", error);
+  }
+}
