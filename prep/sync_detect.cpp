@@ -8,6 +8,7 @@
 #include <memory>
 
 #include "core/io/audio_stream.h"
+#include "core/parallel.h"
 
 namespace facecap::prep {
 namespace {
@@ -82,6 +83,62 @@ struct LtcDecoderDeleter {
   void operator()(LTCDecoder* decoder) const { ltc_decoder_free(decoder); }
 };
 
+// Whether any first difference in [from, to) may exceed `threshold` (x[from - 1] exists). Cheap
+// and conservative: in float, against a slightly lower bound (the exact test in double follows),
+// and NaN counts as a step, as it does there. A loop without branches, so it vectorises.
+template <typename View>
+bool MayStep(const View& x, std::int64_t from, std::int64_t to, double threshold) {
+  const float bound = static_cast<float>(threshold) * 0.999f;
+  bool any = false;
+  for (std::int64_t i = from; i < to; ++i) any |= !(std::abs(x[i] - x[i - 1]) <= bound);
+  return any;
+}
+
+struct EdgeRange {
+  std::vector<SyncEdge> edges;
+  std::int64_t resume = 0;  // the first sample the scan did not look at (a step may reach past `to`)
+};
+
+// The edges whose steps start in [from, to), scanning as one pass from `from` would.
+template <typename View>
+EdgeRange ScanEdges(const View& x, std::int64_t from, std::int64_t to, double threshold) {
+  constexpr std::int64_t kBlock = 64;  // most blocks of a sync channel hold no step: skipped whole
+  EdgeRange range;
+  const std::int64_t end = std::min(to, x.count - kLevelFar - kMaxRun);
+  std::int64_t i = std::max(from, kLevelFar + 1);
+  while (i < end) {
+    const std::int64_t block_end = std::min(i + kBlock, end);
+    if (!MayStep(x, i, block_end, threshold)) {
+      i = block_end;
+      continue;
+    }
+    for (; i < block_end; ++i) {
+      const double d = static_cast<double>(x[i]) - x[i - 1];
+      if (std::abs(d) <= threshold) continue;
+      // The steepest difference of this step: the run of same-signed large differences.
+      const bool rising = d > 0;
+      std::int64_t peak = i;
+      double steepest = std::abs(d);
+      for (std::int64_t j = i + 1; j < i + kMaxRun; ++j) {
+        const double dj = static_cast<double>(x[j]) - x[j - 1];
+        if ((dj > 0) != rising || std::abs(dj) < 0.5 * threshold) break;
+        if (std::abs(dj) > steepest) steepest = std::abs(dj), peak = j;
+      }
+      const double before = MeanOf(x, peak - kLevelFar, peak - kLevelNear - 1);
+      const double after = MeanOf(x, peak + kLevelNear, peak + kLevelFar);
+      const double height = after - before;
+      i = peak + kLevelNear;  // one edge per step
+      if ((height > 0) != rising || std::abs(height) < threshold) continue;
+      const double position =
+          Crossing(x, peak - kLevelNear - 1, peak + kLevelNear, 0.5 * (before + after), static_cast<double>(peak) - 0.5);
+      if (std::isnan(position)) continue;
+      range.edges.push_back({position, static_cast<float>(height)});
+    }
+  }
+  range.resume = std::max(i, to);
+  return range;
+}
+
 template <typename View>
 EdgeScan DetectEdgesIn(const View& x) {
   EdgeScan scan;
@@ -89,28 +146,23 @@ EdgeScan DetectEdgesIn(const View& x) {
   // 8 σ keeps noise out (a false edge per ~10¹⁵ samples); the floor keeps digital silence and
   // dither out of a clean recording.
   scan.threshold = std::max(8.0 * scan.noise_rms, 1e-3);
-  const double threshold = scan.threshold;
-  for (std::int64_t i = kLevelFar + 1; i + kLevelFar + kMaxRun < x.count; ++i) {
-    const double d = static_cast<double>(x[i]) - x[i - 1];
-    if (std::abs(d) <= threshold) continue;
-    // The steepest difference of this step: the run of same-signed large differences.
-    const bool rising = d > 0;
-    std::int64_t peak = i;
-    double steepest = std::abs(d);
-    for (std::int64_t j = i + 1; j < i + kMaxRun; ++j) {
-      const double dj = static_cast<double>(x[j]) - x[j - 1];
-      if ((dj > 0) != rising || std::abs(dj) < 0.5 * threshold) break;
-      if (std::abs(dj) > steepest) steepest = std::abs(dj), peak = j;
-    }
-    const double before = MeanOf(x, peak - kLevelFar, peak - kLevelNear - 1);
-    const double after = MeanOf(x, peak + kLevelNear, peak + kLevelFar);
-    const double height = after - before;
-    i = peak + kLevelNear;  // one edge per step
-    if ((height > 0) != rising || std::abs(height) < threshold) continue;
-    const double position =
-        Crossing(x, peak - kLevelNear - 1, peak + kLevelNear, 0.5 * (before + after), static_cast<double>(peak) - 0.5);
-    if (std::isnan(position)) continue;
-    scan.edges.push_back({position, static_cast<float>(height)});
+  // An hour of audio in parts on every core. A part is first scanned from its own start; where
+  // the scan before it ended past that start (a step across the border), it is scanned again
+  // from there, so the edges are those of one pass.
+  constexpr std::int64_t kPartSamples = std::int64_t{1} << 22;
+  const std::int64_t parts = std::max<std::int64_t>(1, x.count / kPartSamples);
+  std::vector<EdgeRange> ranges(static_cast<std::size_t>(parts));
+  const auto start = [&](std::int64_t part) { return part == parts ? x.count : part * (x.count / parts); };
+  core::ParallelFor(ranges.size(), core::HardwareThreads(), [&](std::size_t part) {
+    const auto p = static_cast<std::int64_t>(part);
+    ranges[part] = ScanEdges(x, start(p), start(p + 1), scan.threshold);
+  });
+  std::int64_t resume = 0;
+  for (std::int64_t p = 0; p < parts; ++p) {
+    EdgeRange& range = ranges[static_cast<std::size_t>(p)];
+    if (resume > start(p)) range = ScanEdges(x, resume, start(p + 1), scan.threshold);
+    scan.edges.insert(scan.edges.end(), range.edges.begin(), range.edges.end());
+    resume = range.resume;
   }
   return scan;
 }
