@@ -103,7 +103,7 @@ void BM_SyncScan(benchmark::State& state) {
   for (std::size_t i = 0; i < sync.size(); ++i) interleaved[2 * i + 1] = sync[i];
   std::size_t trains = 0;
   for (auto _ : state) {
-    const facecap::prep::EdgeScan scan = facecap::prep::DetectEdges({interleaved.data() + 1, samples, 2});
+    const facecap::prep::EdgeScan scan = facecap::prep::DetectEdges(facecap::prep::ChannelView(interleaved.data() + 1, samples, 2));
     trains = facecap::prep::GroupPulseTrains(
                  facecap::prep::LeadingEdges(scan.edges, facecap::prep::DetectPolarity(scan.edges, rate * period)),
                  rate * period, 16)

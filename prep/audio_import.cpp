@@ -77,11 +77,11 @@ Scan ScanFile(const fs::path& path, int channel, SyncOptions::Mode mode, double 
   if (channel >= audio.channel_count())
     throw Error(path.string() + " has " + std::to_string(audio.channel_count()) + " channel(s), but the sync is in channel " +
                 std::to_string(channel + 1) + ": give the right one with --channel (0-based) or fix session.json sync_channel");
-  std::vector<float> decoded;
-  const ChannelView view = ViewSyncChannel(audio, channel, decoded);
+  const std::unique_ptr<ChannelSource> sync = OpenSyncChannel(audio, channel);
+  const ChannelSource& view = *sync;
   const double rate = audio.rate_hz(), period = rate / marker_rate_hz;
   Scan scan;
-  scan.duration_s = static_cast<double>(view.count) / rate;
+  scan.duration_s = static_cast<double>(view.count()) / rate;
   std::string searched;
   if (mode != SyncOptions::kLtc) {
     const EdgeScan edges = DetectEdges(view);

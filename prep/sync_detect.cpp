@@ -5,35 +5,47 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 
-#include "core/io/audio_stream.h"
+#include "core/error.h"
 #include "core/parallel.h"
 
 namespace facecap::prep {
 namespace {
 
-// A ChannelView of one encoding: the detectors below are templates over it, so that reading a
-// sample is a load and a multiply, not a switch.
-template <io::AudioEncoding kEncoding>
-struct TypedView {
-  const std::uint8_t* data;
-  std::int64_t count;
-  std::int64_t step;  // bytes between samples
-  float operator[](std::int64_t i) const { return io::StoredSample<kEncoding>(data + i * step); }
+// Samples [first(), end()) of a channel of `count` samples, read from its source into a buffer
+// the caller lends (reused, so its pages are not fresh each time): the detectors index it by
+// sample number and hold only a window of the channel.
+class Window {
+ public:
+  Window(std::int64_t channel_count, std::vector<float>& storage) : count(channel_count), data_(storage) {}
+  float operator[](std::int64_t i) const { return data_[static_cast<std::size_t>(i - first_)]; }
+  std::int64_t first() const { return first_; }
+  // Holds [from, to) of `source`, clipped to the channel; what it already holds of that is kept.
+  void Hold(const ChannelSource& source, std::int64_t from, std::int64_t to) {
+    from = std::clamp<std::int64_t>(from, 0, count);
+    to = std::clamp<std::int64_t>(to, from, count);
+    const std::int64_t kept_from = std::max(from, first_), kept_to = std::min(to, first_ + size_);
+    std::int64_t read_from = from;
+    if (kept_from == from && kept_to > kept_from) {
+      std::memmove(data_.data(), data_.data() + (from - first_), static_cast<std::size_t>(kept_to - from) * sizeof(float));
+      read_from = kept_to;
+    }
+    if (data_.size() < static_cast<std::size_t>(to - from)) data_.resize(static_cast<std::size_t>(to - from));
+    if (to > read_from) source.Read(read_from, to - read_from, data_.data() + (read_from - from));
+    first_ = from;
+    size_ = to - from;
+  }
+
+  const std::int64_t count;
+
+ private:
+  std::vector<float>& data_;
+  std::int64_t first_ = 0, size_ = 0;
 };
 
-// Calls body(typed view) for the view's encoding.
-template <typename Body>
-decltype(auto) WithTypedView(const ChannelView& x, Body&& body) {
-  const std::int64_t step = x.stride * io::StoredSampleBytes(x.encoding);
-  switch (x.encoding) {
-    case io::AudioEncoding::kPcm16: return body(TypedView<io::AudioEncoding::kPcm16>{x.data, x.count, step});
-    case io::AudioEncoding::kPcm24: return body(TypedView<io::AudioEncoding::kPcm24>{x.data, x.count, step});
-    case io::AudioEncoding::kFloat32: break;
-  }
-  return body(TypedView<io::AudioEncoding::kFloat32>{x.data, x.count, step});
-}
+constexpr std::int64_t kWindowSamples = std::int64_t{1} << 16;  // read at a time
 
 // Level windows around an edge, in samples from the steepest difference. At 48 kHz the 8 kHz
 // one-pole settles to 98 % within 3 samples, so levels 3..7 samples away are the flat parts.
@@ -49,13 +61,26 @@ double Median(std::vector<double>& values) {
 
 // Robust noise of the first difference from ≤ 200 000 evenly spread samples: the MAD ignores the
 // sparse edges (≤ 2 per frame period) and speech bursts that are not the majority of the file.
-template <typename View>
-double DifferenceNoise(const View& x) {
-  if (x.count < 2) return 0;
-  const std::int64_t step = std::max<std::int64_t>(1, x.count / 200000);
-  std::vector<double> values;
-  values.reserve(static_cast<std::size_t>(x.count / step + 1));
-  for (std::int64_t i = 1; i < x.count; i += step) values.push_back(std::abs(static_cast<double>(x[i]) - x[i - 1]));
+// Read window by window, on every core.
+double DifferenceNoise(const ChannelSource& source) {
+  const std::int64_t count = source.count();
+  if (count < 2) return 0;
+  const std::int64_t step = std::max<std::int64_t>(1, count / 200000);
+  // Sample 1 + k·step and the one before it, k < n.
+  const std::int64_t n = (count - 2) / step + 1;
+  std::vector<double> values(static_cast<std::size_t>(n));
+  const std::int64_t per_window = std::max<std::int64_t>(1, kWindowSamples / step);
+  const std::int64_t windows = (n + per_window - 1) / per_window;
+  core::ParallelFor(static_cast<std::size_t>(windows), core::HardwareThreads(), [&](std::size_t w) {
+    thread_local std::vector<float> storage;
+    Window x(count, storage);
+    const std::int64_t first = static_cast<std::int64_t>(w) * per_window, last = std::min(n, first + per_window);
+    x.Hold(source, first * step, 1 + (last - 1) * step + 1);
+    for (std::int64_t k = first; k < last; ++k) {
+      const std::int64_t i = 1 + k * step;
+      values[static_cast<std::size_t>(k)] = std::abs(static_cast<double>(x[i]) - x[i - 1]);
+    }
+  });
   return 1.4826 * Median(values);
 }
 
@@ -139,8 +164,30 @@ EdgeRange ScanEdges(const View& x, std::int64_t from, std::int64_t to, double th
   return range;
 }
 
-template <typename View>
-EdgeScan DetectEdgesIn(const View& x) {
+// ScanEdges over [from, to) of `source`, window by window.
+EdgeRange ScanPart(const ChannelSource& source, std::int64_t from, std::int64_t to, double threshold) {
+  // A step is looked at from a sample before it to kLevelFar + kMaxRun after.
+  constexpr std::int64_t kBefore = 2 * kLevelFar, kAfter = 2 * (kLevelFar + kMaxRun);
+  thread_local std::vector<float> storage;
+  Window x(source.count(), storage);
+  EdgeRange part;
+  part.resume = from;
+  for (std::int64_t w = from; w < to; w += kWindowSamples) {
+    const std::int64_t end = std::min(to, w + kWindowSamples);
+    if (part.resume >= end) continue;
+    const std::int64_t start = std::max(part.resume, w);
+    x.Hold(source, start - kBefore, end + kAfter);
+    EdgeRange range = ScanEdges(x, start, end, threshold);
+    part.edges.insert(part.edges.end(), range.edges.begin(), range.edges.end());
+    part.resume = range.resume;
+  }
+  part.resume = std::max(part.resume, to);
+  return part;
+}
+
+}  // namespace
+
+EdgeScan DetectEdges(const ChannelSource& x) {
   EdgeScan scan;
   scan.noise_rms = DifferenceNoise(x);
   // 8 σ keeps noise out (a false edge per ~10¹⁵ samples); the floor keeps digital silence and
@@ -150,28 +197,24 @@ EdgeScan DetectEdgesIn(const View& x) {
   // the scan before it ended past that start (a step across the border), it is scanned again
   // from there, so the edges are those of one pass.
   constexpr std::int64_t kPartSamples = std::int64_t{1} << 22;
-  const std::int64_t parts = std::max<std::int64_t>(1, x.count / kPartSamples);
+  const std::int64_t count = x.count();
+  const std::int64_t parts = std::max<std::int64_t>(1, count / kPartSamples);
   std::vector<EdgeRange> ranges(static_cast<std::size_t>(parts));
-  const auto start = [&](std::int64_t part) { return part == parts ? x.count : part * (x.count / parts); };
+  const auto start = [&](std::int64_t part) { return part == parts ? count : part * (count / parts); };
   core::ParallelFor(ranges.size(), core::HardwareThreads(), [&](std::size_t part) {
     const auto p = static_cast<std::int64_t>(part);
-    ranges[part] = ScanEdges(x, start(p), start(p + 1), scan.threshold);
+    ranges[part] = ScanPart(x, start(p), start(p + 1), scan.threshold);
   });
   std::int64_t resume = 0;
   for (std::int64_t p = 0; p < parts; ++p) {
     EdgeRange& range = ranges[static_cast<std::size_t>(p)];
-    if (resume > start(p)) range = ScanEdges(x, resume, start(p + 1), scan.threshold);
+    if (resume > start(p)) range = ScanPart(x, resume, start(p + 1), scan.threshold);
     scan.edges.insert(scan.edges.end(), range.edges.begin(), range.edges.end());
     resume = range.resume;
   }
   return scan;
 }
 
-}  // namespace
-
-EdgeScan DetectEdges(const ChannelView& x) {
-  return WithTypedView(x, [](const auto& typed) { return DetectEdgesIn(typed); });
-}
 
 int DetectPolarity(const std::vector<SyncEdge>& edges, double frame_period_samples) {
   // Spacing from an edge to the next edge of the opposite sign, by the sign of the first.
@@ -265,10 +308,9 @@ bool Regular(double cells) {
 
 // One libltc decoder over one stretch of regular code, fed the slicer's square wave sample by
 // sample (in chunks) from `Open` to `Close`.
-template <typename View>
 class LtcStretch {
  public:
-  LtcStretch(const View& x, double rate_hz, int fps, std::vector<LtcFrame>& out)
+  LtcStretch(const Window& x, double rate_hz, int fps, std::vector<LtcFrame>& out)
       : x_(x), fps_(fps), bit_(rate_hz / (fps * 80.0)), frame_samples_(rate_hz / fps), out_(out),
         queue_(static_cast<int>(kChunk / frame_samples_) + 8) {}
 
@@ -325,6 +367,7 @@ class LtcStretch {
       // The stretch's first transition is where the code came out of noise or a dropout, not a
       // clean edge between two code levels: such a start stays unrefined.
       if (from >= 0 && to + 1 < x_.count && approximate - static_cast<double>(start_) > bit_) {
+        FACECAP_CHECK(from >= x_.first());  // within the front end's history
         float low = x_[from], high = x_[from];
         for (std::int64_t i = from; i <= to; ++i) low = std::min(low, x_[i]), high = std::max(high, x_[i]);
         const double snapped = Crossing(x_, from, to, 0.5 * (low + high), approximate);
@@ -353,7 +396,7 @@ class LtcStretch {
     return out;
   }
 
-  const View& x_;
+  const Window& x_;
   int fps_;
   double bit_, frame_samples_;
   std::vector<LtcFrame>& out_;
@@ -362,14 +405,17 @@ class LtcStretch {
   std::int64_t next_ = 0, progress_ = 0, start_ = 0;
 };
 
-// The slicer and the stretch logic of DecodeLtc, one pass over the channel.
-template <typename View>
+// The slicer and the stretch logic of DecodeLtc, one pass over the channel, read block by block.
 class LtcFrontEnd {
  public:
-  LtcFrontEnd(const View& x, double rate_hz, int fps, std::vector<LtcFrame>& frames)
-      : x_(x), bit_(rate_hz / (fps * 80.0)), frame_samples_(rate_hz / fps),
-        window_(std::max<std::int64_t>(8, std::llround(kLevelCells * bit_))), stretch_(x, rate_hz, fps, frames) {
+  LtcFrontEnd(const ChannelSource& source, double rate_hz, int fps, std::vector<LtcFrame>& frames)
+      : source_(source), x_(source.count(), storage_), bit_(rate_hz / (fps * 80.0)), frame_samples_(rate_hz / fps),
+        window_(std::max<std::int64_t>(8, std::llround(kLevelCells * bit_))), stretch_(x_, rate_hz, fps, frames) {
     pending_.reserve(static_cast<std::size_t>(kChunk) + 1024);
+    // What is looked at behind the current sample: the trailing level window, and a frame's start
+    // (refined in Drain), reported up to a chunk of square wave after the transition that ended it
+    // (or after a confirmed candidate's ≤ kConfirmIntervals + 2 cells), one frame earlier.
+    history_ = 2 * (kChunk + std::llround(frame_samples_) + window_) + std::llround(4 * kConfirmIntervals * bit_) + 64;
   }
 
   void Run() {
@@ -378,6 +424,10 @@ class LtcFrontEnd {
     double sum = 0, sum2 = 0;
     const double inverse_window = 1.0 / static_cast<double>(window_);
     for (std::int64_t i = 0; i < x_.count; ++i) {
+      if (i == block_end_) {
+        block_end_ = std::min(x_.count, i + kWindowSamples);
+        x_.Hold(source_, i - history_, block_end_);
+      }
       const double v = x_[i];
       const std::int64_t n = std::min(i, window_);
       if (n >= 4) {
@@ -493,10 +543,13 @@ class LtcFrontEnd {
     pending_.clear();
   }
 
-  const View& x_;
+  const ChannelSource& source_;
+  std::vector<float> storage_;
+  Window x_;
+  std::int64_t history_ = 0, block_end_ = 0;
   double bit_, frame_samples_;
   std::int64_t window_;
-  LtcStretch<View> stretch_;
+  LtcStretch stretch_;
   bool high_ = false, have_flip_ = false, buffering_ = false;
   double last_flip_ = 0;           // sub-sample time of the last transition
   std::int64_t last_flip_at_ = 0;  // its sample
@@ -509,14 +562,12 @@ class LtcFrontEnd {
 
 }  // namespace
 
-std::vector<LtcFrame> DecodeLtc(const ChannelView& x, double rate_hz, int fps) {
+std::vector<LtcFrame> DecodeLtc(const ChannelSource& x, double rate_hz, int fps) {
   std::vector<LtcFrame> frames;
-  if (x.count <= 0 || fps <= 0 || !(rate_hz > 0)) return frames;
+  if (x.count() <= 0 || fps <= 0 || !(rate_hz > 0)) return frames;
   const double bit = rate_hz / (fps * 80.0);  // samples per bit cell
   const double frame_samples = rate_hz / fps;
-  WithTypedView(x, [&](const auto& typed) {
-    LtcFrontEnd<std::decay_t<decltype(typed)>>(typed, rate_hz, fps, frames).Run();
-  });
+  LtcFrontEnd(x, rate_hz, fps, frames).Run();
 
   // A start is trusted when it lies a whole number of frames from a neighbour's snapped start
   // (the encoder quantizes starts to ±1 sample; 100 ppm of drift allowed over the gap).

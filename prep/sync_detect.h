@@ -10,28 +10,33 @@
 #include <string>
 #include <vector>
 
-#include "core/io/audio_file.h"
-
 namespace facecap::prep {
 
-// One channel of interleaved samples, viewed where they lie: floats in memory, or a WAV file's
-// own 16- or 24-bit PCM or float, mapped (io::AudioReader::MapStored). An hour of stereo session
-// audio is 0.7 GB as PCM 16; decoding it to float would double that and copying a channel out
-// would add more. Samples read as float exactly as the file's decoder gives them, so what is
-// found does not depend on how the channel is held.
-struct ChannelView {
-  ChannelView() = default;
-  // Floats; `stride` in samples (= channel count when interleaved).
-  ChannelView(const float* samples, std::int64_t count, std::int64_t stride)
-      : data(reinterpret_cast<const std::uint8_t*>(samples)), count(count), stride(stride) {}
-  // Stored samples from the channel's first one; `stride` in samples.
-  ChannelView(const std::uint8_t* stored, std::int64_t count, std::int64_t stride, io::AudioEncoding encoding)
-      : data(stored), count(count), stride(stride), encoding(encoding) {}
+// One channel of audio as the detectors read it: a window at a time, never whole (an hour of
+// stereo session audio is 0.7 GB as PCM 16 and 1.4 GB as float; the detectors hold ~64 k
+// samples per thread). prep/sync_channel.h reads a recording's channel from its file.
+class ChannelSource {
+ public:
+  virtual ~ChannelSource() = default;
+  virtual std::int64_t count() const = 0;  // samples in the channel
+  // Samples [first, first + n), which lie in [0, count()), as float into `out`. Thread-safe.
+  virtual void Read(std::int64_t first, std::int64_t n, float* out) const = 0;
+};
 
-  const std::uint8_t* data = nullptr;
-  std::int64_t count = 0;   // samples in the channel
-  std::int64_t stride = 1;  // samples between consecutive samples of the channel
-  io::AudioEncoding encoding = io::AudioEncoding::kFloat32;
+// A channel of floats in memory, interleaved or not, without copying it.
+class ChannelView final : public ChannelSource {
+ public:
+  // `stride`: floats between consecutive samples (= channel count when interleaved).
+  ChannelView(const float* data, std::int64_t count, std::int64_t stride = 1)
+      : data_(data), count_(count), stride_(stride) {}
+  std::int64_t count() const override { return count_; }
+  void Read(std::int64_t first, std::int64_t n, float* out) const override {
+    for (std::int64_t i = 0; i < n; ++i) out[i] = data_[(first + i) * stride_];
+  }
+
+ private:
+  const float* data_;
+  std::int64_t count_, stride_;
 };
 
 // A step in the signal: where it crosses half its height, its signed height (full-scale units).
@@ -46,12 +51,13 @@ struct EdgeScan {
   double threshold = 0;         // |difference| that starts an edge
 };
 
-// Single pass over `channel`: every step whose sample-to-sample difference exceeds
-// max(8 × noise, 1e-3) becomes an edge. Its time is the linearly interpolated crossing of half the
+// Every step of `channel` whose sample-to-sample difference exceeds max(8 × noise, 1e-3) becomes
+// an edge (the noise from 200 000 differences spread over the channel). Its time is the linearly interpolated crossing of half the
 // step between the local levels just before and just after it, which the AC coupling leaves
 // intact (the 20 Hz high-pass moves the baseline by < 1 % over the 16 samples used) and which
-// the 8 kHz low-pass delays by a constant ≈ 14 µs. O(n), no allocation per sample.
-EdgeScan DetectEdges(const ChannelView& channel);
+// the 8 kHz low-pass delays by a constant ≈ 14 µs. O(n): the channel is read twice (noise, then
+// edges), window by window, in parts on every core; the edges are those of one sequential pass.
+EdgeScan DetectEdges(const ChannelSource& channel);
 
 // The sign of the pulses' leading edges: +1 positive-going pulses, −1 inverted, 0 when there are
 // no pulse-like edge pairs. Pulses are assumed shorter than half the spacing of their leading
@@ -107,7 +113,7 @@ struct LtcFrame {
 //    nearest crossing of the local midpoint in the original signal within a quarter bit cell.
 // Frames come back in audio order, without reverse frames and impossible timecodes. Cost: one pass
 // (≈ 0.4 s per 10 min at 48 kHz), memory independent of the length.
-std::vector<LtcFrame> DecodeLtc(const ChannelView& channel, double rate_hz, int fps);
+std::vector<LtcFrame> DecodeLtc(const ChannelSource& channel, double rate_hz, int fps);
 
 // A stretch of decoded LTC whose timecode advanced with the audio: every member is a whole number
 // of frames after the previous one (within a quarter frame, plus 100 ppm of the gap), so a run

@@ -151,17 +151,16 @@ class FileScanner {
     const fs::path path = session_.session_dir / file;
     if (!fs::exists(path))
       FailFile("audio file " + file + " not found (looked for " + path.string() + ")");
-    // The sync channel is viewed where the file stores it (ViewSyncChannel); RunSync's cuts then
-    // read their parts of the file again, from the page cache.
+    // The sync channel is read where the file stores it, a window at a time (OpenSyncChannel);
+    // RunSync's cuts then read their parts of the file again, from the page cache.
     std::optional<io::AudioReader> recording;
-    std::vector<float> decoded;
-    ChannelView view;
+    std::unique_ptr<ChannelSource> channel;
     try {
       recording.emplace(path);
       if (channel_ >= recording->channel_count())
         FailFile("sync channel " + std::to_string(channel_ + 1) + " requested but " + file + " has " +
                  std::to_string(recording->channel_count()) + " channel(s)");
-      view = ViewSyncChannel(*recording, channel_, decoded);
+      channel = OpenSyncChannel(*recording, channel_);
     } catch (const FileProblem&) {
       throw;
     } catch (const Error& e) {
@@ -169,15 +168,15 @@ class FileScanner {
     }
     rate_ = recording->rate_hz();
     where_ = "channel " + std::to_string(channel_ + 1) + " of " + file + " (searched 0–" +
-             Seconds(static_cast<double>(view.count) / rate_) + " s";
+             Seconds(static_cast<double>(channel->count()) / rate_) + " s";
     FileSync sync;
     sync.audio_file = file;
     const auto before = points.size();
     if (options_.mode != SyncOptions::kLtc) {
-      ScanPulses(view, first, members, file_index, sync, points);
+      ScanPulses(*channel, first, members, file_index, sync, points);
     }
     if (sync.mode == SyncOptions::kAuto && (options_.mode == SyncOptions::kAuto || options_.mode == SyncOptions::kLtc))
-      ScanLtc(view, members, file_index, sync, points);
+      ScanLtc(*channel, members, file_index, sync, points);
     if (sync.mode == SyncOptions::kAuto) {
       std::string searched = options_.mode == SyncOptions::kAuto ? "no pulse train, start/stop pulses or LTC"
                              : options_.mode == SyncOptions::kPulses ? "no pulse train"
@@ -194,7 +193,7 @@ class FileScanner {
   }
 
  private:
-  void ScanPulses(const ChannelView& view, const TakeInfo& first, const std::vector<int>& members, int file_index,
+  void ScanPulses(const ChannelSource& view, const TakeInfo& first, const std::vector<int>& members, int file_index,
                   FileSync& sync, std::vector<FitPoint>& points) {
     const double period = rate_ / first.rate_hz;
     const EdgeScan scan = DetectEdges(view);
@@ -271,7 +270,7 @@ class FileScanner {
   // and each frame's tracker time comes from the nearest earlier take of its run — (its
   // capture_start_s, its timecode) — so a generator that restarted at another time between
   // captures still maps right, and a free-running one (where all anchors agree) as before.
-  void ScanLtc(const ChannelView& view, const std::vector<int>& members, int file_index, FileSync& sync,
+  void ScanLtc(const ChannelSource& view, const std::vector<int>& members, int file_index, FileSync& sync,
                std::vector<FitPoint>& points) {
     const TakeInfo& anchor = takes_[static_cast<std::size_t>(members.front())];
     const int fps = anchor.timecode_fps > 0 ? anchor.timecode_fps : 30;

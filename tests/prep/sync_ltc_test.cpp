@@ -13,6 +13,8 @@
 #include <gtest/gtest.h>
 
 #include "core/io/audio_file.h"
+#include "core/io/audio_stream.h"
+#include "prep/sync_channel.h"
 #include "prep/sync_detect.h"
 #include "prep/sync_stage.h"
 #include "sim/sync_signal.h"
@@ -67,7 +69,7 @@ Code MakeCode(double lead_s, double duration_s, const sim::SmpteTimecode& timeco
 }
 
 std::vector<LtcFrame> Decode(const std::vector<float>& channel) {
-  return prep::DecodeLtc({channel.data(), static_cast<std::int64_t>(channel.size()), 1}, kRate, kFps);
+  return prep::DecodeLtc(prep::ChannelView(channel.data(), static_cast<std::int64_t>(channel.size())), kRate, kFps);
 }
 
 struct Range {
@@ -123,6 +125,36 @@ TEST(SyncLtcDecode, HissBeforeTheCodeStarts) {
   }
   EXPECT_EQ(dead, 0) << "realizations that decoded (almost) nothing";
   EXPECT_EQ(failed, 0) << "first: " << first_problem;
+}
+
+// LTC read from a recording's file, window by window with a bounded history (prep/sync_channel.h),
+// decodes to exactly the frames of the same samples held whole as float: positions, timecodes and
+// which starts were refined. Dropouts and a restart put stretch ends all over the windows.
+TEST(SyncLtcDecode, ARecordingReadInWindowsDecodesAsItsFloats) {
+  auto rng = Rng(4);
+  Code code = MakeCode(0.3, 20.0, {10, 0, 0, 0}, rng);
+  for (double at_s : {3.0, 7.7, 12.1})  // dropouts of a few bit cells to a frame
+    for (std::size_t i = 0; i < static_cast<std::size_t>((0.002 + at_s / 200) * kRate); ++i)
+      code.channel[static_cast<std::size_t>(at_s * kRate) + i] = 0.0f;
+  core::AudioTrack audio(2, static_cast<std::int64_t>(code.channel.size()), kRate);
+  audio.samples.setZero();
+  for (std::size_t i = 0; i < code.channel.size(); ++i) audio.samples(static_cast<std::int64_t>(i), 0) = code.channel[i];
+  TempDir dir;
+  for (const io::AudioEncoding encoding : {io::AudioEncoding::kPcm16, io::AudioEncoding::kPcm24}) {
+    io::WriteAudio(audio, dir / "ltc.wav", encoding);
+    const core::AudioTrack stored = io::ReadAudio(dir / "ltc.wav");
+    const io::AudioReader recording(dir / "ltc.wav");
+    const std::vector<LtcFrame> from_file = prep::DecodeLtc(*prep::OpenSyncChannel(recording, 0), kRate, kFps);
+    const std::vector<LtcFrame> from_memory =
+        prep::DecodeLtc(prep::ChannelView(stored.samples.data(), stored.frame_count(), 2), kRate, kFps);
+    ASSERT_GT(from_memory.size(), 580u);
+    ASSERT_EQ(from_file.size(), from_memory.size());
+    for (std::size_t k = 0; k < from_memory.size(); ++k) {
+      ASSERT_EQ(from_file[k].position, from_memory[k].position) << k;
+      ASSERT_EQ(from_file[k].timecode, from_memory[k].timecode) << k;
+      ASSERT_EQ(from_file[k].refined, from_memory[k].refined) << k;
+    }
+  }
 }
 
 TEST(SyncLtcDecode, ShortBadStretchesLoseOnlyTheFramesTheyTouch) {

@@ -12,6 +12,7 @@
 #include "core/io/audio_file.h"
 #include "core/io/audio_stream.h"
 #include "core/io/textgrid.h"
+#include "prep/sync_channel.h"
 #include "prep/sync_detect.h"
 #include "prep/sync_stage.h"
 #include "sim/sync_signal.h"
@@ -388,7 +389,7 @@ TEST(SyncDetect, SubSampleEdgesOfEitherPolarity) {
     sim::AddFramePulses(times, period, rate, signal, channel);
     auto rng = Rng(3);
     sim::ApplyRecorderChain(rate, signal, rng, channel);
-    const prep::EdgeScan scan = prep::DetectEdges({channel.data(), static_cast<std::int64_t>(channel.size()), 1});
+    const prep::EdgeScan scan = prep::DetectEdges(prep::ChannelView(channel.data(), static_cast<std::int64_t>(channel.size())));
     EXPECT_EQ(scan.edges.size(), 240u);
     const int polarity = prep::DetectPolarity(scan.edges, rate * period);
     EXPECT_EQ(polarity, inverted ? -1 : 1);
@@ -416,48 +417,48 @@ TEST(SyncDetect, ScansTenMinutesOfFourCaptures) {  // its speed: bench_prep_stag
   sim::ApplyRecorderChain(rate, signal, rng, sync);
   std::vector<float> interleaved(2 * sync.size(), 0.0f);
   for (std::size_t i = 0; i < sync.size(); ++i) interleaved[2 * i + 1] = sync[i];
-  const prep::EdgeScan scan = prep::DetectEdges({interleaved.data() + 1, samples, 2});
+  const prep::EdgeScan scan = prep::DetectEdges(prep::ChannelView(interleaved.data() + 1, samples, 2));
   const auto trains = prep::GroupPulseTrains(prep::LeadingEdges(scan.edges, prep::DetectPolarity(scan.edges, rate * period)),
                                              rate * period, 16);
   ASSERT_EQ(trains.size(), 4u);
   for (const auto& train : trains) EXPECT_EQ(train.size(), 6000u);
 }
 
-// The detectors read a file's own 16- and 24-bit samples in place (ChannelView over stored
-// bytes) and find exactly what they find in the same samples as float.
-TEST(SyncDetect, StoredSamplesFindWhatTheirFloatsFind) {
+// The detectors read a recording's own 16- or 24-bit samples from its file, window by window
+// (prep/sync_channel.h), and find exactly what they find in the same samples held as float; LTC
+// the same. An hour-long channel is scanned in parts on every core: the parts here are small
+// enough that a scan with pulses across their borders is tried.
+TEST(SyncDetect, ARecordingReadInWindowsFindsWhatItsFloatsFind) {
   const double rate = 48000, period = 1.0 / 60;
   std::vector<double> times;
-  for (int k = 0; k < 300; ++k) times.push_back(0.7 + k * period);
-  std::vector<float> sync(static_cast<std::size_t>(8 * rate), 0.0f);
+  for (int k = 0; k < 11000; ++k) times.push_back(0.7 + k * period);  // 185 s: 2 parts of 2^22 samples
+  core::AudioTrack audio(2, static_cast<std::int64_t>(190 * rate), rate);
+  audio.samples.setZero();
+  std::vector<float> sync(static_cast<std::size_t>(audio.frame_count()), 0.0f);
   sim::SyncSignalOptions signal;
   sim::AddFramePulses(times, period, rate, signal, sync);
   auto rng = Rng(9);
   sim::ApplyRecorderChain(rate, signal, rng, sync);
+  for (std::size_t i = 0; i < sync.size(); ++i) audio.samples(static_cast<std::int64_t>(i), 1) = sync[i];
+  TempDir dir;
   for (const io::AudioEncoding encoding : {io::AudioEncoding::kPcm16, io::AudioEncoding::kPcm24}) {
-    // Two interleaved channels, the sync second, as a WAV file stores them.
-    const int bytes = io::StoredSampleBytes(encoding);
-    const double scale = encoding == io::AudioEncoding::kPcm16 ? 32768.0 : 8388608.0;
-    std::vector<std::uint8_t> stored(sync.size() * 2 * static_cast<std::size_t>(bytes), 0);
-    std::vector<float> as_float(sync.size());
-    for (std::size_t i = 0; i < sync.size(); ++i) {
-      const auto value = static_cast<std::int32_t>(std::clamp(std::lround(sync[i] * scale), -static_cast<long>(scale),
-                                                              static_cast<long>(scale) - 1));
-      for (int b = 0; b < bytes; ++b)
-        stored[(2 * i + 1) * static_cast<std::size_t>(bytes) + static_cast<std::size_t>(b)] =
-            static_cast<std::uint8_t>((static_cast<std::uint32_t>(value) >> (8 * b)) & 0xff);
-      as_float[i] = static_cast<float>(value / scale);
+    io::WriteAudio(audio, dir / "r.wav", encoding);
+    const core::AudioTrack stored = io::ReadAudio(dir / "r.wav");  // what the file holds, as float
+    const io::AudioReader recording(dir / "r.wav");
+    const auto from_file = prep::DetectEdges(*prep::OpenSyncChannel(recording, 1));
+    const auto from_memory = prep::DetectEdges(prep::ChannelView(stored.samples.data() + 1, stored.frame_count(), 2));
+    ASSERT_EQ(from_memory.edges.size(), 22000u);
+    ASSERT_EQ(from_file.edges.size(), from_memory.edges.size());
+    EXPECT_EQ(from_file.threshold, from_memory.threshold);
+    for (std::size_t k = 0; k < from_memory.edges.size(); ++k) {
+      ASSERT_EQ(from_file.edges[k].position, from_memory.edges[k].position) << k;
+      ASSERT_EQ(from_file.edges[k].height, from_memory.edges[k].height) << k;
     }
-    const auto count = static_cast<std::int64_t>(sync.size());
-    const prep::EdgeScan from_stored = prep::DetectEdges({stored.data() + bytes, count, 2, encoding});
-    const prep::EdgeScan from_float = prep::DetectEdges({as_float.data(), count, 1});
-    ASSERT_EQ(from_stored.edges.size(), 600u);
-    ASSERT_EQ(from_stored.edges.size(), from_float.edges.size());
-    EXPECT_EQ(from_stored.threshold, from_float.threshold);
-    for (std::size_t k = 0; k < from_float.edges.size(); ++k) {
-      EXPECT_EQ(from_stored.edges[k].position, from_float.edges[k].position) << k;
-      EXPECT_EQ(from_stored.edges[k].height, from_float.edges[k].height) << k;
-    }
+    // Against one window over all of it: the edges of one pass.
+    double worst = 0;
+    for (std::size_t k = 0; k < 22000; k += 2)
+      worst = std::max(worst, std::abs(from_memory.edges[k].position / rate - times[k / 2]));
+    EXPECT_LT(worst, 40e-6);
   }
 }
 
