@@ -1,6 +1,5 @@
 #include "core/io/audio_stream.h"
 
-#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -126,18 +125,14 @@ int StoredSampleBytes(AudioEncoding encoding) {
 
 struct AudioReader::State {
   ~State() {
-    if (map) ::munmap(map, map_bytes);
     file.reset();
     if (fd >= 0) ::close(fd);
   }
   int fd = -1;
   std::uint64_t file_bytes = 0;
   std::uint64_t data_offset = 0;
-  mutable std::mutex mutex;            // libsndfile's handle, the map
+  std::mutex mutex;                    // libsndfile's handle
   detail::SndfileHandle file;          // decoded files only
-  mutable void* map = nullptr;
-  mutable std::size_t map_bytes = 0;
-  mutable std::size_t map_skip = 0;    // from the page-aligned start of the map to the samples
 };
 
 AudioReader::AudioReader(const fs::path& path) : path_(path), state_(std::make_unique<State>()) {
@@ -219,26 +214,6 @@ std::int64_t AudioReader::ReadFloat(std::int64_t first, std::int64_t count, floa
   if (sf_error(file) != SF_ERR_NO_ERROR)
     throw FormatError::AtByte(path_.string(), 0, std::string("decodable audio: ") + sf_strerror(file));
   return done;
-}
-
-std::span<const std::uint8_t> AudioReader::MapStored() const {
-  if (!stored_) throw Error("AudioReader::MapStored: " + path_.string() + " is decoded, not read as stored");
-  std::lock_guard<std::mutex> lock(state_->mutex);
-  const std::size_t bytes = static_cast<std::size_t>(frames_) * static_cast<std::size_t>(channels_ * StoredSampleBytes(*stored_));
-  if (bytes == 0) return {};
-  if (!state_->map) {
-    const auto page = static_cast<std::uint64_t>(::sysconf(_SC_PAGESIZE));
-    const std::uint64_t start = state_->data_offset / page * page;
-    const std::size_t skip = static_cast<std::size_t>(state_->data_offset - start);
-    // MAP_POPULATE maps every page up front (one call instead of a fault per 64 KiB, each a
-    // hypervisor exit on a virtual machine); the scans read all of it anyway.
-    void* map = ::mmap(nullptr, skip + bytes, PROT_READ, MAP_SHARED | MAP_POPULATE, state_->fd, static_cast<off_t>(start));
-    if (map == MAP_FAILED) throw IoError("cannot map " + path_.string() + " into memory: " + std::strerror(errno));
-    state_->map = map;
-    state_->map_bytes = skip + bytes;
-    state_->map_skip = skip;
-  }
-  return {static_cast<const std::uint8_t*>(state_->map) + state_->map_skip, bytes};
 }
 
 struct AudioWriter::State {

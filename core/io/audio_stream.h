@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <memory>
 #include <optional>
-#include <span>
 
 #include "core/io/audio_file.h"
 
@@ -39,8 +38,9 @@ inline float StoredSample(const std::uint8_t* at) {
 // One audio file (WAV or FLAC) opened for reading parts of it. Its header is checked as ReadAudio
 // checks it (channels, rate, declared length against the file's size) when it is opened.
 // Uncompressed WAV in one of AudioEncoding's formats (16- or 24-bit PCM, float 32; RIFF, RF64 or
-// WAVE_FORMAT_EXTENSIBLE) is read as stored: its samples can be copied without decoding or viewed
-// in place (MapStored), and ReadFloat converts them exactly as libsndfile does. Everything else
+// WAVE_FORMAT_EXTENSIBLE) is read as stored (pread, no map: on virtual machines a freshly mapped
+// page costs more than reading it): its samples can be copied without decoding, and ReadFloat
+// converts them exactly as libsndfile does. Everything else
 // (FLAC, 8- or 32-bit PCM, A-law…) is decoded by libsndfile. Reading is thread-safe.
 class AudioReader {
  public:
@@ -68,11 +68,6 @@ class AudioReader {
   // The same frames as stored (stored_encoding() only; little-endian, interleaved), into `out`
   // (count × channels × StoredSampleBytes bytes). Throws IoError when the file cannot be read.
   std::int64_t ReadStored(std::int64_t first, std::int64_t count, void* out) const;
-  // Every stored sample (stored_encoding() only), mapped into memory: no copy, the pages come from
-  // the page cache as they are touched. The span lives as long as the reader. The file must not
-  // shrink meanwhile (reading a page past its new end kills the process with SIGBUS), which holds
-  // for recordings: nothing in facecap truncates one. Throws IoError when the map fails.
-  std::span<const std::uint8_t> MapStored() const;
 
  private:
   struct State;

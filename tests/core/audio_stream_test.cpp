@@ -1,5 +1,5 @@
-// Audio read and written in pieces (core/io/audio_stream.h): stored samples read, converted and
-// mapped exactly as libsndfile decodes them, WAV layouts that are not the canonical 44-byte header,
+// Audio read and written in pieces (core/io/audio_stream.h): stored samples read and converted
+// exactly as libsndfile decodes them, WAV layouts that are not the canonical 44-byte header,
 // files libsndfile must decode (FLAC, 8-bit), and atomic writes of stored and float frames.
 #include <cstring>
 #include <random>
@@ -58,7 +58,7 @@ struct Case {
 class StoredWav : public ::testing::TestWithParam<Case> {};
 
 // What the reader converts from stored bytes is bit for bit what libsndfile decodes, and the
-// stored bytes, read or mapped, are the file's own.
+// stored bytes it reads are the file's own.
 TEST_P(StoredWav, ReadsConvertsAndMapsAsLibsndfileDecodes) {
   const Case c = GetParam();
   const core::AudioTrack audio = RandomAudio(3, 100000, 48000, 11);
@@ -74,9 +74,10 @@ TEST_P(StoredWav, ReadsConvertsAndMapsAsLibsndfileDecodes) {
   const int frame_bytes = 3 * StoredSampleBytes(c.encoding);
   const std::string file = ReadFileBytes(path);
   const std::size_t data = file.find("data") + 8;
-  const std::span<const std::uint8_t> mapped = reader.MapStored();
-  ASSERT_EQ(mapped.size(), static_cast<std::size_t>(100000 * frame_bytes));
-  EXPECT_EQ(std::memcmp(mapped.data(), file.data() + data, mapped.size()), 0);
+  std::vector<std::uint8_t> all(static_cast<std::size_t>(100000 * frame_bytes));
+  EXPECT_EQ(reader.ReadStored(0, 100000, all.data()), 100000);
+  EXPECT_EQ(std::memcmp(all.data(), file.data() + data, all.size()), 0);
+  EXPECT_EQ(file.size(), data + all.size());  // no chunk after the samples: they are all of it
   std::vector<std::uint8_t> stored(static_cast<std::size_t>(1000 * frame_bytes));
   EXPECT_EQ(reader.ReadStored(777, 1000, stored.data()), 1000);
   EXPECT_EQ(std::memcmp(stored.data(), file.data() + data + 777 * frame_bytes, stored.size()), 0);
@@ -160,7 +161,8 @@ TEST(AudioReader, FlacAndEightBitAreDecoded) {
   test::WriteText(dir / "u8.wav", HandMadeWav(false, 8, bytes, 1));
   const AudioReader eight(dir / "u8.wav");
   EXPECT_FALSE(eight.stored_encoding());
-  EXPECT_THROW(eight.MapStored(), Error);
+  std::uint8_t byte = 0;
+  EXPECT_THROW(eight.ReadStored(0, 1, &byte), Error);
   ExpectSameAsReadAudio(dir / "u8.wav", 100, 300);
 }
 
