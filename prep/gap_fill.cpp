@@ -218,30 +218,46 @@ class PcaModel {
     // V is orthonormal, so Vₒᵀ·Vₒ = I − (the unobserved rows' part): only the few missing rows cost.
     Eigen::MatrixXd a = Eigen::MatrixXd::Identity(k, k);
     a.diagonal() += ridge_;
-    Eigen::VectorXd b = Eigen::VectorXd::Zero(k);
-    int observed = 0;
-    for (int j = 0; j < d.markers; ++j) {
-      const bool use = j != m && d.Usable(f, j);
-      for (int c = 0; c < 3; ++c) {
-        const Index row = 3 * j + c;
-        if (use) {
-          b.noalias() += v_.row(row).transpose() * (d.x(f, row) - mean_(row));
-        } else {
-          a.noalias() -= v_.row(row).transpose() * v_.row(row);
-        }
-      }
-      observed += use ? 1 : 0;
-    }
-    if (2 * observed < d.markers - 1) return false;
-    const Eigen::VectorXd z = a.ldlt().solve(b);
-    out = mean_.segment<3>(3 * m) + v_.middleRows(3 * m, 3) * z;
-    return out.allFinite();
+    for (int j = 0; j < d.markers; ++j)
+      if (j == m || !d.Usable(f, j))
+        for (int c = 0; c < 3; ++c) a.noalias() -= v_.row(3 * j + c).transpose() * v_.row(3 * j + c);
+    return Solve(a.ldlt(), d, f, m, out);
+  }
+
+  // The system Predict solves for marker `m` at a frame where every other marker is usable: the
+  // same at all such frames, so MethodChooser factors it once (PredictComplete gives Predict's
+  // result there bit for bit: the same matrix, built in the same order).
+  Eigen::LDLT<Eigen::MatrixXd> CompleteFrameSystem(int m) const {
+    Eigen::MatrixXd a = Eigen::MatrixXd::Identity(v_.cols(), v_.cols());
+    a.diagonal() += ridge_;
+    for (int c = 0; c < 3; ++c) a.noalias() -= v_.row(3 * m + c).transpose() * v_.row(3 * m + c);
+    return a.ldlt();
+  }
+  // Predict at a frame where every marker other than `m` is usable, with CompleteFrameSystem(m).
+  bool PredictComplete(const Eigen::LDLT<Eigen::MatrixXd>& system, const Data& d, Index f, int m,
+                       Eigen::Vector3d& out) const {
+    return Solve(system, d, f, m, out);
   }
 
   int components() const { return components_; }
   int complete_frames() const { return complete_frames_; }
 
  private:
+  // The conditional mean from the factored system and the usable markers of `f` other than `m`.
+  bool Solve(const Eigen::LDLT<Eigen::MatrixXd>& system, const Data& d, Index f, int m, Eigen::Vector3d& out) const {
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(v_.cols());
+    int observed = 0;
+    for (int j = 0; j < d.markers; ++j) {
+      if (j == m || !d.Usable(f, j)) continue;
+      for (int c = 0; c < 3; ++c) b.noalias() += v_.row(3 * j + c).transpose() * (d.x(f, 3 * j + c) - mean_(3 * j + c));
+      ++observed;
+    }
+    if (2 * observed < d.markers - 1) return false;
+    const Eigen::VectorXd z = system.solve(b);
+    out = mean_.segment<3>(3 * m) + v_.middleRows(3 * m, 3) * z;
+    return out.allFinite();
+  }
+
   Eigen::VectorXd mean_;
   // dims × k principal directions, row-major: Predict walks it one coordinate (row) at a time.
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> v_;
@@ -294,11 +310,12 @@ class MethodChooser {
     std::vector<Eigen::Vector3d>& r = residuals_[static_cast<std::size_t>(m)];
     if (r.empty()) {
       r.assign(static_cast<std::size_t>(d_.frames), Eigen::Vector3d::Constant(kNaN));
+      const Eigen::LDLT<Eigen::MatrixXd> system = pca_.CompleteFrameSystem(m);
       for (Index f = 0; f < d_.frames; ++f) {
         bool complete = true;
         for (int j = 0; j < d_.markers && complete; ++j) complete = d_.Usable(f, j);
         Eigen::Vector3d predicted;
-        if (complete && pca_.Predict(d_, f, m, predicted))
+        if (complete && pca_.PredictComplete(system, d_, f, m, predicted))
           r[static_cast<std::size_t>(f)] = d_.x.row(f).segment<3>(3 * m).transpose() - predicted;
       }
     }
