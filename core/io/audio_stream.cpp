@@ -175,6 +175,7 @@ std::int64_t AudioReader::ReadStored(std::int64_t first, std::int64_t count, voi
   first = std::clamp<std::int64_t>(first, 0, frames_);
   count = std::clamp<std::int64_t>(count, 0, frames_ - first);
   const auto frame_bytes = static_cast<std::uint64_t>(channels_ * StoredSampleBytes(*stored_));
+  errno = 0;  // ReadAt sets it on an error, not at an early end of the file
   if (count > 0 && !ReadAt(state_->fd, out, static_cast<std::size_t>(count) * frame_bytes,
                            state_->data_offset + static_cast<std::uint64_t>(first) * frame_bytes))
     throw IoError("cannot read " + path_.string() + ": " + (errno ? std::strerror(errno) : "the file got shorter"));
