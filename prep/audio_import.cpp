@@ -71,7 +71,8 @@ struct TakeEntry {
   ImportedTake report;
 };
 
-// Reads the sync channel of `path` (in place where it can, prep/sync_channel.h) and finds its captures; throws Error naming the file and what was searched.
+// Reads the sync channel of `path` (window by window where it can, prep/sync_channel.h) and finds
+// its captures; throws Error naming the file and what was searched.
 Scan ScanFile(const fs::path& path, int channel, SyncOptions::Mode mode, double marker_rate_hz, int fps) {
   const io::AudioReader audio(path);
   if (channel >= audio.channel_count())

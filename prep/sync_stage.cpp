@@ -172,11 +172,17 @@ class FileScanner {
     FileSync sync;
     sync.audio_file = file;
     const auto before = points.size();
-    if (options_.mode != SyncOptions::kLtc) {
-      ScanPulses(*channel, first, members, file_index, sync, points);
+    // The channel is read as it is scanned: a file that cannot be read further fails its takes.
+    try {
+      if (options_.mode != SyncOptions::kLtc) ScanPulses(*channel, first, members, file_index, sync, points);
+      if (sync.mode == SyncOptions::kAuto && (options_.mode == SyncOptions::kAuto || options_.mode == SyncOptions::kLtc))
+        ScanLtc(*channel, members, file_index, sync, points);
+    } catch (const FileProblem&) {
+      throw;
+    } catch (const Error& e) {
+      points.resize(before);
+      FailFile(std::string("cannot read ") + file + ": " + e.what());
     }
-    if (sync.mode == SyncOptions::kAuto && (options_.mode == SyncOptions::kAuto || options_.mode == SyncOptions::kLtc))
-      ScanLtc(*channel, members, file_index, sync, points);
     if (sync.mode == SyncOptions::kAuto) {
       std::string searched = options_.mode == SyncOptions::kAuto ? "no pulse train, start/stop pulses or LTC"
                              : options_.mode == SyncOptions::kPulses ? "no pulse train"
