@@ -7,7 +7,7 @@ facecap_add_library(facecap_prep
     # Gaps and filter
     gap_fill.cpp filter.cpp
     # Sync
-    sync_detect.cpp sync_stage.cpp sync_cut.cpp sync_channel.cpp audio_import.cpp capture_match.cpp
+    sync_detect.cpp sync_ltc_decode.cpp sync_stage.cpp sync_cut.cpp sync_channel.cpp audio_import.cpp capture_match.cpp
     # Labels and export
     labels_stage.cpp aligner_export.cpp hdf5_util.cpp corpus_export.cpp h5_file.cpp h5_messages.cpp corpus_reader.cpp
     # Pipeline
