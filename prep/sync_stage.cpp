@@ -4,12 +4,13 @@
 #include <cmath>
 #include <map>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 #include "core/error.h"
 #include "core/options.h"
 #include "prep/capture_match.h"
-#include "prep/sync_audio_cache.h"
+#include "prep/sync_channel.h"
 #include "prep/sync_detect.h"
 
 namespace facecap::prep {
@@ -150,28 +151,38 @@ class FileScanner {
     const fs::path path = session_.session_dir / file;
     if (!fs::exists(path))
       FailFile("audio file " + file + " not found (looked for " + path.string() + ")");
-    // Read once for the fit and kept for RunSync's cuts (an hour of session audio is ~1 GB).
-    std::shared_ptr<const core::AudioTrack> audio_ptr;
+    // The sync channel is read where the file stores it, a window at a time (OpenSyncChannel);
+    // RunSync's cuts then read their parts of the file again, from the page cache.
+    std::optional<io::AudioReader> recording;
+    std::unique_ptr<ChannelSource> channel;
     try {
-      audio_ptr = CachedSyncAudio(path);
+      recording.emplace(path);
+      if (channel_ >= recording->channel_count())
+        FailFile("sync channel " + std::to_string(channel_ + 1) + " requested but " + file + " has " +
+                 std::to_string(recording->channel_count()) + " channel(s)");
+      channel = OpenSyncChannel(*recording, channel_);
+    } catch (const FileProblem&) {
+      throw;
     } catch (const Error& e) {
       FailFile(std::string("cannot read ") + file + ": " + e.what());
     }
-    const core::AudioTrack& audio = *audio_ptr;
-    if (channel_ >= audio.channel_count())
-      FailFile("sync channel " + std::to_string(channel_ + 1) + " requested but " + file + " has " +
-                               std::to_string(audio.channel_count()) + " channel(s)");
-    const ChannelView view{audio.samples.data() + channel_, audio.frame_count(), audio.channel_count()};
-    rate_ = audio.rate_hz;
-    where_ = "channel " + std::to_string(channel_ + 1) + " of " + file + " (searched 0–" + Seconds(audio.duration_s()) + " s";
+    rate_ = recording->rate_hz();
+    where_ = "channel " + std::to_string(channel_ + 1) + " of " + file + " (searched 0–" +
+             Seconds(static_cast<double>(channel->count()) / rate_) + " s";
     FileSync sync;
     sync.audio_file = file;
     const auto before = points.size();
-    if (options_.mode != SyncOptions::kLtc) {
-      ScanPulses(view, first, members, file_index, sync, points);
+    // The channel is read as it is scanned: a file that cannot be read further fails its takes.
+    try {
+      if (options_.mode != SyncOptions::kLtc) ScanPulses(*channel, first, members, file_index, sync, points);
+      if (sync.mode == SyncOptions::kAuto && (options_.mode == SyncOptions::kAuto || options_.mode == SyncOptions::kLtc))
+        ScanLtc(*channel, members, file_index, sync, points);
+    } catch (const FileProblem&) {
+      throw;
+    } catch (const Error& e) {
+      points.resize(before);
+      FailFile(std::string("cannot read ") + file + ": " + e.what());
     }
-    if (sync.mode == SyncOptions::kAuto && (options_.mode == SyncOptions::kAuto || options_.mode == SyncOptions::kLtc))
-      ScanLtc(view, members, file_index, sync, points);
     if (sync.mode == SyncOptions::kAuto) {
       std::string searched = options_.mode == SyncOptions::kAuto ? "no pulse train, start/stop pulses or LTC"
                              : options_.mode == SyncOptions::kPulses ? "no pulse train"
@@ -188,7 +199,7 @@ class FileScanner {
   }
 
  private:
-  void ScanPulses(const ChannelView& view, const TakeInfo& first, const std::vector<int>& members, int file_index,
+  void ScanPulses(const ChannelSource& view, const TakeInfo& first, const std::vector<int>& members, int file_index,
                   FileSync& sync, std::vector<FitPoint>& points) {
     const double period = rate_ / first.rate_hz;
     const EdgeScan scan = DetectEdges(view);
@@ -265,7 +276,7 @@ class FileScanner {
   // and each frame's tracker time comes from the nearest earlier take of its run — (its
   // capture_start_s, its timecode) — so a generator that restarted at another time between
   // captures still maps right, and a free-running one (where all anchors agree) as before.
-  void ScanLtc(const ChannelView& view, const std::vector<int>& members, int file_index, FileSync& sync,
+  void ScanLtc(const ChannelSource& view, const std::vector<int>& members, int file_index, FileSync& sync,
                std::vector<FitPoint>& points) {
     const TakeInfo& anchor = takes_[static_cast<std::size_t>(members.front())];
     const int fps = anchor.timecode_fps > 0 ? anchor.timecode_fps : 30;

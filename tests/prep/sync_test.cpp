@@ -10,7 +10,9 @@
 #include <gtest/gtest.h>
 
 #include "core/io/audio_file.h"
+#include "core/io/audio_stream.h"
 #include "core/io/textgrid.h"
+#include "prep/sync_channel.h"
 #include "prep/sync_detect.h"
 #include "prep/sync_stage.h"
 #include "sim/sync_signal.h"
@@ -148,9 +150,12 @@ TEST_F(SessionPulses, PerTakeAudioStartsAtTheFirstFrame) {
     const prep::SyncSummary summary = prep::RunSync(*take, loaded.context, {});
     ASSERT_TRUE(fs::exists(take->take_dir / "audio.wav")) << take->id;
     const core::AudioTrack written = io::ReadAudio(take->take_dir / "audio.wav");
-    ASSERT_TRUE(take->audio.has_value());
     EXPECT_EQ(written.channel_count(), 2);
-    EXPECT_EQ(written.frame_count(), take->audio->frame_count());
+    EXPECT_EQ(written.frame_count(), summary.samples);
+    // In the recording's own encoding (PCM 16), its samples exactly: copied, not decoded.
+    EXPECT_EQ(io::AudioReader(take->take_dir / "audio.wav").stored_encoding(), io::AudioEncoding::kPcm16) << take->id;
+    ASSERT_LE(summary.first_sample + summary.samples, source.frame_count());
+    EXPECT_TRUE(written.samples == source.samples.middleRows(summary.first_sample, summary.samples)) << take->id;
     const double frames = static_cast<double>(take->info.frames);
     EXPECT_NEAR(written.duration_s(), frames / 60.0, 1e-3) << take->id;
     EXPECT_EQ(summary.padded_samples, 0);
@@ -189,6 +194,48 @@ TEST_F(SessionPulses, InvertedPolarityGivesTheSameFit) {
   const auto result = prep::FitSessionSync(loaded.context, loaded.Pointers(), {});
   EXPECT_EQ(result.files[0].polarity, -1);
   ExpectMatchesTruth(loaded, result, 0.2e-3, 2.0);
+}
+
+// A recording libsndfile must decode (FLAC) is scanned from its decoded sync channel: the same
+// samples, so the same fit to the last bit; its cuts are float 32 with the same samples, and a
+// take that runs past the end of its recording is padded with zeros.
+TEST_F(SessionPulses, AFlacRecordingGivesTheSameFitAndFloatCuts) {
+  Loaded wav = Load(Dir());
+  const auto wav_fit = prep::FitSessionSync(wav.context, wav.Pointers(), {});
+  TempDir copy;
+  fs::copy(Dir(), copy / "s", fs::copy_options::recursive);
+  const core::AudioTrack source = io::ReadAudio(Dir() / "audio" / "session.wav");
+  io::WriteAudio(source, copy / "s" / "audio" / "session.flac", io::AudioEncoding::kPcm16);
+  ASSERT_FALSE(io::AudioReader(copy / "s" / "audio" / "session.flac").stored_encoding());  // decoded
+  Loaded flac = Load(copy / "s");
+  for (auto& take : flac.takes) take->info.audio_file = "audio/session.flac";
+  const auto flac_fit = prep::FitSessionSync(flac.context, flac.Pointers(), {});
+  EXPECT_EQ(flac_fit.drift_ppm, wav_fit.drift_ppm);
+  EXPECT_EQ(flac_fit.jitter_max_ms, wav_fit.jitter_max_ms);
+  EXPECT_EQ(flac_fit.edges, wav_fit.edges);
+  ASSERT_EQ(flac.takes.size(), wav.takes.size());
+  for (std::size_t t = 0; t < flac.takes.size(); ++t) {
+    PrepTake& take = *flac.takes[t];
+    ASSERT_TRUE(take.audio_offset_s) << take.id;
+    EXPECT_EQ(*take.audio_offset_s, *wav.takes[t]->audio_offset_s) << take.id;
+    const prep::SyncSummary cut = prep::RunSync(take, flac.context, {});
+    EXPECT_EQ(io::AudioReader(cut.output).stored_encoding(), io::AudioEncoding::kFloat32) << take.id;
+    const core::AudioTrack written = io::ReadAudio(cut.output);
+    EXPECT_TRUE(written.samples == source.samples.middleRows(cut.first_sample, cut.samples)) << take.id;
+  }
+  // The last take moved to end 0.5 s after the recording does.
+  PrepTake& last = *flac.takes.back();
+  const double rate = source.rate_hz;
+  last.audio_offset_s = static_cast<double>(source.frame_count()) / rate + 0.5 -
+                        static_cast<double>(last.info.frames) / last.info.rate_hz;
+  const prep::SyncSummary padded = prep::RunSync(last, flac.context, {});
+  const std::int64_t inside = source.frame_count() - padded.first_sample;
+  EXPECT_EQ(padded.padded_samples, padded.samples - inside);
+  EXPECT_NEAR(static_cast<double>(padded.padded_samples), 0.5 * rate, 10);  // and the drift over the take
+  const core::AudioTrack written = io::ReadAudio(padded.output);
+  ASSERT_EQ(written.frame_count(), padded.samples);
+  EXPECT_TRUE(written.samples.topRows(inside) == source.samples.bottomRows(inside));
+  EXPECT_EQ(written.samples.bottomRows(padded.padded_samples).cwiseAbs().maxCoeff(), 0.0f);
 }
 
 TEST_F(SessionPulses, ChannelWithoutSyncIsAClearError) {
@@ -342,7 +389,7 @@ TEST(SyncDetect, SubSampleEdgesOfEitherPolarity) {
     sim::AddFramePulses(times, period, rate, signal, channel);
     auto rng = Rng(3);
     sim::ApplyRecorderChain(rate, signal, rng, channel);
-    const prep::EdgeScan scan = prep::DetectEdges({channel.data(), static_cast<std::int64_t>(channel.size()), 1});
+    const prep::EdgeScan scan = prep::DetectEdges(prep::ChannelView(channel.data(), static_cast<std::int64_t>(channel.size())));
     EXPECT_EQ(scan.edges.size(), 240u);
     const int polarity = prep::DetectPolarity(scan.edges, rate * period);
     EXPECT_EQ(polarity, inverted ? -1 : 1);
@@ -370,11 +417,49 @@ TEST(SyncDetect, ScansTenMinutesOfFourCaptures) {  // its speed: bench_prep_stag
   sim::ApplyRecorderChain(rate, signal, rng, sync);
   std::vector<float> interleaved(2 * sync.size(), 0.0f);
   for (std::size_t i = 0; i < sync.size(); ++i) interleaved[2 * i + 1] = sync[i];
-  const prep::EdgeScan scan = prep::DetectEdges({interleaved.data() + 1, samples, 2});
+  const prep::EdgeScan scan = prep::DetectEdges(prep::ChannelView(interleaved.data() + 1, samples, 2));
   const auto trains = prep::GroupPulseTrains(prep::LeadingEdges(scan.edges, prep::DetectPolarity(scan.edges, rate * period)),
                                              rate * period, 16);
   ASSERT_EQ(trains.size(), 4u);
   for (const auto& train : trains) EXPECT_EQ(train.size(), 6000u);
+}
+
+// The detectors read a recording's own 16- or 24-bit samples from its file, window by window
+// (prep/sync_channel.h), and find exactly what they find in the same samples held as float; LTC
+// the same. An hour-long channel is scanned in parts on every core: the parts here are small
+// enough that a scan with pulses across their borders is tried.
+TEST(SyncDetect, ARecordingReadInWindowsFindsWhatItsFloatsFind) {
+  const double rate = 48000, period = 1.0 / 60;
+  std::vector<double> times;
+  for (int k = 0; k < 11000; ++k) times.push_back(0.7 + k * period);  // 185 s: 2 parts of 2^22 samples
+  core::AudioTrack audio(2, static_cast<std::int64_t>(190 * rate), rate);
+  audio.samples.setZero();
+  std::vector<float> sync(static_cast<std::size_t>(audio.frame_count()), 0.0f);
+  sim::SyncSignalOptions signal;
+  sim::AddFramePulses(times, period, rate, signal, sync);
+  auto rng = Rng(9);
+  sim::ApplyRecorderChain(rate, signal, rng, sync);
+  for (std::size_t i = 0; i < sync.size(); ++i) audio.samples(static_cast<std::int64_t>(i), 1) = sync[i];
+  TempDir dir;
+  for (const io::AudioEncoding encoding : {io::AudioEncoding::kPcm16, io::AudioEncoding::kPcm24}) {
+    io::WriteAudio(audio, dir / "r.wav", encoding);
+    const core::AudioTrack stored = io::ReadAudio(dir / "r.wav");  // what the file holds, as float
+    const io::AudioReader recording(dir / "r.wav");
+    const auto from_file = prep::DetectEdges(*prep::OpenSyncChannel(recording, 1));
+    const auto from_memory = prep::DetectEdges(prep::ChannelView(stored.samples.data() + 1, stored.frame_count(), 2));
+    ASSERT_EQ(from_memory.edges.size(), 22000u);
+    ASSERT_EQ(from_file.edges.size(), from_memory.edges.size());
+    EXPECT_EQ(from_file.threshold, from_memory.threshold);
+    for (std::size_t k = 0; k < from_memory.edges.size(); ++k) {
+      ASSERT_EQ(from_file.edges[k].position, from_memory.edges[k].position) << k;
+      ASSERT_EQ(from_file.edges[k].height, from_memory.edges[k].height) << k;
+    }
+    // Against one window over all of it: the edges of one pass.
+    double worst = 0;
+    for (std::size_t k = 0; k < 22000; k += 2)
+      worst = std::max(worst, std::abs(from_memory.edges[k].position / rate - times[k / 2]));
+    EXPECT_LT(worst, 40e-6);
+  }
 }
 
 TEST(SyncDetect, TimecodeFramesAndOptions) {
