@@ -6,7 +6,7 @@ find_package(VTK REQUIRED COMPONENTS
 find_package(X11 REQUIRED)
 facecap_add_library(facecap_render
   SOURCES face_look.cpp vertex_normals.cpp face_scene.cpp face_renderer.cpp rgb_image.cpp fap_playback.cpp
-          video_writer.cpp video_probe.cpp render_jobs.cpp
+          video_writer.cpp video_probe.cpp libav_support.cpp render_jobs.cpp
   DEPS facecap_face facecap_core ${VTK_LIBRARIES}
   PRIVATE_DEPS X11::X11 PkgConfig::LIBAV)
 # VTK's object factories (the OpenGL2 render window, FreeType text) register through autoinit.

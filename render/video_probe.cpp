@@ -10,25 +10,10 @@ extern "C" {
 }
 
 #include "core/error.h"
+#include "render/libav_support.h"
 
 namespace facecap::render {
 namespace {
-
-// libav prints encoder statistics and notes on stderr by default; facecap keeps stderr for its
-// own progress and errors, and every failure comes back as a status code anyway.
-void QuietLibav() {
-  static const bool quiet = [] {
-    av_log_set_level(AV_LOG_ERROR);
-    return true;
-  }();
-  (void)quiet;
-}
-
-std::string AvError(int code) {
-  char text[AV_ERROR_MAX_STRING_SIZE] = {};
-  av_strerror(code, text, sizeof text);
-  return text;
-}
 
 // Everything libav hands out, freed on every way out.
 struct Decoding {

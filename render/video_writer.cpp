@@ -18,25 +18,10 @@ extern "C" {
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/options.h"
+#include "render/libav_support.h"
 
 namespace facecap::render {
 namespace {
-
-// libav prints encoder statistics and notes on stderr by default; facecap keeps stderr for its
-// own progress and errors, and every failure comes back as a status code anyway.
-void QuietLibav() {
-  static const bool quiet = [] {
-    av_log_set_level(AV_LOG_ERROR);
-    return true;
-  }();
-  (void)quiet;
-}
-
-std::string AvError(int code) {
-  char text[AV_ERROR_MAX_STRING_SIZE] = {};
-  av_strerror(code, text, sizeof text);
-  return text;
-}
 
 // The FFmpeg muxer for an output's extension, or nullptr.
 const char* MuxerFor(const std::filesystem::path& path) {
