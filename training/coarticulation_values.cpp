@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <vector>
 
 #include "training/coarticulation_cost.h"
 #include "training/values_avx2.h"
@@ -64,7 +66,9 @@ void EvaluatePortably(const UtterancePlan& plan, const double* const* blocks, co
 // The same passes through the AVX2 kernels (values_avx2.h), in float.
 void EvaluateAvx2(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs, double* values) {
   const auto times = static_cast<std::size_t>(plan.rows.size());
-  std::vector<float> log_dominance(static_cast<std::size_t>(runs.total));
+  // Every element is written before it is read: no zero-fill (the runs of an hour's synthesis
+  // hold tens of millions of values per component).
+  const std::unique_ptr<float[]> log_dominance(new float[static_cast<std::size_t>(runs.total)]);
   std::vector<float> max_log(times, -std::numeric_limits<float>::infinity());
   std::size_t at = 0;
   for (std::size_t i = 0; i < runs.length.size(); ++i) {
@@ -75,7 +79,7 @@ void EvaluateAvx2(const UtterancePlan& plan, const double* const* blocks, const 
     const avx2::LogDominanceRun run{plan.times_s.data() + first, n, plan.segments[i].centre_s(),
                                     static_cast<float>(p[1]), static_cast<float>(std::exp(p[2])),
                                     static_cast<float>(std::exp(p[3])), static_cast<float>(p[4])};
-    avx2::LogDominance(run, log_dominance.data() + at, max_log.data() + first);
+    avx2::LogDominance(run, log_dominance.get() + at, max_log.data() + first);
     at += static_cast<std::size_t>(n);
   }
   std::vector<float> numerator(times, 0.0f), denominator(times, 0.0f);
@@ -84,7 +88,7 @@ void EvaluateAvx2(const UtterancePlan& plan, const double* const* blocks, const 
     const auto n = runs.length[i];
     if (n == 0) continue;
     const auto first = static_cast<std::size_t>(runs.first[i]);
-    avx2::Accumulate(log_dominance.data() + at, max_log.data() + first, n,
+    avx2::Accumulate(log_dominance.get() + at, max_log.data() + first, n,
                      static_cast<float>(blocks[plan.segment_block[i]][0]), numerator.data() + first,
                      denominator.data() + first);
     at += static_cast<std::size_t>(n);

@@ -128,6 +128,7 @@ SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>&
   plan.single_precision = true;
   result.scores = EvaluateComponents(model, plan);
   result.faps = ReconstructFaps(model.pca, result.scores);
+  result.faps_from_scores = true;
   return result;
 }
 
@@ -229,6 +230,7 @@ SynthesisResult SynthesizeBlended(const Model& model, const Model& other, double
   SynthesisResult result = Synthesize(model, segments, frames);
   const SynthesisResult second = Synthesize(other, segments, frames);
   result.faps = BlendFaps(result.faps, second.faps, weight);
+  result.faps_from_scores = false;  // the FAPs are no longer one model's scores
   for (const std::string& name : second.unseen)
     if (std::find(result.unseen.begin(), result.unseen.end(), name) == result.unseen.end()) result.unseen.push_back(name);
   return result;
@@ -236,11 +238,26 @@ SynthesisResult SynthesizeBlended(const Model& model, const Model& other, double
 
 std::string BlendName(const Model& model, const Model& other) { return model.emotion + "+" + other.emotion; }
 
-core::PointMatrix FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps) {
+namespace {
+
+core::FapMap MarkerMapOf(const Model& model) {
   if (!model.fap_map) throw Error("the model has no FAP map (train it from a corpus with /fap_map) — cannot make markers");
   if (!model.fapu) throw Error("the model has no FAPU — cannot turn FAPs into millimetres");
+  return model.fap_map->ToFapMap(*model.fapu);
+}
+
+}  // namespace
+
+core::PointMatrix FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps) {
   core::PointMatrix markers;
-  model.fap_map->ToFapMap(*model.fapu).ToMarkerFrames(faps, markers);
+  MarkerMapOf(model).ToMarkerFrames(faps, markers);
+  return markers;
+}
+
+core::PointMatrix FapsToMarkers(const Model& model, const SynthesisResult& result) {
+  if (!result.faps_from_scores) return FapsToMarkers(model, result.faps);
+  core::PointMatrix markers;
+  MarkerMapOf(model).ToMarkerFramesFromScores(result.scores, model.pca.components, model.pca.mean, markers);
   return markers;
 }
 

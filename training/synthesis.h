@@ -26,6 +26,9 @@ struct SynthesisResult {
   Eigen::MatrixXd scores;              // frames × K
   Eigen::MatrixXd faps;                // frames × 38 (FAPU), model.fap_ids order
   std::vector<std::string> unseen;     // classes dropped (see above), in first-seen order
+  // faps = scores · pca.components + mean exactly (one model's synthesis, not a blend): the
+  // markers can then be made from the K scores instead of the 38 FAPs (SynthesisMarkers).
+  bool faps_from_scores = false;
 };
 
 // Component scores at the plan's times (times × K), with the unseen-class rule above.
@@ -76,5 +79,7 @@ std::string BlendName(const Model& model, const Model& other);
 // order) for synthesised FAPs.
 // Throws Error when the model has no FAP map or no FAPU.
 core::PointMatrix FapsToMarkers(const Model& model, const Eigen::MatrixXd& faps);
+// The same markers for a synthesis, from its scores when result.faps_from_scores.
+core::PointMatrix FapsToMarkers(const Model& model, const SynthesisResult& result);
 
 }  // namespace facecap::train

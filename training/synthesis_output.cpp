@@ -37,19 +37,31 @@ void WriteSynthesisCsv(const Model& model, const Eigen::MatrixXd& faps, const st
   io::WriteFileAtomically(path, text);
 }
 
-core::Take SynthesisMarkers(const Model& model, const Eigen::MatrixXd& faps) {
-  core::PointMatrix markers = FapsToMarkers(model, faps);
+namespace {
+
+core::Take MarkerTake(const Model& model, core::PointMatrix markers) {
+  const Eigen::Index frames = markers.rows();
   core::Take take(model.fap_map->marker_names, 0, model.fps);
   take.positions = std::move(markers);
-  take.residuals.resize(faps.rows(), take.marker_count());
+  take.residuals.resize(frames, take.marker_count());
   core::AdviseHugePagesFor(take.residuals);
   take.residuals.setZero();
-  take.camera_masks.setZero(faps.rows(), take.marker_count());
-  take.flags.resize(faps.rows(), take.marker_count());
+  take.camera_masks.setZero(frames, take.marker_count());
+  take.flags.resize(frames, take.marker_count());
   take.flags.setConstant(core::kMeasured);
   take.metadata["source"] = "facecap synth";
   take.metadata["emotion"] = model.emotion;
   return take;
+}
+
+}  // namespace
+
+core::Take SynthesisMarkers(const Model& model, const Eigen::MatrixXd& faps) {
+  return MarkerTake(model, FapsToMarkers(model, faps));
+}
+
+core::Take SynthesisMarkers(const Model& model, const SynthesisResult& result) {
+  return MarkerTake(model, FapsToMarkers(model, result));
 }
 
 core::AudioTrack SynthesisAudio(const SpokenSequence& spoken) {
@@ -134,7 +146,7 @@ void WriteSynthesisFiles(const Model& model, const SynthesisRun& run, const Synt
   std::vector<std::function<void()>> writes;
   if (!files.fap.empty()) writes.emplace_back([&] { WriteSynthesisFap(model, run.result.faps, run.name, files.fap); });
   if (!files.csv.empty()) writes.emplace_back([&] { WriteSynthesisCsv(model, run.result.faps, files.csv); });
-  if (!files.markers.empty()) writes.emplace_back([&] { io::WriteTake(SynthesisMarkers(model, run.result.faps), files.markers); });
+  if (!files.markers.empty()) writes.emplace_back([&] { io::WriteTake(SynthesisMarkers(model, run.result), files.markers); });
   if (!files.audio.empty()) writes.emplace_back([&] { io::WriteAudio(SynthesisAudio(*run.spoken), files.audio); });
   if (!files.labels.empty()) writes.emplace_back([&] { io::WriteAnnotation(run.spoken->labels, files.labels); });
   core::ParallelFor(writes.size(), core::HardwareThreads(), [&](std::size_t i) { writes[i](); });

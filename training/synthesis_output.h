@@ -27,6 +27,8 @@ void WriteSynthesisCsv(const Model& model, const Eigen::MatrixXd& faps, const st
 // The FAP map's facial markers in the head frame (FapsToMarkers), flagged measured, with
 // metadata "source" = "facecap synth". Throws what FapsToMarkers throws.
 core::Take SynthesisMarkers(const Model& model, const Eigen::MatrixXd& faps);
+// The same for a synthesis (from its scores when it can: FapsToMarkers).
+core::Take SynthesisMarkers(const Model& model, const SynthesisResult& result);
 
 // espeak's mono speech with `lead_s` of silence before and after, to line up with the frames.
 core::AudioTrack SynthesisAudio(const SpokenSequence& spoken);

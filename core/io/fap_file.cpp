@@ -4,11 +4,13 @@
 #include <array>
 #include <charconv>
 #include <cmath>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "core/error.h"
 #include "core/io/file_util.h"
+#include "core/parallel.h"
 
 namespace facecap::io {
 namespace {
@@ -241,21 +243,54 @@ void WriteFap(const UniformFapStream& stream, const std::filesystem::path& path)
     if (sent[static_cast<std::size_t>(fap - 1)])
       column_of_fap.push_back(std::find(stream.fap_ids.begin(), stream.fap_ids.end(), fap) - stream.fap_ids.begin());
   const std::string mask_line = MaskLine(sent);
+  // One frame's line at most: frame number, then " -2147483648" per value.
+  const std::size_t max_frame_bytes = mask_line.size() + 21 + 12 * column_of_fap.size() + 1;
+  // Blocks of frames are formatted on the cores side by side, then written in order; a bad value
+  // is reported for the first frame that has one, whichever thread met it.
+  constexpr Eigen::Index kFramesPerBlock = 4096;
+  const int threads = values.rows() < 4 * kFramesPerBlock ? 1 : core::HardwareThreads();
+  // Each block's text goes into a buffer of the block's worst-case size, allocated once and not
+  // zero-filled (std::string::resize would clear ~130 MB per hour of frames for nothing).
+  struct Text {
+    std::unique_ptr<char[]> bytes;
+    std::size_t size = 0;
+    std::string error;
+  };
+  std::vector<Text> blocks(static_cast<std::size_t>(threads));
+  for (Text& block : blocks) block.bytes.reset(new char[max_frame_bytes * kFramesPerBlock]);
+  auto format = [&](Eigen::Index first, Eigen::Index last, Text& out) {
+    char* const begin = out.bytes.get();
+    char* p = begin;
+    for (Eigen::Index frame = first; frame < last; ++frame) {
+      p = std::copy(mask_line.begin(), mask_line.end(), p);
+      p = std::to_chars(p, p + 21, static_cast<long long>(frame)).ptr;
+      for (const Eigen::Index column : column_of_fap) {
+        const double value = values(frame, column);
+        if (!std::isfinite(value) || std::abs(value) > kMaxFapMagnitude) {
+          out.error = "cannot write FAP " + std::to_string(stream.fap_ids[static_cast<std::size_t>(column)]) +
+                      " of frame " + std::to_string(frame) + " = " + FormatDouble(value) +
+                      " to a .fap file: values must be finite and within +-2^31";
+          return;
+        }
+        *p++ = ' ';
+        p = std::to_chars(p, p + 11, std::llround(value)).ptr;
+      }
+      *p++ = '\n';
+    }
+    out.size = static_cast<std::size_t>(p - begin);
+  };
   AtomicFileWriter file(path);
-  std::string out = HeaderText(stream.comments, stream.name, stream.fps, values.rows());
-  out.reserve(kChunkBytes + 4096);
-  for (Eigen::Index frame = 0; frame < values.rows(); ++frame) {
-    out += mask_line;
-    AppendInteger(out, frame);
-    for (const Eigen::Index column : column_of_fap)
-      AppendValue(out, values(frame, column), stream.fap_ids[static_cast<std::size_t>(column)], frame);
-    out += '\n';
-    if (out.size() >= kChunkBytes) {
-      file.Write(out);
-      out.clear();
+  file.Write(HeaderText(stream.comments, stream.name, stream.fps, values.rows()));
+  for (Eigen::Index group = 0; group < values.rows(); group += threads * kFramesPerBlock) {
+    core::ParallelFor(blocks.size(), threads, [&](std::size_t b) {
+      const Eigen::Index first = std::min(values.rows(), group + static_cast<Eigen::Index>(b) * kFramesPerBlock);
+      format(first, std::min(values.rows(), first + kFramesPerBlock), blocks[b]);
+    });
+    for (const Text& block : blocks) {
+      if (!block.error.empty()) throw Error(block.error);
+      file.Write(std::string_view(block.bytes.get(), block.size));
     }
   }
-  file.Write(out);
   file.Commit();
 }
 

@@ -125,6 +125,30 @@ void FapMap::ToMarkerFrames(const Eigen::Ref<const Eigen::MatrixXd>& faps, Point
   }
 }
 
+void FapMap::ToMarkerFramesFromScores(const Eigen::Ref<const Eigen::MatrixXd>& scores,
+                                      const Eigen::Ref<const Eigen::MatrixXd>& components,
+                                      const Eigen::Ref<const Eigen::VectorXd>& mean, PointMatrix& markers) const {
+  if (components.cols() != FapCount() || mean.size() != FapCount() || scores.cols() != components.rows())
+    throw Error("FapMap::ToMarkerFramesFromScores: scores " + std::to_string(scores.cols()) + " columns, components " +
+                std::to_string(components.rows()) + " × " + std::to_string(components.cols()) + ", mean " +
+                std::to_string(mean.size()) + "; expected K columns, K × " + std::to_string(FapCount()) + " and " +
+                std::to_string(FapCount()));
+  // markers = (scores·C + 1·meanᵀ − 1·f0ᵀ)·P⁺ᵀ + 1·x0ᵀ = scores·(C·P⁺ᵀ) + 1·((mean − f0)ᵀ·P⁺ᵀ + x0ᵀ).
+  const Eigen::MatrixXf folded = (components * pseudo_inverse_.transpose()).cast<float>();
+  const Eigen::RowVectorXf offset =
+      ((mean - f0_).transpose() * pseudo_inverse_.transpose() + x0_.transpose()).cast<float>();
+  markers.resize(scores.rows(), pseudo_inverse_.rows());
+  AdviseHugePagesFor(markers);
+  constexpr Eigen::Index kBlock = 4096;  // 4096 × K floats of scores: stays in cache
+  Eigen::MatrixXf block;
+  for (Eigen::Index first = 0; first < scores.rows(); first += kBlock) {
+    const Eigen::Index rows = std::min(kBlock, scores.rows() - first);
+    block = scores.middleRows(first, rows).cast<float>();
+    markers.middleRows(first, rows).noalias() = block * folded;
+    markers.middleRows(first, rows).rowwise() += offset;
+  }
+}
+
 Eigen::VectorXd FapMap::ProjectFaps(const Eigen::Ref<const Eigen::VectorXd>& faps) const {
   return ToFaps(ToMarkers(faps));
 }

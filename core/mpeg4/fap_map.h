@@ -90,6 +90,14 @@ class FapMap {
   // The same as floats into `markers` (resized to frames × 3·markers: a Take's positions), a block
   // of frames at a time, so an hour of synthesis makes no frames-sized double temporaries.
   void ToMarkerFrames(const Eigen::Ref<const Eigen::MatrixXd>& faps, PointMatrix& markers) const;
+  // The same for FAPs that are a low-rank product, faps = scores · components + meanᵀ (a PCA's
+  // reconstruction: scores frames × K, components K × 38, mean 38), without forming the FAPs:
+  // the map is folded into the K rows first, so each frame costs K·3n instead of 38·3n
+  // multiply-adds (synthesis: K = 10). Float arithmetic; agrees with the path through the FAPs
+  // to ~1e−5 of the markers' range. Throws Error on mismatched sizes.
+  void ToMarkerFramesFromScores(const Eigen::Ref<const Eigen::MatrixXd>& scores,
+                                const Eigen::Ref<const Eigen::MatrixXd>& components,
+                                const Eigen::Ref<const Eigen::VectorXd>& mean, PointMatrix& markers) const;
   // ToFaps(ToMarkers(faps)): the nearest reachable FAP vector (orthogonal projection onto the
   // range of U⁻¹M, in FAPU).
   Eigen::VectorXd ProjectFaps(const Eigen::Ref<const Eigen::VectorXd>& faps) const;

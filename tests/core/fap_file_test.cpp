@@ -2,6 +2,7 @@
 // round trips and clear errors.
 #include <cmath>
 #include <iterator>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -91,13 +92,25 @@ TEST(FapFile, AUniformStreamIsWrittenAsItsFapSequenceWouldBe) {
   test::TempDir dir;
   WriteFap(UniformFapStream{faps.name, 60.0, faps.comments, ids, values}, dir / "u.fap");
   EXPECT_EQ(ReadFileBytes(dir / "u.fap"), SerializeFap(faps));
-  // Chunked through the file: a long stream equals its whole text too.
-  Eigen::MatrixXd long_values = Eigen::MatrixXd::Constant(20000, 5, -1234.0);
+  // Formatted in blocks on the cores and written in order: a long stream (several rounds of
+  // blocks and a partial one) equals its whole text too.
+  Eigen::MatrixXd long_values(45000, 5);
+  for (Eigen::Index i = 0; i < long_values.size(); ++i) long_values.data()[i] = value(rng);
   core::FapSequence long_faps(long_values.rows(), 60.0);
   for (Eigen::Index f = 0; f < long_values.rows(); ++f)
-    for (std::size_t k = 0; k < ids.size(); ++k) long_faps.Set(f, ids[k], -1234.0);
+    for (std::size_t k = 0; k < ids.size(); ++k) long_faps.Set(f, ids[k], long_values(f, static_cast<Eigen::Index>(k)));
   WriteFap(UniformFapStream{"", 60.0, {}, ids, long_values}, dir / "long.fap");
   EXPECT_EQ(ReadFileBytes(dir / "long.fap"), SerializeFap(long_faps));
+  // Bad values in two blocks: the error names the first, whichever thread met it first.
+  long_values(41000, 0) = std::numeric_limits<double>::infinity();
+  long_values(20000, 1) = std::nan("");
+  try {
+    WriteFap(UniformFapStream{"", 60.0, {}, ids, long_values}, dir / "long_bad.fap");
+    ADD_FAILURE() << "a NaN was written";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("FAP 3 of frame 20000"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir / "long_bad.fap"));
   // A FAP twice, FAPs 1–2 (compound) or a column count that does not match are refused, nothing written.
   EXPECT_THROW(WriteFap(UniformFapStream{"x", 60.0, {}, {3, 3, 4, 5, 6}, values}, dir / "bad.fap"), Error);
   EXPECT_THROW(WriteFap(UniformFapStream{"x", 60.0, {}, {1, 3, 4, 5, 6}, values}, dir / "bad.fap"), Error);
@@ -105,7 +118,7 @@ TEST(FapFile, AUniformStreamIsWrittenAsItsFapSequenceWouldBe) {
   values(7, 2) = std::nan("");
   EXPECT_THROW(WriteFap(UniformFapStream{"x", 60.0, {}, ids, values}, dir / "bad.fap"), Error);
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.fap"));
-  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), std::filesystem::directory_iterator()), 2);
+  EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), std::filesystem::directory_iterator()), 2);  // u.fap, long.fap
 }
 
 TEST(FapFile, RoundTripIsExactForIntegerValues) {

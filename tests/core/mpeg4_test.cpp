@@ -336,6 +336,23 @@ TEST_F(FapMapTest, ArbitraryFapsAreProjectedOntoReachableOnes) {
   ASSERT_EQ(floats.rows(), 5000);
   ASSERT_EQ(floats.cols(), doubles.cols());
   EXPECT_LT((floats.cast<double>() - doubles).cwiseAbs().maxCoeff(), 1e-4 * (1.0 + doubles.cwiseAbs().maxCoeff()));
+  // FAPs given as a low-rank product (a PCA's scores · components + mean, 9000 frames: two full
+  // blocks and a partial one) give the same markers as the FAPs themselves, and a wrong size is refused.
+  Eigen::MatrixXd scores(9000, 4), components(4, 38);
+  Eigen::VectorXd mean(38);
+  for (Eigen::Index i = 0; i < scores.size(); ++i) scores.data()[i] = value(rng);
+  for (Eigen::Index i = 0; i < components.size(); ++i) components.data()[i] = 0.3 * value(rng);
+  for (Eigen::Index i = 0; i < mean.size(); ++i) mean[i] = value(rng);
+  const Eigen::MatrixXd low_rank = (scores * components).rowwise() + mean.transpose();
+  core::PointMatrix from_scores;
+  map.ToMarkerFramesFromScores(scores, components, mean, from_scores);
+  const Eigen::MatrixXd expected = map.ToMarkerFrames(low_rank);
+  ASSERT_EQ(from_scores.rows(), 9000);
+  ASSERT_EQ(from_scores.cols(), expected.cols());
+  EXPECT_LT((from_scores.cast<double>() - expected).cwiseAbs().maxCoeff(), 1e-4 * (1.0 + expected.cwiseAbs().maxCoeff()));
+  EXPECT_GT(expected.cwiseAbs().maxCoeff(), 1.0);  // the comparison is not between near-zeros
+  EXPECT_THROW(map.ToMarkerFramesFromScores(scores, components.leftCols(37), mean, from_scores), Error);
+  EXPECT_THROW(map.ToMarkerFramesFromScores(scores.leftCols(3), components, mean, from_scores), Error);
 }
 
 TEST_F(FapMapTest, JsonRoundTrip) {

@@ -238,6 +238,13 @@ TEST(Synthesis, WorkflowRunsAndWritesWhatWasAskedFor) {
   const train::SynthesisRun blended = train::RunSynthesis(request);
   EXPECT_EQ(blended.name, "happy+sad");
   EXPECT_EQ(blended.result.faps, train::SynthesizeBlended(happy, sad, 0.25, segments, 60).faps);
+  // One model's FAPs are its scores' reconstruction (so markers may be made from the scores); a
+  // blend's are not.
+  ASSERT_TRUE(run.result.faps_from_scores);
+  const Eigen::MatrixXd reconstructed = (run.result.scores * happy.pca.components).rowwise() + happy.pca.mean.transpose();
+  EXPECT_LT((reconstructed - run.result.faps).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_GT(run.result.faps.cwiseAbs().maxCoeff(), 0.1);
+  EXPECT_FALSE(blended.result.faps_from_scores);
 
   test::TempDir dir;
   train::SynthesisFiles files;
