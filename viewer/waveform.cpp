@@ -4,7 +4,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "core/io/audio_file.h"
+#include "core/io/audio_stream.h"
 #include "viewer/label_document.h"
 
 namespace facecap::viewer {
@@ -83,32 +83,29 @@ std::optional<TakeAudio> LoadTakeAudio(const prep::SessionContext& context, cons
     if (note) *note = "no audio: takes/" + take.id + "/audio.wav absent and no sync to cut the recording";
     return std::nullopt;
   }
-  const core::AudioTrack track = io::ReadAudio(file);
+  // Only the take's stretch of the file is read: a session recording is hours long (a paper-scale
+  // session's is 650 MB), and a take is seconds of it.
+  const io::AudioReader reader(file);
+  const int channels = reader.channel_count();
+  const double rate = reader.rate_hz() * scale;  // recording samples per take second
+  const auto first = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(-start_s * rate)), 0, reader.frame_count());
+  const auto wanted = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::ceil((duration - start_s) * rate)), first,
+                                               reader.frame_count()) - first;
+  std::vector<float> samples(static_cast<std::size_t>(wanted * channels));
+  const std::int64_t count = reader.ReadFloat(first, wanted, samples.data());
+  const double first_s = start_s + static_cast<double>(first) / rate;
   TakeAudio audio;
   audio.source = source;
   audio.duration_s = duration;
-  const double rate = track.rate_hz * scale;  // recording samples per take second
-  // Only the samples inside the take (plus nothing before frame 0) are enveloped.
-  const auto first = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(-start_s * rate)), 0, track.frame_count());
-  const auto last = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::ceil((duration - start_s) * rate)), first,
-                                             track.frame_count());
-  for (int c = 0; c < track.channel_count(); ++c) {
-    Envelope envelope =
-        MakeEnvelope(track.samples.data() + first * track.channel_count() + c, last - first, track.channel_count(), rate,
-                     start_s + static_cast<double>(first) / rate);
-    envelope.name = c < static_cast<int>(track.channel_names.size()) && !track.channel_names[c].empty()
-                        ? track.channel_names[c]
-                        : (c == context.info.speech_channel ? "speech" : c == context.info.sync_channel ? "sync" : "ch " + std::to_string(c + 1));
+  for (int c = 0; c < channels; ++c) {
+    Envelope envelope = MakeEnvelope(samples.data() + c, count, channels, rate, first_s);
+    envelope.name = c == context.info.speech_channel ? "speech" : c == context.info.sync_channel ? "sync" : "ch " + std::to_string(c + 1);
     audio.channels.push_back(std::move(envelope));
   }
   // Playback plays the speech channel (session.json speech_channel; the first when it names none).
   // Its rate is the recording's own: the sync scale (ppm) is inaudible over a take.
-  const int speech = context.info.speech_channel >= 0 && context.info.speech_channel < track.channel_count()
-                         ? context.info.speech_channel
-                         : 0;
-  if (track.channel_count() > 0)
-    audio.speech = MakeSpeechPcm(track.samples.data() + first * track.channel_count() + speech, last - first,
-                                 track.channel_count(), track.rate_hz, start_s + static_cast<double>(first) / rate);
+  const int speech = context.info.speech_channel >= 0 && context.info.speech_channel < channels ? context.info.speech_channel : 0;
+  if (channels > 0) audio.speech = MakeSpeechPcm(samples.data() + speech, count, channels, reader.rate_hz(), first_s);
   return audio;
 }
 
