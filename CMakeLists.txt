@@ -68,6 +68,7 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs videoio)
 add_subdirectory(training)
 add_subdirectory(workflows)
+add_subdirectory(experiment)
 add_subdirectory(apps/facecap)
 if(FACECAP_BUILD_VIEWER)
   # Debian's VTK 9.1 config references MPI::MPI_C (ARCHITECTURE.md).

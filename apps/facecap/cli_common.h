@@ -28,6 +28,7 @@ void AddEvalCommand(CLI::App& app);
 void AddViewCommand(CLI::App& app);
 void AddFaceCommands(CLI::App& app);       // face prepare
 void AddRenderCommand(CLI::App& app);      // render (built with FACECAP_BUILD_RENDER)
+void AddExperimentCommands(CLI::App& app);  // experiment make (with the renderer), experiment analyse
 
 // `facecap info` as JSON for any supported file (also used by the demo).
 nlohmann::json DescribeFile(const std::filesystem::path& path);

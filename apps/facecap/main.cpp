@@ -37,6 +37,7 @@ int main(int argc, char** argv) {
 #ifdef FACECAP_HAVE_RENDER
   facecap::cli::AddRenderCommand(app);
 #endif
+  facecap::cli::AddExperimentCommands(app);
 
   try {
     app.parse(argc, argv);
