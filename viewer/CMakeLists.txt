@@ -30,3 +30,13 @@ vtk_module_autoinit(TARGETS facecap_viewer MODULES ${VTK_LIBRARIES})
 
 facecap_add_executable(facecap-studio SOURCES main.cpp DEPS facecap_viewer)
 target_compile_definitions(facecap-studio PRIVATE FACECAP_VERSION="${PROJECT_VERSION}")
+
+# The perceptual test's listener session (issue 15, docs/experiment.md): a window and an executable
+# of their own (facecap-listen EXP --listener ID), over the Qt-free experiment library; the
+# stimulus videos are decoded through the renderer's libav reader.
+if(TARGET facecap_render)
+  facecap_add_library(facecap_listener
+    SOURCES listener_window.cpp
+    DEPS facecap_viewer facecap_experiment facecap_render Qt6::Widgets)
+  facecap_add_executable(facecap-listen SOURCES listener_main.cpp DEPS facecap_listener)
+endif()

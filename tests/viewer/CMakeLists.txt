@@ -38,3 +38,9 @@ facecap_add_test(viewer_journal_test SOURCES viewer_journal_test.cpp viewer_test
 if(TARGET viewer_journal_test)
   add_dependencies(viewer_journal_test facecap-studio)
 endif()
+# The perceptual test's listener window: a scripted listener clicks through a seeded stimulus list.
+if(TARGET facecap_listener)
+  facecap_add_test(listener_window_test
+                   SOURCES listener_window_test.cpp viewer_test_support.cpp ../experiment/experiment_test_support.cpp
+                   DEPS facecap_listener ${viewer_test_deps} LABEL viewer TIMEOUT 300)
+endif()
