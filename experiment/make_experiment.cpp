@@ -63,7 +63,12 @@ std::optional<ObjectiveLabels> ObjectiveFor(const prep::Corpus& corpus, const Ex
     return std::nullopt;
   }
   train::EmotionClassifier classifier;
-  classifier.Fit(features, labels);
+  try {
+    classifier.Fit(features, labels);
+  } catch (const Error& error) {  // e.g. one recording per class: no within-class spread to scale by
+    note = std::string("the objective classifier could not be fitted on the corpus's test utterances: ") + error.what();
+    return std::nullopt;
+  }
   ObjectiveLabels objective;
   objective.classifier = classifier.Description();
   objective.classes = classifier.classes();

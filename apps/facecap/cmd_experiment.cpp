@@ -100,9 +100,9 @@ void AddExperimentCommands(CLI::App& app) {
   make->add_option("--sentences", margs->design.sentences, "Sentence ids of the corpus (timing and audio: their neutral recording)")
       ->delimiter(',');
   make->add_option("--text", margs->design.texts, "A new Swedish sentence, spoken by espeak-ng's neutral voice (repeatable)");
-  make->add_option("--emotions", margs->design.emotions, "Emotions of the stimuli, one model each")
-      ->delimiter(',')
-      ->capture_default_str();
+  auto* emotions = make->add_option("--emotions", margs->design.emotions,
+                                     "Emotions of the stimuli, one model each (default: the answer categories)")
+                       ->delimiter(',');
   make->add_option("--answers", margs->design.answers, "The forced-choice categories")->delimiter(',')->capture_default_str();
   make->add_option("--repetitions", margs->design.repetitions, "Times each listener sees each stimulus")->capture_default_str();
   make->add_flag("--no-replay", margs->no_replay, "Listeners may not play a stimulus again");
@@ -115,8 +115,10 @@ void AddExperimentCommands(CLI::App& app) {
   make->add_option("--face", margs->face, "Rigged face folder (default: the shipped face)")->check(CLI::ExistingDirectory);
   make->add_option("--out", margs->out, "Experiment folder to write")->required();
   AddForceFlag(make, margs->force);
-  margs->design.emotions = margs->design.answers;  // the paper's four unless told otherwise
-  make->callback([margs] { RunMake(*margs); });
+  make->callback([margs, emotions] {
+    if (emotions->count() == 0) margs->design.emotions = margs->design.answers;
+    RunMake(*margs);
+  });
 #endif
   auto* analyse = experiment->add_subcommand(
       "analyse", "Confusion matrix, recognition rates with 95 % intervals and tests against chance, listeners and classifier");

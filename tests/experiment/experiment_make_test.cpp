@@ -1,5 +1,6 @@
-// `facecap experiment make` and `analyse` end to end (under xvfb-run): a small simulated session is
-// prepped and four quick models trained on it; the experiment's stimulus videos must be as long
+// `facecap experiment make` and `analyse` end to end (under xvfb-run): a small simulated session (6
+// sentences × 4 emotions, 2 held out for testing) is prepped and four quick models trained on it;
+// the experiment's stimulus videos must be as long
 // as their FAP streams and the neutral utterance, carry its audio (the speech channel of the
 // neutral take, sample for sample in EXP/audio), and come with balanced orders and objective
 // labels; the overwrite rule and the answers' protection hold; analyse reads answers back.
@@ -37,12 +38,12 @@ TEST(ExperimentMake, StimuliWithNeutralAudioOrdersAndAnalysis) {
   if (!HaveDisplay()) GTEST_SKIP() << "no X display (run under xvfb-run)";
   TempDir dir;
   const fs::path session = dir / "session";
-  sim::Simulate(SmallSession(session, 4, {core::Emotion::kNeutral, core::Emotion::kHappy, core::Emotion::kAngry,
+  sim::Simulate(SmallSession(session, 6, {core::Emotion::kNeutral, core::Emotion::kHappy, core::Emotion::kAngry,
                                           core::Emotion::kSad}, Seed()));
   prep::PrepOptions prep_options;
-  prep_options.test_sentences_per_emotion = 1;
+  prep_options.test_sentences_per_emotion = 2;  // the classifier needs spread within a class
   prep::RunPrep(session, prep_options);
-  const prep::Corpus corpus = prep::ReadCorpus(session / "corpus.h5", {.markers = false});
+  const prep::Corpus corpus = prep::ReadCorpus(session / "corpus.h5", {.markers = false, .emotion = {}});
   train::TrainOptions quick;
   quick.pca.components = 2;
   quick.fit.max_iterations = 3;
@@ -82,7 +83,7 @@ TEST(ExperimentMake, StimuliWithNeutralAudioOrdersAndAnalysis) {
     EXPECT_EQ(faps.frame_count(), s.frames) << s.id;
     const render::VideoInfo video = render::ProbeVideo(exp / s.video);
     EXPECT_EQ(video.frames, faps.frame_count()) << s.id;
-    EXPECT_NEAR(video.fps, faps.fps(), 1e-6) << s.id;
+    EXPECT_NEAR(video.fps, faps.fps, 1e-6) << s.id;
     EXPECT_EQ(video.width, 96);
     EXPECT_EQ(video.height, 72);
     ASSERT_TRUE(video.has_audio) << s.id;
