@@ -10,6 +10,7 @@
 #include <QTest>
 
 #include "core/audio_track.h"
+#include "core/error.h"
 #include "core/io/audio_file.h"
 #include "experiment/analysis.h"
 #include "experiment/answers.h"
