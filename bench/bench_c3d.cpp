@@ -1,7 +1,14 @@
 // C3D throughput on the one-hour take (100 markers @ 200 Hz, 8 analog channels @ 2 kHz): parsing
 // from memory and serialising, float and int16 storage. Figures are MB/s of C3D bytes.
+// BM_ReadC3dFile / BM_InfoC3dFile read a ~1 GB float C3D from a file in the page cache through the
+// public path (ReadC3dWithRepairs: memory-mapped), the second also doing what `facecap info` does
+// with the take; the goal is under 1.5 s a read (issue 20). Peak memory: run one of them alone under
+// /usr/bin/time -v (--benchmark_filter=BM_InfoC3dFile).
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <set>
 #include <span>
 #include <string>
 
@@ -50,11 +57,67 @@ void Serialize(benchmark::State& state, C3dWriteOptions::Storage storage) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(size));
 }
 
+// A float C3D of about 1 GB (100 markers @ 200 Hz and 8 analog channels @ 2 kHz for 2 800 s: 1 920
+// bytes a frame) in the temp folder, written once per run and removed at exit. Having just been
+// written, it is in the page cache.
+class GigabyteFile {
+ public:
+  GigabyteFile()
+      : path_(std::filesystem::temp_directory_path() / ("facecap_bench_c3d_" + std::to_string(::getpid()) + ".c3d")) {
+    facecap::bench::GeneratedTakeSpec spec;
+    spec.seconds = 2800.0;
+    facecap::io::WriteC3d(facecap::bench::GenerateTake(spec), path_);
+    size_ = std::filesystem::file_size(path_);
+  }
+  ~GigabyteFile() {
+    std::error_code ignored;
+    std::filesystem::remove(path_, ignored);
+  }
+  const std::filesystem::path& path() const { return path_; }
+  std::uintmax_t size() const { return size_; }
+
+ private:
+  std::filesystem::path path_;
+  std::uintmax_t size_ = 0;
+};
+
+const GigabyteFile& Gigabyte() {
+  static const GigabyteFile file;
+  return file;
+}
+
+void BM_ReadC3dFile(benchmark::State& state) {
+  const GigabyteFile& file = Gigabyte();
+  for (auto _ : state) {
+    facecap::io::C3dReadResult read = facecap::io::ReadC3dWithRepairs(file.path());
+    benchmark::DoNotOptimize(read.take.positions.data());
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * file.size()));
+}
+
+// What `facecap info` computes from the take (cmd_info.cpp DescribeTake): counts, the share of
+// present samples, the labels.
+void BM_InfoC3dFile(benchmark::State& state) {
+  const GigabyteFile& file = Gigabyte();
+  double present = 0.0;
+  for (auto _ : state) {
+    const facecap::io::C3dReadResult read = facecap::io::ReadC3dWithRepairs(file.path());
+    present = read.take.PresentFraction();
+    const std::set<std::string> labels(read.take.marker_names.begin(), read.take.marker_names.end());
+    benchmark::DoNotOptimize(labels.size());
+    benchmark::DoNotOptimize(read.warnings.size());
+  }
+  state.counters["present"] = present;
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * file.size()));
+}
+
 void BM_ParseC3dFloat(benchmark::State& state) { Parse(state, C3dWriteOptions::Storage::kFloat); }
 void BM_ParseC3dInt16(benchmark::State& state) { Parse(state, C3dWriteOptions::Storage::kInt16); }
 void BM_SerializeC3dFloat(benchmark::State& state) { Serialize(state, C3dWriteOptions::Storage::kFloat); }
 void BM_SerializeC3dInt16(benchmark::State& state) { Serialize(state, C3dWriteOptions::Storage::kInt16); }
 
+BENCHMARK(BM_ReadC3dFile)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5.0);
+BENCHMARK(BM_InfoC3dFile)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5.0);
 BENCHMARK(BM_ParseC3dFloat)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 BENCHMARK(BM_ParseC3dInt16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 BENCHMARK(BM_SerializeC3dFloat)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);

@@ -8,7 +8,7 @@ facecap_add_library(facecap_core
     speech/espeak_frontend.cpp speech/viseme_map.cpp speech/prompts.cpp
     io/file_util.cpp io/output_paths.cpp io/json_text.cpp io/json_fields.cpp io/byte_codec.cpp io/registry.cpp
     # C3D
-    io/c3d.cpp io/c3d_read.cpp io/c3d_write.cpp
+    io/c3d.cpp io/c3d_read.cpp io/c3d_decode.cpp io/c3d_frame_count.cpp io/c3d_write.cpp io/mapped_file.cpp
     # QTM TSV and TRC
     io/qtm_tsv.cpp io/trc.cpp io/text_table.cpp io/text_table_qtm_analog.cpp
     # Label files

@@ -3,6 +3,7 @@
 
 #include "apps/facecap/cli_common.h"
 #include "core/io/audio_file.h"
+#include "core/io/c3d.h"
 #include "core/io/fap_file.h"
 #include "core/io/registry.h"
 
@@ -57,7 +58,17 @@ nlohmann::json DescribeFile(const std::filesystem::path& path) {
   const io::FormatInfo& format = io::DetectFormat(path);
   nlohmann::json json;
   switch (format.kind) {
-    case io::DataKind::kMarkers: json = DescribeTake(io::ReadTake(path)); break;
+    case io::DataKind::kMarkers:
+      if (format.id == std::string_view("c3d")) {  // C3D says what it had to repair, and whether it ends early
+        io::C3dReadResult read = io::ReadC3dWithRepairs(path);
+        json = DescribeTake(read.take);
+        json["truncated"] = read.truncated;
+        json["warnings"] = read.repairs;
+        for (const std::string& warning : read.warnings) json["warnings"].push_back(warning);
+      } else {
+        json = DescribeTake(io::ReadTake(path));
+      }
+      break;
     case io::DataKind::kLabels: json = DescribeAnnotation(io::ReadAnnotation(path)); break;
     case io::DataKind::kAudio: json = DescribeAudio(io::ReadAudio(path)); break;
     case io::DataKind::kFap: json = DescribeFaps(io::ReadFap(path)); break;
@@ -74,7 +85,7 @@ void AddInfoCommand(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   command->add_option("FILE", *file, "The file to describe")->required()->check(CLI::ExistingFile);
   command->add_flag("--json", *json, "Print JSON (keys: format, frames, markers, rate_hz, first_frame, labels, "
-                                     "analog_channels, analog_rate_hz, events; tiers for labels; channels, rate_hz, "
+                                     "analog_channels, analog_rate_hz, events; truncated and warnings for C3D; tiers for labels; channels, rate_hz, "
                                      "seconds for audio)");
   command->callback([file, json] {
     const nlohmann::json description = DescribeFile(*file);

@@ -10,7 +10,12 @@
 #include <sys/mman.h>
 #endif
 
+#include "core/io/c3d_internal.h"
 #include "core/take.h"
+
+namespace facecap::io {
+class MappedFile;
+}
 
 namespace facecap::io::c3d {
 
@@ -62,16 +67,18 @@ void DecodeFrames(const std::uint8_t* data, const FrameLayout& l, std::uint64_t 
       load_point(src + 4 * l.word * m, v);
       const float w = v[3];
       const float x = v[0] * l.coordinate_scale, y = v[1] * l.coordinate_scale, z = v[2] * l.coordinate_scale;
-      // Only W < 0 marks a missing sample (the standard); (0,0,0) with W >= 0 is a real position.
-      if (!(w >= 0.0f) || std::isnan(x + y + z)) [[unlikely]] {
+      // W is the same 16-bit word in both storages (in float files a float whose integer value's low
+      // 16 bits are the word). Only a word negative as int16 marks a missing sample (the standard):
+      // −1 in int16 files, 65535.0 = 0xFFFF (QTM's placeholder, at x = y = z = 0) or any negative
+      // float in float files. (0,0,0) with a non-negative word is a real position.
+      const auto packed = w >= 0.0f ? static_cast<std::uint32_t>(std::min(w, 4294967040.0f)) & 0xffffu : 0x8000u;
+      if ((packed & 0x8000u) != 0 || std::isnan(x + y + z)) [[unlikely]] {
         position[3 * m] = position[3 * m + 1] = position[3 * m + 2] = kNaN;
         residual[m] = -1.0f;
         mask[m] = 0;
         flag[m] = 0;
         continue;
       }
-      // In float files W is a float whose integer value carries the int16 packing.
-      const auto packed = static_cast<std::uint32_t>(std::min(w, 65535.0f));
       position[3 * m] = x;
       position[3 * m + 1] = y;
       position[3 * m + 2] = z;
@@ -90,5 +97,17 @@ void DecodeFrames(const std::uint8_t* data, const FrameLayout& l, std::uint64_t 
     }
   }
 }
+
+// How the data section is stored.
+struct Storage {
+  bool float_storage = false;
+  bool unsigned_analog = false;  // int16 analog values are unsigned (ANALOG:FORMAT UNSIGNED)
+  Processor processor = Processor::kIntel;
+};
+
+// Decodes frames [0, frames) of the data section at `file_bytes + data_start` into `take` (sized by
+// the caller). With `file` (which holds `file_bytes`), reads ahead and gives back decoded pages.
+void DecodeAllFrames(const std::uint8_t* file_bytes, std::uint64_t data_start, const FrameLayout& layout,
+                     std::uint64_t frames, const Storage& storage, const MappedFile* file, core::Take& take);
 
 }  // namespace facecap::io::c3d

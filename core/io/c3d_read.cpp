@@ -12,15 +12,15 @@
 #include "core/error.h"
 #include "core/io/c3d.h"
 #include "core/io/c3d_decode.h"
+#include "core/io/c3d_frame_count.h"
 #include "core/io/c3d_internal.h"
 #include "core/io/file_util.h"
+#include "core/io/mapped_file.h"
 #include "core/log.h"
-#include "core/parallel.h"
 
 namespace facecap::io {
 namespace {
 
-using c3d::DecodeFrames;
 using c3d::FrameLayout;
 using c3d::Processor;
 constexpr std::uint64_t kBlock = 512;
@@ -36,9 +36,13 @@ std::string Printable(std::string_view text) {
 
 class Reader {
  public:
-  Reader(std::span<const std::uint8_t> bytes, const std::string& source) : bytes_(bytes), source_(source) {}
+  // `file`, when given, holds `bytes`: decoding then reads ahead and gives back what it has read.
+  Reader(std::span<const std::uint8_t> bytes, const std::string& source, const MappedFile* file)
+      : bytes_(bytes), source_(source), file_(file) {}
   core::Take Read();
   std::vector<std::string> TakeRepairs() { return std::move(repairs_); }
+  std::vector<std::string> TakeWarnings() { return std::move(warnings_); }
+  bool truncated() const { return truncated_; }
 
  private:
   [[noreturn]] void Fail(std::uint64_t offset, const std::string& expected) const {
@@ -61,24 +65,21 @@ class Reader {
   void ReadParameters(std::uint64_t start);
   void NormaliseData(core::Parameter& parameter, const std::uint8_t* data) const;
   std::uint64_t DataStart();
-  // The frame count, and where it came from (for messages).
-  struct Frames {
-    std::uint64_t count = 0;
-    std::string source;
-    std::uint64_t at = 0;
-  };
-  Frames FrameRange(core::Take& take) const;
+  c3d::FrameEvidence GatherFrameEvidence(std::uint64_t frame_bytes, std::uint64_t data_start) const;
   void ReadPoints(core::Take& take);
   void ReadEvents(core::Take& take) const;
   void KeepGroups(core::Take& take) const;
 
   std::span<const std::uint8_t> bytes_;
   const std::string& source_;
+  const MappedFile* file_;
   Processor processor_ = Processor::kIntel;
   std::uint64_t parameter_start_ = 0;
   std::vector<core::ParameterGroup> groups_;
   std::map<std::string, std::uint64_t> data_at_;  // "GROUP:NAME" → byte of its data
   std::vector<std::string> repairs_;              // what a damaged file needed, one sentence each
+  std::vector<std::string> warnings_;             // frame counts that disagree, a truncated file
+  bool truncated_ = false;
 };
 
 void Reader::NormaliseData(core::Parameter& parameter, const std::uint8_t* data) const {
@@ -292,37 +293,45 @@ std::uint64_t Reader::Count(std::string_view group, std::string_view name, std::
   return used ? *used : fallback;
 }
 
-// Header words 4/5 are 16-bit; beyond 65535 frames the header saturates and TRIAL's 32-bit
-// ACTUAL_START/END_FIELD (low word first) or POINT:LONG_FRAMES/FRAMES carry the real range.
-Reader::Frames Reader::FrameRange(core::Take& take) const {
-  std::uint64_t first = Word(4);
-  const std::uint64_t last = Word(5);
-  Frames frames{last >= first ? last - first + 1 : 0, "header words 4 and 5", 6};
-  if (last == 65535 || last < first) {
-    const core::Parameter* start = Find("TRIAL", "ACTUAL_START_FIELD");
-    const core::Parameter* end = Find("TRIAL", "ACTUAL_END_FIELD");
-    auto field = [](const core::Parameter* p) -> std::optional<std::uint64_t> {
-      if (p == nullptr || p->type != 2 || p->data.size() < 4) return std::nullopt;
-      return c3d::LoadU16(&p->data[0], Processor::kIntel) |
-             (static_cast<std::uint64_t>(c3d::LoadU16(&p->data[2], Processor::kIntel)) << 16);
-    };
-    const auto s = field(start), e = field(end);
-    const auto long_frames = c3d::FirstNumber(Find("POINT", "LONG_FRAMES"));
-    if (s && e && *s >= 1 && *e >= *s) {
-      first = *s;
-      frames = {*e - *s + 1, "TRIAL:ACTUAL_START_FIELD and TRIAL:ACTUAL_END_FIELD", DataAt("TRIAL", "ACTUAL_END_FIELD")};
-    } else if (long_frames && *long_frames >= 1 && *long_frames < 4294967296.0) {
-      frames = {static_cast<std::uint64_t>(*long_frames), "POINT:LONG_FRAMES", DataAt("POINT", "LONG_FRAMES")};
-    } else if (const auto point_frames = c3d::FirstUnsigned(Find("POINT", "FRAMES")); point_frames) {
-      frames = {*point_frames, "POINT:FRAMES", DataAt("POINT", "FRAMES")};
+// Everything the file says about its frame count (see c3d_frame_count.h). TRIAL's fields are 32-bit
+// numbers as two 16-bit words, low word first.
+c3d::FrameEvidence Reader::GatherFrameEvidence(std::uint64_t frame_bytes, std::uint64_t data_start) const {
+  c3d::FrameEvidence e;
+  e.header_first = Word(4);
+  e.header_last = Word(5);
+  auto field = [](const core::Parameter* p) -> std::optional<std::uint64_t> {
+    if (p == nullptr || p->type != 2 || p->data.size() < 4) return std::nullopt;
+    return c3d::LoadU16(&p->data[0], Processor::kIntel) |
+           (static_cast<std::uint64_t>(c3d::LoadU16(&p->data[2], Processor::kIntel)) << 16);
+  };
+  e.trial_start = field(Find("TRIAL", "ACTUAL_START_FIELD"));
+  e.trial_end = field(Find("TRIAL", "ACTUAL_END_FIELD"));
+  e.trial_at = DataAt("TRIAL", "ACTUAL_END_FIELD");
+  if (const auto long_frames = c3d::FirstNumber(Find("POINT", "LONG_FRAMES"));
+      long_frames && *long_frames >= 1 && *long_frames < 4294967296.0)
+    e.long_frames = static_cast<std::uint64_t>(*long_frames);
+  e.long_frames_at = DataAt("POINT", "LONG_FRAMES");
+  if (const auto point_frames = c3d::FirstUnsigned(Find("POINT", "FRAMES")); point_frames) e.point_frames = *point_frames;
+  e.point_frames_at = DataAt("POINT", "FRAMES");
+  const std::uint64_t size = bytes_.size();
+  e.frame_bytes = frame_bytes;
+  e.data_start = data_start;
+  e.file_size = size;
+  if (frame_bytes > 0) {
+    e.whole_frames = (size - std::min(size, data_start)) / frame_bytes;
+    // Trailing all-zero frames inside the last 512-byte block: a block's padding (at most 512
+    // bytes are looked at).
+    const std::uint64_t last_block = size - std::min<std::uint64_t>(size, kBlock);
+    while (e.padding_frames < e.whole_frames) {
+      const std::uint64_t at = data_start + (e.whole_frames - e.padding_frames - 1) * frame_bytes;
+      if (at < last_block || std::any_of(&bytes_[at], &bytes_[at] + frame_bytes, [](std::uint8_t b) { return b != 0; })) break;
+      ++e.padding_frames;
     }
   }
-  take.first_frame = static_cast<std::int64_t>(std::max<std::uint64_t>(first, 1));
-  return frames;
+  return e;
 }
 
 void Reader::ReadPoints(core::Take& take) {
-  const std::uint64_t size = bytes_.size();
   const std::uint64_t points = Count("POINT", "USED", Word(2));
   const auto scale_parameter = c3d::FirstNumber(Find("POINT", "SCALE"));
   const float scale = static_cast<float>(scale_parameter ? *scale_parameter : HeaderFloat(7));
@@ -349,20 +358,22 @@ void Reader::ReadPoints(core::Take& take) {
     }
   }
 
-  const Frames declared = FrameRange(take);
-  std::uint64_t frames = declared.count;
   const std::uint64_t data_start = DataStart();
   const std::uint64_t word = float_storage ? 4 : 2;
   const std::uint64_t analog_values = channels * per_frame;
   const std::uint64_t frame_bytes = word * (4 * points + analog_values);
-  const std::uint64_t available = size - std::min(size, data_start);
-  if (frame_bytes > 0 && frames > available / frame_bytes) {
-    const std::uint64_t complete = available / frame_bytes;
-    Fail(data_start + complete * frame_bytes,
-         fmt::format("frame {} of {} ({} bytes each from byte {}: {} points, {} analog values), but the file ends at "
-                     "byte {}; the file is truncated or its frame count is wrong",
-                     complete + 1, frames, frame_bytes, data_start, points, analog_values, size));
-  }
+  // Never more frames than the file holds whole (see c3d_frame_count.h).
+  c3d::FrameDecision declared = c3d::DecideFrameCount(GatherFrameEvidence(frame_bytes, data_start));
+  std::uint64_t frames = declared.count;
+  take.first_frame = static_cast<std::int64_t>(declared.first_frame);
+  truncated_ = declared.truncated;
+  for (std::string& warning : declared.warnings) warnings_.push_back(std::move(warning));
+  // Frames declared and not one complete: nothing to read, so the counts are more likely wrong than
+  // the file cut short (POINT:USED = 65000 in a file of 4 KB).
+  if (declared.truncated && frames == 0)
+    Fail(data_start, fmt::format("at least one complete frame of {} bytes ({} points, {} analog values) from byte {}, "
+                                 "but the file ends at byte {}; the file is truncated or its counts are wrong ({})",
+                                 frame_bytes, points, analog_values, data_start, bytes_.size(), warnings_.back()));
   if (frame_bytes == 0 && frames > c3d::kMaxFramesWithoutData)
     Fail(declared.at, fmt::format("at most {} frames when a frame holds no data (no points, no analog values); {} give "
                                   "{} frames, which nothing in the file backs",
@@ -384,8 +395,10 @@ void Reader::ReadPoints(core::Take& take) {
   }
 
   const core::Parameter* format = Find("ANALOG", "FORMAT");
+  // UNSIGNED makes OFFSET unsigned whatever the storage (c3d.org); in int16 files the stored values
+  // are unsigned as well, in float files they are floats either way.
   const bool unsigned_analog =
-      !float_storage && format != nullptr && !c3d::Strings(*format).empty() && c3d::Strings(*format)[0] == "UNSIGNED";
+      format != nullptr && !c3d::Strings(*format).empty() && c3d::Upper(c3d::Strings(*format)[0]) == "UNSIGNED";
   const auto gen_scale = c3d::FirstNumber(Find("ANALOG", "GEN_SCALE"));
   const std::vector<double> scales = c3d::NumbersContinued(groups_, "ANALOG", "SCALE");
   const std::vector<double> offsets = c3d::NumbersContinued(groups_, "ANALOG", "OFFSET");
@@ -425,36 +438,7 @@ void Reader::ReadPoints(core::Take& take) {
   }
   const FrameLayout layout{points, channels, per_frame, frame_bytes, word, float_storage ? 1.0f : scale,
                            residual_scale, identity, factor.data(), offset.data(), analog_out.data()};
-  const std::uint8_t* data = bytes_.data() + data_start;
-  const Processor processor = processor_;
-  auto decode = [&](std::uint64_t begin, std::uint64_t end) {
-    if (float_storage && processor == Processor::kIntel) {
-      DecodeFrames(data, layout, begin, end, take, [](const std::uint8_t* p, float* v) { std::memcpy(v, p, 16); },
-                   [](const std::uint8_t* p) { return c3d::LoadIntelFloat(p); });
-    } else if (float_storage) {
-      DecodeFrames(
-          data, layout, begin, end, take,
-          [processor](const std::uint8_t* p, float* v) {
-            for (int i = 0; i < 4; ++i) v[i] = c3d::LoadFloat(p + 4 * i, processor);
-          },
-          [processor](const std::uint8_t* p) { return c3d::LoadFloat(p, processor); });
-    } else {
-      DecodeFrames(
-          data, layout, begin, end, take,
-          [processor](const std::uint8_t* p, float* v) {
-            for (int i = 0; i < 4; ++i) v[i] = c3d::LoadI16(p + 2 * i, processor);
-          },
-          [processor, unsigned_analog](const std::uint8_t* p) {
-            return unsigned_analog ? static_cast<float>(c3d::LoadU16(p, processor))
-                                   : static_cast<float>(c3d::LoadI16(p, processor));
-          });
-    }
-  };
-  // Large files decode on all cores in contiguous frame ranges (the work cannot throw).
-  const std::uint64_t threads =
-      frames * frame_bytes < (std::uint64_t{64} << 20) ? 1 : std::clamp<std::uint64_t>(static_cast<std::uint64_t>(core::HardwareThreads()), 1, 8);
-  core::ParallelFor(threads, static_cast<int>(threads),
-              [&](std::size_t t) { decode(frames * t / threads, frames * (t + 1) / threads); });
+  c3d::DecodeAllFrames(bytes_.data(), data_start, layout, frames, {float_storage, unsigned_analog, processor_}, file_, take);
   take.metadata["c3d.processor"] = c3d::ProcessorName(processor_);
   take.metadata["c3d.storage"] = float_storage ? "float" : "int16";
   take.metadata["c3d.point_scale"] = FormatFloat(scale);
@@ -542,32 +526,44 @@ core::Take Reader::Read() {
 
 }  // namespace
 
-C3dReadResult ParseC3dWithRepairs(std::span<const std::uint8_t> bytes, const std::string& source_name) {
-  Reader reader(bytes, source_name);
+namespace {
+
+C3dReadResult Parse(std::span<const std::uint8_t> bytes, const std::string& source_name, const MappedFile* file) {
+  Reader reader(bytes, source_name, file);
   C3dReadResult result;
   result.take = reader.Read();
   result.repairs = reader.TakeRepairs();
+  result.warnings = reader.TakeWarnings();
+  result.truncated = reader.truncated();
   return result;
 }
 
-C3dReadResult ReadC3dWithRepairs(const std::filesystem::path& path) {
-  const std::string bytes = ReadFileBytes(path);
-  return ParseC3dWithRepairs(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), path.string());
+void LogC3dRepairs(const std::string& source_name, const C3dReadResult& result) {
+  for (const std::string& repair : result.repairs) Log().warn("{}: damaged C3D repaired on reading: {}", source_name, repair);
+  for (const std::string& warning : result.warnings) Log().warn("{}: C3D: {}", source_name, warning);
 }
 
-void LogC3dRepairs(const std::string& source_name, const std::vector<std::string>& repairs) {
-  for (const std::string& repair : repairs) Log().warn("{}: damaged C3D repaired on reading: {}", source_name, repair);
+}  // namespace
+
+C3dReadResult ParseC3dWithRepairs(std::span<const std::uint8_t> bytes, const std::string& source_name) {
+  return Parse(bytes, source_name, nullptr);
+}
+
+// Straight from the file's pages (MappedFile), not from a copy of the file.
+C3dReadResult ReadC3dWithRepairs(const std::filesystem::path& path) {
+  const MappedFile file(path);
+  return Parse(file.bytes(), path.string(), &file);
 }
 
 core::Take ParseC3d(std::span<const std::uint8_t> bytes, const std::string& source_name) {
   C3dReadResult result = ParseC3dWithRepairs(bytes, source_name);
-  LogC3dRepairs(source_name, result.repairs);
+  LogC3dRepairs(source_name, result);
   return std::move(result.take);
 }
 
 core::Take ReadC3d(const std::filesystem::path& path) {
   C3dReadResult result = ReadC3dWithRepairs(path);
-  LogC3dRepairs(path.string(), result.repairs);
+  LogC3dRepairs(path.string(), result);
   return std::move(result.take);
 }
 

@@ -58,12 +58,13 @@ AnalogCoding ChooseCoding(const core::AnalogChannel& channel, bool float_storage
   AnalogCoding keep;
   keep.scale = static_cast<float>(channel.scale);
   const double offset = channel.offset;
-  // int16 storage may shift an unsigned offset (e.g. 32768) into range; float storage reads OFFSET signed.
+  // An unsigned offset (e.g. 32768): int16 storage shifts it and the counts into signed range; float
+  // storage keeps it and the file says ANALOG:FORMAT UNSIGNED (Prepare).
   bool usable = std::isfinite(keep.scale) && keep.scale != 0.0f && offset == std::round(offset) && offset >= -32768 &&
-                offset <= (float_storage ? 32767 : 65535);
+                offset <= 65535;
   if (usable) {
     keep.offset = static_cast<int>(offset);
-    keep.shift = keep.offset > 32767 ? 32768 : 0;
+    keep.shift = !float_storage && keep.offset > 32767 ? 32768 : 0;
     for (float v : channel.samples) {
       if (float_storage) {
         const auto raw = static_cast<float>(v / static_cast<double>(keep.scale) + offset);
@@ -123,6 +124,7 @@ class Writer {
   int per_frame_ = 0;  // analog samples per point frame
   float scale_ = 1.0f;   // |POINT:SCALE|
   bool residuals_ok_ = false, masks_ok_ = false;
+  bool unsigned_analog_ = false;  // float storage with an offset above 32767: ANALOG:FORMAT UNSIGNED
   std::vector<AnalogCoding> coding_;
   std::vector<Group> groups_;
 };
@@ -172,12 +174,14 @@ void Writer::CheckTake() {
 // largest residual (residuals keep 1/255 of that range). int16: the option, else the largest
 // coordinate maps to 32000 counts.
 // A take read from C3D remembers its POINT:SCALE (metadata c3d.point_scale); it is reused when it
-// fits the data, so C3D → C3D keeps residual bytes (and int16 counts) exactly.
+// fits the data, so C3D → C3D keeps residual bytes (and int16 counts) exactly. An int16 source's
+// scale is also its residual step, so it serves float storage too: int16 → float keeps residuals
+// exact instead of re-quantising them to 1/255 of the largest.
 void Writer::ChoosePointScale() {
   float own = 0.0f;
   if (const auto it = take_.metadata.find("c3d.point_scale"); it != take_.metadata.end()) {
     float value = 0.0f;
-    if (ParseFloat(it->second, value) && std::isfinite(value) && (float_ ? value < 0.0f : value > 0.0f)) own = std::abs(value);
+    if (ParseFloat(it->second, value) && std::isfinite(value) && (float_ ? value != 0.0f : value > 0.0f)) own = std::abs(value);
   }
   float largest = 0.0f;
   // A take without markers may still have billions of (empty) frames: do not walk them.
@@ -250,7 +254,7 @@ void Writer::BuildGroups(int data_start) {
   AddSplit(ap, "OFFSET", offsets, [](std::string n, const std::vector<int>& v) { return c3d::MakeInt16(std::move(n), v); });
   AddStrings(ap, "UNITS", units);
   ap.push_back(c3d::MakeFloat("RATE", {static_cast<float>(std::max(per_frame_, 1) * take_.rate_hz)}, true));
-  ap.push_back(c3d::MakeString("FORMAT", "SIGNED"));
+  ap.push_back(c3d::MakeString("FORMAT", unsigned_analog_ ? "UNSIGNED" : "SIGNED"));
   ap.push_back(c3d::MakeInt16("BITS", {16}, true));
   groups_.push_back(std::move(analog));
 
@@ -457,6 +461,12 @@ std::string Writer::Prepare() {
   CheckTake();
   ChoosePointScale();
   for (const auto& channel : take_.analog) coding_.push_back(ChooseCoding(channel, float_));
+  // One FORMAT holds for every channel's OFFSET: when one needs UNSIGNED, negative offsets cannot be
+  // written, and those channels store physical values instead.
+  unsigned_analog_ = float_ && std::any_of(coding_.begin(), coding_.end(), [](const AnalogCoding& c) { return c.offset > 32767; });
+  if (unsigned_analog_)
+    for (AnalogCoding& coding : coding_)
+      if (coding.offset < 0) coding = AnalogCoding{};
   // DATA_START's value does not change the section's size, so a first pass measures it.
   BuildGroups(0);
   const int data_start = static_cast<int>(2 + ParameterSection().size() / kBlock);

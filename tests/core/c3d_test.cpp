@@ -446,18 +446,18 @@ void ExpectFormatError(const std::string& bytes, const std::string& what) {
   }
 }
 
-TEST(C3d, TruncationAtEveryBlockIsAFormatError) {
+// Cut before its first complete frame a file is a FormatError; cut later, its complete frames are
+// read and it is marked truncated (c3d_tracker_files_test has the numbers).
+TEST(C3d, TruncationBeforeTheFirstFrameIsAFormatError) {
   auto rng = test::Rng(8);
   const std::string bytes = SerializeC3d(MakeTake(rng, 30, 6));
   const RawFile raw = Decode(bytes);
-  const std::size_t data_end = 512 * (raw.Word(9) - 1) + 30 * 4 * (6 * 4 + 3 * 4);
-  for (std::size_t cut = 0; cut < data_end; cut += 512) ExpectFormatError(bytes.substr(0, cut), "cut " + std::to_string(cut));
-  for (std::size_t cut : {std::size_t{1}, std::size_t{511}, data_end - 1}) ExpectFormatError(bytes.substr(0, cut), "cut");
-  try {
-    ParseC3d(Bytes(bytes.substr(0, data_end - 100)), "broken.c3d");
-  } catch (const FormatError& error) {
-    EXPECT_NE(std::string(error.what()).find("frame 30 of 30"), std::string::npos) << error.what();
-  }
+  const std::size_t first_frame_end = 512 * (raw.Word(9) - 1) + 4 * (6 * 4 + 3 * 4);
+  for (std::size_t cut = 0; cut < first_frame_end; cut += 512) ExpectFormatError(bytes.substr(0, cut), "cut " + std::to_string(cut));
+  for (std::size_t cut : {std::size_t{1}, std::size_t{511}, first_frame_end - 1}) ExpectFormatError(bytes.substr(0, cut), "cut");
+  const C3dReadResult partial = ParseC3dWithRepairs(Bytes(bytes.substr(0, first_frame_end + 4 * 144 + 100)), "cut.c3d");
+  EXPECT_TRUE(partial.truncated);
+  EXPECT_EQ(partial.take.frame_count(), 5);
 }
 
 TEST(C3d, LyingCountsAreFormatErrors) {
@@ -469,7 +469,9 @@ TEST(C3d, LyingCountsAreFormatErrors) {
     s[at + 1] = static_cast<char>(v >> 8);
     return s;
   };
-  ExpectFormatError(patch16(bytes, 8, 60000), "last frame");                                   // header word 5
+  const C3dReadResult stale = ParseC3dWithRepairs(Bytes(patch16(bytes, 8, 60000)), "stale.c3d");  // header word 5
+  EXPECT_EQ(stale.take.frame_count(), 20);  // POINT:FRAMES and the data outvote it, with a warning
+  EXPECT_EQ(stale.warnings.size(), 1u);
   ExpectFormatError(patch16(bytes, raw.Find("POINT", "USED")->data_at, 65000), "POINT:USED");  // huge marker count
   ExpectFormatError(patch16(bytes, raw.Find("ANALOG", "USED")->data_at, 9000), "ANALOG:USED");
   ExpectFormatError(patch16(bytes, raw.Find("POINT", "LABELS")->offset_at, 0x8000), "negative record offset");
