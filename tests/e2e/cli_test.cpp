@@ -390,6 +390,24 @@ TEST_F(Cli, BadInputGivesOneClearErrorLine) {
   EXPECT_NE(absent.err.find("absent.c3d"), std::string::npos) << absent.err;
 }
 
+// A C3D that ends early is read up to its last complete frame and `info` says so (issue 20).
+TEST_F(Cli, InfoMarksATruncatedC3d) {
+  const std::string bytes = ReadText(Demo("take.c3d"));
+  const auto full = nlohmann::json::parse(Facecap("info --json " + Quote(Demo("take.c3d")), dir_).out);
+  EXPECT_FALSE(full["truncated"].get<bool>());
+  WriteText(dir_ / "short.c3d", bytes.substr(0, bytes.size() / 2));
+  const CliRun run = Facecap("info --json " + Quote(dir_ / "short.c3d"), dir_);
+  ASSERT_EQ(run.status, 0) << run.err;
+  const auto json = nlohmann::json::parse(run.out);
+  EXPECT_TRUE(json["truncated"].get<bool>());
+  EXPECT_LT(json["frames"].get<int>(), full["frames"].get<int>());
+  EXPECT_GT(json["frames"].get<int>(), 0);
+  ASSERT_EQ(json["warnings"].size(), 1u);
+  EXPECT_NE(json["warnings"][0].get<std::string>().find("complete frames"), std::string::npos) << json["warnings"][0];
+  const CliRun text = Facecap("info " + Quote(dir_ / "short.c3d"), dir_);
+  EXPECT_NE(text.out.find("truncated:"), std::string::npos) << text.out;
+}
+
 TEST_F(Cli, HelpOnEverySubcommandAndVersion) {
   for (const char* command : {"info", "dump", "convert", "formats", "demo", "simulate", "train", "synth", "eval"}) {
     const CliRun help = Facecap(std::string(command) + " --help", dir_);
