@@ -7,6 +7,7 @@
 #include <benchmark/benchmark.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <set>
 #include <span>
@@ -59,25 +60,31 @@ void Serialize(benchmark::State& state, C3dWriteOptions::Storage storage) {
 
 // A float C3D of about 1 GB (100 markers @ 200 Hz and 8 analog channels @ 2 kHz for 2 800 s: 1 920
 // bytes a frame) in the temp folder, written once per run and removed at exit. Having just been
-// written, it is in the page cache.
+// written, it is in the page cache. FACECAP_BENCH_C3D=<file> reads that file instead (kept).
 class GigabyteFile {
  public:
   GigabyteFile()
       : path_(std::filesystem::temp_directory_path() / ("facecap_bench_c3d_" + std::to_string(::getpid()) + ".c3d")) {
-    facecap::bench::GeneratedTakeSpec spec;
-    spec.seconds = 2800.0;
-    facecap::io::WriteC3d(facecap::bench::GenerateTake(spec), path_);
+    if (const char* given = std::getenv("FACECAP_BENCH_C3D"); given != nullptr && *given != '\0') {
+      path_ = given;
+      owned_ = false;
+    } else {
+      facecap::bench::GeneratedTakeSpec spec;
+      spec.seconds = 2800.0;
+      facecap::io::WriteC3d(facecap::bench::GenerateTake(spec), path_);
+    }
     size_ = std::filesystem::file_size(path_);
   }
   ~GigabyteFile() {
     std::error_code ignored;
-    std::filesystem::remove(path_, ignored);
+    if (owned_) std::filesystem::remove(path_, ignored);
   }
   const std::filesystem::path& path() const { return path_; }
   std::uintmax_t size() const { return size_; }
 
  private:
   std::filesystem::path path_;
+  bool owned_ = true;
   std::uintmax_t size_ = 0;
 };
 
