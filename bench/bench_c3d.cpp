@@ -15,6 +15,7 @@
 
 #include "bench/generated_take.h"
 #include "core/io/c3d.h"
+#include "core/io/file_util.h"
 
 namespace {
 
@@ -102,6 +103,18 @@ void BM_ReadC3dFile(benchmark::State& state) {
   state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * file.size()));
 }
 
+// The path before issue 20, for comparison: the whole file copied into memory, then parsed.
+void BM_ReadC3dFileByCopy(benchmark::State& state) {
+  const GigabyteFile& file = Gigabyte();
+  for (auto _ : state) {
+    const std::string bytes = facecap::io::ReadFileBytes(file.path());
+    facecap::io::C3dReadResult read = facecap::io::ParseC3dWithRepairs(
+        std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), file.path().string());
+    benchmark::DoNotOptimize(read.take.positions.data());
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations() * file.size()));
+}
+
 // What `facecap info` computes from the take (cmd_info.cpp DescribeTake): counts, the share of
 // present samples, the labels.
 void BM_InfoC3dFile(benchmark::State& state) {
@@ -125,6 +138,7 @@ void BM_SerializeC3dInt16(benchmark::State& state) { Serialize(state, C3dWriteOp
 
 BENCHMARK(BM_ReadC3dFile)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5.0);
 BENCHMARK(BM_InfoC3dFile)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5.0);
+BENCHMARK(BM_ReadC3dFileByCopy)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(5.0);
 BENCHMARK(BM_ParseC3dFloat)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 BENCHMARK(BM_ParseC3dInt16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
 BENCHMARK(BM_SerializeC3dFloat)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(3.0);
