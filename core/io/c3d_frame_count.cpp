@@ -86,6 +86,12 @@ FrameDecision DecideFrameCount(const FrameEvidence& e) {
       decision.count = no_data ? bound : strict;
       decision.source = no_data ? bound_source : data_source;
       decision.at = no_data ? bound_at : e.data_start;
+      if (!no_data)
+        decision.warnings.push_back(fmt::format("only a lower bound on the frame count ({}: at least {}{}); the "
+                                                "data's length gives {} frames, which were read",
+                                                bound_source, bound,
+                                                ignored.empty() ? "" : "; " + Describe(ignored) + ", below it, ignored",
+                                                strict));
     } else if (candidates.empty() && loose >= bound) {
       decision.count = bound;
       decision.source = bound_source;
@@ -114,11 +120,14 @@ FrameDecision DecideFrameCount(const FrameEvidence& e) {
                                               e.header_first, e.header_last, strict));
   }
 
-  if (!decision.truncated) {
+  if (!decision.truncated && decision.warnings.empty()) {
+    // A lower bound agrees with any count at or above it (a long file's saturated header words).
     std::vector<Claim> all = exact;
+    const bool disagree = bound > decision.count || std::any_of(all.begin(), all.end(), [&](const Claim& c) {
+                            return c.count != decision.count;
+                          });
     if (bound > 0) all.push_back({bound, bound_source + " (at least)", bound_at});
-    const bool disagree = std::any_of(all.begin(), all.end(), [&](const Claim& c) { return c.count != decision.count; });
-    if (disagree && !all.empty()) {
+    if (disagree) {
       std::string data = no_data ? "" : fmt::format(", the data hold {} complete frames", strict);
       decision.warnings.push_back(fmt::format("frame counts disagree: {}{}; {} frames were read (from {}){}",
                                               Describe(all), data, decision.count, decision.source,

@@ -269,9 +269,17 @@ TEST(C3dTrackerFiles, PointFrames65535WithoutTrialTakesTheDataLength) {
         ParseC3dWithRepairs(Bytes(FloatMarkers(70000, 1, last, static_cast<std::int16_t>(-1)).Build()), "long.c3d");
     EXPECT_EQ(read.take.frame_count(), 70000) << "header last frame " << last;  // 65535 before
     EXPECT_FALSE(read.truncated);
-    EXPECT_TRUE(Mentions(read.warnings, {"65535", "70000 frames were read"})) << last;
+    EXPECT_TRUE(Mentions(read.warnings, {"at least 65535", "gives 70000 frames"})) << last;
     EXPECT_FLOAT_EQ(read.take.Position(69999, 0).x(), 100.0f + 69999 % 1000);
   }
+  // A long file as the standard has it (saturated header words, TRIAL, LONG_FRAMES) reads without
+  // a warning: "at least 65535" agrees with 70 000.
+  core::Take take({"a"}, 70000, 100.0);
+  take.positions.setConstant(1.0f);
+  take.flags.setConstant(core::kMeasured);
+  const C3dReadResult standard = ParseC3dWithRepairs(Bytes(SerializeC3d(take)), "standard_long.c3d");
+  EXPECT_EQ(standard.take.frame_count(), 70000);
+  EXPECT_TRUE(standard.warnings.empty()) << standard.warnings[0];
 }
 
 TEST(C3dTrackerFiles, ZeroPaddingOfTheLastBlockIsNotFrames) {
