@@ -145,10 +145,11 @@ void WriteGeneral(Xml& x, const StreamDescription& d, const ParametersXmlOptions
   x.Text("Signal_Shutter_Delay", 0);
   x.Text("Non_Periodic_Timeout", Fixed(1.0, 3));
   x.Close();
+  // Every Data packet carries SMPTE timecode (component 17), so the parameters say so.
   x.Open("External_Timestamp");
-  x.Bool("Enabled", false);
+  x.Bool("Enabled", options.timecode_fps > 0);
   x.Text("Type", std::string("SMPTE"));
-  x.Text("Frequency", 30);
+  x.Text("Frequency", options.timecode_fps > 0 ? options.timecode_fps : 30);
   x.Close();
   WriteProcessingActions(x, "Processing_Actions", false);
   WriteProcessingActions(x, "RealTime_Processing_Actions", true);
@@ -283,7 +284,9 @@ ParameterSections ParameterSections::Parse(std::string_view list) {
       sections.the_3d = true;
     } else if (token == "analog") {
       sections.analog = true;
-    } else if (token != "calibration" && token != "6d" && token != "force" && token != "image" &&
+    } else if (token == "calibration") {
+      sections.calibration = true;
+    } else if (token != "6d" && token != "force" && token != "image" &&
                token != "gazevector" && token != "eyetracker" && token != "skeleton" && token != "skeleton:global") {
       throw ProtocolError("unknown parameter section '" + std::string(list.substr(pos, end - pos)) + "'", pos);
     }

@@ -19,8 +19,9 @@ namespace facecap::acq::qtm {
 // Which sections a GetParameters command asked for.
 struct ParameterSections {
   bool general = false, the_3d = false, analog = false;
-  // "General 3D Analog", "All", … (case-insensitive). Sections the emulator has no data for
-  // (Calibration, 6D, Force, Image, GazeVector, EyeTracker, Skeleton[:global]) are accepted and
+  bool calibration = false;  // answered by the tracker with its calibration XML, not by MakeParametersXml
+  // "General 3D Analog", "All", "Calibration", … (case-insensitive). Sections the emulator has no
+  // data for (6D, Force, Image, GazeVector, EyeTracker, Skeleton[:global]) are accepted and
   // produce nothing, as QTM does without such data. Throws ProtocolError for an unknown name or
   // an empty list.
   static ParameterSections Parse(std::string_view list);
@@ -32,6 +33,9 @@ struct ParametersXmlOptions {
   int cameras = 5;               // General/Camera elements
   std::string axis_upwards = "+Z";
   std::string calibration_time = "2024-01-01 12:00:00";
+  // General/External_Timestamp: Enabled with this SMPTE frequency when > 0 (the stream carries
+  // SMPTE timecode at this rate), else disabled.
+  int timecode_fps = 30;
 };
 
 // The XML for `sections`. Frequencies are written as whole numbers (as QTM does; the SDK reads

@@ -109,12 +109,6 @@ std::uint32_t ReadLe32(const char* p) {
   return v;
 }
 
-std::string Lower(std::string_view text) {
-  std::string out(text);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
-
 // Starts a component: size placeholder + type; returns where the size goes.
 std::size_t BeginComponent(Writer& w, ComponentType type) {
   const std::size_t at = w.size();
@@ -285,6 +279,7 @@ bool IsSupported(ComponentType type) {
     case ComponentType::k3dRes:
     case ComponentType::k3dNoLabelsRes:
     case ComponentType::kAnalog:
+    case ComponentType::kAnalogSingle:
     case ComponentType::kTimecode: return true;
     default: return false;
   }
@@ -374,35 +369,14 @@ std::optional<Packet> PacketReader::Next() {
   return packet;
 }
 
-std::vector<ComponentType> ParseComponentList(std::string_view text) {
-  std::vector<ComponentType> out;
-  std::size_t index = 0;
-  std::size_t pos = 0;
-  while (pos < text.size()) {
-    while (pos < text.size() && std::isspace(static_cast<unsigned char>(text[pos]))) ++pos;
-    std::size_t end = pos;
-    while (end < text.size() && !std::isspace(static_cast<unsigned char>(text[end]))) ++end;
-    if (end == pos) break;
-    std::string token = Lower(text.substr(pos, end - pos));
-    // "Analog:1,2", "AnalogSingle:3", "Skeleton:global": the suffix selects channels/variants.
-    if (const std::size_t colon = token.find(':'); colon != std::string::npos) token.resize(colon);
-    bool found = false;
-    for (const ComponentName& c : kComponentNames) {
-      if (Lower(c.name) == token) {
-        out.push_back(c.type);
-        found = true;
-        break;
-      }
-    }
-    if (!found) throw ProtocolError("unknown component '" + std::string(text.substr(pos, end - pos)) + "'", index);
-    ++index;
-    pos = end;
-  }
-  if (out.empty()) throw ProtocolError("empty component list", 0);
-  return out;
+std::string EncodeDataPacket(const Frame& frame, std::span<const ComponentType> components) {
+  std::vector<ComponentRequest> requests;
+  for (const ComponentType type : components) requests.push_back({type, {}});
+  return EncodeDataPacket(frame, requests, nullptr);
 }
 
-std::string EncodeDataPacket(const Frame& frame, std::span<const ComponentType> components) {
+std::string EncodeDataPacket(const Frame& frame, std::span<const ComponentRequest> components,
+                             const AnalogSnapshot* snapshot) {
   Writer w;
   w.U32(0);  // size, patched below
   w.U32(static_cast<std::uint32_t>(PacketType::kData));
@@ -411,17 +385,36 @@ std::string EncodeDataPacket(const Frame& frame, std::span<const ComponentType> 
   const std::size_t count_at = w.size();
   w.U32(0);
   std::uint32_t count = 0;
-  for (const ComponentType type : components) {
-    if (type == ComponentType::kAnalog && !HasAnalogSamples(frame)) continue;
+  for (const ComponentRequest& request : components) {
+    const ComponentType type = request.type;
     if (type == ComponentType::kTimecode && frame.timecodes.empty()) continue;
     if (!IsSupported(type)) continue;
+    Frame selected;  // the analog blocks this request sends
+    if (type == ComponentType::kAnalog) {
+      selected.analog = request.channels.empty() ? frame.analog : SelectAnalogChannels(frame.analog, request.channels, snapshot);
+      if (!HasAnalogSamples(selected)) continue;
+    } else if (type == ComponentType::kAnalogSingle) {
+      if (!snapshot) continue;
+      selected.analog = SelectAnalogChannels(snapshot->latest, request.channels, snapshot);
+      if (selected.analog.empty()) continue;
+    }
     const std::size_t at = BeginComponent(w, type);
     switch (type) {
       case ComponentType::k3d: Encode3d(w, frame, false); break;
       case ComponentType::k3dRes: Encode3d(w, frame, true); break;
       case ComponentType::k3dNoLabels: Encode3dNoLabels(w, frame, false); break;
       case ComponentType::k3dNoLabelsRes: Encode3dNoLabels(w, frame, true); break;
-      case ComponentType::kAnalog: EncodeAnalog(w, frame); break;
+      case ComponentType::kAnalog: EncodeAnalog(w, selected); break;
+      case ComponentType::kAnalogSingle:
+        // Per device: id, channel count, the latest value of each channel (QTM RT component 13).
+        w.U32(static_cast<std::uint32_t>(selected.analog.size()));
+        for (const AnalogBlock& b : selected.analog) {
+          w.U32(b.device_id);
+          w.U32(b.channel_count);
+          for (std::uint32_t c = 0; c < b.channel_count; ++c)
+            w.F32(c < b.samples.size() ? b.samples[c] : std::nanf(""));
+        }
+        break;
       case ComponentType::kTimecode:
         w.U32(static_cast<std::uint32_t>(frame.timecodes.size()));
         for (const Timecode& t : frame.timecodes) {

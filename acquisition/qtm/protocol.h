@@ -49,8 +49,8 @@ enum class ComponentType : std::uint32_t {
 };
 // The StreamFrames/GetCurrentFrame spelling ("3DRes", "Analog", …).
 const char* ToString(ComponentType type);
-// True for the components this codec encodes and decodes (3D, 3DNoLabels, 3DRes,
-// 3DNoLabelsRes, Analog, Timecode); the others are only named.
+// True for the components this codec encodes (3D, 3DNoLabels, 3DRes, 3DNoLabelsRes, Analog,
+// AnalogSingle, Timecode); the others are only named. AnalogSingle is not decoded (skipped).
 bool IsSupported(ComponentType type);
 
 enum class EventId : std::uint8_t {
@@ -110,17 +110,49 @@ class PacketReader {
   std::size_t max_bytes_;
 };
 
-// StreamFrames / GetCurrentFrame component list, e.g. "3DRes Analog:1,2 Timecode". Tokens are
-// case-insensitive; a channel list after "Analog:" is accepted and ignored (all channels are
-// sent). Throws ProtocolError(offset = token index) for an unknown token or an empty list.
+// One requested component: its type and, for Analog/AnalogSingle, the channels asked for.
+struct ComponentRequest {
+  ComponentType type = ComponentType::k3d;
+  // 1-based channel numbers, ascending and unique ("Analog:1,2,3-6,16"); empty = every channel.
+  // Channels are numbered across devices in device-id order (device 1's channels first), as
+  // `GetParameters Analog` lists them.
+  std::vector<std::uint32_t> channels;
+  bool operator==(const ComponentRequest&) const = default;
+};
+
+// StreamFrames / GetCurrentFrame component list, e.g. "3DRes Analog:1,2,3-6 Timecode". Tokens are
+// case-insensitive. Throws ProtocolError(offset = token index) for an unknown token, an empty
+// list, or a channel list that is not comma-separated numbers >= 1 and ranges a-b with a <= b
+// (at most kMaxChannelSelection channels).
+inline constexpr std::size_t kMaxChannelSelection = 4096;
+std::vector<ComponentRequest> ParseComponentRequests(std::string_view text);
+// The types alone (channel lists are parsed and dropped).
 std::vector<ComponentType> ParseComponentList(std::string_view text);
+
+// What a server knows about its analog devices beyond one frame's samples: every device of the
+// stream (in id order) with one value per channel — the latest sample that channel has had (NaN
+// before its first). It numbers channels for selection and is what AnalogSingle sends.
+struct AnalogSnapshot {
+  std::vector<AnalogBlock> latest;  // samples_per_channel = 1
+};
 
 // Data packet (type 3). `components` lists what to include, in order; unsupported types are
 // skipped. An Analog component is left out when no block has samples (devices with 0 samples
 // are never sent); a Timecode component is left out when the frame has none.
 // 3D/3DRes send positions (3 floats per labelled marker) and residuals (−1 when absent);
 // 3DNoLabels/3DNoLabelsRes send frame.unlabelled.
+// Analog with a channel list sends only those channels (a device with none of them is left out);
+// channel numbers come from `snapshot` when given, else from the frame's own blocks in order.
+// AnalogSingle (13) needs `snapshot` (left out without it): per device `u32 id, u32 channel_count`
+// and one f32 per selected channel.
+std::string EncodeDataPacket(const Frame& frame, std::span<const ComponentRequest> components,
+                             const AnalogSnapshot* snapshot = nullptr);
 std::string EncodeDataPacket(const Frame& frame, std::span<const ComponentType> components);
+// The analog blocks of `frame` (or, for AnalogSingle, of `snapshot`) restricted to `channels`
+// (1-based across devices as above; empty = all); devices left without channels are dropped.
+std::vector<AnalogBlock> SelectAnalogChannels(std::span<const AnalogBlock> blocks,
+                                              std::span<const std::uint32_t> channels,
+                                              const AnalogSnapshot* numbering);
 // Decodes a Data packet's payload (the bytes after the header). `payload_offset` is added to
 // reported offsets (pass packet.offset + 8). Unknown component types are skipped by their size.
 Frame DecodeDataPayload(std::span<const std::uint8_t> payload, std::uint64_t payload_offset = 0);

@@ -546,7 +546,10 @@ bool QtmClient::Session() {
         for (std::size_t i = 0; i < command->texts.size() && ok; ++i) {
           send(command->texts[i]);
           const Packet reply = await_reply(command->texts[i]);
-          ok = reply.type == PacketType::kCommand && reply.Text() == command->expected[i];
+          // QTM answers a second TakeControl with "You are already master" (the SDK accepts both).
+          ok = reply.type == PacketType::kCommand &&
+               (reply.Text() == command->expected[i] ||
+                (command->expected[i] == "You are now master" && reply.Text() == "You are already master"));
           if (!ok) {
             Log().warn("QTM client: '{}' answered '{}'", command->texts[i], reply.Text());
             std::lock_guard lock(mutex_);

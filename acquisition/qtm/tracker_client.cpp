@@ -148,6 +148,11 @@ void EmulatedTracker::ClientLoop(std::shared_ptr<Client> client) {
       while (keep && client->accepts_commands()) {
         const std::optional<Packet> packet = reader.Next();
         if (!packet) break;
+        if (packet->type == PacketType::kXml) {  // a <QTM_Settings> packet
+          client->handshaken = true;
+          keep = HandleSettings(*client, packet->Text());
+          continue;
+        }
         if (packet->type != PacketType::kCommand) {
           client->Send(EncodeError("Parse Error"));
           continue;

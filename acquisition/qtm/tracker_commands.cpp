@@ -10,6 +10,7 @@
 #include "acquisition/qtm/tracker_internal.h"
 #include "core/error.h"
 #include "core/io/c3d.h"
+#include "core/io/file_util.h"
 #include "core/log.h"
 
 namespace facecap::acq::qtm {
@@ -89,11 +90,11 @@ bool ParseStreamFrames(const std::vector<std::string>& words, double rate_hz, St
   std::string list;
   for (; i < words.size(); ++i) list += words[i] + " ";
   try {
-    request.components = ParseComponentList(list);
+    request.components = ParseComponentRequests(list);
   } catch (const ProtocolError&) {
     return false;
   }
-  for (const ComponentType type : request.components) request.key += std::to_string(static_cast<int>(type)) + ",";
+  request.key = Lower(list);
   return true;
 }
 
@@ -104,7 +105,8 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
   const std::vector<std::string>& words = command.words;
   if (words.empty()) return error("Parse Error");
   const std::string& verb = command.verb;
-  for (const char* control : {"takecontrol", "releasecontrol", "new", "start", "stop", "close", "save"})
+  for (const char* control : {"takecontrol", "releasecontrol", "new", "start", "stop", "close", "save", "load",
+                              "loadproject", "reprocess", "calibrate"})
     if (verb == control) {
       // Bounded: a client repeating commands forever must not grow the server.
       std::lock_guard lock(mutex_);
@@ -119,7 +121,7 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
   };
   auto need_master = [&] {
     if (is_master()) return true;
-    error("Command requires master mode (send TakeControl)");
+    error("You must be master to issue this command");
     return false;
   };
 
@@ -129,18 +131,23 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
     char tail = 0;
     if (words.size() != 2 || std::sscanf(words[1].c_str(), "%d.%d%c", &major, &minor, &tail) != 2)
       return error("Parse Error");
-    if (major != 1 || minor < kMinVersionMinor || minor > kMaxVersionMinor) return error("Version NOT supported");
+    // QTM's refusal, and which versions this emulator does serve (older ones change the packet
+    // layouts; docs/qtm-emulator.md).
+    if (major != 1 || minor < kMinVersionMinor || minor > kMaxVersionMinor)
+      return error("Version NOT supported (this emulator serves 1." + std::to_string(kMinVersionMinor) + " to 1." +
+                   std::to_string(kMaxVersionMinor) + ")");
     client.version_minor = minor;
     return reply("Version set to 1." + std::to_string(minor));
   }
   if (verb == "qtmversion") return reply("QTM Version is 2.x (facecap emulator)");
   if (verb == "byteorder") return reply("Byte order is little endian");
+  // No licence is enforced by an emulator: every code passes, as a licensed QTM answers.
+  if (verb == "checklicense") return words.size() < 2 ? error("Parse Error") : reply("License pass");
   if (verb == "getstate") {
     EventId state = EventId::kConnected;
     {
       std::lock_guard lock(mutex_);
-      if (capturing_) state = EventId::kCaptureStarted;
-      else if (any_capture_) state = EventId::kCaptureStopped;
+      state = state_;
     }
     return client.Send(EncodeEvent(state));
   }
@@ -151,33 +158,45 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
     } catch (const ProtocolError&) {
       return error("Parse Error");
     }
+    if (sections.calibration && !sections.general && !sections.the_3d && !sections.analog)
+      return client.Send(EncodeString(PacketType::kXml, MakeCalibrationXml(client.version_minor, options_.cameras, false)));
     ParametersXmlOptions xml;
     xml.version_minor = client.version_minor;
     xml.cameras = options_.cameras;
+    StreamDescription description;
     {
       std::lock_guard lock(mutex_);
-      xml.capture_time_s = takes_[current_take_].duration_s();
+      const core::Take& take = takes_[current_take_];
+      xml.capture_time_s = take.duration_s();
+      const auto fps = take.metadata.find("timecode_fps");
+      xml.timecode_fps = fps == take.metadata.end() ? 30 : std::max(1, std::atoi(fps->second.c_str()));
+      description = description_;
     }
-    return client.Send(EncodeString(PacketType::kXml, MakeParametersXml(description_, sections, xml)));
+    return client.Send(EncodeString(PacketType::kXml, MakeParametersXml(description, sections, xml)));
   }
   if (verb == "getcurrentframe") {
-    std::vector<ComponentType> components;
+    std::vector<ComponentRequest> components;
     try {
-      components = ParseComponentList(rest);
+      components = ParseComponentRequests(rest);
     } catch (const ProtocolError&) {
       return error("Parse Error");
     }
-    std::optional<Frame> frame;
+    std::optional<ServedFrame> frame;
     {
       std::lock_guard lock(mutex_);
       frame = last_frame_;
     }
     if (!frame) return client.Send(EncodePacket(PacketType::kNoMoreData, {}));
-    return client.Send(EncodeDataPacket(*frame, components));
+    return client.Send(EncodeDataPacket(frame->frame, components, &frame->analog_latest));
   }
   if (verb == "streamframes") {
     StreamRequest request;
-    if (!ParseStreamFrames(words, description_.rate_hz, request)) return error("Parse Error");
+    double rate_hz = 0;
+    {
+      std::lock_guard lock(mutex_);
+      rate_hz = description_.rate_hz;
+    }
+    if (!ParseStreamFrames(words, rate_hz, request)) return error("Parse Error");
     sockaddr_in target = client.peer_addr;
     if (request.udp) {
       if (!request.udp_host.empty() && ::inet_pton(AF_INET, request.udp_host.c_str(), &target.sin_addr) != 1)
@@ -204,6 +223,13 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
     return true;  // QTM sends no reply to StreamFrames
   }
   if (verb == "takecontrol") {
+    // QTM asks for the password only when one is configured; then it must match exactly.
+    if (!options_.password.empty() && (words.size() < 2 || command.rest != options_.password))
+      return error("Wrong or missing password");
+    {
+      std::lock_guard lock(mutex_);
+      if (master_.get() == &client) return reply("You are already master");
+    }
     {
       std::lock_guard lock(mutex_);
       if (master_ && master_.get() != &client) {
@@ -213,27 +239,46 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
           if (c.get() == &client) master_ = c;
       }
     }
-    if (!is_master()) return error("Another client is already master");
+    if (!is_master()) {
+      std::string holder;
+      {
+        std::lock_guard lock(mutex_);
+        if (master_) holder = master_->peer;
+      }
+      return error(holder + " is already master");
+    }
     return reply("You are now master");
   }
   if (verb == "releasecontrol") {
     {
       std::lock_guard lock(mutex_);
-      if (master_.get() == &client) master_.reset();
+      if (master_.get() != &client) return reply("You are already a regular client");
+      master_.reset();
     }
     return reply("You are now a regular client");
   }
   if (verb == "new") {
     if (!need_master()) return true;
     if (capturing()) return error("Measurement is already running");
-    return reply("Creating new connection");
+    // A new measurement connects to the (emulated) cameras: every client hears Connected.
+    const bool ok = reply("Creating new connection");
+    {
+      std::lock_guard lock(mutex_);
+      state_ = EventId::kConnected;
+    }
+    Broadcast(EncodeEvent(EventId::kConnected));
+    return ok;
   }
   if (verb == "start") {
     if (!need_master()) return true;
     const bool from_file = words.size() > 1 && Lower(words[1]) == "rtfromfile";
-    if (capturing()) return error("Measurement is already running");
+    if (capturing()) return error(from_file ? "RT from file already running" : "Measurement is already running");
     // The reply goes out before the clock thread can send CaptureStarted, as QTM orders them.
     const bool ok = reply(from_file ? "Starting RT from file" : "Starting measurement");
+    {
+      std::lock_guard lock(mutex_);
+      from_file_requested_ = from_file;
+    }
     StartCapture();
     return ok;
   }
@@ -246,7 +291,20 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
   if (verb == "close") {
     if (!need_master()) return true;
     const bool ok = reply("Closing connection");
-    StopCapture();
+    bool running = false;
+    {
+      // A running capture stops first; ConnectionClosed then follows its stop event.
+      std::lock_guard lock(mutex_);
+      running = capturing_;
+      if (running) {
+        close_after_stop_ = true;
+        stop_requested_ = true;
+      } else {
+        state_ = EventId::kConnectionClosed;
+      }
+    }
+    if (running) cv_.notify_all();
+    else Broadcast(EncodeEvent(EventId::kConnectionClosed));
     return ok;
   }
   if (verb == "save") {
@@ -280,7 +338,88 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
     }
     return reply("Sending capture") && client.Send(packet);
   }
+  // What the emulator cannot do, refused in QTM's own words (docs/qtm-emulator.md says why).
+  if (verb == "getcaptureqtm") return error("Error sending QTM file");  // it has C3D takes, no .qtm files
+  if (verb == "load") {
+    if (!need_master()) return true;
+    if (words.size() < 2) return error("Missing file name");
+    return error("Failed to load measurement");  // it serves only the takes it was started with
+  }
+  if (verb == "loadproject") {
+    if (!need_master()) return true;
+    if (words.size() < 2) return error("Missing project name");
+    return error("Failed to load project");  // it has no QTM projects
+  }
+  if (verb == "reprocess") {
+    if (!need_master()) return true;
+    if (capturing()) return error("RT from file running");
+    return error("No file open");  // the takes are already processed data (no 2D to reprocess)
+  }
+  if (verb == "calibrate") {
+    if (!need_master()) return true;
+    const bool refine = words.size() > 1 && Lower(words[1]) == "refine";
+    if (words.size() > 2 || (words.size() == 2 && !refine)) return error("Parse Error");
+    if (capturing()) return error("Measurement is already running");
+    // The emulated cameras keep their fixed calibration: the result comes at once, framed by the
+    // calibration events, as QTM sends it when a calibration finishes.
+    const bool ok = reply("Starting calibration");
+    Broadcast(EncodeEvent(EventId::kCalibrationStarted));
+    client.Send(EncodeString(PacketType::kXml, MakeCalibrationXml(client.version_minor, options_.cameras, refine)));
+    Broadcast(EncodeEvent(EventId::kCalibrationStopped));
+    return ok;
+  }
   return error("Parse Error");
+}
+
+bool EmulatedTracker::HandleSettings(Client& client, std::string_view xml) {
+  // QTM's two answers; what was wrong goes to the log (QTM's wording has no room for it).
+  auto failed = [&](const std::string& why) {
+    Log().info("emulated tracker: settings from {} refused: {}", client.peer, why);
+    return client.Send(EncodeError("Setting parameters failed"));
+  };
+  {
+    std::lock_guard lock(mutex_);
+    if (master_.get() != &client) return client.Send(EncodeError("You must be master to issue this command"));
+  }
+  SettingsRequest request;
+  try {
+    request = ParseSettingsXml(xml);
+  } catch (const ProtocolError& e) {
+    return failed(e.what());
+  }
+  if (!request.unsupported.empty()) {
+    std::string list;
+    for (const std::string& item : request.unsupported) list += (list.empty() ? "" : ", ") + item;
+    return failed("the emulator cannot honour " + list);
+  }
+  std::string why;  // the refusal, decided under the lock and sent without it
+  {
+    std::lock_guard lock(mutex_);
+    if (capturing_) {
+      why = "a capture is running; change settings between captures";
+    } else if (request.frequency_hz && !(*request.frequency_hz > 0 && *request.frequency_hz <= kMaxStreamRateHz)) {
+      why = "General/Frequency must be in (0, " + io::FormatDouble(kMaxStreamRateHz) + "] Hz";
+    } else if (!request.labels.empty()) {
+      std::vector<std::string> sorted = request.labels;
+      std::sort(sorted.begin(), sorted.end());
+      if (description_.unlabelled)
+        why = "an unlabelled stream has no labels to rename";
+      else if (request.labels.size() != description_.marker_names.size())
+        why = "The_3D has " + std::to_string(request.labels.size()) + " labels; the takes have " +
+              std::to_string(description_.marker_names.size()) + " markers";
+      else if (sorted.front().empty() || std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end())
+        why = "labels must be non-empty and distinct";
+    }
+    if (why.empty()) {
+      // Honoured: the next capture samples the takes at the new rate; the labels rename the markers.
+      if (request.frequency_hz) description_.rate_hz = *request.frequency_hz;
+      if (!request.labels.empty()) description_.marker_names = request.labels;
+    }
+  }
+  if (!why.empty()) return failed(why);
+  const bool ok = client.Send(EncodeCommand("Setting parameters succeeded"));
+  Broadcast(EncodeEvent(EventId::kCameraSettingsChanged));
+  return ok;
 }
 
 }  // namespace facecap::acq::qtm

@@ -10,6 +10,7 @@
 #include <deque>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -69,7 +70,7 @@ struct EmulatedTracker::Client {
   bool handshaken = false;          // the client's thread only: a command packet arrived
   // Stream request; guarded by the tracker's mutex_.
   bool streaming = false;
-  std::vector<ComponentType> components;
+  std::vector<ComponentRequest> components;
   std::string components_key;       // for the per-frame encoding cache
   int divisor = 1;
   bool udp = false;
@@ -98,8 +99,8 @@ struct StreamRequest {
   bool udp = false;
   std::string udp_host;  // empty: the client's own address
   std::uint16_t udp_port = 0;
-  std::vector<ComponentType> components;
-  std::string key;
+  std::vector<ComponentRequest> components;
+  std::string key;  // the component list as sent (lower case): equal keys encode equal packets
 };
 
 struct TrackerCommand {
@@ -111,6 +112,24 @@ struct TrackerCommand {
 TrackerCommand ParseTrackerCommand(std::string_view text);
 // The parts of a StreamFrames command after the verb; false for a parse error.
 bool ParseStreamFrames(const std::vector<std::string>& words, double rate_hz, StreamRequest& request);
+
+// The analog devices of a take: channel indices grouped by rate, device ids 1, 2, … in that order
+// (tracker_takes.cpp).
+std::vector<std::vector<int>> AnalogDevices(const core::Take& take);
+
+// A settings packet (`<QTM_Settings>…`, type 2) as far as the emulator understands it
+// (tracker_settings.cpp): what it asks to change. Anything else in it makes it unhonourable.
+struct SettingsRequest {
+  std::optional<double> frequency_hz;               // General/Frequency
+  std::vector<std::string> labels;                  // The_3D/Label/Name, in order (empty: none)
+  std::vector<std::string> unsupported;             // elements the emulator cannot honour
+};
+// Throws ProtocolError naming the element for XML that does not parse or has the wrong root.
+SettingsRequest ParseSettingsXml(std::string_view xml);
+
+// The reply to `Calibrate` and `GetParameters Calibration`: the emulated cameras' calibration
+// in the layout the SDKs read (<calibration> with results and one <camera> per camera).
+std::string MakeCalibrationXml(int version_minor, int cameras, bool refine);
 
 // Drives HandleCommand without a socket (the command fuzzer): one client, attached to a tracker
 // that was never started, whose replies are collected instead of sent.

@@ -38,33 +38,6 @@ std::string Lower(std::string_view text) {
   return out;
 }
 
-// "HH:MM:SS:FF" → frame count at `fps`; nullopt when malformed.
-std::optional<std::int64_t> ParseSmpte(const std::string& text, int fps) {
-  int h = 0, m = 0, s = 0, f = 0;
-  char tail = 0;
-  if (std::sscanf(text.c_str(), "%d:%d:%d%*[:;]%d%c", &h, &m, &s, &f, &tail) != 4) return std::nullopt;
-  if (h < 0 || h > 23 || m < 0 || m > 59 || s < 0 || s > 59 || f < 0 || f >= fps) return std::nullopt;
-  return ((static_cast<std::int64_t>(h) * 60 + m) * 60 + s) * fps + f;
-}
-
-Timecode SmpteFromFrames(std::int64_t frames, int fps) {
-  frames %= static_cast<std::int64_t>(24) * 3600 * fps;
-  const auto f = static_cast<int>(frames % fps);
-  const std::int64_t total_s = frames / fps;
-  return Timecode::Smpte(static_cast<int>(total_s / 3600), static_cast<int>(total_s / 60 % 60),
-                         static_cast<int>(total_s % 60), f);
-}
-
-// Analog devices of a take: channels grouped by rate, ids from 1.
-std::vector<std::vector<int>> AnalogDevices(const core::Take& take) {
-  std::map<double, std::vector<int>> by_rate;
-  for (std::size_t c = 0; c < take.analog.size(); ++c) by_rate[take.analog[c].rate_hz].push_back(static_cast<int>(c));
-  std::vector<std::vector<int>> devices;
-  for (auto& [rate, channels] : by_rate)
-    if (rate > 0) devices.push_back(std::move(channels));
-  return devices;
-}
-
 sockaddr_in MakeAddress(const std::string& host, std::uint16_t port) {
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
@@ -73,6 +46,8 @@ sockaddr_in MakeAddress(const std::string& host, std::uint16_t port) {
     throw OptionsError("bind_address = " + host + " must be an IPv4 address (e.g. 127.0.0.1 or 0.0.0.0)");
   return addr;
 }
+
+bool IsLoopback(const sockaddr_in& addr) { return (ntohl(addr.sin_addr.s_addr) >> 24) == 127; }
 
 std::uint16_t BoundPort(int fd) {
   sockaddr_in addr{};
@@ -136,15 +111,23 @@ EmulatedTracker::EmulatedTracker(std::vector<core::Take> takes, EmulatedTrackerO
   options_.Check();
   if (takes_.empty()) throw Error("the emulated tracker needs at least one take to serve");
   const core::Take& first = takes_.front();
+  const auto unlabelled = [](const core::Take& take) {
+    const auto it = take.metadata.find("labelling");
+    return it != take.metadata.end() && it->second == "unlabelled";
+  };
+  description_.unlabelled = unlabelled(first);
   for (const core::Take& take : takes_) {
     if (!(take.rate_hz > 0)) throw Error("a take to serve has frame rate " + std::to_string(take.rate_hz) + "; it must be > 0");
-    if (take.marker_names != first.marker_names || take.rate_hz != first.rate_hz)
-      throw Error("all takes served in one session must share marker names and rate (QTM sends one label list)");
+    if (unlabelled(take) != description_.unlabelled)
+      throw Error("the takes to serve mix labelled and unlabelled data; serve them in separate sessions");
+    if (take.rate_hz != first.rate_hz)
+      throw Error("all takes served in one session must share one frame rate (QTM sends one General/Frequency)");
+    // Unlabelled tracks have no names to share: each take may have its own number of tracks.
+    if (!description_.unlabelled && take.marker_names != first.marker_names)
+      throw Error("all labelled takes served in one session must share marker names (QTM sends one label list)");
   }
   description_.rate_hz = first.rate_hz;
-  description_.marker_names = first.marker_names;
-  const auto it = first.metadata.find("labelling");
-  description_.unlabelled = it != first.metadata.end() && it->second == "unlabelled";
+  if (!description_.unlabelled) description_.marker_names = first.marker_names;
   const auto devices = AnalogDevices(first);
   for (std::size_t d = 0; d < devices.size(); ++d)
     for (const int c : devices[d])
@@ -175,8 +158,12 @@ void EmulatedTracker::Start() {
     throw IoError("cannot bind the UDP data socket to " + options_.bind_address + ": " + std::strerror(errno));
   UniqueFd udp_fd(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0));
   if (options_.discovery) {
-    const sockaddr_in uaddr = MakeAddress(options_.bind_address, options_.discovery_port);
+    // Clients broadcast discovery requests, which a socket bound to 127.0.0.1 never receives: a
+    // loopback tracker listens on every address and answers only this machine (DiscoveryAnswers).
+    sockaddr_in uaddr = MakeAddress(options_.bind_address, options_.discovery_port);
+    if (IsLoopback(uaddr)) uaddr.sin_addr.s_addr = htonl(INADDR_ANY);
     ::setsockopt(udp_fd.get(), SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one));
+    ::setsockopt(udp_fd.get(), SOL_SOCKET, SO_BROADCAST, &one, sizeof(one));
     if (::bind(udp_fd.get(), reinterpret_cast<const sockaddr*>(&uaddr), sizeof(uaddr)) != 0)
       throw IoError("cannot bind discovery to " + options_.bind_address + ":" + std::to_string(options_.discovery_port) +
                     ": " + std::strerror(errno));
@@ -201,9 +188,12 @@ void EmulatedTracker::Start() {
 }
 
 void EmulatedTracker::Stop() {
+  if (!running_) return;
+  // QTM's last word to every client before the sockets close (queued at once: a 9-byte event
+  // fits any socket that is still reading).
+  Broadcast(EncodeEvent(EventId::kQtmShuttingDown));
   {
     std::lock_guard lock(mutex_);
-    if (!running_) return;
     running_ = false;
     for (const auto& client : clients_) client->Close();
   }
@@ -225,6 +215,11 @@ void EmulatedTracker::Stop() {
 bool EmulatedTracker::capturing() const {
   std::lock_guard lock(mutex_);
   return capturing_;
+}
+
+StreamDescription EmulatedTracker::description() const {
+  std::lock_guard lock(mutex_);
+  return description_;
 }
 
 int EmulatedTracker::client_count() const {
@@ -306,7 +301,7 @@ void EmulatedTracker::AcceptLoop() {
     if (refused) {
       Log().warn("emulated tracker: refusing {} (already {} clients)", peer_name, options_.max_clients);
       // A fresh socket's buffer takes this short packet at once; never wait for a hostile peer.
-      SendAll(fd.get(), EncodeError("Too many clients (at most " + std::to_string(options_.max_clients) + ")"), 1);
+      SendAll(fd.get(), EncodeError("Connection refused. Max number of clients reached."), 1);
       continue;  // fd closes here
     }
     std::shared_ptr<Client> client;
@@ -328,60 +323,6 @@ void EmulatedTracker::AcceptLoop() {
   }
 }
 
-Frame EmulatedTracker::MakeFrame(const core::Take& take, std::int64_t row) const {
-  Frame frame;
-  frame.frame_number = static_cast<std::uint32_t>(take.first_frame + row);
-  // Timestamps run on the tracker's clock: from the capture start, or — for a take replayed from a
-  // recorded session — from that session's clock zero (take.metadata["capture_start_s"]), so a
-  // recording of the stream keeps the capture times the session's audio sync was laid out on.
-  double clock_zero_s = 0.0;
-  if (const auto it = take.metadata.find("capture_start_s"); it != take.metadata.end()) {
-    double value = 0.0;
-    if (io::ParseDouble(it->second, value) && std::isfinite(value) && value >= 0) clock_zero_s = value;
-  }
-  frame.timestamp_us = std::llround(clock_zero_s * 1e6 + static_cast<double>(row) * 1e6 / take.rate_hz);
-  const int markers = take.marker_count();
-  const float* p = take.positions.row(row).data();
-  frame.positions.assign(p, p + 3 * markers);
-  frame.residuals.assign(static_cast<std::size_t>(markers), -1.0f);
-  if (take.residuals.rows() == take.frame_count() && take.residuals.cols() == markers)
-    for (int m = 0; m < markers; ++m) frame.residuals[static_cast<std::size_t>(m)] = take.residuals(row, m);
-  for (int m = 0; m < markers; ++m) {
-    if (std::isnan(p[3 * m]) || std::isnan(p[3 * m + 1]) || std::isnan(p[3 * m + 2])) continue;
-    frame.unlabelled.push_back({p[3 * m], p[3 * m + 1], p[3 * m + 2], frame.residuals[static_cast<std::size_t>(m)],
-                                static_cast<std::uint32_t>(m + 1)});
-  }
-  const auto devices = AnalogDevices(take);
-  for (std::size_t d = 0; d < devices.size(); ++d) {
-    const core::AnalogChannel& lead = take.analog[static_cast<std::size_t>(devices[d].front())];
-    const double per_frame = lead.rate_hz / take.rate_hz;
-    // Integer sample boundaries from the row, not accumulated, so no sample is lost or doubled.
-    const auto begin = static_cast<std::int64_t>(std::floor(static_cast<double>(row) * per_frame + 1e-9));
-    auto end = static_cast<std::int64_t>(std::floor(static_cast<double>(row + 1) * per_frame + 1e-9));
-    end = std::min<std::int64_t>(end, static_cast<std::int64_t>(lead.samples.size()));
-    if (end <= begin) continue;  // no samples this frame: the device is left out
-    AnalogBlock block;
-    block.device_id = static_cast<std::uint32_t>(d + 1);
-    block.first_sample = static_cast<std::uint32_t>(begin);
-    block.channel_count = static_cast<std::uint32_t>(devices[d].size());
-    block.samples_per_channel = static_cast<std::uint32_t>(end - begin);
-    for (const int c : devices[d]) {
-      const auto& samples = take.analog[static_cast<std::size_t>(c)].samples;
-      for (std::int64_t s = begin; s < end; ++s)
-        block.samples.push_back(s < static_cast<std::int64_t>(samples.size()) ? samples[static_cast<std::size_t>(s)]
-                                                                             : std::nanf(""));
-    }
-    frame.analog.push_back(std::move(block));
-  }
-  int fps = 30;
-  std::optional<std::int64_t> start;
-  if (const auto it = take.metadata.find("timecode_fps"); it != take.metadata.end()) fps = std::max(1, std::atoi(it->second.c_str()));
-  if (const auto it = take.metadata.find("timecode"); it != take.metadata.end()) start = ParseSmpte(it->second, fps);
-  const auto elapsed = static_cast<std::int64_t>(std::floor(static_cast<double>(row) / take.rate_hz * fps + 1e-9));
-  frame.timecodes.push_back(SmpteFromFrames(start.value_or(0) + elapsed, fps));
-  return frame;
-}
-
 void EmulatedTracker::ClockLoop() {
   std::mt19937_64 rng(options_.faults.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -400,10 +341,15 @@ void EmulatedTracker::ClockLoop() {
     capturing_ = true;
     any_capture_ = true;
     finished_ = false;
+    capture_from_file_ = start_requested_ && from_file_requested_;
+    from_file_requested_ = false;
     start_requested_ = stop_requested_ = auto_pending_ = false;
+    const double rate_hz = description_.rate_hz;  // a settings packet changes it between captures only
+    const std::int64_t frame_count = ServedFrameCount(take, rate_hz);
+    state_ = capture_from_file_ ? EventId::kRtFromFileStarted : EventId::kCaptureStarted;
     lock.unlock();
-    Broadcast(EncodeEvent(EventId::kCaptureStarted));
-    Log().info("emulated tracker: capture {} started ({} frames)", current_take_ + 1, take.frame_count());
+    Broadcast(EncodeEvent(capture_from_file_ ? EventId::kRtFromFileStarted : EventId::kCaptureStarted));
+    Log().info("emulated tracker: capture {} started ({} frames at {} Hz)", current_take_ + 1, frame_count, rate_hz);
     // Hardware that runs with the capture (the session's audio, played into a sound card) is
     // told when frame 0 is due: after the start delay, which the first deadline below waits out.
     const auto start = Clock::now() + std::chrono::duration_cast<Clock::duration>(
@@ -411,10 +357,10 @@ void EmulatedTracker::ClockLoop() {
     if (options_.on_capture_started) options_.on_capture_started(current_take_, start);
     std::map<std::string, SharedPacket> cache;  // component list → packet, per frame
     bool interrupted = false;
-    for (std::int64_t row = 0; row < take.frame_count() && !interrupted; ++row) {
+    for (std::int64_t row = 0; row < frame_count && !interrupted; ++row) {
       // Deadlines count from the capture start, so late frames (jitter, slow sends) never drift.
       auto deadline = start + std::chrono::duration_cast<Clock::duration>(
-                                  std::chrono::duration<double>(static_cast<double>(row) / take.rate_hz));
+                                  std::chrono::duration<double>(static_cast<double>(row) / rate_hz));
       if (faults.jitter_ms > 0)
         deadline += std::chrono::duration_cast<Clock::duration>(
             std::chrono::duration<double, std::milli>(unit(rng) * faults.jitter_ms));
@@ -424,8 +370,8 @@ void EmulatedTracker::ClockLoop() {
         lock.unlock();
         break;
       }
-      last_frame_ = MakeFrame(take, row);
-      const Frame& frame = *last_frame_;
+      last_frame_ = MakeFrame(take, row, rate_hz);
+      const ServedFrame& frame = *last_frame_;
       ++frames_served_;
       const bool drop = faults.drop > 0 && unit(rng) < faults.drop;
       std::vector<std::shared_ptr<Client>> targets;
@@ -435,7 +381,7 @@ void EmulatedTracker::ClockLoop() {
       cache.clear();
       for (const auto& client : targets) {
         auto [it, inserted] = cache.try_emplace(client->components_key);
-        if (inserted) it->second = std::make_shared<const std::string>(EncodeDataPacket(frame, client->components));
+        if (inserted) it->second = std::make_shared<const std::string>(EncodeDataPacket(frame.frame, client->components, &frame.analog_latest));
       }
       // Snapshot what each target needs while the lock is held; send without it.
       std::vector<std::tuple<std::shared_ptr<Client>, SharedPacket, bool, sockaddr_in>> sends;
@@ -468,6 +414,10 @@ void EmulatedTracker::ClockLoop() {
     }
     lock.lock();
     capturing_ = false;
+    const bool from_file = capture_from_file_;
+    const bool then_close = close_after_stop_;
+    close_after_stop_ = false;
+    state_ = then_close ? EventId::kConnectionClosed : from_file ? EventId::kRtFromFileStopped : EventId::kCaptureStopped;
     const bool stopped_by_command = stop_requested_;
     stop_requested_ = false;
     next_take_ = current_take_ + 1;
@@ -478,10 +428,21 @@ void EmulatedTracker::ClockLoop() {
                                           std::chrono::duration<double>(options_.pause_between_takes_s));
     }
     lock.unlock();
-    Broadcast(EncodeEvent(EventId::kCaptureStopped));
+    Broadcast(EncodeEvent(from_file ? EventId::kRtFromFileStopped : EventId::kCaptureStopped));
+    if (then_close) Broadcast(EncodeEvent(EventId::kConnectionClosed));
     cv_.notify_all();
     lock.lock();
   }
+}
+
+bool EmulatedTracker::DiscoveryAnswers(const sockaddr_in& from) const {
+  if (!IsLoopback(MakeAddress(options_.bind_address, 0))) return true;  // a wider bind was asked for
+  if (IsLoopback(from)) return true;
+  // A sender on this machine: a datagram from one of its own addresses (bind to it to find out).
+  UniqueFd probe(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0));
+  sockaddr_in local = from;
+  local.sin_port = 0;
+  return probe.valid() && ::bind(probe.get(), reinterpret_cast<const sockaddr*>(&local), sizeof(local)) == 0;
 }
 
 void EmulatedTracker::DiscoveryLoop() {
@@ -496,7 +457,7 @@ void EmulatedTracker::DiscoveryLoop() {
     sockaddr_in from{};
     socklen_t len = sizeof(from);
     const ssize_t n = ::recvfrom(udp_fd_, buffer, sizeof(buffer), 0, reinterpret_cast<sockaddr*>(&from), &len);
-    if (n <= 0) continue;
+    if (n <= 0 || !DiscoveryAnswers(from)) continue;
     try {
       const std::uint16_t reply_port = DecodeDiscoverRequest(std::span(buffer, static_cast<std::size_t>(n)));
       DiscoverReply reply;
@@ -509,36 +470,6 @@ void EmulatedTracker::DiscoveryLoop() {
       Log().debug("emulated tracker: ignoring a datagram that is not a discover request: {}", e.what());
     }
   }
-}
-
-std::vector<core::Take> EmulatedTracker::LoadSessionTakes(const std::filesystem::path& session_dir, bool unlabelled,
-                                                          const std::string& emotion) {
-  const std::filesystem::path takes_dir = session_dir / "takes";
-  if (!std::filesystem::is_directory(takes_dir))
-    throw IoError(session_dir.string() + " is not a session folder (no takes/ inside; see docs/session-layout.md)");
-  std::vector<std::filesystem::path> dirs;
-  std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator(takes_dir, ec))
-    if (entry.is_directory() && std::filesystem::exists(entry.path() / "take.json")) dirs.push_back(entry.path());
-  std::sort(dirs.begin(), dirs.end());
-  std::vector<core::Take> takes;
-  const char* file = unlabelled ? "markers_unlabelled.c3d" : "markers.c3d";
-  for (const auto& dir : dirs) {
-    const core::TakeInfo info = core::TakeInfo::Load(dir / "take.json");
-    if (!emotion.empty() && info.emotion != emotion) continue;
-    if (!std::filesystem::exists(dir / file)) continue;
-    core::Take take = io::ReadTake(dir / file);
-    take.metadata["take_id"] = dir.filename().string();
-    if (info.timecode) take.metadata["timecode"] = *info.timecode;
-    if (info.timecode_fps) take.metadata["timecode_fps"] = std::to_string(*info.timecode_fps);
-    // The session's tracker clock, so frame timestamps (and a recording of them) keep capture times.
-    if (info.capture_start_s) take.metadata["capture_start_s"] = io::FormatDouble(*info.capture_start_s);
-    takes.push_back(std::move(take));
-  }
-  if (takes.empty())
-    throw Error("no takes with " + std::string(file) + (emotion.empty() ? "" : " of emotion " + emotion) + " under " +
-                takes_dir.string() + " (is this a session folder? see docs/session-layout.md)");
-  return takes;
 }
 
 }  // namespace facecap::acq::qtm

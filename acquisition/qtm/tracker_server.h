@@ -4,19 +4,27 @@
 //
 // Behaviour (QTM's, as far as FACTS.md §1 documents it):
 // - Greeting `QTM RT Interface connected.`; `Version 1.23`…`1.28` → `Version set to 1.xx`, any
-//   other version → Error `Version NOT supported`; `Version` alone → `Version is 1.xx`.
-// - Commands (case-insensitive): QTMVersion, ByteOrder, GetState (Event packet), GetParameters,
-//   GetCurrentFrame, StreamFrames AllFrames|Frequency:n|FrequencyDivisor:n [UDP[:addr]:port]
-//   <components>, StreamFrames Stop, TakeControl, ReleaseControl, New, Start [rtfromfile], Stop,
-//   Close, Save, Trig, SetQTMEvent, GetCaptureC3D. Unknown → Error `Parse Error`.
-//   New/Start/Stop/Close/Save/Trig need master mode (TakeControl) → else Error
-//   `Command requires master mode (send TakeControl)`.
-// - Components served: 3D, 3DRes, 3DNoLabels, 3DNoLabelsRes, Analog, Timecode. Other known
-//   components (2D, 6D, Force, Skeleton, …) are accepted and left out of the Data packets;
-//   unknown names → Error `Parse Error`.
-// - Captures: the takes play in order, each a capture: CaptureStarted event, frames at the take's
-//   rate (steady clock, deadlines from the capture start so jitter never accumulates), then
-//   CaptureStopped, `pause_between_takes_s`, the next take. Frame numbers are the take's C3D
+//   other version → Error `Version NOT supported (this emulator serves 1.23 to 1.28)`; `Version`
+//   alone → `Version is 1.xx`. Only the little-endian port is served (docs/qtm-emulator.md).
+// - Commands (case-insensitive): QTMVersion, ByteOrder, CheckLicense (`License pass`), GetState
+//   (Event packet), GetParameters (… Calibration), GetCurrentFrame, StreamFrames
+//   AllFrames|Frequency:n|FrequencyDivisor:n [UDP[:addr]:port] <components>, StreamFrames Stop,
+//   TakeControl [password], ReleaseControl, New, Start [rtfromfile], Stop, Close, Save, Load,
+//   LoadProject, Reprocess, Calibrate [refine], Trig, SetQTMEvent, GetCaptureC3D, GetCaptureQTM,
+//   and <QTM_Settings> XML packets. Unknown → Error `Parse Error`. Master-only commands from a
+//   regular client → Error `You must be master to issue this command`. docs/qtm-emulator.md
+//   lists every reply and every refusal with its reason.
+// - Components served: 3D, 3DRes, 3DNoLabels, 3DNoLabelsRes, Analog[:channels],
+//   AnalogSingle[:channels], Timecode. Other known components (2D, 6D, Force, Skeleton, …) are
+//   accepted and left out of the Data packets; unknown names → Error `Parse Error`. Labelled
+//   takes have no unidentified markers, so their 3DNoLabels components are empty; unlabelled
+//   takes (metadata "labelling" = "unlabelled") send no labels and every track in 3DNoLabels.
+// - Captures: the takes play in order, each a capture: CaptureStarted event (RTfromFileStarted
+//   for `Start rtfromfile`), frames at the served rate (the takes' own unless a settings packet
+//   set General/Frequency: then the take is sampled at that rate) (steady clock, deadlines from the capture start so jitter never accumulates), then
+//   CaptureStopped (RTfromFileStopped), `pause_between_takes_s`, the next take. `New` sends
+//   Connected, `Close` ConnectionClosed (after the capture's stop event), and Stop() sends
+//   QTMShuttingDown to every client before closing them. Frame numbers are the take's C3D
 //   frame numbers (first_frame + row); timestamps are µs from the capture start. Events go to
 //   every connected client; Data packets only to clients that asked for a stream.
 // - Timecode: SMPTE from take.metadata["timecode"] ("HH:MM:SS:FF", e.g. copied from take.json)
@@ -24,7 +32,8 @@
 // - Analog: each frame carries its share of every channel's samples ([⌊k·R/r⌋, ⌊(k+1)·R/r⌋));
 //   channels are grouped into one device per rate (ids 1, 2, …); a device with no samples that
 //   frame is left out, and the whole component when none has samples.
-// - At most `max_clients`; the next one gets Error `Too many clients (at most 10)` and is closed.
+// - At most `max_clients`; the next one gets QTM's Error `Connection refused. Max number of
+//   clients reached.` and is closed.
 //   A connection that sends no command within `handshake_timeout_ms` is closed, so idle sockets
 //   cannot hold those places.
 // - Hostile or slow clients cost only themselves: each has a bounded send queue (Data packets it
@@ -34,10 +43,15 @@
 // - UDP streams (`StreamFrames … UDP[:addr]:port`) leave from a socket bound to the server's own
 //   address and go only to the requesting client's address, unless `udp_redirect` allows others.
 // - Discovery (UDP, optional): a 10-byte request → reply `<host>, QTM 2.x (facecap emulator),
-//   N cameras` + the base port (port − 1) big-endian.
+//   N cameras` + the base port (port − 1) big-endian. Clients broadcast it, and a socket bound to
+//   127.0.0.1 receives no broadcasts: with a loopback bind the discovery socket listens on every
+//   address (broadcasts included) but answers only senders on this machine; with a wider bind
+//   it answers every sender.
 // Threads: one acceptor, one clock, one per client, one for discovery; every wait is bounded so
 // Stop() returns within ~0.2 s, and no thread waits for another client's socket. Nothing throws
 // out of those threads (errors are logged).
+#include <netinet/in.h>
+
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -83,6 +97,9 @@ struct EmulatedTrackerOptions {
   double pause_between_takes_s = 0.5;
   int cameras = 5;
   std::string host_name = "facecap";  // in discovery replies
+  // TakeControl: when not empty, `TakeControl <password>` must give it (else QTM's `Wrong or
+  // missing password`); empty = any password (or none) is accepted.
+  std::string password;
   int send_timeout_ms = 2000;         // a client that takes no byte this long (queue not empty) is dropped
   // A connection that has sent no command packet this long after connecting is closed (> 0).
   int handshake_timeout_ms = 5000;
@@ -104,9 +121,16 @@ struct EmulatedTrackerOptions {
   void Check() const;
 };
 
+// One served frame: what every component of a Data packet is encoded from.
+struct ServedFrame {
+  Frame frame;
+  AnalogSnapshot analog_latest;  // every device's latest sample per channel (AnalogSingle)
+};
+
 class EmulatedTracker {
  public:
-  // All takes must share marker names and rate (one stream description); throws Error otherwise,
+  // All takes must share the rate and, when labelled, the marker names (one stream description;
+  // unlabelled takes may differ in track count); throws Error otherwise,
   // OptionsError for bad options, Error for no takes or a take with rate <= 0.
   EmulatedTracker(std::vector<core::Take> takes, EmulatedTrackerOptions options = {});
   ~EmulatedTracker();  // Stop()
@@ -120,7 +144,7 @@ class EmulatedTracker {
 
   std::uint16_t port() const { return port_; }                      // bound TCP port (after Start)
   std::uint16_t discovery_port() const { return discovery_port_; }  // bound UDP port, 0 if off
-  const StreamDescription& description() const { return description_; }
+  StreamDescription description() const;  // as served now (a settings packet may change rate and labels)
   bool capturing() const;
   int client_count() const;
   std::uint64_t frames_served() const { return frames_served_.load(); }  // clock ticks sent or dropped
@@ -158,12 +182,18 @@ class EmulatedTracker {
   void ClientLoop(std::shared_ptr<Client> client);
   // Handles one command packet's text; returns false when the connection is to be closed.
   bool HandleCommand(Client& client, std::string_view text);
+  // Handles one <QTM_Settings> packet (tracker_commands.cpp); false when the connection is to be closed.
+  bool HandleSettings(Client& client, std::string_view xml);
+  bool DiscoveryAnswers(const sockaddr_in& from) const;  // the sender may be answered
   void Broadcast(const std::string& bytes);
-  Frame MakeFrame(const core::Take& take, std::int64_t row) const;
+  // Frame `index` of a capture of `take` served at `rate_hz` (tracker_takes.cpp).
+  ServedFrame MakeFrame(const core::Take& take, std::int64_t index, double rate_hz) const;
+  // How many frames a capture of `take` has at `rate_hz`.
+  static std::int64_t ServedFrameCount(const core::Take& take, double rate_hz);
 
   std::vector<core::Take> takes_;
   EmulatedTrackerOptions options_;
-  StreamDescription description_;
+  StreamDescription description_;  // guarded by mutex_ (settings packets change it)
   std::uint16_t port_ = 0, discovery_port_ = 0;
   int listen_fd_ = -1, udp_fd_ = -1;  // udp_fd_: discovery
   int data_fd_ = -1;                   // UDP streams, bound to the server's address
@@ -178,10 +208,14 @@ class EmulatedTracker {
   bool start_requested_ = false, stop_requested_ = false;
   bool any_capture_ = false, finished_ = false;
   bool auto_pending_ = false;  // autostart: the next take starts at auto_start_at_
+  bool from_file_requested_ = false;  // the requested capture is `Start rtfromfile`
+  bool capture_from_file_ = false;    // the running (or last) capture is RT from file
+  bool close_after_stop_ = false;     // `Close`: ConnectionClosed follows the capture's stop event
+  EventId state_ = EventId::kConnected;  // what GetState reports
   std::chrono::steady_clock::time_point auto_start_at_;
   std::size_t current_take_ = 0;   // the take being (or last) captured
   std::size_t next_take_ = 0;
-  std::optional<Frame> last_frame_;
+  std::optional<ServedFrame> last_frame_;
   std::deque<std::string> control_commands_;  // the last kControlHistory
   std::uint64_t control_command_count_ = 0;
 

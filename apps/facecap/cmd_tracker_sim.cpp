@@ -45,8 +45,8 @@ void OnSignal(int) { g_stop = 1; }
 void AddTrackerSim(CLI::App& app) {
   auto* command = app.add_subcommand("tracker-sim", "Emulate a Qualisys QTM tracker (QTM RT protocol) serving recorded takes");
   struct Args {
-    std::string session, emotion, bind = "127.0.0.1", faults, audio_out, audio_server;
-    int simulate = 0;
+    std::string session, emotion, bind = "127.0.0.1", faults, audio_out, audio_server, password;
+    int simulate = 0, max_clients = acq::qtm::kMaxClients;
     std::uint64_t seed = 1;
     std::vector<std::string> files;
     int port = acq::qtm::kLittleEndianPort;
@@ -65,7 +65,14 @@ void AddTrackerSim(CLI::App& app) {
   command->add_flag("--discovery", args->discovery, "Answer QTM discovery on UDP 22226");
   command->add_flag("--loop", args->loop, "Start over after the last take");
   command->add_flag("--wait-for-start", args->wait_for_start, "Capture only when a master client sends Start");
-  command->add_flag("--unlabelled", args->unlabelled, "Serve markers_unlabelled.c3d (3DNoLabels streams)");
+  command->add_flag("--unlabelled", args->unlabelled,
+                    "Serve unlabelled tracks: a session's markers_unlabelled.c3d, or --file tracks without identity "
+                    "(no labels; every track in 3DNoLabels)");
+  command->add_option("--max-clients", args->max_clients,
+                      "Connections served at once; the next gets QTM's 'Connection refused. Max number of clients reached.'")
+      ->capture_default_str();
+  command->add_option("--password", args->password,
+                      "TakeControl needs this password (QTM's 'Wrong or missing password' otherwise); default: none needed");
   command->add_option("--pause", args->pause, "Seconds between captures")->capture_default_str();
   command->add_option("--handshake-timeout", args->handshake_timeout,
                       "Close a connection that sends no command this many seconds after connecting")
@@ -98,7 +105,10 @@ void AddTrackerSim(CLI::App& app) {
     } else if (!args->session.empty()) {
       takes = acq::qtm::EmulatedTracker::LoadSessionTakes(args->session, args->unlabelled, args->emotion);
     } else {
-      for (const auto& file : args->files) takes.push_back(io::ReadTake(file));
+      for (const auto& file : args->files) {
+        takes.push_back(io::ReadTake(file));
+        if (args->unlabelled) takes.back().metadata["labelling"] = "unlabelled";  // a C3D file cannot say so
+      }
     }
     const std::size_t take_count = takes.size();
     // The sound card beside the tracker: each capture's audio plays as the capture runs.
@@ -126,6 +136,10 @@ void AddTrackerSim(CLI::App& app) {
       throw OptionsError("--handshake-timeout " + io::FormatDouble(args->handshake_timeout) + " must be in (0, 3600] seconds");
     options.handshake_timeout_ms = std::max(1, static_cast<int>(std::lround(args->handshake_timeout * 1000.0)));
     options.udp_redirect = args->udp_redirect;
+    if (args->max_clients < 1 || args->max_clients > 64)
+      throw OptionsError("--max-clients " + std::to_string(args->max_clients) + " must be in 1..64");
+    options.max_clients = args->max_clients;
+    options.password = args->password;
     options.faults = acq::qtm::TrackerFaults::Parse(args->faults);
     if (player) {
       options.capture_start_delay_s = acq::SessionAudioPlayer::kCaptureStartDelayS;
@@ -162,27 +176,52 @@ void AddDevices(CLI::App& app) {
       "devices", "List USB trackers/sync boxes (libusb), QTM trackers that answer discovery and PulseAudio sources");
   auto wait_ms = std::make_shared<int>(1000);
   auto pulse_server = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
   command->add_option("--wait-ms", *wait_ms, "How long to wait for discovery replies")->capture_default_str();
   command->add_option("--pulse-server", *pulse_server,
                       "PulseAudio server to list (e.g. unix:/run/user/1000/pulse/native); default: libpulse's own lookup");
-  command->callback([wait_ms, pulse_server] {
+  command->add_flag("--json", *json,
+                    "Print one JSON object {usb, trackers, audio_sources} (each with its error, if any) instead of text");
+  command->callback([wait_ms, pulse_server, json] {
     std::string error;
     const auto usb = acq::ListUsbDevices(&error);
-    std::printf("USB devices (%zu)%s\n", usb.size(), error.empty() ? "" : (" — " + error).c_str());
-    for (const auto& device : usb)
-      std::printf("  usb://%04x:%04x  bus %d address %d  %s %s%s\n", device.vendor_id, device.product_id, device.bus,
-                  device.address, device.manufacturer.c_str(), device.product.c_str(),
-                  device.known_name.empty() ? "" : ("  [" + device.known_name + "]").c_str());
     acq::qtm::DiscoveryOptions discovery;
     discovery.wait = std::chrono::milliseconds(std::max(*wait_ms, 1));
     const auto trackers = acq::qtm::DiscoverTrackers(discovery);
-    std::printf("QTM trackers answering discovery on UDP %u (%zu)\n", acq::qtm::kDiscoveryPort, trackers.size());
-    for (const auto& tracker : trackers) std::printf("  %s  %s\n", tracker.Url().c_str(), tracker.info.c_str());
     // pulse:// URLs for OpenAudioSource; without a reachable sound server, the reason instead.
     acq::AudioListOptions list;
     list.server = *pulse_server;
     std::string audio_error;
     const auto sources = acq::ListAudioSources(&audio_error, list);
+    if (*json) {
+      nlohmann::json out;
+      out["usb"] = {{"error", error}, {"devices", nlohmann::json::array()}};
+      for (const auto& device : usb) {
+        char id[16];
+        std::snprintf(id, sizeof(id), "%04x:%04x", device.vendor_id, device.product_id);
+        out["usb"]["devices"].push_back({{"url", std::string("usb://") + id}, {"vendor_id", device.vendor_id},
+                                         {"product_id", device.product_id}, {"bus", device.bus},
+                                         {"address", device.address}, {"manufacturer", device.manufacturer},
+                                         {"product", device.product}, {"known_name", device.known_name}});
+      }
+      out["trackers"] = {{"discovery_port", acq::qtm::kDiscoveryPort}, {"found", nlohmann::json::array()}};
+      for (const auto& tracker : trackers)
+        out["trackers"]["found"].push_back({{"url", tracker.Url()}, {"info", tracker.info}});
+      out["audio_sources"] = {{"error", audio_error}, {"sources", nlohmann::json::array()}};
+      for (const auto& source : sources)
+        out["audio_sources"]["sources"].push_back({{"url", source.Url()}, {"rate_hz", source.rate_hz},
+                                                   {"channels", source.channels}, {"monitor", source.is_monitor},
+                                                   {"description", source.description}});
+      std::printf("%s\n", out.dump(2).c_str());
+      return;
+    }
+    std::printf("USB devices (%zu)%s\n", usb.size(), error.empty() ? "" : (" — " + error).c_str());
+    for (const auto& device : usb)
+      std::printf("  usb://%04x:%04x  bus %d address %d  %s %s%s\n", device.vendor_id, device.product_id, device.bus,
+                  device.address, device.manufacturer.c_str(), device.product.c_str(),
+                  device.known_name.empty() ? "" : ("  [" + device.known_name + "]").c_str());
+    std::printf("QTM trackers answering discovery on UDP %u (%zu)\n", acq::qtm::kDiscoveryPort, trackers.size());
+    for (const auto& tracker : trackers) std::printf("  %s  %s\n", tracker.Url().c_str(), tracker.info.c_str());
     std::printf("PulseAudio sources (%zu)%s\n", sources.size(), audio_error.empty() ? "" : (" — " + audio_error).c_str());
     for (const auto& source : sources)
       std::printf("  %s  %d Hz, %d channels%s  %s\n", source.Url().c_str(), source.rate_hz, source.channels,

@@ -2,6 +2,7 @@ set(acq_deps facecap_acquisition facecap_sim facecap_core)
 # QTM RT protocol, client and emulated tracker
 facecap_add_test(qtm_protocol_test SOURCES qtm_protocol_test.cpp DEPS ${acq_deps} LABEL acquisition)
 facecap_add_test(qtm_conformance_test SOURCES qtm_conformance_test.cpp DEPS ${acq_deps} PkgConfig::TINYXML2 LABEL acquisition)
+facecap_add_test(qtm_emulator_test SOURCES qtm_emulator_test.cpp DEPS ${acq_deps} PkgConfig::TINYXML2 LABEL acquisition TIMEOUT 180)
 facecap_add_test(qtm_client_test SOURCES qtm_client_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
 facecap_add_test(qtm_client_faults_test SOURCES qtm_client_faults_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
 # Recorder (journal) and session catalog

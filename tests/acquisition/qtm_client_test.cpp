@@ -127,7 +127,9 @@ TEST(QtmClient, ReconnectsAfterTheTrackerDropsTheConnection) {
 }
 
 TEST(QtmClient, UnlabelledStreamAndQueueOverflow) {
-  const core::Take take = MakeTake(60, 200.0, 4);
+  // Tracks without identity: the tracker sends them as unidentified markers (3DNoLabels).
+  core::Take take = MakeTake(60, 200.0, 4);
+  take.metadata["labelling"] = "unlabelled";
   EmulatedTracker tracker({take}, TrackerOptions());
   tracker.Start();
   QtmClientOptions options = ClientOptions(tracker.port());

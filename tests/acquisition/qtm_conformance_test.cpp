@@ -19,99 +19,14 @@
 
 #include "acquisition/qtm/tracker_server.h"
 #include "core/io/c3d.h"
+#include "tests/acquisition/qtm_raw_client.h"
 #include "tests/test_support.h"
 
 namespace facecap::acq::qtm {
 namespace {
 
-std::uint32_t U32(const std::string& b, std::size_t at) {
-  std::uint32_t v = 0;
-  for (int i = 0; i < 4; ++i) v |= static_cast<std::uint32_t>(static_cast<unsigned char>(b[at + i])) << (8 * i);
-  return v;
-}
-float F32(const std::string& b, std::size_t at) {
-  const std::uint32_t u = U32(b, at);
-  float f;
-  std::memcpy(&f, &u, 4);
-  return f;
-}
-std::uint32_t Bits(float f) {
-  std::uint32_t u;
-  std::memcpy(&u, &f, 4);
-  return u;
-}
+using namespace raw;
 
-struct RawPacket {
-  std::uint32_t size = 0, type = 99;
-  std::string payload;
-  std::string text() const { return std::string(payload.c_str()); }
-};
-
-class RawClient {
- public:
-  explicit RawClient(std::uint16_t port) {
-    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
-    sockaddr_in addr{};
-    addr.sin_family = AF_INET;
-    addr.sin_port = htons(port);
-    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-    connected_ = ::connect(fd_, reinterpret_cast<sockaddr*>(&addr), sizeof(addr)) == 0;
-  }
-  ~RawClient() { ::close(fd_); }
-  bool connected() const { return connected_; }
-
-  void Send(const std::string& command) {
-    std::string packet(8, '\0');
-    const std::uint32_t size = static_cast<std::uint32_t>(8 + command.size() + 1), type = 1;
-    for (int i = 0; i < 4; ++i) {
-      packet[i] = static_cast<char>(size >> (8 * i));
-      packet[4 + i] = static_cast<char>(type >> (8 * i));
-    }
-    packet += command;
-    packet.push_back('\0');
-    ASSERT_EQ(::send(fd_, packet.data(), packet.size(), MSG_NOSIGNAL), static_cast<ssize_t>(packet.size()));
-  }
-  // Exactly n bytes or fewer on EOF/timeout (2 s).
-  std::string ReadBytes(std::size_t n) {
-    std::string out;
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-    while (out.size() < n && std::chrono::steady_clock::now() < deadline) {
-      pollfd p{fd_, POLLIN, 0};
-      if (::poll(&p, 1, 100) <= 0) continue;
-      char buffer[65536];
-      const ssize_t r = ::recv(fd_, buffer, std::min(sizeof(buffer), n - out.size()), 0);
-      if (r <= 0) break;
-      out.append(buffer, static_cast<std::size_t>(r));
-    }
-    return out;
-  }
-  RawPacket Read(std::string* raw = nullptr) {
-    RawPacket p;
-    const std::string head = ReadBytes(8);
-    if (head.size() < 8) return p;
-    p.size = U32(head, 0);
-    p.type = U32(head, 4);
-    if (p.size >= 8 && p.size < (64u << 20)) p.payload = ReadBytes(p.size - 8);
-    if (raw) *raw = head + p.payload;
-    return p;
-  }
-  // Next packet that is not Data (frames may be in flight while commands are answered).
-  RawPacket ReadNonData() {
-    for (int i = 0; i < 100000; ++i) {
-      RawPacket p = Read();
-      if (p.type != 3) return p;
-    }
-    return {};
-  }
-  RawPacket Command(const std::string& command) {
-    Send(command);
-    return ReadNonData();
-  }
-
- private:
-  int fd_ = -1;
-  bool connected_ = false;
-};
 
 core::Take MakeTake() {
   core::Take take({"LEar", "REar", "Chin"}, 60, 100.0);
@@ -169,7 +84,8 @@ TEST_F(Conformance, GreetingBytesAndVersionNegotiation) {
   for (const char* unsupported : {"Version 1.29", "Version 2.0", "Version 1.22"}) {
     const RawPacket reply = client.Command(unsupported);
     EXPECT_EQ(reply.type, 0u) << unsupported;  // Error
-    EXPECT_EQ(reply.text(), "Version NOT supported") << unsupported;
+    // QTM's refusal, then which versions the emulator serves.
+    EXPECT_EQ(reply.text(), "Version NOT supported (this emulator serves 1.23 to 1.28)") << unsupported;
   }
   const RawPacket ok = client.Command("Version 1.23");
   EXPECT_EQ(ok.type, 1u);
@@ -197,7 +113,7 @@ TEST_F(Conformance, SimpleCommands) {
   EXPECT_EQ(client->Command("SetQTMEvent marker1").text(), "Event set");
   EXPECT_EQ(client->Command("Trig").text(), "Trig ok");
   EXPECT_EQ(client->Read().type, 6u);  // the Trigger event
-  EXPECT_EQ(client->Command("Start").text(), "Command requires master mode (send TakeControl)");
+  EXPECT_EQ(client->Command("Start").text(), "You must be master to issue this command");
   client->Send("GetCurrentFrame 3D");
   const RawPacket none = client->Read();
   EXPECT_EQ(none.type, 4u);  // NoMoreData before any capture
@@ -239,6 +155,7 @@ TEST_F(Conformance, CaptureStreamsTheTakeBitExactly) {
   auto client = Connect();
   EXPECT_EQ(client->Command("TakeControl").text(), "You are now master");
   EXPECT_EQ(client->Command("New").text(), "Creating new connection");
+  EXPECT_EQ(client->Read().payload, std::string(1, '\x01'));  // the Connected event New sends
   client->Send("StreamFrames AllFrames 3DRes");
   const RawPacket start = client->Command("Start");
   EXPECT_EQ(start.type, 1u);
@@ -330,7 +247,7 @@ TEST_F(Conformance, EleventhClientIsRefused) {
   ASSERT_TRUE(extra.connected());
   const RawPacket refused = extra.Read();
   EXPECT_EQ(refused.type, 0u);
-  EXPECT_NE(refused.text().find("Too many clients"), std::string::npos);
+  EXPECT_EQ(refused.text(), "Connection refused. Max number of clients reached.");  // QTM's words
   EXPECT_EQ(extra.ReadBytes(1), "");  // and closed
   clients.pop_back();                 // one leaves → a new one gets in
   for (int i = 0; i < 50 && tracker_->client_count() > 9; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(20));

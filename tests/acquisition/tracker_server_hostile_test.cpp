@@ -302,7 +302,7 @@ std::uint64_t FloodWithNew(RawClient& client, std::uint64_t count) {
     for (std::uint64_t i = 0; i < count; ++i) {
       const std::optional<Packet> packet = client.Next();
       if (!packet) return;
-      refused += packet->type == PacketType::kError && packet->Text() == "Command requires master mode (send TakeControl)";
+      refused += packet->type == PacketType::kError && packet->Text() == "You must be master to issue this command";
     }
   });
   const std::string one = EncodeCommand("New");
