@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <utility>
 
 #include <fmt/format.h>
 
@@ -25,6 +26,104 @@ bool InRange(double value, double low, double high) { return std::isfinite(value
 }
 
 }  // namespace
+
+SourceChannel::SourceChannel(std::size_t capacity, WhenFull when_full)
+    : capacity_(std::max<std::size_t>(capacity, 1)), when_full_(when_full) {}
+
+bool SourceChannel::WaitForRoom(std::unique_lock<std::mutex>& lock) {
+  if (when_full_ == WhenFull::kWait)
+    space_ready_.wait(lock, [&] { return closed_ || queue_.size() < capacity_; });
+  return !closed_;
+}
+
+void SourceChannel::QueueLocked(Frame frame) {
+  if (queue_.size() >= capacity_) {  // kDropOldest: never block the producer on a slow consumer
+    queue_.pop_front();
+    ++queue_drops_;
+    ++status_.frames_dropped;
+  }
+  queue_.push_back(std::move(frame));
+}
+
+void SourceChannel::PushEvent(SourceEvent::Kind kind, std::string text, std::int64_t received_ns) {
+  std::lock_guard lock(mutex_);
+  events_.push_back({kind, std::move(text), received_ns});
+}
+
+void SourceChannel::SetState(SourceState state, const std::string& message) {
+  {
+    std::lock_guard lock(mutex_);
+    if (status_.state == state && status_.message == message) return;
+    status_.state = state;
+    status_.message = message;
+    ++status_.status_sequence;
+  }
+  frame_ready_.notify_all();
+}
+
+bool SourceChannel::SleepUntil(std::chrono::steady_clock::time_point deadline) {
+  std::unique_lock lock(mutex_);
+  wake_.wait_until(lock, deadline, [&] { return closed_; });
+  return !closed_;
+}
+
+void SourceChannel::Close() {
+  {
+    std::lock_guard lock(mutex_);
+    closed_ = true;
+  }
+  frame_ready_.notify_all();
+  space_ready_.notify_all();
+  wake_.notify_all();
+}
+
+void SourceChannel::Open() {
+  std::lock_guard lock(mutex_);
+  closed_ = false;
+}
+
+bool SourceChannel::closed() const {
+  std::lock_guard lock(mutex_);
+  return closed_;
+}
+
+std::optional<Frame> SourceChannel::NextFrame(std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mutex_);
+  frame_ready_.wait_for(lock, timeout, [&] {
+    return !queue_.empty() || closed_ || status_.state == SourceState::kFinished;
+  });
+  if (queue_.empty()) return std::nullopt;
+  Frame frame = std::move(queue_.front());
+  queue_.pop_front();
+  lock.unlock();
+  space_ready_.notify_one();
+  return frame;
+}
+
+std::vector<SourceEvent> SourceChannel::TakeEvents() {
+  std::lock_guard lock(mutex_);
+  return std::exchange(events_, {});
+}
+
+SourceStatus SourceChannel::status() const {
+  std::lock_guard lock(mutex_);
+  return status_;
+}
+
+SourceState SourceChannel::state() const {
+  std::lock_guard lock(mutex_);
+  return status_.state;
+}
+
+std::uint64_t SourceChannel::queue_drops() const {
+  std::lock_guard lock(mutex_);
+  return queue_drops_;
+}
+
+std::size_t SourceChannel::queued() const {
+  std::lock_guard lock(mutex_);
+  return queue_.size();
+}
 
 const char* ToString(SourceState state) {
   switch (state) {

@@ -3,8 +3,11 @@
 // runs its own I/O thread; consumers pull frames from a bounded queue and watch a status channel.
 // Exceptions never cross from that thread: failures become status updates (state + message).
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
+#include <deque>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -90,6 +93,77 @@ struct SourceEvent {
   enum class Kind { kCaptureStarted, kCaptureStopped, kConnectionLost, kReconnected, kOther } kind = Kind::kOther;
   std::string text;
   std::int64_t received_ns = 0;
+};
+
+// What every source shares with its consumers, so an adapter is its protocol and nothing else:
+// the bounded frame queue, the pending events and the status block, under one lock of their own.
+// The source's I/O thread produces; any thread consumes. Close() (the source's Stop) wakes every
+// wait at once: NextFrame then returns what is still queued and nullopt without waiting, and the
+// producer's Push (when it waits for room) and SleepUntil return false.
+class SourceChannel {
+ public:
+  enum class WhenFull {
+    kDropOldest,  // live sources: the oldest frame goes, counted in queue_drops and frames_dropped
+    kWait,        // replays: Push waits for room (back-pressure instead of loss)
+  };
+  SourceChannel(std::size_t capacity, WhenFull when_full);
+
+  // Producer side. Queues a frame, running `update` on the status under the same lock first (the
+  // frame's counters, the state), so a consumer never sees the frame without them. False when the
+  // channel is closed (nothing is queued, `update` does not run).
+  template <typename Update>
+  bool Push(Frame frame, Update&& update) {
+    std::unique_lock lock(mutex_);
+    if (!WaitForRoom(lock)) return false;
+    update(status_);
+    QueueLocked(std::move(frame));
+    lock.unlock();
+    frame_ready_.notify_one();
+    return true;
+  }
+  bool Push(Frame frame) {
+    return Push(std::move(frame), [](SourceStatus&) {});
+  }
+  void PushEvent(SourceEvent::Kind kind, std::string text, std::int64_t received_ns);
+  // State + message; status_sequence counts the changes (setting the same pair again is none).
+  // kFinished also ends NextFrame's waiting once the queue is empty.
+  void SetState(SourceState state, const std::string& message);
+  // Any other change to the status, under the lock (`edit` must not call back into the channel).
+  template <typename Edit>
+  void UpdateStatus(Edit&& edit) {
+    {
+      std::lock_guard lock(mutex_);
+      edit(status_);
+    }
+    frame_ready_.notify_all();  // a state change may end a consumer's wait
+  }
+  // Waits until `deadline` or Close(), whichever is first; false when closed.
+  bool SleepUntil(std::chrono::steady_clock::time_point deadline);
+  void Close();  // see above; idempotent
+  void Open();   // before the source starts (again)
+  bool closed() const;
+
+  // Consumer side (MarkerSource's NextFrame/TakeEvents/status).
+  std::optional<Frame> NextFrame(std::chrono::milliseconds timeout);
+  std::vector<SourceEvent> TakeEvents();
+  SourceStatus status() const;
+  SourceState state() const;          // status().state without copying the rest
+  std::uint64_t queue_drops() const;  // frames dropped because the consumer did not keep up
+  std::size_t queued() const;
+
+ private:
+  bool WaitForRoom(std::unique_lock<std::mutex>& lock);  // false when closed
+  void QueueLocked(Frame frame);
+
+  const std::size_t capacity_;
+  const WhenFull when_full_;
+  mutable std::mutex mutex_;
+  std::condition_variable frame_ready_, space_ready_, wake_;  // wake_: SleepUntil, ended by Close
+  std::deque<Frame> queue_;
+  std::vector<SourceEvent> events_;
+  SourceStatus status_;
+  std::uint64_t queue_drops_ = 0;
+  bool closed_ = false;
 };
 
 class MarkerSource {

@@ -149,7 +149,9 @@ QtmClientOptions QtmClientOptions::FromUrl(const std::string& url) {
   return options;
 }
 
-QtmClient::QtmClient(QtmClientOptions options) : options_(std::move(options)) { options_.Check(); }
+QtmClient::QtmClient(QtmClientOptions options)
+    : options_((options.Check(), std::move(options))),
+      channel_(options_.queue_capacity, SourceChannel::WhenFull::kDropOldest) {}
 
 QtmClient::~QtmClient() { Stop(); }
 
@@ -158,6 +160,7 @@ void QtmClient::Start() {
   wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
   if (wake_fd_ < 0) throw IoError(std::string("eventfd: ") + std::strerror(errno));
   stop_ = false;
+  channel_.Open();
   SetState(SourceState::kConnecting, "connecting to " + options_.host + ":" + std::to_string(options_.port));
   thread_ = std::thread([this] { Run(); });
 }
@@ -167,31 +170,18 @@ void QtmClient::Stop() {
   stop_ = true;
   const std::uint64_t one = 1;
   [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof(one));
-  stop_cv_.notify_all();
+  channel_.Close();  // ends the backoff sleep, and every consumer's NextFrame wait
   thread_.join();
   UniqueFd(wake_fd_).Reset();
   wake_fd_ = -1;
   SetState(SourceState::kFinished, "stopped");
-  frame_cv_.notify_all();
 }
 
-std::optional<Frame> QtmClient::NextFrame(std::chrono::milliseconds timeout) {
-  std::unique_lock lock(mutex_);
-  if (!frame_cv_.wait_for(lock, timeout, [&] { return !queue_.empty(); })) return std::nullopt;
-  Frame frame = std::move(queue_.front());
-  queue_.pop_front();
-  return frame;
-}
+std::optional<Frame> QtmClient::NextFrame(std::chrono::milliseconds timeout) { return channel_.NextFrame(timeout); }
 
-std::vector<SourceEvent> QtmClient::TakeEvents() {
-  std::lock_guard lock(mutex_);
-  return std::exchange(events_, {});
-}
+std::vector<SourceEvent> QtmClient::TakeEvents() { return channel_.TakeEvents(); }
 
-SourceStatus QtmClient::status() const {
-  std::lock_guard lock(mutex_);
-  return status_;
-}
+SourceStatus QtmClient::status() const { return channel_.status(); }
 
 StreamDescription QtmClient::description() const {
   std::lock_guard lock(mutex_);
@@ -199,8 +189,13 @@ StreamDescription QtmClient::description() const {
 }
 
 QtmClient::Stats QtmClient::stats() const {
-  std::lock_guard lock(mutex_);
-  return stats_;
+  Stats stats;
+  {
+    std::lock_guard lock(mutex_);
+    stats = stats_;
+  }
+  stats.queue_drops = channel_.queue_drops();
+  return stats;
 }
 
 bool QtmClient::StartCapture() {
@@ -245,17 +240,10 @@ std::string QtmClient::last_command_error() const {
   return last_command_error_;
 }
 
-void QtmClient::SetState(SourceState state, const std::string& message) {
-  std::lock_guard lock(mutex_);
-  if (status_.state == state && status_.message == message) return;
-  status_.state = state;
-  status_.message = message;
-  ++status_.status_sequence;
-}
+void QtmClient::SetState(SourceState state, const std::string& message) { channel_.SetState(state, message); }
 
 void QtmClient::PushEvent(SourceEvent::Kind kind, const std::string& text) {
-  std::lock_guard lock(mutex_);
-  events_.push_back({kind, text, MonotonicNs()});
+  channel_.PushEvent(kind, text, MonotonicNs());
 }
 
 bool QtmClient::HandleFrame(Frame frame, bool datagram) {
@@ -283,10 +271,10 @@ bool QtmClient::HandleFrame(Frame frame, bool datagram) {
     ++stats_.udp_late;  // reordered or duplicated on the way: keep the frames in order
     return false;
   }
+  std::uint64_t gap = 0;
   if (last_frame_number_ && frame.frame_number > *last_frame_number_ + 1) {
-    const std::uint64_t gap = frame.frame_number - *last_frame_number_ - 1;
+    gap = frame.frame_number - *last_frame_number_ - 1;
     stats_.frame_gaps += gap;
-    status_.frames_dropped += gap;
   }
   last_frame_number_ = frame.frame_number;
   const std::int64_t offset = frame.received_ns - frame.timestamp_us * 1000;
@@ -294,26 +282,23 @@ bool QtmClient::HandleFrame(Frame frame, bool datagram) {
     min_offset_ns_ = offset;
     have_offset_ = true;
   }
-  status_.latency_ms = static_cast<double>(offset - min_offset_ns_) / 1e6;
+  const double latency_ms = static_cast<double>(offset - min_offset_ns_) / 1e6;
   recent_ns_.push_back(frame.received_ns);
   while (!recent_ns_.empty() && recent_ns_.front() < frame.received_ns - 1'000'000'000) recent_ns_.pop_front();
-  status_.rate_hz = static_cast<double>(recent_ns_.size());
-  ++status_.frames_received;
-  if (status_.state == SourceState::kStalled) {
-    status_.state = SourceState::kStreaming;
-    status_.message = "frames again";
-    ++status_.status_sequence;
-  }
-  if (queue_.size() >= options_.queue_capacity) {
-    // Never block the socket reader on a slow consumer: the oldest frame goes, counted.
-    queue_.pop_front();
-    ++stats_.queue_drops;
-    ++status_.frames_dropped;
-  }
-  queue_.push_back(std::move(frame));
-  // Notify after unlocking: a consumer woken while the lock is still held would only block on it.
+  const auto rate_hz = static_cast<double>(recent_ns_.size());
   lock.unlock();
-  frame_cv_.notify_one();
+  // Never blocks the socket reader on a slow consumer: a full queue drops its oldest, counted.
+  channel_.Push(std::move(frame), [&](SourceStatus& status) {
+    status.frames_dropped += gap;
+    status.latency_ms = latency_ms;
+    status.rate_hz = rate_hz;
+    ++status.frames_received;
+    if (status.state == SourceState::kStalled) {
+      status.state = SourceState::kStreaming;
+      status.message = "frames again";
+      ++status.status_sequence;
+    }
+  });
   return true;
 }
 
@@ -329,9 +314,11 @@ void QtmClient::Run() {
       why = e.detail();
       Log().error("QTM client {}:{}: malformed or unrecordable parameters, closing the connection: {}", options_.host,
                   options_.port, why);
-      std::lock_guard lock(mutex_);
-      ++stats_.protocol_errors;
-      status_.refused = why;
+      {
+        std::lock_guard lock(mutex_);
+        ++stats_.protocol_errors;
+      }
+      channel_.UpdateStatus([&](SourceStatus& status) { status.refused = why; });
     } catch (const ProtocolError& e) {
       why = e.what();
       Log().error("QTM client {}:{}: malformed data, closing the connection: {}", options_.host, options_.port, why);
@@ -342,9 +329,9 @@ void QtmClient::Run() {
       Log().warn("QTM client {}:{}: {}", options_.host, options_.port, why);
     }
     std::deque<std::shared_ptr<Command>> orphaned;
+    if (!why.empty()) channel_.UpdateStatus([&](SourceStatus& status) { status.last_error = why; });
     {
       std::lock_guard lock(mutex_);
-      if (!why.empty()) status_.last_error = why;
       streamed = streamed || connected_;
       connected_ = false;
       orphaned.swap(commands_);
@@ -358,10 +345,7 @@ void QtmClient::Run() {
     }
     SetState(SourceState::kDisconnected, why.empty() ? "connection closed" : why);
     if (!options_.reconnect) break;
-    {
-      std::unique_lock lock(mutex_);
-      stop_cv_.wait_for(lock, backoff, [&] { return stop_.load(); });
-    }
+    channel_.SleepUntil(Clock::now() + backoff);  // Stop() ends it at once
     backoff = std::min(backoff * 2, options_.max_backoff);
     if (!stop_) SetState(SourceState::kConnecting, "reconnecting to " + options_.host + ":" + std::to_string(options_.port));
   }
@@ -515,8 +499,8 @@ bool QtmClient::Session() {
   bool reconnected = false;
   shape_.emplace(description);  // what every frame of this connection must look like
   {
+    channel_.UpdateStatus([](SourceStatus& status) { status.refused.clear(); });
     std::lock_guard lock(mutex_);
-    status_.refused.clear();
     description_ = std::move(description);
     stats_.version_minor = version;
     reconnected = stats_.connections > 0;
@@ -569,11 +553,12 @@ bool QtmClient::Session() {
         Log().warn("QTM client: the tracker reports an error: {}", packet->Text());
       dispatch(*packet);
     }
-    bool may_stall = false;  // one lock per iteration: the consumer contends for this mutex
+    bool may_stall = false;
     {
       std::lock_guard lock(mutex_);
-      may_stall = capturing_ && status_.state == SourceState::kStreaming;
+      may_stall = capturing_;
     }
+    may_stall = may_stall && channel_.state() == SourceState::kStreaming;
     if (may_stall && Clock::now() - last_data > options_.stall_timeout)
       SetState(SourceState::kStalled, "no frames for " + std::to_string(options_.stall_timeout.count()) + " ms");
   }

@@ -148,11 +148,8 @@ class QtmClient : public MarkerSource {
   std::atomic<bool> stop_{false};
   int wake_fd_ = -1;  // eventfd: wakes the I/O thread for Stop() and posted commands
 
+  SourceChannel channel_;     // frames (the oldest dropped when full), events, status
   mutable std::mutex mutex_;  // guards everything below
-  std::condition_variable frame_cv_, stop_cv_;
-  std::deque<Frame> queue_;
-  std::vector<SourceEvent> events_;
-  SourceStatus status_;
   StreamDescription description_;
   Stats stats_;
   std::deque<std::shared_ptr<Command>> commands_;  // posted, not yet sent

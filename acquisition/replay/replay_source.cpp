@@ -72,12 +72,14 @@ ReplaySourceOptions ParseReplayUrl(const std::string& url) {
   return options;
 }
 
-ReplaySource::ReplaySource(ReplaySourceOptions options) : options_(std::move(options)) { options_.Check(); }
+ReplaySource::ReplaySource(ReplaySourceOptions options)
+    : options_((options.Check(), std::move(options))), channel_(options_.queue_capacity, SourceChannel::WhenFull::kWait) {}
 
 ReplaySource::ReplaySource(core::Take take, ReplaySourceOptions options)
-    : options_(std::move(options)), take_(std::move(take)), have_take_(true) {
-  options_.Check();
-}
+    : options_((options.Check(), std::move(options))),
+      take_(std::move(take)),
+      have_take_(true),
+      channel_(options_.queue_capacity, SourceChannel::WhenFull::kWait) {}
 
 ReplaySource::~ReplaySource() { Stop(); }
 
@@ -112,49 +114,31 @@ void ReplaySource::Start() {
     SetState(SourceState::kDisconnected, error.what());
     throw;
   }
-  stop_ = false;
+  channel_.Open();
   thread_ = std::thread([this] { Run(); });
 }
 
 void ReplaySource::Stop() {
   if (!thread_.joinable()) return;
-  {
-    std::lock_guard lock(mutex_);
-    stop_ = true;
-  }
-  space_ready_.notify_all();
-  frame_ready_.notify_all();
+  channel_.Close();  // wakes the player wherever it waits, and every consumer
   thread_.join();
-  std::lock_guard lock(mutex_);
   // An error state keeps its message; a playback cut short is "finished: stopped".
-  if (status_.state == SourceState::kStreaming || status_.state == SourceState::kConnecting) {
-    status_.state = SourceState::kFinished;
-    status_.message = "stopped";
-    ++status_.status_sequence;
-  }
-}
-
-std::optional<Frame> ReplaySource::NextFrame(std::chrono::milliseconds timeout) {
-  std::unique_lock lock(mutex_);
-  frame_ready_.wait_for(lock, timeout, [&] {
-    return !queue_.empty() || stop_.load() || status_.state == SourceState::kFinished;
+  channel_.UpdateStatus([](SourceStatus& status) {
+    if (status.state == SourceState::kStreaming || status.state == SourceState::kConnecting) {
+      status.state = SourceState::kFinished;
+      status.message = "stopped";
+      ++status.status_sequence;
+    }
   });
-  if (queue_.empty()) return std::nullopt;
-  Frame frame = std::move(queue_.front());
-  queue_.pop_front();
-  lock.unlock();
-  space_ready_.notify_one();
-  return frame;
 }
 
-std::vector<SourceEvent> ReplaySource::TakeEvents() {
-  std::lock_guard lock(mutex_);
-  return std::exchange(events_, {});
-}
+std::optional<Frame> ReplaySource::NextFrame(std::chrono::milliseconds timeout) { return channel_.NextFrame(timeout); }
+
+std::vector<SourceEvent> ReplaySource::TakeEvents() { return channel_.TakeEvents(); }
 
 SourceStatus ReplaySource::status() const {
+  SourceStatus status = channel_.status();
   std::lock_guard lock(mutex_);
-  SourceStatus status = status_;
   const std::int64_t since = NowNs() - 1'000'000'000;
   status.rate_hz = static_cast<double>(std::count_if(emitted_ns_.begin(), emitted_ns_.end(),
                                                      [&](std::int64_t t) { return t >= since; }));
@@ -166,12 +150,7 @@ StreamDescription ReplaySource::description() const {
   return description_;
 }
 
-void ReplaySource::SetState(SourceState state, const std::string& message) {
-  std::lock_guard lock(mutex_);
-  status_.state = state;
-  status_.message = message;
-  ++status_.status_sequence;
-}
+void ReplaySource::SetState(SourceState state, const std::string& message) { channel_.SetState(state, message); }
 
 Frame ReplaySource::MakeFrame(std::int64_t index) const {
   const std::int64_t frames = take_.frame_count();
@@ -222,30 +201,28 @@ void ReplaySource::Run() {
     for (std::int64_t index = 0; frames > 0 && (options_.loop || index < frames); ++index) {
       const auto due = start + std::chrono::duration_cast<Clock::duration>(
                                    std::chrono::duration<double>(options_.speed > 0 ? index / frames_per_second : 0.0));
-      std::unique_lock lock(mutex_);
-      if (options_.speed > 0) space_ready_.wait_until(lock, due, [&] { return stop_.load(); });
-      // Back-pressure instead of dropping: a replay has all the time in the world. The slices
-      // keep the wait bounded even if a notification were missed.
-      while (!stop_ && queue_.size() >= options_.queue_capacity) space_ready_.wait_for(lock, std::chrono::milliseconds(100));
-      if (stop_) return;
+      if (options_.speed > 0 && !channel_.SleepUntil(due)) return;
       Frame frame = MakeFrame(index);
       const std::int64_t now = NowNs();
       frame.received_ns = now;
       const auto [first, last] = events_by_row.equal_range(index % frames);
-      for (auto it = first; it != last; ++it) events_.push_back({SourceEvent::Kind::kOther, it->second, now});
-      queue_.push_back(std::move(frame));
-      ++status_.frames_received;
-      // Lateness against the schedule: how far the player is behind real time.
-      status_.latency_ms = options_.speed > 0 ? std::chrono::duration<double, std::milli>(Clock::now() - due).count() : 0.0;
+      for (auto it = first; it != last; ++it) channel_.PushEvent(SourceEvent::Kind::kOther, it->second, now);
+      // Back-pressure instead of dropping (the channel waits for room): a replay has all the time
+      // in the world.
+      const bool queued = channel_.Push(std::move(frame), [&](SourceStatus& status) {
+        ++status.frames_received;
+        // Lateness against the schedule: how far the player is behind real time.
+        status.latency_ms = options_.speed > 0 ? std::chrono::duration<double, std::milli>(Clock::now() - due).count() : 0.0;
+        if (status.state != SourceState::kStreaming) {
+          status.state = SourceState::kStreaming;
+          status.message = "replaying " + options_.file.string();
+          ++status.status_sequence;
+        }
+      });
+      if (!queued) return;  // stopped
+      std::lock_guard lock(mutex_);
       emitted_ns_.push_back(now);
       while (!emitted_ns_.empty() && emitted_ns_.front() < now - 1'000'000'000) emitted_ns_.pop_front();
-      if (status_.state != SourceState::kStreaming) {
-        status_.state = SourceState::kStreaming;
-        status_.message = "replaying " + options_.file.string();
-        ++status_.status_sequence;
-      }
-      lock.unlock();
-      frame_ready_.notify_one();
     }
     SetState(SourceState::kFinished, "end of file " + options_.file.string() + " (" + std::to_string(frames) + " frames)");
   } catch (const std::exception& error) {
@@ -253,7 +230,6 @@ void ReplaySource::Run() {
   } catch (...) {
     SetState(SourceState::kDisconnected, "replay stopped: unknown error");
   }
-  frame_ready_.notify_all();
 }
 
 }  // namespace facecap::acq

@@ -80,12 +80,8 @@ class ReplaySource : public MarkerSource {
   std::vector<AnalogGroup> analog_groups_;
 
   std::thread thread_;
-  std::atomic<bool> stop_{false};
-  mutable std::mutex mutex_;
-  std::condition_variable frame_ready_, space_ready_;
-  std::deque<Frame> queue_;
-  std::vector<SourceEvent> events_;
-  SourceStatus status_;
+  SourceChannel channel_;       // frames (back-pressure, never dropped), events, status
+  mutable std::mutex mutex_;    // guards description_ and emitted_ns_
   std::deque<std::int64_t> emitted_ns_;  // for the measured rate over the last second
 };
 

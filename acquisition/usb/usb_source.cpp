@@ -76,7 +76,9 @@ UsbSourceOptions ParseUsbUrl(const std::string& url) {
 }
 
 UsbSource::UsbSource(std::unique_ptr<UsbTransport> transport, UsbSourceOptions options)
-    : transport_(std::move(transport)), options_(options) {
+    : transport_(std::move(transport)),
+      options_(options),
+      channel_(options_.queue_capacity, SourceChannel::WhenFull::kDropOldest) {
   FACECAP_CHECK(transport_ != nullptr);
   options_.Check();
 }
@@ -86,39 +88,26 @@ UsbSource::~UsbSource() { Stop(); }
 void UsbSource::Start() {
   if (thread_.joinable()) return;
   stop_ = false;
+  channel_.Open();
   SetState(SourceState::kConnecting, "opening USB device " + DeviceId(options_.vendor_id, options_.product_id));
   thread_ = std::thread([this] { Run(); });
 }
 
 void UsbSource::Stop() {
   if (!thread_.joinable()) return;
-  {
-    std::lock_guard lock(mutex_);
-    stop_ = true;
-  }
-  wake_.notify_all();
-  frame_ready_.notify_all();
+  stop_ = true;
+  channel_.Close();  // wakes the I/O thread's sleeps and every consumer
   thread_.join();
   SetState(SourceState::kFinished, "stopped");
 }
 
-std::optional<Frame> UsbSource::NextFrame(std::chrono::milliseconds timeout) {
-  std::unique_lock lock(mutex_);
-  frame_ready_.wait_for(lock, timeout, [&] { return !queue_.empty() || stop_.load(); });
-  if (queue_.empty()) return std::nullopt;
-  Frame frame = std::move(queue_.front());
-  queue_.pop_front();
-  return frame;
-}
+std::optional<Frame> UsbSource::NextFrame(std::chrono::milliseconds timeout) { return channel_.NextFrame(timeout); }
 
-std::vector<SourceEvent> UsbSource::TakeEvents() {
-  std::lock_guard lock(mutex_);
-  return std::exchange(events_, {});
-}
+std::vector<SourceEvent> UsbSource::TakeEvents() { return channel_.TakeEvents(); }
 
 SourceStatus UsbSource::status() const {
+  SourceStatus status = channel_.status();
   std::lock_guard lock(mutex_);
-  SourceStatus status = status_;
   const std::int64_t since = NowNs() - 1'000'000'000;
   status.rate_hz = static_cast<double>(std::count_if(arrivals_ns_.begin(), arrivals_ns_.end(),
                                                      [&](std::int64_t t) { return t >= since; }));
@@ -131,28 +120,25 @@ StreamDescription UsbSource::description() const {
 }
 
 UsbSourceStats UsbSource::stats() const {
-  std::lock_guard lock(mutex_);
-  return stats_;
+  UsbSourceStats stats;
+  {
+    std::lock_guard lock(mutex_);
+    stats = stats_;
+  }
+  stats.queue_drops = channel_.queue_drops();
+  return stats;
 }
 
 void UsbSource::SetState(SourceState state, const std::string& message) {
-  std::lock_guard lock(mutex_);
-  if (status_.state == state && status_.message == message) return;
-  if (status_.state != state) Log().info("USB {}: {} ({})", DeviceId(options_.vendor_id, options_.product_id), ToString(state), message);
-  status_.state = state;
-  status_.message = message;
-  ++status_.status_sequence;
+  if (channel_.state() != state)
+    Log().info("USB {}: {} ({})", DeviceId(options_.vendor_id, options_.product_id), ToString(state), message);
+  channel_.SetState(state, message);
 }
 
-void UsbSource::PushEvent(SourceEvent::Kind kind, const std::string& text) {
-  std::lock_guard lock(mutex_);
-  events_.push_back({kind, text, NowNs()});
-}
+void UsbSource::PushEvent(SourceEvent::Kind kind, const std::string& text) { channel_.PushEvent(kind, text, NowNs()); }
 
 bool UsbSource::Sleep(std::chrono::milliseconds duration) {
-  std::unique_lock lock(mutex_);
-  wake_.wait_for(lock, duration, [&] { return stop_.load(); });
-  return !stop_;
+  return channel_.SleepUntil(std::chrono::steady_clock::now() + duration) && !stop_;
 }
 
 void UsbSource::Run() {
@@ -246,8 +232,8 @@ UsbSource::ReadOutcome UsbSource::ReadOnce(std::vector<std::uint8_t>& buffer) {
       {
         std::lock_guard lock(mutex_);
         if (result.bytes == 0) ++stats_.timeouts;
-        state = status_.state;
       }
+      state = channel_.state();
       if (state == SourceState::kStreaming && now - last_data_ >= options_.stall_after)
         SetState(SourceState::kStalled,
                  "no data from the device for " +
@@ -363,25 +349,21 @@ void UsbSource::HandleFrame(const std::vector<std::uint8_t>& payload) {
     frame.analog.push_back(std::move(block));
   }
   const bool reconnected = std::exchange(reconnecting_, false);
-  SourceState state;
+  const std::int64_t now = NowNs();
   {
     std::lock_guard lock(mutex_);
-    state = status_.state;
-    if (queue_.size() >= options_.queue_capacity) {
-      // Dropping the oldest keeps a live view current; the recorder sees it as a gap.
-      queue_.pop_front();
-      ++stats_.queue_overflows;
-      ++status_.frames_dropped;
-    }
-    status_.frames_dropped += gap;
-    ++status_.frames_received;
-    const std::int64_t now = NowNs();
-    status_.latency_ms = static_cast<double>(now - frame.received_ns) / 1e6;
     arrivals_ns_.push_back(now);
     while (!arrivals_ns_.empty() && arrivals_ns_.front() < now - 1'000'000'000) arrivals_ns_.pop_front();
-    queue_.push_back(std::move(frame));
   }
-  frame_ready_.notify_one();
+  // Dropping the oldest when full keeps a live view current; the recorder sees it as a gap.
+  SourceState state = SourceState::kStreaming;
+  const double latency_ms = static_cast<double>(now - frame.received_ns) / 1e6;
+  channel_.Push(std::move(frame), [&](SourceStatus& status) {
+    state = status.state;
+    status.frames_dropped += gap;
+    ++status.frames_received;
+    status.latency_ms = latency_ms;
+  });
   if (state != SourceState::kStreaming)
     SetState(SourceState::kStreaming, reconnected ? "streaming again after reconnecting" : "streaming");
 }

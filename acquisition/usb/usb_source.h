@@ -62,7 +62,7 @@ struct UsbSourceStats {
   std::uint64_t header_errors = 0;
   std::uint64_t skipped_bytes = 0;
   std::uint64_t malformed_records = 0; // good CRC but a payload that does not decode/match
-  std::uint64_t queue_overflows = 0;   // frames pushed out of a full queue (also in frames_dropped)
+  std::uint64_t queue_drops = 0;       // frames pushed out of a full queue (also in frames_dropped)
 };
 
 class UsbSource : public MarkerSource {
@@ -98,11 +98,8 @@ class UsbSource : public MarkerSource {
   std::thread thread_;
   std::atomic<bool> stop_{false};
 
+  SourceChannel channel_;     // frames (the oldest dropped when full), events, status
   mutable std::mutex mutex_;  // guards everything below
-  std::condition_variable frame_ready_, wake_;
-  std::deque<Frame> queue_;
-  std::vector<SourceEvent> events_;
-  SourceStatus status_;
   StreamDescription description_;
   bool have_description_ = false;
   UsbSourceStats stats_;

@@ -14,6 +14,8 @@ facecap_add_test(catalog_test SOURCES catalog_test.cpp DEPS ${acq_deps} PkgConfi
 facecap_add_test(usb_test SOURCES usb_test.cpp DEPS ${acq_deps} LABEL acquisition)
 # Replay source
 facecap_add_test(replay_test SOURCES replay_test.cpp DEPS ${acq_deps} LABEL acquisition)
+# The frame queue, events and status every source shares
+facecap_add_test(source_channel_test SOURCES source_channel_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
 # Live audio through a private PulseAudio daemon per test
 facecap_add_test(pulse_audio_test SOURCES pulse_audio_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 180)
 # The recording workflow: a replayed marker file and audio through a private PulseAudio daemon
