@@ -245,7 +245,8 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
         std::lock_guard lock(mutex_);
         if (master_) holder = master_->peer;
       }
-      return error(holder + " is already master");
+      // QTM names the master ("127.0.0.1 (1832) is already master"); the studio shows this text.
+      return error("Another client is already master (" + holder + ")");
     }
     return reply("You are now master");
   }

@@ -465,7 +465,11 @@ void EmulatedTracker::DiscoveryLoop() {
       reply.base_port = static_cast<std::uint16_t>(port_ - 1);
       const std::string bytes = EncodeDiscoverReply(reply);
       from.sin_port = htons(reply_port);
-      ::sendto(udp_fd_, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&from), sizeof(from));
+      // A client takes the reply's source as the tracker's address. A loopback tracker answers a
+      // broadcast from its own bind address (the data socket's), never from the interface the
+      // broadcast came in on, where nothing listens.
+      const int reply_fd = IsLoopback(MakeAddress(options_.bind_address, 0)) ? data_fd_ : udp_fd_;
+      ::sendto(reply_fd, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&from), sizeof(from));
     } catch (const Error& e) {
       Log().debug("emulated tracker: ignoring a datagram that is not a discover request: {}", e.what());
     }

@@ -95,6 +95,7 @@ void AddTrackerSim(CLI::App& app) {
       options.out_dir = simulated->path;
       options.sentences = args->simulate;
       options.seed = args->seed;
+      options.unlabelled = args->unlabelled;  // markers_unlabelled.c3d too, to serve with --unlabelled
       if (!args->emotion.empty()) {
         const auto emotion = core::ParseEmotion(args->emotion);
         if (!emotion) throw OptionsError("--emotion \"" + args->emotion + "\" is not a known emotion");

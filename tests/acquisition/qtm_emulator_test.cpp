@@ -438,7 +438,11 @@ std::optional<std::string> BroadcastDiscover(const char* broadcast, std::uint16_
   pollfd p{fd, POLLIN, 0};
   if (::poll(&p, 1, 5000) > 0) {
     char buffer[512];
-    const ssize_t n = ::recv(fd, buffer, sizeof(buffer), 0);
+    sockaddr_in from{};
+    socklen_t from_len = sizeof(from);
+    const ssize_t n = ::recvfrom(fd, buffer, sizeof(buffer), 0, reinterpret_cast<sockaddr*>(&from), &from_len);
+    // The reply comes from where the tracker listens (127.0.0.1), which is where clients connect.
+    EXPECT_EQ(ntohl(from.sin_addr.s_addr), INADDR_LOOPBACK) << broadcast;
     if (n > 10) reply = std::string(buffer + 8, static_cast<std::size_t>(n) - 8);
   }
   ::close(fd);
