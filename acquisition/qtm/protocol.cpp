@@ -389,13 +389,18 @@ std::string EncodeDataPacket(const Frame& frame, std::span<const ComponentReques
     const ComponentType type = request.type;
     if (type == ComponentType::kTimecode && frame.timecodes.empty()) continue;
     if (!IsSupported(type)) continue;
-    Frame selected;  // the analog blocks this request sends
+    Frame selected;  // the analog blocks this request sends, when not all of the frame's
+    const Frame* analog = &frame;
     if (type == ComponentType::kAnalog) {
-      selected.analog = request.channels.empty() ? frame.analog : SelectAnalogChannels(frame.analog, request.channels, snapshot);
-      if (!HasAnalogSamples(selected)) continue;
+      if (!request.channels.empty()) {
+        selected.analog = SelectAnalogChannels(frame.analog, request.channels, snapshot);
+        analog = &selected;
+      }
+      if (!HasAnalogSamples(*analog)) continue;
     } else if (type == ComponentType::kAnalogSingle) {
       if (!snapshot) continue;
       selected.analog = SelectAnalogChannels(snapshot->latest, request.channels, snapshot);
+      analog = &selected;
       if (selected.analog.empty()) continue;
     }
     const std::size_t at = BeginComponent(w, type);
@@ -404,11 +409,11 @@ std::string EncodeDataPacket(const Frame& frame, std::span<const ComponentReques
       case ComponentType::k3dRes: Encode3d(w, frame, true); break;
       case ComponentType::k3dNoLabels: Encode3dNoLabels(w, frame, false); break;
       case ComponentType::k3dNoLabelsRes: Encode3dNoLabels(w, frame, true); break;
-      case ComponentType::kAnalog: EncodeAnalog(w, selected); break;
+      case ComponentType::kAnalog: EncodeAnalog(w, *analog); break;
       case ComponentType::kAnalogSingle:
         // Per device: id, channel count, the latest value of each channel (QTM RT component 13).
-        w.U32(static_cast<std::uint32_t>(selected.analog.size()));
-        for (const AnalogBlock& b : selected.analog) {
+        w.U32(static_cast<std::uint32_t>(analog->analog.size()));
+        for (const AnalogBlock& b : analog->analog) {
           w.U32(b.device_id);
           w.U32(b.channel_count);
           for (std::uint32_t c = 0; c < b.channel_count; ++c)

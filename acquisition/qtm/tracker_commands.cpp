@@ -224,7 +224,7 @@ bool EmulatedTracker::HandleCommand(Client& client, std::string_view text) {
   }
   if (verb == "takecontrol") {
     // QTM asks for the password only when one is configured; then it must match exactly.
-    if (!options_.password.empty() && (words.size() < 2 || command.rest != options_.password))
+    if (!options_.password.empty() && (words.size() != 2 || words[1] != options_.password))
       return error("Wrong or missing password");
     {
       std::lock_guard lock(mutex_);
@@ -398,8 +398,11 @@ bool EmulatedTracker::HandleSettings(Client& client, std::string_view xml) {
     std::lock_guard lock(mutex_);
     if (capturing_) {
       why = "a capture is running; change settings between captures";
-    } else if (request.frequency_hz && !(*request.frequency_hz > 0 && *request.frequency_hz <= kMaxStreamRateHz)) {
-      why = "General/Frequency must be in (0, " + io::FormatDouble(kMaxStreamRateHz) + "] Hz";
+    } else if (request.frequency_hz &&
+               !(*request.frequency_hz >= kMinStreamRateHz && *request.frequency_hz <= kMaxStreamRateHz)) {
+      // What a client can record (marker_source.h's limits).
+      why = "General/Frequency must be in [" + io::FormatDouble(kMinStreamRateHz) + ", " +
+            io::FormatDouble(kMaxStreamRateHz) + "] Hz";
     } else if (!request.labels.empty()) {
       std::vector<std::string> sorted = request.labels;
       std::sort(sorted.begin(), sorted.end());

@@ -188,7 +188,10 @@ void EmulatedTracker::Start() {
 }
 
 void EmulatedTracker::Stop() {
-  if (!running_) return;
+  {
+    std::lock_guard lock(mutex_);
+    if (!running_) return;
+  }
   // QTM's last word to every client before the sockets close (queued at once: a 9-byte event
   // fits any socket that is still reading).
   Broadcast(EncodeEvent(EventId::kQtmShuttingDown));
