@@ -2,6 +2,7 @@ set(acq_deps facecap_acquisition facecap_sim facecap_core)
 # QTM RT protocol, client and emulated tracker
 facecap_add_test(qtm_protocol_test SOURCES qtm_protocol_test.cpp DEPS ${acq_deps} LABEL acquisition)
 facecap_add_test(qtm_conformance_test SOURCES qtm_conformance_test.cpp DEPS ${acq_deps} PkgConfig::TINYXML2 LABEL acquisition)
+facecap_add_test(qtm_emulator_test SOURCES qtm_emulator_test.cpp DEPS ${acq_deps} PkgConfig::TINYXML2 LABEL acquisition TIMEOUT 180)
 facecap_add_test(qtm_client_test SOURCES qtm_client_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
 facecap_add_test(qtm_client_faults_test SOURCES qtm_client_faults_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
 # Recorder (journal) and session catalog
@@ -13,6 +14,8 @@ facecap_add_test(catalog_test SOURCES catalog_test.cpp DEPS ${acq_deps} PkgConfi
 facecap_add_test(usb_test SOURCES usb_test.cpp DEPS ${acq_deps} LABEL acquisition)
 # Replay source
 facecap_add_test(replay_test SOURCES replay_test.cpp DEPS ${acq_deps} LABEL acquisition)
+# The frame queue, events and status every source shares
+facecap_add_test(source_channel_test SOURCES source_channel_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 120)
 # Live audio through a private PulseAudio daemon per test
 facecap_add_test(pulse_audio_test SOURCES pulse_audio_test.cpp DEPS ${acq_deps} LABEL acquisition TIMEOUT 180)
 # The recording workflow: a replayed marker file and audio through a private PulseAudio daemon
