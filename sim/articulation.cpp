@@ -38,7 +38,7 @@ bool ParseArticulationModel(const std::string& text, ArticulationModel& model) {
 ArticulatedTake Articulate(const ArticulationInput& input, const Actor& actor, const core::VisemeMap& visemes,
                            const FaceShapeBasis& basis) {
   const core::SpokenUtterance& utterance = *input.utterance;
-  const EmotionStyle style = EmotionStyle::For(input.emotion);
+  const EmotionStyle style = input.style ? *input.style : EmotionStyle::For(input.emotion);
   ArticulatedTake take;
   take.rate_hz = input.rate_hz;
   const double duration = input.pre_roll_s + utterance.duration_s() + input.post_roll_s;

@@ -47,6 +47,9 @@ struct ArticulationInput {
   double pre_roll_s = 0.5;   // capture starts this long before the speech
   double post_roll_s = 0.5;  // and ends this long after it
   ArticulationModel model = ArticulationModel::kSecondOrder;
+  // When set, used instead of EmotionStyle::For(emotion) (the realistic actor passes a style
+  // blended by the utterance's intensity, with its posture held elsewhere).
+  const EmotionStyle* style = nullptr;
 };
 
 // Throws Error naming the phones the viseme map does not know.

@@ -118,6 +118,73 @@ nlohmann::ordered_json CohenMassaroJson(const SimulatedTake& take) {
   return json;
 }
 
+// The realistic actor's truth (docs/session-layout.md): actions, emotion process, reference slide.
+void WriteRealisticTruth(const core::MarkerLayout& layout, const SimulatedTake& take, const fs::path& truth_dir) {
+  const RealisticTruth& truth = take.realistic;
+  const std::int64_t first = take.markers.first_frame;
+  std::string actions = "frame";
+  for (int a = 0; a < kActionCount; ++a) actions += std::string(",") + ActionName(a);
+  actions += ",emotion_weight,mix_weight\n";
+  for (Eigen::Index f = 0; f < truth.actions.rows(); ++f) {
+    actions += std::to_string(first + f);
+    for (Eigen::Index c = 0; c < truth.actions.cols(); ++c) actions += "," + FormatDouble(truth.actions(f, c));
+    actions += "," + FormatDouble(truth.emotion_weight[f]) + "," + FormatDouble(truth.mix_weight[f]) + "\n";
+  }
+  io::WriteFileAtomically(truth_dir / "actions.csv", actions);
+  std::string slide = "frame";
+  for (int marker : truth.reference_markers)
+    for (const char* axis : {"_dx", "_dy", "_dz"}) slide += "," + layout.markers[static_cast<std::size_t>(marker)].name + axis;
+  slide += "\n";
+  for (Eigen::Index f = 0; f < truth.reference_slide.rows(); ++f) {
+    slide += std::to_string(first + f);
+    for (Eigen::Index c = 0; c < truth.reference_slide.cols(); ++c) slide += "," + FormatDouble(truth.reference_slide(f, c));
+    slide += "\n";
+  }
+  io::WriteFileAtomically(truth_dir / "reference_slide.csv", slide);
+  const UtteranceEmotion& e = truth.emotion;
+  nlohmann::ordered_json json{{"primary", core::ToString(e.primary)},
+                              {"intensity", e.intensity},
+                              {"secondary", e.secondary ? nlohmann::ordered_json(core::ToString(*e.secondary)) : nlohmann::ordered_json(nullptr)},
+                              {"secondary_weight", e.secondary_weight},
+                              {"onset_s", e.onset_s},
+                              {"onset_duration_s", e.onset_duration_s},
+                              {"offset_s", e.offset_s},
+                              {"offset_duration_s", e.offset_duration_s},
+                              {"end_level", e.end_level},
+                              {"rate_factor", e.rate_factor},
+                              {"articulation_factor", e.articulation_factor},
+                              {"breath_amplitude", truth.breath_amplitude},
+                              {"resting_offset_mm", [&] {
+                                 nlohmann::ordered_json offsets;
+                                 for (int a = 0; a < kActionCount; ++a) offsets[ActionName(a)] = truth.resting_offset[a];
+                                 return offsets;
+                               }()},
+                              {"swallow_s", truth.swallow_s >= 0 ? nlohmann::ordered_json(truth.swallow_s) : nlohmann::ordered_json(nullptr)},
+                              {"blink_times_s", truth.blink_times_s}};
+  WriteJson(truth_dir / "emotion.json", json);
+}
+
+nlohmann::ordered_json RealisticActorJson(const RealisticActor& realistic) {
+  nlohmann::ordered_json json;
+  json["right_lag_s"] = realistic.right_lag_s;
+  nlohmann::ordered_json gains, background;
+  for (int a = 0; a < kActionCount; ++a) {
+    gains[ActionName(a)] = realistic.side_gain[a];
+    background[ActionName(a)] = realistic.background_mm[a];
+  }
+  json["side_gain"] = gains;
+  json["background_mm"] = background;
+  nlohmann::ordered_json postures;
+  for (core::Emotion emotion : core::kAllEmotions) {
+    nlohmann::ordered_json posture;
+    for (int a = 0; a < kActionCount; ++a)
+      if (const double mm = realistic.posture[static_cast<std::size_t>(emotion)][a]; mm != 0.0) posture[ActionName(a)] = mm;
+    postures[core::ToString(emotion)] = posture.is_null() ? nlohmann::ordered_json::object() : posture;
+  }
+  json["posture_mm"] = postures;
+  return json;
+}
+
 void WriteTake(const SimulationOptions& options, const Actor& actor, const SimulatedTake& take,
                const SessionClock& clock) {
   const fs::path take_dir = options.out_dir / "takes" / take.id;
@@ -154,6 +221,7 @@ void WriteTake(const SimulationOptions& options, const Actor& actor, const Simul
   WriteJson(truth_dir / "tracker.json", tracker);
   if (options.articulation == ArticulationModel::kCohenMassaro)
     WriteJson(truth_dir / "cohen_massaro.json", CohenMassaroJson(take));
+  if (take.realistic.present) WriteRealisticTruth(actor.layout, take, truth_dir);
 }
 
 }  // namespace
@@ -186,7 +254,8 @@ void RemoveSessionData(const fs::path& out) {
 
 void WriteSimulatedSession(const SimulationOptions& options, const core::SessionInfo& info, const Actor& actor,
                            const std::vector<SimulatedTake>& takes, const SessionClock& clock,
-                           const std::vector<SessionAudio>& audio, const JobControl& job) {
+                           const std::vector<SessionAudio>& audio, const JobControl& job,
+                           const RealisticActor* realistic) {
   fs::create_directories(options.out_dir / "audio");
   fs::create_directories(options.out_dir / "labels");
   fs::create_directories(options.out_dir / "truth");
@@ -204,6 +273,7 @@ void WriteSimulatedSession(const SimulationOptions& options, const core::Session
                                        {"timecode_zero", clock.timecode_zero.ToString()},
                                        {"actor_scale", actor.scale},
                                        {"actor_proportions", {actor.proportions.x(), actor.proportions.y(), actor.proportions.z()}}};
+  if (realistic) session_truth["realistic_actor"] = RealisticActorJson(*realistic);
   WriteJson(options.out_dir / "truth" / "session.json", session_truth);
 
   for (std::size_t i = 0; i < takes.size(); ++i) {

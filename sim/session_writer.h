@@ -7,6 +7,7 @@
 #include "core/audio_track.h"
 #include "core/session.h"
 #include "sim/actor.h"
+#include "sim/actor_realistic.h"
 #include "sim/simulated_take.h"
 #include "sim/simulator.h"
 
@@ -37,6 +38,7 @@ void RemoveSessionData(const std::filesystem::path& session_dir);
 
 void WriteSimulatedSession(const SimulationOptions& options, const core::SessionInfo& info, const Actor& actor,
                            const std::vector<SimulatedTake>& takes, const SessionClock& clock,
-                           const std::vector<SessionAudio>& audio, const JobControl& job);
+                           const std::vector<SessionAudio>& audio, const JobControl& job,
+                           const RealisticActor* realistic = nullptr);
 
 }  // namespace facecap::sim

@@ -7,6 +7,7 @@
 #include "core/emotion.h"
 #include "core/speech/espeak_frontend.h"
 #include "core/take.h"
+#include "sim/actor_realistic.h"
 #include "sim/articulation.h"
 #include "sim/head_motion.h"
 #include "sim/sync_signal.h"
@@ -25,6 +26,7 @@ struct SimulatedTake {
   std::vector<HeadPose> head_poses;  // lab_from_head per frame
   std::vector<HeadAngles> head_angles;
   Eigen::MatrixXd faps;              // frames × 38 true FAPs (FAPU)
+  RealisticTruth realistic;          // the realistic actor only (present = false otherwise)
   core::Take markers;                // what the tracker recorded (labelled)
   TrackerLog tracker_log;
   core::Take unlabelled;             // when asked for

@@ -3,6 +3,7 @@
 #include <atomic>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "core/data_dir.h"
@@ -13,6 +14,7 @@
 #include "core/session.h"
 #include "core/speech/prompts.h"
 #include "core/speech/viseme_map.h"
+#include "sim/realistic_face.h"
 #include "sim/session_audio.h"
 #include "sim/session_writer.h"
 #include "sim/simulated_take.h"
@@ -28,6 +30,10 @@ std::uint64_t MixSeed(std::uint64_t seed, std::uint64_t index) {
   return z ^ (z >> 31);
 }
 
+// The realistic actor draws from streams of its own (seed ^ this salt), so the simple actor's
+// streams — and every file of a default simulation — stay as they were.
+constexpr std::uint64_t kRealisticSalt = 0x5EA1157AC7012345ULL;
+
 struct Context {
   const SimulationOptions* options;
   const Actor* actor;
@@ -36,6 +42,8 @@ struct Context {
   const FaceShapeBasis* basis;
   core::EspeakFrontEnd* espeak;
   std::vector<int> fap_marker_index;  // layout index of each FapMap marker
+  const RealisticActor* realistic = nullptr;  // realistic actor only
+  const ActionBasis* action_basis = nullptr;
 };
 
 // Lower lip and chin vanish behind the lips during wide openings; lateral markers on the far side
@@ -57,7 +65,12 @@ OcclusionContext MakeOcclusionContext(const Actor& actor, const SimulatedTake& t
 void SimulateTake(const Context& context, std::size_t index, SimulatedTake& take) {
   const SimulationOptions& options = *context.options;
   std::mt19937_64 rng(MixSeed(options.seed, index));
-  const EmotionStyle style = EmotionStyle::For(take.emotion);
+  std::mt19937_64 actor_rng(MixSeed(options.seed ^ kRealisticSalt, index));
+  EmotionStyle style = EmotionStyle::For(take.emotion);
+  if (context.realistic) {
+    take.realistic.emotion = DrawUtteranceEmotion(take.emotion, context.realistic->options, actor_rng);
+    style = BlendedStyle(take.realistic.emotion);
+  }
   core::SpeechOptions speech;
   speech.voice = options.voice;
   speech.words_per_minute = style.words_per_minute;
@@ -72,7 +85,10 @@ void SimulateTake(const Context& context, std::size_t index, SimulatedTake& take
   input.pre_roll_s = options.pre_roll_s;
   input.post_roll_s = options.post_roll_s;
   input.model = options.articulation;
+  input.style = context.realistic ? &style : nullptr;
   take.truth = Articulate(input, *context.actor, *context.visemes, *context.basis);
+  if (context.realistic)
+    ApplyRealisticFace(*context.realistic, *context.actor, *context.action_basis, take.truth, take.realistic, actor_rng);
   take.head_poses = GenerateHeadMotion(take.truth.frames, options.rate_hz, take.truth.stress_times_s, options.head, rng,
                                        &take.head_angles);
 
@@ -128,6 +144,15 @@ void ParallelFor(std::size_t count, int threads, const JobControl& job, Work&& w
 
 }  // namespace
 
+const char* ToString(ActorModel model) { return model == ActorModel::kRealistic ? "realistic" : "simple"; }
+
+bool ParseActorModel(const std::string& text, ActorModel& model) {
+  if (text == "simple") model = ActorModel::kSimple;
+  else if (text == "realistic") model = ActorModel::kRealistic;
+  else return false;
+  return true;
+}
+
 void SimulationOptions::Check() const {
   CheckOption(!out_dir.empty(), "simulate", "out_dir", "\"\"", "must name a folder");
   CheckOption(sentences >= 1, "simulate", "sentences", sentences, "must be >= 1");
@@ -148,6 +173,12 @@ void SimulationOptions::Check() const {
               "must be in [0, 0.05]");
   CheckOption(threads >= 0, "simulate", "threads", threads, "must be >= 0");
   actor.Check();
+  if (actor_model == ActorModel::kRealistic) {
+    CheckOption(articulation == ArticulationModel::kSecondOrder, "simulate", "actor", "realistic",
+                "needs articulation second-order (cohen-massaro is the exact-recovery case; its truth parameters "
+                "would not describe the realistic face)");
+    realistic.Check();
+  }
   head.Check();
   tracker.Check();
   sync_signal.Check();
@@ -178,6 +209,15 @@ SimulationSummary Simulate(const SimulationOptions& options, const JobControl& j
   const core::FapMap fap_map = core::FapMap::Load(map_file, actor.layout, actor.fapu);
   const FaceShapeBasis basis(actor.layout);
   Context context{&options, &actor, &visemes, &fap_map, &basis, &espeak, {}};
+  std::optional<RealisticActor> realistic;
+  std::optional<ActionBasis> action_basis;
+  if (options.actor_model == ActorModel::kRealistic) {
+    std::mt19937_64 actor_rng(MixSeed(options.seed ^ kRealisticSalt, ~0ULL));
+    realistic = MakeRealisticActor(options.realistic, actor_rng);
+    action_basis.emplace(actor.layout);
+    context.realistic = &*realistic;
+    context.action_basis = &*action_basis;
+  }
   for (const auto& name : fap_map.marker_names()) context.fap_marker_index.push_back(actor.layout.Find(name));
 
   // Recording order: one block per emotion, the prompts in order within it (as the paper's actor read them).
@@ -217,9 +257,10 @@ SimulationSummary Simulate(const SimulationOptions& options, const JobControl& j
   info.extra["audio_layout"] = options.audio == AudioMode::kSession ? "session" : "per-take";
   info.extra["articulation"] = ToString(options.articulation);
   info.extra["seed"] = std::to_string(options.seed);
+  if (realistic) info.extra["actor"] = ToString(options.actor_model);
   job.Report("write", 0.9);
   if (replaces_earlier) RemoveSessionData(options.out_dir);
-  WriteSimulatedSession(options, info, actor, takes, clock, audio, job);
+  WriteSimulatedSession(options, info, actor, takes, clock, audio, job, realistic ? &*realistic : nullptr);
 
   SimulationSummary summary;
   summary.session_dir = options.out_dir;

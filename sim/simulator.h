@@ -11,6 +11,7 @@
 #include "core/emotion.h"
 #include "core/progress.h"
 #include "sim/actor.h"
+#include "sim/actor_realistic.h"
 #include "sim/articulation.h"
 #include "sim/head_motion.h"
 #include "sim/sync_signal.h"
@@ -20,6 +21,11 @@ namespace facecap::sim {
 
 enum class AudioMode { kSession, kPerTake };  // one DAT-style file for the session, or one per take
 enum class SyncMode { kPulses, kLtc };
+// simple: the 11-articulator actor with held emotion postures (the default, which the accuracy
+// tests are calibrated on); realistic: sim/actor_realistic.h (docs/simulator.md).
+enum class ActorModel { kSimple, kRealistic };
+const char* ToString(ActorModel model);
+bool ParseActorModel(const std::string& text, ActorModel& model);
 
 struct SimulationOptions {
   std::filesystem::path out_dir;
@@ -43,6 +49,8 @@ struct SimulationOptions {
   std::filesystem::path fap_map_file;            // empty = data/fap_maps/paper29.json
   std::filesystem::path prompts_file;            // empty = data/prompts/sv_sentences.tsv
   ActorOptions actor;
+  ActorModel actor_model = ActorModel::kSimple;
+  RealisticActorOptions realistic;  // used with actor_model = kRealistic
   HeadMotionOptions head;
   TrackerOptions tracker;
   SyncSignalOptions sync_signal;

@@ -31,7 +31,7 @@ void AddSimulateCommand(CLI::App& app) {
   auto* command = app.add_subcommand("simulate", "Simulate a recording session (markers, audio, sync, labels) with ground truth");
   struct Args {
     std::string out, emotions = "all", articulation = "second-order", gaps = "default", audio = "session",
-                     sync = "pulses";
+                     sync = "pulses", actor = "simple";
     int sentences = 75;
     std::uint64_t seed = 1;
     double rate = 60, noise = 0.2;
@@ -44,6 +44,14 @@ void AddSimulateCommand(CLI::App& app) {
   command->add_option("--seed", args->seed, "Seed: the same seed gives byte-identical marker files")->capture_default_str();
   command->add_option("--articulation", args->articulation, "second-order or cohen-massaro")
       ->check(CLI::IsMember({"second-order", "cohen-massaro"}))
+      ->capture_default_str();
+  command->add_option("--actor", args->actor,
+                      "simple: 11 linear articulators, each emotion a held posture (what the accuracy figures are "
+                      "measured on); realistic: 30 actions with left/right asymmetry, non-linear lips, blinks, "
+                      "breathing and swallowing, emotion as a per-utterance process (intensity, mixes, onset/offset, "
+                      "speaking rate) and forehead/ear reference markers that slide with the skin "
+                      "(docs/simulator.md; needs --articulation second-order)")
+      ->check(CLI::IsMember({"simple", "realistic"}))
       ->capture_default_str();
   command->add_option("--rate", args->rate, "Marker frame rate, Hz")->capture_default_str();
   command->add_option("--noise-mm", args->noise, "Marker noise σ, mm")->capture_default_str();
@@ -66,6 +74,7 @@ void AddSimulateCommand(CLI::App& app) {
     options.emotions = ParseEmotions(args->emotions);
     options.seed = args->seed;
     sim::ParseArticulationModel(args->articulation, options.articulation);
+    sim::ParseActorModel(args->actor, options.actor_model);
     options.rate_hz = args->rate;
     options.tracker.noise_mm = args->noise;
     sim::ParseGapLevel(args->gaps, options.tracker.gaps);
