@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 
 #include "core/options.h"
 
@@ -227,9 +226,9 @@ void PlaceEnvelope(double speech_start_s, double speech_end_s, UtteranceEmotion&
   std::uniform_real_distribution<double> uniform01(0.0, 1.0);
   emotion.onset_s = std::max(0.0, speech_start_s - 0.45 + 0.8 * uniform01(rng));
   emotion.onset_duration_s = 0.3 + 0.6 * uniform01(rng);
-  emotion.offset_s = std::max(emotion.onset_s + emotion.onset_duration_s, speech_end_s - 0.6 + 0.7 * uniform01(rng));
-  emotion.offset_duration_s = 0.4 + 0.8 * uniform01(rng);
-  emotion.end_level = 0.2 + 0.5 * uniform01(rng);
+  emotion.offset_s = std::max(emotion.onset_s + emotion.onset_duration_s, speech_end_s - 0.8 + 0.6 * uniform01(rng));
+  emotion.offset_duration_s = 0.4 + 0.6 * uniform01(rng);
+  emotion.end_level = 0.2 + 0.4 * uniform01(rng);
 }
 
 double EmotionEnvelope(const UtteranceEmotion& emotion, double t) {

@@ -85,7 +85,7 @@ struct UtteranceEmotion {
   double secondary_weight = 0.0;
   double onset_s = 0.0, onset_duration_s = 0.5;    // rise from 0 to the apex
   double offset_s = 0.0, offset_duration_s = 0.8;  // decay from the apex to end_level
-  double end_level = 0.5;
+  double end_level = 0.5;             // drawn from [0.2, 0.6]
   double rate_factor = 1.0;           // speaking rate × this
   double articulation_factor = 1.0;   // oral articulation gain × this
 };

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "sim/skin_slide.h"
 
@@ -156,7 +157,7 @@ void ApplyRealisticFace(const RealisticActor& realistic, const Actor& actor, con
     }
     double blink = 0.0;
     for (double centre : truth.blink_times_s)
-      if (std::abs(t - centre) < 0.1) blink = std::max(blink, std::pow(std::cos(M_PI * (t - centre) / 0.2), 2));
+      if (std::abs(t - centre) < 0.1) blink = std::max(blink, std::pow(std::cos(std::numbers::pi * (t - centre) / 0.2), 2));
     act[kActBlink] = blink;
     truth.actions.row(f) = Eigen::Map<const Eigen::RowVectorXd>(act.data(), kActionCount);
   }

@@ -124,7 +124,7 @@ TEST_F(RealisticActor, LeftAndRightSidesDiffer) {
 
 TEST_F(RealisticActor, EmotionIntensityVariesAcrossAndWithinUtterances) {
   std::vector<double> intensities, rates;
-  int mixed = 0, weak = 0, strong = 0, emotional = 0;
+  int mixed = 0, weak = 0, strong = 0, emotional = 0, relaxed = 0;
   for (Emotion emotion : core::kAllEmotions)
     for (int s = 0; s < kSentences; ++s) {
       const auto truth = ReadJson(Truth(s, emotion) / "emotion.json");
@@ -139,12 +139,25 @@ TEST_F(RealisticActor, EmotionIntensityVariesAcrossAndWithinUtterances) {
       intensities.push_back(intensity);
       weak += intensity < 0.45;
       strong += intensity > 0.55;
-      // Within the utterance: the weight rises from the onset and falls after the offset.
+      // Within the utterance: the per-frame weight is intensity × the recorded onset/apex/offset
+      // envelope × an apex wander of ±12 % (σ), and the envelope does rise and fall.
+      sim::UtteranceEmotion process;
+      process.intensity = intensity;
+      process.onset_s = truth["onset_s"];
+      process.onset_duration_s = truth["onset_duration_s"];
+      process.offset_s = truth["offset_s"];
+      process.offset_duration_s = truth["offset_duration_s"];
+      process.end_level = truth["end_level"];
       const Csv actions = ReadCsv(Truth(s, emotion) / "actions.csv");
       const Eigen::VectorXd weight = actions.values.col(Column(actions, "emotion_weight"));
-      EXPECT_LT(weight[0], 0.5 * weight.maxCoeff()) << TakeId(s, emotion) << ": no onset";
-      EXPECT_NEAR(weight.maxCoeff() / intensity, 1.0, 0.45) << TakeId(s, emotion);
-      EXPECT_LT(weight[weight.size() - 1], 0.9 * weight.maxCoeff()) << TakeId(s, emotion) << ": no offset";
+      const double end_s = static_cast<double>(weight.size() - 1) / 60.0;
+      EXPECT_LT(sim::EmotionEnvelope(process, 0.0), 0.5) << TakeId(s, emotion) << ": no onset";
+      relaxed += sim::EmotionEnvelope(process, end_s) < 0.75;
+      EXPECT_GT(sim::EmotionEnvelope(process, process.offset_s), 0.99) << TakeId(s, emotion) << ": no apex";
+      for (Eigen::Index f = 0; f < weight.size(); ++f)
+        if (const double envelope = sim::EmotionEnvelope(process, static_cast<double>(f) / 60.0); envelope > 0.1) {
+          ASSERT_NEAR(weight[f] / (intensity * envelope), 1.0, 0.5) << TakeId(s, emotion) << " frame " << f;
+        }
     }
   auto sd = [](const std::vector<double>& values) {
     double mean = 0, square = 0;
@@ -153,14 +166,15 @@ TEST_F(RealisticActor, EmotionIntensityVariesAcrossAndWithinUtterances) {
     return std::sqrt(square);
   };
   std::printf("intensity over %d emotional utterances: sd %.3f (documented ≈ 0.27), %d weak, %d strong, %d of %zu mixed; "
-              "rate factor sd %.3f\n",
-              emotional, sd(intensities), weak, strong, mixed, rates.size(), sd(rates));
+              "rate factor sd %.3f; %d relaxed by the end\n",
+              emotional, sd(intensities), weak, strong, mixed, rates.size(), sd(rates), relaxed);
   EXPECT_GT(sd(intensities), 0.18);
   EXPECT_LT(sd(intensities), 0.38);
   EXPECT_GE(weak, emotional / 10);
   EXPECT_GE(strong, emotional / 2);
   EXPECT_GE(mixed, static_cast<int>(rates.size()) / 8);
   EXPECT_GT(sd(rates), 0.04);
+  EXPECT_GE(relaxed, emotional * 9 / 10) << "takes whose emotion has mostly faded by the last frame";
 }
 
 TEST_F(RealisticActor, OneUtterancesMeanFapsDoNotNameItsEmotion) {
@@ -239,7 +253,7 @@ TEST_F(RealisticActor, ReferenceSkinSlidesByTheDocumentedAmounts) {
   EXPECT_GT(forehead_surprised_max, 1.5);  // brow raises of 4–9 mm, 45 % of it under the references
   EXPECT_LT(forehead_max, 6.0);
   EXPECT_GT(ear_max, 0.1);
-  EXPECT_LT(ear_max, 0.6);
+  EXPECT_LT(ear_max, 1.0);  // 3 % of jaw openings that stay under ~20 mm (× √1.25 for the downward part)
 }
 
 TEST_F(RealisticActor, BlinksAndSwallowsAreWhereTheTruthSays) {
@@ -260,8 +274,11 @@ TEST_F(RealisticActor, BlinksAndSwallowsAreWhereTheTruthSays) {
       if (!truth["swallow_s"].is_null()) {
         ++swallows;
         const auto f = std::min<Eigen::Index>(frames - 1, std::llround(truth["swallow_s"].get<double>() * 60.0));
-        // The chin raiser carries 2 mm of the swallow on top of the background (σ ≈ 0.2 mm).
-        EXPECT_GT(actions.values(f, 1 + sim::kActChinRaise), 1.0) << TakeId(s, emotion);
+        // The chin raiser carries a 2 mm Gaussian pulse (σ 0.12 s) on top of slower movements:
+        // its peak stands out from the values 0.25 s either side (where the pulse is down to 11 %).
+        const Eigen::VectorXd chin = actions.values.col(1 + sim::kActChinRaise);
+        const double around = 0.5 * (chin[std::max<Eigen::Index>(0, f - 15)] + chin[std::min<Eigen::Index>(frames - 1, f + 15)]);
+        EXPECT_GT(chin[f] - around, 0.8) << TakeId(s, emotion);
       }
     }
   std::printf("%d blinks in %.0f s (%.2f /s), swallows in %d of %d takes\n", blinks, seconds, blinks / seconds, swallows, takes);
