@@ -10,7 +10,7 @@ facecap_add_library(facecap_core
     # C3D
     io/c3d.cpp io/c3d_read.cpp io/c3d_write.cpp
     # QTM TSV and TRC
-    io/qtm_tsv.cpp io/trc.cpp io/text_table.cpp io/text_table_qtm_analog.cpp
+    io/qtm_tsv.cpp io/trc.cpp io/motive_csv.cpp io/text_table.cpp io/text_table_qtm_analog.cpp
     # Label files
     io/textgrid.cpp io/textgrid_tokenizer.cpp io/textgrid_writer.cpp io/textgrid_tiers.cpp io/text_encoding.cpp io/htk_label.cpp io/label_json.cpp io/bas_partitur.cpp
     # Audio and MPEG-4 FAP files

@@ -5,7 +5,7 @@ facecap_add_library(facecap_prep
     # Head frame and FAPs
     head_frame.cpp fap_stage.cpp
     # Gaps and filter
-    gap_fill.cpp filter.cpp
+    gap_fill.cpp gap_fill_methods.cpp gap_fill_pca.cpp gap_fill_validate.cpp filter.cpp
     # Sync
     sync_detect.cpp sync_ltc_decode.cpp sync_stage.cpp sync_cut.cpp sync_channel.cpp audio_import.cpp capture_match.cpp
     # Labels and export

@@ -136,10 +136,11 @@ void RunLocalStages(PrepTake& take, TakeReport& report, const SessionContext& co
     report.stages["head"] = {{"skipped", "the marker layout '" + context.layout.name +
                                              "' is not a face layout (no 3 reference markers with MPEG-4 facial markers)"}};
   run(Stage::kGaps, [&] {
-    const GapFillSummary s = RunGapFill(take, context, {});
+    const GapFillSummary s = RunGapFill(take, context, options.gap_fill);
     report.stages["gaps"] = {{"gaps", s.gaps}, {"filled_samples", s.filled_samples},
                              {"by_pchip", s.filled_by_pchip}, {"by_correlation", s.filled_by_correlation},
-                             {"left_missing", s.left_missing}};
+                             {"by_pca", s.filled_by_pca}, {"by_rigid", s.filled_by_rigid},
+                             {"by_pattern", s.filled_by_pattern}, {"left_missing", s.left_missing}};
   });
   run(Stage::kFilter, [&] {
     FilterOptions filter;

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/progress.h"
+#include "prep/gap_fill.h"
 #include "prep/prep_take.h"
 
 namespace facecap::prep {
@@ -47,8 +48,10 @@ struct PrepOptions {
   // stage writes only to a destination named explicitly (corpus / export_dir) and is otherwise
   // skipped, saying so in PrepReport::export_note.
   std::vector<std::string> take_ids;
+  // The gaps stage's options (`facecap prep --max-gap …`, the same flags as `facecap fill`).
+  GapFillOptions gap_fill;
   // Throws OptionsError naming the field: stages not empty, test_sentences_per_emotion ≥ 0,
-  // threads ≥ 0, take_ids without empty or repeated ids.
+  // threads ≥ 0, take_ids without empty or repeated ids, gap_fill's own rules.
   void Check() const;
 };
 

@@ -35,6 +35,7 @@ void PrepOptions::Check() const {
     CheckOption(!id.empty(), "prep", "take_ids", "\"\"", "must not contain an empty take id");
     CheckOption(seen.insert(id).second, "prep", "take_ids", id, "is named twice");
   }
+  gap_fill.Check();
 }
 
 SessionContext LoadSessionContext(const std::filesystem::path& session_dir) {

@@ -15,6 +15,7 @@ namespace facecap::cli {
 void AddInfoCommand(CLI::App& app);
 void AddDumpCommand(CLI::App& app);
 void AddConvertCommand(CLI::App& app);
+void AddFillCommand(CLI::App& app);         // fill (gap filling of any marker file)
 void AddFormatsCommand(CLI::App& app);
 void AddDemoCommand(CLI::App& app);
 void AddSimulateCommand(CLI::App& app);

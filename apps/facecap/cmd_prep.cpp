@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "apps/facecap/cli_common.h"
+#include "apps/facecap/gap_fill_flags.h"
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/io/output_paths.h"
@@ -56,6 +57,7 @@ struct PrepArgs {
   std::vector<std::string> takes;
   bool unlabelled = false, truth_labels = false, quiet = false, force = false;
   int test_sentences = 10;
+  GapFillFlags gap_fill;  // the gaps stage's options, named as in `facecap fill`
 };
 
 // The files and folders this run will write, checked before any work (core/io/output_paths.h).
@@ -83,6 +85,7 @@ void Run(const PrepArgs& args, prep::PrepOptions options) {
   options.corpus = args.out;
   options.test_sentences_per_emotion = args.test_sentences;
   options.take_ids = args.takes;
+  options.gap_fill = GapFillOptionsFrom(args.gap_fill);
   CheckPrepOutputs(args, options);
   JobControl job;
   if (!args.quiet) job.progress = ProgressPrinter("prep");
@@ -146,6 +149,7 @@ void AddCommonOptions(CLI::App* command, PrepArgs& args) {
   command->add_option("--report", args.report, "Write the per-take report as JSON");
   command->add_flag("--quiet", args.quiet, "No progress bar");
   AddForceFlag(command, args.force);
+  AddGapFillFlags(command, args.gap_fill);
 }
 
 }  // namespace

@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddInfoCommand(app);
   facecap::cli::AddDumpCommand(app);
   facecap::cli::AddConvertCommand(app);
+  facecap::cli::AddFillCommand(app);
   facecap::cli::AddFormatsCommand(app);
   facecap::cli::AddDemoCommand(app);
   facecap::cli::AddSimulateCommand(app);

@@ -10,6 +10,7 @@
 #include "core/io/file_util.h"
 #include "core/io/htk_label.h"
 #include "core/io/label_json.h"
+#include "core/io/motive_csv.h"
 #include "core/io/qtm_tsv.h"
 #include "core/io/textgrid.h"
 #include "core/io/trc.h"
@@ -66,6 +67,7 @@ const std::vector<FormatInfo>& Formats() {
       {"textgrid", "Praat TextGrid (long, short, chronological; UTF-8/UTF-16)", DataKind::kLabels, {".textgrid"}, SniffTextGrid},
       {"qtm-tsv", "Qualisys QTM 3D TSV export (+ _a.tsv analog)", DataKind::kMarkers, {".tsv"}, SniffQtmTsv},
       {"trc", "Motion Analysis TRC trajectories", DataKind::kMarkers, {".trc"}, SniffTrc},
+      {"motive-csv", "OptiTrack Motive CSV export (markers; read only)", DataKind::kMarkers, {".csv"}, SniffMotiveCsv},
       {"label-json", "MFA / praatio JSON alignment", DataKind::kLabels, {".json"}, SniffLabelJson},
       {"bas-partitur", "BAS Partitur (WebMAUS MAU tier)", DataKind::kLabels, {".par"}, SniffBasPartitur},
       {"fap", "MPEG-4 ASCII facial animation parameters", DataKind::kFap, {".fap"}, SniffFap},
@@ -103,6 +105,7 @@ core::Take ReadTake(const std::filesystem::path& path) {
   const FormatInfo& format = Expect(path, DataKind::kMarkers);
   if (format.id == "c3d") return ReadC3d(path);
   if (format.id == "qtm-tsv") return ReadQtmTsv(path);
+  if (format.id == "motive-csv") return ReadMotiveCsv(path);
   return ReadTrc(path);
 }
 
@@ -110,6 +113,8 @@ void WriteTake(const core::Take& take, const std::filesystem::path& path) {
   const FormatInfo& format = FormatForWriting(path, DataKind::kMarkers);
   if (format.id == "c3d") return WriteC3d(take, path);
   if (format.id == "qtm-tsv") return WriteQtmTsv(take, path);
+  if (format.id == "motive-csv")
+    throw Error("cannot write markers to " + path.string() + ": Motive CSV is read only; use .c3d, .tsv or .trc");
   WriteTrc(take, path);
 }
 

@@ -23,3 +23,6 @@ facecap_add_test(aligner_test SOURCES aligner_test.cpp ../sim/sim_test_support.c
 facecap_add_test(audio_import_test SOURCES audio_import_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
 # Hostile corpus.h5 files (issue 14): byte flips, fill-value bombs, lying shapes, other HDF5 layouts
 facecap_add_test(corpus_hostile_test SOURCES corpus_hostile_test.cpp tiny_corpus.cpp DEPS ${prep_deps} PkgConfig::HDF5 LABEL prep)
+# The gap filler against PCHIP and a plain PCA baseline (docs/gap-filling.md's table).
+facecap_add_test(gap_fill_compare_test SOURCES gap_fill_compare_test.cpp gap_fill_measure.cpp ../sim/sim_test_support.cpp
+                 DEPS ${prep_deps} LABEL prep)
