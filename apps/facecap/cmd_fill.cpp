@@ -122,12 +122,14 @@ void RunFill(const FillArgs& args) {
     constexpr std::size_t kListed = 40;
     for (std::size_t i = 0; i < summary.reports.size() && i < kListed; ++i) {
       const prep::GapReport& r = summary.reports[i];
+      const std::string validation = r.validation_gaps == 0
+                                         ? std::string("not validated")
+                                         : "validation " + Mm(r.validation_rmse_mm) + " mm (pchip " +
+                                               Mm(r.pchip_validation_rmse_mm) + " mm)";
       if (r.filled)
-        std::printf("%-20s frame %7lld  %5lld frames  %-7s validation %s mm (pchip %s mm)%s%s\n", r.marker.c_str(),
-                    static_cast<long long>(r.first), static_cast<long long>(r.frames), r.method.c_str(),
-                    Mm(r.validation_rmse_mm).c_str(),
-                    Mm(r.pchip_validation_rmse_mm).c_str(),
-                    r.reason.empty() ? "" : "; ", r.reason.c_str());
+        std::printf("%-20s frame %7lld  %5lld frames  %-7s %s%s%s\n", r.marker.c_str(), static_cast<long long>(r.first),
+                    static_cast<long long>(r.frames), r.method.c_str(), validation.c_str(), r.reason.empty() ? "" : "; ",
+                    r.reason.c_str());
       else
         std::printf("%-20s frame %7lld  %5lld frames  not filled: %s\n", r.marker.c_str(), static_cast<long long>(r.first),
                     static_cast<long long>(r.frames), r.reason.c_str());

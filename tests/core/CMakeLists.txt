@@ -13,6 +13,7 @@ facecap_add_test(c3d_real_test SOURCES c3d_real_test.cpp DEPS ${core_deps} LABEL
 # QTM TSV and TRC
 facecap_add_test(qtm_tsv_test SOURCES qtm_tsv_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(trc_test SOURCES trc_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(motive_csv_test SOURCES motive_csv_test.cpp DEPS ${core_deps} LABEL core)
 # Label files
 facecap_add_test(textgrid_test SOURCES textgrid_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(textgrid_praat_test SOURCES textgrid_praat_test.cpp DEPS ${core_deps} LABEL core)

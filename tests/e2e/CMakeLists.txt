@@ -46,3 +46,8 @@ if(TARGET facecap_render)
   add_dependencies(render_cli_test facecap)
   target_compile_definitions(render_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
 endif()
+# `facecap fill`: any marker file filled, flags beside it, per-gap reports, options refused by name.
+facecap_add_test(fill_cli_test SOURCES fill_cli_test.cpp
+                 DEPS facecap_e2e_support facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 300)
+add_dependencies(fill_cli_test facecap)
+target_compile_definitions(fill_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")

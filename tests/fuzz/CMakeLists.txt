@@ -18,3 +18,4 @@ facecap_add_fuzzer(marker_layout SOURCES fuzz_marker_layout.cpp DEPS facecap_cor
 facecap_add_fuzzer(prompts SOURCES fuzz_prompts.cpp DEPS facecap_core)
 facecap_add_fuzzer(corpus_reader SOURCES fuzz_corpus_reader.cpp DEPS facecap_prep)
 facecap_add_fuzzer(face_rig SOURCES fuzz_face_rig.cpp DEPS facecap_face)
+facecap_add_fuzzer(motive_csv SOURCES fuzz_motive_csv.cpp DEPS facecap_core)

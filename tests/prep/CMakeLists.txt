@@ -26,3 +26,4 @@ facecap_add_test(corpus_hostile_test SOURCES corpus_hostile_test.cpp tiny_corpus
 # The gap filler against PCHIP and a plain PCA baseline (docs/gap-filling.md's table).
 facecap_add_test(gap_fill_compare_test SOURCES gap_fill_compare_test.cpp gap_fill_measure.cpp ../sim/sim_test_support.cpp
                  DEPS ${prep_deps} LABEL prep)
+facecap_add_test(gap_fill_real_test SOURCES gap_fill_real_test.cpp gap_fill_measure.cpp DEPS ${prep_deps} LABEL prep)

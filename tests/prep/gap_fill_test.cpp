@@ -8,6 +8,8 @@
 #include <map>
 #include <random>
 
+#include <Eigen/Geometry>
+
 #include <gtest/gtest.h>
 
 #include "core/error.h"
@@ -22,6 +24,7 @@ namespace fs = std::filesystem;
 using core::Emotion;
 using prep::GapFillOptions;
 using Method = GapFillOptions::Method;
+using prep::ToString;
 
 // A take as prep sees it after the head frame stage, built from the truth so this test does not
 // depend on that stage: head = truth + N(0, 0.2 mm) where the lab marker is present.
@@ -335,6 +338,112 @@ TEST(GapFill, PchipIsMonotoneAndExactOnLines) {
   }
   EXPECT_EQ(prep::Pchip(std::vector<double>{3}, std::vector<double>{4}, std::vector<double>{0, 9}),
             (std::vector<double>{4, 4}));
+}
+
+// Markers on one rigid body (a cluster moving and turning), so every method has what it needs.
+core::Take RigidClusterTake(Eigen::Index frames, double rate, std::mt19937_64& rng) {
+  core::Take take({"A", "B", "C", "D", "E"}, frames, rate);
+  const Eigen::Vector3d local[] = {{0, 0, 0}, {60, 0, 0}, {0, 50, 0}, {0, 0, 40}, {30, 30, 30}};
+  std::normal_distribution<double> noise(0.0, 0.1);
+  for (Eigen::Index f = 0; f < frames; ++f) {
+    const double t = static_cast<double>(f) / rate;
+    const Eigen::Matrix3d r = (Eigen::AngleAxisd(0.6 * std::sin(1.1 * t), Eigen::Vector3d::UnitZ()) *
+                               Eigen::AngleAxisd(0.3 * std::sin(0.7 * t + 1), Eigen::Vector3d::UnitX()))
+                                  .toRotationMatrix();
+    const Eigen::Vector3d origin(300 * std::sin(0.5 * t), 200 * std::cos(0.3 * t), 900 + 50 * std::sin(t));
+    for (int m = 0; m < 5; ++m) {
+      const Eigen::Vector3d p = r * local[m] + origin;
+      for (int c = 0; c < 3; ++c) take.positions(f, 3 * m + c) = static_cast<float>(p(c) + noise(rng));
+    }
+  }
+  take.flags.setConstant(core::kMeasured);
+  return take;
+}
+
+TEST(GapFill, EveryMethodOnARigidClusterAndOneReportPerGap) {
+  std::mt19937_64 rng = Rng(51);
+  const core::Take truth = RigidClusterTake(1000, 100.0, rng);
+  for (Method method : {Method::kAuto, Method::kPca, Method::kRigid, Method::kPattern, Method::kPchip}) {
+    core::Take take = truth;
+    for (Eigen::Index f = 400; f < 460; ++f) take.SetMissing(f, 4);   // 0.6 s in the middle
+    for (Eigen::Index f = 0; f < 5; ++f) take.SetMissing(f, 1);       // at the start
+    for (Eigen::Index f = 600; f < 800; ++f) take.SetMissing(f, 2);   // 2 s: beyond max_gap_s
+    GapFillOptions options;
+    options.method = method;
+    const prep::GapFillSummary summary = prep::FillTakeGaps(take, options, "cluster");
+    ASSERT_EQ(summary.reports.size(), 3u) << ToString(method);
+    // Reports in marker then frame order: B at the start, C too long, E filled.
+    EXPECT_FALSE(summary.reports[0].filled);
+    EXPECT_NE(summary.reports[0].reason.find("start"), std::string::npos);
+    EXPECT_FALSE(summary.reports[1].filled);
+    EXPECT_NE(summary.reports[1].reason.find("max_gap_s"), std::string::npos);
+    const prep::GapReport& e = summary.reports[2];
+    EXPECT_EQ(e.marker, "E");
+    EXPECT_EQ(e.first, 400);
+    EXPECT_EQ(e.frames, 60);
+    ASSERT_TRUE(e.filled);
+    EXPECT_EQ(e.validation_gaps, options.validation_gaps);
+    if (method != Method::kAuto) {
+      EXPECT_EQ(e.method, ToString(method));
+    }
+    if (method == Method::kAuto) {
+      EXPECT_LE(e.validation_rmse_mm, e.pchip_validation_rmse_mm);
+      EXPECT_NE(e.method, "pchip");  // a turning rigid body: the donors know where E went
+    }
+    double worst = 0;
+    for (Eigen::Index f = 400; f < 460; ++f) {
+      EXPECT_EQ(take.flags(f, 4), core::kFilled);
+      worst = std::max(worst, static_cast<double>((take.Position(f, 4) - truth.Position(f, 4)).norm()));
+    }
+    // Models of the cluster stay near the noise; PCHIP across 0.6 s of turning does not.
+    if (method == Method::kRigid || method == Method::kAuto || method == Method::kPca) {
+      EXPECT_LT(worst, 2.0) << ToString(method);
+    }
+  }
+}
+
+TEST(GapFill, ADroppedFrameInsideAGapKeepsTheModelFill) {
+  std::mt19937_64 rng = Rng(61);
+  const core::Take truth = RigidClusterTake(800, 100.0, rng);
+  core::Take take = truth;
+  for (Eigen::Index f = 300; f < 350; ++f) take.SetMissing(f, 0);
+  for (int m = 0; m < take.marker_count(); ++m) take.SetMissing(320, m);  // every marker, one sample
+  GapFillOptions options;
+  options.method = Method::kPca;
+  const auto summary = prep::FillTakeGaps(take, options, "dropped");
+  ASSERT_FALSE(summary.reports.empty());
+  EXPECT_EQ(summary.reports[0].method, "pca");
+  EXPECT_TRUE(summary.reports[0].reason.empty()) << summary.reports[0].reason;
+  // The other markers' one-sample gaps at the dropped frame have no donor at all: PCHIP, said so.
+  EXPECT_EQ(summary.correlation_fallbacks, 4);
+  for (std::size_t i = 1; i < summary.reports.size(); ++i)
+    EXPECT_NE(summary.reports[i].reason.find("pchip instead"), std::string::npos);
+  for (Eigen::Index f = 300; f < 350; ++f)
+    EXPECT_LT((take.Position(f, 0) - truth.Position(f, 0)).norm(), 2.0f) << f;
+}
+
+TEST(GapFill, OnlyTheMarkersAskedForAndUnknownNamesAreRefused) {
+  std::mt19937_64 rng = Rng(71);
+  core::Take take = RigidClusterTake(400, 100.0, rng);
+  for (Eigen::Index f = 100; f < 120; ++f) {
+    take.SetMissing(f, 1);
+    take.SetMissing(f, 3);
+  }
+  GapFillOptions options;
+  options.markers = {"D"};
+  const auto summary = prep::FillTakeGaps(take, options, "subset");
+  EXPECT_EQ(summary.gaps, 1);
+  EXPECT_TRUE(take.IsPresent(110, 3));
+  EXPECT_FALSE(take.IsPresent(110, 1));
+  options.markers = {"Nope"};
+  try {
+    prep::FillTakeGaps(take, options, "subset");
+    ADD_FAILURE() << "unknown marker accepted";
+  } catch (const OptionsError& error) {
+    EXPECT_NE(std::string(error.what()).find("gap_fill.markers = Nope"), std::string::npos) << error.what();
+  }
+  EXPECT_EQ(prep::ParseGapFillMethod("rigid"), Method::kRigid);
+  EXPECT_THROW(prep::ParseGapFillMethod("spline"), OptionsError);
 }
 
 TEST(GapFill, BadOptionsNameTheField) {
