@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
@@ -165,11 +164,6 @@ void RunTrial(const core::Take& damaged, const Eigen::MatrixXd& truth, int marke
     for (const prep::GapReport& r : summary.reports) {
       if (r.first != gap_first) continue;
       ++out.methods_chosen[r.method];
-      if (std::getenv("GAP_DEBUG") && length_s >= std::atof(std::getenv("GAP_DEBUG")))
-        std::printf("debug %s len %lld/%lld frames %lld method %s %s val %d x %lld: %.3f pchip %.3f -> err %.3f\n", name.c_str(),
-                    static_cast<long long>(r.frames), static_cast<long long>(count), static_cast<long long>(take.frame_count()),
-                    r.method.c_str(), r.detail.c_str(), r.validation_gaps, static_cast<long long>(r.validation_frames),
-                    r.validation_rmse_mm, r.pchip_validation_rmse_mm, out.table[{length_s, kind}].trials.back());
       if (r.validation_gaps == 0) continue;
       ++out.validated_gaps;
       if (!(r.validation_rmse_mm <= r.pchip_validation_rmse_mm + 1e-9)) ++out.validation_violations;
