@@ -20,11 +20,19 @@ facecap_add_library(facecap_viewer
     scripted_edits.cpp
     cleaning_ops.cpp take_trim.cpp cleaning_panel.cpp cleaning_panel_edits.cpp recording_worker.cpp source_finder.cpp recording_panel.cpp prep_panel.cpp
     rmse_chart.cpp synthesis_take.cpp training_panel.cpp video_export.cpp residual_plot.cpp
-    main_window.cpp studio_options.cpp
+    main_window.cpp studio_options.cpp face_view_tracks.cpp
   DEPS facecap_workflows facecap_training facecap_prep facecap_acquisition facecap_core nlohmann_json::nlohmann_json
        opencv_core opencv_imgproc opencv_videoio
        Qt6::Core Qt6::Gui Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets Qt6::Multimedia ${VTK_LIBRARIES})
 target_compile_definitions(facecap_viewer PRIVATE FACECAP_VERSION="${PROJECT_VERSION}")
+# The face view (the talking head beside the 3D view) where the renderer is built.
+if(TARGET facecap_render)
+  target_sources(facecap_viewer PRIVATE face_view.cpp)
+  target_link_libraries(facecap_viewer PUBLIC facecap_render)
+  # Only the window that hosts the view needs to know (a target-wide definition would change every
+  # file's flags).
+  set_source_files_properties(main_window.cpp PROPERTIES COMPILE_DEFINITIONS FACECAP_HAVE_FACE_VIEW=1)
+endif()
 # VTK's object factories (the OpenGL2 render window, FreeType text) register through autoinit.
 vtk_module_autoinit(TARGETS facecap_viewer MODULES ${VTK_LIBRARIES})
 

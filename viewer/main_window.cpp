@@ -18,6 +18,9 @@
 #include "viewer/background_job.h"
 #include "viewer/cleaning_panel.h"
 #include "viewer/error_report.h"
+#ifdef FACECAP_HAVE_FACE_VIEW
+#include "viewer/face_view.h"
+#endif
 #include "viewer/marker_view.h"
 #include "viewer/new_session_dialog.h"
 #include "viewer/prep_panel.h"
@@ -43,9 +46,14 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   panels_ = new QTabWidget(horizontal);
   panels_->setObjectName("panels");
   horizontal->addWidget(marker_view_);
+#ifdef FACECAP_HAVE_FACE_VIEW
+  // Beside the 3D view; it shows itself when it has faces to play.
+  face_view_ = new FaceView(context_, horizontal);
+  face_view_->hide();
+  horizontal->addWidget(face_view_);
+#endif
   horizontal->addWidget(panels_);
-  horizontal->setStretchFactor(0, 3);
-  horizontal->setStretchFactor(1, 2);
+  for (int i = 0; i < horizontal->count(); ++i) horizontal->setStretchFactor(i, horizontal->widget(i) == marker_view_ ? 3 : 2);
   timeline_ = new TimelinePanel(context_, vertical);
   vertical->addWidget(horizontal);
   vertical->addWidget(timeline_);
@@ -64,6 +72,9 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   AddPanel("prep", "Prep && export", prep_);
   training_ = new TrainingPanel(context_, panels_);
   AddPanel("training", "Training", training_);
+#ifdef FACECAP_HAVE_FACE_VIEW
+  connect(training_, &TrainingPanel::FacesReady, face_view_, [this](const std::vector<FaceTrack>& faces) { face_view_->SetTracks(faces); });
+#endif
 
   progress_ = new QProgressBar(this);
   progress_->setMaximumWidth(220);
@@ -213,6 +224,12 @@ void MainWindow::BuildMenus() {
     const QString path = QFileDialog::getOpenFileName(this, "Open a marker file on its own", {}, "Marker files (*.c3d *.trc *.tsv)");
     if (!path.isEmpty()) context_->OpenTakeFile(path.toStdString());
   });
+#ifdef FACECAP_HAVE_FACE_VIEW
+  file->addAction("Open &FAP file…", this, [this] {
+    const QString path = QFileDialog::getOpenFileName(this, "Play an MPEG-4 .fap file on the face", {}, "MPEG-4 FAP files (*.fap)");
+    if (!path.isEmpty()) face_view_->OpenFapFile(path.toStdString());
+  });
+#endif
   file->addAction("&Export take markers…", this, [this] {
     if (!context_->take()) return;
     const QString path = QFileDialog::getSaveFileName(this, "Export the take's markers (as shown, with edits)",

@@ -14,6 +14,7 @@ namespace facecap::viewer {
 
 class BackgroundJob;
 class CleaningPanel;
+class FaceView;
 class MarkerView;
 class PrepPanel;
 class RecordingPanel;
@@ -32,6 +33,9 @@ class MainWindow : public QMainWindow {
 
   StudioContext* context() const { return context_; }
   MarkerView* marker_view() const { return marker_view_; }
+  // The talking head beside the 3D view (viewer/face_view.h); nullptr in a build without the
+  // renderer (FACECAP_BUILD_RENDER=OFF).
+  FaceView* face_view() const { return face_view_; }
   TimelinePanel* timeline() const { return timeline_; }
   SessionBrowser* browser() const { return browser_; }
   CleaningPanel* cleaning() const { return cleaning_; }
@@ -72,6 +76,7 @@ class MainWindow : public QMainWindow {
 
   StudioContext* context_;
   MarkerView* marker_view_;
+  FaceView* face_view_ = nullptr;
   TimelinePanel* timeline_;
   SessionBrowser* browser_;
   CleaningPanel* cleaning_ = nullptr;

@@ -95,6 +95,10 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   blend_weight_->setEnabled(false);
   synthesise_ = new QPushButton("Synthesise", this);
   synthesise_->setObjectName("synthesise");
+  every_emotion_ = new QPushButton("Every emotion", this);
+  every_emotion_->setObjectName("synthesise_every_emotion");
+  every_emotion_->setToolTip("Synthesise the text with every trained model and show the faces side by side "
+                             "(the chosen emotion's markers and speech play as the take)");
   synth_status_ = new QLabel(this);
   synth_status_->setWordWrap(true);
 
@@ -134,6 +138,7 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   synth_row->addWidget(synth_emotion_);
   synth_row->addWidget(beside_, 1);
   synth_row->addWidget(synthesise_);
+  synth_row->addWidget(every_emotion_);
   synth_layout->addLayout(synth_row);
   auto* blend_row = new QHBoxLayout;
   blend_row->addWidget(new QLabel("blended with", this));
@@ -159,6 +164,7 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   connect(train_, &QPushButton::clicked, this, [this] { Train(); });
   connect(cancel_, &QPushButton::clicked, this, &TrainingPanel::Cancel);
   connect(synthesise_, &QPushButton::clicked, this, [this] { Synthesise(); });
+  connect(every_emotion_, &QPushButton::clicked, this, [this] { Synthesise(/*every_emotion=*/true); });
   connect(chart_, &RmseChart::EmotionAdded, this, [this](const QString& emotion) { chart_emotion_->addItem(emotion); });
   connect(chart_emotion_, &QComboBox::currentTextChanged, chart_, [this](const QString& emotion) {
     if (!emotion.isEmpty()) chart_->ShowEmotion(emotion);
@@ -355,10 +361,11 @@ void TrainingPanel::ReloadModels() {
   for (const auto& n : names) blend_emotion_->addItem(QString::fromStdString(n));
   if (const int i = blend_emotion_->findText(blend); i >= 0) blend_emotion_->setCurrentIndex(i);
   synthesise_->setEnabled(!names.empty());
+  every_emotion_->setEnabled(names.size() > 1);
   if (names.empty()) synth_status_->setText("no models in " + Q(dir) + ": train first");
 }
 
-BackgroundJob* TrainingPanel::Synthesise() {
+BackgroundJob* TrainingPanel::Synthesise(bool every_emotion) {
   if (synth_job_) return nullptr;
   const std::string text = text_->text().trimmed().toStdString();
   const QString emotion = synth_emotion_->currentText();
@@ -378,8 +385,14 @@ BackgroundJob* TrainingPanel::Synthesise() {
     layout = context_->session()->context().layout;
     session_visemes = context_->session()->context().visemes;
   }
+  // The other emotions of the grid: every trained model's, in the list's order.
+  std::vector<std::string> grid_emotions;
+  if (every_emotion)
+    for (int i = 0; i < synth_emotion_->count(); ++i) grid_emotions.push_back(synth_emotion_->itemText(i).toStdString());
+  const fs::path models = models_dir();
   synthesise_->setEnabled(false);
-  synth_status_->setText("synthesising…");
+  every_emotion_->setEnabled(false);
+  synth_status_->setText(every_emotion ? "synthesising every emotion…" : "synthesising…");
   synth_job_ = BackgroundJob::Start(this, "synthesise", [=, this](const JobControl& control) -> std::function<void()> {
     const train::Model model = train::LoadModel(model_file);
     std::optional<train::Model> other;
@@ -415,6 +428,28 @@ BackgroundJob* TrainingPanel::Synthesise() {
     }
     control.ThrowIfCancelled();
     auto built = std::make_shared<SynthesisTake>(BuildSynthesisTake(input, layout));
+    // The faces: this synthesis (beside its recording), or every emotion's synthesis of the text.
+    auto faces = std::make_shared<std::vector<FaceTrack>>();
+    if (grid_emotions.empty()) {
+      faces->push_back({"synthesised " + name, FapStream(result.faps, model.fap_ids, model.fps, name), 0.0});
+      if (input.recorded)
+        faces->push_back({"recorded " + input.recorded->id,
+                          FapStream(input.recorded->faps, recorded_corpus->fap_ids, recorded_corpus->fps, input.recorded->id),
+                          static_cast<double>(built->recorded_shift) / built->data.rate_hz()});
+    }
+    for (const std::string& e : grid_emotions) {
+      control.ThrowIfCancelled();
+      if (e == model.emotion) {
+        faces->push_back({name, FapStream(result.faps, model.fap_ids, model.fps, name), 0.0});
+        continue;
+      }
+      const train::Model other_model = train::LoadModel(models / (e + ".json"));
+      train::SynthesisRequest other_request = request;
+      other_request.model = &other_model;
+      other_request.blend_with = nullptr;
+      const train::SynthesisRun other_run = train::RunSynthesis(other_request);
+      faces->push_back({e, FapStream(other_run.result.faps, other_model.fap_ids, other_model.fps, e), 0.0});
+    }
     built->data.dir = synth_dir;
     const double duration = built->data.lab.duration_s();
     TakeAudio take_audio;
@@ -440,7 +475,7 @@ BackgroundJob* TrainingPanel::Synthesise() {
     const QString unseen = notes.isEmpty() ? QString() : " · unseen visemes bridged: " + notes.join(", ");
     return [=, this] {
       last_ = *info;
-      context_->ShowTake(std::move(built->data), std::move(*labels), std::move(take_audio));
+      if (context_->ShowTake(std::move(built->data), std::move(*labels), std::move(take_audio))) emit FacesReady(*faces);
       synth_status_->setText(QString("%1 frames (%2 s) in %3%4%5")
                                  .arg(info->synthesised_frames).arg(info->synthesised_frames / model.fps, 0, 'f', 2)
                                  .arg(blend_file.empty() ? info->emotion
@@ -455,6 +490,7 @@ BackgroundJob* TrainingPanel::Synthesise() {
   connect(synth_job_, &BackgroundJob::Finished, this, [this](bool ok, const QString& error) {
     synth_job_ = nullptr;
     synthesise_->setEnabled(synth_emotion_->count() > 0);
+    every_emotion_->setEnabled(synth_emotion_->count() > 1);
     if (!ok && error != "cancelled") {
       synth_status_->setText("synthesis failed: " + error);
       ReportError(this, "Synthesis failed", error);

@@ -14,6 +14,7 @@
 #include <QWidget>
 
 #include "training/trainer.h"
+#include "viewer/face_view_tracks.h"
 
 class QCheckBox;
 class QComboBox;
@@ -69,8 +70,11 @@ class TrainingPanel : public QWidget {
   void ReloadModels();
   // Synthesises the text box's text with the chosen emotion's model (blended with the second one
   // when chosen) and shows it; nullptr when nothing started (no model, empty text, a synthesis
-  // running).
-  BackgroundJob* Synthesise();
+  // running). FacesReady follows with the synthesised FAPs (and the recording's beside them).
+  // With `every_emotion` the text is also synthesised with every other trained model, and
+  // FacesReady carries one face per emotion (the chosen one's markers and speech are the take).
+  BackgroundJob* Synthesise(bool every_emotion = false);
+  QPushButton* every_emotion_button() const { return every_emotion_; }
   struct SynthesisInfo {
     QString emotion, text, recorded_take;  // emotion "happy+sad" for a blend; recorded_take empty
                                            // when none was shown beside it
@@ -85,6 +89,8 @@ class TrainingPanel : public QWidget {
  signals:
   void TrainingFinished(bool ok);
   void SynthesisShown();
+  // The faces a synthesis gives the face view (viewer/face_view.h), right after the take is shown.
+  void FacesReady(const std::vector<facecap::viewer::FaceTrack>& faces);
 
  private:
   void OnEvent(const train::TrainEvent& event);
@@ -94,7 +100,7 @@ class TrainingPanel : public QWidget {
   QLineEdit *corpus_, *text_;
   QListWidget* emotions_;
   QSpinBox *components_, *iterations_;
-  QPushButton *train_, *cancel_, *synthesise_;
+  QPushButton *train_, *cancel_, *synthesise_, *every_emotion_;
   QProgressBar* progress_;
   QLabel *status_, *synth_status_;
   QComboBox *chart_emotion_, *synth_emotion_, *blend_emotion_;

@@ -38,3 +38,9 @@ facecap_add_test(viewer_journal_test SOURCES viewer_journal_test.cpp viewer_test
 if(TARGET viewer_journal_test)
   add_dependencies(viewer_journal_test facecap-studio)
 endif()
+# The face view (issue 15): recorded, synthesised and .fap streams on the talking head, where the
+# renderer is built.
+if(TARGET facecap_render)
+  facecap_add_test(viewer_face_test SOURCES viewer_face_test.cpp viewer_test_support.cpp
+                   DEPS facecap_training facecap_render ${viewer_test_deps} LABEL viewer TIMEOUT 900)
+endif()
