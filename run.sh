@@ -63,6 +63,16 @@ run_tests() {
   (cd build && "${wrap[@]}" ctest --output-on-failure -j "$(build_jobs)" --timeout 900)
 }
 
+# The demo ends by rendering the talking head, which needs an X display: without one, xvfb-run
+# provides it (the demo says so and skips the videos when neither is there).
+run_demo() {
+  local wrap=()
+  if [ -z "${DISPLAY:-}" ] && command -v xvfb-run >/dev/null; then
+    wrap=(xvfb-run -a -s "-screen 0 1280x800x24")
+  fi
+  "${wrap[@]}" ./build/bin/facecap demo "$@"
+}
+
 # One fuzz target for SECS seconds under libFuzzer's memory limit; prints "<name> <execs> <ok|CRASH>".
 fuzz_one() {
   local bin=$1 secs=$2 name corpus work
@@ -108,7 +118,7 @@ shift || true
 case "$cmd" in
   setup) setup ;;
   build) setup; build ;;
-  demo) setup; build; ./build/bin/facecap demo "$@" ;;
+  demo) setup; build; run_demo "$@" ;;
   test) setup; build; run_tests ;;
   fuzz) setup; fuzz "$@" ;;
   *) sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 1 ;;

@@ -4,7 +4,8 @@
 // was served, (3) prep the recorded session into a corpus, (4) write one take — markers, labels,
 // audio and FAPs — in every supported format into DIR/formats, read each file back and print its
 // `info`, then (demo_training.cpp) (5) prep the simulated session, (6) train one model per
-// emotion, (7) synthesise a new Swedish sentence in every emotion and (8) evaluate with a report.
+// emotion, (7) synthesise a new Swedish sentence in every emotion, (8) evaluate with a report and
+// (9) render the syntheses on the talking head: a video per emotion and a contact sheet.
 #include <cmath>
 #include <cstdio>
 #include <functional>

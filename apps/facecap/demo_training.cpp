@@ -4,6 +4,7 @@
 #include <cstdio>
 
 #include "apps/facecap/cli_common.h"
+#include "apps/facecap/demo_render.h"
 #include "core/speech/viseme_map.h"
 #include "prep/corpus_reader.h"
 #include "prep/pipeline.h"
@@ -100,7 +101,14 @@ int RunTrainingDemo(const std::filesystem::path& demo_dir, const std::filesystem
     std::printf("   emotion recognisability of the syntheses: %.0f %% (classifier on recorded test utterances: %.0f %%)\n",
                 100 * r.synthesised_accuracy, 100 * r.recorded_accuracy);
   }
-  return bad == 0 ? 0 : 1;
+  std::printf("\n");
+  if (bad != 0) return 1;
+
+  // The talking head: the synthesised sentence on the face, in every emotion.
+  std::vector<std::string> emotions;
+  for (const auto& model : models) emotions.push_back(model.emotion);
+  RenderDemoFaces(synth_dir, emotions, step + 4);
+  return 0;
 }
 
 }  // namespace facecap::cli

@@ -1,7 +1,9 @@
 #pragma once
 // The demo's training half: prep the simulated session into a corpus, train one model per emotion,
-// synthesise a sentence that is not in the corpus in every emotion, and evaluate against the
-// baselines with a report. Returns a process status (0 = every check passed).
+// synthesise a sentence that is not in the corpus in every emotion, evaluate against the
+// baselines with a report, and render the syntheses on the talking head (demo_render.h: videos
+// and a contact sheet; skipped without the renderer or a display). Returns a process status
+// (0 = every check passed).
 #include <filesystem>
 
 namespace facecap::cli {

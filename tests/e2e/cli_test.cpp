@@ -113,6 +113,14 @@ TEST_F(Cli, DemoSimulatesASessionAndWritesEveryFormat) {
   EXPECT_NE(demo_->out.find("140 of 140 takes prepared"), std::string::npos) << demo_->out;
   EXPECT_NE(demo_->out.find("emotion recognisability"), std::string::npos) << demo_->out;
   EXPECT_EQ(demo_->out.find("NOT FINITE"), std::string::npos) << demo_->out;
+  // …and ends with the talking head: a video per emotion and the contact sheet, or (no display,
+  // no renderer) the reason it was skipped.
+  EXPECT_NE(demo_->out.find("the talking head"), std::string::npos) << demo_->out;
+  if (demo_->out.find("   skipped: ") == std::string::npos) {
+    for (const char* emotion : {"neutral", "happy", "sad", "angry", "surprised", "disgusted", "afraid"})
+      EXPECT_GT(std::filesystem::file_size(demo / "synth" / (std::string(emotion) + ".mp4")), 10000u) << emotion;
+    EXPECT_TRUE(std::filesystem::exists(demo / "synth" / "contact_sheet.png"));
+  }
 }
 
 TEST_F(Cli, SynthAndEvalUseTheDemoModels) {
