@@ -44,3 +44,9 @@ if(TARGET facecap_listener)
                    SOURCES listener_window_test.cpp viewer_test_support.cpp ../experiment/experiment_test_support.cpp
                    DEPS facecap_listener ${viewer_test_deps} LABEL viewer TIMEOUT 300)
 endif()
+# The face view (issue 15): recorded, synthesised and .fap streams on the talking head, where the
+# renderer is built.
+if(TARGET facecap_render)
+  facecap_add_test(viewer_face_test SOURCES viewer_face_test.cpp viewer_test_support.cpp
+                   DEPS facecap_training facecap_render ${viewer_test_deps} LABEL viewer TIMEOUT 900)
+endif()
