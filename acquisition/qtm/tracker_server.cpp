@@ -438,8 +438,8 @@ void EmulatedTracker::ClockLoop() {
   }
 }
 
-bool EmulatedTracker::DiscoveryAnswers(const sockaddr_in& from) const {
-  if (!IsLoopback(MakeAddress(options_.bind_address, 0))) return true;  // a wider bind was asked for
+bool DiscoveryAnswers(const std::string& bind_address, const sockaddr_in& from) {
+  if (!IsLoopback(MakeAddress(bind_address, 0))) return true;  // a wider bind was asked for
   if (IsLoopback(from)) return true;
   // A sender on this machine: a datagram from one of its own addresses (bind to it to find out).
   UniqueFd probe(::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0));
@@ -460,7 +460,7 @@ void EmulatedTracker::DiscoveryLoop() {
     sockaddr_in from{};
     socklen_t len = sizeof(from);
     const ssize_t n = ::recvfrom(udp_fd_, buffer, sizeof(buffer), 0, reinterpret_cast<sockaddr*>(&from), &len);
-    if (n <= 0 || !DiscoveryAnswers(from)) continue;
+    if (n <= 0 || !DiscoveryAnswers(options_.bind_address, from)) continue;
     try {
       const std::uint16_t reply_port = DecodeDiscoverRequest(std::span(buffer, static_cast<std::size_t>(n)));
       DiscoverReply reply;

@@ -184,7 +184,6 @@ class EmulatedTracker {
   bool HandleCommand(Client& client, std::string_view text);
   // Handles one <QTM_Settings> packet (tracker_commands.cpp); false when the connection is to be closed.
   bool HandleSettings(Client& client, std::string_view xml);
-  bool DiscoveryAnswers(const sockaddr_in& from) const;  // the sender may be answered
   void Broadcast(const std::string& bytes);
   // Frame `index` of a capture of `take` served at `rate_hz` (tracker_takes.cpp).
   ServedFrame MakeFrame(const core::Take& take, std::int64_t index, double rate_hz) const;
@@ -222,5 +221,10 @@ class EmulatedTracker {
   std::atomic<std::uint64_t> frames_served_{0}, frames_dropped_{0}, frames_dropped_behind_{0};
   std::thread accept_thread_, clock_thread_, discovery_thread_;
 };
+
+// Whether a tracker bound to `bind_address` answers a discovery request from `from`: always
+// with a wider bind than loopback; with a loopback bind only senders on this machine (loopback,
+// or one of the machine's own addresses). Throws OptionsError for a malformed bind address.
+bool DiscoveryAnswers(const std::string& bind_address, const sockaddr_in& from);
 
 }  // namespace facecap::acq::qtm

@@ -3,6 +3,9 @@
 // reads, AnalogSingle and analog channel selection, the commands QTM answers, settings packets,
 // event order, TakeControl passwords, timecode parameters, broadcast discovery and unlabelled
 // serving. Every wait is bounded by events (a packet arriving, a counter moving), not by sleeps.
+#include <arpa/inet.h>
+#include <ifaddrs.h>
+
 #include <gtest/gtest.h>
 #include <tinyxml2.h>
 
@@ -468,6 +471,36 @@ TEST(QtmEmulator, BroadcastOnlyDiscoveryFindsALoopbackTracker) {
   const auto limited = BroadcastDiscover("255.255.255.255", tracker.discovery_port(), &skip);
   if (!skip.empty()) GTEST_SKIP() << skip;
   ASSERT_TRUE(limited) << "a 255.255.255.255 request was sent but not answered";
+}
+
+// The other half of discovery: a loopback tracker answers only this machine. A remote sender
+// cannot be made here, so the rule is checked on addresses: 192.0.2.1 (TEST-NET-1, documentation
+// only, never a host's own) is refused, loopback and the machine's own addresses are answered,
+// and a wider bind answers everyone.
+TEST(QtmEmulator, ALoopbackTrackerAnswersDiscoveryOnlyFromThisMachine) {
+  auto address = [](const char* ip) {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(40000);
+    EXPECT_EQ(::inet_pton(AF_INET, ip, &a.sin_addr), 1) << ip;
+    return a;
+  };
+  EXPECT_FALSE(DiscoveryAnswers("127.0.0.1", address("192.0.2.1")));
+  EXPECT_FALSE(DiscoveryAnswers("127.0.0.1", address("8.8.8.8")));
+  EXPECT_TRUE(DiscoveryAnswers("127.0.0.1", address("127.0.0.1")));
+  EXPECT_TRUE(DiscoveryAnswers("127.0.0.1", address("127.3.4.5")));
+  EXPECT_TRUE(DiscoveryAnswers("0.0.0.0", address("192.0.2.1")));
+  // One of this machine's own non-loopback addresses, if it has one, counts as local.
+  ifaddrs* interfaces = nullptr;
+  ASSERT_EQ(::getifaddrs(&interfaces), 0);
+  for (const ifaddrs* i = interfaces; i; i = i->ifa_next) {
+    if (!i->ifa_addr || i->ifa_addr->sa_family != AF_INET) continue;
+    sockaddr_in own = *reinterpret_cast<const sockaddr_in*>(i->ifa_addr);
+    if ((ntohl(own.sin_addr.s_addr) >> 24) == 127) continue;
+    EXPECT_TRUE(DiscoveryAnswers("127.0.0.1", own)) << i->ifa_name;
+  }
+  ::freeifaddrs(interfaces);
+  EXPECT_THROW(DiscoveryAnswers("not-an-address", address("127.0.0.1")), OptionsError);
 }
 
 TEST(QtmEmulator, UnlabelledTakesServeTracksWithoutLabelsAndLabelledOnesNoUnidentified) {
