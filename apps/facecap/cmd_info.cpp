@@ -61,9 +61,11 @@ nlohmann::json DescribeFile(const std::filesystem::path& path) {
     case io::DataKind::kMarkers:
       if (format.id == std::string_view("c3d")) {  // C3D says what it had to repair, and whether it ends early
         io::C3dReadResult read = io::ReadC3dWithRepairs(path);
+        io::LogC3dRepairs(path.string(), read);  // on stderr as every reader of the file says them
         json = DescribeTake(read.take);
         json["truncated"] = read.truncated;
-        json["warnings"] = read.repairs;
+        // Only when there are any: a sound file's description says nothing of warnings.
+        for (const std::string& repair : read.repairs) json["warnings"].push_back(repair);
         for (const std::string& warning : read.warnings) json["warnings"].push_back(warning);
       } else {
         json = DescribeTake(io::ReadTake(path));
@@ -85,7 +87,7 @@ void AddInfoCommand(CLI::App& app) {
   auto json = std::make_shared<bool>(false);
   command->add_option("FILE", *file, "The file to describe")->required()->check(CLI::ExistingFile);
   command->add_flag("--json", *json, "Print JSON (keys: format, frames, markers, rate_hz, first_frame, labels, "
-                                     "analog_channels, analog_rate_hz, events; truncated and warnings for C3D; tiers for labels; channels, rate_hz, "
+                                     "analog_channels, analog_rate_hz, events; truncated for C3D, and warnings when it has any; tiers for labels; channels, rate_hz, "
                                      "seconds for audio)");
   command->callback([file, json] {
     const nlohmann::json description = DescribeFile(*file);

@@ -101,6 +101,8 @@ C3dReadResult ParseC3dWithRepairs(std::span<const std::uint8_t> bytes, const std
 // each warning as "<file>: C3D: <warning>".
 core::Take ReadC3d(const std::filesystem::path& path);
 core::Take ParseC3d(std::span<const std::uint8_t> bytes, const std::string& source_name);
+// Those log lines for a result of ReadC3dWithRepairs (`facecap info` shows them in its output too).
+void LogC3dRepairs(const std::string& source_name, const C3dReadResult& result);
 
 // Throws OptionsError (bad options), Error when the take cannot be stored as C3D (analog rate not
 // a whole multiple of the frame rate, channels of different rates or lengths, more than 65535

@@ -542,12 +542,12 @@ C3dReadResult Parse(std::span<const std::uint8_t> bytes, const std::string& sour
   return result;
 }
 
+}  // namespace
+
 void LogC3dRepairs(const std::string& source_name, const C3dReadResult& result) {
   for (const std::string& repair : result.repairs) Log().warn("{}: damaged C3D repaired on reading: {}", source_name, repair);
   for (const std::string& warning : result.warnings) Log().warn("{}: C3D: {}", source_name, warning);
 }
-
-}  // namespace
 
 C3dReadResult ParseC3dWithRepairs(std::span<const std::uint8_t> bytes, const std::string& source_name) {
   return Parse(bytes, source_name, nullptr);

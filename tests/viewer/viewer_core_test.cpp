@@ -153,7 +153,15 @@ TEST(ViewerTake, NewerTakeVersionAndCorruptMarkersAreClearErrors) {
   }
   const fs::path c3d = session / "takes" / "s002-happy-1" / "markers.c3d";
   std::string bytes = ReadText(c3d);
+  const std::int64_t frames = LoadTakeData(document->context(), "s002-happy-1").lab.frame_count();
+  // A file that ends early opens with its complete frames (the C3D reader warns, issue 20) …
   bytes.resize(bytes.size() / 3);
+  WriteText(c3d, bytes);
+  const std::int64_t kept = LoadTakeData(document->context(), "s002-happy-1").lab.frame_count();
+  EXPECT_GT(kept, 0);
+  EXPECT_LT(kept, frames / 2);
+  // … one cut inside its parameters is a clear error naming the file.
+  bytes.resize(700);
   WriteText(c3d, bytes);
   try {
     LoadTakeData(document->context(), "s002-happy-1");
