@@ -20,7 +20,7 @@ facecap_add_library(facecap_viewer
     scripted_edits.cpp
     cleaning_ops.cpp take_trim.cpp cleaning_panel.cpp cleaning_panel_edits.cpp recording_worker.cpp source_finder.cpp recording_panel.cpp prep_panel.cpp
     rmse_chart.cpp synthesis_take.cpp training_panel.cpp video_export.cpp residual_plot.cpp
-    main_window.cpp studio_options.cpp
+    main_window.cpp studio_options.cpp wheel_guard.cpp
   DEPS facecap_workflows facecap_training facecap_prep facecap_acquisition facecap_core nlohmann_json::nlohmann_json
        opencv_core opencv_imgproc opencv_videoio
        Qt6::Core Qt6::Gui Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets Qt6::Multimedia ${VTK_LIBRARIES})

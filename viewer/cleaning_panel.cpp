@@ -124,7 +124,28 @@ CleaningPanel::CleaningPanel(StudioContext* context, TimelineTracks* tracks, QWi
     OnSelectionChanged();
   });
   // A preview belongs to one state of the take; any edit or undo makes it stale.
-  connect(context_->undo_stack(), &QUndoStack::indexChanged, this, [this] { tracks_->SetPreview(-1, 0, {}); });
+  connect(context_->undo_stack(), &QUndoStack::indexChanged, this, [this](int index) {
+    tracks_->SetPreview(-1, 0, {});
+    ShowStackMove(index);
+  });
+}
+
+void CleaningPanel::ShowStackMove(int index) {
+  const QUndoStack* stack = context_->undo_stack();
+  auto texts = [stack](int from, int to) {
+    QStringList list;
+    for (int i = from; i < to; ++i) list << stack->text(i);
+    return list.join("; ");
+  };
+  if (stack->count() == 0) {
+    ShowResult(QString());
+  } else if (index < stack_index_) {
+    ShowResult("undone: " + texts(index, stack_index_));
+  } else if (index > stack_index_ && next_command_ && stack->command(stack_index_) == next_command_) {
+    ShowResult("redone: " + texts(stack_index_, index));
+  }
+  stack_index_ = index;
+  next_command_ = index < stack->count() ? stack->command(index) : nullptr;
 }
 
 bool CleaningPanel::dirty() const { return !context_->undo_stack()->isClean(); }

@@ -19,6 +19,7 @@ class QFormLayout;
 class QLabel;
 class QPushButton;
 class QSpinBox;
+class QUndoCommand;
 class QUndoView;
 
 namespace facecap::viewer {
@@ -72,6 +73,10 @@ class CleaningPanel : public QWidget {
   void RefreshUnlabelled();
   bool ConfirmOverwrite(Overwrite overwrite, std::int64_t samples, const QString& target);
   void ShowResult(const QString& text);
+  // After the undo stack moved to `index`: an undo or redo replaces the result line ("undone: …",
+  // "redone: …") so it never describes an edit that is no longer in effect; a new edit leaves it
+  // to that edit's own message; a cleared stack (another take) empties it.
+  void ShowStackMove(int index);
 
   StudioContext* context_;
   TimelineTracks* tracks_;
@@ -83,6 +88,9 @@ class CleaningPanel : public QWidget {
   QLabel* result_;
   QUndoView* history_;
   QString last_result_;
+  int stack_index_ = 0;
+  // The command a redo would apply next (compared, never dereferenced): tells a redo from a push.
+  const QUndoCommand* next_command_ = nullptr;
 };
 
 }  // namespace facecap::viewer

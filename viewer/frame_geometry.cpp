@@ -19,10 +19,20 @@ const char* ToString(MarkerState state) {
 
 MarkerState StateOf(std::uint8_t flags, bool present) {
   if (!present) return MarkerState::kMissing;
-  if (flags & core::kEdited) return MarkerState::kEdited;
   if (flags & core::kFilled) return MarkerState::kFilled;
+  if (flags & core::kEdited) return MarkerState::kEdited;
   if (flags & core::kInvalid) return MarkerState::kInvalid;
   return MarkerState::kMeasured;
+}
+
+std::vector<SampleRun> StateRuns(const core::Take& take, int marker, MarkerState state) {
+  std::vector<SampleRun> runs;
+  for (std::int64_t f = 0; f < take.frame_count(); ++f) {
+    if (StateOf(take.flags(f, marker), take.IsPresent(f, marker)) != state) continue;
+    if (!runs.empty() && runs.back().end() == f) ++runs.back().frames;
+    else runs.push_back({marker, f, 1});
+  }
+  return runs;
 }
 
 namespace {

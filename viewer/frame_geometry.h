@@ -16,8 +16,13 @@ enum class CoordinateFrame { kLab, kHead };
 
 enum class MarkerState : std::uint8_t { kMeasured, kFilled, kEdited, kInvalid, kMissing };
 const char* ToString(MarkerState state);
-// Edited wins over filled, filled over measured; no position is kMissing whatever the flags say.
+// Filled wins over edited (a fill flags its samples kFilled | kEdited, and docs/studio.md shows
+// them orange), edited over measured; no position is kMissing whatever the flags say.
 MarkerState StateOf(std::uint8_t flags, bool present);
+
+// Maximal runs of frames where `marker`'s state (StateOf) is `state`: the timeline's filled and
+// edited strips, so they colour a sample as the 3D view does.
+std::vector<SampleRun> StateRuns(const core::Take& take, int marker, MarkerState state);
 
 struct FramePoints {
   std::int64_t frame = 0;

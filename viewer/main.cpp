@@ -6,6 +6,7 @@
 // journal ("edits journalled: N records in <file>"); errors go to stderr, the prompts about
 // unsaved changes stay (the studio runs on with the edits unsaved).
 #include <cstdio>
+#include <cstring>
 
 #include <QApplication>
 #include <QEventLoop>
@@ -104,14 +105,29 @@ bool OpenState(MainWindow& window, const StudioOptions& options, bool wait) {
   return ok;
 }
 
+// --help, --version and their short forms: answered without a display.
+bool AsksForHelp(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    for (const char* flag : {"-h", "--help", "-?", "--help-all", "-v", "--version"})
+      if (std::strcmp(argv[i], flag) == 0) return true;
+  return false;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
+  int exit_code = 0;
+  if (AsksForHelp(argc, argv)) {
+    // A QApplication needs a display (without one the platform plugin aborts); help does not.
+    QCoreApplication core(argc, argv);
+    QCoreApplication::setApplicationName("facecap-studio");
+    QCoreApplication::setApplicationVersion(FACECAP_VERSION);
+    if (!ParseStudioOptions(QCoreApplication::arguments(), &exit_code)) return exit_code;
+  }
   SetDefaultSurfaceFormat();  // before QApplication (VTK needs a 3.2 core context)
   QApplication app(argc, argv);
   QApplication::setApplicationName("facecap-studio");
   QApplication::setApplicationVersion(FACECAP_VERSION);
-  int exit_code = 0;
   const std::optional<StudioOptions> options = ParseStudioOptions(QApplication::arguments(), &exit_code);
   if (!options) return exit_code;
   const bool screenshot = !options->screenshot.isEmpty();
@@ -131,8 +147,11 @@ int main(int argc, char** argv) {
       QTimer::singleShot(50, &pause, &QEventLoop::quit);
       pause.exec();
     }
+    // A failure reported meanwhile (an unknown --marker, a layout that did not load) leaves no
+    // file: a PNG on disk means the state asked for is what it shows.
+    if (!TakeRecentErrors().isEmpty()) return 1;
     if (!SaveScreenshot(&window, options->screenshot)) return 1;
-    return TakeRecentErrors().isEmpty() ? 0 : 1;
+    return 0;
   }
   QTimer::singleShot(0, &window, [&window, &options] { OpenState(window, *options, false); });
   return app.exec();

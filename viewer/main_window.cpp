@@ -32,6 +32,7 @@
 #include "viewer/unsaved_edits.h"
 #include "viewer/unsaved_prompt.h"
 #include "viewer/video_export.h"
+#include "viewer/wheel_guard.h"
 
 namespace facecap::viewer {
 
@@ -97,6 +98,7 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   connect(context_, &StudioContext::TakeFailed, this, [this] { progress_->hide(); });
   BuildMenus();
   ShowModified();
+  InstallWheelGuard(this);  // viewer/wheel_guard.h: only focused controls take the wheel
 }
 
 void MainWindow::ShowModified() {

@@ -279,7 +279,10 @@ void RecordingPanel::LoadPrompts() {
   }
   const QSignalBlocker block(prompt_);
   prompt_->clear();
-  for (const auto& p : prompts_) prompt_->addItem(QString::fromStdString(p.id + "  " + p.text.substr(0, 40)));
+  for (int i = 0; i < static_cast<int>(prompts_.size()); ++i) {
+    prompt_->addItem(PromptItemText(prompts_[i]));
+    prompt_->setItemData(i, QString::fromStdString(prompts_[i].text), Qt::ToolTipRole);
+  }
   UpdatePrompt();
 }
 
@@ -307,6 +310,19 @@ void RecordingPanel::SetEmotion(const QString& emotion) {
 
 void RecordingPanel::SetPrompt(int index) { prompt_->setCurrentIndex(index); }
 
+QString PromptItemText(const core::Prompt& prompt, int max_chars) {
+  const QString text = QString::fromStdString(prompt.text);
+  QString shown = text;
+  if (text.size() > max_chars) {
+    shown = text.left(max_chars);
+    // Cut at the last space when that keeps most of it; a surrogate pair is never split.
+    if (const int space = shown.lastIndexOf(' '); space > max_chars / 2) shown.truncate(space);
+    else if (shown.back().isHighSurrogate()) shown.chop(1);
+    shown = shown.trimmed() + QStringLiteral("…");
+  }
+  return QString::fromStdString(prompt.id) + "  " + shown;
+}
+
 bool RecordingPanel::ConnectSource() {
   if (!context_->session()) {
     ReportError(this, "Cannot connect", "open a session first: takes are recorded into it");
@@ -324,6 +340,7 @@ bool RecordingPanel::ConnectSource() {
     audio.server = audio_server_->text().trimmed().toStdString();
     audio.rate_hz = static_cast<int>(std::lround(info.audio_rate_hz));
     audio.channels = std::max(2, std::max(info.speech_channel, info.sync_channel) + 1);
+    user_disconnected_ = false;
     worker_->Connect(connected_url_.toStdString(), context_->session()->dir(), audio_url.toStdString(), audio);
   } catch (...) {
     ReportError(this, "Cannot connect", DescribeCurrentException(url_->currentText()));
@@ -335,6 +352,7 @@ bool RecordingPanel::ConnectSource() {
 }
 
 void RecordingPanel::DisconnectSource() {
+  user_disconnected_ = true;
   worker_->Disconnect();
   connect_->setText("Connect");
 }
@@ -371,7 +389,8 @@ bool RecordingPanel::Retake() {
 }
 
 void RecordingPanel::OnStatus(const LiveStatus& s) {
-  const bool bad = s.state == "disconnected" || s.state == "stalled";
+  // Red for a source that went away or stalls; not for the user's own Disconnect.
+  const bool bad = (s.state == "disconnected" && !user_disconnected_) || s.state == "stalled";
   // Set only on a change: a new style sheet re-polishes the label and lays the panel out again.
   const QString style = bad ? "color: #d04040; font-weight: bold" : s.recording ? "color: #d04040" : "";
   if (status_->styleSheet() != style) status_->setStyleSheet(style);

@@ -30,6 +30,10 @@ class LiveView;
 class SourceFinder;
 class StudioContext;
 
+// The prompt list's entry for a prompt: its id and text, cut after `max_chars` characters (not
+// bytes: a UTF-8 letter is never split) at a word boundary when there is one, with an ellipsis.
+QString PromptItemText(const core::Prompt& prompt, int max_chars = 40);
+
 class RecordingPanel : public QWidget {
   Q_OBJECT
 
@@ -48,6 +52,8 @@ class RecordingPanel : public QWidget {
   QComboBox* audio_box() const { return audio_; }
   QLineEdit* audio_server_box() const { return audio_server_; }
   const QString& prompt_text() const { return prompt_text_; }
+  QLabel* status_label() const { return status_; }  // the source's state line
+  QComboBox* prompt_box() const { return prompt_; }
   // Connects to the URL in the box; false after reporting an error (no session, bad URL).
   bool ConnectSource();
   // Serves a session's takes through an in-process emulated QTM tracker (acq::qtm::EmulatedTracker,
@@ -91,6 +97,8 @@ class RecordingPanel : public QWidget {
   QString prompt_text_;
   bool advance_after_take_ = true;
   int live_frames_ = 0;
+  // Disconnect was pressed: the "disconnected" that follows is the user's doing, not an error.
+  bool user_disconnected_ = false;
 };
 
 }  // namespace facecap::viewer

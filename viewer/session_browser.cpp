@@ -85,9 +85,11 @@ SessionBrowser::SessionBrowser(StudioContext* context, QWidget* parent)
   connect(filter_, &QLineEdit::textChanged, proxy_, &TakesFilterProxy::SetText);
   connect(status_, &QComboBox::currentIndexChanged, this, [this] { proxy_->SetStatus(status_->currentData().toString()); });
   connect(emotion_, &QComboBox::currentIndexChanged, this, [this] { proxy_->SetEmotion(emotion_->currentData().toString()); });
-  connect(proxy_, &QAbstractItemModel::rowsInserted, this, [this] { summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount())); });
-  connect(proxy_, &QAbstractItemModel::modelReset, this, [this] { summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount())); });
-  connect(proxy_, &QAbstractItemModel::layoutChanged, this, [this] { summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount())); });
+  // A filter hides rows with rowsRemoved: every way the shown rows change updates the count.
+  for (auto signal : {&QAbstractItemModel::rowsInserted, &QAbstractItemModel::rowsRemoved})
+    connect(proxy_, signal, this, &SessionBrowser::ShowSummary);
+  connect(proxy_, &QAbstractItemModel::modelReset, this, &SessionBrowser::ShowSummary);
+  connect(proxy_, &QAbstractItemModel::layoutChanged, this, &SessionBrowser::ShowSummary);
   // activated comes with a double-click (or Enter, or a single click where the style says so);
   // doubleClicked as well would open the take twice, and ask twice about unsaved changes.
   connect(table_, &QTableView::activated, this, &SessionBrowser::OpenCurrent);
@@ -100,6 +102,10 @@ SessionBrowser::SessionBrowser(StudioContext* context, QWidget* parent)
   // The selection is shared through the context (prep's "Selected takes only").
   connect(table_->selectionModel(), &QItemSelectionModel::selectionChanged, this,
           [this] { context_->SetSelectedTakes(SelectedTakes()); });
+}
+
+void SessionBrowser::ShowSummary() {
+  summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount()));
 }
 
 void SessionBrowser::Reload() {
@@ -123,7 +129,7 @@ void SessionBrowser::Reload() {
   for (const QString& e : emotions) emotion_->addItem(e, e);
   emotion_->setCurrentIndex(std::max(0, emotion_->findData(current)));
   table_->resizeColumnsToContents();
-  summary_->setText(QString("%1 of %2 takes").arg(proxy_->rowCount()).arg(model_->rowCount()));
+  ShowSummary();
   {
     const QSignalBlocker quiet(table_->selectionModel());
     for (const std::string& id : selected)

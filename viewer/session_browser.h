@@ -30,6 +30,7 @@ class SessionBrowser : public QWidget {
   TakesTableModel* model() const { return model_; }
   TakesFilterProxy* proxy() const { return proxy_; }
   QLineEdit* filter_edit() const { return filter_; }
+  QLabel* summary_label() const { return summary_; }  // "N of M takes": shown of all
 
   // Re-reads the catalog (after recording or prep added or changed takes).
   void Reload();
@@ -48,6 +49,7 @@ class SessionBrowser : public QWidget {
 
  private:
   void OpenCurrent();
+  void ShowSummary();
 
   StudioContext* context_;
   TakesTableModel* model_;

@@ -176,9 +176,10 @@ BackgroundJob* StudioContext::OpenTake(const std::string& take_id) {
       audio_ = std::move(opened->audio);
       take_notes_ = opened->notes;
       frame_ = 0;
-      if (selected_marker_ >= take_->lab.marker_count()) selected_marker_ = -1;
+      const bool reselected = ReselectMarkerByName();
       emit TakeOpened();
       emit FrameChanged(frame_);
+      if (reselected) emit MarkerSelected(selected_marker_);
       if (!take_notes_.isEmpty()) emit Status(take_notes_);
       unsaved_->TakeLoaded(std::move(opened->base), std::move(opened->journal));
       StartHeadFrame();
@@ -281,9 +282,10 @@ bool StudioContext::ShowTake(TakeData take, std::optional<TakeLabels> labels, st
   audio_ = std::move(audio);
   take_notes_ = notes;
   frame_ = 0;
-  if (selected_marker_ >= take_->lab.marker_count()) selected_marker_ = -1;
+  const bool reselected = ReselectMarkerByName();
   emit TakeOpened();
   emit FrameChanged(frame_);
+  if (reselected) emit MarkerSelected(selected_marker_);
   if (!take_notes_.isEmpty()) emit Status(take_notes_);
   unsaved_->TakeLoaded({}, {});
   if (take_->HasHead()) emit HeadFrameReady();
@@ -330,9 +332,19 @@ void StudioContext::SetFrame(std::int64_t frame) {
 
 void StudioContext::SelectMarker(int marker) {
   if (take_ && marker >= take_->lab.marker_count()) marker = -1;
+  // Without a take there is no name to keep: the row is kept as before.
+  selected_marker_name_ = take_ && marker >= 0 ? take_->lab.marker_names[marker] : std::string();
   if (marker == selected_marker_) return;
   selected_marker_ = marker;
   emit MarkerSelected(marker);
+}
+
+bool StudioContext::ReselectMarkerByName() {
+  // Set before TakeOpened, which every view answers by reading selected_marker().
+  const int before = selected_marker_;
+  if (!selected_marker_name_.empty()) selected_marker_ = take_->lab.FindMarker(selected_marker_name_);
+  else if (selected_marker_ >= take_->lab.marker_count()) selected_marker_ = -1;
+  return selected_marker_ != before;
 }
 
 void StudioContext::SetCoordinates(CoordinateFrame coordinates) {

@@ -166,6 +166,10 @@ class StudioContext : public QObject {
   std::uint64_t head_generation_ = 0;  // the newest head-frame job
   std::int64_t frame_ = 0;
   int selected_marker_ = -1;
+  // The selected marker's name: a take (or synthesis) opened next selects its marker of that
+  // name, whatever its row there (marker orders differ between files).
+  std::string selected_marker_name_;
+  bool ReselectMarkerByName();  // true when the row changed
   std::vector<std::string> selected_takes_;
   CoordinateFrame coordinates_ = CoordinateFrame::kLab;
 };

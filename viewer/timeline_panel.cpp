@@ -61,6 +61,10 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   source_ = new QLabel(this);
   source_->setObjectName("timeline_sources");
   source_->setStyleSheet("color: gray");
+  // A long note ("no labels: looked for …" and its paths) wraps inside the width it is given and
+  // never widens the window (Ignored: no minimum width from the text); the tooltip has it whole.
+  source_->setWordWrap(true);
+  source_->setSizePolicy(QSizePolicy::Ignored, QSizePolicy::Preferred);
 
   auto* bar = new QHBoxLayout;
   bar->setContentsMargins(4, 2, 4, 2);
@@ -78,8 +82,8 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   layout->addWidget(tracks_, 1);
   layout->addWidget(source_);
 
-  connect(start, &QPushButton::clicked, this, [this] { context_->SetFrame(0); });
-  connect(end, &QPushButton::clicked, this, [this] { if (context_->take()) context_->SetFrame(context_->take()->frames() - 1); });
+  connect(start, &QPushButton::clicked, this, &TimelinePanel::FirstFrame);
+  connect(end, &QPushButton::clicked, this, &TimelinePanel::LastFrame);
   connect(back, &QPushButton::clicked, this, [this] { Step(-1); });
   connect(forward, &QPushButton::clicked, this, [this] { Step(1); });
   connect(play_, &QPushButton::clicked, this, [this] { clock_->playing() ? Pause() : Play(); });
@@ -126,6 +130,9 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   shortcut(QKeySequence(Qt::Key_Space), [this] { clock_->playing() ? Pause() : Play(); });
   shortcut(QKeySequence(Qt::Key_Left), [this] { Step(-1); });
   shortcut(QKeySequence(Qt::Key_Right), [this] { Step(1); });
+  // As the first/last buttons' tooltips say (a focused text or spin box keeps Home/End for itself).
+  shortcut(QKeySequence(Qt::Key_Home), [this] { FirstFrame(); });
+  shortcut(QKeySequence(Qt::Key_End), [this] { LastFrame(); });
   ShowAudioState();
 }
 
@@ -152,6 +159,16 @@ void TimelinePanel::Play() {
 
 void TimelinePanel::Pause() { clock_->Pause(); }
 
+void TimelinePanel::FirstFrame() {
+  Pause();
+  context_->SetFrame(0);
+}
+
+void TimelinePanel::LastFrame() {
+  Pause();
+  if (context_->take()) context_->SetFrame(context_->take()->frames() - 1);
+}
+
 void TimelinePanel::Step(int frames) {
   Pause();
   context_->SetFrame(context_->frame() + frames);
@@ -174,6 +191,7 @@ void TimelinePanel::OnTakeOpened() {
   if (const TakeAudio* audio = context_->audio()) sources << "audio: " + QString::fromStdString(audio->source);
   if (!context_->take_notes().isEmpty()) sources << context_->take_notes();
   source_->setText(sources.join("  ·  "));
+  source_->setToolTip(sources.join("\n"));
   OnFrameChanged();
 }
 

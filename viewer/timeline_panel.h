@@ -38,6 +38,8 @@ class TimelinePanel : public QWidget {
   void Play();
   void Pause();
   void Step(int frames);
+  void FirstFrame();  // Home, and the first-frame button
+  void LastFrame();   // End, and the last-frame button
   // What dragging a boundary / editing a label in the tracks does (also the command line's --edit):
   // the boundary after file interval `index` of `tier` to take time t_s, or the label of interval
   // `index`, as an undoable edit.

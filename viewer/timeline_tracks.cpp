@@ -10,6 +10,7 @@
 #include <QPainterPath>
 #include <QWheelEvent>
 
+#include "viewer/marker_scene.h"
 #include "viewer/studio_context.h"
 
 namespace facecap::viewer {
@@ -349,6 +350,11 @@ void TimelineTracks::PaintTier(QPainter& p, const Row& row) {
   }
 }
 
+QColor StripColor(MarkerState state) {
+  const auto rgb = StateColor(state, false);
+  return QColor(rgb[0], rgb[1], rgb[2], 90);  // translucent: the curves stay readable over it
+}
+
 void TimelineTracks::PaintCurves(QPainter& p, const Row& row) {
   const TakeData* take = context_->take();
   const int marker = context_->selected_marker();
@@ -363,12 +369,11 @@ void TimelineTracks::PaintCurves(QPainter& p, const Row& row) {
   for (const auto& run : MissingRuns(source, marker))
     p.fillRect(QRectF(TimeToX(run.first / rate), row.top, std::max(1.0, TimeToX(run.end() / rate) - TimeToX(run.first / rate)), row.height),
                QColor(160, 40, 40, 110));
-  for (auto [mask, color] : {std::pair{std::uint8_t(core::kFilled), QColor(255, 150, 30, 90)},
-                             std::pair{std::uint8_t(core::kEdited), QColor(230, 70, 230, 90)}})
-    for (const auto& run : FlagRuns(take->lab, marker, mask))
+  for (MarkerState state : {MarkerState::kFilled, MarkerState::kEdited})
+    for (const auto& run : StateRuns(take->lab, marker, state))
       p.fillRect(QRectF(TimeToX(run.first / rate), row.top + row.height - 6,
                         std::max(1.0, TimeToX(run.end() / rate) - TimeToX(run.first / rate)), 6),
-                 color);
+                 StripColor(state));
   const std::int64_t f0 = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor(view_t0_ * rate)));
   const std::int64_t f1 = std::min<std::int64_t>(take->frames(), static_cast<std::int64_t>(std::ceil(view_t1_ * rate)) + 1);
   // One scale (mm per pixel) for x, y and z, each centred on its own mid-range, so the curves

@@ -8,9 +8,11 @@
 #include <vector>
 
 #include <Eigen/Core>
+#include <QColor>
 #include <QPixmap>
 #include <QWidget>
 
+#include "viewer/frame_geometry.h"
 #include "viewer/label_document.h"
 
 class QLineEdit;
@@ -18,6 +20,10 @@ class QLineEdit;
 namespace facecap::viewer {
 
 class StudioContext;
+
+// The colour of the strip under the curves for samples in `state` (the 3D view's StateColor,
+// translucent): filled orange, edited magenta.
+QColor StripColor(MarkerState state);
 
 class TimelineTracks : public QWidget {
   Q_OBJECT

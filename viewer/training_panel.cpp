@@ -96,6 +96,7 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   synthesise_ = new QPushButton("Synthesise", this);
   synthesise_->setObjectName("synthesise");
   synth_status_ = new QLabel(this);
+  synth_status_->setObjectName("synth_status");
   synth_status_->setWordWrap(true);
 
   auto* corpus_row = new QHBoxLayout;
@@ -356,6 +357,8 @@ void TrainingPanel::ReloadModels() {
   if (const int i = blend_emotion_->findText(blend); i >= 0) blend_emotion_->setCurrentIndex(i);
   synthesise_->setEnabled(!names.empty());
   if (names.empty()) synth_status_->setText("no models in " + Q(dir) + ": train first");
+  else if (synth_status_->text().startsWith("no models"))  // models written since: the note is stale
+    synth_status_->setText(QString("%1 model%2 in %3: ready to synthesise").arg(names.size()).arg(names.size() == 1 ? "" : "s").arg(Q(dir)));
 }
 
 BackgroundJob* TrainingPanel::Synthesise() {

@@ -38,6 +38,14 @@ facecap_add_test(viewer_journal_test SOURCES viewer_journal_test.cpp viewer_test
 if(TARGET viewer_journal_test)
   add_dependencies(viewer_journal_test facecap-studio)
 endif()
+# Issue 19's small things: Home/End, the window within the screen, prompt entries, status texts
+# that follow the action, the wheel, Disconnect, `--help` without a display (runs facecap-studio
+# as a child process), a failed --screenshot, filled colour, the marker kept by name.
+facecap_add_test(viewer_polish_test SOURCES viewer_polish_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
+if(TARGET viewer_polish_test)
+  add_dependencies(viewer_polish_test facecap-studio)
+endif()
 # The perceptual test's listener window: a scripted listener clicks through a seeded stimulus list.
 if(TARGET facecap_listener)
   facecap_add_test(listener_window_test

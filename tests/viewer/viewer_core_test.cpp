@@ -167,7 +167,9 @@ TEST(ViewerTake, NewerTakeVersionAndCorruptMarkersAreClearErrors) {
 TEST(ViewerGeometry, StatesFollowFlagsAndMissingSamplesHide) {
   EXPECT_EQ(StateOf(core::kMeasured, true), MarkerState::kMeasured);
   EXPECT_EQ(StateOf(core::kFilled, true), MarkerState::kFilled);
-  EXPECT_EQ(StateOf(core::kFilled | core::kEdited, true), MarkerState::kEdited);
+  // A gap fill flags kFilled | kEdited: drawn as filled (orange), as docs/studio.md says.
+  EXPECT_EQ(StateOf(core::kFilled | core::kEdited, true), MarkerState::kFilled);
+  EXPECT_EQ(StateOf(core::kEdited, true), MarkerState::kEdited);
   EXPECT_EQ(StateOf(core::kInvalid, true), MarkerState::kInvalid);
   EXPECT_EQ(StateOf(core::kMeasured, false), MarkerState::kMissing);
   auto document = SessionDocument::Open(Session());

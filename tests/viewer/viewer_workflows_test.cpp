@@ -2,6 +2,8 @@
 // reopen), record 2 s from an in-process emulated QTM tracker into a session and see the take in
 // the catalog and the browser, run prep off the UI thread (and cancel it). While they run, a 5 ms
 // timer on the UI thread measures the longest gap between its ticks: the UI never stalls.
+#include <algorithm>
+#include <array>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -25,6 +27,7 @@
 #include "viewer/cleaning_panel.h"
 #include "viewer/error_report.h"
 #include "viewer/main_window.h"
+#include "viewer/marker_scene.h"
 #include "viewer/marker_view.h"
 #include "viewer/prep_panel.h"
 #include "viewer/recording_panel.h"
@@ -32,6 +35,7 @@
 #include "viewer/session_browser.h"
 #include "viewer/studio_context.h"
 #include "viewer/takes_table_model.h"
+#include "viewer/timeline_tracks.h"
 #include "viewer/vtk_gl_widget.h"
 
 namespace facecap::test {
@@ -101,7 +105,14 @@ TEST(StudioWorkflows, CleaningFillsAGapWithUndoRedoAndSaves) {
   EXPECT_TRUE(context->take()->lab.IsPresent(gap_first, m));
   EXPECT_EQ(context->take()->lab.flags(gap_first, m), core::kFilled | core::kEdited);
   context->SetFrame(gap_first);
-  EXPECT_EQ(window->marker_view()->frame_points().states[m], MarkerState::kEdited);
+  // Drawn in the documented filled colour (orange), in the 3D view and the timeline's strip.
+  EXPECT_EQ(window->marker_view()->frame_points().states[m], MarkerState::kFilled);
+  EXPECT_EQ(StateColor(window->marker_view()->frame_points().states[m], false), (std::array<unsigned char, 3>{255, 150, 30}));
+  const auto filled_runs = StateRuns(context->take()->lab, m, MarkerState::kFilled);
+  EXPECT_TRUE(std::any_of(filled_runs.begin(), filled_runs.end(), [&](const SampleRun& run) { return run.first <= gap_first && gap_first < run.end(); }));
+  for (const SampleRun& run : StateRuns(context->take()->lab, m, MarkerState::kEdited))
+    EXPECT_FALSE(run.first <= gap_first && gap_first < run.end()) << "a filled sample drawn as edited";
+  EXPECT_EQ(StripColor(MarkerState::kFilled).rgb(), QColor(255, 150, 30).rgb());
   SaveWindowShot(*window, "studio_cleaning_filled");
 
   context->undo_stack()->undo();

@@ -1,0 +1,48 @@
+#include "viewer/wheel_guard.h"
+
+#include <QAbstractSpinBox>
+#include <QApplication>
+#include <QComboBox>
+#include <QEvent>
+
+namespace facecap::viewer {
+namespace {
+
+QWidget* GuardedControl(QObject* watched) {
+  if (auto* combo = qobject_cast<QComboBox*>(watched)) return combo;
+  if (auto* spin = qobject_cast<QAbstractSpinBox*>(watched)) return spin;
+  return nullptr;
+}
+
+}  // namespace
+
+bool WheelGuard::eventFilter(QObject* watched, QEvent* event) {
+  const QEvent::Type type = event->type();
+  if (type != QEvent::Wheel && type != QEvent::Polish) return false;
+  QWidget* control = GuardedControl(watched);
+  if (!control) return false;
+  if (type == QEvent::Polish) {
+    // Qt::WheelFocus would hand the focus to the control under a wheel before it is filtered.
+    if (control->focusPolicy() == Qt::WheelFocus) control->setFocusPolicy(Qt::StrongFocus);
+    return false;
+  }
+  if (control->hasFocus()) return false;
+  // Ignored and filtered: QApplication passes the wheel on to the parent (the scroll area).
+  event->ignore();
+  return true;
+}
+
+void InstallWheelGuard(QObject* owner) {
+  QCoreApplication* app = QCoreApplication::instance();  // (a QApplication: widgets exist)
+  if (!app || app->property("facecap_wheel_guard").toBool()) return;
+  // Controls polished before the guard was there (a window's own constructor) are set here.
+  for (QWidget* widget : QApplication::allWidgets())
+    if (QWidget* control = GuardedControl(widget); control && control->focusPolicy() == Qt::WheelFocus)
+      control->setFocusPolicy(Qt::StrongFocus);
+  auto* guard = new WheelGuard(owner);
+  app->installEventFilter(guard);
+  app->setProperty("facecap_wheel_guard", true);
+  QObject::connect(guard, &QObject::destroyed, app, [app] { app->setProperty("facecap_wheel_guard", false); });
+}
+
+}  // namespace facecap::viewer
