@@ -33,16 +33,12 @@ bool WheelGuard::eventFilter(QObject* watched, QEvent* event) {
 }
 
 void InstallWheelGuard(QObject* owner) {
-  QCoreApplication* app = QCoreApplication::instance();  // (a QApplication: widgets exist)
-  if (!app || app->property("facecap_wheel_guard").toBool()) return;
   // Controls polished before the guard was there (a window's own constructor) are set here.
   for (QWidget* widget : QApplication::allWidgets())
     if (QWidget* control = GuardedControl(widget); control && control->focusPolicy() == Qt::WheelFocus)
       control->setFocusPolicy(Qt::StrongFocus);
-  auto* guard = new WheelGuard(owner);
-  app->installEventFilter(guard);
-  app->setProperty("facecap_wheel_guard", true);
-  QObject::connect(guard, &QObject::destroyed, app, [app] { app->setProperty("facecap_wheel_guard", false); });
+  // One per window: two windows' guards decide alike, and each goes with its window.
+  QCoreApplication::instance()->installEventFilter(new WheelGuard(owner));
 }
 
 }  // namespace facecap::viewer

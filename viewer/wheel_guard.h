@@ -17,8 +17,8 @@ class WheelGuard : public QObject {
   bool eventFilter(QObject* watched, QEvent* event) override;
 };
 
-// Installs one WheelGuard for the application, owned by `owner` (the studio window); every combo
-// box and spin box of the application is guarded, also those created later.
+// Installs a WheelGuard on the application, owned by `owner` (the studio window): every combo box
+// and spin box of the application is guarded while `owner` lives, also those created later.
 void InstallWheelGuard(QObject* owner);
 
 }  // namespace facecap::viewer
