@@ -100,6 +100,7 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   every_emotion_->setToolTip("Synthesise the text with every trained model and show the faces side by side "
                              "(the chosen emotion's markers and speech play as the take)");
   synth_status_ = new QLabel(this);
+  synth_status_->setObjectName("synth_status");
   synth_status_->setWordWrap(true);
 
   auto* corpus_row = new QHBoxLayout;
@@ -363,6 +364,8 @@ void TrainingPanel::ReloadModels() {
   synthesise_->setEnabled(!names.empty());
   every_emotion_->setEnabled(names.size() > 1);
   if (names.empty()) synth_status_->setText("no models in " + Q(dir) + ": train first");
+  else if (synth_status_->text().startsWith("no models"))  // models written since: the note is stale
+    synth_status_->setText(QString("%1 model%2 in %3: ready to synthesise").arg(names.size()).arg(names.size() == 1 ? "" : "s").arg(Q(dir)));
 }
 
 BackgroundJob* TrainingPanel::Synthesise(bool every_emotion) {
