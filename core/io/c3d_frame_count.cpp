@@ -10,6 +10,9 @@
 namespace facecap::io::c3d {
 namespace {
 
+// The end of the 512-byte block that holds byte `end` − 1: where a file written to the standard ends.
+std::uint64_t PaddedEnd(std::uint64_t end) { return (end + 511) / 512 * 512; }
+
 struct Claim {
   std::uint64_t count;
   std::string source;
@@ -132,7 +135,10 @@ FrameDecision DecideFrameCount(const FrameEvidence& e) {
       decision.warnings.push_back(fmt::format("frame counts disagree: {}{}; {} frames were read (from {}){}",
                                               Describe(all), data, decision.count, decision.source,
                                               ignored.empty() ? "" : "; counts below the lower bound were ignored"));
-    } else if (!no_data && strict > decision.count) {
+    } else if (!no_data && strict > decision.count &&
+               e.data_start + strict * e.frame_bytes > PaddedEnd(e.data_start + decision.count * e.frame_bytes)) {
+      // More than the last block's padding (files are written in whole 512-byte blocks, and the
+      // padding need not be zeros: c3d.org's Eb015pi.c3d holds "451 frames" for 450 that way).
       decision.warnings.push_back(fmt::format("the data hold {} complete frames, {} more than the {} declared ({}); "
                                               "only the declared frames were read",
                                               strict, strict - decision.count, decision.count, decision.source));

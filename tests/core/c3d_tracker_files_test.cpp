@@ -294,6 +294,19 @@ TEST(C3dTrackerFiles, ZeroPaddingOfTheLastBlockIsNotFrames) {
   EXPECT_EQ(bound.take.frame_count(), 65540);
 }
 
+TEST(C3dTrackerFiles, BytesWithinTheLastBlockAreNotExtraFramesButBeyondItAre) {
+  // Declared 97 (header and POINT:FRAMES agree), data for 100: the 3 more end inside the 512-byte
+  // block of frame 97 (what c3d.org's Eb015pi.c3d does with its "451st frame"), so nothing is said.
+  const C3dReadResult within = ParseC3dWithRepairs(Bytes(FloatMarkers(100, 1, 97, 97).Build()), "within.c3d");
+  EXPECT_EQ(within.take.frame_count(), 97);
+  EXPECT_TRUE(within.warnings.empty()) << within.warnings[0];
+  // Declared 90, data for 100: 160 bytes past that block — the file holds more than it says.
+  const C3dReadResult beyond = ParseC3dWithRepairs(Bytes(FloatMarkers(100, 1, 90, 90).Build()), "beyond.c3d");
+  EXPECT_EQ(beyond.take.frame_count(), 90);
+  EXPECT_TRUE(Mentions(beyond.warnings, {"100 complete frames", "10 more than the 90 declared"}))
+      << (beyond.warnings.empty() ? "no warning" : beyond.warnings[0]);
+}
+
 // --- Truncated files ---------------------------------------------------------------------------
 // Optotrak's sample: the header says 1149 frames and the file holds 29 complete ones (and part of
 // the 30th). int16 storage, 6 markers, 2 analog channels at 2 samples a frame.
