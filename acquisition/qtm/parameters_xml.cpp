@@ -15,12 +15,6 @@
 namespace facecap::acq::qtm {
 namespace {
 
-std::string Lower(std::string_view text) {
-  std::string out(text);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
-
 // A thin layer over XMLPrinter so the element tree reads like the XML it writes.
 class Xml {
  public:

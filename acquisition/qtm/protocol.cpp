@@ -17,6 +17,12 @@
 #include <limits>
 
 namespace facecap::acq::qtm {
+
+std::string Lower(std::string_view text) {
+  std::string out(text);
+  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return out;
+}
 namespace {
 
 // Little-endian writer/reader. Written with shifts so the codec is right on any host.

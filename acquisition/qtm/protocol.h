@@ -25,6 +25,9 @@
 
 namespace facecap::acq::qtm {
 
+// ASCII lower case: RT commands, parameter names and settings tags are case-insensitive.
+std::string Lower(std::string_view text);
+
 inline constexpr std::uint16_t kBasePort = 22222;       // legacy v1.0 port; the SDK adds 1 for LE
 inline constexpr std::uint16_t kLittleEndianPort = 22223;  // command/data, little-endian
 inline constexpr std::uint16_t kDiscoveryPort = 22226;   // UDP

@@ -10,12 +10,6 @@
 namespace facecap::acq::qtm {
 namespace {
 
-std::string Lower(std::string_view text) {
-  std::string out(text);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
-
 // A whole number >= 1 that fits the channel numbering; false otherwise.
 bool ParseChannelNumber(std::string_view text, std::uint32_t& value) {
   if (text.empty() || text.size() > 9) return false;

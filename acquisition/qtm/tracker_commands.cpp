@@ -16,12 +16,6 @@
 namespace facecap::acq::qtm {
 namespace {
 
-std::string Lower(std::string_view text) {
-  std::string out(text);
-  for (char& c : out) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  return out;
-}
-
 // Strictly a whole number >= 1 (rates, divisors, ports).
 bool ParsePositive(const std::string& text, long& value) {
   char* end = nullptr;

@@ -35,13 +35,6 @@ namespace fs = std::filesystem;
 using core::Emotion;
 using namespace facecap::viewer;
 
-std::string FirstTake(const fs::path& session) {
-  std::vector<std::string> ids;
-  for (const auto& entry : fs::directory_iterator(session / "takes")) ids.push_back(entry.path().filename().string());
-  std::sort(ids.begin(), ids.end());
-  return ids.empty() ? std::string() : ids.front();
-}
-
 // The panel's widgets by object name, as a user reaches them.
 struct PanelWidgets {
   explicit PanelWidgets(CleaningPanel* panel)

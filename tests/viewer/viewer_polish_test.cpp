@@ -50,13 +50,6 @@ namespace fs = std::filesystem;
 using core::Emotion;
 using namespace facecap::viewer;
 
-std::string FirstTake(const fs::path& session) {
-  std::vector<std::string> ids;
-  for (const auto& entry : fs::directory_iterator(session / "takes")) ids.push_back(entry.path().filename().string());
-  std::sort(ids.begin(), ids.end());
-  return ids.empty() ? std::string() : ids.front();
-}
-
 QString StudioBinary() { return QString::fromStdString((fs::path(FACECAP_BINARY_DIR) / "bin" / "facecap-studio").string()); }
 
 // A copy of `take` with its markers in the reverse order (positions, flags, residuals, roles),

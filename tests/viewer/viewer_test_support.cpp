@@ -181,6 +181,14 @@ std::map<std::string, std::string> FileSnapshot(const std::filesystem::path& dir
   return files;
 }
 
+std::string FirstTake(const std::filesystem::path& session) {
+  std::vector<std::string> ids;
+  for (const auto& entry : std::filesystem::directory_iterator(session / "takes"))
+    ids.push_back(entry.path().filename().string());
+  std::sort(ids.begin(), ids.end());
+  return ids.empty() ? std::string() : ids.front();
+}
+
 std::filesystem::path ScreenshotPath(const std::string& name) {
   const std::filesystem::path dir = std::filesystem::path(FACECAP_BINARY_DIR) / "viewer-screenshots";
   std::filesystem::create_directories(dir);

@@ -110,6 +110,9 @@ bool OpenSessionAndTake(viewer::MainWindow& window, const std::filesystem::path&
 std::map<std::string, std::string> FileSnapshot(const std::filesystem::path& dir);
 
 // <build>/viewer-screenshots/<name>.png; the folder is created.
+// The first take of a session by id (its takes/ folder's names in order), or "" when it has none.
+std::string FirstTake(const std::filesystem::path& session);
+
 std::filesystem::path ScreenshotPath(const std::string& name);
 // Grabs `window` (GL content included) and saves it as ScreenshotPath(name); returns the image.
 QImage SaveWindowShot(viewer::MainWindow& window, const std::string& name);
