@@ -10,15 +10,16 @@
 namespace facecap::cli {
 namespace {
 
-nlohmann::json DescribeTake(const core::Take& take) {
+// `frames` and `present_fraction` are the take's own unless a summary read counted them instead.
+nlohmann::json DescribeTake(const core::Take& take, std::int64_t frames, double present_fraction) {
   nlohmann::json json;
-  json["frames"] = take.frame_count();
+  json["frames"] = frames;
   json["markers"] = take.marker_count();
   json["rate_hz"] = take.rate_hz;
   json["first_frame"] = take.first_frame;
-  json["duration_s"] = take.duration_s();
+  json["duration_s"] = take.rate_hz > 0 ? static_cast<double>(frames) / take.rate_hz : 0.0;
   json["labels"] = take.marker_names;
-  json["present_fraction"] = take.PresentFraction();
+  json["present_fraction"] = present_fraction;
   json["analog_channels"] = take.analog.size();
   json["analog_rate_hz"] = take.analog.empty() ? 0.0 : take.analog.front().rate_hz;
   json["analog_labels"] = nlohmann::json::array();
@@ -60,15 +61,18 @@ nlohmann::json DescribeFile(const std::filesystem::path& path) {
   switch (format.kind) {
     case io::DataKind::kMarkers:
       if (format.id == std::string_view("c3d")) {  // C3D says what it had to repair, and whether it ends early
-        io::C3dReadResult read = io::ReadC3dWithRepairs(path);
+        // Counted from the file's pages, not decoded into a take (a gigabyte file in well under 1.5 s).
+        const io::C3dSummary summary = io::SummariseC3d(path);
+        const io::C3dReadResult& read = summary.read;
         io::LogC3dRepairs(path.string(), read);  // on stderr as every reader of the file says them
-        json = DescribeTake(read.take);
+        json = DescribeTake(read.take, summary.samples.frames, summary.samples.PresentFraction());
         json["truncated"] = read.truncated;
         // Only when there are any: a sound file's description says nothing of warnings.
         for (const std::string& repair : read.repairs) json["warnings"].push_back(repair);
         for (const std::string& warning : read.warnings) json["warnings"].push_back(warning);
       } else {
-        json = DescribeTake(io::ReadTake(path));
+        const core::Take take = io::ReadTake(path);
+        json = DescribeTake(take, take.frame_count(), take.PresentFraction());
       }
       break;
     case io::DataKind::kLabels: json = DescribeAnnotation(io::ReadAnnotation(path)); break;

@@ -22,6 +22,14 @@ void C3dWriteOptions::Check() const {
   if (chunk_bytes < 1) throw OptionsError("C3dWriteOptions::chunk_bytes = 0 must be >= 1");
 }
 
+double C3dSampleCounts::PresentFraction() const {
+  const auto markers = static_cast<std::int64_t>(present_per_marker.size());
+  if (frames * markers == 0) return 0.0;
+  std::int64_t present = 0;
+  for (const std::int64_t count : present_per_marker) present += count;
+  return static_cast<double>(present) / static_cast<double>(frames * markers);
+}
+
 bool SniffC3d(std::span<const std::uint8_t> head) {
   if (head.size() < 512 || head[1] != 0x50 || head[0] < 2) return false;
   // When the parameter section lies within the head its processor byte must be 84–86. Otherwise the

@@ -92,6 +92,26 @@ struct C3dReadResult {
   bool truncated = false;
 };
 
+// What a summary read counts instead of decoding the samples.
+struct C3dSampleCounts {
+  std::int64_t frames = 0;                       // the rows a full read gives
+  std::vector<std::int64_t> present_per_marker;  // its present samples, per marker
+  // As Take::PresentFraction of the full read's take (0 without samples).
+  double PresentFraction() const;
+};
+
+// A C3D file described without its samples: `read.take` is what ReadC3dWithRepairs gives but with
+// no rows and analog channels without samples (names, rates, events, groups, metadata kept), and
+// `samples` counts what the full read would hold. It reads only the points' fourth words and
+// allocates nothing of the file's size: `facecap info` of a gigabyte take costs the file's pages,
+// not the take's first touch of fresh memory (bench_c3d BM_InfoC3dFile vs BM_ReadC3dFile).
+struct C3dSummary {
+  C3dReadResult read;
+  C3dSampleCounts samples;
+};
+C3dSummary SummariseC3d(const std::filesystem::path& path);
+C3dSummary SummariseC3d(std::span<const std::uint8_t> bytes, const std::string& source_name);
+
 // Throw FormatError (file, byte offset, what was expected) or IoError. ReadC3d* read straight from
 // the file's pages (memory-mapped; a copy only where the file cannot be mapped), so a file of N
 // bytes costs about the take's own memory, not N more.

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <vector>
 #ifdef __linux__
 #include <sys/mman.h>
 #endif
@@ -45,6 +46,25 @@ struct FrameLayout {
   float* const* analog_out;
 };
 
+// One stored point: its coordinates scaled, and its fourth word as the 16-bit word it stands for.
+// W is the same 16-bit word in both storages (in float files a float whose integer value's low 16
+// bits are the word). Only a word negative as int16 marks a missing sample (the standard): −1 in
+// int16 files, 65535.0 = 0xFFFF (QTM's placeholder, at x = y = z = 0) or any negative float in
+// float files. (0,0,0) with a non-negative word is a real position. The decoder and the counter
+// (CountPresentFrames) both judge a sample by this one rule.
+struct StoredPoint {
+  float x, y, z;
+  std::uint32_t word;  // low byte: residual in scale units; bits 8–14: camera mask
+  bool missing;
+};
+inline StoredPoint ReadStoredPoint(const float v[4], float coordinate_scale) {
+  const float w = v[3];
+  StoredPoint point{v[0] * coordinate_scale, v[1] * coordinate_scale, v[2] * coordinate_scale,
+                    w >= 0.0f ? static_cast<std::uint32_t>(std::min(w, 4294967040.0f)) & 0xffffu : 0x8000u, false};
+  point.missing = (point.word & 0x8000u) != 0 || std::isnan(point.x + point.y + point.z);
+  return point;
+}
+
 // Decodes frames [begin, end). `load_point` gives a point's 4 words as floats (int16 values are
 // exact in float), `load_analog` one analog word; both are inlined per storage and processor, so
 // the inner loops carry no dispatch.
@@ -65,25 +85,19 @@ void DecodeFrames(const std::uint8_t* data, const FrameLayout& l, std::uint64_t 
     for (std::uint64_t m = 0; m < markers; ++m) {
       float v[4];
       load_point(src + 4 * l.word * m, v);
-      const float w = v[3];
-      const float x = v[0] * l.coordinate_scale, y = v[1] * l.coordinate_scale, z = v[2] * l.coordinate_scale;
-      // W is the same 16-bit word in both storages (in float files a float whose integer value's low
-      // 16 bits are the word). Only a word negative as int16 marks a missing sample (the standard):
-      // −1 in int16 files, 65535.0 = 0xFFFF (QTM's placeholder, at x = y = z = 0) or any negative
-      // float in float files. (0,0,0) with a non-negative word is a real position.
-      const auto packed = w >= 0.0f ? static_cast<std::uint32_t>(std::min(w, 4294967040.0f)) & 0xffffu : 0x8000u;
-      if ((packed & 0x8000u) != 0 || std::isnan(x + y + z)) [[unlikely]] {
+      const StoredPoint point = ReadStoredPoint(v, l.coordinate_scale);
+      if (point.missing) [[unlikely]] {
         position[3 * m] = position[3 * m + 1] = position[3 * m + 2] = kNaN;
         residual[m] = -1.0f;
         mask[m] = 0;
         flag[m] = 0;
         continue;
       }
-      position[3 * m] = x;
-      position[3 * m + 1] = y;
-      position[3 * m + 2] = z;
-      residual[m] = static_cast<float>(packed & 0xff) * l.residual_scale;
-      mask[m] = static_cast<std::uint8_t>((packed >> 8) & 0x7f);
+      position[3 * m] = point.x;
+      position[3 * m + 1] = point.y;
+      position[3 * m + 2] = point.z;
+      residual[m] = static_cast<float>(point.word & 0xff) * l.residual_scale;
+      mask[m] = static_cast<std::uint8_t>((point.word >> 8) & 0x7f);
       flag[m] = core::kMeasured;
     }
     const std::uint8_t* analog = src + 4 * l.word * markers;
@@ -94,6 +108,21 @@ void DecodeFrames(const std::uint8_t* data, const FrameLayout& l, std::uint64_t 
         l.analog_out[c][sample] =
             l.analog_identity ? raw : static_cast<float>((static_cast<double>(raw) - l.offset[c]) * l.factor[c]);
       }
+    }
+  }
+}
+
+// Counts, per marker, the samples of frames [begin, end) that DecodeFrames would give as present,
+// adding to `present` (one counter per marker); reads only the points.
+template <typename LoadPoint>
+void CountPresentFrames(const std::uint8_t* data, const FrameLayout& l, std::uint64_t begin, std::uint64_t end,
+                        std::int64_t* present, LoadPoint load_point) {
+  for (std::uint64_t f = begin; f < end; ++f) {
+    const std::uint8_t* src = data + f * l.frame_bytes;
+    for (std::uint64_t m = 0; m < l.points; ++m) {
+      float v[4];
+      load_point(src + 4 * l.word * m, v);
+      present[m] += ReadStoredPoint(v, l.coordinate_scale).missing ? 0 : 1;
     }
   }
 }
@@ -109,5 +138,10 @@ struct Storage {
 // the caller). With `file` (which holds `file_bytes`), reads ahead and gives back decoded pages.
 void DecodeAllFrames(const std::uint8_t* file_bytes, std::uint64_t data_start, const FrameLayout& layout,
                      std::uint64_t frames, const Storage& storage, const MappedFile* file, core::Take& take);
+// The present samples per marker of frames [0, frames), as DecodeAllFrames would give them, without
+// a take: reads the points only (a summary of a gigabyte file allocates nothing of its size).
+std::vector<std::int64_t> CountPresentSamples(const std::uint8_t* file_bytes, std::uint64_t data_start,
+                                              const FrameLayout& layout, std::uint64_t frames,
+                                              const Storage& storage, const MappedFile* file);
 
 }  // namespace facecap::io::c3d

@@ -37,12 +37,16 @@ std::string Printable(std::string_view text) {
 class Reader {
  public:
   // `file`, when given, holds `bytes`: decoding then reads ahead and gives back what it has read.
-  Reader(std::span<const std::uint8_t> bytes, const std::string& source, const MappedFile* file)
-      : bytes_(bytes), source_(source), file_(file) {}
+  // `count_only`: the take gets no samples (0 rows, analog channels without samples); the present
+  // samples are counted instead (present_per_marker, frames).
+  Reader(std::span<const std::uint8_t> bytes, const std::string& source, const MappedFile* file, bool count_only = false)
+      : bytes_(bytes), source_(source), file_(file), count_only_(count_only) {}
   core::Take Read();
   std::vector<std::string> TakeRepairs() { return std::move(repairs_); }
   std::vector<std::string> TakeWarnings() { return std::move(warnings_); }
   bool truncated() const { return truncated_; }
+  std::int64_t frames() const { return frames_; }
+  std::vector<std::int64_t> TakePresent() { return std::move(present_); }
 
  private:
   [[noreturn]] void Fail(std::uint64_t offset, const std::string& expected) const {
@@ -73,6 +77,9 @@ class Reader {
   std::span<const std::uint8_t> bytes_;
   const std::string& source_;
   const MappedFile* file_;
+  bool count_only_ = false;
+  std::int64_t frames_ = 0;                // rows of the take (as read, or as counted)
+  std::vector<std::int64_t> present_;     // count_only: present samples per marker
   Processor processor_ = Processor::kIntel;
   std::uint64_t parameter_start_ = 0;
   std::vector<core::ParameterGroup> groups_;
@@ -421,6 +428,7 @@ void Reader::ReadPoints(core::Take& take) {
     channel.offset = offset[c];
     // The vector zero-fills what the decoder then overwrites; mapping its pages in one call first
     // saves a page fault per 4 KiB (a sixth of reading a gigabyte take with analog).
+    if (count_only_) continue;
     channel.samples.reserve(frames * per_frame);
     c3d::Prefault(channel.samples.data(), frames * per_frame * sizeof(float));
     channel.samples.resize(frames * per_frame);
@@ -429,11 +437,14 @@ void Reader::ReadPoints(core::Take& take) {
   // With frame_bytes == 0 there is nothing to decode; otherwise frames > 0 proves that a frame is
   // no larger than the file. Every element is written below, so the matrices skip the NaN fill.
   const auto rows = static_cast<Eigen::Index>(frames);  // 0 columns when there are no markers: no memory
+  frames_ = rows;
   if (frame_bytes == 0) frames = 0;
-  take.positions.resize(rows, 3 * static_cast<Eigen::Index>(points));
-  take.residuals.resize(rows, static_cast<Eigen::Index>(points));
-  take.camera_masks.resize(rows, static_cast<Eigen::Index>(points));
-  take.flags.resize(rows, static_cast<Eigen::Index>(points));
+  const c3d::Storage storage{float_storage, unsigned_analog, processor_};
+  const auto kept_rows = count_only_ ? Eigen::Index{0} : rows;
+  take.positions.resize(kept_rows, 3 * static_cast<Eigen::Index>(points));
+  take.residuals.resize(kept_rows, static_cast<Eigen::Index>(points));
+  take.camera_masks.resize(kept_rows, static_cast<Eigen::Index>(points));
+  take.flags.resize(kept_rows, static_cast<Eigen::Index>(points));
   std::vector<float*> analog_out(channels);
   bool identity = true;
   for (std::uint64_t c = 0; c < channels; ++c) {
@@ -442,7 +453,10 @@ void Reader::ReadPoints(core::Take& take) {
   }
   const FrameLayout layout{points, channels, per_frame, frame_bytes, word, float_storage ? 1.0f : scale,
                            residual_scale, identity, factor.data(), offset.data(), analog_out.data()};
-  c3d::DecodeAllFrames(bytes_.data(), data_start, layout, frames, {float_storage, unsigned_analog, processor_}, file_, take);
+  if (count_only_)
+    present_ = c3d::CountPresentSamples(bytes_.data(), data_start, layout, frames, storage, file_);
+  else
+    c3d::DecodeAllFrames(bytes_.data(), data_start, layout, frames, storage, file_, take);
   take.metadata["c3d.processor"] = c3d::ProcessorName(processor_);
   take.metadata["c3d.storage"] = float_storage ? "float" : "int16";
   take.metadata["c3d.point_scale"] = FormatFloat(scale);
@@ -532,14 +546,19 @@ core::Take Reader::Read() {
 
 namespace {
 
-C3dReadResult Parse(std::span<const std::uint8_t> bytes, const std::string& source_name, const MappedFile* file) {
-  Reader reader(bytes, source_name, file);
+C3dReadResult Finish(Reader& reader, core::Take take) {
   C3dReadResult result;
-  result.take = reader.Read();
+  result.take = std::move(take);
   result.repairs = reader.TakeRepairs();
   result.warnings = reader.TakeWarnings();
   result.truncated = reader.truncated();
   return result;
+}
+
+C3dReadResult Parse(std::span<const std::uint8_t> bytes, const std::string& source_name, const MappedFile* file) {
+  Reader reader(bytes, source_name, file);
+  core::Take take = reader.Read();
+  return Finish(reader, std::move(take));
 }
 
 }  // namespace
@@ -557,6 +576,29 @@ C3dReadResult ParseC3dWithRepairs(std::span<const std::uint8_t> bytes, const std
 C3dReadResult ReadC3dWithRepairs(const std::filesystem::path& path) {
   const MappedFile file(path);
   return Parse(file.bytes(), path.string(), &file);
+}
+
+namespace {
+
+C3dSummary Summarise(std::span<const std::uint8_t> bytes, const std::string& source_name, const MappedFile* file) {
+  Reader reader(bytes, source_name, file, /*count_only=*/true);
+  core::Take take = reader.Read();
+  C3dSummary summary;
+  summary.samples.frames = reader.frames();
+  summary.samples.present_per_marker = reader.TakePresent();
+  summary.read = Finish(reader, std::move(take));
+  return summary;
+}
+
+}  // namespace
+
+C3dSummary SummariseC3d(const std::filesystem::path& path) {
+  const MappedFile file(path);
+  return Summarise(file.bytes(), path.string(), &file);
+}
+
+C3dSummary SummariseC3d(std::span<const std::uint8_t> bytes, const std::string& source_name) {
+  return Summarise(bytes, source_name, nullptr);
 }
 
 core::Take ParseC3d(std::span<const std::uint8_t> bytes, const std::string& source_name) {

@@ -31,6 +31,7 @@ facecap_add_test(c3d_hostile_test SOURCES c3d_hostile_test.cpp DEPS ${core_deps}
 facecap_add_test(c3d_repair_test SOURCES c3d_repair_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(c3d_chunked_write_test SOURCES c3d_chunked_write_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(c3d_tracker_files_test SOURCES c3d_tracker_files_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(c3d_summary_test SOURCES c3d_summary_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(file_safety_test SOURCES file_safety_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(text_writers_test SOURCES text_writers_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(audio_hostile_test SOURCES audio_hostile_test.cpp DEPS ${core_deps} LABEL core)
