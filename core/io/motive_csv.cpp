@@ -178,15 +178,14 @@ core::Take ParseMotiveCsv(std::string_view text, const std::string& source_name)
     }
   if (!(rate > 0)) throw FormatError::AtLine(source_name, 1, "an Export Frame Rate or Capture Frame Rate");
 
-  // Rows: no more than the non-empty lines left.
-  // Each row holds at least last_cell commas, which bounds the rows by the bytes left as well, so a
-  // header naming thousands of markers over rows of one cell cannot size a huge matrix.
+  // Rows: sized for the non-empty lines left (counted on LF only, so mixed line endings may
+  // undercount: the take grows when it runs out). Each row holds at least last_cell commas, which
+  // bounds the rows by the bytes left, so a header naming thousands of markers over rows of one
+  // cell cannot size a huge matrix, and growing never passes that bound.
   const auto bytes_left = static_cast<std::int64_t>(text.size() - lines.pos);
-  const std::int64_t max_rows =
-      std::min(text::CountNonEmptyLines(text.data() + lines.pos, text.data() + text.size()),
-               bytes_left / static_cast<std::int64_t>(last_cell) + 1);
+  const std::int64_t max_rows = bytes_left / static_cast<std::int64_t>(last_cell) + 1;
   core::Take take(marker_names, 0, rate);
-  take.ResizeFrames(max_rows);
+  take.ResizeFrames(std::min(text::CountNonEmptyLines(text.data() + lines.pos, text.data() + text.size()), max_rows));
   std::int64_t rows = 0, first_frame_number = 0;
   while (lines.Next(line)) {
     if (Trim(line).empty()) continue;
@@ -199,6 +198,7 @@ core::Take ParseMotiveCsv(std::string_view text, const std::string& source_name)
     if (!frame || *frame != std::floor(*frame) || std::abs(*frame) > 1e15)
       throw FormatError::AtLine(source_name, lines.number, "a whole frame number in the first cell, not \"" + cells[0] + "\"");
     if (rows == 0) first_frame_number = static_cast<std::int64_t>(*frame);
+    if (rows == take.frame_count()) take.ResizeFrames(std::min(max_rows, 2 * rows + 16));
     for (std::size_t m = 0; m < columns.size(); ++m) {
       Eigen::Vector3f p = Eigen::Vector3f::Zero();
       bool present = true;

@@ -131,5 +131,19 @@ TEST(MotiveCsv, ATruncatedHeaderIsAnErrorNotACrash) {
   }
 }
 
+// Found by libFuzzer: rows ended by a lone CR after an LF-ended one. The rows are counted on LF
+// only for sizing, so the take must grow rather than be written past its end.
+TEST(MotiveCsv, MixedLineEndingsReadEveryRow) {
+  std::string rows;
+  for (int f = 0; f < 40; ++f)
+    rows += std::to_string(f) + ",0.0,0.01,0.02,0.03,0.99,0.1,1.5,0.2,0.0002,0.11,1.51,0.21,1,0.11,1.51,0.21,0.98,0.05,1.4," +
+            std::to_string(0.25 + 0.001 * f) + ",1,0.3,0.2,0.1" + (f % 2 == 0 ? "\n" : "\r");
+  const core::Take take = ParseMotiveCsv(MotiveExport("Meters", rows), "mixed.csv");
+  ASSERT_EQ(take.frame_count(), 40);
+  const int lip = take.FindMarker("LipUpper");
+  ASSERT_GE(lip, 0);
+  for (int f = 0; f < 40; ++f) EXPECT_NEAR(take.Position(f, lip).z(), 1000.0 * (0.25 + 0.001 * f), 1e-3) << f;
+}
+
 }  // namespace
 }  // namespace facecap::io
