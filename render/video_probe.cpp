@@ -1,6 +1,7 @@
 #include "render/video_probe.h"
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 
 extern "C" {
@@ -22,8 +23,12 @@ struct Decoding {
   AVCodecContext* audio = nullptr;
   AVPacket* packet = av_packet_alloc();
   AVFrame* frame = av_frame_alloc();
+  // RGB pictures in libav's own aligned, padded buffer: libswscale's SIMD paths write past the end
+  // of a tight width × 3 row at widths that are not a multiple of 16 (heap corruption before).
+  AVFrame* rgb = nullptr;
   SwsContext* sws = nullptr;
   ~Decoding() {
+    av_frame_free(&rgb);
     avcodec_free_context(&video);
     avcodec_free_context(&audio);
     avformat_close_input(&format);
@@ -85,14 +90,21 @@ VideoInfo ProbeVideo(const std::filesystem::path& path, const std::function<void
         if (on_frame) {
           if (picture.width != d.frame->width || picture.height != d.frame->height) {
             picture = RgbImage(d.frame->width, d.frame->height);
+            av_frame_free(&d.rgb);
+            d.rgb = av_frame_alloc();
+            d.rgb->format = AV_PIX_FMT_RGB24;
+            d.rgb->width = d.frame->width;
+            d.rgb->height = d.frame->height;
+            if (av_frame_get_buffer(d.rgb, 64) < 0) throw Error(name + ": cannot allocate an RGB picture");
             sws_freeContext(d.sws);
             d.sws = sws_getContext(d.frame->width, d.frame->height, static_cast<AVPixelFormat>(d.frame->format),
                                    d.frame->width, d.frame->height, AV_PIX_FMT_RGB24, SWS_BICUBIC, nullptr, nullptr, nullptr);
             if (d.sws == nullptr) throw FormatError(name, {}, "pictures libswscale can convert to RGB");
           }
-          std::uint8_t* out[1] = {picture.pixels.data()};
-          const int stride[1] = {picture.width * 3};
-          sws_scale(d.sws, d.frame->data, d.frame->linesize, 0, d.frame->height, out, stride);
+          sws_scale(d.sws, d.frame->data, d.frame->linesize, 0, d.frame->height, d.rgb->data, d.rgb->linesize);
+          for (int y = 0; y < picture.height; ++y)
+            std::memcpy(picture.Pixel(0, y), d.rgb->data[0] + static_cast<std::ptrdiff_t>(y) * d.rgb->linesize[0],
+                        3 * static_cast<std::size_t>(picture.width));
           on_frame(info.frames, picture);
         }
         ++info.frames;

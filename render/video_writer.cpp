@@ -85,6 +85,7 @@ struct VideoWriter::Impl {
   AVStream* audio_stream = nullptr;
   SwsContext* sws = nullptr;
   AVFrame* picture = nullptr;
+  AVFrame* rgb = nullptr;  // the caller's frame copied into an aligned, padded buffer
   AVFrame* sound = nullptr;
   AVPacket* packet = nullptr;
   std::vector<float> samples;  // mono at the encoder's rate
@@ -101,6 +102,7 @@ struct VideoWriter::Impl {
     avformat_free_context(format);
     sws_freeContext(sws);
     av_frame_free(&picture);
+    av_frame_free(&rgb);
     av_frame_free(&sound);
     av_packet_free(&packet);
     if (!finished && !temporary.empty()) {
@@ -207,6 +209,12 @@ VideoWriter::VideoWriter(const std::filesystem::path& path, const VideoOptions& 
   m.picture->height = options.height;
   status = av_frame_get_buffer(m.picture, 0);
   if (status < 0) m.Fail("allocating a picture", status);
+  m.rgb = av_frame_alloc();
+  m.rgb->format = AV_PIX_FMT_RGB24;
+  m.rgb->width = options.width;
+  m.rgb->height = options.height;
+  status = av_frame_get_buffer(m.rgb, 64);
+  if (status < 0) m.Fail("allocating an RGB picture", status);
   m.sws = sws_getContext(options.width, options.height, AV_PIX_FMT_RGB24, options.width, options.height,
                          AV_PIX_FMT_YUV420P, SWS_BICUBIC, nullptr, nullptr, nullptr);
   if (m.sws == nullptr) throw Error("libswscale cannot convert RGB24 to YUV 4:2:0 at this size");
@@ -261,9 +269,12 @@ void VideoWriter::Write(const RgbImage& frame) {
                 std::to_string(m.options.width) + "×" + std::to_string(m.options.height));
   int status = av_frame_make_writable(m.picture);
   if (status < 0) m.Fail("picture", status);
-  const std::uint8_t* source[1] = {frame.pixels.data()};
-  const int source_stride[1] = {frame.width * 3};
-  sws_scale(m.sws, source, source_stride, 0, frame.height, m.picture->data, m.picture->linesize);
+  // Through libav's aligned, padded RGB buffer: libswscale's SIMD paths read past the end of a
+  // tight width × 3 row at widths that are not a multiple of 16.
+  for (int y = 0; y < frame.height; ++y)
+    std::memcpy(m.rgb->data[0] + static_cast<std::ptrdiff_t>(y) * m.rgb->linesize[0], frame.Pixel(0, y),
+                3 * static_cast<std::size_t>(frame.width));
+  sws_scale(m.sws, m.rgb->data, m.rgb->linesize, 0, frame.height, m.picture->data, m.picture->linesize);
   m.picture->pts = m.frames++;
   m.Encode(m.video, m.video_stream, m.picture);
   if (m.audio) m.EncodeAudio(m.SamplesFor(m.frames), false);

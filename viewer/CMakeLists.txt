@@ -19,15 +19,15 @@ facecap_add_library(facecap_viewer
     sample_block.cpp label_history.cpp edit_journal.cpp unsaved_edits.cpp unsaved_prompt.cpp take_save.cpp take_revert.cpp
     scripted_edits.cpp
     cleaning_ops.cpp take_trim.cpp cleaning_panel.cpp cleaning_panel_edits.cpp recording_worker.cpp source_finder.cpp recording_panel.cpp prep_panel.cpp
-    rmse_chart.cpp synthesis_take.cpp training_panel.cpp video_export.cpp residual_plot.cpp
+    rmse_chart.cpp synthesis_take.cpp training_panel.cpp residual_plot.cpp
     main_window.cpp studio_options.cpp face_view_tracks.cpp wheel_guard.cpp
   DEPS facecap_workflows facecap_training facecap_prep facecap_acquisition facecap_core nlohmann_json::nlohmann_json
-       opencv_core opencv_imgproc opencv_videoio
        Qt6::Core Qt6::Gui Qt6::Widgets Qt6::OpenGL Qt6::OpenGLWidgets Qt6::Multimedia ${VTK_LIBRARIES})
 target_compile_definitions(facecap_viewer PRIVATE FACECAP_VERSION="${PROJECT_VERSION}")
-# The face view (the talking head beside the 3D view) where the renderer is built.
+# The face view (the talking head beside the 3D view) and the video export (render::VideoWriter:
+# H.264 with the take's sound) where the renderer is built.
 if(TARGET facecap_render)
-  target_sources(facecap_viewer PRIVATE face_view.cpp)
+  target_sources(facecap_viewer PRIVATE face_view.cpp video_export.cpp)
   target_link_libraries(facecap_viewer PUBLIC facecap_render)
   # Only the window that hosts the view needs to know (a target-wide definition would change every
   # file's flags).

@@ -34,7 +34,9 @@
 #include "viewer/training_panel.h"
 #include "viewer/unsaved_edits.h"
 #include "viewer/unsaved_prompt.h"
+#ifdef FACECAP_HAVE_FACE_VIEW
 #include "viewer/video_export.h"
+#endif
 #include "viewer/wheel_guard.h"
 
 namespace facecap::viewer {
@@ -182,11 +184,19 @@ BackgroundJob* MainWindow::ExportTake(const QString& path) {
   return job;
 }
 
-VideoExport* MainWindow::ExportVideo(const QString& path, qint64 first, qint64 frames) {
+VideoExport* MainWindow::ExportVideo(const QString& path, qint64 first, qint64 frames, bool show_selection) {
+#ifndef FACECAP_HAVE_FACE_VIEW
+  (void)first;
+  (void)frames;
+  (void)show_selection;
+  ReportError(this, "Cannot export the video", path + ": the studio was built without the renderer (FACECAP_BUILD_RENDER=ON)");
+  return nullptr;
+#else
   VideoExportOptions options;
   options.path = path.toStdString();
   options.first = first;
   options.frames = frames;
+  options.show_selection = show_selection;
   VideoExport* video = VideoExport::Start(marker_view_, context_, options);
   if (!video) return nullptr;
   progress_->setValue(0);
@@ -198,6 +208,7 @@ VideoExport* MainWindow::ExportVideo(const QString& path, qint64 first, qint64 f
     statusBar()->showMessage(ok ? "video written: " + path : "video not written: " + error, 8000);
   });
   return video;
+#endif
 }
 
 void MainWindow::ChooseSession() {
@@ -239,14 +250,19 @@ void MainWindow::BuildMenus() {
                                                       "Marker files (*.c3d *.trc *.tsv)");
     if (!path.isEmpty()) ExportTake(path);
   });
+#ifdef FACECAP_HAVE_FACE_VIEW
   file->addAction("Export &video of the 3D view…", this, [this] {
     if (!context_->take()) return;
     QString name = QString::fromStdString(context_->take()->id);
     name.replace(':', '-');
-    const QString path = QFileDialog::getSaveFileName(this, "Export a video of the 3D view (the whole take, real time)",
-                                                      name + ".avi", "Motion-JPEG video (*.avi)");
-    if (!path.isEmpty()) ExportVideo(path);
+    const QString path = QFileDialog::getSaveFileName(this, "Export a video of the 3D view with the take's sound (the whole take, real time)",
+                                                      name + ".mp4", "Video (*.mp4 *.mov *.mkv)");
+    if (!path.isEmpty()) ExportVideo(path, 0, -1, video_selection_action_->isChecked());
   });
+  video_selection_action_ = file->addAction("Videos show the selected marker");
+  video_selection_action_->setCheckable(true);
+  video_selection_action_->setObjectName("video_selection_action");
+#endif
   file->addSeparator();
   save_action_ = file->addAction("&Save take", QKeySequence::Save, this, [this] { SaveOpenTake(context_, this); });
   save_action_->setObjectName("save_take_action");

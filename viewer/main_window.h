@@ -50,9 +50,11 @@ class MainWindow : public QMainWindow {
   // Writes the open take's markers (with unsaved edits) as C3D, TRC or QTM TSV by extension, on a
   // worker thread; nullptr without a take.
   BackgroundJob* ExportTake(const QString& path);
-  // A video (.avi, MJPG) of the 3D view over `frames` frames from `first` (-1 = to the end) of the
-  // open take or synthesised utterance, with progress in the status bar; nullptr without a take.
-  VideoExport* ExportVideo(const QString& path, qint64 first = 0, qint64 frames = -1);
+  // A video of the 3D view (.mp4/.mov/.mkv: H.264 with the take's sound) over `frames` frames from
+  // `first` (-1 = to the end) of the open take or synthesised utterance, with progress in the
+  // status bar; the selected marker's halo only with `show_selection`. nullptr after reporting an
+  // error (no take, a bad name, a studio built without the renderer).
+  VideoExport* ExportVideo(const QString& path, qint64 first = 0, qint64 frames = -1, bool show_selection = false);
   // File ▸ Save take (Ctrl+S), enabled while the open take has unsaved changes.
   QAction* save_action() const { return save_action_; }
   QAction* quit_action() const { return quit_action_; }
@@ -89,6 +91,7 @@ class MainWindow : public QMainWindow {
   QAction* save_action_ = nullptr;
   QAction* quit_action_ = nullptr;
   QAction* revert_action_ = nullptr;
+  QAction* video_selection_action_ = nullptr;  // File ▸ Videos show the selected marker
 };
 
 }  // namespace facecap::viewer

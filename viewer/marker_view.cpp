@@ -132,12 +132,12 @@ void MarkerView::ResetCamera() {
   gl_->update();
 }
 
-QImage MarkerView::RenderFrame(std::int64_t frame) {
+QImage MarkerView::RenderFrame(std::int64_t frame, bool show_selection) {
   TakeData* take = context_->take();
   if (!take) return {};
   FramePoints points;
   ComputeFramePoints(*take, frame, context_->coordinates(), points);
-  scene_->Update(points, context_->selected_marker(), options_);
+  scene_->Update(points, show_selection ? context_->selected_marker() : -1, options_);
   QImage image = gl_->grabFramebuffer();  // renders now and reads back
   scene_->Update(points_, context_->selected_marker(), options_);
   gl_->update();

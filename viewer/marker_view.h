@@ -41,7 +41,9 @@ class MarkerView : public QWidget {
   void ResetCamera();
   // Renders frame `frame` of the open take with the current camera and options into an image of
   // the GL widget's size, leaving the view as it was (video export; UI thread only).
-  QImage RenderFrame(std::int64_t frame);
+  // `show_selection`: the selected marker's halo as on screen; without it the frame shows the take
+  // alone (video export).
+  QImage RenderFrame(std::int64_t frame, bool show_selection = true);
 
  private:
   void OnTakeOpened();

@@ -14,7 +14,7 @@ facecap_add_test(viewer_prep_test SOURCES viewer_prep_test.cpp viewer_test_suppo
 facecap_add_test(viewer_training_test SOURCES viewer_training_test.cpp viewer_test_support.cpp
                  DEPS facecap_training ${viewer_test_deps} LABEL viewer TIMEOUT 900)
 facecap_add_test(viewer_export_test SOURCES viewer_export_test.cpp viewer_test_support.cpp
-                 DEPS ${viewer_test_deps} opencv_core opencv_videoio LABEL viewer TIMEOUT 600)
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
 # Runs `facecap view` (which execs facecap-studio next to it) as a child process.
 if(TARGET viewer_export_test)
   add_dependencies(viewer_export_test facecap facecap-studio)
@@ -57,4 +57,7 @@ endif()
 if(TARGET facecap_render)
   facecap_add_test(viewer_face_test SOURCES viewer_face_test.cpp viewer_test_support.cpp
                    DEPS facecap_training facecap_render ${viewer_test_deps} LABEL viewer TIMEOUT 900)
+  # The video export of the 3D view (H.264 + the take's sound through render::VideoWriter).
+  facecap_add_test(viewer_video_test SOURCES viewer_video_test.cpp viewer_test_support.cpp
+                   DEPS facecap_render ${viewer_test_deps} LABEL viewer TIMEOUT 600)
 endif()
