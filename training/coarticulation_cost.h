@@ -81,6 +81,29 @@ enum class ValuesKernel { kAuto, kPortable };
 void EvaluateRuns(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs, double* values,
                   ValuesKernel kernel = ValuesKernel::kAuto);
 
+// EvaluateRuns works in tiles of this many consecutive plan times: a tile's log-dominances are
+// written and read back while they are in cache (an hour's runs as one buffer were hundreds of MB
+// written, page-faulted and read again), and tiles are independent, so one component's tiles can
+// go to several threads.
+inline constexpr std::int64_t kValueTileTimes = 128;
+
+// Per tile the segments whose runs reach it (ascending, so every time sums its terms in segment
+// order whatever the tiling), with each segment's parameters looked up once.
+struct ValueTiles {
+  struct Term {
+    double tau, log_a, theta, phi, alpha, target;
+  };
+  std::vector<Term> terms;                 // per segment
+  std::vector<std::int64_t> tile_start;    // per tile + 1: its entries in `segments`
+  std::vector<int> segments;
+  std::vector<std::int64_t> tile_work;     // per tile: Σ of its segments' times inside it
+  std::size_t tile_count() const { return tile_start.empty() ? 0 : tile_start.size() - 1; }
+};
+ValueTiles TilesOf(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs);
+// Writes values[k] for the times of tiles [first_tile, end_tile) only; every time must lie in some run.
+void EvaluateTiles(const UtterancePlan& plan, const ValueRuns& runs, const ValueTiles& tiles, std::size_t first_tile,
+                   std::size_t end_tile, double* values, ValuesKernel kernel = ValuesKernel::kAuto);
+
 // Ceres cost: residual k = z(t_k) − values[k]. `values` must hold one entry per plan time and
 // outlive the cost (it is not copied: one copy per component is enough).
 class CohenMassaroUtteranceCost final : public ceres::CostFunction {

@@ -1,11 +1,11 @@
 // Values-only Cohen-Massaro evaluation, segment by segment (training's held-out error, evaluation
 // and synthesis): each segment's log-dominance over the contiguous run of times it can reach is
 // one vectorised expression (no gathers), then the runs are normalised per time. The same terms
-// as the frame-by-frame path of EvaluatePlan.
+// as the frame-by-frame path of EvaluatePlan. Work goes tile by tile (kValueTileTimes times): both
+// passes over a tile's terms run while its log-dominances are in cache.
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <memory>
 #include <vector>
 
 #include "training/coarticulation_cost.h"
@@ -14,95 +14,173 @@
 namespace facecap::train {
 namespace {
 
+// A tile's times [begin, end) of the plan, and the part [lo, hi) of it that segment i's run covers.
+struct TileSpan {
+  std::int64_t begin, end;
+};
+std::pair<std::int64_t, std::int64_t> Overlap(const ValueRuns& runs, int i, TileSpan tile) {
+  const auto s = static_cast<std::size_t>(i);
+  return {std::max(runs.first[s], tile.begin) - tile.begin,
+          std::min(runs.first[s] + runs.length[s], tile.end) - tile.begin};
+}
+
+TileSpan SpanOf(const UtterancePlan& plan, std::size_t tile) {
+  const auto times = static_cast<std::int64_t>(plan.times_s.size());
+  const auto begin = static_cast<std::int64_t>(tile) * kValueTileTimes;
+  return {begin, std::min(begin + kValueTileTimes, times)};
+}
+
 // Real = float (synthesis: twice the SIMD lanes) keeps times as offsets from the segment centre
 // computed in double, so long utterances lose nothing to the float's range; the weights then
 // carry a relative error of about 1e−6.
 template <typename Real>
-void EvaluatePortably(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs, double* values) {
+class PortableTiles {
+ public:
   using Array = Eigen::Array<Real, Eigen::Dynamic, 1>;
-  const auto times = static_cast<Eigen::Index>(plan.rows.size());
-  const Eigen::Map<const Eigen::ArrayXd> t(plan.times_s.data(), times);
-  Array log_dominance(runs.total);
-  Array max_log = Array::Constant(times, -std::numeric_limits<Real>::infinity());
-  Eigen::Index at = 0;
-  for (std::size_t i = 0; i < runs.length.size(); ++i) {
-    const auto n = runs.length[i];
-    const auto first = runs.first[i];
-    if (n == 0) continue;
-    const double* p = blocks[plan.segment_block[i]];
-    const double tau = plan.segments[i].centre_s();
-    // The run splits at τ: before it the anticipatory rate θ applies, from it on the carry-over φ.
-    const auto split = static_cast<Eigen::Index>(
-        std::lower_bound(plan.times_s.begin() + first, plan.times_s.begin() + first + n, tau) -
-        (plan.times_s.begin() + first));
-    auto out = log_dominance.segment(at, n);
-    // d = |t − τ| in double, then Real: long utterances lose nothing to a float's range.
-    out.head(split) = (tau - t.segment(first, split)).template cast<Real>();
-    out.tail(n - split) = (t.segment(first + split, n - split) - tau).template cast<Real>();
-    // d^α; the solver's bounds leave many classes at α = 0.5 or 2, and 1 is the start value.
-    const auto alpha = static_cast<Real>(p[4]);
-    if (p[4] == 2.0) out = out.square();
-    else if (p[4] == 0.5) out = out.sqrt();
-    else if (p[4] != 1.0) out = (alpha * out.log()).exp();  // d = 0: exp(−∞) clamps to ~0 (select() is not vectorised)
-    out.head(split) = static_cast<Real>(p[1]) - static_cast<Real>(std::exp(p[2])) * out.head(split);
-    out.tail(n - split) = static_cast<Real>(p[1]) - static_cast<Real>(std::exp(p[3])) * out.tail(n - split);
-    max_log.segment(first, n) = max_log.segment(first, n).max(out);
-    at += n;
-  }
-  Array numerator = Array::Zero(times), denominator = Array::Zero(times);
-  at = 0;
-  for (std::size_t i = 0; i < runs.length.size(); ++i) {
-    const auto n = runs.length[i];
-    if (n == 0) continue;
-    const auto first = runs.first[i];
-    const Array w = (log_dominance.segment(at, n) - max_log.segment(first, n)).exp();
-    numerator.segment(first, n) += w * static_cast<Real>(blocks[plan.segment_block[i]][0]);
-    denominator.segment(first, n) += w;
-    at += n;
-  }
-  Eigen::Map<Eigen::ArrayXd>(values, times) = (numerator / denominator).template cast<double>();
-}
 
-// The same passes through the AVX2 kernels (values_avx2.h), in float.
-void EvaluateAvx2(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs, double* values) {
-  const auto times = static_cast<std::size_t>(plan.rows.size());
-  // Every element is written before it is read: no zero-fill (the runs of an hour's synthesis
-  // hold tens of millions of values per component).
-  const std::unique_ptr<float[]> log_dominance(new float[static_cast<std::size_t>(runs.total)]);
-  std::vector<float> max_log(times, -std::numeric_limits<float>::infinity());
-  std::size_t at = 0;
-  for (std::size_t i = 0; i < runs.length.size(); ++i) {
-    const auto n = runs.length[i];
-    if (n == 0) continue;
-    const auto first = static_cast<std::size_t>(runs.first[i]);
-    const double* p = blocks[plan.segment_block[i]];
-    const avx2::LogDominanceRun run{plan.times_s.data() + first, n, plan.segments[i].centre_s(),
-                                    static_cast<float>(p[1]), static_cast<float>(std::exp(p[2])),
-                                    static_cast<float>(std::exp(p[3])), static_cast<float>(p[4])};
-    avx2::LogDominance(run, log_dominance.get() + at, max_log.data() + first);
-    at += static_cast<std::size_t>(n);
+  void Evaluate(const UtterancePlan& plan, const ValueRuns& runs, const ValueTiles& tiles, std::size_t tile,
+                double* values) {
+    const TileSpan span = SpanOf(plan, tile);
+    const auto lanes = span.end - span.begin;
+    const auto first = static_cast<std::size_t>(tiles.tile_start[tile]), last = static_cast<std::size_t>(tiles.tile_start[tile + 1]);
+    if (log_dominance_.size() < tiles.tile_work[tile]) log_dominance_.resize(tiles.tile_work[tile]);
+    max_log_.setConstant(lanes, -std::numeric_limits<Real>::infinity());
+    const Eigen::Map<const Eigen::ArrayXd> t(plan.times_s.data() + span.begin, lanes);
+    Eigen::Index at = 0;
+    for (std::size_t e = first; e < last; ++e) {
+      const auto [lo, hi] = Overlap(runs, tiles.segments[e], span);
+      const auto n = hi - lo;
+      const ValueTiles::Term& p = tiles.terms[static_cast<std::size_t>(tiles.segments[e])];
+      // The run splits at τ: before it the anticipatory rate θ applies, from it on the carry-over φ.
+      const auto split = static_cast<Eigen::Index>(
+          std::lower_bound(plan.times_s.begin() + span.begin + lo, plan.times_s.begin() + span.begin + hi, p.tau) -
+          (plan.times_s.begin() + span.begin + lo));
+      auto out = log_dominance_.segment(at, n);
+      // d = |t − τ| in double, then Real: long utterances lose nothing to a float's range.
+      out.head(split) = (p.tau - t.segment(lo, split)).template cast<Real>();
+      out.tail(n - split) = (t.segment(lo + split, n - split) - p.tau).template cast<Real>();
+      // d^α; the solver's bounds leave many classes at α = 0.5 or 2, and 1 is the start value.
+      const auto alpha = static_cast<Real>(p.alpha);
+      if (p.alpha == 2.0) out = out.square();
+      else if (p.alpha == 0.5) out = out.sqrt();
+      else if (p.alpha != 1.0) out = (alpha * out.log()).exp();  // d = 0: exp(−∞) clamps to ~0 (select() is not vectorised)
+      out.head(split) = static_cast<Real>(p.log_a) - static_cast<Real>(p.theta) * out.head(split);
+      out.tail(n - split) = static_cast<Real>(p.log_a) - static_cast<Real>(p.phi) * out.tail(n - split);
+      max_log_.segment(lo, n) = max_log_.segment(lo, n).max(out);
+      at += n;
+    }
+    numerator_.setZero(lanes);
+    denominator_.setZero(lanes);
+    at = 0;
+    for (std::size_t e = first; e < last; ++e) {
+      const auto [lo, hi] = Overlap(runs, tiles.segments[e], span);
+      const auto n = hi - lo;
+      w_ = (log_dominance_.segment(at, n) - max_log_.segment(lo, n)).exp();
+      numerator_.segment(lo, n) += w_ * static_cast<Real>(tiles.terms[static_cast<std::size_t>(tiles.segments[e])].target);
+      denominator_.segment(lo, n) += w_;
+      at += n;
+    }
+    Eigen::Map<Eigen::ArrayXd>(values + span.begin, lanes) = (numerator_ / denominator_).template cast<double>();
   }
-  std::vector<float> numerator(times, 0.0f), denominator(times, 0.0f);
-  at = 0;
-  for (std::size_t i = 0; i < runs.length.size(); ++i) {
-    const auto n = runs.length[i];
-    if (n == 0) continue;
-    const auto first = static_cast<std::size_t>(runs.first[i]);
-    avx2::Accumulate(log_dominance.get() + at, max_log.data() + first, n,
-                     static_cast<float>(blocks[plan.segment_block[i]][0]), numerator.data() + first,
-                     denominator.data() + first);
-    at += static_cast<std::size_t>(n);
+
+ private:
+  // Reused from tile to tile: no allocation per tile or segment once the largest tile is seen.
+  Array log_dominance_, max_log_, numerator_, denominator_, w_;
+};
+
+// The same passes through the fused AVX2 tile kernel (values_avx2.h), in float.
+class Avx2Tiles {
+ public:
+  void Evaluate(const UtterancePlan& plan, const ValueRuns& runs, const ValueTiles& tiles, std::size_t tile,
+                double* values) {
+    const TileSpan span = SpanOf(plan, tile);
+    const auto count = static_cast<std::int32_t>(span.end - span.begin);
+    const std::int32_t lanes = (count + 7) & ~7;
+    const double* times = plan.times_s.data() + span.begin;
+    if (lanes != count) {  // the last tile: its times padded with the last one (lanes never stored)
+      std::copy_n(times, count, padded_times_);
+      std::fill(padded_times_ + count, padded_times_ + lanes, times[count - 1]);
+      times = padded_times_;
+    }
+    terms_.clear();
+    std::int64_t scratch = 0;
+    for (auto e = tiles.tile_start[tile]; e < tiles.tile_start[tile + 1]; ++e) {
+      const int i = tiles.segments[static_cast<std::size_t>(e)];
+      const auto [lo, hi] = Overlap(runs, i, span);
+      const ValueTiles::Term& p = tiles.terms[static_cast<std::size_t>(i)];
+      terms_.push_back({p.tau, static_cast<float>(p.log_a), static_cast<float>(p.theta), static_cast<float>(p.phi),
+                        static_cast<float>(p.alpha), static_cast<float>(p.target), static_cast<std::int32_t>(lo),
+                        static_cast<std::int32_t>(hi)});
+      scratch += avx2::TileScratch(terms_.back());
+    }
+    if (static_cast<std::int64_t>(scratch_.size()) < scratch) scratch_.resize(static_cast<std::size_t>(scratch));
+    avx2::EvaluateTile(times, lanes, terms_.data(), terms_.size(), scratch_.data(), max_log_, numerator_, denominator_);
+    for (std::int32_t j = 0; j < count; ++j) values[span.begin + j] = static_cast<double>(numerator_[j] / denominator_[j]);
   }
-  for (std::size_t k = 0; k < times; ++k) values[k] = static_cast<double>(numerator[k] / denominator[k]);
+
+ private:
+  std::vector<avx2::TileTerm> terms_;
+  std::vector<float> scratch_;
+  alignas(32) double padded_times_[kValueTileTimes];
+  alignas(32) float max_log_[kValueTileTimes], numerator_[kValueTileTimes], denominator_[kValueTileTimes];
+};
+
+template <typename Kernel>
+void EvaluateTilesWith(const UtterancePlan& plan, const ValueRuns& runs, const ValueTiles& tiles, std::size_t first_tile,
+                       std::size_t end_tile, double* values) {
+  Kernel kernel;
+  for (std::size_t tile = first_tile; tile < end_tile; ++tile) kernel.Evaluate(plan, runs, tiles, tile, values);
 }
 
 }  // namespace
 
+ValueTiles TilesOf(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs) {
+  ValueTiles tiles;
+  const auto times = static_cast<std::int64_t>(plan.times_s.size());
+  const auto tile_count = static_cast<std::size_t>((times + kValueTileTimes - 1) / kValueTileTimes);
+  tiles.terms.reserve(runs.first.size());
+  for (std::size_t i = 0; i < runs.first.size(); ++i) {
+    const double* p = blocks[plan.segment_block[i]];
+    tiles.terms.push_back({plan.segments[i].centre_s(), p[1], std::exp(p[2]), std::exp(p[3]), p[4], p[0]});
+  }
+  // Two passes (count, then fill in segment order): the lists live in one array.
+  tiles.tile_start.assign(tile_count + 1, 0);
+  tiles.tile_work.assign(tile_count, 0);
+  const auto each_tile = [&](std::size_t i, const auto& visit) {
+    if (runs.length[i] <= 0) return;
+    const auto end = runs.first[i] + runs.length[i];
+    for (auto tile = runs.first[i] / kValueTileTimes; tile * kValueTileTimes < end; ++tile)
+      visit(static_cast<std::size_t>(tile), std::min(end, (tile + 1) * kValueTileTimes) -
+                                                std::max(runs.first[i], tile * kValueTileTimes));
+  };
+  for (std::size_t i = 0; i < runs.first.size(); ++i)
+    each_tile(i, [&](std::size_t tile, std::int64_t overlap) {
+      ++tiles.tile_start[tile + 1];
+      tiles.tile_work[tile] += overlap;
+    });
+  for (std::size_t tile = 0; tile < tile_count; ++tile) tiles.tile_start[tile + 1] += tiles.tile_start[tile];
+  tiles.segments.resize(static_cast<std::size_t>(tiles.tile_start[tile_count]));
+  std::vector<std::int64_t> next(tiles.tile_start.begin(), tiles.tile_start.end() - 1);
+  for (std::size_t i = 0; i < runs.first.size(); ++i)
+    each_tile(i, [&](std::size_t tile, std::int64_t) {
+      tiles.segments[static_cast<std::size_t>(next[tile]++)] = static_cast<int>(i);
+    });
+  return tiles;
+}
+
+void EvaluateTiles(const UtterancePlan& plan, const ValueRuns& runs, const ValueTiles& tiles, std::size_t first_tile,
+                   std::size_t end_tile, double* values, ValuesKernel kernel) {
+  end_tile = std::min(end_tile, tiles.tile_count());
+  if (!plan.single_precision) return EvaluateTilesWith<PortableTiles<double>>(plan, runs, tiles, first_tile, end_tile, values);
+  if (kernel == ValuesKernel::kAuto && avx2::Available())
+    return EvaluateTilesWith<Avx2Tiles>(plan, runs, tiles, first_tile, end_tile, values);
+  EvaluateTilesWith<PortableTiles<float>>(plan, runs, tiles, first_tile, end_tile, values);
+}
+
 void EvaluateRuns(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs, double* values,
                   ValuesKernel kernel) {
-  if (!plan.single_precision) return EvaluatePortably<double>(plan, blocks, runs, values);
-  if (kernel == ValuesKernel::kAuto && avx2::Available()) return EvaluateAvx2(plan, blocks, runs, values);
-  EvaluatePortably<float>(plan, blocks, runs, values);
+  const ValueTiles tiles = TilesOf(plan, blocks, runs);
+  EvaluateTiles(plan, runs, tiles, 0, tiles.tile_count(), values, kernel);
 }
 
 }  // namespace facecap::train

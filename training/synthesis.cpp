@@ -73,17 +73,46 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
     return scores;
   }
   // A component's work is the total length of its segments' runs, and one slow-decaying class
-  // can make it several times another's: find the runs first, then evaluate the biggest first so
-  // that no thread is left with a big one at the end.
+  // can make it a hundred times another's (an hour of labels: 400 terms per frame in one
+  // component, 5 in others). So the runs are found first, each component's tiles are cut into
+  // parts of about equal work, and the parts go to the cores biggest first: no core waits while
+  // another finishes a big component. Every time is computed the same way whichever part holds
+  // it, so the result does not depend on the thread count.
   std::vector<ValueRuns> runs(static_cast<std::size_t>(count));
+  std::vector<ValueTiles> tiles(static_cast<std::size_t>(count));
   RunInParallel(threads, order, [&](int k) {
-    runs[static_cast<std::size_t>(k)] = ReachedRuns(plan, pointers[static_cast<std::size_t>(k)].data());
+    const auto c = static_cast<std::size_t>(k);
+    runs[c] = ReachedRuns(plan, pointers[c].data());
+    tiles[c] = TilesOf(plan, pointers[c].data(), runs[c]);
   });
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) {
-    return runs[static_cast<std::size_t>(a)].total > runs[static_cast<std::size_t>(b)].total;
-  });
-  RunInParallel(threads, order, [&](int k) {
-    EvaluateRuns(plan, pointers[static_cast<std::size_t>(k)].data(), runs[static_cast<std::size_t>(k)], scores.col(k).data());
+  struct Part {
+    int component;
+    std::size_t first_tile, end_tile;
+    std::int64_t work;
+  };
+  std::int64_t total = 0;
+  for (const auto& r : runs) total += r.total;
+  // Parts of ~1/16 of a core's share: fine enough to balance, coarse enough that a part's
+  // setup is nothing against its work.
+  const std::int64_t part_work = std::max<std::int64_t>(1, total / (16 * threads));
+  std::vector<Part> parts;
+  for (int k = 0; k < count; ++k) {
+    const ValueTiles& t = tiles[static_cast<std::size_t>(k)];
+    Part part{k, 0, 0, 0};
+    for (std::size_t tile = 0; tile < t.tile_count(); ++tile) {
+      part.work += t.tile_work[tile] + kValueTileTimes;  // a tile's own cost beyond its terms
+      part.end_tile = tile + 1;
+      if (part.work >= part_work || part.end_tile == t.tile_count()) {
+        parts.push_back(part);
+        part = {k, part.end_tile, part.end_tile, 0};
+      }
+    }
+  }
+  std::stable_sort(parts.begin(), parts.end(), [](const Part& a, const Part& b) { return a.work > b.work; });
+  core::ParallelFor(parts.size(), threads, [&](std::size_t p) {
+    const Part& part = parts[p];
+    const auto c = static_cast<std::size_t>(part.component);
+    EvaluateTiles(plan, runs[c], tiles[c], part.first_tile, part.end_tile, scores.col(part.component).data());
   });
   return scores;
 }

@@ -1,6 +1,7 @@
 #include "training/values_avx2.h"
 
 #include <algorithm>
+#include <limits>
 
 #if defined(__x86_64__) && defined(__GNUC__)
 #include <immintrin.h>
@@ -63,17 +64,18 @@ FACECAP_AVX2 inline __m256 LogPs(__m256 x) {
 
 enum class Shape { kLinear, kSquare, kRoot, kGeneral };
 
-// Eight times: log-dominance in `out`, the running maximum in `max_log`.
+// Eight log-dominances at times[0..8) (the segment's τ, log A, θ, φ and α).
 template <Shape kShape>
-FACECAP_AVX2 inline void LogDominance8(const double* times, const LogDominanceRun& run, float* out, float* max_log) {
-  const __m256d tau = _mm256_set1_pd(run.tau);
+FACECAP_AVX2 inline __m256 LogDominance8(const double* times, double tau_s, float log_a, float theta, float phi,
+                                         float alpha) {
+  const __m256d tau = _mm256_set1_pd(tau_s);
   // t − τ in double (long utterances: t is up to hours, d is what must stay precise), then float.
   const __m128 low = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(times), tau));
   const __m128 high = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(times + 4), tau));
   const __m256 offset = _mm256_set_m128(high, low);
   const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
   const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
-  const __m256 rate = _mm256_blendv_ps(_mm256_set1_ps(run.phi), _mm256_set1_ps(run.theta), before);
+  const __m256 rate = _mm256_blendv_ps(_mm256_set1_ps(phi), _mm256_set1_ps(theta), before);
   __m256 shape;
   if constexpr (kShape == Shape::kLinear) {
     shape = d;
@@ -83,9 +85,15 @@ FACECAP_AVX2 inline void LogDominance8(const double* times, const LogDominanceRu
     shape = _mm256_sqrt_ps(d);
   } else {  // d^α = e^{α ln d}, and 0 at d = 0
     const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
-    shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_set1_ps(run.alpha), LogPs(d))), positive);
+    shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_set1_ps(alpha), LogPs(d))), positive);
   }
-  const __m256 l = _mm256_fnmadd_ps(rate, shape, _mm256_set1_ps(run.log_a));
+  return _mm256_fnmadd_ps(rate, shape, _mm256_set1_ps(log_a));
+}
+
+// Eight times of a run: log-dominance in `out`, the running maximum in `max_log`.
+template <Shape kShape>
+FACECAP_AVX2 inline void StoreLogDominance8(const double* times, const LogDominanceRun& run, float* out, float* max_log) {
+  const __m256 l = LogDominance8<kShape>(times, run.tau, run.log_a, run.theta, run.phi, run.alpha);
   _mm256_storeu_ps(out, l);
   _mm256_storeu_ps(max_log, _mm256_max_ps(_mm256_loadu_ps(max_log), l));
 }
@@ -93,7 +101,7 @@ FACECAP_AVX2 inline void LogDominance8(const double* times, const LogDominanceRu
 template <Shape kShape>
 FACECAP_AVX2 void LogDominanceRunOf(const LogDominanceRun& run, float* out, float* max_log) {
   std::int64_t j = 0;
-  for (; j + 8 <= run.count; j += 8) LogDominance8<kShape>(run.times + j, run, out + j, max_log + j);
+  for (; j + 8 <= run.count; j += 8) StoreLogDominance8<kShape>(run.times + j, run, out + j, max_log + j);
   if (j == run.count) return;
   // The last few times through padded copies (τ itself: d = 0, harmless and not stored).
   double times[8];
@@ -103,16 +111,33 @@ FACECAP_AVX2 void LogDominanceRunOf(const LogDominanceRun& run, float* out, floa
   std::fill_n(m, 8, 0.0f);
   std::copy_n(run.times + j, rest, times);
   std::copy_n(max_log + j, rest, m);
-  LogDominance8<kShape>(times, run, l, m);
+  StoreLogDominance8<kShape>(times, run, l, m);
   std::copy_n(l, rest, out + j);
   std::copy_n(m, rest, max_log + j);
 }
 
-FACECAP_AVX2 inline void Accumulate8(const float* l, const float* max_log, __m256 target, float* numerator,
-                                     float* denominator) {
-  const __m256 w = ExpPs(_mm256_sub_ps(_mm256_loadu_ps(l), _mm256_loadu_ps(max_log)));
-  _mm256_storeu_ps(numerator, _mm256_fmadd_ps(w, target, _mm256_loadu_ps(numerator)));
-  _mm256_storeu_ps(denominator, _mm256_add_ps(w, _mm256_loadu_ps(denominator)));
+// The lanes of the block starting at lane `block` that lie in [lo, hi), as a mask.
+FACECAP_AVX2 inline __m256 LanesInside(std::int32_t block, std::int32_t lo, std::int32_t hi) {
+  const __m256i lane = _mm256_add_epi32(_mm256_set1_epi32(block), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
+  const __m256i inside = _mm256_andnot_si256(_mm256_cmpgt_epi32(_mm256_set1_epi32(lo), lane),
+                                             _mm256_cmpgt_epi32(_mm256_set1_epi32(hi), lane));
+  return _mm256_castsi256_ps(inside);
+}
+
+std::int32_t FirstBlock(const TileTerm& term) { return term.lo & ~7; }
+std::int32_t EndBlock(const TileTerm& term) { return (term.hi + 7) & ~7; }
+
+// Pass 1 for one term: its log-dominances into `out` (lanes outside [lo, hi) of its edge blocks
+// −∞, which no maximum notices) and the lanes' running maximum.
+template <Shape kShape>
+FACECAP_AVX2 void TermLogDominance(const double* times, const TileTerm& term, float* out, float* max_log) {
+  const __m256 minus_infinity = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  for (std::int32_t j = FirstBlock(term), end = EndBlock(term); j < end; j += 8, out += 8) {
+    __m256 l = LogDominance8<kShape>(times + j, term.tau, term.log_a, term.theta, term.phi, term.alpha);
+    if (j < term.lo || j + 8 > term.hi) l = _mm256_blendv_ps(minus_infinity, l, LanesInside(j, term.lo, term.hi));
+    _mm256_storeu_ps(out, l);
+    _mm256_storeu_ps(max_log + j, _mm256_max_ps(_mm256_loadu_ps(max_log + j), l));
+  }
 }
 
 }  // namespace
@@ -124,21 +149,35 @@ FACECAP_AVX2 void LogDominance(const LogDominanceRun& run, float* out, float* ma
   LogDominanceRunOf<Shape::kGeneral>(run, out, max_log);
 }
 
-FACECAP_AVX2 void Accumulate(const float* log_dominance, const float* max_log, std::int64_t count, float target,
-                             float* numerator, float* denominator) {
-  const __m256 t = _mm256_set1_ps(target);
-  std::int64_t j = 0;
-  for (; j + 8 <= count; j += 8) Accumulate8(log_dominance + j, max_log + j, t, numerator + j, denominator + j);
-  if (j == count) return;
-  float l[8] = {}, m[8] = {}, num[8] = {}, den[8] = {};
-  const auto rest = count - j;
-  std::copy_n(log_dominance + j, rest, l);
-  std::copy_n(max_log + j, rest, m);
-  std::copy_n(numerator + j, rest, num);
-  std::copy_n(denominator + j, rest, den);
-  Accumulate8(l, m, t, num, den);
-  std::copy_n(num, rest, numerator + j);
-  std::copy_n(den, rest, denominator + j);
+FACECAP_AVX2 void EvaluateTile(const double* times, std::int32_t lanes, const TileTerm* terms, std::size_t count,
+                               float* scratch, float* max_log, float* numerator, float* denominator) {
+  std::fill_n(max_log, lanes, -std::numeric_limits<float>::infinity());
+  std::fill_n(numerator, lanes, 0.0f);
+  std::fill_n(denominator, lanes, 0.0f);
+  float* out = scratch;
+  for (std::size_t i = 0; i < count; ++i) {
+    const TileTerm& term = terms[i];
+    if (term.alpha == 1.0f) TermLogDominance<Shape::kLinear>(times, term, out, max_log);
+    else if (term.alpha == 2.0f) TermLogDominance<Shape::kSquare>(times, term, out, max_log);
+    else if (term.alpha == 0.5f) TermLogDominance<Shape::kRoot>(times, term, out, max_log);
+    else TermLogDominance<Shape::kGeneral>(times, term, out, max_log);
+    out += TileScratch(term);
+  }
+  // Pass 2 over the same scratch, still in cache. The −∞ lanes get weight exactly 0 (the vector
+  // exp clamps, so they are masked), so each lane sums exactly its own terms.
+  const __m256 minus_infinity = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  const float* l = scratch;
+  for (std::size_t i = 0; i < count; ++i) {
+    const TileTerm& term = terms[i];
+    const __m256 target = _mm256_set1_ps(term.target);
+    for (std::int32_t j = FirstBlock(term), end = EndBlock(term); j < end; j += 8, l += 8) {
+      const __m256 log_dominance = _mm256_loadu_ps(l);
+      __m256 w = ExpPs(_mm256_sub_ps(log_dominance, _mm256_loadu_ps(max_log + j)));
+      w = _mm256_and_ps(w, _mm256_cmp_ps(log_dominance, minus_infinity, _CMP_NEQ_OQ));
+      _mm256_storeu_ps(numerator + j, _mm256_fmadd_ps(w, target, _mm256_loadu_ps(numerator + j)));
+      _mm256_storeu_ps(denominator + j, _mm256_add_ps(w, _mm256_loadu_ps(denominator + j)));
+    }
+  }
 }
 
 FACECAP_AVX2 float Exp(float x) { return _mm256_cvtss_f32(ExpPs(_mm256_set1_ps(x))); }
@@ -153,7 +192,7 @@ bool Available() {
 
 bool Available() { return false; }
 void LogDominance(const LogDominanceRun&, float*, float*) {}
-void Accumulate(const float*, const float*, std::int64_t, float, float*, float*) {}
+void EvaluateTile(const double*, std::int32_t, const TileTerm*, std::size_t, float*, float*, float*, float*) {}
 float Exp(float) { return 0; }
 float Log(float) { return 0; }
 

@@ -3,6 +3,7 @@
 // lanes and fused multiply-adds where the portable Eigen build has four SSE lanes. Compiled for
 // that target function by function and chosen at run time, so the binary still runs on CPUs
 // without AVX2 (the portable path in coarticulation_values.cpp then runs instead).
+#include <cstddef>
 #include <cstdint>
 
 namespace facecap::train::avx2 {
@@ -20,9 +21,21 @@ struct LogDominanceRun {
 };
 void LogDominance(const LogDominanceRun& run, float* out, float* max_log);
 
-// w_j = e^{l_j − max_log_j}; numerator_j += w_j·target, denominator_j += w_j.
-void Accumulate(const float* log_dominance, const float* max_log, std::int64_t count, float target, float* numerator,
-                float* denominator);
+// One tile of times, both passes fused: per term its log-dominance over its lanes [lo, hi) of the
+// tile (as LogDominance computes it) and the running maximum per lane; then w = e^{l − max} and
+// numerator += w·target, denominator += w, terms in the order given. `times` holds `lanes` times
+// (a multiple of 8, padded past the last real one); max_log, numerator and denominator `lanes`
+// floats each, overwritten; scratch at least Σ over terms of their 8-lane blocks × 8 floats
+// (TileScratch). The log-dominances never leave the tile's scratch, which stays in cache.
+struct TileTerm {
+  double tau;
+  float log_a, theta, phi, alpha, target;
+  std::int32_t lo, hi;  // lanes of the tile the term covers, lo < hi
+};
+// Floats of scratch a term takes: its lanes rounded out to whole 8-lane blocks.
+inline std::int64_t TileScratch(const TileTerm& term) { return ((term.hi + 7) & ~7) - (term.lo & ~7); }
+void EvaluateTile(const double* times, std::int32_t lanes, const TileTerm* terms, std::size_t count, float* scratch,
+                  float* max_log, float* numerator, float* denominator);
 
 // The vector exp and log of the kernels, one value at a time (for tests against std::exp/log).
 float Exp(float x);
