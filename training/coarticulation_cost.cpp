@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "training/values_avx2.h"
 
@@ -87,6 +88,47 @@ std::vector<SegmentTerms> Terms(const UtterancePlan& plan, const double* const* 
   return terms;
 }
 
+// The segments' parameters in float lanes, eight segments a vector (padded with the last
+// segment), for the AVX2 bounds of single-precision plans: per-lane parameters replace one
+// kernel call per segment and edge, which cost more than the values of short-reaching components.
+class SegmentLanes {
+ public:
+  explicit SegmentLanes(const std::vector<SegmentTerms>& terms) : count_(terms.size()) {
+    const std::size_t padded = (count_ + 7) / 8 * 8;
+    tau_.resize(padded);
+    log_a_.resize(padded);
+    theta_.resize(padded);
+    phi_.resize(padded);
+    alpha_.resize(padded);
+    for (std::size_t j = 0; j < padded; ++j) {
+      const SegmentTerms& t = terms[std::min(j, count_ - 1)];
+      tau_[j] = t.tau;
+      log_a_[j] = static_cast<float>(t.log_a);
+      theta_[j] = static_cast<float>(t.theta);
+      phi_[j] = static_cast<float>(t.phi);
+      alpha_[j] = static_cast<float>(t.alpha);
+    }
+    times_.resize(padded);
+  }
+  std::size_t padded() const { return tau_.size(); }
+  // out[j − first] for j in [first, first + 8): segment j's log-dominance at time_of(j); a NaN
+  // time (no such territory) is evaluated at the centre instead, and not used.
+  template <typename TimeOf>
+  void Evaluate(std::size_t first, const TimeOf& time_of, float* out) {
+    for (std::size_t j = first; j < first + 8; ++j) {
+      const double t = j < count_ ? time_of(j) : tau_[j];
+      times_[j] = std::isnan(t) ? tau_[j] : t;
+    }
+    avx2::LogDominanceLanes(&times_[first], {&tau_[first], &log_a_[first], &theta_[first], &phi_[first], &alpha_[first]},
+                            out);
+  }
+
+ private:
+  std::size_t count_;
+  std::vector<double> tau_, times_;
+  std::vector<float> log_a_, theta_, phi_, alpha_;
+};
+
 // For each segment i, the range of territories [lo, hi] where its dominance can matter. For t in
 // territory c the largest log-dominance m(t) is at least the minimum over the territory of c's
 // own and of each neighbour's (a log-dominance is unimodal in t, so its minimum over an interval
@@ -95,72 +137,117 @@ std::vector<SegmentTerms> Terms(const UtterancePlan& plan, const double* const* 
 // scan outward stops once i is below every floor further out.
 std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan& plan, const double* const* blocks) {
   const std::size_t n = plan.segments.size();
+  if (n == 0) return {};
   const std::vector<SegmentTerms> terms = Terms(plan, blocks);
-  std::vector<double> floor(n);
+  // Single-precision plans on AVX2 CPUs evaluate the bounds in float vectors: eight segments at a
+  // time for the floors and the first eight territories each way, eight territories at a time
+  // for one segment's longer reach.
+  const bool vector = plan.single_precision && avx2::Available();
+  constexpr std::size_t kChunk = 8;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::optional<SegmentLanes> lanes;
+  if (vector) lanes.emplace(terms);
+  // Territory c's part of the plan's times: [edges[2c], edges[2c + 1]]. Over an unbounded
+  // territory (before the first or after the last segment) no floor holds.
+  const double front = plan.times_s.empty() ? 0.0 : plan.times_s.front();
+  const double back = plan.times_s.empty() ? 0.0 : plan.times_s.back();
+  std::vector<double> edges(2 * n);
   for (std::size_t c = 0; c < n; ++c) {
-    // Over an unbounded territory (before the first or after the last segment) no floor holds.
-    const double lo = std::max(plan.territory_start[c], plan.times_s.empty() ? 0.0 : plan.times_s.front());
-    const double hi = std::min(plan.territory_end[c], plan.times_s.empty() ? 0.0 : plan.times_s.back());
-    const auto lowest_over_territory = [&](std::size_t j) {
-      return std::min(terms[j].LogDominanceAt(lo), terms[j].LogDominanceAt(hi));
-    };
-    floor[c] = lowest_over_territory(c);
-    if (c > 0) floor[c] = std::max(floor[c], lowest_over_territory(c - 1));
-    if (c + 1 < n) floor[c] = std::max(floor[c], lowest_over_territory(c + 1));
+    edges[2 * c] = std::max(plan.territory_start[c], front);
+    edges[2 * c + 1] = std::min(plan.territory_end[c], back);
+  }
+  // Segment j's log-dominance at the ends of territories j − 1, j and j + 1 (edge m of 6 is
+  // edges[2(j − 1) + m]); its lowest over a territory is at one of them (unimodal).
+  const auto edge_of = [&](std::size_t j, std::size_t m) {
+    const std::size_t e = 2 * j + m;  // 2(j − 1) + m + 2, unsigned
+    return e >= 2 && e - 2 < 2 * n ? edges[e - 2] : nan;
+  };
+  std::vector<double> floor(n, -std::numeric_limits<double>::infinity());
+  for (std::size_t first = 0; first < n; first += kChunk) {
+    float at_edge[6][kChunk];
+    if (vector)
+      for (std::size_t m = 0; m < 6; ++m) lanes->Evaluate(first, [&](std::size_t j) { return edge_of(j, m); }, at_edge[m]);
+    for (std::size_t j = first; j < std::min(n, first + kChunk); ++j) {
+      const std::size_t lane = j - first;
+      for (std::size_t c = j > 0 ? j - 1 : 0; c < std::min(n, j + 2); ++c) {
+        const std::size_t m = 2 * (c + 1 - j);
+        const double lowest = vector ? std::min(at_edge[m][lane], at_edge[m + 1][lane])
+                                     : std::min(terms[j].LogDominanceAt(edges[2 * c]), terms[j].LogDominanceAt(edges[2 * c + 1]));
+        floor[c] = std::max(floor[c], lowest);
+      }
+    }
   }
   // The lowest floor from c onward in each direction: once segment i is below it, no territory
   // further out can keep it.
   std::vector<double> lowest_after(n), lowest_before(n);
   for (std::size_t c = n; c-- > 0;) lowest_after[c] = std::min(floor[c], c + 1 < n ? lowest_after[c + 1] : floor[c]);
   for (std::size_t c = 0; c < n; ++c) lowest_before[c] = std::min(floor[c], c > 0 ? lowest_before[c - 1] : floor[c]);
-  // Single-precision plans on AVX2 CPUs evaluate the territory edges eight at a time with the
-  // synthesis kernel (the scalar d^α per edge was a quarter of a synthesis).
-  const bool vector = plan.single_precision && avx2::Available();
-  constexpr std::size_t kChunk = 8;
+  std::vector<std::pair<std::size_t, std::size_t>> ranges(n);
+  const double cut = plan.negligible_log_weight;
   float chunk[kChunk], scratch[kChunk];
-  const auto edges_in_chunk = [&](const SegmentTerms& term, const double* edges, std::size_t count) {
+  // Segment i at the times [times, times + count): the next chunk of a long scan.
+  const auto chunk_at = [&](const SegmentTerms& term, const double* times, std::size_t count) {
     std::fill_n(scratch, kChunk, 0.0f);
-    const avx2::LogDominanceRun run{edges, static_cast<std::int64_t>(count), term.tau, static_cast<float>(term.log_a),
+    const avx2::LogDominanceRun run{times, static_cast<std::int64_t>(count), term.tau, static_cast<float>(term.log_a),
                                     static_cast<float>(term.theta), static_cast<float>(term.phi),
                                     static_cast<float>(term.alpha)};
     avx2::LogDominance(run, chunk, scratch);
   };
-  std::vector<std::pair<std::size_t, std::size_t>> ranges(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const SegmentTerms& term = terms[i];
-    std::size_t lo = i, hi = i;
-    const double cut = plan.negligible_log_weight;
-    // Forward over the starts of the territories after i (past τᵢ, so φ applies); a chunk holds
-    // the starts of [c, c + 8).
-    for (std::size_t c = i + 1; c < n; ++c) {
-      double l;
-      if (vector) {
-        if ((c - i - 1) % kChunk == 0) edges_in_chunk(term, &plan.territory_start[c], std::min(kChunk, n - c));
-        l = chunk[(c - i - 1) % kChunk];
-      } else {
-        l = term.log_a - term.phi * term.ShapeAt(plan.territory_start[c] - term.tau);
+  for (std::size_t first = 0; first < n; first += kChunk) {
+    // The first kChunk territories after (starts) and before (ends) each of eight segments.
+    float after[kChunk][kChunk], before[kChunk][kChunk];
+    if (vector)
+      for (std::size_t m = 0; m < kChunk; ++m) {
+        float out[kChunk];
+        lanes->Evaluate(first, [&](std::size_t j) { return j + 1 + m < n ? plan.territory_start[j + 1 + m] : nan; }, out);
+        for (std::size_t lane = 0; lane < kChunk; ++lane) after[lane][m] = out[lane];
+        lanes->Evaluate(first, [&](std::size_t j) { return j >= 1 + m ? plan.territory_end[j - 1 - m] : nan; }, out);
+        for (std::size_t lane = 0; lane < kChunk; ++lane) before[lane][m] = out[lane];
       }
-      if (l >= floor[c] - cut) hi = c;
-      if (l < lowest_after[c] - cut) break;
-    }
-    // Backward over the ends of the territories before i (before τᵢ, so θ applies); a chunk
-    // holds the ends of [low, c], ascending.
-    std::size_t low = 0;
-    for (std::size_t c = i; c-- > 0;) {
-      double l;
-      if (vector) {
-        if ((i - 1 - c) % kChunk == 0) {
-          low = c + 1 >= kChunk ? c + 1 - kChunk : 0;
-          edges_in_chunk(term, &plan.territory_end[low], c + 1 - low);
+    for (std::size_t i = first; i < std::min(n, first + kChunk); ++i) {
+      const SegmentTerms& term = terms[i];
+      std::size_t lo = i, hi = i;
+      // Forward over the starts of the territories after i (past τᵢ, so φ applies); a chunk
+      // holds the starts of [c, c + 8).
+      const float* values = after[i - first];
+      for (std::size_t c = i + 1, in_chunk = 0; c < n; ++c, ++in_chunk) {
+        double l;
+        if (vector) {
+          if (in_chunk == kChunk) {
+            chunk_at(term, &plan.territory_start[c], std::min(kChunk, n - c));
+            values = chunk;
+            in_chunk = 0;
+          }
+          l = values[in_chunk];
+        } else {
+          l = term.log_a - term.phi * term.ShapeAt(plan.territory_start[c] - term.tau);
         }
-        l = chunk[c - low];
-      } else {
-        l = term.log_a - term.theta * term.ShapeAt(term.tau - plan.territory_end[c]);
+        if (l >= floor[c] - cut) hi = c;
+        if (l < lowest_after[c] - cut) break;
       }
-      if (l >= floor[c] - cut) lo = c;
-      if (l < lowest_before[c] - cut) break;
+      // Backward over the ends of the territories before i (before τᵢ, so θ applies); a later
+      // chunk holds the ends of [low, c], ascending.
+      values = before[i - first];
+      bool first_chunk = true;
+      std::size_t low = 0;
+      for (std::size_t c = i, in_chunk = 0; c-- > 0; ++in_chunk) {
+        double l;
+        if (vector) {
+          if (in_chunk == kChunk) {
+            low = c + 1 >= kChunk ? c + 1 - kChunk : 0;
+            chunk_at(term, &plan.territory_end[low], c + 1 - low);
+            first_chunk = false;
+            in_chunk = 0;
+          }
+          l = first_chunk ? values[in_chunk] : chunk[c - low];
+        } else {
+          l = term.log_a - term.theta * term.ShapeAt(term.tau - plan.territory_end[c]);
+        }
+        if (l >= floor[c] - cut) lo = c;
+        if (l < lowest_before[c] - cut) break;
+      }
+      ranges[i] = {lo, hi};
     }
-    ranges[i] = {lo, hi};
   }
   return ranges;
 }

@@ -52,8 +52,11 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   Eigen::MatrixXd scores(times, model.pca.count());
   core::AdviseHugePagesFor(scores);
-  scores.setZero();
-  if (plan.segments.empty()) return scores;  // nothing seen: the PCA mean
+  if (plan.segments.empty()) {
+    scores.setZero();  // nothing seen: the PCA mean
+    return scores;
+  }
+  // Every element is written below (each time lies in some segment's run): no zero-fill first.
   // Components are independent: long utterances spread them over the cores (each column is
   // written by one thread, so the result does not depend on the thread count).
   const int count = model.pca.count();

@@ -180,6 +180,18 @@ FACECAP_AVX2 void EvaluateTile(const double* times, std::int32_t lanes, const Ti
   }
 }
 
+FACECAP_AVX2 void LogDominanceLanes(const double* times, const LaneSegments& segments, float* out) {
+  const __m128 low = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(times), _mm256_loadu_pd(segments.tau)));
+  const __m128 high = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(times + 4), _mm256_loadu_pd(segments.tau + 4)));
+  const __m256 offset = _mm256_set_m128(high, low);
+  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
+  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
+  const __m256 rate = _mm256_blendv_ps(_mm256_loadu_ps(segments.phi), _mm256_loadu_ps(segments.theta), before);
+  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
+  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_loadu_ps(segments.alpha), LogPs(d))), positive);
+  _mm256_storeu_ps(out, _mm256_fnmadd_ps(rate, shape, _mm256_loadu_ps(segments.log_a)));
+}
+
 FACECAP_AVX2 float Exp(float x) { return _mm256_cvtss_f32(ExpPs(_mm256_set1_ps(x))); }
 FACECAP_AVX2 float Log(float x) { return _mm256_cvtss_f32(LogPs(_mm256_set1_ps(x))); }
 
@@ -193,6 +205,7 @@ bool Available() {
 bool Available() { return false; }
 void LogDominance(const LogDominanceRun&, float*, float*) {}
 void EvaluateTile(const double*, std::int32_t, const TileTerm*, std::size_t, float*, float*, float*, float*) {}
+void LogDominanceLanes(const double*, const LaneSegments&, float*) {}
 float Exp(float) { return 0; }
 float Log(float) { return 0; }
 

@@ -37,6 +37,15 @@ inline std::int64_t TileScratch(const TileTerm& term) { return ((term.hi + 7) & 
 void EvaluateTile(const double* times, std::int32_t lanes, const TileTerm* terms, std::size_t count, float* scratch,
                   float* max_log, float* numerator, float* denominator);
 
+// Eight segments at once, one per lane: out[j] = log_a[j] − rate_j·d_j^α[j] with d_j = |times[j] −
+// tau[j]| and rate θ before τ, φ from it on; d^α always as e^{α ln d} (pruning bounds, where one
+// ulp does not matter). Each pointer holds eight values.
+struct LaneSegments {
+  const double* tau;
+  const float *log_a, *theta, *phi, *alpha;
+};
+void LogDominanceLanes(const double* times, const LaneSegments& segments, float* out);
+
 // The vector exp and log of the kernels, one value at a time (for tests against std::exp/log).
 float Exp(float x);
 float Log(float x);

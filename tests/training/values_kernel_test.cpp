@@ -1,7 +1,10 @@
 // The values-only kernels of synthesis: the AVX2 exp and log against the standard library, and
 // the AVX2 and portable evaluations against each other and against core's exact evaluator, for
 // every exponent shortcut (α = 0.5, 1, 2 and general), slow decays whose reach spans many
-// territories, and times an hour into a take.
+// territories, and times an hour into a take; the tiled evaluation (log-dominance and sums fused
+// per tile of kValueTileTimes) against a scalar reference of the same terms, with runs that start
+// and end on tile edges, cross them, are empty or shorter than a vector.
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -142,6 +145,118 @@ TEST(ValuesKernels, RunsCoverEveryTimeAndGrowWithReach) {
   for (std::size_t k = 0; k < covered.size(); ++k) ASSERT_GE(covered[k], 1) << "time " << k;
   // Slow decay reaches much further: more work, and it is what the scheduler sorts by.
   EXPECT_GT(slow_runs.total, 3 * fast_runs.total);
+}
+
+// The scalar reference of EvaluateRuns: per time, every segment whose run holds it, in double
+// with std::pow, normalised by the largest log-dominance.
+std::vector<double> ScalarReference(const train::UtterancePlan& plan, const core::CohenMassaroParameters& truth,
+                                    const train::ValueRuns& runs) {
+  std::vector<double> z(plan.rows.size());
+  for (std::size_t k = 0; k < z.size(); ++k) {
+    const double t = plan.times_s[k];
+    std::vector<double> log_dominance, target;
+    for (std::size_t i = 0; i < plan.segments.size(); ++i) {
+      const auto first = static_cast<std::size_t>(runs.first[i]);
+      if (k < first || k >= first + static_cast<std::size_t>(runs.length[i])) continue;
+      const auto v = static_cast<std::size_t>(plan.segments[i].viseme);
+      const auto& d = truth.dominance[v];
+      const double tau = plan.segments[i].centre_s();
+      const double rate = t < tau ? d.theta : d.phi;
+      log_dominance.push_back(std::log(d.magnitude) - rate * std::pow(std::abs(t - tau), d.alpha));
+      target.push_back(truth.target[v]);
+    }
+    const double m = *std::max_element(log_dominance.begin(), log_dominance.end());
+    double numerator = 0, denominator = 0;
+    for (std::size_t j = 0; j < target.size(); ++j) {
+      const double w = std::exp(log_dominance[j] - m);
+      numerator += w * target[j];
+      denominator += w;
+    }
+    z[k] = numerator / denominator;
+  }
+  return z;
+}
+
+// Runs chosen to hit the tiling's edges: empty, 1–7 times (shorter than a vector), starting or
+// ending exactly on a tile edge or one before/after it, crossing several tiles, and the last
+// partial tile; segment 0's run covers every time so each time has a term.
+train::ValueRuns EdgeRuns(std::mt19937_64& rng, std::size_t segments, std::int64_t times) {
+  constexpr std::int64_t kTile = train::kValueTileTimes;
+  train::ValueRuns runs;
+  std::uniform_int_distribution<std::int64_t> anywhere(0, times - 1), edge(0, times / kTile), nudge(-1, 1),
+      short_length(1, 7), long_length(8, 3 * kTile), kind(0, 4);
+  for (std::size_t i = 0; i < segments; ++i) {
+    std::int64_t first = 0, length = times;
+    switch (i == 0 ? -1 : kind(rng)) {
+      case -1: break;
+      case 0: first = anywhere(rng), length = 0; break;
+      case 1: first = anywhere(rng), length = short_length(rng); break;
+      case 2: first = std::clamp<std::int64_t>(edge(rng) * kTile + nudge(rng), 0, times - 1), length = long_length(rng); break;
+      case 3: length = long_length(rng), first = std::clamp<std::int64_t>(edge(rng) * kTile + nudge(rng) - length, 0, times - 1); break;
+      default: first = anywhere(rng), length = long_length(rng); break;
+    }
+    length = std::min(length, times - first);
+    runs.first.push_back(first);
+    runs.length.push_back(length);
+    runs.total += length;
+  }
+  return runs;
+}
+
+TEST(ValuesTiles, FusedTilesEqualTheScalarReference) {
+  auto rng = Rng(14);
+  int checked = 0;
+  for (const double offset_s : {0.0, 3600.0}) {
+    Case c = MakeCase(rng, 60.0, offset_s, false);
+    // 3 whole tiles and a partial one of 37 times (not a multiple of 8).
+    c.rows.resize(std::min<std::size_t>(c.rows.size(), 3 * train::kValueTileTimes + 37));
+    ASSERT_EQ(c.rows.size(), 3 * train::kValueTileTimes + 37);
+    auto plan = train::UtterancePlan::Make(c.segments, c.rows, 60.0);
+    const PlanBlocks blocks(plan, c.truth);
+    const train::ValueRuns runs = EdgeRuns(rng, plan.segments.size(), static_cast<std::int64_t>(plan.rows.size()));
+    const std::vector<double> reference = ScalarReference(plan, c.truth, runs);
+    const auto worst_against_reference = [&](const std::vector<double>& z) {
+      double worst = 0;
+      for (std::size_t k = 0; k < z.size(); ++k)
+        worst = std::max(worst, std::abs(z[k] - reference[k]) / std::max(1.0, std::abs(reference[k])));
+      return worst;
+    };
+    // Double precision (training's values): the reference's terms exactly, to rounding.
+    std::vector<double> fused(plan.rows.size());
+    train::EvaluateRuns(plan, blocks.pointers.data(), runs, fused.data());
+    EXPECT_LT(worst_against_reference(fused), 1e-9) << "offset " << offset_s;
+    // Float (synthesis), AVX2 and portable: within a float's rounding of the weights.
+    plan.single_precision = true;
+    for (const auto kernel : {train::ValuesKernel::kAuto, train::ValuesKernel::kPortable}) {
+      std::vector<double> z(plan.rows.size());
+      train::EvaluateRuns(plan, blocks.pointers.data(), runs, z.data(), kernel);
+      EXPECT_LT(worst_against_reference(z), 2e-5) << "offset " << offset_s;
+      // Tiles evaluated in separate calls (synthesis's parts on several threads) give the same bits.
+      const train::ValueTiles tiles = train::TilesOf(plan, blocks.pointers.data(), runs);
+      ASSERT_EQ(tiles.tile_count(), 4u);
+      std::vector<double> parts(plan.rows.size(), -1.0);
+      for (const auto& [first, end] : {std::pair<std::size_t, std::size_t>{2, 4}, {0, 1}, {1, 2}})
+        train::EvaluateTiles(plan, runs, tiles, first, end, parts.data(), kernel);
+      EXPECT_EQ(parts, z) << "offset " << offset_s;
+      ++checked;
+    }
+    // Each tile lists exactly the segments whose runs reach it, in segment order.
+    const train::ValueTiles tiles = train::TilesOf(plan, blocks.pointers.data(), runs);
+    for (std::size_t tile = 0; tile < tiles.tile_count(); ++tile) {
+      const auto begin = static_cast<std::int64_t>(tile) * train::kValueTileTimes;
+      const auto end = std::min(begin + train::kValueTileTimes, static_cast<std::int64_t>(plan.rows.size()));
+      std::vector<int> expected;
+      std::int64_t work = 0;
+      for (std::size_t i = 0; i < runs.first.size(); ++i) {
+        const auto overlap = std::min(end, runs.first[i] + runs.length[i]) - std::max(begin, runs.first[i]);
+        if (overlap > 0) expected.push_back(static_cast<int>(i)), work += overlap;
+      }
+      const std::vector<int> listed(tiles.segments.begin() + tiles.tile_start[tile], tiles.segments.begin() + tiles.tile_start[tile + 1]);
+      EXPECT_EQ(listed, expected) << "tile " << tile;
+      EXPECT_EQ(tiles.tile_work[tile], work) << "tile " << tile;
+    }
+  }
+  EXPECT_EQ(checked, 4);
 }
 
 }  // namespace
