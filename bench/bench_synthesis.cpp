@@ -9,6 +9,8 @@
 #include <filesystem>
 #include <random>
 
+#include <sys/resource.h>
+
 #include <benchmark/benchmark.h>
 
 #include "core/io/registry.h"
@@ -77,12 +79,22 @@ fs::path LabelFile(double seconds) {
   return path;
 }
 
+// CPU seconds of every thread of the process so far: on a shared machine the synthesis's wall
+// time carries other jobs' load, its CPU time much less.
+double ProcessCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
+
 double Since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   const facecap::train::Model& model = NeutralModel();
   const double speech_s = static_cast<double>(state.range(0));
   const fs::path labels = LabelFile(speech_s);
+  double synth_cpu_s = 0, best_synth_s = 1e300;
   double read_s = 0, synth_s = 0, write_s = 0, fap_s = 0, c3d_s = 0, markers_s = 0, total_s = 0;
   for (auto _ : state) {
     const auto start = Clock::now();
@@ -91,8 +103,11 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
     facecap::train::SetSegmentsFromLabels(request, labels, facecap::core::PhoneSet::kEspeakSwedish);
     read_s = Since(start);
     const auto synth_start = Clock::now();
+    const double cpu_start = ProcessCpuSeconds();
     facecap::train::SynthesisRun run = facecap::train::RunSynthesis(request);
     synth_s = Since(synth_start);
+    synth_cpu_s = ProcessCpuSeconds() - cpu_start;
+    best_synth_s = std::min(best_synth_s, synth_s);
     // The CLI's write: .fap and C3D side by side.
     const auto write_start = Clock::now();
     facecap::train::SynthesisFiles both;
@@ -124,7 +139,9 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   state.counters["write_c3d_alone_s"] = c3d_s;  // markers from FAPs included
   state.counters["markers_from_faps_s"] = markers_s;
   state.counters["x_real_time"] = speech_s / total_s;
-  state.counters["x_real_time_kernel"] = speech_s / synth_s;
+  state.counters["x_real_time_kernel"] = speech_s / synth_s;  // the last iteration
+  state.counters["x_real_time_kernel_best"] = speech_s / best_synth_s;
+  state.counters["synthesis_cpu_s"] = synth_cpu_s;  // all threads, the last iteration
 }
 
 }  // namespace

@@ -11,6 +11,8 @@
 #include <numeric>
 #include <random>
 
+#include <sys/resource.h>
+
 #include <benchmark/benchmark.h>
 
 #include "prep/corpus_reader.h"
@@ -22,6 +24,15 @@
 namespace {
 
 namespace fs = std::filesystem;
+
+// CPU seconds of every thread of the process so far (the fits run on the worker pool, so the
+// benchmark's own CPU column, the main thread's, undercounts them).
+double ProcessCpuSeconds() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
 
 // A prepared corpus of `sentences` × (all emotions, or neutral only).
 const facecap::prep::Corpus& Corpus(int sentences, bool all_emotions) {
@@ -52,16 +63,19 @@ std::vector<facecap::train::Model>& PaperModels() {
 
 void Train(benchmark::State& state, const facecap::prep::Corpus& corpus, std::vector<facecap::train::Model>* keep,
            const facecap::train::TrainOptions& options = {}) {
-  double frames = 0, iterations = 0, heldout = 0, at_limit = 0, components = 0;
+  double frames = 0, iterations = 0, heldout = 0, at_limit = 0, components = 0, cpu = 0, fit_seconds = 0;
   for (auto _ : state) {
+    const double cpu_start = ProcessCpuSeconds();
     auto models = facecap::train::TrainModels(corpus, options);
-    frames = iterations = heldout = at_limit = components = 0;
+    cpu = ProcessCpuSeconds() - cpu_start;
+    frames = iterations = heldout = at_limit = components = fit_seconds = 0;
     for (const auto& m : models) {
       frames += static_cast<double>(m.training.train_frames);
       heldout += m.training.validation_rmse_fapu / static_cast<double>(models.size());
       for (const auto& c : m.components) {
         iterations += c.iterations;
         at_limit += c.stop_reason.starts_with("iteration limit") ? 1 : 0;
+        fit_seconds += c.seconds;
         ++components;
       }
     }
@@ -73,6 +87,9 @@ void Train(benchmark::State& state, const facecap::prep::Corpus& corpus, std::ve
   state.counters["heldout_rmse_fapu_mean"] = heldout;       // over the emotions' validation sentences
   state.counters["components_at_iteration_limit"] = at_limit;  // the rest stopped early (held-out) or converged
   state.counters["components"] = components;
+  state.counters["cpu_s_all_threads"] = cpu;  // the fair comparison on a shared machine
+  // Each fit is single-threaded: its wall time per solver iteration (waits for the CPU included).
+  state.counters["fit_ms_per_iteration"] = iterations > 0 ? 1e3 * fit_seconds / iterations : 0.0;
 }
 
 void BM_TrainPaperScale(benchmark::State& state) { Train(state, Corpus(75, true), &PaperModels()); }

@@ -89,8 +89,8 @@ std::vector<SegmentTerms> Terms(const UtterancePlan& plan, const double* const* 
 }
 
 // The segments' parameters in float lanes, eight segments a vector (padded with the last
-// segment), for the AVX2 bounds of single-precision plans: per-lane parameters replace one
-// kernel call per segment and edge, which cost more than the values of short-reaching components.
+// segment), for the AVX2 pruning bounds: the floors and the first territories of a scan are
+// evaluated for eight segments per vector instead of one kernel call per segment.
 class SegmentLanes {
  public:
   explicit SegmentLanes(const std::vector<SegmentTerms>& terms) : count_(terms.size()) {
@@ -139,10 +139,12 @@ std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan
   const std::size_t n = plan.segments.size();
   if (n == 0) return {};
   const std::vector<SegmentTerms> terms = Terms(plan, blocks);
-  // Single-precision plans on AVX2 CPUs evaluate the bounds in float vectors: eight segments at a
-  // time for the floors and the first eight territories each way, eight territories at a time
-  // for one segment's longer reach.
-  const bool vector = plan.single_precision && avx2::Available();
+  // On AVX2 CPUs the bounds are evaluated in float vectors: eight segments at a time for the
+  // floors and the first eight territories each way, eight territories at a time for one
+  // segment's longer reach. Double plans (training) too: the bounds only choose which terms are
+  // summed, and a float's 1e−7 relative error in a log-dominance is nothing against the cut-off
+  // of 25 (the scalar double bounds with libm's exp and log were an eighth of a fit's time).
+  const bool vector = avx2::Available();
   constexpr std::size_t kChunk = 8;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   std::optional<SegmentLanes> lanes;
