@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/mpeg4/fap_table.h"
+#include "face/face_slide.h"
 
 namespace facecap::face {
 namespace {
@@ -66,7 +67,15 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
   };
   const bool has_jaw = rig.FindFap(3) || rig.FindFap(14) || rig.FindFap(15);
   std::vector<std::pair<int, unsigned>> constrained;
-  double largest_radius = rig.jaw.chin_radius_mm;
+  double largest_radius = rig.jaw.chin_radius_mm, largest_plateau = 0.0;
+  // A map's plateau: the distance to the point its FAP carries as one body (straight-line here;
+  // the exact edge distance is taken below, once the distances are known).
+  auto plateau_guess = [&](const RigFap& fap, int vertex) {
+    if (fap.plateau_to.empty()) return 0.0;
+    return 2.0 * (mesh.vertices[static_cast<std::size_t>(rig.FeaturePointVertex(fap.plateau_to))] -
+                  mesh.vertices[static_cast<std::size_t>(vertex)])
+                     .norm();
+  };
   for (const RigFap& fap : rig.faps) {
     const core::FapDefinition* definition = core::FindFap(fap.id);
     const int index = fap.id - 1;
@@ -85,6 +94,7 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
                   std::string(definition->feature_point) + " is not a vertex of the skin surface");
     } else {
       largest_radius = std::max(largest_radius, fap.radius_mm);
+      largest_plateau = std::max(largest_plateau, plateau_guess(fap, vertex));
     }
     constrained.emplace_back(vertex, 1u << axis_of(definition->direction));
   }
@@ -93,26 +103,42 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
     for (const std::string& id : rig.jaw.followers) follower_vertex_[static_cast<std::size_t>(rig.FeaturePointVertex(id))] = true;
   }
   const ConstrainedPoints points =
-      ComputeConstrainedPoints(graph, constrained, (rig.skinning.cutoff_radii + 1.0) * largest_radius);
+      ComputeConstrainedPoints(graph, constrained, (rig.skinning.cutoff_radii + 1.0) * largest_radius + largest_plateau);
 
   // One map per (feature point, radius, axis); the first skinned FAP at a point and axis also
   // corrects the jaw there. The chin gets maps of the chin radius.
-  std::map<std::tuple<int, double, int>, int> map_of;
+  std::map<std::tuple<int, double, int, double>, int> map_of;
   std::map<std::pair<int, int>, int> correction_of;
   std::vector<double> map_radius;
-  auto map_for = [&](int vertex, double radius, int axis) {
-    auto [it, inserted] = map_of.emplace(std::tuple{vertex, radius, axis}, static_cast<int>(maps_.size()));
+  std::vector<bool> map_slides;
+  auto map_for = [&](int vertex, double radius, int axis, double plateau = 0.0, bool slides = false) {
+    auto [it, inserted] = map_of.emplace(std::tuple{vertex, radius, axis, plateau}, static_cast<int>(maps_.size()));
     if (inserted) {
-      maps_.push_back(IndependentSkinMap(points, vertex, radius, rig.skinning, axis));
+      maps_.push_back(IndependentSkinMap(points, vertex, radius, rig.skinning, axis, plateau));
       map_radius.push_back(radius);
+      map_slides.push_back(false);
     }
+    map_slides[static_cast<std::size_t>(it->second)] = map_slides[static_cast<std::size_t>(it->second)] || slides;
     correction_of.emplace(std::pair{vertex, axis}, it->second);
     return it->second;
   };
-  for (const RigFap& fap : rig.faps)
-    if (fap.kind == FapKind::kSkin)
-      fap_map_[static_cast<std::size_t>(fap.id - 1)] =
-          map_for(fap_vertex_[static_cast<std::size_t>(fap.id - 1)], fap.radius_mm, axis_of(core::FindFap(fap.id)->direction));
+  for (const RigFap& fap : rig.faps) {
+    if (fap.kind != FapKind::kSkin) continue;
+    const int vertex = fap_vertex_[static_cast<std::size_t>(fap.id - 1)];
+    const int axis = axis_of(core::FindFap(fap.id)->direction);
+    double plateau = 0.0;
+    if (!fap.plateau_to.empty()) {
+      plateau = points.distances[static_cast<std::size_t>(points.IndexOf(vertex))]
+                                [static_cast<std::size_t>(rig.FeaturePointVertex(fap.plateau_to))];
+      if (!std::isfinite(plateau))
+        throw Error("face rig \"" + rig.name + "\": FAP " + std::to_string(fap.id) + "'s plateau_to " + fap.plateau_to +
+                    " is not connected to its feature point over the skin");
+    }
+    if (fap.slides && points.axes[static_cast<std::size_t>(points.IndexOf(vertex))] >> 2 & 1u)
+      throw Error("face rig \"" + rig.name + "\": FAP " + std::to_string(fap.id) +
+                  " slides, but a FAP reads its feature point's depth (the slide would move it)");
+    fap_map_[static_cast<std::size_t>(fap.id - 1)] = map_for(vertex, fap.radius_mm, axis, plateau, fap.slides);
+  }
   if (has_jaw)
     for (int axis = 0; axis < 3; ++axis)
       if (points.axes[static_cast<std::size_t>(points.IndexOf(chin_vertex_))] >> axis & 1u && !correction_of.count({chin_vertex_, axis}))
@@ -151,6 +177,12 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
     }
   }
   ShareOverlaps(maps_, group_of_map, representatives, n);
+  // The slide's depth follows the final weights (after sharing).
+  const Eigen::Matrix2Xf slopes = SurfaceSlopes(mesh, graph, rig.skinning.slide_max_slope);
+  for (const auto& [key, m] : map_of)
+    if (map_slides[static_cast<std::size_t>(m)])
+      AddSurfaceSlide(maps_[static_cast<std::size_t>(m)], slopes, points, std::get<0>(key), std::get<1>(key), rig.skinning,
+                      std::get<2>(key));
 
   if (has_jaw) {
     jaw_map_ = JawWeights(mesh, graph, rig.jaw);
@@ -268,11 +300,23 @@ void FaceDeformer::Deform(const FapValues& faps, Eigen::Matrix3Xf& vertices) con
     const int* index = map.vertices.data();
     const float* weight = map.weights.data();
     float* out = vertices.data();
-    for (std::size_t k = 0, size = map.vertices.size(); k < size; ++k) {
-      float* p = out + 3 * static_cast<std::ptrdiff_t>(index[k]);
-      p[0] += weight[k] * c[0];
-      p[1] += weight[k] * c[1];
-      p[2] += weight[k] * c[2];
+    if (map.depth.empty()) {
+      for (std::size_t k = 0, size = map.vertices.size(); k < size; ++k) {
+        float* p = out + 3 * static_cast<std::ptrdiff_t>(index[k]);
+        p[0] += weight[k] * c[0];
+        p[1] += weight[k] * c[1];
+        p[2] += weight[k] * c[2];
+      }
+    } else {
+      // Skin sliding over bone: the depth that keeps the displacement on the surface.
+      const float along = c[map.slide_axis];
+      const float* depth = map.depth.data();
+      for (std::size_t k = 0, size = map.vertices.size(); k < size; ++k) {
+        float* p = out + 3 * static_cast<std::ptrdiff_t>(index[k]);
+        p[0] += weight[k] * c[0];
+        p[1] += weight[k] * c[1];
+        p[2] += weight[k] * c[2] + depth[k] * along;
+      }
     }
   }
 

@@ -113,6 +113,17 @@ double SkinRadiusMm(int id) {
   return 18.0;                                                                                                // the lips
 }
 
+// Whether a skinned FAP moves skin over bone, so its depth follows the surface (face_slide.h):
+// the brows over the forehead, the cheeks over the cheek bones, the chin boss over the mandible.
+// Not: the lips' own up-and-down motion and their protrusion (soft bodies that roll and push out),
+// cheek puffing (along the normal), eyelids (they close over the eyeball by their own maps), the
+// nose, and the corners' raise (a corner rises into the cheek's bulge, up and back, and goes down
+// with the jaw, down and back: neither along the tangent plane at the corner). The corners'
+// stretch does slide over the dental arch, but not yet here: with only the outer corner sliding
+// the inner lip stays behind and the corner folds, and the inner lip's slope copied from its edge
+// folds it too (docs/face-model.md, "Surface slide").
+bool SlidesOverBone(int id) { return id == 18 || (id >= 31 && id <= 38) || id == 41 || id == 42; }
+
 FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::vector<RigFeaturePoint>& points,
                  const VertexRange& cavity, const VertexRange& lower_teeth, const VertexRange& left_eye,
                  const VertexRange& right_eye, const std::string& source_name) {
@@ -132,11 +143,16 @@ FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::
 
   for (int id = 3; id <= 68; ++id) {
     if (id == 29 || id == 30 || (id >= 43 && id <= 47) || id >= 65) continue;
-    RigFap fap{id, FapKind::kSkin, 0.0};
+    RigFap fap{id, FapKind::kSkin, 0.0, false, {}};
     if (id == 3 || id == 14 || id == 15) fap.kind = FapKind::kJaw;
     else if (id >= 23 && id <= 28) fap.kind = FapKind::kEyeball;
     else if (id >= 48 && id <= 50) fap.kind = FapKind::kHead;
-    else fap.radius_mm = SkinRadiusMm(id);
+    else {
+      fap.radius_mm = SkinRadiusMm(id);
+      fap.slides = SlidesOverBone(id);
+      if (id == 16) fap.plateau_to = "8.2";  // the lower lip protrudes as a body: inner and outer midpoints alike
+      if (id == 17) fap.plateau_to = "8.1";  // the upper lip likewise (the marker map reads 8.1 for 2.2)
+    }
     rig.faps.push_back(fap);
   }
   rig.unsupported = {{1, "viseme: compound, no unit; expand visemes into low-level FAPs before playing"},

@@ -154,7 +154,11 @@ std::string RigToJson(const FaceRig& rig) {
     const core::FapDefinition* definition = core::FindFap(fap.id);
     nlohmann::ordered_json entry{{"id", fap.id}, {"name", definition ? std::string(definition->name) : ""},
                                  {"kind", ToString(fap.kind)}};
-    if (fap.kind == FapKind::kSkin) entry["radius_mm"] = fap.radius_mm;
+    if (fap.kind == FapKind::kSkin) {
+      entry["radius_mm"] = fap.radius_mm;
+      entry["slides"] = fap.slides;
+      if (!fap.plateau_to.empty()) entry["plateau_to"] = fap.plateau_to;
+    }
     faps.push_back(entry);
   }
   auto& unsupported = json["unsupported_faps"] = nlohmann::ordered_json::array();
@@ -185,7 +189,8 @@ std::string RigToJson(const FaceRig& rig) {
   json["head"] = {{"pivot_mm", VectorJson(rig.head_pivot_mm)}};
   json["skinning"] = {{"cutoff_radii", rig.skinning.cutoff_radii},
                       {"hole_fraction", rig.skinning.hole_fraction},
-                      {"share_within", rig.skinning.share_within}};
+                      {"share_within", rig.skinning.share_within},
+                      {"slide_max_slope", rig.skinning.slide_max_slope}};
   return json.dump(2) + "\n";
 }
 
@@ -254,6 +259,18 @@ FaceRig RigFromJson(std::string_view text, const std::string& source_name, int v
         Bad(source_name, path + ".id", "a FAP with an MPEG-4 direction (skinning moves a point along it)",
             std::to_string(id) + " (" + std::string(definition->name) + ")");
       fap.radius_mm = read.Positive(fields, path, "radius_mm", 200);
+      if (const nlohmann::json* slides = fields.Find("slides")) {
+        if (!slides->is_boolean()) Bad(source_name, path + ".slides", "true or false", io::JsonTypeName(*slides));
+        fap.slides = slides->get<bool>();
+        if (fap.slides && std::abs(definition->direction.z()) > 0.5)
+          Bad(source_name, path + ".slides", "false for a FAP that moves along depth (the slide adds depth)", "true");
+      }
+      if (const nlohmann::json* plateau = fields.Find("plateau_to")) {
+        if (!plateau->is_string() || rig.FeaturePointVertex(plateau->get<std::string>()) < 0)
+          Bad(source_name, path + ".plateau_to", "a feature point id with a vertex",
+              plateau->is_string() ? "\"" + plateau->get<std::string>() + "\"" : io::JsonTypeName(*plateau));
+        fap.plateau_to = plateau->get<std::string>();
+      }
     }
     if (fap.kind != FapKind::kHead && rig.FeaturePointVertex(definition->feature_point) < 0 && fap.kind != FapKind::kEyeball)
       Bad(source_name, path + ".id",
@@ -324,6 +341,7 @@ FaceRig RigFromJson(std::string_view text, const std::string& source_name, int v
     rig.skinning.cutoff_radii = read.Positive(fields, "skinning", "cutoff_radii", 10);
     rig.skinning.hole_fraction = read.Positive(fields, "skinning", "hole_fraction", 0.9);
     rig.skinning.share_within = read.Positive(fields, "skinning", "share_within", 10);
+    if (fields.Find("slide_max_slope")) rig.skinning.slide_max_slope = read.Positive(fields, "skinning", "slide_max_slope", 10);
   }
   return rig;
 }

@@ -32,6 +32,13 @@ struct RigFap {
   int id = 0;
   FapKind kind = FapKind::kSkin;
   double radius_mm = 0.0;  // kSkin: the influence radius r of w = exp(−d²/r²)
+  // kSkin: the FAP moves skin over bone (lip corners over the dental arch, brows over the forehead,
+  // cheeks over the cheek bone, the chin over the mandible), so its depth follows the surface
+  // (face_slide.h). Only for FAPs that move along x or y.
+  bool slides = false;
+  // kSkin: a feature point this FAP carries as one body with its own (push_t_lip carries the outer
+  // upper lip 8.1 with the inner 2.2): the map is 1 out to that point's distance. Empty: none.
+  std::string plateau_to;
 };
 
 struct VertexRange {
@@ -79,6 +86,7 @@ struct RigSkinning {
   double cutoff_radii = 3.0;   // weights are zero beyond cutoff_radii × r (exp(−9) ≈ 1e-4)
   double hole_fraction = 0.5;  // the independence holes' radius, as a share of the distance between feature points
   double share_within = 0.75;  // feature points closer than this × the smaller radius share out their overlap
+  double slide_max_slope = 1.0;  // the surface slide's depth per mm along x or y is limited to this (45°)
 };
 
 struct UnsupportedFap {

@@ -64,11 +64,11 @@ ConstrainedPoints ComputeConstrainedPoints(const EdgeGraph& graph, const std::ve
 }
 
 WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double radius_mm, const RigSkinning& skinning,
-                             int axis) {
+                             int axis, double plateau_mm) {
   const int centre_index = points.IndexOf(centre);
   FACECAP_CHECK(centre_index >= 0);
   const std::vector<double>& own = points.distances[static_cast<std::size_t>(centre_index)];
-  const double support = skinning.cutoff_radii * radius_mm;
+  const double support = plateau_mm + skinning.cutoff_radii * radius_mm;
   // The other constrained points inside the support, each with its hole radius.
   struct Hole {
     const std::vector<double>* distance;
@@ -91,7 +91,8 @@ WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double
   for (std::size_t v = 0; v < own.size(); ++v) {
     const double d = own[v];
     if (!(d < support)) continue;
-    double w = std::exp(-d * d * inverse_r2);
+    const double beyond = std::max(0.0, d - plateau_mm);
+    double w = std::exp(-beyond * beyond * inverse_r2);
     for (const Hole& hole : holes) {
       const double dq = (*hole.distance)[v];
       if (dq < std::numeric_limits<double>::infinity()) w *= 1.0 - std::exp(-dq * dq * hole.inverse_s2);

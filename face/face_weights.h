@@ -15,6 +15,10 @@ namespace facecap::face {
 struct WeightMap {
   std::vector<int> vertices;
   std::vector<float> weights;
+  // A map whose skin slides over bone (face_slide.h): per entry the depth (z) moved per unit of
+  // the map's displacement along `slide_axis`; empty otherwise.
+  std::vector<float> depth;
+  int slide_axis = -1;
   float At(int vertex) const;  // 0 where the map has no entry
 };
 
@@ -42,8 +46,10 @@ ConstrainedPoints ComputeConstrainedPoints(const EdgeGraph& graph, const std::ve
 // divided by the product's value at the centre. So the map is exactly 1 at its own feature point
 // and exactly 0 wherever another FAP would read its displacement. Points no FAP reads along
 // `axis` get no hole: pinning them would crease the skin for nothing a FAP can see.
+// With `plateau_mm` > 0 the map is 1 out to that distance and falls off beyond it,
+// w = exp(−max(0, d − plateau)²/r²): a lip moved as a body (RigFap::plateau_to).
 WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double radius_mm, const RigSkinning& skinning,
-                             int axis);
+                             int axis, double plateau_mm = 0.0);
 
 // Shares out overlap between feature points that lie close together (an inner and an outer lip
 // point, a few mm apart, which marker data always moves alike): within each group, where the

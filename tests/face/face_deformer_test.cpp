@@ -25,6 +25,18 @@ bool FollowsJaw(const FaceRig& rig, int vertex) {
   return false;
 }
 
+// The outward unit normal of the skin at `vertex` (area-weighted over its skin triangles).
+Eigen::Vector3d SkinNormal(const FaceMesh& mesh, int vertex) {
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  for (int t = 0; t < mesh.triangle_count(); ++t) {
+    const auto& tri = mesh.triangles[static_cast<std::size_t>(t)];
+    if (mesh.parts[static_cast<std::size_t>(t)] != FacePart::kSkin || (tri[0] != vertex && tri[1] != vertex && tri[2] != vertex)) continue;
+    const Eigen::Vector3d& a = mesh.vertices[static_cast<std::size_t>(tri[0])];
+    normal += (mesh.vertices[static_cast<std::size_t>(tri[1])] - a).cross(mesh.vertices[static_cast<std::size_t>(tri[2])] - a);
+  }
+  return normal.normalized();
+}
+
 // The translational FAPs (skin and jaw) the face supports.
 std::vector<int> TranslationalFaps() {
   std::vector<int> ids;
@@ -72,8 +84,21 @@ TEST(FaceDeformer, EachFapMovesItsFeaturePointByItsValueAndNoOtherFeaturePoint) 
       const double expected_mm = value * rig.fapu.UnitMm(definition.unit);
       const Eigen::Vector3d own_move = displacement(own);
       EXPECT_NEAR(definition.direction.dot(own_move), expected_mm, kTolerance * std::abs(expected_mm));
-      // Nothing sideways of the direction either (the rotations' arcs are corrected too).
-      EXPECT_LT((own_move - definition.direction.dot(own_move) * definition.direction).norm(), kTolerance * std::abs(expected_mm));
+      // Nothing sideways of the direction either (the rotations' arcs are corrected too) — but
+      // skin that slides over bone (face_slide.h) takes the depth that keeps it on the surface:
+      // then nothing sideways but depth, and the move lies in the skin's tangent plane.
+      const Eigen::Vector3d across = own_move - definition.direction.dot(own_move) * definition.direction;
+      if (rig.FindFap(id)->slides) {
+        EXPECT_LT(across.head<2>().norm(), kTolerance * std::abs(expected_mm));
+        const Eigen::Vector3d normal = SkinNormal(ShippedFace().mesh, own);
+        const double slope = std::min(std::abs(definition.direction.dot(normal)) / normal.z(), rig.skinning.slide_max_slope);
+        EXPECT_NEAR(std::abs(across.z()), slope * std::abs(expected_mm), kTolerance * std::abs(expected_mm));
+        if (slope < rig.skinning.slide_max_slope) {
+          EXPECT_LT(std::abs(own_move.dot(normal)), kTolerance * std::abs(expected_mm));
+        }
+      } else {
+        EXPECT_LT(across.norm(), kTolerance * std::abs(expected_mm));
+      }
       const FapValues measured = deformer.Measure(moved);
       EXPECT_NEAR(measured[id - 1], value, kTolerance * std::abs(value));
       // The jaw carries the lower lip: its feature points follow the chin down and sideways.

@@ -94,14 +94,15 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
     int vertex = -1;
     Eigen::Vector3d neutral_mm;
     double scale[3];  // face FAPU / actor FAPU per axis
-    std::vector<double> marker_mm[3], face_mm[3];
+    // The marker's measured and noise-free (truth/<take>/markers_head.csv) displacement, the face's.
+    std::vector<double> marker_mm[3], face_mm[3], truth_mm[3];
   };
   std::vector<Point> points;
   for (const auto& m : layout.markers) {
     if (m.role != core::MarkerRole::kFacial || m.feature_point.empty() || !m.neutral_mm) continue;
     const int vertex = rig.FeaturePointVertex(m.feature_point);
     if (vertex < 0) continue;
-    Point p{m.name, m.feature_point, vertex, *m.neutral_mm, {}, {}, {}};
+    Point p{m.name, m.feature_point, vertex, *m.neutral_mm, {}, {}, {}, {}};
     for (int a = 0; a < 3; ++a) {
       const core::FapUnit unit = UnitOf(m.feature_point, a);
       p.scale[a] = rig.fapu.UnitMm(unit) / context.fapu->UnitMm(unit);
@@ -124,6 +125,11 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
     prep::RunGapFill(take, context, {});
     prep::RunFaps(take, context, {});
     const core::Take& head = *take.head;
+    const test::Csv truth = test::ReadCsv(session / "truth" / id / "markers_head.csv");
+    auto truth_column = [&](const std::string& marker, int axis) {
+      const auto it = std::find(truth.header.begin(), truth.header.end(), marker + "_" + "xyz"[axis]);
+      return it == truth.header.end() ? Eigen::Index{-1} : static_cast<Eigen::Index>(it - truth.header.begin());
+    };
     for (Eigen::Index f = 0; f < take.faps.rows(); ++f) {
       if (!take.faps.row(f).allFinite()) continue;
       FapValues faps = FapValues::Zero();
@@ -137,6 +143,7 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
         for (int a = 0; a < 3; ++a) {
           p.marker_mm[a].push_back(marker[a] * p.scale[a]);
           p.face_mm[a].push_back(face[a]);
+          p.truth_mm[a].push_back((truth.values(f, truth_column(p.marker, a)) - p.neutral_mm[a]) * p.scale[a]);
         }
       }
     }
@@ -152,15 +159,20 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
   const char* axis_name = "xyz";
   int carried = 0, uncarried = 0;
   double worst_carried = 1.0, worst_uncarried = 1.0;
-  std::printf("%-16s %-5s %4s %9s %11s %8s %8s  %s\n", "marker", "fp", "axis", "samples", "marker std", "corr", "slope",
-              "FAP reading it");
+  std::printf("%-16s %-5s %4s %9s %11s %8s %8s %8s %10s %10s  %s\n", "marker", "fp", "axis", "samples", "marker std", "corr",
+              "slope", "ceiling", "truth corr", "truth slope", "FAP reading it");
   for (const Point& p : points)
     for (int a = 0; a < 3; ++a) {
       const Fit fit = Correlate(p.marker_mm[a], p.face_mm[a]);
+      // What the tracker's noise leaves: no face that does not see this marker's own noise (no FAP
+      // reads it) can correlate with it better than the marker's truth does.
+      const Fit ceiling = Correlate(p.marker_mm[a], p.truth_mm[a]);
+      const Fit true_fit = Correlate(p.truth_mm[a], p.face_mm[a]);
       const bool moves = fit.x_std > kMovesMm;
       const core::FapDefinition* fap = FapAlong(p.fp, a);
-      std::printf("%-16s %-5s %4c %9lld %8.2f mm %8.4f %8.3f  %s%s\n", p.marker.c_str(), p.fp.c_str(), axis_name[a],
-                  static_cast<long long>(fit.samples), fit.x_std, fit.correlation, fit.slope,
+      std::printf("%-16s %-5s %4c %9lld %8.2f mm %8.4f %8.3f %8.4f %10.4f %10.3f  %s%s\n", p.marker.c_str(), p.fp.c_str(),
+                  axis_name[a], static_cast<long long>(fit.samples), fit.x_std, fit.correlation, fit.slope, ceiling.correlation,
+                  true_fit.correlation, true_fit.slope,
                   fap ? (std::to_string(fap->id) + " " + std::string(fap->name)).c_str() : "none",
                   moves ? "" : "  (still)");
       if (!moves) continue;
@@ -174,6 +186,13 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
         ++uncarried;
         worst_uncarried = std::min(worst_uncarried, fit.correlation);
         EXPECT_GT(fit.correlation, 0.0) << p.marker << " (" << p.fp << ") " << axis_name[a];
+        // A point a push FAP carries as one body with its own (rig plateau_to: the outer lip
+        // midpoints, which the marker map reads for 2.2 / 2.3) moves in depth as far as the marker.
+        for (const RigFap& rig_fap : rig.faps)
+          if (a == 2 && rig_fap.plateau_to == p.fp) {
+            EXPECT_GE(fit.correlation, kMinCorrelation) << p.marker << " z";
+            EXPECT_NEAR(fit.slope, 1.0, 0.05) << p.marker << " z";
+          }
       }
     }
   std::printf("%d moving coordinates a FAP reads: lowest correlation %.4f (must be >= %.2f); %d moving coordinates no FAP "
