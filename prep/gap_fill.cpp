@@ -30,6 +30,12 @@ void GapFillOptions::Check() const {
   CheckOption(min_training_frames >= 3, "gap_fill", "min_training_frames", min_training_frames, "must be >= 3");
   CheckOption(threads >= 0, "gap_fill", "threads", threads, "must be >= 0 (0 = every core)");
   for (const auto& name : markers) CheckOption(!name.empty(), "gap_fill", "markers", "\"\"", "must not name an empty marker");
+  for (const auto& name : donors) CheckOption(!name.empty(), "gap_fill", "donors", "\"\"", "must not name an empty marker");
+  if (method == Method::kRigid && !donors.empty()) {
+    std::string names;
+    for (const auto& name : donors) names += (names.empty() ? "" : ",") + name;
+    CheckOption(donors.size() >= 3, "gap_fill", "donors", names, "must name at least 3 markers for the rigid method");
+  }
 }
 
 const char* ToString(GapFillOptions::Method method) {
@@ -102,6 +108,15 @@ std::vector<int> SelectedMarkers(const core::Take& take, const GapFillOptions& o
   return selected;
 }
 
+// The chosen donors must be markers of the take (their indices are looked up per gap).
+void CheckDonors(const core::Take& take, const GapFillOptions& options, const std::string& name) {
+  for (const auto& donor : options.donors)
+    if (take.FindMarker(donor) < 0)
+      throw OptionsError("gap_fill.donors = " + donor + " is not a marker of " + name + " (it has " +
+                         std::to_string(take.marker_count()) + " markers, e.g. " +
+                         (take.marker_count() > 0 ? take.marker_names.front() : std::string("none")) + ")");
+}
+
 // Fills `work`'s gaps; `filled` receives every (frame, marker) written.
 GapFillSummary FillGaps(core::Take& work, const GapFillOptions& options, const std::string& name,
                         std::vector<std::pair<Index, int>>& filled) {
@@ -109,6 +124,7 @@ GapFillSummary FillGaps(core::Take& work, const GapFillOptions& options, const s
   const std::string where = name + ", gap fill: ";
   if (!(work.rate_hz > 0)) throw Error(where + "the take has no frame rate; set rate_hz before filling gaps");
   const std::vector<int> selected = SelectedMarkers(work, options, name);
+  CheckDonors(work, options, name);
   GapFillSummary summary;
   const gap_internal::Data d = gap_internal::Load(work);
   const Index long_max = FramesFor(options.max_gap_s, work.rate_hz);

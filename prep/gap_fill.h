@@ -70,6 +70,12 @@ struct GapFillOptions {
   // Only these markers' gaps are filled (names as in the take); empty = every marker. A name the
   // take does not have is an OptionsError naming it.
   std::vector<std::string> markers;
+  // The donors of the rigid and pattern fills (names as in the take); empty = the best ones, ranked
+  // by how steadily they move with the marker. Given, the rigid candidate carries the marker by
+  // all of them (method rigid needs at least 3) and each is a pattern candidate; the gap's own
+  // marker is skipped. The PCA keeps its own donors. A name the take does not have is an
+  // OptionsError naming it.
+  std::vector<std::string> donors;
   int pca_components = 0;  // > 0: a fixed number of components instead of validated variance shares
   // The PCA's variance share when it cannot be validated, and one of the shares validation tries
   // (with 0.99, 0.999 and 0.9999). 0.999, not 0.99: on facial data 0.99 keeps too few components

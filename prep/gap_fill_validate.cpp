@@ -109,7 +109,20 @@ Choice ChooseAndFill(const Data& d, const Gap& gap, double rate_hz, const GapFil
     std::stable_partition(shares.begin(), shares.end(), [&](double s) { return s == options.pca_variance; });
     for (double share : shares) candidates.push_back({Kind::kPca, share, {}});
   }
-  if (Allowed(options.method, Kind::kRigid) || Allowed(options.method, Kind::kPattern)) {
+  // The user's donors (options.donors) replace the ranking: all of them carry the rigid fill, each
+  // is a pattern candidate.
+  std::vector<int> chosen;
+  for (const std::string& donor : options.donors) {
+    const auto it = std::find(names.begin(), names.end(), donor);
+    const int j = static_cast<int>(it - names.begin());
+    if (it != names.end() && j != gap.marker && std::find(chosen.begin(), chosen.end(), j) == chosen.end())
+      chosen.push_back(j);
+  }
+  if (!options.donors.empty()) {
+    if (Allowed(options.method, Kind::kRigid) && chosen.size() >= 3) candidates.push_back({Kind::kRigid, 0.0, chosen});
+    if (Allowed(options.method, Kind::kPattern))
+      for (int j : chosen) candidates.push_back({Kind::kPattern, 0.0, {j}});
+  } else if (Allowed(options.method, Kind::kRigid) || Allowed(options.method, Kind::kPattern)) {
     const DonorRanking ranking = RankDonors(d, gap, window);
     if (Allowed(options.method, Kind::kRigid))
       for (std::size_t n : {std::size_t{3}, std::size_t{4}})
@@ -235,9 +248,10 @@ Choice ChooseAndFill(const Data& d, const Gap& gap, double rate_hz, const GapFil
     // The method asked for could not fill this gap: PCHIP instead, saying why.
     choice.fallback = true;
     choice.reason = std::string(ToString(options.method)) + " not possible here (" +
-                    (options.method == Method::kPca ? "too few donors or training frames"
-                     : options.method == Method::kRigid ? "fewer than 3 donors at the gap's edges"
-                                                        : "no donor at the gap's edges") +
+                    (options.method == Method::kPca     ? "too few donors or training frames"
+                     : !options.donors.empty()             ? "the chosen donors are too few or missing at the gap's edges"
+                     : options.method == Method::kRigid    ? "fewer than 3 donors at the gap's edges"
+                                                           : "no donor at the gap's edges") +
                     "); pchip instead";
     Candidate& pchip = candidates.front();
     choice.filled = FillPchip(real, gap, choice.values);

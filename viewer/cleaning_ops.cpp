@@ -27,41 +27,115 @@ void CheckRange(const TakeData& take, std::initializer_list<int> markers, std::i
 
 }  // namespace
 
-FillResult ComputeFill(const TakeData& take, const prep::SessionContext& context, int marker, std::int64_t first,
-                       std::int64_t end, prep::GapFillOptions::Method method, const JobControl& job) {
-  CheckRange(take, {marker}, first, end);
-  prep::PrepTake work;
-  work.id = take.id;
-  work.take_dir = take.dir;
-  work.lab = take.lab;
-  if (take.head) {
-    work.head = *take.head;
-    work.head_pose = take.head_pose;
+namespace {
+
+// Requests that prep can fill in one run: the same method and donors.
+bool SameChoice(const FillRequest& a, const FillRequest& b) { return a.method == b.method && a.donors == b.donors; }
+
+}  // namespace
+
+FillsResult ComputeFills(const TakeData& take, const prep::SessionContext& context, const std::vector<FillRequest>& requests,
+                         const prep::GapFillOptions& options, const JobControl& job) {
+  if (requests.empty()) throw Error("nothing to fill: choose a gap or a range first");
+  for (const FillRequest& request : requests) CheckRange(take, {request.marker}, request.first, request.end);
+  FillsResult result;
+  result.outcomes.resize(requests.size());
+  // The filled samples per request, until the block that holds them all is known.
+  std::vector<std::vector<std::pair<std::int64_t, Eigen::Vector3f>>> filled(requests.size());
+  // One prep run per distinct choice, each from the take as it is.
+  std::vector<bool> done(requests.size(), false);
+  for (std::size_t i = 0; i < requests.size(); ++i) {
+    if (done[i]) continue;
+    job.ThrowIfCancelled();
+    job.Report("gap fill", static_cast<double>(i) / static_cast<double>(requests.size()));
+    std::vector<std::size_t> group;
+    prep::GapFillOptions run = options;
+    run.method = requests[i].method;
+    run.donors = requests[i].donors;
+    run.markers.clear();
+    for (std::size_t k = i; k < requests.size(); ++k)
+      if (!done[k] && SameChoice(requests[i], requests[k])) {
+        group.push_back(k);
+        done[k] = true;
+        const std::string& name = take.lab.marker_names[requests[k].marker];
+        if (std::find(run.markers.begin(), run.markers.end(), name) == run.markers.end()) run.markers.push_back(name);
+      }
+    prep::PrepTake work;
+    work.id = take.id;
+    work.take_dir = take.dir;
+    work.lab = take.lab;
+    if (take.head) {
+      work.head = *take.head;
+      work.head_pose = take.head_pose;
+    }
+    result.summaries.push_back(prep::RunGapFill(work, context, run));
+    const prep::GapFillSummary& summary = result.summaries.back();
+    for (std::size_t k : group) {
+      const FillRequest& request = requests[k];
+      FillOutcome& outcome = result.outcomes[k];
+      for (std::int64_t f = request.first; f < request.end; ++f) {
+        if (take.lab.IsPresent(f, request.marker)) continue;  // present samples are never changed by a fill
+        if (work.lab.IsPresent(f, request.marker)) filled[k].emplace_back(f, work.lab.Position(f, request.marker));
+        else ++outcome.still_missing;
+      }
+      outcome.filled = static_cast<std::int64_t>(filled[k].size());
+      const std::string& name = take.lab.marker_names[request.marker];
+      for (const prep::GapReport& report : summary.reports)
+        if (report.marker == name && report.first < request.end && report.first + report.frames > request.first)
+          outcome.reports.push_back(report);
+    }
   }
-  job.Report("gap fill", 0.1);
-  prep::GapFillOptions options;
-  options.method = method;
-  // The user chose this stretch: allow a gap as long as the take rather than prep's 1 s default.
-  options.max_gap_s = std::max(options.max_gap_s, take.lab.duration_s());
-  FillResult result;
-  result.summary = prep::RunGapFill(work, context, options);
-  job.ThrowIfCancelled();
-  result.block = ReadBlock(work.lab, {marker}, first, end - first);
-  for (std::int64_t f = 0; f < end - first; ++f) {
-    const bool was = take.lab.IsPresent(first + f, marker);
-    const bool now = work.lab.IsPresent(first + f, marker);
-    if (!was && now) {
-      result.block.flags(f, 0) = core::kFilled | core::kEdited;
-      ++result.filled;
-    } else if (was) {
-      // Present samples are never changed by a fill.
-      result.block.positions.row(f) = take.lab.Position(first + f, marker).transpose();
-      result.block.flags(f, 0) = take.lab.flags(first + f, marker);
-    } else {
-      ++result.still_missing;
+  // The block spans only the requests that filled something (an undo then rewrites no more of
+  // the take than the fill changed); all of them when none did.
+  std::int64_t first = take.frames(), end = 0;
+  std::vector<int> markers;
+  for (std::size_t k = 0; k < requests.size(); ++k) {
+    result.filled += result.outcomes[k].filled;
+    result.still_missing += result.outcomes[k].still_missing;
+  }
+  for (std::size_t k = 0; k < requests.size(); ++k) {
+    if (result.filled > 0 && filled[k].empty()) continue;
+    first = std::min(first, requests[k].first);
+    end = std::max(end, requests[k].end);
+    if (std::find(markers.begin(), markers.end(), requests[k].marker) == markers.end()) markers.push_back(requests[k].marker);
+  }
+  std::sort(markers.begin(), markers.end());
+  result.block = ReadBlock(take.lab, markers, first, end - first);
+  for (std::size_t k = 0; k < requests.size(); ++k) {
+    const int column = static_cast<int>(std::find(markers.begin(), markers.end(), requests[k].marker) - markers.begin());
+    for (const auto& [f, position] : filled[k]) {
+      result.block.positions.row(f - first).segment<3>(3 * column) = position.transpose();
+      result.block.flags(f - first, column) = core::kFilled | core::kEdited;
     }
   }
   job.Report("gap fill", 1.0);
+  return result;
+}
+
+std::string DescribeUnfilled(const prep::GapReport& report, std::int64_t take_frames, double max_gap_s) {
+  if (report.first == 0) return "at the take's start (no sample before it)";
+  if (report.first + report.frames >= take_frames) return "at the take's end (no sample after it)";
+  // prep's rule (gap_fill.cpp): a gap of n frames is filled when n <= floor(max_gap_s · rate).
+  const double rate = report.seconds > 0 ? static_cast<double>(report.frames) / report.seconds : 0.0;
+  if (rate > 0 && report.frames > static_cast<std::int64_t>(std::floor(max_gap_s * rate + 1e-6)))
+    return fmt::format("{} frames = {:.3g} s, longer than the maximum {:g} s", report.frames, report.seconds, max_gap_s);
+  return report.reason.empty() ? std::string("not filled") : report.reason;
+}
+
+FillResult ComputeFill(const TakeData& take, const prep::SessionContext& context, int marker, std::int64_t first,
+                       std::int64_t end, prep::GapFillOptions::Method method, const JobControl& job) {
+  prep::GapFillOptions options;
+  // The user chose this stretch: allow a gap as long as the take rather than prep's 1 s default.
+  options.max_gap_s = std::max(options.max_gap_s, take.lab.duration_s());
+  FillsResult fills = ComputeFills(take, context, {FillRequest{marker, first, end, method, {}}}, options, job);
+  FillResult result;
+  result.block = std::move(fills.block);
+  result.filled = fills.filled;
+  result.still_missing = fills.still_missing;
+  result.reports = std::move(fills.outcomes.front().reports);
+  for (const prep::GapReport& report : result.reports)
+    if (!report.filled) result.unfilled.push_back(DescribeUnfilled(report, take.frames(), options.max_gap_s));
+  result.summary = std::move(fills.summaries.front());
   return result;
 }
 

@@ -1,8 +1,8 @@
 #pragma once
 // The cleaning panel's edits as plain functions over a take (no Qt), each returning the new
 // samples as a SampleBlock that a MarkerEditCommand applies and can undo. Gap filling is prep's
-// own RunGapFill (prep/gap_fill.h) on a copy of the take; only the chosen marker and frames are
-// taken from its result.
+// own RunGapFill (prep/gap_fill.h) on a copy of the take; only the chosen markers and frames are
+// taken from its result (ComputeFills, shared by the cleaning panel and the gap manager).
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -19,11 +19,55 @@ struct FillResult {
   std::int64_t filled = 0;         // samples that were missing and now have a position
   std::int64_t still_missing = 0;  // missing samples in the range the method could not fill
   prep::GapFillSummary summary;    // of the whole-take run (method counts)
+  std::vector<prep::GapReport> reports;  // of the marker's gaps that overlap the range
+  std::vector<std::string> unfilled;     // why each of those gaps left missing was (DescribeUnfilled)
 };
 
-// Fills missing samples of `marker` in [first, end) with `method`; filled samples get
-// kFilled | kEdited. Gaps touching the take's start or end stay missing (prep's rule). Throws
-// facecap::Error (bad range) or what RunGapFill throws.
+// Why prep left a gap missing, in the user's terms: "at the take's end (no sample after it)",
+// "90 frames = 1.5 s, longer than the maximum 1 s", else prep's own reason.
+std::string DescribeUnfilled(const prep::GapReport& report, std::int64_t take_frames, double max_gap_s);
+
+// One stretch of one marker to fill and how: the method and donors (prep::GapFillOptions'
+// method and donors) for this stretch only.
+struct FillRequest {
+  int marker = 0;
+  std::int64_t first = 0, end = 0;  // [first, end)
+  prep::GapFillOptions::Method method = prep::GapFillOptions::Method::kAuto;
+  std::vector<std::string> donors;  // empty = prep's choice
+};
+struct FillOutcome {
+  std::int64_t filled = 0;         // samples of the request's range that were missing and now have a position
+  std::int64_t still_missing = 0;  // missing samples of the range left missing
+  // prep's reports of the gaps of the marker that overlap the range (in the frame prep worked on:
+  // the head frame where the take has one).
+  std::vector<prep::GapReport> reports;
+};
+struct FillsResult {
+  // The markers of the requests that filled something (all requests' when none did), over the
+  // frames from the first of them to the end of the last, after filling: one block, so the whole
+  // fill is one MarkerEditCommand and one undo. Samples outside the requests' ranges, and every
+  // sample that was present, are the take's own.
+  SampleBlock block;
+  std::vector<FillOutcome> outcomes;  // one per request, in order
+  std::int64_t filled = 0, still_missing = 0;
+  std::vector<prep::GapFillSummary> summaries;  // of prep's runs (one per method and donors)
+};
+
+// The one gap-fill workflow of the studio (the cleaning panel's fill and the gap manager's):
+// prep's own RunGapFill on a copy of the take with `options` — the filler prep and `facecap fill`
+// run — once per distinct method and donors, restricted to the requests' markers, every run from
+// the take as it is (prep fills from a snapshot, so a gap's values do not depend on which other
+// gaps are filled with it: they are what FillTakeGaps/RunGapFill give on the whole take). Only the
+// requests' ranges are taken from the result; filled samples get kFilled | kEdited. `options`'
+// method, donors and markers are replaced per run. Gaps touching the take's start or end, or
+// longer than options.max_gap_s, stay missing (prep's rules; the reports say why). A later
+// request overlapping an earlier one wins. Throws facecap::Error (bad marker or range, no
+// requests) or what RunGapFill throws (OptionsError for a bad option or an unknown donor).
+FillsResult ComputeFills(const TakeData& take, const prep::SessionContext& context, const std::vector<FillRequest>& requests,
+                         const prep::GapFillOptions& options, const JobControl& job = {});
+
+// Fills missing samples of `marker` in [first, end) with `method` (ComputeFills with one request
+// and a maximum gap length of the whole take: the user chose this stretch). Throws as ComputeFills.
 FillResult ComputeFill(const TakeData& take, const prep::SessionContext& context, int marker, std::int64_t first,
                        std::int64_t end, prep::GapFillOptions::Method method, const JobControl& job = {});
 // The samples of `marker` in [first, end) deleted (missing, no flags).

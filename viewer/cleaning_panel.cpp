@@ -210,6 +210,12 @@ BackgroundJob* CleaningPanel::StartFill(bool apply) {
       last_result_ = QString("%1 frames %2–%3: %4 samples %5 by %6, %7 left missing")
                          .arg(name).arg(first).arg(end - 1).arg(result->filled)
                          .arg(apply ? "filled" : "would be filled").arg(method_name).arg(result->still_missing);
+      // Say why, not only how many (issue 19: "0 samples filled, 48 left missing" with no reason).
+      if (result->still_missing > 0 && !result->unfilled.empty()) {
+        QStringList why;
+        for (const std::string& reason : result->unfilled) why << QString::fromStdString(reason);
+        last_result_ += ": " + why.join("; ");
+      }
       result_->setText(last_result_);
       if (!context_->take() || context_->take()->id != take->id) return;  // another take opened meanwhile
       if (!apply) {

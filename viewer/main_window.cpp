@@ -21,6 +21,7 @@
 #ifdef FACECAP_HAVE_FACE_VIEW
 #include "viewer/face_view.h"
 #endif
+#include "viewer/gap_manager.h"
 #include "viewer/marker_view.h"
 #include "viewer/new_session_dialog.h"
 #include "viewer/prep_panel.h"
@@ -66,6 +67,10 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   AddPanel("browser", "Session", browser_);
   cleaning_ = new CleaningPanel(context_, timeline_->tracks(), panels_);
   AddPanel("cleaning", "Cleaning", cleaning_);
+  gaps_ = new GapManager(context_, panels_);
+  AddPanel("gaps", "Gaps", gaps_);
+  // A gap picked in the manager is the cleaning panel's range, for a preview or another edit.
+  connect(gaps_, &GapManager::GapSelected, cleaning_, [this](int, qint64 first, qint64 end) { cleaning_->SetRange(first, end); });
   recording_ = new RecordingPanel(context_, panels_);
   AddPanel("recording", "Recording", recording_);
   connect(recording_, &RecordingPanel::TakeRecorded, browser_, &SessionBrowser::Reload);

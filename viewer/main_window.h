@@ -15,6 +15,7 @@ namespace facecap::viewer {
 class BackgroundJob;
 class CleaningPanel;
 class FaceView;
+class GapManager;
 class MarkerView;
 class PrepPanel;
 class RecordingPanel;
@@ -39,6 +40,7 @@ class MainWindow : public QMainWindow {
   TimelinePanel* timeline() const { return timeline_; }
   SessionBrowser* browser() const { return browser_; }
   CleaningPanel* cleaning() const { return cleaning_; }
+  GapManager* gaps() const { return gaps_; }
   RecordingPanel* recording() const { return recording_; }
   PrepPanel* prep() const { return prep_; }
   TrainingPanel* training() const { return training_; }
@@ -80,6 +82,7 @@ class MainWindow : public QMainWindow {
   TimelinePanel* timeline_;
   SessionBrowser* browser_;
   CleaningPanel* cleaning_ = nullptr;
+  GapManager* gaps_ = nullptr;
   RecordingPanel* recording_ = nullptr;
   PrepPanel* prep_ = nullptr;
   TrainingPanel* training_ = nullptr;

@@ -10,7 +10,7 @@
 namespace facecap::viewer {
 
 // Panels --panel can select (the right-hand tabs).
-inline const QStringList kPanelNames = {"browser", "cleaning", "recording", "prep", "training"};
+inline const QStringList kPanelNames = {"browser", "cleaning", "gaps", "recording", "prep", "training"};
 
 struct StudioOptions {
   QString session;

@@ -24,6 +24,11 @@ void AddGapFillFlags(CLI::App* command, GapFillFlags& flags) {
   command->add_option("--markers", o.markers, "Fill only these markers' gaps, e.g. UpperLipMid,Chin (default all)")
       ->delimiter(',')
       ->group(group);
+  command->add_option("--donors", o.donors,
+                      "Donor markers of the rigid and pattern fills, e.g. Nose,LeftEar,RightEar (default: the best "
+                      "by how steadily they move with the marker; rigid needs at least 3)")
+      ->delimiter(',')
+      ->group(group);
   command->add_option("--pca-variance", o.pca_variance,
                       "Variance share the PCA keeps when it cannot be validated (also one of the shares tried)")
       ->capture_default_str()
@@ -44,6 +49,7 @@ std::string NameGapFillFlag(const std::string& message) {
   static const std::pair<const char*, const char*> fields[] = {
       {"gap_fill.pchip_max_gap_s", "--pchip-max-gap"}, {"gap_fill.max_gap_s", "--max-gap"},
       {"gap_fill.method", "--method"},                 {"gap_fill.markers", "--markers"},
+      {"gap_fill.donors", "--donors"},
       {"gap_fill.pca_variance", "--pca-variance"},     {"gap_fill.pca_components", "--pca-components"},
       {"gap_fill.validation_gaps", "--validation-gaps"}, {"gap_fill.window_s", "--window"},
   };

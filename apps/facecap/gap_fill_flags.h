@@ -14,7 +14,7 @@ struct GapFillFlags {
   std::string method = "auto";
 };
 
-// --max-gap, --pchip-max-gap, --method, --markers, --pca-variance, --pca-components,
+// --max-gap, --pchip-max-gap, --method, --markers, --donors, --pca-variance, --pca-components,
 // --validation-gaps, --window, bound to `flags`.
 void AddGapFillFlags(CLI::App* command, GapFillFlags& flags);
 // The options the flags give, checked: a rule broken throws OptionsError naming the flag first

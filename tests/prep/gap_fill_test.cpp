@@ -402,6 +402,82 @@ TEST(GapFill, EveryMethodOnARigidClusterAndOneReportPerGap) {
   }
 }
 
+// The user's donors (options.donors, the studio's gap manager and --donors) are the ones used:
+// rigid by exactly those, pattern by that one, and bad names or too few for rigid are refused.
+TEST(GapFill, ChosenDonorsAreTheOnesUsed) {
+  std::mt19937_64 rng = Rng(57);
+  const core::Take truth = RigidClusterTake(1000, 100.0, rng);
+  core::Take cut = truth;
+  for (Eigen::Index f = 400; f < 460; ++f) cut.SetMissing(f, 4);  // E, 0.6 s
+  const auto fill = [&](Method method, std::vector<std::string> donors, core::Take& take) {
+    take = cut;
+    GapFillOptions options;
+    options.method = method;
+    options.donors = std::move(donors);
+    const auto summary = prep::FillTakeGaps(take, options, "cluster");
+    for (const auto& report : summary.reports)
+      if (report.marker == "E") return report;
+    ADD_FAILURE() << "no report of E's gap";
+    return prep::GapReport{};
+  };
+  core::Take rigid_take, pattern_take, auto_take;
+  // E itself among the donors is skipped; the order given is kept.
+  const prep::GapReport rigid = fill(Method::kRigid, {"D", "A", "E", "B"}, rigid_take);
+  EXPECT_EQ(rigid.method, "rigid");
+  EXPECT_EQ(rigid.detail, "donors D A B");
+  EXPECT_TRUE(rigid.reason.empty()) << rigid.reason;
+  EXPECT_EQ(rigid.validation_gaps, GapFillOptions{}.validation_gaps);
+  EXPECT_TRUE(std::isfinite(rigid.validation_rmse_mm));
+  const prep::GapReport pattern = fill(Method::kPattern, {"C"}, pattern_take);
+  EXPECT_EQ(pattern.method, "pattern");
+  EXPECT_EQ(pattern.detail, "donor C");
+  // Auto with one donor: the pattern candidate is that donor's, rigid has too few to compete.
+  const prep::GapReport chosen = fill(Method::kAuto, {"C"}, auto_take);
+  EXPECT_NE(chosen.method, "rigid");
+  if (chosen.method == "pattern") {
+    EXPECT_EQ(chosen.detail, "donor C");
+  }
+  double rigid_worst = 0, pattern_worst = 0;
+  for (Eigen::Index f = 400; f < 460; ++f) {
+    EXPECT_EQ(rigid_take.flags(f, 4), core::kFilled);
+    rigid_worst = std::max(rigid_worst, static_cast<double>((rigid_take.Position(f, 4) - truth.Position(f, 4)).norm()));
+    pattern_worst = std::max(pattern_worst, static_cast<double>((pattern_take.Position(f, 4) - truth.Position(f, 4)).norm()));
+  }
+  EXPECT_LT(rigid_worst, 2.0);      // three markers of the body carry E within the noise
+  EXPECT_GT(pattern_worst, rigid_worst);  // one donor cannot follow the turn
+  // The donors' values differ from the default ranking's (it chooses by spread, not by name).
+  core::Take ranked = cut;
+  GapFillOptions ranked_options;
+  ranked_options.method = Method::kRigid;
+  const auto ranked_summary = prep::FillTakeGaps(ranked, ranked_options, "cluster");
+  ASSERT_EQ(ranked_summary.reports.size(), 1u);
+  EXPECT_NE(ranked_summary.reports[0].detail, "donors D A B");
+
+  // A chosen donor missing at the gap's edge: PCHIP instead, saying why.
+  cut.SetMissing(399, 2);
+  const prep::GapReport missing = fill(Method::kPattern, {"C"}, pattern_take);
+  EXPECT_EQ(missing.method, "pchip");
+  EXPECT_NE(missing.reason.find("chosen donors"), std::string::npos) << missing.reason;
+
+  const auto message = [&](Method method, std::vector<std::string> donors) {
+    core::Take take = cut;
+    GapFillOptions options;
+    options.method = method;
+    options.donors = std::move(donors);
+    try {
+      prep::FillTakeGaps(take, options, "cluster");
+    } catch (const OptionsError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message(Method::kRigid, {"A", "B"}).find("gap_fill.donors = A,B must name at least 3"), std::string::npos)
+      << message(Method::kRigid, {"A", "B"});
+  EXPECT_NE(message(Method::kPattern, {"Nope"}).find("gap_fill.donors = Nope is not a marker of cluster"), std::string::npos)
+      << message(Method::kPattern, {"Nope"});
+  EXPECT_NE(message(Method::kAuto, {""}).find("gap_fill.donors"), std::string::npos) << message(Method::kAuto, {""});
+}
+
 TEST(GapFill, ADroppedFrameInsideAGapKeepsTheModelFill) {
   std::mt19937_64 rng = Rng(61);
   const core::Take truth = RigidClusterTake(800, 100.0, rng);

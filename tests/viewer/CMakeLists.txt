@@ -46,6 +46,10 @@ facecap_add_test(viewer_polish_test SOURCES viewer_polish_test.cpp viewer_test_s
 if(TARGET viewer_polish_test)
   add_dependencies(viewer_polish_test facecap-studio)
 endif()
+# The gap manager (issues 19 and 21): the gap table, fills with per-gap methods and chosen donors
+# against prep's own RunGapFill, one undo per fill.
+facecap_add_test(gap_manager_test SOURCES gap_manager_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
 # The perceptual test's listener window: a scripted listener clicks through a seeded stimulus list.
 if(TARGET facecap_listener)
   facecap_add_test(listener_window_test
