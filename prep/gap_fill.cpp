@@ -258,7 +258,8 @@ GapFillSummary RunGapFill(PrepTake& take, const SessionContext& context, const G
                                        {"pca_components", summary.pca_components},
                                        {"pchip_max_gap_s", options.pchip_max_gap_s},
                                        {"max_gap_s", options.max_gap_s},
-                                       {"pca_variance", options.pca_variance}});
+                                       {"pca_variance", options.pca_variance},
+                                       {"donors", options.donors}});
   return summary;
 }
 

@@ -25,10 +25,6 @@ void CheckRange(const TakeData& take, std::initializer_list<int> markers, std::i
     throw Error(fmt::format("frames [{}, {}) are not a range inside take {} (0 to {})", first, end, take.id, take.frames()));
 }
 
-}  // namespace
-
-namespace {
-
 // Requests that prep can fill in one run: the same method and donors.
 bool SameChoice(const FillRequest& a, const FillRequest& b) { return a.method == b.method && a.donors == b.donors; }
 

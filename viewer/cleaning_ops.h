@@ -20,7 +20,7 @@ struct FillResult {
   std::int64_t still_missing = 0;  // missing samples in the range the method could not fill
   prep::GapFillSummary summary;    // of the whole-take run (method counts)
   std::vector<prep::GapReport> reports;  // of the marker's gaps that overlap the range
-  std::vector<std::string> unfilled;     // why each of those gaps left missing was (DescribeUnfilled)
+  std::vector<std::string> unfilled;     // why each of those gaps was left missing (DescribeUnfilled)
 };
 
 // Why prep left a gap missing, in the user's terms: "at the take's end (no sample after it)",

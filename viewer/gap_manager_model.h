@@ -5,6 +5,7 @@
 // missing). The rows follow the take: after every edit they are the take's missing runs, plus the
 // gaps a fill of this manager filled while those samples are still its fill (an undo makes them
 // gaps again, a redo filled again).
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <optional>

@@ -31,6 +31,7 @@
 #include "sim/simulator.h"
 #include "tests/test_support.h"
 #include "tests/viewer/viewer_test_support.h"
+#include "viewer/background_job.h"
 #include "viewer/cleaning_ops.h"
 #include "viewer/cleaning_panel.h"
 #include "viewer/gap_manager.h"
@@ -282,6 +283,17 @@ TEST_F(StudioGapManager, ListsSortsFillsAllWithReasonsAndOneUndoRestoresEverythi
   context->Redo();
   ExpectFilledAsPrep(context->take()->lab, expected.lab, "Chin", 60, 30);
   EXPECT_EQ(Cell(model, RowOf(model, "Chin"), GapTableModel::kState), "filled");
+
+  // The cleaning panel's own fill of the end gap (its range set by a click on the row) says why
+  // nothing was filled.
+  const QModelIndex nose_index = gaps_->proxy()->mapFromSource(model.index(RowOf(model, "NoseTip"), GapTableModel::kMarker));
+  QTest::mouseClick(table->viewport(), Qt::LeftButton, {}, table->visualRect(nose_index).center());
+  EXPECT_EQ(window_->cleaning()->findChild<QSpinBox*>("range_first")->value(), frames - 20);
+  bool ok = false;
+  ASSERT_TRUE(WaitForJob(window_->cleaning()->Fill(), &ok));
+  ASSERT_TRUE(ok);
+  EXPECT_TRUE(window_->cleaning()->last_result().contains("0 samples filled by auto, 20 left missing: at the take's end (no sample after it)"))
+      << window_->cleaning()->last_result().toStdString();
 
   // Nothing left to fill says so.
   gaps_->SelectRows({RowOf(model, "Chin")});
