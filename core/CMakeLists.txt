@@ -1,7 +1,7 @@
 facecap_add_library(facecap_core
   SOURCES
     error.cpp log.cpp take.cpp marker_layout.cpp audio_track.cpp annotation.cpp fap_sequence.cpp
-    session.cpp take_info.cpp utc_time.cpp emotion.cpp data_dir.cpp parallel.cpp memory.cpp
+    session.cpp take_info.cpp utc_time.cpp emotion.cpp data_dir.cpp parallel.cpp memory.cpp option_table.cpp
     # MPEG-4 facial animation and articulation models
     mpeg4/fap_table.cpp mpeg4/fapu.cpp mpeg4/fap_map.cpp articulation/cohen_massaro.cpp articulation/second_order.cpp
     # Speech: espeak-ng front end, phone sets and viseme maps

@@ -11,6 +11,6 @@ facecap_add_library(facecap_prep
     # Labels and export
     labels_stage.cpp aligner_export.cpp hdf5_util.cpp corpus_export.cpp h5_file.cpp h5_messages.cpp corpus_reader.cpp
     # Pipeline
-    pipeline.cpp pipeline_load.cpp
+    pipeline.cpp pipeline_load.cpp pipeline_options.cpp
   DEPS facecap_core
   PRIVATE_DEPS PkgConfig::LTC PkgConfig::HDF5 Threads::Threads)

@@ -340,10 +340,10 @@ std::string FormatMm(double v) {
 }  // namespace
 
 void IdentifyOptions::Check() const {
-  CheckOption(gate_mm > 0 && gate_mm <= 100, "IdentifyOptions", "gate_mm", gate_mm, "must be in (0, 100]");
-  CheckOption(registration_tolerance_mm > 0 && registration_tolerance_mm <= 100, "IdentifyOptions",
+  CheckOption(gate_mm > 0 && gate_mm <= 100, "identify", "gate_mm", gate_mm, "must be in (0, 100]");
+  CheckOption(registration_tolerance_mm > 0 && registration_tolerance_mm <= 100, "identify",
               "registration_tolerance_mm", registration_tolerance_mm, "must be in (0, 100]");
-  CheckOption(min_track_frames >= 0, "IdentifyOptions", "min_track_frames", min_track_frames, "must be >= 0");
+  CheckOption(min_track_frames >= 0, "identify", "min_track_frames", min_track_frames, "must be >= 0");
 }
 
 bool NeedsLabelling(const core::Take& take, const core::MarkerLayout& layout) {

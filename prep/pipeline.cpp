@@ -20,6 +20,7 @@
 #include "prep/identify.h"
 #include "prep/labels_stage.h"
 #include "prep/pipeline.h"
+#include "prep/pipeline_options.h"
 #include "prep/sync_stage.h"
 
 namespace facecap::prep {
@@ -121,13 +122,13 @@ void RunLocalStages(PrepTake& take, TakeReport& report, const SessionContext& co
     }
   };
   run(Stage::kIdentify, [&] {
-    const IdentifySummary s = RunIdentify(take, context, {});
+    const IdentifySummary s = RunIdentify(take, context, options.identify);
     report.stages["identify"] = {{"ghosts_rejected", s.ghosts_rejected}, {"labelled_samples", s.labelled_samples},
                                  {"swaps_repaired", s.swaps_repaired}};
   });
   if (context.face_layout)
     run(Stage::kHeadFrame, [&] {
-      const HeadFrameSummary s = RunHeadFrame(take, context, {});
+      const HeadFrameSummary s = RunHeadFrame(take, context, options.head_frame);
       report.head_residual_mm = s.median_residual_mm;
       report.stages["head"] = {{"invalid_frames", s.invalid_frames}, {"median_residual_mm", s.median_residual_mm},
                                {"p95_residual_mm", s.p95_residual_mm}, {"max_rotation_deg", s.max_rotation_deg}};
@@ -143,7 +144,7 @@ void RunLocalStages(PrepTake& take, TakeReport& report, const SessionContext& co
                              {"by_pattern", s.filled_by_pattern}, {"left_missing", s.left_missing}};
   });
   run(Stage::kFilter, [&] {
-    FilterOptions filter;
+    FilterOptions filter = options.filter;
     filter.cutoff_hz = std::min(filter.cutoff_hz, 0.4 * take.lab.rate_hz);  // stays below Nyquist at any rate
     const FilterSummary s = RunFilter(take, context, filter);
     report.stages["filter"] = {{"runs_filtered", s.runs_filtered}, {"rms_change_mm", s.rms_change_mm}};
@@ -196,6 +197,7 @@ nlohmann::json PrepReport::ToJson() const {
   json["corpus"] = corpus.string();
   json["export_note"] = export_note;
   json["timing"] = timing;
+  json["options"] = options;
   json["takes"] = nlohmann::json::array();
   for (const auto& take : takes)
     json["takes"].push_back({{"id", take.id}, {"ok", take.ok}, {"failed_stage", take.failed_stage},
@@ -210,6 +212,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   options.Check();
   const auto started = Clock::now();
   PrepReport report;
+  report.options = PrepOptionTable().ToJson(options);
   StageTimes times;
   auto phase_started = started;
   const auto end_phase = [&](int phase, const std::string& name) {
@@ -263,7 +266,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     }
     job.Report("sync", 0.65);
     try {
-      fit = FitSessionSync(context, ordered, {});
+      fit = FitSessionSync(context, ordered, options.sync);
     } catch (const Error& error) {
       for (std::size_t i = 0; i < takes.size(); ++i) MarkFailed(report.takes[i], Stage::kSync, error.what());
     }
@@ -278,7 +281,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
       take_report.sync_jitter_ms = fit->jitter_rms_ms;
       try {
         SyncSummary s;
-        times.Time("sync cut", [&] { s = RunSync(takes[i], context, {}); });
+        times.Time("sync cut", [&] { s = RunSync(takes[i], context, options.sync); });
         take_report.stages["sync"] = {{"offset_s", s.offset_s}, {"drift_ppm", s.drift_ppm},
                                       {"jitter_rms_ms", fit->jitter_rms_ms}, {"jitter_max_ms", fit->jitter_max_ms}};
       } catch (const Error& error) {
@@ -287,11 +290,8 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     }
     if (take_report.ok && options.stages.count(Stage::kLabels)) {
       try {
-        LabelsOptions labels;
-        if (!options.labels_dir.empty()) labels.labels_dir = options.labels_dir;
-        labels.use_truth_transcription = options.use_truth_transcription;
         LabelsSummary s;
-        times.Time("labels", [&] { s = RunLabels(takes[i], context, labels); });
+        times.Time("labels", [&] { s = RunLabels(takes[i], context, options.labels); });
         take_report.stages["labels"] = {{"source", s.source.string()}, {"phones", s.phones}, {"words", s.words},
                                         {"coverage", s.coverage}};
       } catch (const Error& error) {
@@ -301,7 +301,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     if (take_report.ok && options.stages.count(Stage::kFaps)) {
       try {
         FapSummary s;
-        times.Time("faps", [&] { s = RunFaps(takes[i], context, {}); });
+        times.Time("faps", [&] { s = RunFaps(takes[i], context, options.faps); });
         take_report.stages["faps"] = {{"complete_frames", s.complete_frames}, {"missing_values", s.missing_values}};
       } catch (const Error& error) {
         MarkFailed(take_report, Stage::kFaps, error.what());
@@ -311,7 +311,8 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     // What prep did stays with the take (atomic rewrite of take.json).
     if (!takes[i].take_dir.empty() && !takes[i].info.take_id.empty()) {
       takes[i].AddHistory(Stage::kPrep, {{"ok", take_report.ok}, {"failed_stage", take_report.failed_stage},
-                                         {"error", take_report.error}, {"stages", take_report.stages}});
+                                         {"error", take_report.error}, {"stages", take_report.stages},
+                                         {"options", report.options}});
       try {
         times.Time("take.json", [&] { takes[i].info.Save(takes[i].take_dir / "take.json", /*durable=*/false); });
       } catch (const Error& error) {
@@ -343,8 +344,7 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     for (std::size_t i = 0; i < takes.size(); ++i)
       if (report.takes[i].ok) ready.push_back(&takes[i]);
     if (ready.empty()) throw Error("prep: no take of " + session_dir.string() + " is ready for the corpus (see the report)");
-    ExportOptions exporting;
-    exporting.test_sentences_per_emotion = options.test_sentences_per_emotion;
+    const ExportOptions& exporting = options.export_split;
     job.Report("export", 0.92);
     if (options.export_h5) {
       report.corpus = options.corpus.empty() ? session_dir / "corpus.h5" : options.corpus;

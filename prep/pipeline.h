@@ -13,7 +13,14 @@
 #include <nlohmann/json.hpp>
 
 #include "core/progress.h"
+#include "prep/corpus_export.h"
+#include "prep/fap_stage.h"
+#include "prep/filter.h"
 #include "prep/gap_fill.h"
+#include "prep/head_frame.h"
+#include "prep/identify.h"
+#include "prep/labels_stage.h"
+#include "prep/sync_stage.h"
 #include "prep/prep_take.h"
 
 namespace facecap::prep {
@@ -27,18 +34,19 @@ inline constexpr Stage kPrepStages[] = {Stage::kIdentify, Stage::kHeadFrame, Sta
 // "identify,head,gaps,filter,sync,labels,faps,export" or "all"; throws OptionsError naming the bad item.
 std::set<Stage> ParseStages(const std::string& list);
 
+// Every option of prep, each stage's own struct nested under its name. The one description of
+// each (config name, flag, help, range) is PrepOptionTable() (prep/pipeline_options.h): the
+// `facecap prep` / `facecap export` flags, `--config FILE`, the studio's Prep panel and the
+// "options" JSON of the take history and the report all come from it (docs/options.md).
 struct PrepOptions {
   std::set<Stage> stages = {Stage::kHeadFrame, Stage::kGaps,  Stage::kFilter, Stage::kSync,
                             Stage::kLabels,    Stage::kFaps,  Stage::kExport};
   bool unlabelled = false;                 // start from markers_unlabelled.c3d (identify runs)
-  std::filesystem::path labels_dir;        // aligner output; empty = <session>/labels
-  bool use_truth_transcription = false;    // labels from truth/<take>/phones.TextGrid when no aligner output
   std::filesystem::path corpus;            // empty = <session>/corpus.h5
   bool export_h5 = true;                   // corpus.h5 (docs/corpus-format.md)
   bool export_fap = false;                 // <export_dir>/fap/<take>.fap (MPEG-4)
   bool export_csv = false;                 // <export_dir>/csv/<take>.csv + utterances.csv
   std::filesystem::path export_dir;        // empty = <session>/export
-  int test_sentences_per_emotion = 10;
   int threads = 0;                         // 0 = hardware concurrency
   // Only these takes (folder names under takes/) are loaded, prepared and written; empty = all.
   // Unknown ids fail RunPrep before anything is written (Error naming them and the session).
@@ -48,10 +56,20 @@ struct PrepOptions {
   // stage writes only to a destination named explicitly (corpus / export_dir) and is otherwise
   // skipped, saying so in PrepReport::export_note.
   std::vector<std::string> take_ids;
-  // The gaps stage's options (`facecap prep --max-gap …`, the same flags as `facecap fill`).
-  GapFillOptions gap_fill;
-  // Throws OptionsError naming the field: stages not empty, test_sentences_per_emotion ≥ 0,
-  // threads ≥ 0, take_ids without empty or repeated ids, gap_fill's own rules.
+  // Each stage's own options.
+  IdentifyOptions identify;
+  HeadFrameOptions head_frame;
+  GapFillOptions gap_fill;                 // threads stays 1: prep's takes already run side by side
+  // The filter's cut-off is lowered to 0.4 × a take's rate where it would reach Nyquist.
+  FilterOptions filter;
+  SyncOptions sync;
+  // labels_dir (aligner output; empty = <session>/labels) and use_truth_transcription (labels
+  // from truth/<take>/phones.TextGrid when there is no aligner output) are here.
+  LabelsOptions labels;
+  FapOptions faps;
+  ExportOptions export_split;              // test sentences per emotion and the split's seed
+  // Throws OptionsError naming the field: stages not empty, threads ≥ 0, take_ids without empty
+  // or repeated ids, and each stage's own rules.
   void Check() const;
 };
 
@@ -85,6 +103,8 @@ struct PrepReport {
   // "filter", "sync cut", "labels", "faps", "take.json"). Takes run side by side on the threads,
   // so a phase's stages add up to about threads × its wall time.
   std::map<std::string, double> timing;
+  // The options the run used (PrepOptionTable's JSON), as written into each take's history.
+  nlohmann::json options = nlohmann::json::object();
   nlohmann::json ToJson() const;
 };
 

@@ -27,15 +27,20 @@ std::set<Stage> ParseStages(const std::string& list) {
 
 void PrepOptions::Check() const {
   CheckOption(!stages.empty(), "prep", "stages", "[]", "must name at least one stage");
-  CheckOption(test_sentences_per_emotion >= 0, "prep", "test_sentences_per_emotion", test_sentences_per_emotion,
-              "must be >= 0");
   CheckOption(threads >= 0, "prep", "threads", threads, "must be >= 0");
   std::set<std::string> seen;
   for (const auto& id : take_ids) {
     CheckOption(!id.empty(), "prep", "take_ids", "\"\"", "must not contain an empty take id");
     CheckOption(seen.insert(id).second, "prep", "take_ids", id, "is named twice");
   }
+  identify.Check();
+  head_frame.Check();
   gap_fill.Check();
+  filter.Check();
+  sync.Check();
+  labels.Check();
+  faps.Check();
+  export_split.Check();
 }
 
 SessionContext LoadSessionContext(const std::filesystem::path& session_dir) {

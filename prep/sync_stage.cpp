@@ -18,8 +18,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-constexpr int kMinTrainPulses = 16;     // shorter regular runs are not a capture (speech can mimic a few)
-constexpr double kIsolationS = 1.0;     // start/stop pulses stand alone for at least this long
 constexpr std::size_t kMaxListed = 8;   // captures named in an error message
 
 // What the stage needs from take.json, read once with clear errors.
@@ -210,13 +208,13 @@ class FileScanner {
     std::vector<Capture> captures;
     SyncOptions::Mode mode = SyncOptions::kPulses;
     if (options_.mode != SyncOptions::kStartStop) {
-      for (auto& train : GroupPulseTrains(LeadingEdges(scan.edges, polarity), period, kMinTrainPulses))
+      for (auto& train : GroupPulseTrains(LeadingEdges(scan.edges, polarity), period, options_.min_train_pulses))
         captures.push_back({std::move(train), 0});
       for (auto& c : captures) c.frames = static_cast<std::int64_t>(c.edges.size());
     }
     if (captures.empty() && options_.mode != SyncOptions::kPulses) {
       mode = SyncOptions::kStartStop;
-      const std::vector<double> lone = IsolatedPulses(scan.edges, polarity, period, kIsolationS * rate_);
+      const std::vector<double> lone = IsolatedPulses(scan.edges, polarity, period, options_.isolation_s * rate_);
       for (std::size_t k = 0; k + 1 < lone.size(); k += 2)
         captures.push_back({{lone[k], lone[k + 1]}, std::llround((lone[k + 1] - lone[k]) / period)});
     }
@@ -379,6 +377,8 @@ const char* ToString(SyncOptions::Mode mode) {
 void SyncOptions::Check() const {
   CheckOption(channel >= -1, "sync", "channel", channel, "must be >= -1 (-1 = session.json sync_channel)");
   CheckOption(max_jitter_ms > 0, "sync", "max_jitter_ms", max_jitter_ms, "must be > 0");
+  CheckOption(min_train_pulses >= 2, "sync", "min_train_pulses", min_train_pulses, "must be >= 2");
+  CheckOption(std::isfinite(isolation_s) && isolation_s > 0, "sync", "isolation_s", isolation_s, "must be > 0");
 }
 
 SessionSyncResult FitSessionSync(const SessionContext& session, std::vector<PrepTake*> takes_in_capture_order,

@@ -29,7 +29,13 @@ struct SyncOptions {
   // A fit whose worst edge residual exceeds this fails (a wrong match or a glitching cable shows
   // up as residuals of a frame period; a good fit leaves a few µs).
   double max_jitter_ms = 1.0;
-  // Throws OptionsError naming the field: channel ≥ −1, max_jitter_ms > 0.
+  // A regular run of at least this many pulses is a capture; shorter runs are not (speech on the
+  // sync channel can mimic a few).
+  int min_train_pulses = 16;
+  // Start/stop pulses stand alone: no other edge within this many seconds.
+  double isolation_s = 1.0;
+  // Throws OptionsError naming the field: channel ≥ −1, max_jitter_ms > 0, min_train_pulses ≥ 2,
+  // isolation_s > 0.
   void Check() const;
 };
 

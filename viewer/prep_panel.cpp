@@ -144,8 +144,8 @@ BackgroundJob* PrepPanel::Run(const QString& export_format) {
     options.export_fap = export_format == "fap";
     options.export_csv = export_format == "csv";
   }
-  options.use_truth_transcription = truth_labels_->isChecked();
-  options.test_sentences_per_emotion = 1;
+  options.labels.use_truth_transcription = truth_labels_->isChecked();
+  options.export_split.test_sentences_per_emotion = 1;
   if (selected_only_->isChecked()) {
     if (context_->selected_takes().empty()) {
       ReportError(this, "Cannot run prep", "\"Selected takes only\" is on but no take is selected in the Session panel");

@@ -139,8 +139,8 @@ int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
   JobControl prep_job;
   prep_job.progress = ProgressPrinter("   prep");
   prep::PrepOptions prep_options;
-  prep_options.test_sentences_per_emotion = 1;  // three sentences: two to train, one to test
-  prep_options.use_truth_transcription = true;
+  prep_options.export_split.test_sentences_per_emotion = 1;  // three sentences: two to train, one to test
+  prep_options.labels.use_truth_transcription = true;
   const prep::PrepReport prepared = workflows::RunPrepWorkflow(recorded, prep_options, prep_job).prep;
   EndProgressLine();
   int prepared_ok = 0;

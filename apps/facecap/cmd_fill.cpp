@@ -16,6 +16,7 @@
 #include "core/io/output_paths.h"
 #include "core/io/registry.h"
 #include "core/take_info.h"
+#include "prep/pipeline_options.h"
 
 namespace facecap::cli {
 namespace {
@@ -104,11 +105,7 @@ void RunFill(const FillArgs& args) {
         {"input", in.string()},
         {"output", out.string()},
         {"flags_file", flags_path.string()},
-        {"options",
-         {{"method", prep::ToString(options.method)}, {"max_gap_s", options.max_gap_s},
-          {"pchip_max_gap_s", options.pchip_max_gap_s}, {"pca_variance", options.pca_variance},
-          {"pca_components", options.pca_components}, {"validation_gaps", options.validation_gaps},
-          {"window_s", options.window_s}, {"markers", options.markers}}},
+        {"options", prep::GapFillOptionTable().ToJson(options)},
         {"summary",
          {{"gaps", summary.gaps}, {"gaps_filled", summary.gaps_filled}, {"filled_samples", summary.filled_samples},
           {"filled_by_pchip", summary.filled_by_pchip}, {"filled_by_pca", summary.filled_by_pca},

@@ -3,17 +3,19 @@
 // chosen export formats; facecap export SESSION --format aligner --out DIR: a corpus for the
 // Montreal Forced Aligner (docs/aligner.md), whose output prep --labels reads back.
 #include <cstdio>
+#include <set>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "apps/facecap/cli_common.h"
-#include "apps/facecap/gap_fill_flags.h"
+#include "apps/facecap/option_flags.h"
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/io/output_paths.h"
 #include "prep/aligner_export.h"
 #include "prep/pipeline.h"
+#include "prep/pipeline_options.h"
 #include "workflows/prep_workflow.h"
 
 namespace facecap::cli {
@@ -52,12 +54,11 @@ void PrintReport(const prep::PrepReport& report) {
 }
 
 struct PrepArgs {
-  std::string session, stages = "head,gaps,filter,sync,labels,faps,export", labels, out, report, format;
+  std::string session, out, report, format;
   std::string phone_set = "ipa";  // aligner export only
-  std::vector<std::string> takes;
-  bool unlabelled = false, truth_labels = false, quiet = false, force = false;
-  int test_sentences = 10;
-  GapFillFlags gap_fill;  // the gaps stage's options, named as in `facecap fill`
+  bool quiet = false, force = false;
+  // Every prep option, from prep::PrepOptionTable() (the gaps stage's named as in `facecap fill`).
+  OptionFlags options;
 };
 
 // The files and folders this run will write, checked before any work (core/io/output_paths.h).
@@ -65,10 +66,9 @@ void CheckPrepOutputs(const PrepArgs& args, const prep::PrepOptions& options) {
   const std::filesystem::path session = args.session;
   const io::OutputCheck check{"--out", {session}, args.force};
   // A subset of takes is exported only to a destination named explicitly (prep/pipeline.h).
-  const bool exports = options.stages.count(prep::Stage::kExport) > 0 && (args.takes.empty() || !args.out.empty() ||
-                                                                          !options.export_dir.empty());
-  if (exports && options.export_h5)
-    io::CheckOutputFile(args.out.empty() ? session / "corpus.h5" : std::filesystem::path(args.out), check);
+  const bool exports = options.stages.count(prep::Stage::kExport) > 0 &&
+                       (options.take_ids.empty() || !options.corpus.empty() || !options.export_dir.empty());
+  if (exports && options.export_h5) io::CheckOutputFile(options.corpus.empty() ? session / "corpus.h5" : options.corpus, check);
   if (exports && (options.export_fap || options.export_csv)) {
     const std::filesystem::path dir = options.export_dir.empty() ? session / "export" : options.export_dir;
     if (options.export_fap) io::CheckOutputFolder(dir / "fap", check);
@@ -77,15 +77,11 @@ void CheckPrepOutputs(const PrepArgs& args, const prep::PrepOptions& options) {
   if (!args.report.empty()) io::CheckOutputFile(args.report, {"--report", {session}, args.force});
 }
 
+// Runs prep with `options` (resolved from the config file and flags, the command's own settings
+// applied).
 void Run(const PrepArgs& args, prep::PrepOptions options) {
-  options.unlabelled = args.unlabelled;
-  if (args.unlabelled) options.stages.insert(prep::Stage::kIdentify);
-  options.labels_dir = args.labels;
-  options.use_truth_transcription = args.truth_labels;
-  options.corpus = args.out;
-  options.test_sentences_per_emotion = args.test_sentences;
-  options.take_ids = args.takes;
-  options.gap_fill = GapFillOptionsFrom(args.gap_fill);
+  if (options.unlabelled) options.stages.insert(prep::Stage::kIdentify);
+  OptionFlags::CheckNamingFlags(prep::PrepOptionTable(), options);
   CheckPrepOutputs(args, options);
   JobControl job;
   if (!args.quiet) job.progress = ProgressPrinter("prep");
@@ -101,15 +97,18 @@ void Run(const PrepArgs& args, prep::PrepOptions options) {
 }
 
 void RunAlignerExport(const PrepArgs& args, const CLI::App& command) {
-  for (const char* option : {"--labels", "--truth-labels", "--unlabelled", "--test-sentences"})
-    if (command.count(option) > 0)
-      throw Error(std::string("export --format aligner: ") + option + " does not apply (the export runs no prep stage)");
+  // The aligner export runs no prep stage: of prep's options only --takes applies.
+  for (const auto& row : prep::PrepOptionTable().rows())
+    if (!row.flag.empty() && row.name != "take_ids" && command.count(row.flag) > 0)
+      throw Error("export --format aligner: " + row.flag + " does not apply (the export runs no prep stage)");
+  if (command.count("--config") > 0)
+    throw Error("export --format aligner: --config does not apply (the export runs no prep stage)");
   if (args.out.empty()) throw Error("export --format aligner needs --out DIR, the folder to write the aligner's corpus into");
   io::CheckOutputFolder(args.out, {"--out", {args.session}, args.force});
   if (!args.report.empty()) io::CheckOutputFile(args.report, {"--report", {args.session}, args.force});
   prep::AlignerExportOptions options;
   options.out_dir = args.out;
-  options.take_ids = args.takes;
+  options.take_ids = args.options.Resolve(prep::PrepOptionTable(), prep::PrepOptions{}).take_ids;
   const auto set = core::ParsePhoneSet(args.phone_set);
   if (!set) throw Error("export: unknown --phone-set \"" + args.phone_set + "\" (espeak-sv, sampa-sv, ipa, arpabet)");
   options.phone_set = *set;
@@ -135,21 +134,21 @@ void RunAlignerExport(const PrepArgs& args, const CLI::App& command) {
 
 void AddCommonOptions(CLI::App* command, PrepArgs& args) {
   command->add_option("SESSION", args.session, "Session folder")->required()->check(CLI::ExistingDirectory);
-  command->add_option("--labels", args.labels,
-                      "Folder with forced-aligner output (default SESSION/labels); MFA's output of an aligner export, "
-                      "with its facecap_aligner.json copied in, is read per take in take time (docs/aligner.md)");
-  command->add_flag("--truth-labels", args.truth_labels,
-                    "Without aligner output, use the session's own transcription (truth/<take>/phones.TextGrid)");
-  command->add_flag("--unlabelled", args.unlabelled, "Start from markers_unlabelled.c3d and identify the markers");
-  command->add_option("--test-sentences", args.test_sentences, "Test sentences per emotion")->capture_default_str();
-  command->add_option("--takes", args.takes,
-                      "Only these takes, e.g. s001-happy-1,s002-happy-1 (default all). Sync still fits over "
-                      "every take; the corpus is then written only to an --out given explicitly")
-      ->delimiter(',');
-  command->add_option("--report", args.report, "Write the per-take report as JSON");
+  command->add_option("--report", args.report, "Write the per-take report, with the options used, as JSON");
   command->add_flag("--quiet", args.quiet, "No progress bar");
   AddForceFlag(command, args.force);
-  AddGapFillFlags(command, args.gap_fill);
+  // Prep's options, grouped by stage as docs/options.md lists them.
+  const auto& table = prep::PrepOptionTable();
+  std::set<std::string> run_rows, stage_rows;
+  for (const auto& row : table.rows()) (row.name.find('.') == std::string::npos ? run_rows : stage_rows).insert(row.name);
+  args.options.Add(command, table, "Prep", stage_rows);
+  for (const char* stage : {"identify", "head_frame", "gap_fill", "filter", "sync", "labels", "faps", "export"}) {
+    std::set<std::string> others;
+    for (const auto& row : table.rows())
+      if (row.name.rfind(std::string(stage) + ".", 0) != 0) others.insert(row.name);
+    args.options.Add(command, table, std::string("Prep options: ") + stage, others);
+  }
+  args.options.AddConfig(command, "prep");
 }
 
 }  // namespace
@@ -158,12 +157,10 @@ void AddPrepCommands(CLI::App& app) {
   auto* prep_command = app.add_subcommand("prep", "Prepare a session: head frame, gaps, filter, sync, labels, FAPs, corpus.h5");
   auto args = std::make_shared<PrepArgs>();
   AddCommonOptions(prep_command, *args);
-  prep_command->add_option("--stages", args->stages, "identify,head,gaps,filter,sync,labels,faps,export or all")
-      ->capture_default_str();
-  prep_command->add_option("--out", args->out, "Corpus file (default SESSION/corpus.h5)");
+  prep_command->add_option("--out", args->out, "Corpus file (default SESSION/corpus.h5; config key corpus)");
   prep_command->callback([args] {
-    prep::PrepOptions options;
-    options.stages = prep::ParseStages(args->stages);
+    prep::PrepOptions options = args->options.Resolve(prep::PrepOptionTable(), prep::PrepOptions{});
+    if (!args->out.empty()) options.corpus = args->out;
     Run(*args, options);
   });
 
@@ -186,16 +183,12 @@ void AddPrepCommands(CLI::App& app) {
   export_command->callback([export_args, export_command] {
     if (export_args->format == "aligner") return RunAlignerExport(*export_args, *export_command);
     if (export_command->count("--phone-set") > 0) throw Error("export: --phone-set applies to --format aligner only");
-    prep::PrepOptions options;
+    prep::PrepOptions options = export_args->options.Resolve(prep::PrepOptionTable(), prep::PrepOptions{});
+    options.stages.insert(prep::Stage::kExport);
     options.export_h5 = export_args->format == "h5";
     options.export_fap = export_args->format == "fap";
     options.export_csv = export_args->format == "csv";
-    if (!options.export_h5) {
-      options.export_dir = export_args->out;
-      PrepArgs folder_args = *export_args;
-      folder_args.out.clear();
-      return Run(folder_args, options);
-    }
+    if (!export_args->out.empty()) (options.export_h5 ? options.corpus : options.export_dir) = export_args->out;
     Run(*export_args, options);
   });
 }

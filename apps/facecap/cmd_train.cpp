@@ -3,34 +3,25 @@
 #include <chrono>
 #include <cstdio>
 #include <map>
-#include <sstream>
 
 #include "apps/facecap/cli_common.h"
+#include "apps/facecap/option_flags.h"
 #include "core/error.h"
+#include "core/io/file_util.h"
 #include "core/io/output_paths.h"
 #include "prep/corpus_reader.h"
+#include "training/train_option_table.h"
 #include "training/trainer.h"
 
 namespace facecap::cli {
 namespace {
 
 struct TrainArgs {
-  std::string corpus, out, emotions;
-  // Defaults are the library's (TrainOptions), described once.
-  int components = train::PcaOptions{}.components, threads = 0, stride = train::TrainOptions{}.frame_stride;
-  int max_iterations = train::FitOptions{}.max_iterations, patience = train::FitOptions{}.patience;
-  double variance = 0.0;
-  std::uint64_t seed = 1;
+  std::string corpus, out, report;
   bool quiet = false, force = false;
+  // Every training option, from train::TrainOptionTable(): defaults are the library's.
+  OptionFlags options;
 };
-
-std::vector<std::string> SplitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream stream(text);
-  for (std::string item; std::getline(stream, item, ',');)
-    if (!item.empty()) out.push_back(item);
-  return out;
-}
 
 // Live status: per emotion, how many components are done and the latest errors.
 class TrainStatus {
@@ -71,17 +62,9 @@ class TrainStatus {
 };
 
 void Run(const TrainArgs& args) {
-  train::TrainOptions options;
-  options.pca.components = args.components;
-  if (args.variance > 0) options.pca.variance = args.variance;
-  options.emotions = SplitList(args.emotions);
-  options.threads = args.threads;
-  options.seed = args.seed;
-  options.fit.max_iterations = args.max_iterations;
-  options.fit.patience = args.patience;
-  options.frame_stride = args.stride;
-  options.Check();
+  const train::TrainOptions options = args.options.Resolve(train::TrainOptionTable(), train::TrainOptions{});
   io::CheckOutputFolder(args.out, {"--out", {args.corpus}, args.force});
+  if (!args.report.empty()) io::CheckOutputFile(args.report, {"--report", {args.corpus}, args.force});
   const prep::Corpus corpus = prep::ReadCorpus(args.corpus);
   TrainStatus status(args.quiet);
   const auto models = train::TrainModels(corpus, options, [&](const train::TrainEvent& e) { status(e); });
@@ -100,6 +83,18 @@ void Run(const TrainArgs& args) {
   }
   std::printf("%zu models in %s, trained in %.2f s\n", models.size(), args.out.c_str(),
               models.empty() ? 0.0 : models.front().training.seconds);
+  if (!args.report.empty()) {
+    // The options used (every row of the table) and what came of them, per emotion.
+    nlohmann::json report = {{"corpus", args.corpus}, {"out", args.out},
+                             {"options", train::TrainOptionTable().ToJson(options)}};
+    report["models"] = nlohmann::json::array();
+    for (const auto& model : models)
+      report["models"].push_back({{"emotion", model.emotion}, {"components", model.pca.count()},
+                                  {"train_rmse_fapu", model.training.train_rmse_fapu},
+                                  {"validation_rmse_fapu", model.training.validation_rmse_fapu},
+                                  {"file", (std::filesystem::path(args.out) / (model.emotion + ".json")).string()}});
+    io::WriteFileAtomically(args.report, report.dump(2) + "\n");
+  }
 }
 
 }  // namespace
@@ -109,18 +104,9 @@ void AddTrainCommand(CLI::App& app) {
   auto args = std::make_shared<TrainArgs>();
   command->add_option("CORPUS", args->corpus, "corpus.h5 from facecap prep")->required()->check(CLI::ExistingFile);
   command->add_option("--out", args->out, "Folder for the models (<emotion>.json)")->required();
-  command->add_option("--emotions", args->emotions, "Comma-separated emotions (default: all in the corpus)");
-  auto* k = command->add_option("--components", args->components, "PCA components per emotion")->capture_default_str();
-  command->add_option("--variance", args->variance, "Instead: the smallest K explaining this share, e.g. 0.99")
-      ->excludes(k)
-      ->check(CLI::Range(1e-9, 1.0));
-  command->add_option("--threads", args->threads, "Worker threads (0 = all cores)")->capture_default_str();
-  command->add_option("--max-iterations", args->max_iterations, "Solver iterations per component")->capture_default_str();
-  command->add_option("--patience", args->patience, "Early stopping: iterations without a held-out improvement")
-      ->capture_default_str();
-  command->add_option("--frame-stride", args->stride, "Fit on every n-th training frame (faster; 1 = all)")
-      ->capture_default_str();
-  command->add_option("--seed", args->seed, "Seed of the validation split")->capture_default_str();
+  command->add_option("--report", args->report, "Write the options used and each model's errors as JSON");
+  args->options.Add(command, train::TrainOptionTable(), "Training");
+  args->options.AddConfig(command, "training");
   command->add_flag("--quiet", args->quiet, "No progress lines");
   AddForceFlag(command, args->force);
   command->callback([args] { Run(*args); });

@@ -27,7 +27,7 @@ int RunTrainingDemo(const std::filesystem::path& demo_dir, const std::filesystem
   JobControl prep_job;
   prep_job.progress = ProgressPrinter("   prep");
   prep::PrepOptions prep_options;
-  prep_options.test_sentences_per_emotion = 4;  // of the demo's 20: 16 to train (and stop on), 4 to test
+  prep_options.export_split.test_sentences_per_emotion = 4;  // of the demo's 20: 16 to train (and stop on), 4 to test
   const prep::PrepReport prepared = prep::RunPrep(session, prep_options, prep_job);
   EndProgressLine();
   int ok = 0;

@@ -41,7 +41,7 @@ TEST(ExperimentMake, StimuliWithNeutralAudioOrdersAndAnalysis) {
   sim::Simulate(SmallSession(session, 6, {core::Emotion::kNeutral, core::Emotion::kHappy, core::Emotion::kAngry,
                                           core::Emotion::kSad}, Seed()));
   prep::PrepOptions prep_options;
-  prep_options.test_sentences_per_emotion = 2;  // the classifier needs spread within a class
+  prep_options.export_split.test_sentences_per_emotion = 2;  // the classifier needs spread within a class
   prep::RunPrep(session, prep_options);
   const prep::Corpus corpus = prep::ReadCorpus(session / "corpus.h5", {.markers = false, .emotion = {}});
   train::TrainOptions quick;

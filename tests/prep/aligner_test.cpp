@@ -104,8 +104,8 @@ class Aligner : public ::testing::Test {
 
   prep::PrepReport Prep(const fs::path& labels) const {
     prep::PrepOptions options;
-    options.labels_dir = labels;
-    options.test_sentences_per_emotion = 1;
+    options.labels.labels_dir = labels;
+    options.export_split.test_sentences_per_emotion = 1;
     options.threads = 2;
     return prep::RunPrep(Session(), options);
   }

@@ -140,7 +140,7 @@ TEST_F(DatSession, ImportThenPrepGivesTheSameCorpusAsTheOriginal) {
   const fs::path original = dir / "original";
   fs::copy(Original(), original, fs::copy_options::recursive);
   prep::PrepOptions options;
-  options.test_sentences_per_emotion = 1;
+  options.export_split.test_sentences_per_emotion = 1;
   for (const fs::path& session : {copy, original}) {
     const prep::PrepReport prepared = prep::RunPrep(session, options);
     ASSERT_EQ(prepared.takes.size(), 6u);

@@ -25,7 +25,7 @@ class CorpusReader : public ::testing::Test {
     dir_ = new TempDir();
     sim::Simulate(SmallSession(dir_->path() / "s", 3, {core::Emotion::kNeutral, core::Emotion::kHappy}, Seed()));
     prep::PrepOptions options;
-    options.test_sentences_per_emotion = 1;
+    options.export_split.test_sentences_per_emotion = 1;
     options.export_csv = true;
     options.export_dir = dir_->path() / "export";
     prep::RunPrep(dir_->path() / "s", options);

@@ -38,7 +38,7 @@ TEST(PrepPipeline, SimulatedSessionBecomesACorpus) {
   TempDir dir;
   sim::Simulate(SmallSession(dir / "s"));
   prep::PrepOptions options;
-  options.test_sentences_per_emotion = 1;
+  options.export_split.test_sentences_per_emotion = 1;
   const prep::PrepReport report = prep::RunPrep(dir / "s", options);
   ASSERT_EQ(report.takes.size(), 4u);
   for (const auto& take : report.takes) {
@@ -118,7 +118,7 @@ TEST(PrepPipeline, StudioFlagsReachTheCorpus) {
   info.Save(take_json);
 
   prep::PrepOptions options;
-  options.test_sentences_per_emotion = 1;
+  options.export_split.test_sentences_per_emotion = 1;
   const prep::PrepReport report = prep::RunPrep(dir / "s", options);
   for (const auto& take : report.takes) ASSERT_TRUE(take.ok) << take.id << ": " << take.error;
   const prep::Corpus corpus = prep::ReadCorpus(report.corpus);
@@ -188,7 +188,7 @@ TEST(PrepPipeline, SelectedTakesOnlyWritesThoseAndFitsSyncOverTheSession) {
   for (const auto& id : all) before[id] = ReadText(session / "takes" / id / "take.json");
 
   prep::PrepOptions options;
-  options.test_sentences_per_emotion = 1;
+  options.export_split.test_sentences_per_emotion = 1;
   options.take_ids = {all[1]};
   const prep::PrepReport report = prep::RunPrep(session, options);
   ASSERT_EQ(report.takes.size(), 1u);

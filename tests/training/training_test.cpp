@@ -28,7 +28,7 @@ fs::path PreparedSession(const fs::path& dir, sim::ArticulationModel articulatio
   options.articulation = articulation;
   sim::Simulate(options);
   prep::PrepOptions prep;
-  prep.test_sentences_per_emotion = test_sentences;
+  prep.export_split.test_sentences_per_emotion = test_sentences;
   prep::RunPrep(dir, prep);
   return dir / "corpus.h5";
 }

@@ -55,7 +55,7 @@ class StudioFace : public ::testing::Test {
     dir_ = new TempDir();
     session_ = SimulateSession(dir_->path() / "session", 4, {Emotion::kNeutral, Emotion::kHappy}, 1515);
     prep::PrepOptions prep_options;
-    prep_options.test_sentences_per_emotion = 1;
+    prep_options.export_split.test_sentences_per_emotion = 1;
     const prep::PrepReport prepared = prep::RunPrep(session_, prep_options);
     for (const auto& take : prepared.takes) ASSERT_TRUE(take.ok) << take.id << ": " << take.error;
     train::TrainOptions options;

@@ -41,7 +41,7 @@ TEST(StudioTraining, TrainsWithLiveCurvesAndSynthesisesIntoThe3DView) {
   TempDir dir;
   const fs::path session = SimulateSession(dir / "session", 4, {Emotion::kNeutral, Emotion::kHappy}, 71);
   prep::PrepOptions prep_options;
-  prep_options.test_sentences_per_emotion = 1;
+  prep_options.export_split.test_sentences_per_emotion = 1;
   const prep::PrepReport prepared = prep::RunPrep(session, prep_options);
   for (const auto& take : prepared.takes) ASSERT_TRUE(take.ok) << take.id << ": " << take.error;
   ASSERT_TRUE(fs::exists(session / "corpus.h5"));

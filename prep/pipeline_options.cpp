@@ -1,0 +1,216 @@
+#include "prep/pipeline_options.h"
+
+#include <string>
+#include <vector>
+
+#include "core/speech/viseme_map.h"
+
+namespace facecap::prep {
+namespace {
+
+using core::OptionTable;
+
+OptionTable<IdentifyOptions> IdentifyTable() {
+  OptionTable<IdentifyOptions> t;
+  t.Add("gate_mm", &IdentifyOptions::gate_mm, "--gate",
+        "Gate around a marker's prediction; below half the closest marker spacing, else neighbours swap")
+      .Unit("mm").Above(0).AtMost(100);
+  t.Add("registration_tolerance_mm", &IdentifyOptions::registration_tolerance_mm, "--registration-tolerance",
+        "Mean residual a rigid fit of the neutral template must reach to accept a registration")
+      .Unit("mm").Above(0).AtMost(100);
+  t.Add("min_track_frames", &IdentifyOptions::min_track_frames, "--min-track-frames",
+        "Unlabelled tracks shorter than this are taken only very close to a prediction (short tracks are mostly ghosts)")
+      .Unit("frames").AtLeast(0);
+  t.Add("repair_swaps", &IdentifyOptions::repair_swaps, "--repair-swaps",
+        "Labelled takes: detect and undo label swaps (--no-repair-swaps leaves them as recorded)");
+  return t;
+}
+
+OptionTable<HeadFrameOptions> HeadFrameTable() {
+  OptionTable<HeadFrameOptions> t;
+  t.Add("bone_tolerance_mm", &HeadFrameOptions::bone_tolerance_mm, "--bone-tolerance",
+        "Largest accepted change of a reference pair's distance from its neutral distance (QTM's default is 5)")
+      .Unit("mm").Above(0);
+  t.Add("min_references", &HeadFrameOptions::min_references, "--min-references",
+        "Fewest agreeing reference markers a frame needs for a head pose")
+      .AtLeast(3);
+  return t;
+}
+
+OptionTable<FilterOptions> FilterTable() {
+  OptionTable<FilterOptions> t;
+  t.Add("order", &FilterOptions::order, "--filter-order",
+        "Butterworth order of one pass (the zero-phase filter runs it forwards and backwards)")
+      .AtLeast(1).AtMost(8);
+  t.Add("cutoff_hz", &FilterOptions::cutoff_hz, "--cutoff",
+        "Low-pass cut-off; lowered to 0.4 x a take's frame rate where it would reach Nyquist")
+      .Unit("Hz").Above(0);
+  return t;
+}
+
+OptionTable<SyncOptions> SyncTable() {
+  OptionTable<SyncOptions> t;
+  t.Add("channel", &SyncOptions::channel, "--sync-channel",
+        "0-based audio channel with the sync signal; -1 = session.json's sync_channel")
+      .AtLeast(-1);
+  t.AddEnum("mode", &SyncOptions::mode, "--sync-mode",
+            "What to search the sync channel for: auto tries pulses per frame, then start/stop pulses, then LTC",
+            {{"auto", SyncOptions::kAuto}, {"pulses", SyncOptions::kPulses}, {"start-stop", SyncOptions::kStartStop},
+             {"ltc", SyncOptions::kLtc}});
+  t.Add("max_jitter_ms", &SyncOptions::max_jitter_ms, "--max-jitter",
+        "A file whose worst edge residual exceeds this fails (a wrong match leaves residuals of a frame period)")
+      .Unit("ms").Above(0);
+  t.Add("min_train_pulses", &SyncOptions::min_train_pulses, "--min-train-pulses",
+        "A regular run of at least this many pulses is a capture (speech on the channel can mimic a few)")
+      .AtLeast(2);
+  t.Add("isolation_s", &SyncOptions::isolation_s, "--sync-isolation",
+        "Start/stop pulses stand alone: no other edge within this long")
+      .Unit("s").Above(0);
+  return t;
+}
+
+OptionTable<LabelsOptions> LabelsTable() {
+  OptionTable<LabelsOptions> t;
+  t.Add("labels_dir", &LabelsOptions::labels_dir, "--labels",
+        "Folder with forced-aligner output (empty = SESSION/labels); MFA's output of an aligner export, with its "
+        "facecap_aligner.json copied in, is read per take in take time (docs/aligner.md)");
+  t.Add("use_truth_transcription", &LabelsOptions::use_truth_transcription, "--truth-labels",
+        "Without aligner output, use the session's own transcription (truth/<take>/phones.TextGrid)");
+  t.Add("phone_tier_names", &LabelsOptions::phone_tier_names, "--phone-tiers",
+        "Phone tier names, tried in order (each also matches \"<speaker> - <name>\", any case)");
+  t.Add("word_tier", &LabelsOptions::word_tier, "--word-tier", "Word tier name (a missing word tier is not an error)");
+  std::vector<std::pair<std::string, core::PhoneSet>> sets;
+  for (core::PhoneSet set : core::kAllPhoneSets) sets.emplace_back(core::ToString(set), set);
+  t.AddEnum("phone_set", &LabelsOptions::phone_set, "--labels-phone-set",
+            "The aligner's phone set for per-recording label files (an aligner export's manifest names its own)",
+            sets);
+  t.Add("detect_phone_set", &LabelsOptions::detect_phone_set, "--detect-phone-set",
+        "When phones are unknown to the phone set, use the first other set that maps them all (reported)");
+  t.Add("fallback_class", &LabelsOptions::fallback_class, "--fallback-class",
+        "Map phones unknown to the phone set to this viseme class with a warning instead of failing the take")
+      .Unset("unknown phones fail the take");
+  t.Add("min_coverage", &LabelsOptions::min_coverage, "--min-coverage",
+        "Share of the take the labels must span, first to last labelled interval")
+      .AtLeast(0).AtMost(1);
+  t.Add("max_duration_mismatch_s", &LabelsOptions::max_duration_mismatch_s, "--max-duration-mismatch",
+        "Per-take aligner output: how far its end may be from the exported wav's duration")
+      .Unit("s").AtLeast(0);
+  return t;
+}
+
+OptionTable<FapOptions> FapTable() {
+  OptionTable<FapOptions> t;
+  t.Add("neutral_from_first_frames", &FapOptions::neutral_from_first_frames, "--neutral-from-first-frames",
+        "Neutral face from the take's first frames instead of the layout's measured neutral positions");
+  t.Add("neutral_window_s", &FapOptions::neutral_window_s, "--neutral-window",
+        "Length of the rest window at the take's start used as the neutral face (with --neutral-from-first-frames)")
+      .Unit("s").Above(0);
+  return t;
+}
+
+OptionTable<ExportOptions> ExportTable() {
+  OptionTable<ExportOptions> t;
+  t.Add("test_sentences_per_emotion", &ExportOptions::test_sentences_per_emotion, "--test-sentences",
+        "Test sentences per emotion held out of training (an emotion keeps at least one for training)")
+      .AtLeast(0);
+  t.Add("split_seed", &ExportOptions::split_seed, "--split-seed", "Seed of the corpus's train/test split");
+  return t;
+}
+
+std::vector<std::string> StageNames() {
+  std::vector<std::string> names;
+  for (Stage stage : kPrepStages) names.push_back(core::ToString(stage));
+  names.push_back("all");
+  return names;
+}
+
+OptionTable<PrepOptions> BuildPrepTable() {
+  OptionTable<PrepOptions> t("prep");
+  core::OptionRow<PrepOptions> stages;
+  stages.name = "stages";
+  stages.flag = "--stages";
+  stages.help = "Stages to run, in pipeline order whatever the order given (all = every stage)";
+  stages.kind = core::OptionKind::kList;
+  stages.choices = StageNames();
+  stages.get = [](const PrepOptions& o) {
+    nlohmann::json list = nlohmann::json::array();
+    for (Stage stage : kPrepStages)
+      if (o.stages.count(stage)) list.push_back(core::ToString(stage));
+    return list;
+  };
+  stages.set = [](PrepOptions& o, const nlohmann::json& v) {
+    std::string text;
+    for (const auto& item : v) text += (text.empty() ? "" : ",") + item.get<std::string>();
+    o.stages = text.empty() ? std::set<Stage>{} : ParseStages(text);
+  };
+  t.AddCustom(std::move(stages));
+  t.Add("unlabelled", &PrepOptions::unlabelled, "--unlabelled",
+        "Start from markers_unlabelled.c3d and identify the markers (adds the identify stage)");
+  t.Add("take_ids", &PrepOptions::take_ids, "--takes",
+        "Only these takes, e.g. s001-happy-1,s002-happy-1 (empty = all). Sync still fits over every take; the "
+        "corpus is then written only to a destination named explicitly");
+  t.Add("threads", &PrepOptions::threads, "--threads", "Worker threads (0 = every core)").AtLeast(0);
+  t.Nest("identify", &PrepOptions::identify, IdentifyTable());
+  t.Nest("head_frame", &PrepOptions::head_frame, HeadFrameTable());
+  t.Nest("gap_fill", &PrepOptions::gap_fill, GapFillOptionTable());
+  t.Nest("filter", &PrepOptions::filter, FilterTable());
+  t.Nest("sync", &PrepOptions::sync, SyncTable());
+  t.Nest("labels", &PrepOptions::labels, LabelsTable());
+  t.Nest("faps", &PrepOptions::faps, FapTable());
+  t.Nest("export", &PrepOptions::export_split, ExportTable());
+  // Where the export goes: `--out` of prep and export (whose meaning depends on --format) sets
+  // these, so they have no flag of their own.
+  t.Add("export_h5", &PrepOptions::export_h5, "", "Write the corpus as HDF5 (docs/corpus-format.md)");
+  t.Add("export_fap", &PrepOptions::export_fap, "", "Write one MPEG-4 .fap file per take into export_dir/fap");
+  t.Add("export_csv", &PrepOptions::export_csv, "", "Write CSV per take and utterances.csv into export_dir/csv");
+  t.Add("corpus", &PrepOptions::corpus, "", "The corpus file (empty = SESSION/corpus.h5)");
+  t.Add("export_dir", &PrepOptions::export_dir, "", "Folder of the .fap and CSV exports (empty = SESSION/export)");
+  return t;
+}
+
+}  // namespace
+
+const core::OptionTable<GapFillOptions>& GapFillOptionTable() {
+  static const OptionTable<GapFillOptions> table = [] {
+    OptionTable<GapFillOptions> t("gap_fill");
+    t.Add("max_gap_s", &GapFillOptions::max_gap_s, "--max-gap", "Longest gap filled; longer ones stay missing")
+        .Unit("s").AtLeast(0);
+    t.Add("pchip_max_gap_s", &GapFillOptions::pchip_max_gap_s, "--pchip-max-gap",
+          "Gaps up to this long are filled by PCHIP without a validation contest")
+        .Unit("s").AtLeast(0);
+    t.AddEnum("method", &GapFillOptions::method, "--method",
+              "auto (per gap, the method with the lowest error on validation gaps cut from the take), pchip, pca, "
+              "rigid or pattern",
+              {{"auto", GapFillOptions::Method::kAuto},
+               {"pchip", GapFillOptions::Method::kPchip},
+               {"pca", GapFillOptions::Method::kPca},
+               {"rigid", GapFillOptions::Method::kRigid},
+               {"pattern", GapFillOptions::Method::kPattern}});
+    t.Add("markers", &GapFillOptions::markers, "--markers",
+          "Fill only these markers' gaps, e.g. UpperLipMid,Chin (empty = every marker)");
+    t.Add("pca_variance", &GapFillOptions::pca_variance, "--pca-variance",
+          "Variance share the PCA keeps when it cannot be validated (also one of the shares tried)")
+        .Above(0).AtMost(1);
+    t.Add("pca_components", &GapFillOptions::pca_components, "--pca-components",
+          "A fixed number of PCA components (0 = validated variance shares)")
+        .AtLeast(0);
+    t.Add("validation_gaps", &GapFillOptions::validation_gaps, "--validation-gaps",
+          "Artificial gaps each gap's choice is judged on")
+        .AtLeast(1);
+    t.Add("window_s", &GapFillOptions::window_s, "--window",
+          "Methods learn from the gap +- this long (or 10 gap lengths)")
+        .Unit("s").Above(0);
+    t.Add("min_training_frames", &GapFillOptions::min_training_frames, "--pca-min-frames",
+          "The PCA needs at least this many frames where the marker and its donors are usable")
+        .AtLeast(3);
+    return t;
+  }();
+  return table;
+}
+
+const core::OptionTable<PrepOptions>& PrepOptionTable() {
+  static const OptionTable<PrepOptions> table = BuildPrepTable();
+  return table;
+}
+
+}  // namespace facecap::prep

@@ -1,0 +1,68 @@
+#include "training/train_option_table.h"
+
+#include "core/articulation/cohen_massaro.h"
+
+namespace facecap::train {
+namespace {
+
+using core::OptionTable;
+
+OptionTable<PcaOptions> PcaTable() {
+  OptionTable<PcaOptions> t;
+  t.Add("components", &PcaOptions::components, "--components", "PCA components per emotion (K), unless variance is set")
+      .AtLeast(1);
+  t.Add("variance", &PcaOptions::variance, "--variance",
+        "Instead of a fixed K: the smallest K whose explained share reaches this, e.g. 0.99")
+      .Above(0).AtMost(1).Unset("K = components");
+  return t;
+}
+
+OptionTable<FitOptions> FitTable() {
+  OptionTable<FitOptions> t;
+  t.AddEnum("method", &FitOptions::method, "--fit-method",
+            "Levenberg-Marquardt on the residuals, or the paper's quasi-Newton (BFGS) on the same objective",
+            {{"levenberg-marquardt", FitOptions::Method::kLevenbergMarquardt},
+             {"quasi-newton", FitOptions::Method::kQuasiNewton}});
+  t.Add("max_iterations", &FitOptions::max_iterations, "--max-iterations", "Solver iterations per component")
+      .AtLeast(1);
+  t.Add("patience", &FitOptions::patience, "--patience",
+        "Early stopping: successful iterations without a held-out improvement")
+      .AtLeast(1);
+  t.Add("initial_rate", &FitOptions::initial_rate, "--initial-rate",
+        "Dominance rates theta = phi at the start (with alpha = 1: dominance about 1/e at 33 ms)")
+      .Unit("1/s").Above(0);
+  t.Add("initial_alpha", &FitOptions::initial_alpha, "--initial-alpha", "Dominance exponent alpha at the start")
+      .AtLeast(core::kMinDominanceAlpha).AtMost(core::kMaxDominanceAlpha);
+  t.Add("prior_weight", &FitOptions::prior_weight, "--prior-weight",
+        "Weight of the weak priors towards the initial values (fix A's scale, keep rare classes in shape)")
+      .AtLeast(0);
+  t.Add("function_tolerance", &FitOptions::function_tolerance, "--function-tolerance",
+        "The solver stops when the cost changes by less than this share")
+      .Above(0);
+  return t;
+}
+
+OptionTable<TrainOptions> BuildTable() {
+  OptionTable<TrainOptions> t("train");
+  t.Add("emotions", &TrainOptions::emotions, "--emotions", "Emotions to train (empty = every emotion of the corpus)");
+  t.Add("validation_share", &TrainOptions::validation_share, "--validation-share",
+        "Share of each emotion's training sentences held out for early stopping (at least one sentence)")
+      .Above(0).AtMost(0.5);
+  t.Add("seed", &TrainOptions::seed, "--seed", "Seed of the validation split");
+  t.Add("threads", &TrainOptions::threads, "--threads", "Worker threads (0 = every core)").AtLeast(0);
+  t.Add("frame_stride", &TrainOptions::frame_stride, "--frame-stride",
+        "Fit on every n-th usable training frame (validation always uses every frame; 1 = all)")
+      .AtLeast(1);
+  t.Nest("pca", &TrainOptions::pca, PcaTable());
+  t.Nest("fit", &TrainOptions::fit, FitTable());
+  return t;
+}
+
+}  // namespace
+
+const core::OptionTable<TrainOptions>& TrainOptionTable() {
+  static const OptionTable<TrainOptions> table = BuildTable();
+  return table;
+}
+
+}  // namespace facecap::train
