@@ -52,3 +52,12 @@ facecap_add_test(fill_cli_test SOURCES fill_cli_test.cpp
                  DEPS facecap_e2e_support facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 300)
 add_dependencies(fill_cli_test facecap)
 target_compile_definitions(fill_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
+# Options described once (issue 19): the prep, gap-fill and train tables through flags, config
+# files and JSON in process; `facecap prep --config` / `facecap train --config` through the binary.
+find_package(CLI11 REQUIRED)
+facecap_add_test(option_tables_test SOURCES option_tables_test.cpp ${PROJECT_SOURCE_DIR}/apps/facecap/option_flags.cpp
+                 DEPS facecap_prep facecap_training facecap_core CLI11::CLI11 LABEL e2e)
+facecap_add_test(options_cli_test SOURCES options_cli_test.cpp
+                 DEPS facecap_e2e_support facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 300)
+add_dependencies(options_cli_test facecap)
+target_compile_definitions(options_cli_test PRIVATE FACECAP_CLI="$<TARGET_FILE:facecap>")
