@@ -14,6 +14,7 @@
 // Ranges in a row describe the rule for users (help, config errors, spin-box limits); the struct's
 // Check() stays the authority and still runs after every value is set (rules between fields, such
 // as pchip_max_gap_s <= max_gap_s, live only there).
+#include <algorithm>
 #include <cctype>
 #include <cstdint>
 #include <filesystem>
@@ -269,26 +270,32 @@ class OptionTable {
     Apply(option_detail::ReadConfigFile(path), options, path.string());
   }
 
-  // The row an error message of Check() is about: the longest row name that the message names
-  // as "<name>" or "<owner>.<name>" at a word start; nullptr when none.
+  // The row an error message of Check() is about ("gap_fill.max_gap_s = -1 must be >= 0"): the
+  // row named earliest in the message, as "<owner>.<name>" or, for a dotted name (a nested
+  // struct's field, named by its own owner), as "<name>", at a word start; the longest name where
+  // two start at the same place. nullptr when none. A bare field name in the rule ("must be >=
+  // pchip_max_gap_s") is not taken for its row.
   const Row* RowNamedIn(std::string_view message) const {
     const Row* best = nullptr;
-    std::size_t best_length = 0;
-    auto named = [&](const std::string& text) {
+    std::size_t best_at = std::string_view::npos, best_length = 0;
+    auto first_at = [&](const std::string& text) {
       for (std::size_t at = message.find(text); at != std::string_view::npos; at = message.find(text, at + 1)) {
         const bool starts = at == 0 || !(std::isalnum(static_cast<unsigned char>(message[at - 1])) ||
                                          message[at - 1] == '_' || message[at - 1] == '.');
         const std::size_t end = at + text.size();
         const bool ends = end == message.size() ||
                           !(std::isalnum(static_cast<unsigned char>(message[end])) || message[end] == '_');
-        if (starts && ends) return true;
+        if (starts && ends) return at;
       }
-      return false;
+      return std::string_view::npos;
     };
     for (const auto& row : rows_) {
-      const std::string owned = owner_.empty() ? row.name : owner_ + "." + row.name;
-      if (row.name.size() > best_length && (named(row.name) || named(owned))) {
+      std::size_t at = owner_.empty() ? std::string_view::npos : first_at(owner_ + "." + row.name);
+      if (owner_.empty() || row.name.find('.') != std::string::npos) at = std::min(at, first_at(row.name));
+      if (at == std::string_view::npos) continue;
+      if (at < best_at || (at == best_at && row.name.size() > best_length)) {
         best = &row;
+        best_at = at;
         best_length = row.name.size();
       }
     }

@@ -18,7 +18,7 @@ facecap_add_library(facecap_viewer
     playback_clock.cpp audio_playback.cpp timeline_tracks.cpp timeline_panel.cpp
     sample_block.cpp label_history.cpp edit_journal.cpp unsaved_edits.cpp unsaved_prompt.cpp take_save.cpp take_revert.cpp
     scripted_edits.cpp
-    cleaning_ops.cpp take_trim.cpp cleaning_panel.cpp cleaning_panel_edits.cpp recording_worker.cpp source_finder.cpp recording_panel.cpp prep_panel.cpp
+    cleaning_ops.cpp take_trim.cpp cleaning_panel.cpp cleaning_panel_edits.cpp recording_worker.cpp source_finder.cpp recording_panel.cpp prep_panel.cpp option_form.cpp
     rmse_chart.cpp synthesis_take.cpp training_panel.cpp video_export.cpp residual_plot.cpp
     main_window.cpp studio_options.cpp face_view_tracks.cpp wheel_guard.cpp
   DEPS facecap_workflows facecap_training facecap_prep facecap_acquisition facecap_core nlohmann_json::nlohmann_json

@@ -13,8 +13,10 @@
 
 #include "core/error.h"
 #include "prep/head_frame.h"
+#include "prep/pipeline_options.h"
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
+#include "viewer/option_form.h"
 #include "viewer/residual_plot.h"
 #include "viewer/studio_context.h"
 #include "workflows/prep_workflow.h"
@@ -35,7 +37,12 @@ PrepPanel::PrepPanel(StudioContext* context, QWidget* parent) : QWidget(parent),
     grid->addWidget(box, i / 4, i % 4);
     ++i;
   }
-  truth_labels_ = new QCheckBox("use the session's transcription when there is no aligner output", this);
+  // Every option of prep but those set above or below (the stages, the selected takes, the export
+  // format), from the table the CLI's flags come from.
+  options_form_ = OptionForm::For(prep::PrepOptionTable(), {"stages", "take_ids", "export_h5", "export_fap", "export_csv"},
+                                  "prep", this);
+  options_form_->SetValue("export.test_sentences_per_emotion", 1);
+  options_form_->setMinimumHeight(220);
   selected_only_ = new QCheckBox("Selected takes only", this);
   selected_only_->setObjectName("prep_selected_only");
   selected_only_->setToolTip("Prepare only the takes selected in the Session panel (sync is still fitted over "
@@ -71,7 +78,8 @@ PrepPanel::PrepPanel(StudioContext* context, QWidget* parent) : QWidget(parent),
   auto* layout = new QVBoxLayout(this);
   layout->addWidget(new QLabel("Stages (sync is fitted over the whole session)", this));
   layout->addLayout(grid);
-  layout->addWidget(truth_labels_);
+  layout->addWidget(new QLabel("Options (hover for help; the same as facecap prep's flags and --config keys)", this));
+  layout->addWidget(options_form_);
   layout->addWidget(selected_only_);
   layout->addLayout(buttons);
   layout->addWidget(progress_);
@@ -120,6 +128,10 @@ BackgroundJob* PrepPanel::PlotResiduals(const std::string& take_id) {
   return job;
 }
 
+QCheckBox* PrepPanel::truth_labels_box() const {
+  return qobject_cast<QCheckBox*>(options_form_->editor("labels.use_truth_transcription"));
+}
+
 void PrepPanel::SetStages(const std::set<Stage>& stages) {
   for (auto& [stage, box] : stages_) box->setChecked(stages.count(stage) > 0);
 }
@@ -135,6 +147,12 @@ BackgroundJob* PrepPanel::Run(const QString& export_format) {
   SessionDocument* session = context_->session();
   if (!session || job_) return nullptr;
   prep::PrepOptions options;
+  try {
+    options = options_form_->Apply(prep::PrepOptionTable(), prep::PrepOptions{});
+  } catch (...) {
+    ReportError(this, "Cannot run prep", DescribeCurrentException());
+    return nullptr;
+  }
   options.stages.clear();
   for (auto& [stage, box] : stages_)
     if (box->isChecked()) options.stages.insert(stage);
@@ -144,8 +162,6 @@ BackgroundJob* PrepPanel::Run(const QString& export_format) {
     options.export_fap = export_format == "fap";
     options.export_csv = export_format == "csv";
   }
-  options.labels.use_truth_transcription = truth_labels_->isChecked();
-  options.export_split.test_sentences_per_emotion = 1;
   if (selected_only_->isChecked()) {
     if (context_->selected_takes().empty()) {
       ReportError(this, "Cannot run prep", "\"Selected takes only\" is on but no take is selected in the Session panel");

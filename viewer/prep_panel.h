@@ -5,7 +5,9 @@
 // With "Selected takes only" it prepares just the takes selected in the session browser (read
 // from StudioContext::selected_takes; the sync is still fitted over the whole session and the
 // export of a subset is skipped, as prep::PrepOptions::take_ids says); either way the selected
-// takes are highlighted in the summary.
+// takes are highlighted in the summary. Every prep option but those the panel sets its own way
+// (stages, the selected takes, the export format) is in its option form, built from
+// prep::PrepOptionTable() as the CLI's flags are, with its default and help.
 #include <QWidget>
 
 #include "prep/pipeline.h"
@@ -22,6 +24,7 @@ namespace facecap::viewer {
 class BackgroundJob;
 class StudioContext;
 
+class OptionForm;
 class ResidualPlot;
 
 class PrepPanel : public QWidget {
@@ -39,8 +42,13 @@ class PrepPanel : public QWidget {
   QTableWidget* summary() const { return table_; }
   void SetStages(const std::set<prep::Stage>& stages);
   QCheckBox* selected_only() const { return selected_only_; }
-  // "use the session's transcription when there is no aligner output" (PrepOptions::use_truth_transcription).
-  QCheckBox* truth_labels_box() const { return truth_labels_; }
+  // "use the session's transcription when there is no aligner output" (the option form's editor of
+  // labels.use_truth_transcription).
+  QCheckBox* truth_labels_box() const;
+  // The prep options (every row of prep::PrepOptionTable() except stages, take_ids, export_h5,
+  // export_fap and export_csv). Starts from the defaults, except export.test_sentences_per_emotion
+  // = 1: a studio session is often a few sentences per emotion.
+  OptionForm* options_form() const { return options_form_; }
   // Plots the head-fit residual per frame of `take_id` (prep's head-frame stage on the take's
   // markers, on a worker thread); also what selecting a summary row does. nullptr without a session.
   BackgroundJob* PlotResiduals(const std::string& take_id);
@@ -55,7 +63,8 @@ class PrepPanel : public QWidget {
 
   StudioContext* context_;
   std::vector<std::pair<prep::Stage, QCheckBox*>> stages_;
-  QCheckBox *truth_labels_, *selected_only_;
+  OptionForm* options_form_;
+  QCheckBox* selected_only_;
   QComboBox* export_format_;
   QPushButton *run_, *export_, *cancel_;
   QProgressBar* progress_;

@@ -24,10 +24,12 @@
 #include "core/speech/viseme_map.h"
 #include "prep/corpus_reader.h"
 #include "training/model.h"
+#include "training/train_option_table.h"
 #include "training/synthesis.h"
 #include "training/synthesis_output.h"
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
+#include "viewer/option_form.h"
 #include "viewer/rmse_chart.h"
 #include "viewer/studio_context.h"
 #include "viewer/synthesis_take.h"
@@ -57,12 +59,12 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   emotions_->setMaximumHeight(46);
   emotions_->setFlow(QListView::LeftToRight);
   emotions_->setWrapping(true);
-  components_ = new QSpinBox(this);
-  components_->setRange(1, 38);
-  components_->setValue(train::PcaOptions{}.components);
-  iterations_ = new QSpinBox(this);
-  iterations_->setRange(1, 1000);
-  iterations_->setValue(train::FitOptions{}.max_iterations);
+  // The trainer's options from the table `facecap train`'s flags come from (the emotions are the
+  // boxes above; the threads leave a core to the UI).
+  options_form_ = OptionForm::For(train::TrainOptionTable(), {"emotions", "threads"}, "train", this);
+  options_form_->setMinimumHeight(160);
+  components_ = qobject_cast<QSpinBox*>(options_form_->editor("pca.components"));
+  iterations_ = qobject_cast<QSpinBox*>(options_form_->editor("fit.max_iterations"));
   train_ = new QPushButton("Train", this);
   train_->setObjectName("train");
   cancel_ = new QPushButton("Cancel", this);
@@ -109,13 +111,7 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   auto* form = new QFormLayout;
   form->addRow("Corpus", corpus_row);
   form->addRow("Emotions", emotions_);
-  auto* numbers = new QHBoxLayout;
-  numbers->addWidget(new QLabel("components", this));
-  numbers->addWidget(components_);
-  numbers->addWidget(new QLabel("max iterations", this));
-  numbers->addWidget(iterations_);
-  numbers->addStretch(1);
-  form->addRow("Model", numbers);
+  form->addRow("Options", options_form_);
   auto* buttons = new QHBoxLayout;
   buttons->addWidget(train_);
   buttons->addWidget(cancel_);
@@ -240,9 +236,8 @@ fs::path TrainingPanel::models_dir() const {
 }
 
 train::TrainOptions TrainingPanel::CurrentOptions() const {
-  train::TrainOptions options;
-  options.pca.components = components_->value();
-  options.fit.max_iterations = iterations_->value();
+  train::TrainOptions options = options_form_->Apply(train::TrainOptionTable(), train::TrainOptions{});
+  options.emotions.clear();
   for (const QString& e : checked_emotions()) options.emotions.push_back(e.toStdString());
   // Leave a core to the UI thread (and the painting of the chart).
   options.threads = std::max(1, QThread::idealThreadCount() - 1);
@@ -265,8 +260,9 @@ BackgroundJob* TrainingPanel::Train() {
     ReportError(this, "Cannot train", "no emotion is ticked");
     return nullptr;
   }
-  const train::TrainOptions options = CurrentOptions();
+  train::TrainOptions options;
   try {
+    options = CurrentOptions();
     options.Check();
   } catch (...) {
     ReportError(this, "Cannot train", DescribeCurrentException());

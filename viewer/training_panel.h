@@ -29,6 +29,7 @@ class QSpinBox;
 namespace facecap::viewer {
 
 class BackgroundJob;
+class OptionForm;
 class RmseChart;
 class StudioContext;
 
@@ -48,7 +49,10 @@ class TrainingPanel : public QWidget {
   QStringList checked_emotions() const;
   // Where models go: SESSION/models, or next to the corpus without a session.
   std::filesystem::path models_dir() const;
+  // The options of the form (every row of train::TrainOptionTable() but emotions and threads), the
+  // ticked emotions and the threads. Throws OptionsError for text a row cannot read.
   train::TrainOptions CurrentOptions() const;
+  OptionForm* options_form() const { return options_form_; }
 
   // Starts training; nullptr when nothing started (no corpus, a job running, bad options).
   BackgroundJob* Train();
@@ -99,7 +103,8 @@ class TrainingPanel : public QWidget {
   StudioContext* context_;
   QLineEdit *corpus_, *text_;
   QListWidget* emotions_;
-  QSpinBox *components_, *iterations_;
+  OptionForm* options_form_;
+  QSpinBox *components_, *iterations_;  // the form's editors of pca.components and fit.max_iterations
   QPushButton *train_, *cancel_, *synthesise_, *every_emotion_;
   QProgressBar* progress_;
   QLabel *status_, *synth_status_;

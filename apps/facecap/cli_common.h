@@ -30,6 +30,7 @@ void AddViewCommand(CLI::App& app);
 void AddFaceCommands(CLI::App& app);       // face prepare
 void AddRenderCommand(CLI::App& app);      // render (built with FACECAP_BUILD_RENDER)
 void AddExperimentCommands(CLI::App& app);  // experiment make (with the renderer), experiment analyse
+void AddOptionsCommand(CLI::App& app);      // options (the option tables: docs/options.md)
 
 // `facecap info` as JSON for any supported file (also used by the demo).
 nlohmann::json DescribeFile(const std::filesystem::path& path);

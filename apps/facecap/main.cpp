@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
   facecap::cli::AddRenderCommand(app);
 #endif
   facecap::cli::AddExperimentCommands(app);
+  facecap::cli::AddOptionsCommand(app);
 
   try {
     app.parse(argc, argv);

@@ -51,7 +51,9 @@ class OptionFlags {
               texts_[name] = joined;
             },
             help);
-        option->delimiter(',');
+        // One comma-separated argument per occurrence (repeats add up), so a positional after
+        // the list is not taken for an item.
+        option->delimiter(',')->allow_extra_args(false);
         option->default_str(core::OptionSpec::FormatValue(default_value));
       } else {
         option = command->add_option_function<std::string>(

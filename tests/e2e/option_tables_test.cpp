@@ -291,6 +291,14 @@ TEST(OptionTables, FlagErrorsNameTheFlag) {
   // A rule between fields is Check()'s, and its message is prefixed with the flag of the field.
   EXPECT_EQ(error_of({"--max-gap", "0.01"}), "--max-gap: gap_fill.max_gap_s = 0.01 must be >= pchip_max_gap_s");
   EXPECT_EQ(error_of({"--takes", "a,a"}), "--takes: prep.take_ids = a is named twice");
+  // The field the message starts with, not one its rule names.
+  const auto& gap_fill = prep::GapFillOptionTable();
+  EXPECT_EQ(cli::OptionFlags::NameFlag(gap_fill, "gap_fill.max_gap_s = 1 must be >= pchip_max_gap_s"),
+            "--max-gap: gap_fill.max_gap_s = 1 must be >= pchip_max_gap_s");
+  EXPECT_EQ(cli::OptionFlags::NameFlag(gap_fill, "gap_fill.pchip_max_gap_s = -1 must be >= 0"),
+            "--pchip-max-gap: gap_fill.pchip_max_gap_s = -1 must be >= 0");
+  EXPECT_EQ(cli::OptionFlags::NameFlag(table, "prep.threads = -1 must be >= 0"), "--threads: prep.threads = -1 must be >= 0");
+  EXPECT_EQ(cli::OptionFlags::NameFlag(table, "something else"), "something else");
 }
 
 // A value just outside a row's range is one the struct's Check() refuses too: the row never

@@ -49,9 +49,11 @@ TEST_F(OptionsCli, PrepConfigValuesReachTheTakeHistoryAndTheReport) {
                     "labels": {"use_truth_transcription": true, "min_coverage": 0.4},
                     "export": {"test_sentences_per_emotion": 1}})");
   const fs::path report = dir_.path() / "report.json";
-  // --cutoff on the command line overrides the file's filter.cutoff_hz.
-  const BoundedRun prep = Facecap({"prep", session_.string(), "--quiet", "--config", config.string(), "--cutoff", "9",
-                                   "--report", report.string()});
+  // --cutoff on the command line overrides the file's filter.cutoff_hz. SESSION comes after a
+  // list flag (--stages): a list takes one comma-separated argument, not the positional after it.
+  const BoundedRun prep = Facecap({"prep", "--quiet", "--config", config.string(), "--cutoff", "9", "--report",
+                                   report.string(), "--stages", "head,gaps,filter,sync,labels,faps,export",
+                                   session_.string()});
   ASSERT_EQ(prep.exit_code, 0) << prep.output;
 
   const nlohmann::json used = ReadJson(report)["options"];

@@ -11,6 +11,9 @@ facecap_add_test(viewer_cleaning_test SOURCES viewer_cleaning_test.cpp viewer_te
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
 facecap_add_test(viewer_prep_test SOURCES viewer_prep_test.cpp viewer_test_support.cpp
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
+# The Prep panel's option form from prep's option table (issue 19).
+facecap_add_test(viewer_options_test SOURCES viewer_options_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
 facecap_add_test(viewer_training_test SOURCES viewer_training_test.cpp viewer_test_support.cpp
                  DEPS facecap_training ${viewer_test_deps} LABEL viewer TIMEOUT 900)
 facecap_add_test(viewer_export_test SOURCES viewer_export_test.cpp viewer_test_support.cpp
