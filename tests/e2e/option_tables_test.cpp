@@ -14,6 +14,7 @@
 
 #include "apps/facecap/option_flags.h"
 #include "core/error.h"
+#include "core/io/file_util.h"
 #include "prep/pipeline_options.h"
 #include "tests/test_support.h"
 #include "training/train_option_table.h"
@@ -325,6 +326,21 @@ void ExpectRangesNoLooserThanCheck(const core::OptionTable<Options>& table) {
 TEST(OptionTables, RangesAreNoLooserThanTheStructsCheck) {
   ExpectRangesNoLooserThanCheck(prep::PrepOptionTable());
   ExpectRangesNoLooserThanCheck(train::TrainOptionTable());
+}
+
+// docs/options.md (made by `facecap options … --markdown`) lists every row with its flag.
+TEST(OptionTables, DocsOptionsListsEveryRow) {
+  const std::string doc = io::ReadFileBytes(fs::path(FACECAP_SOURCE_DIR) / "docs" / "options.md");
+  auto expect_listed = [&](const auto& table) {
+    for (const auto& row : table.rows()) {
+      const std::string flag = row.flag.empty() ? "—" : "`" + row.flag + "`";
+      EXPECT_NE(doc.find("| `" + row.name + "` | " + flag + " |"), std::string::npos)
+          << row.name << " is not in docs/options.md: regenerate it with facecap options --markdown";
+    }
+  };
+  expect_listed(prep::PrepOptionTable());
+  expect_listed(prep::GapFillOptionTable());
+  expect_listed(train::TrainOptionTable());
 }
 
 }  // namespace
