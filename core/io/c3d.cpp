@@ -199,6 +199,31 @@ bool IsInterpreted(std::string_view group, const core::Parameter& parameter) {
   return false;
 }
 
+void KeepUninterpretedGroups(const std::vector<core::ParameterGroup>& groups, core::Take& take) {
+  for (const auto& group : groups) {
+    if (!IsInterpretedGroup(group.name)) {
+      take.extra_groups.push_back(group);
+      continue;
+    }
+    core::ParameterGroup rest;
+    rest.name = group.name;
+    rest.description = group.description;
+    rest.locked = group.locked;
+    for (const auto& parameter : group.parameters) {
+      if (!IsInterpreted(group.name, parameter)) {
+        rest.parameters.push_back(parameter);
+      } else if (group.name == "MANUFACTURER") {
+        std::string text;
+        for (const auto& s : Strings(parameter)) text += (text.empty() ? "" : "\n") + s;
+        std::string key = parameter.name;  // metadata keys are lower case: manufacturer.company
+        for (char& c : key) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+        take.metadata["manufacturer." + key] = text;
+      }
+    }
+    if (!rest.parameters.empty()) take.extra_groups.push_back(std::move(rest));
+  }
+}
+
 core::Parameter MakeInt16(std::string name, const std::vector<int>& values, bool scalar) {
   core::Parameter parameter;
   parameter.name = std::move(name);

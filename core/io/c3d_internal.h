@@ -12,6 +12,10 @@
 
 #include "core/parameter_group.h"
 
+namespace facecap::core {
+class Take;
+}
+
 namespace facecap::io::c3d {
 
 static_assert(std::endian::native == std::endian::little, "facecap's C3D code assumes a little-endian host");
@@ -96,6 +100,10 @@ bool IsInterpretedGroup(std::string_view group);
 // True when facecap reads `parameter` of `group` into a Take field (and the writer regenerates it),
 // so it must not also be carried in extra_groups.
 bool IsInterpreted(std::string_view group, const core::Parameter& parameter);
+// What the reader keeps of the parameters it does not interpret: whole groups it does not know
+// and the other parameters of those it does into take.extra_groups (written back), MANUFACTURER's
+// text parameters as metadata "manufacturer.<name>".
+void KeepUninterpretedGroups(const std::vector<core::ParameterGroup>& groups, core::Take& take);
 
 // Parameter construction (for the writer) -----------------------------------------------------
 core::Parameter MakeInt16(std::string name, const std::vector<int>& values, bool scalar = false);

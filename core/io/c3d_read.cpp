@@ -72,7 +72,6 @@ class Reader {
   c3d::FrameEvidence GatherFrameEvidence(std::uint64_t frame_bytes, std::uint64_t data_start) const;
   void ReadPoints(core::Take& take);
   void ReadEvents(core::Take& take) const;
-  void KeepGroups(core::Take& take) const;
 
   std::span<const std::uint8_t> bytes_;
   const std::string& source_;
@@ -497,31 +496,6 @@ void Reader::ReadEvents(core::Take& take) const {
   }
 }
 
-void Reader::KeepGroups(core::Take& take) const {
-  for (const auto& group : groups_) {
-    if (!c3d::IsInterpretedGroup(group.name)) {
-      take.extra_groups.push_back(group);
-      continue;
-    }
-    core::ParameterGroup rest;
-    rest.name = group.name;
-    rest.description = group.description;
-    rest.locked = group.locked;
-    for (const auto& parameter : group.parameters) {
-      if (!c3d::IsInterpreted(group.name, parameter)) {
-        rest.parameters.push_back(parameter);
-      } else if (group.name == "MANUFACTURER") {
-        std::string text;
-        for (const auto& s : c3d::Strings(parameter)) text += (text.empty() ? "" : "\n") + s;
-        std::string key = parameter.name;  // metadata keys are lower case: manufacturer.company
-        for (char& c : key) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-        take.metadata["manufacturer." + key] = text;
-      }
-    }
-    if (!rest.parameters.empty()) take.extra_groups.push_back(std::move(rest));
-  }
-}
-
 core::Take Reader::Read() {
   const std::uint64_t size = bytes_.size();
   if (size < kBlock) Fail(size, fmt::format("a 512-byte C3D header (the file has {} bytes)", size));
@@ -538,7 +512,7 @@ core::Take Reader::Read() {
   core::Take take;
   ReadPoints(take);
   ReadEvents(take);
-  KeepGroups(take);
+  c3d::KeepUninterpretedGroups(groups_, take);
   return take;
 }
 
