@@ -125,6 +125,19 @@ SynthesisRun RunSynthesis(const SynthesisRequest& request) {
   return run;
 }
 
+std::string FreshSynthesisStem(const std::filesystem::path& dir, const std::string& name) {
+  for (int n = 1; n <= 10000; ++n) {
+    const std::string stem = n == 1 ? name : name + "-" + std::to_string(n);
+    bool taken = false;
+    for (const char* extension : {".fap", ".c3d", ".trc", ".tsv", ".csv", ".wav", ".TextGrid"}) {
+      std::error_code error;
+      taken = taken || std::filesystem::exists(dir / (stem + extension), error);
+    }
+    if (!taken) return stem;
+  }
+  throw Error(dir.string() + ": " + name + " and 10000 numbered syntheses of it exist already; move some away");
+}
+
 SynthesisFiles SynthesisFiles::AllIn(const std::filesystem::path& dir, const std::string& stem, bool with_speech) {
   SynthesisFiles files;
   const std::string base = (dir / stem).string();

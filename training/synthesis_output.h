@@ -80,6 +80,11 @@ struct SynthesisFiles {
   static SynthesisFiles AllIn(const std::filesystem::path& dir, const std::string& stem, bool with_speech);
 };
 
+// The first of `name`, `name`-2, `name`-3, … of which `dir` holds no synthesis file (.fap, .c3d,
+// .trc, .tsv, .csv, .wav, .TextGrid): a new synthesis never overwrites an earlier one. Throws Error
+// naming `dir` when 10 000 are taken.
+std::string FreshSynthesisStem(const std::filesystem::path& dir, const std::string& name);
+
 // Writes the files asked for (parent folders created; the .fap named after run.name), markers by
 // extension (.c3d, .trc, .tsv). Throws Error for audio or labels of a synthesis without text
 // (label files carry no audio), IoError/Error when a file cannot be written.

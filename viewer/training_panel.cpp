@@ -101,6 +101,10 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   every_emotion_->setObjectName("synthesise_every_emotion");
   every_emotion_->setToolTip("Synthesise the text with every trained model and show the faces side by side "
                              "(the chosen emotion's markers and speech play as the take)");
+  models_folder_ = new QPushButton("Models…", this);
+  models_folder_->setObjectName("models_folder");
+  models_folder_->setToolTip("Synthesise with the models of another folder (trained elsewhere: <emotion>.json files); "
+                             "cancel the dialog to go back to this session's models");
   synth_status_ = new QLabel(this);
   synth_status_->setObjectName("synth_status");
   synth_status_->setWordWrap(true);
@@ -136,6 +140,7 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   synth_row->addWidget(beside_, 1);
   synth_row->addWidget(synthesise_);
   synth_row->addWidget(every_emotion_);
+  synth_row->addWidget(models_folder_);
   synth_layout->addLayout(synth_row);
   auto* blend_row = new QHBoxLayout;
   blend_row->addWidget(new QLabel("blended with", this));
@@ -162,6 +167,10 @@ TrainingPanel::TrainingPanel(StudioContext* context, QWidget* parent) : QWidget(
   connect(cancel_, &QPushButton::clicked, this, &TrainingPanel::Cancel);
   connect(synthesise_, &QPushButton::clicked, this, [this] { Synthesise(); });
   connect(every_emotion_, &QPushButton::clicked, this, [this] { Synthesise(/*every_emotion=*/true); });
+  connect(models_folder_, &QPushButton::clicked, this, [this] {
+    SetModelsFolder(QFileDialog::getExistingDirectory(this, "Folder of trained models (<emotion>.json)",
+                                                      Q(synthesis_models_dir())).toStdString());
+  });
   connect(chart_, &RmseChart::EmotionAdded, this, [this](const QString& emotion) { chart_emotion_->addItem(emotion); });
   connect(chart_emotion_, &QComboBox::currentTextChanged, chart_, [this](const QString& emotion) {
     if (!emotion.isEmpty()) chart_->ShowEmotion(emotion);
@@ -299,7 +308,7 @@ BackgroundJob* TrainingPanel::Train() {
                                  .arg(models->size()).arg(Q(out))
                                  .arg(models->empty() ? 0.0 : models->front().training.seconds, 0, 'f', 1)
                                  .arg(lines.join("; ")));
-      self->ReloadModels();
+      self->SetModelsFolder({});  // the models just written
     };
   });
   connect(train_job_, &BackgroundJob::Progress, this, [this](const QString&, double fraction) {
@@ -340,10 +349,22 @@ void TrainingPanel::OnEvent(const train::TrainEvent& event) {
                        .arg(event.record.train_rmse, 0, 'g', 4).arg(event.record.heldout_rmse, 0, 'g', 4));
 }
 
+fs::path TrainingPanel::synthesis_models_dir() const {
+  return models_folder_override_.empty() ? models_dir() : models_folder_override_;
+}
+
+void TrainingPanel::SetModelsFolder(const fs::path& folder) {
+  models_folder_override_ = folder;
+  synth_status_->clear();
+  ReloadModels();
+  if (!folder.empty() && synth_emotion_->count() > 0)
+    synth_status_->setText(QString("%1 model%2 from %3").arg(synth_emotion_->count()).arg(synth_emotion_->count() == 1 ? "" : "s").arg(Q(folder)));
+}
+
 void TrainingPanel::ReloadModels() {
   const QString current = synth_emotion_->currentText();
   synth_emotion_->clear();
-  const fs::path dir = models_dir();
+  const fs::path dir = synthesis_models_dir();
   std::vector<std::string> names;
   std::error_code error;
   if (fs::is_directory(dir, error))
@@ -372,9 +393,10 @@ BackgroundJob* TrainingPanel::Synthesise(bool every_emotion) {
     ReportError(this, "Cannot synthesise", text.empty() ? "the text is empty" : "no trained model: train first");
     return nullptr;
   }
-  const fs::path model_file = models_dir() / (emotion.toStdString() + ".json");
+  const fs::path models = synthesis_models_dir();
+  const fs::path model_file = models / (emotion.toStdString() + ".json");
   const QString blend = blend_emotion_->currentIndex() > 0 ? blend_emotion_->currentText() : QString();
-  const fs::path blend_file = blend.isEmpty() ? fs::path() : models_dir() / (blend.toStdString() + ".json");
+  const fs::path blend_file = blend.isEmpty() ? fs::path() : models / (blend.toStdString() + ".json");
   const double blend_weight = blend.isEmpty() ? 0.0 : blend_weight_->value();
   const fs::path synth_dir = (context_->session() ? context_->session()->dir() : models_dir().parent_path()) / "synth";
   const fs::path corpus = beside_->isChecked() ? this->corpus() : fs::path();
@@ -388,7 +410,6 @@ BackgroundJob* TrainingPanel::Synthesise(bool every_emotion) {
   std::vector<std::string> grid_emotions;
   if (every_emotion)
     for (int i = 0; i < synth_emotion_->count(); ++i) grid_emotions.push_back(synth_emotion_->itemText(i).toStdString());
-  const fs::path models = models_dir();
   synthesise_->setEnabled(false);
   every_emotion_->setEnabled(false);
   synth_status_->setText(every_emotion ? "synthesising every emotion…" : "synthesising…");
@@ -407,11 +428,12 @@ BackgroundJob* TrainingPanel::Synthesise(bool every_emotion) {
     const train::SpokenSequence& spoken = *run.spoken;
     const std::string& name = run.name;
     control.ThrowIfCancelled();
-    // The files, as `facecap synth` writes them.
-    train::WriteSynthesisFiles(model, run, train::SynthesisFiles::AllIn(synth_dir, name, /*with_speech=*/true));
-    const std::string stem = (synth_dir / name).string();
+    // The files, as `facecap synth` writes them, under a name no earlier synthesis has.
+    const std::string file_name = train::FreshSynthesisStem(synth_dir, name);
+    train::WriteSynthesisFiles(model, run, train::SynthesisFiles::AllIn(synth_dir, file_name, /*with_speech=*/true));
+    const std::string stem = (synth_dir / file_name).string();
     SynthesisTakeInput input;
-    input.id = "synth:" + name;
+    input.id = "synth:" + file_name;
     input.synthesised = train::SynthesisMarkers(model, result.faps);
     input.speech_start_s = spoken.lead_s;
     const core::AudioTrack audio = train::SynthesisAudio(spoken);

@@ -3,8 +3,10 @@
 // train`) on a worker thread with a live chart of the train and held-out RMSE of every component,
 // cancel, and the models written to SESSION/models/<emotion>.json; then synthesises Swedish text in
 // a trained emotion (train::SpeakText + Synthesize, as `facecap synth`) and shows the face in the
-// 3D view, beside a recorded take of the same sentence when the corpus has one. The synthesised
-// utterance's files go to SESSION/synth/<emotion>.{c3d,wav,TextGrid,fap}.
+// 3D view, beside a recorded take of the same sentence when the corpus has one. Synthesis uses the
+// models just trained or those of a folder the user picks (models trained elsewhere). The
+// synthesised utterance's files go to SESSION/synth/<emotion>.{c3d,wav,TextGrid,fap}, numbered
+// <emotion>-2, -3, … when that name is taken: a synthesis never overwrites an earlier one.
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -70,7 +72,13 @@ class TrainingPanel : public QWidget {
   QComboBox* blend_emotion_box() const { return blend_emotion_; }
   QDoubleSpinBox* blend_weight_box() const { return blend_weight_; }
 
-  // Models found in models_dir() (the synthesis emotion list).
+  // The models synthesis uses: those of SetModelsFolder, else models_dir().
+  std::filesystem::path synthesis_models_dir() const;
+  // Synthesise with the models in `folder` (trained elsewhere); empty = the trained ones again
+  // (training also goes back to them when it writes new models). Reloads the emotion list.
+  void SetModelsFolder(const std::filesystem::path& folder);
+  QPushButton* models_folder_button() const { return models_folder_; }
+  // Models found in synthesis_models_dir() (the synthesis emotion list).
   void ReloadModels();
   // Synthesises the text box's text with the chosen emotion's model (blended with the second one
   // when chosen) and shows it; nullptr when nothing started (no model, empty text, a synthesis
@@ -85,7 +93,7 @@ class TrainingPanel : public QWidget {
     std::int64_t frames = 0;                // of the take shown
     std::int64_t synthesised_frames = 0;
     int synthesised_markers = 0;
-    std::filesystem::path markers_file;     // SESSION/synth/<emotion>.c3d
+    std::filesystem::path markers_file;     // SESSION/synth/<emotion>[-N].c3d
     double blend_weight = 0.0;              // of the second emotion, 0 without a blend
   };
   const SynthesisInfo& last_synthesis() const { return last_; }
@@ -105,7 +113,8 @@ class TrainingPanel : public QWidget {
   QListWidget* emotions_;
   OptionForm* options_form_;
   QSpinBox *components_, *iterations_;  // the form's editors of pca.components and fit.max_iterations
-  QPushButton *train_, *cancel_, *synthesise_, *every_emotion_;
+  QPushButton *train_, *cancel_, *synthesise_, *every_emotion_, *models_folder_;
+  std::filesystem::path models_folder_override_;  // SetModelsFolder; empty = models_dir()
   QProgressBar* progress_;
   QLabel *status_, *synth_status_;
   QComboBox *chart_emotion_, *synth_emotion_, *blend_emotion_;

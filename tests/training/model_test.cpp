@@ -269,6 +269,21 @@ TEST(Synthesis, WorkflowRunsAndWritesWhatWasAskedFor) {
   EXPECT_THROW(train::RunSynthesis(both), Error);
 }
 
+// A synthesis name is fresh when no synthesis file of it exists: the studio never overwrites one.
+TEST(Synthesis, FreshStemsSkipEveryNameWithAFile) {
+  test::TempDir dir;
+  EXPECT_EQ(train::FreshSynthesisStem(dir.path(), "happy"), "happy");
+  test::WriteText(dir / "happy.wav", "x");  // any one of its files takes the name
+  EXPECT_EQ(train::FreshSynthesisStem(dir.path(), "happy"), "happy-2");
+  test::WriteText(dir / "happy-2.TextGrid", "x");
+  test::WriteText(dir / "happy-3.c3d", "x");
+  EXPECT_EQ(train::FreshSynthesisStem(dir.path(), "happy"), "happy-4");
+  test::WriteText(dir / "happy-4.json", "x");  // not a synthesis file
+  EXPECT_EQ(train::FreshSynthesisStem(dir.path(), "happy"), "happy-4");
+  EXPECT_EQ(train::FreshSynthesisStem(dir.path(), "happy+sad"), "happy+sad");
+  EXPECT_EQ(train::FreshSynthesisStem(dir / "missing", "sad"), "sad");
+}
+
 TEST(SynthesisRequest, LabelFilesGiveTheirSegmentsAndFramesUpToTwoHours) {
   const train::Model model = SmallModel();
   test::TempDir dir;

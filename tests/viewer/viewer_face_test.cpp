@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
 
 #include <gtest/gtest.h>
 #include <QComboBox>
@@ -17,6 +18,7 @@
 
 #include "core/audio_track.h"
 #include "core/io/audio_file.h"
+#include "core/io/c3d.h"
 #include "core/io/fap_file.h"
 #include "core/io/file_util.h"
 #include "core/mpeg4/fap_table.h"
@@ -29,6 +31,7 @@
 #include "tests/test_support.h"
 #include "tests/viewer/viewer_test_support.h"
 #include "training/model.h"
+#include "training/synthesis_output.h"
 #include "training/trainer.h"
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
@@ -266,6 +269,7 @@ TEST_F(StudioFace, SynthesisBesideItsRecordingAndEveryEmotionSideBySide) {
   ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
   ASSERT_EQ(view->track_count(), 2);
   EXPECT_EQ(view->track(0).label, "synthesised happy");
+  const fs::path first_markers_file = panel->last_synthesis().markers_file;
   EXPECT_EQ(view->track(1).label, "recorded " + panel->last_synthesis().recorded_take.toStdString());
   EXPECT_EQ(view->track(0).faps.frame_count(), panel->last_synthesis().synthesised_frames);
   const prep::CorpusUtterance* shown = nullptr;
@@ -305,7 +309,10 @@ TEST_F(StudioFace, SynthesisBesideItsRecordingAndEveryEmotionSideBySide) {
   ASSERT_EQ(view->track_count(), 2);
   EXPECT_EQ(view->track(0).label, "happy");
   EXPECT_EQ(view->track(1).label, "neutral");
-  EXPECT_EQ(context->take()->id, "synth:happy");
+  // A second happy synthesis in this session: a new name, the first one's files kept.
+  EXPECT_EQ(context->take()->id, "synth:" + panel->last_synthesis().markers_file.stem().string());
+  EXPECT_NE(panel->last_synthesis().markers_file, first_markers_file);
+  EXPECT_TRUE(fs::exists(first_markers_file));
   EXPECT_TRUE(WaitUntil([&] { return view->isVisible(); }, 5000));
   QTest::qWait(50);
   // The moment the happy face is furthest from the neutral one at its lip corner (8.3).
@@ -351,6 +358,58 @@ TEST_F(StudioFace, SynthesisBesideItsRecordingAndEveryEmotionSideBySide) {
   EXPECT_GT(CountPixelsNear(window->marker_view()->gl_widget()->grabFramebuffer(), 60, 220, 90, 40), 200)
       << "the 3D view still draws the synthesised markers";
   EXPECT_TRUE(TakeRecentErrors().isEmpty()) << TakeRecentErrors().join("; ").toStdString();
+}
+
+// Models trained elsewhere: a folder the user picks feeds the synthesis list, and going back
+// shows the session's own. Syntheses never overwrite earlier ones.
+TEST_F(StudioFace, ModelsFromAnotherFolderAndSynthesesThatDoNotOverwrite) {
+  auto window = ShownWindow();
+  StudioContext* context = window->context();
+  ASSERT_TRUE(context->OpenSession(session_));
+  ASSERT_TRUE(window->ShowPanel("training"));
+  TrainingPanel* panel = window->training();
+  panel->ReloadModels();
+  ASSERT_EQ(panel->synth_emotion_box()->count(), 2);
+  const TempDir elsewhere;
+  fs::copy_file(session_ / "models" / "happy.json", elsewhere / "happy.json");
+  panel->SetModelsFolder(elsewhere.path());
+  EXPECT_EQ(panel->synthesis_models_dir(), elsewhere.path());
+  ASSERT_EQ(panel->synth_emotion_box()->count(), 1);
+  EXPECT_EQ(panel->synth_emotion_box()->itemText(0), "happy");
+  EXPECT_FALSE(panel->every_emotion_button()->isEnabled());  // one model: no grid
+
+  const fs::path synth = session_ / "synth";
+  const std::map<std::string, std::string> before = fs::is_directory(synth) ? FileSnapshot(synth) : std::map<std::string, std::string>{};
+  panel->text_box()->setText(QString::fromUtf8("Vi åkte till sjön i går."));
+  bool ok = false;
+  ASSERT_TRUE(WaitForJob(panel->Synthesise(), &ok));
+  ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
+  const fs::path first = panel->last_synthesis().markers_file;
+  ASSERT_TRUE(WaitForJob(panel->Synthesise(), &ok));
+  ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
+  const fs::path second = panel->last_synthesis().markers_file;
+  EXPECT_NE(first, second);
+  EXPECT_EQ(first.parent_path(), synth);
+  const std::string next = train::FreshSynthesisStem(synth, "happy");  // both names are taken now
+  EXPECT_NE(next, first.stem().string());
+  EXPECT_NE(next, second.stem().string());
+  for (const fs::path& made : {first, second})
+    for (const char* extension : {".c3d", ".wav", ".TextGrid", ".fap"})
+      EXPECT_TRUE(fs::exists(fs::path(made).replace_extension(extension))) << made << extension;
+  // Every file that was there before is still there, byte for byte.
+  const auto after = FileSnapshot(synth);
+  for (const auto& [name, bytes] : before) {
+    ASSERT_TRUE(after.count(name)) << name << " was removed";
+    EXPECT_EQ(after.at(name), bytes) << name << " was overwritten";
+  }
+  EXPECT_EQ(after.size(), before.size() + 8);
+  // The same text, the same model: the two syntheses are the same markers under two names.
+  EXPECT_EQ(io::ReadC3d(first).positions, io::ReadC3d(second).positions);
+
+  panel->SetModelsFolder({});
+  EXPECT_EQ(panel->synthesis_models_dir(), session_ / "models");
+  EXPECT_EQ(panel->synth_emotion_box()->count(), 2);
+  EXPECT_TRUE(TakeRecentErrors().isEmpty());
 }
 
 }  // namespace
