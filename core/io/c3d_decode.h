@@ -23,8 +23,10 @@ namespace facecap::io::c3d {
 inline constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
 // Each worker pre-faults the part of the big arrays it is about to write, in one system call:
-// in a VM, taking a page fault per 4 KiB costs about as much as the decoding. (Transparent huge
-// pages were tried and rejected: compaction made the first parse of a process 5× slower.)
+// in a VM, taking a page fault per 4 KiB costs about as much as the decoding. The reader also asks
+// for transparent huge pages over positions and residuals (MADV_HUGEPAGE): reading the 1 GB bench
+// file in fresh processes took 0.95–1.8 s with them against 1.73–1.76 s without (2026-12-21; an
+// earlier try had seen compaction slow a process's first parse 5×, not seen again).
 inline void Prefault(void* data, std::size_t bytes) {
 #if defined(__linux__) && defined(MADV_POPULATE_WRITE)
   constexpr std::uintptr_t kPage = 4096;

@@ -17,6 +17,7 @@
 #include "core/io/file_util.h"
 #include "core/io/mapped_file.h"
 #include "core/log.h"
+#include "core/memory.h"
 
 namespace facecap::io {
 namespace {
@@ -444,6 +445,10 @@ void Reader::ReadPoints(core::Take& take) {
   take.residuals.resize(kept_rows, static_cast<Eigen::Index>(points));
   take.camera_masks.resize(kept_rows, static_cast<Eigen::Index>(points));
   take.flags.resize(kept_rows, static_cast<Eigen::Index>(points));
+  // Huge pages for the two big matrices before their first touch: in this VM a fresh 4 KiB page
+  // costs a hypervisor exit, and first touch, not decoding, bounds the read (bench_c3d).
+  core::AdviseHugePagesFor(take.positions);
+  core::AdviseHugePagesFor(take.residuals);
   std::vector<float*> analog_out(channels);
   bool identity = true;
   for (std::uint64_t c = 0; c < channels; ++c) {
