@@ -30,6 +30,18 @@ bool SameChoice(const FillRequest& a, const FillRequest& b) { return a.method ==
 
 }  // namespace
 
+prep::PrepTake AsPrepTake(const TakeData& take) {
+  prep::PrepTake work;
+  work.id = take.id;
+  work.take_dir = take.dir;
+  work.lab = take.lab;
+  if (take.head) {
+    work.head = *take.head;
+    work.head_pose = take.head_pose;
+  }
+  return work;
+}
+
 FillsResult ComputeFills(const TakeData& take, const prep::SessionContext& context, const std::vector<FillRequest>& requests,
                          const prep::GapFillOptions& options, const JobControl& job) {
   if (requests.empty()) throw Error("nothing to fill: choose a gap or a range first");
@@ -56,14 +68,7 @@ FillsResult ComputeFills(const TakeData& take, const prep::SessionContext& conte
         const std::string& name = take.lab.marker_names[requests[k].marker];
         if (std::find(run.markers.begin(), run.markers.end(), name) == run.markers.end()) run.markers.push_back(name);
       }
-    prep::PrepTake work;
-    work.id = take.id;
-    work.take_dir = take.dir;
-    work.lab = take.lab;
-    if (take.head) {
-      work.head = *take.head;
-      work.head_pose = take.head_pose;
-    }
+    prep::PrepTake work = AsPrepTake(take);
     result.summaries.push_back(prep::RunGapFill(work, context, run));
     const prep::GapFillSummary& summary = result.summaries.back();
     for (std::size_t k : group) {

@@ -63,6 +63,10 @@ struct FillsResult {
 // longer than options.max_gap_s, stay missing (prep's rules; the reports say why). A later
 // request overlapping an earlier one wins. Throws facecap::Error (bad marker or range, no
 // requests) or what RunGapFill throws (OptionsError for a bad option or an unknown donor).
+// The open take as prep's RunGapFill sees it (id, folder, lab markers, head frame and pose): what
+// every fill works on, and what a test compares a fill against.
+prep::PrepTake AsPrepTake(const TakeData& take);
+
 FillsResult ComputeFills(const TakeData& take, const prep::SessionContext& context, const std::vector<FillRequest>& requests,
                          const prep::GapFillOptions& options, const JobControl& job = {});
 

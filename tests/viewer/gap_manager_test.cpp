@@ -75,19 +75,6 @@ fs::path GapSession(const fs::path& out, std::uint64_t salt) {
   return out;
 }
 
-// The open take as prep's RunGapFill sees it in the studio (lab, head frame and pose).
-prep::PrepTake AsPrepTake(const TakeData& take) {
-  prep::PrepTake work;
-  work.id = take.id;
-  work.take_dir = take.dir;
-  work.lab = take.lab;
-  if (take.head) {
-    work.head = *take.head;
-    work.head_pose = take.head_pose;
-  }
-  return work;
-}
-
 const prep::GapReport* ReportOf(const prep::GapFillSummary& summary, const std::string& marker) {
   for (const auto& report : summary.reports)
     if (report.marker == marker) return &report;
