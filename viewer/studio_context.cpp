@@ -1,6 +1,7 @@
 #include "viewer/studio_context.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include <QUndoStack>
 
@@ -177,6 +178,7 @@ BackgroundJob* StudioContext::OpenTake(const std::string& take_id) {
       take_notes_ = opened->notes;
       frame_ = 0;
       const bool reselected = ReselectMarkerByName();
+      ResetTimeRanges();
       emit TakeOpened();
       emit FrameChanged(frame_);
       if (reselected) emit MarkerSelected(selected_marker_);
@@ -283,6 +285,7 @@ bool StudioContext::ShowTake(TakeData take, std::optional<TakeLabels> labels, st
   take_notes_ = notes;
   frame_ = 0;
   const bool reselected = ReselectMarkerByName();
+  ResetTimeRanges();
   emit TakeOpened();
   emit FrameChanged(frame_);
   if (reselected) emit MarkerSelected(selected_marker_);
@@ -297,6 +300,7 @@ void StudioContext::ReplaceTakeData(TakeData take) {
   take.info = std::move(take_->info);
   take_ = std::make_unique<TakeData>(std::move(take));
   frame_ = std::clamp<std::int64_t>(frame_, 0, std::max<std::int64_t>(take_->frames() - 1, 0));
+  ResetTimeRanges();
   emit TakeOpened();
   emit FrameChanged(frame_);
   if (take_->HasHead()) emit HeadFrameReady();
@@ -317,7 +321,40 @@ void StudioContext::CloseTake() {
   audio_.reset();
   take_notes_.clear();
   frame_ = 0;
+  ResetTimeRanges();
   if (had) emit TakeClosed();
+}
+
+double StudioContext::duration_s() const { return take_ ? take_->lab.duration_s() : 0.0; }
+
+void StudioContext::ResetTimeRanges() {
+  view_range_ = {0.0, duration_s()};
+  time_selection_ = {};
+}
+
+void StudioContext::SetViewRange(double t0_s, double t1_s) {
+  if (!take_ || !std::isfinite(t0_s) || !std::isfinite(t1_s)) return;
+  const double d = duration_s();
+  constexpr double kNarrowest_s = 0.05;
+  const double width = std::clamp(t1_s - t0_s, kNarrowest_s, std::max(d, kNarrowest_s));
+  TimeRange range;
+  range.t0_s = std::clamp(t0_s, 0.0, std::max(0.0, d - width));
+  range.t1_s = range.t0_s + width;
+  if (range == view_range_) return;
+  view_range_ = range;
+  emit ViewRangeChanged();
+}
+
+void StudioContext::SetTimeSelection(double t0_s, double t1_s) {
+  TimeRange range;
+  if (take_ && std::isfinite(t0_s) && std::isfinite(t1_s)) {
+    const double d = duration_s();
+    range = {std::clamp(std::min(t0_s, t1_s), 0.0, d), std::clamp(std::max(t0_s, t1_s), 0.0, d)};
+    if (range.empty()) range = {};
+  }
+  if (range == time_selection_) return;
+  time_selection_ = range;
+  emit TimeSelectionChanged();
 }
 
 double StudioContext::time_s() const { return take_ && take_->rate_hz() > 0 ? frame_ / take_->rate_hz() : 0.0; }

@@ -119,6 +119,22 @@ class StudioContext : public QObject {
   void SetFrame(std::int64_t frame);       // clamped; emits FrameChanged when it changes
   void SelectMarker(int marker);           // -1 = none
   void SetCoordinates(CoordinateFrame coordinates);
+  // The stretch of take time every time-based view shows (the timeline, the graph pane): views
+  // follow ViewRangeChanged, so zooming one zooms all. Clamped into the take, at least 50 ms wide;
+  // a new take shows all of it.
+  struct TimeRange {
+    double t0_s = 0.0, t1_s = 0.0;
+    bool empty() const { return !(t1_s > t0_s); }
+    bool operator==(const TimeRange&) const = default;
+  };
+  const TimeRange& view_range() const { return view_range_; }
+  void SetViewRange(double t0_s, double t1_s);  // emits ViewRangeChanged when it changes
+  // The time selection (Praat's selection: what "play selection" plays and "zoom to selection"
+  // shows), empty when nothing is selected. Clamped into the take; cleared with the take.
+  const TimeRange& time_selection() const { return time_selection_; }
+  void SetTimeSelection(double t0_s, double t1_s);  // t1 <= t0 clears; emits TimeSelectionChanged
+  void ClearTimeSelection() { SetTimeSelection(0.0, 0.0); }
+  double duration_s() const;  // the open take's duration (s), 0 without a take
   // Panels that changed take samples or labels call these so every view redraws.
   void NotifyTakeEdited();
   void NotifyLabelsEdited();
@@ -142,6 +158,8 @@ class StudioContext : public QObject {
   void SavingChanged(bool saving);
   void FrameChanged(std::int64_t frame);
   void MarkerSelected(int marker);
+  void ViewRangeChanged();
+  void TimeSelectionChanged();
   void CoordinatesChanged();
   void TakeEdited();
   void LabelsEdited();
@@ -172,6 +190,8 @@ class StudioContext : public QObject {
   bool ReselectMarkerByName();  // true when the row changed
   std::vector<std::string> selected_takes_;
   CoordinateFrame coordinates_ = CoordinateFrame::kLab;
+  TimeRange view_range_, time_selection_;
+  void ResetTimeRanges();  // a new take or none: all of it in view, nothing selected
 };
 
 }  // namespace facecap::viewer

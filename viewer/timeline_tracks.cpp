@@ -31,8 +31,9 @@ TimelineTracks::TimelineTracks(StudioContext* context, QWidget* parent) : QWidge
   setAutoFillBackground(false);
   connect(context_, &StudioContext::TakeOpened, this, [this] {
     ReloadTake();
-    ResetView();
+    FollowViewRange();
   });
+  connect(context_, &StudioContext::ViewRangeChanged, this, &TimelineTracks::FollowViewRange);
   connect(context_, &StudioContext::TakeClosed, this, &TimelineTracks::ReloadTake);
   connect(context_, &StudioContext::TakeEdited, this, &TimelineTracks::ReloadTake);
   connect(context_, &StudioContext::HeadFrameReady, this, &TimelineTracks::Invalidate);
@@ -67,11 +68,12 @@ void TimelineTracks::ReloadTake() {
   Invalidate();
 }
 
-void TimelineTracks::SetView(double t0_s, double t1_s) {
-  const double d = duration_s();
-  const double width = std::clamp(t1_s - t0_s, 0.05, std::max(d, 0.05));
-  view_t0_ = std::clamp(t0_s, 0.0, std::max(0.0, d - width));
-  view_t1_ = view_t0_ + width;
+void TimelineTracks::SetView(double t0_s, double t1_s) { context_->SetViewRange(t0_s, t1_s); }
+
+void TimelineTracks::FollowViewRange() {
+  const StudioContext::TimeRange& range = context_->view_range();
+  view_t0_ = range.empty() ? 0.0 : range.t0_s;
+  view_t1_ = range.empty() ? 1.0 : range.t1_s;
   Invalidate();
 }
 

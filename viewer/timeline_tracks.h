@@ -37,6 +37,7 @@ class TimelineTracks : public QWidget {
   // Vertical centre of a row: "ruler", an audio channel's name, a tier name, "curves", "gaps";
   // -1 when no such row is shown.
   int RowCentre(const QString& row) const;
+  // The view is the context's view range (shared with the graph pane): these set it.
   void SetView(double t0_s, double t1_s);
   void ResetView();
   // A proposed edit shown dashed over the curves (cleaning preview); empty positions clear it.
@@ -73,6 +74,7 @@ class TimelineTracks : public QWidget {
   };
 
   void Layout();
+  void FollowViewRange();  // the context's view range changed
   const Row* RowAt(int y) const;
   // The boundary (right edge of an interval) within a few pixels of x in tier row `tier`.
   Hit BoundaryNear(int tier, double x) const;
