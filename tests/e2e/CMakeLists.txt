@@ -2,7 +2,7 @@
 add_library(facecap_e2e_support STATIC e2e_support.cpp)
 target_include_directories(facecap_e2e_support PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(facecap_e2e_support PUBLIC facecap_core)
-target_compile_definitions(facecap_e2e_support PRIVATE FACECAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_compile_definitions(facecap_e2e_support PRIVATE FACECAP_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FACECAP_CLI="$<TARGET_FILE:facecap>")
 
 # The demo it runs ends by rendering seven videos (about a minute on 2 cores, more when shared).
 facecap_add_test(cli_test SOURCES cli_test.cpp DEPS facecap_core nlohmann_json::nlohmann_json LABEL e2e TIMEOUT 900)

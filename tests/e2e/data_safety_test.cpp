@@ -21,17 +21,12 @@ namespace {
 
 namespace fs = std::filesystem;
 
-BoundedRun Facecap(std::vector<std::string> args) {
-  args.insert(args.begin(), FACECAP_CLI);
-  return RunBounded(args, 2048);
-}
-
 // A simulated one-sentence session and a few files to aim outputs at; the whole suite shares it.
 class DataSafety : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     root_ = new TempDir();
-    const BoundedRun sim = Facecap({"simulate", "--out", Session().string(), "--sentences", "2", "--emotions", "happy",
+    const BoundedRun sim = RunFacecap({"simulate", "--out", Session().string(), "--sentences", "2", "--emotions", "happy",
                                     "--seed", "3", "--quiet"});
     ASSERT_EQ(sim.exit_code, 0) << sim.output;
   }
@@ -41,7 +36,7 @@ class DataSafety : public ::testing::Test {
 
   // Runs a command that must be refused: exit 1, `expected` in its message, nothing else changed.
   static void ExpectRefused(const std::vector<std::string>& args, const std::string& expected) {
-    const BoundedRun run = Facecap(args);
+    const BoundedRun run = RunFacecap(args);
     EXPECT_EQ(run.exit_code, 1) << run.output;
     EXPECT_EQ(run.signal, 0);
     EXPECT_NE(run.output.find(expected), std::string::npos) << "expected \"" << expected << "\" in: " << run.output;
@@ -57,7 +52,7 @@ TEST_F(DataSafety, AnExistingOutputFileIsReplacedOnlyWithForce) {
   WriteText(out, "the user's own file\n");
   ExpectRefused({"convert", Markers().string(), out.string()}, "already exists; pass --force");
   EXPECT_EQ(ReadText(out), "the user's own file\n");
-  const BoundedRun forced = Facecap({"convert", Markers().string(), out.string(), "--force"});
+  const BoundedRun forced = RunFacecap({"convert", Markers().string(), out.string(), "--force"});
   ASSERT_EQ(forced.exit_code, 0) << forced.output;
   EXPECT_NE(ReadText(out).find("PathFileType"), std::string::npos);  // a TRC now
 
@@ -128,7 +123,7 @@ TEST_F(DataSafety, SimulateNeverWritesIntoARecordedSessionAndReplacesOnlyItsOwn)
   fs::copy(Session(), simulated, fs::copy_options::recursive);
   ExpectRefused({"simulate", "--out", simulated.string(), "--sentences", "1", "--emotions", "happy", "--quiet"},
                 "already holds a simulated session; pass --force");
-  const BoundedRun forced = Facecap(
+  const BoundedRun forced = RunFacecap(
       {"simulate", "--out", simulated.string(), "--sentences", "1", "--emotions", "happy", "--force", "--quiet"});
   ASSERT_EQ(forced.exit_code, 0) << forced.output;
   EXPECT_TRUE(fs::exists(simulated / "takes" / "s001-happy-1" / "take.json"));
@@ -158,7 +153,7 @@ TEST_F(DataSafety, AStaleCorpusTemporaryIsRemovedByTheNextExport) {
   const fs::path live = dir_ / ("corpus.h5.tmp-" + std::to_string(getpid()) + "-3");
   WriteText(stale, "half a corpus");
   WriteText(live, "another writer's corpus");
-  const BoundedRun prep = Facecap({"prep", Session().string(), "--truth-labels", "--test-sentences", "1", "--out",
+  const BoundedRun prep = RunFacecap({"prep", Session().string(), "--truth-labels", "--test-sentences", "1", "--out",
                                    corpus.string(), "--quiet"});
   ASSERT_EQ(prep.exit_code, 0) << prep.output;
   EXPECT_TRUE(fs::exists(corpus));
@@ -169,11 +164,11 @@ TEST_F(DataSafety, AStaleCorpusTemporaryIsRemovedByTheNextExport) {
 TEST_F(DataSafety, UsageErrorsExitOneAndHelpExitsZero) {
   for (const std::vector<std::string>& args : std::vector<std::vector<std::string>>{
            {"convert"}, {"--no-such-flag"}, {"info", (dir_ / "missing.c3d").string()}, {"simulate", "--rate", "x"}}) {
-    const BoundedRun run = Facecap(args);
+    const BoundedRun run = RunFacecap(args);
     EXPECT_EQ(run.exit_code, 1) << args.front() << ": " << run.output;
   }
-  EXPECT_EQ(Facecap({"prep", "--help"}).exit_code, 0);
-  EXPECT_EQ(Facecap({"--version"}).exit_code, 0);
+  EXPECT_EQ(RunFacecap({"prep", "--help"}).exit_code, 0);
+  EXPECT_EQ(RunFacecap({"--version"}).exit_code, 0);
 }
 
 TEST_F(DataSafety, NumericOptionsOutOfRangeAreRefusedByName) {
@@ -194,7 +189,7 @@ TEST_F(DataSafety, NumericOptionsOutOfRangeAreRefusedByName) {
 TEST_F(DataSafety, TakesListsAReadOnlySession) {
   const fs::path session = dir_ / "readonly";
   fs::copy(Session(), session, fs::copy_options::recursive);
-  ASSERT_EQ(Facecap({"takes", session.string()}).exit_code, 0);  // writes the catalog (WAL)
+  ASSERT_EQ(RunFacecap({"takes", session.string()}).exit_code, 0);  // writes the catalog (WAL)
   const std::string catalog = ReadText(session / "catalog.sqlite");
   // Read-only for everyone; as root, the listing runs as nobody (root ignores permissions).
   ASSERT_EQ(std::system(("chmod -R a-w,a+rX " + Quote(session) + " && chmod a+rx " + Quote(dir_.path())).c_str()), 0);
@@ -224,14 +219,14 @@ TEST_F(DataSafety, AnUnreadableTakeJsonIsReportedAndTheOtherTakesGoOn) {
     } else {
       WriteText(take_json, broken);
     }
-    const BoundedRun takes = Facecap({"takes", session.string()});
+    const BoundedRun takes = RunFacecap({"takes", session.string()});
     EXPECT_EQ(takes.exit_code, 0) << takes.output;
     EXPECT_NE(takes.output.find("s002-happy-1"), std::string::npos) << takes.output;
     EXPECT_NE(takes.output.find("unreadable"), std::string::npos) << takes.output;
     EXPECT_NE(takes.output.find(take_json.string()), std::string::npos) << takes.output;
 
     const fs::path report = dir / "report.json";
-    const BoundedRun prep = Facecap({"prep", session.string(), "--truth-labels", "--test-sentences", "0", "--report",
+    const BoundedRun prep = RunFacecap({"prep", session.string(), "--truth-labels", "--test-sentences", "0", "--report",
                                      report.string(), "--quiet"});
     EXPECT_EQ(prep.exit_code, 0) << prep.output;
     EXPECT_EQ(prep.output.find("internal error"), std::string::npos) << prep.output;

@@ -94,4 +94,9 @@ TrackerProcess::~TrackerProcess() {
   }
 }
 
+BoundedRun RunFacecap(std::vector<std::string> args, std::size_t address_space_mib) {
+  args.insert(args.begin(), FACECAP_CLI);
+  return RunBounded(args, address_space_mib);
+}
+
 }  // namespace facecap::test

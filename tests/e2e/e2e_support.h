@@ -25,6 +25,9 @@ struct BoundedRun {
 };
 // Runs `argv` (argv[0] a path, no shell) with its address space limited to `address_space_mib`.
 BoundedRun RunBounded(const std::vector<std::string>& argv, std::size_t address_space_mib);
+// The built `facecap` CLI with `args`, bounded the same way (2 GiB: far above what any command
+// needs for the tests' inputs, so an unbounded allocation shows as a failed run, not a swap storm).
+BoundedRun RunFacecap(std::vector<std::string> args, std::size_t address_space_mib = 2048);
 
 // `facecap tracker-sim` in the background on an ephemeral port, read from its log once it
 // listens. SIGTERM and reaped on destruction.

@@ -21,11 +21,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-BoundedRun Facecap(std::vector<std::string> args) {
-  args.insert(args.begin(), FACECAP_CLI);
-  return RunBounded(args, 2048);
-}
-
 struct Cut {
   int marker;
   std::int64_t first, frames;
@@ -35,7 +30,7 @@ class FillCli : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     root_ = new TempDir();
-    const BoundedRun sim = Facecap({"simulate", "--out", (root_->path() / "session").string(), "--sentences", "1",
+    const BoundedRun sim = RunFacecap({"simulate", "--out", (root_->path() / "session").string(), "--sentences", "1",
                                     "--emotions", "happy", "--seed", "5", "--quiet"});
     ASSERT_EQ(sim.exit_code, 0) << sim.output;
     core::Take take = io::ReadC3d(root_->path() / "session" / "takes" / "s001-happy-1" / "markers.c3d");
@@ -64,7 +59,7 @@ class FillCli : public ::testing::Test {
   static fs::path Input() { return root_->path() / "gappy.c3d"; }
 
   static void ExpectRefused(const std::vector<std::string>& args, const std::string& expected) {
-    const BoundedRun run = Facecap(args);
+    const BoundedRun run = RunFacecap(args);
     EXPECT_EQ(run.exit_code, 1) << run.output;
     EXPECT_NE(run.output.find(expected), std::string::npos) << "expected \"" << expected << "\" in: " << run.output;
   }
@@ -80,7 +75,7 @@ std::vector<Cut> FillCli::cuts_;
 
 TEST_F(FillCli, FillsWritesFlagsAndReportsEveryGap) {
   const fs::path out = dir_ / "filled.c3d", report = dir_ / "report.json";
-  const BoundedRun run = Facecap({"fill", Input().string(), out.string(), "--max-gap", "1.5", "--report", report.string()});
+  const BoundedRun run = RunFacecap({"fill", Input().string(), out.string(), "--max-gap", "1.5", "--report", report.string()});
   ASSERT_EQ(run.exit_code, 0) << run.output;
   core::Take filled = io::ReadC3d(out);
   ASSERT_EQ(filled.frame_count(), original_->frame_count());
@@ -124,14 +119,14 @@ TEST_F(FillCli, FillsWritesFlagsAndReportsEveryGap) {
 
   // The same fill to TRC: a second reader shows the same values (TRC keeps 5 decimals of mm).
   const fs::path trc = dir_ / "filled.trc";
-  ASSERT_EQ(Facecap({"fill", Input().string(), trc.string(), "--max-gap", "1.5", "--quiet"}).exit_code, 0);
+  ASSERT_EQ(RunFacecap({"fill", Input().string(), trc.string(), "--max-gap", "1.5", "--quiet"}).exit_code, 0);
   const core::Take as_trc = io::ReadTrc(trc);
   for (const Cut& cut : cuts_)
     for (std::int64_t f = cut.first; f < cut.first + cut.frames; ++f)
       EXPECT_LT((as_trc.Position(f, cut.marker) - filled.Position(f, cut.marker)).norm(), 1e-3f);
   // Filling the filled file again keeps its flags (read from its side file) and changes nothing.
   const fs::path again = dir_ / "again.c3d";
-  ASSERT_EQ(Facecap({"fill", out.string(), again.string(), "--quiet"}).exit_code, 0);
+  ASSERT_EQ(RunFacecap({"fill", out.string(), again.string(), "--quiet"}).exit_code, 0);
   const nlohmann::json again_flags = nlohmann::json::parse(ReadText(again.string() + ".flags.json"));
   EXPECT_EQ(again_flags["runs"], flags["runs"]);
 }
@@ -139,7 +134,7 @@ TEST_F(FillCli, FillsWritesFlagsAndReportsEveryGap) {
 TEST_F(FillCli, MethodsAndMarkersAreHonoured) {
   const fs::path out = dir_ / "pchip.c3d", report = dir_ / "pchip.json";
   const std::string only = original_->marker_names[cuts_[0].marker];
-  ASSERT_EQ(Facecap({"fill", Input().string(), out.string(), "--method", "pchip", "--markers", only, "--report",
+  ASSERT_EQ(RunFacecap({"fill", Input().string(), out.string(), "--method", "pchip", "--markers", only, "--report",
                      report.string(), "--quiet"})
                 .exit_code,
             0);
@@ -165,9 +160,9 @@ TEST_F(FillCli, BadOptionsAndOutputsAreRefusedByName) {
   ExpectRefused({"fill", in, out, "--pchip-max-gap", "3", "--max-gap", "1"}, "--max-gap");
   ExpectRefused({"fill", in, (dir_ / "out.wav").string()}, "extension");
   EXPECT_FALSE(fs::exists(out));
-  ASSERT_EQ(Facecap({"fill", in, out, "--quiet"}).exit_code, 0);
+  ASSERT_EQ(RunFacecap({"fill", in, out, "--quiet"}).exit_code, 0);
   ExpectRefused({"fill", in, out}, "--force");
-  EXPECT_EQ(Facecap({"fill", in, out, "--quiet", "--force"}).exit_code, 0);
+  EXPECT_EQ(RunFacecap({"fill", in, out, "--quiet", "--force"}).exit_code, 0);
   // prep has the same flags, checked before any work.
   ExpectRefused({"prep", (root_->path() / "session").string(), "--max-gap", "-1"}, "--max-gap");
   ExpectRefused({"prep", (root_->path() / "session").string(), "--method", "magic"}, "--method");
@@ -197,7 +192,7 @@ TEST_F(FillCli, FillsAMotiveCsvExport) {
   }
   const fs::path in = dir_ / "take.csv", out = dir_ / "take.c3d", report = dir_ / "r.json";
   WriteText(in, text);
-  const BoundedRun run = Facecap({"fill", in.string(), out.string(), "--report", report.string()});
+  const BoundedRun run = RunFacecap({"fill", in.string(), out.string(), "--report", report.string()});
   ASSERT_EQ(run.exit_code, 0) << run.output;
   const core::Take filled = io::ReadC3d(out);
   ASSERT_EQ(filled.FindMarker("B"), 1);

@@ -23,11 +23,7 @@ namespace fs = std::filesystem;
 constexpr std::size_t kAddressSpaceMib = 2048;
 constexpr long kPeakRssBoundKib = 200 * 1024;
 
-BoundedRun Facecap(const std::vector<std::string>& args) {
-  std::vector<std::string> argv = {FACECAP_CLI};
-  argv.insert(argv.end(), args.begin(), args.end());
-  return RunBounded(argv, kAddressSpaceMib);
-}
+BoundedRun Facecap(const std::vector<std::string>& args) { return RunFacecap(args, kAddressSpaceMib); }
 
 // exit 1 from a facecap::Error (not a crash, not out of memory), naming each of `words`.
 void ExpectCleanRefusal(const BoundedRun& run, const std::vector<std::string>& words) {

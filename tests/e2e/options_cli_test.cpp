@@ -20,18 +20,13 @@ namespace {
 
 namespace fs = std::filesystem;
 
-BoundedRun Facecap(std::vector<std::string> args) {
-  args.insert(args.begin(), FACECAP_CLI);
-  return RunBounded(args, 2048);
-}
-
 nlohmann::json ReadJson(const fs::path& path) { return nlohmann::json::parse(io::ReadFileBytes(path)); }
 
 class OptionsCli : public ::testing::Test {
  protected:
   void SetUp() override {
     session_ = dir_.path() / "session";
-    const BoundedRun sim = Facecap({"simulate", "--out", session_.string(), "--sentences", "3", "--emotions", "happy",
+    const BoundedRun sim = RunFacecap({"simulate", "--out", session_.string(), "--sentences", "3", "--emotions", "happy",
                                     "--seed", "11", "--quiet"});
     ASSERT_EQ(sim.exit_code, 0) << sim.output;
   }
@@ -51,7 +46,7 @@ TEST_F(OptionsCli, PrepConfigValuesReachTheTakeHistoryAndTheReport) {
   const fs::path report = dir_.path() / "report.json";
   // --cutoff on the command line overrides the file's filter.cutoff_hz. SESSION comes after a
   // list flag (--stages): a list takes one comma-separated argument, not the positional after it.
-  const BoundedRun prep = Facecap({"prep", "--quiet", "--config", config.string(), "--cutoff", "9", "--report",
+  const BoundedRun prep = RunFacecap({"prep", "--quiet", "--config", config.string(), "--cutoff", "9", "--report",
                                    report.string(), "--stages", "head,gaps,filter,sync,labels,faps,export",
                                    session_.string()});
   ASSERT_EQ(prep.exit_code, 0) << prep.output;
@@ -85,7 +80,7 @@ TEST_F(OptionsCli, ABadConfigIsRefusedNamingFileKeyAndExpectedBeforeAnythingIsWr
   const fs::path config = dir_.path() / "prep.json";
   Write(config, R"({"sync": {"max_jitter_ms": -1}})");
   const std::string before = io::ReadFileBytes(session_ / "takes" / "s001-happy-1" / "take.json");
-  const BoundedRun prep = Facecap({"prep", session_.string(), "--quiet", "--config", config.string()});
+  const BoundedRun prep = RunFacecap({"prep", session_.string(), "--quiet", "--config", config.string()});
   EXPECT_EQ(prep.exit_code, 1) << prep.output;
   EXPECT_NE(prep.output.find(config.string() + ": key sync.max_jitter_ms: expected a number > 0, got -1"),
             std::string::npos)
@@ -94,7 +89,7 @@ TEST_F(OptionsCli, ABadConfigIsRefusedNamingFileKeyAndExpectedBeforeAnythingIsWr
   EXPECT_FALSE(fs::exists(session_ / "corpus.h5"));
 
   Write(config, R"({"gap_fill": {"max_gap": 2}})");
-  const BoundedRun unknown = Facecap({"prep", session_.string(), "--quiet", "--config", config.string()});
+  const BoundedRun unknown = RunFacecap({"prep", session_.string(), "--quiet", "--config", config.string()});
   EXPECT_EQ(unknown.exit_code, 1);
   EXPECT_NE(unknown.output.find("unknown key \"gap_fill.max_gap\" (did you mean \"gap_fill.max_gap_s\"?)"),
             std::string::npos)
@@ -102,12 +97,12 @@ TEST_F(OptionsCli, ABadConfigIsRefusedNamingFileKeyAndExpectedBeforeAnythingIsWr
 }
 
 TEST_F(OptionsCli, TrainConfigValuesReachTheTrainReport) {
-  const BoundedRun prep = Facecap({"prep", session_.string(), "--quiet", "--truth-labels", "--test-sentences", "1"});
+  const BoundedRun prep = RunFacecap({"prep", session_.string(), "--quiet", "--truth-labels", "--test-sentences", "1"});
   ASSERT_EQ(prep.exit_code, 0) << prep.output;
   const fs::path config = dir_.path() / "train.json";
   Write(config, R"({"pca": {"components": 3}, "fit.max_iterations": 4, "fit": {"patience": 2}, "seed": 5})");
   const fs::path report = dir_.path() / "train_report.json";
-  const BoundedRun train = Facecap({"train", (session_ / "corpus.h5").string(), "--out", (dir_.path() / "models").string(),
+  const BoundedRun train = RunFacecap({"train", (session_ / "corpus.h5").string(), "--out", (dir_.path() / "models").string(),
                                     "--quiet", "--config", config.string(), "--patience", "3", "--report",
                                     report.string()});
   ASSERT_EQ(train.exit_code, 0) << train.output;

@@ -80,7 +80,10 @@ TEST(StudioCaptureDay, RecordsMarkersAndAudioThenTrimsPrepsAndTrains) {
   panel->audio_server_box()->setText(QString::fromStdString(sound_card.server()));
   QSignalSpy streaming(panel->worker(), &RecordingWorker::Streaming);
   QSignalSpy started(panel->worker(), &RecordingWorker::TakeStarted);
-  QSignalSpy finished(panel->worker(), &RecordingWorker::TakeFinished);
+  // The panel's TakeRecorded, not the worker's TakeFinished: the worker emits from its own thread,
+  // so a spy on it can fire before the panel has advanced the prompt in the GUI thread, and the
+  // next click would record the same prompt again.
+  QSignalSpy finished(panel, &RecordingPanel::TakeRecorded);
   QSignalSpy failed(panel->worker(), &RecordingWorker::TakeFailed);
   ASSERT_TRUE(panel->ConnectSource());
   ASSERT_TRUE(WaitUntil([&] { return streaming.count() > 0; }, 15000)) << TakeRecentErrors().join("; ").toStdString();
