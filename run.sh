@@ -49,6 +49,8 @@ build_jobs() { echo "${FACECAP_JOBS:-$(nproc)}"; }
 build() {
   local launcher=()
   command -v ccache >/dev/null && launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache)
+  # Paths relative to the checkout in ccache's keys, so a second clone elsewhere reuses the objects.
+  export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}" CCACHE_NOHASHDIR="${CCACHE_NOHASHDIR:-1}"
   cmake -S . -B build -DCMAKE_BUILD_TYPE=Release \
     -DFACECAP_BUILD_VIEWER="${FACECAP_BUILD_VIEWER:-ON}" "${launcher[@]}" >/dev/null
   cmake --build build -j "$(build_jobs)"
