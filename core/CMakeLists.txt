@@ -5,7 +5,7 @@ facecap_add_library(facecap_core
     # MPEG-4 facial animation and articulation models
     mpeg4/fap_table.cpp mpeg4/fapu.cpp mpeg4/fap_map.cpp articulation/cohen_massaro.cpp articulation/second_order.cpp
     # Speech: espeak-ng front end, phone sets and viseme maps
-    speech/espeak_frontend.cpp speech/viseme_map.cpp speech/prompts.cpp
+    speech/espeak_frontend.cpp speech/viseme_map.cpp speech/prompts.cpp speech/acoustics.cpp
     io/file_util.cpp io/output_paths.cpp io/json_text.cpp io/json_fields.cpp io/byte_codec.cpp io/registry.cpp
     # C3D
     io/c3d.cpp io/c3d_read.cpp io/c3d_decode.cpp io/c3d_frame_count.cpp io/c3d_write.cpp io/mapped_file.cpp

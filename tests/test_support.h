@@ -6,6 +6,7 @@
 #include <optional>
 #include <random>
 #include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -35,6 +36,11 @@ class TempDir {
  private:
   std::filesystem::path path_;
 };
+
+// `path` in single quotes, for a shell command line.
+std::string Quote(const std::filesystem::path& path);
+// Runs a shell command to completion; its exit status and output (stdout and stderr).
+std::pair<int, std::string> RunCommand(const std::string& command);
 
 std::string ReadText(const std::filesystem::path& path);
 void WriteText(const std::filesystem::path& path, const std::string& text);

@@ -32,17 +32,6 @@ using namespace textgrid_test;
 
 bool PraatOnPath() { return std::system("command -v praat >/dev/null 2>&1") == 0; }
 
-std::string RunCommand(const std::string& command) {
-  std::string output;
-  FILE* pipe = ::popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return output;
-  char buffer[4096];
-  std::size_t n = 0;
-  while ((n = std::fread(buffer, 1, sizeof buffer, pipe)) > 0) output.append(buffer, n);
-  ::pclose(pipe);
-  return output;
-}
-
 constexpr const char* kPraatReadScript = R"(form Read
     sentence path
 endform
@@ -128,7 +117,7 @@ TEST(TextGridPraatPeer, PraatReadsWhatWeWriteInEveryStyle) {
       const std::filesystem::path path = dir / ("peer" + std::to_string(files++) + ".TextGrid");
       io::WriteTextGrid(grid, path, style);
       SCOPED_TRACE(path.string() + "\n" + io::DecodeText(io::ReadFileBytes(path), "x"));
-      const std::string report = RunCommand("praat --run '" + (dir / "read.praat").string() + "' '" + path.string() + "'");
+      const std::string report = test::RunCommand("praat --run '" + (dir / "read.praat").string() + "' '" + path.string() + "'").second;
       ASSERT_TRUE(io::StartsWith(report, "tiers ")) << report;
       Annotation seen = ParsePraatReport(report);
       ASSERT_EQ(seen.tiers.size(), grid.tiers.size()) << report;
@@ -162,7 +151,7 @@ Save as text file: dir$ + "/long.TextGrid"
 Save as short text file: dir$ + "/short.TextGrid"
 Save as chronological text file: dir$ + "/chrono.TextGrid"
 )");
-  const std::string output = RunCommand("praat --run '" + (dir / "write.praat").string() + "' '" + dir.path().string() + "'");
+  const std::string output = test::RunCommand("praat --run '" + (dir / "write.praat").string() + "' '" + dir.path().string() + "'").second;
   const std::pair<const char*, TextGridStyle> files[] = {
       {"long.TextGrid", TextGridStyle::kLong}, {"short.TextGrid", TextGridStyle::kShort}, {"chrono.TextGrid", TextGridStyle::kChronological}};
   Annotation first;

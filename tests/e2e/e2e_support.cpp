@@ -19,19 +19,6 @@ namespace facecap::test {
 
 namespace fs = std::filesystem;
 
-std::string Quote(const fs::path& path) { return "'" + path.string() + "'"; }
-
-std::pair<int, std::string> RunCommand(const std::string& command) {
-  std::string out;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  if (!pipe) return {-1, out};
-  std::array<char, 4096> buffer{};
-  std::size_t got = 0;
-  while ((got = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) out.append(buffer.data(), got);
-  const int raw = pclose(pipe);
-  return {WIFEXITED(raw) ? WEXITSTATUS(raw) : -1, out};
-}
-
 BoundedRun RunBounded(const std::vector<std::string>& argv, std::size_t address_space_mib) {
   BoundedRun run;
   char output_template[] = "/tmp/facecap-bounded-XXXXXX";

@@ -8,12 +8,10 @@
 #include <vector>
 
 #include "core/take.h"
+#include "tests/test_support.h"  // Quote, RunCommand
 
 namespace facecap::test {
 
-std::string Quote(const std::filesystem::path& path);
-// Runs a shell command to completion; returns its exit status and output (stdout and stderr).
-std::pair<int, std::string> RunCommand(const std::string& command);
 
 // One run of a program under an address-space limit (RLIMIT_AS, as `ulimit -v`), for the tests
 // that feed facecap hostile input: how it ended, what it printed and its peak resident memory.
