@@ -12,7 +12,7 @@ set(CMAKE_AUTOMOC ON)
 facecap_add_library(facecap_viewer
   SOURCES
     studio_context.cpp session_document.cpp take_document.cpp take_edits.cpp frame_geometry.cpp
-    label_document.cpp waveform.cpp background_job.cpp error_report.cpp screenshot.cpp
+    label_document.cpp waveform.cpp acoustic_rows.cpp background_job.cpp error_report.cpp screenshot.cpp
     offscreen_gl.cpp vtk_gl_widget.cpp marker_scene.cpp marker_view.cpp
     takes_table_model.cpp session_browser.cpp new_session_dialog.cpp session_details_dialog.cpp session_form.cpp
     playback_clock.cpp audio_playback.cpp timeline_tracks.cpp timeline_panel.cpp
