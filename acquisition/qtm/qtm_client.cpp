@@ -283,8 +283,13 @@ bool QtmClient::HandleFrame(Frame frame, bool datagram) {
     have_offset_ = true;
   }
   const double latency_ms = static_cast<double>(offset - min_offset_ns_) / 1e6;
-  recent_ns_.push_back(frame.received_ns);
-  while (!recent_ns_.empty() && recent_ns_.front() < frame.received_ns - 1'000'000'000) recent_ns_.pop_front();
+  // The tracker's clock when it stamps its frames, else the receive clock. A clock that does not
+  // advance (a new capture, or a tracker repeating one stamp) starts the count again, so the
+  // window never holds more than a second of frames.
+  const std::int64_t clock_ns = frame.timestamp_us > 0 ? frame.timestamp_us * 1000 : frame.received_ns;
+  if (!recent_ns_.empty() && clock_ns <= recent_ns_.back()) recent_ns_.clear();
+  recent_ns_.push_back(clock_ns);
+  while (recent_ns_.front() <= clock_ns - 1'000'000'000) recent_ns_.pop_front();
   const auto rate_hz = static_cast<double>(recent_ns_.size());
   lock.unlock();
   // Never blocks the socket reader on a slow consumer: a full queue drops its oldest, counted.

@@ -159,7 +159,9 @@ class QtmClient : public MarkerSource {
   std::optional<std::uint32_t> last_frame_number_;
   std::int64_t min_offset_ns_ = 0;
   bool have_offset_ = false;
-  std::deque<std::int64_t> recent_ns_;  // receive times over the last second, for rate_hz
+  // Times (ns) of the frames received in the last second, for rate_hz: on the tracker's clock
+  // (its timestamps), so a busy receiver that reads a burst late still shows the true rate.
+  std::deque<std::int64_t> recent_ns_;
   std::optional<StreamShape> shape_;    // of the current connection's parameters; I/O thread only
 };
 

@@ -177,11 +177,12 @@ TEST(QtmClient, UdpStreamDeliversEveryFrameOfTheTake) {
   while (std::chrono::steady_clock::now() < deadline && !HasEvent(events, SourceEvent::Kind::kCaptureStopped)) {
     if (auto frame = client.NextFrame(20ms)) frames.push_back(std::move(*frame));
     for (auto& e : client.TakeEvents()) events.push_back(e);
-    // Well into the 1.5 s capture, the last second holds `rate` frames.
+    // Well into the 1.5 s capture, the tracker's last second holds `rate` frames (counted on the
+    // tracker's timestamps, so however late this loop reads them).
     if (rate_hz == 0.0 && frames.size() >= 260) rate_hz = client.status().rate_hz;
   }
   while (auto frame = client.NextFrame(50ms)) frames.push_back(std::move(*frame));
-  EXPECT_NEAR(rate_hz, 200.0, 20.0);
+  EXPECT_EQ(rate_hz, 200.0);
   ASSERT_EQ(frames.size(), static_cast<std::size_t>(take.frame_count()));
   for (std::size_t row = 0; row < frames.size(); ++row) {
     const Frame& f = frames[row];
