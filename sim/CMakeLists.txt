@@ -2,6 +2,6 @@ facecap_add_library(facecap_sim
   SOURCES
     actor.cpp articulators.cpp articulation.cpp head_motion.cpp tracker_model.cpp sync_signal.cpp
     actor_realistic.cpp realistic_face.cpp skin_slide.cpp
-    session_audio.cpp session_writer.cpp simulator.cpp
+    session_audio.cpp aligner_errors.cpp session_writer.cpp simulator.cpp
   DEPS facecap_core
   PRIVATE_DEPS PkgConfig::LTC)

@@ -164,6 +164,7 @@ void RealisticActorOptions::Check() const {
               "must be in [0, 1]");
   for (double fraction : {forehead_slide_raise, forehead_slide_lower, forehead_slide_squeeze, ear_slide_jaw})
     CheckOption(in(fraction, 0, 1), "realistic actor", "forehead_slide_* / ear_slide_jaw", fraction, "must be in [0, 1]");
+  aligner.Check();
 }
 
 RealisticActor MakeRealisticActor(const RealisticActorOptions& options, std::mt19937_64& rng) {

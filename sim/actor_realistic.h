@@ -21,6 +21,7 @@
 
 #include "core/emotion.h"
 #include "core/marker_layout.h"
+#include "sim/aligner_errors.h"
 #include "sim/articulators.h"
 
 namespace facecap::sim {
@@ -64,6 +65,8 @@ struct RealisticActorOptions {
   double forehead_slide_lower = 0.30; // … and of a brow lowering (down)
   double forehead_slide_squeeze = 0.30;  // … and towards the midline with the corrugator (brow squeeze)
   double ear_slide_jaw = 0.03;        // ear references move forward by this fraction of the jaw opening (and half of it down)
+  // The realistic session's forced aligner: a real one's mistakes besides its jitter.
+  AlignerErrorOptions aligner;
   void Check() const;
 };
 

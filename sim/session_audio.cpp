@@ -106,7 +106,7 @@ std::vector<SessionAudio> RenderAudio(const SimulationOptions& options, const Se
 }
 
 core::Annotation AlignerLabels(const SessionAudio& audio, const SessionClock& clock, double jitter_s,
-                               std::mt19937_64& rng) {
+                               const AlignerErrorOptions& errors, std::mt19937_64& rng) {
   const double scale = 1.0 + 1e-6 * clock.drift_ppm;
   std::uniform_real_distribution<double> jitter(-jitter_s, jitter_s);
   core::Annotation labels;
@@ -121,12 +121,15 @@ core::Annotation AlignerLabels(const SessionAudio& audio, const SessionClock& cl
     for (std::size_t k = 1; k < truth.size(); ++k) bounds.push_back(to_audio(truth[k].start_s) + jitter(rng));
     for (std::size_t k = 1; k < bounds.size(); ++k) bounds[k] = std::max(bounds[k], bounds[k - 1] + 0.01);
     const double start = to_audio(truth.front().start_s), end = to_audio(truth.back().end_s);
+    std::vector<core::Interval> utterance;
     for (std::size_t k = 0; k < truth.size(); ++k) {
       const double a = k == 0 ? start : bounds[k - 1], b = k + 1 < truth.size() ? bounds[k] : end;
       // The leading and trailing silences are the aligner's "" (no speech); inner pauses "sil".
       const bool edge = k == 0 || k + 1 == truth.size();
-      phones.intervals.push_back({a, std::max(b, a + 1e-3), edge ? "" : (truth[k].label == "_" ? "sil" : truth[k].label)});
+      utterance.push_back({a, std::max(b, a + 1e-3), edge ? "" : (truth[k].label == "_" ? "sil" : truth[k].label)});
     }
+    ApplyAlignerErrors(utterance, errors, rng);
+    phones.intervals.insert(phones.intervals.end(), utterance.begin(), utterance.end());
     for (const auto& word : take->truth.words.intervals)
       if (!word.label.empty()) words.intervals.push_back({to_audio(word.start_s), to_audio(word.end_s), word.label});
   }

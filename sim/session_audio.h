@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "core/annotation.h"
+#include "sim/aligner_errors.h"
 #include "sim/session_writer.h"
 #include "sim/simulated_take.h"
 #include "sim/simulator.h"
@@ -31,8 +32,9 @@ std::vector<SessionAudio> RenderAudio(const SimulationOptions& options, const Se
                                       const std::vector<SimulatedTake>& takes, std::mt19937_64& rng);
 
 // Words and phones of every capture in `audio`, in that file's own time, with the boundary error
-// of a forced aligner (uniform ±jitter, order kept).
+// of a forced aligner (uniform ±jitter, order kept) and its larger mistakes (sim/aligner_errors.h;
+// AlignerErrorOptions::None() for none).
 core::Annotation AlignerLabels(const SessionAudio& audio, const SessionClock& clock, double jitter_s,
-                               std::mt19937_64& rng);
+                               const AlignerErrorOptions& errors, std::mt19937_64& rng);
 
 }  // namespace facecap::sim

@@ -238,7 +238,11 @@ SimulationSummary Simulate(const SimulationOptions& options, const JobControl& j
   job.Report("audio", 0.8);
   const SessionClock clock = PlanSession(options, takes, session_rng);
   std::vector<SessionAudio> audio = RenderAudio(options, clock, takes, session_rng);
-  for (auto& file : audio) file.aligner_labels = AlignerLabels(file, clock, options.aligner_jitter_s, session_rng);
+  // The realistic session's aligner also makes a real one's mistakes; the simple one only jitters.
+  const AlignerErrorOptions aligner_errors =
+      options.actor_model == ActorModel::kRealistic ? options.realistic.aligner : AlignerErrorOptions::None();
+  for (auto& file : audio)
+    file.aligner_labels = AlignerLabels(file, clock, options.aligner_jitter_s, aligner_errors, session_rng);
 
   core::SessionInfo info;
   info.name = options.out_dir.filename().string();

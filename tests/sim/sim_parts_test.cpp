@@ -1,6 +1,8 @@
 // The simulator's parts on their own: head motion bounds, the tracker model (noise, gaps,
 // unlabelled fragments, ghosts, swaps), the actor's geometry and the sync signal helpers.
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <map>
 
 #include <gtest/gtest.h>
@@ -8,6 +10,7 @@
 #include "core/data_dir.h"
 #include "core/error.h"
 #include "sim/actor.h"
+#include "sim/aligner_errors.h"
 #include "sim/head_motion.h"
 #include "sim/sync_signal.h"
 #include "sim/tracker_model.h"
@@ -178,6 +181,85 @@ TEST(SyncSignal, PulsesCarrySubSampleEdgesAndTimecodesCount) {
   EXPECT_EQ((SmpteTimecode{0, 0, 0, 0}.Plus(-1, 30).ToString()), "23:59:59:29");
   options.ltc_fps = 29;
   EXPECT_THROW(options.Check(), OptionsError);
+}
+
+// One long utterance: leading silence, 3 000 phones of 30, 90 or 200 ms, trailing silence.
+std::vector<core::Interval> ManyPhones(std::mt19937_64& rng) {
+  std::vector<core::Interval> phones = {{0.0, 0.5, ""}};
+  const double lengths[] = {0.030, 0.090, 0.200};
+  for (int k = 0; k < 3000; ++k) {
+    const double start = phones.back().end_s;
+    phones.push_back({start, start + lengths[rng() % 3], "p" + std::to_string(k)});
+  }
+  phones.push_back({phones.back().end_s, phones.back().end_s + 0.5, ""});
+  return phones;
+}
+
+TEST(AlignerErrors, MisplaceMergeAndSplitAtTheirRatesAndKeepTheTierWhole) {
+  auto rng = test::Rng(31);
+  std::vector<core::Interval> phones = ManyPhones(rng);
+  const std::vector<core::Interval> truth = phones;
+  const sim::AlignerErrorOptions options;  // the realistic defaults
+  const sim::AlignerErrorCounts counts = sim::ApplyAlignerErrors(phones, options, rng);
+  // Binomial counts: within 4 σ of the rate.
+  auto near_rate = [](int hits, int trials, double rate) {
+    const double sigma = std::sqrt(trials * rate * (1 - rate));
+    return std::abs(hits - trials * rate) <= 4 * sigma;
+  };
+  EXPECT_NEAR(counts.short_phones, 1000, 100);
+  EXPECT_TRUE(near_rate(counts.merged, counts.short_phones, options.merge_rate)) << counts.merged << " of " << counts.short_phones;
+  EXPECT_NEAR(counts.long_phones, 1000, 100);
+  EXPECT_TRUE(near_rate(counts.split, counts.long_phones, options.split_rate)) << counts.split << " of " << counts.long_phones;
+  // A few boundaries have no room to move 30 ms (between two 30 ms phones): a little under the rate.
+  EXPECT_LE(counts.misplaced, counts.boundaries * options.misplaced_boundary_rate + 4 * std::sqrt(counts.boundaries * 0.08));
+  EXPECT_GE(counts.misplaced, counts.boundaries * options.misplaced_boundary_rate * 0.6);
+  EXPECT_EQ(phones.size(), truth.size() - counts.merged + counts.split);
+  // Still one contiguous tier over the same span, every phone at least 1 ms, the silences kept.
+  EXPECT_EQ(phones.front().label, "");
+  EXPECT_EQ(phones.front().start_s, truth.front().start_s);
+  EXPECT_EQ(phones.back().end_s, truth.back().end_s);
+  EXPECT_EQ(phones.back().label, "");
+  for (std::size_t k = 1; k < phones.size(); ++k) {
+    ASSERT_EQ(phones[k].start_s, phones[k - 1].end_s) << k;
+    ASSERT_GT(phones[k].end_s - phones[k].start_s, 1e-3) << k;
+  }
+  // Boundaries the errors moved are 30–80 ms from where they were: measured against the truth's
+  // nearest boundary, the share within 20 ms is what evaluations of real aligners report.
+  std::vector<double> truth_bounds;
+  for (std::size_t k = 1; k < truth.size(); ++k) truth_bounds.push_back(truth[k].start_s);
+  int within_20ms = 0;
+  for (std::size_t k = 1; k < phones.size(); ++k) {
+    const auto at = std::lower_bound(truth_bounds.begin(), truth_bounds.end(), phones[k].start_s);
+    double nearest = 1e9;
+    if (at != truth_bounds.end()) nearest = *at - phones[k].start_s;
+    if (at != truth_bounds.begin()) nearest = std::min(nearest, phones[k].start_s - *(at - 1));
+    within_20ms += nearest <= 0.020;
+  }
+  const double share = static_cast<double>(within_20ms) / (phones.size() - 1);
+  std::printf("aligner errors: %d/%d boundaries misplaced, %d/%d short phones merged, %d/%d long split; %.1f %% of "
+              "boundaries within 20 ms of a true one\n",
+              counts.misplaced, counts.boundaries, counts.merged, counts.short_phones, counts.split, counts.long_phones,
+              100 * share);
+  EXPECT_GT(share, 0.85);
+  EXPECT_LT(share, 0.95);
+}
+
+TEST(AlignerErrors, NoneChangesNothingAndDrawsNothing) {
+  auto rng = test::Rng(32);
+  std::vector<core::Interval> phones = ManyPhones(rng);
+  const std::vector<core::Interval> before = phones;
+  const std::mt19937_64 state = rng;
+  const sim::AlignerErrorCounts counts = sim::ApplyAlignerErrors(phones, sim::AlignerErrorOptions::None(), rng);
+  EXPECT_EQ(counts.merged + counts.split + counts.misplaced, 0);
+  EXPECT_TRUE(rng == state);  // simple-actor sessions stay what they were
+  ASSERT_EQ(phones.size(), before.size());
+  for (std::size_t k = 0; k < phones.size(); ++k) EXPECT_EQ(phones[k].start_s, before[k].start_s);
+  sim::AlignerErrorOptions bad;
+  bad.merge_rate = 1.5;
+  EXPECT_THROW(sim::ApplyAlignerErrors(phones, bad, rng), OptionsError);
+  bad = {};
+  bad.misplaced_max_s = 0.01;  // below misplaced_min_s
+  EXPECT_THROW(bad.Check(), OptionsError);
 }
 
 }  // namespace
