@@ -164,7 +164,21 @@ void RealisticActorOptions::Check() const {
               "must be in [0, 1]");
   for (double fraction : {forehead_slide_raise, forehead_slide_lower, forehead_slide_squeeze, ear_slide_jaw})
     CheckOption(in(fraction, 0, 1), "realistic actor", "forehead_slide_* / ear_slide_jaw", fraction, "must be in [0, 1]");
+  CheckOption(in(gesture_lead_min_s, -0.1, 0.2), "realistic actor", "gesture_lead_min_s", gesture_lead_min_s,
+              "must be in [-0.1, 0.2]");
+  CheckOption(in(gesture_lead_max_s, gesture_lead_min_s, 0.2), "realistic actor", "gesture_lead_max_s",
+              gesture_lead_max_s, "must be in [gesture_lead_min_s, 0.2]");
+  CheckOption(in(gesture_jitter_s, 0, 0.05), "realistic actor", "gesture_jitter_s", gesture_jitter_s, "must be in [0, 0.05]");
   aligner.Check();
+}
+
+std::vector<double> DrawGestureShifts(std::size_t boundaries, const RealisticActorOptions& options, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> lead(options.gesture_lead_min_s, options.gesture_lead_max_s);
+  std::normal_distribution<double> jitter(0.0, 1.0);
+  const double utterance_lead = lead(rng);
+  std::vector<double> shifts(boundaries);
+  for (double& shift : shifts) shift = -utterance_lead + options.gesture_jitter_s * std::clamp(jitter(rng), -3.0, 3.0);
+  return shifts;
 }
 
 RealisticActor MakeRealisticActor(const RealisticActorOptions& options, std::mt19937_64& rng) {

@@ -65,6 +65,12 @@ struct RealisticActorOptions {
   double forehead_slide_lower = 0.30; // … and of a brow lowering (down)
   double forehead_slide_squeeze = 0.30;  // … and towards the midline with the corrugator (brow squeeze)
   double ear_slide_jaw = 0.03;        // ear references move forward by this fraction of the jaw opening (and half of it down)
+  // The articulation's own clock: per utterance the gestures lead the sound by a time drawn from
+  // [gesture_lead_min_s, gesture_lead_max_s], and every phone boundary moves by a further normal
+  // error of σ gesture_jitter_s (clipped at 3 σ), so the phones an aligner finds in the audio and
+  // the movements they label do not share one clock.
+  double gesture_lead_min_s = 0.010, gesture_lead_max_s = 0.060;
+  double gesture_jitter_s = 0.015;
   // The realistic session's forced aligner: a real one's mistakes besides its jitter.
   AlignerErrorOptions aligner;
   void Check() const;
@@ -92,6 +98,9 @@ struct UtteranceEmotion {
   double rate_factor = 1.0;           // speaking rate × this
   double articulation_factor = 1.0;   // oral articulation gain × this
 };
+
+// Per phone boundary (n phones: n + 1 boundaries), how far the gestures are from the sound (s).
+std::vector<double> DrawGestureShifts(std::size_t boundaries, const RealisticActorOptions& options, std::mt19937_64& rng);
 
 // Draws the utterance's emotion; speech times are filled in later by PlaceEnvelope.
 UtteranceEmotion DrawUtteranceEmotion(core::Emotion emotion, const RealisticActorOptions& options, std::mt19937_64& rng);

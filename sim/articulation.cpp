@@ -1,6 +1,8 @@
 #include "sim/articulation.h"
 
+#include <algorithm>
 #include <cmath>
+#include <string>
 
 #include "core/articulation/second_order.h"
 #include "core/error.h"
@@ -35,6 +37,19 @@ bool ParseArticulationModel(const std::string& text, ArticulationModel& model) {
   return true;
 }
 
+std::vector<double> GestureBoundaries(const std::vector<double>& acoustic_s, const std::vector<double>& shift_s,
+                                      double min_gap_s) {
+  if (shift_s.size() != acoustic_s.size())
+    throw Error("gesture_shift_s has " + std::to_string(shift_s.size()) + " entries for " +
+                std::to_string(acoustic_s.size()) + " phone boundaries");
+  std::vector<double> times(acoustic_s.size());
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    times[k] = std::max(acoustic_s[k] + shift_s[k], 0.0);
+    if (k > 0) times[k] = std::max(times[k], times[k - 1] + min_gap_s);
+  }
+  return times;
+}
+
 ArticulatedTake Articulate(const ArticulationInput& input, const Actor& actor, const core::VisemeMap& visemes,
                            const FaceShapeBasis& basis) {
   const core::SpokenUtterance& utterance = *input.utterance;
@@ -56,15 +71,22 @@ ArticulatedTake Articulate(const ArticulationInput& input, const Actor& actor, c
   const int silence = visemes.silence_class();
   take.phones = {"phones", core::TierKind::kInterval, 0.0, end_s, {}, {}};
   take.words = {"words", core::TierKind::kInterval, 0.0, end_s, {}, {}};
-  take.segments.push_back({0.0, input.pre_roll_s, silence});
+  // The sound's boundaries, and the gestures' (the same unless the actor keeps its own clock).
+  std::vector<double> acoustic;
+  for (const auto& phone : utterance.phones) acoustic.push_back(input.pre_roll_s + phone.start_s);
+  const double speech_end = input.pre_roll_s + utterance.duration_s();
+  acoustic.push_back(speech_end);
+  const std::vector<double> gesture =
+      input.gesture_shift_s.empty() ? acoustic : GestureBoundaries(acoustic, input.gesture_shift_s);
+  take.segments.push_back({0.0, gesture.front(), silence});
   take.phones.intervals.push_back({0.0, input.pre_roll_s, "_"});
-  for (const auto& phone : utterance.phones) {
+  for (std::size_t k = 0; k < utterance.phones.size(); ++k) {
+    const auto& phone = utterance.phones[k];
     const double start = input.pre_roll_s + phone.start_s, stop = input.pre_roll_s + phone.end_s;
-    take.segments.push_back({start, stop, *visemes.Lookup(core::PhoneSet::kEspeakSwedish, phone.phone)});
+    take.segments.push_back({gesture[k], gesture[k + 1], *visemes.Lookup(core::PhoneSet::kEspeakSwedish, phone.phone)});
     take.phones.intervals.push_back({start, stop, phone.phone});
   }
-  const double speech_end = input.pre_roll_s + utterance.duration_s();
-  take.segments.push_back({speech_end, end_s, silence});
+  take.segments.push_back({gesture.back(), end_s, silence});
   take.phones.intervals.push_back({speech_end, end_s, "_"});
   double cursor = 0.0;
   for (const auto& word : utterance.words) {

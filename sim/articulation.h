@@ -50,7 +50,18 @@ struct ArticulationInput {
   // When set, used instead of EmotionStyle::For(emotion) (the realistic actor passes a style
   // blended by the utterance's intensity, with its posture held elsewhere).
   const EmotionStyle* style = nullptr;
+  // The articulation's own clock (the realistic actor): boundary k of the utterance's phones (the
+  // start of phone k; k = 0 is the speech onset, k = n its end) is where the sound has it plus
+  // gesture_shift_s[k] — negative when the lips move before the sound, as they mostly do. The
+  // segments that drive the articulators use these times; the phones (what an aligner finds in
+  // the audio) keep the sound's. Empty: both share the sound's clock (the simple actor).
+  std::vector<double> gesture_shift_s;
 };
+
+// Gesture boundary times: the sound's boundaries `acoustic_s` (ascending) shifted by `shift_s`
+// (same size), kept in order with at least `min_gap_s` between neighbours.
+std::vector<double> GestureBoundaries(const std::vector<double>& acoustic_s, const std::vector<double>& shift_s,
+                                      double min_gap_s = 0.010);
 
 // Throws Error naming the phones the viseme map does not know.
 ArticulatedTake Articulate(const ArticulationInput& input, const Actor& actor, const core::VisemeMap& visemes,

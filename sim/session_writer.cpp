@@ -141,6 +141,18 @@ void WriteRealisticTruth(const core::MarkerLayout& layout, const SimulatedTake& 
     slide += "\n";
   }
   io::WriteFileAtomically(truth_dir / "reference_slide.csv", slide);
+  // The movements' own clock: the phones at the times their gestures have (segments and phones
+  // correspond one to one, the pre- and post-roll silences included).
+  core::LabelTier gestures = take.truth.phones;
+  gestures.name = "gestures";
+  for (std::size_t k = 0; k < gestures.intervals.size() && k < take.truth.segments.size(); ++k) {
+    gestures.intervals[k].start_s = take.truth.segments[k].start_s;
+    gestures.intervals[k].end_s = take.truth.segments[k].end_s;
+  }
+  core::Annotation gesture_grid;
+  gesture_grid.end_s = take.markers.duration_s();
+  gesture_grid.tiers = {std::move(gestures)};
+  io::WriteTextGrid(gesture_grid, truth_dir / "gestures.TextGrid");
   const UtteranceEmotion& e = truth.emotion;
   nlohmann::ordered_json json{{"primary", core::ToString(e.primary)},
                               {"intensity", e.intensity},

@@ -33,6 +33,7 @@ std::uint64_t MixSeed(std::uint64_t seed, std::uint64_t index) {
 // The realistic actor draws from streams of its own (seed ^ this salt), so the simple actor's
 // streams — and every file of a default simulation — stay as they were.
 constexpr std::uint64_t kRealisticSalt = 0x5EA1157AC7012345ULL;
+constexpr std::uint64_t kGestureTimingSalt = 0x6E57C0DE71A1ULL;  // the realistic actor's gesture clock
 
 struct Context {
   const SimulationOptions* options;
@@ -86,6 +87,11 @@ void SimulateTake(const Context& context, std::size_t index, SimulatedTake& take
   input.post_roll_s = options.post_roll_s;
   input.model = options.articulation;
   input.style = context.realistic ? &style : nullptr;
+  if (context.realistic) {
+    // Its own stream, so the actor's other draws are what they were before timing was added.
+    std::mt19937_64 timing_rng(MixSeed(options.seed ^ kGestureTimingSalt, index));
+    input.gesture_shift_s = DrawGestureShifts(take.speech.phones.size() + 1, context.realistic->options, timing_rng);
+  }
   take.truth = Articulate(input, *context.actor, *context.visemes, *context.basis);
   if (context.realistic)
     ApplyRealisticFace(*context.realistic, *context.actor, *context.action_basis, take.truth, take.realistic, actor_rng);

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "core/error.h"
+#include "core/io/textgrid.h"
 #include "core/marker_layout.h"
 #include "sim/actor_realistic.h"
 #include "sim/skin_slide.h"
@@ -307,6 +308,39 @@ TEST(RealisticActorOptions, BadCombinationsFailBeforeAnyWork) {
     EXPECT_NE(std::string(e.what()).find("mix_probability"), std::string::npos) << e.what();
   }
   EXPECT_FALSE(fs::exists(dir.path() / "s" / "session.json"));
+}
+
+// The movements keep their own clock: the gestures lead the sound by 10–60 ms per utterance, and
+// each boundary differs by a further ≈ 15 ms, so the aligner's labels (from the audio) and the
+// articulation do not share one clock.
+TEST_F(RealisticActor, GesturesLeadTheSoundOnTheirOwnClock) {
+  const sim::RealisticActorOptions defaults;
+  int takes = 0;
+  double pooled_sd = 0.0;
+  for (int s = 0; s < kSentences; ++s) {
+    const core::Annotation phones = io::ReadTextGrid(Truth(s, Emotion::kHappy) / "phones.TextGrid");
+    const core::Annotation gestures = io::ReadTextGrid(Truth(s, Emotion::kHappy) / "gestures.TextGrid");
+    const core::LabelTier* sound = phones.FindTier("phones");
+    const core::LabelTier* moves = gestures.FindTier("gestures");
+    ASSERT_TRUE(sound && moves);
+    ASSERT_EQ(sound->intervals.size(), moves->intervals.size());
+    std::vector<double> shifts;  // the speech's boundaries (not the take's start and end)
+    for (std::size_t k = 1; k < sound->intervals.size(); ++k) {
+      ASSERT_EQ(sound->intervals[k].label, moves->intervals[k].label);
+      shifts.push_back(moves->intervals[k].start_s - sound->intervals[k].start_s);
+    }
+    double mean = 0.0, square = 0.0;
+    for (double d : shifts) mean += d / shifts.size();
+    for (double d : shifts) square += (d - mean) * (d - mean) / (shifts.size() - 1);
+    // The lead, within what the 3 σ clip and the 10 ms order rule can add.
+    EXPECT_LT(mean, -defaults.gesture_lead_min_s + 0.01) << s;
+    EXPECT_GT(mean, -defaults.gesture_lead_max_s - 0.01) << s;
+    pooled_sd += std::sqrt(square);
+    ++takes;
+  }
+  pooled_sd /= takes;
+  std::printf("gestures: boundaries' own spread %.1f ms (σ %.0f ms drawn)\n", 1e3 * pooled_sd, 1e3 * defaults.gesture_jitter_s);
+  EXPECT_NEAR(pooled_sd, defaults.gesture_jitter_s, 0.005);
 }
 
 }  // namespace
