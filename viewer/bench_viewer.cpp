@@ -3,6 +3,8 @@
 // when the take opens — and prep's head frame, which the studio computes in a second job), and
 // the per-frame update of the 3D view for 300 markers (frame geometry, VTK scene,
 // and a full render of the GL widget), against the 60 fps budget of 16.7 ms.
+// The graph pane (viewer/graph_pane.h) painting an hour-long take at 1 280 px: two markers overlaid,
+// four plots; after a view change (column envelopes recomputed) and for a cursor move (cached).
 // Needs a display for the render benchmark: run as `xvfb-run -a build/bin/bench_viewer`.
 #include <benchmark/benchmark.h>
 
@@ -20,6 +22,8 @@
 #include "prep/pipeline.h"
 #include "sim/simulator.h"
 #include "viewer/frame_geometry.h"
+#include "viewer/graph_pane.h"
+#include "viewer/studio_context.h"
 #include "viewer/marker_scene.h"
 #include "viewer/take_document.h"
 #include "viewer/vtk_gl_widget.h"
@@ -175,6 +179,42 @@ void BM_FrameRender300(benchmark::State& state) {
 }
 BENCHMARK(BM_FrameRender300)->ArgNames({"trails", "labels"})->Args({0, 0})->Args({1, 0})->Args({0, 1})
     ->Unit(benchmark::kMillisecond)->MinTime(2.0)->UseRealTime();
+
+// An hour at 60 Hz of 29 generated markers (with gaps), two of them in the graph pane at 1280 px.
+void BM_GraphPaintHour(benchmark::State& state) {
+  const bool view_change = state.range(0) != 0;
+  viewer::StudioContext context;
+  bench::GeneratedTakeSpec spec;
+  spec.markers = 29;
+  spec.rate_hz = 60.0;
+  spec.analog_channels = 0;
+  viewer::TakeData take;
+  take.id = "hour";
+  take.synthetic = true;
+  take.lab = bench::GenerateTake(spec);
+  take.roles.assign(29, core::MarkerRole::kOther);
+  take.layout_index.assign(29, -1);
+  context.ShowTake(std::move(take));
+  viewer::GraphPane pane(&context);
+  pane.resize(1280 + 20, 480);
+  pane.show();
+  context.SelectMarker(0);
+  pane.AddMarker(QString::fromStdString(context.take()->lab.marker_names[1]));
+  QApplication::processEvents();
+  if (pane.plots()->Trace(viewer::GraphAxis::kX, 0).points.empty()) state.SkipWithError("nothing plotted");
+  const double duration = context.duration_s();
+  std::int64_t i = 0;
+  for (auto _ : state) {
+    ++i;
+    // A view change shifts the whole take by one frame either way: every envelope is recomputed.
+    if (view_change) context.SetViewRange((i % 2) / 60.0, duration - ((i + 1) % 2) / 60.0);
+    else context.SetFrame(i % context.take()->frames());
+    pane.plots()->repaint();
+  }
+  state.counters["frames"] = static_cast<double>(context.take()->frames());
+  state.counters["columns"] = pane.plots()->PlotRect(viewer::GraphAxis::kX).width();
+}
+BENCHMARK(BM_GraphPaintHour)->ArgNames({"view_change"})->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 }  // namespace
 

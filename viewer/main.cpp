@@ -9,11 +9,13 @@
 #include <cstring>
 
 #include <QApplication>
+#include <QDockWidget>
 #include <QEventLoop>
 #include <QTimer>
 
 #include "viewer/background_job.h"
 #include "viewer/error_report.h"
+#include "viewer/graph_pane.h"
 #include "viewer/main_window.h"
 #include "viewer/marker_view.h"
 #include "viewer/screenshot.h"
@@ -53,6 +55,7 @@ bool OpenState(MainWindow& window, const StudioOptions& options, bool wait) {
   scene.labels = options.labels;
   window.marker_view()->SetOptions(scene);
   if (options.head_frame) context->SetCoordinates(CoordinateFrame::kHead);
+  if (options.graph) window.graph_dock()->show();
   if (options.take.isEmpty() && options.file.isEmpty()) return true;
   if (options.file.isEmpty() && !context->session()->catalog().FindTake(options.take.toStdString())) {
     ReportError(&window, "Cannot open take",
@@ -88,6 +91,16 @@ bool OpenState(MainWindow& window, const StudioOptions& options, bool wait) {
                                                        .arg(QString::fromStdString(context->take()->id), QString::fromStdString(marker)));
     context->SelectMarker(m);
   }, Qt::SingleShotConnection);
+  if (!options.graph_markers.isEmpty() || options.selection) {
+    const QStringList graph_markers = options.graph_markers;
+    const auto selection = options.selection;
+    QObject::connect(context, &StudioContext::TakeOpened, &window, [&window, graph_markers, selection] {
+      for (const QString& name : graph_markers)
+        if (!window.graph()->AddMarker(name))
+          ReportError(nullptr, "Cannot plot marker", QString("take %1 has no marker %2").arg(QString::fromStdString(window.context()->take()->id), name));
+      if (selection) window.context()->SetTimeSelection(selection->first, selection->second);
+    }, Qt::SingleShotConnection);
+  }
   if (!wait) return true;
   bool ok = false;
   QEventLoop loop;

@@ -3,6 +3,7 @@
 #include <QAction>
 #include <QApplication>
 #include <QCloseEvent>
+#include <QDockWidget>
 #include <QFileDialog>
 #include <QLabel>
 #include <QMenuBar>
@@ -22,6 +23,7 @@
 #include "viewer/face_view.h"
 #endif
 #include "viewer/gap_manager.h"
+#include "viewer/graph_pane.h"
 #include "viewer/marker_view.h"
 #include "viewer/new_session_dialog.h"
 #include "viewer/prep_panel.h"
@@ -80,6 +82,16 @@ MainWindow::MainWindow(QWidget* parent) : QMainWindow(parent), context_(new Stud
   AddPanel("prep", "Prep && export", prep_);
   training_ = new TrainingPanel(context_, panels_);
   AddPanel("training", "Training", training_);
+  // The graph pane docks under the window (resizable, can float); hidden until asked for, so the
+  // window's default layout stays as it was.
+  graph_ = new GraphPane(context_, this);
+  graph_dock_ = new QDockWidget("Graph", this);
+  graph_dock_->setObjectName("graph_dock");
+  graph_dock_->setWidget(graph_);
+  addDockWidget(Qt::BottomDockWidgetArea, graph_dock_);
+  graph_dock_->hide();
+  // A range selected on the graph is the cleaning panel's range, as a gap picked in the manager is.
+  connect(graph_, &GraphPane::RangeSelected, cleaning_, [this](qint64 first, qint64 end) { cleaning_->SetRange(first, end); });
 #ifdef FACECAP_HAVE_FACE_VIEW
   connect(training_, &TrainingPanel::FacesReady, face_view_, [this](const std::vector<FaceTrack>& faces) { face_view_->SetTracks(faces); });
 #endif
@@ -304,6 +316,11 @@ void MainWindow::BuildMenus() {
     head->setChecked(context_->coordinates() == CoordinateFrame::kHead);
   });
   view->addAction("&Reset 3D view", QKeySequence("R"), marker_view_, &MarkerView::ResetCamera);
+  QAction* graph = graph_dock_->toggleViewAction();
+  graph->setText("&Graph");
+  graph->setShortcut(QKeySequence("G"));
+  graph->setObjectName("graph_action");
+  view->addAction(graph);
 }
 
 }  // namespace facecap::viewer

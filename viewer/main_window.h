@@ -6,6 +6,7 @@
 #include <QString>
 
 class QAction;
+class QDockWidget;
 class QLabel;
 class QProgressBar;
 class QTabWidget;
@@ -16,6 +17,7 @@ class BackgroundJob;
 class CleaningPanel;
 class FaceView;
 class GapManager;
+class GraphPane;
 class MarkerView;
 class PrepPanel;
 class RecordingPanel;
@@ -45,6 +47,10 @@ class MainWindow : public QMainWindow {
   PrepPanel* prep() const { return prep_; }
   TrainingPanel* training() const { return training_; }
   QTabWidget* panels() const { return panels_; }
+  // The graph pane (viewer/graph_pane.h) in its dock under the window, hidden until View ▸ Graph
+  // (G) shows it; a drag on it gives the cleaning panel its range.
+  GraphPane* graph() const { return graph_; }
+  QDockWidget* graph_dock() const { return graph_dock_; }
 
   // Shows the panel named in studio_options.h kPanelNames; false for an unknown name.
   bool ShowPanel(const QString& name);
@@ -88,6 +94,8 @@ class MainWindow : public QMainWindow {
   RecordingPanel* recording_ = nullptr;
   PrepPanel* prep_ = nullptr;
   TrainingPanel* training_ = nullptr;
+  GraphPane* graph_ = nullptr;
+  QDockWidget* graph_dock_ = nullptr;
   QTabWidget* panels_;
   QProgressBar* progress_;
   QLabel* unsaved_label_ = nullptr;

@@ -31,7 +31,10 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
                                 "once the take is open, make this edit (repeatable, in order): delete:MARKER:FIRST:LAST, "
                                 "swap:MARKER:OTHER:FIRST:LAST, trim:FIRST:LAST, boundary:TIER:INDEX:DELTA_S, label:TIER:INDEX:TEXT, undo, redo",
                                 "OP");
-  parser.addOptions({take, frame, panel, marker, screenshot, size, head, labels, edit});
+  const QCommandLineOption graph("graph", "show the graph pane (View > Graph)");
+  const QCommandLineOption graph_marker("graph-marker", "also plot this marker in the graph pane (repeatable; implies --graph)", "NAME");
+  const QCommandLineOption select("select", "select this stretch of take time (seconds), e.g. 1.5:3.25", "T0:T1");
+  parser.addOptions({take, frame, panel, marker, screenshot, size, head, labels, edit, graph, graph_marker, select});
   auto fail = [&](const QString& message) -> std::optional<StudioOptions> {
     std::fprintf(stderr, "facecap-studio: error: %s\n", qUtf8Printable(message));
     *exit_code = 2;
@@ -99,6 +102,18 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
     if (const QString problem = CheckScriptedEdit(op); !problem.isEmpty()) return fail(problem);
   if (!options.edits.isEmpty() && options.take.isEmpty() && options.file.isEmpty()) return fail("--edit needs --take or a FILE");
   if (!options.edits.isEmpty() && !options.screenshot.isEmpty()) return fail("--edit cannot be combined with --screenshot");
+  options.graph_markers = parser.values(graph_marker);
+  options.graph = parser.isSet(graph) || !options.graph_markers.isEmpty();
+  if (!options.graph_markers.isEmpty() && options.take.isEmpty() && options.file.isEmpty()) return fail("--graph-marker needs --take or a FILE");
+  if (parser.isSet(select)) {
+    const QStringList parts = parser.value(select).split(':');
+    bool ok0 = false, ok1 = false;
+    const double t0 = parts.size() == 2 ? parts[0].toDouble(&ok0) : 0.0, t1 = parts.size() == 2 ? parts[1].toDouble(&ok1) : 0.0;
+    if (!ok0 || !ok1 || !(t0 >= 0.0) || !(t1 > t0))
+      return fail("--select " + parser.value(select) + ": expected T0:T1 in seconds with 0 <= T0 < T1, e.g. 1.5:3.25");
+    if (options.take.isEmpty() && options.file.isEmpty()) return fail("--select needs --take or a FILE");
+    options.selection = std::make_pair(t0, t1);
+  }
   return options;
 }
 

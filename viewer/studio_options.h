@@ -2,7 +2,9 @@
 // facecap-studio's command line:
 //   facecap-studio [SESSION|FILE] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE]
 //                  [--marker NAME] [--size WxH] [--head-frame] [--labels] [--edit OP]...
+//                  [--graph] [--graph-marker NAME]... [--select T0:T1]
 #include <optional>
+#include <utility>
 
 #include <QString>
 #include <QStringList>
@@ -25,6 +27,11 @@ struct StudioOptions {
   int width = 1400, height = 900;
   bool head_frame = false;
   bool labels = false;
+  // The graph pane shown (View ▸ Graph), with these markers pinned beside the selected one, and a
+  // time selection [t0, t1] s (seconds of take time).
+  bool graph = false;
+  QStringList graph_markers;
+  std::optional<std::pair<double, double>> selection;
   // Edits made once the take is open (viewer/scripted_edits.h), in order.
   QStringList edits;
 };

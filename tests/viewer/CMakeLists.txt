@@ -53,6 +53,10 @@ endif()
 # against prep's own RunGapFill, one undo per fill.
 facecap_add_test(gap_manager_test SOURCES gap_manager_test.cpp viewer_test_support.cpp
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
+# The graph pane (issue 19): readouts against the take's samples, the hour-long envelope against
+# brute force, drag/click/wheel on the shared time, fixed and auto scales, the legend.
+facecap_add_test(viewer_graph_test SOURCES viewer_graph_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 300)
 # The perceptual test's listener window: a scripted listener clicks through a seeded stimulus list.
 if(TARGET facecap_listener)
   facecap_add_test(listener_window_test
