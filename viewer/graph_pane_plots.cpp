@@ -277,7 +277,9 @@ void GraphPlots::PaintPlot(QPainter& p, GraphAxis axis, const QRect& plot) const
         path.lineTo(point);
       }
     }
-    p.setPen(QPen(ColorOf(static_cast<int>(i)), i == 0 ? 1.4 : 1.1));
+    // 1 px pens: a wider one goes through Qt's stroker, which took 8 s a paint for two markers'
+    // envelopes of an hour (bench_viewer BM_GraphPaintHour; 8 ms with these).
+    p.setPen(QPen(ColorOf(static_cast<int>(i)), 1.0));
     p.drawPath(path);
   }
   // The current frame, and the mouse's time.

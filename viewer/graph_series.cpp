@@ -106,20 +106,42 @@ ColumnEnvelope ComputeEnvelope(const std::vector<float>& values, const std::vect
   out.marks.assign(static_cast<std::size_t>(columns), 0);
   if (columns == 0 || !(t1_s > t0_s) || !(rate_hz > 0)) return out;
   const auto frames = static_cast<std::int64_t>(values.size());
-  // Only the frames that can fall inside the range; SampleColumn decides exactly.
-  const std::int64_t f0 = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(t0_s * rate_hz)) - 1, 0, frames);
-  const std::int64_t f1 = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::ceil(t1_s * rate_hz)) + 1, 0, frames);
   const double scale = columns / (t1_s - t0_s);
-  for (std::int64_t f = f0; f < f1; ++f) {
-    // SampleColumn inlined: this loop is the whole cost of an hour-long take on screen.
-    const double x = ColumnX(f, rate_hz, t0_s, scale);
-    if (x < 0.0 || x >= columns) continue;
-    const auto c = static_cast<std::size_t>(std::floor(x));
-    out.marks[c] |= MarkOf(states[static_cast<std::size_t>(f)]);
-    const float v = values[static_cast<std::size_t>(f)];
-    if (!std::isfinite(v)) continue;
-    if (!(out.min[c] <= v)) out.min[c] = v;  // also replaces the NaN of an empty column
-    if (!(out.max[c] >= v)) out.max[c] = v;
+  // Column by column rather than a floor per sample: each column's frames are found from its
+  // edge's time and then checked with ColumnX (SampleColumn's rule), so a frame on an edge lands
+  // where SampleColumn puts it, and the inner loop is a plain min/max over the column's samples.
+  auto x_of = [&](std::int64_t f) { return ColumnX(f, rate_hz, t0_s, scale); };
+  auto first_at_or_after = [&](double x_edge, std::int64_t guess, std::int64_t lo) {
+    std::int64_t f = std::clamp<std::int64_t>(guess, lo, frames);
+    while (f > lo && x_of(f - 1) >= x_edge) --f;
+    while (f < frames && x_of(f) < x_edge) ++f;
+    return f;
+  };
+  auto guess_for = [&](double x_edge) {
+    const double t = t0_s + x_edge / scale;
+    return static_cast<std::int64_t>(std::clamp(std::ceil(t * rate_hz), -1.0, static_cast<double>(frames)));
+  };
+  std::uint8_t mark_of[5] = {};
+  for (MarkerState state : {MarkerState::kMeasured, MarkerState::kFilled, MarkerState::kEdited, MarkerState::kInvalid, MarkerState::kMissing})
+    mark_of[static_cast<int>(state)] = MarkOf(state);
+  std::int64_t f = first_at_or_after(0.0, guess_for(0.0), 0);
+  for (int c = 0; c < columns && f < frames; ++c) {
+    const std::int64_t end = first_at_or_after(c + 1.0, guess_for(c + 1.0), f);
+    float lo = std::numeric_limits<float>::infinity(), hi = -lo;
+    std::uint8_t marks = 0;
+    for (; f < end; ++f) {
+      marks |= mark_of[static_cast<int>(states[static_cast<std::size_t>(f)])];
+      const float v = values[static_cast<std::size_t>(f)];
+      if (std::isfinite(v)) {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+      }
+    }
+    out.marks[c] = marks;
+    if (hi >= lo) {
+      out.min[c] = lo;
+      out.max[c] = hi;
+    }
   }
   return out;
 }
