@@ -244,8 +244,11 @@ void GraphPlots::PaintPlot(QPainter& p, GraphAxis axis, const QRect& plot) const
   p.save();
   p.translate(10, plot.center().y());
   p.rotate(-90);
-  p.drawText(QRectF(-plot.height() / 2.0, -8, plot.height(), 16), Qt::AlignCenter,
-             QString("%1 (%2)%3").arg(ToString(axis), UnitOf(axis), scale.fixed ? ", fixed" : ""));
+  // The unit and "fixed" go first when a short plot has no room for them.
+  QString title = QString("%1 (%2)%3").arg(ToString(axis), UnitOf(axis), scale.fixed ? ", fixed" : "");
+  if (p.fontMetrics().horizontalAdvance(title) > plot.height()) title = QString("%1 (%2)").arg(ToString(axis), UnitOf(axis));
+  if (p.fontMetrics().horizontalAdvance(title) > plot.height()) title = ToString(axis);
+  p.drawText(QRectF(-plot.height() / 2.0, -8, plot.height(), 16), Qt::AlignCenter, title);
   p.restore();
   p.setPen(kGrid);
   p.drawRect(plot.adjusted(0, 0, -1, -1));
