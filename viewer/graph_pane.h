@@ -64,7 +64,7 @@ class GraphPlots : public QWidget {
   double hover_time_s() const { return hover_time_s_; }  // NaN when the mouse is not over the plots
   // What the curve of shown marker `shown_index` draws along `axis` now.
   const GraphTrace& Trace(GraphAxis axis, int shown_index) const;
-  const MarkerSeries& Series(int shown_index) const { return series_[static_cast<std::size_t>(shown_index)]; }
+  const MarkerSeries& Series(int shown_index) const;
 
   QSize sizeHint() const override { return {900, 420}; }
   QSize minimumSizeHint() const override { return {300, 140}; }
@@ -77,6 +77,7 @@ class GraphPlots : public QWidget {
  protected:
   void paintEvent(QPaintEvent* event) override;
   void resizeEvent(QResizeEvent* event) override;
+  void showEvent(QShowEvent* event) override;
   void mousePressEvent(QMouseEvent* event) override;
   void mouseMoveEvent(QMouseEvent* event) override;
   void mouseReleaseEvent(QMouseEvent* event) override;
@@ -90,8 +91,11 @@ class GraphPlots : public QWidget {
     double fixed_lo = 0.0, fixed_hi = 1.0;
     double lo = 0.0, hi = 1.0;  // as drawn (auto or fixed)
   };
+  // Series and traces are computed when first needed (painted, read), so a hidden pane costs
+  // nothing when takes open or the view changes.
   void ReloadSeries();       // the take, its samples or the frame of reference changed
   void InvalidateTraces();
+  void EnsureSeries() const;
   void EnsureTraces() const;  // traces and auto limits for the view range and width
   int Columns() const;
   double ValueToY(GraphAxis axis, const QRect& plot, double value) const;
@@ -103,7 +107,8 @@ class GraphPlots : public QWidget {
 
   StudioContext* context_;
   std::vector<int> markers_;
-  std::vector<MarkerSeries> series_;
+  mutable std::vector<MarkerSeries> series_;  // per shown marker
+  mutable bool series_valid_ = false;
   mutable std::array<Axis, kGraphAxisCount> axes_;
   mutable std::vector<std::array<GraphTrace, kGraphAxisCount>> traces_;  // per shown marker
   mutable bool traces_valid_ = false;

@@ -51,19 +51,35 @@ void GraphPlots::SetMarkers(std::vector<int> markers) {
 }
 
 void GraphPlots::ReloadSeries() {
-  series_.clear();
   const TakeData* take = context_->take();
   // Rows of another take's markers are dropped (the pane puts its own back by name).
   std::erase_if(markers_, [take](int m) { return !take || m < 0 || m >= take->lab.marker_count(); });
-  for (int m : markers_) series_.push_back(ComputeMarkerSeries(*take, m, context_->coordinates()));
+  series_valid_ = false;
   InvalidateTraces();
+}
+
+void GraphPlots::EnsureSeries() const {
+  if (series_valid_) return;
+  series_valid_ = true;
+  series_.clear();
+  if (const TakeData* take = context_->take())
+    for (int m : markers_) series_.push_back(ComputeMarkerSeries(*take, m, context_->coordinates()));
+}
+
+const MarkerSeries& GraphPlots::Series(int shown_index) const {
+  EnsureSeries();
+  return series_[static_cast<std::size_t>(shown_index)];
 }
 
 void GraphPlots::InvalidateTraces() {
   traces_valid_ = false;
   update();
-  // Auto limits follow at once (the pane's scale boxes show them).
-  EnsureTraces();
+  // Shown, the auto limits follow at once (the pane's scale boxes show them); hidden, when shown.
+  if (isVisible()) emit ScalesChanged();
+}
+
+void GraphPlots::showEvent(QShowEvent* event) {
+  QWidget::showEvent(event);
   emit ScalesChanged();
 }
 
@@ -101,6 +117,7 @@ QRect GraphPlots::PlotRect(GraphAxis axis) const {
 void GraphPlots::EnsureTraces() const {
   if (traces_valid_) return;
   traces_valid_ = true;
+  EnsureSeries();
   const auto& range = context_->view_range();
   traces_.assign(series_.size(), {});
   for (std::size_t i = 0; i < series_.size(); ++i)
@@ -179,11 +196,13 @@ std::int64_t GraphPlots::FrameAt(double t_s) const {
 }
 
 QString GraphPlots::CursorValue(GraphAxis axis, int shown_index) const {
+  EnsureSeries();
   if (shown_index < 0 || shown_index >= static_cast<int>(series_.size())) return {};
   return QString::fromStdString(FormatGraphValue(series_[shown_index].ValueAt(axis, context_->frame())));
 }
 
 QString GraphPlots::HoverValue(GraphAxis axis, int shown_index) const {
+  EnsureSeries();
   if (std::isnan(hover_time_s_) || shown_index < 0 || shown_index >= static_cast<int>(series_.size())) return {};
   return QString::fromStdString(FormatGraphValue(series_[shown_index].ValueAt(axis, FrameAt(hover_time_s_))));
 }

@@ -25,6 +25,7 @@
 #include "viewer/graph_series.h"
 #include "viewer/main_window.h"
 #include "viewer/studio_context.h"
+#include "viewer/studio_options.h"
 #include "viewer/timeline_panel.h"
 #include "viewer/timeline_tracks.h"
 
@@ -327,6 +328,23 @@ TEST(ViewerGraph, PinnedMarkersStayWhenTheSelectionMoves) {
   EXPECT_FALSE(w.pane->AddMarker("NoSuchMarker"));
   w.context->SelectMarker(-1);
   EXPECT_EQ(w.pane->shown_markers(), (std::vector<int>{0}));
+}
+
+TEST(ViewerGraph, CommandLineShowsTheGraphWithMarkersAndASelection) {
+  int code = -1;
+  const auto options = ParseStudioOptions({"facecap-studio", "/s", "--take", "t1", "--graph-marker", "Chin", "--graph-marker",
+                                           "NoseTip", "--select", "1.5:3.25"}, &code);
+  ASSERT_TRUE(options);
+  EXPECT_TRUE(options->graph);
+  EXPECT_EQ(options->graph_markers, (QStringList{"Chin", "NoseTip"}));
+  ASSERT_TRUE(options->selection);
+  EXPECT_EQ(*options->selection, std::make_pair(1.5, 3.25));
+  EXPECT_TRUE(ParseStudioOptions({"facecap-studio", "--graph"}, &code)->graph);
+  for (const char* bad : {"3:1", "x:2", "1.5", "-1:2"}) {
+    EXPECT_FALSE(ParseStudioOptions({"facecap-studio", "/s", "--take", "t1", "--select", bad}, &code)) << bad;
+    EXPECT_EQ(code, 2);
+  }
+  EXPECT_FALSE(ParseStudioOptions({"facecap-studio", "--graph-marker", "Chin"}, &code));  // no take
 }
 
 }  // namespace
