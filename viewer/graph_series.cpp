@@ -20,7 +20,7 @@ std::uint8_t MarkOf(MarkerState state) {
   }
 }
 
-// Appends column [c, c + 1) to the runs of every state whose mark bit is set.
+// Adds columns [first, end) to the runs of every state whose mark bit is set.
 void AddRunColumns(std::vector<ColumnRun>& runs, std::uint8_t marks, int first, int end) {
   for (MarkerState state : {MarkerState::kMissing, MarkerState::kFilled, MarkerState::kEdited}) {
     if (!(marks & MarkOf(state))) continue;
