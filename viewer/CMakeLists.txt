@@ -15,8 +15,8 @@ facecap_add_library(facecap_viewer
     label_document.cpp waveform.cpp background_job.cpp error_report.cpp screenshot.cpp
     offscreen_gl.cpp vtk_gl_widget.cpp marker_scene.cpp marker_view.cpp
     takes_table_model.cpp session_browser.cpp new_session_dialog.cpp session_details_dialog.cpp session_form.cpp
-    playback_clock.cpp audio_playback.cpp timeline_tracks.cpp timeline_panel.cpp
-    sample_block.cpp label_history.cpp edit_journal.cpp unsaved_edits.cpp unsaved_prompt.cpp take_save.cpp take_revert.cpp
+    playback_clock.cpp audio_playback.cpp timeline_tracks.cpp timeline_tiers.cpp timeline_panel.cpp
+    sample_block.cpp label_edit.cpp label_plans.cpp label_history.cpp edit_journal.cpp unsaved_edits.cpp unsaved_prompt.cpp take_save.cpp take_revert.cpp
     scripted_edits.cpp
     cleaning_ops.cpp take_trim.cpp cleaning_panel.cpp cleaning_panel_edits.cpp gap_manager_model.cpp gap_manager.cpp recording_worker.cpp source_finder.cpp recording_panel.cpp prep_panel.cpp option_form.cpp
     rmse_chart.cpp synthesis_take.cpp training_panel.cpp residual_plot.cpp

@@ -21,9 +21,19 @@ AudioSegment PickAudioSegment(std::int64_t frame, double take_rate_hz, const Spe
   return segment;
 }
 
+SampleRange PickSampleRange(double t0_s, double t1_s, const SpeechPcm& speech) {
+  SampleRange range;
+  if (!(speech.rate_hz > 0) || !(t1_s > t0_s)) return range;
+  const auto count = static_cast<std::int64_t>(speech.samples.size());
+  range.first = std::clamp<std::int64_t>(std::llround((t0_s - speech.start_s) * speech.rate_hz), 0, count);
+  range.end = std::clamp<std::int64_t>(std::llround((t1_s - speech.start_s) * speech.rate_hz), range.first, count);
+  return range;
+}
+
 void SpeechSource::Reset(std::shared_ptr<const SpeechPcm> speech, const AudioSegment& segment,
-                         const QAudioFormat& format) {
+                         const QAudioFormat& format, std::int64_t end_sample) {
   const std::lock_guard lock(mutex_);
+  end_sample_ = end_sample;
   speech_ = std::move(speech);
   position_ = static_cast<double>(segment.first_sample);
   step_ = segment.source_step;
@@ -36,7 +46,8 @@ qint64 SpeechSource::readData(char* data, qint64 max_size) {
   const bool floats = format_.sampleFormat() == QAudioFormat::Float;
   const int bytes_per_sample = floats ? 4 : 2;
   const qint64 frames = max_size / (channels * bytes_per_sample);
-  const auto count = speech_ ? static_cast<std::int64_t>(speech_->samples.size()) : 0;
+  const auto all = speech_ ? static_cast<std::int64_t>(speech_->samples.size()) : 0;
+  const std::int64_t count = end_sample_ >= 0 ? std::min(all, end_sample_) : all;
   for (qint64 f = 0; f < frames; ++f) {
     // Linear interpolation between the two source samples around the position.
     const double floor_position = std::floor(position_);
@@ -89,22 +100,47 @@ void AudioPlayback::SetMuted(bool muted) {
   emit StateChanged();
 }
 
-void AudioPlayback::Start(std::int64_t frame, double take_rate_hz, double speed) {
-  Stop();
-  if (!device_available_ || muted_ || !has_speech()) return;
-  const QAudioDevice device = QMediaDevices::defaultAudioOutput();
-  if (device.isNull()) return;
+bool AudioPlayback::PickDevice(QAudioDevice& device, QAudioFormat& format) const {
+  if (!device_available_ || muted_ || !has_speech()) return false;
+  device = QMediaDevices::defaultAudioOutput();
+  if (device.isNull()) return false;
   // The device's own rate and channels (no resampling in the backend); 16-bit, else float.
-  QAudioFormat format = device.preferredFormat();
+  format = device.preferredFormat();
   format.setSampleFormat(QAudioFormat::Int16);
   if (!device.isFormatSupported(format)) format.setSampleFormat(QAudioFormat::Float);
-  const AudioSegment segment = PickAudioSegment(frame, take_rate_hz, *speech_, speed, format.sampleRate());
-  if (!segment.audible) return;
+  return true;
+}
+
+void AudioPlayback::StartSink(const AudioSegment& segment, std::int64_t end_sample, const QAudioFormat& format,
+                              const QAudioDevice& device) {
   source_->close();
-  source_->Reset(speech_, segment, format);
+  source_->Reset(speech_, segment, format, end_sample);
   source_->open(QIODevice::ReadOnly | QIODevice::Unbuffered);  // no read-ahead: the sink's buffer is the only latency
   sink_ = new QAudioSink(device, format, this);
   sink_->start(source_);
+}
+
+void AudioPlayback::Start(std::int64_t frame, double take_rate_hz, double speed) {
+  Stop();
+  QAudioDevice device;
+  QAudioFormat format;
+  if (!PickDevice(device, format)) return;
+  const AudioSegment segment = PickAudioSegment(frame, take_rate_hz, *speech_, speed, format.sampleRate());
+  if (!segment.audible) return;
+  StartSink(segment, -1, format, device);
+}
+
+void AudioPlayback::PlayRange(double t0_s, double t1_s, double speed) {
+  Stop();
+  requested_range_ = speech_ ? PickSampleRange(t0_s, t1_s, *speech_) : SampleRange{};
+  QAudioDevice device;
+  QAudioFormat format;
+  if (requested_range_.empty() || !(speed > 0) || !PickDevice(device, format)) return;
+  AudioSegment segment;
+  segment.first_sample = requested_range_.first;
+  segment.source_step = speed * speech_->rate_hz / format.sampleRate();
+  segment.audible = true;
+  StartSink(segment, requested_range_.end, format, device);
 }
 
 void AudioPlayback::Stop() {

@@ -17,6 +17,7 @@
 
 #include "viewer/waveform.h"
 
+class QAudioDevice;
 class QAudioSink;
 class QMediaDevices;
 
@@ -36,12 +37,24 @@ struct AudioSegment {
 AudioSegment PickAudioSegment(std::int64_t frame, double take_rate_hz, const SpeechPcm& speech, double speed,
                               double output_rate_hz);
 
+// The speech samples [first, end) that play take time [t0_s, t1_s): round(t · rate) from the
+// speech's start, clamped into the samples (empty when the stretch misses them).
+struct SampleRange {
+  std::int64_t first = 0, end = 0;
+  bool empty() const { return end <= first; }
+  bool operator==(const SampleRange&) const = default;
+};
+SampleRange PickSampleRange(double t0_s, double t1_s, const SpeechPcm& speech);
+
 // The pull-mode source: reads the PCM from a position at a step, writing Int16 or Float frames of
 // `channels` channels (the mono speech copied to each). Zeros outside the samples.
 class SpeechSource : public QIODevice {
  public:
   explicit SpeechSource(QObject* parent = nullptr) : QIODevice(parent) {}
-  void Reset(std::shared_ptr<const SpeechPcm> speech, const AudioSegment& segment, const QAudioFormat& format);
+  // Plays from the segment's first sample on; silence from sample `end_sample` on (a selection's
+  // end), never when it is < 0.
+  void Reset(std::shared_ptr<const SpeechPcm> speech, const AudioSegment& segment, const QAudioFormat& format,
+             std::int64_t end_sample = -1);
   bool isSequential() const override { return true; }
   qint64 bytesAvailable() const override { return 1 << 16; }  // an endless stream until stopped
 
@@ -53,6 +66,7 @@ class SpeechSource : public QIODevice {
   std::mutex mutex_;  // the sink may pull from its own thread on some backends
   std::shared_ptr<const SpeechPcm> speech_;
   double position_ = 0.0, step_ = 1.0;
+  std::int64_t end_sample_ = -1;
   QAudioFormat format_;
 };
 
@@ -72,6 +86,11 @@ class AudioPlayback : public QObject {
   // Plays from the take time of `frame` at `speed` (restarts when already playing). Does nothing
   // without a device or speech, or when muted.
   void Start(std::int64_t frame, double take_rate_hz, double speed);
+  // Plays exactly take time [t0_s, t1_s) at `speed` (Praat's "play selection"): the samples
+  // PickSampleRange gives, then silence; the caller stops it at the end. requested_range() keeps
+  // what was asked for even when nothing can sound (no device, muted), so it can be checked.
+  void PlayRange(double t0_s, double t1_s, double speed);
+  const SampleRange& requested_range() const { return requested_range_; }
   void Stop();
   bool active() const { return sink_ != nullptr; }
   // Why playback is silent ("no audio device: playback is silent", "muted", "no speech audio"),
@@ -83,6 +102,10 @@ class AudioPlayback : public QObject {
 
  private:
   void RefreshDevices();
+  // Starts the sink at `segment`, silent from `end_sample` on (< 0: never).
+  void StartSink(const AudioSegment& segment, std::int64_t end_sample, const QAudioFormat& format, const QAudioDevice& device);
+  bool PickDevice(QAudioDevice& device, QAudioFormat& format) const;
+  SampleRange requested_range_;
 
   QMediaDevices* devices_;
   bool device_available_ = false, muted_ = false;

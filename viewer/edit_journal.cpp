@@ -97,6 +97,12 @@ void EncodePayload(const JournalRecord& record, std::string& out) {
       PutI64(out, command.trim.end);
       break;
     case JournalCommand::Kind::kLabelEdit:
+      if (command.label.kind != LabelEdit::Kind::kBoundary && command.label.kind != LabelEdit::Kind::kLabel) {
+        // Tier edits carry a whole tier: the edit's own JSON keeps the binary layout of version 1.
+        PutU32(out, 2u);
+        PutString(out, LabelEditToJson(command.label).dump());
+        break;
+      }
       PutU32(out, command.label.kind == LabelEdit::Kind::kBoundary ? 0u : 1u);
       PutString(out, command.label.tier);
       PutU32(out, static_cast<std::uint32_t>(command.label.index));
@@ -143,7 +149,18 @@ bool DecodePayload(std::uint32_t type, std::string_view payload, JournalRecord& 
     case 3: {
       command.kind = JournalCommand::Kind::kLabelEdit;
       std::uint32_t op = 0;
-      if (!in.U32(op) || op > 1 || !in.String(command.label.tier) || !in.I32(command.label.index) ||
+      if (!in.U32(op) || op > 2) return false;
+      if (op == 2) {
+        std::string text;
+        if (!in.String(text)) return false;
+        try {
+          command.label = LabelEditFromJson(nlohmann::json::parse(text));
+        } catch (const std::exception&) {
+          return false;  // as a record whose checksum fails: the journal stops here
+        }
+        break;
+      }
+      if (!in.String(command.label.tier) || !in.I32(command.label.index) ||
           !in.F64(command.label.old_s) || !in.F64(command.label.new_s) || !in.String(command.label.old_label) ||
           !in.String(command.label.new_label))
         return false;

@@ -30,7 +30,9 @@
 //                        i64 frames, frames × 3M f32 positions, frames × M u8 flags
 //         2 trim:        i64 first, i64 end (rows of the take it was applied to)
 //         3 label edit:  u32 op (0 boundary, 1 label), string tier, i32 interval,
-//                        f64 old_s, f64 new_s, string old_label, string new_label
+//                        f64 old_s, f64 new_s, string old_label, string new_label;
+//                        or u32 op 2 (any other kind: add/remove boundary, tiers, points),
+//                        string LabelEditToJson(edit) — doubles in JSON round-trip exactly
 //   CLEN: i64 unix_ms — the stack's clean point is here (the state of the base files)
 //   INDX: i64 unix_ms, i64 index — undo/redo moved the stack to `index`
 //

@@ -90,13 +90,16 @@ std::vector<TakeLabels::Tier> TakeLabels::Tiers() const {
   for (const char* name : {"words", "phones"})
     if (const auto* tier = annotation_.FindTier(name); tier && tier->kind == core::TierKind::kInterval) order.push_back(tier);
   for (const auto& tier : annotation_.tiers)
-    if (tier.kind == core::TierKind::kInterval && std::find(order.begin(), order.end(), &tier) == order.end())
-      order.push_back(&tier);
+    if (std::find(order.begin(), order.end(), &tier) == order.end()) order.push_back(&tier);
 
   std::vector<Tier> tiers;
   int phones = -1;  // index in `tiers`
   for (const auto* file_tier : order) {
-    Tier tier{file_tier->name, true, {}};
+    Tier tier{file_tier->name, true, {}, file_tier->kind, {}, static_cast<int>(file_tier - annotation_.tiers.data())};
+    for (int i = 0; i < static_cast<int>(file_tier->points.size()); ++i) {
+      const double t = ToTake(file_tier->points[i].time_s);
+      if (t >= 0.0 && t <= duration_s_) tier.points.push_back({t, file_tier->points[i].label, i});
+    }
     for (int i = 0; i < static_cast<int>(file_tier->intervals.size()); ++i) {
       const auto& interval = file_tier->intervals[i];
       const double start = ToTake(interval.start_s), end = ToTake(interval.end_s);
@@ -107,7 +110,7 @@ std::vector<TakeLabels::Tier> TakeLabels::Tiers() const {
     tiers.push_back(std::move(tier));
   }
   if (phones >= 0 && visemes_ && !annotation_.FindTier("visemes")) {
-    Tier tier{"visemes", false, {}};
+    Tier tier{"visemes", false, {}, core::TierKind::kInterval, {}, -1};
     for (const auto& phone : tiers[phones].intervals) {
       std::string label = visemes_->class_name(visemes_->silence_class());
       if (!phone.label.empty() && phone.label != "sil" && phone.label != "_")
@@ -122,10 +125,10 @@ std::vector<TakeLabels::Tier> TakeLabels::Tiers() const {
   return tiers;
 }
 
-const core::LabelTier& TakeLabels::FileTier(const std::string& name) const {
+const core::LabelTier& TakeLabels::FileTier(const std::string& name, core::TierKind kind) const {
   const core::LabelTier* tier = annotation_.FindTier(name);
-  if (!tier || tier->kind != core::TierKind::kInterval)
-    throw Error(fmt::format("{} has no interval tier \"{}\"", source_.path.string(), name));
+  if (!tier || tier->kind != kind)
+    throw Error(fmt::format("{} has no {} tier \"{}\"", source_.path.string(), core::ToString(kind), name));
   return *tier;
 }
 
@@ -166,6 +169,6 @@ double TakeLabels::MoveBoundary(const std::string& tier, int index, double t_s) 
 
 void TakeLabels::SetLabel(const std::string& tier, int index, const std::string& label) { Apply(PlanLabel(tier, index, label), true); }
 
-void TakeLabels::Save() const { io::WriteAnnotation(annotation_, source_.path); }
+void TakeLabels::Save() const { WriteLabelFile(annotation_, source_.path); }
 
 }  // namespace facecap::viewer

@@ -1,12 +1,6 @@
 #pragma once
-// Label edits as plain data (no Qt): what the undo stack, the crash journal and take.json's
-// "studio labels" history entries hold, how an edit is applied to or taken back from a label
-// file's annotation, and the backups the studio keeps before it rewrites a label file.
-//
-// An edit names the file's own tier and interval index and its values in the file's own time
-// (audio time for the aligner's labels/<audio>.TextGrid), so it stays valid whatever the take's
-// sync or trims do to take time, and it carries the value before and after, so it can be undone
-// from the file alone after the take is reopened.
+// Label edits in take.json (the "studio labels" history entries: what the edits are, as
+// viewer/label_edit.h describes them) and the backups the studio keeps before it rewrites a label file.
 //
 // Backups: before the studio first rewrites a label file it copies it into `studio_originals/`
 // beside it (labels/session.TextGrid → labels/studio_originals/session.TextGrid); an existing
@@ -26,32 +20,9 @@
 
 #include "core/annotation.h"
 #include "core/take_info.h"
+#include "viewer/label_edit.h"
 
 namespace facecap::viewer {
-
-struct LabelEdit {
-  enum class Kind { kBoundary, kLabel };
-  Kind kind = Kind::kBoundary;
-  std::string tier;
-  // kBoundary: the boundary between intervals `index` and `index + 1` (their end/start, file
-  // seconds). kLabel: the label of interval `index`.
-  int index = 0;
-  double old_s = 0.0, new_s = 0.0;
-  std::string old_label, new_label;
-  bool operator==(const LabelEdit&) const = default;
-};
-
-// Applies the edit (`forward`) or takes it back on `annotation`. Throws facecap::Error naming the
-// tier and interval when the tier or interval does not exist, or when the current value is not the
-// one the edit starts from (old for forward, new when taking it back): the file changed since.
-void ApplyLabelEdit(core::Annotation& annotation, const LabelEdit& edit, bool forward);
-// The same check without changing anything; the reason in `why` when false.
-bool LabelEditFits(const core::Annotation& annotation, const LabelEdit& edit, bool forward, std::string* why = nullptr);
-
-// {"op": "boundary", "tier", "interval", "old", "new"} (seconds) or {"op": "label", …} (text).
-nlohmann::json LabelEditToJson(const LabelEdit& edit);
-// Throws facecap::Error when `json` is not such an object.
-LabelEdit LabelEditFromJson(const nlohmann::json& json);
 
 // take.json history entries of `stage` after the last "studio revert" entry (what a revert has not
 // already taken back), oldest first.

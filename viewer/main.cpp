@@ -1,4 +1,5 @@
 // facecap-studio [SESSION|FILE] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE] [--edit OP]...
+//                [--view T0:T1] [--selection T0:T1]
 // With --screenshot: opens that state, renders, writes a PNG of the whole window and exits (0 on
 // success, 1 when the session or take could not be opened or the file not written; errors go to
 // stderr instead of dialogs). With --edit: makes those edits once the take (and its head frame)
@@ -79,8 +80,11 @@ bool OpenState(MainWindow& window, const StudioOptions& options, bool wait) {
       });
     }, Qt::SingleShotConnection);
   }
-  QObject::connect(context, &StudioContext::TakeOpened, context, [context, frame, marker] {
+  QObject::connect(context, &StudioContext::TakeOpened, context, [context, frame, marker, view = options.view,
+                                                                   selection = options.selection] {
     context->SetFrame(frame);
+    if (view) context->SetViewRange(view->first, view->second);
+    if (selection) context->SetTimeSelection(selection->first, selection->second);
     if (marker.empty()) return;
     const int m = context->take()->lab.FindMarker(marker);
     if (m < 0)

@@ -31,7 +31,9 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
                                 "once the take is open, make this edit (repeatable, in order): delete:MARKER:FIRST:LAST, "
                                 "swap:MARKER:OTHER:FIRST:LAST, trim:FIRST:LAST, boundary:TIER:INDEX:DELTA_S, label:TIER:INDEX:TEXT, undo, redo",
                                 "OP");
-  parser.addOptions({take, frame, panel, marker, screenshot, size, head, labels, edit});
+  const QCommandLineOption view("view", "the timeline shows take time T0 to T1 (seconds)", "T0:T1");
+  const QCommandLineOption selection("selection", "select take time T0 to T1 (seconds) in the timeline", "T0:T1");
+  parser.addOptions({take, frame, panel, marker, screenshot, size, head, labels, edit, view, selection});
   auto fail = [&](const QString& message) -> std::optional<StudioOptions> {
     std::fprintf(stderr, "facecap-studio: error: %s\n", qUtf8Printable(message));
     *exit_code = 2;
@@ -92,6 +94,17 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
   }
   if (!options.take.isEmpty() && options.session.isEmpty()) return fail("--take needs a SESSION folder");
   if (options.frame && options.take.isEmpty() && options.file.isEmpty()) return fail("--frame needs --take or a FILE");
+  for (const auto& [option, out] : {std::pair{&view, &options.view}, std::pair{&selection, &options.selection}}) {
+    if (!parser.isSet(*option)) continue;
+    const QString value = parser.value(*option);
+    const auto match = QRegularExpression(R"(^([0-9.]+):([0-9.]+)$)").match(value);
+    bool ok0 = false, ok1 = false;
+    const double t0 = match.hasMatch() ? match.captured(1).toDouble(&ok0) : 0.0, t1 = match.hasMatch() ? match.captured(2).toDouble(&ok1) : 0.0;
+    if (!ok0 || !ok1 || !(t1 > t0)) return fail("--" + option->names().front() + " " + value + ": expected T0:T1 in seconds with T0 < T1, e.g. 1.2:2.5");
+    *out = std::pair{t0, t1};
+  }
+  if ((options.view || options.selection) && options.take.isEmpty() && options.file.isEmpty())
+    return fail("--view and --selection need --take or a FILE");
   options.head_frame = parser.isSet(head);
   options.labels = parser.isSet(labels);
   options.edits = parser.values(edit);

@@ -2,7 +2,9 @@
 // facecap-studio's command line:
 //   facecap-studio [SESSION|FILE] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE]
 //                  [--marker NAME] [--size WxH] [--head-frame] [--labels] [--edit OP]...
+//                  [--view T0:T1] [--selection T0:T1]
 #include <optional>
+#include <utility>
 
 #include <QString>
 #include <QStringList>
@@ -25,6 +27,8 @@ struct StudioOptions {
   int width = 1400, height = 900;
   bool head_frame = false;
   bool labels = false;
+  // The timeline's view and time selection once the take is open (take seconds, T0 < T1).
+  std::optional<std::pair<double, double>> view, selection;
   // Edits made once the take is open (viewer/scripted_edits.h), in order.
   QStringList edits;
 };

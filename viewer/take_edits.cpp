@@ -47,8 +47,25 @@ JournalCommand LabelEditCommand::ToJournal() const {
 
 QString DescribeLabelEdit(const LabelEdit& edit) {
   const QString tier = QString::fromStdString(edit.tier);
-  if (edit.kind == LabelEdit::Kind::kBoundary) return QString("move %1 boundary after interval %2").arg(tier).arg(edit.index);
-  return QString("relabel %1 interval %2 as \"%3\"").arg(tier).arg(edit.index).arg(QString::fromStdString(edit.new_label));
+  const auto text = [](const std::string& s) { return QString::fromStdString(s); };
+  const auto seconds = [](double t) { return QString::number(t, 'f', 3); };
+  using Kind = LabelEdit::Kind;
+  switch (edit.kind) {
+    case Kind::kBoundary: return QString("move %1 boundary after interval %2").arg(tier).arg(edit.index);
+    case Kind::kLabel: return QString("relabel %1 interval %2 as \"%3\"").arg(tier).arg(edit.index).arg(text(edit.new_label));
+    case Kind::kAddBoundary: return QString("add %1 boundary at %2 s").arg(tier, seconds(edit.new_s));
+    case Kind::kRemoveBoundary: return QString("remove %1 boundary after interval %2").arg(tier).arg(edit.index);
+    case Kind::kInsertTier:
+      return QString("insert %1 tier \"%2\"")
+          .arg(edit.tier_content && edit.tier_content->kind == core::TierKind::kPoint ? "point" : "interval", tier);
+    case Kind::kRemoveTier: return QString("remove tier \"%1\"").arg(tier);
+    case Kind::kRenameTier: return QString("rename tier \"%1\" to \"%2\"").arg(tier, text(edit.new_name));
+    case Kind::kAddPoint: return QString("add %1 point at %2 s").arg(tier, seconds(edit.new_s));
+    case Kind::kRemovePoint: return QString("remove %1 point %2").arg(tier).arg(edit.index);
+    case Kind::kMovePoint: return QString("move %1 point %2").arg(tier).arg(edit.index);
+    case Kind::kPointLabel: return QString("relabel %1 point %2 as \"%3\"").arg(tier).arg(edit.index).arg(text(edit.new_label));
+  }
+  return "label edit";
 }
 
 MarkerEditCommand::MarkerEditCommand(StudioContext* context, SampleBlock before, SampleBlock after, const QString& text)

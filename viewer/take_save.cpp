@@ -106,7 +106,7 @@ BackgroundJob* SaveOpenTake(StudioContext* context, QObject* parent) {
     TakeData& take = *request->take;
     if (request->labels) {
       const fs::path backup = KeepLabelBackup(request->label_file);
-      io::WriteAnnotation(*request->labels, request->label_file);  // atomic
+      WriteLabelFile(*request->labels, request->label_file);  // atomic, in the file's own form
       NoteStudioLabelWrite(request->label_file, backup);
       request->label_edits.backup = backup.lexically_relative(request->session_dir).generic_string();
       take.info.AddHistory(core::Stage::kStudioLabels, LabelHistoryDetails(request->label_edits, request->label_changes));

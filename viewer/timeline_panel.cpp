@@ -1,5 +1,7 @@
 #include "viewer/timeline_panel.h"
 
+#include <cmath>
+
 #include <QComboBox>
 #include <QHBoxLayout>
 #include <QLabel>
@@ -38,6 +40,9 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   play_ = button(QStyle::SP_MediaPlay, "Play / pause (Space)", "play");
   auto* forward = button(QStyle::SP_MediaSeekForward, "Next frame (→)", "step_forward");
   auto* end = button(QStyle::SP_MediaSkipForward, "Last frame (End)", "last_frame");
+  play_selection_ = new QPushButton("▶ Selection", this);
+  play_selection_->setObjectName("play_selection");
+  play_selection_->setToolTip("Play the time selection, or the view when nothing is selected (Tab in the tracks, Shift+Space)");
   speed_ = new QComboBox(this);
   speed_->setObjectName("speed");
   for (double s : {0.1, 0.25, 0.5, 1.0, 1.5, 2.0, 4.0}) speed_->addItem(QString("%1×").arg(s), s);
@@ -69,7 +74,7 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   auto* bar = new QHBoxLayout;
   bar->setContentsMargins(4, 2, 4, 2);
   for (QWidget* w : {static_cast<QWidget*>(start), static_cast<QWidget*>(back), static_cast<QWidget*>(play_),
-                     static_cast<QWidget*>(forward), static_cast<QWidget*>(end), static_cast<QWidget*>(speed_),
+                     static_cast<QWidget*>(forward), static_cast<QWidget*>(end), static_cast<QWidget*>(play_selection_), static_cast<QWidget*>(speed_),
                      static_cast<QWidget*>(frame_), static_cast<QWidget*>(time_)})
     bar->addWidget(w);
   bar->addWidget(slider_, 1);
@@ -102,7 +107,10 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   connect(clock_, &PlaybackClock::FrameDue, this, [this](std::int64_t frame) {
     if (frame < last_played_frame_) SyncAudio();  // looped to the start
     last_played_frame_ = frame;
+    const TakeData* take = context_->take();
+    if (selection_end_s_ >= 0 && take && frame / take->rate_hz() >= selection_end_s_) Pause();  // the selection's end
   });
+  connect(play_selection_, &QPushButton::clicked, this, &TimelinePanel::PlaySelection);
   connect(frame_, &QSpinBox::valueChanged, this, [this](int value) { context_->SetFrame(value); });
   connect(clock_, &PlaybackClock::FrameDue, context_, &StudioContext::SetFrame);
   connect(clock_, &PlaybackClock::PlayingChanged, this, [this](bool playing) {
@@ -116,6 +124,18 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
   });
   connect(tracks_, &TimelineTracks::BoundaryMoved, this, &TimelinePanel::MoveBoundary);
   connect(tracks_, &TimelineTracks::LabelEdited, this, &TimelinePanel::EditLabel);
+  connect(tracks_, &TimelineTracks::BoundaryAdded, this, &TimelinePanel::AddBoundary);
+  connect(tracks_, &TimelineTracks::BoundaryRemoved, this, &TimelinePanel::RemoveBoundary);
+  connect(tracks_, &TimelineTracks::TierInserted, this, [this](int position, const QString& name, bool point) {
+    InsertTier(position, name, point ? core::TierKind::kPoint : core::TierKind::kInterval);
+  });
+  connect(tracks_, &TimelineTracks::TierRemoved, this, &TimelinePanel::RemoveTier);
+  connect(tracks_, &TimelineTracks::TierRenamed, this, &TimelinePanel::RenameTier);
+  connect(tracks_, &TimelineTracks::PointAdded, this, &TimelinePanel::AddPoint);
+  connect(tracks_, &TimelineTracks::PointRemoved, this, &TimelinePanel::RemovePoint);
+  connect(tracks_, &TimelineTracks::PointMoved, this, &TimelinePanel::MovePoint);
+  connect(tracks_, &TimelineTracks::PointLabelEdited, this, &TimelinePanel::EditPointLabel);
+  connect(tracks_, &TimelineTracks::PlaySelectionRequested, this, &TimelinePanel::PlaySelection);
   connect(context_, &StudioContext::TakeOpened, this, &TimelinePanel::OnTakeOpened);
   connect(context_, &StudioContext::TakeClosed, this, &TimelinePanel::OnTakeOpened);
   connect(context_, &StudioContext::FrameChanged, this, &TimelinePanel::OnFrameChanged);
@@ -128,6 +148,7 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
     connect(s, &QShortcut::activated, this, slot);
   };
   shortcut(QKeySequence(Qt::Key_Space), [this] { clock_->playing() ? Pause() : Play(); });
+  shortcut(QKeySequence(Qt::ShiftModifier | Qt::Key_Space), [this] { clock_->playing() ? Pause() : PlaySelection(); });
   shortcut(QKeySequence(Qt::Key_Left), [this] { Step(-1); });
   shortcut(QKeySequence(Qt::Key_Right), [this] { Step(1); });
   // As the first/last buttons' tooltips say (a focused text or spin box keeps Home/End for itself).
@@ -138,8 +159,29 @@ TimelinePanel::TimelinePanel(StudioContext* context, QWidget* parent)
 
 void TimelinePanel::SyncAudio() {
   const TakeData* take = context_->take();
-  if (clock_->playing() && take) audio_->Start(clock_->CurrentFrame(), take->rate_hz(), clock_->speed());
-  else audio_->Stop();
+  if (!clock_->playing() || !take) return audio_->Stop();
+  if (selection_end_s_ >= 0) {
+    // From the selection's exact start, then (a speed change) from the frame shown, to its end.
+    const double from = selection_start_pending_ ? selection_t0_s_ : clock_->CurrentFrame() / take->rate_hz();
+    selection_start_pending_ = false;
+    audio_->PlayRange(from, selection_end_s_, clock_->speed());
+    return;
+  }
+  audio_->Start(clock_->CurrentFrame(), take->rate_hz(), clock_->speed());
+}
+
+void TimelinePanel::PlaySelection() {
+  const TakeData* take = context_->take();
+  if (!take) return;
+  Pause();
+  StudioContext::TimeRange range = context_->time_selection();
+  if (range.empty()) range = context_->view_range();
+  if (range.empty()) return;
+  selection_t0_s_ = range.t0_s;
+  selection_end_s_ = range.t1_s;
+  selection_start_pending_ = true;
+  clock_->Play(static_cast<std::int64_t>(std::floor(range.t0_s * take->rate_hz() + 0.5)));
+  if (!clock_->playing()) selection_end_s_ = -1.0;
 }
 
 void TimelinePanel::ShowAudioState() {
@@ -154,10 +196,14 @@ void TimelinePanel::SetSpeed(double speed) {
 }
 
 void TimelinePanel::Play() {
+  selection_end_s_ = -1.0;
   if (context_->take()) clock_->Play(context_->frame());
 }
 
-void TimelinePanel::Pause() { clock_->Pause(); }
+void TimelinePanel::Pause() {
+  selection_end_s_ = -1.0;
+  clock_->Pause();
+}
 
 void TimelinePanel::FirstFrame() {
   Pause();
@@ -205,26 +251,70 @@ void TimelinePanel::OnFrameChanged() {
                       : QString());
 }
 
-void TimelinePanel::MoveBoundary(const QString& tier, int index, double t_s) {
+bool TimelinePanel::PushLabelEdit(const std::function<LabelEdit(const TakeLabels&)>& plan, const QString& failure) {
   TakeLabels* labels = context_->labels();
-  if (!labels) return;
+  if (!labels) return false;
   try {
-    const LabelEdit edit = labels->PlanBoundaryMove(tier.toStdString(), index, t_s);
-    context_->PushEdit(new LabelEditCommand(context_, edit, DescribeLabelEdit(edit)));
+    const LabelEdit edit = plan(*labels);
+    return context_->PushEdit(new LabelEditCommand(context_, edit, DescribeLabelEdit(edit)));
   } catch (...) {
-    ReportError(this, "Cannot move the boundary", DescribeCurrentException());
+    ReportError(this, failure, DescribeCurrentException());
+    return false;
   }
 }
 
+void TimelinePanel::MoveBoundary(const QString& tier, int index, double t_s) {
+  PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanBoundaryMove(tier.toStdString(), index, t_s); },
+                "Cannot move the boundary");
+}
+
 void TimelinePanel::EditLabel(const QString& tier, int index, const QString& label) {
-  TakeLabels* labels = context_->labels();
-  if (!labels) return;
-  try {
-    const LabelEdit edit = labels->PlanLabel(tier.toStdString(), index, label.toStdString());
-    context_->PushEdit(new LabelEditCommand(context_, edit, DescribeLabelEdit(edit)));
-  } catch (...) {
-    ReportError(this, "Cannot change the label", DescribeCurrentException());
-  }
+  PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanLabel(tier.toStdString(), index, label.toStdString()); },
+                "Cannot change the label");
+}
+
+bool TimelinePanel::AddBoundary(const QString& tier, double t_s) {
+  return PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanAddBoundary(tier.toStdString(), t_s); },
+                       "Cannot add the boundary");
+}
+
+bool TimelinePanel::RemoveBoundary(const QString& tier, int index) {
+  return PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanRemoveBoundary(tier.toStdString(), index); },
+                       "Cannot remove the boundary");
+}
+
+bool TimelinePanel::InsertTier(int file_position, const QString& name, core::TierKind kind) {
+  return PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanInsertTier(file_position, name.toStdString(), kind); },
+                       "Cannot insert the tier");
+}
+
+bool TimelinePanel::RemoveTier(const QString& tier) {
+  return PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanRemoveTier(tier.toStdString()); }, "Cannot remove the tier");
+}
+
+bool TimelinePanel::RenameTier(const QString& tier, const QString& new_name) {
+  return PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanRenameTier(tier.toStdString(), new_name.toStdString()); },
+                       "Cannot rename the tier");
+}
+
+bool TimelinePanel::AddPoint(const QString& tier, double t_s, const QString& label) {
+  return PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanAddPoint(tier.toStdString(), t_s, label.toStdString()); },
+                       "Cannot add the point");
+}
+
+bool TimelinePanel::RemovePoint(const QString& tier, int index) {
+  return PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanRemovePoint(tier.toStdString(), index); },
+                       "Cannot remove the point");
+}
+
+bool TimelinePanel::MovePoint(const QString& tier, int index, double t_s) {
+  return PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanMovePoint(tier.toStdString(), index, t_s); },
+                       "Cannot move the point");
+}
+
+bool TimelinePanel::EditPointLabel(const QString& tier, int index, const QString& label) {
+  return PushLabelEdit([&](const TakeLabels& labels) { return labels.PlanPointLabel(tier.toStdString(), index, label.toStdString()); },
+                       "Cannot change the point's label");
 }
 
 }  // namespace facecap::viewer

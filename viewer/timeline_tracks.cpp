@@ -18,7 +18,7 @@ namespace facecap::viewer {
 namespace {
 
 constexpr int kRulerHeight = 20, kAudioHeight = 44, kTierHeight = 24, kCurvesHeight = 84, kGapsHeight = 14;
-constexpr double kGrabPixels = 5.0;
+constexpr double kGrabPixels = 5.0;  // also in timeline_tiers.cpp
 
 const QColor kCurveColors[3] = {QColor(230, 80, 80), QColor(70, 190, 90), QColor(80, 130, 240)};
 
@@ -27,13 +27,14 @@ const QColor kCurveColors[3] = {QColor(230, 80, 80), QColor(70, 190, 90), QColor
 TimelineTracks::TimelineTracks(StudioContext* context, QWidget* parent) : QWidget(parent), context_(context) {
   setObjectName("timeline_tracks");
   setMouseTracking(true);
-  setFocusPolicy(Qt::ClickFocus);
+  setFocusPolicy(Qt::StrongFocus);  // the label keys (Enter, Alt+arrows, Ctrl+N…) need focus
   setAutoFillBackground(false);
   connect(context_, &StudioContext::TakeOpened, this, [this] {
     ReloadTake();
     FollowViewRange();
   });
   connect(context_, &StudioContext::ViewRangeChanged, this, &TimelineTracks::FollowViewRange);
+  connect(context_, &StudioContext::TimeSelectionChanged, this, &TimelineTracks::Invalidate);
   connect(context_, &StudioContext::TakeClosed, this, &TimelineTracks::ReloadTake);
   connect(context_, &StudioContext::TakeEdited, this, &TimelineTracks::ReloadTake);
   connect(context_, &StudioContext::HeadFrameReady, this, &TimelineTracks::Invalidate);
@@ -95,6 +96,10 @@ double TimelineTracks::XToTime(double x) const {
 }
 
 void TimelineTracks::Layout() {
+  // The selected tier stays selected by name through edits (by place when it was renamed).
+  const std::string selected_name = selected_tier_ >= 0 && selected_tier_ < static_cast<int>(tiers_.size()) ? tiers_[selected_tier_].name : "";
+  const int selected_before = selected_tier_;
+  selected_boundary_ = selected_point_ = {};  // their indices may have moved
   rows_.clear();
   tiers_.clear();
   int y = 0;
@@ -114,6 +119,11 @@ void TimelineTracks::Layout() {
   add(Row::kCurves, "curves", kCurvesHeight);
   add(Row::kGaps, "gaps", kGapsHeight);
   setMinimumHeight(y + 2);
+  const int count = static_cast<int>(tiers_.size());
+  selected_tier_ = -1;
+  for (int t = 0; t < count; ++t)
+    if (tiers_[t].name == selected_name) selected_tier_ = t;
+  if (selected_tier_ < 0 && !selected_name.empty() && selected_before < count) selected_tier_ = selected_before;
 }
 
 int TimelineTracks::RowCentre(const QString& name) const {
@@ -164,19 +174,45 @@ void TimelineTracks::Scrub(double x) {
 void TimelineTracks::mousePressEvent(QMouseEvent* event) {
   if (event->button() != Qt::LeftButton) return;
   const QPointF pos = event->position();
+  press_x_ = pos.x();
   const Row* row = RowAt(static_cast<int>(pos.y()));
   if (row && row->kind == Row::kTier) {
-    const Hit hit = BoundaryNear(row->index, pos.x());
-    if (hit.tier >= 0) {
+    SelectTier(row->index);
+    if (pos.x() < kLeft) return;  // the title: selects the tier only
+    const TakeLabels::Tier& tier = tiers_[row->index];
+    if (tier.kind == core::TierKind::kPoint) {
+      selected_point_ = PointNear(row->index, pos.x());
+      if (selected_point_.tier >= 0) {
+        point_drag_ = selected_point_;
+        drag_t_ = tier.points[selected_point_.interval].t_s;
+        Invalidate();
+        return;
+      }
+    } else if (const Hit hit = BoundaryNear(row->index, pos.x()); hit.tier >= 0) {
+      selected_boundary_ = hit;
       drag_ = hit;
-      drag_t_ = tiers_[hit.tier].intervals[hit.interval].end_s;
+      drag_t_ = tier.intervals[hit.interval].end_s;
+      Invalidate();
       return;
     }
-  }
-  if (pos.x() >= kLeft) {
-    scrubbing_ = true;
+    // Inside the tier: the cursor goes there and the interval under it becomes the selection.
+    SetCursor(XToTime(pos.x()));
+    if (const Hit hit = IntervalAt(row->index, pos.x()); hit.tier >= 0)
+      context_->SetTimeSelection(tier.intervals[hit.interval].start_s, tier.intervals[hit.interval].end_s);
+    else
+      context_->ClearTimeSelection();
     Scrub(pos.x());
+    return;
   }
+  if (pos.x() < kLeft) return;
+  if (row && (row->kind == Row::kRuler || row->kind == Row::kAudio)) {
+    // A drag here selects a stretch of time; a click only moves the cursor.
+    selecting_ = true;
+    select_anchor_s_ = std::clamp(XToTime(pos.x()), 0.0, duration_s());
+    SetCursor(select_anchor_s_);
+  }
+  scrubbing_ = true;
+  Scrub(pos.x());
 }
 
 void TimelineTracks::mouseMoveEvent(QMouseEvent* event) {
@@ -189,56 +225,58 @@ void TimelineTracks::mouseMoveEvent(QMouseEvent* event) {
     Invalidate();
     return;
   }
+  if (point_drag_.tier >= 0) {
+    drag_t_ = std::clamp(XToTime(pos.x()), 0.0, duration_s());
+    Invalidate();
+    return;
+  }
+  if (selecting_ && std::abs(pos.x() - press_x_) >= 3) {
+    const double t = std::clamp(XToTime(pos.x()), 0.0, duration_s());
+    context_->SetTimeSelection(std::min(t, select_anchor_s_), std::max(t, select_anchor_s_));
+  }
   if (scrubbing_) {
     Scrub(pos.x());
     return;
   }
   const Row* row = RowAt(static_cast<int>(pos.y()));
-  const bool over_boundary = row && row->kind == Row::kTier && BoundaryNear(row->index, pos.x()).tier >= 0;
+  const bool over_boundary = row && row->kind == Row::kTier &&
+                             (BoundaryNear(row->index, pos.x()).tier >= 0 || PointNear(row->index, pos.x()).tier >= 0);
   setCursor(over_boundary ? Qt::SizeHorCursor : Qt::ArrowCursor);
 }
 
 void TimelineTracks::mouseReleaseEvent(QMouseEvent* event) {
   if (event->button() != Qt::LeftButton) return;
+  const bool moved = std::abs(event->position().x() - press_x_) >= 2;
   if (drag_.tier >= 0) {
     const Hit hit = drag_;
     drag_ = {};
     const auto& interval = tiers_[hit.tier].intervals[hit.interval];
-    emit BoundaryMoved(QString::fromStdString(tiers_[hit.tier].name), interval.index, drag_t_);
+    if (moved) emit BoundaryMoved(QString::fromStdString(tiers_[hit.tier].name), interval.index, drag_t_);
     Invalidate();
     return;
   }
+  if (point_drag_.tier >= 0) {
+    const Hit hit = point_drag_;
+    point_drag_ = {};
+    const auto& point = tiers_[hit.tier].points[hit.interval];
+    if (moved) emit PointMoved(QString::fromStdString(tiers_[hit.tier].name), point.index, drag_t_);
+    Invalidate();
+    return;
+  }
+  if (selecting_ && !moved) context_->ClearTimeSelection();
+  selecting_ = false;
   scrubbing_ = false;
 }
 
 void TimelineTracks::mouseDoubleClickEvent(QMouseEvent* event) {
   const QPointF pos = event->position();
   const Row* row = RowAt(static_cast<int>(pos.y()));
-  if (!row || row->kind != Row::kTier || !tiers_[row->index].editable) return;
-  const Hit hit = IntervalAt(row->index, pos.x());
-  if (hit.tier < 0) return;
-  const auto& interval = tiers_[hit.tier].intervals[hit.interval];
-  editing_ = hit;
-  if (!editor_) {
-    editor_ = new QLineEdit(this);
-    editor_->setObjectName("label_editor");
-    connect(editor_, &QLineEdit::editingFinished, this, [this] {
-      if (editing_.tier < 0 || !editor_->isVisible()) return;
-      const Hit hit_now = editing_;
-      editing_ = {};
-      editor_->hide();
-      const auto& edited = tiers_[hit_now.tier].intervals[hit_now.interval];
-      if (editor_->text().toStdString() != edited.label)
-        emit LabelEdited(QString::fromStdString(tiers_[hit_now.tier].name), edited.index, editor_->text());
-    });
+  if (!row || row->kind != Row::kTier || !tiers_[row->index].editable || pos.x() < kLeft) return;
+  if (tiers_[row->index].kind == core::TierKind::kPoint) {
+    if (const Hit hit = PointNear(row->index, pos.x()); hit.tier >= 0) EditText(*row, hit, true);
+    return;
   }
-  const int x0 = static_cast<int>(std::max<double>(kLeft, TimeToX(interval.start_s)));
-  const int x1 = static_cast<int>(std::min<double>(width(), TimeToX(interval.end_s)));
-  editor_->setGeometry(x0, row->top, std::max(60, x1 - x0), row->height);
-  editor_->setText(QString::fromStdString(interval.label));
-  editor_->show();
-  editor_->setFocus();
-  editor_->selectAll();
+  if (const Hit hit = IntervalAt(row->index, pos.x()); hit.tier >= 0) EditText(*row, hit, false);
 }
 
 void TimelineTracks::wheelEvent(QWheelEvent* event) {
@@ -265,6 +303,12 @@ void TimelineTracks::paintEvent(QPaintEvent*) {
   }
   QPainter p(this);
   p.drawPixmap(0, 0, cache_);
+  if (cursor_s_ >= 0.0 && context_->take()) {
+    // Praat's cursor: where Enter adds a boundary; red and dashed so it is not the frame's line.
+    const double x = TimeToX(cursor_s_);
+    p.setPen(QPen(QColor(235, 70, 70), 1.0, Qt::DashLine));
+    p.drawLine(QPointF(x, 0), QPointF(x, height()));
+  }
   if (const TakeData* take = context_->take()) {
     const double x = TimeToX(context_->frame() / take->rate_hz());
     p.setPen(QPen(QColor(255, 230, 90), 1.5));
@@ -278,7 +322,8 @@ void TimelineTracks::PaintContent(QPainter& p) {
   for (const Row& row : rows_) {
     p.save();
     p.setClipRect(QRect(0, row.top, width(), row.height));
-    p.fillRect(QRect(0, row.top, kLeft - 2, row.height), QColor(44, 47, 55));
+    const bool selected = row.kind == Row::kTier && row.index == selected_tier_;
+    p.fillRect(QRect(0, row.top, kLeft - 2, row.height), selected ? QColor(70, 82, 110) : QColor(44, 47, 55));
     p.setPen(QColor(190, 195, 205));
     p.drawText(QRect(4, row.top, kLeft - 8, row.height), Qt::AlignVCenter | Qt::AlignLeft, row.name);
     p.setClipRect(QRect(kLeft, row.top, width() - kLeft, row.height));
@@ -293,6 +338,7 @@ void TimelineTracks::PaintContent(QPainter& p) {
     p.setPen(QColor(55, 58, 66));
     p.drawLine(0, row.top + row.height - 1, width(), row.top + row.height - 1);
   }
+  PaintSelection(p);
   if (!context_->take()) {
     p.setPen(QColor(150, 150, 160));
     p.drawText(rect(), Qt::AlignCenter, "Open a take from the session browser");
@@ -330,25 +376,6 @@ void TimelineTracks::PaintAudio(QPainter& p, const Row& row) {
   for (int x = kLeft; x < width(); ++x) {
     const auto [lo, hi] = envelope.Range(XToTime(x), XToTime(x + 1));
     p.drawLine(QPointF(x, mid - hi / peak * half), QPointF(x, mid - lo / peak * half));
-  }
-}
-
-void TimelineTracks::PaintTier(QPainter& p, const Row& row) {
-  const auto& tier = tiers_[row.index];
-  const QColor fill = tier.editable ? QColor(52, 58, 72) : QColor(46, 50, 58);
-  for (int i = 0; i < static_cast<int>(tier.intervals.size()); ++i) {
-    const auto& interval = tier.intervals[i];
-    double start = interval.start_s, end = interval.end_s;
-    if (drag_.tier == row.index && drag_.interval == i) end = drag_t_;
-    if (drag_.tier == row.index && drag_.interval == i - 1) start = drag_t_;
-    const double x0 = TimeToX(start), x1 = TimeToX(end);
-    if (x1 < kLeft || x0 > width()) continue;
-    const QRectF box(x0, row.top + 2, x1 - x0, row.height - 4);
-    if (!interval.label.empty() && interval.label != "sil" && interval.label != "_") p.fillRect(box, fill);
-    p.setPen(QColor(215, 220, 230));
-    p.drawText(box, Qt::AlignCenter, QString::fromStdString(interval.label));
-    p.setPen(QPen(tier.editable ? QColor(240, 170, 70) : QColor(120, 120, 130), drag_.tier == row.index && drag_.interval == i ? 2.5 : 1));
-    p.drawLine(QPointF(x1, row.top), QPointF(x1, row.top + row.height));
   }
 }
 

@@ -1,8 +1,18 @@
 #pragma once
 // The timeline's tracks, painted: a time ruler, the audio channels' waveforms, the label tiers
-// (boundaries draggable, labels editable by double-click), the selected marker's x/y/z curves
-// with its gaps and filled/edited stretches, and an overview of missing markers. A click or drag
-// elsewhere scrubs. Wheel zooms around the cursor, shift+wheel pans.
+// (interval and point tiers; boundaries and points draggable, labels editable by double-click),
+// the selected marker's x/y/z curves with its gaps and filled/edited stretches, and an overview
+// of missing markers. Wheel zooms around the mouse, shift+wheel pans.
+//
+// Label editing as in Praat's TextGrid editor (the gestures are in docs/studio.md): a click in a
+// tier selects the tier, puts the cursor there and selects the interval under it; a drag in the
+// ruler or audio rows selects a stretch of time (the context's time selection, shaded in every
+// row); a click on a boundary or point selects it. Keys while the tracks have focus: Enter adds a
+// boundary (a point in a point tier) at the cursor in the selected tier, Delete or Alt+Backspace
+// removes the selected boundary or point, Alt+Left/Right select the previous/next interval,
+// Alt+Up/Down the previous/next tier, Ctrl+N zooms to the selection, Ctrl+A shows all, Ctrl+I /
+// Ctrl+O zoom in/out, Tab plays the selection. A tier's title has a context menu (rename, insert
+// interval or point tier, remove). Every edit is a signal the panel turns into an undoable command.
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -42,6 +52,18 @@ class TimelineTracks : public QWidget {
   void ResetView();
   // A proposed edit shown dashed over the curves (cleaning preview); empty positions clear it.
   void SetPreview(int marker, std::int64_t first, std::vector<Eigen::Vector3f> positions);
+  // The tier (index into the tiers shown, -1 none) keyboard edits go to, and the cursor (take time)
+  // where Enter adds a boundary or point.
+  int selected_tier() const { return selected_tier_; }
+  void SelectTier(int tier);
+  int TierRow(const QString& name) const;  // index of the shown tier of that name, -1 none
+  double cursor_s() const { return cursor_s_; }
+  void SetCursor(double t_s);
+  // Praat's Alt+Left/Right: the selection becomes the previous/next interval of the selected
+  // tier (from the one holding the cursor) and the cursor moves to its start. False at the ends.
+  bool SelectNeighbourInterval(int step);
+  void ZoomToSelection();  // Ctrl+N; nothing without a selection
+  void Zoom(double factor);  // around the view's centre: 0.5 = in (Ctrl+I), 2 = out (Ctrl+O)
   void ReloadTake();  // a new take or edited samples: recompute cached overviews
 
   QSize sizeHint() const override { return {900, 320}; }
@@ -52,6 +74,18 @@ class TimelineTracks : public QWidget {
   // On release of a dragged boundary (take time).
   void BoundaryMoved(const QString& tier, int index, double t_s);
   void LabelEdited(const QString& tier, int index, const QString& label);
+  // The other label edits, asked for by keys and menus (tiers by name, indices in the file's
+  // tier, times in take time); `point` chooses a point tier for TierInserted.
+  void BoundaryAdded(const QString& tier, double t_s);
+  void BoundaryRemoved(const QString& tier, int index);
+  void TierInserted(int file_position, const QString& name, bool point);
+  void TierRemoved(const QString& tier);
+  void TierRenamed(const QString& tier, const QString& new_name);
+  void PointAdded(const QString& tier, double t_s, const QString& label);
+  void PointRemoved(const QString& tier, int index);
+  void PointMoved(const QString& tier, int index, double t_s);
+  void PointLabelEdited(const QString& tier, int index, const QString& label);
+  void PlaySelectionRequested();  // Tab
 
  protected:
   void paintEvent(QPaintEvent* event) override;
@@ -60,8 +94,12 @@ class TimelineTracks : public QWidget {
   void mouseReleaseEvent(QMouseEvent* event) override;
   void mouseDoubleClickEvent(QMouseEvent* event) override;
   void wheelEvent(QWheelEvent* event) override;
+  void keyPressEvent(QKeyEvent* event) override;
+  void contextMenuEvent(QContextMenuEvent* event) override;
+  bool event(QEvent* event) override;  // Tab, and the tracks' keys before the window's shortcuts
 
  private:
+  // One painted row; a new kind (a spectrogram, say) is a Kind, a case in Layout and PaintContent.
   struct Row {
     enum Kind { kRuler, kAudio, kTier, kCurves, kGaps } kind;
     QString name;
@@ -70,7 +108,8 @@ class TimelineTracks : public QWidget {
   };
   struct Hit {
     int tier = -1;      // index into tiers_
-    int interval = -1;  // index into that tier's intervals
+    int interval = -1;  // index into that tier's intervals (its points in a point tier)
+    bool operator==(const Hit&) const = default;
   };
 
   void Layout();
@@ -79,6 +118,14 @@ class TimelineTracks : public QWidget {
   // The boundary (right edge of an interval) within a few pixels of x in tier row `tier`.
   Hit BoundaryNear(int tier, double x) const;
   Hit IntervalAt(int tier, double x) const;
+  Hit PointNear(int tier, double x) const;
+  // Edits by key or menu on the selected tier (timeline_tiers.cpp).
+  void AddAtCursor();
+  void RemoveSelected();
+  void ShowTierMenu(int tier, const QPoint& global_pos);
+  void EditText(const Row& row, const Hit& hit, bool point);  // the in-place label editor
+  void PaintPoints(QPainter& p, const Row& row);
+  void PaintSelection(QPainter& p);
   void Scrub(double x);
   void PaintRuler(QPainter& p, const Row& row);
   void PaintAudio(QPainter& p, const Row& row);
@@ -103,6 +150,16 @@ class TimelineTracks : public QWidget {
   double drag_t_ = 0.0;
   QLineEdit* editor_ = nullptr;
   Hit editing_;
+  bool editing_point_ = false;
+  // The editor ignores the Return that ends it, so it reaches the tracks next: not an Enter.
+  bool swallow_return_ = false;
+  int selected_tier_ = -1;
+  double cursor_s_ = -1.0;  // < 0: no cursor yet
+  Hit selected_boundary_, selected_point_;
+  Hit point_drag_;
+  bool selecting_ = false;  // dragging a time selection in the ruler or audio rows
+  double select_anchor_s_ = 0.0;
+  double press_x_ = 0.0;
 
   // Cached per take: missing markers per frame (overview row).
   std::vector<std::uint16_t> missing_per_frame_;

@@ -68,3 +68,7 @@ if(TARGET facecap_render)
   facecap_add_test(viewer_video_test SOURCES viewer_video_test.cpp viewer_test_support.cpp
                    DEPS facecap_render ${viewer_test_deps} LABEL viewer TIMEOUT 600)
 endif()
+# Praat-grade label editing (issue 19, "Labels"): every edit kind as data, saved, reopened,
+# journalled and undone; the timeline's Praat gestures; Praat reading the result; play selection.
+facecap_add_test(viewer_labels_test SOURCES viewer_labels_test.cpp viewer_test_support.cpp
+                 DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
