@@ -18,8 +18,6 @@ namespace facecap::viewer {
 
 namespace {
 
-constexpr double kGrabPixels = 5.0;
-
 // The keys the tracks handle themselves while they have focus, ahead of the window's shortcuts
 // (Ctrl+O and Ctrl+A may be menu shortcuts elsewhere in the window).
 bool IsTrackKey(const QKeyEvent& key) {
@@ -264,23 +262,28 @@ void TimelineTracks::PaintTier(QPainter& p, const Row& row) {
   const auto& tier = tiers_[row.index];
   if (tier.kind == core::TierKind::kPoint) return PaintPoints(p, row);
   const QColor fill = tier.editable ? QColor(52, 58, 72) : QColor(46, 50, 58);
-  for (int i = 0; i < static_cast<int>(tier.intervals.size()); ++i) {
-    const auto& interval = tier.intervals[i];
-    double start = interval.start_s, end = interval.end_s;
-    if (drag_.tier == row.index && drag_.interval == i) end = drag_t_;
-    if (drag_.tier == row.index && drag_.interval == i - 1) start = drag_t_;
-    const double x0 = TimeToX(start), x1 = TimeToX(end);
-    if (x1 < kLeft || x0 > width()) continue;
-    const QRectF box(x0, row.top + 2, x1 - x0, row.height - 4);
-    if (!interval.label.empty() && interval.label != "sil" && interval.label != "_") p.fillRect(box, fill);
-    p.setPen(QColor(215, 220, 230));
-    p.drawText(box, Qt::AlignCenter, QString::fromStdString(interval.label));
-    const bool selected = selected_boundary_ == Hit{row.index, i};
-    const bool dragged = drag_.tier == row.index && drag_.interval == i;
-    const QColor colour = selected ? QColor(255, 90, 90) : tier.editable ? QColor(240, 170, 70) : QColor(120, 120, 130);
-    p.setPen(QPen(colour, dragged || selected ? 2.5 : 1));
-    p.drawLine(QPointF(x1, row.top), QPointF(x1, row.top + row.height));
-  }
+  // Boxes and labels first, then every boundary over them (a neighbour's box would hide it).
+  for (int pass = 0; pass < 2; ++pass)
+    for (int i = 0; i < static_cast<int>(tier.intervals.size()); ++i) {
+      const auto& interval = tier.intervals[i];
+      double start = interval.start_s, end = interval.end_s;
+      if (drag_.tier == row.index && drag_.interval == i) end = drag_t_;
+      if (drag_.tier == row.index && drag_.interval == i - 1) start = drag_t_;
+      const double x0 = TimeToX(start), x1 = TimeToX(end);
+      if (x1 < kLeft || x0 > width()) continue;
+      if (pass == 0) {
+        const QRectF box(x0, row.top + 2, x1 - x0, row.height - 4);
+        if (!interval.label.empty() && interval.label != "sil" && interval.label != "_") p.fillRect(box, fill);
+        p.setPen(QColor(215, 220, 230));
+        p.drawText(box, Qt::AlignCenter, QString::fromStdString(interval.label));
+        continue;
+      }
+      const bool selected = selected_boundary_ == Hit{row.index, i};
+      const bool dragged = drag_.tier == row.index && drag_.interval == i;
+      const QColor colour = selected ? QColor(255, 90, 90) : tier.editable ? QColor(240, 170, 70) : QColor(120, 120, 130);
+      p.setPen(QPen(colour, dragged || selected ? 2.5 : 1));
+      p.drawLine(QPointF(x1, row.top), QPointF(x1, row.top + row.height));
+    }
 }
 
 void TimelineTracks::PaintPoints(QPainter& p, const Row& row) {

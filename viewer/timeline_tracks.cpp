@@ -18,7 +18,6 @@ namespace facecap::viewer {
 namespace {
 
 constexpr int kRulerHeight = 20, kAudioHeight = 44, kTierHeight = 24, kCurvesHeight = 84, kGapsHeight = 14;
-constexpr double kGrabPixels = 5.0;  // also in timeline_tiers.cpp
 
 const QColor kCurveColors[3] = {QColor(230, 80, 80), QColor(70, 190, 90), QColor(80, 130, 240)};
 

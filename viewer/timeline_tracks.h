@@ -143,6 +143,7 @@ class TimelineTracks : public QWidget {
   std::vector<TakeLabels::Tier> tiers_;
   double view_t0_ = 0.0, view_t1_ = 1.0;
   static constexpr int kLeft = 84;  // row titles
+  static constexpr double kGrabPixels = 5.0;  // how near a boundary or point a click takes it
 
   // Interaction state.
   bool scrubbing_ = false;

@@ -84,7 +84,7 @@ std::vector<JournalRecord> SampleRecords() {
   label.in_base = false;
   label.command.kind = JournalCommand::Kind::kLabelEdit;
   label.command.text = "move";
-  label.command.label = {LabelEdit::Kind::kBoundary, "phones", 12, 1.2345678901234567, 1.2545678901234567, "", ""};
+  label.command.label = {LabelEdit::Kind::kBoundary, "phones", 12, 1.2345678901234567, 1.2545678901234567, "", "", "", "", std::nullopt};
   records.push_back(label);
   JournalRecord index;
   index.type = JournalRecord::Type::kIndex;
