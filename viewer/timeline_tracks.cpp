@@ -195,6 +195,8 @@ void TimelineTracks::mousePressEvent(QMouseEvent* event) {
       return;
     }
     // Inside the tier: the cursor goes there and the interval under it becomes the selection.
+    selected_boundary_ = selected_point_ = {};
+    Invalidate();
     SetCursor(XToTime(pos.x()));
     if (const Hit hit = IntervalAt(row->index, pos.x()); hit.tier >= 0)
       context_->SetTimeSelection(tier.intervals[hit.interval].start_s, tier.intervals[hit.interval].end_s);

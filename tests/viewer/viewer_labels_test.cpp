@@ -270,6 +270,13 @@ TEST_F(Labels, PraatGesturesAddAndRemoveBoundariesRenameAndInsertTiersAndNavigat
   QTest::keyClick(tracks, Qt::Key_Backspace, Qt::AltModifier);
   EXPECT_EQ(FileTier("phones").intervals.size(), static_cast<std::size_t>(phones_before));
 
+  // A click inside an interval drops a boundary's selection: Delete then removes nothing.
+  const int count_now = context()->undo_stack()->count();
+  QTest::mouseClick(tracks, Qt::LeftButton, Qt::NoModifier, At("phones", t1));
+  QTest::mouseClick(tracks, Qt::LeftButton, Qt::NoModifier, At("phones", 0.5 * (t0 + t1)));
+  QTest::keyClick(tracks, Qt::Key_Delete);
+  EXPECT_EQ(context()->undo_stack()->count(), count_now);
+
   // Alt+Right: the next interval is selected and the cursor goes to its start.
   QTest::mouseClick(tracks, Qt::LeftButton, Qt::NoModifier, At("phones", 0.5 * (t0 + t1)));
   QTest::keyClick(tracks, Qt::Key_Right, Qt::AltModifier);
