@@ -1,4 +1,5 @@
 // facecap-studio [SESSION|FILE] [--take ID] [--frame N] [--panel NAME] [--screenshot FILE] [--edit OP]...
+//                [--view T0:T1] [--selection T0:T1]
 // With --screenshot: opens that state, renders, writes a PNG of the whole window and exits (0 on
 // success, 1 when the session or take could not be opened or the file not written; errors go to
 // stderr instead of dialogs). With --edit: makes those edits once the take (and its head frame)
@@ -82,8 +83,11 @@ bool OpenState(MainWindow& window, const StudioOptions& options, bool wait) {
       });
     }, Qt::SingleShotConnection);
   }
-  QObject::connect(context, &StudioContext::TakeOpened, context, [context, frame, marker] {
+  QObject::connect(context, &StudioContext::TakeOpened, context, [context, frame, marker, view = options.view,
+                                                                   selection = options.selection] {
     context->SetFrame(frame);
+    if (view) context->SetViewRange(view->first, view->second);
+    if (selection) context->SetTimeSelection(selection->first, selection->second);
     if (marker.empty()) return;
     const int m = context->take()->lab.FindMarker(marker);
     if (m < 0)
@@ -91,14 +95,12 @@ bool OpenState(MainWindow& window, const StudioOptions& options, bool wait) {
                                                        .arg(QString::fromStdString(context->take()->id), QString::fromStdString(marker)));
     context->SelectMarker(m);
   }, Qt::SingleShotConnection);
-  if (!options.graph_markers.isEmpty() || options.selection) {
+  if (!options.graph_markers.isEmpty()) {
     const QStringList graph_markers = options.graph_markers;
-    const auto selection = options.selection;
-    QObject::connect(context, &StudioContext::TakeOpened, &window, [&window, graph_markers, selection] {
+    QObject::connect(context, &StudioContext::TakeOpened, &window, [&window, graph_markers] {
       for (const QString& name : graph_markers)
         if (!window.graph()->AddMarker(name))
           ReportError(nullptr, "Cannot plot marker", QString("take %1 has no marker %2").arg(QString::fromStdString(window.context()->take()->id), name));
-      if (selection) window.context()->SetTimeSelection(selection->first, selection->second);
     }, Qt::SingleShotConnection);
   }
   if (!wait) return true;

@@ -33,8 +33,9 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
                                 "OP");
   const QCommandLineOption graph("graph", "show the graph pane (View > Graph)");
   const QCommandLineOption graph_marker("graph-marker", "also plot this marker in the graph pane (repeatable; implies --graph)", "NAME");
-  const QCommandLineOption select("select", "select this stretch of take time (seconds), e.g. 1.5:3.25", "T0:T1");
-  parser.addOptions({take, frame, panel, marker, screenshot, size, head, labels, edit, graph, graph_marker, select});
+  const QCommandLineOption view("view", "show take time T0 to T1 (seconds) in the timeline and the graph", "T0:T1");
+  const QCommandLineOption selection("selection", "select take time T0 to T1 (seconds)", "T0:T1");
+  parser.addOptions({take, frame, panel, marker, screenshot, size, head, labels, edit, graph, graph_marker, view, selection});
   auto fail = [&](const QString& message) -> std::optional<StudioOptions> {
     std::fprintf(stderr, "facecap-studio: error: %s\n", qUtf8Printable(message));
     *exit_code = 2;
@@ -95,6 +96,17 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
   }
   if (!options.take.isEmpty() && options.session.isEmpty()) return fail("--take needs a SESSION folder");
   if (options.frame && options.take.isEmpty() && options.file.isEmpty()) return fail("--frame needs --take or a FILE");
+  for (const auto& [option, out] : {std::pair{&view, &options.view}, std::pair{&selection, &options.selection}}) {
+    if (!parser.isSet(*option)) continue;
+    const QString value = parser.value(*option);
+    const auto match = QRegularExpression(R"(^([0-9.]+):([0-9.]+)$)").match(value);
+    bool ok0 = false, ok1 = false;
+    const double t0 = match.hasMatch() ? match.captured(1).toDouble(&ok0) : 0.0, t1 = match.hasMatch() ? match.captured(2).toDouble(&ok1) : 0.0;
+    if (!ok0 || !ok1 || !(t1 > t0)) return fail("--" + option->names().front() + " " + value + ": expected T0:T1 in seconds with T0 < T1, e.g. 1.2:2.5");
+    *out = std::pair{t0, t1};
+  }
+  if ((options.view || options.selection) && options.take.isEmpty() && options.file.isEmpty())
+    return fail("--view and --selection need --take or a FILE");
   options.head_frame = parser.isSet(head);
   options.labels = parser.isSet(labels);
   options.edits = parser.values(edit);
@@ -105,15 +117,6 @@ std::optional<StudioOptions> ParseStudioOptions(const QStringList& arguments, in
   options.graph_markers = parser.values(graph_marker);
   options.graph = parser.isSet(graph) || !options.graph_markers.isEmpty();
   if (!options.graph_markers.isEmpty() && options.take.isEmpty() && options.file.isEmpty()) return fail("--graph-marker needs --take or a FILE");
-  if (parser.isSet(select)) {
-    const QStringList parts = parser.value(select).split(':');
-    bool ok0 = false, ok1 = false;
-    const double t0 = parts.size() == 2 ? parts[0].toDouble(&ok0) : 0.0, t1 = parts.size() == 2 ? parts[1].toDouble(&ok1) : 0.0;
-    if (!ok0 || !ok1 || !(t0 >= 0.0) || !(t1 > t0))
-      return fail("--select " + parser.value(select) + ": expected T0:T1 in seconds with 0 <= T0 < T1, e.g. 1.5:3.25");
-    if (options.take.isEmpty() && options.file.isEmpty()) return fail("--select needs --take or a FILE");
-    options.selection = std::make_pair(t0, t1);
-  }
   return options;
 }
 

@@ -333,7 +333,7 @@ TEST(ViewerGraph, PinnedMarkersStayWhenTheSelectionMoves) {
 TEST(ViewerGraph, CommandLineShowsTheGraphWithMarkersAndASelection) {
   int code = -1;
   const auto options = ParseStudioOptions({"facecap-studio", "/s", "--take", "t1", "--graph-marker", "Chin", "--graph-marker",
-                                           "NoseTip", "--select", "1.5:3.25"}, &code);
+                                           "NoseTip", "--selection", "1.5:3.25"}, &code);
   ASSERT_TRUE(options);
   EXPECT_TRUE(options->graph);
   EXPECT_EQ(options->graph_markers, (QStringList{"Chin", "NoseTip"}));
@@ -341,7 +341,7 @@ TEST(ViewerGraph, CommandLineShowsTheGraphWithMarkersAndASelection) {
   EXPECT_EQ(*options->selection, std::make_pair(1.5, 3.25));
   EXPECT_TRUE(ParseStudioOptions({"facecap-studio", "--graph"}, &code)->graph);
   for (const char* bad : {"3:1", "x:2", "1.5", "-1:2"}) {
-    EXPECT_FALSE(ParseStudioOptions({"facecap-studio", "/s", "--take", "t1", "--select", bad}, &code)) << bad;
+    EXPECT_FALSE(ParseStudioOptions({"facecap-studio", "/s", "--take", "t1", "--selection", bad}, &code)) << bad;
     EXPECT_EQ(code, 2);
   }
   EXPECT_FALSE(ParseStudioOptions({"facecap-studio", "--graph-marker", "Chin"}, &code));  // no take
