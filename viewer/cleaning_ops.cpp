@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/io/file_util.h"
 #include "core/io/registry.h"
+#include "viewer/label_document.h"
 #include "viewer/label_history.h"
 
 namespace facecap::viewer {
@@ -252,7 +253,7 @@ void SaveTrimmedSideFiles(const TakeData& take, TrimRange trim) {
     // Kept like every label file the studio rewrites (label_history.h: studio_originals/).
     const fs::path backup = KeepLabelBackup(labels);
     core::Annotation annotation = io::ReadAnnotation(labels);
-    io::WriteAnnotation(ShiftAnnotation(annotation, trim.first / take.rate_hz(), take.lab.duration_s()), labels);
+    WriteLabelFile(ShiftAnnotation(annotation, trim.first / take.rate_hz(), take.lab.duration_s()), labels);  // in its own form
     NoteStudioLabelWrite(labels, backup);
   }
 }

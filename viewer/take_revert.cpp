@@ -7,6 +7,7 @@
 #include "core/utc_time.h"
 #include "core/io/file_util.h"
 #include "core/io/registry.h"
+#include "viewer/label_document.h"
 #include "viewer/take_trim.h"
 
 namespace facecap::viewer {
@@ -152,7 +153,7 @@ RevertResult RevertTake(const RevertPlan& plan) {
         CanonicalLabels(io::ReadAnnotation(backup)) == CanonicalLabels(annotation))
       RestoreBytes(backup, shared);
     else
-      io::WriteAnnotation(annotation, shared);
+      WriteLabelFile(annotation, shared);  // in the file's own form
     NoteStudioLabelWrite(shared, origin);
     result.restored.push_back(fmt::format("{} label edits taken back in {}", plan.shared_labels->edits.size(), plan.shared_labels->file));
   }

@@ -17,7 +17,8 @@ namespace facecap::viewer {
 
 namespace {
 
-constexpr int kRulerHeight = 20, kAudioHeight = 44, kTierHeight = 24, kCurvesHeight = 84, kGapsHeight = 14;
+constexpr int kRulerHeight = 20, kAudioHeight = 44, kSpectrogramHeight = 96, kIntensityHeight = 36, kTierHeight = 24,
+              kCurvesHeight = 84, kGapsHeight = 14;
 
 const QColor kCurveColors[3] = {QColor(230, 80, 80), QColor(70, 190, 90), QColor(80, 130, 240)};
 
@@ -110,6 +111,11 @@ void TimelineTracks::Layout() {
   if (const TakeAudio* audio = context_->audio())
     for (int c = 0; c < static_cast<int>(audio->channels.size()); ++c)
       add(Row::kAudio, QString::fromStdString(audio->channels[c].name), kAudioHeight, c);
+  // Under the waveform, as in Praat's editors: the speech channel's spectrogram and intensity.
+  if (const TakeAudio* audio = context_->audio(); audio && audio->speech && !audio->speech->samples.empty()) {
+    add(Row::kSpectrogram, "spectrogram", kSpectrogramHeight);
+    add(Row::kIntensity, "intensity", kIntensityHeight);
+  }
   if (const TakeLabels* labels = context_->labels()) {
     tiers_ = labels->Tiers();
     for (int t = 0; t < static_cast<int>(tiers_.size()); ++t)
@@ -206,7 +212,8 @@ void TimelineTracks::mousePressEvent(QMouseEvent* event) {
     return;
   }
   if (pos.x() < kLeft) return;
-  if (row && (row->kind == Row::kRuler || row->kind == Row::kAudio)) {
+  if (row && (row->kind == Row::kRuler || row->kind == Row::kAudio || row->kind == Row::kSpectrogram ||
+              row->kind == Row::kIntensity)) {
     // A drag here selects a stretch of time; a click only moves the cursor.
     selecting_ = true;
     select_anchor_s_ = std::clamp(XToTime(pos.x()), 0.0, duration_s());
@@ -331,6 +338,8 @@ void TimelineTracks::PaintContent(QPainter& p) {
     switch (row.kind) {
       case Row::kRuler: PaintRuler(p, row); break;
       case Row::kAudio: PaintAudio(p, row); break;
+      case Row::kSpectrogram: PaintSpectrogram(p, row); break;
+      case Row::kIntensity: PaintIntensity(p, row); break;
       case Row::kTier: PaintTier(p, row); break;
       case Row::kCurves: PaintCurves(p, row); break;
       case Row::kGaps: PaintGaps(p, row); break;
@@ -378,6 +387,23 @@ void TimelineTracks::PaintAudio(QPainter& p, const Row& row) {
     const auto [lo, hi] = envelope.Range(XToTime(x), XToTime(x + 1));
     p.drawLine(QPointF(x, mid - hi / peak * half), QPointF(x, mid - lo / peak * half));
   }
+}
+
+void TimelineTracks::PaintSpectrogram(QPainter& p, const Row& row) {
+  const TakeAudio* audio = context_->audio();
+  if (!audio || !audio->speech || width() <= kLeft) return;
+  const QImage& image =
+      acoustics_.Spectrogram(audio->speech, view_t0_, view_t1_, QSize(width() - kLeft, row.height - 1));
+  p.drawImage(QPoint(kLeft, row.top), image);
+  p.setPen(QColor(120, 125, 135));
+  p.drawText(QRect(kLeft + 4, row.top, 80, row.height - 2), Qt::AlignTop | Qt::AlignLeft, "5 kHz");
+}
+
+void TimelineTracks::PaintIntensity(QPainter& p, const Row& row) {
+  const TakeAudio* audio = context_->audio();
+  if (!audio || !audio->speech || width() <= kLeft) return;
+  viewer::PaintIntensity(p, QRect(kLeft, row.top + 1, width() - kLeft, row.height - 3),
+                         acoustics_.Intensity(audio->speech, view_t0_, view_t1_, width() - kLeft));
 }
 
 QColor StripColor(MarkerState state) {

@@ -22,6 +22,7 @@
 #include <QPixmap>
 #include <QWidget>
 
+#include "viewer/acoustic_rows.h"
 #include "viewer/frame_geometry.h"
 #include "viewer/label_document.h"
 
@@ -101,7 +102,7 @@ class TimelineTracks : public QWidget {
  private:
   // One painted row; a new kind (a spectrogram, say) is a Kind, a case in Layout and PaintContent.
   struct Row {
-    enum Kind { kRuler, kAudio, kTier, kCurves, kGaps } kind;
+    enum Kind { kRuler, kAudio, kSpectrogram, kIntensity, kTier, kCurves, kGaps } kind;
     QString name;
     int top = 0, height = 0;
     int index = 0;  // audio channel or tier index
@@ -129,6 +130,8 @@ class TimelineTracks : public QWidget {
   void Scrub(double x);
   void PaintRuler(QPainter& p, const Row& row);
   void PaintAudio(QPainter& p, const Row& row);
+  void PaintSpectrogram(QPainter& p, const Row& row);  // under the speech: Praat's spectrogram
+  void PaintIntensity(QPainter& p, const Row& row);    // and intensity (viewer/acoustic_rows.h)
   void PaintTier(QPainter& p, const Row& row);
   void PaintCurves(QPainter& p, const Row& row);
   void PaintGaps(QPainter& p, const Row& row);
@@ -158,7 +161,7 @@ class TimelineTracks : public QWidget {
   double cursor_s_ = -1.0;  // < 0: no cursor yet
   Hit selected_boundary_, selected_point_;
   Hit point_drag_;
-  bool selecting_ = false;  // dragging a time selection in the ruler or audio rows
+  bool selecting_ = false;  // dragging a time selection in the ruler, audio or acoustic rows
   double select_anchor_s_ = 0.0;
   double press_x_ = 0.0;
 
@@ -169,6 +172,7 @@ class TimelineTracks : public QWidget {
   std::vector<Eigen::Vector3f> preview_;
   QPixmap cache_;
   bool cache_valid_ = false;
+  AcousticRowsCache acoustics_;  // the spectrogram and intensity of the current view
 };
 
 }  // namespace facecap::viewer

@@ -3,7 +3,7 @@
 set(viewer_test_deps facecap_viewer facecap_sim facecap_acquisition facecap_prep facecap_core Qt6::Test)
 facecap_add_test(viewer_core_test SOURCES viewer_core_test.cpp viewer_test_support.cpp
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 300)
-facecap_add_test(viewer_acoustics_test SOURCES viewer_acoustics_test.cpp
+facecap_add_test(viewer_acoustics_test SOURCES viewer_acoustics_test.cpp viewer_test_support.cpp
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 300)
 facecap_add_test(viewer_widgets_test SOURCES viewer_widgets_test.cpp viewer_test_support.cpp
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)

@@ -2,13 +2,21 @@
 // under the waveform"): where a tone and a formant-like band land in the image, that silence is
 // white and outside the speech is background, that the intensity columns are Praat's intensity at
 // the column centres, and that the cache recomputes only when the view changes.
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numbers>
 
+#include <QTest>
+#include <QWidget>
 #include <gtest/gtest.h>
 
+#include "tests/test_support.h"
+#include "tests/viewer/viewer_test_support.h"
 #include "viewer/acoustic_rows.h"
+#include "viewer/main_window.h"
+#include "viewer/studio_context.h"
+#include "viewer/timeline_tracks.h"
 
 namespace facecap::test {
 namespace {
@@ -84,6 +92,53 @@ TEST(AcousticRows, TheCacheRecomputesOnlyForAnotherViewOrRecording) {
   const std::vector<float>& intensity = cache.Intensity(speech, 0.0, 1.0, 80);
   EXPECT_EQ(intensity.size(), 80u);
   EXPECT_EQ(&cache.Intensity(speech, 0.0, 1.0, 80), &intensity);
+}
+
+// In the studio: a take with speech shows both rows under the waveform, the spectrogram is dark
+// where the actor speaks and white in the silence before, and a drag in it selects time.
+TEST(AcousticRows, TheTimelineShowsThemUnderTheSpeech) {
+  TempDir dir;
+  const auto session = SimulateSession(dir / "session", 1, {core::Emotion::kNeutral});
+  auto window = ShownWindow();
+  ASSERT_TRUE(OpenSessionAndTake(*window, session, FirstTake(session)));
+  auto* tracks = window->findChild<TimelineTracks*>("timeline_tracks");
+  ASSERT_NE(tracks, nullptr);
+  const int speech = tracks->RowCentre("speech"), spectrogram = tracks->RowCentre("spectrogram"),
+            intensity = tracks->RowCentre("intensity"), phones = tracks->RowCentre("phones");
+  ASSERT_GT(speech, 0);
+  EXPECT_GT(spectrogram, speech);
+  EXPECT_GT(intensity, spectrogram);
+  EXPECT_GT(phones, intensity);
+  const viewer::TakeLabels* labels = window->context()->labels();
+  ASSERT_NE(labels, nullptr);
+  // The first and last phones of the utterance, in take time (the tiers' first interval is the
+  // silence before the speech).
+  const auto tiers = labels->Tiers();
+  const auto& tier = *std::find_if(tiers.begin(), tiers.end(), [](const auto& t) { return t.name == "phones"; });
+  const double speech_start = tier.intervals.at(1).start_s, speech_end = tier.intervals.at(tier.intervals.size() - 2).end_s;
+  const QImage shot = tracks->grab().toImage();
+  const double scale = shot.width() / static_cast<double>(tracks->width());
+  auto darkest_in_column = [&](double t) {
+    const int x = static_cast<int>(tracks->TimeToX(t) * scale);
+    int darkest = 255;
+    for (int y = static_cast<int>((spectrogram - 40) * scale); y < static_cast<int>((spectrogram + 40) * scale); ++y)
+      darkest = std::min(darkest, qGray(shot.pixel(x, y)));
+    return darkest;
+  };
+  int dark_columns = 0, columns = 0;
+  for (double t = speech_start + 0.05; t < speech_end - 0.05; t += 0.05, ++columns) dark_columns += darkest_in_column(t) < 90;
+  EXPECT_GT(dark_columns, columns * 3 / 4) << "speech shows dark formant bands";
+  EXPECT_GT(darkest_in_column(speech_start * 0.5), 200) << "the silence before the speech is white";
+  // A drag across the spectrogram selects that stretch of time, as in the ruler.
+  const double t0 = speech_start + 0.1, t1 = speech_start + 0.4;
+  QTest::mousePress(tracks, Qt::LeftButton, {}, QPoint(static_cast<int>(tracks->TimeToX(t0)), spectrogram));
+  QTest::mouseMove(tracks, QPoint(static_cast<int>(tracks->TimeToX(t1)), spectrogram));
+  QTest::mouseRelease(tracks, Qt::LeftButton, {}, QPoint(static_cast<int>(tracks->TimeToX(t1)), spectrogram));
+  const auto& selection = window->context()->time_selection();
+  const double pixel_s = tracks->XToTime(1) - tracks->XToTime(0);
+  EXPECT_NEAR(selection.t0_s, t0, 1.5 * pixel_s);
+  EXPECT_NEAR(selection.t1_s, t1, 1.5 * pixel_s);
+  SaveWindowShot(*window, "acoustic_rows");
 }
 
 }  // namespace

@@ -17,6 +17,8 @@
 
 #include "acquisition/catalog/catalog.h"
 #include "core/io/registry.h"
+#include "core/io/text_encoding.h"
+#include "core/io/textgrid.h"
 #include "prep/sync_detect.h"
 #include "sim/simulator.h"
 #include "tests/test_support.h"
@@ -291,6 +293,46 @@ TEST(StudioCleaning, TrimsTheTakeSavesAndReopensIt) {
   // The reopened take's labels sit where the trimmed frame 0 is in their file.
   ASSERT_NE(context->labels(), nullptr);
   EXPECT_NEAR(context->labels()->source().offset_s, label_offset + first / 60.0 * label_scale, 1e-9);
+}
+
+// A trim rewrites the take's own labels.TextGrid shifted to the new frame 0, in the file's own
+// form: a short-form UTF-16 file with CRLF stays one (Praat's users keep their files as they are).
+TEST(StudioCleaning, ATrimKeepsTheTakeLabelFilesForm) {
+  TempDir dir;
+  const fs::path session = SimulateSession(dir / "session", 1, {Emotion::kHappy}, 52);
+  const std::string take_id = FirstTake(session);
+  const fs::path labels = session / "takes" / take_id / "labels.TextGrid";
+  const core::Annotation truth = io::ReadAnnotation(session / "truth" / take_id / "phones.TextGrid");
+  std::string text = io::SerializeTextGrid(truth, io::TextGridStyle::kShort), crlf;
+  for (char c : text) c == '\n' ? crlf += "\r\n" : crlf += c;
+  WriteText(labels, io::EncodeUtf16Le(crlf, true));
+  auto window = ShownWindow();
+  ASSERT_TRUE(OpenSessionAndTake(*window, session, take_id));
+  ASSERT_NE(window->context()->labels(), nullptr);
+  ASSERT_EQ(window->context()->labels()->source().path, labels);
+  window->ShowPanel("cleaning");
+  PanelWidgets ui(window->cleaning());
+  ASSERT_TRUE(ui.complete());
+  const int first = 30, last = static_cast<int>(window->context()->take()->frames()) - 31;
+  ui.SetRange(first, last);
+  QTest::mouseClick(ui.trim, Qt::LeftButton);
+  ASSERT_EQ(window->context()->undo_stack()->count(), 1) << ui.result->text().toStdString();
+  bool ok = false;
+  ASSERT_TRUE(WaitForJob(window->cleaning()->Save(), &ok));
+  ASSERT_TRUE(ok) << TakeRecentErrors().join("; ").toStdString();
+  const std::string bytes = ReadText(labels);
+  ASSERT_GE(bytes.size(), 2u);
+  EXPECT_EQ(bytes.substr(0, 2), std::string("\xFF\xFE")) << "UTF-16 LE with its BOM";
+  io::TextEncoding encoding = io::TextEncoding::kUtf8;
+  const std::string decoded = io::DecodeText(bytes, labels.string(), &encoding);
+  EXPECT_EQ(encoding, io::TextEncoding::kUtf16Le);
+  EXPECT_NE(decoded.find("\r\n"), std::string::npos) << "CRLF kept";
+  EXPECT_EQ(decoded.find("xmin ="), std::string::npos) << "short form kept";
+  // And shifted: the first phone boundary is `first` frames earlier than in the truth.
+  const core::Annotation after = io::ReadAnnotation(labels);
+  const core::LabelTier* phones = after.FindTier("phones");
+  ASSERT_NE(phones, nullptr);
+  EXPECT_NEAR(phones->intervals.at(1).start_s, truth.FindTier("phones")->intervals.at(1).start_s - first / 60.0, 1e-6);
 }
 
 }  // namespace
