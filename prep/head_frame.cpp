@@ -4,12 +4,13 @@
 #include <cmath>
 #include <limits>
 
-#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
 #include "core/error.h"
 #include "core/options.h"
+#include "prep/head_frame_fit.h"
+#include "prep/head_frame_slide.h"
 
 namespace facecap::prep {
 namespace {
@@ -31,22 +32,6 @@ struct ReferenceSet {
   Eigen::MatrixXd neutral_distance;     // n × n
 };
 
-// Non-collinear enough for a well-posed rotation: the second principal spread of the neutral
-// points must exceed 1 mm² per point (three references on one line leave a rotation free).
-bool NonCollinear(const ReferenceSet& refs, const std::vector<int>& subset) {
-  if (subset.size() < 3) return false;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (int i : subset) mean += refs.neutral[static_cast<std::size_t>(i)];
-  mean /= static_cast<double>(subset.size());
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (int i : subset) {
-    const Eigen::Vector3d d = refs.neutral[static_cast<std::size_t>(i)] - mean;
-    scatter += d * d.transpose();
-  }
-  const Eigen::Vector3d eigen = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter, Eigen::EigenvaluesOnly).eigenvalues();
-  return eigen[1] > 1.0 * static_cast<double>(subset.size());  // ascending: [1] is the middle one
-}
-
 ReferenceSet CollectReferences(const PrepTake& take, const core::MarkerLayout& layout) {
   ReferenceSet refs;
   for (int m : layout.IndicesWithRole(core::MarkerRole::kReference)) {
@@ -62,7 +47,7 @@ ReferenceSet CollectReferences(const PrepTake& take, const core::MarkerLayout& l
                    " reference markers (role \"reference\" with neutral_mm), at least 3 are needed");
   std::vector<int> all(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) all[static_cast<std::size_t>(i)] = i;
-  if (!NonCollinear(refs, all))
+  if (!detail::NonCollinear(refs.neutral, all))
     Fail(take, "the layout's reference markers are collinear; a head frame needs 3 not on one line");
   refs.neutral_distance.resize(n, n);
   for (int i = 0; i < n; ++i)
@@ -107,39 +92,6 @@ int RejectByBoneTolerance(const ReferenceSet& refs, const std::vector<Eigen::Vec
   return dropped;
 }
 
-struct RigidFit {
-  Eigen::Matrix3d rotation;     // lab_from_head
-  Eigen::Vector3d translation;  // mm
-  double rms_mm;
-};
-
-// Kabsch without scale: minimises Σ‖R·head_i + t − lab_i‖² over rotations (det +1), closed form.
-RigidFit FitRigid(const ReferenceSet& refs, const std::vector<Eigen::Vector3d>& lab, const std::vector<int>& active) {
-  const double count = static_cast<double>(active.size());
-  Eigen::Vector3d head_mean = Eigen::Vector3d::Zero(), lab_mean = Eigen::Vector3d::Zero();
-  for (int i : active) {
-    head_mean += refs.neutral[static_cast<std::size_t>(i)];
-    lab_mean += lab[static_cast<std::size_t>(i)];
-  }
-  head_mean /= count;
-  lab_mean /= count;
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();  // Σ (lab − l̄)(head − h̄)ᵀ
-  for (int i : active)
-    covariance += (lab[static_cast<std::size_t>(i)] - lab_mean) * (refs.neutral[static_cast<std::size_t>(i)] - head_mean).transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();
-  // A reflection would fit mirrored data better; rigid heads do not mirror, so flip the weakest axis.
-  if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) correction(2, 2) = -1.0;
-  RigidFit fit;
-  fit.rotation = svd.matrixU() * correction * svd.matrixV().transpose();
-  fit.translation = lab_mean - fit.rotation * head_mean;
-  double sum = 0.0;
-  for (int i : active)
-    sum += (fit.rotation * refs.neutral[static_cast<std::size_t>(i)] + fit.translation - lab[static_cast<std::size_t>(i)]).squaredNorm();
-  fit.rms_mm = std::sqrt(sum / count);
-  return fit;
-}
-
 double Median(std::vector<double> values) {
   if (values.empty()) return kNaN;
   const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
@@ -158,6 +110,14 @@ double Quantile(std::vector<double> values, double q) {
   return values[low] + (position - static_cast<double>(low)) * (values[high] - values[low]);
 }
 
+// {"ForeheadLeft": 120, …}: reference samples left out of slide refits, per reference.
+nlohmann::json SlideDroppedJson(const HeadFrameSummary& summary) {
+  nlohmann::json dropped = nlohmann::json::object();
+  for (std::size_t i = 0; i < summary.slide_dropped_samples.size(); ++i)
+    dropped[summary.reference_names[i]] = summary.slide_dropped_samples[i];
+  return dropped;
+}
+
 }  // namespace
 
 void HeadFrameOptions::Check() const {
@@ -165,6 +125,14 @@ void HeadFrameOptions::Check() const {
               bone_tolerance_mm, "must be finite and > 0");
   CheckOption(min_references >= 3, "head_frame", "min_references", min_references,
               "must be >= 3 (a rigid fit needs three non-collinear points)");
+  CheckOption(std::isfinite(slide_window_s) && slide_window_s >= 0 && slide_window_s <= 2, "head_frame",
+              "slide_window_s", slide_window_s, "must be in [0, 2] (a half-width in seconds)");
+  CheckOption(std::isfinite(slide_smoothing_s) && slide_smoothing_s >= 0 && slide_smoothing_s <= 2, "head_frame",
+              "slide_smoothing_s", slide_smoothing_s, "must be in [0, 2] (a half-width in seconds)");
+  CheckOption(std::isfinite(slide_threshold) && slide_threshold > 0, "head_frame", "slide_threshold", slide_threshold,
+              "must be finite and > 0 (a multiple of the smoothed pair-distance noise)");
+  CheckOption(std::isfinite(anchor_max_spread_mm) && anchor_max_spread_mm >= 0, "head_frame", "anchor_max_spread_mm",
+              anchor_max_spread_mm, "must be finite and >= 0 (0 uses no anchors)");
 }
 
 Eigen::Vector3d HeadAnglesFromRotation(const Eigen::Matrix3d& r) {
@@ -194,6 +162,7 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
   HeadFrameSummary summary;
   summary.frames = frames;
   summary.reference_markers = n;
+  summary.reference_names = refs.names;
 
   core::Take head = lab;  // names, rates, flags, residuals, analog and metadata carry over unchanged
   take.head_pose.setConstant(frames, 12, kNaN);
@@ -209,6 +178,18 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
   residuals.reserve(static_cast<std::size_t>(frames));
   std::vector<std::int64_t> valid_frames;
   valid_frames.reserve(static_cast<std::size_t>(frames));
+  Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic> accepted =
+      Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic>::Constant(frames, n, false);
+
+  // head = head_from_lab · lab with this frame's pose; NaN (missing) samples stay NaN through the
+  // transform, so no per-marker branch is needed.
+  const auto MapFrame = [&](std::int64_t f) {
+    Eigen::Matrix3f head_from_lab;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) head_from_lab(c, r) = static_cast<float>(take.head_pose(f, 3 * r + c));
+    const Eigen::Vector3f lab_origin = take.head_pose.block<1, 3>(f, 9).transpose().cast<float>();
+    for (int m = 0; m < markers; ++m) head.Position(f, m) = head_from_lab * (lab.Position(f, m) - lab_origin);
+  };
 
   for (std::int64_t f = 0; f < frames; ++f) {
     active.clear();
@@ -234,10 +215,10 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
         unsigned mask = 0;
         for (int i : active) mask |= 1u << i;
         signed char& verdict = collinear_cache[mask];
-        if (verdict < 0) verdict = NonCollinear(refs, active) ? 1 : 0;
+        if (verdict < 0) verdict = detail::NonCollinear(refs.neutral, active) ? 1 : 0;
         valid = verdict == 1;
       } else {
-        valid = NonCollinear(refs, active);
+        valid = detail::NonCollinear(refs.neutral, active);
       }
     }
     if (!valid) {
@@ -247,18 +228,31 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
       continue;
     }
 
-    const RigidFit fit = FitRigid(refs, lab_ref, active);
-    const Eigen::Matrix3f head_from_lab = fit.rotation.transpose().cast<float>();
-    const Eigen::Vector3f lab_origin = fit.translation.cast<float>();
-    // NaN (missing) samples stay NaN through the transform, so no per-marker branch is needed.
-    for (int m = 0; m < markers; ++m) head.Position(f, m) = head_from_lab * (lab.Position(f, m) - lab_origin);
+    for (int i : active) accepted(f, i) = true;
+    const detail::RigidFit fit = detail::FitRigid(refs.neutral, lab_ref, active);
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) take.head_pose(f, 3 * r + c) = fit.rotation(r, c);
     take.head_pose.block<1, 3>(f, 9) = fit.translation.transpose();
     take.head_residual_mm[static_cast<std::size_t>(f)] = fit.rms_mm;
-    residuals.push_back(fit.rms_mm);
+    MapFrame(f);
     valid_frames.push_back(f);
   }
+
+  if (options.slide_handling && !valid_frames.empty()) {
+    detail::SlideInput input{&lab, &context.layout, refs.take_index, refs.neutral, std::move(accepted),
+                             &take.head_pose, &take.head_residual_mm};
+    const detail::SlideReport slide = detail::HandleSlidingReferences(
+        input, {options.slide_window_s, options.slide_threshold, options.slide_smoothing_s, options.anchor_max_spread_mm,
+                options.min_references});
+    for (std::int64_t f : slide.changed) MapFrame(f);
+    summary.pair_noise_mm = slide.pair_noise_mm;
+    summary.slide_threshold_mm = slide.threshold_mm;
+    summary.sliding_frames = slide.sliding_frames;
+    summary.slide_refitted_frames = slide.refitted_frames;
+    summary.slide_dropped_samples = slide.dropped_samples;
+    summary.anchors = slide.anchors;
+  }
+  for (std::int64_t f : valid_frames) residuals.push_back(take.head_residual_mm[static_cast<std::size_t>(f)]);
 
   if (valid_frames.empty())
     Fail(take, "no frame has " + std::to_string(options.min_references) +
@@ -304,6 +298,17 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
                                  {"median_residual_mm", summary.median_residual_mm},
                                  {"p95_residual_mm", summary.p95_residual_mm},
                                  {"max_rotation_deg", summary.max_rotation_deg},
+                                 {"slide_handling", options.slide_handling},
+                                 {"slide_window_s", options.slide_window_s},
+                                 {"slide_threshold", options.slide_threshold},
+                                 {"slide_smoothing_s", options.slide_smoothing_s},
+                                 {"anchor_max_spread_mm", options.anchor_max_spread_mm},
+                                 {"pair_noise_mm", summary.pair_noise_mm},
+                                 {"slide_threshold_mm", summary.slide_threshold_mm},
+                                 {"sliding_frames", summary.sliding_frames},
+                                 {"slide_refitted_frames", summary.slide_refitted_frames},
+                                 {"slide_dropped_samples", SlideDroppedJson(summary)},
+                                 {"anchors", summary.anchors},
                                  {"angles", "yaw/pitch/roll relative to the take's median pose"}});
   return summary;
 }

@@ -36,7 +36,20 @@ struct HeadFrameOptions {
   double bone_tolerance_mm = 3.0;
   // Fewest agreeing references a frame needs for a pose (3 is the minimum for a rigid fit).
   int min_references = 3;
-  // Throws OptionsError naming the field: bone_tolerance_mm finite and > 0, min_references >= 3.
+  // Sliding references (prep/head_frame_slide.h): frames whose reference pair distances, smoothed
+  // over ±slide_window_s, leave their neutral distances by more than slide_threshold × the take's
+  // own smoothed pair-distance noise are refitted on the references and anchors that agree
+  // (anchors: facial markers whose distance to two references varies by at most
+  // anchor_max_spread_mm RMS over the take), and the refit's correction, smoothed over
+  // ±slide_smoothing_s, is added to the per-frame pose.
+  bool slide_handling = true;
+  double slide_window_s = 0.05;
+  double slide_threshold = 4.0;
+  double slide_smoothing_s = 0.1;
+  double anchor_max_spread_mm = 0.5;
+  // Throws OptionsError naming the field: bone_tolerance_mm finite and > 0, min_references >= 3,
+  // slide_window_s and slide_smoothing_s in [0, 2], slide_threshold finite and > 0,
+  // anchor_max_spread_mm finite and >= 0.
   void Check() const;
 };
 
@@ -51,6 +64,14 @@ struct HeadFrameSummary {
   double max_rotation_deg = 0.0;               // largest rotation away from the median pose
   Eigen::Matrix3d median_rotation = Eigen::Matrix3d::Identity();  // lab_from_head, angles' reference
   Eigen::Vector3d median_translation = Eigen::Vector3d::Zero();   // mm
+  // Sliding references (all zero/empty with slide_handling off or when nothing slid).
+  std::vector<std::string> reference_names;    // layout references with neutral positions, fit order
+  double pair_noise_mm = 0.0;                  // σ of one reference pair distance (take's own)
+  double slide_threshold_mm = 0.0;             // smoothed pair deviation counted as a slide
+  std::int64_t sliding_frames = 0;             // valid frames with a reference pair beyond it
+  std::int64_t slide_refitted_frames = 0;      // … corrected by a refit on the points that agree
+  std::vector<std::int64_t> slide_dropped_samples;  // per reference (reference_names order)
+  std::vector<std::string> anchors;            // facial markers that arbitrated
 };
 
 // Yaw, pitch, roll (rad) of a head-frame rotation R_rel = Ry(yaw) · Rx(−pitch) · Rz(roll).
@@ -67,6 +88,7 @@ Eigen::Matrix3d RotationFromHeadAngles(double yaw, double pitch, double roll);
 //   take.head_pose      frames × 12: lab_from_head, R row-major then t (mm); NaN rows when invalid
 //   take.head_angles    frames × 3: yaw, pitch, roll (rad) relative to the median pose; NaN when invalid
 //   take.head_residual_mm  per-frame RMS distance (mm) between fitted and measured references
+//                       (and anchors, in frames refitted for sliding references)
 // and appends a "head frame" history entry. Samples flagged kInvalid in take.lab are not used as
 // references. Throws OptionsError for bad options; Error naming the take and the stage when the
 // layout has fewer than 3 reference markers with neutral positions, when they are collinear, when

@@ -34,6 +34,21 @@ OptionTable<HeadFrameOptions> HeadFrameTable() {
   t.Add("min_references", &HeadFrameOptions::min_references, "--min-references",
         "Fewest agreeing reference markers a frame needs for a head pose")
       .AtLeast(3);
+  t.Add("slide_handling", &HeadFrameOptions::slide_handling, "--slide-handling",
+        "Refit frames whose reference markers slid on the skin (forehead with the brows) on the references and "
+        "still facial anchors that agree (--no-slide-handling keeps the plain rigid fit)");
+  t.Add("slide_window_s", &HeadFrameOptions::slide_window_s, "--slide-window",
+        "Half-width of the moving average over reference pair distances that detects a slide")
+      .Unit("s").AtLeast(0).AtMost(2);
+  t.Add("slide_threshold", &HeadFrameOptions::slide_threshold, "--slide-threshold",
+        "A smoothed pair distance this many times its own noise away from neutral counts as a slide")
+      .Above(0);
+  t.Add("slide_smoothing_s", &HeadFrameOptions::slide_smoothing_s, "--slide-smoothing",
+        "Half-width of the moving average over the slide correction added to the per-frame pose")
+      .Unit("s").AtLeast(0).AtMost(2);
+  t.Add("anchor_max_spread_mm", &HeadFrameOptions::anchor_max_spread_mm, "--anchor-max-spread",
+        "Facial markers whose distance to two references varies at most this much (RMS) arbitrate slides; 0 uses none")
+      .Unit("mm").AtLeast(0);
   return t;
 }
 

@@ -12,6 +12,7 @@
 #include "core/io/c3d.h"
 #include "core/mpeg4/fapu.h"
 #include "prep/pipeline.h"
+#include "tests/prep/head_frame_bound.h"
 #include "tests/sim/sim_test_support.h"
 #include "tests/test_support.h"
 
@@ -63,19 +64,10 @@ class HeadFrameSession : public ::testing::Test {
     std::vector<Eigen::Vector3d> points;
     for (int m : layout.IndicesWithRole(core::MarkerRole::kReference))
       if (m != skip) points.push_back(*layout.markers[static_cast<std::size_t>(m)].neutral_mm);
-    n = static_cast<int>(points.size());
-    Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-    for (const auto& p : points) centroid += p;
-    centroid /= n;
-    Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();
-    double sum = 0;
-    for (const auto& p : points) {
-      const Eigen::Vector3d d = p - centroid;
-      sum += d.squaredNorm();
-      inertia += d.squaredNorm() * Eigen::Matrix3d::Identity() - d * d.transpose();
-    }
-    r = std::sqrt(sum / n);
-    exact_rms_rad = kSigmaMm * std::sqrt(inertia.inverse().trace());
+    const ReferenceBound bound = RigidFitBound(points, kSigmaMm);
+    n = bound.count;
+    r = bound.rms_radius_mm;
+    exact_rms_rad = bound.exact_rms_rad;
   }
   static TempDir* dir_;
 };
@@ -208,6 +200,7 @@ TEST_F(HeadFrameSession, DisplacedReferenceIsRejectedByTheBoneTolerance) {
   EXPECT_EQ(summary.rejected_reference_samples, displaced);
   prep::HeadFrameOptions loose;
   loose.bone_tolerance_mm = 1e6;
+  loose.slide_handling = false;  // it would catch the displacement too (head_frame_slide_test)
   prep::RunHeadFrame(unguarded, context, loose);
 
   const Csv truth_pose = ReadCsv(Session() / "truth" / take.id / "head_pose.csv");

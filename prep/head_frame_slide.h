@@ -1,0 +1,68 @@
+#pragma once
+// Sliding references (docs/head-frame.md, "Sliding references"): forehead references sit on skin that
+// the frontalis and corrugator pull by millimetres; ear references move a little with the jaw.
+// A slow slide of a few mm stays inside the bone tolerance and pulls the rigid fit. Worse, with
+// references on the ears and the forehead only, the rotation about the ear-to-ear axis is fixed by
+// the forehead alone, so down-weighting a sliding forehead cannot correct that rotation: something
+// else off that axis must. This pass, run after the per-frame fit of prep/head_frame.cpp:
+//
+//  1. Measures each reference pair's distance against its neutral distance, smoothed over
+//     ±window_s (a slide is smooth; noise averages out), with the noise scale taken from the take
+//     itself (frame-to-frame differences, which a slow slide hardly touches). Frames where every
+//     smoothed pair agrees within `threshold` × that scale are quiet and keep the per-frame fit.
+//  2. Picks anchors: facial markers whose distances to at least two references hold over the take
+//     (a nose tip, cheekbones, nostrils; not lips, nor brows that move), with their head-frame
+//     position extrapolated to "no reference slid" as model (see ModelPosition in the .cpp).
+//  3. Refits each other frame on the largest set of references that agree, ties (ears against
+//     foreheads) broken by the anchors that agree with them, plus those anchors. Distances between
+//     references and anchors are what tell a forehead that slid from a head that pitched.
+//  4. Keeps the per-frame fit's pose and adds the refit's correction, smoothed over ±smoothing_s:
+//     the refit pins the pose on fewer or weaker points, the slide it corrects is smooth.
+// Without anchors step 3 still drops a reference that slid alone; two that slide together (both
+// foreheads) are then indistinguishable from the two that did not. A take whose brows never rest
+// leaves the anchors' model to an extrapolation, the weakest part (docs/head-frame.md gives figures).
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/marker_layout.h"
+#include "core/take.h"
+
+namespace facecap::prep::detail {
+
+struct SlideOptions {
+  double window_s = 0.05;           // half-width of the moving average over pair distances
+  double threshold = 4.0;           // × the smoothed pair-distance noise
+  double smoothing_s = 0.1;         // half-width of the moving average over the refit's correction
+  double anchor_max_spread_mm = 0.5;  // RMS spread of an anchor's distance to two references over the take
+  int min_references = 3;
+};
+
+struct SlideInput {
+  const core::Take* lab = nullptr;
+  const core::MarkerLayout* layout = nullptr;
+  std::vector<int> reference_columns;          // take.lab column per reference, -1 when absent
+  std::vector<Eigen::Vector3d> reference_neutral;  // head frame, mm
+  Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic> accepted;  // frames × references: used by the per-frame fit
+  Eigen::MatrixXd* pose = nullptr;             // frames × 12 lab_from_head (R row-major, t); NaN rows invalid (in/out)
+  std::vector<double>* residual_mm = nullptr;  // per-frame RMS fit residual (in/out)
+};
+
+struct SlideReport {
+  double pair_noise_mm = 0.0;       // σ of one pair-distance sample, from frame-to-frame differences
+  double threshold_mm = 0.0;        // smoothed pair deviation above which a pair disagrees
+  std::int64_t sliding_frames = 0;  // valid frames with a disagreeing reference pair
+  std::int64_t refitted_frames = 0; // … of those corrected (the rest had too few agreeing points)
+  std::vector<std::int64_t> dropped_samples;  // per reference: samples left out of the refit
+  std::vector<std::string> anchors;           // facial markers used as anchors
+  std::vector<double> anchor_spread_mm;       // their distance spread to the second-stillest reference
+  std::vector<std::int64_t> changed;          // frames whose pose was replaced
+};
+
+// Rewrites the pose (and the residual, now over the refit's points) of the frames it corrects,
+// listed in `changed`; the caller maps the markers of those frames again.
+SlideReport HandleSlidingReferences(const SlideInput& input, const SlideOptions& options);
+
+}  // namespace facecap::prep::detail
