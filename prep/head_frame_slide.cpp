@@ -15,7 +15,7 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 // MAD → σ for Gaussian noise.
 constexpr double kMadToSigma = 1.4826;
-// Fewest quiet-frame samples a facial marker needs before its stillness is believed.
+// Fewest samples of a facial marker's distance to a reference before its stillness is believed.
 constexpr std::int64_t kMinAnchorSamples = 30;
 // Frames per regressor an anchor's model position needs (prep::detail::ModelPosition).
 constexpr Eigen::Index kRowsPerRegressor = 5;
@@ -204,15 +204,12 @@ SlideReport HandleSlidingReferences(const SlideInput& input, const SlideOptions&
 
   std::vector<Eigen::ArrayXd> smoothed_reference_pairs;
   for (const auto& series : reference_pairs) smoothed_reference_pairs.push_back(Smooth(series, half));
-  std::vector<bool> quiet(static_cast<std::size_t>(frames), false), sliding(static_cast<std::size_t>(frames), false);
-  std::int64_t quiet_count = 0;
+  std::vector<bool> sliding(static_cast<std::size_t>(frames), false);  // valid frames with a disagreeing pair
   for (Eigen::Index f = 0; f < frames; ++f) {
     if (std::isnan(pose(f, 0))) continue;
     bool agree = true;
     for (const auto& series : smoothed_reference_pairs) agree = agree && !(std::abs(series[f]) > report.threshold_mm);
-    quiet[static_cast<std::size_t>(f)] = agree;
     sliding[static_cast<std::size_t>(f)] = !agree;
-    quiet_count += agree ? 1 : 0;
     report.sliding_frames += agree ? 0 : 1;
   }
   if (report.sliding_frames == 0) return report;

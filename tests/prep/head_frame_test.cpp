@@ -89,6 +89,8 @@ TEST_F(HeadFrameSession, PoseAndHeadMarkersMatchTruthWithinNoise) {
     const auto summary = prep::RunHeadFrame(take, context, {});
     EXPECT_EQ(summary.frames, take.lab.frame_count());
     EXPECT_EQ(summary.rejected_reference_samples, 0) << id;
+    // Rigid references: the slide handling finds nothing to correct, so these figures are the plain fit's.
+    EXPECT_EQ(summary.slide_refitted_frames, 0) << id;
     EXPECT_GT(summary.median_residual_mm, 0.5 * kSigmaMm);
     EXPECT_LT(summary.median_residual_mm, 2.0 * kSigmaMm);
     ASSERT_TRUE(take.head);
