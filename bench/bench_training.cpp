@@ -63,25 +63,43 @@ std::vector<facecap::train::Model>& PaperModels() {
 
 void Train(benchmark::State& state, const facecap::prep::Corpus& corpus, std::vector<facecap::train::Model>* keep,
            const facecap::train::TrainOptions& options = {}) {
-  double frames = 0, iterations = 0, heldout = 0, at_limit = 0, components = 0, cpu = 0, fit_seconds = 0;
+  double frames = 0, iterations = 0, heldout = 0, at_limit = 0, early = 0, components = 0, cpu = 0, fit_seconds = 0;
+  double worst_reach = 0, long_reach = 0, sides = 0;
   for (auto _ : state) {
     const double cpu_start = ProcessCpuSeconds();
     auto models = facecap::train::TrainModels(corpus, options);
     cpu = ProcessCpuSeconds() - cpu_start;
-    frames = iterations = heldout = at_limit = components = fit_seconds = 0;
+    frames = iterations = heldout = at_limit = early = components = fit_seconds = worst_reach = long_reach = sides = 0;
     for (const auto& m : models) {
       frames += static_cast<double>(m.training.train_frames);
       heldout += m.training.validation_rmse_fapu / static_cast<double>(models.size());
+      state.counters["heldout_" + m.emotion] = m.training.validation_rmse_fapu;
       for (const auto& c : m.components) {
         iterations += c.iterations;
         at_limit += c.stop_reason.starts_with("iteration limit") ? 1 : 0;
+        early += c.stop_reason.starts_with("early stopping") ? 1 : 0;
         fit_seconds += c.seconds;
         ++components;
+        // How far the fitted classes' dominance reaches (falls by kSynthesisLogWeight).
+        for (int v = 0; v < c.coarticulation.class_count(); ++v) {
+          if (!c.Fitted(v)) continue;
+          const auto& d = c.coarticulation.dominance[static_cast<std::size_t>(v)];
+          for (const double rate : {d.theta, d.phi}) {
+            const double reach = facecap::train::DominanceReach(rate, d.alpha);
+            worst_reach = std::max(worst_reach, reach);
+            long_reach += reach > 1.0 + 1e-9 ? 1 : 0;
+            ++sides;
+          }
+        }
       }
     }
     state.counters["models"] = static_cast<double>(models.size());
     if (keep) *keep = std::move(models);
   }
+  state.counters["components_early_stopped"] = early;     // the rest converged (function tolerance)
+  state.counters["worst_reach_s"] = worst_reach;           // over the fitted classes, both sides
+  state.counters["sides_reaching_past_1s"] = long_reach;   // of `dominance_sides`
+  state.counters["dominance_sides"] = sides;
   state.counters["fit_frames"] = frames;
   state.counters["solver_iterations"] = iterations;
   state.counters["heldout_rmse_fapu_mean"] = heldout;       // over the emotions' validation sentences
@@ -101,6 +119,14 @@ void BM_TrainPaperScaleQuasiNewton(benchmark::State& state) {
   options.fit.method = facecap::train::FitOptions::Method::kQuasiNewton;
   options.fit.max_iterations = 10 * options.fit.max_iterations;
   options.fit.patience = 5 * options.fit.patience;
+  Train(state, Corpus(75, true), nullptr, options);
+}
+
+// The same without the dominance reach bound (FitOptions::max_reach_s = 0): what the bound costs
+// or gains in held-out error and time.
+void BM_TrainPaperScaleUnboundedReach(benchmark::State& state) {
+  facecap::train::TrainOptions options;
+  options.fit.max_reach_s = 0.0;
   Train(state, Corpus(75, true), nullptr, options);
 }
 
@@ -153,6 +179,7 @@ void BM_Synthesise(benchmark::State& state) {
 
 BENCHMARK(BM_TrainPaperScale)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainPaperScaleQuasiNewton)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_TrainPaperScaleUnboundedReach)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainScaling)->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(200)->UseRealTime();
 BENCHMARK_MAIN();

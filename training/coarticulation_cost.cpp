@@ -131,8 +131,8 @@ class SegmentLanes {
 
 // For each segment i, the range of territories [lo, hi] where its dominance can matter. For t in
 // territory c the largest log-dominance m(t) is at least the minimum over the territory of c's
-// own and of each neighbour's (a log-dominance is unimodal in t, so its minimum over an interval
-// is at an end); the largest of these minima is floor_c. Segment i is kept for c when its
+// own and of each of its three neighbours either way (a log-dominance is unimodal in t, so its
+// minimum over an interval is at an end); the largest of these minima is floor_c. Segment i is kept for c when its
 // log-dominance at the point of c nearest to τᵢ is within plan.negligible_log_weight of floor_c; the
 // scan outward stops once i is below every floor further out.
 std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan& plan, const double* const* blocks) {
@@ -158,21 +158,30 @@ std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan
     edges[2 * c] = std::max(plan.territory_start[c], front);
     edges[2 * c + 1] = std::min(plan.territory_end[c], back);
   }
-  // Segment j's log-dominance at the ends of territories j − 1, j and j + 1 (edge m of 6 is
-  // edges[2(j − 1) + m]); its lowest over a territory is at one of them (unimodal).
+  // Segment j's log-dominance at the ends of territories j − K … j + K (edge m of 2(2K + 1) is
+  // edges[2(j − K) + m]); its lowest over a territory is at one of them (unimodal), and any
+  // segment's lowest bounds m(t) there from below. The immediate neighbours alone were not
+  // enough: where a class's dominance falls off a cliff on one side (a fitted θ of 1e8 s^−α) and
+  // its neighbours decay fast too, the floor dropped to −500 and every segment of an hour then
+  // scanned, and was kept, hundreds of territories out (1 050 terms per frame in one component
+  // of a paper-scale model, against 11 that matter). Segments a few phones away, broad ones
+  // especially, hold the floor up.
+  constexpr std::size_t kFloorNeighbours = 3;  // K
+  constexpr std::size_t kFloorEdges = 2 * (2 * kFloorNeighbours + 1);
   const auto edge_of = [&](std::size_t j, std::size_t m) {
-    const std::size_t e = 2 * j + m;  // 2(j − 1) + m + 2, unsigned
-    return e >= 2 && e - 2 < 2 * n ? edges[e - 2] : nan;
+    const std::size_t e = 2 * j + m;  // 2(j − K) + m + 2K, unsigned
+    return e >= 2 * kFloorNeighbours && e - 2 * kFloorNeighbours < 2 * n ? edges[e - 2 * kFloorNeighbours] : nan;
   };
   std::vector<double> floor(n, -std::numeric_limits<double>::infinity());
   for (std::size_t first = 0; first < n; first += kChunk) {
-    float at_edge[6][kChunk];
+    float at_edge[kFloorEdges][kChunk];
     if (vector)
-      for (std::size_t m = 0; m < 6; ++m) lanes->Evaluate(first, [&](std::size_t j) { return edge_of(j, m); }, at_edge[m]);
+      for (std::size_t m = 0; m < kFloorEdges; ++m)
+        lanes->Evaluate(first, [&](std::size_t j) { return edge_of(j, m); }, at_edge[m]);
     for (std::size_t j = first; j < std::min(n, first + kChunk); ++j) {
       const std::size_t lane = j - first;
-      for (std::size_t c = j > 0 ? j - 1 : 0; c < std::min(n, j + 2); ++c) {
-        const std::size_t m = 2 * (c + 1 - j);
+      for (std::size_t c = j > kFloorNeighbours ? j - kFloorNeighbours : 0; c < std::min(n, j + kFloorNeighbours + 1); ++c) {
+        const std::size_t m = 2 * (c + kFloorNeighbours - j);
         const double lowest = vector ? std::min(at_edge[m][lane], at_edge[m + 1][lane])
                                      : std::min(terms[j].LogDominanceAt(edges[2 * c]), terms[j].LogDominanceAt(edges[2 * c + 1]));
         floor[c] = std::max(floor[c], lowest);

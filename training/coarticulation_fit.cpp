@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "core/error.h"
 #include "core/options.h"
@@ -81,12 +82,15 @@ class PriorCost final : public ceres::SizedCostFunction<kClassBlockSize, kClassB
   Prior prior_;
 };
 
-// The objective in the quasi-Newton method's unbounded variables: per class [T, log A, log θ,
-// log φ, u] with α = lo + (hi − lo)·σ(u). Values and gradients come from the Ceres problem itself
-// (Problem::Evaluate), so both methods minimise exactly the same sum of squares and priors.
+// The objective in the quasi-Newton method's unbounded variables: per class [T, log A, u_θ, u_φ,
+// u_α] with log θ = b + softplus(u_θ) (likewise φ) for the reach bound b = MinimumLogRate (the
+// identity when unbounded) and α = lo + (hi − lo)·σ(u_α). Values and gradients come from the
+// Ceres problem itself (Problem::Evaluate), so both methods minimise exactly the same sum of
+// squares and priors under the same bounds.
 class UnboundedObjective final : public ceres::FirstOrderFunction {
  public:
-  UnboundedObjective(ceres::Problem& problem, std::vector<double*> order) : problem_(problem), order_(std::move(order)) {}
+  UnboundedObjective(ceres::Problem& problem, std::vector<double*> order, double min_log_rate)
+      : problem_(problem), order_(std::move(order)), min_log_rate_(min_log_rate) {}
 
   static double Alpha(double u) {
     return core::kMinDominanceAlpha + (core::kMaxDominanceAlpha - core::kMinDominanceAlpha) / (1.0 + std::exp(-u));
@@ -96,16 +100,31 @@ class UnboundedObjective final : public ceres::FirstOrderFunction {
                                 1e-9, 1.0 - 1e-9);
     return std::log(s / (1.0 - s));
   }
+  bool RateBounded() const { return std::isfinite(min_log_rate_); }
+  double LogRate(double u) const {
+    if (!RateBounded()) return u;
+    return min_log_rate_ + (u > 30.0 ? u : std::log1p(std::exp(u)));  // softplus, exact to 1e-13 past 30
+  }
+  double URate(double log_rate) const {
+    if (!RateBounded()) return log_rate;
+    const double y = std::max(log_rate - min_log_rate_, 1e-12);
+    return y > 30.0 ? y : std::log(std::expm1(y));
+  }
   // x ↔ the live blocks (in `order_`).
   void ToBlocks(const double* x) const {
     for (std::size_t b = 0; b < order_.size(); ++b)
-      for (int j = 0; j < kClassBlockSize; ++j)
-        order_[b][j] = j == 4 ? Alpha(x[b * kClassBlockSize + j]) : x[b * kClassBlockSize + j];
+      for (int j = 0; j < kClassBlockSize; ++j) {
+        const double u = x[b * kClassBlockSize + j];
+        order_[b][j] = j == 4 ? Alpha(u) : (j == 2 || j == 3) ? LogRate(u) : u;
+      }
   }
   std::vector<double> FromBlocks() const {
     std::vector<double> x(order_.size() * kClassBlockSize);
     for (std::size_t b = 0; b < order_.size(); ++b)
-      for (int j = 0; j < kClassBlockSize; ++j) x[b * kClassBlockSize + j] = j == 4 ? U(order_[b][j]) : order_[b][j];
+      for (int j = 0; j < kClassBlockSize; ++j) {
+        const double p = order_[b][j];
+        x[b * kClassBlockSize + j] = j == 4 ? U(p) : (j == 2 || j == 3) ? URate(p) : p;
+      }
     return x;
   }
 
@@ -122,6 +141,8 @@ class UnboundedObjective final : public ceres::FirstOrderFunction {
         if (j == 4) {  // dα/du = (hi − lo)·σ(u)(1 − σ(u))
           const double sigma = 1.0 / (1.0 + std::exp(-x[i]));
           chain = (core::kMaxDominanceAlpha - core::kMinDominanceAlpha) * sigma * (1.0 - sigma);
+        } else if ((j == 2 || j == 3) && RateBounded()) {  // d softplus(u)/du = σ(u)
+          chain = 1.0 / (1.0 + std::exp(-x[i]));
         }
         gradient[i] = g[i] * chain;
       }
@@ -132,6 +153,7 @@ class UnboundedObjective final : public ceres::FirstOrderFunction {
  private:
   ceres::Problem& problem_;
   std::vector<double*> order_;
+  double min_log_rate_;
 };
 
 // Records the curve, keeps the best held-out parameters, stops after `patience` stale iterations.
@@ -213,7 +235,23 @@ void FitOptions::Check() const {
               "initial_alpha", initial_alpha, "must be in " + core::DominanceAlphaRange());
   CheckOption(std::isfinite(prior_weight) && prior_weight >= 0, kOwner, "prior_weight", prior_weight, "must be >= 0");
   CheckOption(function_tolerance > 0, kOwner, "function_tolerance", function_tolerance, "must be > 0");
+  CheckOption(std::isfinite(max_reach_s) && max_reach_s >= 0, kOwner, "max_reach_s", max_reach_s,
+              "must be >= 0 (0 = unbounded)");
+  CheckOption(std::log(initial_rate) > MinimumLogRate(max_reach_s), kOwner, "initial_rate", initial_rate,
+              "must be above the reach bound's minimum rate " + std::to_string(std::exp(MinimumLogRate(max_reach_s))) +
+                  " for max_reach_s = " + std::to_string(max_reach_s));
   CheckOption(threads >= 1, kOwner, "threads", threads, "must be >= 1");
+}
+
+double DominanceReach(double rate, double alpha, double depth) { return std::pow(depth / rate, 1.0 / alpha); }
+
+double MinimumLogRate(double max_reach_s) {
+  if (!(max_reach_s > 0)) return -std::numeric_limits<double>::infinity();
+  // θ·R^α ≥ L ⇔ log θ ≥ log L − α log R; one box bound for every α takes the α where the right
+  // side is largest: the smallest α when R > 1 s, the largest when R < 1 s.
+  const double log_r = std::log(max_reach_s);
+  const double alpha = log_r > 0 ? core::kMinDominanceAlpha : core::kMaxDominanceAlpha;
+  return std::log(kSynthesisLogWeight) - alpha * log_r;
 }
 
 std::vector<double> InitialTargets(const std::vector<FitData>& train, int class_count, const FitOptions& options) {
@@ -307,6 +345,7 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
     problem.AddResidualBlock(new CohenMassaroUtteranceCost(d.plan, d.values.data()), nullptr, pointers);
   }
   std::vector<const PriorCost*> priors;
+  const double min_log_rate = MinimumLogRate(options.max_reach_s);
   for (int v = 0; v < class_count; ++v) {
     double* block = blocks[static_cast<std::size_t>(v)].data();
     if (!problem.HasParameterBlock(block)) continue;  // unseen in training: nothing to fit
@@ -315,6 +354,10 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
     problem.AddResidualBlock(prior, nullptr, block);
     problem.SetParameterLowerBound(block, 4, core::kMinDominanceAlpha);
     problem.SetParameterUpperBound(block, 4, core::kMaxDominanceAlpha);
+    if (std::isfinite(min_log_rate)) {
+      problem.SetParameterLowerBound(block, 2, min_log_rate);
+      problem.SetParameterLowerBound(block, 3, min_log_rate);
+    }
   }
   const auto prior_cost = [&] {
     double c = 0.0;
@@ -333,7 +376,7 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
     std::vector<double*> order;
     for (auto& b : blocks)
       if (problem.HasParameterBlock(b.data())) order.push_back(b.data());
-    auto* objective = new UnboundedObjective(problem, order);
+    auto* objective = new UnboundedObjective(problem, order, min_log_rate);
     std::vector<double> x = objective->FromBlocks();
     stopping.SetBeforeEach([objective, &x] { objective->ToBlocks(x.data()); });
     ceres::GradientProblem gradient_problem(objective);  // takes ownership

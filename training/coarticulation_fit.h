@@ -37,12 +37,29 @@ struct FitOptions {
   // classes measurably.
   double prior_weight = 0.05;
   double function_tolerance = 1e-7;
+  // How far a dominance function may reach (s): its log-dominance must have fallen by
+  // kSynthesisLogWeight (the depth synthesis prunes at) within this distance of the segment
+  // centre, on both sides: θ·R^α ≥ L and φ·R^α ≥ L. Without it the fit produced classes whose
+  // dominance falls by 12 only after hours (θ = 0.047 s^−½), which every frame of a long synthesis
+  // then sums. Given to the solvers as a lower bound on log θ and log φ (MinimumLogRate): exact
+  // for R = 1 s, for longer R exact at α = 0.5 and tighter for larger α (at R = 4 s: θ, φ ≥ 6,
+  // reach 4 s at α = 0.5, 2 s at α = 1, 1.2 s at α = 4). 4 s from the paper-scale measurements
+  // (docs/model.md, "Reach"): 1 s cost 3 % held-out error in every emotion. 0 = unbounded.
+  double max_reach_s = 4.0;
   int threads = 1;                 // Ceres threads for this one problem
-  // Throws OptionsError naming the field: max_iterations >= 1, patience >= 1, initial_rate > 0,
-  // initial_alpha in [kMinDominanceAlpha, kMaxDominanceAlpha], prior_weight >= 0,
-  // function_tolerance > 0, threads >= 1.
+  // Throws OptionsError naming the field: max_iterations >= 1, patience >= 1, initial_rate > 0
+  // and inside the reach bound, initial_alpha in [kMinDominanceAlpha, kMaxDominanceAlpha],
+  // prior_weight >= 0, function_tolerance > 0, max_reach_s >= 0, threads >= 1.
   void Check() const;
 };
+
+// The distance (s) at which a dominance side with `rate` (s^−α) and shape α has fallen by `depth`
+// in log: (depth / rate)^(1/α).
+double DominanceReach(double rate, double alpha, double depth = kSynthesisLogWeight);
+// The lower bound on log θ and log φ that keeps DominanceReach ≤ max_reach_s for every α in
+// [kMinDominanceAlpha, kMaxDominanceAlpha]: log L − α·log R at the α where that is largest (any α
+// when R = 1 s). −∞ when max_reach_s is 0 (unbounded).
+double MinimumLogRate(double max_reach_s);
 
 // The measured trajectory of one component over one utterance: `values[k]` belongs to plan time k.
 struct FitData {

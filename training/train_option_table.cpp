@@ -39,6 +39,10 @@ OptionTable<FitOptions> FitTable() {
   t.Add("function_tolerance", &FitOptions::function_tolerance, "--function-tolerance",
         "The solver stops when the cost changes by less than this share")
       .Above(0);
+  t.Add("max_reach_s", &FitOptions::max_reach_s, "--max-reach",
+        "Longest dominance reach: each class's dominance must fall by e^-12 within this distance of its "
+        "segment centre (a lower bound on theta and phi, exact at alpha = 0.5; 0 = unbounded)")
+      .Unit("s").AtLeast(0);
   return t;
 }
 
