@@ -132,9 +132,10 @@ class SegmentLanes {
 // For each segment i, the range of territories [lo, hi] where its dominance can matter. For t in
 // territory c the largest log-dominance m(t) is at least the minimum over the territory of c's
 // own and of each of its three neighbours either way (a log-dominance is unimodal in t, so its
-// minimum over an interval is at an end); the largest of these minima is floor_c. Segment i is kept for c when its
-// log-dominance at the point of c nearest to τᵢ is within plan.negligible_log_weight of floor_c; the
-// scan outward stops once i is below every floor further out.
+// minimum over an interval is at an end); the largest of these minima is floor_c. Segment i is
+// kept for c when its log-dominance at the point of c nearest to τᵢ is within
+// plan.negligible_log_weight of floor_c; the scan outward stops once i is below every floor
+// further out.
 std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan& plan, const double* const* blocks) {
   const std::size_t n = plan.segments.size();
   if (n == 0) return {};
