@@ -489,7 +489,7 @@ void TimelineTracks::PaintCurves(QPainter& p, const Row& row) {
         pen_down = true;
       }
     }
-    p.setPen(QPen(kCurveColors[c], 1.2));
+    p.setPen(QPen(kCurveColors[c], 1.0));  // 1 px: wider pens make Qt stroke the path, far slower
     p.drawPath(path);
     if (preview_marker_ == marker && !preview_.empty()) {
       QPainterPath preview;

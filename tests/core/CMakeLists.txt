@@ -16,8 +16,8 @@ facecap_add_test(trc_test SOURCES trc_test.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(motive_csv_test SOURCES motive_csv_test.cpp DEPS ${core_deps} LABEL core)
 # Label files
 facecap_add_test(textgrid_test SOURCES textgrid_test.cpp DEPS ${core_deps} LABEL core)
-facecap_add_test(textgrid_praat_test SOURCES textgrid_praat_test.cpp DEPS ${core_deps} LABEL core)
-facecap_add_test(acoustics_test SOURCES acoustics_test.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(textgrid_praat_test SOURCES textgrid_praat_test.cpp ../praat_support.cpp DEPS ${core_deps} LABEL core)
+facecap_add_test(acoustics_test SOURCES acoustics_test.cpp ../praat_support.cpp DEPS ${core_deps} LABEL core)
 facecap_add_test(label_formats_test SOURCES label_formats_test.cpp DEPS ${core_deps} LABEL core)
 # Across formats, through the registry
 facecap_add_test(roundtrip_test SOURCES roundtrip_test.cpp DEPS ${core_deps} LABEL core)

@@ -17,6 +17,7 @@
 #include "core/audio_track.h"
 #include "core/error.h"
 #include "core/io/audio_file.h"
+#include "tests/praat_support.h"
 #include "tests/test_support.h"
 
 namespace facecap {
@@ -114,8 +115,6 @@ TEST(Acoustics, BadOptionsAreRefusedByName) {
 // ---------------------------------------------------------------------------------------------
 // Praat as the peer: the same WAV through Praat's own analyses.
 
-bool PraatOnPath() { return std::system("command -v praat >/dev/null 2>&1") == 0; }
-
 // A speech-like test sound: two vowel-like harmonic complexes with an amplitude envelope, a gap of
 // silence and seeded noise (a fricative), 16 kHz.
 std::vector<std::int16_t> SpeechLikeSound() {
@@ -140,7 +139,7 @@ std::vector<std::int16_t> SpeechLikeSound() {
 }
 
 TEST(AcousticsPraatPeer, IntensityAndSpectrogramEqualPraatsOnTheSameSound) {
-  if (!PraatOnPath()) GTEST_SKIP() << "praat is not on PATH (./run.sh setup installs it)";
+  if (!test::PraatOnPath()) GTEST_SKIP() << "praat is not on PATH (./run.sh setup installs it)";
   const test::TempDir dir;
   const std::vector<std::int16_t> pcm = SpeechLikeSound();
   core::AudioTrack track(1, static_cast<std::int64_t>(pcm.size()), 16000);

@@ -18,6 +18,7 @@
 #include "core/io/file_util.h"
 #include "core/io/text_encoding.h"
 #include "core/io/textgrid_tiers.h"
+#include "tests/praat_support.h"
 #include "tests/test_support.h"
 
 #include "tests/core/textgrid_test_support.h"
@@ -30,78 +31,9 @@ using namespace textgrid_test;
 // ---------------------------------------------------------------------------------------------
 // Praat peer test: Praat itself must read what we write, and we must read what it writes.
 
-bool PraatOnPath() { return std::system("command -v praat >/dev/null 2>&1") == 0; }
-
-constexpr const char* kPraatReadScript = R"(form Read
-    sentence path
-endform
-Read from file: path$
-n = Get number of tiers
-writeInfoLine: "tiers ", n
-for i to n
-    name$ = Get tier name: i
-    interval = Is interval tier: i
-    if interval
-        count = Get number of intervals: i
-        appendInfoLine: "interval ", count, " [", name$, "]"
-        for j to count
-            label$ = Get label of interval: i, j
-            t1 = Get start time of interval: i, j
-            t2 = Get end time of interval: i, j
-            appendInfoLine: t1, " ", t2, " [", label$, "]"
-        endfor
-    else
-        count = Get number of points: i
-        appendInfoLine: "point ", count, " [", name$, "]"
-        for j to count
-            label$ = Get label of point: i, j
-            t = Get time of point: i, j
-            appendInfoLine: t, " [", label$, "]"
-        endfor
-    endif
-endfor
-)";
-
-// Praat's report parsed back into an Annotation (numbers exactly as Praat prints them, which
-// round-trips), so it can be compared with what we wrote.
-Annotation ParsePraatReport(const std::string& report) {
-  Annotation grid;
-  std::istringstream in(report);
-  std::string line;
-  std::getline(in, line);
-  EXPECT_TRUE(io::StartsWith(line, "tiers ")) << report;
-  const auto bracketed = [](const std::string& text) {
-    const std::size_t open = text.find('['), close = text.rfind(']');
-    return open == std::string::npos || close == std::string::npos ? std::string() : text.substr(open + 1, close - open - 1);
-  };
-  const auto number = [](const std::string& text) {
-    double value = std::nan("");
-    EXPECT_TRUE(io::ParseDouble(text, value)) << text;
-    return value;
-  };
-  while (std::getline(in, line)) {
-    LabelTier tier;
-    tier.kind = io::StartsWith(line, "interval ") ? TierKind::kInterval : TierKind::kPoint;
-    tier.name = bracketed(line);
-    const std::size_t count = std::stoul(line.substr(line.find(' ') + 1));
-    for (std::size_t k = 0; k < count && std::getline(in, line); ++k) {
-      const std::size_t space = line.find(' ');
-      if (tier.kind == TierKind::kInterval) {
-        const std::size_t second = line.find(' ', space + 1);
-        tier.intervals.push_back({number(line.substr(0, space)), number(line.substr(space + 1, second - space - 1)), bracketed(line)});
-      } else {
-        tier.points.push_back({number(line.substr(0, space)), bracketed(line)});
-      }
-    }
-    grid.tiers.push_back(std::move(tier));
-  }
-  return grid;
-}
-
 TEST(TextGridPraatPeer, PraatReadsWhatWeWriteInEveryStyle) {
-  if (!PraatOnPath()) GTEST_SKIP() << "praat is not on PATH (run.sh installs it); peer test skipped";
+  if (!test::PraatOnPath()) GTEST_SKIP() << "praat is not on PATH (run.sh installs it); peer test skipped";
   test::TempDir dir;
-  test::WriteText(dir / "read.praat", kPraatReadScript);
   auto rng = test::Rng(7);
   int files = 0;
   for (int round = 0; round < 4; ++round) {
@@ -117,9 +49,9 @@ TEST(TextGridPraatPeer, PraatReadsWhatWeWriteInEveryStyle) {
       const std::filesystem::path path = dir / ("peer" + std::to_string(files++) + ".TextGrid");
       io::WriteTextGrid(grid, path, style);
       SCOPED_TRACE(path.string() + "\n" + io::DecodeText(io::ReadFileBytes(path), "x"));
-      const std::string report = test::RunCommand("praat --run '" + (dir / "read.praat").string() + "' '" + path.string() + "'").second;
+      std::string report;
+      Annotation seen = test::PraatReads(path, &report);
       ASSERT_TRUE(io::StartsWith(report, "tiers ")) << report;
-      Annotation seen = ParsePraatReport(report);
       ASSERT_EQ(seen.tiers.size(), grid.tiers.size()) << report;
       // The report has no domains; everything else must be exactly what we wrote.
       seen.start_s = grid.start_s, seen.end_s = grid.end_s;
@@ -131,7 +63,7 @@ TEST(TextGridPraatPeer, PraatReadsWhatWeWriteInEveryStyle) {
 }
 
 TEST(TextGridPraatPeer, WeReadWhatPraatWritesAndReproduceItsBytes) {
-  if (!PraatOnPath()) GTEST_SKIP() << "praat is not on PATH (run.sh installs it); peer test skipped";
+  if (!test::PraatOnPath()) GTEST_SKIP() << "praat is not on PATH (run.sh installs it); peer test skipped";
   test::TempDir dir;
   test::WriteText(dir / "write.praat", R"(form Write
     sentence dir

@@ -78,7 +78,7 @@ endif()
 # JSON and journal round trips, stale edits refused, a UTF-16 short TextGrid kept so); in the
 # studio saved, reopened, journalled and undone, the timeline's Praat gestures, Praat reading the
 # result, play selection.
-facecap_add_test(viewer_label_edits_test SOURCES viewer_label_edits_test.cpp label_test_support.cpp viewer_test_support.cpp
+facecap_add_test(viewer_label_edits_test SOURCES viewer_label_edits_test.cpp label_test_support.cpp ../praat_support.cpp viewer_test_support.cpp
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 300)
-facecap_add_test(viewer_labels_test SOURCES viewer_labels_test.cpp label_test_support.cpp viewer_test_support.cpp
+facecap_add_test(viewer_labels_test SOURCES viewer_labels_test.cpp label_test_support.cpp ../praat_support.cpp viewer_test_support.cpp
                  DEPS ${viewer_test_deps} LABEL viewer TIMEOUT 600)
