@@ -111,14 +111,18 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
   std::map<std::pair<int, int>, int> correction_of;
   std::vector<double> map_radius;
   std::vector<bool> map_slides;
-  auto map_for = [&](int vertex, double radius, int axis, double plateau = 0.0, bool slides = false) {
+  std::vector<double> map_depth_per_mm;
+  auto map_for = [&](int vertex, double radius, int axis, double plateau = 0.0, bool slides = false, double depth_per_mm = 0.0,
+                     const std::vector<int>& held = {}) {
     auto [it, inserted] = map_of.emplace(std::tuple{vertex, radius, axis, plateau}, static_cast<int>(maps_.size()));
     if (inserted) {
-      maps_.push_back(IndependentSkinMap(points, vertex, radius, rig.skinning, axis, plateau));
+      maps_.push_back(IndependentSkinMap(points, vertex, radius, rig.skinning, axis, plateau, held));
       map_radius.push_back(radius);
       map_slides.push_back(false);
+      map_depth_per_mm.push_back(0.0);
     }
     map_slides[static_cast<std::size_t>(it->second)] = map_slides[static_cast<std::size_t>(it->second)] || slides;
+    if (depth_per_mm != 0.0) map_depth_per_mm[static_cast<std::size_t>(it->second)] = depth_per_mm;
     correction_of.emplace(std::pair{vertex, axis}, it->second);
     return it->second;
   };
@@ -134,10 +138,17 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
         throw Error("face rig \"" + rig.name + "\": FAP " + std::to_string(fap.id) + "'s plateau_to " + fap.plateau_to +
                     " is not connected to its feature point over the skin");
     }
-    if (fap.slides && points.axes[static_cast<std::size_t>(points.IndexOf(vertex))] >> 2 & 1u)
+    if ((fap.slides || fap.depth_per_mm != 0.0) && points.axes[static_cast<std::size_t>(points.IndexOf(vertex))] >> 2 & 1u)
       throw Error("face rig \"" + rig.name + "\": FAP " + std::to_string(fap.id) +
-                  " slides, but a FAP reads its feature point's depth (the slide would move it)");
-    fap_map_[static_cast<std::size_t>(fap.id - 1)] = map_for(vertex, fap.radius_mm, axis, plateau, fap.slides);
+                  " slides or has depth_per_mm, but a FAP reads its feature point's depth (the slide would move it)");
+    std::vector<int> held;
+    for (const std::string& id : fap.held_at) {
+      held.push_back(rig.FeaturePointVertex(id));
+      if (points.IndexOf(held.back()) < 0)
+        throw Error("face rig \"" + rig.name + "\": FAP " + std::to_string(fap.id) + " is held_at " + id +
+                    ", a point no FAP moves (hold only feature points the rig constrains)");
+    }
+    fap_map_[static_cast<std::size_t>(fap.id - 1)] = map_for(vertex, fap.radius_mm, axis, plateau, fap.slides, fap.depth_per_mm, held);
   }
   if (has_jaw)
     for (int axis = 0; axis < 3; ++axis)
@@ -179,10 +190,22 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
   ShareOverlaps(maps_, group_of_map, representatives, n);
   // The slide's depth follows the final weights (after sharing).
   const Eigen::Matrix2Xf slopes = SurfaceSlopes(mesh, graph, rig.skinning.slide_max_slope);
-  for (const auto& [key, m] : map_of)
+  // Points a push FAP carries in depth as one body with its own: no slide moves their depth either.
+  std::vector<int> depth_held;
+  for (const RigFap& fap : rig.faps)
+    if (!fap.plateau_to.empty()) depth_held.push_back(rig.FeaturePointVertex(fap.plateau_to));
+  for (const auto& [key, m] : map_of) {
     if (map_slides[static_cast<std::size_t>(m)])
       AddSurfaceSlide(maps_[static_cast<std::size_t>(m)], slopes, points, std::get<0>(key), std::get<1>(key), rig.skinning,
-                      std::get<2>(key));
+                      std::get<2>(key), depth_held);
+    else if (const double depth = map_depth_per_mm[static_cast<std::size_t>(m)]; depth != 0.0) {
+      // One slope for the whole map: the same slide with every vertex at the given slope.
+      Eigen::Matrix2Xf constant = Eigen::Matrix2Xf::Zero(2, n);
+      constant.row(std::get<2>(key)).setConstant(static_cast<float>(depth));
+      AddSurfaceSlide(maps_[static_cast<std::size_t>(m)], constant, points, std::get<0>(key), std::get<1>(key), rig.skinning,
+                      std::get<2>(key), depth_held);
+    }
+  }
 
   if (has_jaw) {
     jaw_map_ = JawWeights(mesh, graph, rig.jaw);

@@ -9,6 +9,8 @@
 #include "core/mpeg4/fap_table.h"
 #include "face/face_landmarks.h"
 #include "face/face_parts.h"
+#include "face/face_slide.h"
+#include "face/face_weights.h"
 #include "face/mesh_topology.h"
 
 namespace facecap::face {
@@ -124,6 +126,24 @@ double SkinRadiusMm(int id) {
 // folds it too (docs/face-model.md, "Surface slide").
 bool SlidesOverBone(int id) { return id == 18 || (id >= 31 && id <= 38) || id == 41 || id == 42; }
 
+// The lip corners' depth, which no FAP reads, from the face's anatomy (docs/face-model.md,
+// "Lip corners' depth"): stretched sideways a corner slides around the dental arch, so the whole
+// corner (inner and outer lip as one) takes the skin's slope at the outer corner; raised it is
+// pulled toward the cheekbone (zygomaticus major), so it takes the depth per height of the line
+// from the corner to the cheekbone's feature point (5.3 / 5.4). 0 for every other FAP.
+double CornerDepthPerMm(int id, const FaceMesh& mesh, const FaceRig& rig) {
+  const bool left = id == 6 || id == 53 || id == 12 || id == 59;
+  const bool right = id == 7 || id == 54 || id == 13 || id == 60;
+  if (!left && !right) return 0.0;
+  const Eigen::Vector3d corner = mesh.vertices[static_cast<std::size_t>(rig.FeaturePointVertex(left ? "8.3" : "8.4"))];
+  if (id == 6 || id == 7 || id == 53 || id == 54) {
+    const Eigen::Matrix2Xf slopes = SurfaceSlopes(mesh, SurfaceGraph(mesh), rig.skinning.slide_max_slope);
+    return Round4(slopes(0, rig.FeaturePointVertex(left ? "8.3" : "8.4")));
+  }
+  const Eigen::Vector3d cheekbone = mesh.vertices[static_cast<std::size_t>(rig.FeaturePointVertex(left ? "5.3" : "5.4"))];
+  return Round4((cheekbone.z() - corner.z()) / (cheekbone.y() - corner.y()));
+}
+
 FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::vector<RigFeaturePoint>& points,
                  const VertexRange& cavity, const VertexRange& lower_teeth, const VertexRange& left_eye,
                  const VertexRange& right_eye, const std::string& source_name) {
@@ -143,7 +163,8 @@ FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::
 
   for (int id = 3; id <= 68; ++id) {
     if (id == 29 || id == 30 || (id >= 43 && id <= 47) || id >= 65) continue;
-    RigFap fap{id, FapKind::kSkin, 0.0, false, {}};
+    RigFap fap;
+    fap.id = id;
     if (id == 3 || id == 14 || id == 15) fap.kind = FapKind::kJaw;
     else if (id >= 23 && id <= 28) fap.kind = FapKind::kEyeball;
     else if (id >= 48 && id <= 50) fap.kind = FapKind::kHead;
@@ -152,6 +173,10 @@ FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::
       fap.slides = SlidesOverBone(id);
       if (id == 16) fap.plateau_to = "8.2";  // the lower lip protrudes as a body: inner and outer midpoints alike
       if (id == 17) fap.plateau_to = "8.1";  // the upper lip likewise (the marker map reads 8.1 for 2.2)
+      // The lips protrude; their corners stay on the dental arch (rounding moves them inward
+      // along it, which the stretch's depth below gives).
+      if (id == 16 || id == 17) fap.held_at = {"8.3", "8.4"};
+      fap.depth_per_mm = CornerDepthPerMm(id, mesh, rig);
     }
     rig.faps.push_back(fap);
   }

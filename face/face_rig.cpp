@@ -157,6 +157,8 @@ std::string RigToJson(const FaceRig& rig) {
     if (fap.kind == FapKind::kSkin) {
       entry["radius_mm"] = fap.radius_mm;
       entry["slides"] = fap.slides;
+      if (fap.depth_per_mm != 0.0) entry["depth_per_mm"] = fap.depth_per_mm;
+      if (!fap.held_at.empty()) entry["held_at"] = fap.held_at;
       if (!fap.plateau_to.empty()) entry["plateau_to"] = fap.plateau_to;
     }
     faps.push_back(entry);
@@ -264,6 +266,25 @@ FaceRig RigFromJson(std::string_view text, const std::string& source_name, int v
         fap.slides = slides->get<bool>();
         if (fap.slides && std::abs(definition->direction.z()) > 0.5)
           Bad(source_name, path + ".slides", "false for a FAP that moves along depth (the slide adds depth)", "true");
+      }
+      if (const nlohmann::json* depth = fields.Find("depth_per_mm")) {
+        if (!depth->is_number() || !(std::abs(depth->get<double>()) <= 2.0))
+          Bad(source_name, path + ".depth_per_mm", "a number in [-2, 2]",
+              depth->is_number() ? depth->dump() : io::JsonTypeName(*depth));
+        fap.depth_per_mm = depth->get<double>();
+        if (fap.depth_per_mm != 0.0 && (fap.slides || std::abs(definition->direction.z()) > 0.5))
+          Bad(source_name, path + ".depth_per_mm", "0 for a FAP that slides or moves along depth", depth->dump());
+      }
+      if (const nlohmann::json* held = fields.Find("held_at")) {
+        if (!held->is_array()) Bad(source_name, path + ".held_at", "an array of feature point ids", io::JsonTypeName(*held));
+        for (std::size_t k = 0; k < held->size(); ++k) {
+          const nlohmann::json& point = (*held)[k];
+          if (!point.is_string() || rig.FeaturePointVertex(point.get<std::string>()) < 0 ||
+              point.get<std::string>() == definition->feature_point)
+            Bad(source_name, path + ".held_at[" + std::to_string(k) + "]", "a feature point id with a vertex, not the FAP's own",
+                point.is_string() ? "\"" + point.get<std::string>() + "\"" : io::JsonTypeName(point));
+          fap.held_at.push_back(point.get<std::string>());
+        }
       }
       if (const nlohmann::json* plateau = fields.Find("plateau_to")) {
         if (!plateau->is_string() || rig.FeaturePointVertex(plateau->get<std::string>()) < 0)

@@ -39,6 +39,14 @@ struct RigFap {
   // kSkin: a feature point this FAP carries as one body with its own (push_t_lip carries the outer
   // upper lip 8.1 with the inner 2.2): the map is 1 out to that point's distance. Empty: none.
   std::string plateau_to;
+  // kSkin, x or y FAPs that do not slide: the depth (mm) the whole map takes per mm along the
+  // FAP's axis — one slope for the map, not the per-vertex tangent plane (the lip corners: their
+  // inner and outer lip move as one, so they keep their shape; face_slide.h). 0: none.
+  double depth_per_mm = 0.0;
+  // kSkin: feature points the map leaves where they are along its axis although no FAP reads them
+  // there (push_t_lip / push_b_lip and the lip corners: the lips protrude, the corners stay on the
+  // dental arch). Each gets an independence hole (face_weights.h).
+  std::vector<std::string> held_at;
 };
 
 struct VertexRange {

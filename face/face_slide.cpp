@@ -52,7 +52,7 @@ Eigen::Matrix2Xf SurfaceSlopes(const FaceMesh& mesh, const EdgeGraph& graph, dou
 }
 
 void AddSurfaceSlide(WeightMap& map, const Eigen::Matrix2Xf& slopes, const ConstrainedPoints& points, int centre,
-                     double radius_mm, const RigSkinning& skinning, int axis) {
+                     double radius_mm, const RigSkinning& skinning, int axis, const std::vector<int>& held_vertices) {
   FACECAP_CHECK(axis == 0 || axis == 1);
   const int centre_index = points.IndexOf(centre);
   FACECAP_CHECK(centre_index >= 0);
@@ -64,9 +64,10 @@ void AddSurfaceSlide(WeightMap& map, const Eigen::Matrix2Xf& slopes, const Const
   };
   std::vector<Hole> holes;
   for (std::size_t q = 0; q < points.vertices.size(); ++q) {
-    if (!(points.axes[q] >> 2 & 1u)) continue;  // no FAP reads its depth
+    const bool held = std::find(held_vertices.begin(), held_vertices.end(), points.vertices[q]) != held_vertices.end();
+    if (!(points.axes[q] >> 2 & 1u) && !held) continue;  // no FAP reads its depth
     const double d = own[static_cast<std::size_t>(points.vertices[q])];
-    if (!(d < support)) continue;
+    if (!(d < support) || d <= 0.0) continue;
     // A sliding FAP's own point is never one whose depth a FAP reads (rig check), so d > 0.
     const double s = std::min(radius_mm, skinning.hole_fraction * d);
     holes.push_back({&points.distances[q], 1.0 / (s * s)});

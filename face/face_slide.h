@@ -33,7 +33,9 @@ Eigen::Matrix2Xf SurfaceSlopes(const FaceMesh& mesh, const EdgeGraph& graph, dou
 // points q inside the map's support that some FAP reads along z (s_q = min(r, hole_fraction ×
 // d(centre, q)), the independence holes' radius): the slide adds no depth where a FAP measures
 // depth (push_t_lip at 2.2, push_b_lip at 2.3, thrust_jaw at 2.1), so the FAPs stay independent.
+// `held_vertices` (constrained vertices) get such a hole too: the points a FAP carries in depth as
+// one body with its own (RigFap::plateau_to, the outer lip midpoints 8.1 / 8.2).
 void AddSurfaceSlide(WeightMap& map, const Eigen::Matrix2Xf& slopes, const ConstrainedPoints& points, int centre,
-                     double radius_mm, const RigSkinning& skinning, int axis);
+                     double radius_mm, const RigSkinning& skinning, int axis, const std::vector<int>& held_vertices = {});
 
 }  // namespace facecap::face

@@ -64,7 +64,7 @@ ConstrainedPoints ComputeConstrainedPoints(const EdgeGraph& graph, const std::ve
 }
 
 WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double radius_mm, const RigSkinning& skinning,
-                             int axis, double plateau_mm) {
+                             int axis, double plateau_mm, const std::vector<int>& held_vertices) {
   const int centre_index = points.IndexOf(centre);
   FACECAP_CHECK(centre_index >= 0);
   const std::vector<double>& own = points.distances[static_cast<std::size_t>(centre_index)];
@@ -77,7 +77,8 @@ WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double
   std::vector<Hole> holes;
   double at_centre = 1.0;
   for (std::size_t q = 0; q < points.vertices.size(); ++q) {
-    if (static_cast<int>(q) == centre_index || !(points.axes[q] >> axis & 1u)) continue;
+    const bool held = std::find(held_vertices.begin(), held_vertices.end(), points.vertices[q]) != held_vertices.end();
+    if (static_cast<int>(q) == centre_index || !(points.axes[q] >> axis & 1u || held)) continue;
     const double d = own[static_cast<std::size_t>(points.vertices[q])];
     if (!(d < support)) continue;
     const double s = std::min(radius_mm, skinning.hole_fraction * d);

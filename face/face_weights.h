@@ -48,8 +48,10 @@ ConstrainedPoints ComputeConstrainedPoints(const EdgeGraph& graph, const std::ve
 // `axis` get no hole: pinning them would crease the skin for nothing a FAP can see.
 // With `plateau_mm` > 0 the map is 1 out to that distance and falls off beyond it,
 // w = exp(−max(0, d − plateau)²/r²): a lip moved as a body (RigFap::plateau_to).
+// `held_vertices` (constrained vertices) get a hole too, whether or not a FAP reads them along
+// `axis` (RigFap::held_at: the lips' protrusion leaves the lip corners where they are).
 WeightMap IndependentSkinMap(const ConstrainedPoints& points, int centre, double radius_mm, const RigSkinning& skinning,
-                             int axis, double plateau_mm = 0.0);
+                             int axis, double plateau_mm = 0.0, const std::vector<int>& held_vertices = {});
 
 // Shares out overlap between feature points that lie close together (an inner and an outer lip
 // point, a few mm apart, which marker data always moves alike): within each group, where the

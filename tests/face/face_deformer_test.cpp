@@ -96,6 +96,11 @@ TEST(FaceDeformer, EachFapMovesItsFeaturePointByItsValueAndNoOtherFeaturePoint) 
         if (slope < rig.skinning.slide_max_slope) {
           EXPECT_LT(std::abs(own_move.dot(normal)), kTolerance * std::abs(expected_mm));
         }
+      } else if (const double depth_per_mm = rig.FindFap(id)->depth_per_mm; depth_per_mm != 0.0) {
+        // One slope for the whole map (the lip corners): depth per mm along the head axis.
+        const int axis = std::abs(definition.direction.x()) > 0.5 ? 0 : 1;
+        EXPECT_LT(across.head<2>().norm(), kTolerance * std::abs(expected_mm));
+        EXPECT_NEAR(across.z(), depth_per_mm * definition.direction[axis] * expected_mm, kTolerance * std::abs(expected_mm));
       } else {
         EXPECT_LT(across.norm(), kTolerance * std::abs(expected_mm));
       }

@@ -6,6 +6,15 @@
 // marker's by the ratio of the face's FAPU to the actor's. Both are displacements of the same
 // point in the same frame and unit, so the correlation must be high wherever the point moves.
 //
+// The judging rule (docs/face-model.md, "What holds"): a coordinate moves when the measured
+// marker's SD is over 0.5 mm. One a marker FAP reads is judged against the measured marker (the
+// FAP carries exactly that, noise included): correlation ≥ 0.95 and slope 1 ± 0.05. One no FAP
+// reads is judged against the simulator's noise-free truth (truth/<take>/markers_head.csv; the
+// brief: "Accuracy is measured against the simulator's ground truth"), since the face cannot see
+// the tracker's noise there: correlation ≥ 0.95 and slope in [0.8, 1.25] — except the few listed in
+// kShortfalls, where the FAPs do not carry what the truth motion is made of (each with its reason
+// and the floor it must keep). The measured-marker correlation stays printed, with its ceiling.
+//
 // Also here: FAP 48 (head_pitch) and prep's head pitch count the same nod with opposite signs —
 // a convention, not an error (docs/face-model.md, "Head"): the test pins the conversion.
 #include <algorithm>
@@ -37,6 +46,48 @@ constexpr double kMinCorrelation = 0.95;
 // well above the tracker noise (0.2 mm), so a correlation there measures motion, not noise.
 constexpr double kMovesMm = 0.5;
 constexpr double kAngleUnitRad = 1e-5;
+// Uncarried coordinates against the truth: the slope the face's point must have (as far as the
+// marker, within a quarter).
+constexpr double kMinUncarriedSlope = 0.8, kMaxUncarriedSlope = 1.25;
+
+// Moving coordinates no FAP reads whose truth motion the 38 marker FAPs do not carry well enough
+// for 0.95 with an anatomical rule: what they must keep (correlation and slope against the truth).
+struct Shortfall {
+  const char* fp;
+  int axis;
+  double min_correlation, min_slope, max_slope;
+  const char* why;
+};
+constexpr Shortfall kShortfalls[] = {
+    // The corners' depth (rig depth_per_mm: back along the dental arch when stretched, toward the
+    // cheekbone when raised; the lips' push held at the corners) gives 0.94, slope 0.68: the jaw's
+    // drop also takes the corner back, but FAP 59 / 60 read the drop and the smile together in
+    // height, with opposite signs, so no one depth-per-height rule gives both.
+    {"8.3", 2, 0.93, 0.6, 1.25, "corner depth: the jaw's drop and the smile share FAP 59's height"},
+    {"8.4", 2, 0.93, 0.6, 1.25, "corner depth: the jaw's drop and the smile share FAP 60's height"},
+    // The lip sides sideways: the corners' stretch maps (radius 25 mm, shared with the raise) reach
+    // them at 0.74 (upper) and 0.94 (lower) of the corner's motion, the marker moves half of it. A
+    // 14 mm radius gives slope 1.1–1.5 but turns triangles over (face_validity_test).
+    {"8.5", 0, 0.96, 0.8, 2.5, "stretch maps reach the lip sides too far"},
+    {"8.6", 0, 0.96, 0.8, 2.5, "stretch maps reach the lip sides too far"},
+    {"8.7", 0, 0.96, 0.8, 2.5, "stretch maps reach the lip sides too far"},
+    {"8.8", 0, 0.96, 0.8, 2.5, "stretch maps reach the lip sides too far"},
+    // The chin boss's depth comes from depress_chin's slide and the jaw: 0.94, slope 1.47.
+    {"2.10", 2, 0.93, 0.8, 1.6, "chin boss depth from depress_chin's slide and the jaw"},
+    // The middle brows sideways follow squeeze_*_eyebrow's map at half the marker's motion.
+    {"4.3", 0, 0.97, 0.4, 1.25, "squeeze's map reaches the middle brow at half"},
+    {"4.4", 0, 0.97, 0.4, 1.25, "squeeze's map reaches the middle brow at half"},
+    // The cheek (5.1 / 5.2) rises on the actor with the cheek lift only (0.6 of it); on the face
+    // lift_*_cheek (at 5.3, 30 mm above) barely reaches it and the corner raise's maps move it by
+    // 0.7 of the corner's height, which carries the jaw's drop and the smile.
+    {"5.1", 1, 0.84, 0.8, 2.2, "cheek height: the corner raise's maps carry it, not the cheek lift"},
+    {"5.2", 1, 0.84, 0.8, 2.2, "cheek height: the corner raise's maps carry it, not the cheek lift"},
+};
+const Shortfall* FindShortfall(const std::string& fp, int axis) {
+  for (const Shortfall& s : kShortfalls)
+    if (fp == s.fp && axis == s.axis) return &s;
+  return nullptr;
+}
 
 // The marker FAP that reads feature point `fp` along head axis `axis` (nullptr when none does:
 // MPEG-4 has no parameter for, e.g., the lip corners' depth or the brows' middles sideways).
@@ -154,10 +205,10 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
   // and as far: slope 1 within 5 %). One no FAP reads — the lip corners' and lips' depth, the
   // outer-lip points and middle brows sideways, the cheeks' height, the jaw line: MPEG-4 has no
   // parameter for it, so the marker's motion there is lost in the FAPs and the face's point moves
-  // only as the weight maps of the FAPs around it carry it. Those are printed with their
-  // correlation and must at least move the same way (correlation > 0).
+  // only as the rig's anatomy carries it (weight maps, the corners' depth, lips held at the
+  // corners). Those are judged against the noise-free truth (header comment).
   const char* axis_name = "xyz";
-  int carried = 0, uncarried = 0;
+  int carried = 0, uncarried = 0, shortfalls = 0;
   double worst_carried = 1.0, worst_uncarried = 1.0;
   std::printf("%-16s %-5s %4s %9s %11s %8s %8s %8s %10s %10s  %s\n", "marker", "fp", "axis", "samples", "marker std", "corr",
               "slope", "ceiling", "truth corr", "truth slope", "FAP reading it");
@@ -184,8 +235,19 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
         EXPECT_NEAR(fit.slope, 1.0, 0.05) << p.marker << " " << axis_name[a];
       } else {
         ++uncarried;
-        worst_uncarried = std::min(worst_uncarried, fit.correlation);
-        EXPECT_GT(fit.correlation, 0.0) << p.marker << " (" << p.fp << ") " << axis_name[a];
+        worst_uncarried = std::min(worst_uncarried, true_fit.correlation);
+        const std::string where = p.marker + " (" + p.fp + ") " + axis_name[a];
+        EXPECT_GT(fit.correlation, 0.0) << where;
+        if (const Shortfall* shortfall = FindShortfall(p.fp, a)) {
+          ++shortfalls;
+          EXPECT_GE(true_fit.correlation, shortfall->min_correlation) << where << ": " << shortfall->why;
+          EXPECT_GE(true_fit.slope, shortfall->min_slope) << where << ": " << shortfall->why;
+          EXPECT_LE(true_fit.slope, shortfall->max_slope) << where << ": " << shortfall->why;
+        } else {
+          EXPECT_GE(true_fit.correlation, kMinCorrelation) << where << " against the simulator's truth";
+          EXPECT_GE(true_fit.slope, kMinUncarriedSlope) << where;
+          EXPECT_LE(true_fit.slope, kMaxUncarriedSlope) << where;
+        }
         // A point a push FAP carries as one body with its own (rig plateau_to: the outer lip
         // midpoints, which the marker map reads for 2.2 / 2.3) moves in depth as far as the marker.
         for (const RigFap& rig_fap : rig.faps)
@@ -196,8 +258,8 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
       }
     }
   std::printf("%d moving coordinates a FAP reads: lowest correlation %.4f (must be >= %.2f); %d moving coordinates no FAP "
-              "reads: lowest %.4f\n",
-              carried, worst_carried, kMinCorrelation, uncarried, worst_uncarried);
+              "reads: lowest correlation against the truth %.4f (%d listed shortfalls)\n",
+              carried, worst_carried, kMinCorrelation, uncarried, worst_uncarried, shortfalls);
   EXPECT_GE(carried, 18) << "the lips, jaw, brows and cheeks move in speech";
 }
 
