@@ -121,9 +121,9 @@ double SkinRadiusMm(int id) {
 // cheek puffing (along the normal), eyelids (they close over the eyeball by their own maps), the
 // nose, and the corners' raise (a corner rises into the cheek's bulge, up and back, and goes down
 // with the jaw, down and back: neither along the tangent plane at the corner). The corners'
-// stretch does slide over the dental arch, but not yet here: with only the outer corner sliding
-// the inner lip stays behind and the corner folds, and the inner lip's slope copied from its edge
-// folds it too (docs/face-model.md, "Surface slide").
+// stretch slides over the dental arch with one slope for its whole map (CornerDepthPerMm): with
+// per-vertex slopes the inner lip and the outer corner slide apart and the corner folds
+// (docs/face-model.md, "Surface slide").
 bool SlidesOverBone(int id) { return id == 18 || (id >= 31 && id <= 38) || id == 41 || id == 42; }
 
 // The lip corners' depth, which no FAP reads, from the face's anatomy (docs/face-model.md,

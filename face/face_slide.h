@@ -4,7 +4,8 @@
 // the face, not through it. MPEG-4 gives such a FAP one direction (x or y); the skin's depth then
 // follows the surface: the displacement u is completed by the depth that keeps it in the neutral
 // surface's tangent plane, Δz = −(n_x·u_x + n_y·u_y) / n_z, with n the skin's normal. So lip
-// corners stretched sideways slide back around the dental arch, brows raised slide back over the
+// corners stretched sideways slide back around the dental arch (with one slope for the whole map,
+// RigFap::depth_per_mm: face_deformer.cpp), brows raised slide back over the
 // forehead's curve, and a corner pulled down slides forward over the lower lip's bulge. The x and
 // y the FAPs ask are kept exactly; only depth, which no sliding FAP reads, is added.
 // Internal to the face module; exposed for the deformer and its tests.
