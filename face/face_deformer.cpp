@@ -121,6 +121,9 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
       map_slides.push_back(false);
       map_depth_per_mm.push_back(0.0);
     }
+    // Maps are shared by key; a second FAP on the same key cannot ask for other holes or depth.
+    if (!inserted && (!held.empty() || (depth_per_mm != 0.0 && depth_per_mm != map_depth_per_mm[static_cast<std::size_t>(it->second)])))
+      throw Error("face rig \"" + rig.name + "\": two FAPs share a feature point, radius and axis but not held_at / depth_per_mm");
     map_slides[static_cast<std::size_t>(it->second)] = map_slides[static_cast<std::size_t>(it->second)] || slides;
     if (depth_per_mm != 0.0) map_depth_per_mm[static_cast<std::size_t>(it->second)] = depth_per_mm;
     correction_of.emplace(std::pair{vertex, axis}, it->second);

@@ -107,6 +107,12 @@ TEST(FaceRig, BadContentNamesTheFileAndField) {
   ExpectRigError("/faps/1/kind", "jaw", "faps[1].kind");
   ExpectRigError("/faps/1/id", 99, "faps[1].id");
   ExpectRigError("/faps/1/id", 3, "faps[1].id");  // listed twice
+  ExpectRigError("/faps/3/depth_per_mm", 3.0, "faps[3].depth_per_mm");      // stretch_l_cornerlip: beyond ±2
+  ExpectRigError("/faps/3/depth_per_mm", "back", "faps[3].depth_per_mm");
+  ExpectRigError("/faps/13/depth_per_mm", 0.1, "faps[13].depth_per_mm");     // push_b_lip moves along depth
+  ExpectRigError("/faps/13/held_at/0", "2.3", "faps[13].held_at[0]");        // push_b_lip's own point
+  ExpectRigError("/faps/13/held_at/1", "2.99", "faps[13].held_at[1]");
+  ExpectRigError("/faps/13/held_at", "8.3", "faps[13].held_at");
   ExpectRigError("/jaw/axis", nlohmann::json::array({0, 0, 0}), "jaw.axis");
   ExpectRigError("/jaw/pivot_mm", nlohmann::json::array({0, 1}), "jaw.pivot_mm");
   ExpectRigError("/jaw/upper_lip_contour/2", n + 5, "jaw.upper_lip_contour[2]");
