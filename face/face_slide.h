@@ -4,7 +4,8 @@
 // the face, not through it. MPEG-4 gives such a FAP one direction (x or y); the skin's depth then
 // follows the surface: the displacement u is completed by the depth that keeps it in the neutral
 // surface's tangent plane, Δz = −(n_x·u_x + n_y·u_y) / n_z, with n the skin's normal. So lip
-// corners stretched sideways slide back around the dental arch, brows raised slide back over the
+// corners stretched sideways slide back around the dental arch (with one slope for the whole map,
+// RigFap::depth_per_mm: face_deformer.cpp), brows raised slide back over the
 // forehead's curve, and a corner pulled down slides forward over the lower lip's bulge. The x and
 // y the FAPs ask are kept exactly; only depth, which no sliding FAP reads, is added.
 // Internal to the face module; exposed for the deformer and its tests.
@@ -33,7 +34,9 @@ Eigen::Matrix2Xf SurfaceSlopes(const FaceMesh& mesh, const EdgeGraph& graph, dou
 // points q inside the map's support that some FAP reads along z (s_q = min(r, hole_fraction ×
 // d(centre, q)), the independence holes' radius): the slide adds no depth where a FAP measures
 // depth (push_t_lip at 2.2, push_b_lip at 2.3, thrust_jaw at 2.1), so the FAPs stay independent.
+// `held_vertices` (constrained vertices) get such a hole too: the points a FAP carries in depth as
+// one body with its own (RigFap::plateau_to, the outer lip midpoints 8.1 / 8.2).
 void AddSurfaceSlide(WeightMap& map, const Eigen::Matrix2Xf& slopes, const ConstrainedPoints& points, int centre,
-                     double radius_mm, const RigSkinning& skinning, int axis);
+                     double radius_mm, const RigSkinning& skinning, int axis, const std::vector<int>& held_vertices = {});
 
 }  // namespace facecap::face
