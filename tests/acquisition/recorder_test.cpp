@@ -1,5 +1,6 @@
 // Journal format (round trip, torn tails, corruption, lying lengths) and TakeRecorder end to end.
 #include <algorithm>
+#include <iterator>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -384,16 +385,19 @@ TEST(RecorderTest, NeverOverwritesAnExistingTake) {
 }
 
 TEST(RecorderTest, TakeIdsThatCouldEscapeTheSessionAreRejected) {
-  test::TempDir session;
+  // The session inside a folder of the test's own, so "what escaped" is all that folder can hold.
+  test::TempDir outside;
+  const fs::path session = outside / "session";
+  fs::create_directories(session);
   TakeRecorder recorder;
   for (const std::string& id : std::vector<std::string>{"../x", "a/b", "..", ".", ".hidden", "", std::string("a\0b", 3), "a\\b", "x/../../y"}) {
-    EXPECT_THROW(recorder.Begin(session.path(), Info(id), Description(2)), OptionsError) << id;
+    EXPECT_THROW(recorder.Begin(session, Info(id), Description(2)), OptionsError) << id;
   }
-  EXPECT_FALSE(fs::exists(session.path().parent_path() / "x"));
+  EXPECT_EQ(std::distance(fs::directory_iterator(outside.path()), fs::directory_iterator()), 1) << "only the session";
   EXPECT_NO_THROW(core::CheckTakeId("s014-angry-1"));
   StreamDescription no_rate = Description(2);
   no_rate.rate_hz = 0;
-  EXPECT_THROW(recorder.Begin(session.path(), Info("ok"), no_rate), OptionsError);
+  EXPECT_THROW(recorder.Begin(session, Info("ok"), no_rate), OptionsError);
 }
 
 TEST(RecorderTest, LatencyStatsCoverEveryStampedFrame) {

@@ -328,11 +328,20 @@ TEST(StudioCleaning, ATrimKeepsTheTakeLabelFilesForm) {
   EXPECT_EQ(encoding, io::TextEncoding::kUtf16Le);
   EXPECT_NE(decoded.find("\r\n"), std::string::npos) << "CRLF kept";
   EXPECT_EQ(decoded.find("xmin ="), std::string::npos) << "short form kept";
-  // And shifted: the first phone boundary is `first` frames earlier than in the truth.
+  // And shifted: every phone that started after the cut starts `first` frames earlier.
   const core::Annotation after = io::ReadAnnotation(labels);
   const core::LabelTier* phones = after.FindTier("phones");
   ASSERT_NE(phones, nullptr);
-  EXPECT_NEAR(phones->intervals.at(1).start_s, truth.FindTier("phones")->intervals.at(1).start_s - first / 60.0, 1e-6);
+  int compared = 0;
+  for (const core::Interval& phone : truth.FindTier("phones")->intervals) {
+    if (phone.start_s <= first / 60.0 + 1e-3 || phone.label.empty() || phone.label == "_") continue;
+    const auto found = std::find_if(phones->intervals.begin(), phones->intervals.end(), [&](const core::Interval& p) {
+      return p.label == phone.label && std::abs(p.start_s - (phone.start_s - first / 60.0)) < 1e-6;
+    });
+    EXPECT_NE(found, phones->intervals.end()) << phone.label << " at " << phone.start_s;
+    ++compared;
+  }
+  EXPECT_GT(compared, 10);
 }
 
 }  // namespace
