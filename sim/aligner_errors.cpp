@@ -12,11 +12,11 @@ void AlignerErrorOptions::Check() const {
   for (const auto& [field, rate] : {std::pair{"misplaced_boundary_rate", misplaced_boundary_rate},
                                     std::pair{"merge_rate", merge_rate}, std::pair{"split_rate", split_rate}})
     CheckOption(in(rate, 0, 1), "aligner errors", field, rate, "must be in [0, 1]");
-  CheckOption(in(misplaced_min_s, 1e-3, 0.2) && misplaced_min_s > 0, "aligner errors", "misplaced_min_s", misplaced_min_s,
-              "must be in (0, 0.2]");
+  CheckOption(in(misplaced_min_s, 1e-3, 0.2), "aligner errors", "misplaced_min_s", misplaced_min_s,
+              "must be in [0.001, 0.2]");
   CheckOption(in(misplaced_max_s, misplaced_min_s, 0.2), "aligner errors", "misplaced_max_s", misplaced_max_s,
               "must be in [misplaced_min_s, 0.2]");
-  CheckOption(in(short_phone_s, 1e-3, 0.2), "aligner errors", "short_phone_s", short_phone_s, "must be in (0, 0.2]");
+  CheckOption(in(short_phone_s, 1e-3, 0.2), "aligner errors", "short_phone_s", short_phone_s, "must be in [0.001, 0.2]");
   CheckOption(in(long_phone_s, 0.05, 1), "aligner errors", "long_phone_s", long_phone_s, "must be in [0.05, 1]");
 }
 

@@ -21,8 +21,8 @@ struct AlignerErrorOptions {
   // All rates 0: the aligner has only its jitter (the simple actor's sessions).
   static AlignerErrorOptions None() { return {0.0, 0.030, 0.080, 0.0, 0.050, 0.0, 0.150}; }
   bool any() const { return misplaced_boundary_rate > 0 || merge_rate > 0 || split_rate > 0; }
-  // Throws OptionsError naming the field: rates in [0, 1], 0 < misplaced_min_s <= misplaced_max_s
-  // <= 0.2, short_phone_s in (0, 0.2], long_phone_s in [0.05, 1].
+  // Throws OptionsError naming the field: rates in [0, 1], 0.001 <= misplaced_min_s <=
+  // misplaced_max_s <= 0.2, short_phone_s in [0.001, 0.2], long_phone_s in [0.05, 1].
   void Check() const;
 };
 
