@@ -61,35 +61,9 @@ ReferenceSet CollectReferences(const PrepTake& take, const core::MarkerLayout& l
 // Returns how many were dropped.
 int RejectByBoneTolerance(const ReferenceSet& refs, const std::vector<Eigen::Vector3d>& lab, std::vector<int>& active,
                           double tolerance_mm) {
-  int dropped = 0;
-  while (active.size() >= 2) {
-    int worst = -1, worst_count = 0;
-    double worst_excess = 0.0;
-    for (std::size_t a = 0; a < active.size(); ++a) {
-      const int i = active[a];
-      int count = 0;
-      double excess = 0.0;
-      for (std::size_t b = 0; b < active.size(); ++b) {
-        if (a == b) continue;
-        const int j = active[b];
-        const double deviation = std::abs((lab[static_cast<std::size_t>(i)] - lab[static_cast<std::size_t>(j)]).norm() -
-                                          refs.neutral_distance(i, j));
-        if (deviation > tolerance_mm) {
-          ++count;
-          excess += deviation;
-        }
-      }
-      if (count > worst_count || (count == worst_count && count > 0 && excess > worst_excess)) {
-        worst = static_cast<int>(a);
-        worst_count = count;
-        worst_excess = excess;
-      }
-    }
-    if (worst < 0) break;
-    active.erase(active.begin() + worst);
-    ++dropped;
-  }
-  return dropped;
+  return detail::DropDisagreeing(active, 1, tolerance_mm, [&](int i, int j) {
+    return (lab[static_cast<std::size_t>(i)] - lab[static_cast<std::size_t>(j)]).norm() - refs.neutral_distance(i, j);
+  });
 }
 
 double Median(std::vector<double> values) {

@@ -75,37 +75,8 @@ Eigen::Matrix3d PoseRotation(const Eigen::MatrixXd& pose, Eigen::Index f) {
   return r;
 }
 
-// Up to this many references every subset is tried; beyond, the greedy rule below is used.
+// Up to this many references every subset is tried; beyond, the greedy rule (DropDisagreeing).
 constexpr int kMaxEnumeratedReferences = 10;
-
-// Drops, one at a time, the point in the most disagreeing pairs (ties: the larger summed excess)
-// until every remaining pair agrees or only three points are left.
-template <typename PairDeviationAt>
-void DropDisagreeing(std::vector<int>& kept, double threshold_mm, const PairDeviationAt& pair) {
-  while (kept.size() > 3) {
-    int worst = -1, worst_count = 0;
-    double worst_excess = 0.0;
-    for (std::size_t a = 0; a < kept.size(); ++a) {
-      int count = 0;
-      double excess = 0.0;
-      for (std::size_t b = 0; b < kept.size(); ++b) {
-        if (a == b) continue;
-        const double deviation = std::abs(pair(kept[a], kept[b]));
-        if (deviation > threshold_mm) {
-          ++count;
-          excess += deviation;
-        }
-      }
-      if (count > worst_count || (count == worst_count && count > 0 && excess > worst_excess)) {
-        worst = static_cast<int>(a);
-        worst_count = count;
-        worst_excess = excess;
-      }
-    }
-    if (worst < 0) return;
-    kept.erase(kept.begin() + worst);
-  }
-}
 
 // The points a sliding frame is refitted on: the largest set of references whose smoothed pairs
 // all agree, ties (two ears against two foreheads) broken by how many anchors agree with every one
@@ -278,7 +249,7 @@ SlideReport HandleSlidingReferences(const SlideInput& input, const SlideOptions&
     } else {
       kept = present_references;
       kept.insert(kept.end(), present_anchors.begin(), present_anchors.end());
-      DropDisagreeing(kept, report.threshold_mm, pair_at);
+      DropDisagreeing(kept, 3, report.threshold_mm, pair_at);  // a pose needs three points
     }
     // Anchors only arbitrate: a pose needs two references that agree besides them, and enough points.
     const auto kept_references = std::count_if(kept.begin(), kept.end(), [&](int p) { return p < n; });
