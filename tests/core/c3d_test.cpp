@@ -1,5 +1,6 @@
 // C3D reader/writer: round trips in both storages, large counts (> 65535 frames, > 255 markers), a second
-// decoder written from the standard, DEC/MIPS encodings made from our output, corrupt input of every kind.
+// decoder written from the standard (c3d_test_files.h), DEC/MIPS encodings made from our output.
+// Corrupt input is in c3d_hostile_test.
 #include <cmath>
 #include <cstring>
 #include <map>
@@ -9,7 +10,8 @@
 
 #include "core/error.h"
 #include "core/io/c3d.h"
-#include "core/log.h"
+#include "tests/core/c3d_builder.h"
+#include "tests/core/c3d_test_files.h"
 #include "tests/test_support.h"
 
 namespace facecap::io {
@@ -17,129 +19,15 @@ namespace {
 
 using core::Take;
 using Storage = C3dWriteOptions::Storage;
-
-std::span<const std::uint8_t> Bytes(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
-
-// A take with every field C3D can hold: gaps, residuals, masks, analog, events, descriptions,
-// an extra group, manufacturer metadata.
-Take MakeTake(std::mt19937_64& rng, std::int64_t frames, int markers, int channels = 3, int per_frame = 4) {
-  std::vector<std::string> names;
-  for (int m = 0; m < markers; ++m) names.push_back("Marker_" + std::to_string(m));
-  Take take(names, frames, 100.0);
-  take.first_frame = 11;
-  for (int m = 0; m < markers; ++m) take.marker_descriptions.push_back(m % 3 ? "lip " + std::to_string(m) : "");
-  std::uniform_real_distribution<float> coordinate(-900.0f, 900.0f), residual(0.0f, 2.5f);
-  std::uniform_int_distribution<int> mask(0, 127);
-  std::bernoulli_distribution missing(0.1);
-  for (std::int64_t f = 0; f < frames; ++f)
-    for (int m = 0; m < markers; ++m) {
-      if (missing(rng)) continue;
-      take.Position(f, m) = Eigen::Vector3f(coordinate(rng), coordinate(rng), coordinate(rng));
-      take.residuals(f, m) = residual(rng);
-      take.camera_masks(f, m) = static_cast<std::uint8_t>(mask(rng));
-      take.flags(f, m) = core::kMeasured;
-    }
-  std::normal_distribution<float> volts(0.0f, 1.0f);
-  for (int c = 0; c < channels; ++c) {
-    core::AnalogChannel channel;
-    channel.name = "EMG " + std::to_string(c + 1);
-    channel.unit = c == 0 ? "V" : "mV";
-    channel.description = "channel " + std::to_string(c);
-    channel.rate_hz = 100.0 * per_frame;
-    for (std::int64_t s = 0; s < frames * per_frame; ++s) channel.samples.push_back(volts(rng));
-    take.analog.push_back(channel);
-  }
-  take.events = {{"Jaw open", 0.25, "General", "first"}, {"Smile", 1.5, "Left", ""}, {"Blink", 0.0, "Right", "b"}};
-  core::ParameterGroup plates{"FORCE_PLATFORM", "force plates", true, {}};
-  plates.parameters.push_back({"USED", "count", 2, {}, {2, 0}, false});
-  plates.parameters.push_back({"ORIGIN", "", 4, {3, 1}, std::vector<std::uint8_t>(12, 0x40), true});
-  plates.parameters.push_back({"TYPES", "", -1, {3, 2}, {'a', 'b', ' ', 'c', 'd', 'e'}, false});
-  take.extra_groups.push_back(plates);
-  take.metadata["manufacturer.company"] = "facecap test";
-  return take;
-}
-
-// --- An independent decoder, written from the standard and nothing else ---------------------
-struct RawRecord {
-  std::size_t at = 0, offset_at = 0, data_at = 0, elements = 0;
-  int group_id = 0;  // negative for groups
-  std::int8_t type = 0;
-  std::string name;
-};
-struct RawFile {
-  std::string bytes;
-  std::vector<RawRecord> records;
-  std::map<int, std::string> groups;
-  std::size_t parameter_start = 0;
-  std::uint16_t Word(int k) const {
-    return static_cast<std::uint16_t>(static_cast<std::uint8_t>(bytes[2 * (k - 1)]) |
-                                      (static_cast<std::uint8_t>(bytes[2 * (k - 1) + 1]) << 8));
-  }
-  float Float(std::size_t at) const {
-    float v;
-    std::memcpy(&v, &bytes[at], 4);
-    return v;
-  }
-  std::int16_t I16(std::size_t at) const {
-    std::int16_t v;
-    std::memcpy(&v, &bytes[at], 2);
-    return v;
-  }
-  const RawRecord* Find(const std::string& group, const std::string& name) const {
-    for (const auto& r : records)
-      if (r.group_id > 0 && groups.at(r.group_id) == group && r.name == name) return &r;
-    return nullptr;
-  }
-  std::string String(const RawRecord& r, std::size_t index, std::size_t length) const {
-    std::string s = bytes.substr(r.data_at + index * length, length);
-    while (!s.empty() && s.back() == ' ') s.pop_back();
-    return s;
-  }
-};
-
-RawFile Decode(const std::string& bytes) {
-  RawFile file{bytes, {}, {}, 0};
-  EXPECT_EQ(file.Word(1), 0x5002);  // parameters at block 2, key 0x50
-  file.parameter_start = 512 * (static_cast<std::uint8_t>(bytes[0]) - 1);
-  const std::size_t p = file.parameter_start;
-  EXPECT_EQ(static_cast<std::uint8_t>(bytes[p + 1]), 0x50);
-  EXPECT_EQ(static_cast<std::uint8_t>(bytes[p + 3]), 84);  // Intel
-  std::size_t at = p + 4;
-  for (;;) {
-    RawRecord r;
-    r.at = at;
-    const int length = std::abs(static_cast<std::int8_t>(bytes[at]));
-    r.group_id = static_cast<std::int8_t>(bytes[at + 1]);
-    r.name = bytes.substr(at + 2, length);
-    r.offset_at = at + 2 + length;
-    const std::int16_t next = file.I16(r.offset_at);
-    if (r.group_id < 0) {
-      file.groups[-r.group_id] = r.name;
-    } else {
-      r.type = static_cast<std::int8_t>(bytes[r.offset_at + 2]);
-      const int dims = static_cast<std::uint8_t>(bytes[r.offset_at + 3]);
-      r.elements = 1;
-      for (int d = 0; d < dims; ++d) r.elements *= static_cast<std::uint8_t>(bytes[r.offset_at + 4 + d]);
-      r.data_at = r.offset_at + 4 + dims;
-      // The description follows the data; the next record follows the description exactly.
-      const std::size_t description_at = r.data_at + r.elements * std::abs(r.type);
-      if (next != 0) {
-        EXPECT_EQ(r.offset_at + next, description_at + 1 + static_cast<std::uint8_t>(bytes[description_at]));
-      }
-    }
-    file.records.push_back(r);
-    if (next == 0) break;
-    at = r.offset_at + next;
-  }
-  EXPECT_LE(at, p + 512 * static_cast<std::uint8_t>(bytes[p + 2]));
-  return file;
-}
+using test::Bytes;
+using test::DecodeC3d;
+using test::MakeFullC3dTake;
+using test::RawFile;
+using test::RawRecord;
 
 // Rewrites an Intel file of ours as DEC (VAX floats) or MIPS (big-endian), field by field.
 std::string Convert(const std::string& intel, bool mips) {
-  const RawFile raw = Decode(intel);
+  const RawFile raw = DecodeC3d(intel);
   std::string out = intel;
   auto i16 = [&](std::size_t at) {
     if (mips) std::swap(out[at], out[at + 1]);
@@ -231,7 +119,7 @@ float PointScale(const Take& take) { return std::abs(std::stof(take.metadata.at(
 // --- Round trips -----------------------------------------------------------------------------
 TEST(C3d, FloatRoundTripIsExact) {
   auto rng = test::Rng(1);
-  const Take take = MakeTake(rng, 57, 12);
+  const Take take = MakeFullC3dTake(rng, 57, 12);
   const std::string bytes = SerializeC3d(take);
   const Take back = ParseC3d(Bytes(bytes), "float.c3d");
   ExpectSamePoints(take, back, 0.0f);
@@ -265,7 +153,7 @@ TEST(C3d, FloatRoundTripIsExact) {
 
 TEST(C3d, Int16RoundTripIsWithinQuantisation) {
   auto rng = test::Rng(2);
-  Take take = MakeTake(rng, 40, 7);
+  Take take = MakeFullC3dTake(rng, 40, 7);
   // A channel that came from an int16 file (whole counts × scale) must keep its integers exactly.
   core::AnalogChannel& counts = take.analog[1];
   counts.scale = 0.5;
@@ -292,10 +180,10 @@ TEST(C3d, Int16RoundTripIsWithinQuantisation) {
 
 TEST(C3d, MoreThan65535Frames) {
   auto rng = test::Rng(3);
-  Take take = MakeTake(rng, 70000, 2, 0);
+  Take take = MakeFullC3dTake(rng, 70000, 2, 0);
   take.first_frame = 3;
   const std::string bytes = SerializeC3d(take);
-  const RawFile raw = Decode(bytes);
+  const RawFile raw = DecodeC3d(bytes);
   EXPECT_EQ(raw.Word(4), 3);
   EXPECT_EQ(raw.Word(5), 65535);  // saturated; TRIAL carries the range
   const RawRecord* end = raw.Find("TRIAL", "ACTUAL_END_FIELD");
@@ -317,9 +205,9 @@ TEST(C3d, MoreThan65535Frames) {
 
 TEST(C3d, MoreThan255MarkersUseLabels2) {
   auto rng = test::Rng(4);
-  const Take take = MakeTake(rng, 3, 300, 1, 1);
+  const Take take = MakeFullC3dTake(rng, 3, 300, 1, 1);
   const std::string bytes = SerializeC3d(take);
-  const RawFile raw = Decode(bytes);
+  const RawFile raw = DecodeC3d(bytes);
   const RawRecord* labels = raw.Find("POINT", "LABELS");
   const RawRecord* labels2 = raw.Find("POINT", "LABELS2");
   ASSERT_NE(labels, nullptr);
@@ -335,13 +223,13 @@ TEST(C3d, MoreThan255MarkersUseLabels2) {
 // The second reading path: header words, parameter records and frame 1 decoded by the test.
 TEST(C3d, IndependentDecoderReadsOurOutput) {
   auto rng = test::Rng(5);
-  Take take = MakeTake(rng, 5, 4, 2, 2);
+  Take take = MakeFullC3dTake(rng, 5, 4, 2, 2);
   take.SetMissing(0, 2);
   for (Storage storage : {Storage::kFloat, Storage::kInt16}) {
     C3dWriteOptions options;
     options.storage = storage;
     const std::string bytes = SerializeC3d(take, options);
-    const RawFile raw = Decode(bytes);
+    const RawFile raw = DecodeC3d(bytes);
     const bool is_float = storage == Storage::kFloat;
     EXPECT_EQ(raw.Word(2), 4);
     EXPECT_EQ(raw.Word(3), 4);  // 2 channels × 2 samples
@@ -391,7 +279,7 @@ TEST(C3d, IndependentDecoderReadsOurOutput) {
 
 TEST(C3d, DecAndMipsEncodingsDecodeToTheSameValues) {
   auto rng = test::Rng(6);
-  const Take take = MakeTake(rng, 9, 5);
+  const Take take = MakeFullC3dTake(rng, 9, 5);
   for (Storage storage : {Storage::kFloat, Storage::kInt16}) {
     C3dWriteOptions options;
     options.storage = storage;
@@ -414,11 +302,11 @@ TEST(C3d, DecAndMipsEncodingsDecodeToTheSameValues) {
 
 TEST(C3d, HeaderEventsAreTheFallbackAndHoldAtMost18) {
   auto rng = test::Rng(7);
-  Take take = MakeTake(rng, 10, 2, 0);
+  Take take = MakeFullC3dTake(rng, 10, 2, 0);
   take.events.clear();
   for (int e = 0; e < 20; ++e) take.events.push_back({"Ev" + std::to_string(e), 0.01 * e, "", ""});
   const std::string bytes = SerializeC3d(take);
-  const RawFile raw = Decode(bytes);
+  const RawFile raw = DecodeC3d(bytes);
   EXPECT_EQ(raw.Word(151), 18);
   EXPECT_EQ(ParseC3d(Bytes(bytes), "ev.c3d").events.size(), 20u);
   // Rename the EVENT group: the reader falls back to the header table (4-character labels).
@@ -431,89 +319,6 @@ TEST(C3d, HeaderEventsAreTheFallbackAndHoldAtMost18) {
   ASSERT_EQ(back.events.size(), 18u);
   EXPECT_EQ(back.events[12].name, "Ev12");
   EXPECT_NEAR(back.events[12].time_s, 0.12, 1e-6);
-}
-
-// --- Corrupt input -----------------------------------------------------------------------------
-void ExpectFormatError(const std::string& bytes, const std::string& what) {
-  try {
-    ParseC3d(Bytes(bytes), "broken.c3d");
-    ADD_FAILURE() << what << ": accepted";
-  } catch (const FormatError& error) {
-    const std::string message = error.what();
-    EXPECT_NE(message.find("broken.c3d"), std::string::npos) << message;
-    EXPECT_NE(message.find("byte"), std::string::npos) << message;
-    EXPECT_TRUE(error.position().byte_offset.has_value());
-  }
-}
-
-// Cut before its first complete frame a file is a FormatError; cut later, its complete frames are
-// read and it is marked truncated (c3d_tracker_files_test has the numbers).
-TEST(C3d, TruncationBeforeTheFirstFrameIsAFormatError) {
-  auto rng = test::Rng(8);
-  const std::string bytes = SerializeC3d(MakeTake(rng, 30, 6));
-  const RawFile raw = Decode(bytes);
-  const std::size_t first_frame_end = 512 * (raw.Word(9) - 1) + 4 * (6 * 4 + 3 * 4);
-  for (std::size_t cut = 0; cut < first_frame_end; cut += 512) ExpectFormatError(bytes.substr(0, cut), "cut " + std::to_string(cut));
-  for (std::size_t cut : {std::size_t{1}, std::size_t{511}, first_frame_end - 1}) ExpectFormatError(bytes.substr(0, cut), "cut");
-  const C3dReadResult partial = ParseC3dWithRepairs(Bytes(bytes.substr(0, first_frame_end + 4 * 144 + 100)), "cut.c3d");
-  EXPECT_TRUE(partial.truncated);
-  EXPECT_EQ(partial.take.frame_count(), 5);
-}
-
-TEST(C3d, LyingCountsAreFormatErrors) {
-  auto rng = test::Rng(9);
-  const std::string bytes = SerializeC3d(MakeTake(rng, 20, 3));
-  const RawFile raw = Decode(bytes);
-  auto patch16 = [](std::string s, std::size_t at, std::uint16_t v) {
-    s[at] = static_cast<char>(v & 0xff);
-    s[at + 1] = static_cast<char>(v >> 8);
-    return s;
-  };
-  const C3dReadResult stale = ParseC3dWithRepairs(Bytes(patch16(bytes, 8, 60000)), "stale.c3d");  // header word 5
-  EXPECT_EQ(stale.take.frame_count(), 20);  // POINT:FRAMES and the data outvote it, with a warning
-  EXPECT_EQ(stale.warnings.size(), 1u);
-  ExpectFormatError(patch16(bytes, raw.Find("POINT", "USED")->data_at, 65000), "POINT:USED");  // huge marker count
-  ExpectFormatError(patch16(bytes, raw.Find("ANALOG", "USED")->data_at, 9000), "ANALOG:USED");
-  ExpectFormatError(patch16(bytes, raw.Find("POINT", "LABELS")->offset_at, 0x8000), "negative record offset");
-  std::string bad_type = bytes;
-  bad_type[raw.Find("POINT", "RATE")->offset_at + 2] = 3;
-  ExpectFormatError(bad_type, "parameter type");
-  std::string dims = bytes;  // dimensions promising more data than the file holds
-  dims[raw.Find("POINT", "LABELS")->offset_at + 3] = 7;
-  for (int d = 0; d < 7; ++d) dims[raw.Find("POINT", "LABELS")->offset_at + 4 + d] = static_cast<char>(255);
-  ExpectFormatError(dims, "dimensions");
-  std::string processor = bytes;
-  processor[512 + 3] = 80;
-  ExpectFormatError(processor, "processor");
-  std::string key = bytes;
-  key[1] = 0x51;
-  ExpectFormatError(key, "key");
-  ExpectFormatError("", "empty");
-  ExpectFormatError(std::string(600, 'x'), "text");
-}
-
-TEST(C3d, RandomCorruptionNeverCrashes) {
-  auto rng = test::Rng(10);
-  const std::string bytes = SerializeC3d(MakeTake(rng, 12, 4));
-  std::uniform_int_distribution<std::size_t> where(0, 2048);  // header and parameters
-  std::uniform_int_distribution<int> value(0, 255), count(1, 8);
-  int accepted = 0, rejected = 0;
-  const auto level = Log().level();
-  Log().set_level(spdlog::level::off);  // corrupt group ids make the reader warn thousands of times
-  for (int trial = 0; trial < 3000; ++trial) {
-    std::string broken = bytes;
-    for (int k = count(rng); k > 0; --k) broken[where(rng)] = static_cast<char>(value(rng));
-    try {
-      const Take take = ParseC3d(Bytes(broken), "fuzz.c3d");
-      ++accepted;
-      EXPECT_LE(take.positions.size() * 4, static_cast<Eigen::Index>(4 * broken.size()));
-    } catch (const FormatError&) {
-      ++rejected;
-    }
-  }
-  Log().set_level(level);
-  EXPECT_GT(accepted, 0);
-  EXPECT_GT(rejected, 0);
 }
 
 // --- Options and writer preconditions ------------------------------------------------------------
@@ -533,7 +338,7 @@ TEST(C3d, OptionsCheckNamesTheField) {
   options.storage = static_cast<Storage>(7);
   EXPECT_THROW(options.Check(), OptionsError);
   auto rng = test::Rng(11);
-  EXPECT_THROW(SerializeC3d(MakeTake(rng, 2, 1), options), OptionsError);
+  EXPECT_THROW(SerializeC3d(MakeFullC3dTake(rng, 2, 1), options), OptionsError);
 }
 
 TEST(C3d, WriterRefusesWhatC3dCannotHold) {
@@ -546,16 +351,16 @@ TEST(C3d, WriterRefusesWhatC3dCannotHold) {
       EXPECT_NE(std::string(error.what()).find(words), std::string::npos) << error.what();
     }
   };
-  Take take = MakeTake(rng, 10, 2, 2, 4);
+  Take take = MakeFullC3dTake(rng, 10, 2, 2, 4);
   for (auto& channel : take.analog) channel.rate_hz = 250.0;
   expect_error(take, "not a multiple of the frame rate");
-  take = MakeTake(rng, 10, 2, 2, 4);
+  take = MakeFullC3dTake(rng, 10, 2, 2, 4);
   take.analog[1].rate_hz = 200.0;
   expect_error(take, "share one rate");
-  take = MakeTake(rng, 10, 2, 2, 4);
+  take = MakeFullC3dTake(rng, 10, 2, 2, 4);
   take.analog[0].samples.pop_back();
   expect_error(take, "need 40");
-  take = MakeTake(rng, 10, 2, 2, 4);
+  take = MakeFullC3dTake(rng, 10, 2, 2, 4);
   take.first_frame = 0;
   expect_error(take, "first_frame");
   take.first_frame = 1;
@@ -565,7 +370,7 @@ TEST(C3d, WriterRefusesWhatC3dCannotHold) {
 
 TEST(C3d, SniffAndFiles) {
   auto rng = test::Rng(13);
-  const Take take = MakeTake(rng, 4, 3);
+  const Take take = MakeFullC3dTake(rng, 4, 3);
   const std::string bytes = SerializeC3d(take);
   EXPECT_TRUE(SniffC3d(Bytes(bytes.substr(0, 4096))));
   EXPECT_FALSE(SniffC3d(Bytes(std::string("PathFileType\t4\t(X/Y/Z)\n"))));
