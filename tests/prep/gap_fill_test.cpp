@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <random>
 
 #include <Eigen/Geometry>
@@ -63,31 +64,34 @@ TruthTake LoadTake(const fs::path& session, const std::string& id, std::mt19937_
   return out;
 }
 
-class GapFillSession : public ::testing::Test {
+// The session tests run on both actors with the same budgets (issue 18: the realistic actor's
+// many more degrees of freedom must not cost the gap filler its accuracy). Each actor's session is
+// simulated once, on the first test that asks for it.
+class GapFillSession : public ::testing::TestWithParam<sim::ActorModel> {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = new TempDir();
-    auto options = SmallSession(dir_->path() / "session", 4, {Emotion::kNeutral, Emotion::kHappy, Emotion::kAngry}, Seed());
-    sim::Simulate(options);
-    std::mt19937_64 rng = Rng(11);
-    for (const auto& entry : fs::directory_iterator(Session() / "takes"))
-      ids_.push_back(entry.path().filename().string());
-    std::sort(ids_.begin(), ids_.end());
-    takes_ = new std::vector<TruthTake>();
-    for (const auto& id : ids_) takes_->push_back(LoadTake(Session(), id, rng));
+  struct Session {
+    TempDir dir;
+    std::vector<TruthTake> takes;
+  };
+  static const Session& Simulated(sim::ActorModel actor) {
+    static std::map<sim::ActorModel, std::unique_ptr<Session>> sessions;
+    auto& session = sessions[actor];
+    if (!session) {
+      session = std::make_unique<Session>();
+      const fs::path folder = session->dir.path() / "session";
+      auto options = SmallSession(folder, 4, {Emotion::kNeutral, Emotion::kHappy, Emotion::kAngry}, Seed());
+      options.actor_model = actor;
+      sim::Simulate(options);
+      std::vector<std::string> ids;
+      for (const auto& entry : fs::directory_iterator(folder / "takes")) ids.push_back(entry.path().filename().string());
+      std::sort(ids.begin(), ids.end());
+      std::mt19937_64 rng = Rng(11);
+      for (const auto& id : ids) session->takes.push_back(LoadTake(folder, id, rng));
+    }
+    return *session;
   }
-  static void TearDownTestSuite() {
-    delete takes_;
-    delete dir_;
-  }
-  static fs::path Session() { return dir_->path() / "session"; }
-  static TempDir* dir_;
-  static std::vector<std::string> ids_;
-  static std::vector<TruthTake>* takes_;
+  const std::vector<TruthTake>& Takes() const { return Simulated(GetParam()).takes; }
 };
-TempDir* GapFillSession::dir_ = nullptr;
-std::vector<std::string> GapFillSession::ids_;
-std::vector<TruthTake>* GapFillSession::takes_ = nullptr;
 
 // Squared 3D error sums over the filled samples, per bucket. RMSE per coordinate (the budget's
 // measure) is the root of the mean squared coordinate error; the 3D figure is √3 larger.
@@ -112,7 +116,7 @@ void AddFilledErrors(const core::Take& head, const Eigen::MatrixXd& truth, int m
 
 const char* Name(Method method) { return method == Method::kPchip ? "pchip" : method == Method::kCorrelation ? "correlation" : "auto"; }
 
-TEST_F(GapFillSession, CutGapsMeetTheErrorBudgetAndCorrelationBeatsPchipOnLongGaps) {
+TEST_P(GapFillSession, CutGapsMeetTheErrorBudgetAndCorrelationBeatsPchipOnLongGaps) {
   const std::vector<std::string> markers = {"UpperLipMid",  "LowerLipMid",   "LipCornerLeft", "LipCornerRight",
                                             "UpperLipLeft", "LowerLipRight", "Chin",          "ChinBoss",
                                             "BrowInnerLeft", "BrowMidRight", "BrowOuterLeft"};
@@ -121,7 +125,7 @@ TEST_F(GapFillSession, CutGapsMeetTheErrorBudgetAndCorrelationBeatsPchipOnLongGa
   std::map<std::pair<double, Method>, ErrorSum> table;
   std::mt19937_64 rng = Rng(21);
   int trials = 0;
-  for (const TruthTake& source : *takes_) {
+  for (const TruthTake& source : Takes()) {
     const core::Take& head = *source.take.head;
     const double rate = head.rate_hz;
     for (const auto& name : markers) {
@@ -165,11 +169,11 @@ TEST_F(GapFillSession, CutGapsMeetTheErrorBudgetAndCorrelationBeatsPchipOnLongGa
   EXPECT_LT((table[{1.0, Method::kCorrelation}].Rmse()), (table[{1.0, Method::kPchip}].Rmse()));
 }
 
-TEST_F(GapFillSession, SimulatorGapsMeetTheErrorBudget) {
+TEST_P(GapFillSession, SimulatorGapsMeetTheErrorBudget) {
   // Buckets by gap length: ≤ 0.1 s, ≤ 0.5 s, ≤ 1.0 s, with the budgets of the cut-gap test.
   std::map<int, ErrorSum> buckets;
   std::int64_t simulated_gaps = 0;
-  for (const TruthTake& source : *takes_) {
+  for (const TruthTake& source : Takes()) {
     prep::PrepTake take = source.take;
     const core::Take before = *take.head;
     const prep::GapFillSummary summary = prep::RunGapFill(take, {}, {});
@@ -205,12 +209,12 @@ TEST_F(GapFillSession, SimulatorGapsMeetTheErrorBudget) {
   }
 }
 
-TEST_F(GapFillSession, LabFramePositionsFollowTheHeadPose) {
+TEST_P(GapFillSession, LabFramePositionsFollowTheHeadPose) {
   // The take with the most interior gaps.
   prep::PrepTake take;
   core::Take lab_before;
   std::int64_t most = -1;
-  for (const TruthTake& source : *takes_) {
+  for (const TruthTake& source : Takes()) {
     prep::PrepTake candidate = source.take;
     const core::Take lab = candidate.lab;
     const auto summary = prep::RunGapFill(candidate, {}, {});
@@ -234,6 +238,10 @@ TEST_F(GapFillSession, LabFramePositionsFollowTheHeadPose) {
   ASSERT_FALSE(take.info.history.empty());
   EXPECT_EQ(take.info.history.back().name, "gaps");
 }
+
+INSTANTIATE_TEST_SUITE_P(Actors, GapFillSession,
+                         ::testing::Values(sim::ActorModel::kSimple, sim::ActorModel::kRealistic),
+                         [](const auto& actor) { return std::string(sim::ToString(actor.param)); });
 
 // ------------------------------------------------------------------------------------------------
 // A non-face marker set: smooth random trajectories, no layout, no head frame.

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -28,12 +29,17 @@ using prep::RunLabels;
 using prep::SessionContext;
 using test::TempDir;
 
-class Labels : public ::testing::Test {
+// One fixture per actor: the simple actor's aligner has only its jitter, the realistic actor's
+// makes a real aligner's mistakes (sim/aligner_errors.h).
+template <sim::ActorModel kActor>
+class LabelsOn : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir();
-    sim::Simulate(test::SmallSession(dir_->path() / "session", 3, {core::Emotion::kNeutral, core::Emotion::kHappy},
-                                     test::Seed()));
+    auto options = test::SmallSession(dir_->path() / "session", 3, {core::Emotion::kNeutral, core::Emotion::kHappy},
+                                      test::Seed());
+    options.actor_model = kActor;
+    sim::Simulate(options);
   }
   static void TearDownTestSuite() {
     delete dir_;
@@ -66,9 +72,9 @@ class Labels : public ::testing::Test {
     take.info = core::TakeInfo::Load(take.take_dir / "take.json");
     if (synced) {
       const auto sync = test::ReadJson(Session() / "truth" / id / "sync.json");
-      take.audio_offset_s = sync["offset_s"].get<double>();
-      take.drift_ppm = sync["drift_ppm"].get<double>();
-      take.audio_file = sync["audio_file"].get<std::string>();
+      take.audio_offset_s = sync["offset_s"].template get<double>();
+      take.drift_ppm = sync["drift_ppm"].template get<double>();
+      take.audio_file = sync["audio_file"].template get<std::string>();
     }
     return take;
   }
@@ -86,11 +92,11 @@ class Labels : public ::testing::Test {
     // In recording order: the tiers must be in time order.
     std::vector<std::pair<double, std::string>> order;
     for (const auto& id : TakeIds())
-      order.emplace_back(test::ReadJson(Session() / "truth" / id / "sync.json")["offset_s"].get<double>(), id);
+      order.emplace_back(test::ReadJson(Session() / "truth" / id / "sync.json")["offset_s"].template get<double>(), id);
     std::sort(order.begin(), order.end());
     for (const auto& [offset_s, id] : order) {
       const auto sync = test::ReadJson(Session() / "truth" / id / "sync.json");
-      const double offset = offset_s, scale = 1 + 1e-6 * sync["drift_ppm"].get<double>();
+      const double offset = offset_s, scale = 1 + 1e-6 * sync["drift_ppm"].template get<double>();
       const auto truth = Truth(id);
       for (const auto& i : truth.FindTier("words")->intervals)
         words.intervals.push_back({offset + i.start_s * scale, offset + i.end_s * scale, i.label});
@@ -132,7 +138,26 @@ class Labels : public ::testing::Test {
 
   static TempDir* dir_;
 };
-TempDir* Labels::dir_ = nullptr;
+template <sim::ActorModel kActor>
+TempDir* LabelsOn<kActor>::dir_ = nullptr;
+using Labels = LabelsOn<sim::ActorModel::kSimple>;
+using RealisticLabels = LabelsOn<sim::ActorModel::kRealistic>;
+
+// Boundaries between consecutive phone intervals, take edges excluded (seconds).
+std::vector<double> InnerBoundaries(const core::Annotation& labels) {
+  std::vector<double> out;
+  const auto& intervals = labels.FindTier("phones")->intervals;
+  for (std::size_t k = 1; k < intervals.size(); ++k) out.push_back(intervals[k].start_s);
+  return out;
+}
+
+double Nearest(const std::vector<double>& sorted, double t) {
+  const auto at = std::lower_bound(sorted.begin(), sorted.end(), t);
+  double best = std::numeric_limits<double>::infinity();
+  if (at != sorted.end()) best = *at - t;
+  if (at != sorted.begin()) best = std::min(best, t - *(at - 1));
+  return best;
+}
 
 TEST_F(Labels, SimulatorAlignerOutputWithinItsJitter) {
   const auto context = Context();
@@ -164,6 +189,48 @@ TEST_F(Labels, SimulatorAlignerOutputWithinItsJitter) {
   }
   std::cout << "simulator aligner: max boundary error " << worst * 1000 << " ms (jitter ±"
             << sim::SimulationOptions{}.aligner_jitter_s * 1000 << " ms)\n";
+}
+
+// The realistic actor's aligner misplaces boundaries by 30–80 ms and merges or splits phones, so
+// the simple actor's bound (every boundary within the jitter) cannot hold; the bound re-derived:
+// the stage must carry the aligner's output into take time within 1 ms (what it adds, as for the
+// simple actor), and the share of true boundaries within 20 ms of a label boundary stays near the
+// 85–95 % that evaluations of real forced aligners report (docs/simulator.md). 216 boundaries give
+// a binomial σ of 2 %: 85.6 % on the default seed, 89.8–93.1 % on seeds 1–6; the floor is 80 %.
+TEST_F(RealisticLabels, AlignerMistakesPassIntoTakeTimeUnchanged) {
+  const auto context = Context();
+  const core::Annotation aligner = io::ReadTextGrid(Session() / "labels" / "session.TextGrid");
+  std::int64_t within_20ms = 0, true_boundaries = 0, off_30ms = 0;
+  double worst_carry = 0;
+  for (const auto& id : TakeIds()) {
+    PrepTake take = Take(id);
+    const auto summary = RunLabels(take, context, {});
+    ASSERT_EQ(summary.source, Session() / "labels" / "session.TextGrid");
+    const std::vector<double> labelled = InnerBoundaries(take.labels);
+    // The aligner's boundaries inside this take, mapped to take time with the true sync.
+    const double scale = 1 + 1e-6 * take.drift_ppm, duration = take.info.duration_s();
+    std::vector<double> carried;
+    for (double t : InnerBoundaries(aligner)) {
+      const double in_take = (t - *take.audio_offset_s) / scale;
+      if (in_take > 1e-3 && in_take < duration - 1e-3) carried.push_back(in_take);
+    }
+    ASSERT_EQ(carried.size(), labelled.size()) << id;
+    for (std::size_t k = 0; k < carried.size(); ++k) worst_carry = std::max(worst_carry, std::abs(carried[k] - labelled[k]));
+    for (double t : InnerBoundaries(Truth(id))) {
+      const double error = Nearest(labelled, t);
+      ++true_boundaries;
+      within_20ms += error <= 0.020;
+      off_30ms += error >= 0.030;
+    }
+  }
+  const double share = static_cast<double>(within_20ms) / static_cast<double>(true_boundaries);
+  std::printf("realistic aligner: %.1f %% of %lld true boundaries within 20 ms, %lld off by >= 30 ms; carried within %.3f ms\n",
+              100 * share, static_cast<long long>(true_boundaries), static_cast<long long>(off_30ms), worst_carry * 1e3);
+  EXPECT_LE(worst_carry, 0.001);
+  EXPECT_GT(true_boundaries, 100);
+  EXPECT_GE(share, 0.80);
+  EXPECT_LE(share, 0.97);  // the mistakes are there
+  EXPECT_GT(off_30ms, 0);
 }
 
 TEST_F(Labels, EveryFormatRoundTripsIntoTakeTimeWithin1ms) {

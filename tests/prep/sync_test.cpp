@@ -57,8 +57,9 @@ Loaded Load(const fs::path& dir) {
 }
 
 fs::path Simulate(const fs::path& out, int sentences, std::vector<Emotion> emotions, sim::AudioMode audio,
-                  sim::SyncMode sync, std::uint64_t salt) {
+                  sim::SyncMode sync, std::uint64_t salt, sim::ActorModel actor = sim::ActorModel::kSimple) {
   auto options = SmallSession(out, sentences, std::move(emotions), Seed() + salt);
+  options.actor_model = actor;
   options.max_drift_ppm = 20;  // observable over a short session
   options.audio = audio;
   options.sync = sync;
@@ -346,6 +347,23 @@ TEST(SyncStage, PerTakeAudioFiles) {
   std::cout << "pulses/per-take: worst offset error " << worst * 1e3 << " ms, drift error "
             << result.drift_ppm - ReadJson(dir / "s" / "truth" / "session.json")["drift_ppm"].get<double>()
             << " ppm, jitter RMS " << result.jitter_rms_ms << " ms\n";
+}
+
+// The realistic actor speaks at varying rates and its movements keep their own clock; the sync
+// signal is the tracker's, so the same bounds hold (issue 18).
+TEST(SyncStage, RealisticActorSessionMeetsTheSameBounds) {
+  TempDir dir;
+  Simulate(dir / "s", 2, {Emotion::kNeutral, Emotion::kSurprised}, sim::AudioMode::kSession, sim::SyncMode::kPulses, 41,
+           sim::ActorModel::kRealistic);
+  Loaded loaded = Load(dir / "s");
+  const auto result = prep::FitSessionSync(loaded.context, loaded.Pointers(), {});
+  ASSERT_EQ(result.files.size(), 1u);
+  EXPECT_EQ(result.files[0].captures_found, 4);
+  const double worst = ExpectMatchesTruth(loaded, result, 0.2e-3, 2.0);
+  EXPECT_LT(result.jitter_rms_ms, 0.02);
+  EXPECT_LT(result.jitter_max_ms, 0.1);
+  std::cout << "pulses/session, realistic actor: worst offset error " << worst * 1e3 << " ms, jitter RMS "
+            << result.jitter_rms_ms << " ms\n";
 }
 
 TEST(SyncStage, LtcSessionRecording) {
