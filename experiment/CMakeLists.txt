@@ -3,7 +3,7 @@
 # has files and rules of its own (EXP/), and its make step needs the renderer, which workflows/
 # must not (render is optional), so making stimuli is a second library built with render only.
 facecap_add_library(facecap_experiment
-  SOURCES experiment_design.cpp trial_order.cpp answers.cpp recognition_table.cpp analysis.cpp
+  SOURCES experiment_design.cpp trial_order.cpp answers.cpp analysis.cpp
           listener_session.cpp stimulus_sentences.cpp
   DEPS facecap_training facecap_prep facecap_core nlohmann_json::nlohmann_json)
 if(TARGET facecap_render)

@@ -76,12 +76,12 @@ ExperimentAnalysis AnalyseExperiment(const fs::path& exp) {
   if (truth.empty())
     throw Error("experiment " + exp.string() + " has no answers yet (" + AnswersDir(exp).string() +
                 "/<listener>.csv, written by facecap-listen)");
-  analysis.listening = MakeRecognitionTable(truth, chosen, design.emotions, design.answers);
+  analysis.listening = train::MakeRecognitionTable(truth, chosen, design.emotions, design.answers);
 
   if (experiment.objective) {
     std::vector<std::string> emotions;
     for (const auto& s : experiment.stimuli) emotions.push_back(s.emotion);
-    analysis.objective = MakeRecognitionTable(emotions, experiment.objective->predicted, design.emotions,
+    analysis.objective = train::MakeRecognitionTable(emotions, experiment.objective->predicted, design.emotions,
                                               experiment.objective->classes);
     analysis.objective_classifier = experiment.objective->classifier;
   } else {
@@ -97,9 +97,9 @@ nlohmann::json AnalysisToJson(const ExperimentAnalysis& analysis) {
                          {"median_response_s", l.median_response_s}, {"replays", l.replays}});
   nlohmann::json root = {{"format", "facecap-experiment-analysis"}, {"version", 1},
                          {"experiment", analysis.exp.string()}, {"listeners", listeners},
-                         {"listening", TableToJson(analysis.listening)}};
+                         {"listening", train::TableToJson(analysis.listening)}};
   if (analysis.objective) {
-    root["objective"] = TableToJson(*analysis.objective);
+    root["objective"] = train::TableToJson(*analysis.objective);
     root["objective"]["classifier"] = analysis.objective_classifier;
   } else {
     root["objective"] = nullptr;
@@ -116,9 +116,9 @@ std::string FormatAnalysis(const ExperimentAnalysis& analysis) {
                   l.id.c_str(), l.answered, l.trials, l.median_response_s, l.replays);
     text += line;
   }
-  text += "\n" + FormatTable(analysis.listening, "Listeners (rows: emotion shown, columns: answer chosen)");
+  text += "\n" + train::FormatTable(analysis.listening, "Listeners (rows: emotion shown, columns: answer chosen)");
   if (analysis.objective)
-    text += "\n" + FormatTable(*analysis.objective, "Objective classifier on the stimuli's FAP streams (" +
+    text += "\n" + train::FormatTable(*analysis.objective, "Objective classifier on the stimuli's FAP streams (" +
                                                          analysis.objective_classifier + ")");
   else
     text += "\nObjective classifier: " + analysis.objective_note + "\n";

@@ -9,7 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
-#include "experiment/recognition_table.h"
+#include "training/recognition_table.h"
 
 namespace facecap::experiment {
 
@@ -23,8 +23,8 @@ struct ListenerSummary {
 struct ExperimentAnalysis {
   std::filesystem::path exp;
   std::vector<ListenerSummary> listeners;  // those with an answers file, sorted by id
-  RecognitionTable listening;              // every answer of every listener
-  std::optional<RecognitionTable> objective;
+  train::RecognitionTable listening;             // every answer of every listener
+  std::optional<train::RecognitionTable> objective;
   std::string objective_classifier;
   std::string objective_note;              // why there is no objective table
 };

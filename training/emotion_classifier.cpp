@@ -42,42 +42,22 @@ void CheckSameSize(std::size_t a, std::size_t b, const char* what_a, const char*
 
 }  // namespace
 
-Eigen::VectorXd EmotionFeatures(const Eigen::MatrixXd& faps, double fps) {
-  if (!(fps > 0) || !std::isfinite(fps)) {
-    throw Error("emotion features: fps = " + std::to_string(fps) + " must be a positive frame rate");
+std::vector<GroupFold> LeaveOneGroupOutFolds(const std::vector<std::string>& groups) {
+  std::vector<std::string> unique = groups;
+  std::sort(unique.begin(), unique.end());
+  unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
+  if (unique.size() < 2) {
+    throw Error("emotion classifier: leave-one-group-out needs at least 2 groups (sentences), got " +
+                std::to_string(unique.size()));
   }
-  const Eigen::Index d = faps.cols();
-  if (d == 0) throw Error("emotion features: the FAP matrix has no columns");
-  Eigen::VectorXd features(3 * d);
-  for (Eigen::Index j = 0; j < d; ++j) {
-    double sum = 0.0, velocity = 0.0;
-    std::int64_t count = 0, pairs = 0;
-    for (Eigen::Index t = 0; t < faps.rows(); ++t) {
-      const double v = faps(t, j);
-      if (!std::isfinite(v)) continue;
-      sum += v;
-      ++count;
-      if (t + 1 < faps.rows() && std::isfinite(faps(t + 1, j))) {
-        velocity += std::abs(faps(t + 1, j) - v);
-        ++pairs;
-      }
-    }
-    if (pairs == 0) {
-      throw Error("emotion features: FAP column " + std::to_string(j) + " has " + std::to_string(count) +
-                  " finite frames and no two consecutive ones (of " + std::to_string(faps.rows()) +
-                  " frames); the utterance is too short or too damaged to describe");
-    }
-    const double mean = sum / static_cast<double>(count);
-    double variance = 0.0;  // two passes: exact for the small offsets FAPs have around large means
-    for (Eigen::Index t = 0; t < faps.rows(); ++t) {
-      const double v = faps(t, j);
-      if (std::isfinite(v)) variance += (v - mean) * (v - mean);
-    }
-    features[j] = mean;
-    features[d + j] = std::sqrt(variance / static_cast<double>(count));
-    features[2 * d + j] = velocity / static_cast<double>(pairs) * fps;
+  std::vector<GroupFold> folds;
+  for (const std::string& held_out : unique) {
+    GroupFold fold;
+    fold.held_out = held_out;
+    for (std::size_t i = 0; i < groups.size(); ++i) (groups[i] == held_out ? fold.test : fold.train).push_back(i);
+    folds.push_back(std::move(fold));
   }
-  return features;
+  return folds;
 }
 
 void ClassifierOptions::Check() const {
@@ -208,19 +188,11 @@ std::vector<std::string> EmotionClassifier::LeaveOneGroupOutPredictions(const st
                                                                         const std::vector<std::string>& groups) const {
   CheckSameSize(labels.size(), features.size(), "labels", "features");
   CheckSameSize(groups.size(), features.size(), "groups", "features");
-  std::vector<std::string> unique = groups;
-  std::sort(unique.begin(), unique.end());
-  unique.erase(std::unique(unique.begin(), unique.end()), unique.end());
-  if (unique.size() < 2) {
-    throw Error("emotion classifier: leave-one-group-out needs at least 2 groups (sentences), got " +
-                std::to_string(unique.size()));
-  }
   std::vector<std::string> predicted(features.size());
-  for (const std::string& held_out : unique) {
+  for (const GroupFold& fold : LeaveOneGroupOutFolds(groups)) {
     std::vector<Eigen::VectorXd> train_features;
     std::vector<std::string> train_labels;
-    for (std::size_t i = 0; i < features.size(); ++i) {
-      if (groups[i] == held_out) continue;
+    for (std::size_t i : fold.train) {
       train_features.push_back(features[i]);
       train_labels.push_back(labels[i]);
     }
@@ -228,14 +200,12 @@ std::vector<std::string> EmotionClassifier::LeaveOneGroupOutPredictions(const st
     std::sort(present.begin(), present.end());
     present.erase(std::unique(present.begin(), present.end()), present.end());
     if (present.size() < 2) {
-      throw Error("emotion classifier: without group '" + held_out + "' the training side has " +
+      throw Error("emotion classifier: without group '" + fold.held_out + "' the training side has " +
                   std::to_string(present.size()) + " class; every fold needs at least 2 classes");
     }
-    EmotionClassifier fold(options_);
-    fold.Fit(train_features, train_labels);
-    for (std::size_t i = 0; i < features.size(); ++i) {
-      if (groups[i] == held_out) predicted[i] = fold.Predict(features[i]);
-    }
+    EmotionClassifier model(options_);
+    model.Fit(train_features, train_labels);
+    for (std::size_t i : fold.test) predicted[i] = model.Predict(features[i]);
   }
   return predicted;
 }
@@ -251,8 +221,8 @@ double EmotionClassifier::LeaveOneGroupOutAccuracy(const std::vector<Eigen::Vect
 
 std::string EmotionClassifier::Description() const {
   std::string text =
-      "per-FAP mean, standard deviation and mean absolute velocity, standardised by within-class spread; linear discriminant "
-      "(nearest class mean, equal priors) with the pooled covariance shrunk towards its diagonal";
+      "linear discriminant on features standardised by their within-class spread (nearest class mean, equal priors) "
+      "with the pooled covariance shrunk towards its diagonal";
   char buffer[96];
   if (fitted()) {
     std::snprintf(buffer, sizeof buffer, " (%s shrinkage %.3f; %zu samples, %zu classes)",

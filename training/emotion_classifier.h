@@ -1,14 +1,15 @@
 #pragma once
 // The objective stand-in for the paper's listening test (Beskow & Nordenberg): a classifier
-// that tells the emotions apart from per-utterance statistics of FAP trajectories. Trained on
-// recorded utterances, it labels synthesised ones; leave-one-sentence-out accuracy on the recorded
-// ones says how separable the emotions are in the first place.
+// that tells the emotions apart from per-utterance statistics of FAP trajectories
+// (emotion_features.h). Trained on recorded utterances, it labels synthesised ones;
+// leave-one-sentence-out accuracy on the recorded ones says how separable the emotions are in the
+// first place.
 //
 // The classifier is a regularised linear discriminant: features are standardised by their pooled
 // within-class standard deviation, the pooled within-class covariance is shrunk towards its
 // diagonal (Ledoit–Wolf intensity unless fixed), and a sample goes to the class whose mean is
 // nearest in that metric. It has a closed form, so
-// fitting is deterministic and needs no seed; with few utterances per emotion and 114 features
+// fitting is deterministic and needs no seed; with few utterances per emotion and a few hundred features
 // the shrinkage is what keeps the covariance invertible.
 #include <optional>
 #include <string>
@@ -16,18 +17,19 @@
 
 #include <Eigen/Core>
 
+#include "training/emotion_features.h"
+
 namespace facecap::train {
 
-// Per-utterance features of `faps` (frames × D FAP values in FAPU, e.g. D = 38; rows with NaN are
-// missing frames) at `fps` frames per second. The vector has 3·D entries, in blocks of D:
-//   [0, D)    mean of each FAP over its finite frames (FAPU)
-//   [D, 2D)   standard deviation (population) over the same frames (FAPU)
-//   [2D, 3D)  mean absolute velocity |x[t+1] − x[t]|·fps over pairs of consecutive finite frames
-//             (FAPU/s); a gap is never bridged, as that would count a jump over many frames as
-//             one frame's motion.
-// Each FAP column is treated on its own, so a NaN in one column does not drop the others' frames.
-// Throws Error for fps <= 0, no columns, or a column with fewer than two consecutive finite frames.
-Eigen::VectorXd EmotionFeatures(const Eigen::MatrixXd& faps, double fps);
+// One fold of a grouped cross-validation: the samples tested and those trained on. No group
+// (sentence) has samples on both sides.
+struct GroupFold {
+  std::string held_out;                 // the group tested
+  std::vector<std::size_t> train, test;  // sample indices, ascending
+};
+// Leave-one-group-out folds, one per distinct group (sorted by name). Throws Error for fewer than
+// 2 groups.
+std::vector<GroupFold> LeaveOneGroupOutFolds(const std::vector<std::string>& groups);
 
 struct ClassifierOptions {
   // Weight of the scaled identity in the shrunken covariance, in [0, 1]; unset = the Ledoit–Wolf

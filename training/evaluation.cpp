@@ -283,16 +283,23 @@ nlohmann::ordered_json Evaluation::ToJson() const {
   }
   if (recognition) {
     nlohmann::ordered_json r;
-    r["classifier"] = recognition->classifier;
-    r["emotions"] = recognition->emotions;
-    r["confusion"] = nlohmann::ordered_json::array();
-    for (Eigen::Index i = 0; i < recognition->confusion.rows(); ++i) {
-      std::vector<int> row;
-      for (Eigen::Index k = 0; k < recognition->confusion.cols(); ++k) row.push_back(recognition->confusion(i, k));
-      r["confusion"].push_back(row);
+    r["features"] = recognition->features;
+    r["features_description"] = recognition->features_description;
+    r["timing"] = recognition->timing;
+    r["checks"] = nlohmann::ordered_json::array();
+    for (const RecognitionCheck& c : recognition->checks) {
+      nlohmann::ordered_json jc;
+      jc["name"] = c.name;
+      jc["emotions"] = c.emotions;
+      jc["recorded"] = TableToJson(c.recorded);
+      jc["recorded"]["sentences"] = c.recorded_sentences;
+      jc["recorded"]["validation"] = "leave-one-sentence-out";
+      jc["synthesised"] = TableToJson(c.synthesised);
+      jc["synthesised"]["sentences"] = c.synthesised_sentences;
+      jc["synthesised"]["classifier_utterances"] = c.classifier_utterances;
+      jc["classifier"] = c.classifier;
+      r["checks"].push_back(jc);
     }
-    r["recorded_accuracy"] = recognition->recorded_accuracy;
-    r["synthesised_accuracy"] = recognition->synthesised_accuracy;
     j["recognition"] = r;
   }
   return j;

@@ -17,6 +17,7 @@
 
 #include "prep/corpus_reader.h"
 #include "training/model.h"
+#include "training/recognition_table.h"
 
 namespace facecap::train {
 
@@ -51,12 +52,29 @@ struct EmotionEvaluation {
   const MethodScores* Find(const std::string& method) const;
 };
 
+// One category set of the recognisability check: a classifier trained and tested on these
+// emotions only (the paper's four are a four-way classifier, not a collapse of seven-way answers).
+struct RecognitionCheck {
+  std::string name;                  // "all" (every model's emotion) or "paper4" (happy, angry, sad, neutral)
+  std::vector<std::string> emotions; // rows and columns, sorted
+  // Recorded: leave-one-sentence-out over every recorded utterance of these emotions (train and
+  // test split): each classified by a classifier that never saw its sentence in any emotion.
+  RecognitionTable recorded;
+  int recorded_sentences = 0;        // folds
+  // Synthesised: each model's synthesis of the held-out sentences, classified by a classifier
+  // trained on the recorded utterances of the other sentences (none of the synthesised ones).
+  RecognitionTable synthesised;
+  int synthesised_sentences = 0;
+  int classifier_utterances = 0;     // the synthesised side's training set
+  std::string classifier;            // that classifier, fitted (one line)
+};
+
 struct RecognitionResult {
-  std::vector<std::string> emotions;           // row/column order
-  Eigen::MatrixXi confusion;                   // rows: emotion of the synthesising model; cols: classified as
-  double recorded_accuracy = 0.0;              // leave-one-sentence-out accuracy on recorded utterances
-  double synthesised_accuracy = 0.0;
-  std::string classifier;                      // a one-line description of features and classifier
+  std::string features;              // FeatureSet::Name()
+  std::string features_description;
+  std::string timing;                // whose labels every model speaks: "neutral" or "own"
+  std::vector<RecognitionCheck> checks;  // "all" first, then "paper4" when the models have the four
+  const RecognitionCheck* Find(const std::string& name) const;
 };
 
 struct Evaluation {

@@ -73,6 +73,12 @@ std::string SafeName(const std::string& name) {
   return out;
 }
 
+std::string Join(const std::vector<std::string>& names) {
+  std::string text;
+  for (const auto& n : names) text += (text.empty() ? "" : ", ") + n;
+  return text;
+}
+
 double MeanFinite(const std::vector<double>& values) {
   double sum = 0.0;
   int count = 0;
@@ -245,17 +251,20 @@ Plot RmsePlot(const Evaluation& evaluation, const std::vector<std::string>& meth
   return Plot{"rmse_by_method.png", "Held-out RMSE (FAPU, all 38 FAPs) per emotion and method", RenderPng(chart)};
 }
 
-std::optional<Plot> ConfusionPlot(const RecognitionResult& r) {
-  if (r.confusion.size() == 0) return std::nullopt;
+std::optional<Plot> ConfusionPlot(const RecognitionTable& table, const std::string& file, const std::string& what) {
+  if (table.overall.trials == 0) return std::nullopt;
   Heatmap chart;
-  chart.title = "Emotion recognisability of synthesised utterances";
+  chart.title = "Emotion recognisability of " + what + " utterances";
   chart.x_label = "classified as";
-  chart.y_label = "synthesised as";
-  chart.row_labels = r.emotions;
-  chart.col_labels = r.emotions;
-  chart.values = r.confusion.cast<double>();
-  return Plot{"recognition_confusion.png",
-              "Confusion matrix: rows are the emotion of the synthesising model, columns the classifier's label",
+  chart.y_label = what == "synthesised" ? "synthesised as" : "recorded as";
+  chart.row_labels = table.emotions;
+  chart.col_labels = table.categories;
+  chart.values = Eigen::MatrixXd(static_cast<Eigen::Index>(table.emotions.size()), static_cast<Eigen::Index>(table.categories.size()));
+  for (std::size_t r = 0; r < table.emotions.size(); ++r)
+    for (std::size_t c = 0; c < table.categories.size(); ++c)
+      chart.values(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = static_cast<double>(table.counts[r][c]);
+  return Plot{file, "Confusion matrix, all emotions, " + what + ": rows are the emotion " +
+                        (what == "synthesised" ? "of the synthesising model" : "recorded") + ", columns the classifier's label",
               RenderPng(chart)};
 }
 
@@ -355,30 +364,72 @@ std::string TrainingTable(const Evaluation& evaluation, const std::vector<Model>
   return html;
 }
 
-std::string RecognitionSection(const RecognitionResult& r) {
-  std::string html = "<table><tr><th class=\"name\">synthesised as \xE2\x86\x93 / classified as \xE2\x86\x92</th>";
-  for (const std::string& e : r.emotions) html += "<th>" + Escape(e) + "</th>";
-  html += "<th>recognised (%)</th><th>human, neutral audio (%)</th></tr>\n";
-  const auto k = static_cast<Eigen::Index>(r.emotions.size());
-  for (Eigen::Index i = 0; i < k && i < r.confusion.rows(); ++i) {
-    html += "<tr>" + Cell(Escape(r.emotions[static_cast<std::size_t>(i)]), "name");
-    long row_sum = 0;
-    for (Eigen::Index j = 0; j < k && j < r.confusion.cols(); ++j) {
-      row_sum += r.confusion(i, j);
-      html += Cell(std::to_string(r.confusion(i, j)), i == j ? "diag" : nullptr);
-    }
-    const double rate = row_sum > 0 && i < r.confusion.cols() ? 100.0 * r.confusion(i, i) / static_cast<double>(row_sum)
-                                                              : std::numeric_limits<double>::quiet_NaN();
-    const double human = PaperHumanRecognitionPercent(r.emotions[static_cast<std::size_t>(i)]);
-    html += Cell(Fixed(rate, 1)) + Cell(human >= 0 ? Fixed(human, 0) : "n/a") + "</tr>\n";
+std::string Percent(const RecognitionRow& row) {
+  return row.trials > 0 ? Fixed(100.0 * row.rate, 1) : "n/a";
+}
+
+std::string CiText(const RecognitionRow& row) {
+  return row.trials > 0 ? Fixed(100.0 * row.ci95.low, 1) + "\xE2\x80\x93" + Fixed(100.0 * row.ci95.high, 1) : "n/a";
+}
+
+// A confusion matrix as in the paper's table: rows the emotion shown, columns the answers, then
+// the rate with its Wilson 95 % interval and the paper's listeners for reference.
+std::string RecognitionTableHtml(const RecognitionTable& t, const std::string& rows_are) {
+  std::string html = "<table><tr><th class=\"name\">" + Escape(rows_are) + " \xE2\x86\x93 / classified as \xE2\x86\x92</th>";
+  for (const std::string& c : t.categories) html += "<th>" + Escape(c) + "</th>";
+  html += "<th>n</th><th>recognised (%)</th><th>95 % CI (Wilson, %)</th><th>p (chance)</th>"
+          "<th>paper's listeners, neutral audio (%)</th></tr>\n";
+  for (std::size_t r = 0; r < t.emotions.size() && r < t.rows.size(); ++r) {
+    html += "<tr>" + Cell(Escape(t.emotions[r]), "name");
+    for (std::size_t c = 0; c < t.categories.size(); ++c)
+      html += Cell(std::to_string(t.counts[r][c]), t.categories[c] == t.emotions[r] ? "diag" : nullptr);
+    const RecognitionRow& row = t.rows[r];
+    const double human = PaperHumanRecognitionPercent(t.emotions[r]);
+    char p[32];
+    std::snprintf(p, sizeof p, "%.2g", row.p_chance);
+    html += Cell(std::to_string(row.trials)) + Cell(Percent(row)) + Cell(CiText(row)) + Cell(p) +
+            Cell(human >= 0 ? Fixed(human, 0) : "n/a") + "</tr>\n";
   }
-  html += "</table>\n<p>Leave-one-sentence-out accuracy on recorded utterances: <b>" +
-          Fixed(100.0 * r.recorded_accuracy, 1) + " %</b>; accuracy on synthesised utterances: <b>" +
-          Fixed(100.0 * r.synthesised_accuracy, 1) + " %</b> (chance " +
-          (k > 0 ? Fixed(100.0 / static_cast<double>(k), 1) : std::string("n/a")) + " %).</p>\n";
-  html += "<p class=\"note\">Classifier: " + Escape(r.classifier) +
-          ". Human rates: Beskow &amp; Nordenberg's listening test with neutral audio (happy 73 %, angry 60 %, "
-          "sad 40 %); the classifier is an objective stand-in, not a replication.</p>\n";
+  char p[32];
+  std::snprintf(p, sizeof p, "%.2g", t.overall.p_chance);
+  html += "<tr class=\"model\">" + Cell("overall", "name") + "<td colspan=\"" + std::to_string(t.categories.size()) +
+          "\">chance " + Fixed(100.0 * t.chance, 1) + " %</td>" + Cell(std::to_string(t.overall.trials)) +
+          Cell(Percent(t.overall)) + Cell(CiText(t.overall)) + Cell(p) + Cell("") + "</tr>\n";
+  return html + "</table>\n";
+}
+
+std::string RecognitionSection(const RecognitionResult& r) {
+  std::string html = "<p>Features: " + Escape(r.features_description) + " (<code>" + Escape(r.features) +
+                     "</code>). Every model speaks the held-out sentences with the " +
+                     (r.timing == "neutral" ? std::string("neutral recordings' timing") : std::string("own emotion's recorded timing")) +
+                     ", as the paper's listeners saw every emotion with neutral audio.</p>\n";
+  for (const RecognitionCheck& c : r.checks) {
+    html += c.name == "paper4"
+                ? "<h3>The paper's four categories</h3>\n<p class=\"note\">A four-way classifier trained and tested on " +
+                      Escape(Join(c.emotions)) + " only (not the seven-way answers collapsed), as the listeners chose among four.</p>\n"
+                : "<h3>All " + std::to_string(c.emotions.size()) + " emotions</h3>\n";
+    html += "<p><b>Recorded</b> speech: each of " + std::to_string(c.recorded.overall.trials) +
+            " recorded utterances classified by a classifier trained without its sentence (leave-one-sentence-out over " +
+            std::to_string(c.recorded_sentences) + " sentences).</p>\n" + RecognitionTableHtml(c.recorded, "recorded as");
+    html += "<p><b>Synthesised</b> speech: each model's synthesis of the " + std::to_string(c.synthesised_sentences) +
+            " held-out sentences, classified by a classifier trained on the " + std::to_string(c.classifier_utterances) +
+            " recorded utterances of the other sentences.</p>\n" + RecognitionTableHtml(c.synthesised, "synthesised as");
+    html += "<p class=\"note\">Classifier: " + Escape(c.classifier) + ".</p>\n";
+  }
+  html +=
+      "<p class=\"note\">What the classifier stands in for, and what not. It sees per-utterance statistics of the 38 "
+      "FAP trajectories (levels, tempo, which face regions move together), not a face: the paper's listeners saw a "
+      "rendered talking head with neutral audio and judged it at a glance, with their own priors about what an emotion "
+      "looks like. The classifier learns the emotions from this actor's recordings and so measures whether a synthesis "
+      "keeps the recorded difference between the emotions that the features see; it says nothing of what a person "
+      "would perceive, of naturalness, or of cues outside the FAPs (eyes, head, skin, timing of the voice). Its "
+      "recorded rate is the ceiling a synthesis can be compared with. It cannot be 100 % by construction: the "
+      "sentences it is tested on are never on its training side (in any emotion), and on the realistic actor the "
+      "intensity of an emotion varies from utterance to utterance (sometimes weak) and within one (onset, apex, "
+      "offset), a second emotion is sometimes mixed in, and every utterance has its own resting offsets, so "
+      "neighbouring emotions overlap. Human rates: Beskow &amp; Nordenberg's listening test with neutral audio "
+      "(happy 73 %, angry 60 %, sad 40 %, a four-way choice by 10 listeners); the classifier is a stand-in, not a "
+      "replication.</p>\n";
   return html;
 }
 
@@ -406,8 +457,12 @@ void WriteReport(const Evaluation& evaluation, const std::vector<Model>& models,
   // Render every plot before writing anything, so a rendering error leaves no partial report.
   const std::vector<std::string> methods = Methods(evaluation);
   const Plot rmse = RmsePlot(evaluation, methods);
-  std::optional<Plot> confusion;
-  if (evaluation.recognition) confusion = ConfusionPlot(*evaluation.recognition);
+  std::optional<Plot> confusion, recorded_confusion;
+  if (evaluation.recognition && !evaluation.recognition->checks.empty()) {
+    const RecognitionCheck& all = evaluation.recognition->checks.front();
+    confusion = ConfusionPlot(all.synthesised, "recognition_confusion.png", "synthesised");
+    recorded_confusion = ConfusionPlot(all.recorded, "recognition_recorded.png", "recorded");
+  }
   std::vector<std::vector<Plot>> per_emotion;
   for (const EmotionEvaluation& e : evaluation.emotions) {
     std::vector<Plot> plots;
@@ -432,6 +487,7 @@ void WriteReport(const Evaluation& evaluation, const std::vector<Model>& models,
   html += "<h2>Training</h2>\n" + TrainingTable(evaluation, models);
   if (evaluation.recognition) {
     html += "<h2>Emotion recognisability</h2>\n" + RecognitionSection(*evaluation.recognition);
+    if (recorded_confusion) html += Figure(*recorded_confusion);
     if (confusion) html += Figure(*confusion);
   }
   for (std::size_t i = 0; i < evaluation.emotions.size(); ++i) {
@@ -445,6 +501,7 @@ void WriteReport(const Evaluation& evaluation, const std::vector<Model>& models,
   };
   write_png(rmse);
   if (confusion) write_png(*confusion);
+  if (recorded_confusion) write_png(*recorded_confusion);
   for (const auto& plots : per_emotion) {
     for (const Plot& plot : plots) write_png(plot);
   }

@@ -6,9 +6,13 @@
 //   report.html                    summary table (RMSE FAPU, lip RMSE mm, mean component r per
 //                                  emotion × method), improvement of cohen-massaro over each
 //                                  baseline, training summary per model, recognisability
-//                                  confusion matrix beside the paper's human rates, all plots
+//                                  confusion matrices (recorded and synthesised, all emotions and
+//                                  the paper's four) with Wilson intervals beside the paper's
+//                                  human rates, all plots
 //   rmse_by_method.png             bar chart, RMSE (FAPU) per emotion and method
-//   recognition_confusion.png      confusion heatmap (only when evaluation.recognition is set)
+//   recognition_confusion.png      confusion heatmap of the syntheses, all emotions (only when
+//                                  evaluation.recognition is set)
+//   recognition_recorded.png       the same for the recorded utterances (leave-one-sentence-out)
 //   <emotion>_training.png         per component: train and held-out RMSE per iteration, the
 //                                  kept (best held-out) iteration marked
 //   <emotion>_variance.png         cumulative explained variance, 99 % line and K marked

@@ -45,15 +45,17 @@ void PrintTable(const train::Evaluation& evaluation) {
   }
   if (evaluation.recognition) {
     const auto& r = *evaluation.recognition;
-    std::printf("emotion recognition (rows: synthesised as, columns: classified as); recorded accuracy %.0f %%, "
-                "synthesised %.0f %%\n%-9s", 100 * r.recorded_accuracy, 100 * r.synthesised_accuracy, "");
-    for (const auto& e : r.emotions) std::printf(" %8s", e.c_str());
-    std::printf("\n");
-    for (std::size_t i = 0; i < r.emotions.size(); ++i) {
-      std::printf("%-9s", r.emotions[i].c_str());
-      for (std::size_t k = 0; k < r.emotions.size(); ++k)
-        std::printf(" %8d", r.confusion(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(k)));
-      std::printf("\n");
+    std::printf("\nemotion recognisability (features %s; syntheses speak the %s timing)\n", r.features.c_str(),
+                r.timing == "neutral" ? "neutral recordings'" : "own emotion's");
+    for (const auto& c : r.checks) {
+      const std::string which = c.name == "paper4" ? "the paper's four (a four-way classifier)" : "all emotions";
+      std::printf("\n%s", train::FormatTable(c.recorded, "recorded, " + which + ": leave-one-sentence-out over " +
+                                                             std::to_string(c.recorded_sentences) + " sentences")
+                              .c_str());
+      std::printf("\n%s", train::FormatTable(c.synthesised, "synthesised, " + which + ": " +
+                                                                std::to_string(c.synthesised_sentences) +
+                                                                " held-out sentences per model")
+                              .c_str());
     }
   }
 }

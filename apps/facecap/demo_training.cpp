@@ -97,9 +97,9 @@ int RunTrainingDemo(const std::filesystem::path& demo_dir, const std::filesystem
                 neutral ? std::to_string(neutral->rmse_fapu).substr(0, 6).c_str() : "-", 100 * (1 - model / best_baseline));
   }
   if (evaluation.recognition) {
-    const auto& r = *evaluation.recognition;
-    std::printf("   emotion recognisability of the syntheses: %.0f %% (classifier on recorded test utterances: %.0f %%)\n",
-                100 * r.synthesised_accuracy, 100 * r.recorded_accuracy);
+    const auto& all = evaluation.recognition->checks.front();
+    std::printf("   emotion recognisability of the syntheses: %.0f %% (recorded, leave-one-sentence-out: %.0f %%)\n",
+                100 * all.synthesised.overall.rate, 100 * all.recorded.overall.rate);
   }
   std::printf("\n");
   if (bad != 0) return 1;

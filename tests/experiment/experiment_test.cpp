@@ -14,7 +14,7 @@
 #include "experiment/answers.h"
 #include "experiment/experiment_design.h"
 #include "experiment/listener_session.h"
-#include "experiment/recognition_table.h"
+#include "training/recognition_table.h"
 #include "experiment/trial_order.h"
 #include "tests/experiment/experiment_test_support.h"
 #include "tests/test_support.h"
@@ -24,6 +24,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using namespace facecap::experiment;
+using namespace facecap::train;  // the recognition statistics live in training/ (shared with the classifier)
 
 // Whether the counts can be laid out with no emotion twice in a row, the first not `previous`,
 // by trying every next emotion.
@@ -176,13 +177,13 @@ TEST(Answers, CsvRoundTripTornTailAndBadRows) {
 
 TEST(Statistics, WilsonAndBinomialAgainstHandValues) {
   // Values computed by hand (Python, exact sums): Wilson 95 % with z = 1.959964.
-  const Interval seven = WilsonInterval(7, 10);
+  const ConfidenceInterval seven = WilsonInterval(7, 10);
   EXPECT_NEAR(seven.low, 0.39677814746114537, 1e-12);
   EXPECT_NEAR(seven.high, 0.8922087325936989, 1e-12);
-  const Interval none = WilsonInterval(0, 8);
+  const ConfidenceInterval none = WilsonInterval(0, 8);
   EXPECT_EQ(none.low, 0.0);
   EXPECT_NEAR(none.high, 0.32440756488388023, 1e-12);
-  const Interval all = WilsonInterval(12, 12);
+  const ConfidenceInterval all = WilsonInterval(12, 12);
   EXPECT_NEAR(all.low, 0.7575059933447592, 1e-12);
   EXPECT_EQ(all.high, 1.0);
   EXPECT_EQ(WilsonInterval(0, 0).low, 0.0);

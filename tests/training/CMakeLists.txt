@@ -10,3 +10,5 @@ facecap_add_test(emotion_classifier_test SOURCES emotion_classifier_test.cpp DEP
 # End to end on simulated sessions
 facecap_add_test(training_test SOURCES training_test.cpp ../sim/sim_test_support.cpp
                  DEPS facecap_training facecap_prep facecap_sim LABEL training TIMEOUT 600)
+facecap_add_test(recognition_test SOURCES recognition_test.cpp ../sim/sim_test_support.cpp
+                 DEPS facecap_training facecap_prep facecap_sim LABEL training TIMEOUT 600)

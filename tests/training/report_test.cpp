@@ -106,12 +106,25 @@ Evaluation MakeEvaluation(bool recognition) {
   evaluation.emotions = {EmotionEval("happy", 1.234, rng), EmotionEval("sad", 1.5, rng)};
   if (recognition) {
     RecognitionResult r;
-    r.emotions = {"happy", "sad"};
-    r.confusion.resize(2, 2);
-    r.confusion << 7, 3, 2, 8;
-    r.recorded_accuracy = 0.95;
-    r.synthesised_accuracy = 0.75;
-    r.classifier = "test classifier <lda>";
+    r.features = "mean+tempo";
+    r.features_description = "per utterance: mean, tempo";
+    r.timing = "neutral";
+    RecognitionCheck all;
+    all.name = "all";
+    all.emotions = {"happy", "sad"};
+    // Recorded: 19 of 20 right in each emotion (95 %); synthesised: 7 of 10 and 8 of 10.
+    std::vector<std::string> truth, chosen;
+    for (int i = 0; i < 20; ++i) truth.push_back("happy"), chosen.push_back(i < 19 ? "happy" : "sad");
+    for (int i = 0; i < 20; ++i) truth.push_back("sad"), chosen.push_back(i < 19 ? "sad" : "happy");
+    all.recorded = MakeRecognitionTable(truth, chosen, all.emotions, all.emotions);
+    all.recorded_sentences = 20;
+    truth.clear(), chosen.clear();
+    for (int i = 0; i < 10; ++i) truth.push_back("happy"), chosen.push_back(i < 7 ? "happy" : "sad");
+    for (int i = 0; i < 10; ++i) truth.push_back("sad"), chosen.push_back(i < 2 ? "happy" : "sad");
+    all.synthesised = MakeRecognitionTable(truth, chosen, all.emotions, all.emotions);
+    all.synthesised_sentences = 10;
+    all.classifier = "test classifier <lda>";
+    r.checks.push_back(all);
     evaluation.recognition = r;
   }
   return evaluation;
@@ -153,7 +166,7 @@ TEST(Report, WritesSelfContainedHtmlWithTablesAndPlots) {
   const Evaluation evaluation = MakeEvaluation(true);
   WriteReport(evaluation, {ModelFor("happy"), ModelFor("sad")}, dir / "report");
   const fs::path out = dir / "report";
-  const std::vector<std::string> pngs{"rmse_by_method.png",  "recognition_confusion.png", "happy_training.png",
+  const std::vector<std::string> pngs{"rmse_by_method.png",  "recognition_confusion.png", "recognition_recorded.png", "happy_training.png",
                                       "happy_variance.png",  "happy_trajectories.png",    "sad_training.png",
                                       "sad_variance.png",    "sad_trajectories.png"};
   for (const std::string& name : pngs) {
@@ -208,12 +221,18 @@ TEST(Report, WritesSelfContainedHtmlWithTablesAndPlots) {
   EXPECT_NE(html.find("<td>14\xE2\x80\x93" "16</td>"), std::string::npos);
   EXPECT_NE(html.find("max iterations \xC3\x97" "1; no held-out improvement \xC3\x97" "2"), std::string::npos);
   EXPECT_NE(html.find("<td>12.34</td>"), std::string::npos);
-  // Recognition: counts, row rates, the paper's human rates, the escaped classifier text.
+  // Recognition: counts, row rates with Wilson intervals and p against chance, the paper's human
+  // rates, both tables, the escaped classifier text.
   EXPECT_NE(html.find("<td class=\"diag\">7</td>"), std::string::npos);
-  EXPECT_NE(html.find("<td>70.0</td><td>73</td>"), std::string::npos) << "happy: 7/10 beside the human 73 %";
-  EXPECT_NE(html.find("<td>80.0</td><td>40</td>"), std::string::npos) << "sad: 8/10 beside the human 40 %";
-  EXPECT_NE(html.find("95.0 %"), std::string::npos);
+  EXPECT_NE(html.find("<td>10</td><td>70.0</td><td>39.7\xE2\x80\x93" "89.2</td><td>0.17</td><td>73</td>"), std::string::npos)
+      << "happy: 7/10 with its interval beside the human 73 %";
+  EXPECT_NE(html.find("<td>10</td><td>80.0</td><td>49.0\xE2\x80\x93" "94.3</td><td>0.055</td><td>40</td>"), std::string::npos)
+      << "sad: 8/10 beside the human 40 %";
+  EXPECT_NE(html.find("<td>40</td><td>95.0</td>"), std::string::npos) << "recorded overall 38/40";
+  EXPECT_EQ(Count(html, "recorded as \xE2\x86\x93"), 1u);
+  EXPECT_EQ(Count(html, "synthesised as \xE2\x86\x93"), 1u);
   EXPECT_NE(html.find("test classifier &lt;lda&gt;"), std::string::npos);
+  EXPECT_NE(html.find("cannot be 100 % by construction"), std::string::npos);
 }
 
 TEST(Report, WithoutRecognitionHasNoConfusionPlot) {
@@ -222,6 +241,7 @@ TEST(Report, WithoutRecognitionHasNoConfusionPlot) {
   evaluation.emotions[1].examples.clear();  // no examples: no trajectory plot for sad
   WriteReport(evaluation, {ModelFor("happy")}, dir.path());
   EXPECT_FALSE(fs::exists(dir / "recognition_confusion.png"));
+  EXPECT_FALSE(fs::exists(dir / "recognition_recorded.png"));
   EXPECT_FALSE(fs::exists(dir / "sad_trajectories.png"));
   // The training plot for sad comes from the evaluation, not the (missing) model.
   EXPECT_TRUE(fs::exists(dir / "sad_training.png"));

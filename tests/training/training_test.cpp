@@ -6,6 +6,9 @@
 // - Early stopping, reproducibility across thread counts, and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cstdlib>
+
 #include "core/error.h"
 #include "prep/corpus_reader.h"
 #include "prep/pipeline.h"
@@ -13,6 +16,7 @@
 #include "tests/sim/sim_test_support.h"
 #include "tests/test_support.h"
 #include "training/evaluation.h"
+#include "training/model.h"
 #include "training/synthesis.h"
 #include "training/trainer.h"
 
@@ -197,8 +201,38 @@ TEST(ModelMismatch, CohenMassaroBeatsTheBaselinesAndEachEmotionItsNeutralModel) 
     }
   }
   ASSERT_TRUE(evaluation.recognition.has_value());
-  EXPECT_GE(evaluation.recognition->recorded_accuracy, 0.9);
-  EXPECT_EQ(evaluation.recognition->confusion.sum(), 20);  // 10 neutral-timed sentences × 2 models
+  const auto& all = evaluation.recognition->checks.front();
+  EXPECT_GE(all.recorded.overall.rate, 0.9);  // the simple actor's held postures
+  EXPECT_EQ(all.synthesised.overall.trials, 20);  // 10 neutral-timed sentences × 2 models
+  EXPECT_EQ(evaluation.recognition->Find("paper4"), nullptr);  // two of the four emotions only
+}
+
+// The figures of docs/model.md ("Measured on the realistic actor"): with
+// FACECAP_REALISTIC_SESSION=<prepped session> and FACECAP_REALISTIC_MODELS=<facecap train --out>,
+// per emotion the noise floor (measured against truth FAPs on the test frames), the held-out
+// RMSE and their ratio, and the model's error against the noise-free truth.
+TEST(RealisticActorFigures, HeldOutErrorAgainstTheNoiseFloor) {
+  const char* session = std::getenv("FACECAP_REALISTIC_SESSION");
+  const char* models_dir = std::getenv("FACECAP_REALISTIC_MODELS");
+  if (!session || !models_dir) GTEST_SKIP() << "set FACECAP_REALISTIC_SESSION and FACECAP_REALISTIC_MODELS to measure";
+  const prep::Corpus corpus = prep::ReadCorpus(fs::path(session) / "corpus.h5");
+  std::vector<train::Model> models;
+  for (const auto& entry : fs::directory_iterator(models_dir))
+    if (entry.path().extension() == ".json") models.push_back(train::LoadModel(entry.path()));
+  std::sort(models.begin(), models.end(), [](const auto& a, const auto& b) { return a.emotion < b.emotion; });
+  ASSERT_FALSE(models.empty());
+  const train::Evaluation evaluation = train::Evaluate(corpus, models, {true, false});
+  for (const auto& model : models) {
+    double truth_rmse = 0;
+    const double floor = NoiseFloor(session, corpus, model.emotion, &model, &truth_rmse);
+    const auto e = std::find_if(evaluation.emotions.begin(), evaluation.emotions.end(),
+                                [&](const auto& x) { return x.emotion == model.emotion; });
+    ASSERT_NE(e, evaluation.emotions.end());
+    const double heldout = e->Find("cohen-massaro")->rmse_fapu;
+    std::printf("%-9s noise floor %.3f FAPU, held-out %.3f FAPU (%.3f×), against truth %.3f FAPU\n", model.emotion.c_str(),
+                floor, heldout, heldout / floor, truth_rmse);
+    EXPECT_GT(heldout, 0.95 * floor) << model.emotion;  // below the floor would mean the test leaks the truth
+  }
 }
 
 }  // namespace

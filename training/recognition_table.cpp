@@ -1,4 +1,4 @@
-#include "experiment/recognition_table.h"
+#include "training/recognition_table.h"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 
 #include "core/error.h"
 
-namespace facecap::experiment {
+namespace facecap::train {
 namespace {
 
 std::size_t IndexOf(const std::vector<std::string>& names, const std::string& name) {
@@ -33,7 +33,7 @@ nlohmann::json RowToJson(const RecognitionRow& row) {
 
 }  // namespace
 
-Interval WilsonInterval(std::int64_t successes, std::int64_t trials, double z) {
+ConfidenceInterval WilsonInterval(std::int64_t successes, std::int64_t trials, double z) {
   if (successes < 0 || successes > trials) throw Error("Wilson interval: " + std::to_string(successes) + " successes of " + std::to_string(trials));
   if (trials == 0) return {0.0, 1.0};
   const double n = static_cast<double>(trials), p = static_cast<double>(successes) / n, z2 = z * z;
@@ -140,4 +140,4 @@ std::string FormatTable(const RecognitionTable& table, const std::string& title)
   return text;
 }
 
-}  // namespace facecap::experiment
+}  // namespace facecap::train

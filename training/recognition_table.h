@@ -9,15 +9,15 @@
 
 #include <nlohmann/json.hpp>
 
-namespace facecap::experiment {
+namespace facecap::train {
 
-struct Interval {
+struct ConfidenceInterval {
   double low = 0.0, high = 0.0;
 };
 
 // Wilson score interval for `successes` of `trials` at normal quantile z (1.96 for 95 %).
 // Trials = 0 gives [0, 1]. Throws Error for successes outside [0, trials].
-Interval WilsonInterval(std::int64_t successes, std::int64_t trials, double z = 1.959963984540054);
+ConfidenceInterval WilsonInterval(std::int64_t successes, std::int64_t trials, double z = 1.959963984540054);
 
 // P(X >= k) for X ~ Binomial(n, p), summed exactly in log space. Throws Error for k or n
 // negative, k > n, or p outside [0, 1].
@@ -27,7 +27,7 @@ struct RecognitionRow {
   std::string emotion;
   std::int64_t trials = 0, correct = 0;
   double rate = 0.0;          // correct / trials (0 without trials)
-  Interval ci95;
+  ConfidenceInterval ci95;
   double p_chance = 1.0;      // P(at least `correct` right by guessing)
   bool answerable = true;     // the emotion is one of the categories (else it can never be right)
 };
@@ -52,4 +52,4 @@ nlohmann::json TableToJson(const RecognitionTable& table);
 // The confusion matrix and the rates as aligned text for a terminal.
 std::string FormatTable(const RecognitionTable& table, const std::string& title);
 
-}  // namespace facecap::experiment
+}  // namespace facecap::train
