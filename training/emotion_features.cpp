@@ -123,7 +123,9 @@ const std::vector<FaceRegion>& CouplingRegions() {
 }
 
 FeatureSet FeatureSet::Default() {
-  return {{FeatureBlock::kMean, FeatureBlock::kSpread, FeatureBlock::kSpeed, FeatureBlock::kTempo, FeatureBlock::kCoupling}};
+  // Scale-free blocks only: no level statistic, so neither a posture nor an intensity can be
+  // recognised on its own (docs/model.md, "Recognisability", has the measurements).
+  return {{FeatureBlock::kTempo, FeatureBlock::kCoupling}};
 }
 
 FeatureSet FeatureSet::Legacy() { return {{FeatureBlock::kMean, FeatureBlock::kSpread, FeatureBlock::kSpeed}}; }

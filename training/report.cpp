@@ -418,12 +418,15 @@ std::string RecognitionSection(const RecognitionResult& r) {
   }
   html +=
       "<p class=\"note\">What the classifier stands in for, and what not. It sees per-utterance statistics of the 38 "
-      "FAP trajectories (levels, tempo, which face regions move together), not a face: the paper's listeners saw a "
+      "FAP trajectories (the features above), not a face: the paper's listeners saw a "
       "rendered talking head with neutral audio and judged it at a glance, with their own priors about what an emotion "
       "looks like. The classifier learns the emotions from this actor's recordings and so measures whether a synthesis "
       "keeps the recorded difference between the emotions that the features see; it says nothing of what a person "
-      "would perceive, of naturalness, or of cues outside the FAPs (eyes, head, skin, timing of the voice). Its "
-      "recorded rate is the ceiling a synthesis can be compared with. It cannot be 100 % by construction: the "
+      "would perceive, of naturalness, or of cues outside the FAPs (eyes, head, skin, timing of the voice). A "
+      "synthesis is the emotion's prototype: one intensity, no mixing, none of the actor's small independent "
+      "movements, so it can be easier to classify than any recording (level features would find each emotion's mean "
+      "posture in it exactly) or fall outside what the recordings taught (speed features see it as slower than any "
+      "recording). The recorded rate cannot be 100 % by construction: the "
       "sentences it is tested on are never on its training side (in any emotion), and on the realistic actor the "
       "intensity of an emotion varies from utterance to utterance (sometimes weak) and within one (onset, apex, "
       "offset), a second emotion is sometimes mixed in, and every utterance has its own resting offsets, so "

@@ -8,7 +8,8 @@
 //   four, the synthesised tables count every model's synthesis of the held-out sentences, and the
 //   evaluation JSON and the report carry both tables of both checks.
 // - With FACECAP_RECOG_CORPUS=<corpus.h5>: the leave-one-sentence-out accuracy of each candidate
-//   feature set on that corpus, printed (the measurement behind FeatureSet::Default, docs/model.md).
+//   feature set on that corpus, printed (the measurement behind FeatureSet::Default, docs/model.md);
+//   with FACECAP_RECOG_MODELS=<models folder> as well, the synthesised accuracy of each set.
 #include <gtest/gtest.h>
 
 #include <cstdlib>
@@ -24,6 +25,7 @@
 #include "tests/test_support.h"
 #include "training/emotion_classifier.h"
 #include "training/evaluation.h"
+#include "training/model.h"
 #include "training/recognition.h"
 #include "training/report.h"
 #include "training/trainer.h"
@@ -247,6 +249,10 @@ TEST(RecognitionFeatures, CandidateSetsOnACorpus) {
   prep::CorpusReadOptions read;
   read.markers = false;
   const prep::Corpus corpus = prep::ReadCorpus(path, read);
+  std::vector<train::Model> models;  // FACECAP_RECOG_MODELS=<facecap train --out>: also the syntheses
+  if (const char* dir = std::getenv("FACECAP_RECOG_MODELS"))
+    for (const auto& entry : fs::directory_iterator(dir))
+      if (entry.path().extension() == ".json") models.push_back(train::LoadModel(entry.path()));
   std::vector<const prep::CorpusUtterance*> utterances;
   std::set<std::string> emotion_set;
   for (const auto& u : corpus.utterances) utterances.push_back(&u), emotion_set.insert(u.emotion);
@@ -254,7 +260,8 @@ TEST(RecognitionFeatures, CandidateSetsOnACorpus) {
   for (const char* name : {"mean", "spread", "speed", "peak-speed", "range", "tempo", "coupling", "mean+spread+speed",
                            "spread+speed+tempo+coupling", "tempo+coupling", "mean+spread+speed+tempo",
                            "mean+spread+speed+coupling", "mean+spread+speed+tempo+coupling",
-                           "mean+spread+speed+peak-speed+range+tempo+coupling"}) {
+                           "mean+spread+speed+peak-speed+range+tempo+coupling", "mean+coupling", "spread+coupling",
+                           "range+coupling", "speed+coupling", "mean+tempo+coupling", "tempo+coupling+range"}) {
     const FeatureSet set = FeatureSet::Parse(name);
     std::vector<Eigen::VectorXd> features;
     for (const auto* u : utterances) features.push_back(train::EmotionFeatures(u->faps, corpus.fps, corpus.fap_ids, set));
@@ -265,6 +272,16 @@ TEST(RecognitionFeatures, CandidateSetsOnACorpus) {
                 100 * seven.overall.ci95.high, 100 * four.overall.rate, 100 * four.overall.ci95.low,
                 100 * four.overall.ci95.high);
     EXPECT_GT(seven.overall.trials, 0);
+    if (!models.empty()) {  // the synthesised side too, with these features
+      train::RecognitionOptions options;
+      options.features = set;
+      const auto r = train::RecogniseEmotions(corpus, models, options);
+      const auto& syn_all = r.Find("all")->synthesised.overall;
+      const auto& syn_four = r.Find("paper4")->synthesised.overall;
+      std::printf("%-52s synthesised     all %5.1f %% [%4.1f, %4.1f]  four %5.1f %% [%4.1f, %4.1f]\n", "", 100 * syn_all.rate,
+                  100 * syn_all.ci95.low, 100 * syn_all.ci95.high, 100 * syn_four.rate, 100 * syn_four.ci95.low,
+                  100 * syn_four.ci95.high);
+    }
   }
 }
 
