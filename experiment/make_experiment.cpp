@@ -42,10 +42,12 @@ std::vector<train::Model> LoadModels(const ExperimentDesign& design) {
   return models;
 }
 
-// The classifier learns from recorded test-split utterances of the answer categories, as
-// train::RecogniseEmotions does, so no synthesis model trained on them.
+// The classifier learns from recorded test-split utterances of the answer categories (no synthesis
+// model trained on them), on the features train::RecogniseEmotions uses by default
+// (train::FeatureSet::Default(), docs/model.md "Recognisability").
 std::optional<ObjectiveLabels> ObjectiveFor(const prep::Corpus& corpus, const ExperimentDesign& design,
                                             const std::vector<Eigen::MatrixXd>& stimulus_faps, double fps, std::string& note) {
+  const train::FeatureSet feature_set = train::FeatureSet::Default();
   std::vector<Eigen::VectorXd> features;
   std::vector<std::string> labels, classes;
   for (const auto& category : design.answers) {
@@ -53,7 +55,7 @@ std::optional<ObjectiveLabels> ObjectiveFor(const prep::Corpus& corpus, const Ex
     if (test.empty()) continue;
     classes.push_back(category);
     for (const auto* u : test) {
-      features.push_back(train::EmotionFeatures(u->faps, corpus.fps));
+      features.push_back(train::EmotionFeatures(u->faps, corpus.fps, corpus.fap_ids, feature_set));
       labels.push_back(u->emotion);
     }
   }
@@ -73,7 +75,7 @@ std::optional<ObjectiveLabels> ObjectiveFor(const prep::Corpus& corpus, const Ex
   objective.classifier = classifier.Description();
   objective.classes = classifier.classes();
   objective.training_utterances = static_cast<int>(features.size());
-  for (const auto& faps : stimulus_faps) objective.predicted.push_back(classifier.Predict(train::EmotionFeatures(faps, fps)));
+  for (const auto& faps : stimulus_faps) objective.predicted.push_back(classifier.Predict(train::EmotionFeatures(faps, fps, corpus.fap_ids, feature_set)));
   return objective;
 }
 
