@@ -95,6 +95,7 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   const double speech_s = static_cast<double>(state.range(0));
   const fs::path labels = LabelFile(speech_s);
   double synth_cpu_s = 0, best_synth_s = 1e300;
+  facecap::train::SynthesisStageSeconds stages;
   double read_s = 0, synth_s = 0, write_s = 0, fap_s = 0, c3d_s = 0, markers_s = 0, total_s = 0;
   for (auto _ : state) {
     const auto start = Clock::now();
@@ -107,6 +108,7 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
     facecap::train::SynthesisRun run = facecap::train::RunSynthesis(request);
     synth_s = Since(synth_start);
     synth_cpu_s = ProcessCpuSeconds() - cpu_start;
+    stages = run.result.seconds;
     best_synth_s = std::min(best_synth_s, synth_s);
     // The CLI's write: .fap and C3D side by side.
     const auto write_start = Clock::now();
@@ -133,6 +135,12 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   state.counters["speech_s"] = speech_s;
   state.counters["read_labels_s"] = read_s;
   state.counters["synthesis_s"] = synth_s;
+  // The kernel's own stages (the last iteration; their sum is synthesis_s less the request's
+  // checks and copies).
+  state.counters["kernel_plan_s"] = stages.plan;
+  state.counters["kernel_bounds_s"] = stages.bounds;
+  state.counters["kernel_evaluate_s"] = stages.evaluate;
+  state.counters["kernel_faps_s"] = stages.faps;
   state.counters["write_both_s"] = write_s;
   state.counters["write_fap_alone_s"] = fap_s;
   state.counters["fap_MB"] = static_cast<double>(fs::file_size(WorkDir() / "out.fap")) / 1e6;

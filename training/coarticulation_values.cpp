@@ -138,10 +138,16 @@ ValueTiles TilesOf(const UtterancePlan& plan, const double* const* blocks, const
   ValueTiles tiles;
   const auto times = static_cast<std::int64_t>(plan.times_s.size());
   const auto tile_count = static_cast<std::size_t>((times + kValueTileTimes - 1) / kValueTileTimes);
-  tiles.terms.reserve(runs.first.size());
+  // Each class's term once (its rates are exponentials), then copied per segment with its centre.
+  std::vector<ValueTiles::Term> class_terms(plan.classes.size());
+  for (std::size_t b = 0; b < class_terms.size(); ++b) {
+    const double* p = blocks[b];
+    class_terms[b] = {0.0, p[1], std::exp(p[2]), std::exp(p[3]), p[4], p[0]};
+  }
+  tiles.terms.resize(runs.first.size());
   for (std::size_t i = 0; i < runs.first.size(); ++i) {
-    const double* p = blocks[plan.segment_block[i]];
-    tiles.terms.push_back({plan.segments[i].centre_s(), p[1], std::exp(p[2]), std::exp(p[3]), p[4], p[0]});
+    tiles.terms[i] = class_terms[static_cast<std::size_t>(plan.segment_block[i])];
+    tiles.terms[i].tau = plan.segments[i].centre_s();
   }
   // Two passes (count, then fill in segment order): the lists live in one array.
   tiles.tile_start.assign(tile_count + 1, 0);

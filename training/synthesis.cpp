@@ -1,12 +1,14 @@
 #include "training/synthesis.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <set>
 
 #include "core/error.h"
 #include "core/memory.h"
 #include "core/parallel.h"
+#include "training/synthesis_reach.h"
 
 namespace facecap::train {
 namespace {
@@ -48,7 +50,12 @@ int ThreadsFor(Eigen::Index work, int jobs) {
   return work < 20000 ? 1 : std::clamp(core::HardwareThreads(), 1, jobs);
 }
 
-Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan) {
+double SecondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan, SynthesisStageSeconds* seconds = nullptr) {
+  const auto start = std::chrono::steady_clock::now();
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   Eigen::MatrixXd scores(times, model.pca.count());
   core::AdviseHugePagesFor(scores);
@@ -85,7 +92,9 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   std::vector<ValueTiles> tiles(static_cast<std::size_t>(count));
   RunInParallel(threads, order, [&](int k) {
     const auto c = static_cast<std::size_t>(k);
-    runs[c] = ReachedRuns(plan, pointers[c].data());
+    // Synthesis (float plans) finds the same runs by closed-form reach (synthesis_reach.h);
+    // training's held-out evaluation keeps ReachedRuns' exact scan.
+    runs[c] = plan.single_precision ? SynthesisRuns(plan, pointers[c].data()) : ReachedRuns(plan, pointers[c].data());
     tiles[c] = TilesOf(plan, pointers[c].data(), runs[c]);
   });
   struct Part {
@@ -112,27 +121,38 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
     }
   }
   std::stable_sort(parts.begin(), parts.end(), [](const Part& a, const Part& b) { return a.work > b.work; });
+  const auto evaluate_start = std::chrono::steady_clock::now();
+  if (seconds) seconds->bounds = std::chrono::duration<double>(evaluate_start - start).count();
   core::ParallelFor(parts.size(), threads, [&](std::size_t p) {
     const Part& part = parts[p];
     const auto c = static_cast<std::size_t>(part.component);
     EvaluateTiles(plan, runs[c], tiles[c], part.first_tile, part.end_tile, scores.col(part.component).data());
   });
+  if (seconds) seconds->evaluate = SecondsSince(evaluate_start);
   return scores;
 }
 
 // Scores → FAPs, by blocks of rows on the cores (a serial product was a tenth of a synthesis).
+// Each block's product goes into a small buffer that stays in cache and then into place with the
+// mean added: the FAPs (65 MB an hour) are written once, where a product straight into them was
+// zero-filled, accumulated and then swept again for the mean.
 Eigen::MatrixXd ReconstructFaps(const Pca& pca, const Eigen::MatrixXd& scores) {
   const int threads = ThreadsFor(scores.rows() * scores.cols(), 8);
   if (threads == 1) return pca.Reconstruct(scores);
   Eigen::MatrixXd faps(scores.rows(), pca.mean.size());
   core::AdviseHugePagesFor(faps);
+  constexpr Eigen::Index kRows = 256;  // 256 × 38 doubles: 78 KB
+  const Eigen::Index blocks = (scores.rows() + kRows - 1) / kRows;
   std::vector<int> parts(static_cast<std::size_t>(threads));
   for (int p = 0; p < threads; ++p) parts[static_cast<std::size_t>(p)] = p;
   RunInParallel(threads, parts, [&](int p) {
-    const Eigen::Index begin = scores.rows() * p / threads, end = scores.rows() * (p + 1) / threads;
-    // Into place: no per-part temporary the size of the result.
-    faps.middleRows(begin, end - begin).noalias() = scores.middleRows(begin, end - begin) * pca.components;
-    faps.middleRows(begin, end - begin).rowwise() += pca.mean.transpose();
+    Eigen::MatrixXd block(kRows, pca.mean.size());
+    for (Eigen::Index b = blocks * p / threads; b < blocks * (p + 1) / threads; ++b) {
+      const Eigen::Index first = b * kRows, rows = std::min(kRows, scores.rows() - first);
+      auto part = block.topRows(rows);
+      part.noalias() = scores.middleRows(first, rows) * pca.components;
+      faps.middleRows(first, rows) = part.rowwise() + pca.mean.transpose();
+    }
   });
   return faps;
 }
@@ -150,6 +170,7 @@ Eigen::MatrixXd PredictScores(const Model& model, const UtterancePlan& plan) {
 
 SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>& segments, std::int64_t frames) {
   if (frames < 1) throw Error("synthesis needs at least one frame");
+  const auto start = std::chrono::steady_clock::now();
   core::CheckSegments(segments, model.class_count());
   SynthesisResult result;
   const std::vector<core::Segment> prepared = model.Prepare(segments);
@@ -158,8 +179,11 @@ SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>&
   UtterancePlan plan = UtterancePlan::Make(SeenSegments(model, prepared, &result.unseen), std::move(rows), model.fps);
   plan.negligible_log_weight = kSynthesisLogWeight;
   plan.single_precision = true;
-  result.scores = EvaluateComponents(model, plan);
+  result.seconds.plan = SecondsSince(start);
+  result.scores = EvaluateComponents(model, plan, &result.seconds);
+  const auto faps_start = std::chrono::steady_clock::now();
   result.faps = ReconstructFaps(model.pca, result.scores);
+  result.seconds.faps = SecondsSince(faps_start);
   result.faps_from_scores = true;
   return result;
 }

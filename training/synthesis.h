@@ -22,6 +22,13 @@
 
 namespace facecap::train {
 
+// Where a synthesis's wall time went (bench/bench_synthesis.cpp reports it): the plan (segments
+// prepared, territories), the pruning bounds (SynthesisRuns and the tile lists), the tiles
+// evaluated, and the FAPs from the scores.
+struct SynthesisStageSeconds {
+  double plan = 0, bounds = 0, evaluate = 0, faps = 0;
+};
+
 struct SynthesisResult {
   Eigen::MatrixXd scores;              // frames × K
   Eigen::MatrixXd faps;                // frames × 38 (FAPU), model.fap_ids order
@@ -29,6 +36,7 @@ struct SynthesisResult {
   // faps = scores · pca.components + mean exactly (one model's synthesis, not a blend): the
   // markers can then be made from the K scores instead of the 38 FAPs (SynthesisMarkers).
   bool faps_from_scores = false;
+  SynthesisStageSeconds seconds;       // Synthesize's stages (the first model's, for a blend)
 };
 
 // Component scores at the plan's times (times × K), with the unseen-class rule above.

@@ -140,6 +140,13 @@ FACECAP_AVX2 void TermLogDominance(const double* times, const TileTerm& term, fl
   }
 }
 
+// Four territories' nearest points to τ, clamp(τ, start, end), as offsets from τ: in double
+// (hours into a take), then float.
+FACECAP_AVX2 inline __m128 NearestOffset4(const double* starts, const double* ends, __m256d tau) {
+  const __m256d point = _mm256_min_pd(_mm256_max_pd(tau, _mm256_loadu_pd(starts)), _mm256_loadu_pd(ends));
+  return _mm256_cvtpd_ps(_mm256_sub_pd(point, tau));
+}
+
 }  // namespace
 
 FACECAP_AVX2 void LogDominance(const LogDominanceRun& run, float* out, float* max_log) {
@@ -192,6 +199,27 @@ FACECAP_AVX2 void LogDominanceLanes(const double* times, const LaneSegments& seg
   _mm256_storeu_ps(out, _mm256_fnmadd_ps(rate, shape, _mm256_loadu_ps(segments.log_a)));
 }
 
+FACECAP_AVX2 unsigned ReachMask(const double* starts, const double* ends, const float* thresholds,
+                                const ReachSegment& segment) {
+  const __m256d tau = _mm256_set1_pd(segment.tau);
+  const __m256 offset = _mm256_set_m128(NearestOffset4(starts + 4, ends + 4, tau), NearestOffset4(starts, ends, tau));
+  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
+  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
+  const __m256 rate = _mm256_blendv_ps(_mm256_set1_ps(segment.phi), _mm256_set1_ps(segment.theta), before);
+  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
+  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_set1_ps(segment.alpha), LogPs(d))), positive);
+  const __m256 l = _mm256_fnmadd_ps(rate, shape, _mm256_set1_ps(segment.log_a));
+  return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(l, _mm256_loadu_ps(thresholds), _CMP_GE_OQ)));
+}
+
+FACECAP_AVX2 void ReachDistances(const float* log_a, const float* log_rate, const float* inv_alpha, float threshold,
+                                 float* out) {
+  const __m256 excess = _mm256_sub_ps(_mm256_loadu_ps(log_a), _mm256_set1_ps(threshold));
+  const __m256 reaches = _mm256_cmp_ps(excess, _mm256_setzero_ps(), _CMP_GT_OQ);
+  const __m256 log_distance = _mm256_mul_ps(_mm256_sub_ps(LogPs(excess), _mm256_loadu_ps(log_rate)), _mm256_loadu_ps(inv_alpha));
+  _mm256_storeu_ps(out, _mm256_and_ps(ExpPs(log_distance), reaches));
+}
+
 FACECAP_AVX2 float Exp(float x) { return _mm256_cvtss_f32(ExpPs(_mm256_set1_ps(x))); }
 FACECAP_AVX2 float Log(float x) { return _mm256_cvtss_f32(LogPs(_mm256_set1_ps(x))); }
 
@@ -206,6 +234,8 @@ bool Available() { return false; }
 void LogDominance(const LogDominanceRun&, float*, float*) {}
 void EvaluateTile(const double*, std::int32_t, const TileTerm*, std::size_t, float*, float*, float*, float*) {}
 void LogDominanceLanes(const double*, const LaneSegments&, float*) {}
+unsigned ReachMask(const double*, const double*, const float*, const ReachSegment&) { return 0; }
+void ReachDistances(const float*, const float*, const float*, float, float*) {}
 float Exp(float) { return 0; }
 float Log(float) { return 0; }
 

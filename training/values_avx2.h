@@ -46,6 +46,19 @@ struct LaneSegments {
 };
 void LogDominanceLanes(const double* times, const LaneSegments& segments, float* out);
 
+// Synthesis's pruning bounds (training/synthesis_reach.h). One segment against eight territories:
+// bit j of the result is set when its log-dominance at the point of territory j nearest to τ,
+// clamp(τ, starts[j], ends[j]), is at least thresholds[j] (d^α always as e^{α ln d}).
+struct ReachSegment {
+  double tau;
+  float log_a, theta, phi, alpha;
+};
+unsigned ReachMask(const double* starts, const double* ends, const float* thresholds, const ReachSegment& segment);
+// Eight classes' reach against one threshold: out[j] = ((log_a[j] − threshold) / rate[j])^(1/α[j])
+// from log_rate = ln rate and inv_alpha = 1/α, 0 where log_a[j] ≤ threshold (the class never
+// reaches it). Relative error ~1e−6; the caller widens it.
+void ReachDistances(const float* log_a, const float* log_rate, const float* inv_alpha, float threshold, float* out);
+
 // The vector exp and log of the kernels, one value at a time (for tests against std::exp/log).
 float Exp(float x);
 float Log(float x);

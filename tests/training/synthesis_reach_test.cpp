@@ -1,0 +1,139 @@
+// Synthesis's pruning bounds (training/synthesis_reach.h) against ReachedRuns, the territory-by-
+// territory scan they replace: on random utterances (fast and slow decay, a class falling off a
+// cliff on one side, a class as flat as the reach bound allows, overlapping segments, an hour
+// into a take, several hundred segments so that the block bounds matter) every run SynthesisRuns
+// gives holds ReachedRuns' run, it is not much wider, and the values evaluated with it agree with
+// those of ReachedRuns' runs and with the exact evaluator (with overlapping segments, with the
+// exact evaluator only: there the scan can drop a term that matters, and these runs do not).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "training/coarticulation_cost.h"
+#include "training/synthesis_reach.h"
+#include "training/values_avx2.h"
+#include "tests/test_support.h"
+#include "tests/training/coarticulation_test_support.h"
+
+namespace facecap::test {
+namespace {
+
+enum class Shape { kFast, kSlow, kCliff, kFlat };
+
+struct Case {
+  std::string name;
+  std::vector<core::Segment> segments;
+  core::CohenMassaroParameters truth;
+};
+
+Case MakeCase(std::mt19937_64& rng, Shape shape, double offset_s, bool overlapping) {
+  Case c;
+  c.segments = RandomSegments(rng, 400);
+  if (overlapping)  // every other segment reaches into the next one (starts and ends stay ordered)
+    for (std::size_t i = 1; i + 1 < c.segments.size(); i += 2) c.segments[i].end_s += 0.5 * (c.segments[i + 1].end_s - c.segments[i + 1].start_s);
+  for (auto& s : c.segments) {
+    s.start_s += offset_s;
+    s.end_s += offset_s;
+  }
+  c.truth = TruthParameters(rng);
+  auto& d = c.truth.dominance;
+  if (shape == Shape::kSlow)
+    for (auto& p : d) p = {p.magnitude, 3.0, 4.0, p.alpha};
+  if (shape == Shape::kCliff) d[2] = {d[2].magnitude, 1e8, d[2].phi, 1.3};  // anticipation falls off a cliff
+  if (shape == Shape::kFlat) d[3] = {2.0, 6.0, 6.0, 0.5};  // the reach bound's flattest class: 4 s either way
+  d[1].alpha = 0.5;  // the exponent shortcuts of the tile kernel
+  d[4].alpha = 2.0;
+  const char* names[] = {"fast", "slow", "cliff", "flat"};
+  c.name = std::string(names[static_cast<int>(shape)]) + (overlapping ? ", overlapping" : "") + ", offset " +
+           std::to_string(static_cast<int>(offset_s)) + " s";
+  return c;
+}
+
+struct Blocks {
+  std::vector<std::array<double, train::kClassBlockSize>> values;
+  std::vector<const double*> pointers;
+  Blocks(const train::UtterancePlan& plan, const core::CohenMassaroParameters& truth) : values(plan.classes.size()) {
+    for (std::size_t b = 0; b < plan.classes.size(); ++b) {
+      const auto v = static_cast<std::size_t>(plan.classes[b]);
+      train::ToBlock(truth.target[v], truth.dominance[v], values[b].data());
+      pointers.push_back(values[b].data());
+    }
+  }
+};
+
+TEST(SynthesisReach, RunsHoldTheScannedRunsAndGiveTheSameValues) {
+  if (!train::avx2::Available()) GTEST_SKIP() << "no AVX2/FMA: SynthesisRuns is ReachedRuns itself";
+  auto rng = Rng(31);
+  int cases = 0;
+  for (const Shape shape : {Shape::kFast, Shape::kSlow, Shape::kCliff, Shape::kFlat})
+    for (const double offset_s : {0.0, 3600.0})
+      for (const bool overlapping : {false, true}) {
+        const Case c = MakeCase(rng, shape, offset_s, overlapping);
+        std::vector<std::int64_t> rows;
+        const double fps = 60.0;
+        for (auto f = static_cast<std::int64_t>(std::ceil(offset_s * fps)); f / fps < c.segments.back().end_s; ++f)
+          rows.push_back(f);
+        auto plan = train::UtterancePlan::Make(c.segments, rows, fps);
+        plan.negligible_log_weight = train::kSynthesisLogWeight;
+        plan.single_precision = true;
+        ASSERT_TRUE(plan.covered) << c.name;
+        const Blocks blocks(plan, c.truth);
+        const train::ValueRuns scanned = train::ReachedRuns(plan, blocks.pointers.data());
+        const train::ValueRuns runs = train::SynthesisRuns(plan, blocks.pointers.data());
+        ASSERT_EQ(runs.first.size(), plan.segments.size()) << c.name;
+        // Where segments overlap, the scan takes the wrong side of a neighbour's centre (it evaluates
+        // at the territory's start, not at its point nearest to τ) and can drop a term that
+        // matters: there only the exact evaluator judges.
+        std::int64_t total = 0, differing = 0;
+        for (std::size_t i = 0; i < runs.first.size(); ++i) {
+          if (!overlapping) {
+            EXPECT_LE(runs.first[i], scanned.first[i]) << c.name << ", segment " << i;
+            EXPECT_GE(runs.first[i] + runs.length[i], scanned.first[i] + scanned.length[i]) << c.name << ", segment " << i;
+          }
+          differing += runs.first[i] != scanned.first[i] || runs.length[i] != scanned.length[i];
+          total += runs.length[i];
+        }
+        EXPECT_EQ(runs.total, total) << c.name;
+        // The same criterion: at most a tie at float rounding more.
+        EXPECT_LE(runs.total, scanned.total + scanned.total / 100) << c.name;
+        EXPECT_LE(differing, static_cast<std::int64_t>(plan.segments.size() / 50)) << c.name;
+        std::vector<double> z(plan.rows.size()), z_scanned(plan.rows.size());
+        train::EvaluateRuns(plan, blocks.pointers.data(), runs, z.data());
+        train::EvaluateRuns(plan, blocks.pointers.data(), scanned, z_scanned.data());
+        const Eigen::VectorXd exact = core::EvaluateCohenMassaro(c.truth, c.segments, plan.times_s);
+        double worst_between = 0, worst_exact = 0;
+        for (std::size_t k = 0; k < z.size(); ++k) {
+          worst_between = std::max(worst_between, std::abs(z[k] - z_scanned[k]));
+          worst_exact = std::max(worst_exact, std::abs(z[k] - exact[static_cast<Eigen::Index>(k)]));
+        }
+        // Targets span ±40 score units; files round FAPs to whole FAPU (~1 unit).
+        if (!overlapping) {
+          EXPECT_LT(worst_between, 1e-4) << c.name;
+        }
+        EXPECT_LT(worst_exact, 1e-3) << c.name;
+        std::printf("%s: %.1f terms per frame (scan %.1f), %lld runs differ, worst %.2g against the scan's values, %.2g "
+                    "against exact\n",
+                    c.name.c_str(), static_cast<double>(runs.total) / static_cast<double>(plan.rows.size()),
+                    static_cast<double>(scanned.total) / static_cast<double>(plan.rows.size()),
+                    static_cast<long long>(differing), worst_between, worst_exact);
+        ++cases;
+      }
+  EXPECT_EQ(cases, 16);
+}
+
+TEST(SynthesisReach, UnorderedPlansHaveNoRuns) {
+  auto rng = Rng(32);
+  auto segments = RandomSegments(rng, 20);
+  std::swap(segments[3], segments[7]);
+  const auto plan = train::UtterancePlan::Make(segments, Rows(segments, 60.0), 60.0);
+  ASSERT_FALSE(plan.covered);
+  const Blocks blocks(plan, TruthParameters(rng));
+  EXPECT_TRUE(train::SynthesisRuns(plan, blocks.pointers.data()).first.empty());
+}
+
+}  // namespace
+}  // namespace facecap::test

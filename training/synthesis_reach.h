@@ -1,0 +1,28 @@
+#pragma once
+// Synthesis's pruning bounds: per segment the run of plan times at which its dominance can matter
+// (ValueRuns, as ReachedRuns in coarticulation_cost.h gives them), by the same criterion in far
+// fewer evaluations.
+//
+// The criterion (coarticulation_cost.cpp, ReachRanges): floor_c, the largest over segment c and
+// its three neighbours either way of their lowest log-dominance over territory c, bounds the
+// largest log-dominance m(t) of any t in c from below; segment i is kept for c when its
+// log-dominance at the point of c nearest to τᵢ is at least floor_c − plan.negligible_log_weight.
+// ReachedRuns scans territory by territory outward until i is below the lowest floor of the whole
+// rest of the utterance, which on an hour of labels is far past where i stops mattering (the
+// scan was three times the cost of the evaluation it prunes). Here the floors are computed eight
+// territories per vector from contiguous arrays, each segment is tested against eight territories
+// per vector, and the scan stops with a closed-form reach per class: over a block of eight
+// territories whose lowest threshold is T, a class with log A, rate and α is kept nowhere in the
+// block unless τᵢ lies within ((log A − T) / rate)^(1/α) of the block; the least such bound of
+// every block further out (a suffix minimum per class and side) says when no block further can
+// keep i. Every territory the criterion keeps is kept; ties at float rounding may go either way
+// (the tests compare against ReachedRuns' evaluation).
+#include "training/coarticulation_cost.h"
+
+namespace facecap::train {
+
+// The runs of every segment of a covered plan (empty otherwise). On CPUs without AVX2 it is
+// ReachedRuns.
+ValueRuns SynthesisRuns(const UtterancePlan& plan, const double* const* blocks);
+
+}  // namespace facecap::train
