@@ -97,12 +97,15 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   double synth_cpu_s = 0, best_synth_s = 1e300;
   facecap::train::SynthesisStageSeconds stages;
   double read_s = 0, synth_s = 0, write_s = 0, fap_s = 0, c3d_s = 0, markers_s = 0, total_s = 0;
+  double read_cpu_s = 0, write_cpu_s = 0, total_cpu_s = 0, fap_cpu_s = 0, c3d_cpu_s = 0;
   for (auto _ : state) {
     const auto start = Clock::now();
+    const double total_cpu_start = ProcessCpuSeconds();
     facecap::train::SynthesisRequest request;
     request.model = &model;
     facecap::train::SetSegmentsFromLabels(request, labels, facecap::core::PhoneSet::kEspeakSwedish);
     read_s = Since(start);
+    read_cpu_s = ProcessCpuSeconds() - total_cpu_start;
     const auto synth_start = Clock::now();
     const double cpu_start = ProcessCpuSeconds();
     facecap::train::SynthesisRun run = facecap::train::RunSynthesis(request);
@@ -112,22 +115,29 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
     best_synth_s = std::min(best_synth_s, synth_s);
     // The CLI's write: .fap and C3D side by side.
     const auto write_start = Clock::now();
+    const double write_cpu_start = ProcessCpuSeconds();
     facecap::train::SynthesisFiles both;
     both.fap = WorkDir() / "out.fap";
     both.markers = WorkDir() / "out.c3d";
     facecap::train::WriteSynthesisFiles(model, run, both);
     write_s = Since(write_start);
     total_s = Since(start);
+    write_cpu_s = ProcessCpuSeconds() - write_cpu_start;
+    total_cpu_s = ProcessCpuSeconds() - total_cpu_start;
     // Each output alone, to say where the write time goes (not part of the total).
     facecap::train::SynthesisFiles fap_only, c3d_only;
     fap_only.fap = WorkDir() / "alone.fap";
     c3d_only.markers = WorkDir() / "alone.c3d";
     const auto fap_start = Clock::now();
+    const double fap_cpu_start = ProcessCpuSeconds();
     facecap::train::WriteSynthesisFiles(model, run, fap_only);
     fap_s = Since(fap_start);
+    fap_cpu_s = ProcessCpuSeconds() - fap_cpu_start;
     const auto c3d_start = Clock::now();
+    const double c3d_cpu_start = ProcessCpuSeconds();
     facecap::train::WriteSynthesisFiles(model, run, c3d_only);
     c3d_s = Since(c3d_start);
+    c3d_cpu_s = ProcessCpuSeconds() - c3d_cpu_start;
     const auto markers_start = Clock::now();
     const facecap::core::Take markers = facecap::train::SynthesisMarkers(model, run.result.faps);
     markers_s = Since(markers_start);
@@ -149,7 +159,14 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   state.counters["x_real_time"] = speech_s / total_s;
   state.counters["x_real_time_kernel"] = speech_s / synth_s;  // the last iteration
   state.counters["x_real_time_kernel_best"] = speech_s / best_synth_s;
-  state.counters["synthesis_cpu_s"] = synth_cpu_s;  // all threads, the last iteration
+  // CPU seconds of all threads (the last iteration): on a shared machine these carry much less of
+  // the other jobs' load than the wall times above.
+  state.counters["synthesis_cpu_s"] = synth_cpu_s;
+  state.counters["read_labels_cpu_s"] = read_cpu_s;
+  state.counters["write_both_cpu_s"] = write_cpu_s;
+  state.counters["write_fap_alone_cpu_s"] = fap_cpu_s;
+  state.counters["write_c3d_alone_cpu_s"] = c3d_cpu_s;
+  state.counters["end_to_end_cpu_s"] = total_cpu_s;
 }
 
 }  // namespace

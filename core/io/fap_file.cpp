@@ -164,6 +164,14 @@ std::string HeaderText(const std::vector<std::string>& comments, std::string nam
   return out + "2.1 " + name + " " + FormatDouble(fps) + " " + std::to_string(frames) + "\n";
 }
 
+// std::llround (halves away from zero) for |value| <= 2^31, inline: the library call was a fifth
+// of formatting a synthesis. Exact: value − trunc(value) has no rounding error at these sizes.
+long long RoundToInteger(double value) {
+  const auto whole = static_cast<long long>(value);
+  const double fraction = value - static_cast<double>(whole);
+  return whole + (fraction >= 0.5) - (fraction <= -0.5);
+}
+
 void AppendInteger(std::string& out, long long value) {
   char number[24];
   out.append(number, std::to_chars(number, number + sizeof(number), value).ptr);
@@ -174,7 +182,7 @@ void AppendValue(std::string& out, double value, int fap, std::int64_t frame) {
     throw Error("cannot write FAP " + std::to_string(fap) + " of frame " + std::to_string(frame) + " = " +
                 FormatDouble(value) + " to a .fap file: values must be finite and within +-2^31");
   out += ' ';
-  AppendInteger(out, std::llround(value));
+  AppendInteger(out, RoundToInteger(value));
 }
 
 // "f f f … f\n": the 68 flags of a mask line, separated by spaces.
@@ -258,24 +266,40 @@ void WriteFap(const UniformFapStream& stream, const std::filesystem::path& path)
   };
   std::vector<Text> blocks(static_cast<std::size_t>(threads));
   for (Text& block : blocks) block.bytes.reset(new char[max_frame_bytes * kFramesPerBlock]);
+  // The values are frames × FAPs column-major and a line wants one frame's FAPs: a few hundred
+  // frames at a time are copied into line order first (columns read in sequence, 78 KB that stay
+  // in cache), where reading a frame's 38 values straight was 38 strided streams.
+  constexpr Eigen::Index kFramesInLineOrder = 256;
+  const auto fap_count = static_cast<Eigen::Index>(column_of_fap.size());
   auto format = [&](Eigen::Index first, Eigen::Index last, Text& out) {
     char* const begin = out.bytes.get();
     char* p = begin;
-    for (Eigen::Index frame = first; frame < last; ++frame) {
-      p = std::copy(mask_line.begin(), mask_line.end(), p);
-      p = std::to_chars(p, p + 21, static_cast<long long>(frame)).ptr;
-      for (const Eigen::Index column : column_of_fap) {
-        const double value = values(frame, column);
-        if (!std::isfinite(value) || std::abs(value) > kMaxFapMagnitude) {
-          out.error = "cannot write FAP " + std::to_string(stream.fap_ids[static_cast<std::size_t>(column)]) +
-                      " of frame " + std::to_string(frame) + " = " + FormatDouble(value) +
-                      " to a .fap file: values must be finite and within +-2^31";
-          return;
-        }
-        *p++ = ' ';
-        p = std::to_chars(p, p + 11, std::llround(value)).ptr;
+    std::vector<double> lines(static_cast<std::size_t>(kFramesInLineOrder * fap_count));
+    for (Eigen::Index part = first; part < last; part += kFramesInLineOrder) {
+      const Eigen::Index part_end = std::min(last, part + kFramesInLineOrder);
+      for (Eigen::Index k = 0; k < fap_count; ++k) {
+        const double* column = values.col(column_of_fap[static_cast<std::size_t>(k)]).data();
+        for (Eigen::Index frame = part; frame < part_end; ++frame)
+          lines[static_cast<std::size_t>((frame - part) * fap_count + k)] = column[frame];
       }
-      *p++ = '\n';
+      for (Eigen::Index frame = part; frame < part_end; ++frame) {
+        p = std::copy(mask_line.begin(), mask_line.end(), p);
+        p = std::to_chars(p, p + 21, static_cast<long long>(frame)).ptr;
+        const double* line = &lines[static_cast<std::size_t>((frame - part) * fap_count)];
+        for (Eigen::Index k = 0; k < fap_count; ++k) {
+          const double value = line[k];
+          if (!std::isfinite(value) || std::abs(value) > kMaxFapMagnitude) {
+            const Eigen::Index column = column_of_fap[static_cast<std::size_t>(k)];
+            out.error = "cannot write FAP " + std::to_string(stream.fap_ids[static_cast<std::size_t>(column)]) +
+                        " of frame " + std::to_string(frame) + " = " + FormatDouble(value) +
+                        " to a .fap file: values must be finite and within +-2^31";
+            return;
+          }
+          *p++ = ' ';
+          p = std::to_chars(p, p + 11, RoundToInteger(value)).ptr;
+        }
+        *p++ = '\n';
+      }
     }
     out.size = static_cast<std::size_t>(p - begin);
   };

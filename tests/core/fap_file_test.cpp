@@ -5,6 +5,8 @@
 #include <limits>
 #include <random>
 
+#include <sstream>
+
 #include <gtest/gtest.h>
 
 #include "core/error.h"
@@ -119,6 +121,34 @@ TEST(FapFile, AUniformStreamIsWrittenAsItsFapSequenceWouldBe) {
   EXPECT_THROW(WriteFap(UniformFapStream{"x", 60.0, {}, ids, values}, dir / "bad.fap"), Error);
   EXPECT_FALSE(std::filesystem::exists(dir / "bad.fap"));
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), std::filesystem::directory_iterator()), 2);  // u.fap, long.fap
+}
+
+TEST(FapFile, ValuesRoundAsLlroundDoes) {
+  // Halves go away from zero; the doubles next to halves and to integers, and the ends of the
+  // range, round as std::llround rounds them (the writer rounds inline, not through libm).
+  std::vector<double> cases = {0.5, -0.5, 2.5, -2.5, 1e6 + 0.5, -(1e6 + 0.5), 2147483647.0, -2147483647.0, 0.0, -0.0};
+  for (const double half : {0.5, 1.5, 7.5, 123456.5}) {
+    cases.push_back(std::nextafter(half, 0.0));
+    cases.push_back(-std::nextafter(half, 0.0));
+    cases.push_back(std::nextafter(half, 1e9));
+  }
+  auto rng = test::Rng(10);
+  std::uniform_real_distribution<double> any(-5e8, 5e8);
+  for (int i = 0; i < 1000; ++i) cases.push_back(any(rng));
+  Eigen::MatrixXd values(static_cast<Eigen::Index>(cases.size()), 1);
+  std::string expected;
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    values(static_cast<Eigen::Index>(i), 0) = cases[i];
+    expected += std::to_string(i) + " " + std::to_string(std::llround(cases[i])) + "\n";
+  }
+  test::TempDir dir;
+  WriteFap(UniformFapStream{"r", 60.0, {}, {3}, values}, dir / "r.fap");
+  std::string data;  // the data lines only
+  std::istringstream text(ReadFileBytes(dir / "r.fap"));
+  std::string line;
+  std::getline(text, line);  // header
+  while (std::getline(text, line) && std::getline(text, line)) data += line + "\n";
+  EXPECT_EQ(data, expected);
 }
 
 TEST(FapFile, RoundTripIsExactForIntegerValues) {
