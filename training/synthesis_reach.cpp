@@ -130,7 +130,7 @@ struct Workspace {
 
 ValueRuns SynthesisRuns(const UtterancePlan& plan, const double* const* blocks) {
   if (!plan.covered) return {};
-  if (!avx2::Available()) return ReachedRuns(plan, blocks);
+  if (!avx2::Available() || plan.times_s.empty()) return ReachedRuns(plan, blocks);
   const std::size_t n = plan.segments.size();
   const std::size_t padded = PaddedCount(n);
   thread_local Workspace workspace;
