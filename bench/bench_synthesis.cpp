@@ -88,6 +88,13 @@ double ProcessCpuSeconds() {
   return seconds(usage.ru_utime) + seconds(usage.ru_stime);
 }
 
+// Minor page faults of the process so far: in a VM each costs ~10 µs, so fresh buffers show.
+double PageFaults() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_minflt);
+}
+
 double Since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 void BM_SynthLabelsEndToEnd(benchmark::State& state) {
@@ -98,6 +105,7 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   facecap::train::SynthesisStageSeconds stages;
   double read_s = 0, synth_s = 0, write_s = 0, fap_s = 0, c3d_s = 0, markers_s = 0, total_s = 0;
   double read_cpu_s = 0, write_cpu_s = 0, total_cpu_s = 0, fap_cpu_s = 0, c3d_cpu_s = 0;
+  double synth_faults = 0, write_faults = 0;
   for (auto _ : state) {
     const auto start = Clock::now();
     const double total_cpu_start = ProcessCpuSeconds();
@@ -108,7 +116,9 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
     read_cpu_s = ProcessCpuSeconds() - total_cpu_start;
     const auto synth_start = Clock::now();
     const double cpu_start = ProcessCpuSeconds();
+    const double faults_start = PageFaults();
     facecap::train::SynthesisRun run = facecap::train::RunSynthesis(request);
+    synth_faults = PageFaults() - faults_start;
     synth_s = Since(synth_start);
     synth_cpu_s = ProcessCpuSeconds() - cpu_start;
     stages = run.result.seconds;
@@ -116,6 +126,7 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
     // The CLI's write: .fap and C3D side by side.
     const auto write_start = Clock::now();
     const double write_cpu_start = ProcessCpuSeconds();
+    const double write_faults_start = PageFaults();
     facecap::train::SynthesisFiles both;
     both.fap = WorkDir() / "out.fap";
     both.markers = WorkDir() / "out.c3d";
@@ -123,6 +134,7 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
     write_s = Since(write_start);
     total_s = Since(start);
     write_cpu_s = ProcessCpuSeconds() - write_cpu_start;
+    write_faults = PageFaults() - write_faults_start;
     total_cpu_s = ProcessCpuSeconds() - total_cpu_start;
     // Each output alone, to say where the write time goes (not part of the total).
     facecap::train::SynthesisFiles fap_only, c3d_only;
@@ -167,6 +179,8 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   state.counters["write_fap_alone_cpu_s"] = fap_cpu_s;
   state.counters["write_c3d_alone_cpu_s"] = c3d_cpu_s;
   state.counters["end_to_end_cpu_s"] = total_cpu_s;
+  state.counters["synthesis_page_faults"] = synth_faults;  // the last iteration
+  state.counters["write_both_page_faults"] = write_faults;
 }
 
 }  // namespace
