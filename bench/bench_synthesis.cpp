@@ -88,6 +88,13 @@ double ProcessCpuSeconds() {
   return seconds(usage.ru_utime) + seconds(usage.ru_stime);
 }
 
+// Minor page faults of the process so far: in a VM each costs ~10 µs, so fresh buffers show.
+double PageFaults() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return static_cast<double>(usage.ru_minflt);
+}
+
 double Since(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 void BM_SynthLabelsEndToEnd(benchmark::State& state) {
@@ -95,37 +102,54 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   const double speech_s = static_cast<double>(state.range(0));
   const fs::path labels = LabelFile(speech_s);
   double synth_cpu_s = 0, best_synth_s = 1e300;
+  facecap::train::SynthesisStageSeconds stages;
   double read_s = 0, synth_s = 0, write_s = 0, fap_s = 0, c3d_s = 0, markers_s = 0, total_s = 0;
+  double read_cpu_s = 0, write_cpu_s = 0, total_cpu_s = 0, fap_cpu_s = 0, c3d_cpu_s = 0;
+  double synth_faults = 0, write_faults = 0;
   for (auto _ : state) {
     const auto start = Clock::now();
+    const double total_cpu_start = ProcessCpuSeconds();
     facecap::train::SynthesisRequest request;
     request.model = &model;
     facecap::train::SetSegmentsFromLabels(request, labels, facecap::core::PhoneSet::kEspeakSwedish);
     read_s = Since(start);
+    read_cpu_s = ProcessCpuSeconds() - total_cpu_start;
     const auto synth_start = Clock::now();
     const double cpu_start = ProcessCpuSeconds();
+    const double faults_start = PageFaults();
     facecap::train::SynthesisRun run = facecap::train::RunSynthesis(request);
+    synth_faults = PageFaults() - faults_start;
     synth_s = Since(synth_start);
     synth_cpu_s = ProcessCpuSeconds() - cpu_start;
+    stages = run.result.seconds;
     best_synth_s = std::min(best_synth_s, synth_s);
     // The CLI's write: .fap and C3D side by side.
     const auto write_start = Clock::now();
+    const double write_cpu_start = ProcessCpuSeconds();
+    const double write_faults_start = PageFaults();
     facecap::train::SynthesisFiles both;
     both.fap = WorkDir() / "out.fap";
     both.markers = WorkDir() / "out.c3d";
     facecap::train::WriteSynthesisFiles(model, run, both);
     write_s = Since(write_start);
     total_s = Since(start);
+    write_cpu_s = ProcessCpuSeconds() - write_cpu_start;
+    write_faults = PageFaults() - write_faults_start;
+    total_cpu_s = ProcessCpuSeconds() - total_cpu_start;
     // Each output alone, to say where the write time goes (not part of the total).
     facecap::train::SynthesisFiles fap_only, c3d_only;
     fap_only.fap = WorkDir() / "alone.fap";
     c3d_only.markers = WorkDir() / "alone.c3d";
     const auto fap_start = Clock::now();
+    const double fap_cpu_start = ProcessCpuSeconds();
     facecap::train::WriteSynthesisFiles(model, run, fap_only);
     fap_s = Since(fap_start);
+    fap_cpu_s = ProcessCpuSeconds() - fap_cpu_start;
     const auto c3d_start = Clock::now();
+    const double c3d_cpu_start = ProcessCpuSeconds();
     facecap::train::WriteSynthesisFiles(model, run, c3d_only);
     c3d_s = Since(c3d_start);
+    c3d_cpu_s = ProcessCpuSeconds() - c3d_cpu_start;
     const auto markers_start = Clock::now();
     const facecap::core::Take markers = facecap::train::SynthesisMarkers(model, run.result.faps);
     markers_s = Since(markers_start);
@@ -133,6 +157,12 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   state.counters["speech_s"] = speech_s;
   state.counters["read_labels_s"] = read_s;
   state.counters["synthesis_s"] = synth_s;
+  // The kernel's own stages (the last iteration; their sum is synthesis_s less the request's
+  // checks and copies).
+  state.counters["kernel_plan_s"] = stages.plan;
+  state.counters["kernel_bounds_s"] = stages.bounds;
+  state.counters["kernel_evaluate_s"] = stages.evaluate;
+  state.counters["kernel_faps_s"] = stages.faps;
   state.counters["write_both_s"] = write_s;
   state.counters["write_fap_alone_s"] = fap_s;
   state.counters["fap_MB"] = static_cast<double>(fs::file_size(WorkDir() / "out.fap")) / 1e6;
@@ -141,7 +171,16 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   state.counters["x_real_time"] = speech_s / total_s;
   state.counters["x_real_time_kernel"] = speech_s / synth_s;  // the last iteration
   state.counters["x_real_time_kernel_best"] = speech_s / best_synth_s;
-  state.counters["synthesis_cpu_s"] = synth_cpu_s;  // all threads, the last iteration
+  // CPU seconds of all threads (the last iteration): on a shared machine these carry much less of
+  // the other jobs' load than the wall times above.
+  state.counters["synthesis_cpu_s"] = synth_cpu_s;
+  state.counters["read_labels_cpu_s"] = read_cpu_s;
+  state.counters["write_both_cpu_s"] = write_cpu_s;
+  state.counters["write_fap_alone_cpu_s"] = fap_cpu_s;
+  state.counters["write_c3d_alone_cpu_s"] = c3d_cpu_s;
+  state.counters["end_to_end_cpu_s"] = total_cpu_s;
+  state.counters["synthesis_page_faults"] = synth_faults;  // the last iteration
+  state.counters["write_both_page_faults"] = write_faults;
 }
 
 }  // namespace
