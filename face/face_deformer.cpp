@@ -153,6 +153,18 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
     }
     fap_map_[static_cast<std::size_t>(fap.id - 1)] = map_for(vertex, fap.radius_mm, axis, plateau, fap.slides, fap.depth_per_mm, held);
   }
+  // Maps that go back with the jaw's drop: nowhere a FAP reads depth, so the FAPs stay independent.
+  map_depth_per_jaw_mm_.assign(maps_.size(), 0.0f);
+  for (const RigFap& fap : rig.faps) {
+    if (fap.kind != FapKind::kSkin || fap.depth_per_jaw_mm == 0.0) continue;
+    const int m = fap_map_[static_cast<std::size_t>(fap.id - 1)];
+    for (std::size_t p = 0; p < points.vertices.size(); ++p)
+      if (points.axes[p] >> 2 & 1u && maps_[static_cast<std::size_t>(m)].At(points.vertices[p]) > 1e-6f)
+        throw Error("face rig \"" + rig.name + "\": FAP " + std::to_string(fap.id) +
+                    " has depth_per_jaw_mm, but its map reaches a point whose depth a FAP reads (vertex " +
+                    std::to_string(points.vertices[p]) + ")");
+    map_depth_per_jaw_mm_[static_cast<std::size_t>(m)] = static_cast<float>(fap.depth_per_jaw_mm);
+  }
   if (has_jaw)
     for (int axis = 0; axis < 3; ++axis)
       if (points.axes[static_cast<std::size_t>(points.IndexOf(chin_vertex_))] >> axis & 1u && !correction_of.count({chin_vertex_, axis}))
@@ -303,6 +315,8 @@ void FaceDeformer::Deform(const FapValues& faps, Eigen::Matrix3Xf& vertices) con
         const float thrust = static_cast<float>(thrust_mm);
         for (std::size_t k = 0; k < thrust_map_.vertices.size(); ++k) vertices(2, thrust_map_.vertices[k]) += thrust_map_.weights[k] * thrust;
       }
+      for (std::size_t m = 0; m < map_depth_per_jaw_mm_.size(); ++m)
+        coefficient[m].z() += map_depth_per_jaw_mm_[m] * static_cast<float>(drop_mm);
       // What the FAPs' definitions ask at the feature points, and the correction that gives it.
       for (const Constraint& constraint : constraints_) {
         const Eigen::Vector3d p = neutral_.col(constraint.vertex).cast<double>();

@@ -85,6 +85,8 @@ class FaceDeformer {
   // Per FAP id (index id − 1): the map of a skinned FAP or -1; mm moved per FAPU (direction × unit).
   std::vector<int> fap_map_;
   std::vector<Eigen::Vector3f> fap_step_mm_;
+  // Per map, the depth (mm) its weight 1 takes per mm of the jaw's drop (RigFap::depth_per_jaw_mm).
+  std::vector<float> map_depth_per_jaw_mm_;
   std::vector<int> fap_vertex_;
   std::vector<bool> supported_;
   std::vector<Constraint> constraints_;

@@ -107,7 +107,7 @@ double SkinRadiusMm(int id) {
   if (id == 6 || id == 7 || id == 12 || id == 13 || (id >= 53 && id <= 54) || id == 59 || id == 60) return 25.0;  // lip corners
   if (id == 18) return 18.0;                                                                                  // chin boss
   if (id >= 19 && id <= 22) return 7.0;                                                                       // eyelids
-  if (id >= 31 && id <= 38) return 15.0;                                                                      // eyebrows
+  if (id >= 31 && id <= 38) return 15.0;                                                                      // eyebrows (squeeze: SqueezeRadiusMm)
   if (id == 39 || id == 40) return 25.0;                                                                      // cheek puff
   if (id == 41 || id == 42) return 20.0;                                                                      // cheek bones
   if (id == 61 || id == 62) return 8.0;                                                                       // nostrils
@@ -144,6 +144,30 @@ double CornerDepthPerMm(int id, const FaceMesh& mesh, const FaceRig& rig) {
   return Round4((cheekbone.z() - corner.z()) / (cheekbone.y() - corner.y()));
 }
 
+// The depth a lip corner takes per mm of the jaw's drop: a corner rides on the mandible's rotation
+// about the condyle axis, which takes a point at the corner's height back by θ·(y − y_pivot) for
+// θ = drop / rotation_radius (the corner's height, measured by FAP 12 / 59, already goes down
+// with the jaw; its depth is what no FAP carries). The condyle's glide, which brings the chin's
+// path back to straight down, moves the mandible under the lips and does not pull the corner.
+double CornerDepthPerJawMm(int id, const FaceMesh& mesh, const FaceRig& rig) {
+  if (id != 12 && id != 13 && id != 59 && id != 60) return 0.0;
+  const char* point = id == 12 ? "2.4" : id == 13 ? "2.5" : id == 59 ? "8.3" : "8.4";
+  const double y = mesh.vertices[static_cast<std::size_t>(rig.FeaturePointVertex(point))].y();
+  return Round4((y - rig.jaw.pivot_mm.y()) / rig.jaw.rotation_radius_mm);
+}
+
+// squeeze_*_eyebrow's radius: the corrugator supercilii runs from the inner end of the brow ridge
+// to the skin above the middle of the brow, where its pull has faded to half (the brow's middle,
+// 4.3 / 4.4, follows the inner end by half): r = d(4.1, 4.3) / √ln 2, d the edge distance.
+double SqueezeRadiusMm(int id, const FaceMesh& mesh, const FaceRig& rig) {
+  const EdgeGraph graph = SurfaceGraph(mesh);
+  const int inner = rig.FeaturePointVertex(id == 37 ? "4.1" : "4.2");
+  const int middle = rig.FeaturePointVertex(id == 37 ? "4.3" : "4.4");
+  const double d = EdgeDistances(graph, inner, 200.0)[static_cast<std::size_t>(middle)];
+  if (!std::isfinite(d)) throw Error("face preparation: the inner and middle brow points are not connected over the skin");
+  return Round4(d / std::sqrt(std::log(2.0)));
+}
+
 FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::vector<RigFeaturePoint>& points,
                  const VertexRange& cavity, const VertexRange& lower_teeth, const VertexRange& left_eye,
                  const VertexRange& right_eye, const std::string& source_name) {
@@ -169,7 +193,7 @@ FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::
     else if (id >= 23 && id <= 28) fap.kind = FapKind::kEyeball;
     else if (id >= 48 && id <= 50) fap.kind = FapKind::kHead;
     else {
-      fap.radius_mm = SkinRadiusMm(id);
+      fap.radius_mm = id == 37 || id == 38 ? SqueezeRadiusMm(id, mesh, rig) : SkinRadiusMm(id);
       fap.slides = SlidesOverBone(id);
       if (id == 16) fap.plateau_to = "8.2";  // the lower lip protrudes as a body: inner and outer midpoints alike
       if (id == 17) fap.plateau_to = "8.1";  // the upper lip likewise (the marker map reads 8.1 for 2.2)
@@ -211,6 +235,8 @@ FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::
   jaw.lower_teeth = lower_teeth;
   jaw.cavity = cavity;
   jaw.cavity_hinge_y_mm = Round4(0.5 * (at("2.4").y() + at("2.5").y()));
+  for (RigFap& fap : rig.faps)
+    if (fap.kind == FapKind::kSkin) fap.depth_per_jaw_mm = CornerDepthPerJawMm(fap.id, mesh, rig);
   rig.head_pivot_mm = {0.0, -30.0, -20.0};
   return rig;
 }

@@ -159,6 +159,7 @@ std::string RigToJson(const FaceRig& rig) {
       entry["slides"] = fap.slides;
       if (fap.depth_per_mm != 0.0) entry["depth_per_mm"] = fap.depth_per_mm;
       if (!fap.held_at.empty()) entry["held_at"] = fap.held_at;
+      if (fap.depth_per_jaw_mm != 0.0) entry["depth_per_jaw_mm"] = fap.depth_per_jaw_mm;
       if (!fap.plateau_to.empty()) entry["plateau_to"] = fap.plateau_to;
     }
     faps.push_back(entry);
@@ -274,6 +275,14 @@ FaceRig RigFromJson(std::string_view text, const std::string& source_name, int v
         fap.depth_per_mm = depth->get<double>();
         if (fap.depth_per_mm != 0.0 && (fap.slides || std::abs(definition->direction.z()) > 0.5))
           Bad(source_name, path + ".depth_per_mm", "0 for a FAP that slides or moves along depth", depth->dump());
+      }
+      if (const nlohmann::json* depth = fields.Find("depth_per_jaw_mm")) {
+        if (!depth->is_number() || !(std::abs(depth->get<double>()) <= 1.0))
+          Bad(source_name, path + ".depth_per_jaw_mm", "a number in [-1, 1]",
+              depth->is_number() ? depth->dump() : io::JsonTypeName(*depth));
+        fap.depth_per_jaw_mm = depth->get<double>();
+        if (fap.depth_per_jaw_mm != 0.0 && std::abs(definition->direction.z()) > 0.5)
+          Bad(source_name, path + ".depth_per_jaw_mm", "0 for a FAP that moves along depth", depth->dump());
       }
       if (const nlohmann::json* held = fields.Find("held_at")) {
         if (!held->is_array()) Bad(source_name, path + ".held_at", "an array of feature point ids", io::JsonTypeName(*held));

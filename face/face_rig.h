@@ -47,6 +47,10 @@ struct RigFap {
   // there (push_t_lip / push_b_lip and the lip corners: the lips protrude, the corners stay on the
   // dental arch). Each gets an independence hole (face_weights.h).
   std::vector<std::string> held_at;
+  // kSkin: the depth (mm) the whole map takes per mm of the jaw's drop (open_jaw × MNS): the lip
+  // corners go back as the mandible turns (face_prepare.cpp, "Lip corners' depth"). 0: none. The
+  // map must be 0 wherever a FAP reads depth (FaceDeformer checks).
+  double depth_per_jaw_mm = 0.0;
 };
 
 struct VertexRange {

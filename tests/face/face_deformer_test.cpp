@@ -137,6 +137,26 @@ TEST(FaceDeformer, SkinnedFapsAddUp) {
   EXPECT_LT((deformer.Deform(both) - sum).cwiseAbs().maxCoeff(), 1e-4f);
 }
 
+// The lip corners go back as the jaw drops (rig depth_per_jaw_mm, docs/face-model.md "Lip corners'
+// depth"), and only in depth: their height and width are what FAPs 59 / 53 read, and open_jaw must
+// leave those alone.
+TEST(FaceDeformer, JawDropTakesTheLipCornersBack) {
+  const FaceDeformer& deformer = ShippedDeformer();
+  const FaceRig& rig = deformer.rig();
+  const double value = 500.0;
+  const double drop_mm = value * rig.fapu.UnitMm(core::FapUnit::kMNS);
+  const Eigen::Matrix3Xf moved = deformer.Deform(OneFap(3, value));
+  for (int id : {59, 60, 12, 13}) {
+    SCOPED_TRACE("FAP " + std::to_string(id));
+    const int corner = deformer.FeatureVertex(id);
+    const Eigen::Vector3d move = (moved.col(corner) - deformer.neutral().col(corner)).cast<double>();
+    const double expected_mm = rig.FindFap(id)->depth_per_jaw_mm * drop_mm;
+    EXPECT_LT(expected_mm, -1.0) << "back by more than a millimetre at half the mouth's height";
+    EXPECT_NEAR(move.z(), expected_mm, kTolerance * std::abs(expected_mm));
+    EXPECT_LT(move.head<2>().norm(), kTolerance * drop_mm);
+  }
+}
+
 TEST(FaceDeformer, EyeballsTurnAboutTheirCentresByTheAngle) {
   const FaceDeformer& deformer = ShippedDeformer();
   const FaceRig& rig = ShippedFace().rig;

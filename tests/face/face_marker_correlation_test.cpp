@@ -59,12 +59,6 @@ struct Shortfall {
   const char* why;
 };
 constexpr Shortfall kShortfalls[] = {
-    // The corners' depth (rig depth_per_mm: back along the dental arch when stretched, toward the
-    // cheekbone when raised; the lips' push held at the corners) gives 0.94, slope 0.68: the jaw's
-    // drop also takes the corner back, but FAP 59 / 60 read the drop and the smile together in
-    // height, with opposite signs, so no one depth-per-height rule gives both.
-    {"8.3", 2, 0.93, 0.6, 1.25, "corner depth: the jaw's drop and the smile share FAP 59's height"},
-    {"8.4", 2, 0.93, 0.6, 1.25, "corner depth: the jaw's drop and the smile share FAP 60's height"},
     // The lip sides sideways: the corners' stretch maps (radius 25 mm, shared with the raise) reach
     // them at 0.74 (upper) and 0.94 (lower) of the corner's motion, the marker moves half of it. A
     // 14 mm radius gives slope 1.1–1.5 but turns triangles over (face_validity_test).
@@ -74,9 +68,6 @@ constexpr Shortfall kShortfalls[] = {
     {"8.8", 0, 0.96, 0.8, 2.5, "stretch maps reach the lip sides too far"},
     // The chin boss's depth comes from depress_chin's slide and the jaw: 0.94, slope 1.47.
     {"2.10", 2, 0.93, 0.8, 1.6, "chin boss depth from depress_chin's slide and the jaw"},
-    // The middle brows sideways follow squeeze_*_eyebrow's map at half the marker's motion.
-    {"4.3", 0, 0.97, 0.4, 1.25, "squeeze's map reaches the middle brow at half"},
-    {"4.4", 0, 0.97, 0.4, 1.25, "squeeze's map reaches the middle brow at half"},
     // The cheek (5.1 / 5.2) rises on the actor with the cheek lift only (0.6 of it); on the face
     // lift_*_cheek (at 5.3, 30 mm above) barely reaches it and the corner raise's maps move it by
     // 0.7 of the corner's height, which carries the jaw's drop and the smile.

@@ -110,6 +110,9 @@ TEST(FaceRig, BadContentNamesTheFileAndField) {
   ExpectRigError("/faps/3/depth_per_mm", 3.0, "faps[3].depth_per_mm");      // stretch_l_cornerlip: beyond ±2
   ExpectRigError("/faps/3/depth_per_mm", "back", "faps[3].depth_per_mm");
   ExpectRigError("/faps/13/depth_per_mm", 0.1, "faps[13].depth_per_mm");     // push_b_lip moves along depth
+  ExpectRigError("/faps/9/depth_per_jaw_mm", 1.5, "faps[9].depth_per_jaw_mm");   // raise_l_cornerlip: beyond ±1
+  ExpectRigError("/faps/9/depth_per_jaw_mm", "back", "faps[9].depth_per_jaw_mm");
+  ExpectRigError("/faps/13/depth_per_jaw_mm", -0.1, "faps[13].depth_per_jaw_mm");  // push_b_lip moves along depth
   ExpectRigError("/faps/13/held_at/0", "2.3", "faps[13].held_at[0]");        // push_b_lip's own point
   ExpectRigError("/faps/13/held_at/1", "2.99", "faps[13].held_at[1]");
   ExpectRigError("/faps/13/held_at", "8.3", "faps[13].held_at");
