@@ -189,6 +189,23 @@ WeightMap JawWeights(const FaceMesh& mesh, const EdgeGraph& graph, const RigJaw&
   for (int v = 0; v < n; ++v)
     if (on_surface[static_cast<std::size_t>(v)] && InsidePolygon(lip, mesh.vertices[static_cast<std::size_t>(v)].head<2>()))
       fixed[static_cast<std::size_t>(v)] = inner_ramp(mesh.vertices[static_cast<std::size_t>(v)].x());
+  // The inner lips' surface behind the contours (the mucosa, on the teeth): the upper one stays
+  // with the upper lip, the lower one moves as its contour does at the same x. Left free, the
+  // harmonic fill kept the lower sheet's far edge high while its contour dropped with the jaw, so
+  // the sheet turned to face forward and the lower lip looked folded at wide openings.
+  std::vector<bool> on_skin(static_cast<std::size_t>(n), false), on_inner_lip(static_cast<std::size_t>(n), false);
+  for (int t = 0; t < mesh.triangle_count(); ++t)
+    for (int corner : mesh.triangles[static_cast<std::size_t>(t)]) {
+      if (mesh.parts[static_cast<std::size_t>(t)] == FacePart::kSkin) on_skin[static_cast<std::size_t>(corner)] = true;
+      if (mesh.parts[static_cast<std::size_t>(t)] == FacePart::kLipInner) on_inner_lip[static_cast<std::size_t>(corner)] = true;
+    }
+  const double mouth_line_y = 0.5 * (mesh.vertices[static_cast<std::size_t>(jaw.lower_lip_contour.front())].y() +
+                                     mesh.vertices[static_cast<std::size_t>(jaw.lower_lip_contour.back())].y());
+  for (int v = 0; v < n; ++v)
+    if (on_inner_lip[static_cast<std::size_t>(v)] && !on_skin[static_cast<std::size_t>(v)]) {
+      const Eigen::Vector3d& p = mesh.vertices[static_cast<std::size_t>(v)];
+      fixed[static_cast<std::size_t>(v)] = p.y() < mouth_line_y ? inner_ramp(p.x()) : 0.0;
+    }
   for (int v : jaw.lower_lip_outer_contour) fixed[static_cast<std::size_t>(v)] = outer_ramp(mesh.vertices[static_cast<std::size_t>(v)].x());
   for (int v : jaw.lower_lip_contour) fixed[static_cast<std::size_t>(v)] = inner_ramp(mesh.vertices[static_cast<std::size_t>(v)].x());
 
