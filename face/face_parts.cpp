@@ -1,5 +1,6 @@
 #include "face/face_parts.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -21,7 +22,8 @@ int AddVertex(FaceMesh& mesh, const Eigen::Vector3d& p) {
 
 }  // namespace
 
-void AddLipInnerSurface(FaceMesh& mesh, const std::vector<int>& mouth_loop, double end_z, double shrink, int rings) {
+void AddLipInnerSurface(FaceMesh& mesh, const std::vector<int>& mouth_loop, const std::function<double(double)>& end_z,
+                        double shrink, int rings) {
   Eigen::Vector3d centre = Eigen::Vector3d::Zero();
   for (int v : mouth_loop) centre += mesh.vertices[static_cast<std::size_t>(v)];
   centre /= static_cast<double>(mouth_loop.size());
@@ -33,7 +35,7 @@ void AddLipInnerSurface(FaceMesh& mesh, const std::vector<int>& mouth_loop, doub
     for (std::size_t k = 0; k < n; ++k) {
       const Eigen::Vector3d& p = mesh.vertices[static_cast<std::size_t>(mouth_loop[k])];
       Eigen::Vector3d end = centre + (1.0 - shrink) * (p - centre);
-      end.z() = end_z;
+      end.z() = end_z(end.x());
       current[k] = AddVertex(mesh, (1.0 - t) * p + t * end);
     }
     // The skin runs each boundary edge a → b; the strip uses it b → a, so orientations agree.
@@ -44,6 +46,12 @@ void AddLipInnerSurface(FaceMesh& mesh, const std::vector<int>& mouth_loop, doub
     }
     previous = std::move(current);
   }
+}
+
+double ToothArchFrontZ(const ToothArch& arch, double x) {
+  const double half_width = arch.radius_mm * std::sin(arch.half_angle_rad);
+  const double clamped = std::clamp(x, -half_width, half_width);
+  return arch.front_mm.z() - arch.radius_mm + std::sqrt(arch.radius_mm * arch.radius_mm - clamped * clamped);
 }
 
 VertexRange AddMouthBowl(FaceMesh& mesh, const Eigen::Vector3d& rim_centre, const Eigen::Vector3d& semi_axes) {

@@ -1,6 +1,7 @@
 #pragma once
 // The parts a talking head needs besides its skin, built as simple closed or open shells and
 // appended to a FaceMesh (preparation step, face_prepare.h). All sizes in mm, head frame.
+#include <functional>
 #include <vector>
 
 #include <Eigen/Core>
@@ -11,10 +12,11 @@
 namespace facecap::face {
 
 // The inner surface of the lips: `rings` rings of new vertices from the mouth-hole boundary
-// `mouth_loop` (as BoundaryLoops orients it) toward an end ring at depth `end_z`, drawn in toward
-// the mouth's centre by `shrink` (share of each point's distance from the centre), so it closes
-// into the mouth bowl. Part kLipInner, joined to the skin along the loop.
-void AddLipInnerSurface(FaceMesh& mesh, const std::vector<int>& mouth_loop, double end_z, double shrink, int rings);
+// `mouth_loop` (as BoundaryLoops orients it) toward an end ring at depth `end_z(x)` (x of the end
+// vertex), drawn in toward the mouth's centre by `shrink` (share of each point's distance from the
+// centre), so it closes into the mouth bowl. Part kLipInner, joined to the skin along the loop.
+void AddLipInnerSurface(FaceMesh& mesh, const std::vector<int>& mouth_loop, const std::function<double(double)>& end_z,
+                        double shrink, int rings);
 
 // The dark bowl behind the mouth: the back half of an ellipsoid with its open rim in the plane
 // z = rim_z, centred at (centre.x, centre.y), semi-axes `semi_axes` (x, y, depth). Part kMouthCavity.
@@ -31,6 +33,8 @@ struct ToothArch {
 // A curved slab of teeth; returns its vertices. `front_top` / `front_bottom` get the vertices in
 // the middle of the front face at its top and bottom edges (feature points 9.8–9.11).
 VertexRange AddToothArch(FaceMesh& mesh, const ToothArch& arch, int& front_top, int& front_bottom);
+// Depth of the arch's front face at x (clamped to the arch's ends).
+double ToothArchFrontZ(const ToothArch& arch, double x);
 
 // An eyeball of `radius_mm` around `centre` looking along +z: a pupil cap of `pupil_radius_mm`
 // (on the sphere) and an iris ring to `iris_radius_mm`, the rest white. `pupil_vertex` gets the

@@ -25,6 +25,7 @@ constexpr double kEyeballRadiusMm = 12.0;
 constexpr double kIrisRadiusMm = 6.0;
 constexpr double kPupilRadiusMm = 2.0;
 constexpr double kLidClearanceMm = 0.5;  // between the eyeball and the nearest skin
+constexpr double kUpperLipThicknessMm = 13.0;  // outer upper lip (8.1) to the incisors' front face
 
 double Round4(double value) { return std::round(value * 1e4) / 1e4 + 0.0; }  // + 0.0: no "-0.0000"
 Eigen::Vector3d Round4(const Eigen::Vector3d& v) { return {Round4(v.x()), Round4(v.y()), Round4(v.z())}; }
@@ -302,20 +303,28 @@ PreparedFace PrepareFace(const FaceMesh& source, const std::string& source_name)
   const double half_width = 0.5 * (mesh.vertices[static_cast<std::size_t>(mp::kLeftInnerCorner)].x() -
                                    mesh.vertices[static_cast<std::size_t>(mp::kRightInnerCorner)].x());
   const double rim_z = Round4(deepest - 2.0);
-  AddLipInnerSurface(mesh, mouth_loop, rim_z - 1.0, 0.2, 3);
-  const VertexRange cavity =
-      AddMouthBowl(mesh, Round4(Eigen::Vector3d(0.0, mouth_centre.y(), rim_z)), {half_width + 2.0, 16.0, 28.0});
-
-  // Teeth just behind the inner lips' end; upper incisal edge at the mouth line, lower behind it.
+  // Teeth: the upper incisors' front face lies a lip's thickness behind the outer upper lip's
+  // middle (8.1, landmark 0; soft-tissue upper lip thickness at the vermilion, 13 mm in adults),
+  // their edge 2 mm below the mouth line (what shows of them when the lips part); the lower
+  // incisors stand just behind the upper ones (their slab's thickness + 0.5 mm), their edge at the
+  // mouth line, 2 mm above the upper ones' (overbite). They stood behind the mouth bowl's rim,
+  // 16 mm behind the lips' contact line, and did not show.
   const double mouth_line = 0.5 * (top + bottom);
   ToothArch upper_arch;
-  upper_arch.front_mm = Round4(Eigen::Vector3d(0.0, mouth_line + 7.0, rim_z - 3.0));
-  upper_arch.height_mm = 7.5;
+  upper_arch.front_mm = Round4(Eigen::Vector3d(0.0, mouth_line + 7.0, mesh.vertices[mp::kUpperLipOuterMiddle].z() - kUpperLipThicknessMm));
+  upper_arch.height_mm = 9.0;
   ToothArch lower_arch = upper_arch;
   lower_arch.upper = false;
   lower_arch.radius_mm = 20.0;
-  lower_arch.front_mm = Round4(Eigen::Vector3d(0.0, mouth_line - 8.0, rim_z - 4.5));
-  lower_arch.height_mm = 7.0;
+  lower_arch.front_mm = Round4(Eigen::Vector3d(0.0, mouth_line - 8.0, upper_arch.front_mm.z() - upper_arch.thickness_mm - 0.5));
+  lower_arch.height_mm = 8.0;
+  // The inner lips end on the teeth (1 mm in front of the upper arch), or just inside the bowl's
+  // rim where the arch curves back behind it, so the bowl closes the mouth at the sides.
+  AddLipInnerSurface(
+      mesh, mouth_loop, [&](double x) { return Round4(std::max(rim_z - 1.0, ToothArchFrontZ(upper_arch, x) + 1.0)); }, 0.2, 3);
+  const VertexRange cavity =
+      AddMouthBowl(mesh, Round4(Eigen::Vector3d(0.0, mouth_centre.y(), rim_z)), {half_width + 2.0, 16.0, 28.0});
+
   AddToothArch(mesh, upper_arch, site.upper_teeth_top, site.upper_teeth_bottom);
   const VertexRange lower_teeth = AddToothArch(mesh, lower_arch, site.lower_teeth_top, site.lower_teeth_bottom);
   is_skin.resize(mesh.vertices.size(), false);

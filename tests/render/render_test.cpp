@@ -2,6 +2,7 @@
 // mouth darkens as the jaw opens, a smile changes the lip corners and not the forehead.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include <Eigen/Geometry>
@@ -133,12 +134,14 @@ TEST_F(FaceRendererTest, FrontViewShowsTheFaceTheRightWayRound) {
 TEST_F(FaceRendererTest, MouthDarkensAsTheJawOpens) {
   auto rng = Rng(2);
   const double open_jaw = std::uniform_real_distribution<double>(500.0, 800.0)(rng);
-  // The box between the inner lip middles, a third of the mouth wide.
+  // The box between the inner lip middles, a third of the mouth wide, below the upper incisors'
+  // edge (9.10), which shows when the lips part.
   const Eigen::Vector2d centre = 0.5 * (FeaturePixel(*renderer_, "2.2") + FeaturePixel(*renderer_, "2.3"));
   const double mouth_width = (FeaturePixel(*renderer_, "2.4") - FeaturePixel(*renderer_, "2.5")).norm();
   const int half = static_cast<int>(mouth_width / 6);
-  const render::PixelBox box{static_cast<int>(centre.x()) - half, static_cast<int>(centre.y()),
-                             static_cast<int>(centre.x()) + half, static_cast<int>(centre.y()) + half};
+  const int top = std::max(static_cast<int>(centre.y()), static_cast<int>(FeaturePixel(*renderer_, "9.10").y()) + 1);
+  const render::PixelBox box{static_cast<int>(centre.x()) - half, top, static_cast<int>(centre.x()) + half,
+                             static_cast<int>(centre.y()) + half};
   const double neutral = render::MeanLuma(Render({}), box);
   const double half_open = render::MeanLuma(Render({{3, 0.5 * open_jaw}}), box);
   const double open = render::MeanLuma(Render({{3, open_jaw}}), box);
