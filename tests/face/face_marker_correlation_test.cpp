@@ -59,18 +59,27 @@ struct Shortfall {
   const char* why;
 };
 constexpr Shortfall kShortfalls[] = {
-    // The lip sides sideways: the corners' stretch maps (radius 25 mm, shared with the raise) reach
-    // them at 0.74 (upper) and 0.94 (lower) of the corner's motion, the marker moves half of it. A
-    // 14 mm radius gives slope 1.1–1.5 but turns triangles over (face_validity_test).
-    {"8.5", 0, 0.96, 0.8, 2.5, "stretch maps reach the lip sides too far"},
-    {"8.6", 0, 0.96, 0.8, 2.5, "stretch maps reach the lip sides too far"},
-    {"8.7", 0, 0.96, 0.8, 2.5, "stretch maps reach the lip sides too far"},
-    {"8.8", 0, 0.96, 0.8, 2.5, "stretch maps reach the lip sides too far"},
-    // The chin boss's depth comes from depress_chin's slide and the jaw: 0.94, slope 1.47.
-    {"2.10", 2, 0.93, 0.8, 1.6, "chin boss depth from depress_chin's slide and the jaw"},
+    // The lip sides sideways: the inner and the outer corner's stretch maps (FAP 6 at 2.4 and 53 at
+    // 8.3, which the marker map drives from one marker) each reach the lip sides at 0.36–0.48 of
+    // the corner's motion and add up there (0.74 upper, 0.94 lower); the marker moves about half.
+    // The overlap sharing divides only where the sum exceeds 1. Sharing by the group's reach instead
+    // (each map × reach / sum, groups within 0.5 × the radius) gave the upper sides slope 1.06 but
+    // the lower 1.68, and took 8.3 y's slope to 1.06 (docs/face-model.md, "What holds").
+    {"8.5", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
+    {"8.6", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
+    {"8.7", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
+    {"8.8", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
+    // The chin boss's depth: thrust_jaw (the chin's measured depth, which includes the turn's swing
+    // back) moves the whole mandible, and the turn swings the boss back again: 0.94, slope 1.47.
+    // Placing the mandible so the chin ends at FAP 14 (translation = FAP 14 − the turn's swing at
+    // the chin) gives slope 0.93 but correlation 0.87: FAP 14's tracker noise (the chin marker's z
+    // correlates 0.93 with its own truth) is then most of what moves 2.10 in depth.
+    {"2.10", 2, 0.93, 0.8, 1.6, "chin boss depth: thrust_jaw's noise or the turn counted twice"},
     // The cheek (5.1 / 5.2) rises on the actor with the cheek lift only (0.6 of it); on the face
-    // lift_*_cheek (at 5.3, 30 mm above) barely reaches it and the corner raise's maps move it by
-    // 0.7 of the corner's height, which carries the jaw's drop and the smile.
+    // lift_*_cheek (at 5.3, 37 mm above along the skin) barely reaches it and the corner raise's
+    // maps move it by 0.7 of the corner's height, which carries the jaw's drop and the smile.
+    // Holding 5.1 in the corner raise's maps leaves it still (correlation 0.07): the cheek lift
+    // would need a radius of ~35 mm to reach it.
     {"5.1", 1, 0.84, 0.8, 2.2, "cheek height: the corner raise's maps carry it, not the cheek lift"},
     {"5.2", 1, 0.84, 0.8, 2.2, "cheek height: the corner raise's maps carry it, not the cheek lift"},
 };
