@@ -64,7 +64,8 @@ constexpr Shortfall kShortfalls[] = {
     // the corner's motion and add up there (0.74 upper, 0.94 lower); the marker moves about half.
     // The overlap sharing divides only where the sum exceeds 1. Sharing by the group's reach instead
     // (each map × reach / sum, groups within 0.5 × the radius) gave the upper sides slope 1.06 but
-    // the lower 1.68, and took 8.3 y's slope to 1.06 (docs/face-model.md, "What holds").
+    // the lower 1.68, and took 8.3 y's slope to 1.06; holding the sides in one map of the pair gave
+    // slope 1.07 on the upper sides but turned triangles over (docs/face-model.md, "What holds").
     {"8.5", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
     {"8.6", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
     {"8.7", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
