@@ -108,7 +108,7 @@ double SkinRadiusMm(int id) {
   if (id == 6 || id == 7 || id == 12 || id == 13 || (id >= 53 && id <= 54) || id == 59 || id == 60) return 25.0;  // lip corners
   if (id == 18) return 18.0;                                                                                  // chin boss
   if (id >= 19 && id <= 22) return 7.0;                                                                       // eyelids
-  if (id >= 31 && id <= 38) return 15.0;                                                                      // eyebrows (squeeze: SqueezeRadiusMm)
+  if (id >= 31 && id <= 38) return 15.0;  // eyebrows (squeeze's own: SqueezeRadiusMm)
   if (id == 39 || id == 40) return 25.0;                                                                      // cheek puff
   if (id == 41 || id == 42) return 20.0;                                                                      // cheek bones
   if (id == 61 || id == 62) return 8.0;                                                                       // nostrils
@@ -311,12 +311,14 @@ PreparedFace PrepareFace(const FaceMesh& source, const std::string& source_name)
   // 16 mm behind the lips' contact line, and did not show.
   const double mouth_line = 0.5 * (top + bottom);
   ToothArch upper_arch;
-  upper_arch.front_mm = Round4(Eigen::Vector3d(0.0, mouth_line + 7.0, mesh.vertices[mp::kUpperLipOuterMiddle].z() - kUpperLipThicknessMm));
+  const double upper_lip_z = mesh.vertices[static_cast<std::size_t>(mp::kUpperLipOuterMiddle)].z();
+  upper_arch.front_mm = Round4(Eigen::Vector3d(0.0, mouth_line + 7.0, upper_lip_z - kUpperLipThicknessMm));
   upper_arch.height_mm = 9.0;
   ToothArch lower_arch = upper_arch;
   lower_arch.upper = false;
   lower_arch.radius_mm = 20.0;
-  lower_arch.front_mm = Round4(Eigen::Vector3d(0.0, mouth_line - 8.0, upper_arch.front_mm.z() - upper_arch.thickness_mm - 0.5));
+  lower_arch.front_mm =
+      Round4(Eigen::Vector3d(0.0, mouth_line - 8.0, upper_arch.front_mm.z() - upper_arch.thickness_mm - 0.5));
   lower_arch.height_mm = 8.0;
   // The inner lips end on the teeth (1 mm in front of the upper arch), or just inside the bowl's
   // rim where the arch curves back behind it, so the bowl closes the mouth at the sides.

@@ -63,7 +63,9 @@ void ShareOverlaps(std::vector<WeightMap>& maps, const std::vector<int>& group_o
                    int vertex_count);
 
 // The mandible's weight per vertex: harmonic on the surface (edge weights 1/length) with the
-// rig's fixed values (RigJaw), 1 on the lower teeth, a smooth step across the mouth bowl's hinge.
+// rig's fixed values (RigJaw), 1 on the lower teeth, a smooth step across the mouth bowl's hinge;
+// the inner lips' surface behind the contours takes its contour's value (0 above the mouth line,
+// the lower contour's ramp at the same x below), so it moves down as a sheet.
 // Throws Error when a part of the surface touches no fixed value (the system is singular).
 // With `carry_lower_lip` false the lower lip is fixed to 0 like the upper one: the weight of
 // thrust_jaw, which must not push the lower lip forward (push_b_lip measures that, absolutely).
