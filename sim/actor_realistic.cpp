@@ -170,6 +170,50 @@ void RealisticActorOptions::Check() const {
               gesture_lead_max_s, "must be in [gesture_lead_min_s, 0.2]");
   CheckOption(in(gesture_jitter_s, 0, 0.05), "realistic actor", "gesture_jitter_s", gesture_jitter_s, "must be in [0, 0.05]");
   aligner.Check();
+  session.Check();
+}
+
+void SessionVariationOptions::Check() const {
+  auto in = [](double value, double lo, double hi) { return std::isfinite(value) && value >= lo && value <= hi; };
+  CheckOption(in(reglue_mm, 0, 10), "session variation", "reglue_mm", reglue_mm, "must be in [0, 10]");
+  CheckOption(in(energy_spread, 0, 0.5), "session variation", "energy_spread", energy_spread, "must be in [0, 0.5]");
+  CheckOption(in(rate_spread, 0, 0.5), "session variation", "rate_spread", rate_spread, "must be in [0, 0.5]");
+  CheckOption(in(posture_spread, 0, 0.5), "session variation", "posture_spread", posture_spread, "must be in [0, 0.5]");
+  CheckOption(in(slide_spread, 0, 0.9), "session variation", "slide_spread", slide_spread, "must be in [0, 0.9]");
+}
+
+SessionVariation DrawSessionVariation(const SessionVariationOptions& options, int markers, std::mt19937_64& rng) {
+  options.Check();
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  SessionVariation variation;
+  variation.reference_session = false;
+  for (int m = 0; m < markers; ++m) {
+    Eigen::Vector3d offset;  // uniform in the unit ball, as the first gluing (sim/actor.cpp)
+    do offset = Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+    while (offset.squaredNorm() > 1.0);
+    variation.marker_shift_mm.push_back(options.reglue_mm * offset);
+  }
+  variation.energy = 1.0 + options.energy_spread * unit(rng);
+  variation.rate = 1.0 + options.rate_spread * unit(rng);
+  for (double& scale : variation.posture_scale) scale = 1.0 + options.posture_spread * unit(rng);
+  for (double* scale : {&variation.forehead_raise_scale, &variation.forehead_lower_scale,
+                        &variation.forehead_squeeze_scale, &variation.ear_scale})
+    *scale = 1.0 + options.slide_spread * unit(rng);
+  return variation;
+}
+
+void ApplySessionVariation(const SessionVariation& variation, RealisticActor& actor, core::MarkerLayout& layout) {
+  if (variation.reference_session) return;
+  for (std::size_t e = 0; e < actor.posture.size(); ++e)
+    for (double& mm : actor.posture[e]) mm *= variation.posture_scale[e];
+  RealisticActorOptions& o = actor.options;
+  o.forehead_slide_raise = std::min(1.0, o.forehead_slide_raise * variation.forehead_raise_scale);
+  o.forehead_slide_lower = std::min(1.0, o.forehead_slide_lower * variation.forehead_lower_scale);
+  o.forehead_slide_squeeze = std::min(1.0, o.forehead_slide_squeeze * variation.forehead_squeeze_scale);
+  o.ear_slide_jaw = std::min(1.0, o.ear_slide_jaw * variation.ear_scale);
+  actor.session = variation;
+  for (std::size_t m = 0; m < layout.markers.size() && m < variation.marker_shift_mm.size(); ++m)
+    if (layout.markers[m].neutral_mm) *layout.markers[m].neutral_mm += variation.marker_shift_mm[m];
 }
 
 std::vector<double> DrawGestureShifts(std::size_t boundaries, const RealisticActorOptions& options, std::mt19937_64& rng) {

@@ -50,6 +50,19 @@ const char* ActionName(int action);
 
 using ActionVector = std::array<double, kActionCount>;
 
+// What differs between two sessions of one actor (the identity — side gains, lag, movement
+// amplitudes, posture directions, face size — stays): drawn per session from the session seed when
+// the actor seed differs from it (`simulate --actor-seed`; docs/simulator.md, "Sessions of one
+// actor"). The session whose seed is the actor seed is that actor's reference session: no variation.
+struct SessionVariationOptions {
+  double reglue_mm = 2.0;        // every marker re-glued: its neutral position moves uniformly within a ball of this radius
+  double energy_spread = 0.10;   // the day's articulation gain × 1 ± this
+  double rate_spread = 0.08;     // the day's speaking rate × 1 ± this
+  double posture_spread = 0.10;  // each emotion's posture amplitude × 1 ± this (its direction kept)
+  double slide_spread = 0.20;    // each skin-slide gain (forehead raise, lower, squeeze; ear) × 1 ± this, kept ≤ 1
+  void Check() const;
+};
+
 struct RealisticActorOptions {
   double asymmetry_max = 0.30;        // per left/right pair: gains 1 ± a, |a| drawn from [0.08, asymmetry_max]
   double side_lag_max_s = 0.012;      // right side lags (or leads) the left by up to this
@@ -73,9 +86,18 @@ struct RealisticActorOptions {
   double gesture_jitter_s = 0.015;
   // The realistic session's forced aligner: a real one's mistakes besides its jitter.
   AlignerErrorOptions aligner;
+  SessionVariationOptions session;  // between sessions of one actor
   void Check() const;
 };
 
+// One session's departures from the actor as drawn (truth/session.json → session_variation).
+struct SessionVariation {
+  bool reference_session = true;                 // the actor's own seed: everything below is neutral
+  std::vector<Eigen::Vector3d> marker_shift_mm;  // per layout marker, head frame (empty: none)
+  double energy = 1.0, rate = 1.0;
+  std::array<double, 7> posture_scale{1, 1, 1, 1, 1, 1, 1};  // per core::Emotion
+  double forehead_raise_scale = 1.0, forehead_lower_scale = 1.0, forehead_squeeze_scale = 1.0, ear_scale = 1.0;
+};
 // This actor, drawn once per session: asymmetry, timing lag, postures, movement amplitudes.
 struct RealisticActor {
   RealisticActorOptions options;
@@ -83,8 +105,14 @@ struct RealisticActor {
   double right_lag_s = 0.0;
   ActionVector background_mm{};       // σ of each action's independent movement
   std::array<ActionVector, 7> posture{};  // per core::Emotion, mm at intensity 1 (side gains applied)
+  SessionVariation session;           // this session's departures (energy and rate apply per utterance)
 };
 RealisticActor MakeRealisticActor(const RealisticActorOptions& options, std::mt19937_64& rng);
+
+SessionVariation DrawSessionVariation(const SessionVariationOptions& options, int markers, std::mt19937_64& rng);
+// Scales the actor's postures and slide gains, sets its session energy and rate, and moves the
+// layout's neutral positions (the actor's layout, whose FAPU stay the identity's: the face is the same).
+void ApplySessionVariation(const SessionVariation& variation, RealisticActor& actor, core::MarkerLayout& layout);
 
 // One utterance's emotion as a process. Times are take time (s from frame 0).
 struct UtteranceEmotion {

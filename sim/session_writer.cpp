@@ -197,6 +197,29 @@ nlohmann::ordered_json RealisticActorJson(const RealisticActor& realistic) {
   return json;
 }
 
+// What this session of the actor changed (docs/session-layout.md, truth/session.json): absent in
+// the actor's reference session (actor seed = seed), where nothing varied.
+nlohmann::ordered_json SessionVariationJson(const RealisticActor& realistic, const core::MarkerLayout& layout,
+                                            const SimulationOptions& options) {
+  const SessionVariation& v = realistic.session;
+  nlohmann::ordered_json json;
+  json["actor_seed"] = options.actor_seed.value_or(options.seed);
+  json["energy"] = v.energy;
+  json["rate"] = v.rate;
+  nlohmann::ordered_json postures, shifts;
+  for (core::Emotion emotion : core::kAllEmotions) postures[core::ToString(emotion)] = v.posture_scale[static_cast<std::size_t>(emotion)];
+  json["posture_scale"] = postures;
+  json["slide_scale"] = {{"forehead_raise", v.forehead_raise_scale}, {"forehead_lower", v.forehead_lower_scale},
+                         {"forehead_squeeze", v.forehead_squeeze_scale}, {"ear_jaw", v.ear_scale}};
+  const RealisticActorOptions& o = realistic.options;
+  json["slide_gain"] = {{"forehead_raise", o.forehead_slide_raise}, {"forehead_lower", o.forehead_slide_lower},
+                        {"forehead_squeeze", o.forehead_slide_squeeze}, {"ear_jaw", o.ear_slide_jaw}};
+  for (std::size_t m = 0; m < v.marker_shift_mm.size() && m < layout.markers.size(); ++m)
+    shifts[layout.markers[m].name] = {v.marker_shift_mm[m].x(), v.marker_shift_mm[m].y(), v.marker_shift_mm[m].z()};
+  json["marker_shift_mm"] = shifts;
+  return json;
+}
+
 void WriteTake(const SimulationOptions& options, const Actor& actor, const SimulatedTake& take,
                const SessionClock& clock) {
   const fs::path take_dir = options.out_dir / "takes" / take.id;
@@ -286,6 +309,8 @@ void WriteSimulatedSession(const SimulationOptions& options, const core::Session
                                        {"actor_scale", actor.scale},
                                        {"actor_proportions", {actor.proportions.x(), actor.proportions.y(), actor.proportions.z()}}};
   if (realistic) session_truth["realistic_actor"] = RealisticActorJson(*realistic);
+  if (realistic && !realistic->session.reference_session)
+    session_truth["session_variation"] = SessionVariationJson(*realistic, actor.layout, options);
   WriteJson(options.out_dir / "truth" / "session.json", session_truth);
 
   for (std::size_t i = 0; i < takes.size(); ++i) {

@@ -34,6 +34,7 @@ std::uint64_t MixSeed(std::uint64_t seed, std::uint64_t index) {
 // streams — and every file of a default simulation — stay as they were.
 constexpr std::uint64_t kRealisticSalt = 0x5EA1157AC7012345ULL;
 constexpr std::uint64_t kGestureTimingSalt = 0x6E57C0DE71A1ULL;  // the realistic actor's gesture clock
+constexpr std::uint64_t kSessionVariationSalt = 0xDA7E5E55104EULL;  // the day's departures from the actor
 
 struct Context {
   const SimulationOptions* options;
@@ -70,6 +71,8 @@ void SimulateTake(const Context& context, std::size_t index, SimulatedTake& take
   EmotionStyle style = EmotionStyle::For(take.emotion);
   if (context.realistic) {
     take.realistic.emotion = DrawUtteranceEmotion(take.emotion, context.realistic->options, actor_rng);
+    take.realistic.emotion.rate_factor *= context.realistic->session.rate;  // the day's tempo and energy
+    take.realistic.emotion.articulation_factor *= context.realistic->session.energy;
     style = BlendedStyle(take.realistic.emotion);
   }
   core::SpeechOptions speech;
@@ -211,15 +214,28 @@ SimulationSummary Simulate(const SimulationOptions& options, const JobControl& j
   job.Report("prepare", 0.0);
 
   std::mt19937_64 session_rng(options.seed);
-  const Actor actor = MakeActor(layout, options.actor, session_rng);
+  Actor actor = MakeActor(layout, options.actor, session_rng);  // advances the session stream as it always did
+  const std::uint64_t actor_seed = options.actor_seed.value_or(options.seed);
+  if (actor_seed != options.seed) {
+    // The same draw from a fresh stream of the actor seed: the identity of session "actor_seed".
+    std::mt19937_64 identity_rng(actor_seed);
+    actor = MakeActor(layout, options.actor, identity_rng);
+  }
+  std::optional<RealisticActor> realistic;
+  if (options.actor_model == ActorModel::kRealistic) {
+    std::mt19937_64 actor_rng(MixSeed(actor_seed ^ kRealisticSalt, ~0ULL));
+    realistic = MakeRealisticActor(options.realistic, actor_rng);
+    if (actor_seed != options.seed) {
+      std::mt19937_64 day_rng(MixSeed(options.seed ^ kSessionVariationSalt, ~0ULL));
+      ApplySessionVariation(DrawSessionVariation(options.realistic.session, actor.layout.size(), day_rng), *realistic,
+                            actor.layout);
+    }
+  }
   const core::FapMap fap_map = core::FapMap::Load(map_file, actor.layout, actor.fapu);
   const FaceShapeBasis basis(actor.layout);
   Context context{&options, &actor, &visemes, &fap_map, &basis, &espeak, {}};
-  std::optional<RealisticActor> realistic;
   std::optional<ActionBasis> action_basis;
-  if (options.actor_model == ActorModel::kRealistic) {
-    std::mt19937_64 actor_rng(MixSeed(options.seed ^ kRealisticSalt, ~0ULL));
-    realistic = MakeRealisticActor(options.realistic, actor_rng);
+  if (realistic) {
     action_basis.emplace(actor.layout);
     context.realistic = &*realistic;
     context.action_basis = &*action_basis;
@@ -253,7 +269,7 @@ SimulationSummary Simulate(const SimulationOptions& options, const JobControl& j
   core::SessionInfo info;
   info.name = options.out_dir.filename().string();
   info.date = "2026-12-12";
-  info.actor = "simulated actor (seed " + std::to_string(options.seed) + ")";
+  info.actor = "simulated actor (seed " + std::to_string(actor_seed) + ")";
   info.tracker = kSimulatorTracker;
   info.marker_rate_hz = options.rate_hz;
   info.marker_layout = "layout.json";
@@ -268,6 +284,7 @@ SimulationSummary Simulate(const SimulationOptions& options, const JobControl& j
   info.extra["articulation"] = ToString(options.articulation);
   info.extra["seed"] = std::to_string(options.seed);
   if (realistic) info.extra["actor"] = ToString(options.actor_model);
+  if (actor_seed != options.seed) info.extra["actor_seed"] = std::to_string(actor_seed);
   job.Report("write", 0.9);
   if (replaces_earlier) RemoveSessionData(options.out_dir);
   WriteSimulatedSession(options, info, actor, takes, clock, audio, job, realistic ? &*realistic : nullptr);

@@ -5,6 +5,7 @@
 // the ground truth beside them, and what a forced aligner would give.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,11 @@ struct SimulationOptions {
   int sentences = 75;  // the first N prompts
   std::vector<core::Emotion> emotions{core::kAllEmotions.begin(), core::kAllEmotions.end()};
   std::uint64_t seed = 1;
+  // The actor's identity (face size, marker placement, and the realistic actor's asymmetry, lag,
+  // postures, movement amplitudes) comes from this seed; unset = `seed`, one actor per session as
+  // before. Sessions with one actor seed and different seeds are one person on different days: with
+  // the realistic actor each such session varies by `realistic.session` (docs/simulator.md).
+  std::optional<std::uint64_t> actor_seed;
   ArticulationModel articulation = ArticulationModel::kSecondOrder;
   double rate_hz = 60.0;
   bool unlabelled = false;  // also write markers_unlabelled.c3d per take

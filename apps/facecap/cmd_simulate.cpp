@@ -1,6 +1,7 @@
 // facecap simulate --out DIR [...]: a simulated recording session with ground truth
 // (docs/session-layout.md). Every option is checked before any work starts.
 #include <cstdio>
+#include <optional>
 #include <sstream>
 
 #include "apps/facecap/cli_common.h"
@@ -34,6 +35,7 @@ void AddSimulateCommand(CLI::App& app) {
                      sync = "pulses", actor = "simple";
     int sentences = 75;
     std::uint64_t seed = 1;
+    std::optional<std::uint64_t> actor_seed;
     double rate = 60, noise = 0.2;
     bool unlabelled = false, quiet = false, force = false;
   };
@@ -42,6 +44,10 @@ void AddSimulateCommand(CLI::App& app) {
   command->add_option("--sentences", args->sentences, "Number of prompt sentences (the first N)")->capture_default_str();
   command->add_option("--emotions", args->emotions, "all, or a list such as neutral,happy,sad")->capture_default_str();
   command->add_option("--seed", args->seed, "Seed: the same seed gives byte-identical marker files")->capture_default_str();
+  command->add_option("--actor-seed", args->actor_seed,
+                      "Seed of the actor's identity (default: --seed). One actor seed with several --seed values is "
+                      "one person recorded on several days; with --actor realistic each such session varies "
+                      "(markers re-glued, energy, rate, posture amplitudes, skin slide; docs/simulator.md)");
   command->add_option("--articulation", args->articulation, "second-order or cohen-massaro")
       ->check(CLI::IsMember({"second-order", "cohen-massaro"}))
       ->capture_default_str();
@@ -73,6 +79,7 @@ void AddSimulateCommand(CLI::App& app) {
     options.sentences = args->sentences;
     options.emotions = ParseEmotions(args->emotions);
     options.seed = args->seed;
+    options.actor_seed = args->actor_seed;
     sim::ParseArticulationModel(args->articulation, options.articulation);
     sim::ParseActorModel(args->actor, options.actor_model);
     options.rate_hz = args->rate;
