@@ -124,6 +124,11 @@ Eigen::Matrix3d RotationFromHeadAngles(double yaw, double pitch, double roll) {
 }
 
 HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, const HeadFrameOptions& options) {
+  return RunHeadFrame(take, context, options, nullptr);
+}
+
+HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, const HeadFrameOptions& options,
+                              const HeadFrameSessionModel* session_model) {
   options.Check();
   if (!take.lab.point_unit.empty() && take.lab.point_unit != "mm")
     Fail(take, "marker positions are in '" + take.lab.point_unit + "', expected mm; convert the take first");
@@ -214,7 +219,7 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
 
   if (options.slide_handling && !valid_frames.empty()) {
     detail::SlideInput input{&lab, &context.layout, refs.take_index, refs.neutral, std::move(accepted),
-                             &take.head_pose, &take.head_residual_mm};
+                             &take.head_pose, &take.head_residual_mm, session_model};
     const detail::SlideReport slide = detail::HandleSlidingReferences(
         input, {options.slide_window_s, options.slide_threshold, options.slide_smoothing_s, options.anchor_max_spread_mm,
                 options.min_references});
@@ -225,6 +230,8 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
     summary.slide_refitted_frames = slide.refitted_frames;
     summary.slide_dropped_samples = slide.dropped_samples;
     summary.anchors = slide.anchors;
+    summary.session_anchors = slide.session_anchors;
+    summary.quiet_frames = slide.quiet;
   }
   for (std::int64_t f : valid_frames) residuals.push_back(take.head_residual_mm[static_cast<std::size_t>(f)]);
 
@@ -283,6 +290,7 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
                                  {"slide_refitted_frames", summary.slide_refitted_frames},
                                  {"slide_dropped_samples", SlideDroppedJson(summary)},
                                  {"anchors", summary.anchors},
+                                 {"session_anchors", summary.session_anchors},
                                  {"angles", "yaw/pitch/roll relative to the take's median pose"}});
   return summary;
 }

@@ -6,7 +6,6 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/QR>
-
 #include "prep/head_frame_fit.h"
 
 namespace facecap::prep::detail {
@@ -183,6 +182,9 @@ SlideReport HandleSlidingReferences(const SlideInput& input, const SlideOptions&
     sliding[static_cast<std::size_t>(f)] = !agree;
     report.sliding_frames += agree ? 0 : 1;
   }
+  report.quiet.assign(static_cast<std::size_t>(frames), false);
+  for (Eigen::Index f = 0; f < frames; ++f)
+    report.quiet[static_cast<std::size_t>(f)] = !std::isnan(pose(f, 0)) && !sliding[static_cast<std::size_t>(f)];
   if (report.sliding_frames == 0) return report;
 
   // Anchors: facial markers whose distances to at least two references hold (RMS about their
@@ -211,10 +213,20 @@ SlideReport HandleSlidingReferences(const SlideInput& input, const SlideOptions&
     if (spreads.size() < 2) continue;
     std::sort(spreads.begin(), spreads.end());
     if (spreads[1] > options.anchor_max_spread_mm) continue;
-    Eigen::MatrixXd coefficients;  // row 0: the model position
-    if (!ModelPosition(track, pose, smoothed_reference_pairs, coefficients)) continue;
-    const Eigen::Vector3d centre = coefficients.row(0).transpose();
-    report.anchors.push_back(input.layout->markers[static_cast<std::size_t>(m)].name);
+    // A model given from outside (HeadFrameSessionModel) places the anchor; otherwise the take's
+    // own regression does.
+    const std::string& name = input.layout->markers[static_cast<std::size_t>(m)].name;
+    const HeadFrameSessionModel::Marker* given = input.session_model ? input.session_model->Find(name) : nullptr;
+    Eigen::Vector3d centre;
+    if (given) {
+      centre = given->position_mm;
+      ++report.session_anchors;
+    } else {
+      Eigen::MatrixXd coefficients;  // row 0: the model position
+      if (!ModelPosition(track, pose, smoothed_reference_pairs, coefficients)) continue;
+      centre = coefficients.row(0).transpose();
+    }
+    report.anchors.push_back(name);
     report.anchor_spread_mm.push_back(spreads[1]);
     tracks.push_back(std::move(track));
     model.push_back(centre);
@@ -299,3 +311,77 @@ SlideReport HandleSlidingReferences(const SlideInput& input, const SlideOptions&
 }
 
 }  // namespace facecap::prep::detail
+
+namespace facecap::prep {
+namespace {
+
+// Fewest quiet frames of a marker in one take before that take's median counts.
+constexpr std::int64_t kMinQuietFramesPerTake = 20;
+
+// Median of values weighted by weights (the smallest value whose cumulative weight reaches half).
+double WeightedMedian(std::vector<std::pair<double, double>> value_weight) {
+  std::sort(value_weight.begin(), value_weight.end());
+  double total = 0.0;
+  for (const auto& [value, weight] : value_weight) total += weight;
+  double cumulative = 0.0;
+  for (const auto& [value, weight] : value_weight)
+    if ((cumulative += weight) >= 0.5 * total) return value;
+  return value_weight.empty() ? detail::kNaN : value_weight.back().first;
+}
+
+}  // namespace
+
+const HeadFrameSessionModel::Marker* HeadFrameSessionModel::Find(const std::string& name) const {
+  for (const auto& marker : markers)
+    if (marker.name == name) return &marker;
+  return nullptr;
+}
+
+void HeadFrameModelBuilder::Add(const std::string& take_id, const core::Take& head, const std::vector<bool>& quiet,
+                                const core::MarkerLayout& layout) {
+  std::vector<std::pair<std::string, TakeMedian>> medians;
+  std::int64_t quiet_count = 0;
+  for (bool q : quiet) quiet_count += q ? 1 : 0;
+  std::vector<double> axis[3];
+  for (int m : layout.IndicesWithRole(core::MarkerRole::kFacial)) {
+    const std::string& name = layout.markers[static_cast<std::size_t>(m)].name;
+    const int column = head.FindMarker(name);
+    if (column < 0) continue;
+    for (auto& values : axis) values.clear();
+    for (std::int64_t f = 0; f < head.frame_count() && f < static_cast<std::int64_t>(quiet.size()); ++f) {
+      if (!quiet[static_cast<std::size_t>(f)] || !head.IsPresent(f, column) || (head.flags(f, column) & core::kInvalid))
+        continue;
+      const Eigen::Vector3d p = head.Position(f, column).cast<double>();
+      if (!p.allFinite()) continue;
+      for (int k = 0; k < 3; ++k) axis[k].push_back(p[k]);
+    }
+    const auto count = static_cast<std::int64_t>(axis[0].size());
+    if (count < kMinQuietFramesPerTake) continue;
+    TakeMedian median{{detail::Median(axis[0]), detail::Median(axis[1]), detail::Median(axis[2])}, count};
+    medians.emplace_back(name, median);
+  }
+  std::lock_guard lock(mutex_);
+  take_frames_[take_id] = head.frame_count();
+  quiet_frames_ += quiet_count;
+  for (auto& [name, median] : medians) per_marker_[name].push_back(median);
+}
+
+HeadFrameSessionModel HeadFrameModelBuilder::Build() const {
+  std::lock_guard lock(mutex_);
+  HeadFrameSessionModel model;
+  model.take_frames = take_frames_;
+  model.quiet_frames = quiet_frames_;
+  for (const auto& [name, takes] : per_marker_) {
+    HeadFrameSessionModel::Marker marker{name, Eigen::Vector3d::Zero(), 0, static_cast<int>(takes.size())};
+    for (int k = 0; k < 3; ++k) {
+      std::vector<std::pair<double, double>> values;
+      for (const auto& take : takes) values.emplace_back(take.position[k], static_cast<double>(take.frames));
+      marker.position_mm[k] = WeightedMedian(std::move(values));
+    }
+    for (const auto& take : takes) marker.quiet_frames += take.frames;
+    model.markers.push_back(std::move(marker));
+  }
+  return model;
+}
+
+}  // namespace facecap::prep

@@ -22,6 +22,8 @@
 // foreheads) are then indistinguishable from the two that did not. A take whose brows never rest
 // leaves the anchors' model to an extrapolation, the weakest part (docs/head-frame.md gives figures).
 #include <cstdint>
+#include <map>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -29,6 +31,50 @@
 
 #include "core/marker_layout.h"
 #include "core/take.h"
+
+namespace facecap::prep {
+
+// Head-frame positions of facial markers given to the slide handling from outside the take, to
+// place its anchors instead of the take's own extrapolation (docs/head-frame.md, "Session
+// anchors"). HeadFrameModelBuilder learns one from a session's quiet frames — the planned fix for
+// takes whose brows never rest; measured, it does worse than the take's own extrapolation on the
+// realistic actor (each utterance's resting face moves the anchors between takes), so prep does
+// not use it. The tests also pass the true positions, to measure what better anchors would give.
+struct HeadFrameSessionModel {
+  struct Marker {
+    std::string name;
+    Eigen::Vector3d position_mm = Eigen::Vector3d::Zero();  // head frame
+    std::int64_t quiet_frames = 0;                          // frames it was seen in
+    int takes = 0;                                          // takes it was seen in
+  };
+  std::vector<Marker> markers;
+  std::map<std::string, std::int64_t> take_frames;  // the takes it was learned from (id → frames)
+  std::int64_t quiet_frames = 0;                    // quiet frames over all takes
+  const Marker* Find(const std::string& name) const;
+};
+
+// Collects takes after RunHeadFrame (thread-safe Add), then Build()s the model: per marker and
+// axis, the median over takes of each take's quiet-frame median, weighted by its quiet frames.
+class HeadFrameModelBuilder {
+ public:
+  // `quiet`: per frame of take.head, true where the frame is valid and no reference slid
+  // (HeadFrameSummary::quiet_frames). A marker counts in a take with at least 20 quiet frames of it.
+  void Add(const std::string& take_id, const core::Take& head, const std::vector<bool>& quiet,
+           const core::MarkerLayout& layout);
+  HeadFrameSessionModel Build() const;
+
+ private:
+  struct TakeMedian {
+    Eigen::Vector3d position;
+    std::int64_t frames;
+  };
+  mutable std::mutex mutex_;
+  std::map<std::string, std::vector<TakeMedian>> per_marker_;
+  std::map<std::string, std::int64_t> take_frames_;
+  std::int64_t quiet_frames_ = 0;
+};
+
+}  // namespace facecap::prep
 
 namespace facecap::prep::detail {
 
@@ -48,6 +94,9 @@ struct SlideInput {
   Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic> accepted;  // frames × references: used by the per-frame fit
   Eigen::MatrixXd* pose = nullptr;             // frames × 12 lab_from_head (R row-major, t); NaN rows invalid (in/out)
   std::vector<double>* residual_mm = nullptr;  // per-frame RMS fit residual (in/out)
+  // When given, an anchor's model position is the one given (its own regression only for markers
+  // the model lacks).
+  const HeadFrameSessionModel* session_model = nullptr;
 };
 
 struct SlideReport {
@@ -59,6 +108,8 @@ struct SlideReport {
   std::vector<std::string> anchors;           // facial markers used as anchors
   std::vector<double> anchor_spread_mm;       // their distance spread to the second-stillest reference
   std::vector<std::int64_t> changed;          // frames whose pose was replaced
+  std::vector<bool> quiet;                    // per frame: valid, and every reference pair agrees
+  int session_anchors = 0;                    // anchors placed by the session model
 };
 
 // Rewrites the pose (and the residual, now over the refit's points) of the frames it corrects,
