@@ -73,7 +73,7 @@ struct HeadFrameSummary {
   std::int64_t slide_refitted_frames = 0;      // … corrected by a refit on the points that agree
   std::vector<std::int64_t> slide_dropped_samples;  // per reference (reference_names order)
   std::vector<std::string> anchors;            // facial markers that arbitrated
-  int session_anchors = 0;                     // … of them placed by the session model
+  int session_anchors = 0;                     // … of them placed by a given HeadFrameSessionModel
   std::vector<bool> quiet_frames;              // per frame: valid and no reference slid (HeadFrameModelBuilder)
 };
 
@@ -97,8 +97,9 @@ Eigen::Matrix3d RotationFromHeadAngles(double yaw, double pitch, double roll);
 // layout has fewer than 3 reference markers with neutral positions, when they are collinear, when
 // the take's point unit is not mm, or when no frame has enough agreeing references.
 HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, const HeadFrameOptions& options);
-// The same with the session's slide-free model (prep/head_frame_slide.h): anchors are placed where
-// the session's quiet frames put them instead of by the take's own extrapolation. Null = as above.
+// The same with anchor positions given from outside the take (prep/head_frame_slide.h: learned
+// from a session's quiet frames by HeadFrameModelBuilder, or the truth in tests): the anchors the
+// model names are placed there instead of by the take's own extrapolation. Null = as above.
 HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, const HeadFrameOptions& options,
                               const HeadFrameSessionModel* session_model);
 

@@ -109,7 +109,7 @@ struct SlideReport {
   std::vector<double> anchor_spread_mm;       // their distance spread to the second-stillest reference
   std::vector<std::int64_t> changed;          // frames whose pose was replaced
   std::vector<bool> quiet;                    // per frame: valid, and every reference pair agrees
-  int session_anchors = 0;                    // anchors placed by the session model
+  int session_anchors = 0;                    // anchors placed by input.session_model
 };
 
 // Rewrites the pose (and the residual, now over the refit's points) of the frames it corrects,
