@@ -9,16 +9,18 @@
 
 namespace facecap::train {
 
-namespace {
-
-// Everything of a plan that follows from its segments, rows and times.
-void Complete(UtterancePlan& plan) {
+UtterancePlan UtterancePlan::Make(std::vector<core::Segment> segments, std::vector<std::int64_t> rows, double fps) {
+  UtterancePlan plan;
+  plan.segments = std::move(segments);
+  plan.rows = std::move(rows);
   for (const auto& s : plan.segments) plan.classes.push_back(s.viseme);
   std::sort(plan.classes.begin(), plan.classes.end());
   plan.classes.erase(std::unique(plan.classes.begin(), plan.classes.end()), plan.classes.end());
   for (const auto& s : plan.segments)
     plan.segment_block.push_back(static_cast<int>(
         std::lower_bound(plan.classes.begin(), plan.classes.end(), s.viseme) - plan.classes.begin()));
+  plan.times_s.resize(plan.rows.size());
+  for (std::size_t k = 0; k < plan.rows.size(); ++k) plan.times_s[k] = static_cast<double>(plan.rows[k]) / fps;
   plan.ordered = true;
   for (std::size_t i = 1; i < plan.segments.size(); ++i)
     plan.ordered = plan.ordered && plan.segments[i].start_s >= plan.segments[i - 1].start_s &&
@@ -52,31 +54,7 @@ void Complete(UtterancePlan& plan) {
       plan.segment_end_time[s] = end;
     }
   }
-}
-
-}  // namespace
-
-UtterancePlan UtterancePlan::Make(std::vector<core::Segment> segments, std::vector<std::int64_t> rows, double fps) {
-  UtterancePlan plan;
-  plan.segments = std::move(segments);
-  plan.rows = std::move(rows);
-  plan.times_s.resize(plan.rows.size());
-  for (std::size_t k = 0; k < plan.rows.size(); ++k) plan.times_s[k] = static_cast<double>(plan.rows[k]) / fps;
-  Complete(plan);
   return plan;
-}
-
-UtterancePlan UtterancePlan::Part(std::int64_t first_time, std::int64_t end_time, std::size_t first_segment,
-                                  std::size_t end_segment) const {
-  UtterancePlan part;
-  part.segments.assign(segments.begin() + static_cast<std::ptrdiff_t>(first_segment),
-                       segments.begin() + static_cast<std::ptrdiff_t>(end_segment));
-  part.rows.assign(rows.begin() + first_time, rows.begin() + end_time);
-  part.times_s.assign(times_s.begin() + first_time, times_s.begin() + end_time);
-  part.negligible_log_weight = negligible_log_weight;
-  part.single_precision = single_precision;
-  Complete(part);
-  return part;
 }
 
 namespace {
@@ -158,8 +136,7 @@ class SegmentLanes {
 // kept for c when its log-dominance at the point of c nearest to τᵢ is within
 // plan.negligible_log_weight of floor_c; the scan outward stops once i is below every floor
 // further out.
-std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan& plan, const double* const* blocks,
-                                                             double cut) {
+std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan& plan, const double* const* blocks) {
   const std::size_t n = plan.segments.size();
   if (n == 0) return {};
   const std::vector<SegmentTerms> terms = Terms(plan, blocks);
@@ -218,6 +195,7 @@ std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan
   for (std::size_t c = n; c-- > 0;) lowest_after[c] = std::min(floor[c], c + 1 < n ? lowest_after[c + 1] : floor[c]);
   for (std::size_t c = 0; c < n; ++c) lowest_before[c] = std::min(floor[c], c > 0 ? lowest_before[c - 1] : floor[c]);
   std::vector<std::pair<std::size_t, std::size_t>> ranges(n);
+  const double cut = plan.negligible_log_weight;
   float chunk[kChunk], scratch[kChunk];
   // Segment i at the times [times, times + count): the next chunk of a long scan.
   const auto chunk_at = [&](const SegmentTerms& term, const double* times, std::size_t count) {
@@ -289,59 +267,18 @@ std::vector<std::pair<std::size_t, std::size_t>> ReachRanges(const UtterancePlan
 // Per segment c, the segments i whose range [lo_i, hi_i] includes c.
 std::vector<std::vector<int>> Reach(const UtterancePlan& plan, const double* const* blocks) {
   std::vector<std::vector<int>> reach(plan.segments.size());
-  const auto ranges = ReachRanges(plan, blocks, plan.negligible_log_weight);
+  const auto ranges = ReachRanges(plan, blocks);
   for (std::size_t i = 0; i < ranges.size(); ++i)
     for (std::size_t c = ranges[i].first; c <= ranges[i].second; ++c) reach[c].push_back(static_cast<int>(i));
   return reach;
 }
 
-// Per window, the run of segments whose reach range meets one of the window's territories.
-std::vector<std::pair<std::size_t, std::size_t>> WindowSegments(const UtterancePlan& plan, const double* const* blocks,
-                                                                const std::vector<PlanWindow>& windows, double cut) {
-  const auto ranges = ReachRanges(plan, blocks, cut);
-  std::vector<std::pair<std::size_t, std::size_t>> out;
-  for (const PlanWindow& w : windows) {
-    const auto c0 = static_cast<std::size_t>(plan.time_segment[static_cast<std::size_t>(w.first_time)]);
-    const auto c1 = static_cast<std::size_t>(plan.time_segment[static_cast<std::size_t>(w.end_time - 1)]);
-    std::size_t first = c0, last = c1;
-    for (std::size_t i = 0; i < ranges.size(); ++i)
-      if (ranges[i].first <= c1 && ranges[i].second >= c0) {
-        first = std::min(first, i);
-        last = std::max(last, i);
-      }
-    out.emplace_back(first, last + 1);
-  }
-  return out;
-}
-
 }  // namespace
-
-std::vector<PlanWindow> WindowsOf(const UtterancePlan& plan, const double* const* blocks, std::int64_t window_times,
-                                  double cut) {
-  const auto times = static_cast<std::int64_t>(plan.rows.size());
-  if (!plan.covered || window_times <= 0 || times == 0) return {{0, times, 0, plan.segments.size()}};
-  std::vector<PlanWindow> windows;
-  for (std::int64_t t = 0; t < times; t += window_times) windows.push_back({t, std::min(times, t + window_times), 0, 0});
-  const auto segments = WindowSegments(plan, blocks, windows, std::max(cut, plan.negligible_log_weight));
-  for (std::size_t w = 0; w < windows.size(); ++w) {
-    windows[w].first_segment = segments[w].first;
-    windows[w].end_segment = segments[w].second;
-  }
-  return windows;
-}
-
-bool WindowsHold(const UtterancePlan& plan, const double* const* blocks, const std::vector<PlanWindow>& windows) {
-  if (windows.size() == 1 && windows[0].first_segment == 0 && windows[0].end_segment == plan.segments.size()) return true;
-  const auto segments = WindowSegments(plan, blocks, windows, plan.negligible_log_weight);
-  for (std::size_t w = 0; w < windows.size(); ++w)
-    if (segments[w].first < windows[w].first_segment || segments[w].second > windows[w].end_segment) return false;
-  return true;
-}
 
 ValueRuns ReachedRuns(const UtterancePlan& plan, const double* const* blocks) {
   ValueRuns runs;
   if (!plan.covered) return runs;
-  const auto ranges = ReachRanges(plan, blocks, plan.negligible_log_weight);
+  const auto ranges = ReachRanges(plan, blocks);
   runs.first.resize(ranges.size());
   runs.length.resize(ranges.size());
   for (std::size_t i = 0; i < ranges.size(); ++i) {

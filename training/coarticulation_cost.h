@@ -59,30 +59,7 @@ struct UtterancePlan {
   std::vector<std::int64_t> segment_first_time, segment_end_time;
   // Builds the plan; requires CheckSegments to pass.
   static UtterancePlan Make(std::vector<core::Segment> segments, std::vector<std::int64_t> rows, double fps);
-  // The plan of times [first_time, end_time) with only segments [first_segment, end_segment)
-  // (same cut-off and precision): a window of this one (see PlanWindow).
-  UtterancePlan Part(std::int64_t first_time, std::int64_t end_time, std::size_t first_segment,
-                     std::size_t end_segment) const;
 };
-
-// A run of consecutive plan times and the run of segments whose dominance can matter there. Its
-// residuals as one Ceres block (UtterancePlan::Part) depend only on the classes of those
-// segments, where a block per utterance depends on every class of the utterance: the Jacobian a
-// window hands Ceres is a fraction of the size and its normal equations a smaller fraction still.
-struct PlanWindow {
-  std::int64_t first_time = 0, end_time = 0;
-  std::size_t first_segment = 0, end_segment = 0;
-};
-// Cuts a covered plan into windows of `window_times` plan times (the last may be shorter) and
-// gives each the smallest run of segments holding every segment that the pruning, with cut-off
-// `cut` (>= the plan's own for a margin), keeps for some time of the window at `blocks`. A plan
-// that is not covered, or window_times = 0, gives one window of everything.
-std::vector<PlanWindow> WindowsOf(const UtterancePlan& plan, const double* const* blocks, std::int64_t window_times,
-                                  double cut);
-// Whether every window still holds every segment the pruning keeps for its times at `blocks` (at
-// the plan's own cut-off): then the windows' residuals are the utterance's, to the pruning's own
-// tolerance. Parameters move during a fit; when this fails the windows must be rebuilt.
-bool WindowsHold(const UtterancePlan& plan, const double* const* blocks, const std::vector<PlanWindow>& windows);
 
 // z(t_k) for every time of the plan and (optionally) the derivatives: `jacobians[b]` (times ×
 // kClassBlockSize, row-major) for block b of plan.classes, zeroed here first; null entries are

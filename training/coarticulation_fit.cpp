@@ -7,19 +7,17 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <optional>
-#include <utility>
 
 #include "core/error.h"
 #include "core/options.h"
-#include "training/coarticulation_fit_problem.h"
 
 namespace facecap::train {
 namespace {
 
 constexpr const char* kOwner = "fit";
 
-using Blocks = ClassBlocks;
+// Parameter blocks of every class, [T, log A, log θ, log φ, α] each.
+using Blocks = std::vector<std::array<double, kClassBlockSize>>;
 
 std::vector<const double*> BlocksOf(const UtterancePlan& plan, const Blocks& blocks) {
   std::vector<const double*> out;
@@ -46,6 +44,44 @@ double BlocksRmse(const Blocks& blocks, const std::vector<FitData>& data) {
   return count > 0 ? std::sqrt(sum / static_cast<double>(count)) : 0.0;
 }
 
+// Weak priors towards the initial values: on the target (weight `target_weight`, score units, as
+// if a few hundredths of a frame sat at the least-squares start) and on log A, log θ, log φ and
+// α (weight `shape_weight`). A class whose segments are always out-dominated by their neighbours
+// has almost no gradient; without the prior its target drifts without bound along that flat
+// direction and explodes on new sentences where the class does get weight.
+struct Prior {
+  double target_weight;
+  double shape_weight;
+  std::array<double, kClassBlockSize> centre;
+  double Weight(int j) const { return j == 0 ? target_weight : shape_weight; }
+  void operator()(const double* p, double* r) const {
+    for (int j = 0; j < kClassBlockSize; ++j) r[j] = Weight(j) * (p[j] - centre[static_cast<std::size_t>(j)]);
+  }
+};
+
+class PriorCost final : public ceres::SizedCostFunction<kClassBlockSize, kClassBlockSize> {
+ public:
+  explicit PriorCost(Prior prior) : prior_(prior) {}
+  bool Evaluate(double const* const* p, double* r, double** j) const override {
+    prior_(p[0], r);
+    if (j && j[0]) {
+      std::fill_n(j[0], kClassBlockSize * kClassBlockSize, 0.0);
+      for (int row = 0; row < kClassBlockSize; ++row) j[0][row * kClassBlockSize + row] = prior_.Weight(row);
+    }
+    return true;
+  }
+  double Cost(const double* p) const {
+    std::array<double, kClassBlockSize> r{};
+    prior_(p, r.data());
+    double c = 0;
+    for (double v : r) c += 0.5 * v * v;
+    return c;
+  }
+
+ private:
+  Prior prior_;
+};
+
 // The objective in the quasi-Newton method's unbounded variables: per class [T, log A, u_θ, u_φ,
 // u_α] with log θ = b + softplus(u_θ) (likewise φ) for the reach bound b = MinimumLogRate (the
 // identity when unbounded) and α = lo + (hi − lo)·σ(u_α). Values and gradients come from the
@@ -53,7 +89,7 @@ double BlocksRmse(const Blocks& blocks, const std::vector<FitData>& data) {
 // squares and priors under the same bounds.
 class UnboundedObjective final : public ceres::FirstOrderFunction {
  public:
-  UnboundedObjective(FitProblem& problem, std::vector<double*> order, double min_log_rate)
+  UnboundedObjective(ceres::Problem& problem, std::vector<double*> order, double min_log_rate)
       : problem_(problem), order_(std::move(order)), min_log_rate_(min_log_rate) {}
 
   static double Alpha(double u) {
@@ -97,7 +133,7 @@ class UnboundedObjective final : public ceres::FirstOrderFunction {
     ceres::Problem::EvaluateOptions evaluate;
     evaluate.parameter_blocks = order_;
     std::vector<double> g;
-    if (!problem_.problem().Evaluate(evaluate, cost, nullptr, gradient ? &g : nullptr, nullptr)) return false;
+    if (!problem_.Evaluate(evaluate, cost, nullptr, gradient ? &g : nullptr, nullptr)) return false;
     if (gradient)
       for (std::size_t i = 0; i < g.size(); ++i) {
         const int j = static_cast<int>(i % kClassBlockSize);
@@ -115,7 +151,7 @@ class UnboundedObjective final : public ceres::FirstOrderFunction {
   int NumParameters() const override { return static_cast<int>(order_.size()) * kClassBlockSize; }
 
  private:
-  FitProblem& problem_;  // rebuilt in place when its windows stop holding (the same objective)
+  ceres::Problem& problem_;
   std::vector<double*> order_;
   double min_log_rate_;
 };
@@ -132,17 +168,12 @@ class EarlyStopping final : public ceres::IterationCallback {
   // Called first at every iteration (the quasi-Newton method brings its variables to the blocks).
   void SetBeforeEach(std::function<void()> sync) { sync_ = std::move(sync); }
 
-  // A Levenberg–Marquardt solve resumed after its windows were rebuilt counts on from `offset`;
-  // its iteration 0 is the point the last one ended at, already recorded.
-  void StartRound(int offset) { offset_ = offset; }
-
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
     if (sync_) sync_();
-    fit_.iterations = offset_ + summary.iteration;
+    fit_.iterations = summary.iteration;
     if (summary.iteration > 0 && !summary.step_is_successful) return ceres::SOLVER_CONTINUE;
-    if (summary.iteration == 0 && offset_ > 0) return ceres::SOLVER_CONTINUE;
     IterationRecord record;
-    record.iteration = offset_ + summary.iteration;
+    record.iteration = summary.iteration;
     const double data_cost = std::max(0.0, summary.cost - prior_cost_());
     record.train_rmse = std::sqrt(2.0 * data_cost / static_cast<double>(train_count_));
     record.heldout_rmse = BlocksRmse(live_, heldout_);
@@ -172,38 +203,9 @@ class EarlyStopping final : public ceres::IterationCallback {
   ComponentFit& fit_;
   Blocks best_;
   std::function<void()> sync_;
-  int offset_ = 0;
   double best_rmse_ = 0.0;
   int stale_ = 0;
   bool stopped_ = false;
-};
-
-// After every successful iteration: whether the windows still hold at the live parameters. The
-// quasi-Newton method rebuilds them in place (its objective stays the same function); a
-// Levenberg–Marquardt solve has to end, and FitComponent resumes it on the rebuilt problem with
-// the trust region it had.
-class WindowGuard final : public ceres::IterationCallback {
- public:
-  WindowGuard(FitProblem& problem, bool rebuild_in_place) : problem_(problem), in_place_(rebuild_in_place) {}
-  ceres::CallbackReturnType operator()(const ceres::IterationSummary& summary) override {
-    radius_ = summary.trust_region_radius;
-    if (summary.iteration == 0 || !summary.step_is_successful || problem_.Holds()) return ceres::SOLVER_CONTINUE;
-    if (in_place_) {
-      problem_.Rebuild();
-      return ceres::SOLVER_CONTINUE;
-    }
-    rebuild_ = true;
-    return ceres::SOLVER_TERMINATE_SUCCESSFULLY;
-  }
-  // Whether the last solve ended for a rebuild (and resets it), and the trust region it ended with.
-  bool TakeRebuild() { return std::exchange(rebuild_, false); }
-  double radius() const { return radius_; }
-
- private:
-  FitProblem& problem_;
-  bool in_place_;
-  bool rebuild_ = false;
-  double radius_ = 0.0;
 };
 
 void CheckData(const std::vector<FitData>& data, int class_count, const char* what) {
@@ -238,7 +240,6 @@ void FitOptions::Check() const {
   CheckOption(std::log(initial_rate) > MinimumLogRate(max_reach_s), kOwner, "initial_rate", initial_rate,
               "must be above the reach bound's minimum rate " + std::to_string(std::exp(MinimumLogRate(max_reach_s))) +
                   " for max_reach_s = " + std::to_string(max_reach_s));
-  CheckOption(window_times >= 0, kOwner, "window_times", window_times, "must be >= 0 (0 = one block per utterance)");
   CheckOption(threads >= 1, kOwner, "threads", threads, "must be >= 1");
 }
 
@@ -335,28 +336,56 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
   Blocks blocks(static_cast<std::size_t>(class_count));
   for (int v = 0; v < class_count; ++v) ToBlock(targets[static_cast<std::size_t>(v)], start, blocks[static_cast<std::size_t>(v)].data());
 
+  ceres::Problem::Options problem_options;
+  problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  for (const FitData& d : train) {
+    std::vector<double*> pointers;
+    for (int v : d.plan->classes) pointers.push_back(blocks[static_cast<std::size_t>(v)].data());
+    problem.AddResidualBlock(new CohenMassaroUtteranceCost(d.plan, d.values.data()), nullptr, pointers);
+  }
+  std::vector<const PriorCost*> priors;
   const double min_log_rate = MinimumLogRate(options.max_reach_s);
-  std::vector<std::optional<ClassPrior>> priors(static_cast<std::size_t>(class_count));
-  for (const FitData& d : train)  // unseen in training: nothing to fit, no block
-    for (int v : d.plan->classes)
-      priors[static_cast<std::size_t>(v)] = ClassPrior{options.prior_weight, options.prior_weight * rms, blocks[static_cast<std::size_t>(v)]};
-  FitProblem problem(train, blocks, std::move(priors), min_log_rate, options.window_times);
+  for (int v = 0; v < class_count; ++v) {
+    double* block = blocks[static_cast<std::size_t>(v)].data();
+    if (!problem.HasParameterBlock(block)) continue;  // unseen in training: nothing to fit
+    auto* prior = new PriorCost(Prior{options.prior_weight, options.prior_weight * rms, blocks[static_cast<std::size_t>(v)]});
+    priors.push_back(prior);
+    problem.AddResidualBlock(prior, nullptr, block);
+    problem.SetParameterLowerBound(block, 4, core::kMinDominanceAlpha);
+    problem.SetParameterUpperBound(block, 4, core::kMaxDominanceAlpha);
+    if (std::isfinite(min_log_rate)) {
+      problem.SetParameterLowerBound(block, 2, min_log_rate);
+      problem.SetParameterLowerBound(block, 3, min_log_rate);
+    }
+  }
+  const auto prior_cost = [&] {
+    double c = 0.0;
+    std::size_t i = 0;
+    for (int v = 0; v < class_count; ++v) {
+      const double* block = blocks[static_cast<std::size_t>(v)].data();
+      if (problem.HasParameterBlock(const_cast<double*>(block))) c += priors[i++]->Cost(block);
+    }
+    return c;
+  };
 
-  EarlyStopping stopping(blocks, heldout, train_count, [&problem] { return problem.PriorCost(); }, options, progress, fit);
+  EarlyStopping stopping(blocks, heldout, train_count, prior_cost, options, progress, fit);
   bool failed = false, no_convergence = false;
   std::string message;
   if (options.method == FitOptions::Method::kQuasiNewton) {
-    auto* objective = new UnboundedObjective(problem, problem.ParameterBlocks(), min_log_rate);
+    std::vector<double*> order;
+    for (auto& b : blocks)
+      if (problem.HasParameterBlock(b.data())) order.push_back(b.data());
+    auto* objective = new UnboundedObjective(problem, order, min_log_rate);
     std::vector<double> x = objective->FromBlocks();
     stopping.SetBeforeEach([objective, &x] { objective->ToBlocks(x.data()); });
-    WindowGuard guard(problem, true);
     ceres::GradientProblem gradient_problem(objective);  // takes ownership
     ceres::GradientProblemSolver::Options solver;
     solver.line_search_direction_type = ceres::BFGS;
     solver.max_num_iterations = options.max_iterations;
     solver.function_tolerance = options.function_tolerance;
     solver.update_state_every_iteration = true;
-    solver.callbacks = {&stopping, &guard};
+    solver.callbacks.push_back(&stopping);
     solver.logging_type = ceres::SILENT;
     ceres::GradientProblemSolver::Summary summary;
     ceres::Solve(solver, gradient_problem, x.data(), &summary);
@@ -367,35 +396,21 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
     ceres::Solver::Options solver;
     solver.minimizer_type = ceres::TRUST_REGION;
     solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    // Each window touches only the classes reaching it, so the normal equations are assembled
-    // block-sparse.
+    // Each utterance touches only its own classes' blocks, so the normal equations are assembled
+    // block-sparse (about a third of the dense work for typical sentences).
     solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+    solver.max_num_iterations = options.max_iterations;
     solver.function_tolerance = options.function_tolerance;
     solver.num_threads = options.threads;
-    solver.update_state_every_iteration = true;  // the callbacks read the live parameters
-    WindowGuard guard(problem, false);
-    solver.callbacks = {&stopping, &guard};
+    solver.update_state_every_iteration = true;  // the callback reads the live parameters
+    solver.callbacks.push_back(&stopping);
     solver.logging_type = ceres::SILENT;
-    // Rounds: a solve that ends because the windows no longer hold resumes on rebuilt ones, from
-    // the same point, trust region and iteration count.
-    for (;;) {
-      solver.max_num_iterations = options.max_iterations - fit.iterations;
-      ceres::Solver::Summary summary;
-      ceres::Solve(solver, &problem.problem(), &summary);
-      failed = summary.termination_type == ceres::FAILURE;
-      no_convergence = summary.termination_type == ceres::NO_CONVERGENCE;
-      message = summary.message;
-      if (failed || !guard.TakeRebuild()) break;
-      if (fit.iterations >= options.max_iterations) {
-        no_convergence = true;
-        break;
-      }
-      problem.Rebuild();
-      stopping.StartRound(fit.iterations);
-      solver.initial_trust_region_radius = guard.radius();
-    }
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    failed = summary.termination_type == ceres::FAILURE;
+    no_convergence = summary.termination_type == ceres::NO_CONVERGENCE;
+    message = summary.message;
   }
-  fit.problem_builds = problem.builds();
 
   blocks = stopping.best();
   fit.parameters = ToParameters(blocks);

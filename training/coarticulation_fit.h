@@ -46,14 +46,10 @@ struct FitOptions {
   // reach 4 s at α = 0.5, 2 s at α = 1, 1.2 s at α = 4). 4 s from the paper-scale measurements
   // (docs/model.md, "Reach"): 1 s cost 3 % held-out error in every emotion. 0 = unbounded.
   double max_reach_s = 4.0;
-  // Plan times (fit frames) per residual block: each utterance is cut into windows of this many,
-  // each a block over only the classes whose dominance reaches it (FitProblem). 0 = one block
-  // per utterance, as before the windows; the objective is the same either way.
-  int window_times = 0;
   int threads = 1;                 // Ceres threads for this one problem
   // Throws OptionsError naming the field: max_iterations >= 1, patience >= 1, initial_rate > 0
   // and inside the reach bound, initial_alpha in [kMinDominanceAlpha, kMaxDominanceAlpha],
-  // prior_weight >= 0, function_tolerance > 0, max_reach_s >= 0, window_times >= 0, threads >= 1.
+  // prior_weight >= 0, function_tolerance > 0, max_reach_s >= 0, threads >= 1.
   void Check() const;
 };
 
@@ -84,7 +80,6 @@ struct ComponentFit {
   int best_iteration = 0;
   int iterations = 0;                          // solver iterations run
   std::string stop_reason;
-  int problem_builds = 0;                      // 1 + window rebuilds (parameters that came to reach further)
   double seconds = 0.0;
   // Classes with training frames: the only ones the fit could learn.
   bool Fitted(int v) const { return frames_per_class[static_cast<std::size_t>(v)] > 0; }

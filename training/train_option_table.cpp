@@ -43,10 +43,6 @@ OptionTable<FitOptions> FitTable() {
         "Longest dominance reach: each class's dominance must fall by e^-12 within this distance of its "
         "segment centre (a lower bound on theta and phi, exact at alpha = 0.5; 0 = unbounded)")
       .Unit("s").AtLeast(0);
-  t.Add("window_times", &FitOptions::window_times, "--window-frames",
-        "Fit frames per least-squares block: each block depends only on the classes reaching it (0 = one block "
-        "per utterance; the objective is the same)")
-      .AtLeast(0);
   return t;
 }
 
