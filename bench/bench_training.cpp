@@ -10,6 +10,7 @@
 #include <map>
 #include <numeric>
 #include <random>
+#include <string>
 
 #include <sys/resource.h>
 
@@ -61,23 +62,45 @@ std::vector<facecap::train::Model>& PaperModels() {
   return models;
 }
 
+// Trains the emotions one after another (each emotion's 10 component fits still share the worker
+// pool), so that CPU and wall time can be given per emotion as well as in total.
 void Train(benchmark::State& state, const facecap::prep::Corpus& corpus, std::vector<facecap::train::Model>* keep,
            const facecap::train::TrainOptions& options = {}) {
   double frames = 0, iterations = 0, heldout = 0, at_limit = 0, early = 0, components = 0, cpu = 0, fit_seconds = 0;
   double worst_reach = 0, long_reach = 0, sides = 0;
   for (auto _ : state) {
-    const double cpu_start = ProcessCpuSeconds();
-    auto models = facecap::train::TrainModels(corpus, options);
-    cpu = ProcessCpuSeconds() - cpu_start;
+    std::vector<facecap::train::Model> models;
+    cpu = 0;
+    const std::vector<std::string> emotions = options.emotions.empty() ? corpus.Emotions() : options.emotions;
+    for (const auto& emotion : emotions) {
+      auto one = options;
+      one.emotions = {emotion};
+      const double cpu_start = ProcessCpuSeconds();
+      const auto wall_start = std::chrono::steady_clock::now();
+      auto trained = facecap::train::TrainModels(corpus, one);
+      const double emotion_cpu = ProcessCpuSeconds() - cpu_start;
+      cpu += emotion_cpu;
+      if (emotions.size() > 1) {
+        state.counters["cpu_s_" + emotion] = emotion_cpu;
+        state.counters["wall_s_" + emotion] =
+            std::chrono::duration<double>(std::chrono::steady_clock::now() - wall_start).count();
+      }
+      for (auto& m : trained) models.push_back(std::move(m));
+    }
     frames = iterations = heldout = at_limit = early = components = fit_seconds = worst_reach = long_reach = sides = 0;
+    std::string label;  // the stop reasons, per emotion and component
     for (const auto& m : models) {
       frames += static_cast<double>(m.training.train_frames);
       heldout += m.training.validation_rmse_fapu / static_cast<double>(models.size());
       state.counters["heldout_" + m.emotion] = m.training.validation_rmse_fapu;
+      double emotion_iterations = 0;
+      std::string stops;  // per component: e = early stopping, i = iteration limit, c = converged
       for (const auto& c : m.components) {
         iterations += c.iterations;
+        emotion_iterations += c.iterations;
         at_limit += c.stop_reason.starts_with("iteration limit") ? 1 : 0;
         early += c.stop_reason.starts_with("early stopping") ? 1 : 0;
+        stops += c.stop_reason.starts_with("early stopping") ? 'e' : c.stop_reason.starts_with("iteration limit") ? 'i' : 'c';
         fit_seconds += c.seconds;
         ++components;
         // How far the fitted classes' dominance reaches (falls by kSynthesisLogWeight).
@@ -92,7 +115,12 @@ void Train(benchmark::State& state, const facecap::prep::Corpus& corpus, std::ve
           }
         }
       }
+      if (models.size() > 1) {
+        state.counters["iterations_" + m.emotion] = emotion_iterations;
+        label += (label.empty() ? "" : " ") + m.emotion + ":" + stops;
+      }
     }
+    if (!label.empty()) state.SetLabel(label);
     state.counters["models"] = static_cast<double>(models.size());
     if (keep) *keep = std::move(models);
   }
