@@ -19,6 +19,7 @@
 #include "prep/head_frame.h"
 #include "prep/identify.h"
 #include "prep/labels_stage.h"
+#include "prep/marker_artefacts.h"
 #include "prep/pipeline.h"
 #include "prep/pipeline_options.h"
 #include "prep/sync_stage.h"
@@ -126,6 +127,15 @@ void RunLocalStages(PrepTake& take, TakeReport& report, const SessionContext& co
     report.stages["identify"] = {{"ghosts_rejected", s.ghosts_rejected}, {"labelled_samples", s.labelled_samples},
                                  {"swaps_repaired", s.swaps_repaired}};
   });
+  // Marker artefacts (jumps, label swaps, spikes) are repaired first, as part of the head stage:
+  // the head frame fits the references of every frame, and a jump or a spike there would move it.
+  if (options.marker_artefacts.enabled)
+    run(Stage::kHeadFrame, [&] {
+      const MarkerArtefactSummary s = RunMarkerArtefacts(take, context, options.marker_artefacts);
+      report.stages["artefacts"] = {{"jumps", s.jumps}, {"jump_frames", s.jump_frames}, {"swaps", s.swaps},
+                                    {"swap_frames", s.swap_frames}, {"spikes", s.spikes},
+                                    {"spike_samples", s.spike_samples}, {"changed_samples", s.changed_samples}};
+    });
   if (context.face_layout)
     run(Stage::kHeadFrame, [&] {
       const HeadFrameSummary s = RunHeadFrame(take, context, options.head_frame);

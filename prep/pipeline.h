@@ -20,6 +20,7 @@
 #include "prep/head_frame.h"
 #include "prep/identify.h"
 #include "prep/labels_stage.h"
+#include "prep/marker_artefacts.h"
 #include "prep/sync_stage.h"
 #include "prep/prep_take.h"
 
@@ -58,6 +59,7 @@ struct PrepOptions {
   std::vector<std::string> take_ids;
   // Each stage's own options.
   IdentifyOptions identify;
+  MarkerArtefactOptions marker_artefacts;  // jumps, swaps, spikes: repaired first in the head stage
   HeadFrameOptions head_frame;
   GapFillOptions gap_fill;                 // threads stays 1: prep's takes already run side by side
   // The filter's cut-off is lowered to 0.4 × a take's rate where it would reach Nyquist.

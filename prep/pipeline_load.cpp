@@ -34,6 +34,7 @@ void PrepOptions::Check() const {
     CheckOption(seen.insert(id).second, "prep", "take_ids", id, "is named twice");
   }
   identify.Check();
+  marker_artefacts.Check();
   head_frame.Check();
   gap_fill.Check();
   filter.Check();

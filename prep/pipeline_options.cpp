@@ -52,6 +52,44 @@ OptionTable<HeadFrameOptions> HeadFrameTable() {
   return t;
 }
 
+OptionTable<MarkerArtefactOptions> MarkerArtefactTable() {
+  using O = MarkerArtefactOptions;
+  OptionTable<O> t;
+  t.Add("enabled", &O::enabled, "--marker-artefacts",
+        "Before the head frame, repair whole-face jumps and label swaps and turn spikes into gaps "
+        "(--no-marker-artefacts keeps the markers as recorded)");
+  t.Add("repair_jumps", &O::repair_jumps, "--repair-jumps",
+        "Remove the common rigid motion of frames where every marker jumped together (a calibration bump)");
+  t.Add("jump_max_frames", &O::jump_max_frames, "--jump-max-frames", "Longest whole-face jump looked for")
+      .Unit("frames").AtLeast(1).AtMost(30);
+  t.Add("jump_min_mm", &O::jump_min_mm, "--jump-min",
+        "RMS displacement of the markers by the common motion that counts as a jump").Unit("mm").Above(0);
+  t.Add("jump_k", &O::jump_k, "--jump-k",
+        "A jump's steps in and out stand this many robust scales above the frame-to-frame motion's wobble").Above(0);
+  t.Add("jump_min_share", &O::jump_min_share, "--jump-min-share",
+        "Share of the markers the common motion must explain (the rest may move on the face)").Above(0).AtMost(1);
+  t.Add("repair_swaps", &O::repair_swaps, "--repair-label-swaps",
+        "Exchange back the labels of two markers between two boundaries where both trajectories get smoother so");
+  t.Add("swap_max_distance_mm", &O::swap_max_distance_mm, "--swap-max-distance",
+        "Only markers closer than this at a boundary are swap candidates").Unit("mm").Above(0);
+  t.Add("swap_margin_k", &O::swap_margin_k, "--swap-margin",
+        "Both trajectories must improve by this many noise scales (or swap_min_gain_mm) at a boundary").Above(0);
+  t.Add("swap_min_gain_mm", &O::swap_min_gain_mm, "--swap-min-gain",
+        "Smallest improvement of both trajectories at a swap boundary").Unit("mm").Above(0);
+  t.Add("swap_max_frames", &O::swap_max_frames, "--swap-max-frames",
+        "A swap boundary without a second one within this many frames is left as recorded").Unit("frames").AtLeast(1);
+  t.Add("remove_spikes", &O::remove_spikes, "--remove-spikes",
+        "Turn short runs far from the prediction of their neighbours on both sides into gaps");
+  t.Add("spike_max_frames", &O::spike_max_frames, "--spike-max-frames", "Longest spike looked for")
+      .Unit("frames").AtLeast(1).AtMost(30);
+  t.Add("spike_k", &O::spike_k, "--spike-k",
+        "A spike sample is this many robust noise scales (times the prediction's noise gain) off").Above(0);
+  t.Add("spike_min_mm", &O::spike_min_mm, "--spike-min", "… and at least this far off").Unit("mm").AtLeast(0);
+  t.Add("support_k", &O::support_k, "--artefact-support-k",
+        "The neighbours either side must fit their own smooth curve within this many noise scales (RMS)").Above(0);
+  return t;
+}
+
 OptionTable<FilterOptions> FilterTable() {
   OptionTable<FilterOptions> t;
   t.Add("order", &FilterOptions::order, "--filter-order",
@@ -166,6 +204,7 @@ OptionTable<PrepOptions> BuildPrepTable() {
         "corpus is then written only to a destination named explicitly");
   t.Add("threads", &PrepOptions::threads, "--threads", "Worker threads (0 = every core)").AtLeast(0);
   t.Nest("identify", &PrepOptions::identify, IdentifyTable());
+  t.Nest("marker_artefacts", &PrepOptions::marker_artefacts, MarkerArtefactTable());
   t.Nest("head_frame", &PrepOptions::head_frame, HeadFrameTable());
   t.Nest("gap_fill", &PrepOptions::gap_fill, GapFillOptionTable());
   t.Nest("filter", &PrepOptions::filter, FilterTable());

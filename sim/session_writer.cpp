@@ -230,6 +230,10 @@ void WriteTake(const SimulationOptions& options, const Actor& actor, const Simul
                                        {"swapped_to", track.tail_marker >= 0 ? nlohmann::ordered_json(actor.layout.markers[static_cast<std::size_t>(track.tail_marker)].name) : nlohmann::ordered_json(nullptr)},
                                        {"swap_frame", track.switch_frame}});
   }
+  if (options.actor_model == ActorModel::kRealistic) {
+    tracker["artefacts"] = TrackerArtefactOptionTable().ToJson(options.artefacts);
+    io::WriteFileAtomically(truth_dir / "artefacts.csv", ArtefactsCsv(take.artefacts, actor.layout, first));
+  }
   WriteJson(truth_dir / "tracker.json", tracker);
   if (options.articulation == ArticulationModel::kCohenMassaro)
     WriteJson(truth_dir / "cohen_massaro.json", CohenMassaroJson(take));

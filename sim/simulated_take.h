@@ -11,6 +11,7 @@
 #include "sim/articulation.h"
 #include "sim/head_motion.h"
 #include "sim/sync_signal.h"
+#include "sim/tracker_artefacts.h"
 #include "sim/tracker_model.h"
 
 namespace facecap::sim {
@@ -29,6 +30,7 @@ struct SimulatedTake {
   RealisticTruth realistic;          // the realistic actor only (present = false otherwise)
   core::Take markers;                // what the tracker recorded (labelled)
   TrackerLog tracker_log;
+  std::vector<ArtefactRecord> artefacts;  // realistic actor only (truth/<take>/artefacts.csv)
   core::Take unlabelled;             // when asked for
   std::vector<TrackTruth> unlabelled_truth;
 

@@ -34,6 +34,7 @@ std::uint64_t MixSeed(std::uint64_t seed, std::uint64_t index) {
 // streams — and every file of a default simulation — stay as they were.
 constexpr std::uint64_t kRealisticSalt = 0x5EA1157AC7012345ULL;
 constexpr std::uint64_t kGestureTimingSalt = 0x6E57C0DE71A1ULL;  // the realistic actor's gesture clock
+constexpr std::uint64_t kArtefactSalt = 0xA27EFAC75ULL;           // the realistic session's tracker artefacts
 
 struct Context {
   const SimulationOptions* options;
@@ -113,6 +114,13 @@ void SimulateTake(const Context& context, std::size_t index, SimulatedTake& take
   occlusion.yaw_rad = yaw;
   take.tracker_log = ApplyTracker(take.markers, occlusion, options.tracker, rng);
   if (options.unlabelled) take.unlabelled = MakeUnlabelled(take.markers, options.tracker, rng, &take.unlabelled_truth);
+  // A real labelled export's artefacts (sim/tracker_artefacts.h), realistic actor only and from a
+  // stream of their own; the unlabelled stream above has its own ghosts and swaps instead.
+  if (context.realistic) {
+    std::mt19937_64 artefact_rng(MixSeed(options.seed ^ kArtefactSalt, index));
+    take.artefacts = ApplyTrackerArtefacts(take.markers, take.truth.markers_head, yaw, ArtefactMarkers::FromLayout(layout),
+                                           options.artefacts, take.tracker_log, artefact_rng);
+  }
 
   Eigen::MatrixXd facial(take.truth.frames, 3 * static_cast<int>(context.fap_marker_index.size()));
   for (std::size_t k = 0; k < context.fap_marker_index.size(); ++k)
@@ -187,6 +195,7 @@ void SimulationOptions::Check() const {
   }
   head.Check();
   tracker.Check();
+  artefacts.Check();
   sync_signal.Check();
 }
 

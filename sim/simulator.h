@@ -15,6 +15,7 @@
 #include "sim/articulation.h"
 #include "sim/head_motion.h"
 #include "sim/sync_signal.h"
+#include "sim/tracker_artefacts.h"
 #include "sim/tracker_model.h"
 
 namespace facecap::sim {
@@ -53,6 +54,7 @@ struct SimulationOptions {
   RealisticActorOptions realistic;  // used with actor_model = kRealistic
   HeadMotionOptions head;
   TrackerOptions tracker;
+  TrackerArtefactOptions artefacts;  // realistic actor only: swaps, spikes, far cheek, jumps (sim/tracker_artefacts.h)
   SyncSignalOptions sync_signal;
 
   // Throws OptionsError naming the field (before any work starts).

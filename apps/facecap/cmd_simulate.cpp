@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "apps/facecap/cli_common.h"
+#include "apps/facecap/option_flags.h"
 #include "core/error.h"
 #include "sim/simulator.h"
 
@@ -65,9 +66,12 @@ void AddSimulateCommand(CLI::App& app) {
   command->add_option("--sync", args->sync, "Sync channel: pulses or ltc")
       ->check(CLI::IsMember({"pulses", "ltc"}))
       ->capture_default_str();
+  // The realistic session's labelled-stream artefacts, described once (sim/tracker_artefacts.h).
+  auto artefact_flags = std::make_shared<OptionFlags>();
+  artefact_flags->Add(command, sim::TrackerArtefactOptionTable(), "Tracker artefacts (--actor realistic)");
   command->add_flag("--quiet", args->quiet, "No progress output");
   AddForceFlag(command, args->force);
-  command->callback([args] {
+  command->callback([args, artefact_flags] {
     sim::SimulationOptions options;
     options.out_dir = args->out;
     options.sentences = args->sentences;
@@ -79,6 +83,7 @@ void AddSimulateCommand(CLI::App& app) {
     options.tracker.noise_mm = args->noise;
     sim::ParseGapLevel(args->gaps, options.tracker.gaps);
     options.unlabelled = args->unlabelled;
+    options.artefacts = artefact_flags->Resolve(sim::TrackerArtefactOptionTable(), options.artefacts);
     options.replace = args->force;
     options.audio = args->audio == "per-take" ? sim::AudioMode::kPerTake : sim::AudioMode::kSession;
     options.sync = args->sync == "ltc" ? sim::SyncMode::kLtc : sim::SyncMode::kPulses;

@@ -52,9 +52,10 @@ int RowsUnder(const core::OptionTable<Options>& table, const std::string& prefix
 TEST(OptionTables, EveryFieldOfTheOptionsStructsHasARow) {
   const auto& prep_table = prep::PrepOptionTable();
   // PrepOptions: its own fields plus one per nested stage struct.
-  EXPECT_EQ(FieldCount<prep::PrepOptions>(), RowsUnder(prep_table, "") + 8)
+  EXPECT_EQ(FieldCount<prep::PrepOptions>(), RowsUnder(prep_table, "") + 9)
       << "a PrepOptions field has no row in prep::PrepOptionTable()";
   EXPECT_EQ(FieldCount<prep::IdentifyOptions>(), RowsUnder(prep_table, "identify"));
+  EXPECT_EQ(FieldCount<prep::MarkerArtefactOptions>(), RowsUnder(prep_table, "marker_artefacts"));
   EXPECT_EQ(FieldCount<prep::HeadFrameOptions>(), RowsUnder(prep_table, "head_frame"));
   // GapFillOptions::threads: prep fills on one thread per take, `facecap fill` on every core.
   EXPECT_EQ(FieldCount<prep::GapFillOptions>(), RowsUnder(prep_table, "gap_fill") + 1)

@@ -28,3 +28,5 @@ facecap_add_test(corpus_hostile_test SOURCES corpus_hostile_test.cpp tiny_corpus
 facecap_add_test(gap_fill_compare_test SOURCES gap_fill_compare_test.cpp gap_fill_measure.cpp ../sim/sim_test_support.cpp
                  DEPS ${prep_deps} LABEL prep)
 facecap_add_test(gap_fill_real_test SOURCES gap_fill_real_test.cpp gap_fill_measure.cpp DEPS ${prep_deps} LABEL prep)
+# Marker artefacts (label swaps, spikes, whole-face jumps) against the realistic session's truth
+facecap_add_test(marker_artefacts_test SOURCES marker_artefacts_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)

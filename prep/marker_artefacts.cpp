@@ -1,0 +1,432 @@
+#include "prep/marker_artefacts.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <Eigen/Dense>
+
+#include "core/options.h"
+#include "prep/head_frame_fit.h"
+
+namespace facecap::prep {
+namespace {
+
+constexpr const char* kOwner = "marker_artefacts";
+constexpr int kSide = 3;  // support samples on each side of a window
+
+// The cubic least-squares prediction of a window of L frames from kSide samples either side:
+// `predict` (L × 2·kSide) gives the window from the supports, `residual` (2·kSide square) the
+// supports' own misfit, `gain[t]` the prediction's noise gain for sample t of the window
+// (sqrt(1 + Σ coefficients²): the sample's own noise plus the prediction's).
+struct WindowFit {
+  Eigen::MatrixXd predict, residual;
+  std::vector<double> gain;
+};
+
+WindowFit MakeWindowFit(int length) {
+  Eigen::MatrixXd design(2 * kSide, 4);
+  std::vector<double> times;
+  for (int k = kSide; k >= 1; --k) times.push_back(-k);
+  for (int k = 0; k < kSide; ++k) times.push_back(length + k);
+  const double centre = (length - 1) / 2.0, scale = length + kSide;  // conditioning only
+  auto row = [&](double t) {
+    const double u = (t - centre) / scale;
+    return Eigen::RowVector4d(1, u, u * u, u * u * u);
+  };
+  for (int i = 0; i < 2 * kSide; ++i) design.row(i) = row(times[static_cast<std::size_t>(i)]);
+  const Eigen::MatrixXd solve = (design.transpose() * design).ldlt().solve(design.transpose());  // 4 × 6
+  WindowFit fit;
+  fit.predict.resize(length, 2 * kSide);
+  for (int t = 0; t < length; ++t) fit.predict.row(t) = row(t) * solve;
+  fit.residual = Eigen::MatrixXd::Identity(2 * kSide, 2 * kSide) - design * solve;
+  for (int t = 0; t < length; ++t) fit.gain.push_back(std::sqrt(1.0 + fit.predict.row(t).squaredNorm()));
+  return fit;
+}
+
+// One marker's samples as doubles, with what the checks have decided so far.
+struct Track {
+  std::vector<Eigen::Vector3d> p;
+  std::vector<char> present;
+  double scale = 0;  // robust noise scale (mm, per axis)
+};
+
+struct Work {
+  core::Take& take;
+  std::vector<Track> tracks;
+  std::int64_t frames = 0;
+  std::vector<WindowFit> fits;  // by window length − 1
+  double take_scale = 0;
+
+  const WindowFit& Fit(int length) {
+    while (static_cast<int>(fits.size()) < length) fits.push_back(MakeWindowFit(static_cast<int>(fits.size()) + 1));
+    return fits[static_cast<std::size_t>(length - 1)];
+  }
+  void Load() {
+    frames = take.frame_count();
+    tracks.resize(static_cast<std::size_t>(take.marker_count()));
+    for (int m = 0; m < take.marker_count(); ++m) {
+      Track& track = tracks[static_cast<std::size_t>(m)];
+      track.p.resize(static_cast<std::size_t>(frames));
+      track.present.assign(static_cast<std::size_t>(frames), 0);
+      for (std::int64_t f = 0; f < frames; ++f) {
+        const Eigen::Vector3d v = take.Position(f, m).cast<double>();
+        const bool finite = v.allFinite() && take.IsPresent(f, m);
+        track.present[static_cast<std::size_t>(f)] = finite;
+        track.p[static_cast<std::size_t>(f)] = finite ? v : Eigen::Vector3d::Zero();
+      }
+    }
+  }
+  bool Present(int m, std::int64_t f) const {
+    return f >= 0 && f < frames && tracks[static_cast<std::size_t>(m)].present[static_cast<std::size_t>(f)];
+  }
+  const Eigen::Vector3d& P(int m, std::int64_t f) const {
+    return tracks[static_cast<std::size_t>(m)].p[static_cast<std::size_t>(f)];
+  }
+  double Scale(int m) const { return std::max(tracks[static_cast<std::size_t>(m)].scale, take_scale); }
+
+  // The window [first, first + length) of marker m predicted from its supports; false when a
+  // support is missing. `support_rms` is the supports' own misfit (mm per axis, 2 degrees of freedom).
+  bool Predict(int m, std::int64_t first, int length, std::vector<Eigen::Vector3d>& prediction, double& support_rms) {
+    Eigen::Matrix<double, 2 * kSide, 3> support;
+    for (int k = 0; k < 2 * kSide; ++k) {
+      const std::int64_t f = k < kSide ? first - kSide + k : first + length + (k - kSide);
+      if (!Present(m, f)) return false;
+      support.row(k) = P(m, f).transpose();
+    }
+    const WindowFit& fit = Fit(length);
+    const Eigen::MatrixXd window = fit.predict * support;
+    prediction.resize(static_cast<std::size_t>(length));
+    for (int t = 0; t < length; ++t) prediction[static_cast<std::size_t>(t)] = window.row(t).transpose();
+    support_rms = std::sqrt((fit.residual * support).squaredNorm() / (2.0 * 3.0));
+    return true;
+  }
+  void Store(int m, std::int64_t f) { take.Position(f, m) = P(m, f).cast<float>(); }
+};
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
+void EstimateScales(Work& work) {
+  std::vector<double> scales;
+  std::vector<Eigen::Vector3d> prediction;
+  const double gain = work.Fit(1).gain[0];
+  for (int m = 0; m < static_cast<int>(work.tracks.size()); ++m) {
+    std::vector<double> deviations;
+    for (std::int64_t f = 0; f < work.frames; ++f) {
+      double support_rms = 0;
+      if (!work.Present(m, f) || !work.Predict(m, f, 1, prediction, support_rms)) continue;
+      for (int axis = 0; axis < 3; ++axis) deviations.push_back(std::abs(work.P(m, f)[axis] - prediction[0][axis]));
+    }
+    if (deviations.size() < 30) continue;  // too few to say: the take-wide scale stands in
+    work.tracks[static_cast<std::size_t>(m)].scale = 1.4826 * Median(deviations) / gain;
+    scales.push_back(work.tracks[static_cast<std::size_t>(m)].scale);
+  }
+  work.take_scale = Median(scales);
+}
+
+// The rigid motion that best carries `from` onto `to` over the markers present in both, refitted
+// without the markers that move on the face (fast lips) as they do not follow it; false when
+// fewer than 4 markers, or fewer than `min_share` of those present, agree.
+bool CommonMotion(const std::vector<Eigen::Vector3d>& from, const std::vector<Eigen::Vector3d>& to,
+                  const std::vector<double>& tolerance, double min_share, detail::RigidFit& fit) {
+  if (from.size() < 4) return false;
+  std::vector<int> active(from.size());
+  for (std::size_t i = 0; i < active.size(); ++i) active[i] = static_cast<int>(i);
+  fit = detail::FitRigid(from, to, active);
+  for (int round = 0; round < 2; ++round) {
+    std::vector<int> inliers;
+    for (int i : active)
+      if ((fit.rotation * from[static_cast<std::size_t>(i)] + fit.translation - to[static_cast<std::size_t>(i)]).norm() <
+          tolerance[static_cast<std::size_t>(i)])
+        inliers.push_back(i);
+    if (inliers.size() < 4) return false;
+    fit = detail::FitRigid(from, to, inliers);
+    active = inliers;
+  }
+  return static_cast<double>(active.size()) >= min_share * static_cast<double>(from.size());
+}
+
+// Where a motion moves four points about `centre` (a 12-vector, mm): rotation and translation in
+// the units the thresholds are in.
+Eigen::Matrix<double, 12, 1> MotionSignature(const detail::RigidFit& fit, const Eigen::Vector3d& centre) {
+  constexpr double kArm = 50.0;  // mm, about a face's half-size
+  Eigen::Matrix<double, 12, 1> v;
+  for (int k = 0; k < 4; ++k) {
+    Eigen::Vector3d q = centre;
+    if (k > 0) q[k - 1] += kArm;
+    v.segment<3>(3 * k) = fit.rotation * q + fit.translation - q;
+  }
+  return v;
+}
+
+// 1. Whole-face jumps. The motion of the whole marker set from each frame to the next is the
+// head's, smooth; a jump of L frames adds a step there at its first frame and the opposite step
+// L frames later. Steps are found against the running median of the frame-to-frame motions, and
+// paired; the common motion of the frames between is then measured against the trajectories'
+// own predictions from outside the window and removed.
+void FindJumps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactSummary& summary) {
+  const int markers = static_cast<int>(work.tracks.size());
+  const std::int64_t frames = work.frames;
+  using Signature = Eigen::Matrix<double, 12, 1>;
+  std::vector<Signature> step(static_cast<std::size_t>(frames), Signature::Constant(std::nan("")));
+  for (std::int64_t f = 1; f < frames; ++f) {
+    std::vector<Eigen::Vector3d> from, to;
+    std::vector<double> tolerance;
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+    for (int m = 0; m < markers; ++m) {
+      if (!work.Present(m, f - 1) || !work.Present(m, f)) continue;
+      from.push_back(work.P(m, f - 1));
+      to.push_back(work.P(m, f));
+      centre += from.back();
+      // A frame's step is the head's plus the marker's own movement on the face (lips: mm).
+      tolerance.push_back(std::max(1.0, options.spike_k * work.Scale(m)));
+    }
+    detail::RigidFit fit;
+    if (!CommonMotion(from, to, tolerance, options.jump_min_share, fit)) continue;
+    step[static_cast<std::size_t>(f)] = MotionSignature(fit, centre / static_cast<double>(from.size()));
+  }
+  // Each step against the median of its neighbours (a window wide enough that a jump's two steps
+  // are a minority in it).
+  const std::int64_t half = options.jump_max_frames + kSide;
+  std::vector<Signature> excess(static_cast<std::size_t>(frames), Signature::Constant(std::nan("")));
+  std::vector<double> sizes;
+  for (std::int64_t f = 1; f < frames; ++f) {
+    if (std::isnan(step[static_cast<std::size_t>(f)][0])) continue;
+    Signature median;
+    for (int c = 0; c < 12; ++c) {
+      std::vector<double> values;
+      for (std::int64_t g = std::max<std::int64_t>(1, f - half); g <= std::min(frames - 1, f + half); ++g)
+        if (!std::isnan(step[static_cast<std::size_t>(g)][c])) values.push_back(step[static_cast<std::size_t>(g)][c]);
+      median[c] = Median(values);
+    }
+    excess[static_cast<std::size_t>(f)] = step[static_cast<std::size_t>(f)] - median;
+    sizes.push_back(excess[static_cast<std::size_t>(f)].norm() / 2);  // RMS over the four points
+  }
+  if (sizes.size() < 10) return;
+  const double scale = 1.4826 * Median(sizes);
+  const double threshold = std::max(options.jump_min_mm, options.jump_k * scale);
+  auto size_at = [&](std::int64_t f) {
+    const Signature& e = excess[static_cast<std::size_t>(f)];
+    return std::isnan(e[0]) ? 0.0 : e.norm() / 2;
+  };
+  std::vector<Eigen::Vector3d> prediction;
+  for (std::int64_t first = 1; first < frames; ++first) {
+    if (size_at(first) < threshold) continue;
+    for (int length = 1; length <= options.jump_max_frames && first + length < frames; ++length) {
+      const std::int64_t back = first + length;
+      if (size_at(back) < threshold) continue;
+      // The step back undoes the step in (a calibration bump returns).
+      const double mismatch = (excess[static_cast<std::size_t>(first)] + excess[static_cast<std::size_t>(back)]).norm() / 2;
+      if (mismatch > 0.5 * std::max(size_at(first), size_at(back))) continue;
+      // The common motion of each frame of the window against the predictions from outside it.
+      std::vector<std::vector<Eigen::Vector3d>> predicted(static_cast<std::size_t>(markers));
+      for (int m = 0; m < markers; ++m) {
+        double support_rms = 0;
+        if (work.Predict(m, first, length, prediction, support_rms) && support_rms <= options.support_k * work.Scale(m))
+          predicted[static_cast<std::size_t>(m)] = prediction;
+      }
+      std::vector<detail::RigidFit> motions;
+      double largest = 0;
+      for (int t = 0; t < length; ++t) {
+        std::vector<Eigen::Vector3d> model, measured;
+        std::vector<double> tolerance;
+        Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+        for (int m = 0; m < markers; ++m) {
+          if (predicted[static_cast<std::size_t>(m)].empty() || !work.Present(m, first + t)) continue;
+          model.push_back(predicted[static_cast<std::size_t>(m)][static_cast<std::size_t>(t)]);
+          measured.push_back(work.P(m, first + t));
+          centre += model.back();
+          tolerance.push_back(std::max(1.0, options.spike_k * work.Scale(m) * work.Fit(length).gain[static_cast<std::size_t>(t)]));
+        }
+        detail::RigidFit fit;
+        if (!CommonMotion(model, measured, tolerance, options.jump_min_share, fit)) break;
+        largest = std::max(largest, MotionSignature(fit, centre / static_cast<double>(model.size())).norm() / 2);
+        motions.push_back(fit);
+      }
+      if (static_cast<int>(motions.size()) != length) continue;
+      for (int t = 0; t < length; ++t) {
+        const detail::RigidFit& motion = motions[static_cast<std::size_t>(t)];
+        for (int m = 0; m < markers; ++m) {
+          if (!work.Present(m, first + t)) continue;
+          Eigen::Vector3d& p = work.tracks[static_cast<std::size_t>(m)].p[static_cast<std::size_t>(first + t)];
+          p = motion.rotation.transpose() * (p - motion.translation);
+          work.Store(m, first + t);
+          ++summary.changed_samples;
+        }
+      }
+      summary.found.push_back({"jump", first, length, {}, largest});
+      ++summary.jumps;
+      summary.jump_frames += length;
+      first = back;
+      break;
+    }
+  }
+}
+
+// 2. Label swaps between pairs.
+void FindSwaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactSummary& summary) {
+  const int markers = static_cast<int>(work.tracks.size());
+  auto usable = [&](int m, std::int64_t f) {
+    return work.Present(m, f - 2) && work.Present(m, f - 1) && work.Present(m, f) && work.Present(m, f + 1);
+  };
+  for (int i = 0; i < markers; ++i)
+    for (int j = i + 1; j < markers; ++j) {
+      const double margin = std::max(options.swap_margin_k * std::max(work.Scale(i), work.Scale(j)), options.swap_min_gain_mm);
+      std::vector<std::pair<std::int64_t, double>> boundaries;  // first frame of the exchanged labels, smaller gain
+      for (std::int64_t f = 2; f + 1 < work.frames; ++f) {
+        if (!usable(i, f) || !usable(j, f)) continue;
+        if ((work.P(i, f) - work.P(j, f)).norm() > options.swap_max_distance_mm) continue;
+        auto forward = [&](int m) { return 2 * work.P(m, f - 1) - work.P(m, f - 2); };
+        auto backward = [&](int m) { return 2 * work.P(m, f) - work.P(m, f + 1); };
+        const Eigen::Vector3d fi = forward(i), fj = forward(j), bi = backward(i), bj = backward(j);
+        const double keep_i = (work.P(i, f) - fi).norm() + (work.P(i, f - 1) - bi).norm();
+        const double keep_j = (work.P(j, f) - fj).norm() + (work.P(j, f - 1) - bj).norm();
+        const double exchange_i = (work.P(j, f) - fi).norm() + (work.P(i, f - 1) - bj).norm();
+        const double exchange_j = (work.P(i, f) - fj).norm() + (work.P(j, f - 1) - bi).norm();
+        const double gain = std::min(keep_i - exchange_i, keep_j - exchange_j);
+        if (gain > margin) boundaries.emplace_back(f, gain);
+      }
+      for (std::size_t k = 0; k < boundaries.size();) {
+        if (k + 1 >= boundaries.size() || boundaries[k + 1].first - boundaries[k].first > options.swap_max_frames) {
+          ++summary.unpaired_swap_boundaries;
+          ++k;
+          continue;
+        }
+        const std::int64_t first = boundaries[k].first, end = boundaries[k + 1].first;
+        for (std::int64_t f = first; f < end; ++f) {
+          auto& ti = work.tracks[static_cast<std::size_t>(i)];
+          auto& tj = work.tracks[static_cast<std::size_t>(j)];
+          std::swap(ti.p[static_cast<std::size_t>(f)], tj.p[static_cast<std::size_t>(f)]);
+          std::swap(ti.present[static_cast<std::size_t>(f)], tj.present[static_cast<std::size_t>(f)]);
+          core::Take& take = work.take;
+          const Eigen::Vector3f pi = take.Position(f, i);
+          take.Position(f, i) = take.Position(f, j);
+          take.Position(f, j) = pi;
+          std::swap(take.residuals(f, i), take.residuals(f, j));
+          std::swap(take.camera_masks(f, i), take.camera_masks(f, j));
+          std::swap(take.flags(f, i), take.flags(f, j));
+          summary.changed_samples += (ti.present[static_cast<std::size_t>(f)] ? 1 : 0) + (tj.present[static_cast<std::size_t>(f)] ? 1 : 0);
+        }
+        summary.found.push_back({"swap", first, end - first, {i, j}, std::min(boundaries[k].second, boundaries[k + 1].second)});
+        ++summary.swaps;
+        summary.swap_frames += end - first;
+        k += 2;
+      }
+    }
+}
+
+// 3. Spikes. Every window that fits the rule is a candidate; the clearest are taken first, and a
+// candidate next to a taken one is dropped, since its supports held spike samples (a spike's
+// neighbours see half of it).
+void FindSpikes(Work& work, const MarkerArtefactOptions& options, MarkerArtefactSummary& summary) {
+  struct Candidate {
+    std::int64_t first;
+    int length;
+    double score, largest;  // score: the smallest offset over its threshold in the window
+  };
+  std::vector<Eigen::Vector3d> prediction;
+  for (int m = 0; m < static_cast<int>(work.tracks.size()); ++m) {
+    const double scale = work.Scale(m);
+    std::vector<Candidate> candidates;
+    for (std::int64_t first = kSide; first + kSide < work.frames; ++first) {
+      if (!work.Present(m, first)) continue;
+      for (int length = 1; length <= options.spike_max_frames && first + length + kSide <= work.frames; ++length) {
+        double support_rms = 0;
+        if (!work.Predict(m, first, length, prediction, support_rms)) continue;
+        if (support_rms > options.support_k * scale) continue;
+        const WindowFit& fit = work.Fit(length);
+        double score = 1e30, largest = 0;
+        for (int t = 0; t < length; ++t) {
+          if (!work.Present(m, first + t)) continue;
+          const double off = (work.P(m, first + t) - prediction[static_cast<std::size_t>(t)]).norm();
+          // Against the larger of the marker's scale and its neighbours' own misfit, so a window in
+          // a burst of fast movement needs a larger offset than one in a still stretch.
+          const double local = std::max(scale, support_rms);
+          score = std::min(score, off / std::max(options.spike_k * local * fit.gain[static_cast<std::size_t>(t)], options.spike_min_mm));
+          largest = std::max(largest, off);
+        }
+        if (score > 1) candidates.push_back({first, length, score, largest});
+      }
+    }
+    std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) { return a.score > b.score; });
+    std::vector<char> near_taken(static_cast<std::size_t>(work.frames), 0);
+    for (const Candidate& c : candidates) {
+      bool blocked = false;
+      for (std::int64_t f = c.first - kSide; f < c.first + c.length + kSide && !blocked; ++f)
+        blocked = f >= 0 && f < work.frames && near_taken[static_cast<std::size_t>(f)] == 2;
+      if (blocked) continue;
+      std::int64_t removed = 0;
+      for (std::int64_t f = c.first; f < c.first + c.length; ++f) {
+        near_taken[static_cast<std::size_t>(f)] = 2;
+        if (!work.Present(m, f)) continue;
+        work.tracks[static_cast<std::size_t>(m)].present[static_cast<std::size_t>(f)] = 0;
+        work.take.SetMissing(f, m);
+        ++removed;
+      }
+      summary.found.push_back({"spike", c.first, c.length, {m}, c.largest});
+      ++summary.spikes;
+      summary.spike_samples += removed;
+      summary.changed_samples += removed;
+    }
+  }
+}
+
+}  // namespace
+
+void MarkerArtefactOptions::Check() const {
+  CheckOption(jump_max_frames >= 1 && jump_max_frames <= 30, kOwner, "jump_max_frames", jump_max_frames, "must be in [1, 30]");
+  CheckOption(std::isfinite(jump_min_mm) && jump_min_mm > 0, kOwner, "jump_min_mm", jump_min_mm, "must be > 0");
+  CheckOption(std::isfinite(jump_k) && jump_k > 0, kOwner, "jump_k", jump_k, "must be > 0");
+  CheckOption(jump_min_share > 0 && jump_min_share <= 1, kOwner, "jump_min_share", jump_min_share, "must be in (0, 1]");
+  CheckOption(swap_max_distance_mm > 0, kOwner, "swap_max_distance_mm", swap_max_distance_mm, "must be > 0");
+  CheckOption(std::isfinite(swap_margin_k) && swap_margin_k > 0, kOwner, "swap_margin_k", swap_margin_k, "must be > 0");
+  CheckOption(std::isfinite(swap_min_gain_mm) && swap_min_gain_mm > 0, kOwner, "swap_min_gain_mm", swap_min_gain_mm,
+              "must be > 0");
+  CheckOption(swap_max_frames >= 1, kOwner, "swap_max_frames", swap_max_frames, "must be >= 1");
+  CheckOption(spike_max_frames >= 1 && spike_max_frames <= 30, kOwner, "spike_max_frames", spike_max_frames,
+              "must be in [1, 30]");
+  CheckOption(std::isfinite(spike_k) && spike_k > 0, kOwner, "spike_k", spike_k, "must be > 0");
+  CheckOption(std::isfinite(spike_min_mm) && spike_min_mm >= 0, kOwner, "spike_min_mm", spike_min_mm, "must be >= 0");
+  CheckOption(std::isfinite(support_k) && support_k > 0, kOwner, "support_k", support_k, "must be > 0");
+}
+
+MarkerArtefactSummary RepairMarkerArtefacts(core::Take& take, const MarkerArtefactOptions& options) {
+  options.Check();
+  MarkerArtefactSummary summary;
+  if (!options.enabled || take.frame_count() < 2 * kSide + 1 || take.marker_count() == 0) return summary;
+  Work work{take, {}, 0, {}, 0};
+  work.Load();
+  EstimateScales(work);
+  summary.noise_scale_mm = work.take_scale;
+  if (work.take_scale <= 0) return summary;  // too little data to know what is far
+  if (options.repair_jumps) FindJumps(work, options, summary);
+  if (options.repair_swaps) FindSwaps(work, options, summary);
+  if (options.remove_spikes) FindSpikes(work, options, summary);
+  return summary;
+}
+
+MarkerArtefactSummary RunMarkerArtefacts(PrepTake& take, const SessionContext& context,
+                                         const MarkerArtefactOptions& options) {
+  (void)context;
+  const MarkerArtefactSummary summary = RepairMarkerArtefacts(take.lab, options);
+  nlohmann::json found = nlohmann::json::array();
+  for (const auto& a : summary.found) {
+    nlohmann::json names = nlohmann::json::array();
+    for (int m : a.markers) names.push_back(take.lab.marker_names[static_cast<std::size_t>(m)]);
+    found.push_back({{"kind", a.kind}, {"first_frame", take.lab.first_frame + a.first_frame}, {"frames", a.frames},
+                     {"markers", names}, {"magnitude_mm", a.magnitude_mm}});
+  }
+  take.AddHistory(core::Stage::kHeadFrame,
+                  {{"step", "marker artefacts"}, {"enabled", options.enabled}, {"jumps", summary.jumps},
+                   {"jump_frames", summary.jump_frames}, {"swaps", summary.swaps}, {"swap_frames", summary.swap_frames},
+                   {"unpaired_swap_boundaries", summary.unpaired_swap_boundaries}, {"spikes", summary.spikes},
+                   {"spike_samples", summary.spike_samples}, {"changed_samples", summary.changed_samples},
+                   {"noise_scale_mm", summary.noise_scale_mm}, {"found", found}});
+  return summary;
+}
+
+}  // namespace facecap::prep
