@@ -77,6 +77,7 @@ class HeadFrameSlide : public ::testing::Test {
         SmallSession(dir_->path() / "session", 3, {Emotion::kNeutral, Emotion::kSurprised, Emotion::kAngry}, Seed());
     options.actor_model = sim::ActorModel::kRealistic;
     options.audio_rate_hz = 16000;  // the audio is not what these tests look at
+    options.artefacts.enabled = false;  // the head frame alone (tracker artefacts: marker_artefacts_test)
     sim::Simulate(options);
   }
   static void TearDownTestSuite() { delete dir_; }
