@@ -243,6 +243,10 @@ void FindJumps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactS
           tolerance.push_back(std::max(1.0, options.spike_k * work.Scale(m) * work.Fit(length).gain[static_cast<std::size_t>(t)]));
         }
         detail::RigidFit fit;
+        if (model.empty()) {  // a dropped frame inside the jump: nothing there to correct
+          motions.push_back({Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero(), 0.0});
+          continue;
+        }
         if (!CommonMotion(model, measured, tolerance, options.jump_min_share, fit)) break;
         largest = std::max(largest, MotionSignature(fit, centre / static_cast<double>(model.size())).norm() / 2);
         motions.push_back(fit);
@@ -290,13 +294,39 @@ void FindSwaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactS
         const double gain = std::min(keep_i - exchange_i, keep_j - exchange_j);
         if (gain > margin) boundaries.emplace_back(f, gain);
       }
-      for (std::size_t k = 0; k < boundaries.size();) {
-        if (k + 1 >= boundaries.size() || boundaries[k + 1].first - boundaries[k].first > options.swap_max_frames) {
-          ++summary.unpaired_swap_boundaries;
-          ++k;
+      if (boundaries.empty()) continue;
+      // A true boundary turns the pair's relative vector round (i − j becomes j − i); one that
+      // does not is not a swap boundary. Means over up to 10 frames each side, not past the
+      // neighbouring boundaries.
+      auto mean_relative = [&](std::int64_t from, std::int64_t to) {
+        Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+        for (std::int64_t f = from; f < to; ++f)
+          if (work.Present(i, f) && work.Present(j, f)) sum += work.P(i, f) - work.P(j, f);
+        return sum;
+      };
+      std::vector<std::int64_t> kept;
+      for (std::size_t k = 0; k < boundaries.size(); ++k) {
+        const std::int64_t at = boundaries[k].first;
+        const std::int64_t before = std::max(k > 0 ? boundaries[k - 1].first : 0, at - 10);
+        const std::int64_t after = std::min(k + 1 < boundaries.size() ? boundaries[k + 1].first : work.frames, at + 10);
+        if (mean_relative(before, at).dot(mean_relative(at, after)) < 0) kept.push_back(at);
+      }
+      if (kept.empty()) continue;
+      // Between kept boundaries the labels alternate; the swapped segments are the minority (the
+      // labelling that exchanges fewer frames), and each must be short.
+      std::vector<std::pair<std::int64_t, std::int64_t>> segments[2];
+      std::int64_t exchanged[2] = {0, 0};
+      for (std::size_t k = 0; k <= kept.size(); ++k) {
+        const std::int64_t from = k == 0 ? 0 : kept[k - 1], to = k < kept.size() ? kept[k] : work.frames;
+        segments[k % 2].emplace_back(from, to);
+        exchanged[k % 2] += to - from;
+      }
+      const int parity = exchanged[1] <= exchanged[0] ? 1 : 0;
+      for (const auto& [first, end] : segments[parity]) {
+        if (end - first > options.swap_max_frames || first == 0 || end == work.frames) {
+          ++summary.unpaired_swap_boundaries;  // too long to be sure, or open at the take's start or end
           continue;
         }
-        const std::int64_t first = boundaries[k].first, end = boundaries[k + 1].first;
         for (std::int64_t f = first; f < end; ++f) {
           auto& ti = work.tracks[static_cast<std::size_t>(i)];
           auto& tj = work.tracks[static_cast<std::size_t>(j)];
@@ -311,10 +341,12 @@ void FindSwaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactS
           std::swap(take.flags(f, i), take.flags(f, j));
           summary.changed_samples += (ti.present[static_cast<std::size_t>(f)] ? 1 : 0) + (tj.present[static_cast<std::size_t>(f)] ? 1 : 0);
         }
-        summary.found.push_back({"swap", first, end - first, {i, j}, std::min(boundaries[k].second, boundaries[k + 1].second)});
+        double gain = 0;
+        for (const auto& [at, g] : boundaries)
+          if (at == first || at == end) gain = gain == 0 ? g : std::min(gain, g);
+        summary.found.push_back({"swap", first, end - first, {i, j}, gain});
         ++summary.swaps;
         summary.swap_frames += end - first;
-        k += 2;
       }
     }
 }

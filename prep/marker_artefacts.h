@@ -1,17 +1,19 @@
 #pragma once
-// Marker artefacts of a labelled take, found and repaired before the head frame (docs/head-frame.md,
-// "Marker artefacts"). Three checks, in this order, each against a smooth prediction of a
+// Marker artefacts of a labelled take, found and repaired before the head frame
+// (docs/prep-marker-artefacts.md). Three checks, in this order, each against a smooth prediction of a
 // trajectory from its own samples on both sides (a cubic least-squares fit through the three
 // samples before and the three after a window of a few frames) and the take's own robust noise
 // scale (per marker, 1.4826 × the median absolute deviation of the one-frame prediction errors):
-//   1. whole-face jumps (a calibration bump): in a window of ≤ jump_max_frames frames, almost every
-//      marker, references included, sits off its prediction by one common rigid motion; that
-//      motion is removed (the samples stay, corrected), since turning every marker of a frame into
-//      a gap would also lose the head pose there;
+//   1. whole-face jumps (a calibration bump): the rigid motion of the whole marker set from one
+//      frame to the next steps away from its running median and steps back within
+//      ≤ jump_max_frames frames; in between, the common rigid motion of the markers against
+//      their predictions is removed (the samples stay, corrected), since turning every marker of
+//      a frame into a gap would also lose the head pose there;
 //   2. label swaps: a boundary where exchanging the labels of two markers from that frame on
 //      makes BOTH trajectories closer to their constant-velocity predictions (forwards and
-//      backwards) by a clear margin; a swap is the frames between two such boundaries of one pair
-//      (≤ swap_max_frames apart), and the labels are exchanged back there;
+//      backwards) by a clear margin, and turns the pair's relative vector round; between such
+//      boundaries the labels alternate, the swapped segments are the shorter parity, and those of
+//      ≤ swap_max_frames inside the take are exchanged back;
 //   3. spikes: a sample or a run of ≤ spike_max_frames samples of one marker far from the
 //      prediction of its neighbours on both sides (which themselves fit it well); those samples
 //      become gaps (never invented: the gap filler fills them and its record shows it).
@@ -29,7 +31,7 @@ struct MarkerArtefactOptions {
   bool enabled = true;             // false skips the checks (the take goes to the head frame as recorded)
   bool repair_jumps = true;
   int jump_max_frames = 4;         // longest whole-face jump looked for
-  double jump_min_mm = 0.5;        // RMS displacement of the markers by the common motion to count as a jump
+  double jump_min_mm = 0.5;        // size of a jump's steps in and out (RMS displacement of 4 points 50 mm apart)
   double jump_k = 4;               // … and this many robust scales of the frame-to-frame motion's wobble
   double jump_min_share = 0.7;     // share of the markers with a usable prediction the common motion must explain
   bool repair_swaps = true;
