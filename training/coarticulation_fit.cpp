@@ -82,15 +82,20 @@ class PriorCost final : public ceres::SizedCostFunction<kClassBlockSize, kClassB
   Prior prior_;
 };
 
+// Box bounds of the log parameters besides the reach bound (core/articulation/cohen_massaro.h says why).
+const double kMaxLogRate = std::log(core::kMaxDominanceRate);
+const double kMaxLogMagnitude = std::log(core::kMaxDominanceMagnitude);
+
 // The objective in the quasi-Newton method's unbounded variables: per class [T, log A, u_θ, u_φ,
-// u_α] with log θ = b + softplus(u_θ) (likewise φ) for the reach bound b = MinimumLogRate (the
-// identity when unbounded) and α = lo + (hi − lo)·σ(u_α). Values and gradients come from the
+// u_α] with log θ (likewise φ) kept between the reach bound MinimumLogRate and kMaxLogRate, and
+// log A within ±kMaxLogMagnitude, by softplus steps (BoundedLog), and α = lo + (hi − lo)·σ(u_α). Values and gradients come from the
 // Ceres problem itself (Problem::Evaluate), so both methods minimise exactly the same sum of
 // squares and priors under the same bounds.
 class UnboundedObjective final : public ceres::FirstOrderFunction {
  public:
   UnboundedObjective(ceres::Problem& problem, std::vector<double*> order, double min_log_rate)
-      : problem_(problem), order_(std::move(order)), min_log_rate_(min_log_rate) {}
+      : problem_(problem), order_(std::move(order)), rate_{min_log_rate, kMaxLogRate},
+        magnitude_{-kMaxLogMagnitude, kMaxLogMagnitude} {}
 
   static double Alpha(double u) {
     return core::kMinDominanceAlpha + (core::kMaxDominanceAlpha - core::kMinDominanceAlpha) / (1.0 + std::exp(-u));
@@ -100,22 +105,36 @@ class UnboundedObjective final : public ceres::FirstOrderFunction {
                                 1e-9, 1.0 - 1e-9);
     return std::log(s / (1.0 - s));
   }
-  bool RateBounded() const { return std::isfinite(min_log_rate_); }
-  double LogRate(double u) const {
-    if (!RateBounded()) return u;
-    return min_log_rate_ + (u > 30.0 ? u : std::log1p(std::exp(u)));  // softplus, exact to 1e-13 past 30
-  }
-  double URate(double log_rate) const {
-    if (!RateBounded()) return log_rate;
-    const double y = std::max(log_rate - min_log_rate_, 1e-12);
-    return y > 30.0 ? y : std::log(std::expm1(y));
-  }
+  // A log parameter p kept in (lo, hi) smoothly: p = hi − softplus(hi − lo − softplus(u)), or
+  // hi − softplus(hi − u) without a lower bound. Away from the bounds p ≈ lo + u (or u): the slope
+  // is 1 there, so the method's steps are those of the unbounded log.
+  struct BoundedLog {
+    double lo, hi;
+    static double Softplus(double x) { return x > 30.0 ? x : std::log1p(std::exp(x)); }  // exact to 1e-13 past 30
+    static double InverseSoftplus(double y) {
+      y = std::max(y, 1e-12);
+      return y > 30.0 ? y : std::log(std::expm1(y));
+    }
+    static double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+    bool HasLower() const { return std::isfinite(lo); }
+    double Value(double u) const { return hi - Softplus(HasLower() ? hi - lo - Softplus(u) : hi - u); }
+    double Slope(double u) const {
+      return HasLower() ? Sigmoid(hi - lo - Softplus(u)) * Sigmoid(u) : Sigmoid(hi - u);
+    }
+    double U(double p) const {
+      const double inner = InverseSoftplus(hi - p);
+      return HasLower() ? InverseSoftplus(hi - lo - inner) : hi - inner;
+    }
+  };
+  // The map of block entry j (0 T, 1 log A, 2 log θ, 3 log φ; α has its own).
+  const BoundedLog* LogMap(int j) const { return j == 1 ? &magnitude_ : (j == 2 || j == 3) ? &rate_ : nullptr; }
+
   // x ↔ the live blocks (in `order_`).
   void ToBlocks(const double* x) const {
     for (std::size_t b = 0; b < order_.size(); ++b)
       for (int j = 0; j < kClassBlockSize; ++j) {
         const double u = x[b * kClassBlockSize + j];
-        order_[b][j] = j == 4 ? Alpha(u) : (j == 2 || j == 3) ? LogRate(u) : u;
+        order_[b][j] = j == 4 ? Alpha(u) : LogMap(j) ? LogMap(j)->Value(u) : u;
       }
   }
   std::vector<double> FromBlocks() const {
@@ -123,7 +142,7 @@ class UnboundedObjective final : public ceres::FirstOrderFunction {
     for (std::size_t b = 0; b < order_.size(); ++b)
       for (int j = 0; j < kClassBlockSize; ++j) {
         const double p = order_[b][j];
-        x[b * kClassBlockSize + j] = j == 4 ? U(p) : (j == 2 || j == 3) ? URate(p) : p;
+        x[b * kClassBlockSize + j] = j == 4 ? U(p) : LogMap(j) ? LogMap(j)->U(p) : p;
       }
     return x;
   }
@@ -141,8 +160,8 @@ class UnboundedObjective final : public ceres::FirstOrderFunction {
         if (j == 4) {  // dα/du = (hi − lo)·σ(u)(1 − σ(u))
           const double sigma = 1.0 / (1.0 + std::exp(-x[i]));
           chain = (core::kMaxDominanceAlpha - core::kMinDominanceAlpha) * sigma * (1.0 - sigma);
-        } else if ((j == 2 || j == 3) && RateBounded()) {  // d softplus(u)/du = σ(u)
-          chain = 1.0 / (1.0 + std::exp(-x[i]));
+        } else if (LogMap(j)) {
+          chain = LogMap(j)->Slope(x[i]);
         }
         gradient[i] = g[i] * chain;
       }
@@ -153,7 +172,7 @@ class UnboundedObjective final : public ceres::FirstOrderFunction {
  private:
   ceres::Problem& problem_;
   std::vector<double*> order_;
-  double min_log_rate_;
+  BoundedLog rate_, magnitude_;
 };
 
 // Records the curve, keeps the best held-out parameters, stops after `patience` stale iterations.
@@ -240,6 +259,8 @@ void FitOptions::Check() const {
   CheckOption(std::log(initial_rate) > MinimumLogRate(max_reach_s), kOwner, "initial_rate", initial_rate,
               "must be above the reach bound's minimum rate " + std::to_string(std::exp(MinimumLogRate(max_reach_s))) +
                   " for max_reach_s = " + std::to_string(max_reach_s));
+  CheckOption(initial_rate < core::kMaxDominanceRate, kOwner, "initial_rate", initial_rate,
+              "must be below the rates' upper bound " + std::to_string(core::kMaxDominanceRate));
   CheckOption(threads >= 1, kOwner, "threads", threads, "must be >= 1");
 }
 
@@ -358,6 +379,10 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
       problem.SetParameterLowerBound(block, 2, min_log_rate);
       problem.SetParameterLowerBound(block, 3, min_log_rate);
     }
+    problem.SetParameterLowerBound(block, 1, -kMaxLogMagnitude);
+    problem.SetParameterUpperBound(block, 1, kMaxLogMagnitude);
+    problem.SetParameterUpperBound(block, 2, kMaxLogRate);
+    problem.SetParameterUpperBound(block, 3, kMaxLogRate);
   }
   const auto prior_cost = [&] {
     double c = 0.0;

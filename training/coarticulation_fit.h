@@ -48,7 +48,7 @@ struct FitOptions {
   double max_reach_s = 4.0;
   int threads = 1;                 // Ceres threads for this one problem
   // Throws OptionsError naming the field: max_iterations >= 1, patience >= 1, initial_rate > 0
-  // and inside the reach bound, initial_alpha in [kMinDominanceAlpha, kMaxDominanceAlpha],
+  // inside the reach bound and below core::kMaxDominanceRate, initial_alpha in [kMinDominanceAlpha, kMaxDominanceAlpha],
   // prior_weight >= 0, function_tolerance > 0, max_reach_s >= 0, threads >= 1.
   void Check() const;
 };

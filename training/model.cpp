@@ -19,7 +19,8 @@ using nlohmann::ordered_json;
 // Load limits (docs/model-format.md): far beyond anything training produces (FAPU values are in
 // the hundreds, fitted rates below 1e7), small enough that synthesis cannot overflow.
 constexpr double kMaxValue = 1e9;
-constexpr double kMaxRate = 1e12;
+constexpr double kMaxRate = core::kMaxDominanceRate;
+static_assert(core::kMaxDominanceMagnitude == kMaxRate, "one limit for magnitudes and rates in model files");
 
 // Walks a parsed model with the key path of every value at hand, so each complaint says where.
 class Checked {

@@ -53,6 +53,16 @@ inline constexpr double kMinDominanceAlpha = 0.5;
 inline constexpr double kMaxDominanceAlpha = 4.0;
 // "[0.5, 4]", for messages.
 std::string DominanceAlphaRange();
+// Upper bound on the decay rates θ and φ (s^−α), for training and model files alike. Unbounded, a
+// fit drives the rate of a class that should not be there towards infinity (7.5·10¹⁴ was seen at
+// paper scale) and writes a model no reader can trust; at 10¹² the dominance has fallen by e^−77
+// one frame (1/60 s) from its centre even at α = 4, so the bound changes no synthesis, and the
+// float kernels cannot overflow with it (10¹² · 3 600^4 < 10³⁸).
+inline constexpr double kMaxDominanceRate = 1e12;
+// Bounds on the magnitude A, 1/kMaxDominanceMagnitude … kMaxDominanceMagnitude: only ratios of
+// magnitudes matter, and unbounded a quasi-Newton fit took a class that should win wherever it
+// reaches to A = 2·10¹³ (dominance_reach_test); a model file holds the same range.
+inline constexpr double kMaxDominanceMagnitude = 1e12;
 
 struct CohenMassaroParameters {
   std::vector<double> target;                   // per viseme class

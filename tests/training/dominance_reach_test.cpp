@@ -45,10 +45,17 @@ struct Synthetic {
 // Noisy utterances from a truth whose class 3 is (with `flat`) nearly flat (its log-dominance falls by 12 only
 // after 58 s before the centre and 22 s after it), as the unbounded paper-scale fits produced.
 // Without `flat`, every class of the truth is within a 1 s reach (rates 20–60 s^−α).
-Synthetic MakeData(std::mt19937_64& rng, double sigma, bool flat) {
+enum class Class3 { kLikeTheOthers, kFlat, kInstant };
+Synthetic MakeData(std::mt19937_64& rng, double sigma, Class3 class3) {
   Synthetic s;
   s.truth = TruthParameters(rng);
-  if (flat) s.truth.dominance[3] = {0.05, 1.6, 2.6, 0.5};
+  if (class3 == Class3::kFlat) s.truth.dominance[3] = {0.05, 1.6, 2.6, 0.5};
+  // A class that only the frames within 1 ms of its centre see (θ = 10¹⁴ at α = 4), and strongly:
+  // the fit wants its rates beyond any bound.
+  if (class3 == Class3::kInstant) {
+    s.truth.dominance[3] = {50.0, 1e14, 1e14, 4.0};
+    s.truth.target[3] = 200.0;
+  }
   std::normal_distribution<double> noise(0.0, sigma);
   const int train_count = 24, total = 32;
   s.plans.reserve(total);
@@ -76,7 +83,7 @@ double WorstReach(const core::CohenMassaroParameters& p) {
 TEST(DominanceReach, EveryFittedClassStaysWithinTheBound) {
   auto rng = Rng(21);
   const double sigma = 1.0;
-  const Synthetic local = MakeData(rng, sigma, false), flat = MakeData(rng, sigma, true);
+  const Synthetic local = MakeData(rng, sigma, Class3::kLikeTheOthers), flat = MakeData(rng, sigma, Class3::kFlat);
   EXPECT_LT(WorstReach(local.truth), 1.0);
   EXPECT_GT(WorstReach(flat.truth), 20.0);  // class 3 of these data reaches far
   for (const auto method : {train::FitOptions::Method::kLevenbergMarquardt, train::FitOptions::Method::kQuasiNewton}) {
@@ -114,6 +121,36 @@ TEST(DominanceReach, EveryFittedClassStaysWithinTheBound) {
   EXPECT_NO_THROW(bad.Check());
   bad.max_reach_s = -1.0;
   EXPECT_THROW(bad.Check(), OptionsError);
+}
+
+// The rates' upper bound (core::kMaxDominanceRate) and the magnitudes' bounds
+// (core::kMaxDominanceMagnitude) are the model files' limits, so every fitted model can be saved
+// and read back: without them these data drove the quasi-Newton fit's A of class 3 to 2·10¹³, and
+// the paper-scale corpus drove θ to 7.5·10¹⁴.
+TEST(DominanceReach, FittedRatesStayWithinTheModelFilesLimit) {
+  auto rng = Rng(22);
+  const Synthetic instant = MakeData(rng, 0.5, Class3::kInstant);
+  for (const auto method : {train::FitOptions::Method::kLevenbergMarquardt, train::FitOptions::Method::kQuasiNewton}) {
+    const bool lm = method == train::FitOptions::Method::kLevenbergMarquardt;
+    train::FitOptions options;
+    options.method = method;
+    options.max_iterations = lm ? 60 : 1500;
+    options.patience = lm ? 10 : 50;
+    const train::ComponentFit fit = train::FitComponent(instant.train, instant.heldout, kClasses, options);
+    double highest = 0, largest = 0, smallest = std::numeric_limits<double>::infinity();
+    for (const auto& d : fit.parameters.dominance) {
+      highest = std::max({highest, d.theta, d.phi});
+      largest = std::max(largest, d.magnitude);
+      smallest = std::min(smallest, d.magnitude);
+    }
+    const auto& d3 = fit.parameters.dominance[3];
+    std::printf("%s: highest fitted rate %.3g (class 3: a %.3g, theta %.3g, phi %.3g, alpha %.2f)\n", lm ? "LM" : "quasi-Newton",
+                highest, d3.magnitude, d3.theta, d3.phi, d3.alpha);
+    EXPECT_LE(highest, core::kMaxDominanceRate * (1 + 1e-9)) << (lm ? "LM" : "quasi-Newton");
+    EXPECT_LE(largest, core::kMaxDominanceMagnitude * (1 + 1e-9)) << (lm ? "LM" : "quasi-Newton");
+    EXPECT_GE(smallest, (1 - 1e-9) / core::kMaxDominanceMagnitude) << (lm ? "LM" : "quasi-Newton");
+    EXPECT_NO_THROW(fit.parameters.Check());
+  }
 }
 
 // A two-minute utterance and a random model: the synthesis plan's values (cut-off
