@@ -2,6 +2,7 @@
 // summary table; facecap export SESSION --format h5|fap|csv: the same pipeline ending in the
 // chosen export formats; facecap export SESSION --format aligner --out DIR: a corpus for the
 // Montreal Forced Aligner (docs/aligner.md), whose output prep --labels reads back.
+#include <algorithm>
 #include <cstdio>
 #include <set>
 #include <sstream>
@@ -142,7 +143,14 @@ void AddCommonOptions(CLI::App* command, PrepArgs& args) {
   std::set<std::string> run_rows, stage_rows;
   for (const auto& row : table.rows()) (row.name.find('.') == std::string::npos ? run_rows : stage_rows).insert(row.name);
   args.options.Add(command, table, "Prep", stage_rows);
-  for (const char* stage : {"identify", "head_frame", "gap_fill", "filter", "sync", "labels", "faps", "export"}) {
+  // The stages in the table's order (each stage's rows are named "stage.option").
+  std::vector<std::string> stages;
+  for (const auto& row : table.rows()) {
+    if (row.name.find('.') == std::string::npos) continue;
+    const std::string stage = row.name.substr(0, row.name.find('.'));
+    if (std::find(stages.begin(), stages.end(), stage) == stages.end()) stages.push_back(stage);
+  }
+  for (const auto& stage : stages) {
     std::set<std::string> others;
     for (const auto& row : table.rows())
       if (row.name.rfind(std::string(stage) + ".", 0) != 0) others.insert(row.name);

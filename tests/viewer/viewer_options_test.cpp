@@ -71,7 +71,7 @@ TEST(StudioOptions, ThePrepPanelShowsARowPerOptionWithItsDefaultAndHelp) {
   // A tab per stage and one for prep's own options.
   QStringList tabs;
   for (int i = 0; i < form->tabs()->count(); ++i) tabs << form->tabs()->tabText(i);
-  EXPECT_EQ(tabs, QStringList({"prep", "identify", "head_frame", "gap_fill", "filter", "sync", "labels", "faps", "export"}));
+  EXPECT_EQ(tabs, QStringList({"prep", "identify", "marker_artefacts", "head_frame", "gap_fill", "filter", "sync", "labels", "faps", "export"}));
   // Editors follow the kind and the range: the filter order is a spin box limited to [1, 8].
   auto* order = qobject_cast<QSpinBox*>(form->editor("filter.order"));
   ASSERT_TRUE(order);
