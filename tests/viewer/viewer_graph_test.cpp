@@ -13,6 +13,7 @@
 #include <QDockWidget>
 #include <QDoubleSpinBox>
 #include <QLabel>
+#include <QMouseEvent>
 #include <QPushButton>
 #include <QSignalSpy>
 #include <QSpinBox>
@@ -118,7 +119,11 @@ TEST(ViewerGraph, ReadoutsEqualTheSamplesInLabAndHeadForTwoMarkers) {
   w.context->SetCoordinates(CoordinateFrame::kLab);
   const QRect plot = w.plots->PlotRect(GraphAxis::kX);
   const QPoint at(plot.left() + plot.width() / 3, plot.center().y());
-  QTest::mouseMove(w.plots, at);
+  // Delivered straight to the widget: QTest::mouseMove goes through the X server's cursor, whose
+  // event can arrive after the checks below on a busy machine (a busy fresh-clone run failed so).
+  QMouseEvent move(QEvent::MouseMove, QPointF(at), w.plots->mapToGlobal(QPointF(at)), Qt::NoButton, Qt::NoButton,
+                   Qt::NoModifier);
+  QApplication::sendEvent(w.plots, &move);
   const std::int64_t hover_frame = std::llround(w.plots->XToTime(at.x()) * kRate);
   EXPECT_NEAR(w.plots->hover_time_s(), w.plots->XToTime(at.x()), 1e-12);
   EXPECT_EQ(w.plots->HoverValue(GraphAxis::kY, 1), Printed(take.lab.positions(hover_frame, 3 * 1 + 1)));
