@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include "core/memory.h"
 
@@ -40,6 +41,15 @@ int Take::FindMarker(const std::string& name) const {
 
 bool Take::IsPresent(std::int64_t frame, int marker) const {
   return !std::isnan(positions(frame, 3 * marker));
+}
+
+void Take::ExchangeSamples(std::int64_t frame, int a, int b) {
+  const Eigen::Vector3f at_a = Position(frame, a);
+  Position(frame, a) = Position(frame, b);
+  Position(frame, b) = at_a;
+  std::swap(residuals(frame, a), residuals(frame, b));
+  std::swap(camera_masks(frame, a), camera_masks(frame, b));
+  std::swap(flags(frame, a), flags(frame, b));
 }
 
 void Take::SetMissing(std::int64_t frame, int marker) {

@@ -72,6 +72,9 @@ class Take {
   bool IsPresent(std::int64_t frame, int marker) const;
   // Marks a sample missing: NaN position, residual −1, no flags.
   void SetMissing(std::int64_t frame, int marker);
+  // Gives markers a and b each other's sample at `frame`: position, residual, camera mask and flag
+  // (a label swap, made by a tracker or undone by prep).
+  void ExchangeSamples(std::int64_t frame, int a, int b);
   // Fraction of marker samples that are present, over all frames and markers.
   double PresentFraction() const;
 

@@ -332,13 +332,7 @@ void FindSwaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactS
           auto& tj = work.tracks[static_cast<std::size_t>(j)];
           std::swap(ti.p[static_cast<std::size_t>(f)], tj.p[static_cast<std::size_t>(f)]);
           std::swap(ti.present[static_cast<std::size_t>(f)], tj.present[static_cast<std::size_t>(f)]);
-          core::Take& take = work.take;
-          const Eigen::Vector3f pi = take.Position(f, i);
-          take.Position(f, i) = take.Position(f, j);
-          take.Position(f, j) = pi;
-          std::swap(take.residuals(f, i), take.residuals(f, j));
-          std::swap(take.camera_masks(f, i), take.camera_masks(f, j));
-          std::swap(take.flags(f, i), take.flags(f, j));
+          work.take.ExchangeSamples(f, i, j);
           summary.changed_samples += (ti.present[static_cast<std::size_t>(f)] ? 1 : 0) + (tj.present[static_cast<std::size_t>(f)] ? 1 : 0);
         }
         double gain = 0;

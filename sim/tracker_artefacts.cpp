@@ -22,16 +22,6 @@ Eigen::Vector3d RandomDirection(std::mt19937_64& rng) {
   return v.normalized();
 }
 
-// AIM giving two markers each other's label: everything the sample carries moves with it.
-void ExchangeSamples(core::Take& take, std::int64_t f, int a, int b) {
-  const Eigen::Vector3f pa = take.Position(f, a);
-  take.Position(f, a) = take.Position(f, b);
-  take.Position(f, b) = pa;
-  std::swap(take.residuals(f, a), take.residuals(f, b));
-  std::swap(take.camera_masks(f, a), take.camera_masks(f, b));
-  std::swap(take.flags(f, a), take.flags(f, b));
-}
-
 // Far cheek: per side, lost from the first frame beyond the loss angle until back within the
 // return angle. Positive yaw turns the face to its left, hiding its right side.
 void LoseFarCheek(core::Take& take, std::span<const double> yaw_rad, const ArtefactMarkers& markers,
@@ -102,7 +92,7 @@ void SwapLips(core::Take& take, const Eigen::MatrixXd& head, const ArtefactMarke
           const bool swapped = swaps(rng);
           const std::int64_t n = std::min<std::int64_t>(length(rng), frames - f);
           if (swapped && !busy.Any(a, f, n) && !busy.Any(b, f, n)) {
-            for (std::int64_t g = f; g < f + n; ++g) ExchangeSamples(take, g, a, b);
+            for (std::int64_t g = f; g < f + n; ++g) take.ExchangeSamples(g, a, b);  // AIM giving two markers each other's label
             busy.Mark(a, f, n);
             busy.Mark(b, f, n);
             records.push_back({"swap", f, n, {a, b}, d, 0.0});

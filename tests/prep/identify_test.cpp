@@ -185,13 +185,7 @@ TEST_F(IdentifySession, RepairCanBeSwitchedOff) {
 
 // Exchanges markers a and b from `from` on, as a tracker that confused two neighbours would.
 void SwapLabels(core::Take& take, int a, int b, std::int64_t from) {
-  for (std::int64_t f = from; f < take.frame_count(); ++f) {
-    const Eigen::Vector3f pa = take.Position(f, a), pb = take.Position(f, b);
-    take.Position(f, a) = pb, take.Position(f, b) = pa;
-    std::swap(take.flags(f, a), take.flags(f, b));
-    std::swap(take.residuals(f, a), take.residuals(f, b));
-    std::swap(take.camera_masks(f, a), take.camera_masks(f, b));
-  }
+  for (std::int64_t f = from; f < take.frame_count(); ++f) take.ExchangeSamples(f, a, b);
 }
 
 TEST_F(IdentifySession, RepairsLabelSwaps) {
