@@ -102,16 +102,17 @@ void ClaimDemoFolder(const std::filesystem::path& demo_dir) {
   io::WriteFileAtomically(demo_dir / kDemoMarker, "written by `facecap demo`, which replaces this folder's contents\n");
 }
 
-int RunDemo(const std::filesystem::path& demo_dir, int sentences) {
+int RunDemo(const std::filesystem::path& demo_dir, int sentences, sim::ActorModel actor) {
   ClaimDemoFolder(demo_dir);
   // 1. Simulate.
   sim::SimulationOptions options;
   options.out_dir = demo_dir / "session";
   options.sentences = sentences;
+  options.actor_model = actor;
   options.unlabelled = true;
   options.replace = true;  // the demo's own folder (ClaimDemoFolder)
-  std::printf("1. simulate: %d sentences × 7 emotions, 60 Hz markers, 48 kHz session audio → %s\n", sentences,
-              options.out_dir.c_str());
+  std::printf("1. simulate: the %s actor, %d sentences × 7 emotions, 60 Hz markers, 48 kHz session audio → %s\n",
+              sim::ToString(actor), sentences, options.out_dir.c_str());
   JobControl job;
   job.progress = ProgressPrinter("   simulate");
   const sim::SimulationSummary summary = sim::Simulate(options, job);
@@ -237,11 +238,21 @@ void AddDemoCommand(CLI::App& app) {
   auto* command = app.add_subcommand("demo", "Run the demo: simulate, stream and record, prep, every format, train, synthesise, evaluate");
   auto out = std::make_shared<std::string>("demo");
   auto sentences = std::make_shared<int>(20);
+  // The realistic actor by default: on the simple one every emotion is a held posture, so the
+  // demo's recognisability and variance figures would be built in, not earned (issue 18).
+  auto actor = std::make_shared<std::string>("realistic");
   command->add_option("--out", *out, "Output folder: new, empty, or an earlier demo's, whose contents are replaced")
       ->capture_default_str();
   command->add_option("--sentences", *sentences, "Prompt sentences to simulate per emotion")->capture_default_str();
-  command->callback([out, sentences] {
-    if (const int status = RunDemo(*out, *sentences); status != 0) throw Error("the demo failed");
+  command->add_option("--actor", *actor,
+                      "The simulated actor (`facecap simulate --actor`): realistic (asymmetric, emotion as a process, "
+                      "sliding references, tracker artefacts) or simple (what the accuracy tests are calibrated on)")
+      ->check(CLI::IsMember({"simple", "realistic"}))
+      ->capture_default_str();
+  command->callback([out, sentences, actor] {
+    sim::ActorModel model = sim::ActorModel::kRealistic;
+    sim::ParseActorModel(*actor, model);
+    if (const int status = RunDemo(*out, *sentences, model); status != 0) throw Error("the demo failed");
   });
 }
 
