@@ -7,6 +7,7 @@
 #include <set>
 
 #include "core/error.h"
+#include "training/error_decomposition.h"
 #include "training/recognition.h"
 #include "training/synthesis.h"
 #include "training/trainer.h"
@@ -222,6 +223,7 @@ Evaluation Evaluate(const prep::Corpus& corpus, const std::vector<Model>& models
       MethodScores scores;
       scores.method = method.method;
       scores.rmse_fapu = std::sqrt((all - all_measured).squaredNorm() / static_cast<double>(all.size()));
+      scores.dynamic_rmse_fapu = UtteranceCentredRmse(method.predicted, measured);
       const Eigen::MatrixXd predicted_scores = model.pca.Project(all);
       for (int k = 0; k < model.pca.count(); ++k)
         scores.component_correlation.push_back(Pearson(predicted_scores.col(k), measured_scores.col(k)));
@@ -252,6 +254,12 @@ Evaluation Evaluate(const prep::Corpus& corpus, const std::vector<Model>& models
       }
       e.methods.push_back(std::move(scores));
     }
+    if (options.keep_predictions) {
+      for (const auto* u : used) e.held_out.utterances.push_back(u->id);
+      e.held_out.rows = std::move(used_rows);
+      e.held_out.measured = std::move(measured);
+      for (auto& method : methods) e.held_out.predicted.push_back(std::move(method.predicted));
+    }
     evaluation.emotions.push_back(std::move(e));
   }
   if (options.recognition && models.size() >= 2) evaluation.recognition = RecogniseEmotions(corpus, models);
@@ -275,6 +283,7 @@ nlohmann::ordered_json Evaluation::ToJson() const {
     for (const auto& m : e.methods)
       je["methods"].push_back({{"method", m.method},
                                {"rmse_fapu", number(m.rmse_fapu)},
+                               {"dynamic_rmse_fapu", number(m.dynamic_rmse_fapu)},
                                {"lip_rmse_mm", number(m.lip_rmse_mm)},
                                {"component_correlation", numbers(m.component_correlation)},
                                {"fap_correlation", numbers(m.fap_correlation)}});

@@ -24,6 +24,10 @@ namespace facecap::train {
 struct MethodScores {
   std::string method;
   double rmse_fapu = 0.0;                    // over all 38 FAPs and all test frames
+  // Utterance-centred ("dynamic") RMSE: the same with each test utterance's per-FAP mean residual
+  // removed — the error in the movement, without the per-take offsets no label-driven model can
+  // predict (training/error_decomposition.h; docs/model.md).
+  double dynamic_rmse_fapu = 0.0;
   double lip_rmse_mm = 0.0;                  // 3D distance RMS over the lip markers (NaN when unknown)
   std::vector<double> component_correlation; // Pearson r per PCA component of the emotion's model
   std::vector<double> fap_correlation;       // Pearson r per FAP (NaN for a constant FAP)
@@ -39,6 +43,14 @@ struct TrajectoryExample {
   Eigen::MatrixXd baseline;                   // piecewise-constant, same shape
 };
 
+// Every test utterance's measured and predicted FAPs (for error analyses against the truth).
+struct HeldOutPredictions {
+  std::vector<std::string> utterances;               // test utterance ids
+  std::vector<std::vector<std::int64_t>> rows;       // per utterance, its usable frames
+  std::vector<Eigen::MatrixXd> measured;             // per utterance, rows × 38
+  std::vector<std::vector<Eigen::MatrixXd>> predicted;  // per method (EmotionEvaluation::methods order), per utterance
+};
+
 struct EmotionEvaluation {
   std::string emotion;
   int test_utterances = 0;
@@ -49,6 +61,7 @@ struct EmotionEvaluation {
   std::vector<std::vector<IterationRecord>> training_curves;  // per component
   std::vector<int> best_iterations;            // per component
   std::vector<TrajectoryExample> examples;     // up to 2 test utterances
+  HeldOutPredictions held_out;                 // filled with EvalOptions::keep_predictions only
   const MethodScores* Find(const std::string& method) const;
 };
 
@@ -89,6 +102,7 @@ struct EvalOptions {
   // documented fallback (synthesis.h) and reported (true).
   bool allow_unseen_visemes = false;
   bool recognition = true;                     // run the emotion-recognisability check
+  bool keep_predictions = false;               // fill EmotionEvaluation::held_out
 };
 
 // Evaluates every model on its emotion's test utterances. Throws Error when a model's emotion has

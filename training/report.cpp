@@ -290,31 +290,39 @@ std::string Figure(const Plot& plot) {
 std::string SummaryTable(const Evaluation& evaluation) {
   std::string html =
       "<table><tr><th class=\"name\">emotion</th><th class=\"name\">method</th><th>test utterances</th>"
-      "<th>test frames</th><th>RMSE (FAPU)</th><th>lip RMSE (mm)</th><th>mean component r</th></tr>\n";
+      "<th>test frames</th><th>RMSE (FAPU)</th><th>dynamic RMSE (FAPU)</th><th>lip RMSE (mm)</th>"
+      "<th>mean component r</th></tr>\n";
   for (const EmotionEvaluation& e : evaluation.emotions) {
     for (const MethodScores& m : e.methods) {
       html += m.method == kModelMethod ? "<tr class=\"model\">" : "<tr>";
       html += Cell(Escape(e.emotion), "name") + Cell(Escape(m.method), "name") + Cell(std::to_string(e.test_utterances)) +
-              Cell(std::to_string(e.test_frames)) + Cell(Fixed(m.rmse_fapu, 3)) + Cell(Fixed(m.lip_rmse_mm, 3)) +
+              Cell(std::to_string(e.test_frames)) + Cell(Fixed(m.rmse_fapu, 3)) + Cell(Fixed(m.dynamic_rmse_fapu, 3)) +
+              Cell(Fixed(m.lip_rmse_mm, 3)) +
               Cell(Fixed(MeanFinite(m.component_correlation), 3)) + "</tr>\n";
     }
   }
   return html + "</table>\n";
 }
 
+std::string GainCell(const MethodScores* model, const MethodScores* base, double MethodScores::*rmse) {
+  double gain = std::numeric_limits<double>::quiet_NaN();
+  if (model && base && base->*rmse > 0) gain = 100.0 * (base->*rmse - model->*rmse) / (base->*rmse);
+  const char* cls = !std::isfinite(gain) ? nullptr : gain >= 0 ? "better" : "worse";
+  return Cell(std::isfinite(gain) ? (gain > 0 ? "+" : "") + Fixed(gain, 1) + " %" : "n/a", cls);
+}
+
+// Per baseline the gain in the plain RMSE, then in the utterance-centred (dynamic) one.
 std::string ImprovementTable(const Evaluation& evaluation, const std::vector<std::string>& methods) {
   std::string html = "<table><tr><th class=\"name\">emotion</th>";
-  for (std::size_t i = 1; i < methods.size(); ++i) html += "<th>vs " + Escape(methods[i]) + "</th>";
+  for (std::size_t i = 1; i < methods.size(); ++i)
+    html += "<th>vs " + Escape(methods[i]) + "</th><th>vs " + Escape(methods[i]) + ", dynamic</th>";
   html += "</tr>\n";
   for (const EmotionEvaluation& e : evaluation.emotions) {
     html += "<tr>" + Cell(Escape(e.emotion), "name");
     const MethodScores* model = FindMethod(e, kModelMethod);
     for (std::size_t i = 1; i < methods.size(); ++i) {
       const MethodScores* base = FindMethod(e, methods[i]);
-      double gain = std::numeric_limits<double>::quiet_NaN();
-      if (model && base && base->rmse_fapu > 0) gain = 100.0 * (base->rmse_fapu - model->rmse_fapu) / base->rmse_fapu;
-      const char* cls = !std::isfinite(gain) ? nullptr : gain >= 0 ? "better" : "worse";
-      html += Cell(std::isfinite(gain) ? (gain > 0 ? "+" : "") + Fixed(gain, 1) + " %" : "n/a", cls);
+      html += GainCell(model, base, &MethodScores::rmse_fapu) + GainCell(model, base, &MethodScores::dynamic_rmse_fapu);
     }
     html += "</tr>\n";
   }
@@ -481,12 +489,14 @@ void WriteReport(const Evaluation& evaluation, const std::vector<Model>& models,
           std::to_string(evaluation.emotions.size()) +
           " emotions, scored on test sentences no model saw in training.</p>\n";
   html += "<h2>Held-out error per emotion and method</h2>\n" + SummaryTable(evaluation);
-  html += "<p class=\"note\">RMSE over all 38 FAPs and test frames (FAPU); lip RMSE is the 3D distance RMS over the lip "
-          "markers (mm); r is Pearson's correlation per PCA component, averaged.</p>\n";
+  html += "<p class=\"note\">RMSE over all 38 FAPs and test frames (FAPU); dynamic RMSE is the same after removing, "
+          "per test utterance and FAP, the mean of the error over that utterance (its resting offset and average "
+          "emotion intensity, which no label-driven model can know): the error in how the face moves; lip RMSE is the "
+          "3D distance RMS over the lip markers (mm); r is Pearson's correlation per PCA component, averaged.</p>\n";
   html += Figure(rmse);
   html += "<h2>Improvement of cohen-massaro over each baseline</h2>\n" + ImprovementTable(evaluation, methods);
-  html += "<p class=\"note\">(baseline RMSE \xE2\x88\x92 cohen-massaro RMSE) / baseline RMSE, in FAPU; positive = the "
-          "model is better.</p>\n";
+  html += "<p class=\"note\">(baseline RMSE \xE2\x88\x92 cohen-massaro RMSE) / baseline RMSE, in FAPU, for the plain "
+          "and the dynamic RMSE; positive = the model is better.</p>\n";
   html += "<h2>Training</h2>\n" + TrainingTable(evaluation, models);
   if (evaluation.recognition) {
     html += "<h2>Emotion recognisability</h2>\n" + RecognitionSection(*evaluation.recognition);

@@ -28,19 +28,26 @@ std::vector<train::Model> LoadModels(const std::filesystem::path& dir) {
 }
 
 void PrintTable(const train::Evaluation& evaluation) {
-  std::printf("%-9s %5s %-19s %10s %9s %8s %10s\n", "emotion", "tests", "method", "RMSE FAPU", "lip mm", "mean r",
-              "vs model");
+  // "dynamic": the RMSE with each test utterance's mean error per FAP removed (docs/model.md).
+  std::printf("%-9s %5s %-19s %10s %8s %9s %8s %10s %8s\n", "emotion", "tests", "method", "RMSE FAPU", "dynamic",
+              "lip mm", "mean r", "vs model", "dynamic");
+  const auto percent = [](double model, double base) {
+    return std::to_string(static_cast<int>(std::lround(100 * (1 - model / base)))) + " %";
+  };
   for (const auto& e : evaluation.emotions) {
     const double model_rmse = e.methods.front().rmse_fapu;
+    const double model_dynamic = e.methods.front().dynamic_rmse_fapu;
     for (const auto& m : e.methods) {
       double r = 0;
       int n = 0;
       for (double c : m.component_correlation)
         if (std::isfinite(c)) r += c, ++n;
-      const std::string gain =
-          &m == &e.methods.front() ? "" : std::to_string(static_cast<int>(std::lround(100 * (1 - model_rmse / m.rmse_fapu)))) + " %";
-      std::printf("%-9s %5d %-19s %10.3f %9.3f %8.3f %10s\n", e.emotion.c_str(), e.test_utterances, m.method.c_str(),
-                  m.rmse_fapu, m.lip_rmse_mm, n ? r / n : 0.0, gain.c_str());
+      const bool model = &m == &e.methods.front();
+      const std::string gain = model ? "" : percent(model_rmse, m.rmse_fapu);
+      const std::string dynamic_gain = model ? "" : percent(model_dynamic, m.dynamic_rmse_fapu);
+      std::printf("%-9s %5d %-19s %10.3f %8.3f %9.3f %8.3f %10s %8s\n", e.emotion.c_str(), e.test_utterances,
+                  m.method.c_str(), m.rmse_fapu, m.dynamic_rmse_fapu, m.lip_rmse_mm, n ? r / n : 0.0, gain.c_str(),
+                  dynamic_gain.c_str());
     }
   }
   if (evaluation.recognition) {

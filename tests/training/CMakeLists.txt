@@ -13,3 +13,5 @@ facecap_add_test(training_test SOURCES training_test.cpp ../sim/sim_test_support
                  DEPS facecap_training facecap_prep facecap_sim LABEL training TIMEOUT 600)
 facecap_add_test(recognition_test SOURCES recognition_test.cpp ../sim/sim_test_support.cpp
                  DEPS facecap_training facecap_prep facecap_sim LABEL training TIMEOUT 600)
+facecap_add_test(error_decomposition_test SOURCES error_decomposition_test.cpp ../sim/sim_test_support.cpp
+                 DEPS facecap_training facecap_prep facecap_sim LABEL training TIMEOUT 600)

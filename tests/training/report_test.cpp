@@ -45,6 +45,8 @@ EmotionEvaluation EmotionEval(const std::string& emotion, double model_rmse, std
   e.methods = {Scores("cohen-massaro", model_rmse, 0.812, {0.9, 0.8, 0.7}),
                Scores("piecewise-constant", 2.5, 1.9, {0.5, 0.4, 0.3}), Scores("linear", 2.0, 1.5, {0.6, 0.5, 0.4}),
                Scores("neutral-model", 1.8, std::nan(""), {0.7, 0.6, 0.5})};
+  const double dynamic[] = {0.777, 0.7, 1.5, 2.222};  // utterance-centred RMSE, in the same order
+  for (std::size_t m = 0; m < e.methods.size(); ++m) e.methods[m].dynamic_rmse_fapu = dynamic[m];
   e.explained_variance_ratio = VarianceCurve();
   e.components = 3;
   for (int c = 0; c < 3; ++c) {
@@ -212,6 +214,12 @@ TEST(Report, WritesSelfContainedHtmlWithTablesAndPlots) {
   EXPECT_NE(html.find(">+50.6 %</td>"), std::string::npos);
   EXPECT_NE(html.find(">+38.3 %</td>"), std::string::npos);
   EXPECT_NE(html.find(">+31.4 %</td>"), std::string::npos);
+  // … and in the dynamic RMSE: (0.7 − 0.777)/0.7 (the model worse), (1.5 − 0.777)/1.5, (2.222 − 0.777)/2.222.
+  EXPECT_NE(html.find("<td>0.777</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"worse\">-11.0 %</td>"), std::string::npos);
+  EXPECT_NE(html.find(">+48.2 %</td>"), std::string::npos);
+  EXPECT_NE(html.find(">+65.0 %</td>"), std::string::npos);
+  EXPECT_NE(html.find("vs linear, dynamic</th>"), std::string::npos);
   // Training summary: K, kept variance, iterations 14+15+16, per-component ranges, reasons, time.
   const double kept = 100.0 * ModelFor("happy").pca.KeptVarianceRatio();
   char buffer[32];
