@@ -2,9 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numbers>
 
 #include "core/error.h"
+#include "training/trainer.h"
 
 namespace facecap::train {
 namespace {
@@ -113,6 +115,28 @@ void ShiftVisemeBoundaries(prep::Corpus& corpus, double shift_s) {
       if (i > 0) v[i].start_s = move(v[i].start_s);
       if (i + 1 < v.size()) v[i].end_s = move(v[i].end_s);
     }
+  }
+}
+
+void RemoveTrainingUtteranceOffsets(prep::Corpus& corpus) {
+  std::map<std::string, std::pair<Eigen::RowVectorXd, double>> level;  // per emotion: Σ of usable frames, their count
+  std::vector<Eigen::RowVectorXd> means(corpus.utterances.size());
+  for (std::size_t i = 0; i < corpus.utterances.size(); ++i) {
+    const auto& u = corpus.utterances[i];
+    if (u.split != "train") continue;
+    std::int64_t filled = 0, invalid = 0;
+    const auto rows = UsableRows(u, corpus.marker_names.size(), filled, invalid);
+    if (rows.empty()) continue;
+    means[i] = SelectRows(u.faps, rows).colwise().mean();
+    auto& [sum, count] = level.try_emplace(u.emotion, Eigen::RowVectorXd::Zero(u.faps.cols()), 0.0).first->second;
+    sum += means[i] * static_cast<double>(rows.size());
+    count += static_cast<double>(rows.size());
+  }
+  for (std::size_t i = 0; i < corpus.utterances.size(); ++i) {
+    if (means[i].size() == 0) continue;
+    auto& u = corpus.utterances[i];
+    const auto& [sum, count] = level.at(u.emotion);
+    u.faps.rowwise() += sum / count - means[i];  // missing values stay NaN
   }
 }
 

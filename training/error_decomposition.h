@@ -54,4 +54,10 @@ Eigen::MatrixXd GaussianLowPass(const Eigen::MatrixXd& x, const std::vector<doub
 // labels: retrain and evaluate on the shifted corpus (docs/model.md).
 void ShiftVisemeBoundaries(prep::Corpus& corpus, double shift_s);
 
+// Moves each training utterance's FAPs so that its per-FAP mean over its usable frames (UsableRows)
+// is its emotion's mean over all usable training frames: the take's own offset (resting posture,
+// average intensity) removed, the emotion's level kept. Test utterances are not touched.
+// TrainOptions::remove_utterance_offsets trains on such a copy (docs/model.md).
+void RemoveTrainingUtteranceOffsets(prep::Corpus& corpus);
+
 }  // namespace facecap::train

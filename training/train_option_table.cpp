@@ -57,6 +57,9 @@ OptionTable<TrainOptions> BuildTable() {
   t.Add("frame_stride", &TrainOptions::frame_stride, "--frame-stride",
         "Fit on every n-th usable training frame (validation always uses every frame; 1 = all)")
       .AtLeast(1);
+  t.Add("remove_utterance_offsets", &TrainOptions::remove_utterance_offsets, "--remove-utterance-offsets",
+        "Fit on training utterances with each one's own per-FAP mean replaced by its emotion's mean (per-take "
+        "offsets no label-driven model can predict; docs/model.md)");
   t.Nest("pca", &TrainOptions::pca, PcaTable());
   t.Nest("fit", &TrainOptions::fit, FitTable());
   return t;

@@ -11,6 +11,7 @@
 #include "core/options.h"
 #include "core/parallel.h"
 #include "core/take.h"
+#include "training/error_decomposition.h"
 #include "training/synthesis.h"
 
 namespace facecap::train {
@@ -155,6 +156,13 @@ EmotionData PrepareEmotion(const prep::Corpus& corpus, const std::string& emotio
 std::vector<Model> TrainModels(const prep::Corpus& corpus, const TrainOptions& options, const TrainProgress& progress,
                                const JobControl* job) {
   options.Check();
+  if (options.remove_utterance_offsets) {
+    prep::Corpus centred = corpus;
+    RemoveTrainingUtteranceOffsets(centred);
+    TrainOptions rest = options;
+    rest.remove_utterance_offsets = false;
+    return TrainModels(centred, rest, progress, job);
+  }
   const auto started = std::chrono::steady_clock::now();
   std::vector<std::string> emotions = options.emotions.empty() ? corpus.Emotions() : options.emotions;
   std::vector<EmotionData> data;

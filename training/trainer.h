@@ -27,6 +27,12 @@ struct TrainOptions {
   // every frame). Speech trajectories are smooth at 60 Hz: 2 halves the work, and on simulated
   // sessions the held-out error changes by under 1 % (docs/model.md).
   int frame_stride = 2;
+  // Fit (PCA and dominance model) on the training utterances with each one's own per-FAP mean
+  // replaced by its emotion's mean: the take's resting offset and average intensity, which no
+  // label-driven model can predict, are not absorbed into the targets. Off by default; on the
+  // realistic actor it lowers the held-out RMSE by ~4 % (docs/model.md, "What the held-out error
+  // is made of"). The model file is the same either way.
+  bool remove_utterance_offsets = false;
   // Throws OptionsError naming the field: validation_share in (0, 0.5], threads >= 0, and the
   // frame_stride >= 1, and the pca/fit options' own rules.
   void Check() const;

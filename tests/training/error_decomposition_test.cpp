@@ -113,6 +113,37 @@ TEST(ShiftVisemeBoundaries, MovesInnerBoundariesAndKeepsTheEnds) {
   EXPECT_THROW(train::ShiftVisemeBoundaries(corpus, std::nan("")), Error);
 }
 
+TEST(RemoveTrainingUtteranceOffsets, GivesEachTrainingUtteranceItsEmotionsMeanAndLeavesTestOnes) {
+  prep::Corpus corpus;
+  const auto utterance = [](const std::string& split, double level, int frames) {
+    prep::CorpusUtterance u;
+    u.emotion = "happy";
+    u.split = split;
+    u.faps = Waves(frames, 2.0, 1.0);
+    u.faps.array() += level;
+    return u;
+  };
+  corpus.utterances = {utterance("train", 3.0, 60), utterance("train", -1.0, 30), utterance("test", 7.0, 30)};
+  corpus.utterances[1].faps(5, 0) = std::nan("");  // an unusable frame: not in any mean, stays missing
+  const Eigen::MatrixXd test_before = corpus.utterances[2].faps;
+  // Usable frames: 60 at level 3 and 29 at level −1 (column 0 of the second lost one frame of
+  // its sine, so its mean moves by −sin(2π·2·5/60)/29).
+  const double second_mean = -1.0 - std::sin(2 * std::numbers::pi * 2 * 5 / 60.0) / 29;
+  const double level = (60 * 3.0 + 29 * second_mean) / 89;
+  train::RemoveTrainingUtteranceOffsets(corpus);
+  for (int i = 0; i < 2; ++i) {
+    const auto& f = corpus.utterances[static_cast<std::size_t>(i)].faps;
+    std::vector<std::int64_t> rows;
+    for (Eigen::Index r = 0; r < f.rows(); ++r)
+      if (f.row(r).allFinite()) rows.push_back(r);
+    EXPECT_NEAR(train::SelectRows(f, rows).col(0).mean(), level, 1e-9) << i;
+  }
+  EXPECT_TRUE(std::isnan(corpus.utterances[1].faps(5, 0)));
+  // The movement is kept: the first utterance's sine is only moved.
+  EXPECT_NEAR(corpus.utterances[0].faps(5, 0) - corpus.utterances[0].faps(0, 0), std::sin(std::numbers::pi / 3), 1e-12);
+  EXPECT_EQ(corpus.utterances[2].faps, test_before);
+}
+
 // Through Evaluate: adding a constant per test utterance and FAP to the measured FAPs (the
 // models and the baselines' class means, fitted on the training split, do not change) moves the
 // plain RMSE of every method and leaves the dynamic RMSE where it was.
@@ -277,7 +308,108 @@ TEST(RealisticErrorSources, HeldOutErrorByPart) {
   const prep::Corpus corpus = prep::ReadCorpus(fs::path(session) / "corpus.h5");
   const auto models = LoadModels(models_dir);
   ASSERT_FALSE(models.empty());
-  PrintParts(Decompose(session, corpus, train::Evaluate(corpus, models, KeepPredictions())), true);
+  train::Evaluation evaluation = train::Evaluate(corpus, models, KeepPredictions());
+  PrintParts(Decompose(session, corpus, evaluation), true);
+  // The model predicts its K PCA components only; the baselines all 38 FAPs. Each prediction and
+  // the measurement itself restricted to the K components, against the measurement: how much of
+  // the gap is the truncation rather than the dynamics.
+  for (std::size_t i = 0; i < evaluation.emotions.size(); ++i) {
+    auto& held = evaluation.emotions[i].held_out;
+    const auto& pca = models[i].pca;
+    ASSERT_EQ(models[i].emotion, evaluation.emotions[i].emotion);
+    const auto restrict = [&](const Eigen::MatrixXd& x) { return Eigen::MatrixXd(pca.Reconstruct(pca.Project(x))); };
+    std::vector<std::vector<double>> times;
+    std::vector<Eigen::MatrixXd> measured_k;
+    for (std::size_t u = 0; u < held.measured.size(); ++u) {
+      std::vector<double> t;
+      for (const auto row : held.rows[u]) t.push_back(static_cast<double>(row) / corpus.fps);
+      times.push_back(std::move(t));
+      measured_k.push_back(restrict(held.measured[u]));
+    }
+    // Where the error is: frames labelled silence (class 0: pre/post roll, pauses) and speech.
+    std::vector<std::vector<bool>> silent(held.measured.size());
+    double silent_frames = 0, frames = 0;
+    for (std::size_t u = 0; u < held.measured.size(); ++u) {
+      const auto it = std::find_if(corpus.utterances.begin(), corpus.utterances.end(),
+                                   [&](const auto& x) { return x.id == held.utterances[u]; });
+      ASSERT_NE(it, corpus.utterances.end());
+      const auto segments = train::SegmentsOf(*it);
+      std::size_t s = 0;
+      for (const auto row : held.rows[u]) {
+        const double t = static_cast<double>(row) / corpus.fps;
+        while (s + 1 < segments.size() && segments[s].end_s <= t) ++s;
+        silent[u].push_back(segments[s].viseme == 0);
+        silent_frames += segments[s].viseme == 0;
+        frames += 1;
+      }
+    }
+    std::printf("%-9s silence %.0f %% of frames; RMSE silence / speech:", evaluation.emotions[i].emotion.c_str(),
+                100 * silent_frames / frames);
+    for (std::size_t m = 0; m < held.predicted.size(); ++m) {
+      double sums[2] = {0, 0}, counts[2] = {0, 0};
+      for (std::size_t u = 0; u < held.measured.size(); ++u)
+        for (std::size_t r = 0; r < silent[u].size(); ++r) {
+          const auto k = static_cast<Eigen::Index>(r);
+          sums[silent[u][r] ? 0 : 1] += (held.predicted[m][u].row(k) - held.measured[u].row(k)).squaredNorm();
+          counts[silent[u][r] ? 0 : 1] += static_cast<double>(held.measured[u].cols());
+        }
+      std::printf("  %s %.2f / %.2f", evaluation.emotions[i].methods[m].method.c_str(), std::sqrt(sums[0] / counts[0]),
+                  std::sqrt(sums[1] / counts[1]));
+    }
+    std::printf("\n");
+    std::printf("%-9s %-19s | %s |\n", evaluation.emotions[i].emotion.c_str(), "measured in K PCs",
+                Bands(train::SplitErrorBands(measured_k, held.measured, times)).c_str());
+    for (std::size_t m = 1; m < held.predicted.size(); ++m) {
+      for (auto& p : held.predicted[m]) p = restrict(p);
+      std::printf("%-9s %-19s | %s |\n", evaluation.emotions[i].emotion.c_str(),
+                  (evaluation.emotions[i].methods[m].method + " in K").c_str(),
+                  Bands(train::SplitErrorBands(held.predicted[m], held.measured, times)).c_str());
+    }
+  }
+}
+
+// The same figures on the training sentences (in-sample): does the model lose to the baselines
+// because it fits the training data worse (the model class or the fit), or because it generalises worse?
+TEST(RealisticErrorSources, InSample) {
+  const char* session = std::getenv("FACECAP_REALISTIC_SESSION");
+  const char* models_dir = std::getenv("FACECAP_REALISTIC_MODELS");
+  if (!session || !models_dir) GTEST_SKIP() << "set FACECAP_REALISTIC_SESSION and FACECAP_REALISTIC_MODELS to measure";
+  prep::Corpus corpus = prep::ReadCorpus(fs::path(session) / "corpus.h5");
+  const auto models = LoadModels(models_dir);
+  // The training utterances scored as if held out: copies marked "test"; the real test ones set aside.
+  const std::size_t n = corpus.utterances.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (corpus.utterances[i].split == "test") {
+      corpus.utterances[i].split = "set-aside";
+      continue;
+    }
+    prep::CorpusUtterance copy = corpus.utterances[i];
+    copy.split = "test";
+    corpus.utterances.push_back(std::move(copy));
+  }
+  PrintParts(Decompose(session, corpus, train::Evaluate(corpus, models, KeepPredictions())), false);
+}
+
+// What a fit that cannot absorb per-take offsets would give: every training utterance's FAPs
+// moved so that its per-FAP mean is the mean of its emotion's training frames (its own offset
+// removed), the models and the baselines' class means fitted on that, scored on the untouched
+// test sentences. Emotions: FACECAP_SHIFT_EMOTIONS (default all).
+TEST(RealisticErrorSources, TrainingWithoutPerUtteranceOffsets) {
+  const char* session = std::getenv("FACECAP_REALISTIC_SESSION");
+  if (!session) GTEST_SKIP() << "set FACECAP_REALISTIC_SESSION to measure";
+  const prep::Corpus corpus = prep::ReadCorpus(fs::path(session) / "corpus.h5");
+  train::TrainOptions options;
+  if (const char* emotions = std::getenv("FACECAP_SHIFT_EMOTIONS")) {
+    std::stringstream list(emotions);
+    for (std::string e; std::getline(list, e, ',');) options.emotions.push_back(e);
+  }
+  prep::Corpus centred = corpus;
+  train::RemoveTrainingUtteranceOffsets(centred);
+  std::printf("models and class means fitted as recorded:\n");
+  PrintParts(Decompose(session, corpus, train::Evaluate(corpus, train::TrainModels(corpus, options), KeepPredictions())), false);
+  std::printf("fitted on training utterances without their own offsets:\n");
+  PrintParts(Decompose(session, centred, train::Evaluate(centred, train::TrainModels(centred, options), KeepPredictions())),
+             false);
 }
 
 // Every viseme boundary moved by each of FACECAP_SHIFTS_MS (default −60,−40,−20,0,20; negative:
