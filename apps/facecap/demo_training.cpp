@@ -86,15 +86,22 @@ int RunTrainingDemo(const std::filesystem::path& demo_dir, const std::filesystem
   eval_options.allow_unseen_visemes = true;
   const train::Evaluation evaluation = train::Evaluate(corpus, models, eval_options);
   train::WriteReport(evaluation, models, models_dir / "report");
-  std::printf("   %-9s %12s %12s %12s %12s %10s\n", "emotion", "model FAPU", "constant", "linear", "neutral model",
-              "gain");
+  // Two gains over the better baseline: on the plain RMSE, and on the utterance-centred one that
+  // leaves out each utterance's resting offset, which no label-driven method can predict
+  // (docs/model.md §6).
+  std::printf("   %-9s %12s %12s %12s %12s %10s %14s\n", "emotion", "model FAPU", "constant", "linear", "neutral model",
+              "gain", "dynamic gain");
   for (const auto& e : evaluation.emotions) {
     const auto* neutral = e.Find("neutral-model");
-    const double model = e.Find("cohen-massaro")->rmse_fapu;
-    const double best_baseline = std::min(e.Find("piecewise-constant")->rmse_fapu, e.Find("linear")->rmse_fapu);
-    std::printf("   %-9s %12.2f %12.2f %12.2f %12s %9.0f %%\n", e.emotion.c_str(), model,
-                e.Find("piecewise-constant")->rmse_fapu, e.Find("linear")->rmse_fapu,
-                neutral ? std::to_string(neutral->rmse_fapu).substr(0, 6).c_str() : "-", 100 * (1 - model / best_baseline));
+    const auto* model = e.Find("cohen-massaro");
+    const auto* constant = e.Find("piecewise-constant");
+    const auto* linear = e.Find("linear");
+    const double best_baseline = std::min(constant->rmse_fapu, linear->rmse_fapu);
+    const double best_dynamic = std::min(constant->dynamic_rmse_fapu, linear->dynamic_rmse_fapu);
+    std::printf("   %-9s %12.2f %12.2f %12.2f %12s %9.0f %% %13.0f %%\n", e.emotion.c_str(), model->rmse_fapu,
+                constant->rmse_fapu, linear->rmse_fapu,
+                neutral ? std::to_string(neutral->rmse_fapu).substr(0, 6).c_str() : "-",
+                100 * (1 - model->rmse_fapu / best_baseline), 100 * (1 - model->dynamic_rmse_fapu / best_dynamic));
   }
   if (evaluation.recognition) {
     const auto& all = evaluation.recognition->checks.front();
