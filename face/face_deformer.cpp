@@ -102,6 +102,14 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
     glide_anchor_mm_ = mesh.vertices[static_cast<std::size_t>(rig.FeaturePointVertex(rig.jaw.glide_anchor))];
     for (const std::string& id : rig.jaw.followers) follower_vertex_[static_cast<std::size_t>(rig.FeaturePointVertex(id))] = true;
   }
+  // Driven points need distances for their own maps; no other map gets a hole there (axes 0).
+  for (const RigDrivenPoint& driven : rig.driven_points) {
+    const int vertex = rig.FeaturePointVertex(driven.point);
+    if (!on_surface(vertex))
+      throw Error("face rig \"" + rig.name + "\": driven point " + driven.point + " is not a vertex of the skin surface");
+    constrained.emplace_back(vertex, 0u);
+    largest_radius = std::max(largest_radius, driven.radius_mm);
+  }
   const ConstrainedPoints points =
       ComputeConstrainedPoints(graph, constrained, (rig.skinning.cutoff_radii + 1.0) * largest_radius + largest_plateau);
 
@@ -225,6 +233,9 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
   if (has_jaw) {
     jaw_map_ = JawWeights(mesh, graph, rig.jaw);
     thrust_map_ = JawWeights(mesh, graph, rig.jaw, false);
+  }
+  BuildDrivenPoints(points);
+  if (has_jaw) {
     for (std::size_t p = 0; p < points.vertices.size(); ++p) {
       Constraint constraint;
       constraint.vertex = points.vertices[p];
@@ -242,6 +253,41 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
   const RigEye* rig_eyes[2] = {&rig.left_eye, &rig.right_eye};
   for (int e = 0; e < 2; ++e)
     eyes_[e] = Eye{rig_eyes[e]->vertices, rig_eyes[e]->centre_mm.cast<float>(), 23 + e, 25 + e, 27 + e};
+}
+
+void FaceDeformer::BuildDrivenPoints(const ConstrainedPoints& points) {
+  const std::size_t fap_maps = maps_.size();
+  for (const RigDrivenPoint& rule : rig_.driven_points) {
+    Driven driven;
+    driven.vertex = rig_.FeaturePointVertex(rule.point);
+    driven.axis = rule.axis;
+    driven.map = static_cast<int>(maps_.size());
+    // Holes wherever a FAP reads along the axis: the correction never reaches a reading.
+    maps_.push_back(IndependentSkinMap(points, driven.vertex, rule.radius_mm, rig_.skinning, rule.axis));
+    const double unit_mm = rig_.fapu.UnitMm(rule.unit);
+    for (const RigDrivenTerm& term : rule.terms) driven.terms.emplace_back(term.fap - 1, static_cast<float>(term.share * unit_mm));
+    driven.jaw_weight = jaw_map_.At(driven.vertex);
+    driven.thrust_weight = thrust_map_.At(driven.vertex);
+    for (std::size_t m = 0; m < fap_maps; ++m) {
+      const WeightMap& map = maps_[m];
+      const auto it = std::lower_bound(map.vertices.begin(), map.vertices.end(), driven.vertex);
+      if (it == map.vertices.end() || *it != driven.vertex) continue;
+      const auto k = static_cast<std::size_t>(it - map.vertices.begin());
+      const float depth = driven.axis == 2 && !map.depth.empty() ? map.depth[k] : 0.0f;
+      if (map.weights[k] != 0.0f || depth != 0.0f) driven.others.push_back({static_cast<int>(m), map.weights[k], depth});
+    }
+    driven_.push_back(std::move(driven));
+  }
+  // Driven maps along one axis may reach each other's points: solve for all of them at once.
+  const auto count = static_cast<Eigen::Index>(driven_.size());
+  Eigen::MatrixXf weights = Eigen::MatrixXf::Identity(count, count);
+  for (Eigen::Index i = 0; i < count; ++i)
+    for (Eigen::Index j = 0; j < count; ++j)
+      if (i != j && driven_[static_cast<std::size_t>(i)].axis == driven_[static_cast<std::size_t>(j)].axis)
+        weights(i, j) = maps_[static_cast<std::size_t>(driven_[static_cast<std::size_t>(j)].map)].At(driven_[static_cast<std::size_t>(i)].vertex);
+  driven_inverse_ = weights.inverse();
+  if (count > 0 && !driven_inverse_.allFinite())
+    throw Error("face rig \"" + rig_.name + "\": the driven points' maps cover each other's points (choose smaller radii)");
 }
 
 bool FaceDeformer::Supports(int fap_id) const {
@@ -288,9 +334,14 @@ void FaceDeformer::Deform(const FapValues& faps, Eigen::Matrix3Xf& vertices) con
       coefficient[static_cast<std::size_t>(map)] += static_cast<float>(value) * fap_step_mm_[static_cast<std::size_t>(id - 1)];
   }
 
+  // Where the jaw takes each driven point along its axis (mm).
+  thread_local std::vector<float> driven_moved;
+  driven_moved.assign(driven_.size(), 0.0f);
+  const double drop_mm =
+      chin_vertex_ >= 0 && supported_[2] ? std::max(0.0, Value(faps, 3)) * rig_.fapu.UnitMm(core::FapUnit::kMNS) : 0.0;
+
   // The mandible: rotation about the jaw axis, the condyle's glide, thrust and shift.
   if (chin_vertex_ >= 0) {
-    const double drop_mm = supported_[2] ? std::max(0.0, Value(faps, 3)) * rig_.fapu.UnitMm(core::FapUnit::kMNS) : 0.0;
     const double thrust_mm = supported_[13] ? Value(faps, 14) * rig_.fapu.UnitMm(core::FapUnit::kMNS) : 0.0;
     const double shift_mm = supported_[14] ? -Value(faps, 15) * rig_.fapu.UnitMm(core::FapUnit::kMW) : 0.0;
     if (drop_mm != 0.0 || thrust_mm != 0.0 || shift_mm != 0.0) {
@@ -330,7 +381,38 @@ void FaceDeformer::Deform(const FapValues& faps, Eigen::Matrix3Xf& vertices) con
           if (constraint.correction_map[axis] >= 0)
             coefficient[static_cast<std::size_t>(constraint.correction_map[axis])][axis] += static_cast<float>(wanted[axis] - moved[axis]);
       }
+      for (std::size_t i = 0; i < driven_.size(); ++i) {
+        const Driven& driven = driven_[i];
+        const Eigen::Vector3d p = neutral_.col(driven.vertex).cast<double>();
+        const Eigen::Vector3d moved = driven.jaw_weight * (rotation * p + offset - p) +
+                                      Eigen::Vector3d(0.0, 0.0, driven.thrust_weight * thrust_mm);
+        driven_moved[i] = static_cast<float>(moved[driven.axis]);
+      }
     }
+  }
+  // Driven points: the rule's displacement less what every other map gives the point.
+  if (!driven_.empty()) {
+    thread_local Eigen::VectorXf missing;
+    missing.resize(static_cast<Eigen::Index>(driven_.size()));
+    for (std::size_t i = 0; i < driven_.size(); ++i) {
+      const Driven& driven = driven_[i];
+      float wanted = 0.0f;
+      for (const auto& [index, mm_per_unit] : driven.terms) {
+        // open_jaw below 0 counts as 0, as for the jaw itself.
+        const double value = index == 2 ? std::max(0.0, Value(faps, 3)) : Value(faps, index + 1);
+        wanted += mm_per_unit * static_cast<float>(value);
+      }
+      float moved = driven_moved[i];
+      for (const Driven::Other& other : driven.others) {
+        const Eigen::Vector3f& c = coefficient[static_cast<std::size_t>(other.map)];
+        moved += other.weight * c[driven.axis];
+        if (other.depth != 0.0f) moved += other.depth * c[maps_[static_cast<std::size_t>(other.map)].slide_axis];
+      }
+      missing[static_cast<Eigen::Index>(i)] = wanted - moved;
+    }
+    for (std::size_t i = 0; i < driven_.size(); ++i)
+      coefficient[static_cast<std::size_t>(driven_[i].map)][driven_[i].axis] +=
+          driven_inverse_.row(static_cast<Eigen::Index>(i)).dot(missing);
   }
 
   for (std::size_t m = 0; m < maps_.size(); ++m) {

@@ -73,11 +73,25 @@ class FaceDeformer {
     float jaw_weight = 0.0f;
     float thrust_weight = 0.0f;
   };
+  // A driven point (RigDrivenPoint): per frame its map gets what puts the point at the rule.
+  struct Driven {
+    int vertex = 0, axis = 0, map = 0;
+    std::vector<std::pair<int, float>> terms;  // FAP index (id − 1), mm along `axis` per unit of its value
+    float jaw_weight = 0.0f, thrust_weight = 0.0f;
+    struct Other {
+      int map;
+      float weight, depth;  // at the point; depth: per unit along the map's slide axis (axis z only)
+    };
+    std::vector<Other> others;  // the other maps that reach the point (driven maps excepted)
+  };
   struct Eye {
     VertexRange vertices;
     Eigen::Vector3f centre;
     int yaw_fap, pitch_fap, thrust_fap;
   };
+
+  // The driven points' maps and what they read (after the FAPs' and the jaw's maps are built).
+  void BuildDrivenPoints(const ConstrainedPoints& points);
 
   FaceRig rig_;
   Eigen::Matrix3Xf neutral_;
@@ -90,6 +104,9 @@ class FaceDeformer {
   std::vector<int> fap_vertex_;
   std::vector<bool> supported_;
   std::vector<Constraint> constraints_;
+  std::vector<Driven> driven_;
+  // Inverse of the driven maps' weights at each other's points (M_ij = w_j(q_i), 1 on the diagonal).
+  Eigen::MatrixXf driven_inverse_;
   WeightMap jaw_map_;
   WeightMap thrust_map_;  // the mandible without the lower lip
   int chin_vertex_ = -1;

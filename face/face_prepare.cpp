@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <set>
+#include <tuple>
 
 #include "core/error.h"
 #include "core/io/file_util.h"
@@ -169,6 +170,44 @@ double SqueezeRadiusMm(int id, const FaceMesh& mesh, const FaceRig& rig) {
   return Round4(d / std::sqrt(std::log(2.0)));
 }
 
+// Driven points (RigDrivenPoint): coordinates no FAP reads whose motion the actor's truth ties to
+// FAPs at other points, with the shares measured on the simulated actor (sim's shape basis: per mm
+// of an articulator, 5.1 y rises 0.6 with the cheek lift; 5.3 y — FAP 41 — 1.0 with the lift, 0.5
+// with the corner raise, −0.1 with the jaw's drop; 8.3 y — FAP 59 — 1.0 with the corner raise,
+// −0.4 with the drop; 8.5 / 8.7 x 0.5 of the corner's stretch and rounding, where 8.3 x — FAP 53
+// — also moves 0.3 with the corner raise). Solving for the articulators in the FAPs gives the
+// rules below; shares are per FAPU, so the actor's FAPU ratios enter, taken from the reference
+// layout (data/layouts/paper29.json: ENS0 37.8, MNS0 24.0, MW0 50.0 mm). docs/face-model.md,
+// "Driven points", has the derivation and what they reach.
+std::vector<RigDrivenPoint> DrivenPoints() {
+  constexpr double kEnsOverMns = 37.8 / 24.0, kMnsOverMw = 24.0 / 50.0;
+  std::vector<RigDrivenPoint> points;
+  // The cheek (5.1 / 5.2) rises with the cheek lift alone, 0.6 of the cheekbone's: FAP 41 less
+  // the half of the corner raise (and the tenth of the drop) the cheekbone reading carries.
+  for (const auto& [point, lift, corner] : {std::tuple{"5.1", 41, 59}, std::tuple{"5.2", 42, 60}})
+    points.push_back({point, 1, core::FapUnit::kMNS, 15.0,
+                      {{lift, Round4(0.6 * kEnsOverMns)}, {corner, -0.3}, {3, -0.06}},
+                      "cheek lift only: 0.6 x (cheekbone lift - 0.5 corner raise - 0.1 jaw drop), the actor's ratios in FAPU"});
+  // The lip sides sideways move half as far as the corner's stretch, without the corner raise's
+  // outward pull (0.3 of its rise); the lower ones also follow the jaw's shift, by 0.7 (the
+  // realistic actor's share: the simple actor does not shift its jaw). One map per side for the
+  // inner and outer corner maps' sum there (before, each reached the sides at 0.36-0.48 and the
+  // two added up). Radius 14 mm: at 11 mm the corrections folded 2 triangles in a wide open spread.
+  for (const auto& [point, stretch, corner, side, lower] :
+       {std::tuple{"8.5", 53, 59, 1.0, false}, std::tuple{"8.6", 54, 60, -1.0, false}, std::tuple{"8.7", 53, 59, 1.0, true},
+        std::tuple{"8.8", 54, 60, -1.0, true}}) {
+    RigDrivenPoint driven{point, 0, core::FapUnit::kMW, 14.0,
+                          {{stretch, 0.5 * side}, {corner, Round4(-0.15 * kMnsOverMw * side)}, {3, Round4(-0.06 * kMnsOverMw * side)}},
+                          "half the corner's stretch, without the corner raise's outward pull: 0.5 x (corner x - 0.3 corner raise)"};
+    if (lower) {
+      driven.terms.push_back({15, -0.7});
+      driven.rule += "; the lower lip follows the jaw's shift by 0.7";
+    }
+    points.push_back(std::move(driven));
+  }
+  return points;
+}
+
 FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::vector<RigFeaturePoint>& points,
                  const VertexRange& cavity, const VertexRange& lower_teeth, const VertexRange& left_eye,
                  const VertexRange& right_eye, const std::string& source_name) {
@@ -239,6 +278,7 @@ FaceRig BuildRig(const FaceMesh& mesh, const FeaturePointSite& site, const std::
   for (RigFap& fap : rig.faps)
     if (fap.kind == FapKind::kSkin) fap.depth_per_jaw_mm = CornerDepthPerJawMm(fap.id, mesh, rig);
   rig.head_pivot_mm = {0.0, -30.0, -20.0};
+  rig.driven_points = DrivenPoints();
   return rig;
 }
 

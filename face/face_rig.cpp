@@ -129,6 +129,57 @@ const RigFap* FaceRig::FindFap(int id) const {
   return nullptr;
 }
 
+namespace {
+
+// `driven_points` (optional): each point a skin vertex that no FAP reads along the axis, each term
+// a supported skin or jaw FAP; shares bounded so a typo cannot fling the skin.
+void ReadDrivenPoints(const io::JsonFields& root, const Reader& read, FaceRig& rig) {
+  const std::string& source = read.source();
+  root.ForEachObject("driven_points", [&](const io::JsonFields& fields) {
+    const std::string path = "driven_points[" + std::to_string(rig.driven_points.size()) + "]";
+    RigDrivenPoint point;
+    point.point = fields.RequiredString("point", "a feature point id");
+    if (rig.FeaturePointVertex(point.point) < 0)
+      Bad(source, path + ".point", "a feature point id with a vertex", "\"" + point.point + "\"");
+    const std::string axis = fields.RequiredString("axis", "\"x\", \"y\" or \"z\"");
+    if (axis.size() != 1 || std::string_view("xyz").find(axis[0]) == std::string_view::npos)
+      Bad(source, path + ".axis", "\"x\", \"y\" or \"z\"", "\"" + axis + "\"");
+    point.axis = static_cast<int>(std::string_view("xyz").find(axis[0]));
+    for (const RigFap& fap : rig.faps) {
+      const core::FapDefinition* definition = core::FindFap(fap.id);
+      if ((fap.kind == FapKind::kSkin || fap.kind == FapKind::kJaw) && definition->feature_point == point.point &&
+          std::abs(definition->direction[point.axis]) > 0.5)
+        Bad(source, path + ".axis", "an axis no FAP reads at " + point.point,
+            "\"" + axis + "\" (FAP " + std::to_string(fap.id) + " reads it)");
+    }
+    for (const RigDrivenPoint& other : rig.driven_points)
+      if (other.point == point.point && other.axis == point.axis)
+        Bad(source, path + ".point", "each point and axis driven once", "\"" + point.point + "\" " + axis + " again");
+    const std::string unit = fields.RequiredString("unit", "\"MNS\", \"MW\", \"ENS\", \"ES\" or \"IRISD\"");
+    bool known = false;
+    for (const core::FapUnit candidate : {core::FapUnit::kMNS, core::FapUnit::kMW, core::FapUnit::kENS, core::FapUnit::kES, core::FapUnit::kIRISD})
+      if (unit == core::ToString(candidate)) point.unit = candidate, known = true;
+    if (!known) Bad(source, path + ".unit", "\"MNS\", \"MW\", \"ENS\", \"ES\" or \"IRISD\"", "\"" + unit + "\"");
+    point.radius_mm = read.Positive(fields, path, "radius_mm", 200);
+    const nlohmann::json& terms = fields.RequiredArray("terms", "an array of {fap, share}");
+    for (std::size_t k = 0; k < terms.size(); ++k) {
+      const io::JsonFields term = fields.Element("terms", k, terms);
+      const std::string term_path = path + ".terms[" + std::to_string(k) + "]";
+      const std::int64_t id = term.RequiredInteger("fap", "a supported skin or jaw FAP");
+      const RigFap* fap = rig.FindFap(static_cast<int>(id));
+      if (!fap || (fap->kind != FapKind::kSkin && fap->kind != FapKind::kJaw))
+        Bad(source, term_path + ".fap", "a supported skin or jaw FAP of this rig", std::to_string(id));
+      const double share = term.RequiredNumber("share");
+      if (!(std::abs(share) <= 2.0)) Bad(source, term_path + ".share", "a number in [-2, 2]", io::FormatDouble(share));
+      point.terms.push_back({fap->id, share});
+    }
+    point.rule = fields.String("rule");
+    rig.driven_points.push_back(std::move(point));
+  });
+}
+
+}  // namespace
+
 std::string RigToJson(const FaceRig& rig) {
   nlohmann::ordered_json json;
   json["format"] = kFormat;
@@ -194,6 +245,19 @@ std::string RigToJson(const FaceRig& rig) {
                       {"hole_fraction", rig.skinning.hole_fraction},
                       {"share_within", rig.skinning.share_within},
                       {"slide_max_slope", rig.skinning.slide_max_slope}};
+  if (!rig.driven_points.empty()) {
+    auto& driven = json["driven_points"] = nlohmann::ordered_json::array();
+    for (const RigDrivenPoint& point : rig.driven_points) {
+      nlohmann::ordered_json entry{{"point", point.point},
+                                   {"axis", std::string(1, "xyz"[point.axis])},
+                                   {"unit", core::ToString(point.unit)},
+                                   {"radius_mm", point.radius_mm}};
+      auto& terms = entry["terms"] = nlohmann::ordered_json::array();
+      for (const RigDrivenTerm& term : point.terms) terms.push_back({{"fap", term.fap}, {"share", term.share}});
+      entry["rule"] = point.rule;
+      driven.push_back(entry);
+    }
+  }
   return json.dump(2) + "\n";
 }
 
@@ -373,6 +437,7 @@ FaceRig RigFromJson(std::string_view text, const std::string& source_name, int v
     rig.skinning.share_within = read.Positive(fields, "skinning", "share_within", 10);
     if (fields.Find("slide_max_slope")) rig.skinning.slide_max_slope = read.Positive(fields, "skinning", "slide_max_slope", 10);
   }
+  ReadDrivenPoints(root, read, rig);
   return rig;
 }
 

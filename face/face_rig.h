@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "core/mpeg4/fap_table.h"
 #include "core/mpeg4/fapu.h"
 
 namespace facecap::face {
@@ -101,6 +102,26 @@ struct RigSkinning {
   double slide_max_slope = 1.0;  // the surface slide's depth per mm along x or y is limited to this (45°)
 };
 
+// A point no FAP reads along `axis` whose motion there anatomy ties to FAPs that read other points
+// (the cheek at 5.1 rises with the cheekbone's lift, less the part of that lift the corner raise
+// gives it): the deformer puts the point at unit × Σ share × term FAP's value along `axis`, through
+// a map of its own around the point (radius_mm, with the independence holes), whatever the other
+// maps give it there. So the rule is exact at the point and no FAP's reading changes. Shares are in
+// FAPU: `unit` per unit of the term FAP's own FAPU (a ratio measured on an actor in FAPU carries
+// over to any face, as the FAPs themselves do); open_jaw counts from 0, as the jaw does.
+struct RigDrivenTerm {
+  int fap = 0;  // a supported skin or jaw FAP
+  double share = 0.0;
+};
+struct RigDrivenPoint {
+  std::string point;  // feature point id with a skin vertex
+  int axis = 0;       // head axis 0 x, 1 y, 2 z; no FAP may read the point along it
+  core::FapUnit unit = core::FapUnit::kMNS;  // not AU
+  double radius_mm = 0.0;
+  std::vector<RigDrivenTerm> terms;
+  std::string rule;  // where the shares come from, for people
+};
+
 struct UnsupportedFap {
   int id = 0;
   std::string reason;
@@ -118,6 +139,7 @@ struct FaceRig {
   RigJaw jaw;
   Eigen::Vector3d head_pivot_mm = Eigen::Vector3d::Zero();  // feature point 7.1, top of the spine
   RigSkinning skinning;
+  std::vector<RigDrivenPoint> driven_points;  // optional
 
   // The vertex of feature point `id`, or -1 when it is absent or not listed.
   int FeaturePointVertex(std::string_view id) const;

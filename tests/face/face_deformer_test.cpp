@@ -157,6 +157,35 @@ TEST(FaceDeformer, JawDropTakesTheLipCornersBack) {
   }
 }
 
+// A driven point (rig driven_points) lands exactly where its rule puts it, whatever the FAPs' own
+// maps give it there, and the FAPs' readings stay as they were (the driven maps have holes there).
+TEST(FaceDeformer, DrivenPointsFollowTheirRuleAndLeaveTheReadingsAlone) {
+  const FaceDeformer& deformer = ShippedDeformer();
+  const FaceRig& rig = ShippedFace().rig;
+  ASSERT_FALSE(rig.driven_points.empty());
+  // A speech-like frame: smile, cheek lift, stretch, jaw open and shifted, lips pushed.
+  FapValues faps = FapValues::Zero();
+  for (const auto& [id, value] : std::initializer_list<std::pair<int, double>>{
+           {3, 350}, {15, 40}, {6, 120}, {53, 120}, {7, 90}, {54, 90}, {12, 150}, {59, 150}, {13, 110}, {60, 110},
+           {41, 160}, {42, 130}, {16, 80}, {52, -60}, {39, 30}})
+    faps[id - 1] = value;
+  const Eigen::Matrix3Xf moved = deformer.Deform(faps);
+  for (const RigDrivenPoint& driven : rig.driven_points) {
+    SCOPED_TRACE(driven.point + " " + "xyz"[driven.axis]);
+    double expected = 0.0;
+    for (const RigDrivenTerm& term : driven.terms) expected += term.share * faps[term.fap - 1];
+    expected *= rig.fapu.UnitMm(driven.unit);
+    const int v = rig.FeaturePointVertex(driven.point);
+    const double got = moved(driven.axis, v) - deformer.neutral()(driven.axis, v);
+    EXPECT_GT(std::abs(expected), 0.2) << "mm: the frame moves the point";
+    EXPECT_NEAR(got, expected, 1e-3 + 1e-3 * std::abs(expected));
+  }
+  // Every FAP's reading is its value (lower-lip points relative to the chin, as Measure reads).
+  const FapValues measured = deformer.Measure(moved);
+  for (const auto& [id, value] : std::initializer_list<std::pair<int, double>>{{3, 350}, {53, 120}, {59, 150}, {41, 160}, {39, 30}, {52, -60}})
+    EXPECT_NEAR(measured[id - 1], value, kTolerance * std::abs(value)) << "FAP " << id;
+}
+
 TEST(FaceDeformer, EyeballsTurnAboutTheirCentresByTheAngle) {
   const FaceDeformer& deformer = ShippedDeformer();
   const FaceRig& rig = ShippedFace().rig;

@@ -59,30 +59,15 @@ struct Shortfall {
   const char* why;
 };
 constexpr Shortfall kShortfalls[] = {
-    // The lip sides sideways: the inner and the outer corner's stretch maps (FAP 6 at 2.4 and 53 at
-    // 8.3, which the marker map drives from one marker) each reach the lip sides at 0.36–0.48 of
-    // the corner's motion and add up there (0.74 upper, 0.94 lower); the marker moves about half.
-    // The overlap sharing divides only where the sum exceeds 1. Sharing by the group's reach instead
-    // (each map × reach / sum, groups within 0.5 × the radius) gave the upper sides slope 1.06 but
-    // the lower 1.68, and took 8.3 y's slope to 1.06; holding the sides in one map of the pair gave
-    // slope 1.07 on the upper sides but turned triangles over (docs/face-model.md, "What holds").
-    {"8.5", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
-    {"8.6", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
-    {"8.7", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
-    {"8.8", 0, 0.96, 0.8, 2.5, "the inner and outer corners' stretch maps add up on the lip sides"},
     // The chin boss's depth: thrust_jaw (the chin's measured depth, which includes the turn's swing
     // back) moves the whole mandible, and the turn swings the boss back again: 0.94, slope 1.47.
     // Placing the mandible so the chin ends at FAP 14 (translation = FAP 14 − the turn's swing at
     // the chin) gives slope 0.93 but correlation 0.87: FAP 14's tracker noise (the chin marker's z
-    // correlates 0.93 with its own truth) is then most of what moves 2.10 in depth.
+    // correlates 0.93 with its own truth) is then most of what moves 2.10 in depth. A driven point
+    // (rig driven_points) at 2.10 z = FAP 14 + 0.05 open_jaw (the chin boss follows the chin's
+    // depth, both actors' ratio) gives 0.90, slope 0.96, for the same reason; one on the drop
+    // alone 0.997 but would not move the chin boss with thrust_jaw at all (docs/face-model.md).
     {"2.10", 2, 0.93, 0.8, 1.6, "chin boss depth: thrust_jaw's noise or the turn counted twice"},
-    // The cheek (5.1 / 5.2) rises on the actor with the cheek lift only (0.6 of it); on the face
-    // lift_*_cheek (at 5.3, 37 mm above along the skin) barely reaches it and the corner raise's
-    // maps move it by 0.7 of the corner's height, which carries the jaw's drop and the smile.
-    // Holding 5.1 in the corner raise's maps leaves it still (correlation 0.07): the cheek lift
-    // would need a radius of ~35 mm to reach it.
-    {"5.1", 1, 0.84, 0.8, 2.2, "cheek height: the corner raise's maps carry it, not the cheek lift"},
-    {"5.2", 1, 0.84, 0.8, 2.2, "cheek height: the corner raise's maps carry it, not the cheek lift"},
 };
 const Shortfall* FindShortfall(const std::string& fp, int axis) {
   for (const Shortfall& s : kShortfalls)
@@ -207,7 +192,8 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
   // outer-lip points and middle brows sideways, the cheeks' height, the jaw line: MPEG-4 has no
   // parameter for it, so the marker's motion there is lost in the FAPs and the face's point moves
   // only as the rig's anatomy carries it (weight maps, the corners' depth, lips held at the
-  // corners). Those are judged against the noise-free truth (header comment).
+  // corners, the driven points' rules for the cheeks' height and the lip sides sideways). Those are
+  // judged against the noise-free truth (header comment).
   const char* axis_name = "xyz";
   int carried = 0, uncarried = 0, shortfalls = 0;
   double worst_carried = 1.0, worst_uncarried = 1.0;

@@ -32,6 +32,16 @@ TEST(FaceRig, RoundTripsExactly) {
   EXPECT_EQ(rig.FindFap(51)->kind, FapKind::kSkin);
   EXPECT_GT(rig.FindFap(51)->radius_mm, 0.0);
   EXPECT_EQ(rig.FindFap(43), nullptr);
+  ASSERT_EQ(rig.driven_points.size(), 6u);
+  EXPECT_EQ(rig.driven_points[0].point, "5.1");
+  EXPECT_EQ(rig.driven_points[0].axis, 1);
+  EXPECT_EQ(rig.driven_points[0].unit, core::FapUnit::kMNS);
+  EXPECT_EQ(rig.driven_points[0].terms.size(), 3u);
+  EXPECT_EQ(rig.driven_points[0].terms[0].fap, 41);
+  // Without the field a rig reads with no driven points (rigs written before it).
+  nlohmann::json json = nlohmann::json::parse(text);
+  json.erase("driven_points");
+  EXPECT_TRUE(RigFromJson(json.dump(), "old_rig.json", Model().mesh.vertex_count()).driven_points.empty());
 }
 
 TEST(FaceObj, RoundTripsThroughText) {
@@ -126,6 +136,17 @@ TEST(FaceRig, BadContentNamesTheFileAndField) {
   ExpectRigError("/skinning/hole_fraction", 2.0, "skinning.hole_fraction");
   ExpectRigError("/mesh", "../face.obj", "mesh");
   ExpectRigError("/jaw", nlohmann::json::value_t::discarded, "jaw");
+  // Driven points (driven_points[0] is the cheek 5.1 along y).
+  ExpectRigError("/driven_points/0/point", "2.99", "driven_points[0].point");
+  ExpectRigError("/driven_points/0/axis", "x", "driven_points[0].axis");  // puff_l_cheek reads 5.1 x
+  ExpectRigError("/driven_points/0/axis", "up", "driven_points[0].axis");
+  ExpectRigError("/driven_points/0/unit", "AU", "driven_points[0].unit");
+  ExpectRigError("/driven_points/0/radius_mm", 0.0, "driven_points[0].radius_mm");
+  ExpectRigError("/driven_points/0/terms/0/fap", 23, "driven_points[0].terms[0].fap");  // an eyeball
+  ExpectRigError("/driven_points/0/terms/0/fap", 43, "driven_points[0].terms[0].fap");  // unsupported
+  ExpectRigError("/driven_points/0/terms/0/share", 2.5, "driven_points[0].terms[0].share");
+  ExpectRigError("/driven_points/0/terms", "41", "driven_points[0].terms");
+  ExpectRigError("/driven_points/1/point", "5.1", "driven_points[1].point");  // 5.1 y driven twice
   // A skinned FAP whose feature point has no vertex.
   nlohmann::json json = nlohmann::json::parse(ShippedRigText());
   for (auto& point : json["feature_points"])
