@@ -105,7 +105,7 @@ FaceDeformer::FaceDeformer(const FaceMesh& mesh, const FaceRig& rig)
   // Driven points need distances for their own maps; no other map gets a hole there (axes 0).
   for (const RigDrivenPoint& driven : rig.driven_points) {
     const int vertex = rig.FeaturePointVertex(driven.point);
-    if (!on_surface(vertex))
+    if (vertex < 0 || !on_surface(vertex))
       throw Error("face rig \"" + rig.name + "\": driven point " + driven.point + " is not a vertex of the skin surface");
     constrained.emplace_back(vertex, 0u);
     largest_radius = std::max(largest_radius, driven.radius_mm);
@@ -262,6 +262,9 @@ void FaceDeformer::BuildDrivenPoints(const ConstrainedPoints& points) {
     driven.vertex = rig_.FeaturePointVertex(rule.point);
     driven.axis = rule.axis;
     driven.map = static_cast<int>(maps_.size());
+    if (points.axes[static_cast<std::size_t>(points.IndexOf(driven.vertex))] >> rule.axis & 1u)
+      throw Error("face rig \"" + rig_.name + "\": driven point " + rule.point + " along " + "xyz"[rule.axis] +
+                  " is read by a FAP there (drive only what no FAP reads)");
     // Holes wherever a FAP reads along the axis: the correction never reaches a reading.
     maps_.push_back(IndependentSkinMap(points, driven.vertex, rule.radius_mm, rig_.skinning, rule.axis));
     const double unit_mm = rig_.fapu.UnitMm(rule.unit);
@@ -282,9 +285,11 @@ void FaceDeformer::BuildDrivenPoints(const ConstrainedPoints& points) {
   const auto count = static_cast<Eigen::Index>(driven_.size());
   Eigen::MatrixXf weights = Eigen::MatrixXf::Identity(count, count);
   for (Eigen::Index i = 0; i < count; ++i)
-    for (Eigen::Index j = 0; j < count; ++j)
-      if (i != j && driven_[static_cast<std::size_t>(i)].axis == driven_[static_cast<std::size_t>(j)].axis)
-        weights(i, j) = maps_[static_cast<std::size_t>(driven_[static_cast<std::size_t>(j)].map)].At(driven_[static_cast<std::size_t>(i)].vertex);
+    for (Eigen::Index j = 0; j < count; ++j) {
+      const Driven& at = driven_[static_cast<std::size_t>(i)];
+      const Driven& by = driven_[static_cast<std::size_t>(j)];
+      if (i != j && at.axis == by.axis) weights(i, j) = maps_[static_cast<std::size_t>(by.map)].At(at.vertex);
+    }
   driven_inverse_ = weights.inverse();
   if (count > 0 && !driven_inverse_.allFinite())
     throw Error("face rig \"" + rig_.name + "\": the driven points' maps cover each other's points (choose smaller radii)");

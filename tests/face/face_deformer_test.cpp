@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "core/mpeg4/fap_table.h"
 #include "tests/face/face_test_support.h"
 
@@ -184,6 +185,20 @@ TEST(FaceDeformer, DrivenPointsFollowTheirRuleAndLeaveTheReadingsAlone) {
   const FapValues measured = deformer.Measure(moved);
   for (const auto& [id, value] : std::initializer_list<std::pair<int, double>>{{3, 350}, {53, 120}, {59, 150}, {41, 160}, {39, 30}, {52, -60}})
     EXPECT_NEAR(measured[id - 1], value, kTolerance * std::abs(value)) << "FAP " << id;
+}
+
+// A rig built in code (not read from a file, which RigFromJson checks) that drives a coordinate a
+// FAP reads is refused: the driven map would undo that FAP's reading.
+TEST(FaceDeformer, RefusesADrivenPointOnACoordinateAFapReads) {
+  FaceRig rig = ShippedFace().rig;
+  ASSERT_EQ(rig.driven_points[0].point, "5.1");
+  rig.driven_points[0].axis = 0;  // puff_l_cheek reads 5.1 x
+  try {
+    const FaceDeformer deformer(ShippedFace().mesh, rig);
+    FAIL() << "a driven point on 5.1 x was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("5.1"), std::string::npos) << error.what();
+  }
 }
 
 TEST(FaceDeformer, EyeballsTurnAboutTheirCentresByTheAngle) {
