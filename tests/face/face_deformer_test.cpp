@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "core/error.h"
 #include "core/mpeg4/fap_table.h"
 #include "tests/face/face_test_support.h"
 
@@ -154,6 +155,49 @@ TEST(FaceDeformer, JawDropTakesTheLipCornersBack) {
     EXPECT_LT(expected_mm, -1.0) << "back by more than a millimetre at half the mouth's height";
     EXPECT_NEAR(move.z(), expected_mm, kTolerance * std::abs(expected_mm));
     EXPECT_LT(move.head<2>().norm(), kTolerance * drop_mm);
+  }
+}
+
+// A driven point (rig driven_points) lands exactly where its rule puts it, whatever the FAPs' own
+// maps give it there, and the FAPs' readings stay as they were (the driven maps have holes there).
+TEST(FaceDeformer, DrivenPointsFollowTheirRuleAndLeaveTheReadingsAlone) {
+  const FaceDeformer& deformer = ShippedDeformer();
+  const FaceRig& rig = ShippedFace().rig;
+  ASSERT_FALSE(rig.driven_points.empty());
+  // A speech-like frame: smile, cheek lift, stretch, jaw open and shifted, lips pushed.
+  FapValues faps = FapValues::Zero();
+  for (const auto& [id, value] : std::initializer_list<std::pair<int, double>>{
+           {3, 350}, {15, 40}, {6, 120}, {53, 120}, {7, 90}, {54, 90}, {12, 150}, {59, 150}, {13, 110}, {60, 110},
+           {41, 160}, {42, 130}, {16, 80}, {52, -60}, {39, 30}})
+    faps[id - 1] = value;
+  const Eigen::Matrix3Xf moved = deformer.Deform(faps);
+  for (const RigDrivenPoint& driven : rig.driven_points) {
+    SCOPED_TRACE(driven.point + " " + "xyz"[driven.axis]);
+    double expected = 0.0;
+    for (const RigDrivenTerm& term : driven.terms) expected += term.share * faps[term.fap - 1];
+    expected *= rig.fapu.UnitMm(driven.unit);
+    const int v = rig.FeaturePointVertex(driven.point);
+    const double got = moved(driven.axis, v) - deformer.neutral()(driven.axis, v);
+    EXPECT_GT(std::abs(expected), 0.2) << "mm: the frame moves the point";
+    EXPECT_NEAR(got, expected, 1e-3 + 1e-3 * std::abs(expected));
+  }
+  // Every FAP's reading is its value (lower-lip points relative to the chin, as Measure reads).
+  const FapValues measured = deformer.Measure(moved);
+  for (const auto& [id, value] : std::initializer_list<std::pair<int, double>>{{3, 350}, {53, 120}, {59, 150}, {41, 160}, {39, 30}, {52, -60}})
+    EXPECT_NEAR(measured[id - 1], value, kTolerance * std::abs(value)) << "FAP " << id;
+}
+
+// A rig built in code (not read from a file, which RigFromJson checks) that drives a coordinate a
+// FAP reads is refused: the driven map would undo that FAP's reading.
+TEST(FaceDeformer, RefusesADrivenPointOnACoordinateAFapReads) {
+  FaceRig rig = ShippedFace().rig;
+  ASSERT_EQ(rig.driven_points[0].point, "5.1");
+  rig.driven_points[0].axis = 0;  // puff_l_cheek reads 5.1 x
+  try {
+    const FaceDeformer deformer(ShippedFace().mesh, rig);
+    FAIL() << "a driven point on 5.1 x was accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("5.1"), std::string::npos) << error.what();
   }
 }
 
