@@ -163,6 +163,10 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   state.counters["kernel_bounds_s"] = stages.bounds;
   state.counters["kernel_evaluate_s"] = stages.evaluate;
   state.counters["kernel_faps_s"] = stages.faps;
+  state.counters["kernel_plan_cpu_s"] = stages.plan_cpu;
+  state.counters["kernel_bounds_cpu_s"] = stages.bounds_cpu;
+  state.counters["kernel_evaluate_cpu_s"] = stages.evaluate_cpu;
+  state.counters["kernel_faps_cpu_s"] = stages.faps_cpu;
   state.counters["write_both_s"] = write_s;
   state.counters["write_fap_alone_s"] = fap_s;
   state.counters["fap_MB"] = static_cast<double>(fs::file_size(WorkDir() / "out.fap")) / 1e6;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <set>
 
+#include <time.h>
+
 #include "core/error.h"
 #include "core/memory.h"
 #include "core/parallel.h"
@@ -54,8 +56,16 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// CPU seconds of every thread of the process (the stages' *_cpu fields).
+double ProcessCpuSeconds() {
+  timespec now{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
 Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan, SynthesisStageSeconds* seconds = nullptr) {
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ProcessCpuSeconds();
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   Eigen::MatrixXd scores(times, model.pca.count());
   core::AdviseHugePagesFor(scores);
@@ -96,6 +106,7 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
     // training's held-out evaluation keeps ReachedRuns' exact scan.
     runs[c] = plan.single_precision ? SynthesisRuns(plan, pointers[c].data()) : ReachedRuns(plan, pointers[c].data());
     tiles[c] = TilesOf(plan, pointers[c].data(), runs[c]);
+
   });
   struct Part {
     int component;
@@ -122,13 +133,20 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   }
   std::stable_sort(parts.begin(), parts.end(), [](const Part& a, const Part& b) { return a.work > b.work; });
   const auto evaluate_start = std::chrono::steady_clock::now();
-  if (seconds) seconds->bounds = std::chrono::duration<double>(evaluate_start - start).count();
+  const double evaluate_cpu_start = ProcessCpuSeconds();
+  if (seconds) {
+    seconds->bounds = std::chrono::duration<double>(evaluate_start - start).count();
+    seconds->bounds_cpu = evaluate_cpu_start - cpu_start;
+  }
   core::ParallelFor(parts.size(), threads, [&](std::size_t p) {
     const Part& part = parts[p];
     const auto c = static_cast<std::size_t>(part.component);
     EvaluateTiles(plan, runs[c], tiles[c], part.first_tile, part.end_tile, scores.col(part.component).data());
   });
-  if (seconds) seconds->evaluate = SecondsSince(evaluate_start);
+  if (seconds) {
+    seconds->evaluate = SecondsSince(evaluate_start);
+    seconds->evaluate_cpu = ProcessCpuSeconds() - evaluate_cpu_start;
+  }
   return scores;
 }
 
@@ -171,6 +189,7 @@ Eigen::MatrixXd PredictScores(const Model& model, const UtterancePlan& plan) {
 SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>& segments, std::int64_t frames) {
   if (frames < 1) throw Error("synthesis needs at least one frame");
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ProcessCpuSeconds();
   core::CheckSegments(segments, model.class_count());
   SynthesisResult result;
   const std::vector<core::Segment> prepared = model.Prepare(segments);
@@ -180,10 +199,13 @@ SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>&
   plan.negligible_log_weight = kSynthesisLogWeight;
   plan.single_precision = true;
   result.seconds.plan = SecondsSince(start);
+  result.seconds.plan_cpu = ProcessCpuSeconds() - cpu_start;
   result.scores = EvaluateComponents(model, plan, &result.seconds);
   const auto faps_start = std::chrono::steady_clock::now();
+  const double faps_cpu_start = ProcessCpuSeconds();
   result.faps = ReconstructFaps(model.pca, result.scores);
   result.seconds.faps = SecondsSince(faps_start);
+  result.seconds.faps_cpu = ProcessCpuSeconds() - faps_cpu_start;
   result.faps_from_scores = true;
   return result;
 }

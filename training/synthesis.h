@@ -24,9 +24,11 @@ namespace facecap::train {
 
 // Where a synthesis's wall time went (bench/bench_synthesis.cpp reports it): the plan (segments
 // prepared, territories), the pruning bounds (SynthesisRuns and the tile lists), the tiles
-// evaluated, and the FAPs from the scores.
+// evaluated, and the FAPs from the scores. The *_cpu fields are the process's CPU seconds (every
+// thread) over the same stage: on a shared machine the wall times carry other jobs' load.
 struct SynthesisStageSeconds {
   double plan = 0, bounds = 0, evaluate = 0, faps = 0;
+  double plan_cpu = 0, bounds_cpu = 0, evaluate_cpu = 0, faps_cpu = 0;
 };
 
 struct SynthesisResult {
