@@ -11,6 +11,7 @@
 #include "core/memory.h"
 #include "core/parallel.h"
 #include "training/synthesis_reach.h"
+#include "training/synthesis_tiles.h"
 
 namespace facecap::train {
 namespace {
@@ -98,15 +99,24 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   // parts of about equal work, and the parts go to the cores biggest first: no core waits while
   // another finishes a big component. Every time is computed the same way whichever part holds
   // it, so the result does not depend on the thread count.
+  // With the AVX2 kernel each tile's terms are built right before it is evaluated (synthesis_
+  // tiles.h: no list of the whole utterance per component, so no fresh megabytes to fault in);
+  // elsewhere TilesOf's lists. Both give the same bits.
+  const bool by_range = TileRangesAvailable(plan);
   std::vector<ValueRuns> runs(static_cast<std::size_t>(count));
   std::vector<ValueTiles> tiles(static_cast<std::size_t>(count));
+  std::vector<TileIndex> indexes(static_cast<std::size_t>(count));
   RunInParallel(threads, order, [&](int k) {
     const auto c = static_cast<std::size_t>(k);
     // Synthesis (float plans) finds the same runs by closed-form reach (synthesis_reach.h);
     // training's held-out evaluation keeps ReachedRuns' exact scan.
     runs[c] = plan.single_precision ? SynthesisRuns(plan, pointers[c].data()) : ReachedRuns(plan, pointers[c].data());
-    tiles[c] = TilesOf(plan, pointers[c].data(), runs[c]);
-
+    if (by_range) {
+      indexes[c] = IndexTiles(plan, runs[c]);
+    } else {
+      tiles[c] = TilesOf(plan, pointers[c].data(), runs[c]);
+      indexes[c].work = tiles[c].tile_work;
+    }
   });
   struct Part {
     int component;
@@ -120,12 +130,12 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   const std::int64_t part_work = std::max<std::int64_t>(1, total / (16 * threads));
   std::vector<Part> parts;
   for (int k = 0; k < count; ++k) {
-    const ValueTiles& t = tiles[static_cast<std::size_t>(k)];
+    const std::vector<std::int64_t>& tile_work = indexes[static_cast<std::size_t>(k)].work;
     Part part{k, 0, 0, 0};
-    for (std::size_t tile = 0; tile < t.tile_count(); ++tile) {
-      part.work += t.tile_work[tile] + kValueTileTimes;  // a tile's own cost beyond its terms
+    for (std::size_t tile = 0; tile < tile_work.size(); ++tile) {
+      part.work += tile_work[tile] + kValueTileTimes;  // a tile's own cost beyond its terms
       part.end_tile = tile + 1;
-      if (part.work >= part_work || part.end_tile == t.tile_count()) {
+      if (part.work >= part_work || part.end_tile == tile_work.size()) {
         parts.push_back(part);
         part = {k, part.end_tile, part.end_tile, 0};
       }
@@ -141,7 +151,11 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   core::ParallelFor(parts.size(), threads, [&](std::size_t p) {
     const Part& part = parts[p];
     const auto c = static_cast<std::size_t>(part.component);
-    EvaluateTiles(plan, runs[c], tiles[c], part.first_tile, part.end_tile, scores.col(part.component).data());
+    if (by_range)
+      EvaluateTileRange(plan, pointers[c].data(), runs[c], indexes[c], part.first_tile, part.end_tile,
+                        scores.col(part.component).data());
+    else
+      EvaluateTiles(plan, runs[c], tiles[c], part.first_tile, part.end_tile, scores.col(part.component).data());
   });
   if (seconds) {
     seconds->evaluate = SecondsSince(evaluate_start);

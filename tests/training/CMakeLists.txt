@@ -4,6 +4,7 @@ facecap_add_test(coarticulation_fit_test SOURCES coarticulation_fit_test.cpp DEP
 facecap_add_test(values_kernel_test SOURCES values_kernel_test.cpp DEPS facecap_training LABEL training)
 facecap_add_test(dominance_reach_test SOURCES dominance_reach_test.cpp DEPS facecap_training LABEL training)
 facecap_add_test(synthesis_reach_test SOURCES synthesis_reach_test.cpp DEPS facecap_training LABEL training)
+facecap_add_test(synthesis_tiles_test SOURCES synthesis_tiles_test.cpp DEPS facecap_training LABEL training)
 facecap_add_test(model_test SOURCES model_test.cpp DEPS facecap_training LABEL training)
 facecap_add_test(plot_test SOURCES plot_test.cpp DEPS facecap_training opencv_core opencv_imgcodecs LABEL training)
 facecap_add_test(report_test SOURCES report_test.cpp DEPS facecap_training opencv_core opencv_imgcodecs PkgConfig::TINYXML2 LABEL training)
