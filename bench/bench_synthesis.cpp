@@ -4,16 +4,26 @@
 // timed on its own so the output says where the time goes. The model is the neutral model of a
 // small simulated corpus (or FACECAP_BENCH_MODEL); the labels are an hour of random espeak-sv
 // phones of 50–150 ms with a pause now and then, written as a Praat TextGrid.
+//
+// What the figures mean: "kernel" is RunSynthesis (labels already read: plan, pruning bounds,
+// tiles, FAPs from the scores); "end to end" is the label file read, RunSynthesis and the .fap and
+// C3D written (WriteSynthesisFiles), as `facecap synth --labels` does. x_real_time* are wall time
+// with `threads` threads (every core the process sees); x_real_time*_per_cpu_s divide by the CPU
+// seconds of all threads instead (per core: what one core would do, less the other jobs' load on
+// a shared machine). Run with --benchmark_repetitions=5 for best ("min") and median of 5 runs.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <random>
+#include <vector>
 
 #include <sys/resource.h>
 
 #include <benchmark/benchmark.h>
 
 #include "core/io/registry.h"
+#include "core/parallel.h"
 #include "core/speech/viseme_map.h"
 #include "prep/corpus_reader.h"
 #include "prep/pipeline.h"
@@ -175,6 +185,9 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   state.counters["x_real_time"] = speech_s / total_s;
   state.counters["x_real_time_kernel"] = speech_s / synth_s;  // the last iteration
   state.counters["x_real_time_kernel_best"] = speech_s / best_synth_s;
+  state.counters["x_real_time_per_cpu_s"] = speech_s / total_cpu_s;
+  state.counters["x_real_time_kernel_per_cpu_s"] = speech_s / synth_cpu_s;
+  state.counters["threads"] = facecap::core::HardwareThreads();
   // CPU seconds of all threads (the last iteration): on a shared machine these carry much less of
   // the other jobs' load than the wall times above.
   state.counters["synthesis_cpu_s"] = synth_cpu_s;
@@ -189,7 +202,9 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_SynthLabelsEndToEnd)->Arg(600)->Arg(1200)->Arg(2400)->Arg(3600)->Unit(benchmark::kSecond)->Iterations(3)->UseRealTime();
+BENCHMARK(BM_SynthLabelsEndToEnd)->Arg(600)->Arg(1200)->Arg(2400)->Arg(3600)->Unit(benchmark::kSecond)->Iterations(3)->UseRealTime()
+    ->ComputeStatistics("min", [](const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); })
+    ->ComputeStatistics("max", [](const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); });
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <set>
 
 #include <time.h>
@@ -103,20 +104,34 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   // tiles.h: no list of the whole utterance per component, so no fresh megabytes to fault in);
   // elsewhere TilesOf's lists. Both give the same bits.
   const bool by_range = TileRangesAvailable(plan);
+  // The ranged path keeps every component's runs in one buffer advised for huge pages
+  // (synthesis_tiles.h, RunView), allocated without a fill: each run is written before it is read.
+  const std::size_t n = plan.segments.size();
+  std::unique_ptr<std::int64_t[]> run_storage;
+  if (by_range) {
+    run_storage.reset(new std::int64_t[2 * n * static_cast<std::size_t>(count)]);
+    core::AdviseHugePages(run_storage.get(), 2 * n * static_cast<std::size_t>(count) * sizeof(std::int64_t));
+  }
   std::vector<ValueRuns> runs(static_cast<std::size_t>(count));
+  std::vector<RunView> views(static_cast<std::size_t>(count));
+  std::vector<std::int64_t> totals(static_cast<std::size_t>(count));
   std::vector<ValueTiles> tiles(static_cast<std::size_t>(count));
   std::vector<TileIndex> indexes(static_cast<std::size_t>(count));
   RunInParallel(threads, order, [&](int k) {
     const auto c = static_cast<std::size_t>(k);
-    // Synthesis (float plans) finds the same runs by closed-form reach (synthesis_reach.h);
-    // training's held-out evaluation keeps ReachedRuns' exact scan.
-    runs[c] = plan.single_precision ? SynthesisRuns(plan, pointers[c].data()) : ReachedRuns(plan, pointers[c].data());
-    if (by_range) {
-      indexes[c] = IndexTiles(plan, runs[c]);
-    } else {
-      tiles[c] = TilesOf(plan, pointers[c].data(), runs[c]);
-      indexes[c].work = tiles[c].tile_work;
+    if (by_range) {  // float plans: the closed-form reach of synthesis_reach.h
+      std::int64_t* first = run_storage.get() + 2 * n * c;
+      totals[c] = SynthesisRunsInto(plan, pointers[c].data(), first, first + n);
+      views[c] = RunView(first, first + n, n);
+      indexes[c] = IndexTiles(plan, views[c]);
+      return;
     }
+    // Synthesis without AVX2 finds the same runs by SynthesisRuns; training's held-out evaluation
+    // keeps ReachedRuns' exact scan.
+    runs[c] = plan.single_precision ? SynthesisRuns(plan, pointers[c].data()) : ReachedRuns(plan, pointers[c].data());
+    totals[c] = runs[c].total;
+    tiles[c] = TilesOf(plan, pointers[c].data(), runs[c]);
+    indexes[c].work = tiles[c].tile_work;
   });
   struct Part {
     int component;
@@ -124,7 +139,7 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
     std::int64_t work;
   };
   std::int64_t total = 0;
-  for (const auto& r : runs) total += r.total;
+  for (const std::int64_t t : totals) total += t;
   // Parts of ~1/16 of a core's share: fine enough to balance, coarse enough that a part's
   // setup is nothing against its work.
   const std::int64_t part_work = std::max<std::int64_t>(1, total / (16 * threads));
@@ -152,7 +167,7 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
     const Part& part = parts[p];
     const auto c = static_cast<std::size_t>(part.component);
     if (by_range)
-      EvaluateTileRange(plan, pointers[c].data(), runs[c], indexes[c], part.first_tile, part.end_tile,
+      EvaluateTileRange(plan, pointers[c].data(), views[c], indexes[c], part.first_tile, part.end_tile,
                         scores.col(part.component).data());
     else
       EvaluateTiles(plan, runs[c], tiles[c], part.first_tile, part.end_tile, scores.col(part.component).data());

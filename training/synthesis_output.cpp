@@ -46,8 +46,13 @@ core::Take MarkerTake(const Model& model, core::PointMatrix markers) {
   take.residuals.resize(frames, take.marker_count());
   core::AdviseHugePagesFor(take.residuals);
   take.residuals.setZero();
-  take.camera_masks.setZero(frames, take.marker_count());
+  // Advised before the fill like the residuals: fresh small pages cost ~11 µs each in a VM, and
+  // an hour's masks and flags are 6 MB each.
+  take.camera_masks.resize(frames, take.marker_count());
+  core::AdviseHugePagesFor(take.camera_masks);
+  take.camera_masks.setZero();
   take.flags.resize(frames, take.marker_count());
+  core::AdviseHugePagesFor(take.flags);
   take.flags.setConstant(core::kMeasured);
   take.metadata["source"] = "facecap synth";
   take.metadata["emotion"] = model.emotion;

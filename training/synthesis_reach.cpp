@@ -131,6 +131,21 @@ struct Workspace {
 ValueRuns SynthesisRuns(const UtterancePlan& plan, const double* const* blocks) {
   if (!plan.covered) return {};
   if (!avx2::Available() || plan.times_s.empty()) return ReachedRuns(plan, blocks);
+  ValueRuns runs;
+  runs.first.resize(plan.segments.size());
+  runs.length.resize(plan.segments.size());
+  runs.total = SynthesisRunsInto(plan, blocks, runs.first.data(), runs.length.data());
+  return runs;
+}
+
+std::int64_t SynthesisRunsInto(const UtterancePlan& plan, const double* const* blocks, std::int64_t* first_time,
+                               std::int64_t* run_length) {
+  if (!avx2::Available() || plan.times_s.empty()) {
+    const ValueRuns runs = ReachedRuns(plan, blocks);
+    std::copy(runs.first.begin(), runs.first.end(), first_time);
+    std::copy(runs.length.begin(), runs.length.end(), run_length);
+    return runs.total;
+  }
   const std::size_t n = plan.segments.size();
   const std::size_t padded = PaddedCount(n);
   thread_local Workspace workspace;
@@ -188,9 +203,7 @@ ValueRuns SynthesisRuns(const UtterancePlan& plan, const double* const* blocks) 
   ClassReach& reach = workspace.reach;
   reach.Fill(plan, blocks, block_threshold, starts, ends);
   const std::size_t block_count = padded / kLanes;
-  ValueRuns runs;
-  runs.first.resize(n);
-  runs.length.resize(n);
+  std::int64_t total = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const int k = plan.segment_block[i];
     const avx2::ReachSegment segment = segments.Segment(i);
@@ -223,11 +236,11 @@ ValueRuns SynthesisRuns(const UtterancePlan& plan, const double* const* blocks) 
       }
       first = end;
     }
-    runs.first[i] = plan.segment_first_time[lo];
-    runs.length[i] = plan.segment_end_time[hi] - runs.first[i];
-    runs.total += runs.length[i];
+    first_time[i] = plan.segment_first_time[lo];
+    run_length[i] = plan.segment_end_time[hi] - first_time[i];
+    total += run_length[i];
   }
-  return runs;
+  return total;
 }
 
 }  // namespace facecap::train

@@ -24,5 +24,9 @@ namespace facecap::train {
 // The runs of every segment of a covered plan (empty otherwise). On CPUs without AVX2 it is
 // ReachedRuns.
 ValueRuns SynthesisRuns(const UtterancePlan& plan, const double* const* blocks);
+// The same runs into first[0, n) and length[0, n) for the plan's n segments (storage the caller
+// owns, e.g. one buffer for every component); returns their total. Requires plan.covered.
+std::int64_t SynthesisRunsInto(const UtterancePlan& plan, const double* const* blocks, std::int64_t* first,
+                               std::int64_t* length);
 
 }  // namespace facecap::train

@@ -8,14 +8,14 @@
 
 namespace facecap::train {
 
-TileIndex IndexTiles(const UtterancePlan& plan, const ValueRuns& runs) {
+TileIndex IndexTiles(const UtterancePlan& plan, RunView runs) {
   TileIndex index;
   const auto times = static_cast<std::int64_t>(plan.times_s.size());
   const auto tile_count = static_cast<std::size_t>((times + kValueTileTimes - 1) / kValueTileTimes);
   index.work.assign(tile_count, 0);
   index.first_segment.assign(tile_count, std::numeric_limits<std::int32_t>::max());
   index.end_segment.assign(tile_count, 0);
-  for (std::size_t i = 0; i < runs.first.size(); ++i) {
+  for (std::size_t i = 0; i < runs.count; ++i) {
     if (runs.length[i] <= 0) continue;
     const auto end = runs.first[i] + runs.length[i];
     const auto segment = static_cast<std::int32_t>(i);
@@ -51,7 +51,7 @@ struct TileBuffers {
 
 }  // namespace
 
-void EvaluateTileRange(const UtterancePlan& plan, const double* const* blocks, const ValueRuns& runs,
+void EvaluateTileRange(const UtterancePlan& plan, const double* const* blocks, RunView runs,
                        const TileIndex& index, std::size_t first_tile, std::size_t end_tile, double* values) {
   thread_local TileBuffers buffers;
   buffers.classes.resize(plan.classes.size());

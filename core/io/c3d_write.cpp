@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
@@ -14,6 +13,7 @@
 #include "core/io/c3d_internal.h"
 #include "core/io/file_util.h"
 #include "core/log.h"
+#include "core/parallel.h"
 
 namespace facecap::io {
 namespace {
@@ -48,7 +48,12 @@ void AddStrings(std::vector<core::Parameter>& out, const std::string& name, cons
 
 std::uint8_t ResidualByte(float residual, float scale) {
   if (!(residual >= 0.0f) || !(scale > 0.0f)) return 0;
-  return static_cast<std::uint8_t>(std::clamp(std::lround(residual / scale), 0L, 255L));
+  const float steps = residual / scale;
+  // lround without the library call for the usual range (an hour of markers is millions of
+  // samples): for 0 <= steps < 255.5, steps + 0.5 is exact in double and its floor is lround's
+  // half-away-from-zero result. Anything larger (or infinite) goes the original way.
+  if (steps < 255.5f) return static_cast<std::uint8_t>(std::floor(static_cast<double>(steps) + 0.5));
+  return static_cast<std::uint8_t>(std::clamp(std::lround(steps), 0L, 255L));
 }
 
 // Keeps the channel's own scale/offset when they reproduce every sample (bit-exactly for float
@@ -187,10 +192,14 @@ void Writer::ChoosePointScale() {
   // A take without markers may still have billions of (empty) frames: do not walk them.
   const std::int64_t frames = markers_ > 0 ? frames_ : 0;
   if (float_) {
+    // The largest finite residual of a present sample; presence is asked only of a residual that
+    // would raise it (millions of samples, mostly not).
     if (residuals_ok_)
-      for (std::int64_t f = 0; f < frames; ++f)
+      for (std::int64_t f = 0; f < frames; ++f) {
+        const float* residual = take_.residuals.row(f).data();
         for (int m = 0; m < markers_; ++m)
-          if (const float r = take_.residuals(f, m); std::isfinite(r) && take_.IsPresent(f, m)) largest = std::max(largest, r);
+          if (const float r = residual[m]; std::isfinite(r) && r > largest && take_.IsPresent(f, m)) largest = r;
+      }
     if (own > 0.0f && largest <= 255.5f * own) scale_ = own;
     else scale_ = largest > 0.0f ? std::max(largest / 255.0f, 1e-6f) : 1.0f;
     return;
@@ -481,14 +490,14 @@ std::string Writer::Prepare() {
 // Large ranges are encoded on all cores in contiguous frame ranges (the work cannot throw).
 void Writer::WriteDataInParallel(std::uint8_t* data, std::int64_t begin, std::int64_t end) const {
   const std::size_t bytes = FrameBytes() * static_cast<std::size_t>(end - begin);
-  const int threads = bytes < (std::size_t{2} << 20) ? 1 : std::clamp<int>(static_cast<int>(std::thread::hardware_concurrency()), 1, 8);
+  const int threads = bytes < (std::size_t{2} << 20) ? 1 : std::clamp(core::HardwareThreads(), 1, 8);
   const std::int64_t frames = end - begin;
   const auto part = [&](int t) { return begin + frames * t / threads; };
-  std::vector<std::thread> workers;
-  for (int t = 1; t < threads; ++t)
-    workers.emplace_back([this, data, t, &part] { WriteData(data + FrameBytes() * static_cast<std::size_t>(part(t) - part(0)), part(t), part(t + 1)); });
-  WriteData(data, begin, part(1));
-  for (auto& worker : workers) worker.join();
+  // On the shared pool: each chunk of an hour's file (4 MiB, ~20 of them) started a thread.
+  core::ParallelFor(static_cast<std::size_t>(threads), threads, [&](std::size_t t) {
+    const int i = static_cast<int>(t);
+    WriteData(data + FrameBytes() * static_cast<std::size_t>(part(i) - part(0)), part(i), part(i + 1));
+  });
 }
 
 std::string Writer::Write() {
