@@ -3,9 +3,10 @@
 // markers is tens of megabytes). On virtual machines every 4 KiB page fault on first touch is a
 // hypervisor exit: measured here, first touch of 100 MB costs 0.28 s with small pages and
 // 0.01–0.07 s with transparent huge pages — more than the work done on the data. AdviseHugePages
-// asks the kernel for huge pages over the buffer (madvise MADV_HUGEPAGE) before it is touched.
-// Best effort: it changes nothing but speed, does nothing below 4 MiB, and is ignored where THP
-// is off.
+// asks the kernel for huge pages over the buffer (madvise MADV_HUGEPAGE) before it is touched,
+// then faults it in with one call (MADV_POPULATE_WRITE: the unaligned ends that stay in small
+// pages no longer fault one by one). Best effort: it changes nothing but speed, does nothing
+// below 4 MiB, and is ignored where THP is off or the kernel is older than 5.14.
 #include <cstddef>
 
 namespace facecap::core {

@@ -23,7 +23,7 @@
 namespace facecap::train {
 
 // Where a synthesis's wall time went (bench/bench_synthesis.cpp reports it): the plan (segments
-// prepared, territories), the pruning bounds (SynthesisRuns and the tile lists), the tiles
+// prepared, territories), the pruning bounds (SynthesisRuns and the tile index), the tiles
 // evaluated, and the FAPs from the scores. The *_cpu fields are the process's CPU seconds (every
 // thread) over the same stage: on a shared machine the wall times carry other jobs' load.
 struct SynthesisStageSeconds {

@@ -405,3 +405,33 @@ TEST(C3d, EmptyTakeRoundTrips) {
 
 }  // namespace
 }  // namespace facecap::io
+
+namespace facecap::test {
+namespace {
+
+// The writer rounds residual bytes inline (c3d_write.cpp, ResidualByte): the same bytes as
+// std::lround at the halves, just below them, at the top of the range and past it. POINT:SCALE
+// comes out 1 (largest residual 255), so each residual read back is its byte.
+TEST(C3dWrite, ResidualBytesRoundAsLround) {
+  const std::vector<float> residuals = {0.0f, 0.25f, 0.5f, std::nextafter(0.5f, 0.0f), 1.5f, 2.5f, 7.49999f,
+                                        std::nextafter(128.5f, 0.0f), 128.5f, 254.5f, std::nextafter(254.5f, 0.0f), 255.0f};
+  std::vector<std::string> names;
+  for (std::size_t m = 0; m < residuals.size(); ++m) names.push_back("M" + std::to_string(m));
+  core::Take take(names, 2, 100.0);
+  take.positions.setConstant(10.0f);
+  take.camera_masks.setZero();
+  take.flags.setConstant(core::kMeasured);
+  for (int f = 0; f < 2; ++f)
+    for (std::size_t m = 0; m < residuals.size(); ++m) take.residuals(f, static_cast<Eigen::Index>(m)) = residuals[m];
+  const std::string bytes = io::SerializeC3d(take);
+  const core::Take back =
+      io::ParseC3d(std::span(reinterpret_cast<const std::uint8_t*>(bytes.data()), bytes.size()), "residuals.c3d");
+  ASSERT_EQ(back.residuals.cols(), static_cast<Eigen::Index>(residuals.size()));
+  for (int f = 0; f < 2; ++f)
+    for (std::size_t m = 0; m < residuals.size(); ++m)
+      EXPECT_EQ(back.residuals(f, static_cast<Eigen::Index>(m)), static_cast<float>(std::lround(residuals[m])))
+          << "residual " << residuals[m] << " frame " << f;
+}
+
+}  // namespace
+}  // namespace facecap::test
