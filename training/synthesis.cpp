@@ -3,12 +3,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <set>
+
+#include <time.h>
 
 #include "core/error.h"
 #include "core/memory.h"
 #include "core/parallel.h"
 #include "training/synthesis_reach.h"
+#include "training/synthesis_tiles.h"
 
 namespace facecap::train {
 namespace {
@@ -54,8 +58,16 @@ double SecondsSince(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
 }
 
+// CPU seconds of every thread of the process (the stages' *_cpu fields).
+double ProcessCpuSeconds() {
+  timespec now{};
+  ::clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &now);
+  return static_cast<double>(now.tv_sec) + 1e-9 * static_cast<double>(now.tv_nsec);
+}
+
 Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan, SynthesisStageSeconds* seconds = nullptr) {
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ProcessCpuSeconds();
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   Eigen::MatrixXd scores(times, model.pca.count());
   core::AdviseHugePagesFor(scores);
@@ -88,14 +100,38 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   // parts of about equal work, and the parts go to the cores biggest first: no core waits while
   // another finishes a big component. Every time is computed the same way whichever part holds
   // it, so the result does not depend on the thread count.
+  // With the AVX2 kernel each tile's terms are built right before it is evaluated (synthesis_
+  // tiles.h: no list of the whole utterance per component, so no fresh megabytes to fault in);
+  // elsewhere TilesOf's lists. Both give the same bits.
+  const bool by_range = TileRangesAvailable(plan);
+  // The ranged path keeps every component's runs in one buffer advised for huge pages
+  // (synthesis_tiles.h, RunView), allocated without a fill: each run is written before it is read.
+  const std::size_t n = plan.segments.size();
+  std::unique_ptr<std::int64_t[]> run_storage;
+  if (by_range) {
+    run_storage.reset(new std::int64_t[2 * n * static_cast<std::size_t>(count)]);
+    core::AdviseHugePages(run_storage.get(), 2 * n * static_cast<std::size_t>(count) * sizeof(std::int64_t));
+  }
   std::vector<ValueRuns> runs(static_cast<std::size_t>(count));
+  std::vector<RunView> views(static_cast<std::size_t>(count));
+  std::vector<std::int64_t> totals(static_cast<std::size_t>(count));
   std::vector<ValueTiles> tiles(static_cast<std::size_t>(count));
+  std::vector<TileIndex> indexes(static_cast<std::size_t>(count));
   RunInParallel(threads, order, [&](int k) {
     const auto c = static_cast<std::size_t>(k);
-    // Synthesis (float plans) finds the same runs by closed-form reach (synthesis_reach.h);
-    // training's held-out evaluation keeps ReachedRuns' exact scan.
+    if (by_range) {  // float plans: the closed-form reach of synthesis_reach.h
+      std::int64_t* first = run_storage.get() + 2 * n * c;
+      totals[c] = SynthesisRunsInto(plan, pointers[c].data(), first, first + n);
+      views[c] = RunView(first, first + n, n);
+      indexes[c] = IndexTiles(plan, views[c]);
+      return;
+    }
+    // Synthesis without AVX2 finds the same runs by SynthesisRuns; training's held-out evaluation
+    // keeps ReachedRuns' exact scan.
     runs[c] = plan.single_precision ? SynthesisRuns(plan, pointers[c].data()) : ReachedRuns(plan, pointers[c].data());
+    totals[c] = runs[c].total;
     tiles[c] = TilesOf(plan, pointers[c].data(), runs[c]);
+    indexes[c].work = tiles[c].tile_work;
   });
   struct Part {
     int component;
@@ -103,18 +139,18 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
     std::int64_t work;
   };
   std::int64_t total = 0;
-  for (const auto& r : runs) total += r.total;
+  for (const std::int64_t t : totals) total += t;
   // Parts of ~1/16 of a core's share: fine enough to balance, coarse enough that a part's
   // setup is nothing against its work.
   const std::int64_t part_work = std::max<std::int64_t>(1, total / (16 * threads));
   std::vector<Part> parts;
   for (int k = 0; k < count; ++k) {
-    const ValueTiles& t = tiles[static_cast<std::size_t>(k)];
+    const std::vector<std::int64_t>& tile_work = indexes[static_cast<std::size_t>(k)].work;
     Part part{k, 0, 0, 0};
-    for (std::size_t tile = 0; tile < t.tile_count(); ++tile) {
-      part.work += t.tile_work[tile] + kValueTileTimes;  // a tile's own cost beyond its terms
+    for (std::size_t tile = 0; tile < tile_work.size(); ++tile) {
+      part.work += tile_work[tile] + kValueTileTimes;  // a tile's own cost beyond its terms
       part.end_tile = tile + 1;
-      if (part.work >= part_work || part.end_tile == t.tile_count()) {
+      if (part.work >= part_work || part.end_tile == tile_work.size()) {
         parts.push_back(part);
         part = {k, part.end_tile, part.end_tile, 0};
       }
@@ -122,13 +158,24 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   }
   std::stable_sort(parts.begin(), parts.end(), [](const Part& a, const Part& b) { return a.work > b.work; });
   const auto evaluate_start = std::chrono::steady_clock::now();
-  if (seconds) seconds->bounds = std::chrono::duration<double>(evaluate_start - start).count();
+  const double evaluate_cpu_start = ProcessCpuSeconds();
+  if (seconds) {
+    seconds->bounds = std::chrono::duration<double>(evaluate_start - start).count();
+    seconds->bounds_cpu = evaluate_cpu_start - cpu_start;
+  }
   core::ParallelFor(parts.size(), threads, [&](std::size_t p) {
     const Part& part = parts[p];
     const auto c = static_cast<std::size_t>(part.component);
-    EvaluateTiles(plan, runs[c], tiles[c], part.first_tile, part.end_tile, scores.col(part.component).data());
+    if (by_range)
+      EvaluateTileRange(plan, pointers[c].data(), views[c], indexes[c], part.first_tile, part.end_tile,
+                        scores.col(part.component).data());
+    else
+      EvaluateTiles(plan, runs[c], tiles[c], part.first_tile, part.end_tile, scores.col(part.component).data());
   });
-  if (seconds) seconds->evaluate = SecondsSince(evaluate_start);
+  if (seconds) {
+    seconds->evaluate = SecondsSince(evaluate_start);
+    seconds->evaluate_cpu = ProcessCpuSeconds() - evaluate_cpu_start;
+  }
   return scores;
 }
 
@@ -171,6 +218,7 @@ Eigen::MatrixXd PredictScores(const Model& model, const UtterancePlan& plan) {
 SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>& segments, std::int64_t frames) {
   if (frames < 1) throw Error("synthesis needs at least one frame");
   const auto start = std::chrono::steady_clock::now();
+  const double cpu_start = ProcessCpuSeconds();
   core::CheckSegments(segments, model.class_count());
   SynthesisResult result;
   const std::vector<core::Segment> prepared = model.Prepare(segments);
@@ -180,10 +228,13 @@ SynthesisResult Synthesize(const Model& model, const std::vector<core::Segment>&
   plan.negligible_log_weight = kSynthesisLogWeight;
   plan.single_precision = true;
   result.seconds.plan = SecondsSince(start);
+  result.seconds.plan_cpu = ProcessCpuSeconds() - cpu_start;
   result.scores = EvaluateComponents(model, plan, &result.seconds);
   const auto faps_start = std::chrono::steady_clock::now();
+  const double faps_cpu_start = ProcessCpuSeconds();
   result.faps = ReconstructFaps(model.pca, result.scores);
   result.seconds.faps = SecondsSince(faps_start);
+  result.seconds.faps_cpu = ProcessCpuSeconds() - faps_cpu_start;
   result.faps_from_scores = true;
   return result;
 }
