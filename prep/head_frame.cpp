@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/options.h"
 #include "prep/head_frame_fit.h"
+#include "prep/head_frame_slide_model.h"
 #include "prep/head_frame_slide.h"
 
 namespace facecap::prep {
@@ -19,6 +20,9 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 // Up to this many references the per-subset collinearity verdict is cached (2^n entries).
 constexpr int kMaxCachedReferences = 16;
+// Gauss-Newton iterations of the slide model: the pose and gains settle in 3–4; the drivers'
+// displacement, re-read each time, contracts by about the gain per iteration.
+constexpr int kSlideModelIterations = 8;
 
 [[noreturn]] void Fail(const PrepTake& take, const std::string& what) {
   throw Error("take " + take.id + ", head frame: " + what);
@@ -92,6 +96,23 @@ nlohmann::json SlideDroppedJson(const HeadFrameSummary& summary) {
   return dropped;
 }
 
+// {"ForeheadLeft": {"drivers": […], "gain": [[…], …], "slide_rms_mm": 1.2}, …}: what the slide model learned.
+nlohmann::json SlideModelJson(const HeadFrameSummary& summary) {
+  nlohmann::json fit = nlohmann::json::object();
+  for (std::size_t i = 0; i < summary.slide_model_gains.size(); ++i) {
+    nlohmann::json gain = nlohmann::json::array();
+    for (int r = 0; r < 3; ++r) {
+      nlohmann::json row = nlohmann::json::array();
+      for (int c = 0; c < 3; ++c) row.push_back(summary.slide_model_gains[i](r, c));
+      gain.push_back(std::move(row));
+    }
+    fit[summary.reference_names[i]] = {{"drivers", summary.slide_model_drivers[i]},
+                                       {"gain", std::move(gain)},
+                                       {"slide_rms_mm", summary.slide_model_rms_mm[i]}};
+  }
+  return fit;
+}
+
 }  // namespace
 
 void HeadFrameOptions::Check() const {
@@ -107,6 +128,10 @@ void HeadFrameOptions::Check() const {
               "must be finite and > 0 (a multiple of the smoothed pair-distance noise)");
   CheckOption(std::isfinite(anchor_max_spread_mm) && anchor_max_spread_mm >= 0, "head_frame", "anchor_max_spread_mm",
               anchor_max_spread_mm, "must be finite and >= 0 (0 uses no anchors)");
+  CheckOption(slide_model_drivers >= 1 && slide_model_drivers <= 10, "head_frame", "slide_model_drivers",
+              slide_model_drivers, "must be in [1, 10] (facial markers nearest to a reference)");
+  CheckOption(std::isfinite(slide_model_driver_max_mm) && slide_model_driver_max_mm > 0, "head_frame",
+              "slide_model_driver_max_mm", slide_model_driver_max_mm, "must be finite and > 0");
 }
 
 Eigen::Vector3d HeadAnglesFromRotation(const Eigen::Matrix3d& r) {
@@ -232,6 +257,31 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
     summary.anchors = slide.anchors;
     summary.session_anchors = slide.session_anchors;
     summary.quiet_frames = slide.quiet;
+    // A take whose references slid in a few frames only (a noise excursion) keeps the refits: the
+    // model needs the brows to move to learn what they do to the skin.
+    if (options.slide_model && 20 * slide.sliding_frames >= static_cast<std::int64_t>(valid_frames.size())) {
+      detail::SlideModelInput model_input{&lab, &context.layout, refs.take_index, refs.neutral, &input.accepted,
+                                          slide.anchors, slide.pair_noise_mm / std::sqrt(2.0), &take.head_pose,
+                                          &take.head_residual_mm, {}};
+      if (session_model && !session_model->slide_gains.empty()) {
+        for (const std::string& name : refs.names) {
+          const auto found = session_model->slide_gains.find(name);
+          model_input.given_gains.push_back(found != session_model->slide_gains.end() ? found->second
+                                                                                     : detail::SlideGain::Zero());
+        }
+        summary.slide_model_session_gains = true;
+      }
+      const detail::SlideModelReport model = detail::FitSlideModel(
+          model_input, {options.slide_model_drivers, options.slide_model_driver_max_mm, kSlideModelIterations});
+      if (model.fitted) {
+        for (std::int64_t f : valid_frames) MapFrame(f);
+        summary.slide_model_frames = model.frames;
+        summary.slide_model_drivers = model.drivers;
+        summary.slide_model_gains = model.gains;
+        summary.slide_model_rms_mm = model.slide_rms_mm;
+        for (const auto& information : model.gain_information) summary.slide_model_information.emplace_back(information);
+      }
+    }
   }
   for (std::int64_t f : valid_frames) residuals.push_back(take.head_residual_mm[static_cast<std::size_t>(f)]);
 
@@ -291,6 +341,12 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
                                  {"slide_dropped_samples", SlideDroppedJson(summary)},
                                  {"anchors", summary.anchors},
                                  {"session_anchors", summary.session_anchors},
+                                 {"slide_model", options.slide_model},
+                                 {"slide_model_drivers", options.slide_model_drivers},
+                                 {"slide_model_driver_max_mm", options.slide_model_driver_max_mm},
+                                 {"slide_model_frames", summary.slide_model_frames},
+                                 {"slide_model_session_gains", summary.slide_model_session_gains},
+                                 {"slide_model_fit", SlideModelJson(summary)},
                                  {"angles", "yaw/pitch/roll relative to the take's median pose"}});
   return summary;
 }

@@ -48,9 +48,18 @@ struct HeadFrameOptions {
   double slide_threshold = 4.0;
   double slide_smoothing_s = 0.1;
   double anchor_max_spread_mm = 0.5;
+  // Slide model (prep/head_frame_slide_model.h): in a take where at least 5 % of the frames slid,
+  // each reference's slide is modelled as linear in the displacement of its `slide_model_drivers`
+  // nearest facial markers within slide_model_driver_max_mm (the brows for a forehead; an ear has
+  // none that near and stays rigid), the gains fitted with every frame's pose and the anchors'
+  // positions; the modelled references then count as rigid in every frame.
+  bool slide_model = true;
+  int slide_model_drivers = 3;
+  double slide_model_driver_max_mm = 40.0;
   // Throws OptionsError naming the field: bone_tolerance_mm finite and > 0, min_references >= 3,
   // slide_window_s and slide_smoothing_s in [0, 2], slide_threshold finite and > 0,
-  // anchor_max_spread_mm finite and >= 0.
+  // anchor_max_spread_mm finite and >= 0, slide_model_drivers in [1, 10], slide_model_driver_max_mm
+  // finite and > 0.
   void Check() const;
 };
 
@@ -75,6 +84,15 @@ struct HeadFrameSummary {
   std::vector<std::string> anchors;            // facial markers that arbitrated
   int session_anchors = 0;                     // … of them placed by a given HeadFrameSessionModel
   std::vector<bool> quiet_frames;              // per frame: valid and no reference slid (HeadFrameModelBuilder)
+  // Slide model (empty / zero when it did not run): per reference (reference_names order) its
+  // drivers, fitted gain (rows x, y, z of the slide; columns the drivers' raise, lowering and d_x)
+  // and RMS modelled slide over the take.
+  std::int64_t slide_model_frames = 0;         // frames posed by the slide model
+  std::vector<std::vector<std::string>> slide_model_drivers;
+  std::vector<Eigen::Matrix<double, 3, 3>> slide_model_gains;
+  std::vector<double> slide_model_rms_mm;
+  std::vector<Eigen::MatrixXd> slide_model_information;  // per reference (HeadFrameModelBuilder::AddSlideGains)
+  bool slide_model_session_gains = false;      // the gains were the session model's, not fitted here
 };
 
 // Yaw, pitch, roll (rad) of a head-frame rotation R_rel = Ry(yaw) · Rx(−pitch) · Rz(roll).

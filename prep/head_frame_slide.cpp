@@ -366,9 +366,37 @@ void HeadFrameModelBuilder::Add(const std::string& take_id, const core::Take& he
   for (auto& [name, median] : medians) per_marker_[name].push_back(median);
 }
 
+void HeadFrameModelBuilder::AddSlideGains(const std::vector<std::string>& references,
+                                          const std::vector<detail::SlideGain>& gains,
+                                          const std::vector<Eigen::MatrixXd>& information) {
+  std::lock_guard lock(mutex_);
+  for (std::size_t i = 0; i < references.size() && i < gains.size() && i < information.size(); ++i) {
+    Eigen::VectorXd g(3 * detail::kSlideFeatures);  // row-major, as the information matrix orders it
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < detail::kSlideFeatures; ++j) g[k * detail::kSlideFeatures + j] = gains[i](k, j);
+    auto& [sum_information, sum_weighted] = gain_normal_[references[i]];
+    if (sum_information.size() == 0) {
+      sum_information = Eigen::MatrixXd::Zero(information[i].rows(), information[i].cols());
+      sum_weighted = Eigen::VectorXd::Zero(information[i].rows());
+    }
+    sum_information += information[i];
+    sum_weighted += information[i] * g;
+  }
+}
+
 HeadFrameSessionModel HeadFrameModelBuilder::Build() const {
   std::lock_guard lock(mutex_);
   HeadFrameSessionModel model;
+  for (const auto& [name, normal] : gain_normal_) {
+    // A small ridge keeps a feature no take exercised (no brow ever lowered) at zero gain.
+    Eigen::MatrixXd information = normal.first;
+    information.diagonal().array() += 1e-6 * std::max(1.0, information.diagonal().maxCoeff());
+    const Eigen::VectorXd g = information.ldlt().solve(normal.second);
+    detail::SlideGain gain;
+    for (int k = 0; k < 3; ++k)
+      for (int j = 0; j < detail::kSlideFeatures; ++j) gain(k, j) = g[k * detail::kSlideFeatures + j];
+    if (gain.allFinite()) model.slide_gains[name] = gain;
+  }
   model.take_frames = take_frames_;
   model.quiet_frames = quiet_frames_;
   for (const auto& [name, takes] : per_marker_) {

@@ -31,6 +31,7 @@
 
 #include "core/marker_layout.h"
 #include "core/take.h"
+#include "prep/head_frame_slide_model.h"
 
 namespace facecap::prep {
 
@@ -50,6 +51,9 @@ struct HeadFrameSessionModel {
   std::vector<Marker> markers;
   std::map<std::string, std::int64_t> take_frames;  // the takes it was learned from (id → frames)
   std::int64_t quiet_frames = 0;                    // quiet frames over all takes
+  // Slide-model gains learned over the session (prep/head_frame_slide_model.h), per reference
+  // name; a take run with them holds them instead of fitting its own. Empty: each take fits its own.
+  std::map<std::string, detail::SlideGain> slide_gains;
   const Marker* Find(const std::string& name) const;
 };
 
@@ -61,6 +65,11 @@ class HeadFrameModelBuilder {
   // (HeadFrameSummary::quiet_frames). A marker counts in a take with at least 20 quiet frames of it.
   void Add(const std::string& take_id, const core::Take& head, const std::vector<bool>& quiet,
            const core::MarkerLayout& layout);
+  // One take's slide-model fit (HeadFrameSummary::slide_model_*): Build() combines the takes'
+  // gains per reference weighted by what each take says about them (its information matrix), so
+  // a take whose brows sweep up and down outweighs one whose brows sit lowered throughout.
+  void AddSlideGains(const std::vector<std::string>& references, const std::vector<detail::SlideGain>& gains,
+                     const std::vector<Eigen::MatrixXd>& information);
   HeadFrameSessionModel Build() const;
 
  private:
@@ -72,6 +81,7 @@ class HeadFrameModelBuilder {
   std::map<std::string, std::vector<TakeMedian>> per_marker_;
   std::map<std::string, std::int64_t> take_frames_;
   std::int64_t quiet_frames_ = 0;
+  std::map<std::string, std::pair<Eigen::MatrixXd, Eigen::VectorXd>> gain_normal_;  // Σ I, Σ I·g per reference
 };
 
 }  // namespace facecap::prep

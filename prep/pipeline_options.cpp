@@ -49,6 +49,16 @@ OptionTable<HeadFrameOptions> HeadFrameTable() {
   t.Add("anchor_max_spread_mm", &HeadFrameOptions::anchor_max_spread_mm, "--anchor-max-spread",
         "Facial markers whose distance to two references varies at most this much (RMS) arbitrate slides; 0 uses none")
       .Unit("mm").AtLeast(0);
+  t.Add("slide_model", &HeadFrameOptions::slide_model, "--slide-model",
+        "In takes whose references slide, model each reference's slide as linear in its nearest facial markers' "
+        "displacement (the brows for a forehead), fitted with the poses, and use it in every frame "
+        "(--no-slide-model keeps the refits of sliding frames)");
+  t.Add("slide_model_drivers", &HeadFrameOptions::slide_model_drivers, "--slide-model-drivers",
+        "Facial markers nearest to a reference whose displacement drives its modelled slide")
+      .AtLeast(1).AtMost(10);
+  t.Add("slide_model_driver_max_mm", &HeadFrameOptions::slide_model_driver_max_mm, "--slide-model-driver-max",
+        "Only facial markers this close to a reference (in the layout) drive its modelled slide; with none it stays rigid")
+      .Unit("mm").Above(0);
   return t;
 }
 

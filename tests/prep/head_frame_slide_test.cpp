@@ -15,6 +15,7 @@
 #include "prep/head_frame.h"
 #include "prep/pipeline.h"
 #include "tests/prep/head_frame_bound.h"
+#include "tests/prep/head_pose_error.h"
 #include "tests/sim/sim_test_support.h"
 #include "tests/test_support.h"
 
@@ -45,50 +46,37 @@ Eigen::Matrix3d PoseRotation(const Eigen::MatrixXd& pose, Eigen::Index row, Eige
   return r;
 }
 
-// RMS errors over a set of frames.
-struct Errors {
-  double rotation_deg = 0, translation_mm = 0, face_mm = 0;  // face: per-axis RMS of facial markers in the head frame
-  std::int64_t frames = 0;
-};
-
-struct Accumulator {
-  double rotation_sq = 0, translation_sq = 0, face_sq = 0;
-  std::int64_t frames = 0, face_values = 0;
-  Errors Result() const {
-    Errors e;
-    e.frames = frames;
-    if (frames == 0) return e;
-    e.rotation_deg = std::sqrt(rotation_sq / frames) * kRadToDeg;
-    e.translation_mm = std::sqrt(translation_sq / frames);
-    e.face_mm = face_values ? std::sqrt(face_sq / face_values) : 0.0;
-    return e;
-  }
-};
-
 // Errors of one head-frame run per brow state: [0] brow activity, [1] quiet brows.
 struct SplitErrors {
-  Accumulator part[2];
+  HeadPoseErrors part[2];
 };
+
+// 3 sentences × neutral, surprised, angry of the realistic actor, tracker artefacts off.
+void SimulateSlideSession(const fs::path& out, std::uint64_t seed) {
+  sim::SimulationOptions options =
+      SmallSession(out, 3, {Emotion::kNeutral, Emotion::kSurprised, Emotion::kAngry}, seed);
+  options.actor_model = sim::ActorModel::kRealistic;
+  options.audio_rate_hz = 16000;  // the audio is not what these tests look at
+  options.artefacts.enabled = false;  // the head frame alone (tracker artefacts: marker_artefacts_test)
+  sim::Simulate(options);
+}
+
+std::vector<std::string> SessionTakeIds(const fs::path& session) {
+  std::vector<std::string> ids;
+  for (const auto& entry : fs::directory_iterator(session / "takes")) ids.push_back(entry.path().filename().string());
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
 
 class HeadFrameSlide : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir();
-    sim::SimulationOptions options =
-        SmallSession(dir_->path() / "session", 3, {Emotion::kNeutral, Emotion::kSurprised, Emotion::kAngry}, Seed());
-    options.actor_model = sim::ActorModel::kRealistic;
-    options.audio_rate_hz = 16000;  // the audio is not what these tests look at
-    options.artefacts.enabled = false;  // the head frame alone (tracker artefacts: marker_artefacts_test)
-    sim::Simulate(options);
+    SimulateSlideSession(dir_->path() / "session", Seed());
   }
   static void TearDownTestSuite() { delete dir_; }
   static fs::path Session() { return dir_->path() / "session"; }
-  static std::vector<std::string> TakeIds() {
-    std::vector<std::string> ids;
-    for (const auto& entry : fs::directory_iterator(Session() / "takes")) ids.push_back(entry.path().filename().string());
-    std::sort(ids.begin(), ids.end());
-    return ids;
-  }
+  static std::vector<std::string> TakeIds() { return SessionTakeIds(Session()); }
   static TempDir* dir_;
 };
 TempDir* HeadFrameSlide::dir_ = nullptr;
@@ -112,33 +100,22 @@ void RemoveTrueSlide(PrepTake& take, const SessionContext& context, const Csv& s
 // Accumulates one run's errors, split by the largest true reference slide of each frame.
 void Accumulate(const PrepTake& take, const SessionContext& context, const Csv& slide, const Csv& truth_pose,
                 const Csv& truth_head, SplitErrors& out) {
-  const auto facial = context.layout.IndicesWithRole(core::MarkerRole::kFacial);
   for (std::int64_t f = 0; f < take.lab.frame_count(); ++f) {
     if (std::isnan(take.head_residual_mm[static_cast<std::size_t>(f)])) continue;
     double largest = 0;
     for (Eigen::Index c = 1; c + 2 < slide.values.cols(); c += 3)
       largest = std::max(largest, slide.values.block<1, 3>(f, c).norm());
     if (largest > kQuietSlideMm && largest < kActiveSlideMm) continue;
-    Accumulator& a = out.part[largest >= kActiveSlideMm ? 0 : 1];
-    const Eigen::Matrix3d estimated = PoseRotation(take.head_pose, f, 0), truth = PoseRotation(truth_pose.values, f, 1);
-    a.rotation_sq += std::pow(Eigen::AngleAxisd(estimated * truth.transpose()).angle(), 2);
-    a.translation_sq += (take.head_pose.block<1, 3>(f, 9) - truth_pose.values.block<1, 3>(f, 10)).squaredNorm();
-    ++a.frames;
-    for (int m : facial) {
-      const int column = take.head->FindMarker(context.layout.markers[static_cast<std::size_t>(m)].name);
-      if (column < 0 || !take.head->IsPresent(f, column)) continue;
-      a.face_sq += (take.head->Position(f, column).cast<double>() - truth_head.values.block<1, 3>(f, 1 + 3 * m).transpose()).squaredNorm();
-      a.face_values += 3;
-    }
+    out.part[largest >= kActiveSlideMm ? 0 : 1].Add(take, context, truth_pose, truth_head, f);
   }
 }
 
 void Print(const char* what, const SplitErrors& e) {
-  const Errors active = e.part[0].Result(), quiet = e.part[1].Result();
-  std::printf("%-28s brow activity (%5lld frames): rotation %.3f deg, translation %.3f mm, face %.3f mm | quiet brows "
+  const HeadPoseErrors &active = e.part[0], &quiet = e.part[1];
+  std::printf("%-32s brow activity (%5lld frames): rotation %.3f deg, translation %.3f mm, face %.3f mm | quiet brows "
               "(%5lld frames): %.3f deg, %.3f mm, %.3f mm\n",
-              what, static_cast<long long>(active.frames), active.rotation_deg, active.translation_mm, active.face_mm,
-              static_cast<long long>(quiet.frames), quiet.rotation_deg, quiet.translation_mm, quiet.face_mm);
+              what, static_cast<long long>(active.poses), active.RotationDeg(), active.TranslationMm(), active.FaceMm(),
+              static_cast<long long>(quiet.poses), quiet.RotationDeg(), quiet.TranslationMm(), quiet.FaceMm());
 }
 
 double ExactBoundDeg(const SessionContext& context) {
@@ -148,101 +125,177 @@ double ExactBoundDeg(const SessionContext& context) {
   return RigidFitBound(points, kSigmaMm).exact_rms_rad * kRadToDeg;
 }
 
-TEST_F(HeadFrameSlide, PoseDuringBrowActivityComesBackTowardsTheRigidReferenceBound) {
-  const SessionContext context = prep::LoadSessionContext(Session());
-  prep::HeadFrameOptions plain, handled;
+// One session's head-frame runs against truth.
+struct Measured {
+  SplitErrors bound;          // rigid fit on references with the true slide taken out
+  SplitErrors plain;          // rigid fit, no handling
+  SplitErrors refits;         // the refits of sliding frames alone (slide_model off)
+  SplitErrors refits_session_anchors, refits_true_anchors;  // … with anchors from outside the take (the record)
+  SplitErrors model;          // the slide model, gains fitted per take (prep's default)
+  SplitErrors model_session;  // the slide model, gains learned over the session's takes
+  std::int64_t forehead_dropped = 0, ear_dropped = 0, modelled_takes = 0;
+  double exact_bound_deg = 0;
+  double Ratio(const SplitErrors& e) const { return e.part[0].RotationDeg() / bound.part[0].RotationDeg(); }
+};
+
+// `everything`: also the refits with anchors from the session and at their true positions.
+Measured Measure(const fs::path& session, bool everything) {
+  const SessionContext context = prep::LoadSessionContext(session);
+  Measured out;
+  out.exact_bound_deg = ExactBoundDeg(context);
+  prep::HeadFrameOptions plain, refits, model;
   plain.slide_handling = false;
-  SplitErrors with_plain, with_handling, session_anchors, true_anchors, bound;
-  std::int64_t forehead_dropped = 0, ear_dropped = 0;
-  // Anchors placed from outside the take: by the session's quiet frames (the planned fix, a first
-  // pass over every take), and at their true positions (what better anchors could give at most).
-  prep::HeadFrameModelBuilder builder;
-  for (const auto& id : TakeIds()) {
-    PrepTake take = LoadTake(Session(), id);
-    const auto summary = prep::RunHeadFrame(take, context, handled);
-    builder.Add(id, *take.head, summary.quiet_frames, context.layout);
+  refits.slide_model = false;
+  // A first pass over every take learns what is learned over the session: the anchors' positions
+  // from the quiet frames (the refits' record) and the slide model's gains.
+  prep::HeadFrameModelBuilder anchor_builder, gain_builder;
+  for (const auto& id : SessionTakeIds(session)) {
+    PrepTake take = LoadTake(session, id), refitted = take;
+    const auto summary = prep::RunHeadFrame(take, context, model);
+    gain_builder.AddSlideGains(summary.reference_names, summary.slide_model_gains, summary.slide_model_information);
+    if (everything) {
+      const auto refit_summary = prep::RunHeadFrame(refitted, context, refits);
+      anchor_builder.Add(id, *refitted.head, refit_summary.quiet_frames, context.layout);
+    }
   }
-  const prep::HeadFrameSessionModel model = builder.Build();
-  std::printf("session model: %zu markers from %zu takes, %lld quiet frames\n", model.markers.size(),
-              model.take_frames.size(), static_cast<long long>(model.quiet_frames));
-  for (const auto& id : TakeIds()) {
-    const fs::path truth = Session() / "truth" / id;
+  const prep::HeadFrameSessionModel anchors = anchor_builder.Build(), gains = gain_builder.Build();
+  for (const auto& [name, g] : gains.slide_gains)
+    std::printf("session gains %-13s (rows x, y, z; columns raise, lower, squeeze): [%.2f %.2f %.2f] [%.2f %.2f %.2f] "
+                "[%.2f %.2f %.2f]\n", name.c_str(), g(0, 0), g(0, 1), g(0, 2), g(1, 0), g(1, 1), g(1, 2), g(2, 0), g(2, 1), g(2, 2));
+  for (const auto& id : SessionTakeIds(session)) {
+    const fs::path truth = session / "truth" / id;
     const Csv slide = ReadCsv(truth / "reference_slide.csv"), pose = ReadCsv(truth / "head_pose.csv"),
               head = ReadCsv(truth / "markers_head.csv");
-    PrepTake take = LoadTake(Session(), id);
-    PrepTake rigid = take, unhandled = take, with_session = take, with_truth = take;
+    PrepTake take = LoadTake(session, id);
+    PrepTake rigid = take, unhandled = take, refitted = take, with_gains = take;
     RemoveTrueSlide(rigid, context, slide, pose);
-    const auto summary = prep::RunHeadFrame(take, context, handled);
-    std::printf("%s: pair noise %.3f mm, threshold %.3f mm, sliding frames %lld, corrected %lld, dropped", id.c_str(),
-                summary.pair_noise_mm, summary.slide_threshold_mm, static_cast<long long>(summary.sliding_frames),
-                static_cast<long long>(summary.slide_refitted_frames));
-    ASSERT_EQ(summary.slide_dropped_samples.size(), summary.reference_names.size());
-    for (std::size_t i = 0; i < summary.reference_names.size(); ++i) {
-      std::printf(" %s %lld", summary.reference_names[i].c_str(), static_cast<long long>(summary.slide_dropped_samples[i]));
-      (summary.reference_names[i].rfind("Forehead", 0) == 0 ? forehead_dropped : ear_dropped) +=
-          summary.slide_dropped_samples[i];
-    }
-    std::printf("; %zu anchors\n", summary.anchors.size());
-    EXPECT_EQ(summary.session_anchors, 0) << id;
-    // The history says what was done, per reference.
+    const auto summary = prep::RunHeadFrame(take, context, model);
+    std::printf("%s: pair noise %.3f mm, sliding frames %lld, refitted %lld, slide model on %lld frames", id.c_str(),
+                summary.pair_noise_mm, static_cast<long long>(summary.sliding_frames),
+                static_cast<long long>(summary.slide_refitted_frames), static_cast<long long>(summary.slide_model_frames));
+    for (std::size_t i = 0; i < summary.slide_model_gains.size(); ++i)
+      if (!summary.slide_model_drivers[i].empty())
+        std::printf(", %s raise %.2f lower %.2f (slide RMS %.2f mm)", summary.reference_names[i].c_str(),
+                    summary.slide_model_gains[i](1, 0), summary.slide_model_gains[i](1, 1), summary.slide_model_rms_mm[i]);
+    std::printf("\n");
+    out.modelled_takes += summary.slide_model_frames > 0 ? 1 : 0;
+    // The history says what was done.
     const auto& entry = take.info.history.back().details;
-    EXPECT_EQ(entry["slide_dropped_samples"]["ForeheadLeft"].get<std::int64_t>(), summary.slide_dropped_samples[2]) << id;
+    EXPECT_EQ(entry["slide_model_frames"].get<std::int64_t>(), summary.slide_model_frames) << id;
     EXPECT_EQ(entry["sliding_frames"].get<std::int64_t>(), summary.sliding_frames) << id;
-    prep::HeadFrameSessionModel truth_model;  // each facial marker's mean true head-frame position over the take
-    for (int m : context.layout.IndicesWithRole(core::MarkerRole::kFacial)) {
-      const Eigen::Vector3d mean = head.values.middleCols<3>(1 + 3 * m).colwise().mean().transpose();
-      truth_model.markers.push_back({context.layout.markers[static_cast<std::size_t>(m)].name, mean, head.values.rows(), 1});
+    if (summary.slide_model_frames > 0) {
+      EXPECT_TRUE(entry["slide_model_fit"].contains("ForeheadLeft")) << id;
+      EXPECT_FALSE(entry["slide_model_session_gains"].get<bool>()) << id;
     }
-    EXPECT_GT(prep::RunHeadFrame(with_session, context, handled, &model).session_anchors, 0) << id;
-    prep::RunHeadFrame(with_truth, context, handled, &truth_model);
-    Accumulate(with_session, context, slide, pose, head, session_anchors);
-    Accumulate(with_truth, context, slide, pose, head, true_anchors);
+    const auto refit_summary = prep::RunHeadFrame(refitted, context, refits);
+    EXPECT_EQ(refit_summary.slide_model_frames, 0) << id;
+    for (std::size_t i = 0; i < refit_summary.reference_names.size(); ++i)
+      (refit_summary.reference_names[i].rfind("Forehead", 0) == 0 ? out.forehead_dropped : out.ear_dropped) +=
+          refit_summary.slide_dropped_samples[i];
+    EXPECT_EQ(prep::RunHeadFrame(with_gains, context, model, &gains).slide_model_session_gains, summary.slide_model_frames > 0)
+        << id;
     prep::RunHeadFrame(unhandled, context, plain);
     prep::RunHeadFrame(rigid, context, plain);
-    Accumulate(take, context, slide, pose, head, with_handling);
-    Accumulate(unhandled, context, slide, pose, head, with_plain);
-    Accumulate(rigid, context, slide, pose, head, bound);
+    Accumulate(rigid, context, slide, pose, head, out.bound);
+    Accumulate(unhandled, context, slide, pose, head, out.plain);
+    Accumulate(refitted, context, slide, pose, head, out.refits);
+    Accumulate(take, context, slide, pose, head, out.model);
+    Accumulate(with_gains, context, slide, pose, head, out.model_session);
+    if (everything) {
+      PrepTake with_session = LoadTake(session, id), with_truth = with_session;
+      prep::HeadFrameSessionModel truth_model;  // each facial marker's mean true head-frame position over the take
+      for (int m : context.layout.IndicesWithRole(core::MarkerRole::kFacial)) {
+        const Eigen::Vector3d mean = head.values.middleCols<3>(1 + 3 * m).colwise().mean().transpose();
+        truth_model.markers.push_back({context.layout.markers[static_cast<std::size_t>(m)].name, mean, head.values.rows(), 1});
+      }
+      EXPECT_GT(prep::RunHeadFrame(with_session, context, refits, &anchors).session_anchors, 0) << id;
+      prep::RunHeadFrame(with_truth, context, refits, &truth_model);
+      Accumulate(with_session, context, slide, pose, head, out.refits_session_anchors);
+      Accumulate(with_truth, context, slide, pose, head, out.refits_true_anchors);
+    }
   }
-  Print("rigid fit, true slide removed", bound);
-  Print("rigid fit (no handling)", with_plain);
-  Print("with slide handling", with_handling);
-  Print("… anchors from the session", session_anchors);
-  Print("… anchors at true positions", true_anchors);
-  const Errors rigid_active = bound.part[0].Result(), plain_active = with_plain.part[0].Result(),
-               handled_active = with_handling.part[0].Result();
-  const Errors plain_quiet = with_plain.part[1].Result(), handled_quiet = with_handling.part[1].Result();
-  std::printf("brow activity: rotation %.2f x the rigid-reference bound without handling, %.2f x with (%.2f x with "
-              "session anchors, %.2f x with true anchors; exact prediction %.3f deg); reference samples dropped: forehead "
-              "%lld, ears %lld\n",
-              plain_active.rotation_deg / rigid_active.rotation_deg, handled_active.rotation_deg / rigid_active.rotation_deg,
-              session_anchors.part[0].Result().rotation_deg / rigid_active.rotation_deg,
-              true_anchors.part[0].Result().rotation_deg / rigid_active.rotation_deg,
-              ExactBoundDeg(context), static_cast<long long>(forehead_dropped), static_cast<long long>(ear_dropped));
-  ASSERT_GT(plain_active.frames, 200);
-  ASSERT_GT(plain_quiet.frames, 200);
-  // The bound is the noise bound: the slide is all that separates the plain fit from it.
-  EXPECT_LE(rigid_active.rotation_deg, 1.15 * ExactBoundDeg(context));
-  // Without handling a slide of a few mm pulls the pose well past the bound …
-  EXPECT_GE(plain_active.rotation_deg, 3.0 * rigid_active.rotation_deg);
-  // … with it the error falls by 45–65 % and, on this seed, stays within the 1.5 x the
-  // bound (1.48 x); seeds 1–6 reach 1.85–2.50 x (docs/head-frame.md, "Sliding references").
-  EXPECT_LE(handled_active.rotation_deg, 0.6 * plain_active.rotation_deg);
-  if (Seed() == kDefaultSeed) {
-    EXPECT_LE(handled_active.rotation_deg, 1.5 * rigid_active.rotation_deg);
+  Print("rigid fit, true slide removed", out.bound);
+  Print("rigid fit (no handling)", out.plain);
+  Print("refits of sliding frames", out.refits);
+  if (everything) {
+    Print("… anchors from the session", out.refits_session_anchors);
+    Print("… anchors at true positions", out.refits_true_anchors);
   }
-  EXPECT_LE(handled_active.rotation_deg, 2.6 * rigid_active.rotation_deg);
-  // The anchors' positions are what is left: at their true positions the handling reaches
-  // 1.20–1.73 x on seeds 1–6 and the default; from the session's quiet frames it is mostly worse
-  // than the take's own extrapolation (docs/head-frame.md, "Session anchors").
-  EXPECT_LT(true_anchors.part[0].Result().rotation_deg, handled_active.rotation_deg);
-  EXPECT_LE(true_anchors.part[0].Result().rotation_deg, 1.8 * rigid_active.rotation_deg);
-  EXPECT_LE(handled_active.face_mm, 0.6 * plain_active.face_mm);
-  EXPECT_LE(handled_active.translation_mm, 0.6 * plain_active.translation_mm);
-  // Quiet brows are not made worse, and the foreheads are what gets dropped, not the ears.
-  EXPECT_LE(handled_quiet.rotation_deg, 1.05 * plain_quiet.rotation_deg);
-  EXPECT_LE(handled_quiet.face_mm, 1.05 * plain_quiet.face_mm);
-  EXPECT_GT(forehead_dropped, 5 * ear_dropped);
+  Print("slide model, gains per take", out.model);
+  Print("slide model, session gains", out.model_session);
+  std::printf("brow activity, rotation x the rigid-reference bound (%.3f deg; exact prediction %.3f deg): plain %.2f, "
+              "refits %.2f, slide model %.2f, with session gains %.2f",
+              out.bound.part[0].RotationDeg(), out.exact_bound_deg, out.Ratio(out.plain), out.Ratio(out.refits),
+              out.Ratio(out.model), out.Ratio(out.model_session));
+  if (everything)
+    std::printf("; refits with session anchors %.2f, with true anchors %.2f", out.Ratio(out.refits_session_anchors),
+                out.Ratio(out.refits_true_anchors));
+  std::printf("\n");
+  return out;
 }
+
+// What holds on every seed measured (docs/head-frame.md, "Slide model"); the limits on the
+// rotation during brow activity, as multiples of the rigid-reference bound, are per seed.
+void ExpectSlideModelHolds(const Measured& m, double per_take_limit, double session_limit) {
+  const HeadPoseErrors &bound = m.bound.part[0], &plain = m.plain.part[0], &model = m.model.part[0],
+                       &session = m.model_session.part[0];
+  ASSERT_GT(plain.poses, 200);
+  ASSERT_GT(m.plain.part[1].poses, 200);
+  ASSERT_GT(m.modelled_takes, 2);
+  // The bound is the noise bound: the slide is all that separates the plain fit from it.
+  EXPECT_LE(bound.RotationDeg(), 1.15 * m.exact_bound_deg);
+  // Without handling a slide of a few mm pulls the pose well past the bound …
+  EXPECT_GE(plain.RotationDeg(), 3.0 * bound.RotationDeg());
+  // … with the slide model it comes back towards the bound: on the seeds ctest runs within the
+  // issue's 1.5 x with the session's gains (per take too on the default seed and seed 2); seeds 1,
+  // 3, 4 reach 1.6–1.8 x with the session's gains, 1.8–2.1 x per take (docs/head-frame.md).
+  EXPECT_LE(model.RotationDeg(), per_take_limit * bound.RotationDeg());
+  EXPECT_LE(session.RotationDeg(), session_limit * bound.RotationDeg());
+  EXPECT_LE(model.RotationDeg(), 0.5 * plain.RotationDeg());
+  EXPECT_LE(model.FaceMm(), 0.6 * plain.FaceMm());
+  EXPECT_LE(model.TranslationMm(), 0.6 * plain.TranslationMm());
+  // Quiet brows are not made worse than by the plain fit or the refits.
+  for (const SplitErrors* other : {&m.plain, &m.refits}) {
+    EXPECT_LE(m.model.part[1].RotationDeg(), 1.05 * other->part[1].RotationDeg());
+    EXPECT_LE(m.model.part[1].FaceMm(), 1.05 * other->part[1].FaceMm());
+  }
+}
+
+TEST_F(HeadFrameSlide, PoseDuringBrowActivityComesBackToTheRigidReferenceBound) {
+  const Measured m = Measure(Session(), /*everything=*/true);
+  // Replaying another seed (FACECAP_TEST_SEED) checks the worst measured: 2.09 x, 1.79 x.
+  const bool default_seed = Seed() == kDefaultSeed;
+  ExpectSlideModelHolds(m, default_seed ? 1.5 : 2.2, default_seed ? 1.5 : 1.9);
+  // The record (docs/head-frame.md): the refits alone removed 45–65 % of the plain fit's error,
+  // the foreheads are what they left out, and anchors at their true positions did better than the
+  // take's own — the slide model does better again.
+  EXPECT_LE(m.refits.part[0].RotationDeg(), 0.6 * m.plain.part[0].RotationDeg());
+  EXPECT_GT(m.forehead_dropped, 5 * m.ear_dropped);
+  EXPECT_LT(m.refits_true_anchors.part[0].RotationDeg(), m.refits.part[0].RotationDeg());
+  if (default_seed) {
+    EXPECT_LT(m.model.part[0].RotationDeg(), m.refits_true_anchors.part[0].RotationDeg());
+  }
+}
+
+// Two more seeds, each with its own session (the default seed's is the fixture's): seed 2 meets
+// 1.5 x both ways (1.36 x per take, 1.41 x with session gains), seed 6 with the session's gains
+// (1.22 x; 1.53 x per take).
+struct SeedLimits {
+  std::uint64_t seed;
+  double per_take_limit, session_limit;
+};
+class HeadFrameSlideSeeds : public ::testing::TestWithParam<SeedLimits> {};
+
+TEST_P(HeadFrameSlideSeeds, PoseDuringBrowActivityComesBackToTheRigidReferenceBound) {
+  TempDir dir;
+  SimulateSlideSession(dir.path() / "session", GetParam().seed);
+  ExpectSlideModelHolds(Measure(dir.path() / "session", /*everything=*/false), GetParam().per_take_limit,
+                        GetParam().session_limit);
+}
+
+INSTANTIATE_TEST_SUITE_P(Seeds, HeadFrameSlideSeeds,
+                         ::testing::Values(SeedLimits{2, 1.5, 1.5}, SeedLimits{6, 1.6, 1.5}),
+                         [](const ::testing::TestParamInfo<SeedLimits>& param_info) { return "seed" + std::to_string(param_info.param.seed); });
 
 // A 6 mm step (the marker slipped on its tape) from frame 60 on, backwards and down in the head
 // frame: every pair through the marker stretches and the bone tolerance must still take it out

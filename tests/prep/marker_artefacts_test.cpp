@@ -21,6 +21,7 @@
 #include "prep/marker_artefacts.h"
 #include "prep/pipeline.h"
 #include "prep/pipeline_options.h"
+#include "tests/prep/head_pose_error.h"
 #include "tests/sim/sim_test_support.h"
 #include "tests/test_support.h"
 
@@ -235,31 +236,12 @@ TEST_F(MarkerArtefacts, SwapsSpikesAndJumpsAreFoundAgainstTruth) {
   EXPECT_EQ(false_jumps, 0);
 }
 
-// RMS errors of one head-frame run against truth.
-struct Errors {
-  double rotation_sq = 0, translation_sq = 0, face_sq = 0;
-  std::int64_t poses = 0, face_values = 0;
-  double RotationDeg() const { return std::sqrt(rotation_sq / std::max<std::int64_t>(1, poses)) * kRadToDeg; }
-  double TranslationMm() const { return std::sqrt(translation_sq / std::max<std::int64_t>(1, poses)); }
-  double FaceMm() const { return std::sqrt(face_sq / std::max<std::int64_t>(1, face_values)); }
-};
+using Errors = HeadPoseErrors;
 
 void Accumulate(const PrepTake& take, const SessionContext& context, const fs::path& truth, Errors& e) {
   const Csv pose = ReadCsv(truth / "head_pose.csv"), head = ReadCsv(truth / "markers_head.csv");
-  const auto facial = context.layout.IndicesWithRole(core::MarkerRole::kFacial);
-  for (std::int64_t f = 0; f < take.lab.frame_count(); ++f) {
-    if (std::isnan(take.head_residual_mm[static_cast<std::size_t>(f)])) continue;
-    const Eigen::Matrix3d estimated = PoseRotation(take.head_pose, f, 0), true_r = PoseRotation(pose.values, f, 1);
-    e.rotation_sq += std::pow(Eigen::AngleAxisd(estimated * true_r.transpose()).angle(), 2);
-    e.translation_sq += (take.head_pose.block<1, 3>(f, 9) - pose.values.block<1, 3>(f, 10)).squaredNorm();
-    ++e.poses;
-    for (int m : facial) {
-      const int c = take.head->FindMarker(context.layout.markers[static_cast<std::size_t>(m)].name);
-      if (c < 0 || !take.head->IsPresent(f, c)) continue;
-      e.face_sq += (take.head->Position(f, c).cast<double>() - head.values.block<1, 3>(f, 1 + 3 * m).transpose()).squaredNorm();
-      e.face_values += 3;
-    }
-  }
+  for (std::int64_t f = 0; f < take.lab.frame_count(); ++f)
+    if (!std::isnan(take.head_residual_mm[static_cast<std::size_t>(f)])) e.Add(take, context, pose, head, f);
 }
 
 // After the stage and the gap filler, the head pose and the face markers are about as good as
