@@ -169,6 +169,7 @@ void RealisticActorOptions::Check() const {
   CheckOption(in(gesture_lead_max_s, gesture_lead_min_s, 0.2), "realistic actor", "gesture_lead_max_s",
               gesture_lead_max_s, "must be in [gesture_lead_min_s, 0.2]");
   CheckOption(in(gesture_jitter_s, 0, 0.05), "realistic actor", "gesture_jitter_s", gesture_jitter_s, "must be in [0, 0.05]");
+  timing.Check();
   aligner.Check();
   session.Check();
 }

@@ -23,6 +23,7 @@
 #include "core/marker_layout.h"
 #include "sim/aligner_errors.h"
 #include "sim/articulators.h"
+#include "sim/phone_timing.h"
 
 namespace facecap::sim {
 
@@ -84,6 +85,9 @@ struct RealisticActorOptions {
   // the movements they label do not share one clock.
   double gesture_lead_min_s = 0.010, gesture_lead_max_s = 0.060;
   double gesture_jitter_s = 0.015;
+  // The sound's own phone durations (sim/phone_timing.h): drawn per utterance from espeak-ng's,
+  // the audio time-stretched to them; the rate factor above is one factor of the model.
+  PhoneTimingOptions timing;
   // The realistic session's forced aligner: a real one's mistakes besides its jitter.
   AlignerErrorOptions aligner;
   SessionVariationOptions session;  // between sessions of one actor
@@ -155,6 +159,7 @@ struct RealisticTruth {
   std::vector<double> blink_times_s;       // blink centres
   double swallow_s = -1.0;                 // swallow centre, −1 when none
   double breath_amplitude = 0.0;
+  PhoneTiming timing;                      // espeak's and the drawn phone durations (phone_timing.csv)
 };
 
 // Marker displacement (head frame, mm) per unit of each action, by MPEG-4 feature point;

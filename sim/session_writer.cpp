@@ -174,6 +174,11 @@ void WriteRealisticTruth(const core::MarkerLayout& layout, const SimulatedTake& 
                               {"swallow_s", truth.swallow_s >= 0 ? nlohmann::ordered_json(truth.swallow_s) : nlohmann::ordered_json(nullptr)},
                               {"blink_times_s", truth.blink_times_s}};
   WriteJson(truth_dir / "emotion.json", json);
+  // The sound's own durations beside espeak-ng's (sim/phone_timing.h); the utterance starts after
+  // the pre-roll, the truth phones' first interval.
+  if (truth.timing.applied && !take.truth.phones.intervals.empty())
+    io::WriteFileAtomically(truth_dir / "phone_timing.csv",
+                            PhoneTimingCsv(truth.timing, take.truth.phones.intervals.front().end_s));
 }
 
 nlohmann::ordered_json RealisticActorJson(const RealisticActor& realistic) {
@@ -194,6 +199,7 @@ nlohmann::ordered_json RealisticActorJson(const RealisticActor& realistic) {
     postures[core::ToString(emotion)] = posture.is_null() ? nlohmann::ordered_json::object() : posture;
   }
   json["posture_mm"] = postures;
+  json["phone_timing"] = PhoneTimingOptionTable().ToJson(realistic.options.timing);
   return json;
 }
 

@@ -36,6 +36,7 @@ constexpr std::uint64_t kRealisticSalt = 0x5EA1157AC7012345ULL;
 constexpr std::uint64_t kGestureTimingSalt = 0x6E57C0DE71A1ULL;  // the realistic actor's gesture clock
 constexpr std::uint64_t kSessionVariationSalt = 0xDA7E5E55104EULL;  // the day's departures from the actor
 constexpr std::uint64_t kArtefactSalt = 0xA27EFAC75ULL;           // the realistic session's tracker artefacts
+constexpr std::uint64_t kPhoneTimingSalt = 0xD07A710115ULL;       // the realistic actor's phone durations
 
 struct Context {
   const SimulationOptions* options;
@@ -81,7 +82,18 @@ void SimulateTake(const Context& context, std::size_t index, SimulatedTake& take
   speech.words_per_minute = style.words_per_minute;
   speech.pitch = style.pitch;
   speech.pitch_range = style.pitch_range;
+  const bool own_durations = context.realistic && context.realistic->options.timing.enabled;
+  // With durations of its own the actor's rate is a factor of its duration model, so espeak-ng
+  // speaks at the emotion's tempo alone (sim/phone_timing.h).
+  if (own_durations) speech.words_per_minute /= take.realistic.emotion.rate_factor;
   take.speech = context.espeak->Speak(take.text, speech);
+  if (own_durations) {
+    const PhoneTimingOptions& timing = context.realistic->options.timing;
+    std::mt19937_64 duration_rng(MixSeed(options.seed ^ kPhoneTimingSalt, index));
+    take.realistic.timing =
+        DrawPhoneTiming(take.speech, *context.visemes, take.realistic.emotion.rate_factor, timing, duration_rng);
+    ApplyPhoneTiming(take.realistic.timing, timing, take.speech);
+  }
 
   ArticulationInput input;
   input.utterance = &take.speech;

@@ -75,9 +75,12 @@ void AddSimulateCommand(CLI::App& app) {
   // The realistic session's labelled-stream artefacts, described once (sim/tracker_artefacts.h).
   auto artefact_flags = std::make_shared<OptionFlags>();
   artefact_flags->Add(command, sim::TrackerArtefactOptionTable(), "Tracker artefacts (--actor realistic)");
+  // The realistic actor's phone durations, described once (sim/phone_timing.h).
+  auto timing_flags = std::make_shared<OptionFlags>();
+  timing_flags->Add(command, sim::PhoneTimingOptionTable(), "Phone timing (--actor realistic)");
   command->add_flag("--quiet", args->quiet, "No progress output");
   AddForceFlag(command, args->force);
-  command->callback([args, artefact_flags] {
+  command->callback([args, artefact_flags, timing_flags] {
     sim::SimulationOptions options;
     options.out_dir = args->out;
     options.sentences = args->sentences;
@@ -91,6 +94,7 @@ void AddSimulateCommand(CLI::App& app) {
     sim::ParseGapLevel(args->gaps, options.tracker.gaps);
     options.unlabelled = args->unlabelled;
     options.artefacts = artefact_flags->Resolve(sim::TrackerArtefactOptionTable(), options.artefacts);
+    options.realistic.timing = timing_flags->Resolve(sim::PhoneTimingOptionTable(), options.realistic.timing);
     options.replace = args->force;
     options.audio = args->audio == "per-take" ? sim::AudioMode::kPerTake : sim::AudioMode::kSession;
     options.sync = args->sync == "ltc" ? sim::SyncMode::kLtc : sim::SyncMode::kPulses;

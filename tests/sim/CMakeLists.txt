@@ -4,3 +4,4 @@ facecap_add_test(sim_parts_test SOURCES sim_parts_test.cpp DEPS facecap_sim face
 facecap_add_test(realistic_actor_test SOURCES realistic_actor_test.cpp sim_test_support.cpp DEPS facecap_sim facecap_core LABEL sim)
 facecap_add_test(actor_sessions_test SOURCES actor_sessions_test.cpp sim_test_support.cpp DEPS facecap_sim facecap_core LABEL sim)
 facecap_add_test(tracker_artefacts_test SOURCES tracker_artefacts_test.cpp sim_test_support.cpp DEPS facecap_sim facecap_core LABEL sim)
+facecap_add_test(phone_timing_test SOURCES phone_timing_test.cpp DEPS facecap_sim facecap_core LABEL sim)
