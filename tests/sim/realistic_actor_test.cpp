@@ -343,5 +343,59 @@ TEST_F(RealisticActor, GesturesLeadTheSoundOnTheirOwnClock) {
   EXPECT_NEAR(pooled_sd, defaults.gesture_jitter_s, 0.005);
 }
 
+TEST_F(RealisticActor, PhonesHaveDurationsOfTheirOwn) {
+  // truth/<take>/phone_timing.csv holds espeak-ng's durations beside the drawn ones; the truth
+  // phones (and so the audio, the aligner and the gestures) have the drawn ones.
+  const sim::PhoneTimingOptions defaults;
+  std::vector<double> consonants, stressed, final_stressed;
+  double largest_change = 0.0;
+  for (Emotion emotion : core::kAllEmotions)
+    for (int s = 0; s < kSentences; ++s) {
+      const Csv timing = ReadCsv(Truth(s, emotion) / "phone_timing.csv");
+      const core::Annotation grid = io::ReadTextGrid(Truth(s, emotion) / "phones.TextGrid");
+      const core::LabelTier* phones = grid.FindTier("phones");
+      ASSERT_TRUE(phones);
+      // The grid has the pre- and post-roll silences around the utterance's phones.
+      ASSERT_EQ(static_cast<std::size_t>(timing.values.rows()) + 2, phones->intervals.size()) << TakeId(s, emotion);
+      const double rate_factor = ReadJson(Truth(s, emotion) / "emotion.json")["rate_factor"].get<double>();
+      const int kind = Column(timing, "kind"), final = Column(timing, "phrase_final"), start = Column(timing, "start_s"),
+                end = Column(timing, "end_s"), espeak = Column(timing, "espeak_s"), drawn = Column(timing, "drawn_s"),
+                rate = Column(timing, "rate");
+      for (Eigen::Index k = 0; k < timing.values.rows(); ++k) {
+        const auto& interval = phones->intervals[static_cast<std::size_t>(k) + 1];
+        EXPECT_NEAR(interval.start_s, timing.values(k, start), 2e-6) << TakeId(s, emotion) << " phone " << k;
+        EXPECT_NEAR(interval.end_s, timing.values(k, end), 2e-6) << TakeId(s, emotion) << " phone " << k;
+        EXPECT_NEAR(timing.values(k, rate), 1.0 / rate_factor, 1e-5) << "the rate is one factor of the model";
+        const double espeak_s = timing.values(k, espeak);
+        largest_change = std::max(largest_change, std::abs(timing.values(k, drawn) - espeak_s));
+        if (espeak_s < 0.040) continue;  // the floor at min_phone_s never binds above this
+        const double log_ratio = std::log(timing.values(k, drawn) / (espeak_s * timing.values(k, rate)));
+        const auto phone_kind = static_cast<sim::PhoneKind>(std::lround(timing.values(k, kind)));
+        const bool phrase_final = timing.values(k, final) != 0;
+        if (phone_kind == sim::PhoneKind::kConsonant && !phrase_final) consonants.push_back(log_ratio);
+        if (phone_kind == sim::PhoneKind::kStressedVowel) (phrase_final ? final_stressed : stressed).push_back(log_ratio);
+      }
+    }
+  auto mean = [](const std::vector<double>& x) {
+    double sum = 0.0;
+    for (double v : x) sum += v;
+    return sum / static_cast<double>(x.size());
+  };
+  const double m = mean(consonants);
+  double square = 0.0;
+  for (double v : consonants) square += (v - m) * (v - m) / static_cast<double>(consonants.size() - 1);
+  const double sd = std::sqrt(square), model_sd = std::hypot(defaults.phone_sd, defaults.tempo_sd);
+  const double lengthening = std::exp(mean(final_stressed) - mean(stressed));
+  ASSERT_GT(consonants.size(), 500u);
+  ASSERT_GT(final_stressed.size(), 40u);
+  EXPECT_NEAR(sd, model_sd, 0.15 * model_sd);
+  EXPECT_GT(lengthening, 1.25);
+  EXPECT_LT(lengthening, 1.55);
+  EXPECT_GT(largest_change, 0.03) << "the sound's durations are not espeak-ng's";
+  std::printf("phone timing: consonants' log(drawn/espeak/rate) SD %.3f (model %.3f, %zu phones); phrase-final "
+              "stressed vowels × %.2f (%zu) against the other stressed ones\n",
+              sd, model_sd, consonants.size(), lengthening, final_stressed.size());
+}
+
 }  // namespace
 }  // namespace facecap::test
