@@ -150,6 +150,22 @@ void BM_TrainPaperScaleQuasiNewton(benchmark::State& state) {
   Train(state, Corpus(75, true), nullptr, options);
 }
 
+// Variable projection (targets solved for, Levenberg–Marquardt on the dominance alone) on the same
+// objective, bounds, start, cap and early stopping.
+void BM_TrainPaperScaleVariableProjection(benchmark::State& state) {
+  facecap::train::TrainOptions options;
+  options.fit.method = facecap::train::FitOptions::Method::kVariableProjection;
+  Train(state, Corpus(75, true), nullptr, options);
+}
+
+// Levenberg–Marquardt on the joint problem with the targets eliminated from each step's linear
+// solve (facecap's own loop, one evaluation per iteration), same objective, cap and early stopping.
+void BM_TrainPaperScaleSchur(benchmark::State& state) {
+  facecap::train::TrainOptions options;
+  options.fit.method = facecap::train::FitOptions::Method::kLevenbergMarquardtSchur;
+  Train(state, Corpus(75, true), nullptr, options);
+}
+
 // The same without the dominance reach bound (FitOptions::max_reach_s = 0): what the bound costs
 // or gains in held-out error and time.
 void BM_TrainPaperScaleUnboundedReach(benchmark::State& state) {
@@ -207,6 +223,8 @@ void BM_Synthesise(benchmark::State& state) {
 
 BENCHMARK(BM_TrainPaperScale)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainPaperScaleQuasiNewton)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_TrainPaperScaleVariableProjection)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_TrainPaperScaleSchur)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainPaperScaleUnboundedReach)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainScaling)->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(200)->UseRealTime();

@@ -289,7 +289,12 @@ ValueRuns ReachedRuns(const UtterancePlan& plan, const double* const* blocks) {
   return runs;
 }
 
-void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double* values, double* const* jacobians) {
+namespace {
+
+// EvaluatePlan's work; with `factors` the Jacobian rows are written without the factor (T_v − z)
+// of the dominance columns (EvaluateJacobianFactors).
+void Evaluate(const UtterancePlan& plan, const double* const* blocks, double* values, double* const* jacobians,
+              bool factors) {
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   const auto count = static_cast<Eigen::Index>(plan.segments.size());
   const std::size_t block_count = plan.classes.size();
@@ -343,7 +348,7 @@ void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double
       double* row = jacobians[b] ? jacobians[b] + k * kClassBlockSize : nullptr;
       if (!row) continue;
       const double g = w[j] / denominator;
-      const double dl = g * (target[j] - z);
+      const double dl = factors ? g : g * (target[j] - z);
       const double rs = rate[j] * shape[j];
       row[0] += g;
       row[1] += dl;
@@ -351,6 +356,17 @@ void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double
       if (distance[j] > 0) row[4] -= dl * rs * log_d[j];
     }
   }
+}
+
+}  // namespace
+
+void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double* values, double* const* jacobians) {
+  Evaluate(plan, blocks, values, jacobians, false);
+}
+
+void EvaluateJacobianFactors(const UtterancePlan& plan, const double* const* blocks, double* values,
+                             double* const* factors) {
+  Evaluate(plan, blocks, values, factors, true);
 }
 
 CohenMassaroUtteranceCost::CohenMassaroUtteranceCost(const UtterancePlan* plan, const double* values)

@@ -66,6 +66,15 @@ struct UtterancePlan {
 // skipped. `blocks[b]` points at class plan.classes[b]'s parameters.
 void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double* values, double* const* jacobians);
 
+// The Jacobian's factors that do not depend on the targets, for variable projection (the targets
+// enter z linearly and are solved for, training/coarticulation_varpro.h): the same rows as
+// EvaluatePlan's Jacobian, but each dominance column without its factor (T_v − z(t_k)), the same
+// for every term of class v at t_k. So row k of `factors[b]` is [∂z/∂T_v, Σ g_i, −Σ g_i·rate·d^α
+// (θ side), the same on the φ side, −Σ g_i·rate·d^α·log d] over the terms i of the class, g_i = w_i / S,
+// and the Jacobian at any targets is column 0 and (T_v − z(t_k)) times columns 1–4.
+void EvaluateJacobianFactors(const UtterancePlan& plan, const double* const* blocks, double* values,
+                             double* const* factors);
+
 // Values-only evaluation in two steps, so that a caller evaluating many components can schedule
 // the biggest first (synthesis): per segment the contiguous run of plan times at which its
 // dominance can matter (the pruning above), then the values. For a covered plan, EvaluatePlan

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/options.h"
+#include "training/coarticulation_varpro.h"
 
 namespace facecap::train {
 namespace {
@@ -397,7 +398,26 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
   EarlyStopping stopping(blocks, heldout, train_count, prior_cost, options, progress, fit);
   bool failed = false, no_convergence = false;
   std::string message;
-  if (options.method == FitOptions::Method::kQuasiNewton) {
+  if (options.method == FitOptions::Method::kVariableProjection ||
+      options.method == FitOptions::Method::kLevenbergMarquardtSchur) {
+    VariableProjectionProblem reduced;
+    reduced.train = &train;
+    reduced.blocks = &blocks;
+    for (int v = 0; v < class_count; ++v)
+      if (problem.HasParameterBlock(blocks[static_cast<std::size_t>(v)].data())) reduced.live.push_back(v);
+    reduced.centre = blocks;
+    reduced.target_weight = options.prior_weight;
+    reduced.shape_weight = options.prior_weight * rms;
+    reduced.lower = {0.0, -kMaxLogMagnitude, min_log_rate, min_log_rate, core::kMinDominanceAlpha};
+    reduced.upper = {0.0, kMaxLogMagnitude, kMaxLogRate, kMaxLogRate, core::kMaxDominanceAlpha};
+    reduced.project_targets = options.method == FitOptions::Method::kVariableProjection;
+    reduced.max_iterations = options.max_iterations;
+    reduced.function_tolerance = options.function_tolerance;
+    const VariableProjectionSummary summary = SolveByVariableProjection(reduced, stopping);
+    failed = summary.termination == VariableProjectionSummary::Termination::kFailure;
+    no_convergence = summary.termination == VariableProjectionSummary::Termination::kNoConvergence;
+    message = summary.message;
+  } else if (options.method == FitOptions::Method::kQuasiNewton) {
     std::vector<double*> order;
     for (auto& b : blocks)
       if (problem.HasParameterBlock(b.data())) order.push_back(b.data());

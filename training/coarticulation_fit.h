@@ -18,8 +18,12 @@ namespace facecap::train {
 struct FitOptions {
   // Levenberg–Marquardt on the residuals (facecap's), or the paper's classic approach on the same
   // objective: a quasi-Newton method (BFGS with line search) on its gradient, α kept in its box by
-  // α = lo + (hi − lo)·σ(u). The second exists to be compared against (bench_training).
-  enum class Method { kLevenbergMarquardt, kQuasiNewton };
+  // α = lo + (hi − lo)·σ(u). The second exists to be compared against (bench_training). Variable
+  // projection: Levenberg–Marquardt on the dominance parameters alone, the targets solved for at
+  // every point. Schur: the same Levenberg–Marquardt as Ceres' on the joint problem, but the
+  // targets eliminated from each step's linear solve and one evaluation per iteration
+  // (training/coarticulation_varpro.h; docs/model.md §5 measures all four).
+  enum class Method { kLevenbergMarquardt, kQuasiNewton, kVariableProjection, kLevenbergMarquardtSchur };
   Method method = Method::kLevenbergMarquardt;
   int max_iterations = 40;         // solver iterations (successful or not)
   // Successful iterations without a held-out improvement before stopping. The held-out error of

@@ -20,9 +20,13 @@ OptionTable<PcaOptions> PcaTable() {
 OptionTable<FitOptions> FitTable() {
   OptionTable<FitOptions> t;
   t.AddEnum("method", &FitOptions::method, "--fit-method",
-            "Levenberg-Marquardt on the residuals, or the paper's quasi-Newton (BFGS) on the same objective",
+            "Levenberg-Marquardt (Ceres) on the residuals, the paper's quasi-Newton (BFGS) on the same objective, "
+            "variable projection (Levenberg-Marquardt on the dominance only, targets solved for at every step), or "
+            "Levenberg-Marquardt with the targets eliminated from each step (Schur complement, one evaluation per step)",
             {{"levenberg-marquardt", FitOptions::Method::kLevenbergMarquardt},
-             {"quasi-newton", FitOptions::Method::kQuasiNewton}});
+             {"quasi-newton", FitOptions::Method::kQuasiNewton},
+             {"variable-projection", FitOptions::Method::kVariableProjection},
+             {"levenberg-marquardt-schur", FitOptions::Method::kLevenbergMarquardtSchur}});
   t.Add("max_iterations", &FitOptions::max_iterations, "--max-iterations", "Solver iterations per component")
       .AtLeast(1);
   t.Add("patience", &FitOptions::patience, "--patience",

@@ -195,6 +195,87 @@ TEST(CohenMassaroFit, QuasiNewtonReachesTheSameFloorWithMoreIterations) {
               by_lm.best_iteration, heldout_qn, by_qn.best_iteration);
 }
 
+// Variable projection's factors: the Jacobian at any targets is column 0 and (T_v − z) times the
+// dominance columns, exactly as EvaluatePlan writes it.
+TEST(CohenMassaroCost, JacobianFactorsTimesTargetOffsetAreTheJacobian) {
+  auto rng = Rng(7);
+  const auto segments = RandomSegments(rng, 12);
+  const auto plan = train::UtterancePlan::Make(segments, Rows(segments, 60.0), 60.0);
+  const auto truth = TruthParameters(rng);
+  std::vector<std::array<double, kClassBlockSize>> blocks(plan.classes.size());
+  std::vector<const double*> pointers;
+  for (std::size_t b = 0; b < plan.classes.size(); ++b) {
+    const int v = plan.classes[b];
+    train::ToBlock(truth.target[static_cast<std::size_t>(v)], truth.dominance[static_cast<std::size_t>(v)], blocks[b].data());
+    blocks[b][4] = 0.7 + 0.2 * static_cast<double>(b);
+    pointers.push_back(blocks[b].data());
+  }
+  const std::size_t times = plan.rows.size();
+  std::vector<std::vector<double>> jac(plan.classes.size(), std::vector<double>(times * kClassBlockSize));
+  auto factors = jac;
+  std::vector<double*> jac_ptr, factor_ptr;
+  for (std::size_t b = 0; b < jac.size(); ++b) {
+    jac_ptr.push_back(jac[b].data());
+    factor_ptr.push_back(factors[b].data());
+  }
+  std::vector<double> z(times), unused(times);
+  train::EvaluatePlan(plan, pointers.data(), z.data(), jac_ptr.data());
+  train::EvaluateJacobianFactors(plan, pointers.data(), unused.data(), factor_ptr.data());
+  double worst = 0.0, largest = 0.0;
+  for (std::size_t b = 0; b < jac.size(); ++b)
+    for (std::size_t k = 0; k < times; ++k)
+      for (int j = 0; j < kClassBlockSize; ++j) {
+        const double f = factors[b][k * kClassBlockSize + static_cast<std::size_t>(j)];
+        const double expected = j == 0 ? f : (blocks[b][0] - z[k]) * f;
+        const double actual = jac[b][k * kClassBlockSize + static_cast<std::size_t>(j)];
+        worst = std::max(worst, std::abs(actual - expected));
+        largest = std::max(largest, std::abs(actual));
+      }
+  EXPECT_GT(largest, 1.0);  // the comparison is not between zeros
+  EXPECT_LT(worst, 1e-12 * largest);
+}
+
+// Variable projection and the Schur-eliminated Levenberg–Marquardt minimise the same objective:
+// both reach Ceres LM's noise floor, keep every bound, and keep their held-out minimum.
+TEST(CohenMassaroFit, VariableProjectionAndSchurReachTheSameFloor) {
+  auto rng = Rng(3);
+  const double sigma = 1.0;
+  const Synthetic s = MakeSynthetic(rng, 30, 8, sigma);
+  train::FitOptions lm;
+  lm.max_iterations = 100;
+  lm.patience = 10;
+  const train::ComponentFit by_lm = train::FitComponent(s.train, s.heldout, kClasses, lm);
+  const double heldout_lm = train::Rmse(by_lm.parameters, s.heldout);
+  for (const auto method : {train::FitOptions::Method::kVariableProjection, train::FitOptions::Method::kLevenbergMarquardtSchur}) {
+    train::FitOptions options = lm;
+    options.method = method;
+    const train::ComponentFit fit = train::FitComponent(s.train, s.heldout, kClasses, options);
+    const double heldout = train::Rmse(fit.parameters, s.heldout);
+    EXPECT_LT(heldout, 1.05 * sigma) << fit.stop_reason;
+    EXPECT_NEAR(heldout, heldout_lm, 0.01 * sigma);
+    for (int v = 1; v < kClasses; ++v)
+      EXPECT_NEAR(fit.parameters.target[static_cast<std::size_t>(v)], s.truth.target[static_cast<std::size_t>(v)], 1.5)
+          << "class " << v;
+    const double min_rate = std::exp(train::MinimumLogRate(options.max_reach_s));
+    for (const auto& d : fit.parameters.dominance) {
+      EXPECT_GE(d.alpha, core::kMinDominanceAlpha);
+      EXPECT_LE(d.alpha, core::kMaxDominanceAlpha);
+      EXPECT_GE(d.theta, min_rate * (1 - 1e-12));
+      EXPECT_GE(d.phi, min_rate * (1 - 1e-12));
+    }
+    auto best = fit.curve.front();
+    for (const auto& r : fit.curve)
+      if (r.heldout_rmse < best.heldout_rmse) best = r;
+    EXPECT_EQ(fit.best_iteration, best.iteration);
+    EXPECT_NEAR(heldout, best.heldout_rmse, 1e-9 * best.heldout_rmse);
+    EXPECT_LE(fit.curve.back().train_rmse, fit.curve.front().train_rmse);
+    std::printf("held-out RMSE: Ceres LM %.4f at iteration %d of %d, %s %.4f at iteration %d of %d (%s)\n", heldout_lm,
+                by_lm.best_iteration, by_lm.iterations,
+                method == train::FitOptions::Method::kVariableProjection ? "variable projection" : "Schur LM", heldout,
+                fit.best_iteration, fit.iterations, fit.stop_reason.c_str());
+  }
+}
+
 TEST(CohenMassaroFit, EarlyStoppingKeepsTheHeldOutMinimum) {
   auto rng = Rng(4);
   // Few training utterances and much noise: the training error keeps falling after the
