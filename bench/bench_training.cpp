@@ -2,7 +2,8 @@
 // 7 emotions, ≈ 55 fit sentences per emotion) in under 60 s on 2 cores; training time against
 // corpus size (one emotion with 20, 40 and 80 sentences: 1×, 2×, 4×); synthesis at ≥ 10 000×
 // real time with the paper-scale neutral model; the paper's classic quasi-Newton fit on the same
-// objective beside facecap's Levenberg–Marquardt. Sessions are simulated and prepared once per run (not timed).
+// objective beside facecap's Levenberg–Marquardt (its own loop with the targets eliminated, the
+// same through Ceres, and variable projection). Sessions are simulated and prepared once per run (not timed).
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
@@ -158,11 +159,11 @@ void BM_TrainPaperScaleVariableProjection(benchmark::State& state) {
   Train(state, Corpus(75, true), nullptr, options);
 }
 
-// Levenberg–Marquardt on the joint problem with the targets eliminated from each step's linear
-// solve (facecap's own loop, one evaluation per iteration), same objective, cap and early stopping.
-void BM_TrainPaperScaleSchur(benchmark::State& state) {
+// Ceres' Levenberg–Marquardt (the default before issue 16): the same steps as the default's,
+// one residual block per utterance, block-sparse normal equations.
+void BM_TrainPaperScaleCeres(benchmark::State& state) {
   facecap::train::TrainOptions options;
-  options.fit.method = facecap::train::FitOptions::Method::kLevenbergMarquardtSchur;
+  options.fit.method = facecap::train::FitOptions::Method::kLevenbergMarquardt;
   Train(state, Corpus(75, true), nullptr, options);
 }
 
@@ -224,7 +225,7 @@ void BM_Synthesise(benchmark::State& state) {
 BENCHMARK(BM_TrainPaperScale)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainPaperScaleQuasiNewton)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainPaperScaleVariableProjection)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
-BENCHMARK(BM_TrainPaperScaleSchur)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_TrainPaperScaleCeres)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainPaperScaleUnboundedReach)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainScaling)->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(200)->UseRealTime();

@@ -24,7 +24,9 @@ struct FitOptions {
   // targets eliminated from each step's linear solve and one evaluation per iteration
   // (training/coarticulation_varpro.h; docs/model.md §5 measures all four).
   enum class Method { kLevenbergMarquardt, kQuasiNewton, kVariableProjection, kLevenbergMarquardtSchur };
-  Method method = Method::kLevenbergMarquardt;
+  // The default since issue 16: Ceres' Levenberg–Marquardt steps at a third of its CPU time, and
+  // held-out error equal or better in six of seven paper-scale emotions (docs/model.md §5).
+  Method method = Method::kLevenbergMarquardtSchur;
   int max_iterations = 40;         // solver iterations (successful or not)
   // Successful iterations without a held-out improvement before stopping. The held-out error of
   // the first iterations is not monotone (a step that helps the training frames can hurt held-out
@@ -50,7 +52,7 @@ struct FitOptions {
   // reach 4 s at α = 0.5, 2 s at α = 1, 1.2 s at α = 4). 4 s from the paper-scale measurements
   // (docs/model.md, "Reach"): 1 s cost 3 % held-out error in every emotion. 0 = unbounded.
   double max_reach_s = 4.0;
-  int threads = 1;                 // Ceres threads for this one problem
+  int threads = 1;                 // Ceres threads for this one problem (Ceres LM only)
   // Throws OptionsError naming the field: max_iterations >= 1, patience >= 1, initial_rate > 0
   // inside the reach bound and below core::kMaxDominanceRate, initial_alpha in [kMinDominanceAlpha, kMaxDominanceAlpha],
   // prior_weight >= 0, function_tolerance > 0, max_reach_s >= 0, threads >= 1.

@@ -20,13 +20,13 @@ OptionTable<PcaOptions> PcaTable() {
 OptionTable<FitOptions> FitTable() {
   OptionTable<FitOptions> t;
   t.AddEnum("method", &FitOptions::method, "--fit-method",
-            "Levenberg-Marquardt (Ceres) on the residuals, the paper's quasi-Newton (BFGS) on the same objective, "
-            "variable projection (Levenberg-Marquardt on the dominance only, targets solved for at every step), or "
-            "Levenberg-Marquardt with the targets eliminated from each step (Schur complement, one evaluation per step)",
-            {{"levenberg-marquardt", FitOptions::Method::kLevenbergMarquardt},
+            "Levenberg-Marquardt with the targets eliminated from each step (Schur complement, one evaluation per "
+            "step), the same through Ceres, the paper's quasi-Newton (BFGS) on the same objective, or variable "
+            "projection (Levenberg-Marquardt on the dominance only, targets solved for at every step)",
+            {{"levenberg-marquardt-schur", FitOptions::Method::kLevenbergMarquardtSchur},
+             {"levenberg-marquardt", FitOptions::Method::kLevenbergMarquardt},
              {"quasi-newton", FitOptions::Method::kQuasiNewton},
-             {"variable-projection", FitOptions::Method::kVariableProjection},
-             {"levenberg-marquardt-schur", FitOptions::Method::kLevenbergMarquardtSchur}});
+             {"variable-projection", FitOptions::Method::kVariableProjection}});
   t.Add("max_iterations", &FitOptions::max_iterations, "--max-iterations", "Solver iterations per component")
       .AtLeast(1);
   t.Add("patience", &FitOptions::patience, "--patience",

@@ -80,15 +80,29 @@ double WorstReach(const core::CohenMassaroParameters& p) {
   return worst;
 }
 
+// Every fit method keeps the bounds (the Schur and variable-projection ones by their own active set).
+constexpr train::FitOptions::Method kMethods[] = {
+    train::FitOptions::Method::kLevenbergMarquardt, train::FitOptions::Method::kQuasiNewton,
+    train::FitOptions::Method::kLevenbergMarquardtSchur, train::FitOptions::Method::kVariableProjection};
+const char* MethodName(train::FitOptions::Method method) {
+  switch (method) {
+    case train::FitOptions::Method::kLevenbergMarquardt: return "Ceres LM";
+    case train::FitOptions::Method::kQuasiNewton: return "quasi-Newton";
+    case train::FitOptions::Method::kLevenbergMarquardtSchur: return "Schur LM";
+    case train::FitOptions::Method::kVariableProjection: return "variable projection";
+  }
+  return "?";
+}
+
 TEST(DominanceReach, EveryFittedClassStaysWithinTheBound) {
   auto rng = Rng(21);
   const double sigma = 1.0;
   const Synthetic local = MakeData(rng, sigma, Class3::kLikeTheOthers), flat = MakeData(rng, sigma, Class3::kFlat);
   EXPECT_LT(WorstReach(local.truth), 1.0);
   EXPECT_GT(WorstReach(flat.truth), 20.0);  // class 3 of these data reaches far
-  for (const auto method : {train::FitOptions::Method::kLevenbergMarquardt, train::FitOptions::Method::kQuasiNewton}) {
-    const bool lm = method == train::FitOptions::Method::kLevenbergMarquardt;
-    const char* name = lm ? "LM" : "quasi-Newton";
+  for (const auto method : kMethods) {
+    const bool lm = method != train::FitOptions::Method::kQuasiNewton;
+    const char* name = MethodName(method);
     train::FitOptions options;
     options.method = method;
     options.max_iterations = lm ? 60 : 1500;
@@ -130,8 +144,8 @@ TEST(DominanceReach, EveryFittedClassStaysWithinTheBound) {
 TEST(DominanceReach, FittedRatesStayWithinTheModelFilesLimit) {
   auto rng = Rng(22);
   const Synthetic instant = MakeData(rng, 0.5, Class3::kInstant);
-  for (const auto method : {train::FitOptions::Method::kLevenbergMarquardt, train::FitOptions::Method::kQuasiNewton}) {
-    const bool lm = method == train::FitOptions::Method::kLevenbergMarquardt;
+  for (const auto method : kMethods) {
+    const bool lm = method != train::FitOptions::Method::kQuasiNewton;
     train::FitOptions options;
     options.method = method;
     options.max_iterations = lm ? 60 : 1500;
@@ -144,11 +158,11 @@ TEST(DominanceReach, FittedRatesStayWithinTheModelFilesLimit) {
       smallest = std::min(smallest, d.magnitude);
     }
     const auto& d3 = fit.parameters.dominance[3];
-    std::printf("%s: highest fitted rate %.3g (class 3: a %.3g, theta %.3g, phi %.3g, alpha %.2f)\n", lm ? "LM" : "quasi-Newton",
+    std::printf("%s: highest fitted rate %.3g (class 3: a %.3g, theta %.3g, phi %.3g, alpha %.2f)\n", MethodName(method),
                 highest, d3.magnitude, d3.theta, d3.phi, d3.alpha);
-    EXPECT_LE(highest, core::kMaxDominanceRate * (1 + 1e-9)) << (lm ? "LM" : "quasi-Newton");
-    EXPECT_LE(largest, core::kMaxDominanceMagnitude * (1 + 1e-9)) << (lm ? "LM" : "quasi-Newton");
-    EXPECT_GE(smallest, (1 - 1e-9) / core::kMaxDominanceMagnitude) << (lm ? "LM" : "quasi-Newton");
+    EXPECT_LE(highest, core::kMaxDominanceRate * (1 + 1e-9)) << MethodName(method);
+    EXPECT_LE(largest, core::kMaxDominanceMagnitude * (1 + 1e-9)) << MethodName(method);
+    EXPECT_GE(smallest, (1 - 1e-9) / core::kMaxDominanceMagnitude) << MethodName(method);
     EXPECT_NO_THROW(fit.parameters.Check());
   }
 }
