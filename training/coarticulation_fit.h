@@ -1,6 +1,7 @@
 #pragma once
 // Fitting one PCA component's Cohen-Massaro parameters (targets and dominance per viseme class) by
-// least squares with Ceres (Levenberg–Marquardt, analytic Jacobians), with early stopping on
+// least squares (Levenberg–Marquardt with the targets eliminated from each step, or the same
+// through Ceres; analytic Jacobians), with early stopping on
 // held-out utterances as in Beskow & Nordenberg §5: after every iteration an IterationCallback
 // measures the held-out RMSE at the current parameters, keeps the best ones, and stops the solver
 // when the held-out error has not improved for `patience` iterations. The kept parameters are the
@@ -16,7 +17,7 @@
 namespace facecap::train {
 
 struct FitOptions {
-  // Levenberg–Marquardt on the residuals (facecap's), or the paper's classic approach on the same
+  // Levenberg–Marquardt on the residuals through Ceres, or the paper's classic approach on the same
   // objective: a quasi-Newton method (BFGS with line search) on its gradient, α kept in its box by
   // α = lo + (hi − lo)·σ(u). The second exists to be compared against (bench_training). Variable
   // projection: Levenberg–Marquardt on the dominance parameters alone, the targets solved for at
