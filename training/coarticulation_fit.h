@@ -1,6 +1,7 @@
 #pragma once
 // Fitting one PCA component's Cohen-Massaro parameters (targets and dominance per viseme class) by
-// least squares with Ceres (Levenberg–Marquardt, analytic Jacobians), with early stopping on
+// least squares (Levenberg–Marquardt with the targets eliminated from each step, or the same
+// through Ceres; analytic Jacobians), with early stopping on
 // held-out utterances as in Beskow & Nordenberg §5: after every iteration an IterationCallback
 // measures the held-out RMSE at the current parameters, keeps the best ones, and stops the solver
 // when the held-out error has not improved for `patience` iterations. The kept parameters are the
@@ -16,10 +17,17 @@
 namespace facecap::train {
 
 struct FitOptions {
-  // Levenberg–Marquardt on the residuals (facecap's), or the paper's classic approach on the same
+  // Levenberg–Marquardt on the residuals through Ceres, or the paper's classic approach on the same
   // objective: a quasi-Newton method (BFGS with line search) on its gradient, α kept in its box by
-  // α = lo + (hi − lo)·σ(u). The second exists to be compared against (bench_training).
-  enum class Method { kLevenbergMarquardt, kQuasiNewton };
+  // α = lo + (hi − lo)·σ(u). The second exists to be compared against (bench_training). Variable
+  // projection: Levenberg–Marquardt on the dominance parameters alone, the targets solved for at
+  // every point. Schur: the same Levenberg–Marquardt as Ceres' on the joint problem, but the
+  // targets eliminated from each step's linear solve and one evaluation per iteration
+  // (training/coarticulation_varpro.h; docs/model.md §5 measures all four).
+  enum class Method { kLevenbergMarquardt, kQuasiNewton, kVariableProjection, kLevenbergMarquardtSchur };
+  // The default is Ceres' Levenberg–Marquardt: the design fits with Ceres. The Schur loop takes
+  // the same steps at a third of the CPU with held-out error equal or better in six of seven
+  // paper-scale emotions (docs/model.md §5); it is an option, measured, not the default.
   Method method = Method::kLevenbergMarquardt;
   int max_iterations = 40;         // solver iterations (successful or not)
   // Successful iterations without a held-out improvement before stopping. The held-out error of
@@ -46,7 +54,7 @@ struct FitOptions {
   // reach 4 s at α = 0.5, 2 s at α = 1, 1.2 s at α = 4). 4 s from the paper-scale measurements
   // (docs/model.md, "Reach"): 1 s cost 3 % held-out error in every emotion. 0 = unbounded.
   double max_reach_s = 4.0;
-  int threads = 1;                 // Ceres threads for this one problem
+  int threads = 1;                 // Ceres threads for this one problem (Ceres LM only)
   // Throws OptionsError naming the field: max_iterations >= 1, patience >= 1, initial_rate > 0
   // inside the reach bound and below core::kMaxDominanceRate, initial_alpha in [kMinDominanceAlpha, kMaxDominanceAlpha],
   // prior_weight >= 0, function_tolerance > 0, max_reach_s >= 0, threads >= 1.

@@ -20,9 +20,14 @@ OptionTable<PcaOptions> PcaTable() {
 OptionTable<FitOptions> FitTable() {
   OptionTable<FitOptions> t;
   t.AddEnum("method", &FitOptions::method, "--fit-method",
-            "Levenberg-Marquardt on the residuals, or the paper's quasi-Newton (BFGS) on the same objective",
+            "Levenberg-Marquardt through Ceres, the same with the targets eliminated from each step in facecap's "
+            "own loop (Schur complement, one evaluation per step), the paper's quasi-Newton (BFGS) on the same "
+            "objective, or variable projection (Levenberg-Marquardt on the dominance only, targets solved for at "
+            "every step)",
             {{"levenberg-marquardt", FitOptions::Method::kLevenbergMarquardt},
-             {"quasi-newton", FitOptions::Method::kQuasiNewton}});
+             {"levenberg-marquardt-schur", FitOptions::Method::kLevenbergMarquardtSchur},
+             {"quasi-newton", FitOptions::Method::kQuasiNewton},
+             {"variable-projection", FitOptions::Method::kVariableProjection}});
   t.Add("max_iterations", &FitOptions::max_iterations, "--max-iterations", "Solver iterations per component")
       .AtLeast(1);
   t.Add("patience", &FitOptions::patience, "--patience",
