@@ -322,9 +322,17 @@ void FindSwaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactS
         exchanged[k % 2] += to - from;
       }
       const int parity = exchanged[1] <= exchanged[0] ? 1 : 0;
+      // The majority labelling's orientation of the pair: a segment to exchange must point the
+      // other way as a whole. Without this, two found swap ends with both starts missed (a closure
+      // too close to tell at the start) made the correctly labelled stretch between them look
+      // like a swap.
+      Eigen::Vector3d majority = Eigen::Vector3d::Zero();
+      for (const auto& [first, end] : segments[1 - parity]) majority += mean_relative(first, end);
       for (const auto& [first, end] : segments[parity]) {
-        if (end - first > options.swap_max_frames || first == 0 || end == work.frames) {
-          ++summary.unpaired_swap_boundaries;  // too long to be sure, or open at the take's start or end
+        if (end - first > options.swap_max_frames || first == 0 || end == work.frames ||
+            mean_relative(first, end).dot(majority) >= 0) {
+          // too long to be sure, open at the take's start or end, or already pointing the take's way
+          ++summary.unpaired_swap_boundaries;
           continue;
         }
         for (std::int64_t f = first; f < end; ++f) {
