@@ -1,9 +1,11 @@
 #pragma once
 // Random utterances and Cohen-Massaro parameters shared by the cost, fit and kernel tests.
+#include <array>
 #include <random>
 #include <vector>
 
 #include "core/articulation/cohen_massaro.h"
+#include "training/coarticulation_cost.h"
 
 namespace facecap::test {
 
@@ -39,5 +41,19 @@ inline core::CohenMassaroParameters TruthParameters(std::mt19937_64& rng) {
   }
   return p;
 }
+
+// An utterance plan's parameter blocks at the given parameters, as the kernels read them.
+struct ParameterBlocks {
+  std::vector<std::array<double, train::kClassBlockSize>> values;
+  std::vector<const double*> pointers;
+  ParameterBlocks(const train::UtterancePlan& plan, const core::CohenMassaroParameters& parameters)
+      : values(plan.classes.size()) {
+    for (std::size_t b = 0; b < plan.classes.size(); ++b) {
+      const auto v = static_cast<std::size_t>(plan.classes[b]);
+      train::ToBlock(parameters.target[v], parameters.dominance[v], values[b].data());
+      pointers.push_back(values[b].data());
+    }
+  }
+};
 
 }  // namespace facecap::test

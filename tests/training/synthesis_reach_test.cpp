@@ -53,18 +53,6 @@ Case MakeCase(std::mt19937_64& rng, Shape shape, double offset_s, bool overlappi
   return c;
 }
 
-struct Blocks {
-  std::vector<std::array<double, train::kClassBlockSize>> values;
-  std::vector<const double*> pointers;
-  Blocks(const train::UtterancePlan& plan, const core::CohenMassaroParameters& truth) : values(plan.classes.size()) {
-    for (std::size_t b = 0; b < plan.classes.size(); ++b) {
-      const auto v = static_cast<std::size_t>(plan.classes[b]);
-      train::ToBlock(truth.target[v], truth.dominance[v], values[b].data());
-      pointers.push_back(values[b].data());
-    }
-  }
-};
-
 TEST(SynthesisReach, RunsHoldTheScannedRunsAndGiveTheSameValues) {
   if (!train::avx2::Available()) GTEST_SKIP() << "no AVX2/FMA: SynthesisRuns is ReachedRuns itself";
   auto rng = Rng(31);
@@ -81,7 +69,7 @@ TEST(SynthesisReach, RunsHoldTheScannedRunsAndGiveTheSameValues) {
         plan.negligible_log_weight = train::kSynthesisLogWeight;
         plan.single_precision = true;
         ASSERT_TRUE(plan.covered) << c.name;
-        const Blocks blocks(plan, c.truth);
+        const ParameterBlocks blocks(plan, c.truth);
         const train::ValueRuns scanned = train::ReachedRuns(plan, blocks.pointers.data());
         const train::ValueRuns runs = train::SynthesisRuns(plan, blocks.pointers.data());
         ASSERT_EQ(runs.first.size(), plan.segments.size()) << c.name;
@@ -131,7 +119,7 @@ TEST(SynthesisReach, UnorderedPlansHaveNoRuns) {
   std::swap(segments[3], segments[7]);
   const auto plan = train::UtterancePlan::Make(segments, Rows(segments, 60.0), 60.0);
   ASSERT_FALSE(plan.covered);
-  const Blocks blocks(plan, TruthParameters(rng));
+  const ParameterBlocks blocks(plan, TruthParameters(rng));
   EXPECT_TRUE(train::SynthesisRuns(plan, blocks.pointers.data()).first.empty());
 }
 

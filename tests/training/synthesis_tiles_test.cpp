@@ -22,18 +22,6 @@
 namespace facecap::test {
 namespace {
 
-struct Blocks {
-  std::vector<std::array<double, train::kClassBlockSize>> values;
-  std::vector<const double*> pointers;
-  Blocks(const train::UtterancePlan& plan, const core::CohenMassaroParameters& truth) : values(plan.classes.size()) {
-    for (std::size_t b = 0; b < plan.classes.size(); ++b) {
-      const auto v = static_cast<std::size_t>(plan.classes[b]);
-      train::ToBlock(truth.target[v], truth.dominance[v], values[b].data());
-      pointers.push_back(values[b].data());
-    }
-  }
-};
-
 // Runs of random kinds: empty, a few times, long ones starting or ending near a tile edge, in no
 // particular order (TilesOf does not need ordered runs, so neither may the ranges).
 train::ValueRuns RandomRuns(std::mt19937_64& rng, std::size_t segments, std::int64_t times) {
@@ -90,7 +78,7 @@ TEST(SynthesisTiles, RangesGiveTheBitsOfTheWholeUtteranceLists) {
           ASSERT_TRUE(train::TileRangesAvailable(plan));
           const auto times = static_cast<std::int64_t>(plan.rows.size());
           ASSERT_NE(times % train::kValueTileTimes, 0) << name << ": the last tile should be partial";
-          const Blocks blocks(plan, truth);
+          const ParameterBlocks blocks(plan, truth);
           const train::ValueRuns runs = random_runs ? RandomRuns(rng, plan.segments.size(), times)
                                                     : train::SynthesisRuns(plan, blocks.pointers.data());
           const train::ValueTiles tiles = train::TilesOf(plan, blocks.pointers.data(), runs);
