@@ -169,10 +169,19 @@ TEST_F(Cli, SynthAndEvalUseTheDemoModels) {
   ASSERT_EQ(eval.status, 0) << eval.err;
   const auto json = nlohmann::json::parse(eval.out);
   ASSERT_EQ(json["emotions"].size(), 7u);
+  // The demo's actor is the realistic one: there the model does not beat the per-class baselines
+  // (docs/model.md, "What the held-out error is made of"), but every emotion's model beats the
+  // neutral model, and the utterance-centred RMSE is the plain one less the offsets.
   for (const auto& e : json["emotions"]) {
     const auto& methods = e["methods"];
     EXPECT_EQ(methods[0]["method"], "cohen-massaro");
-    EXPECT_LT(methods[0]["rmse_fapu"].get<double>(), methods[1]["rmse_fapu"].get<double>()) << e["emotion"];
+    for (const auto& m : methods) {
+      EXPECT_GT(m["dynamic_rmse_fapu"].get<double>(), 0.0) << e["emotion"] << m["method"];
+      EXPECT_LE(m["dynamic_rmse_fapu"].get<double>(), m["rmse_fapu"].get<double>() + 1e-9) << e["emotion"] << m["method"];
+      if (m["method"] == "neutral-model") {
+        EXPECT_LT(methods[0]["rmse_fapu"].get<double>(), m["rmse_fapu"].get<double>()) << e["emotion"];
+      }
+    }
   }
   EXPECT_TRUE(std::filesystem::exists(dir_ / "report" / "report.html"));
 
