@@ -1,6 +1,8 @@
 #pragma once
 // Random utterances and Cohen-Massaro parameters shared by the cost, fit and kernel tests.
+#include <algorithm>
 #include <array>
+#include <cstdint>
 #include <random>
 #include <vector>
 
@@ -55,5 +57,32 @@ struct ParameterBlocks {
     }
   }
 };
+
+// Runs chosen to hit the tiling's edges: empty, 1–7 times (shorter than a vector), starting or
+// ending exactly on a tile edge or one before/after it, long ones of [long_min, long_max] times,
+// in no particular order; segment 0's run covers every time so each time has a term.
+inline train::ValueRuns EdgeRuns(std::mt19937_64& rng, std::size_t segments, std::int64_t times,
+                                 std::int64_t long_min = 8, std::int64_t long_max = 3 * train::kValueTileTimes) {
+  constexpr std::int64_t kTile = train::kValueTileTimes;
+  train::ValueRuns runs;
+  std::uniform_int_distribution<std::int64_t> anywhere(0, times - 1), edge(0, times / kTile), nudge(-1, 1),
+      short_length(1, 7), long_length(long_min, long_max), kind(0, 4);
+  for (std::size_t i = 0; i < segments; ++i) {
+    std::int64_t first = 0, length = times;
+    switch (i == 0 ? -1 : kind(rng)) {
+      case -1: break;
+      case 0: first = anywhere(rng), length = 0; break;
+      case 1: first = anywhere(rng), length = short_length(rng); break;
+      case 2: first = std::clamp<std::int64_t>(edge(rng) * kTile + nudge(rng), 0, times - 1), length = long_length(rng); break;
+      case 3: length = long_length(rng), first = std::clamp<std::int64_t>(edge(rng) * kTile + nudge(rng) - length, 0, times - 1); break;
+      default: first = anywhere(rng), length = long_length(rng); break;
+    }
+    length = std::min(length, times - first);
+    runs.first.push_back(first);
+    runs.length.push_back(length);
+    runs.total += length;
+  }
+  return runs;
+}
 
 }  // namespace facecap::test

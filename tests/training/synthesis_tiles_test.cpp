@@ -22,30 +22,6 @@
 namespace facecap::test {
 namespace {
 
-// Runs of random kinds: empty, a few times, long ones starting or ending near a tile edge, in no
-// particular order (TilesOf does not need ordered runs, so neither may the ranges).
-train::ValueRuns RandomRuns(std::mt19937_64& rng, std::size_t segments, std::int64_t times) {
-  std::uniform_int_distribution<int> kind(0, 4);
-  std::uniform_int_distribution<std::int64_t> anywhere(0, times - 1), short_length(1, 7), long_length(100, 400),
-      nudge(-2, 2), edge(0, times / train::kValueTileTimes);
-  train::ValueRuns runs;
-  for (std::size_t i = 0; i < segments; ++i) {
-    std::int64_t first = 0, length = times;  // the first run covers everything: every time lies in a run
-    switch (i == 0 ? -1 : kind(rng)) {
-      case -1: break;
-      case 0: first = anywhere(rng), length = 0; break;
-      case 1: first = anywhere(rng), length = short_length(rng); break;
-      case 2: first = std::clamp<std::int64_t>(edge(rng) * train::kValueTileTimes + nudge(rng), 0, times - 1), length = long_length(rng); break;
-      default: first = anywhere(rng), length = long_length(rng); break;
-    }
-    length = std::min(length, times - first);
-    runs.first.push_back(first);
-    runs.length.push_back(length);
-    runs.total += length;
-  }
-  return runs;
-}
-
 TEST(SynthesisTiles, RangesGiveTheBitsOfTheWholeUtteranceLists) {
   if (!train::avx2::Available()) GTEST_SKIP() << "no AVX2/FMA: synthesis uses TilesOf and EvaluateTiles";
   auto rng = Rng(29);
@@ -79,7 +55,7 @@ TEST(SynthesisTiles, RangesGiveTheBitsOfTheWholeUtteranceLists) {
           const auto times = static_cast<std::int64_t>(plan.rows.size());
           ASSERT_NE(times % train::kValueTileTimes, 0) << name << ": the last tile should be partial";
           const ParameterBlocks blocks(plan, truth);
-          const train::ValueRuns runs = random_runs ? RandomRuns(rng, plan.segments.size(), times)
+          const train::ValueRuns runs = random_runs ? EdgeRuns(rng, plan.segments.size(), times, 100, 400)
                                                     : train::SynthesisRuns(plan, blocks.pointers.data());
           const train::ValueTiles tiles = train::TilesOf(plan, blocks.pointers.data(), runs);
           const train::TileIndex index = train::IndexTiles(plan, runs);
