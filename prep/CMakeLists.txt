@@ -3,7 +3,8 @@ facecap_add_library(facecap_prep
     # Identify
     hungarian.cpp identify.cpp
     # Head frame and FAPs
-    marker_artefacts.cpp head_frame.cpp head_frame_fit.cpp head_frame_slide.cpp head_frame_slide_model.cpp fap_stage.cpp
+    marker_artefacts.cpp head_frame.cpp head_frame_fit.cpp head_frame_slide.cpp head_frame_slide_model.cpp head_frame_session_gains.cpp
+    fap_stage.cpp
     # Gaps and filter
     gap_fill.cpp gap_fill_methods.cpp gap_fill_pca.cpp gap_fill_validate.cpp filter.cpp
     # Sync

@@ -10,6 +10,7 @@
 #include "core/error.h"
 #include "core/options.h"
 #include "prep/head_frame_fit.h"
+#include "prep/head_frame_session_gains.h"
 #include "prep/head_frame_slide_model.h"
 #include "prep/head_frame_slide.h"
 
@@ -347,6 +348,7 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
                                  {"slide_model_frames", summary.slide_model_frames},
                                  {"slide_model_session_gains", summary.slide_model_session_gains},
                                  {"slide_model_fit", SlideModelJson(summary)},
+                                 {kSlideModelTakeFitKey, SlideGainRecord(summary)},
                                  {"angles", "yaw/pitch/roll relative to the take's median pose"}});
   return summary;
 }

@@ -56,6 +56,10 @@ struct HeadFrameOptions {
   bool slide_model = true;
   int slide_model_drivers = 3;
   double slide_model_driver_max_mm = 40.0;
+  // Session gains (prep/head_frame_session_gains.h; applied by RunPrep, not by RunHeadFrame): the
+  // takes prepared together pool their fitted slide gains, and each take whose references slid is
+  // posed again with the pooled gains held. Off: each take keeps its own gains.
+  bool session_slide_gains = true;
   // Throws OptionsError naming the field: bone_tolerance_mm finite and > 0, min_references >= 3,
   // slide_window_s and slide_smoothing_s in [0, 2], slide_threshold finite and > 0,
   // anchor_max_spread_mm finite and >= 0, slide_model_drivers in [1, 10], slide_model_driver_max_mm

@@ -12,6 +12,7 @@
 #include "core/io/file_util.h"
 #include "core/log.h"
 #include "core/parallel.h"
+#include "prep/head_frame_session_gains.h"
 #include "prep/corpus_export.h"
 #include "prep/fap_stage.h"
 #include "prep/filter.h"
@@ -80,11 +81,11 @@ std::vector<std::string> SessionTakeIds(const std::filesystem::path& session_dir
   return ids;
 }
 
-// The sync fit over the whole session when only some takes are prepared: the others take part
+// The session's fits (sync, slide gains) when only some takes are prepared: the others take part
 // through their take.json alone (read only: nothing of theirs is written). A take.json that
 // cannot be read is left out, as a take that fails to load is in a whole-session run.
-std::vector<PrepTake> LoadSyncPeers(const std::filesystem::path& session_dir, const std::vector<std::string>& all_ids,
-                                    const std::set<std::string>& selected) {
+std::vector<PrepTake> LoadPeers(const std::filesystem::path& session_dir, const std::vector<std::string>& all_ids,
+                                const std::set<std::string>& selected) {
   std::vector<PrepTake> peers;
   for (const auto& id : all_ids) {
     if (selected.count(id)) continue;
@@ -94,7 +95,7 @@ std::vector<PrepTake> LoadSyncPeers(const std::filesystem::path& session_dir, co
     try {
       peer.info = core::TakeInfo::Load(peer.take_dir / "take.json");
     } catch (const Error& error) {
-      Log().warn("prep: take {} left out of the sync fit: {}", id, error.what());
+      Log().warn("prep: take {} left out of the session's fits (sync, slide gains): {}", id, error.what());
       continue;
     }
     if (peer.info.audio_file) peer.audio_file = *peer.info.audio_file;
@@ -111,17 +112,36 @@ void MarkFailed(TakeReport& report, Stage stage, const std::string& error) {
   Log().warn("prep: take {}: {}: {}", report.id, ToString(stage), error);
 }
 
-// The per-take stages before sync (independent per take, so they run in parallel).
-void RunLocalStages(PrepTake& take, TakeReport& report, const SessionContext& context, const PrepOptions& options,
-                    StageTimes& times) {
-  auto run = [&](Stage stage, auto&& body) {
+// Runs one stage of a take, timing it; a failure marks the take and skips the rest.
+struct StageRunner {
+  TakeReport& report;
+  const PrepOptions& options;
+  StageTimes& times;
+  template <typename Body>
+  void operator()(Stage stage, Body&& body) {
     if (!report.ok || !options.stages.count(stage)) return;
     try {
       times.Time(ToString(stage), body);
     } catch (const Error& error) {
       MarkFailed(report, stage, error.what());
     }
-  };
+  }
+};
+
+void ReportHeadFrame(const HeadFrameSummary& s, TakeReport& report) {
+  report.head_residual_mm = s.median_residual_mm;
+  report.stages["head"] = {{"invalid_frames", s.invalid_frames}, {"median_residual_mm", s.median_residual_mm},
+                           {"p95_residual_mm", s.p95_residual_mm}, {"max_rotation_deg", s.max_rotation_deg},
+                           {"slide_model_frames", s.slide_model_frames},
+                           {"session_slide_gains", s.slide_model_session_gains}};
+}
+
+// The per-take stages up to the head frame (independent per take, so they run in parallel).
+// `slide_record`: what the take's slide model learned of its own (SlideGainRecord), for the
+// session's gains.
+void RunMarkerStages(PrepTake& take, TakeReport& report, const SessionContext& context, const PrepOptions& options,
+                     StageTimes& times, nlohmann::json& slide_record) {
+  StageRunner run{report, options, times};
   run(Stage::kIdentify, [&] {
     const IdentifySummary s = RunIdentify(take, context, options.identify);
     report.stages["identify"] = {{"ghosts_rejected", s.ghosts_rejected}, {"labelled_samples", s.labelled_samples},
@@ -139,13 +159,57 @@ void RunLocalStages(PrepTake& take, TakeReport& report, const SessionContext& co
   if (context.face_layout)
     run(Stage::kHeadFrame, [&] {
       const HeadFrameSummary s = RunHeadFrame(take, context, options.head_frame);
-      report.head_residual_mm = s.median_residual_mm;
-      report.stages["head"] = {{"invalid_frames", s.invalid_frames}, {"median_residual_mm", s.median_residual_mm},
-                               {"p95_residual_mm", s.p95_residual_mm}, {"max_rotation_deg", s.max_rotation_deg}};
+      slide_record = SlideGainRecord(s);
+      ReportHeadFrame(s, report);
     });
   else if (options.stages.count(Stage::kHeadFrame))
     report.stages["head"] = {{"skipped", "the marker layout '" + context.layout.name +
                                              "' is not a face layout (no 3 reference markers with MPEG-4 facial markers)"}};
+}
+
+// The session's slide gains (prep/head_frame_session_gains.h) from the takes' own fits and, for
+// a subset, the other takes' recorded ones. Empty when no take fitted any.
+HeadFrameSessionModel PoolSlideGains(const std::vector<nlohmann::json>& records, const std::vector<PrepTake>& peers,
+                                     PrepReport& report) {
+  HeadFrameModelBuilder builder;
+  int takes = 0, peer_takes = 0;
+  for (const auto& record : records)
+    if (!record.is_null() && !record.empty() && AddSlideGainRecord(builder, record)) ++takes;
+  for (const auto& peer : peers) {
+    const nlohmann::json record = LastSlideGainRecord(peer.info);
+    if (record.is_null()) continue;
+    std::string why;
+    if (AddSlideGainRecord(builder, record, &why)) {
+      ++peer_takes;
+    } else {
+      Log().warn("prep: take {}: its take.json slide-model record is left out of the session gains: {}", peer.id, why);
+    }
+  }
+  HeadFrameSessionModel model = builder.Build();
+  nlohmann::json gains = nlohmann::json::object();
+  for (const auto& [name, g] : model.slide_gains)
+    gains[name] = {{g(0, 0), g(0, 1), g(0, 2)}, {g(1, 0), g(1, 1), g(1, 2)}, {g(2, 0), g(2, 1), g(2, 2)}};
+  report.session_slide_gains = {{"takes", takes}, {"recorded_takes", peer_takes}, {"gains", std::move(gains)}};
+  return model;
+}
+
+// The per-take stages after the head frame's first pass: the head frame again with the session's
+// slide gains (takes whose own slide model ran), then gaps and filter.
+void RunCleanStages(PrepTake& take, TakeReport& report, const SessionContext& context, const PrepOptions& options,
+                    StageTimes& times, const HeadFrameSessionModel* session_gains, const nlohmann::json& slide_record) {
+  StageRunner run{report, options, times};
+  if (session_gains && context.face_layout && !slide_record.is_null() && !slide_record.empty())
+    run(Stage::kHeadFrame, [&] {
+      // The first pass's entry is replaced, not repeated: the take's history says what was kept.
+      for (auto entry = take.info.history.rbegin(); entry != take.info.history.rend(); ++entry)
+        if (IsHeadFrameFitEntry(*entry)) {
+          take.info.history.erase(std::next(entry).base());
+          break;
+        }
+      const HeadFrameSummary s = RunHeadFrame(take, context, options.head_frame, session_gains);
+      take.info.history.back().details[kSlideModelTakeFitKey] = slide_record;  // the take's own fit, for later subsets
+      ReportHeadFrame(s, report);
+    });
   run(Stage::kGaps, [&] {
     const GapFillSummary s = RunGapFill(take, context, options.gap_fill);
     report.stages["gaps"] = {{"gaps", s.gaps}, {"filled_samples", s.filled_samples},
@@ -207,6 +271,7 @@ nlohmann::json PrepReport::ToJson() const {
   json["corpus"] = corpus.string();
   json["export_note"] = export_note;
   json["timing"] = timing;
+  json["session_slide_gains"] = session_slide_gains;
   json["options"] = options;
   json["takes"] = nlohmann::json::array();
   for (const auto& take : takes)
@@ -239,31 +304,51 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
   std::vector<PrepTake> takes(ids.size());
   report.takes.resize(ids.size());
 
-  // 1. Load and run the per-take stages in parallel.
+  // 1. Load and run the per-take stages up to the head frame in parallel.
   std::atomic<std::size_t> done{0};
   const int threads = options.threads > 0 ? options.threads : core::HardwareThreads();
+  std::vector<nlohmann::json> slide_records(ids.size());
   core::ParallelFor(ids.size(), threads, [&](std::size_t i) {
     if (job.cancel.cancelled()) return;
     TakeReport& take_report = report.takes[i];
     take_report.id = ids[i];
     try {
       times.Time("load", [&] { takes[i] = LoadPrepTake(context, ids[i], options.unlabelled); });
-      RunLocalStages(takes[i], take_report, context, options, times);
+      RunMarkerStages(takes[i], take_report, context, options, times, slide_records[i]);
     } catch (const Error& error) {
       MarkFailed(take_report, Stage::kIdentify, std::string("cannot load the take: ") + error.what());
     }
     job.Report("take " + std::to_string(++done) + "/" + std::to_string(ids.size()),
-               0.6 * static_cast<double>(done) / static_cast<double>(ids.size()));
+               0.3 * static_cast<double>(done) / static_cast<double>(ids.size()));
   });
   job.ThrowIfCancelled();
-  end_phase(1, "load and local stages");
+  end_phase(1, "load and head frame");
 
-  // 2. Sync is fitted over the whole session (one clock model), then applied per take below. With
-  // a subset the other takes join the fit through their take.json, in capture order.
+  // With a subset the other takes join the session's fits (slide gains, sync) through their take.json.
+  const bool session_gains_wanted = options.head_frame.session_slide_gains && options.stages.count(Stage::kHeadFrame);
+  std::vector<PrepTake> peers;
+  if (subset && (session_gains_wanted || options.stages.count(Stage::kSync)))
+    peers = LoadPeers(session_dir, all_ids, {ids.begin(), ids.end()});
+
+  // 1b. The slide gains pooled over the session, then per take again in parallel: the head frame
+  // with them (takes whose references slid), gaps and filter.
+  HeadFrameSessionModel session_gains;
+  if (session_gains_wanted) session_gains = PoolSlideGains(slide_records, peers, report);
+  const HeadFrameSessionModel* given_gains = session_gains.slide_gains.empty() ? nullptr : &session_gains;
+  done = 0;
+  core::ParallelFor(ids.size(), threads, [&](std::size_t i) {
+    if (job.cancel.cancelled()) return;
+    RunCleanStages(takes[i], report.takes[i], context, options, times, given_gains, slide_records[i]);
+    job.Report("gaps and filter " + std::to_string(++done) + "/" + std::to_string(ids.size()),
+               0.3 + 0.3 * static_cast<double>(done) / static_cast<double>(ids.size()));
+  });
+  job.ThrowIfCancelled();
+  end_phase(2, "session head frame, gaps and filter");
+
+  // 3. Sync is fitted over the whole session (one clock model), then applied per take below. With
+  // a subset the other takes join the fit, in capture order.
   std::optional<SessionSyncResult> fit;
   if (options.stages.count(Stage::kSync)) {
-    std::vector<PrepTake> peers;
-    if (subset) peers = LoadSyncPeers(session_dir, all_ids, {ids.begin(), ids.end()});
     std::vector<PrepTake*> ordered;
     std::size_t next_selected = 0, next_peer = 0;
     for (const auto& id : all_ids) {
@@ -280,10 +365,10 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     } catch (const Error& error) {
       for (std::size_t i = 0; i < takes.size(); ++i) MarkFailed(report.takes[i], Stage::kSync, error.what());
     }
-    end_phase(2, "sync fit");
+    end_phase(3, "sync fit");
   }
 
-  // 3. Per take again, in parallel: cut the take's audio, labels, FAPs, take.json.
+  // 4. Per take again, in parallel: cut the take's audio, labels, FAPs, take.json.
   auto finish_take = [&](std::size_t i) {
     TakeReport& take_report = report.takes[i];
     if (take_report.ok && fit && fit->failed_takes.count(take_report.id)) MarkFailed(take_report, Stage::kSync, fit->failed_takes.at(take_report.id));
@@ -337,9 +422,9 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     job.Report("labels and faps", 0.65 + 0.25 * static_cast<double>(++done) / static_cast<double>(takes.size()));
   });
   job.ThrowIfCancelled();
-  end_phase(3, "per take (sync cut, labels, faps, take.json)");
+  end_phase(4, "per take (sync cut, labels, faps, take.json)");
 
-  // 4. The corpus: every take that went through every stage. A subset goes only where it was sent
+  // 5. The corpus: every take that went through every stage. A subset goes only where it was sent
   // explicitly, so the session's own corpus is never replaced by part of it.
   const bool explicit_destination = options.export_h5 ? !options.corpus.empty() : !options.export_dir.empty();
   if (options.stages.count(Stage::kExport) && subset && !explicit_destination) {
@@ -364,11 +449,11 @@ PrepReport RunPrep(const std::filesystem::path& session_dir, const PrepOptions& 
     if (options.export_fap) WriteFapFiles(export_dir / "fap", context, ready, exporting);
     if (options.export_csv) WriteCorpusCsv(export_dir / "csv", context, ready, exporting);
   }
-  end_phase(4, "export");
+  end_phase(5, "export");
   // One flush for the hundreds of take.json and audio files written above (each was renamed into
   // place whole, so readers never saw a partial file).
   io::SyncFileSystem(session_dir);
-  end_phase(5, "flush");
+  end_phase(6, "flush");
   times.AddTo(report.timing);
   report.seconds = SecondsSince(started);
   job.Report("done", 1.0);

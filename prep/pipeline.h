@@ -99,14 +99,19 @@ struct PrepReport {
   std::filesystem::path corpus;            // empty when not exported
   std::string export_note;                 // why the export stage was skipped (a take subset), else empty
   double seconds = 0.0;
-  // Where the time went, in seconds. "wall <n> <phase>": each phase in order (1 load and local
-  // stages, 2 sync fit, 3 per take (sync cut, labels, faps, take.json), 4 export, 5 flush);
+  // Where the time went, in seconds. "wall <n> <phase>": each phase in order (1 load and head
+  // frame, 2 session head frame, gaps and filter, 3 sync fit, 4 per take (sync cut, labels, faps,
+  // take.json), 5 export, 6 flush);
   // "stage <name>": that stage's calls summed over the takes ("load", "identify", "head", "gaps",
   // "filter", "sync cut", "labels", "faps", "take.json"). Takes run side by side on the threads,
   // so a phase's stages add up to about threads × its wall time.
   std::map<std::string, double> timing;
   // The options the run used (PrepOptionTable's JSON), as written into each take's history.
   nlohmann::json options = nlohmann::json::object();
+  // The slide gains pooled over the session (prep/head_frame_session_gains.h): {"takes": n
+  // prepared here that fitted gains, "recorded_takes": other takes whose take.json fits joined,
+  // "gains": {reference: 3 × 3}}; null when head_frame.session_slide_gains is off.
+  nlohmann::json session_slide_gains;
   nlohmann::json ToJson() const;
 };
 

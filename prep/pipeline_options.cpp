@@ -59,6 +59,9 @@ OptionTable<HeadFrameOptions> HeadFrameTable() {
   t.Add("slide_model_driver_max_mm", &HeadFrameOptions::slide_model_driver_max_mm, "--slide-model-driver-max",
         "Only facial markers this close to a reference (in the layout) drive its modelled slide; with none it stays rigid")
       .Unit("mm").Above(0);
+  t.Add("session_slide_gains", &HeadFrameOptions::session_slide_gains, "--session-slide-gains",
+        "Pool the slide model's gains over the takes prepared together (and the other takes' recorded fits) and pose "
+        "each sliding take again with them (--no-session-slide-gains keeps each take's own gains)");
   return t;
 }
 

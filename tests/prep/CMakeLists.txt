@@ -5,6 +5,7 @@ facecap_add_test(identify_test SOURCES identify_test.cpp ../sim/sim_test_support
 # Head frame and FAPs
 facecap_add_test(head_frame_test SOURCES head_frame_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
 facecap_add_test(head_frame_slide_test SOURCES head_frame_slide_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
+facecap_add_test(head_frame_session_gains_test SOURCES head_frame_session_gains_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
 facecap_add_test(fap_stage_test SOURCES fap_stage_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)
 # Gaps and filter
 facecap_add_test(gap_fill_test SOURCES gap_fill_test.cpp ../sim/sim_test_support.cpp DEPS ${prep_deps} LABEL prep)

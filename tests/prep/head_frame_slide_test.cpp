@@ -13,9 +13,11 @@
 
 #include "core/error.h"
 #include "prep/head_frame.h"
+#include "prep/head_frame_session_gains.h"
 #include "prep/pipeline.h"
 #include "tests/prep/head_frame_bound.h"
 #include "tests/prep/head_pose_error.h"
+#include "tests/prep/slide_session.h"
 #include "tests/sim/sim_test_support.h"
 #include "tests/test_support.h"
 
@@ -23,7 +25,6 @@ namespace facecap::test {
 namespace {
 
 namespace fs = std::filesystem;
-using core::Emotion;
 using prep::PrepTake;
 using prep::SessionContext;
 
@@ -33,40 +34,10 @@ constexpr double kQuietSlideMm = 0.5;   // … and "quiet brows" below this
 constexpr double kRadToDeg = 180.0 / M_PI;
 constexpr std::uint64_t kDefaultSeed = 20261212;  // tests/test_support.cpp: the seed docs/head-frame.md quotes
 
-PrepTake LoadTake(const fs::path& session, const std::string& id) {
-  SessionContext where;
-  where.session_dir = session;
-  return prep::LoadPrepTake(where, id, /*unlabelled=*/false);
-}
-
-Eigen::Matrix3d PoseRotation(const Eigen::MatrixXd& pose, Eigen::Index row, Eigen::Index first_column) {
-  Eigen::Matrix3d r;
-  for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) r(i, j) = pose(row, first_column + 3 * i + j);
-  return r;
-}
-
 // Errors of one head-frame run per brow state: [0] brow activity, [1] quiet brows.
 struct SplitErrors {
   HeadPoseErrors part[2];
 };
-
-// 3 sentences × neutral, surprised, angry of the realistic actor, tracker artefacts off.
-void SimulateSlideSession(const fs::path& out, std::uint64_t seed) {
-  sim::SimulationOptions options =
-      SmallSession(out, 3, {Emotion::kNeutral, Emotion::kSurprised, Emotion::kAngry}, seed);
-  options.actor_model = sim::ActorModel::kRealistic;
-  options.audio_rate_hz = 16000;  // the audio is not what these tests look at
-  options.artefacts.enabled = false;  // the head frame alone (tracker artefacts: marker_artefacts_test)
-  sim::Simulate(options);
-}
-
-std::vector<std::string> SessionTakeIds(const fs::path& session) {
-  std::vector<std::string> ids;
-  for (const auto& entry : fs::directory_iterator(session / "takes")) ids.push_back(entry.path().filename().string());
-  std::sort(ids.begin(), ids.end());
-  return ids;
-}
 
 class HeadFrameSlide : public ::testing::Test {
  protected:
@@ -76,7 +47,7 @@ class HeadFrameSlide : public ::testing::Test {
   }
   static void TearDownTestSuite() { delete dir_; }
   static fs::path Session() { return dir_->path() / "session"; }
-  static std::vector<std::string> TakeIds() { return SessionTakeIds(Session()); }
+  static std::vector<std::string> TakeIds() { return SortedTakeIds(Session()); }
   static TempDir* dir_;
 };
 TempDir* HeadFrameSlide::dir_ = nullptr;
@@ -91,7 +62,7 @@ void RemoveTrueSlide(PrepTake& take, const SessionContext& context, const Csv& s
     ASSERT_GE(context.layout.Find(name), 0) << name;
     for (std::int64_t f = 0; f < take.lab.frame_count(); ++f) {
       if (!take.lab.IsPresent(f, column)) continue;
-      const Eigen::Vector3d in_lab = PoseRotation(truth_pose.values, f, 1) * slide.values.block<1, 3>(f, static_cast<Eigen::Index>(c)).transpose();
+      const Eigen::Vector3d in_lab = PoseRotationAt(truth_pose.values, f, 1) * slide.values.block<1, 3>(f, static_cast<Eigen::Index>(c)).transpose();
       take.lab.Position(f, column) -= in_lab.cast<float>();
     }
   }
@@ -131,8 +102,8 @@ struct Measured {
   SplitErrors plain;          // rigid fit, no handling
   SplitErrors refits;         // the refits of sliding frames alone (slide_model off)
   SplitErrors refits_session_anchors, refits_true_anchors;  // … with anchors from outside the take (the record)
-  SplitErrors model;          // the slide model, gains fitted per take (prep's default)
-  SplitErrors model_session;  // the slide model, gains learned over the session's takes
+  SplitErrors model;          // the slide model, gains fitted per take (--no-session-slide-gains)
+  SplitErrors model_session;  // the slide model, gains pooled over the session's takes (prep's default)
   std::int64_t forehead_dropped = 0, ear_dropped = 0, modelled_takes = 0;
   double exact_bound_deg = 0;
   double Ratio(const SplitErrors& e) const { return e.part[0].RotationDeg() / bound.part[0].RotationDeg(); }
@@ -149,10 +120,10 @@ Measured Measure(const fs::path& session, bool everything) {
   // A first pass over every take learns what is learned over the session: the anchors' positions
   // from the quiet frames (the refits' record) and the slide model's gains.
   prep::HeadFrameModelBuilder anchor_builder, gain_builder;
-  for (const auto& id : SessionTakeIds(session)) {
-    PrepTake take = LoadTake(session, id), refitted = take;
+  for (const auto& id : SortedTakeIds(session)) {
+    PrepTake take = LoadSessionTake(session, id), refitted = take;
     const auto summary = prep::RunHeadFrame(take, context, model);
-    gain_builder.AddSlideGains(summary.reference_names, summary.slide_model_gains, summary.slide_model_information);
+    EXPECT_TRUE(prep::AddSlideGainRecord(gain_builder, prep::SlideGainRecord(summary))) << id;  // as RunPrep pools them
     if (everything) {
       const auto refit_summary = prep::RunHeadFrame(refitted, context, refits);
       anchor_builder.Add(id, *refitted.head, refit_summary.quiet_frames, context.layout);
@@ -162,11 +133,11 @@ Measured Measure(const fs::path& session, bool everything) {
   for (const auto& [name, g] : gains.slide_gains)
     std::printf("session gains %-13s (rows x, y, z; columns raise, lower, squeeze): [%.2f %.2f %.2f] [%.2f %.2f %.2f] "
                 "[%.2f %.2f %.2f]\n", name.c_str(), g(0, 0), g(0, 1), g(0, 2), g(1, 0), g(1, 1), g(1, 2), g(2, 0), g(2, 1), g(2, 2));
-  for (const auto& id : SessionTakeIds(session)) {
+  for (const auto& id : SortedTakeIds(session)) {
     const fs::path truth = session / "truth" / id;
     const Csv slide = ReadCsv(truth / "reference_slide.csv"), pose = ReadCsv(truth / "head_pose.csv"),
               head = ReadCsv(truth / "markers_head.csv");
-    PrepTake take = LoadTake(session, id);
+    PrepTake take = LoadSessionTake(session, id);
     PrepTake rigid = take, unhandled = take, refitted = take, with_gains = take;
     RemoveTrueSlide(rigid, context, slide, pose);
     const auto summary = prep::RunHeadFrame(take, context, model);
@@ -202,7 +173,7 @@ Measured Measure(const fs::path& session, bool everything) {
     Accumulate(take, context, slide, pose, head, out.model);
     Accumulate(with_gains, context, slide, pose, head, out.model_session);
     if (everything) {
-      PrepTake with_session = LoadTake(session, id), with_truth = with_session;
+      PrepTake with_session = LoadSessionTake(session, id), with_truth = with_session;
       prep::HeadFrameSessionModel truth_model;  // each facial marker's mean true head-frame position over the take
       for (int m : context.layout.IndicesWithRole(core::MarkerRole::kFacial)) {
         const Eigen::Vector3d mean = head.values.middleCols<3>(1 + 3 * m).colwise().mean().transpose();
@@ -304,7 +275,7 @@ TEST_F(HeadFrameSlide, AReferenceKnockedLooseIsStillRejected) {
   for (const std::string id : {"s001-neutral-1", "s001-surprised-1"}) {
     SCOPED_TRACE(id);
     const Csv pose = ReadCsv(Session() / "truth" / id / "head_pose.csv");
-    PrepTake take = LoadTake(Session(), id);
+    PrepTake take = LoadSessionTake(Session(), id);
     const int column = take.lab.FindMarker("LeftEar");
     const std::int64_t from = 60, frames = take.lab.frame_count();
     ASSERT_GT(frames, from + 60);
@@ -312,7 +283,7 @@ TEST_F(HeadFrameSlide, AReferenceKnockedLooseIsStillRejected) {
     std::int64_t stepped = 0;
     for (std::int64_t f = from; f < frames; ++f) {
       if (!take.lab.IsPresent(f, column)) continue;
-      take.lab.Position(f, column) += (PoseRotation(pose.values, f, 1) * step_mm).cast<float>();
+      take.lab.Position(f, column) += (PoseRotationAt(pose.values, f, 1) * step_mm).cast<float>();
       ++stepped;
     }
     ASSERT_GT(stepped, 50);
@@ -329,9 +300,9 @@ TEST_F(HeadFrameSlide, AReferenceKnockedLooseIsStillRejected) {
     int poses = 0;
     for (std::int64_t f = from + 10; f < frames; ++f) {
       if (std::isnan(take.head_pose(f, 0)) || std::isnan(unguarded.head_pose(f, 0))) continue;
-      const Eigen::Matrix3d truth_r = PoseRotation(pose.values, f, 1);
-      guarded_sq += std::pow(Eigen::AngleAxisd(PoseRotation(take.head_pose, f, 0) * truth_r.transpose()).angle(), 2);
-      unguarded_sq += std::pow(Eigen::AngleAxisd(PoseRotation(unguarded.head_pose, f, 0) * truth_r.transpose()).angle(), 2);
+      const Eigen::Matrix3d truth_r = PoseRotationAt(pose.values, f, 1);
+      guarded_sq += std::pow(Eigen::AngleAxisd(PoseRotationAt(take.head_pose, f, 0) * truth_r.transpose()).angle(), 2);
+      unguarded_sq += std::pow(Eigen::AngleAxisd(PoseRotationAt(unguarded.head_pose, f, 0) * truth_r.transpose()).angle(), 2);
       ++poses;
     }
     ASSERT_GT(poses, 40);

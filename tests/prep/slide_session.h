@@ -1,0 +1,41 @@
+#pragma once
+// The realistic actor's session that the sliding-reference tests share (head_frame_slide_test,
+// head_frame_session_gains_test): 3 sentences × neutral, surprised, angry, whose forehead
+// references slide with the brows (sim/skin_slide.h); tracker artefacts off, so that the head
+// frame is what is measured (tracker artefacts: marker_artefacts_test).
+#include <algorithm>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "prep/pipeline.h"
+#include "tests/sim/sim_test_support.h"
+
+namespace facecap::test {
+
+inline void SimulateSlideSession(const std::filesystem::path& out, std::uint64_t seed) {
+  sim::SimulationOptions options =
+      SmallSession(out, 3, {core::Emotion::kNeutral, core::Emotion::kSurprised, core::Emotion::kAngry}, seed);
+  options.actor_model = sim::ActorModel::kRealistic;
+  options.audio_rate_hz = 16000;  // the audio is not what these tests look at
+  options.artefacts.enabled = false;
+  sim::Simulate(options);
+}
+
+// One take of a session as prep loads it (labelled markers).
+inline prep::PrepTake LoadSessionTake(const std::filesystem::path& session, const std::string& id) {
+  prep::SessionContext where;
+  where.session_dir = session;
+  return prep::LoadPrepTake(where, id, /*unlabelled=*/false);
+}
+
+// The session's take ids, sorted.
+inline std::vector<std::string> SortedTakeIds(const std::filesystem::path& session) {
+  std::vector<std::string> ids;
+  for (const auto& entry : std::filesystem::directory_iterator(session / "takes")) ids.push_back(entry.path().filename().string());
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+}  // namespace facecap::test
