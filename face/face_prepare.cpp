@@ -205,6 +205,11 @@ std::vector<RigDrivenPoint> DrivenPoints() {
     }
     points.push_back(std::move(driven));
   }
+  // The chin boss's depth (2.10 z) follows the chin's (FAP 14, thrust_jaw, read at 2.1) and comes
+  // forward by 0.05 of the jaw's opening (both actors' ratio), instead of the mandible's thrust and
+  // its turn, which counted the turn's swing twice (slope 1.47 against the truth).
+  points.push_back({"2.10", 2, core::FapUnit::kMNS, 15.0, {{14, 1.0}, {3, 0.05}},
+                    "the chin's depth and 0.05 of the jaw's opening: the chin boss moves with the chin"});
   return points;
 }
 

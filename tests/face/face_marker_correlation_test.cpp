@@ -1,9 +1,9 @@
 // A recorded take's FAPs played on the face move the face's feature points as the actor's markers
-// moved (issue 15, "What must hold"): a small simulated session goes through prep (identify, head
-// frame, gaps, FAPs) as the pipeline runs it; each take's FAPs are played with FaceDeformer, and
-// at every marker-bearing feature point the face's displacement from its neutral is compared with
-// the marker's head-frame displacement from the actor's neutral, per coordinate, after scaling the
-// marker's by the ratio of the face's FAPU to the actor's. Both are displacements of the same
+// moved (issue 15, "What must hold"): a small simulated session (the simple actor) goes through
+// prep (identify, marker artefacts, head frame, gaps, filter, FAPs) as the pipeline runs it; each
+// take's FAPs are played with FaceDeformer, and at every marker-bearing feature point the face's
+// displacement from its neutral is compared with the marker's head-frame displacement from the
+// actor's neutral, per coordinate, after scaling the marker's by the ratio of the face's FAPU to the actor's. Both are displacements of the same
 // point in the same frame and unit, so the correlation must be high wherever the point moves.
 //
 // The judging rule (docs/face-model.md, "What holds"): a coordinate moves when the measured
@@ -11,9 +11,8 @@
 // FAP carries exactly that, noise included): correlation ≥ 0.95 and slope 1 ± 0.05. One no FAP
 // reads is judged against the simulator's noise-free truth (truth/<take>/markers_head.csv; the
 // brief: "Accuracy is measured against the simulator's ground truth"), since the face cannot see
-// the tracker's noise there: correlation ≥ 0.95 and slope in [0.8, 1.25] — except the few listed in
-// kShortfalls, where the FAPs do not carry what the truth motion is made of (each with its reason
-// and the floor it must keep). The measured-marker correlation stays printed, with its ceiling.
+// the tracker's noise there: correlation ≥ 0.95 and slope in [0.8, 1.25]. The measured-marker
+// correlation stays printed, with its ceiling.
 //
 // Also here: FAP 48 (head_pitch) and prep's head pitch count the same nod with opposite signs —
 // a convention, not an error (docs/face-model.md, "Head"): the test pins the conversion.
@@ -27,9 +26,11 @@
 #include "core/emotion.h"
 #include "core/mpeg4/fap_table.h"
 #include "prep/fap_stage.h"
+#include "prep/filter.h"
 #include "prep/gap_fill.h"
 #include "prep/head_frame.h"
 #include "prep/identify.h"
+#include "prep/marker_artefacts.h"
 #include "prep/pipeline.h"
 #include "tests/face/face_test_support.h"
 #include "tests/sim/sim_test_support.h"
@@ -49,31 +50,6 @@ constexpr double kAngleUnitRad = 1e-5;
 // Uncarried coordinates against the truth: the slope the face's point must have (as far as the
 // marker, within a quarter).
 constexpr double kMinUncarriedSlope = 0.8, kMaxUncarriedSlope = 1.25;
-
-// Moving coordinates no FAP reads whose truth motion the 38 marker FAPs do not carry well enough
-// for 0.95 with an anatomical rule: what they must keep (correlation and slope against the truth).
-struct Shortfall {
-  const char* fp;
-  int axis;
-  double min_correlation, min_slope, max_slope;
-  const char* why;
-};
-constexpr Shortfall kShortfalls[] = {
-    // The chin boss's depth: thrust_jaw (the chin's measured depth, which includes the turn's swing
-    // back) moves the whole mandible, and the turn swings the boss back again: 0.94, slope 1.47.
-    // Placing the mandible so the chin ends at FAP 14 (translation = FAP 14 − the turn's swing at
-    // the chin) gives slope 0.93 but correlation 0.87: FAP 14's tracker noise (the chin marker's z
-    // correlates 0.93 with its own truth) is then most of what moves 2.10 in depth. A driven point
-    // (rig driven_points) at 2.10 z = FAP 14 + 0.05 open_jaw (the chin boss follows the chin's
-    // depth, both actors' ratio) gives 0.90, slope 0.96, for the same reason; one on the drop
-    // alone 0.997 but would not move the chin boss with thrust_jaw at all (docs/face-model.md).
-    {"2.10", 2, 0.93, 0.8, 1.6, "chin boss depth: thrust_jaw's noise or the turn counted twice"},
-};
-const Shortfall* FindShortfall(const std::string& fp, int axis) {
-  for (const Shortfall& s : kShortfalls)
-    if (fp == s.fp && axis == s.axis) return &s;
-  return nullptr;
-}
 
 // The marker FAP that reads feature point `fp` along head axis `axis` (nullptr when none does:
 // MPEG-4 has no parameter for, e.g., the lip corners' depth or the brows' middles sideways).
@@ -158,8 +134,10 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
     // The per-take stages of the pipeline, in its order (sync and labels do not touch markers).
     prep::PrepTake take = prep::LoadPrepTake(context, id, /*unlabelled=*/false);
     prep::RunIdentify(take, context, {});
+    prep::RunMarkerArtefacts(take, context, {});
     prep::RunHeadFrame(take, context, {});
     prep::RunGapFill(take, context, {});
+    prep::RunFilter(take, context, {});  // 12 Hz at the 60 Hz capture, as prep filters it
     prep::RunFaps(take, context, {});
     const core::Take& head = *take.head;
     const test::Csv truth = test::ReadCsv(session / "truth" / id / "markers_head.csv");
@@ -195,7 +173,7 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
   // corners, the driven points' rules for the cheeks' height and the lip sides sideways). Those are
   // judged against the noise-free truth (header comment).
   const char* axis_name = "xyz";
-  int carried = 0, uncarried = 0, shortfalls = 0;
+  int carried = 0, uncarried = 0;
   double worst_carried = 1.0, worst_uncarried = 1.0;
   std::printf("%-16s %-5s %4s %9s %11s %8s %8s %8s %10s %10s  %s\n", "marker", "fp", "axis", "samples", "marker std", "corr",
               "slope", "ceiling", "truth corr", "truth slope", "FAP reading it");
@@ -225,16 +203,9 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
         worst_uncarried = std::min(worst_uncarried, true_fit.correlation);
         const std::string where = p.marker + " (" + p.fp + ") " + axis_name[a];
         EXPECT_GT(fit.correlation, 0.0) << where;
-        if (const Shortfall* shortfall = FindShortfall(p.fp, a)) {
-          ++shortfalls;
-          EXPECT_GE(true_fit.correlation, shortfall->min_correlation) << where << ": " << shortfall->why;
-          EXPECT_GE(true_fit.slope, shortfall->min_slope) << where << ": " << shortfall->why;
-          EXPECT_LE(true_fit.slope, shortfall->max_slope) << where << ": " << shortfall->why;
-        } else {
-          EXPECT_GE(true_fit.correlation, kMinCorrelation) << where << " against the simulator's truth";
-          EXPECT_GE(true_fit.slope, kMinUncarriedSlope) << where;
-          EXPECT_LE(true_fit.slope, kMaxUncarriedSlope) << where;
-        }
+        EXPECT_GE(true_fit.correlation, kMinCorrelation) << where << " against the simulator's truth";
+        EXPECT_GE(true_fit.slope, kMinUncarriedSlope) << where;
+        EXPECT_LE(true_fit.slope, kMaxUncarriedSlope) << where;
         // A point a push FAP carries as one body with its own (rig plateau_to: the outer lip
         // midpoints, which the marker map reads for 2.2 / 2.3) moves in depth as far as the marker.
         for (const RigFap& rig_fap : rig.faps)
@@ -245,8 +216,8 @@ TEST(FaceMarkerCorrelation, RecordedFapsMoveTheFeaturePointsAsTheMarkersMoved) {
       }
     }
   std::printf("%d moving coordinates a FAP reads: lowest correlation %.4f (must be >= %.2f); %d moving coordinates no FAP "
-              "reads: lowest correlation against the truth %.4f (%d listed shortfalls)\n",
-              carried, worst_carried, kMinCorrelation, uncarried, worst_uncarried, shortfalls);
+              "reads: lowest correlation against the truth %.4f (must be >= %.2f)\n",
+              carried, worst_carried, kMinCorrelation, uncarried, worst_uncarried, kMinCorrelation);
   EXPECT_GE(carried, 18) << "the lips, jaw, brows and cheeks move in speech";
 }
 

@@ -32,7 +32,7 @@ TEST(FaceRig, RoundTripsExactly) {
   EXPECT_EQ(rig.FindFap(51)->kind, FapKind::kSkin);
   EXPECT_GT(rig.FindFap(51)->radius_mm, 0.0);
   EXPECT_EQ(rig.FindFap(43), nullptr);
-  ASSERT_EQ(rig.driven_points.size(), 6u);
+  ASSERT_EQ(rig.driven_points.size(), 7u);  // 5.1 / 5.2 y, 8.5–8.8 x, 2.10 z
   EXPECT_EQ(rig.driven_points[0].point, "5.1");
   EXPECT_EQ(rig.driven_points[0].axis, 1);
   EXPECT_EQ(rig.driven_points[0].unit, core::FapUnit::kMNS);
