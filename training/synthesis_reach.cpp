@@ -174,27 +174,11 @@ std::int64_t SynthesisRunsInto(const UtterancePlan& plan, const double* const* b
   std::vector<float>& block_threshold = workspace.block_threshold;
   threshold.assign(padded + kLanes, kInfinity);
   block_threshold.assign(padded / kLanes, kInfinity);
+  // (segment c + o − K is stored at c + o: the 2K + 1 segments around each territory are the
+  // offsets o of one set of lanes)
   for (std::size_t c = 0; c < padded; c += kLanes) {
-    float floor[kLanes], at_low[kLanes], at_high[kLanes];
-    std::fill_n(floor, kLanes, -kInfinity);
-    for (std::size_t o = 0; o <= 2 * kFloorNeighbours; ++o) {  // segment c + o − K, stored at c + o
-      // A log-dominance falls away from τ on both sides, so over a territory that τ is not inside
-      // its lowest is at the far edge: one evaluation instead of two for all but the own segment.
-      double far[kLanes], near[kLanes];
-      bool inside = false;
-      for (std::size_t j = 0; j < kLanes; ++j) {
-        const double tau = segments.tau[c + o + j];
-        far[j] = tau >= high[c + j] ? low[c + j] : high[c + j];
-        near[j] = tau <= low[c + j] ? high[c + j] : low[c + j];
-        inside = inside || (tau > low[c + j] && tau < high[c + j]);
-      }
-      avx2::LogDominanceLanes(far, segments.At(c + o), at_low);
-      if (inside) {
-        avx2::LogDominanceLanes(near, segments.At(c + o), at_high);
-        for (std::size_t j = 0; j < kLanes; ++j) at_low[j] = std::min(at_low[j], at_high[j]);
-      }
-      for (std::size_t j = 0; j < kLanes; ++j) floor[j] = std::max(floor[j], at_low[j]);
-    }
+    float floor[kLanes];
+    avx2::TerritoryFloors(&low[c], &high[c], segments.At(c), 2 * kFloorNeighbours + 1, floor);
     for (std::size_t j = 0; j < kLanes && c + j < n; ++j) {
       threshold[c + j] = FloatBelow(static_cast<double>(floor[j]) - plan.negligible_log_weight);
       block_threshold[c / kLanes] = std::min(block_threshold[c / kLanes], threshold[c + j]);

@@ -140,6 +140,20 @@ FACECAP_AVX2 void TermLogDominance(const double* times, const TileTerm& term, fl
   }
 }
 
+// Eight segments' log-dominances, one per lane, at times (t0: lanes 0–3, t1: lanes 4–7); d^α as
+// e^{α ln d} (pruning bounds).
+FACECAP_AVX2 inline __m256 LaneLogDominance(__m256d t0, __m256d t1, const LaneSegments& segments) {
+  const __m128 low = _mm256_cvtpd_ps(_mm256_sub_pd(t0, _mm256_loadu_pd(segments.tau)));
+  const __m128 high = _mm256_cvtpd_ps(_mm256_sub_pd(t1, _mm256_loadu_pd(segments.tau + 4)));
+  const __m256 offset = _mm256_set_m128(high, low);
+  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
+  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
+  const __m256 rate = _mm256_blendv_ps(_mm256_loadu_ps(segments.phi), _mm256_loadu_ps(segments.theta), before);
+  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
+  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_loadu_ps(segments.alpha), LogPs(d))), positive);
+  return _mm256_fnmadd_ps(rate, shape, _mm256_loadu_ps(segments.log_a));
+}
+
 // Four territories' nearest points to τ, clamp(τ, start, end), as offsets from τ: in double
 // (hours into a take), then float.
 FACECAP_AVX2 inline __m128 NearestOffset4(const double* starts, const double* ends, __m256d tau) {
@@ -188,15 +202,32 @@ FACECAP_AVX2 void EvaluateTile(const double* times, std::int32_t lanes, const Ti
 }
 
 FACECAP_AVX2 void LogDominanceLanes(const double* times, const LaneSegments& segments, float* out) {
-  const __m128 low = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(times), _mm256_loadu_pd(segments.tau)));
-  const __m128 high = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(times + 4), _mm256_loadu_pd(segments.tau + 4)));
-  const __m256 offset = _mm256_set_m128(high, low);
-  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
-  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
-  const __m256 rate = _mm256_blendv_ps(_mm256_loadu_ps(segments.phi), _mm256_loadu_ps(segments.theta), before);
-  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
-  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_loadu_ps(segments.alpha), LogPs(d))), positive);
-  _mm256_storeu_ps(out, _mm256_fnmadd_ps(rate, shape, _mm256_loadu_ps(segments.log_a)));
+  _mm256_storeu_ps(out, LaneLogDominance(_mm256_loadu_pd(times), _mm256_loadu_pd(times + 4), segments));
+}
+
+FACECAP_AVX2 void TerritoryFloors(const double* low, const double* high, const LaneSegments& segments, int offsets,
+                                  float* floors) {
+  const __m256d low0 = _mm256_loadu_pd(low), low1 = _mm256_loadu_pd(low + 4);
+  const __m256d high0 = _mm256_loadu_pd(high), high1 = _mm256_loadu_pd(high + 4);
+  __m256 floor = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  for (int o = 0; o < offsets; ++o) {
+    const LaneSegments at{segments.tau + o, segments.log_a + o, segments.theta + o, segments.phi + o, segments.alpha + o};
+    const __m256d tau0 = _mm256_loadu_pd(at.tau), tau1 = _mm256_loadu_pd(at.tau + 4);
+    // A log-dominance falls away from τ on both sides, so over a territory that τ is not inside
+    // its lowest is at the far edge: one evaluation instead of two unless some lane holds its τ.
+    const __m256d far0 = _mm256_blendv_pd(high0, low0, _mm256_cmp_pd(tau0, high0, _CMP_GE_OQ));
+    const __m256d far1 = _mm256_blendv_pd(high1, low1, _mm256_cmp_pd(tau1, high1, _CMP_GE_OQ));
+    __m256 lowest = LaneLogDominance(far0, far1, at);
+    const __m256d inside0 = _mm256_and_pd(_mm256_cmp_pd(tau0, low0, _CMP_GT_OQ), _mm256_cmp_pd(tau0, high0, _CMP_LT_OQ));
+    const __m256d inside1 = _mm256_and_pd(_mm256_cmp_pd(tau1, low1, _CMP_GT_OQ), _mm256_cmp_pd(tau1, high1, _CMP_LT_OQ));
+    if (_mm256_movemask_pd(_mm256_or_pd(inside0, inside1))) {
+      const __m256d near0 = _mm256_blendv_pd(low0, high0, _mm256_cmp_pd(tau0, low0, _CMP_LE_OQ));
+      const __m256d near1 = _mm256_blendv_pd(low1, high1, _mm256_cmp_pd(tau1, low1, _CMP_LE_OQ));
+      lowest = _mm256_min_ps(lowest, LaneLogDominance(near0, near1, at));
+    }
+    floor = _mm256_max_ps(floor, lowest);
+  }
+  _mm256_storeu_ps(floors, floor);
 }
 
 FACECAP_AVX2 unsigned ReachMask(const double* starts, const double* ends, const float* thresholds,
@@ -234,6 +265,7 @@ bool Available() { return false; }
 void LogDominance(const LogDominanceRun&, float*, float*) {}
 void EvaluateTile(const double*, std::int32_t, const TileTerm*, std::size_t, float*, float*, float*, float*) {}
 void LogDominanceLanes(const double*, const LaneSegments&, float*) {}
+void TerritoryFloors(const double*, const double*, const LaneSegments&, int, float*) {}
 unsigned ReachMask(const double*, const double*, const float*, const ReachSegment&) { return 0; }
 void ReachDistances(const float*, const float*, const float*, float, float*) {}
 float Exp(float) { return 0; }

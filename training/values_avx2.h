@@ -45,6 +45,12 @@ struct LaneSegments {
   const float *log_a, *theta, *phi, *alpha;
 };
 void LogDominanceLanes(const double* times, const LaneSegments& segments, float* out);
+// Synthesis's territory floors (training/synthesis_reach.h), eight territories per call: for
+// territory j with plan-time edges [low[j], high[j]], floors[j] is the largest over the segments
+// at segments + o (o = 0 … offsets − 1, lane j) of their lowest log-dominance over the territory —
+// at its far edge from τ, and also at the near edge where τ lies inside it — each as
+// LogDominanceLanes evaluates it, so the floors are the same bits.
+void TerritoryFloors(const double* low, const double* high, const LaneSegments& segments, int offsets, float* floors);
 
 // Synthesis's pruning bounds (training/synthesis_reach.h). One segment against eight territories:
 // bit j of the result is set when its log-dominance at the point of territory j nearest to τ,
