@@ -195,30 +195,44 @@ std::int64_t SynthesisRunsInto(const UtterancePlan& plan, const double* const* b
     // comparisons); from there, windows of eight territories are tested inward, one vector each,
     // and the first kept territory met is the end of the range. The bounds are tight enough that
     // one or two windows a side usually settle it, where scanning outward took three or four.
-    std::size_t hi = i, lo = i;
     std::size_t limit = (i + 1) / kLanes;  // first block that keeps nothing forward
     while (limit < block_count && reach.EarliestFrom(limit, k) <= segment.tau) ++limit;
-    for (std::size_t end = std::min(n, limit * kLanes); end > i + 1;) {  // the window ends before `end`
-      const std::size_t first = std::max(i + 1, end >= kLanes ? end - kLanes : 0);
-      const unsigned kept = avx2::ReachMask(&starts[first], &ends[first], &threshold[first], segment) &
-                            ((1u << (end - first)) - 1);
+    std::size_t floor_block = i / kLanes + 1;  // one past the last block that keeps nothing backward
+    while (floor_block > 0 && reach.LatestUpTo(floor_block - 1, k) >= segment.tau) --floor_block;
+    // The first window either way: forward [first, end) ending before `end`, backward
+    // [back_first, back_end); both tested in one call where both exist (ReachMasks).
+    std::size_t end = std::min(n, limit * kLanes);
+    std::size_t first = std::max(i + 1, end >= kLanes ? end - kLanes : 0);
+    std::size_t back_first = floor_block * kLanes;
+    std::size_t back_end = std::min(i, back_first + kLanes);
+    unsigned kept = 0, back_kept = 0;
+    const auto window = [&](std::size_t from) { return avx2::ReachWindow{&starts[from], &ends[from], &threshold[from]}; };
+    if (end > i + 1 && back_first < i) {
+      avx2::ReachMasks(window(first), window(back_first), segment, &kept, &back_kept);
+    } else {
+      if (end > i + 1) kept = avx2::ReachMask(&starts[first], &ends[first], &threshold[first], segment);
+      if (back_first < i) back_kept = avx2::ReachMask(&starts[back_first], &ends[back_first], &threshold[back_first], segment);
+    }
+    std::size_t hi = i, lo = i;
+    while (end > i + 1) {
+      kept &= (1u << (end - first)) - 1;
       if (kept) {
         hi = first + static_cast<std::size_t>(31 - __builtin_clz(kept));
         break;
       }
       end = first;
+      first = std::max(i + 1, end >= kLanes ? end - kLanes : 0);
+      if (end > i + 1) kept = avx2::ReachMask(&starts[first], &ends[first], &threshold[first], segment);
     }
-    std::size_t floor_block = i / kLanes + 1;  // one past the last block that keeps nothing backward
-    while (floor_block > 0 && reach.LatestUpTo(floor_block - 1, k) >= segment.tau) --floor_block;
-    for (std::size_t first = floor_block * kLanes; first < i;) {
-      const std::size_t end = std::min(i, first + kLanes);
-      const unsigned kept = avx2::ReachMask(&starts[first], &ends[first], &threshold[first], segment) &
-                            ((1u << (end - first)) - 1);
-      if (kept) {
-        lo = first + static_cast<std::size_t>(__builtin_ctz(kept));
+    while (back_first < i) {
+      back_kept &= (1u << (back_end - back_first)) - 1;
+      if (back_kept) {
+        lo = back_first + static_cast<std::size_t>(__builtin_ctz(back_kept));
         break;
       }
-      first = end;
+      back_first = back_end;
+      back_end = std::min(i, back_first + kLanes);
+      if (back_first < i) back_kept = avx2::ReachMask(&starts[back_first], &ends[back_first], &threshold[back_first], segment);
     }
     first_time[i] = plan.segment_first_time[lo];
     run_length[i] = plan.segment_end_time[hi] - first_time[i];

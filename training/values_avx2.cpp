@@ -161,6 +161,20 @@ FACECAP_AVX2 inline __m128 NearestOffset4(const double* starts, const double* en
   return _mm256_cvtpd_ps(_mm256_sub_pd(point, tau));
 }
 
+// ReachMask's body, inlined where two windows are tested at once.
+FACECAP_AVX2 inline unsigned ReachBits(const double* starts, const double* ends, const float* thresholds,
+                                       const ReachSegment& segment) {
+  const __m256d tau = _mm256_set1_pd(segment.tau);
+  const __m256 offset = _mm256_set_m128(NearestOffset4(starts + 4, ends + 4, tau), NearestOffset4(starts, ends, tau));
+  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
+  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
+  const __m256 rate = _mm256_blendv_ps(_mm256_set1_ps(segment.phi), _mm256_set1_ps(segment.theta), before);
+  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
+  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_set1_ps(segment.alpha), LogPs(d))), positive);
+  const __m256 l = _mm256_fnmadd_ps(rate, shape, _mm256_set1_ps(segment.log_a));
+  return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(l, _mm256_loadu_ps(thresholds), _CMP_GE_OQ)));
+}
+
 }  // namespace
 
 FACECAP_AVX2 void LogDominance(const LogDominanceRun& run, float* out, float* max_log) {
@@ -232,15 +246,15 @@ FACECAP_AVX2 void TerritoryFloors(const double* low, const double* high, const L
 
 FACECAP_AVX2 unsigned ReachMask(const double* starts, const double* ends, const float* thresholds,
                                 const ReachSegment& segment) {
-  const __m256d tau = _mm256_set1_pd(segment.tau);
-  const __m256 offset = _mm256_set_m128(NearestOffset4(starts + 4, ends + 4, tau), NearestOffset4(starts, ends, tau));
-  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
-  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
-  const __m256 rate = _mm256_blendv_ps(_mm256_set1_ps(segment.phi), _mm256_set1_ps(segment.theta), before);
-  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
-  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_set1_ps(segment.alpha), LogPs(d))), positive);
-  const __m256 l = _mm256_fnmadd_ps(rate, shape, _mm256_set1_ps(segment.log_a));
-  return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(l, _mm256_loadu_ps(thresholds), _CMP_GE_OQ)));
+  return ReachBits(starts, ends, thresholds, segment);
+}
+
+FACECAP_AVX2 void ReachMasks(const ReachWindow& forward, const ReachWindow& backward, const ReachSegment& segment,
+                             unsigned* forward_kept, unsigned* backward_kept) {
+  // Two independent chains in one body: each alone is a dependent log, exp and compare, so the
+  // core waits on its latency; interleaved, the second fills the first one's gaps.
+  *forward_kept = ReachBits(forward.starts, forward.ends, forward.thresholds, segment);
+  *backward_kept = ReachBits(backward.starts, backward.ends, backward.thresholds, segment);
 }
 
 FACECAP_AVX2 void ReachDistances(const float* log_a, const float* log_rate, const float* inv_alpha, float threshold,
@@ -267,6 +281,7 @@ void EvaluateTile(const double*, std::int32_t, const TileTerm*, std::size_t, flo
 void LogDominanceLanes(const double*, const LaneSegments&, float*) {}
 void TerritoryFloors(const double*, const double*, const LaneSegments&, int, float*) {}
 unsigned ReachMask(const double*, const double*, const float*, const ReachSegment&) { return 0; }
+void ReachMasks(const ReachWindow&, const ReachWindow&, const ReachSegment&, unsigned*, unsigned*) {}
 void ReachDistances(const float*, const float*, const float*, float, float*) {}
 float Exp(float) { return 0; }
 float Log(float) { return 0; }

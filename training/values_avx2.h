@@ -60,6 +60,14 @@ struct ReachSegment {
   float log_a, theta, phi, alpha;
 };
 unsigned ReachMask(const double* starts, const double* ends, const float* thresholds, const ReachSegment& segment);
+// ReachMask for two windows of eight territories at once (a segment's first window either way):
+// the same bits, in about the time of one.
+struct ReachWindow {
+  const double *starts, *ends;
+  const float* thresholds;
+};
+void ReachMasks(const ReachWindow& forward, const ReachWindow& backward, const ReachSegment& segment,
+                unsigned* forward_kept, unsigned* backward_kept);
 // Eight classes' reach against one threshold: out[j] = ((log_a[j] − threshold) / rate[j])^(1/α[j])
 // from log_rate = ln rate and inv_alpha = 1/α, 0 where log_a[j] ≤ threshold (the class never
 // reaches it). Relative error ~1e−6; the caller widens it.
