@@ -13,6 +13,7 @@
 #include "core/parallel.h"
 #include "training/synthesis_reach.h"
 #include "training/synthesis_tiles.h"
+#include "training/values_avx2.h"
 
 namespace facecap::train {
 namespace {
@@ -192,6 +193,15 @@ Eigen::MatrixXd ReconstructFaps(const Pca& pca, const Eigen::MatrixXd& scores) {
   const Eigen::Index blocks = (scores.rows() + kRows - 1) / kRows;
   std::vector<int> parts(static_cast<std::size_t>(threads));
   for (int p = 0; p < threads; ++p) parts[static_cast<std::size_t>(p)] = p;
+  if (avx2::Available()) {  // FMA over four doubles; Eigen's own product here is SSE2 (the portable build)
+    RunInParallel(threads, parts, [&](int p) {
+      const Eigen::Index first = scores.rows() * p / threads, end = scores.rows() * (p + 1) / threads;
+      avx2::MultiplyRows({scores.data() + first, scores.outerStride(), pca.components.data(), pca.mean.data(),
+                          static_cast<int>(pca.components.rows()), static_cast<int>(pca.components.cols()), end - first,
+                          faps.data() + first, faps.outerStride()});
+    });
+    return faps;
+  }
   RunInParallel(threads, parts, [&](int p) {
     Eigen::MatrixXd block(kRows, pca.mean.size());
     for (Eigen::Index b = blocks * p / threads; b < blocks * (p + 1) / threads; ++b) {

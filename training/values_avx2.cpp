@@ -1,6 +1,7 @@
 #include "training/values_avx2.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -265,6 +266,51 @@ FACECAP_AVX2 void ReachDistances(const float* log_a, const float* log_rate, cons
   _mm256_storeu_ps(out, _mm256_and_ps(ExpPs(log_distance), reaches));
 }
 
+namespace {
+
+// Outputs j … j + kGroup − 1 of rows [r, r + 8): kGroup × 2 accumulators, so the FMA chains (K
+// deep) run side by side instead of waiting on each other.
+template <int kGroup>
+FACECAP_AVX2 inline void ProductBlock(const ProductRows& p, std::int64_t r, int j) {
+  __m256d low[kGroup], high[kGroup];
+  for (int g = 0; g < kGroup; ++g) low[g] = high[g] = _mm256_set1_pd(p.mean[j + g]);
+  for (int k = 0; k < p.inner; ++k) {
+    const double* column = p.scores + k * p.score_stride + r;
+    const __m256d s0 = _mm256_loadu_pd(column), s1 = _mm256_loadu_pd(column + 4);
+    for (int g = 0; g < kGroup; ++g) {
+      const __m256d c = _mm256_broadcast_sd(p.components + (j + g) * p.inner + k);
+      low[g] = _mm256_fmadd_pd(s0, c, low[g]);
+      high[g] = _mm256_fmadd_pd(s1, c, high[g]);
+    }
+  }
+  for (int g = 0; g < kGroup; ++g) {
+    double* out = p.out + (j + g) * p.out_stride + r;
+    _mm256_storeu_pd(out, low[g]);
+    _mm256_storeu_pd(out + 4, high[g]);
+  }
+}
+
+}  // namespace
+
+FACECAP_AVX2 void MultiplyRows(const ProductRows& p) {
+  constexpr std::int64_t kChunk = 256;  // rows whose scores stay in L1 while every output is written
+  const std::int64_t whole = p.rows / 8 * 8;
+  for (std::int64_t chunk = 0; chunk < whole; chunk += kChunk) {
+    const std::int64_t chunk_end = std::min(whole, chunk + kChunk);
+    int j = 0;
+    for (; j + 4 <= p.outputs; j += 4)
+      for (std::int64_t r = chunk; r < chunk_end; r += 8) ProductBlock<4>(p, r, j);
+    for (; j < p.outputs; ++j)
+      for (std::int64_t r = chunk; r < chunk_end; r += 8) ProductBlock<1>(p, r, j);
+  }
+  for (std::int64_t r = whole; r < p.rows; ++r)  // the last few rows, the same fused sums
+    for (int j = 0; j < p.outputs; ++j) {
+      double sum = p.mean[j];
+      for (int k = 0; k < p.inner; ++k) sum = std::fma(p.scores[k * p.score_stride + r], p.components[j * p.inner + k], sum);
+      p.out[j * p.out_stride + r] = sum;
+    }
+}
+
 FACECAP_AVX2 float Exp(float x) { return _mm256_cvtss_f32(ExpPs(_mm256_set1_ps(x))); }
 FACECAP_AVX2 float Log(float x) { return _mm256_cvtss_f32(LogPs(_mm256_set1_ps(x))); }
 
@@ -283,6 +329,7 @@ void TerritoryFloors(const double*, const double*, const LaneSegments&, int, flo
 unsigned ReachMask(const double*, const double*, const float*, const ReachSegment&) { return 0; }
 void ReachMasks(const ReachWindow&, const ReachWindow&, const ReachSegment&, unsigned*, unsigned*) {}
 void ReachDistances(const float*, const float*, const float*, float, float*) {}
+void MultiplyRows(const ProductRows&) {}
 float Exp(float) { return 0; }
 float Log(float) { return 0; }
 

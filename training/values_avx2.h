@@ -73,6 +73,23 @@ void ReachMasks(const ReachWindow& forward, const ReachWindow& backward, const R
 // reaches it). Relative error ~1e−6; the caller widens it.
 void ReachDistances(const float* log_a, const float* log_rate, const float* inv_alpha, float threshold, float* out);
 
+// Synthesis's FAPs from its scores (training/synthesis.cpp): out = scores · components + mean for
+// `rows` rows, with fused multiply-adds in the order k = 0 … inner − 1 (so within an ulp or two of
+// Eigen's product, not the same bits). Column-major: scores rows × inner (column stride
+// score_stride), components inner × outputs (column stride inner), out rows × outputs (column
+// stride out_stride).
+struct ProductRows {
+  const double* scores;
+  std::int64_t score_stride;
+  const double* components;
+  const double* mean;
+  int inner, outputs;
+  std::int64_t rows;
+  double* out;
+  std::int64_t out_stride;
+};
+void MultiplyRows(const ProductRows& product);
+
 // The vector exp and log of the kernels, one value at a time (for tests against std::exp/log).
 float Exp(float x);
 float Log(float x);
