@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -231,6 +233,93 @@ TEST(ValuesTiles, FusedTilesEqualTheScalarReference) {
     }
   }
   EXPECT_EQ(checked, 4);
+}
+
+// The pruning bounds' vector calls against the per-lane loops they replace (synthesis_reach.cpp
+// before session 30): TerritoryFloors against LogDominanceLanes at each territory's far edge (and
+// near edge where τ lies inside), ReachMasks against two ReachMask calls — the same bits, on
+// random territories an hour into a take with segments before, inside and after them.
+TEST(Avx2Kernel, FloorsAndPairedMasksGiveTheBitsOfTheLaneLoops) {
+  if (!train::avx2::Available()) GTEST_SKIP() << "this CPU has no AVX2/FMA; synthesis uses ReachedRuns";
+  auto rng = Rng(16);
+  std::uniform_real_distribution<double> start(3600.0, 3601.0), length(0.0, 0.15), offset(-0.4, 0.4);
+  std::uniform_real_distribution<float> log_a(-1.0f, 1.0f), rate(0.5f, 60.0f), alpha(0.5f, 2.0f), threshold(-40.0f, 1.0f);
+  constexpr int kOffsets = 7;
+  int inside = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    double low[8], high[8], starts[16], ends[16];
+    float thresholds[16];
+    for (int j = 0; j < 8; ++j) low[j] = start(rng), high[j] = low[j] + length(rng);
+    for (int j = 0; j < 16; ++j) starts[j] = start(rng), ends[j] = starts[j] + length(rng), thresholds[j] = threshold(rng);
+    std::vector<double> tau(8 + kOffsets);
+    std::vector<float> a(tau.size()), theta(tau.size()), phi(tau.size()), exponent(tau.size());
+    for (std::size_t i = 0; i < tau.size(); ++i) {
+      tau[i] = low[i % 8] + offset(rng);
+      a[i] = log_a(rng), theta[i] = rate(rng), phi[i] = rate(rng), exponent[i] = alpha(rng);
+    }
+    if (trial % 4 == 0) a[3] = -std::numeric_limits<float>::infinity();  // a padding slot
+    float expected[8], floors[8];
+    std::fill_n(expected, 8, -std::numeric_limits<float>::infinity());
+    for (int o = 0; o < kOffsets; ++o) {
+      const train::avx2::LaneSegments at{&tau[o], &a[o], &theta[o], &phi[o], &exponent[o]};
+      double far[8], near[8];
+      bool any_inside = false;
+      for (int j = 0; j < 8; ++j) {
+        far[j] = tau[o + j] >= high[j] ? low[j] : high[j];
+        near[j] = tau[o + j] <= low[j] ? high[j] : low[j];
+        any_inside = any_inside || (tau[o + j] > low[j] && tau[o + j] < high[j]);
+      }
+      float at_far[8], at_near[8];
+      train::avx2::LogDominanceLanes(far, at, at_far);
+      if (any_inside) {
+        train::avx2::LogDominanceLanes(near, at, at_near);
+        for (int j = 0; j < 8; ++j) at_far[j] = std::min(at_far[j], at_near[j]);
+      }
+      inside += any_inside;
+      for (int j = 0; j < 8; ++j) expected[j] = std::max(expected[j], at_far[j]);
+    }
+    train::avx2::TerritoryFloors(low, high, {tau.data(), a.data(), theta.data(), phi.data(), exponent.data()}, kOffsets, floors);
+    for (int j = 0; j < 8; ++j) ASSERT_EQ(floors[j], expected[j]) << "trial " << trial << ", lane " << j;
+    const train::avx2::ReachSegment segment{tau[0], a[0], theta[0], phi[0], exponent[0]};
+    unsigned forward = 0, backward = 0;
+    train::avx2::ReachMasks({starts, ends, thresholds}, {starts + 8, ends + 8, thresholds + 8}, segment, &forward, &backward);
+    EXPECT_EQ(forward, train::avx2::ReachMask(starts, ends, thresholds, segment)) << "trial " << trial;
+    EXPECT_EQ(backward, train::avx2::ReachMask(starts + 8, ends + 8, thresholds + 8, segment)) << "trial " << trial;
+  }
+  EXPECT_GT(inside, 100);  // the near-edge branch ran
+}
+
+// Synthesis's FAPs from its scores (avx2::MultiplyRows) against Eigen's product: row counts that are
+// and are not multiples of the kernel's eight rows, output counts that are not multiples of its
+// four, a slice of rows out of larger matrices (strides), and the mean added.
+TEST(Avx2Kernel, MultiplyRowsIsTheMatrixProductPlusTheMean) {
+  if (!train::avx2::Available()) GTEST_SKIP() << "this CPU has no AVX2/FMA; synthesis uses Eigen's product";
+  auto rng = Rng(15);
+  std::uniform_real_distribution<double> value(-40.0, 40.0);
+  const auto random = [&](Eigen::Index rows, Eigen::Index cols) {
+    Eigen::MatrixXd m(rows, cols);
+    for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = value(rng);
+    return m;
+  };
+  int checked = 0;
+  for (const int inner : {1, 3, 10})
+    for (const int outputs : {1, 4, 38})
+      for (const Eigen::Index rows : {1, 7, 8, 255, 256, 257, 1000}) {
+        const Eigen::MatrixXd scores = random(rows + 5, inner), components = random(inner, outputs);
+        const Eigen::VectorXd mean = random(outputs, 1);
+        Eigen::MatrixXd out = Eigen::MatrixXd::Constant(rows + 9, outputs, -1e300);
+        const Eigen::Index first = 3, at = 2;  // rows [3, 3 + rows) of the scores into rows [2, 2 + rows)
+        train::avx2::MultiplyRows({scores.data() + first, scores.outerStride(), components.data(), mean.data(), inner,
+                                   outputs, rows, out.data() + at, out.outerStride()});
+        const Eigen::MatrixXd expected = (scores.middleRows(first, rows) * components).rowwise() + mean.transpose();
+        const double worst = (out.middleRows(at, rows) - expected).cwiseAbs().maxCoeff();
+        // Sums of ≤ 10 products of ±40 values: a few ulps of ~2e4.
+        EXPECT_LT(worst, 1e-10) << inner << " × " << outputs << ", " << rows << " rows";
+        EXPECT_EQ(out.topRows(at).maxCoeff(), -1e300) << "wrote before the rows";
+        EXPECT_EQ(out.bottomRows(out.rows() - at - rows).maxCoeff(), -1e300) << "wrote past the rows";
+        ++checked;
+      }
+  EXPECT_EQ(checked, 63);
 }
 
 }  // namespace
