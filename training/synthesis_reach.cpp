@@ -163,11 +163,20 @@ std::int64_t SynthesisRunsInto(const UtterancePlan& plan, const double* const* b
   std::vector<double>& ends = workspace.ends;
   starts.assign(padded + kLanes, std::numeric_limits<double>::infinity());
   ends.assign(padded + kLanes, std::numeric_limits<double>::infinity());
+  // Only the plan's times are evaluated, so a territory's first and last time bound it as well
+  // as its edges do, and more tightly: the floors and the nearest points are taken there (a
+  // territory without times keeps its edges; nothing is evaluated in it).
   for (std::size_t c = 0; c < n; ++c) {
-    low[c] = std::max(plan.territory_start[c], front);
-    high[c] = std::min(plan.territory_end[c], back);
-    starts[c] = plan.territory_start[c];
-    ends[c] = plan.territory_end[c];
+    const auto first = plan.segment_first_time[c], end = plan.segment_end_time[c];
+    if (first < end) {
+      low[c] = starts[c] = plan.times_s[static_cast<std::size_t>(first)];
+      high[c] = ends[c] = plan.times_s[static_cast<std::size_t>(end - 1)];
+    } else {
+      low[c] = std::max(plan.territory_start[c], front);
+      high[c] = std::min(plan.territory_end[c], back);
+      starts[c] = plan.territory_start[c];
+      ends[c] = plan.territory_end[c];
+    }
   }
   // Thresholds floor_c − cut, eight territories at a time; the padding territories keep nothing.
   std::vector<float>& threshold = workspace.threshold;

@@ -15,8 +15,11 @@
 // territories whose lowest threshold is T, a class with log A, rate and α is kept nowhere in the
 // block unless τᵢ lies within ((log A − T) / rate)^(1/α) of the block; the least such bound of
 // every block further out (a suffix minimum per class and side) says when no block further can
-// keep i. Every territory the criterion keeps is kept; ties at float rounding may go either way
-// (the tests compare against ReachedRuns' evaluation).
+// keep i. Only the plan's times are evaluated, so each territory's floor and nearest point are
+// taken at its first and last time rather than at its edges (session 30: 4 % fewer terms an hour
+// than with the edges); a territory without times keeps its edges. Every term the criterion
+// keeps at a time is kept; ties at float rounding may go either way (the tests compare against
+// ReachedRuns' runs term by term and against the exact evaluator).
 #include "training/coarticulation_cost.h"
 
 namespace facecap::train {

@@ -1,13 +1,15 @@
 // Synthesis's pruning bounds (training/synthesis_reach.h) against ReachedRuns, the territory-by-
 // territory scan they replace: on random utterances (fast and slow decay, a class falling off a
 // cliff on one side, a class as flat as the reach bound allows, overlapping segments, an hour
-// into a take, several hundred segments so that the block bounds matter) every run SynthesisRuns
-// gives holds ReachedRuns' run, it is not much wider, and the values evaluated with it agree with
-// those of ReachedRuns' runs and with the exact evaluator (with overlapping segments, with the
+// into a take, several hundred segments so that the block bounds matter) the runs SynthesisRuns
+// gives are never much longer than the scan's, every term of the scan's runs they leave out is
+// below its time's largest log-dominance − cut, the values move by no more than that left-out
+// weight allows, and they agree with the exact evaluator (with overlapping segments, with the
 // exact evaluator only: there the scan can drop a term that matters, and these runs do not).
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <string>
 
@@ -53,7 +55,7 @@ Case MakeCase(std::mt19937_64& rng, Shape shape, double offset_s, bool overlappi
   return c;
 }
 
-TEST(SynthesisReach, RunsHoldTheScannedRunsAndGiveTheSameValues) {
+TEST(SynthesisReach, RunsLeaveOutOnlyNegligibleTermsOfTheScannedRuns) {
   if (!train::avx2::Available()) GTEST_SKIP() << "no AVX2/FMA: SynthesisRuns is ReachedRuns itself";
   auto rng = Rng(31);
   int cases = 0;
@@ -73,22 +75,48 @@ TEST(SynthesisReach, RunsHoldTheScannedRunsAndGiveTheSameValues) {
         const train::ValueRuns scanned = train::ReachedRuns(plan, blocks.pointers.data());
         const train::ValueRuns runs = train::SynthesisRuns(plan, blocks.pointers.data());
         ASSERT_EQ(runs.first.size(), plan.segments.size()) << c.name;
-        // Where segments overlap, the scan takes the wrong side of a neighbour's centre (it evaluates
-        // at the territory's start, not at its point nearest to τ) and can drop a term that
-        // matters: there only the exact evaluator judges.
-        std::int64_t total = 0, differing = 0;
+        // SynthesisRuns takes a territory's floor and nearest point at its first and last plan time
+        // (only times are evaluated), where the scan takes its edges: so its runs may be shorter,
+        // but what they leave out of the scan's runs must be negligible at every time it leaves —
+        // below the time's largest log-dominance − cut (in double with std::pow; 1e−3 of slack for
+        // the float bounds). Where segments overlap, the scan takes the wrong side of a neighbour's
+        // centre (it evaluates at the territory's start, not at its point nearest to τ) and can
+        // drop a term that matters: there only the exact evaluator judges.
+        const auto log_dominance = [&](std::size_t i, double t) {
+          const auto& d = c.truth.dominance[static_cast<std::size_t>(plan.segments[i].viseme)];
+          const double tau = plan.segments[i].centre_s();
+          return std::log(d.magnitude) - (t < tau ? d.theta : d.phi) * std::pow(std::abs(t - tau), d.alpha);
+        };
+        const auto holds = [](const train::ValueRuns& r, std::size_t i, std::int64_t k) {
+          return k >= r.first[i] && k < r.first[i] + r.length[i];
+        };
+        std::vector<double> largest(plan.rows.size(), -std::numeric_limits<double>::infinity());
+        for (std::size_t i = 0; i < runs.first.size(); ++i)
+          for (std::int64_t k = std::min(runs.first[i], scanned.first[i]);
+               k < std::max(runs.first[i] + runs.length[i], scanned.first[i] + scanned.length[i]); ++k)
+            if (holds(runs, i, k) || holds(scanned, i, k))
+              largest[static_cast<std::size_t>(k)] = std::max(largest[static_cast<std::size_t>(k)], log_dominance(i, plan.times_s[static_cast<std::size_t>(k)]));
+        // Per time, the weight (relative to the largest) of the scan's terms these runs leave out:
+        // z can move by at most that times the targets' spread (80).
+        std::vector<double> left_out(plan.rows.size(), 0.0);
+        std::int64_t total = 0, differing = 0, dropped = 0;
         for (std::size_t i = 0; i < runs.first.size(); ++i) {
-          if (!overlapping) {
-            EXPECT_LE(runs.first[i], scanned.first[i]) << c.name << ", segment " << i;
-            EXPECT_GE(runs.first[i] + runs.length[i], scanned.first[i] + scanned.length[i]) << c.name << ", segment " << i;
+          for (auto k = scanned.first[i]; k < scanned.first[i] + scanned.length[i]; ++k) {
+            if (holds(runs, i, k)) continue;
+            const auto at = static_cast<std::size_t>(k);
+            const double l = log_dominance(i, plan.times_s[at]);
+            if (!overlapping) {
+              EXPECT_LT(l, largest[at] - plan.negligible_log_weight + 1e-3) << c.name << ", segment " << i << ", time " << k;
+            }
+            left_out[at] += std::exp(l - largest[at]);
+            ++dropped;
           }
           differing += runs.first[i] != scanned.first[i] || runs.length[i] != scanned.length[i];
           total += runs.length[i];
         }
         EXPECT_EQ(runs.total, total) << c.name;
-        // The same criterion: at most a tie at float rounding more.
+        // The same criterion, on times instead of territory edges: never much more than the scan.
         EXPECT_LE(runs.total, scanned.total + scanned.total / 100) << c.name;
-        EXPECT_LE(differing, static_cast<std::int64_t>(plan.segments.size() / 50)) << c.name;
         std::vector<double> z(plan.rows.size()), z_scanned(plan.rows.size());
         train::EvaluateRuns(plan, blocks.pointers.data(), runs, z.data());
         train::EvaluateRuns(plan, blocks.pointers.data(), scanned, z_scanned.data());
@@ -97,17 +125,22 @@ TEST(SynthesisReach, RunsHoldTheScannedRunsAndGiveTheSameValues) {
         for (std::size_t k = 0; k < z.size(); ++k) {
           worst_between = std::max(worst_between, std::abs(z[k] - z_scanned[k]));
           worst_exact = std::max(worst_exact, std::abs(z[k] - exact[static_cast<Eigen::Index>(k)]));
+          // Targets span ±40 score units: the left-out weight moves z by at most 80 times it, plus
+          // the float kernel's rounding (≤ 8e−6 measured, values_kernel_test).
+          if (!overlapping) {
+            EXPECT_LE(std::abs(z[k] - z_scanned[k]), 80.0 * left_out[k] + 1e-4) << c.name << ", time " << k;
+          }
         }
-        // Targets span ±40 score units; files round FAPs to whole FAPU (~1 unit).
+        // Files round FAPs to whole FAPU (~1 score unit).
         if (!overlapping) {
-          EXPECT_LT(worst_between, 1e-4) << c.name;
+          EXPECT_LT(worst_between, 1e-3) << c.name;
         }
         EXPECT_LT(worst_exact, 1e-3) << c.name;
-        std::printf("%s: %.1f terms per frame (scan %.1f), %lld runs differ, worst %.2g against the scan's values, %.2g "
-                    "against exact\n",
+        std::printf("%s: %.1f terms per frame (scan %.1f), %lld runs differ, %lld of the scan's terms left out, worst %.2g "
+                    "against the scan's values, %.2g against exact\n",
                     c.name.c_str(), static_cast<double>(runs.total) / static_cast<double>(plan.rows.size()),
                     static_cast<double>(scanned.total) / static_cast<double>(plan.rows.size()),
-                    static_cast<long long>(differing), worst_between, worst_exact);
+                    static_cast<long long>(differing), static_cast<long long>(dropped), worst_between, worst_exact);
         ++cases;
       }
   EXPECT_EQ(cases, 16);
