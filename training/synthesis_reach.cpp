@@ -163,38 +163,31 @@ std::int64_t SynthesisRunsInto(const UtterancePlan& plan, const double* const* b
   std::vector<double>& ends = workspace.ends;
   starts.assign(padded + kLanes, std::numeric_limits<double>::infinity());
   ends.assign(padded + kLanes, std::numeric_limits<double>::infinity());
+  // Only the plan's times are evaluated, so a territory's first and last time bound it as well
+  // as its edges do, and more tightly: the floors and the nearest points are taken there (a
+  // territory without times keeps its edges; nothing is evaluated in it).
   for (std::size_t c = 0; c < n; ++c) {
-    low[c] = std::max(plan.territory_start[c], front);
-    high[c] = std::min(plan.territory_end[c], back);
-    starts[c] = plan.territory_start[c];
-    ends[c] = plan.territory_end[c];
+    const auto first = plan.segment_first_time[c], end = plan.segment_end_time[c];
+    if (first < end) {
+      low[c] = starts[c] = plan.times_s[static_cast<std::size_t>(first)];
+      high[c] = ends[c] = plan.times_s[static_cast<std::size_t>(end - 1)];
+    } else {
+      low[c] = std::max(plan.territory_start[c], front);
+      high[c] = std::min(plan.territory_end[c], back);
+      starts[c] = plan.territory_start[c];
+      ends[c] = plan.territory_end[c];
+    }
   }
   // Thresholds floor_c − cut, eight territories at a time; the padding territories keep nothing.
   std::vector<float>& threshold = workspace.threshold;
   std::vector<float>& block_threshold = workspace.block_threshold;
   threshold.assign(padded + kLanes, kInfinity);
   block_threshold.assign(padded / kLanes, kInfinity);
+  // (segment c + o − K is stored at c + o: the 2K + 1 segments around each territory are the
+  // offsets o of one set of lanes)
   for (std::size_t c = 0; c < padded; c += kLanes) {
-    float floor[kLanes], at_low[kLanes], at_high[kLanes];
-    std::fill_n(floor, kLanes, -kInfinity);
-    for (std::size_t o = 0; o <= 2 * kFloorNeighbours; ++o) {  // segment c + o − K, stored at c + o
-      // A log-dominance falls away from τ on both sides, so over a territory that τ is not inside
-      // its lowest is at the far edge: one evaluation instead of two for all but the own segment.
-      double far[kLanes], near[kLanes];
-      bool inside = false;
-      for (std::size_t j = 0; j < kLanes; ++j) {
-        const double tau = segments.tau[c + o + j];
-        far[j] = tau >= high[c + j] ? low[c + j] : high[c + j];
-        near[j] = tau <= low[c + j] ? high[c + j] : low[c + j];
-        inside = inside || (tau > low[c + j] && tau < high[c + j]);
-      }
-      avx2::LogDominanceLanes(far, segments.At(c + o), at_low);
-      if (inside) {
-        avx2::LogDominanceLanes(near, segments.At(c + o), at_high);
-        for (std::size_t j = 0; j < kLanes; ++j) at_low[j] = std::min(at_low[j], at_high[j]);
-      }
-      for (std::size_t j = 0; j < kLanes; ++j) floor[j] = std::max(floor[j], at_low[j]);
-    }
+    float floor[kLanes];
+    avx2::TerritoryFloors(&low[c], &high[c], segments.At(c), 2 * kFloorNeighbours + 1, floor);
     for (std::size_t j = 0; j < kLanes && c + j < n; ++j) {
       threshold[c + j] = FloatBelow(static_cast<double>(floor[j]) - plan.negligible_log_weight);
       block_threshold[c / kLanes] = std::min(block_threshold[c / kLanes], threshold[c + j]);
@@ -211,30 +204,44 @@ std::int64_t SynthesisRunsInto(const UtterancePlan& plan, const double* const* b
     // comparisons); from there, windows of eight territories are tested inward, one vector each,
     // and the first kept territory met is the end of the range. The bounds are tight enough that
     // one or two windows a side usually settle it, where scanning outward took three or four.
-    std::size_t hi = i, lo = i;
     std::size_t limit = (i + 1) / kLanes;  // first block that keeps nothing forward
     while (limit < block_count && reach.EarliestFrom(limit, k) <= segment.tau) ++limit;
-    for (std::size_t end = std::min(n, limit * kLanes); end > i + 1;) {  // the window ends before `end`
-      const std::size_t first = std::max(i + 1, end >= kLanes ? end - kLanes : 0);
-      const unsigned kept = avx2::ReachMask(&starts[first], &ends[first], &threshold[first], segment) &
-                            ((1u << (end - first)) - 1);
+    std::size_t floor_block = i / kLanes + 1;  // one past the last block that keeps nothing backward
+    while (floor_block > 0 && reach.LatestUpTo(floor_block - 1, k) >= segment.tau) --floor_block;
+    // The first window either way: forward [first, end) ending before `end`, backward
+    // [back_first, back_end); both tested in one call where both exist (ReachMasks).
+    std::size_t end = std::min(n, limit * kLanes);
+    std::size_t first = std::max(i + 1, end >= kLanes ? end - kLanes : 0);
+    std::size_t back_first = floor_block * kLanes;
+    std::size_t back_end = std::min(i, back_first + kLanes);
+    unsigned kept = 0, back_kept = 0;
+    const auto window = [&](std::size_t from) { return avx2::ReachWindow{&starts[from], &ends[from], &threshold[from]}; };
+    if (end > i + 1 && back_first < i) {
+      avx2::ReachMasks(window(first), window(back_first), segment, &kept, &back_kept);
+    } else {
+      if (end > i + 1) kept = avx2::ReachMask(&starts[first], &ends[first], &threshold[first], segment);
+      if (back_first < i) back_kept = avx2::ReachMask(&starts[back_first], &ends[back_first], &threshold[back_first], segment);
+    }
+    std::size_t hi = i, lo = i;
+    while (end > i + 1) {
+      kept &= (1u << (end - first)) - 1;
       if (kept) {
         hi = first + static_cast<std::size_t>(31 - __builtin_clz(kept));
         break;
       }
       end = first;
+      first = std::max(i + 1, end >= kLanes ? end - kLanes : 0);
+      if (end > i + 1) kept = avx2::ReachMask(&starts[first], &ends[first], &threshold[first], segment);
     }
-    std::size_t floor_block = i / kLanes + 1;  // one past the last block that keeps nothing backward
-    while (floor_block > 0 && reach.LatestUpTo(floor_block - 1, k) >= segment.tau) --floor_block;
-    for (std::size_t first = floor_block * kLanes; first < i;) {
-      const std::size_t end = std::min(i, first + kLanes);
-      const unsigned kept = avx2::ReachMask(&starts[first], &ends[first], &threshold[first], segment) &
-                            ((1u << (end - first)) - 1);
-      if (kept) {
-        lo = first + static_cast<std::size_t>(__builtin_ctz(kept));
+    while (back_first < i) {
+      back_kept &= (1u << (back_end - back_first)) - 1;
+      if (back_kept) {
+        lo = back_first + static_cast<std::size_t>(__builtin_ctz(back_kept));
         break;
       }
-      first = end;
+      back_first = back_end;
+      back_end = std::min(i, back_first + kLanes);
+      if (back_first < i) back_kept = avx2::ReachMask(&starts[back_first], &ends[back_first], &threshold[back_first], segment);
     }
     first_time[i] = plan.segment_first_time[lo];
     run_length[i] = plan.segment_end_time[hi] - first_time[i];

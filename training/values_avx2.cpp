@@ -1,6 +1,7 @@
 #include "training/values_avx2.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #if defined(__x86_64__) && defined(__GNUC__)
@@ -140,11 +141,39 @@ FACECAP_AVX2 void TermLogDominance(const double* times, const TileTerm& term, fl
   }
 }
 
+// Eight segments' log-dominances, one per lane, at times (t0: lanes 0–3, t1: lanes 4–7); d^α as
+// e^{α ln d} (pruning bounds).
+FACECAP_AVX2 inline __m256 LaneLogDominance(__m256d t0, __m256d t1, const LaneSegments& segments) {
+  const __m128 low = _mm256_cvtpd_ps(_mm256_sub_pd(t0, _mm256_loadu_pd(segments.tau)));
+  const __m128 high = _mm256_cvtpd_ps(_mm256_sub_pd(t1, _mm256_loadu_pd(segments.tau + 4)));
+  const __m256 offset = _mm256_set_m128(high, low);
+  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
+  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
+  const __m256 rate = _mm256_blendv_ps(_mm256_loadu_ps(segments.phi), _mm256_loadu_ps(segments.theta), before);
+  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
+  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_loadu_ps(segments.alpha), LogPs(d))), positive);
+  return _mm256_fnmadd_ps(rate, shape, _mm256_loadu_ps(segments.log_a));
+}
+
 // Four territories' nearest points to τ, clamp(τ, start, end), as offsets from τ: in double
 // (hours into a take), then float.
 FACECAP_AVX2 inline __m128 NearestOffset4(const double* starts, const double* ends, __m256d tau) {
   const __m256d point = _mm256_min_pd(_mm256_max_pd(tau, _mm256_loadu_pd(starts)), _mm256_loadu_pd(ends));
   return _mm256_cvtpd_ps(_mm256_sub_pd(point, tau));
+}
+
+// ReachMask's body, inlined where two windows are tested at once.
+FACECAP_AVX2 inline unsigned ReachBits(const double* starts, const double* ends, const float* thresholds,
+                                       const ReachSegment& segment) {
+  const __m256d tau = _mm256_set1_pd(segment.tau);
+  const __m256 offset = _mm256_set_m128(NearestOffset4(starts + 4, ends + 4, tau), NearestOffset4(starts, ends, tau));
+  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
+  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
+  const __m256 rate = _mm256_blendv_ps(_mm256_set1_ps(segment.phi), _mm256_set1_ps(segment.theta), before);
+  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
+  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_set1_ps(segment.alpha), LogPs(d))), positive);
+  const __m256 l = _mm256_fnmadd_ps(rate, shape, _mm256_set1_ps(segment.log_a));
+  return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(l, _mm256_loadu_ps(thresholds), _CMP_GE_OQ)));
 }
 
 }  // namespace
@@ -188,28 +217,45 @@ FACECAP_AVX2 void EvaluateTile(const double* times, std::int32_t lanes, const Ti
 }
 
 FACECAP_AVX2 void LogDominanceLanes(const double* times, const LaneSegments& segments, float* out) {
-  const __m128 low = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(times), _mm256_loadu_pd(segments.tau)));
-  const __m128 high = _mm256_cvtpd_ps(_mm256_sub_pd(_mm256_loadu_pd(times + 4), _mm256_loadu_pd(segments.tau + 4)));
-  const __m256 offset = _mm256_set_m128(high, low);
-  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
-  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
-  const __m256 rate = _mm256_blendv_ps(_mm256_loadu_ps(segments.phi), _mm256_loadu_ps(segments.theta), before);
-  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
-  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_loadu_ps(segments.alpha), LogPs(d))), positive);
-  _mm256_storeu_ps(out, _mm256_fnmadd_ps(rate, shape, _mm256_loadu_ps(segments.log_a)));
+  _mm256_storeu_ps(out, LaneLogDominance(_mm256_loadu_pd(times), _mm256_loadu_pd(times + 4), segments));
+}
+
+FACECAP_AVX2 void TerritoryFloors(const double* low, const double* high, const LaneSegments& segments, int offsets,
+                                  float* floors) {
+  const __m256d low0 = _mm256_loadu_pd(low), low1 = _mm256_loadu_pd(low + 4);
+  const __m256d high0 = _mm256_loadu_pd(high), high1 = _mm256_loadu_pd(high + 4);
+  __m256 floor = _mm256_set1_ps(-std::numeric_limits<float>::infinity());
+  for (int o = 0; o < offsets; ++o) {
+    const LaneSegments at{segments.tau + o, segments.log_a + o, segments.theta + o, segments.phi + o, segments.alpha + o};
+    const __m256d tau0 = _mm256_loadu_pd(at.tau), tau1 = _mm256_loadu_pd(at.tau + 4);
+    // A log-dominance falls away from τ on both sides, so over a territory that τ is not inside
+    // its lowest is at the far edge: one evaluation instead of two unless some lane holds its τ.
+    const __m256d far0 = _mm256_blendv_pd(high0, low0, _mm256_cmp_pd(tau0, high0, _CMP_GE_OQ));
+    const __m256d far1 = _mm256_blendv_pd(high1, low1, _mm256_cmp_pd(tau1, high1, _CMP_GE_OQ));
+    __m256 lowest = LaneLogDominance(far0, far1, at);
+    const __m256d inside0 = _mm256_and_pd(_mm256_cmp_pd(tau0, low0, _CMP_GT_OQ), _mm256_cmp_pd(tau0, high0, _CMP_LT_OQ));
+    const __m256d inside1 = _mm256_and_pd(_mm256_cmp_pd(tau1, low1, _CMP_GT_OQ), _mm256_cmp_pd(tau1, high1, _CMP_LT_OQ));
+    if (_mm256_movemask_pd(_mm256_or_pd(inside0, inside1))) {
+      const __m256d near0 = _mm256_blendv_pd(low0, high0, _mm256_cmp_pd(tau0, low0, _CMP_LE_OQ));
+      const __m256d near1 = _mm256_blendv_pd(low1, high1, _mm256_cmp_pd(tau1, low1, _CMP_LE_OQ));
+      lowest = _mm256_min_ps(lowest, LaneLogDominance(near0, near1, at));
+    }
+    floor = _mm256_max_ps(floor, lowest);
+  }
+  _mm256_storeu_ps(floors, floor);
 }
 
 FACECAP_AVX2 unsigned ReachMask(const double* starts, const double* ends, const float* thresholds,
                                 const ReachSegment& segment) {
-  const __m256d tau = _mm256_set1_pd(segment.tau);
-  const __m256 offset = _mm256_set_m128(NearestOffset4(starts + 4, ends + 4, tau), NearestOffset4(starts, ends, tau));
-  const __m256 d = _mm256_andnot_ps(_mm256_set1_ps(-0.0f), offset);
-  const __m256 before = _mm256_cmp_ps(offset, _mm256_setzero_ps(), _CMP_LT_OQ);
-  const __m256 rate = _mm256_blendv_ps(_mm256_set1_ps(segment.phi), _mm256_set1_ps(segment.theta), before);
-  const __m256 positive = _mm256_cmp_ps(d, _mm256_setzero_ps(), _CMP_GT_OQ);
-  const __m256 shape = _mm256_and_ps(ExpPs(_mm256_mul_ps(_mm256_set1_ps(segment.alpha), LogPs(d))), positive);
-  const __m256 l = _mm256_fnmadd_ps(rate, shape, _mm256_set1_ps(segment.log_a));
-  return static_cast<unsigned>(_mm256_movemask_ps(_mm256_cmp_ps(l, _mm256_loadu_ps(thresholds), _CMP_GE_OQ)));
+  return ReachBits(starts, ends, thresholds, segment);
+}
+
+FACECAP_AVX2 void ReachMasks(const ReachWindow& forward, const ReachWindow& backward, const ReachSegment& segment,
+                             unsigned* forward_kept, unsigned* backward_kept) {
+  // Two independent chains in one body: each alone is a dependent log, exp and compare, so the
+  // core waits on its latency; interleaved, the second fills the first one's gaps.
+  *forward_kept = ReachBits(forward.starts, forward.ends, forward.thresholds, segment);
+  *backward_kept = ReachBits(backward.starts, backward.ends, backward.thresholds, segment);
 }
 
 FACECAP_AVX2 void ReachDistances(const float* log_a, const float* log_rate, const float* inv_alpha, float threshold,
@@ -218,6 +264,51 @@ FACECAP_AVX2 void ReachDistances(const float* log_a, const float* log_rate, cons
   const __m256 reaches = _mm256_cmp_ps(excess, _mm256_setzero_ps(), _CMP_GT_OQ);
   const __m256 log_distance = _mm256_mul_ps(_mm256_sub_ps(LogPs(excess), _mm256_loadu_ps(log_rate)), _mm256_loadu_ps(inv_alpha));
   _mm256_storeu_ps(out, _mm256_and_ps(ExpPs(log_distance), reaches));
+}
+
+namespace {
+
+// Outputs j … j + kGroup − 1 of rows [r, r + 8): kGroup × 2 accumulators, so the FMA chains (K
+// deep) run side by side instead of waiting on each other.
+template <int kGroup>
+FACECAP_AVX2 inline void ProductBlock(const ProductRows& p, std::int64_t r, int j) {
+  __m256d low[kGroup], high[kGroup];
+  for (int g = 0; g < kGroup; ++g) low[g] = high[g] = _mm256_set1_pd(p.mean[j + g]);
+  for (int k = 0; k < p.inner; ++k) {
+    const double* column = p.scores + k * p.score_stride + r;
+    const __m256d s0 = _mm256_loadu_pd(column), s1 = _mm256_loadu_pd(column + 4);
+    for (int g = 0; g < kGroup; ++g) {
+      const __m256d c = _mm256_broadcast_sd(p.components + (j + g) * p.inner + k);
+      low[g] = _mm256_fmadd_pd(s0, c, low[g]);
+      high[g] = _mm256_fmadd_pd(s1, c, high[g]);
+    }
+  }
+  for (int g = 0; g < kGroup; ++g) {
+    double* out = p.out + (j + g) * p.out_stride + r;
+    _mm256_storeu_pd(out, low[g]);
+    _mm256_storeu_pd(out + 4, high[g]);
+  }
+}
+
+}  // namespace
+
+FACECAP_AVX2 void MultiplyRows(const ProductRows& p) {
+  constexpr std::int64_t kChunk = 256;  // rows whose scores stay in L1 while every output is written
+  const std::int64_t whole = p.rows / 8 * 8;
+  for (std::int64_t chunk = 0; chunk < whole; chunk += kChunk) {
+    const std::int64_t chunk_end = std::min(whole, chunk + kChunk);
+    int j = 0;
+    for (; j + 4 <= p.outputs; j += 4)
+      for (std::int64_t r = chunk; r < chunk_end; r += 8) ProductBlock<4>(p, r, j);
+    for (; j < p.outputs; ++j)
+      for (std::int64_t r = chunk; r < chunk_end; r += 8) ProductBlock<1>(p, r, j);
+  }
+  for (std::int64_t r = whole; r < p.rows; ++r)  // the last few rows, the same fused sums
+    for (int j = 0; j < p.outputs; ++j) {
+      double sum = p.mean[j];
+      for (int k = 0; k < p.inner; ++k) sum = std::fma(p.scores[k * p.score_stride + r], p.components[j * p.inner + k], sum);
+      p.out[j * p.out_stride + r] = sum;
+    }
 }
 
 FACECAP_AVX2 float Exp(float x) { return _mm256_cvtss_f32(ExpPs(_mm256_set1_ps(x))); }
@@ -234,8 +325,11 @@ bool Available() { return false; }
 void LogDominance(const LogDominanceRun&, float*, float*) {}
 void EvaluateTile(const double*, std::int32_t, const TileTerm*, std::size_t, float*, float*, float*, float*) {}
 void LogDominanceLanes(const double*, const LaneSegments&, float*) {}
+void TerritoryFloors(const double*, const double*, const LaneSegments&, int, float*) {}
 unsigned ReachMask(const double*, const double*, const float*, const ReachSegment&) { return 0; }
+void ReachMasks(const ReachWindow&, const ReachWindow&, const ReachSegment&, unsigned*, unsigned*) {}
 void ReachDistances(const float*, const float*, const float*, float, float*) {}
+void MultiplyRows(const ProductRows&) {}
 float Exp(float) { return 0; }
 float Log(float) { return 0; }
 

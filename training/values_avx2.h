@@ -45,6 +45,12 @@ struct LaneSegments {
   const float *log_a, *theta, *phi, *alpha;
 };
 void LogDominanceLanes(const double* times, const LaneSegments& segments, float* out);
+// Synthesis's territory floors (training/synthesis_reach.h), eight territories per call: for
+// territory j with plan-time edges [low[j], high[j]], floors[j] is the largest over the segments
+// at segments + o (o = 0 … offsets − 1, lane j) of their lowest log-dominance over the territory —
+// at its far edge from τ, and also at the near edge where τ lies inside it — each as
+// LogDominanceLanes evaluates it, so the floors are the same bits.
+void TerritoryFloors(const double* low, const double* high, const LaneSegments& segments, int offsets, float* floors);
 
 // Synthesis's pruning bounds (training/synthesis_reach.h). One segment against eight territories:
 // bit j of the result is set when its log-dominance at the point of territory j nearest to τ,
@@ -54,10 +60,35 @@ struct ReachSegment {
   float log_a, theta, phi, alpha;
 };
 unsigned ReachMask(const double* starts, const double* ends, const float* thresholds, const ReachSegment& segment);
+// ReachMask for two windows of eight territories at once (a segment's first window either way):
+// the same bits, in about the time of one.
+struct ReachWindow {
+  const double *starts, *ends;
+  const float* thresholds;
+};
+void ReachMasks(const ReachWindow& forward, const ReachWindow& backward, const ReachSegment& segment,
+                unsigned* forward_kept, unsigned* backward_kept);
 // Eight classes' reach against one threshold: out[j] = ((log_a[j] − threshold) / rate[j])^(1/α[j])
 // from log_rate = ln rate and inv_alpha = 1/α, 0 where log_a[j] ≤ threshold (the class never
 // reaches it). Relative error ~1e−6; the caller widens it.
 void ReachDistances(const float* log_a, const float* log_rate, const float* inv_alpha, float threshold, float* out);
+
+// Synthesis's FAPs from its scores (training/synthesis.cpp): out = scores · components + mean for
+// `rows` rows, with fused multiply-adds in the order k = 0 … inner − 1 (so within an ulp or two of
+// Eigen's product, not the same bits). Column-major: scores rows × inner (column stride
+// score_stride), components inner × outputs (column stride inner), out rows × outputs (column
+// stride out_stride).
+struct ProductRows {
+  const double* scores;
+  std::int64_t score_stride;
+  const double* components;
+  const double* mean;
+  int inner, outputs;
+  std::int64_t rows;
+  double* out;
+  std::int64_t out_stride;
+};
+void MultiplyRows(const ProductRows& product);
 
 // The vector exp and log of the kernels, one value at a time (for tests against std::exp/log).
 float Exp(float x);
