@@ -13,6 +13,8 @@ namespace {
 
 constexpr const char* kOwner = "marker_artefacts";
 constexpr int kSide = 3;  // support samples on each side of a window
+// A swap boundary's support samples may skip this many frames (dropped frames: nothing measured).
+constexpr int kSwapSupportGap = 2;
 
 // The cubic least-squares prediction of a window of L frames from kSide samples either side:
 // `predict` (L × 2·kSide) gives the window from the supports, `residual` (2·kSide square) the
@@ -274,25 +276,41 @@ void FindJumps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactS
 // 2. Label swaps between pairs.
 void FindSwaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactSummary& summary) {
   const int markers = static_cast<int>(work.tracks.size());
-  auto usable = [&](int m, std::int64_t f) {
-    return work.Present(m, f - 2) && work.Present(m, f - 1) && work.Present(m, f) && work.Present(m, f + 1);
-  };
   for (int i = 0; i < markers; ++i)
     for (int j = i + 1; j < markers; ++j) {
+      auto both = [&](std::int64_t f) { return f >= 0 && f < work.frames && work.Present(i, f) && work.Present(j, f); };
+      // The frame with both markers nearest to `from` in direction `step`, at most kSwapSupportGap
+      // frames on: a frame where either is missing (a dropped frame, a one-frame gap) is stepped
+      // over, so a swap that starts or ends there still shows its boundary; -1 when there is none.
+      auto next_both = [&](std::int64_t from, int step) {
+        for (std::int64_t f = from, n = 0; n <= kSwapSupportGap; f += step, ++n)
+          if (both(f)) return f;
+        return std::int64_t{-1};
+      };
       const double margin = std::max(options.swap_margin_k * std::max(work.Scale(i), work.Scale(j)), options.swap_min_gain_mm);
       std::vector<std::pair<std::int64_t, double>> boundaries;  // first frame of the exchanged labels, smaller gain
-      for (std::int64_t f = 2; f + 1 < work.frames; ++f) {
-        if (!usable(i, f) || !usable(j, f)) continue;
-        if ((work.P(i, f) - work.P(j, f)).norm() > options.swap_max_distance_mm) continue;
-        auto forward = [&](int m) { return 2 * work.P(m, f - 1) - work.P(m, f - 2); };
-        auto backward = [&](int m) { return 2 * work.P(m, f) - work.P(m, f + 1); };
+      for (std::int64_t c = 1; c + 1 < work.frames; ++c) {
+        // Samples a < b before the boundary, c < d from it on; without dropped frames b, a = c − 1, c − 2.
+        if (!both(c)) continue;
+        const std::int64_t d = next_both(c + 1, 1), b = next_both(c - 1, -1);
+        if (d < 0 || b < 0) continue;
+        const std::int64_t a = next_both(b - 1, -1);
+        if (a < 0) continue;
+        if ((work.P(i, c) - work.P(j, c)).norm() > options.swap_max_distance_mm) continue;
+        // Constant-velocity predictions across the boundary: forwards to c, backwards to b.
+        auto forward = [&](int m) {
+          return Eigen::Vector3d(work.P(m, b) + (work.P(m, b) - work.P(m, a)) * (double(c - b) / double(b - a)));
+        };
+        auto backward = [&](int m) {
+          return Eigen::Vector3d(work.P(m, c) + (work.P(m, c) - work.P(m, d)) * (double(c - b) / double(d - c)));
+        };
         const Eigen::Vector3d fi = forward(i), fj = forward(j), bi = backward(i), bj = backward(j);
-        const double keep_i = (work.P(i, f) - fi).norm() + (work.P(i, f - 1) - bi).norm();
-        const double keep_j = (work.P(j, f) - fj).norm() + (work.P(j, f - 1) - bj).norm();
-        const double exchange_i = (work.P(j, f) - fi).norm() + (work.P(i, f - 1) - bj).norm();
-        const double exchange_j = (work.P(i, f) - fj).norm() + (work.P(j, f - 1) - bi).norm();
+        const double keep_i = (work.P(i, c) - fi).norm() + (work.P(i, b) - bi).norm();
+        const double keep_j = (work.P(j, c) - fj).norm() + (work.P(j, b) - bj).norm();
+        const double exchange_i = (work.P(j, c) - fi).norm() + (work.P(i, b) - bj).norm();
+        const double exchange_j = (work.P(i, c) - fj).norm() + (work.P(j, b) - bi).norm();
         const double gain = std::min(keep_i - exchange_i, keep_j - exchange_j);
-        if (gain > margin) boundaries.emplace_back(f, gain);
+        if (gain > margin) boundaries.emplace_back(c, gain);
       }
       if (boundaries.empty()) continue;
       // A true boundary turns the pair's relative vector round (i − j becomes j − i); one that

@@ -284,6 +284,54 @@ TEST_F(MarkerArtefacts, HeadPoseAndFaceAfterRepairAreCloseToTheCleanSession) {
 
 // In prep the stage runs first in the head stage: its counts are in the report and in take.json,
 // and its options are prep's (config names under marker_artefacts.).
+// A swap that starts or ends at a dropped frame (nothing measured: every marker missing) still
+// shows its boundary: the check steps over the missing frame. Each true swap inside a take gets
+// the frame before its first and the frame of its end dropped; its frames must come back as
+// often as without (found on seed 1's realistic session: such swaps were left as recorded).
+TEST_F(MarkerArtefacts, SwapsNextToDroppedFramesAreStillRepaired) {
+  const SessionContext context = prep::LoadSessionContext(Artefacts());
+  std::int64_t swap_frames = 0, repaired = 0, repaired_without = 0;
+  for (const auto& id : TakeIds(Artefacts())) {
+    SCOPED_TRACE(id);
+    const fs::path truth = Artefacts() / "truth" / id;
+    const Csv pose = ReadCsv(truth / "head_pose.csv"), head = ReadCsv(truth / "markers_head.csv");
+    PrepTake take = LoadTake(Artefacts(), id);
+    const auto truths = ReadArtefacts(truth / "artefacts.csv", take.lab.first_frame);
+    core::Take dropped = take.lab, kept = take.lab;
+    const std::int64_t frames = dropped.frame_count();
+    std::vector<TrueArtefact> swaps;
+    for (const auto& a : truths)
+      if (a.kind == "swap" && a.first >= 8 && a.first + a.frames + 8 < frames) swaps.push_back(a);
+    for (const auto& a : swaps)
+      for (const std::int64_t f : {a.first - 1, a.first + a.frames})
+        for (int m = 0; m < dropped.marker_count(); ++m) {
+          dropped.SetMissing(f, m);
+          kept.SetMissing(f, m);
+        }
+    prep::RepairMarkerArtefacts(dropped, {});
+    for (const auto& a : swaps) {
+      const int i = dropped.FindMarker(a.markers[0]), j = dropped.FindMarker(a.markers[1]);
+      const int li = context.layout.Find(a.markers[0]), lj = context.layout.Find(a.markers[1]);
+      for (std::int64_t f = a.first; f < a.first + a.frames; ++f) {
+        if (!kept.IsPresent(f, i) || !kept.IsPresent(f, j)) continue;
+        ++swap_frames;
+        const Eigen::Vector3d ti = TrueLab(pose, head, li, f), tj = TrueLab(pose, head, lj, f);
+        auto own = [&](const core::Take& t, int c, const Eigen::Vector3d& mine, const Eigen::Vector3d& other) {
+          return t.IsPresent(f, c) &&
+                 (t.Position(f, c).cast<double>() - mine).norm() < (t.Position(f, c).cast<double>() - other).norm();
+        };
+        if (own(dropped, i, ti, tj) && own(dropped, j, tj, ti)) ++repaired;
+        if (own(take.lab, i, ti, tj) && own(take.lab, j, tj, ti)) ++repaired_without;  // as recorded: still swapped
+      }
+    }
+  }
+  std::printf("swaps beside dropped frames: %lld of %lld swapped frames repaired\n", static_cast<long long>(repaired),
+              static_cast<long long>(swap_frames));
+  ASSERT_GT(swap_frames, 100);
+  EXPECT_EQ(repaired_without, 0) << "the recorded swaps are swapped";
+  EXPECT_GE(repaired, 0.9 * static_cast<double>(swap_frames));
+}
+
 TEST_F(MarkerArtefacts, PrepReportsTheCountsInTheSummaryAndTheHistory) {
   prep::PrepOptions options;
   options.stages = {prep::Stage::kHeadFrame};
