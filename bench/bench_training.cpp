@@ -159,11 +159,19 @@ void BM_TrainPaperScaleVariableProjection(benchmark::State& state) {
   Train(state, Corpus(75, true), nullptr, options);
 }
 
-// Ceres' Levenberg–Marquardt (the default before issue 16): the same steps as the default's,
-// one residual block per utterance, block-sparse normal equations.
+// Ceres' Levenberg–Marquardt (the default): every utterance in one compressed residual block.
 void BM_TrainPaperScaleCeres(benchmark::State& state) {
   facecap::train::TrainOptions options;
   options.fit.method = facecap::train::FitOptions::Method::kLevenbergMarquardt;
+  Train(state, Corpus(75, true), nullptr, options);
+}
+
+// The same iteration with one residual block per utterance (the default before issue 16's
+// compressed block): block-sparse normal equations over the utterances' Jacobians.
+void BM_TrainPaperScaleCeresPerUtterance(benchmark::State& state) {
+  facecap::train::TrainOptions options;
+  options.fit.method = facecap::train::FitOptions::Method::kLevenbergMarquardt;
+  options.fit.per_utterance_blocks = true;
   Train(state, Corpus(75, true), nullptr, options);
 }
 
@@ -226,6 +234,7 @@ BENCHMARK(BM_TrainPaperScale)->Unit(benchmark::kSecond)->Iterations(1)->UseRealT
 BENCHMARK(BM_TrainPaperScaleQuasiNewton)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainPaperScaleVariableProjection)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainPaperScaleCeres)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
+BENCHMARK(BM_TrainPaperScaleCeresPerUtterance)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainPaperScaleUnboundedReach)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_TrainScaling)->Arg(20)->Arg(40)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1)->UseRealTime();
 BENCHMARK(BM_Synthesise)->Unit(benchmark::kMillisecond)->Iterations(200)->UseRealTime();

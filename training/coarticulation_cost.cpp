@@ -5,6 +5,7 @@
 #include <limits>
 #include <optional>
 
+#include "core/error.h"
 #include "training/values_avx2.h"
 
 namespace facecap::train {
@@ -292,14 +293,15 @@ ValueRuns ReachedRuns(const UtterancePlan& plan, const double* const* blocks) {
 namespace {
 
 // EvaluatePlan's work; with `factors` the Jacobian rows are written without the factor (T_v − z)
-// of the dominance columns (EvaluateJacobianFactors).
+// of the dominance columns (EvaluateJacobianFactors). Row k of block b is at jacobians[b] + k·stride;
+// with stride kClassBlockSize each block's rows are zeroed here, otherwise the caller zeroed them.
 void Evaluate(const UtterancePlan& plan, const double* const* blocks, double* values, double* const* jacobians,
-              bool factors) {
+              bool factors, std::int64_t stride = kClassBlockSize) {
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
   const auto count = static_cast<Eigen::Index>(plan.segments.size());
   const std::size_t block_count = plan.classes.size();
   if (!jacobians && plan.covered) return EvaluateRuns(plan, blocks, ReachedRuns(plan, blocks), values);
-  if (jacobians)
+  if (jacobians && stride == kClassBlockSize)
     for (std::size_t b = 0; b < block_count; ++b)
       if (jacobians[b]) std::fill_n(jacobians[b], times * kClassBlockSize, 0.0);
   const std::vector<std::vector<int>> reach = plan.ordered ? Reach(plan, blocks) : std::vector<std::vector<int>>{};
@@ -345,7 +347,7 @@ void Evaluate(const UtterancePlan& plan, const double* const* blocks, double* va
     for (Eigen::Index j = 0; j < n; ++j) {
       if (w[j] < 1e-300) continue;  // underflowed: no influence on value or derivatives
       const int b = plan.segment_block[static_cast<std::size_t>(candidates[static_cast<std::size_t>(j)])];
-      double* row = jacobians[b] ? jacobians[b] + k * kClassBlockSize : nullptr;
+      double* row = jacobians[b] ? jacobians[b] + k * stride : nullptr;
       if (!row) continue;
       const double g = w[j] / denominator;
       const double dl = factors ? g : g * (target[j] - z);
@@ -367,6 +369,16 @@ void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double
 void EvaluateJacobianFactors(const UtterancePlan& plan, const double* const* blocks, double* values,
                              double* const* factors) {
   Evaluate(plan, blocks, values, factors, true);
+}
+
+void EvaluatePlanJacobianMatrix(const UtterancePlan& plan, const double* const* blocks, double* values, double* jacobian,
+                                std::int64_t stride) {
+  const std::size_t block_count = plan.classes.size();
+  FACECAP_CHECK(stride >= kClassBlockSize * static_cast<std::int64_t>(block_count));
+  std::fill_n(jacobian, static_cast<std::int64_t>(plan.rows.size()) * stride, 0.0);
+  std::vector<double*> columns(block_count);
+  for (std::size_t b = 0; b < block_count; ++b) columns[b] = jacobian + kClassBlockSize * static_cast<std::int64_t>(b);
+  Evaluate(plan, blocks, values, columns.data(), false, stride);
 }
 
 CohenMassaroUtteranceCost::CohenMassaroUtteranceCost(const UtterancePlan* plan, const double* values)

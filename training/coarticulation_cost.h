@@ -75,6 +75,12 @@ void EvaluatePlan(const UtterancePlan& plan, const double* const* blocks, double
 void EvaluateJacobianFactors(const UtterancePlan& plan, const double* const* blocks, double* values,
                              double* const* factors);
 
+// EvaluatePlan's values and Jacobian, the Jacobian as one row-major matrix of plan.rows.size() rows:
+// block b's row k at jacobian[k·stride + 5b .. + 5). stride ≥ 5 × plan.classes.size(); the whole
+// matrix (stride columns, padding included) is zeroed first.
+void EvaluatePlanJacobianMatrix(const UtterancePlan& plan, const double* const* blocks, double* values, double* jacobian,
+                                std::int64_t stride);
+
 // Values-only evaluation in two steps, so that a caller evaluating many components can schedule
 // the biggest first (synthesis): per segment the contiguous run of plan times at which its
 // dominance can matter (the pruning above), then the values. For a covered plan, EvaluatePlan

@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/options.h"
+#include "training/coarticulation_compressed.h"
 #include "training/coarticulation_varpro.h"
 
 namespace facecap::train {
@@ -361,10 +362,24 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
   ceres::Problem::Options problem_options;
   problem_options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
-  for (const FitData& d : train) {
+  // Ceres' Levenberg–Marquardt gets every utterance as one compressed residual block (the same
+  // iteration at a fraction of Ceres' work, training/coarticulation_compressed.h); the other
+  // methods, and this one on request, one block per utterance.
+  const bool compressed = options.method == FitOptions::Method::kLevenbergMarquardt && !options.per_utterance_blocks;
+  if (compressed) {
+    std::vector<int> live;
+    for (const FitData& d : train) live.insert(live.end(), d.plan->classes.begin(), d.plan->classes.end());
+    std::sort(live.begin(), live.end());
+    live.erase(std::unique(live.begin(), live.end()), live.end());
     std::vector<double*> pointers;
-    for (int v : d.plan->classes) pointers.push_back(blocks[static_cast<std::size_t>(v)].data());
-    problem.AddResidualBlock(new CohenMassaroUtteranceCost(d.plan, d.values.data()), nullptr, pointers);
+    for (int v : live) pointers.push_back(blocks[static_cast<std::size_t>(v)].data());
+    problem.AddResidualBlock(new CompressedUtterancesCost(train, std::move(live)), nullptr, pointers);
+  } else {
+    for (const FitData& d : train) {
+      std::vector<double*> pointers;
+      for (int v : d.plan->classes) pointers.push_back(blocks[static_cast<std::size_t>(v)].data());
+      problem.AddResidualBlock(new CohenMassaroUtteranceCost(d.plan, d.values.data()), nullptr, pointers);
+    }
   }
   std::vector<const PriorCost*> priors;
   const double min_log_rate = MinimumLogRate(options.max_reach_s);

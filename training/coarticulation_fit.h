@@ -55,6 +55,10 @@ struct FitOptions {
   // (docs/model.md, "Reach"): 1 s cost 3 % held-out error in every emotion. 0 = unbounded.
   double max_reach_s = 4.0;
   int threads = 1;                 // Ceres threads for this one problem (Ceres LM only)
+  // Ceres LM only: one residual block per utterance instead of all of them as one compressed
+  // block (training/coarticulation_compressed.h). The same iteration at about twice the CPU;
+  // kept to measure against (bench_training) and to check the compressed block (the tests).
+  bool per_utterance_blocks = false;
   // Throws OptionsError naming the field: max_iterations >= 1, patience >= 1, initial_rate > 0
   // inside the reach bound and below core::kMaxDominanceRate, initial_alpha in [kMinDominanceAlpha, kMaxDominanceAlpha],
   // prior_weight >= 0, function_tolerance > 0, max_reach_s >= 0, threads >= 1.

@@ -1,6 +1,7 @@
 
 # Cost, fit, PCA and model files
 facecap_add_test(coarticulation_fit_test SOURCES coarticulation_fit_test.cpp DEPS facecap_training LABEL training)
+facecap_add_test(coarticulation_compressed_test SOURCES coarticulation_compressed_test.cpp DEPS facecap_training LABEL training)
 facecap_add_test(values_kernel_test SOURCES values_kernel_test.cpp DEPS facecap_training LABEL training)
 facecap_add_test(dominance_reach_test SOURCES dominance_reach_test.cpp DEPS facecap_training LABEL training)
 facecap_add_test(synthesis_reach_test SOURCES synthesis_reach_test.cpp DEPS facecap_training LABEL training)
