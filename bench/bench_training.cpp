@@ -3,7 +3,8 @@
 // corpus size (one emotion with 20, 40 and 80 sentences: 1×, 2×, 4×); synthesis at ≥ 10 000×
 // real time with the paper-scale neutral model; the paper's classic quasi-Newton fit on the same
 // objective beside facecap's Levenberg–Marquardt (its own loop with the targets eliminated, the
-// same through Ceres, and variable projection). Sessions are simulated and prepared once per run (not timed).
+// same through Ceres with the compressed residual block and with one block per utterance, and
+// variable projection). Sessions are simulated and prepared once per run (not timed).
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>

@@ -456,8 +456,10 @@ ComponentFit FitComponent(const std::vector<FitData>& train, const std::vector<F
     ceres::Solver::Options solver;
     solver.minimizer_type = ceres::TRUST_REGION;
     solver.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    // Each utterance touches only its own classes' blocks, so the normal equations are assembled
-    // block-sparse (about a third of the dense work for typical sentences).
+    // With one block per utterance each touches only its own classes' blocks, so the normal
+    // equations are assembled block-sparse (about a third of the dense work for typical
+    // sentences). The compressed block is one small dense row block; Ceres' JᵀJ of it is about
+    // 2 % of a fit, so the solver type no longer matters much.
     solver.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
     solver.max_num_iterations = options.max_iterations;
     solver.function_tolerance = options.function_tolerance;

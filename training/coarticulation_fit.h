@@ -25,9 +25,10 @@ struct FitOptions {
   // targets eliminated from each step's linear solve and one evaluation per iteration
   // (training/coarticulation_varpro.h; docs/model.md §5 measures all four).
   enum class Method { kLevenbergMarquardt, kQuasiNewton, kVariableProjection, kLevenbergMarquardtSchur };
-  // The default is Ceres' Levenberg–Marquardt: the design fits with Ceres. The Schur loop takes
-  // the same steps at a third of the CPU with held-out error equal or better in six of seven
-  // paper-scale emotions (docs/model.md §5); it is an option, measured, not the default.
+  // The default is Ceres' Levenberg–Marquardt: the design fits with Ceres. With the utterances
+  // as one compressed residual block (per_utterance_blocks below) it is 2.2–2.5× faster than
+  // quasi-Newton in CPU at paper scale (docs/model.md §5). The Schur loop takes the same steps in
+  // facecap's own loop; it is an option, measured, not the default.
   Method method = Method::kLevenbergMarquardt;
   int max_iterations = 40;         // solver iterations (successful or not)
   // Successful iterations without a held-out improvement before stopping. The held-out error of
