@@ -70,8 +70,10 @@ TEST(OptionTables, EveryFieldOfTheOptionsStructsHasARow) {
   const auto& train_table = train::TrainOptionTable();
   EXPECT_EQ(FieldCount<train::TrainOptions>(), RowsUnder(train_table, "") + 2);
   EXPECT_EQ(FieldCount<train::PcaOptions>(), RowsUnder(train_table, "pca"));
-  // FitOptions::threads: each fit is single-threaded so a model does not depend on the thread count.
-  EXPECT_EQ(FieldCount<train::FitOptions>(), RowsUnder(train_table, "fit") + 1);
+  // FitOptions::threads: each fit is single-threaded so a model does not depend on the thread
+  // count; FitOptions::per_utterance_blocks: Ceres' residual layout before the compressed block,
+  // kept for bench_training's comparison, not a choice a user makes (the same iteration).
+  EXPECT_EQ(FieldCount<train::FitOptions>(), RowsUnder(train_table, "fit") + 2);
 }
 
 template <typename Options>
