@@ -23,6 +23,7 @@ set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FacecapHelpers)
+include(FacecapBuildSpeed)
 
 if(FACECAP_SANITIZE)
   add_compile_options(-fsanitize=${FACECAP_SANITIZE} -fno-omit-frame-pointer)
