@@ -87,6 +87,12 @@ function(_facecap_test_compile_setup target family)
   endif()
   # CMake adds -Winvalid-pch: GCC says so when a file's flags do not fit the header.
   if(FACECAP_USE_PCH)
+    # With the header precompiled, GCC 12 inlines std::string's operator+ differently and then
+    # reports -Wstringop-overflow inside libstdc++ for plain `"literal" + str` (the false positive
+    # family of GCC bug 105329, see FACECAP_WARNINGS); GCC 13 no longer does.
+    if(CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      target_compile_options(${target} PRIVATE -Wno-stringop-overflow)
+    endif()
     if(NOT target STREQUAL "facecap_test_pch_${family}")
       _facecap_test_pch_owner(${family})
       target_precompile_headers(${target} REUSE_FROM facecap_test_pch_${family})
