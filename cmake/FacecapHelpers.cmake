@@ -87,11 +87,12 @@ function(_facecap_test_compile_setup target family)
   endif()
   # CMake adds -Winvalid-pch: GCC says so when a file's flags do not fit the header.
   if(FACECAP_USE_PCH)
-    # With the header precompiled, GCC 12 inlines std::string's operator+ differently and then
-    # reports -Wstringop-overflow inside libstdc++ for plain `"literal" + str` (the false positive
-    # family of GCC bug 105329, see FACECAP_WARNINGS); GCC 13 no longer does.
-    if(CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
-      target_compile_options(${target} PRIVATE -Wno-stringop-overflow)
+    # With the header precompiled, GCC 12 reports inside libstdc++ (char_traits.h, under
+    # std::string's operator+) the -Wstringop-overflow and -Warray-bounds false positives it keeps
+    # quiet without it: the family of GCC bug 105329 that FACECAP_WARNINGS already turns off as
+    # -Wrestrict. Test files only, GCC 12 only.
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+      target_compile_options(${target} PRIVATE -Wno-stringop-overflow -Wno-array-bounds)
     endif()
     if(NOT target STREQUAL "facecap_test_pch_${family}")
       _facecap_test_pch_owner(${family})
