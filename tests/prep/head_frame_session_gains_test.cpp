@@ -41,17 +41,7 @@ const prep::TakeReport& Find(const prep::PrepReport& report, const std::string& 
   throw Error("no take " + id + " in the report");
 }
 
-class SessionSlideGains : public ::testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new TempDir();
-    SimulateSlideSession(dir_->path() / "session", Seed());
-  }
-  static void TearDownTestSuite() { delete dir_; }
-  static fs::path Session() { return dir_->path() / "session"; }
-  static TempDir* dir_;
-};
-TempDir* SessionSlideGains::dir_ = nullptr;
+class SessionSlideGains : public SlideSessionSuite {};
 
 TEST_F(SessionSlideGains, PrepPosesTheSlidingTakesWithThePooledGainsAndAloneATakeGetsTheSameResult) {
   // What RunPrep should do, done by hand: every take's own fit, pooled; then each sliding take again.
@@ -87,7 +77,9 @@ TEST_F(SessionSlideGains, PrepPosesTheSlidingTakesWithThePooledGainsAndAloneATak
     ASSERT_TRUE(take.ok) << take.error;
     const bool sliding = own_residual.count(take.id) > 0;
     EXPECT_EQ(take.stages.at("head")["session_slide_gains"].get<bool>(), sliding);
-    if (sliding) EXPECT_NEAR(take.head_residual_mm, expected_residual.at(take.id), 1e-9);
+    if (sliding) {
+      EXPECT_NEAR(take.head_residual_mm, expected_residual.at(take.id), 1e-9);
+    }
     // One head-frame entry per run: the first pass's is replaced, and the take's own fit stays in it.
     const auto entries = HeadEntries(Session(), take.id);
     ASSERT_EQ(entries.size(), 1u);

@@ -39,18 +39,10 @@ struct SplitErrors {
   HeadPoseErrors part[2];
 };
 
-class HeadFrameSlide : public ::testing::Test {
+class HeadFrameSlide : public SlideSessionSuite {
  protected:
-  static void SetUpTestSuite() {
-    dir_ = new TempDir();
-    SimulateSlideSession(dir_->path() / "session", Seed());
-  }
-  static void TearDownTestSuite() { delete dir_; }
-  static fs::path Session() { return dir_->path() / "session"; }
   static std::vector<std::string> TakeIds() { return SortedTakeIds(Session()); }
-  static TempDir* dir_;
 };
-TempDir* HeadFrameSlide::dir_ = nullptr;
 
 // The take with the true skin slide taken out of its reference markers: what a fit on references
 // that stayed rigid would see (same noise, same gaps).

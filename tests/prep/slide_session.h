@@ -9,8 +9,11 @@
 #include <string>
 #include <vector>
 
+#include <gtest/gtest.h>
+
 #include "prep/pipeline.h"
 #include "tests/sim/sim_test_support.h"
+#include "tests/test_support.h"
 
 namespace facecap::test {
 
@@ -37,5 +40,20 @@ inline std::vector<std::string> SortedTakeIds(const std::filesystem::path& sessi
   std::sort(ids.begin(), ids.end());
   return ids;
 }
+
+// A test suite over one such session at the run's seed (FACECAP_TEST_SEED), simulated once.
+class SlideSessionSuite : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    SimulateSlideSession(dir_->path() / "session", Seed());
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    dir_ = nullptr;
+  }
+  static std::filesystem::path Session() { return dir_->path() / "session"; }
+  static inline TempDir* dir_ = nullptr;
+};
 
 }  // namespace facecap::test
