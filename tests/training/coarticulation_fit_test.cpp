@@ -117,31 +117,11 @@ TEST(CohenMassaroCost, ValuesMatchTheCoreEvaluatorWithinThePruningTolerance) {
   }
 }
 
-struct Synthetic {
-  std::vector<train::UtterancePlan> plans;
-  std::vector<train::FitData> train, heldout;
-  core::CohenMassaroParameters truth;
-};
+using Synthetic = SyntheticUtterances;
 
 // Utterances generated from known parameters plus Gaussian noise of `sigma`.
 Synthetic MakeSynthetic(std::mt19937_64& rng, int train_count, int heldout_count, double sigma) {
-  Synthetic s;
-  s.truth = TruthParameters(rng);
-  std::normal_distribution<double> noise(0.0, sigma);
-  const int total = train_count + heldout_count;
-  s.plans.reserve(static_cast<std::size_t>(total));
-  for (int u = 0; u < total; ++u) {
-    const auto segments = RandomSegments(rng, 20);
-    s.plans.push_back(train::UtterancePlan::Make(segments, Rows(segments, 60.0), 60.0));
-  }
-  for (int u = 0; u < total; ++u) {
-    const auto& plan = s.plans[static_cast<std::size_t>(u)];
-    const Eigen::VectorXd z = core::EvaluateCohenMassaro(s.truth, plan.segments, plan.times_s);
-    train::FitData d{&plan, {}};
-    for (Eigen::Index k = 0; k < z.size(); ++k) d.values.push_back(z[k] + noise(rng));
-    (u < train_count ? s.train : s.heldout).push_back(std::move(d));
-  }
-  return s;
+  return MakeSyntheticUtterances(rng, train_count, heldout_count, sigma);
 }
 
 TEST(CohenMassaroFit, RecoversKnownParametersToTheNoiseFloor) {

@@ -8,6 +8,7 @@
 
 #include "core/articulation/cohen_massaro.h"
 #include "training/coarticulation_cost.h"
+#include "training/coarticulation_fit.h"
 
 namespace facecap::test {
 
@@ -83,6 +84,41 @@ inline train::ValueRuns EdgeRuns(std::mt19937_64& rng, std::size_t segments, std
     runs.total += length;
   }
   return runs;
+}
+
+// Utterances of 20 random segments each, generated from `truth` at 60 fps plus Gaussian noise of
+// `sigma`: the first `train_count` for training, the next `heldout_count` held out.
+struct SyntheticUtterances {
+  std::vector<train::UtterancePlan> plans;
+  std::vector<train::FitData> train, heldout;
+  core::CohenMassaroParameters truth;
+};
+
+inline SyntheticUtterances MakeSyntheticUtterances(std::mt19937_64& rng, const core::CohenMassaroParameters& truth,
+                                                   int train_count, int heldout_count, double sigma) {
+  SyntheticUtterances s;
+  s.truth = truth;
+  std::normal_distribution<double> noise(0.0, sigma);
+  const int total = train_count + heldout_count;
+  s.plans.reserve(static_cast<std::size_t>(total));
+  for (int u = 0; u < total; ++u) {
+    const auto segments = RandomSegments(rng, 20);
+    s.plans.push_back(train::UtterancePlan::Make(segments, Rows(segments, 60.0), 60.0));
+  }
+  for (int u = 0; u < total; ++u) {
+    const auto& plan = s.plans[static_cast<std::size_t>(u)];
+    const Eigen::VectorXd z = core::EvaluateCohenMassaro(s.truth, plan.segments, plan.times_s);
+    train::FitData d{&plan, {}};
+    for (Eigen::Index k = 0; k < z.size(); ++k) d.values.push_back(z[k] + noise(rng));
+    (u < train_count ? s.train : s.heldout).push_back(std::move(d));
+  }
+  return s;
+}
+
+// The same from a truth drawn by TruthParameters.
+inline SyntheticUtterances MakeSyntheticUtterances(std::mt19937_64& rng, int train_count, int heldout_count, double sigma) {
+  const core::CohenMassaroParameters truth = TruthParameters(rng);
+  return MakeSyntheticUtterances(rng, truth, train_count, heldout_count, sigma);
 }
 
 }  // namespace facecap::test

@@ -36,41 +36,22 @@ TEST(DominanceReach, MinimumLogRateBoundsTheReachForEveryAlpha) {
   EXPECT_NEAR(std::exp(train::MinimumLogRate(1.0)), train::kSynthesisLogWeight, 1e-12);
 }
 
-struct Synthetic {
-  std::vector<train::UtterancePlan> plans;
-  std::vector<train::FitData> train, heldout;
-  core::CohenMassaroParameters truth;
-};
+using Synthetic = SyntheticUtterances;
 
 // Noisy utterances from a truth whose class 3 is (with `flat`) nearly flat (its log-dominance falls by 12 only
 // after 58 s before the centre and 22 s after it), as the unbounded paper-scale fits produced.
 // Without `flat`, every class of the truth is within a 1 s reach (rates 20–60 s^−α).
 enum class Class3 { kLikeTheOthers, kFlat, kInstant };
 Synthetic MakeData(std::mt19937_64& rng, double sigma, Class3 class3) {
-  Synthetic s;
-  s.truth = TruthParameters(rng);
-  if (class3 == Class3::kFlat) s.truth.dominance[3] = {0.05, 1.6, 2.6, 0.5};
+  core::CohenMassaroParameters truth = TruthParameters(rng);
+  if (class3 == Class3::kFlat) truth.dominance[3] = {0.05, 1.6, 2.6, 0.5};
   // A class that only the frames within 1 ms of its centre see (θ = 10¹⁴ at α = 4), and strongly:
   // the fit wants its rates beyond any bound.
   if (class3 == Class3::kInstant) {
-    s.truth.dominance[3] = {50.0, 1e14, 1e14, 4.0};
-    s.truth.target[3] = 200.0;
+    truth.dominance[3] = {50.0, 1e14, 1e14, 4.0};
+    truth.target[3] = 200.0;
   }
-  std::normal_distribution<double> noise(0.0, sigma);
-  const int train_count = 24, total = 32;
-  s.plans.reserve(total);
-  for (int u = 0; u < total; ++u) {
-    const auto segments = RandomSegments(rng, 20);
-    s.plans.push_back(train::UtterancePlan::Make(segments, Rows(segments, 60.0), 60.0));
-  }
-  for (int u = 0; u < total; ++u) {
-    const auto& plan = s.plans[static_cast<std::size_t>(u)];
-    const Eigen::VectorXd z = core::EvaluateCohenMassaro(s.truth, plan.segments, plan.times_s);
-    train::FitData d{&plan, {}};
-    for (Eigen::Index k = 0; k < z.size(); ++k) d.values.push_back(z[k] + noise(rng));
-    (u < train_count ? s.train : s.heldout).push_back(std::move(d));
-  }
-  return s;
+  return MakeSyntheticUtterances(rng, truth, /*train_count=*/24, /*heldout_count=*/8, sigma);
 }
 
 double WorstReach(const core::CohenMassaroParameters& p) {
