@@ -117,6 +117,10 @@ void BM_SynthLabelsEndToEnd(benchmark::State& state) {
   double read_cpu_s = 0, write_cpu_s = 0, total_cpu_s = 0, fap_cpu_s = 0, c3d_cpu_s = 0;
   double synth_faults = 0, write_faults = 0;
   for (auto _ : state) {
+    // `facecap synth` writes new files (it replaces one only when told to): the previous
+    // iteration's outputs go first, untimed, so the write is not a rename over a 100 MB file
+    // (on ext4 that flushes the new file and frees the old one's blocks: 20-30 ms per file).
+    for (const char* name : {"out.fap", "out.c3d", "alone.fap", "alone.c3d"}) fs::remove(WorkDir() / name);
     const auto start = Clock::now();
     const double total_cpu_start = ProcessCpuSeconds();
     facecap::train::SynthesisRequest request;

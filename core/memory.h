@@ -7,16 +7,20 @@
 // then faults it in with one call (MADV_POPULATE_WRITE: the unaligned ends that stay in small
 // pages no longer fault one by one). Best effort: it changes nothing but speed, does nothing
 // below 4 MiB, and is ignored where THP is off or the kernel is older than 5.14.
+//
+// Faulting a huge page in means the kernel zeroes it (about 6 ms for 65 MB here, a tenth of an
+// hour's synthesis kernel when done on one core): with threads > 1 the range is populated in
+// 2 MiB-aligned parts on the shared pool.
 #include <cstddef>
 
 namespace facecap::core {
 
-void AdviseHugePages(void* data, std::size_t bytes);
+void AdviseHugePages(void* data, std::size_t bytes, int threads = 1);
 
 // The same over an Eigen matrix's storage (call between allocation and first touch).
 template <typename Matrix>
-void AdviseHugePagesFor(Matrix& matrix) {
-  AdviseHugePages(matrix.data(), static_cast<std::size_t>(matrix.size()) * sizeof(typename Matrix::Scalar));
+void AdviseHugePagesFor(Matrix& matrix, int threads = 1) {
+  AdviseHugePages(matrix.data(), static_cast<std::size_t>(matrix.size()) * sizeof(typename Matrix::Scalar), threads);
 }
 
 }  // namespace facecap::core

@@ -70,8 +70,10 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   const auto start = std::chrono::steady_clock::now();
   const double cpu_start = ProcessCpuSeconds();
   const auto times = static_cast<Eigen::Index>(plan.rows.size());
-  Eigen::MatrixXd scores(times, model.pca.count());
-  core::AdviseHugePagesFor(scores);
+  const int count = model.pca.count();
+  const int threads = ThreadsFor(times * count, count);
+  Eigen::MatrixXd scores(times, count);
+  core::AdviseHugePagesFor(scores, threads);
   if (plan.segments.empty()) {
     scores.setZero();  // nothing seen: the PCA mean
     return scores;
@@ -79,14 +81,12 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   // Every element is written below (each time lies in some segment's run): no zero-fill first.
   // Components are independent: long utterances spread them over the cores (each column is
   // written by one thread, so the result does not depend on the thread count).
-  const int count = model.pca.count();
   std::vector<std::vector<Block>> blocks(static_cast<std::size_t>(count));
   std::vector<std::vector<const double*>> pointers(static_cast<std::size_t>(count));
   for (int k = 0; k < count; ++k) {
     blocks[static_cast<std::size_t>(k)] = BlocksOf(model.components[static_cast<std::size_t>(k)]);
     for (int v : plan.classes) pointers[static_cast<std::size_t>(k)].push_back(blocks[static_cast<std::size_t>(k)][static_cast<std::size_t>(v)].data());
   }
-  const int threads = ThreadsFor(times * count, count);
   std::vector<int> order(static_cast<std::size_t>(count));
   for (int k = 0; k < count; ++k) order[static_cast<std::size_t>(k)] = k;
   if (!plan.covered) {  // unordered segments: no pruning, every component costs the same
@@ -111,7 +111,7 @@ Eigen::MatrixXd EvaluateComponents(const Model& model, const UtterancePlan& plan
   std::unique_ptr<std::int64_t[]> run_storage;
   if (by_range) {
     run_storage.reset(new std::int64_t[2 * n * static_cast<std::size_t>(count)]);
-    core::AdviseHugePages(run_storage.get(), 2 * n * static_cast<std::size_t>(count) * sizeof(std::int64_t));
+    core::AdviseHugePages(run_storage.get(), 2 * n * static_cast<std::size_t>(count) * sizeof(std::int64_t), threads);
   }
   std::vector<ValueRuns> runs(static_cast<std::size_t>(count));
   std::vector<RunView> views(static_cast<std::size_t>(count));
@@ -188,7 +188,7 @@ Eigen::MatrixXd ReconstructFaps(const Pca& pca, const Eigen::MatrixXd& scores) {
   const int threads = ThreadsFor(scores.rows() * scores.cols(), 8);
   if (threads == 1) return pca.Reconstruct(scores);
   Eigen::MatrixXd faps(scores.rows(), pca.mean.size());
-  core::AdviseHugePagesFor(faps);
+  core::AdviseHugePagesFor(faps, threads);
   constexpr Eigen::Index kRows = 256;  // 256 × 38 doubles: 78 KB
   const Eigen::Index blocks = (scores.rows() + kRows - 1) / kRows;
   std::vector<int> parts(static_cast<std::size_t>(threads));

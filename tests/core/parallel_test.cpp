@@ -1,6 +1,10 @@
 // The shared worker pool: every index runs once, work really runs concurrently, the first
-// exception comes back and stops what has not started, and nested or concurrent calls finish.
+// exception comes back and stops what has not started, and nested or concurrent calls finish;
+// the huge-page populate that runs on the pool faults in every page and keeps the contents.
 #include "core/parallel.h"
+
+#include <sys/mman.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
@@ -11,6 +15,8 @@
 #include <vector>
 
 #include <gtest/gtest.h>
+
+#include "core/memory.h"
 
 namespace facecap::test {
 namespace {
@@ -88,6 +94,48 @@ TEST(ParallelFor, NestedAndConcurrentCallsFinish) {
   other.join();
   EXPECT_EQ(a.load(), 4999L * 5000 / 2);
   EXPECT_EQ(b.load(), 4999L * 5000 / 2);
+}
+
+// Pages of [data, data + bytes) that are resident.
+std::size_t ResidentPages(const char* data, std::size_t bytes) {
+  const auto page = static_cast<std::uintptr_t>(::sysconf(_SC_PAGESIZE));
+  const auto begin = reinterpret_cast<std::uintptr_t>(data) / page * page;
+  const auto end = (reinterpret_cast<std::uintptr_t>(data) + bytes + page - 1) / page * page;
+  std::vector<unsigned char> resident((end - begin) / page);
+  if (::mincore(reinterpret_cast<void*>(begin), end - begin, resident.data()) != 0) return 0;
+  std::size_t count = 0;
+  for (const unsigned char r : resident) count += r & 1u;
+  return count;
+}
+
+TEST(AdviseHugePages, PopulatesEveryPageInPartsAndKeepsTheContents) {
+  const auto page = static_cast<std::size_t>(::sysconf(_SC_PAGESIZE));
+  // An odd size at an odd offset: the parts' cuts and the unaligned ends are both exercised.
+  constexpr std::size_t kBytes = (std::size_t{37} << 20) + 4321, kOffset = 123;
+  for (const int threads : {1, 2, 3, 8}) {
+    // Fresh anonymous memory, untouched: nothing is resident until it is populated.
+    void* mapping = ::mmap(nullptr, kBytes + kOffset, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    ASSERT_NE(mapping, MAP_FAILED);
+    char* data = static_cast<char*>(mapping) + kOffset;
+    ASSERT_EQ(ResidentPages(data, kBytes), 0u);
+    core::AdviseHugePages(data, kBytes, threads);
+    const std::size_t resident = ResidentPages(data, kBytes);
+    if (threads == 1 && resident == 0) {
+      ::munmap(mapping, kBytes + kOffset);
+      GTEST_SKIP() << "this kernel does not populate (MADV_POPULATE_WRITE needs Linux 5.14)";
+    }
+    // Every whole page of the range is in (the first page holds the offset, so the range
+    // starts one page in; the last partial page is outside the populated range).
+    const std::size_t whole = (kBytes - (page - kOffset)) / page;
+    EXPECT_GE(resident, whole) << threads << " threads";
+    // Populating writes nothing a program can see: a pattern written before survives.
+    for (std::size_t i = 0; i < kBytes; i += 4093) data[i] = static_cast<char>(i % 251);
+    core::AdviseHugePages(data, kBytes, threads);
+    std::size_t wrong = 0;
+    for (std::size_t i = 0; i < kBytes; i += 4093) wrong += data[i] != static_cast<char>(i % 251);
+    EXPECT_EQ(wrong, 0u) << threads << " threads";
+    ::munmap(mapping, kBytes + kOffset);
+  }
 }
 
 }  // namespace
