@@ -171,7 +171,10 @@ Measured Measure(const fs::path& session, bool everything) {
         const Eigen::Vector3d mean = head.values.middleCols<3>(1 + 3 * m).colwise().mean().transpose();
         truth_model.markers.push_back({context.layout.markers[static_cast<std::size_t>(m)].name, mean, head.values.rows(), 1});
       }
-      EXPECT_GT(prep::RunHeadFrame(with_session, context, refits, &anchors).session_anchors, 0) << id;
+      const auto anchored = prep::RunHeadFrame(with_session, context, refits, &anchors);
+      if (anchored.sliding_frames > 0) {  // a take with nothing to refit uses no anchors
+        EXPECT_GT(anchored.session_anchors, 0) << id;
+      }
       prep::RunHeadFrame(with_truth, context, refits, &truth_model);
       Accumulate(with_session, context, slide, pose, head, out.refits_session_anchors);
       Accumulate(with_truth, context, slide, pose, head, out.refits_true_anchors);

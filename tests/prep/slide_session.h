@@ -5,6 +5,7 @@
 // frame is what is measured (tracker artefacts: marker_artefacts_test).
 #include <algorithm>
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -17,9 +18,16 @@
 
 namespace facecap::test {
 
+// FACECAP_SLIDE_SESSION_SENTENCES (default 3) records more sentences per emotion: ctest keeps
+// the session small, the figures in docs/head-frame.md say what a larger pool of takes gives.
+inline int SlideSessionSentences() {
+  const char* env = std::getenv("FACECAP_SLIDE_SESSION_SENTENCES");
+  return env && *env ? std::clamp(std::atoi(env), 1, 75) : 3;
+}
+
 inline void SimulateSlideSession(const std::filesystem::path& out, std::uint64_t seed) {
-  sim::SimulationOptions options =
-      SmallSession(out, 3, {core::Emotion::kNeutral, core::Emotion::kSurprised, core::Emotion::kAngry}, seed);
+  sim::SimulationOptions options = SmallSession(
+      out, SlideSessionSentences(), {core::Emotion::kNeutral, core::Emotion::kSurprised, core::Emotion::kAngry}, seed);
   options.actor_model = sim::ActorModel::kRealistic;
   options.audio_rate_hz = 16000;  // the audio is not what these tests look at
   options.artefacts.enabled = false;
