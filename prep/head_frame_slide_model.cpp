@@ -76,19 +76,8 @@ SlideModelReport FitSlideModel(const SlideModelInput& input, const SlideModelOpt
       if (!(*input.accepted)(f, i)) track.row(f).setConstant(kNaN);
     tracks.push_back(std::move(track));
   }
-  for (const std::string& name : input.anchors) {
-    Eigen::MatrixXd track = Track(lab, lab.FindMarker(name), pose);
-    if (track.col(0).array().isFinite().count() < kMinAnchorSamples) continue;
-    report.anchors.push_back(name);
-    tracks.push_back(std::move(track));
-  }
-  const int anchors = static_cast<int>(report.anchors.size());
-  // Two anchors at least: one nose tip does not separate a tangential slide from a nod robustly.
-  if (anchors < 2) return report;
-  const int points = n + anchors;
-
   // Drivers: the facial markers nearest to each reference in the layout, within
-  // driver_max_distance_mm (anchors included: one that holds still contributes no displacement).
+  // driver_max_distance_mm.
   // Skin slides with the muscles under it; an ear has no facial marker that near, and fitting its
   // small jaw-driven slide from markers 6 cm away added more noise than it took out (measured).
   struct Driver {
@@ -113,6 +102,29 @@ SlideModelReport FitSlideModel(const SlideModelInput& input, const SlideModelOpt
       report.drivers[static_cast<std::size_t>(i)].push_back(marker.name);
     }
   }
+
+  // A reference's driver is no anchor: it moves with the skin under the reference, so its distance
+  // to that reference holds (which is how the refits' stillness test passes the brows), while an
+  // anchor is there to hold still relative to the skull. Taken as one, a brow that rises with the
+  // forehead pulled the pose into the slide and the gains below the skin's (realistic actor, seed
+  // 1: 1.60 x the rigid-reference bound with the brows among the anchors, 1.09 x without;
+  // docs/head-frame.md).
+  const auto drives = [&](const std::string& name) {
+    for (const auto& names : report.drivers)
+      if (std::find(names.begin(), names.end(), name) != names.end()) return true;
+    return false;
+  };
+  for (const std::string& name : input.anchors) {
+    if (drives(name)) continue;
+    Eigen::MatrixXd track = Track(lab, lab.FindMarker(name), pose);
+    if (track.col(0).array().isFinite().count() < kMinAnchorSamples) continue;
+    report.anchors.push_back(name);
+    tracks.push_back(std::move(track));
+  }
+  const int anchors = static_cast<int>(report.anchors.size());
+  // Two anchors at least: one nose tip does not separate a tangential slide from a nod robustly.
+  if (anchors < 2) return report;
+  const int points = n + anchors;
 
   // Parameters: per reference its gain (row-major 3 × kSlideFeatures), then per anchor its
   // head-frame position (started at its median under the incoming pose).

@@ -50,7 +50,7 @@ struct SlideModelInput {
   std::vector<int> reference_columns;              // take.lab column per reference, -1 when absent
   std::vector<Eigen::Vector3d> reference_neutral;  // head frame, mm
   const Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic>* accepted = nullptr;  // frames × references
-  std::vector<std::string> anchors;                // facial markers that hold still (prep/head_frame_slide.h)
+  std::vector<std::string> anchors;                // facial markers that hold still (prep/head_frame_slide.h); a reference's drivers among them are left out
   double coordinate_noise_mm = 0.0;                // σ of one marker coordinate (the take's own)
   Eigen::MatrixXd* pose = nullptr;                 // frames × 12 lab_from_head; NaN rows invalid (in/out)
   std::vector<double>* residual_mm = nullptr;      // per-frame RMS of the references about their model (out)
