@@ -330,26 +330,25 @@ void FindSwaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactS
         if (mean_relative(before, at).dot(mean_relative(at, after)) < 0) kept.push_back(at);
       }
       if (kept.empty()) continue;
-      // Between kept boundaries the labels alternate; the swapped segments are the minority (the
-      // labelling that exchanges fewer frames), and each must be short.
-      std::vector<std::pair<std::int64_t, std::int64_t>> segments[2];
-      std::int64_t exchanged[2] = {0, 0};
-      for (std::size_t k = 0; k <= kept.size(); ++k) {
-        const std::int64_t from = k == 0 ? 0 : kept[k - 1], to = k < kept.size() ? kept[k] : work.frames;
-        segments[k % 2].emplace_back(from, to);
-        exchanged[k % 2] += to - from;
-      }
-      const int parity = exchanged[1] <= exchanged[0] ? 1 : 0;
-      // The majority labelling's orientation of the pair: a segment to exchange must point the
-      // other way as a whole. Without this, two found swap ends with both starts missed (a closure
-      // too close to tell at the start) made the correctly labelled stretch between them look
-      // like a swap.
+      // Each stretch between kept boundaries is judged by its own orientation: it is exchanged
+      // when it is short and points the pair the other way from the take's long stretches (which
+      // a swap never is). Deciding by alternation instead (every other stretch) let one missed
+      // boundary flip the labelling of every stretch after it (realistic seed 1: 3 takes of 210
+      // kept lip swaps that way); judged on its own, a missed boundary leaves only its own stretch
+      // too long to exchange. The orientation also keeps two found swap ends with both starts
+      // missed (a closure too close to tell at the start) from making the correctly labelled
+      // stretch between them look like a swap.
+      std::vector<std::pair<std::int64_t, std::int64_t>> stretches;
+      for (std::size_t k = 0; k <= kept.size(); ++k)
+        stretches.emplace_back(k == 0 ? 0 : kept[k - 1], k < kept.size() ? kept[k] : work.frames);
       Eigen::Vector3d majority = Eigen::Vector3d::Zero();
-      for (const auto& [first, end] : segments[1 - parity]) majority += mean_relative(first, end);
-      for (const auto& [first, end] : segments[parity]) {
-        if (end - first > options.swap_max_frames || first == 0 || end == work.frames ||
-            mean_relative(first, end).dot(majority) >= 0) {
-          // too long to be sure, open at the take's start or end, or already pointing the take's way
+      for (const auto& [first, end] : stretches)
+        if (end - first > options.swap_max_frames) majority += mean_relative(first, end);
+      if (majority.isZero()) majority = mean_relative(0, work.frames);  // every stretch short: the take's mean
+      for (const auto& [first, end] : stretches) {
+        if (mean_relative(first, end).dot(majority) >= 0) continue;  // pointing the take's way
+        if (end - first > options.swap_max_frames || first == 0 || end == work.frames) {
+          // too long to be sure, or open at the take's start or end
           ++summary.unpaired_swap_boundaries;
           continue;
         }
@@ -367,6 +366,74 @@ void FindSwaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactS
         summary.found.push_back({"swap", first, end - first, {i, j}, gain});
         ++summary.swaps;
         summary.swap_frames += end - first;
+      }
+    }
+}
+
+// 2b. Swaps into a gap: while one marker of a pair is occluded the tracker can give its label to
+// the other for a few frames; marker i is then missing where marker j's column holds i's samples
+// (realistic actor: a lower-lip marker hidden by the opening mouth took the upper lip's label; the
+// gap fill then ran through those samples, 20–45 mm off for ~40 frames, in 5 of 210 takes of the
+// seed-1 session). FindSwaps needs both markers on both sides of a boundary, so it cannot see
+// these. A stretch where i is missing and j present is taken, extended either way through frames
+// where both are present while j's sample continues i's trajectory better than i's own does (the
+// swap went on after the partner reappeared), and exchanged back when i's own samples on both
+// sides predict its ends within the swap margin and j's column, where its own samples border the
+// stretch, jumps there by more than the margin.
+void FindSwapsIntoGaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactSummary& summary) {
+  const int markers = static_cast<int>(work.tracks.size());
+  const auto extrapolate = [](const Eigen::Vector3d& near, const Eigen::Vector3d& far) { return Eigen::Vector3d(2 * near - far); };
+  for (int j = 0; j < markers; ++j)
+    for (int i = 0; i < markers; ++i) {
+      if (i == j) continue;
+      const double margin = std::max(options.swap_margin_k * work.Scale(i), options.swap_min_gain_mm);
+      const auto both = [&](std::int64_t f) { return work.Present(i, f) && work.Present(j, f); };
+      for (std::int64_t first = 1; first < work.frames; ++first) {
+        if (!work.Present(j, first) || work.Present(i, first) || !work.Present(i, first - 1)) continue;
+        std::int64_t end = first;
+        while (end < work.frames && work.Present(j, end) && !work.Present(i, end)) ++end;
+        const std::int64_t resume = end;
+        // i's samples in the stretch [lo, hi) are j's column.
+        std::int64_t lo = first, hi = end;
+        while (lo >= 2 && both(lo - 1) && hi - lo < options.swap_max_frames) {
+          const Eigen::Vector3d predicted = hi - lo > 1 ? extrapolate(work.P(j, lo), work.P(j, lo + 1)) : work.P(j, lo);
+          if ((work.P(j, lo - 1) - predicted).norm() + margin >= (work.P(i, lo - 1) - predicted).norm()) break;
+          --lo;
+        }
+        while (hi + 2 < work.frames && both(hi) && hi - lo < options.swap_max_frames) {
+          const Eigen::Vector3d predicted = hi - lo > 1 ? extrapolate(work.P(j, hi - 1), work.P(j, hi - 2)) : work.P(j, hi - 1);
+          if ((work.P(j, hi) - predicted).norm() + margin >= (work.P(i, hi) - predicted).norm()) break;
+          ++hi;
+        }
+        first = std::max(first, resume);
+        if (hi - lo > options.swap_max_frames || lo < 2 || hi + 2 > work.frames) continue;
+        if (!work.Present(i, lo - 1) || !work.Present(i, lo - 2) || !work.Present(i, hi) || !work.Present(i, hi + 1)) continue;
+        // i's own samples either side reach the stretch's ends …
+        if ((work.P(j, lo) - extrapolate(work.P(i, lo - 1), work.P(i, lo - 2))).norm() > margin ||
+            (work.P(j, hi - 1) - extrapolate(work.P(i, hi), work.P(i, hi + 1))).norm() > margin)
+          continue;
+        // … and j's own samples, where they border it, do not.
+        if (work.Present(j, lo - 1) && work.Present(j, lo - 2) &&
+            (work.P(j, lo) - extrapolate(work.P(j, lo - 1), work.P(j, lo - 2))).norm() <= margin)
+          continue;
+        if (work.Present(j, hi) && work.Present(j, hi + 1) &&
+            (work.P(j, hi - 1) - extrapolate(work.P(j, hi), work.P(j, hi + 1))).norm() <= margin)
+          continue;
+        for (std::int64_t f = lo; f < hi; ++f) {
+          auto& ti = work.tracks[static_cast<std::size_t>(i)];
+          auto& tj = work.tracks[static_cast<std::size_t>(j)];
+          std::swap(ti.p[static_cast<std::size_t>(f)], tj.p[static_cast<std::size_t>(f)]);
+          std::swap(ti.present[static_cast<std::size_t>(f)], tj.present[static_cast<std::size_t>(f)]);
+          work.take.ExchangeSamples(f, i, j);
+          summary.changed_samples += (ti.present[static_cast<std::size_t>(f)] ? 1 : 0) + (tj.present[static_cast<std::size_t>(f)] ? 1 : 0);
+        }
+        // How far j's label jumped: from j's last own sample before the stretch.
+        std::int64_t before = lo - 1;
+        while (before >= 0 && !work.Present(j, before)) --before;
+        summary.found.push_back({"swap", lo, hi - lo, {i, j}, before >= 0 ? (work.P(i, lo) - work.P(j, before)).norm() : 0.0});
+        ++summary.swaps;
+        summary.swap_frames += hi - lo;
+        first = std::max(first, hi);
       }
     }
 }
@@ -456,7 +523,10 @@ MarkerArtefactSummary RepairMarkerArtefacts(core::Take& take, const MarkerArtefa
   summary.noise_scale_mm = work.take_scale;
   if (work.take_scale <= 0) return summary;  // too little data to know what is far
   if (options.repair_jumps) FindJumps(work, options, summary);
-  if (options.repair_swaps) FindSwaps(work, options, summary);
+  if (options.repair_swaps) {
+    FindSwaps(work, options, summary);
+    FindSwapsIntoGaps(work, options, summary);
+  }
   if (options.remove_spikes) FindSpikes(work, options, summary);
   return summary;
 }

@@ -11,9 +11,11 @@
 //      a frame into a gap would also lose the head pose there;
 //   2. label swaps: a boundary where exchanging the labels of two markers from that frame on
 //      makes BOTH trajectories closer to their constant-velocity predictions (forwards and
-//      backwards) by a clear margin, and turns the pair's relative vector round; between such
-//      boundaries the labels alternate, the swapped segments are the shorter parity, and those of
-//      ≤ swap_max_frames inside the take are exchanged back;
+//      backwards) by a clear margin, and turns the pair's relative vector round; each stretch
+//      between such boundaries that points the pair the other way from the take's long stretches
+//      and lasts ≤ swap_max_frames inside the take is exchanged back; and a swap into a gap: an
+//      island of samples inside one marker's gap, lined up exactly with a gap of another marker
+//      whose trajectory either side predicts it within the margin, goes back to that marker;
 //   3. spikes: a sample or a run of ≤ spike_max_frames samples of one marker far from the
 //      prediction of its neighbours on both sides (which themselves fit it well); those samples
 //      become gaps (never invented: the gap filler fills them and its record shows it).
@@ -53,7 +55,8 @@ struct FoundArtefact {
   std::int64_t first_frame = 0;    // 0-based row
   std::int64_t frames = 0;
   std::vector<int> markers;        // columns of the take (jump: empty = every marker)
-  double magnitude_mm = 0.0;       // jump: RMS displacement; swap: the smaller gain; spike: largest offset
+  double magnitude_mm = 0.0;       // jump: RMS displacement; swap: the smaller gain (into a gap: how far
+                                   // the label jumped); spike: largest offset
 };
 
 struct MarkerArtefactSummary {

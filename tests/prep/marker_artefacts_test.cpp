@@ -117,6 +117,7 @@ TempDir* MarkerArtefacts::dir_ = nullptr;
 TEST_F(MarkerArtefacts, SwapsSpikesAndJumpsAreFoundAgainstTruth) {
   const SessionContext context = prep::LoadSessionContext(Artefacts());
   std::int64_t swap_frames = 0, swap_repaired = 0, exchanged_frames = 0, false_exchanged = 0;
+  std::int64_t gap_swap_frames = 0, gap_swap_repaired = 0;
   std::int64_t spike_samples = 0, spike_removed = 0, samples = 0, false_removed = 0, edge_samples = 0, edge_removed = 0;
   int jumps = 0, jumps_found = 0, jumps_exact = 0, false_jumps = 0, edge_jumps = 0;
   for (const auto& id : TakeIds(Artefacts())) {
@@ -141,13 +142,20 @@ TEST_F(MarkerArtefacts, SwapsSpikesAndJumpsAreFoundAgainstTruth) {
         for (std::int64_t f = a.first; f < a.first + a.frames; ++f) {
           true_swapped.insert({i, f});
           true_swapped.insert({j, f});
-          if (!recorded.IsPresent(f, i) || !recorded.IsPresent(f, j)) continue;
-          ++swap_frames;
           const Eigen::Vector3d ti = TrueLab(pose, head, li, f), tj = TrueLab(pose, head, lj, f);
           auto own = [&](int c, const Eigen::Vector3d& mine, const Eigen::Vector3d& other) {
             return take.lab.IsPresent(f, c) &&
                    (take.lab.Position(f, c).cast<double>() - mine).norm() < (take.lab.Position(f, c).cast<double>() - other).norm();
           };
+          // A swap into a gap: one marker occluded, its partner's sample recorded under its label.
+          // Repaired when the one sample is back in its own column and the other column is empty.
+          if (recorded.IsPresent(f, i) != recorded.IsPresent(f, j)) {
+            const bool i_seen = !recorded.IsPresent(f, i);  // i's sample was recorded in j's column
+            ++gap_swap_frames;
+            gap_swap_repaired += i_seen ? own(i, ti, tj) && !take.lab.IsPresent(f, j) : own(j, tj, ti) && !take.lab.IsPresent(f, i);
+          }
+          if (!recorded.IsPresent(f, i) || !recorded.IsPresent(f, j)) continue;
+          ++swap_frames;
           // A swapped sample that a later check made a gap is not a repaired one.
           if (own(i, ti, tj) && own(j, tj, ti)) ++swap_repaired;
         }
@@ -203,7 +211,7 @@ TEST_F(MarkerArtefacts, SwapsSpikesAndJumpsAreFoundAgainstTruth) {
         } else if (edge_spiked.count({m, f})) {
           ++edge_samples;
           edge_removed += removed;
-        } else if (removed) {
+        } else if (removed && !true_swapped.count({m, f})) {  // a swap into a gap empties the column it was in
           ++false_removed;
         }
       }
@@ -216,6 +224,8 @@ TEST_F(MarkerArtefacts, SwapsSpikesAndJumpsAreFoundAgainstTruth) {
               "(%.2f %%)\n",
               static_cast<long long>(swap_repaired), static_cast<long long>(swap_frames), 100 * swap_share,
               static_cast<long long>(false_exchanged), static_cast<long long>(exchanged_frames), 100 * false_swap_share);
+  std::printf("swaps into a gap (one of the pair occluded): %lld of %lld frames repaired\n",
+              static_cast<long long>(gap_swap_repaired), static_cast<long long>(gap_swap_frames));
   std::printf("spikes: %lld of %lld spike samples removed (%.1f %%); %lld of %lld other samples removed (%.3f %%)\n",
               static_cast<long long>(spike_removed), static_cast<long long>(spike_samples), 100 * spike_share,
               static_cast<long long>(false_removed), static_cast<long long>(samples), 100 * false_removal_share);
@@ -229,6 +239,7 @@ TEST_F(MarkerArtefacts, SwapsSpikesAndJumpsAreFoundAgainstTruth) {
   ASSERT_GE(jumps, 5);
   EXPECT_GE(swap_share, 0.95);
   EXPECT_LT(false_swap_share, 0.01);
+  EXPECT_GE(gap_swap_repaired, 0.9 * static_cast<double>(gap_swap_frames));  // few here: SwapsIntoAGap…
   EXPECT_GE(spike_share, 0.95);
   EXPECT_LT(false_removal_share, 0.005);
   EXPECT_GE(jumps_found, 0.95 * jumps);
@@ -280,6 +291,80 @@ TEST_F(MarkerArtefacts, HeadPoseAndFaceAfterRepairAreCloseToTheCleanSession) {
   EXPECT_LE(repaired.TranslationMm(), 1.1 * clean.TranslationMm());
   EXPECT_LE(repaired.FaceMm(), 1.35 * clean.FaceMm());
   EXPECT_GT(unrepaired.FaceMm(), 1.5 * clean.FaceMm());
+}
+
+// A swap while one marker of the pair is occluded: the occluded marker's partner is recorded under
+// its label and the partner's own column is empty (found on seed 1's realistic session: a lower
+// lip hidden by the opening mouth took the upper lip's label; the gap fill ran through it). Each
+// true swap inside a take gets the second marker of its pair occluded, in turn over the whole swap
+// and 5 frames either side, over its first half and the 5 frames before, and over its second half
+// and the 5 frames after; its frames must come back in their own columns, the occluded one empty.
+TEST_F(MarkerArtefacts, SwapsIntoAGapAreMovedBack) {
+  const SessionContext context = prep::LoadSessionContext(Artefacts());
+  std::int64_t frames_checked = 0, repaired = 0, repaired_without = 0, case_frames[3] = {0, 0, 0}, case_repaired[3] = {0, 0, 0};
+  int case_index = 0;
+  for (const auto& id : TakeIds(Artefacts())) {
+    SCOPED_TRACE(id);
+    const fs::path truth = Artefacts() / "truth" / id;
+    const Csv pose = ReadCsv(truth / "head_pose.csv"), head = ReadCsv(truth / "markers_head.csv");
+    PrepTake take = LoadTake(Artefacts(), id);
+    const auto truths = ReadArtefacts(truth / "artefacts.csv", take.lab.first_frame);
+    core::Take occluded = take.lab;
+    const std::int64_t frames = occluded.frame_count();
+    struct Case {
+      TrueArtefact swap;
+      std::int64_t from, to;  // the second marker is occluded on [from, to)
+      int kind;
+    };
+    std::vector<Case> cases;
+    for (const auto& a : truths) {
+      if (a.kind != "swap" || a.first < 12 || a.first + a.frames + 12 >= frames || a.frames < 2) continue;
+      // Swaps of one pair that overlap another case's occlusion would test two things at once.
+      bool clear = true;
+      for (const auto& c : cases) clear = clear && (a.first + a.frames + 8 < c.from || c.to + 8 < a.first);
+      if (!clear) continue;
+      const int kind = case_index++ % 3;
+      const std::int64_t half = a.first + a.frames / 2;
+      cases.push_back({a, kind == 2 ? half : a.first - 5, kind == 1 ? half : a.first + a.frames + 5, kind});
+    }
+    for (const auto& c : cases) {
+      const int i = occluded.FindMarker(c.swap.markers[0]), j = occluded.FindMarker(c.swap.markers[1]);
+      // The true j is occluded: inside the swap its sample is the one in i's column.
+      for (std::int64_t f = c.from; f < c.to; ++f)
+        occluded.SetMissing(f, f >= c.swap.first && f < c.swap.first + c.swap.frames ? i : j);
+    }
+    const core::Take recorded = occluded;
+    prep::RepairMarkerArtefacts(occluded, {});
+    for (const auto& c : cases) {
+      const int i = occluded.FindMarker(c.swap.markers[0]), j = occluded.FindMarker(c.swap.markers[1]);
+      const int li = context.layout.Find(c.swap.markers[0]), lj = context.layout.Find(c.swap.markers[1]);
+      for (std::int64_t f = c.swap.first; f < c.swap.first + c.swap.frames; ++f) {
+        if (!recorded.IsPresent(f, i) && !recorded.IsPresent(f, j)) continue;
+        const Eigen::Vector3d ti = TrueLab(pose, head, li, f), tj = TrueLab(pose, head, lj, f);
+        auto own = [&](const core::Take& t, int column, const Eigen::Vector3d& mine, const Eigen::Vector3d& other) {
+          return t.IsPresent(f, column) &&
+                 (t.Position(f, column).cast<double>() - mine).norm() < (t.Position(f, column).cast<double>() - other).norm();
+        };
+        const bool j_hidden = f >= c.from && f < c.to;
+        auto right = [&](const core::Take& t) { return own(t, i, ti, tj) && (j_hidden ? !t.IsPresent(f, j) : own(t, j, tj, ti)); };
+        ++frames_checked;
+        ++case_frames[c.kind];
+        repaired += right(occluded);
+        case_repaired[c.kind] += right(occluded);
+        repaired_without += right(recorded);
+      }
+    }
+  }
+  std::printf("swaps into a gap: %lld of %lld swapped frames repaired (whole swap hidden %lld / %lld, its start %lld / "
+              "%lld, its end %lld / %lld)\n",
+              static_cast<long long>(repaired), static_cast<long long>(frames_checked), static_cast<long long>(case_repaired[0]),
+              static_cast<long long>(case_frames[0]), static_cast<long long>(case_repaired[1]),
+              static_cast<long long>(case_frames[1]), static_cast<long long>(case_repaired[2]),
+              static_cast<long long>(case_frames[2]));
+  ASSERT_GT(frames_checked, 100);
+  for (int kind = 0; kind < 3; ++kind) ASSERT_GT(case_frames[kind], 30) << kind;
+  EXPECT_EQ(repaired_without, 0) << "the recorded swaps are swapped";
+  for (int kind = 0; kind < 3; ++kind) EXPECT_GE(case_repaired[kind], 0.85 * static_cast<double>(case_frames[kind])) << kind;
 }
 
 // In prep the stage runs first in the head stage: its counts are in the report and in take.json,
