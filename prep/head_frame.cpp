@@ -114,6 +114,14 @@ nlohmann::json SlideModelJson(const HeadFrameSummary& summary) {
   return fit;
 }
 
+// {"BrowOuterLeft": {"mm_per_mm": 0.9, "left_out_samples": 140}, …}: anchors that moved with the brows.
+nlohmann::json CoupledAnchorsJson(const HeadFrameSummary& summary) {
+  nlohmann::json anchors = nlohmann::json::object();
+  for (const auto& a : summary.slide_model_coupled_anchors)
+    anchors[a.name] = {{"mm_per_mm", a.mm_per_mm}, {"left_out_samples", a.left_out}};
+  return anchors;
+}
+
 }  // namespace
 
 void HeadFrameOptions::Check() const {
@@ -280,6 +288,7 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
         summary.slide_model_drivers = model.drivers;
         summary.slide_model_gains = model.gains;
         summary.slide_model_rms_mm = model.slide_rms_mm;
+        summary.slide_model_coupled_anchors = model.coupled_anchors;
         for (const auto& information : model.gain_information) summary.slide_model_information.emplace_back(information);
       }
     }
@@ -348,6 +357,7 @@ HeadFrameSummary RunHeadFrame(PrepTake& take, const SessionContext& context, con
                                  {"slide_model_frames", summary.slide_model_frames},
                                  {"slide_model_session_gains", summary.slide_model_session_gains},
                                  {"slide_model_fit", SlideModelJson(summary)},
+                                 {"slide_model_coupled_anchors", CoupledAnchorsJson(summary)},
                                  {kSlideModelTakeFitKey, SlideGainRecord(summary)},
                                  {"angles", "yaw/pitch/roll relative to the take's median pose"}});
   return summary;

@@ -97,6 +97,8 @@ struct HeadFrameSummary {
   std::vector<double> slide_model_rms_mm;
   std::vector<Eigen::MatrixXd> slide_model_information;  // per reference (HeadFrameModelBuilder::AddSlideGains)
   bool slide_model_session_gains = false;      // the gains were the session model's, not fitted here
+  // Anchors that move with the brows, left out where they moved (detail::FitSlideModel).
+  std::vector<detail::SlideModelReport::CoupledAnchor> slide_model_coupled_anchors;
 };
 
 // Yaw, pitch, roll (rad) of a head-frame rotation R_rel = Ry(yaw) · Rx(−pitch) · Rz(roll).

@@ -16,6 +16,10 @@ constexpr std::int64_t kMinAnchorSamples = 30;
 // Samples further than this many of their point's σ from the model count less (Huber): a spike or
 // an anchor's own brief movement must not pull a frame's pose.
 constexpr double kHuberSigmas = 3.0;
+// An anchor's samples are left out where its coupling to the brows' rise moves it by more than
+// this many σ of the tracker noise from where it sits at the take's median rise (1 σ, ≈ 0.2 mm
+// here; 0.4 mm left the brows in more frames and measured worse, docs/head-frame.md).
+constexpr double kCoupledMotionSigmas = 1.0;
 // Anchors start at twice the tracker noise: they hold still relative to the skull, not perfectly.
 constexpr double kInitialAnchorSigmaFactor = 2.0;
 // Ridge on the gains, in frames' worth of unit displacement at the tracker noise: keeps a gain
@@ -48,6 +52,45 @@ Eigen::MatrixXd Track(const core::Take& lab, int column, const Eigen::MatrixXd& 
     if (p.allFinite()) track.row(f) = p.transpose();
   }
   return track;
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
+  std::nth_element(values.begin(), middle, values.end());
+  return *middle;
+}
+
+double StandardDeviation(const std::vector<double>& values) {
+  if (values.size() < 2) return 0.0;
+  double sum = 0.0, squares = 0.0;
+  for (double v : values) {
+    sum += v;
+    squares += v * v;
+  }
+  const double n = static_cast<double>(values.size());
+  return std::sqrt(std::max(0.0, squares / n - (sum / n) * (sum / n)));
+}
+
+// How far (mm per mm) a marker's head-frame position at the incoming pose follows the drivers'
+// rise: the length of the least-squares slope of its position on the rise (0 when too few frames
+// hold both, or the rise does not vary).
+double RiseCoupling(const Eigen::MatrixXd& track, const Eigen::MatrixXd& pose, const Eigen::VectorXd& rise) {
+  double count = 0.0, sum_x = 0.0, sum_xx = 0.0;
+  Eigen::Vector3d sum_h = Eigen::Vector3d::Zero(), sum_xh = Eigen::Vector3d::Zero();
+  for (Eigen::Index f = 0; f < track.rows(); ++f) {
+    if (!track.row(f).allFinite() || !std::isfinite(rise[f])) continue;
+    const Eigen::Vector3d h = PoseRotation(pose, f).transpose() * (track.row(f) - pose.block<1, 3>(f, 9)).transpose();
+    count += 1;
+    sum_x += rise[f];
+    sum_xx += rise[f] * rise[f];
+    sum_h += h;
+    sum_xh += rise[f] * h;
+  }
+  if (count < kMinAnchorSamples) return 0.0;
+  const double variance = sum_xx / count - (sum_x / count) * (sum_x / count);
+  if (!(variance > 1e-12)) return 0.0;
+  return ((sum_xh / count - (sum_x / count) * sum_h / count) / variance).norm();
 }
 
 Eigen::Matrix<double, kSlideFeatures, 1> Features(const Eigen::Vector3d& d) {
@@ -103,20 +146,47 @@ SlideModelReport FitSlideModel(const SlideModelInput& input, const SlideModelOpt
     }
   }
 
-  // A reference's driver is no anchor: it moves with the skin under the reference, so its distance
-  // to that reference holds (which is how the refits' stillness test passes the brows), while an
-  // anchor is there to hold still relative to the skull. Taken as one, a brow that rises with the
-  // forehead pulled the pose into the slide and the gains below the skin's (realistic actor, seed
-  // 1: 1.60 x the rigid-reference bound with the brows among the anchors, 1.09 x without;
-  // docs/head-frame.md).
-  const auto drives = [&](const std::string& name) {
-    for (const auto& names : report.drivers)
-      if (std::find(names.begin(), names.end(), name) != names.end()) return true;
-    return false;
-  };
+  // An anchor that moves with the brows is no anchor while it moves. The refits' stillness test
+  // (distances to two references) passes a brow, whose distance to the forehead reference above it
+  // holds as both rise, and a nostril or cheek that a frown or a raise carries across the line to
+  // the ears. Held at one position per take, such an anchor pulled the pose into the slide and
+  // the gains below the skin's (realistic actor, brows as anchors: 1.60 x the rigid-reference
+  // bound during brow activity on seed 1's test session). So each anchor's head-frame position at
+  // the incoming pose is regressed on the drivers' mean rise; where that coupling moves it by more
+  // than the tracker noise from where it sits at the take's median rise, its samples are left out
+  // (where the brows are near that rest it still holds the pose: a brow that sits still is as good
+  // an anchor as any).
+  Eigen::VectorXd rise = Eigen::VectorXd::Constant(frames, kNaN);
+  for (Eigen::Index f = 0; f < frames; ++f) {
+    if (std::isnan(pose(f, 0))) continue;
+    const Eigen::Matrix3d rt = PoseRotation(pose, f).transpose();
+    const Eigen::Vector3d t = pose.block<1, 3>(f, 9).transpose();
+    double sum = 0.0;
+    int seen = 0;
+    for (const auto& reference_drivers : drivers)
+      for (const Driver& d : reference_drivers) {
+        if (!d.track.row(f).allFinite()) continue;
+        sum += (rt * (d.track.row(f).transpose() - t) - d.neutral).y();
+        ++seen;
+      }
+    if (seen > 0) rise[f] = sum / seen;
+  }
+  std::vector<double> finite_rise;
+  for (Eigen::Index f = 0; f < frames; ++f)
+    if (std::isfinite(rise[f])) finite_rise.push_back(rise[f]);
+  const double rest_rise = Median(finite_rise);
   for (const std::string& name : input.anchors) {
-    if (drives(name)) continue;
     Eigen::MatrixXd track = Track(lab, lab.FindMarker(name), pose);
+    const double coupling = RiseCoupling(track, pose, rise);
+    if (coupling * StandardDeviation(finite_rise) > kCoupledMotionSigmas * sigma) {
+      std::int64_t left_out = 0;
+      for (Eigen::Index f = 0; f < frames; ++f)
+        if (track.row(f).allFinite() && !(coupling * std::abs(rise[f] - rest_rise) <= kCoupledMotionSigmas * sigma)) {
+          track.row(f).setConstant(kNaN);
+          ++left_out;
+        }
+      report.coupled_anchors.push_back({name, coupling, left_out});
+    }
     if (track.col(0).array().isFinite().count() < kMinAnchorSamples) continue;
     report.anchors.push_back(name);
     tracks.push_back(std::move(track));

@@ -50,7 +50,7 @@ struct SlideModelInput {
   std::vector<int> reference_columns;              // take.lab column per reference, -1 when absent
   std::vector<Eigen::Vector3d> reference_neutral;  // head frame, mm
   const Eigen::Array<bool, Eigen::Dynamic, Eigen::Dynamic>* accepted = nullptr;  // frames × references
-  std::vector<std::string> anchors;                // facial markers that hold still (prep/head_frame_slide.h); a reference's drivers among them are left out
+  std::vector<std::string> anchors;                // facial markers that hold still (prep/head_frame_slide.h)
   double coordinate_noise_mm = 0.0;                // σ of one marker coordinate (the take's own)
   Eigen::MatrixXd* pose = nullptr;                 // frames × 12 lab_from_head; NaN rows invalid (in/out)
   std::vector<double>* residual_mm = nullptr;      // per-frame RMS of the references about their model (out)
@@ -70,6 +70,14 @@ struct SlideModelReport {
   std::vector<Eigen::Matrix<double, 3 * kSlideFeatures, 3 * kSlideFeatures>> gain_information;
   std::vector<double> slide_rms_mm;                // per reference: RMS modelled slide over the take
   std::vector<std::string> anchors;                // anchors the fit used
+  // Anchors that move with the drivers' rise (the brows themselves, a nostril a raise carries):
+  // their coupling (mm per mm of rise) and how many of their samples were left out for it.
+  struct CoupledAnchor {
+    std::string name;
+    double mm_per_mm = 0.0;
+    std::int64_t left_out = 0;
+  };
+  std::vector<CoupledAnchor> coupled_anchors;
   std::int64_t frames = 0;                         // frames refitted
 };
 

@@ -213,9 +213,9 @@ void ExpectSlideModelHolds(const Measured& m, double per_take_limit, double sess
   // Without handling a slide of a few mm pulls the pose well past the bound …
   EXPECT_GE(plain.RotationDeg(), 3.0 * bound.RotationDeg());
   // … with the slide model it comes back towards the bound: on the seeds ctest runs within the
-  // issue's 1.5 x with the session's gains (1.14–1.35 x), per take 1.19–1.35 x; all of seeds 1–6
-  // and the default meet 1.5 x with the session's gains (1.09–1.35 x; with 10 sentences per
-  // emotion 0.91–1.42 x), and per take all but seed 5 (1.51 x) (docs/head-frame.md). The
+  // issue's 1.5 x with the session's gains (1.12–1.22 x), per take 1.19–1.21 x; all of seeds 1–6
+  // and the default meet 1.5 x with the session's gains (0.93–1.22 x; with 10 sentences per
+  // emotion 0.88–1.37 x) and per take (0.92–1.29 x; 0.99–1.51 x) (docs/head-frame.md). The
   // session's gains beat the refits on every seed.
   EXPECT_LE(model.RotationDeg(), per_take_limit * bound.RotationDeg());
   EXPECT_LE(session.RotationDeg(), session_limit * bound.RotationDeg());
@@ -233,7 +233,7 @@ void ExpectSlideModelHolds(const Measured& m, double per_take_limit, double sess
 TEST_F(HeadFrameSlide, PoseDuringBrowActivityComesBackToTheRigidReferenceBound) {
   const Measured m = Measure(Session(), /*everything=*/true);
   // Replaying another seed (FACECAP_TEST_SEED) checks the goal with the session's gains and the
-  // worst measured per take (1.53 x: seed 3 with 10 sentences per emotion).
+  // worst measured per take (1.51 x: seed 3 with 10 sentences per emotion).
   const bool default_seed = Seed() == kDefaultSeed;
   ExpectSlideModelHolds(m, default_seed ? 1.5 : 1.6, 1.5);
   // The record (docs/head-frame.md): the refits alone removed 45–65 % of the plain fit's error,
@@ -245,7 +245,7 @@ TEST_F(HeadFrameSlide, PoseDuringBrowActivityComesBackToTheRigidReferenceBound) 
 }
 
 // Two more seeds, each with its own session (the default seed's is the fixture's): seed 2 at
-// 1.26 x per take and 1.14 x with the session's gains, seed 6 at 1.35 x and 1.35 x.
+// 1.19 x per take and 1.12 x with the session's gains, seed 6 at 1.21 x and 1.21 x.
 struct SeedLimits {
   std::uint64_t seed;
   double per_take_limit, session_limit;
