@@ -285,8 +285,8 @@ TEST_F(MarkerArtefacts, HeadPoseAndFaceAfterRepairAreCloseToTheCleanSession) {
               repaired.RotationDeg() / clean.RotationDeg(), repaired.TranslationMm() / clean.TranslationMm(),
               repaired.FaceMm() / clean.FaceMm(), static_cast<long long>(clean_changed));
   ASSERT_GT(clean.poses, 1000);
-  // The pose comes back to the clean session's (rotation 0.95–1.01 x on seeds 20261212, 1, 3); the
-  // face markers to 1.05–1.17 x: the spikes' samples and the far cheek are gap-filled, not measured.
+  // The pose comes back to the clean session's (rotation 0.94–1.01 x on seeds 20261212, 1, 3); the
+  // face markers to 1.00–1.04 x: the spikes' samples and the far cheek are gap-filled, not measured.
   EXPECT_LE(repaired.RotationDeg(), 1.1 * clean.RotationDeg());
   EXPECT_LE(repaired.TranslationMm(), 1.1 * clean.TranslationMm());
   EXPECT_LE(repaired.FaceMm(), 1.35 * clean.FaceMm());
