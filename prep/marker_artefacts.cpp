@@ -103,6 +103,21 @@ struct Work {
     return true;
   }
   void Store(int m, std::int64_t f) { take.Position(f, m) = P(m, f).cast<float>(); }
+  // Exchanges the labels of markers i and j over frames [first, end), in the tracks and the take
+  // (positions, residuals, camera masks, flags); returns the samples that moved.
+  std::int64_t Exchange(int i, int j, std::int64_t first, std::int64_t end) {
+    Track& ti = tracks[static_cast<std::size_t>(i)];
+    Track& tj = tracks[static_cast<std::size_t>(j)];
+    std::int64_t moved = 0;
+    for (std::int64_t f = first; f < end; ++f) {
+      const auto k = static_cast<std::size_t>(f);
+      std::swap(ti.p[k], tj.p[k]);
+      std::swap(ti.present[k], tj.present[k]);
+      take.ExchangeSamples(f, i, j);
+      moved += (ti.present[k] ? 1 : 0) + (tj.present[k] ? 1 : 0);
+    }
+    return moved;
+  }
 };
 
 double Median(std::vector<double> values) {
@@ -352,14 +367,7 @@ void FindSwaps(Work& work, const MarkerArtefactOptions& options, MarkerArtefactS
           ++summary.unpaired_swap_boundaries;
           continue;
         }
-        for (std::int64_t f = first; f < end; ++f) {
-          auto& ti = work.tracks[static_cast<std::size_t>(i)];
-          auto& tj = work.tracks[static_cast<std::size_t>(j)];
-          std::swap(ti.p[static_cast<std::size_t>(f)], tj.p[static_cast<std::size_t>(f)]);
-          std::swap(ti.present[static_cast<std::size_t>(f)], tj.present[static_cast<std::size_t>(f)]);
-          work.take.ExchangeSamples(f, i, j);
-          summary.changed_samples += (ti.present[static_cast<std::size_t>(f)] ? 1 : 0) + (tj.present[static_cast<std::size_t>(f)] ? 1 : 0);
-        }
+        summary.changed_samples += work.Exchange(i, j, first, end);
         double gain = 0;
         for (const auto& [at, g] : boundaries)
           if (at == first || at == end) gain = gain == 0 ? g : std::min(gain, g);
@@ -419,14 +427,7 @@ void FindSwapsIntoGaps(Work& work, const MarkerArtefactOptions& options, MarkerA
         if (work.Present(j, hi) && work.Present(j, hi + 1) &&
             (work.P(j, hi - 1) - extrapolate(work.P(j, hi), work.P(j, hi + 1))).norm() <= margin)
           continue;
-        for (std::int64_t f = lo; f < hi; ++f) {
-          auto& ti = work.tracks[static_cast<std::size_t>(i)];
-          auto& tj = work.tracks[static_cast<std::size_t>(j)];
-          std::swap(ti.p[static_cast<std::size_t>(f)], tj.p[static_cast<std::size_t>(f)]);
-          std::swap(ti.present[static_cast<std::size_t>(f)], tj.present[static_cast<std::size_t>(f)]);
-          work.take.ExchangeSamples(f, i, j);
-          summary.changed_samples += (ti.present[static_cast<std::size_t>(f)] ? 1 : 0) + (tj.present[static_cast<std::size_t>(f)] ? 1 : 0);
-        }
+        summary.changed_samples += work.Exchange(i, j, lo, hi);
         // How far j's label jumped: from j's last own sample before the stretch.
         std::int64_t before = lo - 1;
         while (before >= 0 && !work.Present(j, before)) --before;
