@@ -97,6 +97,7 @@ struct Measured {
   SplitErrors model;          // the slide model, gains fitted per take (--no-session-slide-gains)
   SplitErrors model_session;  // the slide model, gains pooled over the session's takes (prep's default)
   std::int64_t forehead_dropped = 0, ear_dropped = 0, modelled_takes = 0;
+  std::int64_t brows_left_out = 0;  // samples of brow anchors left out where they moved with the rise
   double exact_bound_deg = 0;
   double Ratio(const SplitErrors& e) const { return e.part[0].RotationDeg() / bound.part[0].RotationDeg(); }
 };
@@ -149,6 +150,12 @@ Measured Measure(const fs::path& session, bool everything) {
     if (summary.slide_model_frames > 0) {
       EXPECT_TRUE(entry["slide_model_fit"].contains("ForeheadLeft")) << id;
       EXPECT_FALSE(entry["slide_model_session_gains"].get<bool>()) << id;
+      // Anchors that moved with the brows are recorded with what was left out of them.
+      EXPECT_EQ(entry["slide_model_coupled_anchors"].size(), summary.slide_model_coupled_anchors.size()) << id;
+      for (const auto& coupled : summary.slide_model_coupled_anchors) {
+        EXPECT_EQ(entry["slide_model_coupled_anchors"][coupled.name]["left_out_samples"].get<std::int64_t>(), coupled.left_out);
+        if (coupled.name.rfind("Brow", 0) == 0) out.brows_left_out += coupled.left_out;
+      }
     }
     const auto refit_summary = prep::RunHeadFrame(refitted, context, refits);
     EXPECT_EQ(refit_summary.slide_model_frames, 0) << id;
@@ -196,7 +203,7 @@ Measured Measure(const fs::path& session, bool everything) {
   if (everything)
     std::printf("; refits with session anchors %.2f, with true anchors %.2f", out.Ratio(out.refits_session_anchors),
                 out.Ratio(out.refits_true_anchors));
-  std::printf("\n");
+  std::printf("; brow anchor samples left out %lld\n", static_cast<long long>(out.brows_left_out));
   return out;
 }
 
@@ -208,6 +215,8 @@ void ExpectSlideModelHolds(const Measured& m, double per_take_limit, double sess
   ASSERT_GT(plain.poses, 200);
   ASSERT_GT(m.plain.part[1].poses, 200);
   ASSERT_GT(m.modelled_takes, 2);
+  // The brows pass the refits' stillness test; where they rose with the skin they are no anchors.
+  EXPECT_GT(m.brows_left_out, 100);
   // The bound is the noise bound: the slide is all that separates the plain fit from it.
   EXPECT_LE(bound.RotationDeg(), 1.15 * m.exact_bound_deg);
   // Without handling a slide of a few mm pulls the pose well past the bound …
