@@ -532,8 +532,10 @@ TEST(MarkerArtefactsReal, RealTakesKeepAlmostAllSamples) {
     std::vector<prep::FoundArtefact> largest = s.found;
     std::sort(largest.begin(), largest.end(), [](const auto& a, const auto& b) { return a.magnitude_mm > b.magnitude_mm; });
     for (std::size_t k = 0; k < std::min<std::size_t>(3, largest.size()); ++k)
-      std::printf("  largest: %s %s frame %lld + %lld, %.1f mm\n", largest[k].kind.c_str(),
+      std::printf("  largest: %s %s%s%s frame %lld + %lld, %.1f mm\n", largest[k].kind.c_str(),
                   largest[k].markers.empty() ? "all" : take.marker_names[static_cast<std::size_t>(largest[k].markers[0])].c_str(),
+                  largest[k].markers.size() > 1 ? " / " : "",
+                  largest[k].markers.size() > 1 ? take.marker_names[static_cast<std::size_t>(largest[k].markers[1])].c_str() : "",
                   static_cast<long long>(largest[k].first_frame), static_cast<long long>(largest[k].frames), largest[k].magnitude_mm);
     // Body markers move faster than a face's; what is flagged there must stay a small share.
     EXPECT_LT(s.changed_samples, 0.02 * present_before) << file;
