@@ -114,6 +114,20 @@ class MarkerArtefacts : public ::testing::Test {
 };
 TempDir* MarkerArtefacts::dir_ = nullptr;
 
+// One take of the artefact session as prep loads it, with its truth: head pose, head-frame
+// markers and the artefacts the simulator put in.
+struct TakeWithTruth {
+  Csv pose, head;
+  PrepTake take;
+  std::vector<TrueArtefact> artefacts;
+};
+TakeWithTruth LoadWithTruth(const fs::path& session, const std::string& id) {
+  const fs::path truth = session / "truth" / id;
+  TakeWithTruth out{ReadCsv(truth / "head_pose.csv"), ReadCsv(truth / "markers_head.csv"), LoadTake(session, id), {}};
+  out.artefacts = ReadArtefacts(truth / "artefacts.csv", out.take.lab.first_frame);
+  return out;
+}
+
 TEST_F(MarkerArtefacts, SwapsSpikesAndJumpsAreFoundAgainstTruth) {
   const SessionContext context = prep::LoadSessionContext(Artefacts());
   std::int64_t swap_frames = 0, swap_repaired = 0, exchanged_frames = 0, false_exchanged = 0;
@@ -122,11 +136,8 @@ TEST_F(MarkerArtefacts, SwapsSpikesAndJumpsAreFoundAgainstTruth) {
   int jumps = 0, jumps_found = 0, jumps_exact = 0, false_jumps = 0, edge_jumps = 0;
   for (const auto& id : TakeIds(Artefacts())) {
     SCOPED_TRACE(id);
-    const fs::path truth = Artefacts() / "truth" / id;
-    const Csv pose = ReadCsv(truth / "head_pose.csv"), head = ReadCsv(truth / "markers_head.csv");
-    PrepTake take = LoadTake(Artefacts(), id);
+    auto [pose, head, take, truths] = LoadWithTruth(Artefacts(), id);
     const core::Take recorded = take.lab;
-    const auto truths = ReadArtefacts(truth / "artefacts.csv", take.lab.first_frame);
     const prep::MarkerArtefactSummary summary = prep::RepairMarkerArtefacts(take.lab, {});
     const std::int64_t frames = take.lab.frame_count();
     auto column = [&](const std::string& name) { return take.lab.FindMarker(name); };
@@ -305,10 +316,7 @@ TEST_F(MarkerArtefacts, SwapsIntoAGapAreMovedBack) {
   int case_index = 0;
   for (const auto& id : TakeIds(Artefacts())) {
     SCOPED_TRACE(id);
-    const fs::path truth = Artefacts() / "truth" / id;
-    const Csv pose = ReadCsv(truth / "head_pose.csv"), head = ReadCsv(truth / "markers_head.csv");
-    PrepTake take = LoadTake(Artefacts(), id);
-    const auto truths = ReadArtefacts(truth / "artefacts.csv", take.lab.first_frame);
+    auto [pose, head, take, truths] = LoadWithTruth(Artefacts(), id);
     core::Take occluded = take.lab;
     const std::int64_t frames = occluded.frame_count();
     struct Case {
@@ -378,10 +386,7 @@ TEST_F(MarkerArtefacts, SwapsNextToDroppedFramesAreStillRepaired) {
   std::int64_t swap_frames = 0, repaired = 0, repaired_without = 0;
   for (const auto& id : TakeIds(Artefacts())) {
     SCOPED_TRACE(id);
-    const fs::path truth = Artefacts() / "truth" / id;
-    const Csv pose = ReadCsv(truth / "head_pose.csv"), head = ReadCsv(truth / "markers_head.csv");
-    PrepTake take = LoadTake(Artefacts(), id);
-    const auto truths = ReadArtefacts(truth / "artefacts.csv", take.lab.first_frame);
+    auto [pose, head, take, truths] = LoadWithTruth(Artefacts(), id);
     core::Take dropped = take.lab, kept = take.lab;
     const std::int64_t frames = dropped.frame_count();
     std::vector<TrueArtefact> swaps;
