@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <Eigen/Geometry>
 #include <Eigen/QR>
 #include "prep/head_frame_fit.h"
+#include "prep/median.h"
 
 namespace facecap::prep::detail {
 namespace {
@@ -21,12 +23,7 @@ constexpr Eigen::Index kRowsPerRegressor = 5;
 
 using Track = Eigen::Matrix<double, Eigen::Dynamic, 3>;  // frames × xyz, NaN rows where unavailable
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return kNaN;
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;  // the upper median: a scale estimate needs no interpolation
-}
+double Median(std::vector<double> values) { return UpperMedian(std::move(values), kNaN); }
 
 // Per frame: distance between the two tracks minus their model distance (NaN where either is missing).
 Eigen::ArrayXd PairDeviation(const Track& a, const Track& b, double model_distance) {

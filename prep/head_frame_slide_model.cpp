@@ -1,8 +1,10 @@
 #include "prep/head_frame_slide_model.h"
+#include "prep/median.h"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 #include <Eigen/Cholesky>
 #include <Eigen/Geometry>
@@ -54,12 +56,7 @@ Eigen::MatrixXd Track(const core::Take& lab, int column, const Eigen::MatrixXd& 
   return track;
 }
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;
-}
+double Median(std::vector<double> values) { return UpperMedian(std::move(values), 0.0); }
 
 double StandardDeviation(const std::vector<double>& values) {
   if (values.size() < 2) return 0.0;

@@ -2,11 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include <Eigen/Dense>
 
 #include "core/options.h"
 #include "prep/head_frame_fit.h"
+#include "prep/median.h"
 
 namespace facecap::prep {
 namespace {
@@ -120,12 +122,7 @@ struct Work {
   }
 };
 
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0.0;
-  const auto middle = values.begin() + static_cast<std::ptrdiff_t>(values.size() / 2);
-  std::nth_element(values.begin(), middle, values.end());
-  return *middle;
-}
+double Median(std::vector<double> values) { return UpperMedian(std::move(values), 0.0); }
 
 void EstimateScales(Work& work) {
   std::vector<double> scales;
