@@ -248,6 +248,13 @@ void AtomicFileWriter::Write(std::string_view bytes) {
     }
     written += static_cast<size_t>(n);
   }
+  written_ += bytes.size();
+  if (written_ - writeback_started_ >= kWritebackBytes) {
+    // Best effort: a failure here shows again, and is reported, in Commit's fsync.
+    ::sync_file_range(fd_, static_cast<off64_t>(writeback_started_), static_cast<off64_t>(written_ - writeback_started_),
+                      SYNC_FILE_RANGE_WRITE);
+    writeback_started_ = written_;
+  }
 }
 
 void AtomicFileWriter::Commit(bool durable) {

@@ -37,19 +37,28 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view byt
 // is 50–100 MB), encoded chunk by chunk into a reused buffer. The bytes go to TemporaryPathFor(path);
 // Commit() puts them in place (fsync'd first when durable). Destroyed without Commit — an
 // exception while encoding — the temporary is removed and `path` is untouched. Throws IoError.
+// Every kWritebackBytes written, the disk write of what came so far is started (sync_file_range),
+// so the disk works while the next chunk is encoded and Commit's fsync waits only for the tail:
+// an hour's C3D waited 0.12–0.15 s in fsync when all of it was started there.
 class AtomicFileWriter {
  public:
+  static constexpr std::uint64_t kWritebackBytes = std::uint64_t{4} << 20;
   explicit AtomicFileWriter(std::filesystem::path path);
   ~AtomicFileWriter();
   AtomicFileWriter(const AtomicFileWriter&) = delete;
   AtomicFileWriter& operator=(const AtomicFileWriter&) = delete;
   void Write(std::string_view bytes);
   void Commit(bool durable = true);
+  // Bytes written so far, and how many of them (from the start) had their disk write started:
+  // all but the last less than kWritebackBytes.
+  std::uint64_t written_bytes() const { return written_; }
+  std::uint64_t writeback_started_bytes() const { return writeback_started_; }
 
  private:
   [[noreturn]] void Fail(const char* what);
   std::filesystem::path path_, folder_, temporary_;
   int fd_ = -1;
+  std::uint64_t written_ = 0, writeback_started_ = 0;
   bool have_folder_time_ = false;
   std::int64_t folder_seconds_ = 0, folder_nanoseconds_ = 0;
 };

@@ -1,8 +1,11 @@
 // Shared file and text helpers: atomic writes, line reading with every line ending, splitting,
 // locale-independent number parsing and shortest round-trip formatting.
 #include <cmath>
+#include <cstdint>
+#include <filesystem>
 #include <limits>
 #include <random>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -31,6 +34,31 @@ TEST(FileUtil, AtomicWriteReplacesAndReadsBack) {
     ++entries;
   }
   EXPECT_EQ(entries, 1);
+}
+
+// A writer in pieces starts the disk write of each kWritebackBytes as it goes, and the file it
+// commits holds every piece in order, across the points where a writeback started.
+TEST(FileUtil, ChunkedWriterStartsWritebackAsItGoesAndKeepsEveryByte) {
+  test::TempDir dir;
+  const auto path = dir / "big.bin";
+  constexpr std::uint64_t kStep = AtomicFileWriter::kWritebackBytes;
+  std::string expected;
+  AtomicFileWriter writer(path);
+  auto rng = test::Rng(5);
+  // Nine pieces of 1.5 MiB, then 7 bytes: writebacks start after the 3rd, 6th and 9th piece (at
+  // 4.5, 9 and 13.5 MiB), and the 7 bytes wait for the commit.
+  for (int piece = 0; piece < 10; ++piece) {
+    std::string bytes(piece == 9 ? 7 : (3 << 19), '\0');
+    for (char& c : bytes) c = static_cast<char>(rng() & 0xff);
+    writer.Write(bytes);
+    expected += bytes;
+    EXPECT_EQ(writer.written_bytes(), expected.size());
+    EXPECT_LT(writer.written_bytes() - writer.writeback_started_bytes(), kStep) << "after piece " << piece;
+  }
+  EXPECT_EQ(writer.writeback_started_bytes(), std::uint64_t{3 << 19} * 9);
+  EXPECT_FALSE(std::filesystem::exists(path));  // not in place before the commit
+  writer.Commit();
+  EXPECT_EQ(ReadFileBytes(path), expected);
 }
 
 TEST(FileUtil, ErrorsNameTheFile) {
