@@ -2,8 +2,9 @@
 // emotions (35, 140, 560 and 2 100 takes: 1×, 4×, 16×, 60×; the paper's is 7 × 75 = 525). Goal
 // (issues 5, 16): the paper-scale session in under 10 s on 2 cores, cost linear in frames
 // (us_per_frame stays flat). Counters say where the time goes (PrepReport::timing): wall_* are the
-// phases' wall seconds (local = load, head, gaps, filter; sync_fit; per_take = sync cut, labels,
-// faps, take.json; export; flush), sum_* each stage's seconds summed over the takes (they run side
+// phases' wall seconds (local = load and head frame; clean = the session's slide gains, head frame
+// again where references slid, gaps and filter; sync_fit; per_take = sync cut, labels, faps,
+// take.json; export; flush), sum_* each stage's seconds summed over the takes (they run side
 // by side, so a phase's sums reach threads × its wall). The sessions are simulated once per run
 // (not timed); beyond the 80 shipped prompts the sentences repeat under new ids. The 2 100-take
 // session is 4 GB on disk (a 2.6 GB session recording) and takes minutes to simulate: run it on
@@ -64,10 +65,10 @@ const std::filesystem::path& Session(int sentences) {
   return path;
 }
 
-// "wall 2 sync fit" → "wall_sync_fit", "stage take.json" → "sum_take_json".
+// "wall 3 sync fit" → "wall_sync_fit", "stage take.json" → "sum_take_json".
 std::string CounterName(const std::string& timing) {
   static const std::map<std::string, std::string> phases = {
-      {"1", "local"}, {"2", "sync_fit"}, {"3", "per_take"}, {"4", "export"}, {"5", "flush"}};
+      {"1", "local"}, {"2", "clean"}, {"3", "sync_fit"}, {"4", "per_take"}, {"5", "export"}, {"6", "flush"}};
   if (timing.rfind("wall ", 0) == 0) {
     const auto found = phases.find(timing.substr(5, timing.find(' ', 5) - 5));
     return "wall_" + (found != phases.end() ? found->second : timing.substr(5));
