@@ -38,8 +38,9 @@ void WriteFileAtomically(const std::filesystem::path& path, std::string_view byt
 // Commit() puts them in place (fsync'd first when durable). Destroyed without Commit — an
 // exception while encoding — the temporary is removed and `path` is untouched. Throws IoError.
 // Every kWritebackBytes written, the disk write of what came so far is started (sync_file_range),
-// so the disk works while the next chunk is encoded and Commit's fsync waits only for the tail:
-// an hour's C3D waited 0.12–0.15 s in fsync when all of it was started there.
+// so the disk works while the next chunk is encoded, not only from Commit's fsync on. A disk
+// slower than the encoding still sets the pace (an hour's C3D and .fap, 141 MB, wait 0.06–0.16 s
+// in fsync on a 320–520 MB/s disk either way); the start took up to 15 % off their write time.
 class AtomicFileWriter {
  public:
   static constexpr std::uint64_t kWritebackBytes = std::uint64_t{4} << 20;
